@@ -1,0 +1,222 @@
+"""The ``hybrid-sim`` command line.
+
+    hybrid-sim run FILE [--scenario NAME] [--scenario_text YAML] [--out DIR]
+                        [--meshcat] [--html]
+    hybrid-sim validate FILE [--scenario NAME] [--scenario_text YAML]
+    hybrid-sim list FILE
+    hybrid-sim diagram FILE [--scenario NAME] [--out-dir DIR]
+    hybrid-sim analyze FILE [--scenario NAME] [--json] [--out DIR]
+    hybrid-sim design FILE [--scenario NAME] [--json] [--out DIR]
+    hybrid-sim identify [--json]
+    hybrid-sim build-fmus [--force]
+
+Exit codes: 0 success; 2 bad input (a message names the file, the field, the
+value and what is allowed); 3 a run that failed part-way (its results are
+written); 1 an internal error. ``--debug`` shows tracebacks.
+"""
+
+import argparse
+import json
+import sys
+import traceback
+from pathlib import Path
+
+from hybrid_systems.errors import HybridSystemsError
+
+__all__ = ["main"]
+
+EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_RUN_FAILED = 0, 1, 2, 3
+
+
+def _add_scenario_args(p, *, text=True):
+    p.add_argument("file", help="scenario YAML file")
+    p.add_argument("--scenario", default=None,
+                   help="scenario name in the file (needed when it holds several)")
+    if text:
+        p.add_argument("--scenario_text", default=None,
+                       help="YAML overrides applied on top of the scenario")
+
+
+def _parser():
+    parser = argparse.ArgumentParser(
+        prog="hybrid-sim",
+        description="Velocity-based hybrid force/motion control of redundant arms in Drake.")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("run", help="simulate a scenario and write its results")
+    _add_scenario_args(p)
+    p.add_argument("--out", default=None, help="output folder (default: results/<scenario>)")
+    p.add_argument("--meshcat", action="store_true",
+                   help="start a Meshcat viewer bound to localhost and keep it open at the end")
+    p.add_argument("--html", action="store_true",
+                   help="write a self-contained replay (replay.html) into the output folder")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    p = sub.add_parser("validate", help="check a scenario without running it")
+    _add_scenario_args(p)
+
+    p = sub.add_parser("list", help="list the scenarios of a file")
+    p.add_argument("file")
+
+    p = sub.add_parser("diagram", help="write the built diagram's Graphviz (.dot, and .svg "
+                                       "when graphviz is installed)")
+    _add_scenario_args(p)
+    p.add_argument("--out-dir", default=None, help="folder (default: the repository's diagrams/)")
+
+    p = sub.add_parser("analyze", help="eigenvalues of eq. (8)/(13) and the alpha bounds")
+    _add_scenario_args(p)
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.add_argument("--out", default=None, help="folder for the plots (default: results/<scenario>_analysis)")
+
+    p = sub.add_parser("design", help="design D for a target damping ratio")
+    _add_scenario_args(p)
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.add_argument("--out", default=None,
+                   help="folder for the resolved scenario (default: results/<scenario>_design)")
+
+    p = sub.add_parser("identify", help="identify T_VR of the realistic velocity loop")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.add_argument("--kind", choices=["pi", "ideal"], default="pi")
+
+    p = sub.add_parser("build-fmus", help="build the project's FMUs from fmus/src")
+    p.add_argument("--force", action="store_true", help="rebuild even when up to date")
+    return parser
+
+
+def _load(args):
+    from hybrid_systems.scenario import load_scenario
+    scenario, name, scenario_dir = load_scenario(
+        args.file, args.scenario, scenario_text=getattr(args, "scenario_text", None))
+    return scenario, name, scenario_dir
+
+
+def _cmd_run(args):
+    from hybrid_systems.runner import run_scenario
+    scenario, name, scenario_dir = _load(args)
+    out = Path(args.out) if args.out else Path("results") / name
+    meshcat = None
+    if args.meshcat:
+        from pydrake.geometry import Meshcat, MeshcatParams
+        meshcat = Meshcat(MeshcatParams(host="localhost"))
+        print(f"Meshcat: {meshcat.web_url()}", flush=True)
+    result = run_scenario(scenario, name=name, out_dir=out, scenario_dir=scenario_dir,
+                          meshcat=meshcat, html=args.html, progress=not args.no_progress,
+                          debug=args.debug)
+    m = result.metrics
+    keys = ["status", "switch_time_s", "peak_force_N", "contact_onsets",
+            "force_settling_time_s", "final_force_N", "max_position_deviation_m",
+            "realtime_rate"]
+    print(f"{name}: " + ", ".join(f"{k}={_fmt(m.get(k))}" for k in keys))
+    if not result.ok:
+        print(f"run stopped early: {m.get('reason')}", file=sys.stderr)
+    print(f"results in {out}/ (signals.csv, metrics.json, scenario_resolved.yaml, plot.png"
+          f"{', replay.html' if args.html else ''})")
+    if meshcat is not None:
+        input("Meshcat is open; press Enter to quit.") if sys.stdin.isatty() else None
+    return EXIT_OK if result.ok else EXIT_RUN_FAILED
+
+
+def _fmt(v):
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return str(v)
+
+
+def _cmd_validate(args):
+    _, name, _ = _load(args)
+    print(f"{args.file} [{name}]: valid")
+    return EXIT_OK
+
+
+def _cmd_list(args):
+    from hybrid_systems.scenario import list_scenarios
+    for name, desc in list_scenarios(args.file):
+        print(f"{name}\t{desc}")
+    return EXIT_OK
+
+
+def _cmd_diagram(args):
+    from hybrid_systems.diagrams import write_diagram
+    scenario, name, scenario_dir = _load(args)
+    paths = write_diagram(scenario, name=name, scenario_dir=scenario_dir,
+                          out_dir=args.out_dir)
+    for p in paths:
+        print(p)
+    return EXIT_OK
+
+
+def _cmd_analyze(args):
+    from hybrid_systems.analysis.scenario_tools import analyze_scenario
+    scenario, name, _ = _load(args)
+    out = Path(args.out) if args.out else Path("results") / f"{name}_analysis"
+    report = analyze_scenario(scenario, out_dir=out)
+    if args.json:
+        print(json.dumps(report["json"], indent=2))
+    else:
+        print(report["text"])
+        print(f"plots in {out}/")
+    return EXIT_OK
+
+
+def _cmd_design(args):
+    from hybrid_systems.analysis.scenario_tools import design_scenario
+    scenario, name, _ = _load(args)
+    out = Path(args.out) if args.out else Path("results") / f"{name}_design"
+    report = design_scenario(scenario, name=name, out_dir=out)
+    if args.json:
+        print(json.dumps(report["json"], indent=2))
+    else:
+        print(report["text"])
+        print(f"resolved scenario with the designed gains: {report['resolved_path']}")
+    return EXIT_OK
+
+
+def _cmd_identify(args):
+    from hybrid_systems.config import IdealVelocityLoop, PiVelocityLoop
+    from hybrid_systems.velocity_loop import identify_velocity_loop
+    config = PiVelocityLoop() if args.kind == "pi" else IdealVelocityLoop()
+    result = identify_velocity_loop(config=config)
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+    else:
+        print(result.to_table())
+    return EXIT_OK
+
+
+def _cmd_build_fmus(args):
+    from hybrid_systems.fmu_build import build_fmus
+    for path in build_fmus(force=args.force):
+        print(path)
+    return EXIT_OK
+
+
+_COMMANDS = {
+    "run": _cmd_run, "validate": _cmd_validate, "list": _cmd_list, "diagram": _cmd_diagram,
+    "analyze": _cmd_analyze, "design": _cmd_design, "identify": _cmd_identify,
+    "build-fmus": _cmd_build_fmus,
+}
+
+
+def main(argv=None):
+    args = _parser().parse_args(argv)
+    try:
+        return _COMMANDS[args.command](args)
+    except HybridSystemsError as exc:
+        if args.debug:
+            traceback.print_exc()
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return EXIT_INTERNAL
+    except Exception as exc:  # an internal error: short message unless --debug
+        if args.debug:
+            traceback.print_exc()
+        print(f"internal error: {type(exc).__name__}: {exc} (run with --debug for the "
+              f"traceback)", file=sys.stderr)
+        return EXIT_INTERNAL
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,424 @@
+"""Configuration dataclasses: the scenario schema, one class per swappable part.
+
+Every field carries its meaning, unit and default in the comment above it.
+These classes are loaded from YAML with Drake's ``yaml_load_typed``; a
+``Union`` field is chosen by YAML tag (``velocity_loop: !PiVelocityLoop {}``).
+Validation with dotted field paths lives in ``hybrid_systems.scenario``; the
+systems that consume a config also check it (typed ``ConfigError``).
+
+Conventions used throughout (see docs/conventions.md):
+- base frame = Drake's world frame W (the YuMi body frame is welded to it);
+- Cartesian task vectors follow Drake's spatial order: index 0..2 rotational
+  (``rx``, ``ry``, ``rz``), 3..5 translational (``x``, ``y``, ``z``);
+- wrenches are [torque; force] at the TCP, expressed in W, and are the wrench
+  the TOOL EXERTS ON THE ENVIRONMENT (pushing down on a plate gives f_z < 0).
+"""
+
+from dataclasses import dataclass, field
+from typing import Optional, Union
+
+from pydrake.multibody.plant import MultibodyPlantConfig
+
+__all__ = [
+    "DIRECTION_NAMES",
+    "IdealVelocityLoop",
+    "PiVelocityLoop",
+    "VelocityLoopConfig",
+    "PseudoInverseConfig",
+    "NoNullSpace",
+    "PostureNullSpace",
+    "JointLimitNullSpace",
+    "NullSpaceConfig",
+    "ControllerBase",
+    "ModifiedHybridController",
+    "ClassicalHybridController",
+    "ControllerConfig",
+    "ContactSwitchConfig",
+    "FtSensorConfig",
+    "CartesianApproach",
+    "GuidedSpring",
+    "Wall",
+    "FmuParameter",
+    "FmuEnvironment",
+    "NoEnvironment",
+    "EnvironmentConfig",
+    "GainDesignConfig",
+    "LoggingConfig",
+    "default_plant_config",
+]
+
+#: Names of the 6 Cartesian directions, in Drake's spatial-vector order.
+DIRECTION_NAMES = ("rx", "ry", "rz", "x", "y", "z")
+
+#: Default equivalent time constant of every joint's velocity loop, s.
+DEFAULT_T_VR_S = 0.03
+
+
+def _seven(value):
+    return field(default_factory=lambda: [value] * 7)
+
+
+# --------------------------------------------------------------------------
+# Velocity loop (eq. 6)
+
+
+@dataclass
+class IdealVelocityLoop:
+    """The paper's assumption: T_VR q'' + q' = q'_r exactly, also in contact.
+
+    The lag is integrated exactly (zero-order hold, plant step) and the plant's
+    implicit joint PD tracks it with stiff gains, as a stiff geared robot does.
+    """
+
+    # Equivalent time constant T_VR,i of each joint, s (> 0), chain order.
+    time_constants_s: list[float] = _seven(DEFAULT_T_VR_S)
+    # Stiffness of the joint servo that holds the lag's trajectory, N m/rad.
+    # None: chosen per joint by the velocity-loop module (documented there).
+    servo_stiffness_N_m_per_rad: Optional[list[float]] = None
+    # Damping of that servo, N m s/rad. None: chosen per joint.
+    servo_damping_N_m_s_per_rad: Optional[list[float]] = None
+
+
+@dataclass
+class PiVelocityLoop:
+    """A realistic decentralized PI velocity loop per joint on the geared arm.
+
+    Gains are designed from the joint's inertia (link plus reflected rotor
+    inertia at the nominal posture) so that each loop approximates a first
+    order lag of time constant ``time_constants_s``; torques are limited by
+    the model's effort limits.
+    """
+
+    # Design time constant of each joint's velocity loop, s (> 0).
+    time_constants_s: list[float] = _seven(DEFAULT_T_VR_S)
+    # Ratio of the PI zero to the loop pole (Ki / (Kp * pole)), dimensionless,
+    # in (0, 0.25]: small values give a slow integral, close to a pure lag.
+    integral_ratio: float = 0.1
+    # Clamp the motor torques to the model's effort limits.
+    torque_limits: bool = True
+
+
+VelocityLoopConfig = Union[IdealVelocityLoop, PiVelocityLoop]
+
+
+# --------------------------------------------------------------------------
+# Controller (Fig. 1)
+
+
+@dataclass
+class PseudoInverseConfig:
+    """Damped least squares near singularities."""
+
+    # Damping lambda of (A^T A + lambda^2 I)^-1 A^T, in the units of A's
+    # singular values (m for the translational rows), applied only below the
+    # threshold. >= 0.
+    damping: float = 0.02
+    # Manipulability measure sqrt(det(A A^T)) below which damping is applied
+    # (smoothly ramped in, Nakamura-Hanafusa). >= 0.
+    manipulability_threshold: float = 1e-4
+
+
+@dataclass
+class NoNullSpace:
+    """zeta = 0 (the paper's experiment)."""
+
+
+@dataclass
+class PostureNullSpace:
+    """zeta = gain * (q_rest - q)."""
+
+    # Rest posture, rad; None: the scenario's initial joint positions.
+    q_rest_rad: Optional[list[float]] = None
+    # Gain, 1/s (> 0).
+    gain_per_s: float = 1.0
+
+
+@dataclass
+class JointLimitNullSpace:
+    """zeta pushes joints away from their limits inside an activation margin."""
+
+    # Distance from a limit at which the push starts, rad (> 0).
+    margin_rad: float = 0.3
+    # Gain, 1/s (> 0).
+    gain_per_s: float = 1.0
+
+
+NullSpaceConfig = Union[NoNullSpace, PostureNullSpace, JointLimitNullSpace]
+
+
+@dataclass
+class ControllerBase:
+    """Fields shared by both variants of the hybrid controller."""
+
+    # Sample period Ts of the discrete controller, s (> 0).
+    period_s: float = 0.04
+    # Rows of the spatial Jacobian that form the task space (m of them),
+    # from DIRECTION_NAMES. The YuMi task uses all six.
+    task_directions: list[str] = field(default_factory=lambda: list(DIRECTION_NAMES))
+    # Frame that holds the TCP (the controlled point is its origin).
+    tcp_frame: str = "tcp"
+    # Frame whose axes the selection matrix and gains refer to; "world" is the
+    # base frame.
+    task_frame: str = "world"
+    # K_P, the joint-space proportional gains of the position part, 1/s (> 0),
+    # one per joint. None: K_P = T_VR^-1 / 4 (critically damped joint loops,
+    # the paper's section 4.2), from the velocity loop's time constants.
+    position_gain_per_s: Optional[list[float]] = None
+    # D for x, y, z, N s/m (> 0): the force controller is v = D^-1 f_e.
+    damping_N_s_per_m: list[float] = field(default_factory=lambda: [40.0, 40.0, 40.0])
+    # D for rx, ry, rz, N m s/rad (> 0).
+    damping_N_m_s_per_rad: list[float] = field(default_factory=lambda: [4.0, 4.0, 4.0])
+    # Add the reference velocity as feed-forward in the position-controlled
+    # directions (off in the paper).
+    feedforward_reference_velocity: bool = False
+    # Force deadband in the force-controlled directions, N: measured forces
+    # with |f| below it count as zero (the paper's dead zone). >= 0.
+    force_deadband_N: float = 0.3
+    # Torque deadband in force-controlled rotational directions, N m. >= 0.
+    torque_deadband_N_m: float = 0.03
+    pseudo_inverse: PseudoInverseConfig = field(default_factory=PseudoInverseConfig)
+    null_space: NullSpaceConfig = field(default_factory=NoNullSpace)
+    # Clamp ||zeta|| <= ||q'|| (the condition after eq. 26).
+    clamp_null_space_to_joint_speed: bool = False
+
+
+@dataclass
+class ModifiedHybridController(ControllerBase):
+    """The paper's scheme (Fig. 1, bold blocks):
+    q'_r = K_P (S_perp J)^+ x_e + (S J)^+ (D^-1 (f_d - f) - P J q') + (I - J^+ J) zeta.
+    """
+
+    # P for x, y, z, dimensionless (>= 0): the extra Cartesian velocity
+    # feedback -P J q'.
+    velocity_feedback_linear: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    # P for rx, ry, rz, dimensionless (>= 0).
+    velocity_feedback_angular: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+
+@dataclass
+class ClassicalHybridController(ControllerBase):
+    """Craig-Raibert style: q'_r = K_P J^+ S_perp J q_e + J^+ S D^-1 (f_d - f)
+    + (I - J^+ J) zeta, with J q_e taken as the Cartesian error x_e."""
+
+
+ControllerConfig = Union[ModifiedHybridController, ClassicalHybridController]
+
+
+@dataclass
+class ContactSwitchConfig:
+    """Switches chosen directions from position to force control on contact."""
+
+    # Directions switched to force control on contact, from DIRECTION_NAMES.
+    directions: list[str] = field(default_factory=lambda: ["z"])
+    # Switch once |f| in a switched translational direction exceeds this, N (> 0).
+    threshold_N: float = 0.3
+    # Switch once |torque| in a switched rotational direction exceeds this, N m (> 0).
+    threshold_N_m: float = 0.05
+    # Contact counts as lost while |f| stays below this, N (0 < release <= threshold;
+    # equal to threshold_N: no hysteresis). None: threshold_N.
+    release_threshold_N: Optional[float] = None
+    # Return to position control after contact has been lost this long, s (> 0).
+    # None: never return (the paper's experiment).
+    return_to_position_after_s: Optional[float] = None
+    # Desired force f_d in each switched direction after the switch, N (or N m),
+    # same order as ``directions``, as the force the tool exerts on the
+    # environment in the task frame.
+    desired_force: list[float] = field(default_factory=lambda: [0.0])
+    # Sample period of the switch logic, s; None: the controller's period_s.
+    period_s: Optional[float] = None
+
+
+# --------------------------------------------------------------------------
+# Sensor
+
+
+@dataclass
+class FtSensorConfig:
+    """Wrist F/T sensor: the reaction wrench of the weld between flange and gripper."""
+
+    # Subtract the tool's (gripper's) weight (taring).
+    compensate_gravity: bool = True
+    # Subtract the tool's inertial wrench m a, from the plant's accelerations.
+    compensate_inertia: bool = True
+    # Constant bias added to the force reading, N (x, y, z in W).
+    bias_N: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    # Constant bias added to the torque reading, N m.
+    bias_N_m: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    # Standard deviation of white noise on each force component, N (>= 0).
+    noise_std_N: float = 0.0
+    # Standard deviation of white noise on each torque component, N m (>= 0).
+    noise_std_N_m: float = 0.0
+    # Seed of the noise generator.
+    seed: int = 0
+    # First-order low-pass filter time constant, s (>= 0; 0: no filter).
+    filter_time_constant_s: float = 0.0
+    # Sample period of the sensor's noise and filter, s (> 0). Used only when
+    # noise or filtering is on (otherwise the reading is computed on demand).
+    sample_period_s: float = 0.001
+
+
+# --------------------------------------------------------------------------
+# Reference
+
+
+@dataclass
+class CartesianApproach:
+    """A straight TCP approach at constant speed, then hold.
+
+    Starts at the TCP pose of the initial posture (plus ``start_offset_m``),
+    keeps the initial orientation, waits ``start_delay_s``, moves
+    ``distance_m`` along ``direction`` at ``speed_m_per_s``, then holds.
+    """
+
+    # Unit direction of motion in W (normalized on load; non-zero).
+    direction: list[float] = field(default_factory=lambda: [0.0, 0.0, -1.0])
+    # Speed of the approach, m/s (>= 0).
+    speed_m_per_s: float = 0.02
+    # Length of the approach, m (>= 0).
+    distance_m: float = 0.03
+    # Time before the motion starts, s (>= 0).
+    start_delay_s: float = 0.0
+    # Offset of the start from the initial TCP position, m (W).
+    start_offset_m: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+
+# --------------------------------------------------------------------------
+# Environments
+
+
+@dataclass
+class GuidedSpring:
+    """The paper's environment: a plate on a vertical prismatic guide, held by a spring.
+
+    Native Drake model: plate body, PrismaticJoint along W z, PrismaticSpring
+    and joint damping, compliant point contact with the tool tip.
+    """
+
+    # Spring stiffness K_e, N/m (> 0).
+    stiffness_N_per_m: float = 1000.0
+    # Mass of the plate, kg (> 0).
+    plate_mass_kg: float = 0.05
+    # Viscous damping of the guide, N s/m (>= 0).
+    guide_damping_N_s_per_m: float = 0.5
+    # Travel of the plate below its rest position, m (> 0).
+    travel_m: float = 0.03
+    # Centre of the plate's top surface at rest, W, m. None: under the TCP of
+    # the initial posture, ``gap_m`` below it.
+    surface_position_m: Optional[list[float]] = None
+    # Gap between the TCP and the plate at the start, m (used when
+    # surface_position_m is None; > 0).
+    gap_m: float = 0.005
+    # Plate size (x, y, thickness), m.
+    plate_size_m: list[float] = field(default_factory=lambda: [0.08, 0.08, 0.01])
+    # Compliant contact stiffness between tool tip and plate, N/m (> 0).
+    contact_stiffness_N_per_m: float = 1.0e5
+    # Hunt-Crossley dissipation of the contact, s/m (>= 0).
+    contact_dissipation_s_per_m: float = 0.5
+
+
+@dataclass
+class Wall:
+    """A fixed wall (box) the tool can touch: stiff or soft by its contact stiffness."""
+
+    # Centre of the wall's contact face, W, m. None: under the TCP, gap_m below.
+    surface_position_m: Optional[list[float]] = None
+    # Gap between the TCP and the wall at the start, m (> 0).
+    gap_m: float = 0.005
+    # Outward unit normal of the contact face, W.
+    normal: list[float] = field(default_factory=lambda: [0.0, 0.0, 1.0])
+    # Size of the wall box (along the face, along the face, thickness), m.
+    size_m: list[float] = field(default_factory=lambda: [0.2, 0.2, 0.02])
+    # Contact stiffness, N/m (> 0): 1e4 soft, 1e6 stiff.
+    contact_stiffness_N_per_m: float = 1.0e5
+    # Hunt-Crossley dissipation, s/m (>= 0).
+    contact_dissipation_s_per_m: float = 0.5
+
+
+@dataclass
+class FmuParameter:
+    """A value for an FMU parameter, with the unit it is given in."""
+
+    # Variable name in the FMU's modelDescription.
+    name: str = ""
+    # Value, in ``unit``.
+    value: float = 0.0
+    # Unit name; must equal the variable's unit in the modelDescription.
+    # Empty: not checked.
+    unit: str = ""
+
+
+@dataclass
+class FmuEnvironment:
+    """An environment FMU (FMI 2.0 or 3.0 Co-Simulation), ours or a vendor's.
+
+    The TCP's position and velocity along ``axis`` (a unit vector of W), minus
+    ``offset_m``, times ``sign``, feed the FMU inputs; the FMU's force output
+    is applied at the TCP along -sign * axis (the environment pushes back).
+    """
+
+    # FMU archive; a relative path is taken from the scenario file's folder,
+    # then from the repository's fmus/ folder.
+    fmu_path: str = "fmus/GuidedSpring_fmi2.fmu"
+    # Unit axis in W along which the tool's motion is measured.
+    axis: list[float] = field(default_factory=lambda: [0.0, 0.0, -1.0])
+    # Sign applied to the coordinate (+1 or -1).
+    sign: float = 1.0
+    # Coordinate along ``axis`` that maps to FMU position 0, m. None: the
+    # coordinate of the initial TCP plus gap_m (the contact surface).
+    offset_m: Optional[float] = None
+    # Gap between the TCP and the environment at the start, m.
+    gap_m: float = 0.005
+    # FMU input that receives the tool position.
+    position_input: str = "tool_position"
+    # FMU input that receives the tool velocity ("" for none).
+    velocity_input: str = "tool_velocity"
+    # FMU output that gives the contact force, N.
+    force_output: str = "contact_force"
+    # Parameters set before initialization.
+    parameters: list[FmuParameter] = field(default_factory=list)
+    # Communication step, s; must divide the plant step... an integer number of
+    # plant steps (>= 1 plant step). None: the plant step.
+    communication_step_s: Optional[float] = None
+
+
+@dataclass
+class NoEnvironment:
+    """Free motion: nothing to touch."""
+
+
+EnvironmentConfig = Union[GuidedSpring, Wall, FmuEnvironment, NoEnvironment]
+
+
+# --------------------------------------------------------------------------
+# Design and logging
+
+
+@dataclass
+class GainDesignConfig:
+    """Design D from a target damping ratio (generalized eigenvalue approach)."""
+
+    # Target damping ratio delta per force-controlled direction (> 0).
+    damping_ratio: list[float] = field(default_factory=lambda: [1.0])
+    # Environment stiffness estimate per force-controlled direction, N/m (> 0).
+    # None: from the environment config.
+    stiffness_estimate_N_per_m: Optional[list[float]] = None
+    # Design in "continuous" time (the paper) or "discrete" time at Ts.
+    domain: str = "discrete"
+
+
+@dataclass
+class LoggingConfig:
+    """What goes into signals.csv."""
+
+    # Logging period, s (> 0; rounded to a multiple of the plant step).
+    period_s: float = 0.002
+
+
+def default_plant_config():
+    """The plant configuration used unless a scenario says otherwise.
+
+    Discrete plant at 1 ms with the SAP solver: SAP handles the implicit joint
+    PD servos of the velocity loops and stiff compliant contact stably.
+    """
+    return MultibodyPlantConfig(time_step=0.001, discrete_contact_approximation="sap",
+                                contact_model="point", penetration_allowance=0.0005)

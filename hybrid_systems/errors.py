@@ -1,0 +1,55 @@
+"""Typed exceptions of the project.
+
+Each subclasses a built-in so callers can catch it broadly (``ValueError``,
+``FileNotFoundError``, ``RuntimeError``); messages carry the bad value and
+what was expected.
+"""
+
+__all__ = [
+    "HybridSystemsError",
+    "ConfigError",
+    "DimensionError",
+    "ModelFileError",
+    "SimulationError",
+]
+
+
+class HybridSystemsError(Exception):
+    """Base class of every error this package raises on purpose."""
+
+
+class ConfigError(HybridSystemsError, ValueError):
+    """A configuration value is out of range, of the wrong kind or unknown.
+
+    ``field`` is the dotted path of the offending field when known.
+    """
+
+    def __init__(self, message, *, field=None, value=None, allowed=None):
+        self.field = field
+        self.value = value
+        self.allowed = allowed
+        parts = []
+        if field:
+            parts.append(f"{field}: ")
+        parts.append(message)
+        if value is not None and "got" not in message:
+            parts.append(f" (got {value!r})")
+        if allowed is not None:
+            parts.append(f"; allowed: {allowed}")
+        super().__init__("".join(parts))
+
+
+class DimensionError(HybridSystemsError, ValueError):
+    """An array has the wrong shape; the message names it and the expected shape."""
+
+
+class ModelFileError(HybridSystemsError, FileNotFoundError):
+    """A model file is missing, malformed or does not describe the expected robot."""
+
+
+class SimulationError(HybridSystemsError, RuntimeError):
+    """A simulation stopped before its end; ``time_s`` says when."""
+
+    def __init__(self, message, *, time_s=None):
+        self.time_s = time_s
+        super().__init__(message if time_s is None else f"{message} (at t = {time_s:.6g} s)")

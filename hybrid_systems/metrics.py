@@ -1,0 +1,102 @@
+"""Metrics of a run, computed from its signals table (pure pandas/NumPy).
+
+Every metric is documented with its definition; ``compute_metrics`` takes the
+same DataFrame that is written to ``signals.csv``, so a user can recompute any
+figure from the file.
+"""
+
+import math
+
+import numpy as np
+
+__all__ = ["compute_metrics", "count_contact_onsets", "settling_time", "METRIC_DOCS"]
+
+#: Definitions of the metrics in metrics.json.
+METRIC_DOCS = {
+    "status": "'ok', or 'failed' with 'reason': why the run stopped early",
+    "peak_force_N": "max |force_<axis>_N| (sensor, switched direction) over the run",
+    "peak_contact_force_N": "max |contact_force_<axis>_N| (simulator ground truth)",
+    "contact_onsets": "number of separate contact phases in the ground-truth contact force "
+                      "(rising crossings of contact_threshold_N); 1 means no bounce",
+    "contact_threshold_N": "force above which the tool counts as in contact for contact_onsets",
+    "switch_time_s": "first time the switched direction is in force control (NaN: never)",
+    "force_settling_time_s": "first time after which |f - f_final| <= 0.1 N for the rest of "
+                             "the run (sensor force, switched direction)",
+    "max_position_deviation_m": "max |tcp - tcp_ref| over the run in the translational "
+                                "directions that stay position-controlled",
+    "final_force_N": "mean sensor force in the switched direction over the last 5 % of the run",
+    "force_rebound_N": "largest rise of the ground-truth contact force magnitude after its "
+                       "peak (max over t > t_peak of |f|(t) - min |f| on [t_peak, t])",
+    "force_rebound_fraction": "force_rebound_N / peak_contact_force_N",
+    "realtime_rate": "simulated time / wall-clock time of the simulation loop",
+    "wall_time_s": "wall-clock time of the simulation loop, s",
+    "simulated_time_s": "time the simulation reached, s",
+}
+
+
+def count_contact_onsets(force_magnitude, threshold):
+    """Number of rising crossings of ``threshold`` (a signal starting above counts once)."""
+    above = np.asarray(force_magnitude) > threshold
+    if above.size == 0:
+        return 0
+    return int(above[0]) + int(np.count_nonzero(above[1:] & ~above[:-1]))
+
+
+def settling_time(time, signal, final, band):
+    """First time after which |signal - final| <= band holds to the end (NaN if never)."""
+    time = np.asarray(time)
+    outside = np.abs(np.asarray(signal) - final) > band
+    if not outside.any():
+        return float(time[0]) if time.size else math.nan
+    last = int(np.nonzero(outside)[0][-1])
+    return float(time[last + 1]) if last + 1 < time.size else math.nan
+
+
+def _rebound(magnitude):
+    if magnitude.size == 0:
+        return 0.0
+    peak = int(np.argmax(magnitude))
+    tail = magnitude[peak:]
+    running_min = np.minimum.accumulate(tail)
+    return float(np.max(tail - running_min))
+
+
+def _nan_to_none(value):
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def compute_metrics(signals, *, switched_axis="z", position_axes=("x", "y"),
+                    contact_threshold_N=0.05, settle_band_N=0.1):
+    """Metrics of a run from its signals DataFrame (see METRIC_DOCS).
+
+    ``switched_axis`` is the translational direction that switches to force
+    control; ``position_axes`` those that stay position-controlled.
+    """
+    t = signals["time_s"].to_numpy()
+    out = {}
+    force_col = f"force_{switched_axis}_N"
+    contact_col = f"contact_force_{switched_axis}_N"
+    f = signals[force_col].to_numpy() if force_col in signals else np.zeros_like(t)
+    fc = signals[contact_col].to_numpy() if contact_col in signals else np.zeros_like(t)
+    fc_mag = np.abs(fc)
+    out["peak_force_N"] = float(np.max(np.abs(f))) if f.size else 0.0
+    out["peak_contact_force_N"] = float(np.max(fc_mag)) if fc.size else 0.0
+    out["contact_threshold_N"] = contact_threshold_N
+    out["contact_onsets"] = count_contact_onsets(fc_mag, contact_threshold_N)
+    mode = signals["mode"].to_numpy() if "mode" in signals else np.zeros_like(t)
+    switched = np.nonzero(mode > 0.5)[0]
+    out["switch_time_s"] = float(t[switched[0]]) if switched.size else math.nan
+    n_tail = max(1, int(round(0.05 * t.size)))
+    final = float(np.mean(f[-n_tail:])) if f.size else 0.0
+    out["final_force_N"] = final
+    out["force_settling_time_s"] = settling_time(t, f, final, settle_band_N)
+    deviations = [np.abs(signals[f"tcp_{a}_m"].to_numpy() - signals[f"tcp_ref_{a}_m"].to_numpy())
+                  for a in position_axes if f"tcp_{a}_m" in signals]
+    out["max_position_deviation_m"] = float(np.max(deviations)) if deviations else 0.0
+    rebound = _rebound(fc_mag)
+    out["force_rebound_N"] = rebound
+    peak = out["peak_contact_force_N"]
+    out["force_rebound_fraction"] = rebound / peak if peak > 0 else 0.0
+    return {k: _nan_to_none(v) for k, v in out.items()}

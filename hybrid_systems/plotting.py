@@ -1,0 +1,43 @@
+"""Plots in the style of the paper's Figs. 3 to 5: TCP position and force over
+time, references dashed."""
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+__all__ = ["plot_run"]
+
+
+def plot_run(signals, path, *, title="", axis="z"):
+    """Writes a two-panel PNG: TCP position along ``axis`` (and reference) and force."""
+    t = signals["time_s"]
+    fig, (ax_pos, ax_force) = plt.subplots(2, 1, sharex=True, figsize=(7.0, 5.2))
+    ax_pos.plot(t, 1e3 * signals[f"tcp_{axis}_m"], color="C0", label=f"TCP {axis}")
+    ax_pos.plot(t, 1e3 * signals[f"tcp_ref_{axis}_m"], color="C0", linestyle="--",
+                label=f"reference {axis}")
+    ax_pos.set_ylabel(f"position {axis} / mm")
+    ax_pos.legend(loc="best", fontsize="small")
+    ax_pos.grid(True, alpha=0.3)
+    ax_force.plot(t, signals[f"force_{axis}_N"], color="C1", label=f"measured force {axis}")
+    if f"contact_force_{axis}_N" in signals:
+        ax_force.plot(t, signals[f"contact_force_{axis}_N"], color="C2", linewidth=0.8,
+                      alpha=0.8, label="contact force (ground truth)")
+    if f"force_ref_{axis}_N" in signals:
+        ax_force.plot(t, signals[f"force_ref_{axis}_N"], color="C1", linestyle="--",
+                      label="force reference")
+    if "mode" in signals:
+        ax_mode = ax_force.twinx()
+        ax_mode.step(t, signals["mode"], where="post", color="0.6", linewidth=0.8)
+        ax_mode.set_ylim(-0.1, 3.0)
+        ax_mode.set_yticks([0, 1])
+        ax_mode.set_yticklabels(["pos", "force"], fontsize="x-small", color="0.5")
+    ax_force.set_ylabel(f"force {axis} / N")
+    ax_force.set_xlabel("time / s")
+    ax_force.legend(loc="best", fontsize="small")
+    ax_force.grid(True, alpha=0.3)
+    if title:
+        fig.suptitle(title, fontsize="medium")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,207 @@
+"""Runs a scenario and writes its results: signals, metrics, resolved scenario, plot.
+
+Output directory contents:
+- ``signals.csv``: one row per logging sample (columns in docs/results.md);
+- ``metrics.json``: ``status`` ('ok' or 'failed' with ``reason``) and the
+  metrics of ``hybrid_systems.metrics.METRIC_DOCS``;
+- ``scenario_resolved.yaml``: the whole scenario with defaults and designed
+  gains filled in, loadable again with ``--scenario <name>``;
+- ``plot.png``: TCP position and force over time, references dashed;
+- ``replay.html`` with ``html=True``: Meshcat's self-contained replay.
+
+A run that fails part-way still writes everything it has, with
+``status: failed`` and the reason.
+"""
+
+import json
+import math
+import time
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+
+from hybrid_systems.metrics import compute_metrics
+from hybrid_systems.plotting import plot_run
+from hybrid_systems.scenario import PlanarArm, dump_scenario
+from hybrid_systems.station import MakeHybridStation
+
+__all__ = ["RunResult", "run_scenario", "signals_frame"]
+
+
+@dataclass
+class RunResult:
+    """Where a run's results are and what they say."""
+
+    out_dir: Path
+    signals: pd.DataFrame
+    metrics: dict
+    station: object = None
+
+    @property
+    def ok(self):
+        return self.metrics.get("status") == "ok"
+
+
+def _log_table(station, context):
+    """Columns of every logger, cut to the samples all loggers share."""
+    columns = {}
+    times = None
+    for name, (sink, names) in station.loggers.items():
+        log = sink.FindLog(context)
+        t = log.sample_times()
+        data = log.data()
+        if times is None or t.size < times.size:
+            times = t
+        columns[name] = (t, data, names)
+    if times is None:
+        return pd.DataFrame({"time_s": []})
+    count = times.size
+    table = {"time_s": times[:count]}
+    for name, (t, data, names) in columns.items():
+        for row, col in enumerate(names):
+            table[col] = data[row, :count]
+    return pd.DataFrame(table)
+
+
+def signals_frame(station, context):
+    """The signals DataFrame of a run (logged data plus TCP positions from FK)."""
+    raw = _log_table(station, context)
+    plant = station.plant
+    instance = station.robot_instance
+    n = plant.num_positions(instance)
+    plant_context = plant.CreateDefaultContext()
+    tcp = plant.GetFrameByName(station.scenario.controller.tcp_frame, instance)
+    world = plant.world_frame()
+    positions = np.zeros((len(raw), 3))
+    q_cols = [f"q_{i}" for i in range(n)]
+    if len(raw) and all(c in raw for c in q_cols):
+        q_all = raw[q_cols].to_numpy()
+        for k in range(len(raw)):
+            plant.SetPositions(plant_context, instance, q_all[k])
+            positions[k] = plant.CalcRelativeTransform(plant_context, world, tcp).translation()
+    order = ["time_s"] + q_cols + [f"qdot_{i}" for i in range(n)] + [
+        f"qdot_cmd_{i}" for i in range(n)]
+    out = pd.DataFrame({c: raw[c] for c in order if c in raw})
+    for i, axis in enumerate("xyz"):
+        out[f"tcp_{axis}_m"] = positions[:, i]
+    for axis in "xyz":
+        col = f"tcp_ref_{axis}_m"
+        out[col] = raw[col] if col in raw else np.nan
+    for axis in "xyz":
+        out[f"force_{axis}_N"] = raw.get(f"force_{axis}_N", 0.0)
+    for axis in "xyz":
+        out[f"torque_{axis}_N_m"] = raw.get(f"torque_{axis}_N_m", 0.0)
+    out["force_ref_z_N"] = raw.get("force_ref_z_N", 0.0)
+    for axis in "xyz":
+        col = f"contact_force_{axis}_N"
+        out[col] = raw[col] if col in raw else 0.0
+    out["mode"] = raw["mode"] if "mode" in raw else 0.0
+    return out
+
+
+def _switched_axis(scenario):
+    for d in scenario.contact_switch.directions:
+        if d in ("x", "y", "z"):
+            return d
+    return "z"
+
+
+def _write_json(path, data):
+    def clean(v):
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        if isinstance(v, (np.floating,)):
+            return clean(float(v))
+        if isinstance(v, (np.integer,)):
+            return int(v)
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [clean(x) for x in v]
+        return v
+    Path(path).write_text(json.dumps(clean(data), indent=2, sort_keys=False) + "\n")
+
+
+def run_scenario(scenario, *, name, out_dir, scenario_dir=None, meshcat=None, html=False,
+                 progress=True, debug=False):
+    """Builds, simulates and writes the results of one scenario.
+
+    Returns a RunResult; never raises for a failure of the simulation itself
+    (it is recorded in metrics.json), but does raise for a scenario that
+    cannot be built (a ConfigError / ScenarioError, reported by the CLI).
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    if html and meshcat is None:
+        from pydrake.geometry import Meshcat, MeshcatParams
+        meshcat = Meshcat(MeshcatParams(host="localhost"))
+    station = MakeHybridStation(scenario, scenario_dir=scenario_dir, meshcat=meshcat)
+    (out_dir / "scenario_resolved.yaml").write_text(dump_scenario(station.scenario, name))
+    resolved = station.scenario
+    simulator = Simulator(station.diagram)
+    ApplySimulatorConfig(resolved.simulator, simulator)
+    context = simulator.get_mutable_context()
+    if resolved.initial_joint_velocities_rad_per_s is not None:
+        plant_context = station.plant.GetMyMutableContextFromRoot(context)
+        station.plant.SetVelocities(plant_context, station.robot_instance,
+                                    np.asarray(resolved.initial_joint_velocities_rad_per_s))
+    status, reason = "ok", None
+    if meshcat is not None and html:
+        meshcat.StartRecording()
+    wall_start = time.perf_counter()
+    try:
+        simulator.Initialize()
+        _advance(simulator, resolved.duration_s, progress)
+    except Exception as exc:  # keep what was simulated, say why it stopped
+        status = "failed"
+        reason = f"{type(exc).__name__}: {exc}".strip()
+        if debug:
+            traceback.print_exc()
+    wall = time.perf_counter() - wall_start
+    sim_time = context.get_time()
+    station.close()
+    if meshcat is not None and html:
+        meshcat.StopRecording()
+        meshcat.PublishRecording()
+        (out_dir / "replay.html").write_text(meshcat.StaticHtml())
+    signals = signals_frame(station, context)
+    signals.to_csv(out_dir / "signals.csv", index=False, float_format="%.9g")
+    position_axes = [a for a in ("x", "y", "z")
+                     if a in resolved.controller.task_directions
+                     and a not in resolved.contact_switch.directions]
+    metrics = {"status": status}
+    if reason:
+        metrics["reason"] = reason
+    metrics.update(compute_metrics(signals, switched_axis=_switched_axis(resolved),
+                                   position_axes=position_axes))
+    metrics["simulated_time_s"] = sim_time
+    metrics["wall_time_s"] = wall
+    metrics["realtime_rate"] = sim_time / wall if wall > 0 else None
+    if station.design is not None:
+        metrics["designed_D_N_s_per_m"] = list(station.design.to_dict()["D_N_s_per_m"])
+    _write_json(out_dir / "metrics.json", metrics)
+    if len(signals) > 1 and not isinstance(resolved.robot, PlanarArm):
+        plot_run(signals, out_dir / "plot.png", title=f"{name}: {resolved.description}"[:110],
+                 axis=_switched_axis(resolved))
+    return RunResult(out_dir=out_dir, signals=signals, metrics=metrics, station=station)
+
+
+def _advance(simulator, duration, progress):
+    from tqdm import tqdm
+    chunk = 0.05
+    t0 = simulator.get_context().get_time()
+    # tqdm's delay shows the bar only for runs longer than a few seconds.
+    with tqdm(total=round(duration, 6), unit="s", delay=3.0, disable=not progress,
+              bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s sim [{elapsed}<{remaining}]",
+              leave=False) as bar:
+        t = t0
+        while t < t0 + duration - 1e-12:
+            t_next = min(t + chunk, t0 + duration)
+            simulator.AdvanceTo(t_next)
+            bar.update(t_next - t)
+            t = t_next

@@ -1,0 +1,649 @@
+"""The scenario: one dataclass tree, loaded from YAML and validated.
+
+Loading follows Drake's hardware_sim: ``yaml_load_typed(schema=Scenario,
+filename=..., child_name=name)``, then ``--scenario_text`` overrides applied on
+top (``defaults=result``). Before that, the raw YAML is checked against the
+schema so that an unknown key, a bad scalar or an unknown tag is reported with
+its dotted path (``controller.damping_N_s_per_m[2]``) and every problem at
+once; after it, a semantic pass checks ranges and lengths, again with dotted
+paths. Errors are ``ScenarioError`` (a ``ConfigError``, so a ``ValueError``)
+naming the file and the scenario.
+"""
+
+import dataclasses
+import difflib
+import math
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional, Union
+
+import numpy as np
+import yaml
+
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.analysis import SimulatorConfig
+
+from hybrid_systems import config as cfg
+from hybrid_systems.arm import YUMI_HOME_Q
+from hybrid_systems.errors import ConfigError
+
+__all__ = [
+    "YumiRightArm",
+    "PlanarArm",
+    "RobotConfig",
+    "Scenario",
+    "ScenarioError",
+    "Problem",
+    "load_scenario",
+    "load_scenarios",
+    "list_scenarios",
+    "validate_scenario",
+    "dump_scenario",
+]
+
+
+@dataclass
+class YumiRightArm:
+    """The ABB YuMi right arm of the paper (the package's URDF)."""
+
+
+@dataclass
+class PlanarArm:
+    """A planar serial arm (joints about W z, links along their x axes).
+
+    Used for the paper's footnote (elbow up / elbow down) and for integrator
+    examples; its task space is (x, y).
+    """
+
+    # Link lengths, m (> 0); the number of links is the number of joints.
+    link_lengths_m: list[float] = field(default_factory=lambda: [0.4, 0.3, 0.2])
+    # Link masses, kg (> 0), one per link.
+    link_masses_kg: list[float] = field(default_factory=lambda: [1.0, 0.8, 0.5])
+
+
+RobotConfig = Union[YumiRightArm, PlanarArm]
+
+
+def _default_simulator_config():
+    # The plant is discrete; no continuous state is integrated, so the
+    # integrator settings do not matter. Publishing every step is off: loggers
+    # publish at their own period.
+    return SimulatorConfig(target_realtime_rate=0.0, publish_every_time_step=False)
+
+
+@dataclass
+class Scenario:
+    """One simulation: robot, velocity loop, controller, sensor, environment."""
+
+    # Free text shown by `hybrid-sim list`.
+    description: str = ""
+    # Simulated time, s (> 0).
+    duration_s: float = 3.0
+    # The robot. Default: the YuMi right arm.
+    robot: RobotConfig = field(default_factory=YumiRightArm)
+    # Joint positions at t = 0, rad, one per joint. None: the YuMi home
+    # posture (tool down), or all zeros... for a planar arm: elbow-up 0.5 rad bends.
+    initial_joint_positions_rad: Optional[list[float]] = None
+    # Drake's plant configuration (1 ms discrete SAP plant by default).
+    plant: MultibodyPlantConfig = field(default_factory=cfg.default_plant_config)
+    # Drake's simulator configuration.
+    simulator: SimulatorConfig = field(default_factory=_default_simulator_config)
+    # Inner joint velocity loop (eq. 6).
+    velocity_loop: cfg.VelocityLoopConfig = field(default_factory=cfg.IdealVelocityLoop)
+    # The hybrid controller of Fig. 1, modified (default) or classical.
+    controller: cfg.ControllerConfig = field(default_factory=cfg.ModifiedHybridController)
+    # Position-to-force switching on contact.
+    contact_switch: cfg.ContactSwitchConfig = field(default_factory=cfg.ContactSwitchConfig)
+    # Wrist force/torque sensor.
+    sensor: cfg.FtSensorConfig = field(default_factory=cfg.FtSensorConfig)
+    # The Cartesian reference trajectory.
+    reference: cfg.CartesianApproach = field(default_factory=cfg.CartesianApproach)
+    # What the tool touches.
+    environment: cfg.EnvironmentConfig = field(default_factory=cfg.GuidedSpring)
+    # When set, the force damping D is designed for a target damping ratio and
+    # replaces controller.damping_N_s_per_m in the force-controlled directions.
+    gain_design: Optional[cfg.GainDesignConfig] = None
+    # Small initial joint-velocity perturbation, rad/s (for stability demos);
+    # None: start at rest.
+    initial_joint_velocities_rad_per_s: Optional[list[float]] = None
+    # What is logged.
+    logging: cfg.LoggingConfig = field(default_factory=cfg.LoggingConfig)
+
+
+# ---------------------------------------------------------------------------
+# Problems and errors
+
+
+@dataclass
+class Problem:
+    """One thing wrong with a scenario, at a dotted field path."""
+
+    path: str
+    message: str
+
+    def __str__(self):
+        return f"{self.path or '<scenario>'}: {self.message}"
+
+
+class ScenarioError(ConfigError):
+    """A scenario file could not be loaded or is invalid.
+
+    ``problems`` lists every problem found, each with its dotted path.
+    """
+
+    def __init__(self, *, filename=None, scenario_name=None, problems):
+        self.filename = str(filename) if filename is not None else None
+        self.scenario_name = scenario_name
+        self.problems = list(problems)
+        where = self.filename or "<text>"
+        if scenario_name:
+            where += f" [scenario {scenario_name}]"
+        count = len(self.problems)
+        head = f"{where}: {count} problem{'s' if count != 1 else ''}"
+        body = "\n".join(f"  {p}" for p in self.problems)
+        first = self.problems[0] if self.problems else None
+        ValueError.__init__(self, f"{head}\n{body}")
+        self.field = first.path if first else None
+        self.value = None
+        self.allowed = None
+
+
+# ---------------------------------------------------------------------------
+# Raw-YAML check against the schema (dotted paths for what yaml_load_typed
+# reports without them)
+
+
+class _Tagged(dict):
+    """A YAML mapping that carried a ``!Tag``."""
+
+    def __init__(self, tag, mapping):
+        super().__init__(mapping)
+        self.tag = tag
+
+
+class _TagLoader(yaml.SafeLoader):
+    pass
+
+
+def _construct_tagged(loader, tag_suffix, node):
+    if isinstance(node, yaml.MappingNode):
+        return _Tagged(tag_suffix, loader.construct_mapping(node, deep=True))
+    if isinstance(node, yaml.ScalarNode) and loader.construct_scalar(node) in ("", None):
+        return _Tagged(tag_suffix, {})
+    return _Tagged(tag_suffix, {"__non_mapping__": loader.construct_object(node, deep=True)})
+
+
+_TagLoader.add_multi_constructor("!", _construct_tagged)
+
+
+def _schema_fields(schema):
+    """Maps field name -> type for dataclasses and pydrake's serializable configs."""
+    if dataclasses.is_dataclass(schema):
+        hints = typing.get_type_hints(schema)
+        return {f.name: hints[f.name] for f in dataclasses.fields(schema)}
+    fields = getattr(schema, "__fields__", None)
+    if fields is not None:
+        return {f.name: f.type for f in fields}
+    return None
+
+
+def _type_name(t):
+    return getattr(t, "__name__", str(t))
+
+
+def _check_raw(schema, node, path, problems):
+    origin = typing.get_origin(schema)
+    args = typing.get_args(schema)
+    if origin is Union:
+        non_none = [a for a in args if a is not type(None)]
+        if node is None:
+            if len(non_none) < len(args):
+                return
+            problems.append(Problem(path, "must not be empty (null)"))
+            return
+        if len(non_none) == 1:
+            _check_raw(non_none[0], node, path, problems)
+            return
+        names = [_type_name(a) for a in non_none]
+        if isinstance(node, _Tagged):
+            matches = [a for a in non_none if _type_name(a) == node.tag]
+            if not matches:
+                hint = difflib.get_close_matches(node.tag, names, n=1)
+                extra = f" (did you mean !{hint[0]}?)" if hint else ""
+                problems.append(Problem(
+                    path, f"unknown tag !{node.tag}{extra}; allowed: "
+                    + ", ".join(f"!{n}" for n in names)))
+                return
+            _check_raw(matches[0], dict(node), path, problems)
+            return
+        # Untagged: yaml_load_typed takes the first alternative.
+        _check_raw(non_none[0], node, path, problems)
+        return
+    if isinstance(node, _Tagged):
+        if _schema_fields(schema) is None or _type_name(schema) != node.tag:
+            problems.append(Problem(path, f"tag !{node.tag} is not allowed here "
+                                          f"(expected a {_type_name(schema)})"))
+            return
+        node = dict(node)
+    if origin in (list, typing.List):
+        if not isinstance(node, list):
+            problems.append(Problem(path, f"expected a list, got {node!r}"))
+            return
+        for i, item in enumerate(node):
+            _check_raw(args[0], item, f"{path}[{i}]", problems)
+        return
+    if origin in (dict, typing.Dict):
+        if not isinstance(node, dict):
+            problems.append(Problem(path, f"expected a mapping, got {node!r}"))
+            return
+        for key, item in node.items():
+            _check_raw(args[1], item, f"{path}.{key}", problems)
+        return
+    fields = _schema_fields(schema)
+    if fields is not None:
+        if node is None:
+            return
+        if not isinstance(node, dict):
+            problems.append(Problem(path, f"expected a mapping of {_type_name(schema)} "
+                                          f"fields, got {node!r}"))
+            return
+        for key, item in node.items():
+            sub = f"{path}.{key}" if path else str(key)
+            if key not in fields:
+                hint = difflib.get_close_matches(str(key), list(fields), n=1)
+                extra = f" (did you mean '{hint[0]}'?)" if hint else ""
+                problems.append(Problem(
+                    sub, f"unknown key '{key}'{extra}; valid keys of "
+                    f"{_type_name(schema)}: {sorted(fields)}"))
+                continue
+            _check_raw(fields[key], item, sub, problems)
+        return
+    if schema is float:
+        if isinstance(node, bool) or not isinstance(node, (int, float)):
+            problems.append(Problem(path, f"expected a number, got {node!r}"))
+        return
+    if schema is int:
+        if isinstance(node, bool) or not isinstance(node, int):
+            problems.append(Problem(path, f"expected an integer, got {node!r}"))
+        return
+    if schema is bool:
+        if not isinstance(node, bool):
+            problems.append(Problem(path, f"expected true or false, got {node!r}"))
+        return
+    if schema is str:
+        if not isinstance(node, str):
+            problems.append(Problem(path, f"expected a string, got {node!r}"))
+        return
+
+
+# ---------------------------------------------------------------------------
+# Semantic validation
+
+
+class _Checker:
+    def __init__(self):
+        self.problems = []
+
+    def add(self, path, message):
+        self.problems.append(Problem(path, message))
+
+    def number(self, path, value, *, low=None, high=None, low_open=False, high_open=False,
+               allow_none=False):
+        if value is None:
+            if not allow_none:
+                self.add(path, "must be given")
+            return
+        if not math.isfinite(value):
+            self.add(path, f"must be finite (got {value!r})")
+            return
+        if low is not None and (value < low or (low_open and value == low)):
+            self.add(path, f"must be {'>' if low_open else '>='} {low:g} (got {value!r})")
+        if high is not None and (value > high or (high_open and value == high)):
+            self.add(path, f"must be {'<' if high_open else '<='} {high:g} (got {value!r})")
+
+    def vector(self, path, values, *, length=None, allow_none=False, **kw):
+        if values is None:
+            if not allow_none:
+                self.add(path, "must be given")
+            return
+        if length is not None and len(values) != length:
+            self.add(path, f"must have {length} entries (got {len(values)}: {list(values)!r})")
+        for i, v in enumerate(values):
+            self.number(f"{path}[{i}]", v, **kw)
+
+    def choice(self, path, value, allowed):
+        if value not in allowed:
+            hint = difflib.get_close_matches(str(value), list(allowed), n=1)
+            extra = f" (did you mean '{hint[0]}'?)" if hint else ""
+            self.add(path, f"unknown value {value!r}{extra}; allowed: {list(allowed)}")
+
+    def unit_vector(self, path, values):
+        self.vector(path, values, length=3)
+        if len(values) == 3 and all(math.isfinite(v) for v in values):
+            if np.linalg.norm(values) < 1e-9:
+                self.add(path, f"must be a non-zero direction (got {list(values)!r})")
+
+
+def num_joints(scenario):
+    """Number of joints of the scenario's robot."""
+    if isinstance(scenario.robot, PlanarArm):
+        return len(scenario.robot.link_lengths_m)
+    return 7
+
+
+def task_direction_names(scenario):
+    """The task directions the robot can have (planar arms: x and y)."""
+    if isinstance(scenario.robot, PlanarArm):
+        return ("x", "y")
+    return cfg.DIRECTION_NAMES
+
+
+def validate_scenario(scenario, *, scenario_dir=None):
+    """Returns every semantic problem of a loaded scenario (empty list: valid)."""
+    c = _Checker()
+    n = num_joints(scenario)
+    c.number("duration_s", scenario.duration_s, low=0.0, low_open=True)
+    if isinstance(scenario.robot, PlanarArm):
+        c.vector("robot.link_lengths_m", scenario.robot.link_lengths_m, low=0.0, low_open=True)
+        c.vector("robot.link_masses_kg", scenario.robot.link_masses_kg,
+                 length=len(scenario.robot.link_lengths_m), low=0.0, low_open=True)
+        if len(scenario.robot.link_lengths_m) < 2:
+            c.add("robot.link_lengths_m", "a planar arm needs at least 2 links "
+                  f"(got {len(scenario.robot.link_lengths_m)})")
+    c.vector("initial_joint_positions_rad", scenario.initial_joint_positions_rad,
+             length=n, allow_none=True)
+    c.vector("initial_joint_velocities_rad_per_s", scenario.initial_joint_velocities_rad_per_s,
+             length=n, allow_none=True)
+    c.number("plant.time_step", scenario.plant.time_step, low=0.0, low_open=True)
+    c.choice("plant.discrete_contact_approximation",
+             scenario.plant.discrete_contact_approximation, ["sap", "lagged", "similar"])
+    c.choice("plant.contact_model", scenario.plant.contact_model,
+             ["point", "hydroelastic", "hydroelastic_with_fallback"])
+
+    vl = scenario.velocity_loop
+    c.vector("velocity_loop.time_constants_s", vl.time_constants_s, length=n,
+             low=0.0, low_open=True)
+    if isinstance(vl, cfg.IdealVelocityLoop):
+        c.vector("velocity_loop.servo_stiffness_N_m_per_rad", vl.servo_stiffness_N_m_per_rad,
+                 length=n, low=0.0, low_open=True, allow_none=True)
+        c.vector("velocity_loop.servo_damping_N_m_s_per_rad", vl.servo_damping_N_m_s_per_rad,
+                 length=n, low=0.0, low_open=True, allow_none=True)
+    else:
+        c.number("velocity_loop.integral_ratio", vl.integral_ratio, low=0.0, high=0.25,
+                 low_open=True)
+
+    ctl = scenario.controller
+    valid_dirs = task_direction_names(scenario)
+    c.number("controller.period_s", ctl.period_s, low=0.0, low_open=True)
+    if (ctl.period_s and scenario.plant.time_step and ctl.period_s > 0
+            and scenario.plant.time_step > 0):
+        ratio = ctl.period_s / scenario.plant.time_step
+        if abs(ratio - round(ratio)) > 1e-6:
+            c.add("controller.period_s", f"must be a whole multiple of plant.time_step "
+                  f"= {scenario.plant.time_step:g} s (got {ctl.period_s!r})")
+    if not ctl.task_directions:
+        c.add("controller.task_directions", "must name at least one direction")
+    for i, d in enumerate(ctl.task_directions):
+        c.choice(f"controller.task_directions[{i}]", d, valid_dirs)
+    if len(set(ctl.task_directions)) != len(ctl.task_directions):
+        c.add("controller.task_directions", f"has repeated entries: {ctl.task_directions!r}")
+    c.choice("controller.task_frame", ctl.task_frame, ["world"])
+    c.vector("controller.position_gain_per_s", ctl.position_gain_per_s, length=n,
+             low=0.0, low_open=True, allow_none=True)
+    c.vector("controller.damping_N_s_per_m", ctl.damping_N_s_per_m, length=3,
+             low=0.0, low_open=True)
+    c.vector("controller.damping_N_m_s_per_rad", ctl.damping_N_m_s_per_rad, length=3,
+             low=0.0, low_open=True)
+    c.number("controller.force_deadband_N", ctl.force_deadband_N, low=0.0)
+    c.number("controller.torque_deadband_N_m", ctl.torque_deadband_N_m, low=0.0)
+    c.number("controller.pseudo_inverse.damping", ctl.pseudo_inverse.damping, low=0.0)
+    c.number("controller.pseudo_inverse.manipulability_threshold",
+             ctl.pseudo_inverse.manipulability_threshold, low=0.0)
+    ns = ctl.null_space
+    if isinstance(ns, cfg.PostureNullSpace):
+        c.vector("controller.null_space.q_rest_rad", ns.q_rest_rad, length=n, allow_none=True)
+        c.number("controller.null_space.gain_per_s", ns.gain_per_s, low=0.0, low_open=True)
+    elif isinstance(ns, cfg.JointLimitNullSpace):
+        c.number("controller.null_space.margin_rad", ns.margin_rad, low=0.0, low_open=True)
+        c.number("controller.null_space.gain_per_s", ns.gain_per_s, low=0.0, low_open=True)
+    if isinstance(ctl, cfg.ModifiedHybridController):
+        c.vector("controller.velocity_feedback_linear", ctl.velocity_feedback_linear,
+                 length=3, low=0.0)
+        c.vector("controller.velocity_feedback_angular", ctl.velocity_feedback_angular,
+                 length=3, low=0.0)
+
+    sw = scenario.contact_switch
+    for i, d in enumerate(sw.directions):
+        c.choice(f"contact_switch.directions[{i}]", d, list(ctl.task_directions) or valid_dirs)
+    c.number("contact_switch.threshold_N", sw.threshold_N, low=0.0, low_open=True)
+    c.number("contact_switch.threshold_N_m", sw.threshold_N_m, low=0.0, low_open=True)
+    c.number("contact_switch.release_threshold_N", sw.release_threshold_N, low=0.0,
+             low_open=True, high=sw.threshold_N, allow_none=True)
+    c.number("contact_switch.return_to_position_after_s", sw.return_to_position_after_s,
+             low=0.0, low_open=True, allow_none=True)
+    c.vector("contact_switch.desired_force", sw.desired_force, length=len(sw.directions))
+    c.number("contact_switch.period_s", sw.period_s, low=0.0, low_open=True, allow_none=True)
+
+    s = scenario.sensor
+    c.vector("sensor.bias_N", s.bias_N, length=3)
+    c.vector("sensor.bias_N_m", s.bias_N_m, length=3)
+    c.number("sensor.noise_std_N", s.noise_std_N, low=0.0)
+    c.number("sensor.noise_std_N_m", s.noise_std_N_m, low=0.0)
+    c.number("sensor.filter_time_constant_s", s.filter_time_constant_s, low=0.0)
+    c.number("sensor.sample_period_s", s.sample_period_s, low=0.0, low_open=True)
+
+    r = scenario.reference
+    c.unit_vector("reference.direction", r.direction)
+    c.number("reference.speed_m_per_s", r.speed_m_per_s, low=0.0)
+    c.number("reference.distance_m", r.distance_m, low=0.0)
+    c.number("reference.start_delay_s", r.start_delay_s, low=0.0)
+    c.vector("reference.start_offset_m", r.start_offset_m, length=3)
+
+    env = scenario.environment
+    if isinstance(env, cfg.GuidedSpring):
+        c.number("environment.stiffness_N_per_m", env.stiffness_N_per_m, low=0.0, low_open=True)
+        c.number("environment.plate_mass_kg", env.plate_mass_kg, low=0.0, low_open=True)
+        c.number("environment.guide_damping_N_s_per_m", env.guide_damping_N_s_per_m, low=0.0)
+        c.number("environment.travel_m", env.travel_m, low=0.0, low_open=True)
+        c.vector("environment.surface_position_m", env.surface_position_m, length=3,
+                 allow_none=True)
+        c.number("environment.gap_m", env.gap_m, low=0.0, low_open=True)
+        c.vector("environment.plate_size_m", env.plate_size_m, length=3, low=0.0, low_open=True)
+        c.number("environment.contact_stiffness_N_per_m", env.contact_stiffness_N_per_m,
+                 low=0.0, low_open=True)
+        c.number("environment.contact_dissipation_s_per_m", env.contact_dissipation_s_per_m,
+                 low=0.0)
+    elif isinstance(env, cfg.Wall):
+        c.vector("environment.surface_position_m", env.surface_position_m, length=3,
+                 allow_none=True)
+        c.number("environment.gap_m", env.gap_m, low=0.0, low_open=True)
+        c.unit_vector("environment.normal", env.normal)
+        c.vector("environment.size_m", env.size_m, length=3, low=0.0, low_open=True)
+        c.number("environment.contact_stiffness_N_per_m", env.contact_stiffness_N_per_m,
+                 low=0.0, low_open=True)
+        c.number("environment.contact_dissipation_s_per_m", env.contact_dissipation_s_per_m,
+                 low=0.0)
+    elif isinstance(env, cfg.FmuEnvironment):
+        path = resolve_fmu_path(env.fmu_path, scenario_dir)
+        if path is None:
+            c.add("environment.fmu_path", f"FMU file not found: {env.fmu_path!r} (looked in "
+                  f"the scenario's folder and the repository's fmus/ folder; build ours "
+                  f"with `hybrid-sim build-fmus`)")
+        c.unit_vector("environment.axis", env.axis)
+        if env.sign not in (1.0, -1.0):
+            c.add("environment.sign", f"must be +1 or -1 (got {env.sign!r})")
+        c.number("environment.offset_m", env.offset_m, allow_none=True)
+        c.number("environment.gap_m", env.gap_m, low=0.0, low_open=True)
+        if not env.position_input:
+            c.add("environment.position_input", "must name an FMU input")
+        if not env.force_output:
+            c.add("environment.force_output", "must name an FMU output")
+        for i, p in enumerate(env.parameters):
+            if not p.name:
+                c.add(f"environment.parameters[{i}].name", "must name an FMU parameter")
+            c.number(f"environment.parameters[{i}].value", p.value)
+        c.number("environment.communication_step_s", env.communication_step_s,
+                 low=0.0, low_open=True, allow_none=True)
+    if isinstance(scenario.robot, PlanarArm) and not isinstance(env, cfg.NoEnvironment):
+        c.add("environment", "a planar arm runs in free motion only: use !NoEnvironment "
+              f"(got !{type(env).__name__})")
+
+    gd = scenario.gain_design
+    if gd is not None:
+        c.vector("gain_design.damping_ratio", gd.damping_ratio, length=len(sw.directions),
+                 low=0.0, low_open=True)
+        c.vector("gain_design.stiffness_estimate_N_per_m", gd.stiffness_estimate_N_per_m,
+                 length=len(sw.directions), low=0.0, low_open=True, allow_none=True)
+        c.choice("gain_design.domain", gd.domain, ["continuous", "discrete"])
+        if gd.stiffness_estimate_N_per_m is None and not isinstance(
+                env, (cfg.GuidedSpring, cfg.Wall, cfg.FmuEnvironment)):
+            c.add("gain_design.stiffness_estimate_N_per_m",
+                  "must be given when the environment has no stiffness")
+        for i, d in enumerate(sw.directions):
+            if d not in ("x", "y", "z"):
+                c.add(f"contact_switch.directions[{i}]",
+                      f"gain design supports translational directions only (got {d!r})")
+    c.number("logging.period_s", scenario.logging.period_s, low=0.0, low_open=True)
+    return c.problems
+
+
+def repository_root():
+    """The repository root of an editable install (holds fmus/, scenarios/)."""
+    return Path(__file__).resolve().parents[1]
+
+
+def resolve_fmu_path(fmu_path, scenario_dir=None):
+    """Finds an FMU: absolute, from the scenario's folder, from the repo, or from fmus/."""
+    p = Path(fmu_path)
+    candidates = [p] if p.is_absolute() else []
+    if not p.is_absolute():
+        if scenario_dir is not None:
+            candidates.append(Path(scenario_dir) / p)
+        candidates += [repository_root() / p, repository_root() / "fmus" / p]
+    for cand in candidates:
+        if cand.is_file():
+            return cand.resolve()
+    # Our own FMUs are built on demand.
+    if p.name.endswith(".fmu") and p.parent.name in ("fmus", ""):
+        try:
+            from hybrid_systems import fmu_build
+        except ImportError:
+            return None
+        stem = p.name[: -len(".fmu")]
+        for model in ("GuidedSpring", "SpringDamperWall"):
+            for version in (2, 3):
+                if stem == f"{model}_fmi{version}":
+                    try:
+                        fmu_build.ensure_fmus()
+                    except Exception:  # reported by validation as not found
+                        return None
+                    built = fmu_build.fmu_path(model, version)
+                    return Path(built).resolve() if Path(built).is_file() else None
+    return None
+
+
+# ---------------------------------------------------------------------------
+# Loading
+
+
+def _read_raw(filename=None, data=None):
+    text = Path(filename).read_text() if filename is not None else data
+    try:
+        return yaml.load(text, Loader=_TagLoader) or {}
+    except yaml.YAMLError as exc:
+        raise ScenarioError(filename=filename, problems=[Problem("", f"not valid YAML: {exc}")])
+
+
+def list_scenarios(filename):
+    """Names and descriptions of the scenarios in a file, in file order."""
+    path = Path(filename)
+    if not path.is_file():
+        raise ScenarioError(filename=filename, problems=[Problem("", "file not found")])
+    raw = _read_raw(filename=path)
+    if not isinstance(raw, dict):
+        raise ScenarioError(filename=filename, problems=[Problem(
+            "", "a scenario file is a mapping from scenario names to scenarios")])
+    out = []
+    for name, body in raw.items():
+        desc = body.get("description", "") if isinstance(body, dict) else ""
+        out.append((str(name), desc))
+    return out
+
+
+def load_scenario(filename, scenario_name=None, *, scenario_text=None, validate=True):
+    """Loads one scenario of a YAML file (and applies ``scenario_text`` overrides).
+
+    ``scenario_name`` may be omitted when the file holds exactly one scenario.
+    Raises ScenarioError listing every problem with its dotted path.
+    """
+    path = Path(filename)
+    if not path.is_file():
+        raise ScenarioError(filename=filename, problems=[Problem("", "file not found")])
+    raw = _read_raw(filename=path)
+    if not isinstance(raw, dict) or not raw:
+        raise ScenarioError(filename=filename, problems=[Problem(
+            "", "a scenario file is a mapping from scenario names to scenarios; found none")])
+    names = [str(k) for k in raw]
+    if scenario_name is None:
+        if len(names) != 1:
+            raise ScenarioError(filename=filename, problems=[Problem(
+                "", f"holds {len(names)} scenarios; choose one with --scenario: {names}")])
+        scenario_name = names[0]
+    if scenario_name not in raw:
+        hint = difflib.get_close_matches(scenario_name, names, n=1)
+        extra = f" (did you mean '{hint[0]}'?)" if hint else ""
+        raise ScenarioError(filename=filename, problems=[Problem(
+            "", f"no scenario named '{scenario_name}'{extra}; the file holds: {names}")])
+    problems = []
+    _check_raw(Scenario, raw[scenario_name], "", problems)
+    if scenario_text:
+        override = _read_raw(data=scenario_text)
+        _check_raw(Scenario, override, "", problems)
+    if problems:
+        raise ScenarioError(filename=filename, scenario_name=scenario_name, problems=problems)
+    try:
+        scenario = yaml_load_typed(schema=Scenario, filename=str(path), child_name=scenario_name)
+        if scenario_text:
+            scenario = yaml_load_typed(schema=Scenario, data=scenario_text, defaults=scenario)
+    except (RuntimeError, ValueError) as exc:
+        raise ScenarioError(filename=filename, scenario_name=scenario_name,
+                            problems=[Problem("", str(exc))]) from exc
+    _normalize(scenario)
+    if validate:
+        problems = validate_scenario(scenario, scenario_dir=path.parent)
+        if problems:
+            raise ScenarioError(filename=filename, scenario_name=scenario_name,
+                                problems=problems)
+    scenario_dir = path.parent.resolve()
+    return scenario, scenario_name, scenario_dir
+
+
+def load_scenarios(filename):
+    """All scenarios of a file, as (name, scenario, scenario_dir) tuples."""
+    return [(name, *load_scenario(filename, name)[::2]) for name, _ in list_scenarios(filename)]
+
+
+def _normalize(scenario):
+    """Fills derived defaults that depend on the robot."""
+    if scenario.initial_joint_positions_rad is None:
+        if isinstance(scenario.robot, PlanarArm):
+            n = len(scenario.robot.link_lengths_m)
+            scenario.initial_joint_positions_rad = [0.0] + [0.5] * (n - 1)
+        else:
+            scenario.initial_joint_positions_rad = [float(v) for v in YUMI_HOME_Q]
+    n = num_joints(scenario)
+    # A planar arm's loops default to 7 time constants: trim to its joints.
+    vl = scenario.velocity_loop
+    if isinstance(scenario.robot, PlanarArm) and len(vl.time_constants_s) == 7 and n != 7:
+        vl.time_constants_s = vl.time_constants_s[:1] * n
+    if isinstance(scenario.robot, PlanarArm):
+        ctl = scenario.controller
+        if list(ctl.task_directions) == list(cfg.DIRECTION_NAMES):
+            ctl.task_directions = ["x", "y"]
+
+
+def dump_scenario(scenario, name):
+    """YAML text of a whole scenario (defaults filled in) under ``name``; loadable again."""
+    return yaml_dump_typed(data=scenario, child_name=name)

@@ -1,0 +1,317 @@
+"""The station builder: one place that turns a Scenario into a Drake Diagram.
+
+In the manner of Drake's hardware_sim and ``MakeHardwareStation``: integrators
+call ``MakeHybridStation(scenario, ...)`` and hook in through callbacks; the
+returned Diagram exports named ports ``{model}.{port}``. The CLI uses it;
+nothing else in the project builds the full diagram.
+
+Build order: plant and scene graph, robot, environment (native), servo gains,
+``parser_prefinalize_callback``, ``Finalize()``, velocity loop, F/T sensor,
+reference, contact switch, controller, FMU environment, monitors, loggers,
+visualizer, ``prebuild_callback``, ``Build()``.
+"""
+
+import copy
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
+from pydrake.multibody.tree import JointIndex
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+
+from hybrid_systems import config as cfg
+from hybrid_systems.arm import TCP_FRAME_NAME, add_yumi_right_arm
+from hybrid_systems.errors import ConfigError
+from hybrid_systems.planar_arm import add_planar_arm
+from hybrid_systems.scenario import PlanarArm, Scenario, num_joints
+
+__all__ = ["Station", "MakeHybridStation", "tcp_pose_at", "exported_port_names"]
+
+
+@dataclass
+class Station:
+    """What ``MakeHybridStation`` built: the diagram and handles into it."""
+
+    diagram: object
+    plant: object
+    scene_graph: object
+    robot_instance: object
+    # The scenario as built: defaults and designed gains filled in (a copy;
+    # the caller's scenario is not modified).
+    scenario: Scenario
+    # TCP pose at the initial posture.
+    X_WT0: RigidTransform
+    # Named subsystems ("velocity_loop", "controller", "contact_switch",
+    # "reference", "sensor", "environment", "contact_monitor").
+    systems: dict = field(default_factory=dict)
+    # Loggers by signal group name: (VectorLogSink, column names).
+    loggers: dict = field(default_factory=dict)
+    # Result of the gain design, when the scenario asked for one.
+    design: object = None
+    # Objects that must be closed after the simulation (FMU environments).
+    closables: list = field(default_factory=list)
+
+    def close(self):
+        for item in self.closables:
+            item.close()
+        self.closables.clear()
+
+
+def _tcp_pose_from_plant(plant, instance, q0, tcp_frame_name):
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, instance, q0)
+    return plant.CalcRelativeTransform(context, plant.world_frame(),
+                                       plant.GetFrameByName(tcp_frame_name, instance))
+
+
+def _add_robot(plant, scenario):
+    if isinstance(scenario.robot, PlanarArm):
+        return add_planar_arm(plant, link_lengths_m=scenario.robot.link_lengths_m,
+                              link_masses_kg=scenario.robot.link_masses_kg)
+    return add_yumi_right_arm(plant)
+
+
+def tcp_pose_at(scenario, q0=None):
+    """TCP pose of the scenario's robot at ``q0`` (default: its initial posture)."""
+    plant = MultibodyPlant(0.0)
+    instance = _add_robot(plant, scenario)
+    plant.Finalize()
+    q = np.asarray(q0 if q0 is not None else scenario.initial_joint_positions_rad, float)
+    return _tcp_pose_from_plant(plant, instance, q, scenario.controller.tcp_frame)
+
+
+def _set_default_positions(plant, instance, q0):
+    joints = [plant.get_joint(j) for j in plant.GetJointIndices(instance)
+              if plant.get_joint(j).num_positions() == 1]
+    if len(joints) != len(q0):
+        raise ConfigError(f"needs one value per joint ({len(joints)})",
+                          field="initial_joint_positions_rad", value=list(q0))
+    for joint, value in zip(joints, q0):
+        joint.set_default_positions([float(value)])
+
+
+def _stiffness_estimate(scenario):
+    env = scenario.environment
+    if isinstance(env, cfg.GuidedSpring):
+        # Spring in series with the (much stiffer) contact.
+        k, kc = env.stiffness_N_per_m, env.contact_stiffness_N_per_m
+        return k * kc / (k + kc)
+    if isinstance(env, cfg.Wall):
+        return env.contact_stiffness_N_per_m
+    if isinstance(env, cfg.FmuEnvironment):
+        values = {p.name: p.value for p in env.parameters}
+        k = values.get("spring_stiffness", values.get("stiffness", 1000.0))
+        kc = values.get("contact_stiffness")
+        return k * kc / (k + kc) if kc else k
+    raise ConfigError("needs a stiffness estimate", field="gain_design.stiffness_estimate_N_per_m")
+
+
+def apply_gain_design(scenario, plant=None, instance=None):
+    """Designs D for the scenario's gain_design and writes it into the scenario.
+
+    Returns the design result (or None when the scenario asks for none).
+    """
+    gd = scenario.gain_design
+    if gd is None:
+        return None
+    from hybrid_systems.analysis.design import design_force_damping
+    from hybrid_systems.analysis.kinematics import tcp_jacobian
+    q0 = np.asarray(scenario.initial_joint_positions_rad, float)
+    J = tcp_jacobian(q0)
+    ctl = scenario.controller
+    stiffness = (list(gd.stiffness_estimate_N_per_m) if gd.stiffness_estimate_N_per_m
+                 else [_stiffness_estimate(scenario)] * len(scenario.contact_switch.directions))
+    P = list(ctl.velocity_feedback_angular) + list(ctl.velocity_feedback_linear) if isinstance(
+        ctl, cfg.ModifiedHybridController) else [0.0] * 6
+    result = design_force_damping(
+        J=J, time_constants_s=scenario.velocity_loop.time_constants_s,
+        stiffness_N_per_m=stiffness, damping_ratio=gd.damping_ratio,
+        velocity_feedback=P, force_directions=scenario.contact_switch.directions,
+        task_directions=ctl.task_directions,
+        period_s=ctl.period_s if gd.domain == "discrete" else None)
+    designed = result.to_dict()
+    values = designed["D_N_s_per_m"]
+    damping = list(ctl.damping_N_s_per_m)
+    for direction, value in zip(scenario.contact_switch.directions, values):
+        damping["xyz".index(direction)] = float(value)
+    ctl.damping_N_s_per_m = damping
+    return result
+
+
+def exported_port_names(diagram):
+    """Names of the station's exported input and output ports."""
+    inputs = [diagram.get_input_port(i).get_name() for i in range(diagram.num_input_ports())]
+    outputs = [diagram.get_output_port(i).get_name() for i in range(diagram.num_output_ports())]
+    return inputs, outputs
+
+
+def MakeHybridStation(scenario, *, scenario_dir=None, meshcat=None,
+                      parser_prefinalize_callback=None, prebuild_callback=None,
+                      add_loggers=True):
+    """Builds the station Diagram of a scenario.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Not modified; the built copy (with designed gains) is ``station.scenario``.
+    scenario_dir : path, optional
+        Folder relative FMU paths are taken from.
+    meshcat : pydrake.geometry.Meshcat, optional
+        Adds a MeshcatVisualizer when given.
+    parser_prefinalize_callback : callable(plant, robot_instance), optional
+        Called before ``plant.Finalize()``: add models, frames, geometry.
+    prebuild_callback : callable(builder, station), optional
+        Called before ``builder.Build()``: add and connect systems of your own.
+
+    Exported ports: inputs none (the controller closes the loop); outputs
+    ``{model}.{port}``: ``robot.state``, ``sensor.F_TCP_W_measured``,
+    ``controller.velocity_command``, ``contact_switch.mode``,
+    ``contact_switch.selection``, ``reference.X_WT_desired``,
+    ``environment.F_contact_W`` (when the environment provides it),
+    ``plant.contact_results``.
+    """
+    from hybrid_systems.control.systems import (CartesianApproachReference, ContactSwitch,
+                                                HybridForceMotionController)
+    from hybrid_systems.velocity_loop import AddVelocityControlledArm, ConfigureArmServos
+
+    scenario = copy.deepcopy(scenario)
+    n = num_joints(scenario)
+    q0 = np.asarray(scenario.initial_joint_positions_rad, float)
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(scenario.plant, builder)
+    plant.set_name("plant")
+    robot = _add_robot(plant, scenario)
+    _set_default_positions(plant, robot, q0)
+    X_WT0 = tcp_pose_at(scenario, q0)
+    is_yumi = not isinstance(scenario.robot, PlanarArm)
+
+    systems = {}
+    env = scenario.environment
+    native_env = None
+    if isinstance(env, cfg.GuidedSpring):
+        from hybrid_systems.environments.native import AddGuidedSpring
+        native_env = AddGuidedSpring(plant=plant, config=env, X_WT0=X_WT0)
+    elif isinstance(env, cfg.Wall):
+        from hybrid_systems.environments.native import AddWall
+        native_env = AddWall(plant=plant, config=env, X_WT0=X_WT0)
+
+    ConfigureArmServos(plant=plant, model_instance=robot, config=scenario.velocity_loop)
+    if parser_prefinalize_callback is not None:
+        parser_prefinalize_callback(plant, robot)
+    plant.Finalize()
+
+    design = apply_gain_design(scenario) if scenario.gain_design is not None else None
+
+    arm = AddVelocityControlledArm(builder=builder, plant=plant, model_instance=robot,
+                                   config=scenario.velocity_loop, q0=q0)
+    systems["velocity_loop"] = arm.system
+
+    if is_yumi:
+        from hybrid_systems.sensing import AddWristForceTorqueSensor
+        sensor = AddWristForceTorqueSensor(builder=builder, plant=plant, config=scenario.sensor,
+                                           model_instance=robot)
+        force_port = sensor.GetOutputPort("F_TCP_W_measured")
+    else:
+        sensor = builder.AddNamedSystem("sensor", ConstantVectorSource(np.zeros(6)))
+        force_port = sensor.get_output_port()
+    systems["sensor"] = sensor
+
+    reference = builder.AddNamedSystem(
+        "reference", CartesianApproachReference(scenario.reference, X_WT0))
+    switch_period = scenario.contact_switch.period_s or scenario.controller.period_s
+    switch = builder.AddNamedSystem(
+        "contact_switch", ContactSwitch(scenario.contact_switch, period_s=switch_period))
+    q_rest = None
+    if isinstance(scenario.controller.null_space, cfg.PostureNullSpace):
+        q_rest = scenario.controller.null_space.q_rest_rad or list(q0)
+    controller = builder.AddNamedSystem("controller", HybridForceMotionController(
+        plant, scenario.controller, model_instance=robot,
+        time_constants_s=scenario.velocity_loop.time_constants_s, q_rest=q_rest))
+    systems.update(reference=reference, contact_switch=switch, controller=controller)
+
+    builder.Connect(arm.state, controller.GetInputPort("estimated_state"))
+    builder.Connect(reference.GetOutputPort("X_WT_desired"),
+                    controller.GetInputPort("X_WT_desired"))
+    builder.Connect(reference.GetOutputPort("V_WT_desired"),
+                    controller.GetInputPort("V_WT_desired"))
+    builder.Connect(force_port, controller.GetInputPort("F_TCP_W_measured"))
+    builder.Connect(force_port, switch.GetInputPort("F_TCP_W_measured"))
+    builder.Connect(switch.GetOutputPort("selection"), controller.GetInputPort("selection"))
+    builder.Connect(switch.GetOutputPort("F_TCP_W_desired"),
+                    controller.GetInputPort("F_TCP_W_desired"))
+    builder.Connect(controller.GetOutputPort("velocity_command"), arm.velocity_command)
+
+    closables = []
+    contact_port = None
+    if native_env is not None:
+        monitor = native_env.AddContactForceMonitor(builder=builder, plant=plant)
+        systems["contact_monitor"] = monitor
+        contact_port = monitor.GetOutputPort("F_contact_W")
+        systems["environment"] = native_env
+    elif isinstance(env, cfg.FmuEnvironment):
+        from hybrid_systems.environments.fmu import AddFmuEnvironment
+        fmu_env = AddFmuEnvironment(builder=builder, plant=plant, config=env, X_WT0=X_WT0,
+                                    scenario_dir=scenario_dir)
+        systems["environment"] = fmu_env
+        closables.append(fmu_env)
+        contact_port = fmu_env.GetOutputPort("F_contact_W")
+
+    builder.ExportOutput(arm.state, "robot.state")
+    builder.ExportOutput(force_port, "sensor.F_TCP_W_measured")
+    builder.ExportOutput(controller.GetOutputPort("velocity_command"),
+                         "controller.velocity_command")
+    builder.ExportOutput(switch.GetOutputPort("mode"), "contact_switch.mode")
+    builder.ExportOutput(switch.GetOutputPort("selection"), "contact_switch.selection")
+    builder.ExportOutput(reference.GetOutputPort("X_WT_desired"), "reference.X_WT_desired")
+    if contact_port is not None:
+        builder.ExportOutput(contact_port, "environment.F_contact_W")
+    builder.ExportOutput(plant.get_contact_results_output_port(), "plant.contact_results")
+
+    loggers = {}
+    if add_loggers:
+        period = _log_period(scenario)
+
+        def log(name, port, columns):
+            sink = LogVectorOutput(port, builder, period)
+            sink.set_name(f"log_{name}")
+            loggers[name] = (sink, columns)
+
+        log("state", arm.state, [f"q_{i}" for i in range(n)] + [f"qdot_{i}" for i in range(n)])
+        log("command", controller.GetOutputPort("velocity_command"),
+            [f"qdot_cmd_{i}" for i in range(n)])
+        log("reference", reference.GetOutputPort("X_WT_desired"),
+            ["ref_qw", "ref_qx", "ref_qy", "ref_qz", "tcp_ref_x_m", "tcp_ref_y_m",
+             "tcp_ref_z_m"])
+        log("force", force_port, ["torque_x_N_m", "torque_y_N_m", "torque_z_N_m",
+                                  "force_x_N", "force_y_N", "force_z_N"])
+        log("force_ref", switch.GetOutputPort("F_TCP_W_desired"),
+            ["torque_ref_x_N_m", "torque_ref_y_N_m", "torque_ref_z_N_m",
+             "force_ref_x_N", "force_ref_y_N", "force_ref_z_N"])
+        log("mode", switch.GetOutputPort("mode"), ["mode"])
+        if contact_port is not None:
+            log("contact", contact_port,
+                ["contact_force_x_N", "contact_force_y_N", "contact_force_z_N"])
+
+    if meshcat is not None:
+        from pydrake.visualization import AddDefaultVisualization
+        AddDefaultVisualization(builder=builder, meshcat=meshcat)
+
+    station = Station(diagram=None, plant=plant, scene_graph=scene_graph, robot_instance=robot,
+                      scenario=scenario, X_WT0=X_WT0, systems=systems, loggers=loggers,
+                      design=design, closables=closables)
+    if prebuild_callback is not None:
+        prebuild_callback(builder, station)
+    diagram = builder.Build()
+    diagram.set_name("hybrid_station")
+    station.diagram = diagram
+    return station
+
+
+def _log_period(scenario):
+    h = scenario.plant.time_step
+    if h <= 0:
+        return scenario.logging.period_s
+    return max(1, round(scenario.logging.period_s / h)) * h

@@ -1,0 +1,27 @@
+# The paper's experiment, Fig. 3: D = 40 N s/m chosen by trial and error.
+# The YuMi right arm moves down in z at 0.03 m/s, hits the guided spring
+# (K_e = 1000 N/m) unexpectedly, switches to force control in z once
+# |f_z| > 0.3 N and then regulates f_d = 0 N, controller sampled at Ts = 0.04 s.
+# Physical choices (T_VR, plate, contact, sensor, switch) are explained in
+# docs/experiment.md.
+fig3_damping_40:
+  description: "Fig. 3: modified scheme, D_z = 40 N s/m (trial and error), native guided spring"
+  duration_s: 3.0
+  velocity_loop: !IdealVelocityLoop
+    time_constants_s: [0.03, 0.03, 0.03, 0.03, 0.03, 0.03, 0.03]
+  controller: !ModifiedHybridController
+    period_s: 0.04
+    damping_N_s_per_m: [40.0, 40.0, 40.0]
+  contact_switch:
+    directions: [z]
+    threshold_N: 0.3
+    release_threshold_N: 0.1
+    return_to_position_after_s: 0.2
+    desired_force: [0.0]
+  reference:
+    direction: [0.0, 0.0, -1.0]
+    speed_m_per_s: 0.03
+    distance_m: 0.008
+  environment: !GuidedSpring
+    stiffness_N_per_m: 1000.0
+    gap_m: 0.005

@@ -1,0 +1,33 @@
+# The paper's experiment, Fig. 5: D_z designed for a damping ratio of 1 (generalized eigenvalue
+# approach, at the sample period Ts; see docs/gain_design.md).
+# The YuMi right arm moves down in z at 0.03 m/s, hits the guided spring
+# (K_e = 1000 N/m) unexpectedly, switches to force control in z once
+# |f_z| > 0.3 N and then regulates f_d = 0 N, controller sampled at Ts = 0.04 s.
+# Physical choices (T_VR, plate, contact, sensor, switch) are explained in
+# docs/experiment.md.
+fig5_designed_fmu:
+  description: "Fig. 5: modified scheme, D_z designed for damping ratio 1, guided-spring FMU (FMI 2.0)"
+  duration_s: 3.0
+  velocity_loop: !IdealVelocityLoop
+    time_constants_s: [0.03, 0.03, 0.03, 0.03, 0.03, 0.03, 0.03]
+  controller: !ModifiedHybridController
+    period_s: 0.04
+    damping_N_s_per_m: [40.0, 40.0, 40.0]
+  contact_switch:
+    directions: [z]
+    threshold_N: 0.3
+    release_threshold_N: 0.1
+    return_to_position_after_s: 0.2
+    desired_force: [0.0]
+  reference:
+    direction: [0.0, 0.0, -1.0]
+    speed_m_per_s: 0.03
+    distance_m: 0.008
+  environment: !FmuEnvironment
+    fmu_path: fmus/GuidedSpring_fmi2.fmu
+    parameters:
+    - {name: spring_stiffness, value: 1000.0, unit: N/m}
+    gap_m: 0.005
+  gain_design:
+    damping_ratio: [1.0]
+    domain: discrete

@@ -1,0 +1,74 @@
+# Scenarios for the tests: every default, and one example of every option.
+Defaults: {}
+OneOfEverything:
+  description: "One example of every option (not a physical experiment)"
+  duration_s: 1.0
+  initial_joint_positions_rad: [0.3269, -0.5762, -0.9205, 0.7825, -1.7087, 0.552, 1.0802]
+  initial_joint_velocities_rad_per_s: [0.0, 0.0, 0.001, 0.0, 0.0, 0.0, 0.0]
+  velocity_loop: !PiVelocityLoop
+    time_constants_s: [0.03, 0.03, 0.03, 0.03, 0.025, 0.025, 0.025]
+    integral_ratio: 0.1
+    torque_limits: true
+  controller: !ModifiedHybridController
+    period_s: 0.04
+    position_gain_per_s: [8.0, 8.0, 8.0, 8.0, 9.0, 9.0, 9.0]
+    damping_N_s_per_m: [60.0, 60.0, 150.0]
+    damping_N_m_s_per_rad: [5.0, 5.0, 5.0]
+    velocity_feedback_linear: [0.0, 0.0, 0.2]
+    velocity_feedback_angular: [0.0, 0.0, 0.0]
+    feedforward_reference_velocity: true
+    force_deadband_N: 0.2
+    torque_deadband_N_m: 0.02
+    pseudo_inverse: {damping: 0.03, manipulability_threshold: 0.0002}
+    null_space: !PostureNullSpace {gain_per_s: 0.5}
+    clamp_null_space_to_joint_speed: true
+  contact_switch:
+    directions: [z]
+    threshold_N: 0.3
+    release_threshold_N: 0.15
+    return_to_position_after_s: 0.3
+    desired_force: [-1.0]
+  sensor:
+    compensate_gravity: true
+    compensate_inertia: true
+    bias_N: [0.01, 0.0, 0.02]
+    bias_N_m: [0.0, 0.0, 0.0]
+    noise_std_N: 0.02
+    noise_std_N_m: 0.001
+    seed: 7
+    filter_time_constant_s: 0.005
+    sample_period_s: 0.002
+  reference:
+    direction: [0.0, 0.0, -1.0]
+    speed_m_per_s: 0.03
+    distance_m: 0.01
+    start_delay_s: 0.05
+    start_offset_m: [0.0, 0.0, 0.0]
+  environment: !Wall
+    gap_m: 0.004
+    normal: [0.0, 0.0, 1.0]
+    size_m: [0.2, 0.2, 0.02]
+    contact_stiffness_N_per_m: 5000.0
+    contact_dissipation_s_per_m: 1.0
+  gain_design:
+    damping_ratio: [1.0]
+    stiffness_estimate_N_per_m: [5000.0]
+    domain: continuous
+  logging: {period_s: 0.004}
+OneOfEverythingFmu:
+  description: "The FMU environment with every mapping option (SpringDamperWall, FMI 3.0)"
+  duration_s: 1.0
+  controller: !ClassicalHybridController
+    null_space: !JointLimitNullSpace {margin_rad: 0.3, gain_per_s: 1.0}
+  environment: !FmuEnvironment
+    fmu_path: fmus/SpringDamperWall_fmi3.fmu
+    axis: [0.0, 0.0, -1.0]
+    sign: 1.0
+    gap_m: 0.004
+    position_input: tool_position
+    velocity_input: tool_velocity
+    force_output: contact_force
+    parameters:
+    - {name: stiffness, value: 5000.0, unit: N/m}
+    - {name: damping, value: 10.0, unit: N.s/m}
+    communication_step_s: 0.002
