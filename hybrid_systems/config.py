@@ -91,9 +91,14 @@ class PiVelocityLoop:
 
     # Design time constant of each joint's velocity loop, s (> 0).
     time_constants_s: list[float] = _seven(DEFAULT_T_VR_S)
-    # Ratio of the PI zero to the loop pole (Ki / (Kp * pole)), dimensionless,
-    # in (0, 0.25]: small values give a slow integral, close to a pure lag.
+    # Ratio r of the integral corner Ki/Kv to the loop pole 1/T', dimensionless,
+    # in (0, 0.25] (real poles for r <= 1/4); see docs/velocity_loop.md.
     integral_ratio: float = 0.1
+    # Weight beta of q'_r in the proportional term, dimensionless, in [0, 1]:
+    # tau = Kv (beta q'_r - q') + Ki integral(q'_r - q'). 0 (default): I-P
+    # form, no overshoot and ~140x the load stiffness Ki of beta = 1 (PI on
+    # the error) for the same equivalent T_VR (docs/velocity_loop.md).
+    setpoint_weight: float = 0.0
     # Clamp the motor torques to the model's effort limits.
     torque_limits: bool = True
 

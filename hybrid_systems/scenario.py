@@ -373,6 +373,7 @@ def validate_scenario(scenario, *, scenario_dir=None):
     else:
         c.number("velocity_loop.integral_ratio", vl.integral_ratio, low=0.0, high=0.25,
                  low_open=True)
+        c.number("velocity_loop.setpoint_weight", vl.setpoint_weight, low=0.0, high=1.0)
 
     ctl = scenario.controller
     valid_dirs = task_direction_names(scenario)

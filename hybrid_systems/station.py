@@ -83,6 +83,19 @@ def tcp_pose_at(scenario, q0=None):
     return _tcp_pose_from_plant(plant, instance, q, scenario.controller.tcp_frame)
 
 
+def joint_inertia_at(scenario, q0):
+    """Diagonal of the robot's mass matrix at q0 (reflected rotor inertia included)."""
+    plant = MultibodyPlant(0.0)
+    instance = _add_robot(plant, scenario)
+    plant.Finalize()
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, instance, q0)
+    M = plant.CalcMassMatrix(context)
+    starts = sorted(plant.get_joint(j).velocity_start() for j in plant.GetJointIndices(instance)
+                    if plant.get_joint(j).num_velocities() == 1)
+    return np.array([M[i, i] for i in starts])
+
+
 def _set_default_positions(plant, instance, q0):
     joints = [plant.get_joint(j) for j in plant.GetJointIndices(instance)
               if plant.get_joint(j).num_positions() == 1]
@@ -150,7 +163,7 @@ def exported_port_names(diagram):
 
 def MakeHybridStation(scenario, *, scenario_dir=None, meshcat=None,
                       parser_prefinalize_callback=None, prebuild_callback=None,
-                      add_loggers=True):
+                      add_loggers=True, include_controller=True):
     """Builds the station Diagram of a scenario.
 
     Parameters
@@ -165,6 +178,13 @@ def MakeHybridStation(scenario, *, scenario_dir=None, meshcat=None,
         Called before ``plant.Finalize()``: add models, frames, geometry.
     prebuild_callback : callable(builder, station), optional
         Called before ``builder.Build()``: add and connect systems of your own.
+    add_loggers : bool
+        Add the VectorLogSinks the runner reads (``station.loggers``).
+    include_controller : bool
+        False: an open-loop station with no controller, sensor, switch or
+        reference (no Python system unless the environment is an FMU); the
+        velocity loop's input is exported as ``robot.velocity_command`` for an
+        integrator's own controller (and for the benchmarks' floor).
 
     Exported ports: inputs none (the controller closes the loop); outputs
     ``{model}.{port}``: ``robot.state``, ``sensor.F_TCP_W_measured``,
@@ -198,7 +218,8 @@ def MakeHybridStation(scenario, *, scenario_dir=None, meshcat=None,
         from hybrid_systems.environments.native import AddWall
         native_env = AddWall(plant=plant, config=env, X_WT0=X_WT0)
 
-    ConfigureArmServos(plant=plant, model_instance=robot, config=scenario.velocity_loop)
+    ConfigureArmServos(plant=plant, model_instance=robot, config=scenario.velocity_loop, q0=q0,
+                       joint_inertia=joint_inertia_at(scenario, q0))
     if parser_prefinalize_callback is not None:
         parser_prefinalize_callback(plant, robot)
     plant.Finalize()
@@ -209,47 +230,52 @@ def MakeHybridStation(scenario, *, scenario_dir=None, meshcat=None,
                                    config=scenario.velocity_loop, q0=q0)
     systems["velocity_loop"] = arm.system
 
-    if is_yumi:
-        from hybrid_systems.sensing import AddWristForceTorqueSensor
-        sensor = AddWristForceTorqueSensor(builder=builder, plant=plant, config=scenario.sensor,
-                                           model_instance=robot)
-        force_port = sensor.GetOutputPort("F_TCP_W_measured")
+    force_port = None
+    if include_controller:
+        if is_yumi:
+            from hybrid_systems.sensing import AddWristForceTorqueSensor
+            sensor = AddWristForceTorqueSensor(builder=builder, plant=plant, config=scenario.sensor,
+                                               model_instance=robot)
+            force_port = sensor.GetOutputPort("F_TCP_W_measured")
+        else:
+            sensor = builder.AddNamedSystem("sensor", ConstantVectorSource(np.zeros(6)))
+            force_port = sensor.get_output_port()
+        systems["sensor"] = sensor
+
+        reference = builder.AddNamedSystem(
+            "reference", CartesianApproachReference(scenario.reference, X_WT0))
+        switch_period = scenario.contact_switch.period_s or scenario.controller.period_s
+        switch = builder.AddNamedSystem(
+            "contact_switch", ContactSwitch(scenario.contact_switch, period_s=switch_period))
+        q_rest = None
+        if isinstance(scenario.controller.null_space, cfg.PostureNullSpace):
+            q_rest = scenario.controller.null_space.q_rest_rad or list(q0)
+        controller = builder.AddNamedSystem("controller", HybridForceMotionController(
+            plant, scenario.controller, model_instance=robot,
+            time_constants_s=scenario.velocity_loop.time_constants_s, q_rest=q_rest))
+        systems.update(reference=reference, contact_switch=switch, controller=controller)
+
+        builder.Connect(arm.state, controller.GetInputPort("estimated_state"))
+        builder.Connect(reference.GetOutputPort("X_WT_desired"),
+                        controller.GetInputPort("X_WT_desired"))
+        builder.Connect(reference.GetOutputPort("V_WT_desired"),
+                        controller.GetInputPort("V_WT_desired"))
+        builder.Connect(force_port, controller.GetInputPort("F_TCP_W_measured"))
+        builder.Connect(force_port, switch.GetInputPort("F_TCP_W_measured"))
+        builder.Connect(switch.GetOutputPort("selection"), controller.GetInputPort("selection"))
+        builder.Connect(switch.GetOutputPort("F_TCP_W_desired"),
+                        controller.GetInputPort("F_TCP_W_desired"))
+        builder.Connect(controller.GetOutputPort("velocity_command"), arm.velocity_command)
     else:
-        sensor = builder.AddNamedSystem("sensor", ConstantVectorSource(np.zeros(6)))
-        force_port = sensor.get_output_port()
-    systems["sensor"] = sensor
-
-    reference = builder.AddNamedSystem(
-        "reference", CartesianApproachReference(scenario.reference, X_WT0))
-    switch_period = scenario.contact_switch.period_s or scenario.controller.period_s
-    switch = builder.AddNamedSystem(
-        "contact_switch", ContactSwitch(scenario.contact_switch, period_s=switch_period))
-    q_rest = None
-    if isinstance(scenario.controller.null_space, cfg.PostureNullSpace):
-        q_rest = scenario.controller.null_space.q_rest_rad or list(q0)
-    controller = builder.AddNamedSystem("controller", HybridForceMotionController(
-        plant, scenario.controller, model_instance=robot,
-        time_constants_s=scenario.velocity_loop.time_constants_s, q_rest=q_rest))
-    systems.update(reference=reference, contact_switch=switch, controller=controller)
-
-    builder.Connect(arm.state, controller.GetInputPort("estimated_state"))
-    builder.Connect(reference.GetOutputPort("X_WT_desired"),
-                    controller.GetInputPort("X_WT_desired"))
-    builder.Connect(reference.GetOutputPort("V_WT_desired"),
-                    controller.GetInputPort("V_WT_desired"))
-    builder.Connect(force_port, controller.GetInputPort("F_TCP_W_measured"))
-    builder.Connect(force_port, switch.GetInputPort("F_TCP_W_measured"))
-    builder.Connect(switch.GetOutputPort("selection"), controller.GetInputPort("selection"))
-    builder.Connect(switch.GetOutputPort("F_TCP_W_desired"),
-                    controller.GetInputPort("F_TCP_W_desired"))
-    builder.Connect(controller.GetOutputPort("velocity_command"), arm.velocity_command)
+        builder.ExportInput(arm.velocity_command, "robot.velocity_command")
 
     closables = []
     contact_port = None
-    if native_env is not None:
+    if native_env is not None and add_loggers:
         monitor = native_env.AddContactForceMonitor(builder=builder, plant=plant)
         systems["contact_monitor"] = monitor
         contact_port = monitor.GetOutputPort("F_contact_W")
+    if native_env is not None:
         systems["environment"] = native_env
     elif isinstance(env, cfg.FmuEnvironment):
         from hybrid_systems.environments.fmu import AddFmuEnvironment
@@ -260,18 +286,19 @@ def MakeHybridStation(scenario, *, scenario_dir=None, meshcat=None,
         contact_port = fmu_env.GetOutputPort("F_contact_W")
 
     builder.ExportOutput(arm.state, "robot.state")
-    builder.ExportOutput(force_port, "sensor.F_TCP_W_measured")
-    builder.ExportOutput(controller.GetOutputPort("velocity_command"),
-                         "controller.velocity_command")
-    builder.ExportOutput(switch.GetOutputPort("mode"), "contact_switch.mode")
-    builder.ExportOutput(switch.GetOutputPort("selection"), "contact_switch.selection")
-    builder.ExportOutput(reference.GetOutputPort("X_WT_desired"), "reference.X_WT_desired")
+    if include_controller:
+        builder.ExportOutput(force_port, "sensor.F_TCP_W_measured")
+        builder.ExportOutput(controller.GetOutputPort("velocity_command"),
+                             "controller.velocity_command")
+        builder.ExportOutput(switch.GetOutputPort("mode"), "contact_switch.mode")
+        builder.ExportOutput(switch.GetOutputPort("selection"), "contact_switch.selection")
+        builder.ExportOutput(reference.GetOutputPort("X_WT_desired"), "reference.X_WT_desired")
     if contact_port is not None:
         builder.ExportOutput(contact_port, "environment.F_contact_W")
     builder.ExportOutput(plant.get_contact_results_output_port(), "plant.contact_results")
 
     loggers = {}
-    if add_loggers:
+    if add_loggers and include_controller:
         period = _log_period(scenario)
 
         def log(name, port, columns):
