@@ -147,7 +147,7 @@ def _cmd_diagram(args):
 
 
 def _cmd_analyze(args):
-    from hybrid_systems.analysis.scenario_tools import analyze_scenario
+    from hybrid_systems.scenario_analysis import analyze_scenario
     scenario, name, _ = _load(args)
     out = Path(args.out) if args.out else Path("results") / f"{name}_analysis"
     report = analyze_scenario(scenario, out_dir=out)
@@ -160,7 +160,7 @@ def _cmd_analyze(args):
 
 
 def _cmd_design(args):
-    from hybrid_systems.analysis.scenario_tools import design_scenario
+    from hybrid_systems.scenario_analysis import design_scenario
     scenario, name, _ = _load(args)
     out = Path(args.out) if args.out else Path("results") / f"{name}_design"
     report = design_scenario(scenario, name=name, out_dir=out)

@@ -381,8 +381,8 @@ class FmuEnvironment:
     force_output: str = "contact_force"
     # Parameters set before initialization.
     parameters: list[FmuParameter] = field(default_factory=list)
-    # Communication step, s; must divide the plant step... an integer number of
-    # plant steps (>= 1 plant step). None: the plant step.
+    # Communication step, s: an integer multiple (>= 1) of the plant step.
+    # None: the plant step.
     communication_step_s: Optional[float] = None
 
 

@@ -213,10 +213,11 @@ def MakeHybridStation(scenario, *, scenario_dir=None, meshcat=None,
     native_env = None
     if isinstance(env, cfg.GuidedSpring):
         from hybrid_systems.environments.native import AddGuidedSpring
-        native_env = AddGuidedSpring(plant=plant, config=env, X_WT0=X_WT0)
+        native_env = AddGuidedSpring(plant=plant, scene_graph=scene_graph, config=env,
+                                     X_WT0=X_WT0)
     elif isinstance(env, cfg.Wall):
         from hybrid_systems.environments.native import AddWall
-        native_env = AddWall(plant=plant, config=env, X_WT0=X_WT0)
+        native_env = AddWall(plant=plant, scene_graph=scene_graph, config=env, X_WT0=X_WT0)
 
     ConfigureArmServos(plant=plant, model_instance=robot, config=scenario.velocity_loop, q0=q0,
                        joint_inertia=joint_inertia_at(scenario, q0))
