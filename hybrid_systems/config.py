@@ -302,7 +302,7 @@ class GuidedSpring:
     # Spring stiffness K_e, N/m (> 0).
     stiffness_N_per_m: float = 1000.0
     # Mass of the plate, kg (> 0).
-    plate_mass_kg: float = 0.05
+    plate_mass_kg: float = 0.1
     # Viscous damping of the guide, N s/m (>= 0).
     guide_damping_N_s_per_m: float = 0.5
     # Travel of the plate below its rest position, m (> 0).
@@ -317,8 +317,18 @@ class GuidedSpring:
     plate_size_m: list[float] = field(default_factory=lambda: [0.08, 0.08, 0.01])
     # Compliant contact stiffness between tool tip and plate, N/m (> 0).
     contact_stiffness_N_per_m: float = 1.0e5
-    # Hunt-Crossley dissipation of the contact, s/m (>= 0).
-    contact_dissipation_s_per_m: float = 0.5
+    # Linear (Kelvin-Voigt) damping of the contact, N s/m (>= 0): the same
+    # law as the GuidedSpring FMU's contact_damping. SAP uses it as the
+    # relaxation time c / k; other approximations get the Hunt-Crossley
+    # dissipation that equals it at the spring's mid-travel force. Default:
+    # a damping ratio of 0.5 for the plate on the contact stiffness (a
+    # rubber-padded fingertip), 2 * 0.5 * sqrt(1e5 N/m * 0.1 kg).
+    contact_damping_N_s_per_m: float = 100.0
+    # Coulomb friction coefficient of the tool tip on the plate (>= 0).
+    # Default 0: the environment FMUs are one-dimensional, so native and FMU
+    # runs are the same physics only without friction (docs/experiment.md
+    # shows what friction adds).
+    friction_coefficient: float = 0.0
 
 
 @dataclass
@@ -335,8 +345,11 @@ class Wall:
     size_m: list[float] = field(default_factory=lambda: [0.2, 0.2, 0.02])
     # Contact stiffness, N/m (> 0): 1e4 soft, 1e6 stiff.
     contact_stiffness_N_per_m: float = 1.0e5
-    # Hunt-Crossley dissipation, s/m (>= 0).
-    contact_dissipation_s_per_m: float = 0.5
+    # Linear (Kelvin-Voigt) damping of the contact, N s/m (>= 0), as the
+    # SpringDamperWall FMU's damping.
+    contact_damping_N_s_per_m: float = 20.0
+    # Coulomb friction coefficient of the tool tip on the wall (>= 0).
+    friction_coefficient: float = 0.3
 
 
 @dataclass

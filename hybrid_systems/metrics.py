@@ -16,8 +16,12 @@ METRIC_DOCS = {
     "status": "'ok', or 'failed' with 'reason': why the run stopped early",
     "peak_force_N": "max |force_<axis>_N| (sensor, switched direction) over the run",
     "peak_contact_force_N": "max |contact_force_<axis>_N| (simulator ground truth)",
-    "contact_onsets": "number of separate contact phases in the ground-truth contact force "
-                      "(rising crossings of contact_threshold_N); 1 means no bounce",
+    "contact_onsets": "number of separate contact phases in the ground-truth contact force: "
+                      "rising crossings of contact_threshold_N after at least "
+                      "contact_separation_s without contact; 1 means no bounce",
+    "contact_separation_s": "gap without contact that separates two contact phases (shorter "
+                            "gaps are the plate's micro-bounces on the tool at impact)",
+    "contact_dropouts": "every rising crossing of contact_threshold_N, however short the gap",
     "contact_threshold_N": "force above which the tool counts as in contact for contact_onsets",
     "switch_time_s": "first time the switched direction is in force control (NaN: never)",
     "force_settling_time_s": "first time after which |f - f_final| <= 0.1 N for the rest of "
@@ -34,12 +38,26 @@ METRIC_DOCS = {
 }
 
 
-def count_contact_onsets(force_magnitude, threshold):
-    """Number of rising crossings of ``threshold`` (a signal starting above counts once)."""
+def count_contact_onsets(force_magnitude, threshold, time=None, min_separation_s=0.0):
+    """Number of rising crossings of ``threshold`` (a signal starting above counts once).
+
+    With ``time`` and ``min_separation_s``, a crossing counts only after at
+    least ``min_separation_s`` below the threshold.
+    """
     above = np.asarray(force_magnitude) > threshold
     if above.size == 0:
         return 0
-    return int(above[0]) + int(np.count_nonzero(above[1:] & ~above[:-1]))
+    rising = np.nonzero(above[1:] & ~above[:-1])[0] + 1
+    if time is None or min_separation_s <= 0.0:
+        return int(above[0]) + int(rising.size)
+    time = np.asarray(time)
+    falling = np.nonzero(~above[1:] & above[:-1])[0] + 1
+    count = int(above[0])
+    for k in rising:
+        previous_falls = falling[falling < k]
+        if previous_falls.size == 0 or time[k] - time[previous_falls[-1]] >= min_separation_s:
+            count += 1
+    return count
 
 
 def settling_time(time, signal, final, band):
@@ -68,7 +86,7 @@ def _nan_to_none(value):
 
 
 def compute_metrics(signals, *, switched_axis="z", position_axes=("x", "y"),
-                    contact_threshold_N=0.05, settle_band_N=0.1):
+                    contact_threshold_N=0.05, contact_separation_s=0.02, settle_band_N=0.1):
     """Metrics of a run from its signals DataFrame (see METRIC_DOCS).
 
     ``switched_axis`` is the translational direction that switches to force
@@ -84,7 +102,10 @@ def compute_metrics(signals, *, switched_axis="z", position_axes=("x", "y"),
     out["peak_force_N"] = float(np.max(np.abs(f))) if f.size else 0.0
     out["peak_contact_force_N"] = float(np.max(fc_mag)) if fc.size else 0.0
     out["contact_threshold_N"] = contact_threshold_N
-    out["contact_onsets"] = count_contact_onsets(fc_mag, contact_threshold_N)
+    out["contact_onsets"] = count_contact_onsets(fc_mag, contact_threshold_N, t,
+                                                 contact_separation_s)
+    out["contact_separation_s"] = contact_separation_s
+    out["contact_dropouts"] = count_contact_onsets(fc_mag, contact_threshold_N)
     mode = signals["mode"].to_numpy() if "mode" in signals else np.zeros_like(t)
     switched = np.nonzero(mode > 0.5)[0]
     out["switch_time_s"] = float(t[switched[0]]) if switched.size else math.nan

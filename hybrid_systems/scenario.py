@@ -454,8 +454,9 @@ def validate_scenario(scenario, *, scenario_dir=None):
         c.vector("environment.plate_size_m", env.plate_size_m, length=3, low=0.0, low_open=True)
         c.number("environment.contact_stiffness_N_per_m", env.contact_stiffness_N_per_m,
                  low=0.0, low_open=True)
-        c.number("environment.contact_dissipation_s_per_m", env.contact_dissipation_s_per_m,
+        c.number("environment.contact_damping_N_s_per_m", env.contact_damping_N_s_per_m,
                  low=0.0)
+        c.number("environment.friction_coefficient", env.friction_coefficient, low=0.0)
     elif isinstance(env, cfg.Wall):
         c.vector("environment.surface_position_m", env.surface_position_m, length=3,
                  allow_none=True)
@@ -464,8 +465,9 @@ def validate_scenario(scenario, *, scenario_dir=None):
         c.vector("environment.size_m", env.size_m, length=3, low=0.0, low_open=True)
         c.number("environment.contact_stiffness_N_per_m", env.contact_stiffness_N_per_m,
                  low=0.0, low_open=True)
-        c.number("environment.contact_dissipation_s_per_m", env.contact_dissipation_s_per_m,
+        c.number("environment.contact_damping_N_s_per_m", env.contact_damping_N_s_per_m,
                  low=0.0)
+        c.number("environment.friction_coefficient", env.friction_coefficient, low=0.0)
     elif isinstance(env, cfg.FmuEnvironment):
         path = resolve_fmu_path(env.fmu_path, scenario_dir)
         if path is None:

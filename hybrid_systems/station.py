@@ -137,8 +137,10 @@ def apply_gain_design(scenario, plant=None, instance=None):
     ctl = scenario.controller
     stiffness = (list(gd.stiffness_estimate_N_per_m) if gd.stiffness_estimate_N_per_m
                  else [_stiffness_estimate(scenario)] * len(scenario.contact_switch.directions))
-    P = list(ctl.velocity_feedback_angular) + list(ctl.velocity_feedback_linear) if isinstance(
-        ctl, cfg.ModifiedHybridController) else [0.0] * 6
+    P_all = (dict(zip(cfg.DIRECTION_NAMES, list(ctl.velocity_feedback_angular)
+                      + list(ctl.velocity_feedback_linear)))
+             if isinstance(ctl, cfg.ModifiedHybridController) else {})
+    P = [P_all.get(d, 0.0) for d in scenario.contact_switch.directions]
     result = design_force_damping(
         J=J, time_constants_s=scenario.velocity_loop.time_constants_s,
         stiffness_N_per_m=stiffness, damping_ratio=gd.damping_ratio,

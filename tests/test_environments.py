@@ -189,7 +189,7 @@ def test_wall_static_force_is_stiffness_times_penetration(stiffness):
 def test_tilted_wall_pushes_back_along_its_normal():
     normal = np.array([1.0, 0.0, 1.0]) / np.sqrt(2.0)
     config = Wall(normal=list(normal), gap_m=0.001, contact_stiffness_N_per_m=1.0e5,
-                  contact_dissipation_s_per_m=0.0)
+                  contact_damping_N_s_per_m=0.0)
     X_WT0 = RigidTransform([0.1, 0.0, 0.2])
     depth = 0.1e-3
     # The tool slides along the normal; its coordinate is 0 at the surface

@@ -10,13 +10,14 @@ Contact model (see docs/environments.md for the reasons):
 - the effective normal stiffness is ``config.contact_stiffness_N_per_m``
   exactly: Drake combines the two geometries' point stiffnesses in series,
   ``k = k_tip k_env / (k_tip + k_env)``, so both get ``2 k``;
-- dissipation: Hunt-Crossley ``d = config.contact_dissipation_s_per_m`` on
-  both geometries (Drake combines ``d = (k_env d_tip + k_tip d_env) /
-  (k_tip + k_env) = d``), used by the ``lagged`` and ``similar``
-  approximations; the ``sap`` approximation ignores it and uses a linear
-  Kelvin-Voigt damping ``c = k tau`` instead, so a relaxation time is set as
-  well (``tau = d F_ref / k``, the Hunt-Crossley damping ``d f_n`` at a
-  reference normal force, see ``sap_relaxation_time_s``).
+- dissipation: a linear (Kelvin-Voigt) contact damping
+  ``c = config.contact_damping_N_s_per_m``, the law of our FMUs. The ``sap``
+  approximation realises it exactly as the relaxation time ``tau = c / k``;
+  the ``lagged`` and ``similar`` approximations use Hunt-Crossley
+  dissipation instead, set to ``d = c / F_ref`` so that its damping ``d f_n``
+  equals ``c`` at a reference normal force (see ``sap_relaxation_time_s``).
+  Drake combines the two geometries' ``d`` as ``(k_env d_tip + k_tip d_env) /
+  (k_tip + k_env) = d``.
 
 Ground truth: :class:`ContactForceMonitor` sums the plant's point (and
 hydroelastic) contact forces on the tool body and outputs the force the tool
@@ -60,9 +61,10 @@ __all__ = [
     "total_tool_contact_force",
 ]
 
-#: Coulomb friction (static = dynamic) of the tool tip on the environments.
-#: The paper's task loads the spring normal to the surface; friction only
-#: matters for sliding, where a dry steel-on-steel value is typical.
+#: Default Coulomb friction (static = dynamic) of the tool tip on a wall: dry
+#: steel on steel. The guided spring's default is frictionless (its config):
+#: the environment FMUs are one-dimensional, and the same physics in both is
+#: what makes them exchangeable.
 FRICTION_COEFFICIENT = 0.3
 
 #: Mass given to the wall body (it is welded, so it only has to be valid), kg.
@@ -261,7 +263,8 @@ def sap_relaxation_time_s(*, contact_stiffness_N_per_m, dissipation_s_per_m,
     return dissipation_s_per_m * reference_force_N / contact_stiffness_N_per_m
 
 
-def _contact_properties(*, stiffness_N_per_m, dissipation_s_per_m, relaxation_time_s):
+def _contact_properties(*, stiffness_N_per_m, dissipation_s_per_m, relaxation_time_s,
+                        friction_coefficient=FRICTION_COEFFICIENT):
     """Proximity properties of one side of the tool-environment pair.
 
     Each side gets half the compliance (point stiffness 2 k) and half the
@@ -269,7 +272,7 @@ def _contact_properties(*, stiffness_N_per_m, dissipation_s_per_m, relaxation_ti
     """
     props = ProximityProperties()
     AddContactMaterial(dissipation=dissipation_s_per_m, point_stiffness=2.0 * stiffness_N_per_m,
-                       friction=CoulombFriction(FRICTION_COEFFICIENT, FRICTION_COEFFICIENT),
+                       friction=CoulombFriction(friction_coefficient, friction_coefficient),
                        properties=props)
     props.AddProperty("material", "relaxation_time", 0.5 * relaxation_time_s)
     return props
@@ -362,8 +365,10 @@ def AddGuidedSpring(*, plant, config, X_WT0=None, scene_graph=None,
                         allow_zero=True)
     travel = _positive(config.travel_m, f"{prefix}.travel_m")
     k_c = _positive(config.contact_stiffness_N_per_m, f"{prefix}.contact_stiffness_N_per_m")
-    d_c = _positive(config.contact_dissipation_s_per_m, f"{prefix}.contact_dissipation_s_per_m",
+    c_c = _positive(config.contact_damping_N_s_per_m, f"{prefix}.contact_damping_N_s_per_m",
                     allow_zero=True)
+    mu = _positive(config.friction_coefficient, f"{prefix}.friction_coefficient",
+                   allow_zero=True)
     size = _vector3(config.plate_size_m, f"{prefix}.plate_size_m")
     if np.any(size <= 0):
         raise ConfigError("all sizes must be > 0", field=f"{prefix}.plate_size_m",
@@ -371,15 +376,18 @@ def AddGuidedSpring(*, plant, config, X_WT0=None, scene_graph=None,
     normal = np.array([0.0, 0.0, 1.0])
     p_WS = environment_surface_position(config.surface_position_m, config.gap_m, normal, X_WT0,
                                         field_prefix=prefix)
-    # Reference force of the SAP damping mapping: the spring at mid-travel.
+    # Reference force of the Hunt-Crossley equivalent: the spring at mid-travel.
+    d_c = c_c / (0.5 * k_e * travel)
     tau = sap_relaxation_time_s(contact_stiffness_N_per_m=k_c, dissipation_s_per_m=d_c,
                                 reference_force_N=0.5 * k_e * travel)
     props = _contact_properties(stiffness_N_per_m=k_c, dissipation_s_per_m=d_c,
-                                relaxation_time_s=tau)
+                                relaxation_time_s=tau,
+                                friction_coefficient=mu)
     _assign_tool_tip_properties(plant, scene_graph, tool_body_name, tool_geometry_name,
                                 _contact_properties(stiffness_N_per_m=k_c,
                                                     dissipation_s_per_m=d_c,
-                                                    relaxation_time_s=tau))
+                                                    relaxation_time_s=tau,
+                                friction_coefficient=mu))
 
     instance = plant.AddModelInstance("guided_spring")
     thickness = size[2]
@@ -432,16 +440,21 @@ def AddWall(*, plant, config, X_WT0=None, scene_graph=None, tool_body_name=GRIPP
     if np.any(size <= 0):
         raise ConfigError("all sizes must be > 0", field=f"{prefix}.size_m", value=list(size))
     k_c = _positive(config.contact_stiffness_N_per_m, f"{prefix}.contact_stiffness_N_per_m")
-    d_c = _positive(config.contact_dissipation_s_per_m, f"{prefix}.contact_dissipation_s_per_m",
+    c_c = _positive(config.contact_damping_N_s_per_m, f"{prefix}.contact_damping_N_s_per_m",
                     allow_zero=True)
+    mu = _positive(config.friction_coefficient, f"{prefix}.friction_coefficient",
+                   allow_zero=True)
     p_WS = environment_surface_position(config.surface_position_m, config.gap_m, normal, X_WT0,
                                         field_prefix=prefix)
+    # Reference force of the Hunt-Crossley equivalent: 1 mm of penetration.
+    d_c = c_c / (k_c * 1e-3)
     tau = sap_relaxation_time_s(contact_stiffness_N_per_m=k_c, dissipation_s_per_m=d_c,
                                 reference_force_N=k_c * 1e-3)
     _assign_tool_tip_properties(plant, scene_graph, tool_body_name, tool_geometry_name,
                                 _contact_properties(stiffness_N_per_m=k_c,
                                                     dissipation_s_per_m=d_c,
-                                                    relaxation_time_s=tau))
+                                                    relaxation_time_s=tau,
+                                friction_coefficient=mu))
     instance = plant.AddModelInstance("wall")
     M = SpatialInertia.SolidBoxWithMass(_WALL_MASS_KG, *size)
     wall = plant.AddRigidBody("wall", instance, M)
@@ -450,7 +463,8 @@ def AddWall(*, plant, config, X_WT0=None, scene_graph=None, tool_body_name=GRIPP
     joint = plant.AddJoint(WeldJoint("wall_weld", plant.world_frame(), wall.body_frame(), X_WF))
     X_FG = RigidTransform([0.0, 0.0, -0.5 * size[2]])
     props = _contact_properties(stiffness_N_per_m=k_c, dissipation_s_per_m=d_c,
-                                relaxation_time_s=tau)
+                                relaxation_time_s=tau,
+                                friction_coefficient=mu)
     geometry_id = plant.RegisterCollisionGeometry(wall, X_FG, Box(*size), "wall_collision", props)
     plant.RegisterVisualGeometry(wall, X_FG, Box(*size), "wall_visual", [0.7, 0.6, 0.5, 1.0])
     return NativeEnvironment(

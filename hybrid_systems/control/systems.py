@@ -1,0 +1,671 @@
+"""Drake systems of the hybrid force/motion controller (thin wrappers around ``laws``).
+
+- :class:`HybridForceMotionController`: the discrete controller of Fig. 1
+  (modified or classical, chosen by the config class);
+- :class:`ContactSwitch`: position -> force control on contact (section 5);
+- :class:`CartesianApproachReference`: the straight approach of the experiment;
+- :func:`AddHybridController` / :func:`ConnectHybridController`: entry points.
+
+Timing: the controller and the switch update periodically at ``period_s``
+(0.04 s in the paper), first at t = 0; the command is held in discrete state
+between samples (zero-order hold). See docs/controller.md.
+"""
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from pydrake.math import RigidTransform
+from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.systems.framework import LeafSystem
+from pydrake.systems.primitives import ConstantVectorSource
+
+from hybrid_systems.config import (
+    DIRECTION_NAMES,
+    CartesianApproach,
+    ClassicalHybridController,
+    ContactSwitchConfig,
+    JointLimitNullSpace,
+    ModifiedHybridController,
+    NoNullSpace,
+    PostureNullSpace,
+)
+from hybrid_systems.control import laws
+from hybrid_systems.errors import ConfigError, DimensionError
+
+__all__ = [
+    "HybridForceMotionController",
+    "ContactSwitch",
+    "CartesianApproachReference",
+    "HybridControllerSystems",
+    "AddHybridController",
+    "ConnectHybridController",
+    "pose_vector_from_transform",
+]
+
+
+def pose_vector_from_transform(X):
+    """[qw qx qy qz x y z] of a RigidTransform (Drake's floating-body order)."""
+    quat = X.rotation().ToQuaternion()
+    p = X.translation()
+    return np.array([quat.w(), quat.x(), quat.y(), quat.z(), p[0], p[1], p[2]])
+
+
+
+
+def _frame_names(plant, model_instance):
+    indices = (plant.GetFrameIndices(model_instance) if model_instance is not None
+               else [f for inst in range(plant.num_model_instances())
+                     for f in plant.GetFrameIndices(_model_instance(inst))])
+    return sorted({plant.get_frame(i).name() for i in indices})
+
+
+def _model_instance(i):
+    from pydrake.multibody.tree import ModelInstanceIndex
+    return ModelInstanceIndex(i)
+
+
+def _find_frame(plant, name, model_instance, *, field):
+    if name == "world":
+        return plant.world_frame()
+    if model_instance is not None and plant.HasFrameNamed(name, model_instance):
+        return plant.GetFrameByName(name, model_instance)
+    if model_instance is None and plant.HasFrameNamed(name):
+        return plant.GetFrameByName(name)
+    raise ConfigError(f"frame {name!r} not found in the plant", field=field, value=name,
+                      allowed=["world"] + _frame_names(plant, model_instance))
+
+
+def _check_positive(value, field, *, allow_zero=False, allow_none=False):
+    if value is None and allow_none:
+        return
+    ok = value is not None and np.isfinite(value) and (value >= 0 if allow_zero else value > 0)
+    if not ok:
+        raise ConfigError("out of range", field=field, value=value,
+                          allowed=">= 0" if allow_zero else "> 0")
+
+
+def _spatial_values(angular, linear, rows, field_angular, field_linear, *, strictly_positive):
+    """Per-task-row values from a 3-vector angular and a 3-vector linear config field."""
+    ang = np.asarray(angular, dtype=float)
+    lin = np.asarray(linear, dtype=float)
+    for arr, name in ((ang, field_angular), (lin, field_linear)):
+        if arr.shape != (3,):
+            raise DimensionError(f"{name} must have 3 entries (x, y, z); got {arr.shape} ({arr.tolist()})")
+        bad = (arr <= 0) if strictly_positive else (arr < 0)
+        if bad.any() or not np.all(np.isfinite(arr)):
+            raise ConfigError("out of range", field=name, value=arr.tolist(),
+                              allowed="> 0" if strictly_positive else ">= 0")
+    full = np.concatenate([ang, lin])
+    return full[rows]
+
+
+class HybridForceMotionController(LeafSystem):
+    """
+    .. pydrake_system::
+
+        name: HybridForceMotionController
+        input_ports:
+        - estimated_state
+        - X_WT_desired
+        - V_WT_desired
+        - F_TCP_W_measured
+        - selection
+        - F_TCP_W_desired
+        output_ports:
+        - velocity_command
+
+    Discrete hybrid force/motion controller of the paper's Fig. 1. Every
+    ``period_s`` it samples its inputs and computes the joint velocity
+    reference, held until the next sample (initial value 0):
+
+    modified (``ModifiedHybridController``, eqs. 12a, 12b)::
+
+        q'_r = K_P (S_perp J)^+ x_e + (S J)^+ (D^-1 (f_d - f_ext) - P J q')
+               + (I - J^+ J) zeta
+
+    classical (``ClassicalHybridController``, section 2.2)::
+
+        q'_r = K_P J^+ S_perp x_e + J^+ S D^-1 (f_d - f_ext) + (I - J^+ J) zeta
+
+    with J the rows ``task_directions`` of the TCP's spatial velocity Jacobian
+    (w.r.t. v, about the origin of ``tcp_frame``, expressed in the task frame),
+    x_e = [rotation vector of R_d R^T; p_d - p] (:func:`laws.orientation_error`),
+    f the deadbanded measured wrench (tool on environment), S from the
+    ``selection`` input, zeta from the null-space config.
+
+    Ports: ``estimated_state`` (2n: q, v of the arm), ``X_WT_desired`` (7:
+    [qw qx qy qz x y z]), ``V_WT_desired`` (6: [w; v], used with
+    feed-forward only), ``F_TCP_W_measured`` and ``F_TCP_W_desired`` (6,
+    [torque; force] in W), ``selection`` (6, 0/1 per spatial direction of the
+    task frame; only task rows are read). Output ``velocity_command`` (n).
+
+    Preconditions: ``plant`` finalized; the arm's joints have one position per
+    velocity (revolute/prismatic); other model instances do not move the arm's
+    base (the kinematics use only the arm's positions). K_P defaults to
+    T_VR^-1 / 4, which needs ``time_constants_s``.
+    """
+
+    def __init__(self, plant, config, *, model_instance=None, time_constants_s=None,
+                 q_rest=None):
+        LeafSystem.__init__(self)
+        if not isinstance(config, (ModifiedHybridController, ClassicalHybridController)):
+            raise ConfigError("controller config must be ModifiedHybridController or "
+                              "ClassicalHybridController", field="controller",
+                              value=type(config).__name__,
+                              allowed=["ModifiedHybridController", "ClassicalHybridController"])
+        if not plant.is_finalized():
+            raise ConfigError("the plant must be finalized before building the controller",
+                              field="plant", value="not finalized")
+        self._plant = plant
+        self._config = config
+        self._variant = "modified" if isinstance(config, ModifiedHybridController) else "classical"
+        self._model_instance = model_instance
+        if model_instance is None:
+            n, nv = plant.num_positions(), plant.num_velocities()
+            self._velocity_columns = np.arange(nv)
+        else:
+            n = plant.num_positions(model_instance)
+            nv = plant.num_velocities(model_instance)
+            self._velocity_columns = plant.GetVelocitiesFromArray(
+                model_instance, np.arange(plant.num_velocities(), dtype=float)).astype(int)
+        if n != nv:
+            raise ConfigError("the controlled joints need one position per velocity",
+                              field="model_instance", value=(n, nv), allowed="nq == nv")
+        self._n = n
+
+        _check_positive(config.period_s, "controller.period_s")
+        self._rows = laws.direction_indices(config.task_directions,
+                                            parameter="controller.task_directions")
+        self._m = m = len(self._rows)
+        if m == 0:
+            raise ConfigError("at least one task direction is needed",
+                              field="controller.task_directions", value=[],
+                              allowed=list(DIRECTION_NAMES))
+        self._tcp = _find_frame(plant, config.tcp_frame, model_instance,
+                                field="controller.tcp_frame")
+        self._task_frame = _find_frame(plant, config.task_frame, model_instance,
+                                       field="controller.task_frame")
+        self._world_task = config.task_frame == "world"
+
+        # Gains.
+        if config.position_gain_per_s is None:
+            if time_constants_s is None:
+                raise ConfigError("position_gain_per_s is None (K_P = T_VR^-1/4) but no "
+                                  "time_constants_s were given", field="controller.position_gain_per_s",
+                                  value=None, allowed=f"{n} gains > 0, or pass time_constants_s")
+            T = laws.validate_gain_vector(time_constants_s, name="time_constants_s", size=n)
+            self._kp = 0.25 / T
+        else:
+            self._kp = laws.validate_gain_vector(config.position_gain_per_s,
+                                                 name="controller.position_gain_per_s", size=n)
+        self._damping = _spatial_values(config.damping_N_m_s_per_rad, config.damping_N_s_per_m,
+                                        self._rows, "controller.damping_N_m_s_per_rad",
+                                        "controller.damping_N_s_per_m", strictly_positive=True)
+        self._velocity_feedback = None
+        if self._variant == "modified":
+            P = _spatial_values(config.velocity_feedback_angular, config.velocity_feedback_linear,
+                                self._rows, "controller.velocity_feedback_angular",
+                                "controller.velocity_feedback_linear", strictly_positive=False)
+            self._velocity_feedback = P if np.any(P > 0) else None
+        _check_positive(config.force_deadband_N, "controller.force_deadband_N", allow_zero=True)
+        _check_positive(config.torque_deadband_N_m, "controller.torque_deadband_N_m",
+                        allow_zero=True)
+        self._deadband = laws.deadband_per_direction(config.task_directions,
+                                                     config.force_deadband_N,
+                                                     config.torque_deadband_N_m)
+        if not np.any(self._deadband > 0):
+            self._deadband = None
+        _check_positive(config.pseudo_inverse.damping, "controller.pseudo_inverse.damping",
+                        allow_zero=True)
+        _check_positive(config.pseudo_inverse.manipulability_threshold,
+                        "controller.pseudo_inverse.manipulability_threshold", allow_zero=True)
+        self._pinv_damping = float(config.pseudo_inverse.damping)
+        self._pinv_threshold = float(config.pseudo_inverse.manipulability_threshold)
+        self._setup_null_space(config.null_space, q_rest)
+
+        # Kinematics cache: the controller's own plant context (not state).
+        self._plant_context = plant.CreateDefaultContext()
+        self._zero_point = np.zeros(3)
+        self._world = plant.world_frame()
+
+        self._state_port = self.DeclareVectorInputPort("estimated_state", 2 * n)
+        self._X_desired_port = self.DeclareVectorInputPort("X_WT_desired", 7)
+        self._V_desired_port = self.DeclareVectorInputPort("V_WT_desired", 6)
+        self._F_measured_port = self.DeclareVectorInputPort("F_TCP_W_measured", 6)
+        self._selection_port = self.DeclareVectorInputPort("selection", 6)
+        self._F_desired_port = self.DeclareVectorInputPort("F_TCP_W_desired", 6)
+        self._command_index = self.DeclareDiscreteState(n)
+        self.DeclarePeriodicDiscreteUpdateEvent(config.period_s, 0.0, self._update)
+        self.DeclareStateOutputPort("velocity_command", self._command_index)
+
+    # ---- configuration helpers
+
+    def _setup_null_space(self, null_space, q_rest):
+        n = self._n
+        self._null_kind = "none"
+        if isinstance(null_space, NoNullSpace):
+            return
+        if isinstance(null_space, PostureNullSpace):
+            _check_positive(null_space.gain_per_s, "controller.null_space.gain_per_s")
+            rest = null_space.q_rest_rad if null_space.q_rest_rad is not None else q_rest
+            if rest is None:
+                raise ConfigError("the posture null space needs a rest posture: set q_rest_rad or "
+                                  "pass q_rest", field="controller.null_space.q_rest_rad",
+                                  value=None, allowed=f"{n} joint positions, rad")
+            rest = np.asarray(rest, dtype=float)
+            if rest.shape != (n,):
+                raise DimensionError(f"controller.null_space.q_rest_rad must have shape ({n},); "
+                                     f"got {rest.shape}")
+            self._q_rest = rest
+            self._null_gain = float(null_space.gain_per_s)
+            self._null_kind = "posture"
+            return
+        if isinstance(null_space, JointLimitNullSpace):
+            _check_positive(null_space.gain_per_s, "controller.null_space.gain_per_s")
+            _check_positive(null_space.margin_rad, "controller.null_space.margin_rad")
+            lower = self._plant.GetPositionLowerLimits()
+            upper = self._plant.GetPositionUpperLimits()
+            if self._model_instance is not None:
+                lower = self._plant.GetPositionsFromArray(self._model_instance, lower)
+                upper = self._plant.GetPositionsFromArray(self._model_instance, upper)
+            self._lower, self._upper = lower, upper
+            self._margin = float(null_space.margin_rad)
+            self._null_gain = float(null_space.gain_per_s)
+            self._null_kind = "joint_limit"
+            return
+        raise ConfigError("unknown null-space config", field="controller.null_space",
+                          value=type(null_space).__name__,
+                          allowed=["NoNullSpace", "PostureNullSpace", "JointLimitNullSpace"])
+
+    @property
+    def position_gain(self):
+        """K_P in use (n,), 1/s."""
+        return self._kp.copy()
+
+    @property
+    def task_rows(self):
+        """Indices of the task directions in the 6 spatial directions."""
+        return self._rows.copy()
+
+    # ---- the law
+
+    def tcp_kinematics(self, q):
+        """X_WT, the task-frame Jacobian J (m x n) and R_WF at q (uses the cache context)."""
+        plant, ctx = self._plant, self._plant_context
+        if self._model_instance is None:
+            plant.SetPositions(ctx, q)
+        else:
+            plant.SetPositions(ctx, self._model_instance, q)
+        X_WT = self._tcp.CalcPoseInWorld(ctx)
+        J6 = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, self._tcp,
+                                               self._zero_point, self._world, self._world)
+        J6 = J6[:, self._velocity_columns]
+        if self._world_task:
+            return X_WT, J6[self._rows], None
+        R_WF = self._task_frame.CalcPoseInWorld(ctx).rotation().matrix()
+        J6 = np.vstack([R_WF.T @ J6[:3], R_WF.T @ J6[3:]])
+        return X_WT, J6[self._rows], R_WF
+
+    def _to_task(self, vector6, R_WF):
+        if R_WF is None:
+            return vector6[self._rows]
+        out = np.concatenate([R_WF.T @ vector6[:3], R_WF.T @ vector6[3:]])
+        return out[self._rows]
+
+    def compute_command(self, q, v, X_WT_desired, V_WT_desired, F_measured, selection6,
+                        F_desired):
+        """q'_r from sampled inputs (the update's body; also usable outside a Diagram)."""
+        X_WT, J, R_WF = self.tcp_kinematics(q)
+        quat = X_WT.rotation().ToQuaternion()
+        x_e6 = np.empty(6)
+        x_e6[:3] = laws.orientation_error_quaternion(
+            (quat.w(), quat.x(), quat.y(), quat.z()), X_WT_desired[:4])
+        x_e6[3:] = X_WT_desired[4:] - X_WT.translation()
+        x_e = self._to_task(x_e6, R_WF)
+        selection = np.asarray(selection6, dtype=float)[self._rows]
+        if not set(selection.tolist()) <= {0.0, 1.0}:
+            laws.validate_selection(selection, size=self._m)
+        f = self._to_task(np.asarray(F_measured, dtype=float), R_WF)
+        f_d = self._to_task(np.asarray(F_desired, dtype=float), R_WF)
+        ff = (self._to_task(np.asarray(V_WT_desired, dtype=float), R_WF)
+              if self._config.feedforward_reference_velocity else None)
+        zeta = None
+        if self._null_kind == "posture":
+            zeta = laws.posture_zeta(q, self._q_rest, self._null_gain)
+        elif self._null_kind == "joint_limit":
+            zeta = laws.joint_limit_zeta(q, self._lower, self._upper, self._margin,
+                                         self._null_gain)
+        if zeta is not None and self._config.clamp_null_space_to_joint_speed:
+            zeta = laws.clamp_null_space_vector(zeta, v)
+        if self._variant == "modified":
+            return laws.modified_velocity_command(
+                jacobian=J, pose_error=x_e, force_measured=f, force_desired=f_d,
+                joint_velocity=v, selection=selection, position_gain=self._kp,
+                damping=self._damping, velocity_feedback=self._velocity_feedback,
+                null_space_vector=zeta, reference_velocity=ff, deadband=self._deadband,
+                pinv_damping=self._pinv_damping, manipulability_threshold=self._pinv_threshold,
+                validate=False)
+        return laws.classical_velocity_command(
+            jacobian=J, pose_error=x_e, force_measured=f, force_desired=f_d,
+            selection=selection, position_gain=self._kp, damping=self._damping,
+            null_space_vector=zeta, reference_velocity=ff, deadband=self._deadband,
+            pinv_damping=self._pinv_damping, manipulability_threshold=self._pinv_threshold,
+            validate=False)
+
+    def _update(self, context, discrete_state):
+        x = self._state_port.Eval(context)
+        n = self._n
+        command = self.compute_command(
+            x[:n], x[n:], self._X_desired_port.Eval(context), self._V_desired_port.Eval(context),
+            self._F_measured_port.Eval(context), self._selection_port.Eval(context),
+            self._F_desired_port.Eval(context))
+        discrete_state.get_mutable_vector(self._command_index).SetFromVector(command)
+
+
+class ContactSwitch(LeafSystem):
+    """
+    .. pydrake_system::
+
+        name: ContactSwitch
+        input_ports:
+        - F_TCP_W_measured
+        output_ports:
+        - selection
+        - F_TCP_W_desired
+        - mode
+        - switch_time
+
+    Switches the configured directions from position to force control on
+    contact (the paper's section 5: S_z = 1 once |f_z| > 0.3 N, then f_d = 0),
+    with optional hysteresis and return to position control
+    (:func:`laws.contact_switch_transition`).
+
+    Timing: the state (mode, loss timer, first switch time) is latched by a
+    periodic update every ``period_s`` starting at t = 0. The outputs are the
+    transition applied to the latched state AND the current input at the
+    current time, i.e. exactly what the next latch will store. A controller
+    that samples ``selection`` at the same instants therefore sees the switch
+    at the very sample whose force crossed the threshold, not one period
+    later.
+
+    Outputs: ``selection`` (6, 0/1 per spatial direction of the task frame),
+    ``F_TCP_W_desired`` (6, [torque; force] in W: ``desired_force`` in each
+    force-controlled switched direction, 0 elsewhere), ``mode`` (1: 0
+    position, 1 force, of the first switched direction), ``switch_time`` (1:
+    time of the first switch, NaN before).
+
+    Preconditions: directions are names of DIRECTION_NAMES; thresholds > 0;
+    ``R_WF`` (optional, constant) rotates the task frame against W: forces are
+    compared and desired forces given in F.
+    """
+
+    _MODE, _LOST, _TIME = slice(0, 6), slice(6, 12), 12
+
+    def __init__(self, config, *, period_s, R_WF=None):
+        LeafSystem.__init__(self)
+        if not isinstance(config, ContactSwitchConfig):
+            raise ConfigError("expected a ContactSwitchConfig", field="contact_switch",
+                              value=type(config).__name__, allowed=["ContactSwitchConfig"])
+        period = config.period_s if config.period_s is not None else period_s
+        _check_positive(period, "contact_switch.period_s")
+        _check_positive(config.threshold_N, "contact_switch.threshold_N")
+        _check_positive(config.threshold_N_m, "contact_switch.threshold_N_m")
+        release = config.release_threshold_N
+        if release is not None and not (0.0 < release <= config.threshold_N):
+            raise ConfigError("release threshold out of range",
+                              field="contact_switch.release_threshold_N", value=release,
+                              allowed=f"0 < release <= threshold_N = {config.threshold_N}")
+        _check_positive(config.return_to_position_after_s,
+                        "contact_switch.return_to_position_after_s", allow_none=True)
+        indices = laws.direction_indices(config.directions, parameter="contact_switch.directions")
+        if len(indices) == 0:
+            raise ConfigError("at least one direction is needed", field="contact_switch.directions",
+                              value=[], allowed=list(DIRECTION_NAMES))
+        desired = np.asarray(config.desired_force, dtype=float)
+        if desired.shape != (len(indices),):
+            raise DimensionError(
+                f"contact_switch.desired_force must have one value per direction "
+                f"({len(indices)}: {list(config.directions)}); got {desired.tolist()}")
+        self._period = float(period)
+        self._first = int(indices[0])
+        self._switched = np.zeros(6, dtype=bool)
+        self._switched[indices] = True
+        self._desired = np.zeros(6)
+        self._desired[indices] = desired
+        self._threshold = np.array([config.threshold_N_m] * 3 + [config.threshold_N] * 3)
+        ratio = 1.0 if release is None else release / config.threshold_N
+        # Rotational directions use the same release ratio as the translational ones.
+        self._release = self._threshold * ratio
+        self._return_after = config.return_to_position_after_s
+        self._R_WF = None if R_WF is None else np.asarray(R_WF, dtype=float)
+        if self._R_WF is not None and self._R_WF.shape != (3, 3):
+            raise DimensionError(f"R_WF must have shape (3, 3); got {self._R_WF.shape}")
+
+        self._force_port = self.DeclareVectorInputPort("F_TCP_W_measured", 6)
+        initial = np.concatenate([np.zeros(6), np.full(6, np.nan), [np.nan]])
+        self._state_index = self.DeclareDiscreteState(initial)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._latch)
+        self.DeclareVectorOutputPort("selection", 6, self._calc_selection)
+        self.DeclareVectorOutputPort("F_TCP_W_desired", 6, self._calc_desired)
+        self.DeclareVectorOutputPort("mode", 1, self._calc_mode)
+        self.DeclareVectorOutputPort("switch_time", 1, self._calc_switch_time)
+
+    @property
+    def period_s(self):
+        return self._period
+
+    def _next(self, context):
+        x = context.get_discrete_state(self._state_index).get_value()
+        f = self._force_port.Eval(context)
+        if self._R_WF is not None:
+            f = np.concatenate([self._R_WF.T @ f[:3], self._R_WF.T @ f[3:]])
+        state = laws.SwitchState(x[self._MODE].copy(), x[self._LOST].copy(), float(x[self._TIME]))
+        return laws.contact_switch_transition(
+            state, np.abs(f), context.get_time(), switched=self._switched,
+            threshold=self._threshold, release=self._release, return_after_s=self._return_after)
+
+    def _latch(self, context, discrete_state):
+        new = self._next(context)
+        discrete_state.get_mutable_vector(self._state_index).SetFromVector(
+            np.concatenate([new.force_mode, new.lost_since, [new.switch_time]]))
+
+    def _calc_selection(self, context, output):
+        output.SetFromVector(self._next(context).force_mode)
+
+    def _calc_desired(self, context, output):
+        f = np.where(self._next(context).force_mode > 0.5, self._desired, 0.0)
+        if self._R_WF is not None:
+            f = np.concatenate([self._R_WF @ f[:3], self._R_WF @ f[3:]])
+        output.SetFromVector(f)
+
+    def _calc_mode(self, context, output):
+        output.SetAtIndex(0, self._next(context).force_mode[self._first])
+
+    def _calc_switch_time(self, context, output):
+        output.SetAtIndex(0, self._next(context).switch_time)
+
+    def _own_context(self, context):
+        try:
+            return self.GetMyContextFromRoot(context)
+        except RuntimeError:
+            return context
+
+    def latched_switch_time(self, context):
+        """Time of the first switch to force control held in state (NaN before), s.
+
+        ``context``: the root (Diagram) context or this system's own context.
+        """
+        x = self._own_context(context).get_discrete_state(self._state_index).get_value()
+        return float(x[self._TIME])
+
+    def latched_selection(self, context):
+        """The selection held in state (6), without the current input."""
+        x = self._own_context(context).get_discrete_state(self._state_index).get_value()
+        return x[self._MODE].copy()
+
+
+def straight_approach(t, p_start, direction, speed, distance, delay):
+    """Position and velocity of a straight approach at time t.
+
+    ``s(t) = speed * clip(t - delay, 0, distance / speed)``; p = p_start + s u,
+    v = speed u while moving, 0 before and after (speed 0: always at p_start).
+    """
+    if speed <= 0.0 or distance <= 0.0:
+        return np.asarray(p_start, dtype=float).copy(), np.zeros(3)
+    duration = distance / speed
+    tau = t - delay
+    if tau <= 0.0:
+        return np.asarray(p_start, dtype=float).copy(), np.zeros(3)
+    if tau >= duration:
+        return np.asarray(p_start) + distance * np.asarray(direction), np.zeros(3)
+    return np.asarray(p_start) + speed * tau * np.asarray(direction), speed * np.asarray(direction)
+
+
+class CartesianApproachReference(LeafSystem):
+    """
+    .. pydrake_system::
+
+        name: CartesianApproachReference
+        input_ports: []
+        output_ports:
+        - X_WT_desired
+        - V_WT_desired
+
+    The experiment's reference: the TCP starts at X_WT0 shifted by
+    ``start_offset_m``, waits ``start_delay_s``, moves ``distance_m`` along the
+    unit ``direction`` at ``speed_m_per_s`` and holds; the orientation stays
+    that of X_WT0. A pure function of time (no state):
+    ``X_WT_desired`` = [qw qx qy qz x y z], ``V_WT_desired`` = [0; v].
+
+    Preconditions: direction non-zero (it is normalized), speed, distance and
+    delay >= 0.
+    """
+
+    def __init__(self, config, X_WT0):
+        LeafSystem.__init__(self)
+        if not isinstance(config, CartesianApproach):
+            raise ConfigError("expected a CartesianApproach", field="reference",
+                              value=type(config).__name__, allowed=["CartesianApproach"])
+        direction = np.asarray(config.direction, dtype=float)
+        if direction.shape != (3,):
+            raise DimensionError(f"reference.direction must have 3 entries; got {direction.tolist()}")
+        norm = float(np.linalg.norm(direction))
+        if not norm > 1e-12:
+            raise ConfigError("must be non-zero", field="reference.direction",
+                              value=direction.tolist(), allowed="a non-zero 3-vector")
+        for name in ("speed_m_per_s", "distance_m", "start_delay_s"):
+            _check_positive(getattr(config, name), f"reference.{name}", allow_zero=True)
+        offset = np.asarray(config.start_offset_m, dtype=float)
+        if offset.shape != (3,):
+            raise DimensionError(f"reference.start_offset_m must have 3 entries; got {offset.tolist()}")
+        if not isinstance(X_WT0, RigidTransform):
+            X_WT0 = RigidTransform(X_WT0)
+        self._direction = direction / norm
+        self._speed = float(config.speed_m_per_s)
+        self._distance = float(config.distance_m)
+        self._delay = float(config.start_delay_s)
+        self._p_start = X_WT0.translation() + offset
+        self._quaternion = pose_vector_from_transform(X_WT0)[:4]
+        ticket = {self.time_ticket()}
+        self.DeclareVectorOutputPort("X_WT_desired", 7, self._calc_pose, prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort("V_WT_desired", 6, self._calc_velocity,
+                                     prerequisites_of_calc=ticket)
+
+    def position_at(self, t):
+        """Reference TCP position and velocity at time t."""
+        return straight_approach(t, self._p_start, self._direction, self._speed,
+                                 self._distance, self._delay)
+
+    def _calc_pose(self, context, output):
+        p, _ = self.position_at(context.get_time())
+        output.SetFromVector(np.concatenate([self._quaternion, p]))
+
+    def _calc_velocity(self, context, output):
+        _, v = self.position_at(context.get_time())
+        output.SetFromVector(np.concatenate([np.zeros(3), v]))
+
+
+@dataclass
+class HybridControllerSystems:
+    """What :func:`AddHybridController` added. ``switch`` is None when the selection
+    is fixed (then ``selection_source``/``desired_wrench_source`` feed the controller)."""
+
+    controller: HybridForceMotionController
+    reference: CartesianApproachReference
+    switch: Optional[ContactSwitch] = None
+    selection_source: Optional[ConstantVectorSource] = None
+    desired_wrench_source: Optional[ConstantVectorSource] = None
+    X_WT0: Optional[RigidTransform] = None
+
+
+def AddHybridController(*, builder, plant, model_instance, controller_config, switch_config,
+                        reference_config, time_constants_s, q0, fixed_selection=None,
+                        fixed_desired_wrench_W=None, name_prefix="hybrid"):
+    """Adds the controller, the contact switch and the reference, connected among themselves.
+
+    The reference starts at the TCP pose of ``q0``; the posture null space
+    (when its ``q_rest_rad`` is None) rests at ``q0``. With ``switch_config``
+    None there is no switch: the selection is the constant ``fixed_selection``
+    (6, default all 0) and the desired wrench ``fixed_desired_wrench_W`` (6,
+    default 0). With ``reference_config`` None the reference holds X_WT0.
+
+    Left for the station builder (see :func:`ConnectHybridController`): the
+    controller's ``estimated_state`` and ``F_TCP_W_measured``, the switch's
+    ``F_TCP_W_measured``, and the controller's ``velocity_command`` output.
+    """
+    q0 = np.asarray(q0, dtype=float)
+    controller = builder.AddSystem(HybridForceMotionController(
+        plant, controller_config, model_instance=model_instance,
+        time_constants_s=time_constants_s, q_rest=q0))
+    controller.set_name(f"{name_prefix}_controller")
+    if q0.shape != (controller._n,):
+        raise DimensionError(f"q0 must have shape ({controller._n},); got {q0.shape}")
+    X_WT0, _, R_WF = controller.tcp_kinematics(q0)
+    reference = builder.AddSystem(CartesianApproachReference(
+        reference_config if reference_config is not None else CartesianApproach(distance_m=0.0),
+        X_WT0))
+    reference.set_name(f"{name_prefix}_reference")
+    builder.Connect(reference.GetOutputPort("X_WT_desired"), controller.GetInputPort("X_WT_desired"))
+    builder.Connect(reference.GetOutputPort("V_WT_desired"), controller.GetInputPort("V_WT_desired"))
+    systems = HybridControllerSystems(controller=controller, reference=reference, X_WT0=X_WT0)
+    if switch_config is not None:
+        switch = builder.AddSystem(ContactSwitch(switch_config, period_s=controller_config.period_s,
+                                                 R_WF=R_WF))
+        switch.set_name(f"{name_prefix}_contact_switch")
+        builder.Connect(switch.GetOutputPort("selection"), controller.GetInputPort("selection"))
+        builder.Connect(switch.GetOutputPort("F_TCP_W_desired"),
+                        controller.GetInputPort("F_TCP_W_desired"))
+        systems.switch = switch
+    else:
+        selection = np.zeros(6) if fixed_selection is None else np.asarray(fixed_selection, float)
+        wrench = np.zeros(6) if fixed_desired_wrench_W is None else np.asarray(
+            fixed_desired_wrench_W, float)
+        if selection.shape != (6,) or wrench.shape != (6,):
+            raise DimensionError(f"fixed_selection and fixed_desired_wrench_W must have shape (6,); "
+                                 f"got {selection.shape} and {wrench.shape}")
+        laws.validate_selection(selection, size=6, name="fixed_selection")
+        systems.selection_source = builder.AddSystem(ConstantVectorSource(selection))
+        systems.selection_source.set_name(f"{name_prefix}_selection")
+        systems.desired_wrench_source = builder.AddSystem(ConstantVectorSource(wrench))
+        systems.desired_wrench_source.set_name(f"{name_prefix}_desired_wrench")
+        builder.Connect(systems.selection_source.get_output_port(),
+                        controller.GetInputPort("selection"))
+        builder.Connect(systems.desired_wrench_source.get_output_port(),
+                        controller.GetInputPort("F_TCP_W_desired"))
+    return systems
+
+
+def ConnectHybridController(*, builder, systems, estimated_state, F_TCP_W_measured,
+                            velocity_command):
+    """Wires the systems of :func:`AddHybridController` to the arm and the sensor.
+
+    ``estimated_state``: the arm's state output (2n); ``F_TCP_W_measured``:
+    the sensor's output (6); ``velocity_command``: the velocity loop's input (n).
+    """
+    builder.Connect(estimated_state, systems.controller.GetInputPort("estimated_state"))
+    builder.Connect(F_TCP_W_measured, systems.controller.GetInputPort("F_TCP_W_measured"))
+    if systems.switch is not None:
+        builder.Connect(F_TCP_W_measured, systems.switch.GetInputPort("F_TCP_W_measured"))
+    builder.Connect(systems.controller.GetOutputPort("velocity_command"), velocity_command)

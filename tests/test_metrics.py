@@ -1,0 +1,66 @@
+"""Metrics on synthetic signals whose answers are known by construction."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from hybrid_systems.metrics import compute_metrics, count_contact_onsets, settling_time
+
+
+def _frame(t, force, contact=None, mode=None, dev=0.0):
+    contact = force if contact is None else contact
+    mode = np.zeros_like(t) if mode is None else mode
+    return pd.DataFrame({
+        "time_s": t, "force_z_N": force, "contact_force_z_N": contact, "mode": mode,
+        "tcp_x_m": np.full_like(t, 0.3) + dev * np.sin(t), "tcp_ref_x_m": np.full_like(t, 0.3),
+        "tcp_y_m": np.zeros_like(t), "tcp_ref_y_m": np.zeros_like(t),
+    })
+
+
+def test_contact_onsets_counts_rising_crossings():
+    assert count_contact_onsets([0, 0, 1, 1, 0, 0, 2, 0, 3], 0.5) == 3
+    assert count_contact_onsets([1, 1, 0], 0.5) == 1
+    assert count_contact_onsets([0, 0.2, 0.4], 0.5) == 0
+
+
+def test_contact_onsets_merge_gaps_shorter_than_the_separation():
+    t = np.arange(10) * 0.01
+    f = [0, 1, 0, 1, 1, 0, 0, 0, 1, 0]
+    # Gaps: 0.01 s (t = 0.02) and 0.03 s (t = 0.05 .. 0.08).
+    assert count_contact_onsets(f, 0.5, t, 0.02) == 2
+    assert count_contact_onsets(f, 0.5, t, 0.005) == 3
+    assert count_contact_onsets(f, 0.5) == 3
+
+
+def test_settling_time_is_the_last_exit_from_the_band():
+    t = np.linspace(0, 1, 11)
+    s = np.array([5, 4, 3, 2, 1, 0.5, 0.05, 0.2, 0.05, 0.0, 0.0])
+    # Last sample outside |s| <= 0.1 is t = 0.7 (0.2), so it settles at 0.8.
+    assert settling_time(t, s, 0.0, 0.1) == pytest.approx(0.8)
+    assert math.isnan(settling_time(t, np.ones(11) * 5, 0.0, 0.1))
+
+
+def test_decaying_force_metrics():
+    t = np.linspace(0, 2, 2001)
+    f = np.where(t > 0.5, -4.0 * np.exp(-(t - 0.5) / 0.1) * (t > 0.5), 0.0)
+    mode = (t >= 0.52).astype(float)
+    m = compute_metrics(_frame(t, f, mode=mode, dev=1e-4))
+    # The first sample after onset is 1 ms in: 4 exp(-0.01).
+    assert m["peak_force_N"] == pytest.approx(4.0 * math.exp(-0.01), rel=1e-6)
+    assert m["contact_onsets"] == 1
+    assert m["switch_time_s"] == pytest.approx(0.52, abs=1e-3)
+    # |4 exp(-tau/0.1)| <= 0.1 from tau = 0.1 ln 40 = 0.3689.
+    assert m["force_settling_time_s"] == pytest.approx(0.5 + 0.1 * math.log(40), abs=2e-3)
+    assert m["max_position_deviation_m"] == pytest.approx(1e-4, rel=1e-2)
+    assert m["force_rebound_fraction"] < 1e-9
+
+
+def test_bounce_and_rebound_are_detected():
+    t = np.linspace(0, 2, 2001)
+    f = np.maximum(0.0, 3 * np.sin(2 * np.pi * 2 * t)) * np.exp(-t)
+    m = compute_metrics(_frame(t, -f))
+    assert m["contact_onsets"] == 4
+    # The second lobe's peak, 3 exp(-0.625), relative to the first, 3 exp(-0.125).
+    assert m["force_rebound_fraction"] == pytest.approx(math.exp(-0.5), rel=2e-2)
