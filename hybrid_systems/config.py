@@ -231,6 +231,9 @@ class ContactSwitchConfig:
     desired_force: list[float] = field(default_factory=lambda: [0.0])
     # Sample period of the switch logic, s; None: the controller's period_s.
     period_s: Optional[float] = None
+    # Start with the switched directions already in force control (for
+    # free-motion stability demonstrations with a fixed selection).
+    initial_force_controlled: bool = False
 
 
 # --------------------------------------------------------------------------

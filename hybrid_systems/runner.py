@@ -179,6 +179,11 @@ def run_scenario(scenario, *, name, out_dir, scenario_dir=None, meshcat=None, ht
         metrics["reason"] = reason
     metrics.update(compute_metrics(signals, switched_axis=_switched_axis(resolved),
                                    position_axes=position_axes))
+    switch = station.systems.get("contact_switch")
+    if switch is not None and hasattr(switch, "latched_switch_time"):
+        # Exact, from the switch's state (the log sees it one sample late).
+        first = switch.latched_switch_time(context)
+        metrics["switch_time_s"] = first if math.isfinite(first) else None
     metrics["simulated_time_s"] = sim_time
     metrics["wall_time_s"] = wall
     metrics["realtime_rate"] = sim_time / wall if wall > 0 else None

@@ -320,7 +320,7 @@ def MakeHybridStation(scenario, *, scenario_dir=None, meshcat=None,
         log("force_ref", switch.GetOutputPort("F_TCP_W_desired"),
             ["torque_ref_x_N_m", "torque_ref_y_N_m", "torque_ref_z_N_m",
              "force_ref_x_N", "force_ref_y_N", "force_ref_z_N"])
-        log("mode", switch.GetOutputPort("mode"), ["mode"])
+        log("mode", switch.GetOutputPort("latched_mode"), ["mode"])
         if contact_port is not None:
             log("contact", contact_port,
                 ["contact_force_x_N", "contact_force_y_N", "contact_force_z_N"])

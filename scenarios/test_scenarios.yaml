@@ -49,7 +49,7 @@ OneOfEverything:
     normal: [0.0, 0.0, 1.0]
     size_m: [0.2, 0.2, 0.02]
     contact_stiffness_N_per_m: 5000.0
-    contact_dissipation_s_per_m: 1.0
+    contact_damping_N_s_per_m: 10.0
   gain_design:
     damping_ratio: [1.0]
     stiffness_estimate_N_per_m: [5000.0]

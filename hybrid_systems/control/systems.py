@@ -375,6 +375,7 @@ class ContactSwitch(LeafSystem):
         - selection
         - F_TCP_W_desired
         - mode
+        - latched_mode
         - switch_time
 
     Switches the configured directions from position to force control on
@@ -393,8 +394,13 @@ class ContactSwitch(LeafSystem):
     Outputs: ``selection`` (6, 0/1 per spatial direction of the task frame),
     ``F_TCP_W_desired`` (6, [torque; force] in W: ``desired_force`` in each
     force-controlled switched direction, 0 elsewhere), ``mode`` (1: 0
-    position, 1 force, of the first switched direction), ``switch_time`` (1:
-    time of the first switch, NaN before).
+    position, 1 force, of the first switched direction), ``latched_mode`` (1:
+    the mode held in state since the latest sample, i.e. the mode the
+    controller acts on; no feedthrough, what the runner logs), ``switch_time``
+    (1: time of the first switch, NaN before).
+
+    ``initial_force_controlled`` starts the switched directions in force
+    control (free-motion demonstrations of a fixed selection).
 
     Preconditions: directions are names of DIRECTION_NAMES; thresholds > 0;
     ``R_WF`` (optional, constant) rotates the task frame against W: forces are
@@ -444,12 +450,17 @@ class ContactSwitch(LeafSystem):
             raise DimensionError(f"R_WF must have shape (3, 3); got {self._R_WF.shape}")
 
         self._force_port = self.DeclareVectorInputPort("F_TCP_W_measured", 6)
-        initial = np.concatenate([np.zeros(6), np.full(6, np.nan), [np.nan]])
+        initial_mode = (self._switched.astype(float) if config.initial_force_controlled
+                        else np.zeros(6))
+        initial = np.concatenate([initial_mode, np.full(6, np.nan), [np.nan]])
         self._state_index = self.DeclareDiscreteState(initial)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._latch)
         self.DeclareVectorOutputPort("selection", 6, self._calc_selection)
         self.DeclareVectorOutputPort("F_TCP_W_desired", 6, self._calc_desired)
         self.DeclareVectorOutputPort("mode", 1, self._calc_mode)
+        self.DeclareVectorOutputPort(
+            "latched_mode", 1, self._calc_latched_mode,
+            prerequisites_of_calc={self.discrete_state_ticket(self._state_index)})
         self.DeclareVectorOutputPort("switch_time", 1, self._calc_switch_time)
 
     @property
@@ -482,6 +493,10 @@ class ContactSwitch(LeafSystem):
 
     def _calc_mode(self, context, output):
         output.SetAtIndex(0, self._next(context).force_mode[self._first])
+
+    def _calc_latched_mode(self, context, output):
+        x = context.get_discrete_state(self._state_index).get_value()
+        output.SetAtIndex(0, x[self._first])
 
     def _calc_switch_time(self, context, output):
         output.SetAtIndex(0, self._next(context).switch_time)
