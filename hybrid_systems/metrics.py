@@ -29,9 +29,12 @@ METRIC_DOCS = {
     "max_position_deviation_m": "max |tcp - tcp_ref| over the run in the translational "
                                 "directions that stay position-controlled",
     "final_force_N": "mean sensor force in the switched direction over the last 5 % of the run",
+    "controlled_peak_force_N": "max |contact_force_<axis>_N| from the switch to force control "
+                               "on (the controlled response; the impact transient before the "
+                               "controller's first force-control sample is excluded)",
     "force_rebound_N": "largest rise of the ground-truth contact force magnitude after its "
-                       "peak (max over t > t_peak of |f|(t) - min |f| on [t_peak, t])",
-    "force_rebound_fraction": "force_rebound_N / peak_contact_force_N",
+                       "controlled peak (max over t > t_peak of |f|(t) - min |f| on [t_peak, t])",
+    "force_rebound_fraction": "force_rebound_N / controlled_peak_force_N",
     "realtime_rate": "simulated time / wall-clock time of the simulation loop",
     "wall_time_s": "wall-clock time of the simulation loop, s",
     "simulated_time_s": "time the simulation reached, s",
@@ -116,8 +119,10 @@ def compute_metrics(signals, *, switched_axis="z", position_axes=("x", "y"),
     deviations = [np.abs(signals[f"tcp_{a}_m"].to_numpy() - signals[f"tcp_ref_{a}_m"].to_numpy())
                   for a in position_axes if f"tcp_{a}_m" in signals]
     out["max_position_deviation_m"] = float(np.max(deviations)) if deviations else 0.0
-    rebound = _rebound(fc_mag)
+    controlled = fc_mag[switched[0]:] if switched.size else fc_mag
+    out["controlled_peak_force_N"] = float(np.max(controlled)) if controlled.size else 0.0
+    rebound = _rebound(controlled)
     out["force_rebound_N"] = rebound
-    peak = out["peak_contact_force_N"]
+    peak = out["controlled_peak_force_N"]
     out["force_rebound_fraction"] = rebound / peak if peak > 0 else 0.0
     return {k: _nan_to_none(v) for k, v in out.items()}

@@ -24,6 +24,12 @@ fig4_damping_5_fmu:
     distance_m: 0.008
   environment: !FmuEnvironment
     fmu_path: fmus/GuidedSpring_fmi2.fmu
+    # The same physics as the native guided spring (config.GuidedSpring defaults).
     parameters:
     - {name: spring_stiffness, value: 1000.0, unit: N/m}
+    - {name: plate_mass, value: 0.1, unit: kg}
+    - {name: guide_damping, value: 0.5, unit: N.s/m}
+    - {name: travel, value: 0.03, unit: m}
+    - {name: contact_stiffness, value: 100000.0, unit: N/m}
+    - {name: contact_damping, value: 100.0, unit: N.s/m}
     gap_m: 0.005
