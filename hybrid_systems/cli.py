@@ -63,6 +63,7 @@ def _parser():
                                        "when graphviz is installed)")
     _add_scenario_args(p)
     p.add_argument("--out-dir", default=None, help="folder (default: the repository's diagrams/)")
+    p.add_argument("--all", action="store_true", help="every scenario of the file")
 
     p = sub.add_parser("analyze", help="eigenvalues of eq. (8)/(13) and the alpha bounds")
     _add_scenario_args(p)
@@ -138,11 +139,14 @@ def _cmd_list(args):
 
 def _cmd_diagram(args):
     from hybrid_systems.diagrams import write_diagram
-    scenario, name, scenario_dir = _load(args)
-    paths = write_diagram(scenario, name=name, scenario_dir=scenario_dir,
-                          out_dir=args.out_dir)
-    for p in paths:
-        print(p)
+    from hybrid_systems.scenario import list_scenarios, load_scenario
+    names = [n for n, _ in list_scenarios(args.file)] if args.all else [args.scenario]
+    for requested in names:
+        scenario, name, scenario_dir = load_scenario(args.file, requested,
+                                                     scenario_text=args.scenario_text)
+        for p in write_diagram(scenario, name=name, scenario_dir=scenario_dir,
+                               out_dir=args.out_dir):
+            print(p)
     return EXIT_OK
 
 

@@ -16,11 +16,15 @@ from hybrid_systems.station import MakeHybridStation
 
 __all__ = ["normalized_graphviz", "write_diagram", "diagram_text"]
 
-_ID_PATTERN = re.compile(r"\b(cluster|s|_)(\d+)(?=\D)")
+_ID_PATTERN = re.compile(r"(?<![A-Za-z0-9])(clusters|cluster|s|_)(\d+)(?=\D)")
+
+
+_EDGE = re.compile(r"^s\d+:y\d+:e -> s\d+:u\d+:w$")
 
 
 def normalized_graphviz(text):
-    """Renumbers Drake's system ids (``s12``, ``_19``, ``cluster19...``) in order."""
+    """Renumbers Drake's system ids (``s12``, ``_19``, ``cluster19...``) in order,
+    and sorts each run of edge lines (Drake emits connections in pointer order)."""
     mapping = {}
 
     def repl(match):
@@ -29,7 +33,17 @@ def normalized_graphviz(text):
             mapping[key] = str(len(mapping))
         return f"{match.group(1)}{mapping[key]}"
 
-    return _ID_PATTERN.sub(repl, text)
+    lines = _ID_PATTERN.sub(repl, text).split("\n")
+    out, run = [], []
+    for line in lines + [None]:
+        if line is not None and _EDGE.match(line):
+            run.append(line)
+            continue
+        out.extend(sorted(run))
+        run = []
+        if line is not None:
+            out.append(line)
+    return "\n".join(out)
 
 
 def diagram_text(scenario, *, scenario_dir=None, max_depth=1):

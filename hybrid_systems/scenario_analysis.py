@@ -77,8 +77,7 @@ def analyze_scenario(scenario, *, out_dir=None, samples=200, seed=0, points=61):
             grid = joint_grid_map(lambda q: select_rows(tcp_jacobian(q), task), q0, (ja, jb),
                                   ranges, selection_vector(force, task), K, T, points=points)
             path = Path(out_dir) / "stability_map.png"
-            plot_stability_maps(grid, path, joint_names=[YUMI_RIGHT_ARM_TABLE[j].name
-                                                         for j in (ja, jb)])
+            plot_stability_maps(grid, path, joint_names=[r.name for r in YUMI_RIGHT_ARM_TABLE])
             plots.append(str(path))
     else:
         report = analyze(**kwargs)

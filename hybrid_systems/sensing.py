@@ -201,46 +201,50 @@ class WristForceTorqueSensor(LeafSystem):
     # ---- the measurement
 
     def ideal_reading(self, context):
-        """Noise- and filter-free reading (6): compensated wrench about the TCP in W, plus bias."""
-        reactions = self._reaction_port.Eval(context)
-        F = reactions[self._joint_index]
-        torque_J, force_J = F.rotational(), F.translational()
-        if self._sampled_plant and not (np.any(torque_J) or np.any(force_J)):
+        """Noise- and filter-free reading (6): compensated wrench about the TCP in W, plus bias.
+
+        Written for speed (the loggers evaluate it every logging period): one
+        3 x 4 pose matrix per body, 3-vector cross products in scalar
+        arithmetic (:func:`_cross`; ``np.cross`` costs ~40 us per call here).
+        """
+        coeffs = self._reaction_port.Eval(context)[self._joint_index].get_coeffs()
+        if self._sampled_plant and not coeffs.any():
             # No plant step taken yet: sampled outputs are still at their zero initial value.
             return np.zeros(6)
         poses = self._poses_port.Eval(context)
-        X_WT = poses[self._tcp_body_index]
-        p_WT = X_WT.translation() + X_WT.rotation().matrix() @ self._p_BT
-        X_WC = poses[self._child_index]
-        X_WJc = X_WC.multiply(self._X_CJc)
-        R_WJc = X_WJc.rotation().matrix()
-        force = R_WJc @ force_J
-        torque = R_WJc @ torque_J + np.cross(X_WJc.translation() - p_WT, force)
+        M_WTb = poses[self._tcp_body_index].GetAsMatrix34()
+        p_WT = M_WTb[:, 3] + M_WTb[:, :3] @ self._p_BT
+        M_WJc = poses[self._child_index].multiply(self._X_CJc).GetAsMatrix34()
+        R_WJc = M_WJc[:, :3]
+        force = R_WJc @ coeffs[3:]
+        torque = R_WJc @ coeffs[:3] + _cross(M_WJc[:, 3] - p_WT, force)
         config = self._config
         if config.compensate_gravity or config.compensate_inertia:
             if config.compensate_inertia:
                 velocities = self._velocities_port.Eval(context)
                 accelerations = self._accelerations_port.Eval(context)
             for b, mass, com_B, I_cm_B in self._tool:
-                X_WB = poses[b]
-                R_WB = X_WB.rotation().matrix()
+                M_WB = poses[b].GetAsMatrix34()
+                R_WB = M_WB[:, :3]
                 r = R_WB @ com_B
-                p_cm = X_WB.translation() + r
-                lever = p_cm - p_WT
+                lever = M_WB[:, 3] + r - p_WT
                 if config.compensate_gravity:
                     weight = mass * self._gravity
                     force = force + weight
-                    torque = torque + np.cross(lever, weight)
+                    torque = torque + _cross(lever, weight)
                 if config.compensate_inertia:
-                    V = velocities[b]
-                    A = accelerations[b]
-                    w, alpha = V.rotational(), A.rotational()
-                    a_cm = A.translational() + np.cross(alpha, r) + np.cross(w, np.cross(w, r))
+                    V = velocities[b].get_coeffs()
+                    A = accelerations[b].get_coeffs()
+                    w, alpha = V[:3], A[:3]
+                    a_cm = A[3:] + _cross(alpha, r) + _cross(w, _cross(w, r))
                     I_cm = R_WB @ I_cm_B @ R_WB.T
                     f_in = mass * a_cm
                     force = force - f_in
-                    torque = torque - (I_cm @ alpha + np.cross(w, I_cm @ w) + np.cross(lever, f_in))
-        return np.concatenate([torque, force]) + self._bias
+                    torque = torque - (I_cm @ alpha + _cross(w, I_cm @ w) + _cross(lever, f_in))
+        out = np.empty(6)
+        out[:3] = torque
+        out[3:] = force
+        return out + self._bias
 
     def _calc_on_demand(self, context, output):
         output.SetFromVector(self.ideal_reading(context))
@@ -257,6 +261,13 @@ class WristForceTorqueSensor(LeafSystem):
 
     def _calc_held(self, context, output):
         output.SetFromVector(context.get_discrete_state(self._state_index).get_value()[:6])
+
+
+def _cross(a, b):
+    """a x b of two 3-vectors, in scalar arithmetic (a new array)."""
+    ax, ay, az = a.tolist()
+    bx, by, bz = b.tolist()
+    return np.array([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx])
 
 
 def _body_index(i):
