@@ -91,6 +91,12 @@ class WristForceTorqueSensor(LeafSystem):
         self._child_index = int(joint.child_body().index())
         self._X_CJc = joint.frame_on_child().GetFixedPoseInBodyFrame()
         self._tool = self._tool_bodies(plant, joint)
+        self._gravity = np.asarray(plant.gravity_field().gravity_vector(), dtype=float)
+        # The same as plain tuples for the scalar arithmetic of ideal_reading.
+        self._tool_terms = [
+            (b, float(mass), tuple(com.tolist()), tuple(tuple(row) for row in I_cm.tolist()),
+             tuple((mass * self._gravity).tolist()))
+            for b, mass, com, I_cm in self._tool]
         if model_instance is not None and plant.HasFrameNamed(tcp_frame_name, model_instance):
             tcp = plant.GetFrameByName(tcp_frame_name, model_instance)
         elif model_instance is None and plant.HasFrameNamed(tcp_frame_name):
@@ -99,8 +105,7 @@ class WristForceTorqueSensor(LeafSystem):
             raise ConfigError(f"TCP frame {tcp_frame_name!r} not found", field="tcp_frame_name",
                               value=tcp_frame_name)
         self._tcp_body_index = int(tcp.body().index())
-        self._p_BT = tcp.GetFixedPoseInBodyFrame().translation()
-        self._gravity = np.asarray(plant.gravity_field().gravity_vector(), dtype=float)
+        self._p_BT = tuple(tcp.GetFixedPoseInBodyFrame().translation().tolist())
         # Sampled output ports carry no feedthrough from the actuation input.
         self._sampled_plant = plant.time_step() > 0 and not plant.HasDirectFeedthrough(
             plant.get_actuation_input_port().get_index(),
@@ -112,6 +117,7 @@ class WristForceTorqueSensor(LeafSystem):
             raise DimensionError(f"ft_sensor.bias_N and bias_N_m must have 3 entries; got "
                                  f"{bias_f.tolist()} and {bias_t.tolist()}")
         self._bias = np.concatenate([bias_t, bias_f])
+        self._bias_list = self._bias.tolist()
         for name in ("noise_std_N", "noise_std_N_m", "filter_time_constant_s"):
             value = getattr(config, name)
             if not (np.isfinite(value) and value >= 0):
@@ -203,48 +209,52 @@ class WristForceTorqueSensor(LeafSystem):
     def ideal_reading(self, context):
         """Noise- and filter-free reading (6): compensated wrench about the TCP in W, plus bias.
 
-        Written for speed (the loggers evaluate it every logging period): one
-        3 x 4 pose matrix per body, 3-vector cross products in scalar
-        arithmetic (:func:`_cross`; ``np.cross`` costs ~40 us per call here).
+        Written for speed (the loggers evaluate it every logging period): the
+        3-vector algebra is done in scalar arithmetic on tuples (NumPy's
+        per-call overhead on 3-vectors, ~40 us for one ``np.cross`` here,
+        dominated the reading), and ``I_cm alpha`` is evaluated as
+        ``R (I_B (R^T alpha))`` without forming ``R I_B R^T``.
         """
         coeffs = self._reaction_port.Eval(context)[self._joint_index].get_coeffs()
         if self._sampled_plant and not coeffs.any():
             # No plant step taken yet: sampled outputs are still at their zero initial value.
             return np.zeros(6)
+        t0, t1, t2, f0, f1, f2 = coeffs.tolist()
         poses = self._poses_port.Eval(context)
-        M_WTb = poses[self._tcp_body_index].GetAsMatrix34()
-        p_WT = M_WTb[:, 3] + M_WTb[:, :3] @ self._p_BT
-        M_WJc = poses[self._child_index].multiply(self._X_CJc).GetAsMatrix34()
-        R_WJc = M_WJc[:, :3]
-        force = R_WJc @ coeffs[3:]
-        torque = R_WJc @ coeffs[:3] + _cross(M_WJc[:, 3] - p_WT, force)
+        p_WT = _transform_point(poses[self._tcp_body_index].GetAsMatrix34().tolist(), self._p_BT)
+        M_WJc = poses[self._child_index].multiply(self._X_CJc).GetAsMatrix34().tolist()
+        force = _rotate(M_WJc, (f0, f1, f2))
+        lever_J = (M_WJc[0][3] - p_WT[0], M_WJc[1][3] - p_WT[1], M_WJc[2][3] - p_WT[2])
+        torque = _add(_rotate(M_WJc, (t0, t1, t2)), _cross(lever_J, force))
         config = self._config
-        if config.compensate_gravity or config.compensate_inertia:
-            if config.compensate_inertia:
+        gravity, inertia = config.compensate_gravity, config.compensate_inertia
+        if gravity or inertia:
+            if inertia:
                 velocities = self._velocities_port.Eval(context)
                 accelerations = self._accelerations_port.Eval(context)
-            for b, mass, com_B, I_cm_B in self._tool:
-                M_WB = poses[b].GetAsMatrix34()
-                R_WB = M_WB[:, :3]
-                r = R_WB @ com_B
-                lever = M_WB[:, 3] + r - p_WT
-                if config.compensate_gravity:
-                    weight = mass * self._gravity
-                    force = force + weight
-                    torque = torque + _cross(lever, weight)
-                if config.compensate_inertia:
-                    V = velocities[b].get_coeffs()
-                    A = accelerations[b].get_coeffs()
-                    w, alpha = V[:3], A[:3]
-                    a_cm = A[3:] + _cross(alpha, r) + _cross(w, _cross(w, r))
-                    I_cm = R_WB @ I_cm_B @ R_WB.T
-                    f_in = mass * a_cm
-                    force = force - f_in
-                    torque = torque - (I_cm @ alpha + _cross(w, I_cm @ w) + _cross(lever, f_in))
-        out = np.empty(6)
-        out[:3] = torque
-        out[3:] = force
-        return out + self._bias
+            for b, mass, com_B, I_cm_B, weight in self._tool_terms:
+                M_WB = poses[b].GetAsMatrix34().tolist()
+                r = _rotate(M_WB, com_B)
+                lever = (M_WB[0][3] + r[0] - p_WT[0], M_WB[1][3] + r[1] - p_WT[1],
+                         M_WB[2][3] + r[2] - p_WT[2])
+                if gravity:
+                    force = _add(force, weight)
+                    torque = _add(torque, _cross(lever, weight))
+                if inertia:
+                    w0, w1, w2, _, _, _ = velocities[b].get_coeffs().tolist()
+                    a0, a1, a2, c0, c1, c2 = accelerations[b].get_coeffs().tolist()
+                    w, alpha = (w0, w1, w2), (a0, a1, a2)
+                    a_cm = _add(_add((c0, c1, c2), _cross(alpha, r)), _cross(w, _cross(w, r)))
+                    f_in = (mass * a_cm[0], mass * a_cm[1], mass * a_cm[2])
+                    # I_cm v = R_WB (I_B (R_WB^T v)), I_B about the centre of mass in B.
+                    I_alpha = _rotate(M_WB, _matvec(I_cm_B, _rotate_transposed(M_WB, alpha)))
+                    I_w = _rotate(M_WB, _matvec(I_cm_B, _rotate_transposed(M_WB, w)))
+                    force = (force[0] - f_in[0], force[1] - f_in[1], force[2] - f_in[2])
+                    torque = _sub(torque, _add(_add(I_alpha, _cross(w, I_w)),
+                                               _cross(lever, f_in)))
+        bias = self._bias_list
+        return np.array([torque[0] + bias[0], torque[1] + bias[1], torque[2] + bias[2],
+                         force[0] + bias[3], force[1] + bias[4], force[2] + bias[5]])
 
     def _calc_on_demand(self, context, output):
         output.SetFromVector(self.ideal_reading(context))
@@ -263,11 +273,50 @@ class WristForceTorqueSensor(LeafSystem):
         output.SetFromVector(context.get_discrete_state(self._state_index).get_value()[:6])
 
 
+# Scalar 3-vector helpers of ideal_reading: vectors are tuples, a pose is the
+# nested list of its 3 x 4 matrix [R | p].
+
+
 def _cross(a, b):
-    """a x b of two 3-vectors, in scalar arithmetic (a new array)."""
-    ax, ay, az = a.tolist()
-    bx, by, bz = b.tolist()
-    return np.array([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx])
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _add(a, b):
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+def _sub(a, b):
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def _rotate(M, v):
+    """R v for the rotation R of the 3 x 4 pose matrix M."""
+    (r00, r01, r02, _), (r10, r11, r12, _), (r20, r21, r22, _) = M
+    x, y, z = v
+    return (r00 * x + r01 * y + r02 * z, r10 * x + r11 * y + r12 * z,
+            r20 * x + r21 * y + r22 * z)
+
+
+def _rotate_transposed(M, v):
+    """R^T v for the rotation R of the 3 x 4 pose matrix M."""
+    (r00, r01, r02, _), (r10, r11, r12, _), (r20, r21, r22, _) = M
+    x, y, z = v
+    return (r00 * x + r10 * y + r20 * z, r01 * x + r11 * y + r21 * z,
+            r02 * x + r12 * y + r22 * z)
+
+
+def _transform_point(M, p):
+    """R p + t of the 3 x 4 pose matrix M = [R | t]."""
+    (r00, r01, r02, tx), (r10, r11, r12, ty), (r20, r21, r22, tz) = M
+    x, y, z = p
+    return (r00 * x + r01 * y + r02 * z + tx, r10 * x + r11 * y + r12 * z + ty,
+            r20 * x + r21 * y + r22 * z + tz)
+
+
+def _matvec(A, v):
+    """A v for a 3 x 3 matrix given as a tuple of row tuples."""
+    x, y, z = v
+    return tuple(a0 * x + a1 * y + a2 * z for a0, a1, a2 in A)
 
 
 def _body_index(i):

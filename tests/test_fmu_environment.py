@@ -196,11 +196,10 @@ def _native_force_trajectory(config, duration_s):
 
 @pytest.mark.parametrize("version", VERSIONS)
 def test_cross_validation_native_vs_fmu_guided_spring(version):
-    """Same plate mass, K_e, guide damping, travel, contact stiffness; same
-    prescribed tool motion. The contact dissipation models differ (native:
-    Hunt-Crossley, force ~ penetration; FMU: linear damper c_c = 50 N s/m),
-    so at the first touch the FMU's damper adds c_c v = 1 N that the native
-    contact does not have; the FMU's explicit coupling lags by one step."""
+    """Same plate mass, K_e, guide damping, travel, contact stiffness and
+    linear contact damping (SAP's relaxation time c/k natively, the FMU's
+    contact_damping); same prescribed tool motion. What remains is the FMU's
+    explicit coupling: its force is one communication step old."""
     native = GuidedSpring(surface_position_m=[0.0, 0.0, 0.0])
     duration = PROFILE_TIMES[-1]
     times, native_force = _native_force_trajectory(native, duration)
@@ -208,7 +207,8 @@ def test_cross_validation_native_vs_fmu_guided_spring(version):
               FmuParameter("spring_stiffness", native.stiffness_N_per_m, "N/m"),
               FmuParameter("guide_damping", native.guide_damping_N_s_per_m, "N.s/m"),
               FmuParameter("travel", native.travel_m, "m"),
-              FmuParameter("contact_stiffness", native.contact_stiffness_N_per_m, "N/m")]
+              FmuParameter("contact_stiffness", native.contact_stiffness_N_per_m, "N/m"),
+              FmuParameter("contact_damping", native.contact_damping_N_s_per_m, "N.s/m")]
     rig, env, diagram, force_log, _ = _fmu_rig(_fmu_config(version, parameters=params))
     with env:
         simulator = Simulator(diagram)
@@ -218,8 +218,9 @@ def test_cross_validation_native_vs_fmu_guided_spring(version):
         np.testing.assert_allclose(log.sample_times(), times)
     diff = fmu_force[2] - native_force[2]
     max_diff, rms_diff = np.max(np.abs(diff)), np.sqrt(np.mean(diff ** 2))
-    contact_damping = 50.0  # the FMU's default contact_damping, N s/m
-    impact = contact_damping * APPROACH_SPEED  # 1 N, hand derivation
+    # At touch-down the damper force c_c v appears within one step: the
+    # explicit coupling can be off by that much for one sample.
+    impact = native.contact_damping_N_s_per_m * APPROACH_SPEED
     # Quasi-static phases (ramp, dwell, retract), 50 ms away from touch-down
     # and from the velocity steps of the profile, where the FMU's damper
     # term c_c (v_tool - v_plate) jumps by up to c_c v = 1 N.

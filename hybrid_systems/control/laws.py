@@ -21,6 +21,7 @@ Pseudo-inverses are computed from one SVD per matrix with LAPACK's ``dgesvd``
 called directly (numpy's wrapper costs twice as much for a 6 x 7 matrix).
 """
 
+import functools
 import math
 
 import numpy as np
@@ -238,6 +239,15 @@ def _svd_factors(A, damping, manipulability_threshold, rank=None):
     k, n = A.shape
     if k == 0 or n == 0:
         return np.zeros((k, 0)), np.zeros(0), np.zeros((0, n)), np.zeros(0), 0.0, 0.0
+    if k == 1 and rank is None:
+        # One row a: A = [1] |a| (a^T / |a|) is its SVD; scalars, no LAPACK call.
+        row = A[0]
+        sigma = math.sqrt(float(row @ row))
+        if sigma == 0.0:
+            return _ONE_BY_ONE, np.zeros(1), np.zeros((1, n)), np.zeros(1), 0.0, 0.0
+        lam = nakamura_hanafusa_damping(sigma, damping, manipulability_threshold)
+        gain = sigma / (sigma * sigma + lam * lam) if lam > 0.0 else 1.0 / sigma
+        return _ONE_BY_ONE, np.array([gain]), A / sigma, np.array([sigma]), sigma, lam
     U, s, Vt, info = _lapack.dgesvd(A, compute_uv=1, full_matrices=0)
     if info != 0:
         raise np.linalg.LinAlgError(f"SVD did not converge (LAPACK dgesvd info = {info})")
@@ -264,7 +274,14 @@ def _svd_factors(A, damping, manipulability_threshold, rank=None):
 def _pinv_apply(factors, y):
     """A^+ y from the factors of :func:`_svd_factors` (two matrix-vector products)."""
     U, gains, Vt = factors[0], factors[1], factors[2]
+    if U is _ONE_BY_ONE:
+        return Vt[0] * (float(gains[0]) * float(y[0]))
     return Vt.T @ (gains * (U.T @ y))
+
+
+# U of the one-row SVD (shared, read-only).
+_ONE_BY_ONE = np.ones((1, 1))
+_ONE_BY_ONE.flags.writeable = False
 
 
 def damped_pinv(A, damping=0.0, manipulability_threshold=0.0):
@@ -542,34 +559,34 @@ def modified_velocity_command(*, jacobian, pose_error, force_measured, force_des
         _validate_law_inputs(J, pose_error, force_measured, force_desired, joint_velocity,
                              selection, position_gain, damping, velocity_feedback,
                              null_space_vector, reference_velocity, deadband)
-    m, n = J.shape
-    force_rows, position_rows = _split_rows(selection)
-    q_r = np.zeros(n)
+    split = _split_rows(selection)
+    q_r = None
     full_factors = None
-    if position_rows:
+    if split.position_count:
         # Position part: (S_perp J)^+ from the SVD of the position rows only.
-        factors = _svd_factors(J[position_rows], pinv_damping, manipulability_threshold)
-        if not force_rows:
+        pick = split.position_pick
+        factors = _svd_factors(J[pick], pinv_damping, manipulability_threshold)
+        if not split.force_count:
             full_factors = factors
-        cart = np.asarray(pose_error, dtype=float)[position_rows]
+        q_r = np.asarray(position_gain) * _pinv_apply(
+            factors, np.asarray(pose_error, dtype=float)[pick])
         if reference_velocity is not None:
-            # K_P (S_perp J)^+ x_e + (S_perp J)^+ x'_d in one application per term.
-            q_r += np.asarray(position_gain) * _pinv_apply(factors, cart)
-            q_r += _pinv_apply(factors, np.asarray(reference_velocity, dtype=float)[position_rows])
-        else:
-            q_r += np.asarray(position_gain) * _pinv_apply(factors, cart)
-    if force_rows:
+            # + (S_perp J)^+ x'_d
+            q_r += _pinv_apply(factors, np.asarray(reference_velocity, dtype=float)[pick])
+    if split.force_count:
+        pick = split.force_pick
         f = np.asarray(force_measured, dtype=float)
         if deadband is not None:
-            f = _deadband_rows(f, deadband, force_rows)
+            f = _deadband_rows(f, deadband, split.force)
         cart_velocity = _solve_damping(damping, np.asarray(force_desired, dtype=float) - f)
         if velocity_feedback is not None:
             cart_velocity = cart_velocity - _apply_matrix(
                 velocity_feedback, J @ np.asarray(joint_velocity, dtype=float))
-        factors = _svd_factors(J[force_rows], pinv_damping, manipulability_threshold)
-        if not position_rows:
+        factors = _svd_factors(J[pick], pinv_damping, manipulability_threshold)
+        if not split.position_count:
             full_factors = factors
-        q_r += _pinv_apply(factors, cart_velocity[force_rows])
+        term = _pinv_apply(factors, cart_velocity[pick])
+        q_r = term if q_r is None else q_r + term
     if null_space_vector is not None:
         if full_factors is None:
             full_factors = _svd_factors(J, pinv_damping, manipulability_threshold)
@@ -599,7 +616,8 @@ def classical_velocity_command(*, jacobian, pose_error, force_measured, force_de
                              np.zeros(J.shape[1]) if joint_velocity is None else joint_velocity,
                              selection, position_gain, damping, None,
                              null_space_vector, reference_velocity, deadband)
-    force_rows, position_rows = _split_rows(selection)
+    split = _split_rows(selection)
+    force_rows, position_rows = split.force, split.position
     factors = _svd_factors(J, pinv_damping, manipulability_threshold)
     cart = np.asarray(pose_error, dtype=float).copy()
     cart[force_rows] = 0.0
@@ -609,7 +627,7 @@ def classical_velocity_command(*, jacobian, pose_error, force_measured, force_de
         q_r = np.asarray(position_gain) * _pinv_apply(factors, cart) + _pinv_apply(factors, ff)
     else:
         q_r = np.asarray(position_gain) * _pinv_apply(factors, cart)
-    if force_rows:
+    if force_rows.size:
         f = np.asarray(force_measured, dtype=float)
         if deadband is not None:
             f = _deadband_rows(f, deadband, force_rows)
@@ -694,26 +712,39 @@ def contact_switch_transition(state, force_abs, time_s, *, switched, threshold, 
       continuous loss (None: never) the direction returns to position control.
 
     ``switch_time`` is set at the first position -> force transition.
+
+    Scalar arithmetic over the directions (6 entries: NumPy's per-call
+    overhead would dominate); returns new arrays, the inputs are not modified.
     """
-    mode = state.force_mode.copy()
-    lost = state.lost_since.copy()
+    mode = _float_list(state.force_mode)
+    lost = _float_list(state.lost_since)
+    force_abs = _float_list(force_abs)
+    threshold = _float_list(threshold)
+    release = _float_list(release)
+    switched = [bool(s) for s in np.asarray(switched).tolist()]
     switch_time = state.switch_time
-    above = (force_abs > threshold) & switched
-    to_force = above & (mode < 0.5)
-    if to_force.any() and math.isnan(switch_time):
-        switch_time = time_s
-    mode[to_force] = 1.0
-    in_force = mode > 0.5
-    losing = in_force & (force_abs < release)
-    # Contact regained (or never lost): clear the timer.
-    lost[in_force & ~losing] = np.nan
-    if return_after_s is not None:
-        start = losing & np.isnan(lost)
-        lost[start] = time_s
-        back = losing & (time_s - lost >= return_after_s)
-        mode[back] = 0.0
-        lost[back] = np.nan
-    return SwitchState(mode, lost, switch_time)
+    time_s = float(time_s)
+    for i, value in enumerate(force_abs):
+        if switched[i] and value > threshold[i] and mode[i] < 0.5:
+            mode[i] = 1.0
+            if math.isnan(switch_time):
+                switch_time = time_s
+        if not mode[i] > 0.5:
+            continue
+        if not value < release[i]:
+            # Contact regained (or never lost): clear the timer.
+            lost[i] = math.nan
+        elif return_after_s is not None:
+            if math.isnan(lost[i]):
+                lost[i] = time_s
+            if time_s - lost[i] >= return_after_s:
+                mode[i] = 0.0
+                lost[i] = math.nan
+    return SwitchState(np.array(mode), np.array(lost), switch_time)
+
+
+def _float_list(values):
+    return values.tolist() if isinstance(values, np.ndarray) else [float(v) for v in values]
 
 
 # --------------------------------------------------------------------------
@@ -801,12 +832,48 @@ def _apply_matrix(value, vector):
     return v * vector if v.ndim == 1 else v @ vector
 
 
+class _RowSplit:
+    """Force-controlled (S = 1) and position-controlled rows of a selection.
+
+    ``force`` / ``position``: read-only index arrays; ``force_pick`` /
+    ``position_pick``: the same as a slice when the rows are contiguous (a
+    view instead of a copy when picking rows), else the index array.
+    """
+
+    __slots__ = ("force", "position", "force_pick", "position_pick", "force_count",
+                 "position_count")
+
+    def __init__(self, force_mask):
+        self.force = _index_array([i for i, f in enumerate(force_mask) if f])
+        self.position = _index_array([i for i, f in enumerate(force_mask) if not f])
+        self.force_pick = _picker(self.force)
+        self.position_pick = _picker(self.position)
+        self.force_count = int(self.force.size)
+        self.position_count = int(self.position.size)
+
+
+def _index_array(indices):
+    out = np.array(indices, dtype=np.intp)
+    out.flags.writeable = False
+    return out
+
+
+def _picker(indices):
+    if indices.size and np.array_equal(indices, np.arange(indices[0], indices[-1] + 1)):
+        return slice(int(indices[0]), int(indices[-1]) + 1)
+    return indices
+
+
 def _split_rows(selection):
-    """Lists of the force-controlled (S = 1) and position-controlled rows."""
-    force, position = [], []
-    for i, value in enumerate(np.asarray(selection, dtype=float).tolist()):
-        (force if value > 0.5 else position).append(i)
-    return force, position
+    """The :class:`_RowSplit` of a selection diagonal (0/1 per task row)."""
+    values = selection.tolist() if isinstance(selection, np.ndarray) else list(selection)
+    return _split_rows_of(tuple(float(v) > 0.5 for v in values))
+
+
+@functools.lru_cache(maxsize=256)
+def _split_rows_of(force_mask):
+    # Built once per selection pattern: the controller sees only a few.
+    return _RowSplit(force_mask)
 
 
 def _deadband_rows(f, width, rows):

@@ -225,6 +225,10 @@ class HybridForceMotionController(LeafSystem):
         self._pinv_threshold = float(config.pseudo_inverse.manipulability_threshold)
         self._setup_null_space(config.null_space, q_rest)
 
+        # Shortcuts of the hot path: skip picking columns / rows that are all of them.
+        self._select_columns = not np.array_equal(self._velocity_columns,
+                                                  np.arange(plant.num_velocities()))
+        self._identity_rows = np.array_equal(self._rows, np.arange(6))
         # Kinematics cache: the controller's own plant context (not state).
         self._plant_context = plant.CreateDefaultContext()
         self._zero_point = np.zeros(3)
@@ -301,16 +305,18 @@ class HybridForceMotionController(LeafSystem):
         X_WT = self._tcp.CalcPoseInWorld(ctx)
         J6 = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, self._tcp,
                                                self._zero_point, self._world, self._world)
-        J6 = J6[:, self._velocity_columns]
+        if self._select_columns:
+            J6 = J6[:, self._velocity_columns]
         if self._world_task:
-            return X_WT, J6[self._rows], None
+            return X_WT, (J6 if self._identity_rows else J6[self._rows]), None
         R_WF = self._task_frame.CalcPoseInWorld(ctx).rotation().matrix()
         J6 = np.vstack([R_WF.T @ J6[:3], R_WF.T @ J6[3:]])
         return X_WT, J6[self._rows], R_WF
 
     def _to_task(self, vector6, R_WF):
         if R_WF is None:
-            return vector6[self._rows]
+            # All six rows in spatial order: nothing to pick (the laws do not modify inputs).
+            return vector6 if self._identity_rows else vector6[self._rows]
         out = np.concatenate([R_WF.T @ vector6[:3], R_WF.T @ vector6[3:]])
         return out[self._rows]
 
@@ -318,10 +324,9 @@ class HybridForceMotionController(LeafSystem):
                         F_desired):
         """q'_r from sampled inputs (the update's body; also usable outside a Diagram)."""
         X_WT, J, R_WF = self.tcp_kinematics(q)
-        quat = X_WT.rotation().ToQuaternion()
         x_e6 = np.empty(6)
         x_e6[:3] = laws.orientation_error_quaternion(
-            (quat.w(), quat.x(), quat.y(), quat.z()), X_WT_desired[:4])
+            X_WT.rotation().ToQuaternion().wxyz(), X_WT_desired[:4])
         x_e6[3:] = X_WT_desired[4:] - X_WT.translation()
         x_e = self._to_task(x_e6, R_WF)
         selection = np.asarray(selection6, dtype=float)[self._rows]
@@ -472,7 +477,8 @@ class ContactSwitch(LeafSystem):
         f = self._force_port.Eval(context)
         if self._R_WF is not None:
             f = np.concatenate([self._R_WF.T @ f[:3], self._R_WF.T @ f[3:]])
-        state = laws.SwitchState(x[self._MODE].copy(), x[self._LOST].copy(), float(x[self._TIME]))
+        # The transition reads its inputs into new arrays: no copies needed here.
+        state = laws.SwitchState(x[self._MODE], x[self._LOST], float(x[self._TIME]))
         return laws.contact_switch_transition(
             state, np.abs(f), context.get_time(), switched=self._switched,
             threshold=self._threshold, release=self._release, return_after_s=self._return_after)
