@@ -181,7 +181,10 @@ class ControllerBase:
     force_deadband_N: float = 0.3
     # Torque deadband in force-controlled rotational directions, N m. >= 0.
     torque_deadband_N_m: float = 0.03
+    # Damped least squares near singular postures.
     pseudo_inverse: PseudoInverseConfig = field(default_factory=PseudoInverseConfig)
+    # The null-space input zeta of (I - J^+ J) zeta: !NoNullSpace (default),
+    # !PostureNullSpace or !JointLimitNullSpace.
     null_space: NullSpaceConfig = field(default_factory=NoNullSpace)
     # Clamp ||zeta|| <= ||q'|| (the condition after eq. 26).
     clamp_null_space_to_joint_speed: bool = False

@@ -136,3 +136,19 @@ def test_list_and_identify_and_design_json():
     for key in ["variant", "eigenvalues", "max_real_part", "alpha_1_range", "alpha_2"]:
         assert key in data
     assert data["variant"] == "modified" and data["max_real_part"] < 0
+
+
+def test_identify_prints_the_fitted_time_constants():
+    proc = _cli("identify", "--kind", "pi", "--json")
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    text = json.dumps(data)
+    assert "yumi_joint_1_r" in text and "yumi_joint_6_r" in text
+
+
+def test_meshcat_binds_to_localhost(tmp_path):
+    proc = _cli("run", TEST_FILE, "--scenario", "Defaults", "--scenario_text",
+                "{duration_s: 0.05}", "--out", tmp_path / "m", "--meshcat", "--no-progress")
+    assert proc.returncode == 0, proc.stderr
+    url = [line for line in proc.stdout.splitlines() if line.startswith("Meshcat: ")]
+    assert url and url[0].startswith("Meshcat: http://localhost:"), proc.stdout

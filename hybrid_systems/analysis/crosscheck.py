@@ -21,10 +21,10 @@ Two checks, because no single one is available for the real diagram:
    with ``linearization.sampled_free_motion_matrix`` (the paper's lag, exact
    ZOH, no delay) and with :func:`implemented_sampled_map`, the same loop as
    the station realises it: the lag integrated at the plant step h the way
-   the velocity loop does (``velocity_loop.ideal_lag_discretization``) and the
-   new command acting one plant step after its sample (the controller's
-   update and the plant's step at the same instant both read the previous
-   command).
+   the velocity loop does (``velocity_loop.ideal_lag_discretization``), the
+   controller sampling the state one plant step after t_k and its command
+   acting from then on (the timing of the station, measured: see
+   :func:`implemented_sampled_map`).
 
 Spectra are compared by :func:`spectrum_distance` (optimal one-to-one
 matching of eigenvalues, largest distance of a matched pair).
@@ -214,14 +214,20 @@ def drake_continuous_linearization(scenario):
 
 
 def implemented_sampled_map(J, selection, position_gain_per_s, time_constants_s, variant, *,
-                            period_s, plant_step_s, command_delay_steps=1):
+                            period_s, plant_step_s, sample_delay_steps=1):
     """The sampled free-motion loop as the station realises it, state (e, e', u_prev) (3n).
 
     Per plant step h the lag moves as ``velocity_loop.ideal_lag_discretization``
-    (exact ZOH of the velocity, q(k+1) = q(k) + h q'(k+1)); over one period
-    Ts = N h the first ``command_delay_steps`` steps still use u_prev, the
-    others the new u = -K_P G e sampled at the start of the period. Returns the
-    3n x 3n matrix of (e, e', u_prev) -> (e(Ts), e'(Ts), u).
+    (exact ZOH of the velocity, q(k+1) = q(k) + h q'(k+1)). Over one period
+    Ts = N h the first d = ``sample_delay_steps`` steps still use the held
+    u_prev; the controller's sample is the state after them,
+    u = -K_P G e(t_k + d h), and drives the remaining N - d steps. d = 1 is
+    what the station does (measured, docs/analysis.md): the controller's
+    update at t_k reads the discrete plant's sampled state output, which
+    already holds the result of the plant step taken at t_k; d = 0 is the
+    paper's sampling (then the map is ``sampled_free_motion_matrix`` up to the
+    lag's position discretization). Returns the 3n x 3n matrix of
+    (e, e', u_prev) -> (e(Ts), e'(Ts), u).
     """
     from hybrid_systems.velocity_loop import ideal_lag_discretization
 
@@ -231,24 +237,27 @@ def implemented_sampled_map(J, selection, position_gain_per_s, time_constants_s,
     if steps < 1 or abs(steps * plant_step_s - period_s) > 1e-9:
         raise ConfigError("period_s must be a whole multiple of plant_step_s", field="period_s",
                           value=period_s, allowed=f"k * {plant_step_s}")
-    delay = int(command_delay_steps)
-    if not 0 <= delay <= steps:
-        raise ConfigError("out of range", field="command_delay_steps", value=delay,
-                          allowed=f"0..{steps}")
+    d = int(sample_delay_steps)
+    if not 0 <= d < steps:
+        raise ConfigError("out of range", field="sample_delay_steps", value=d,
+                          allowed=f"0..{steps - 1}")
     A, B = ideal_lag_discretization(time_constants_s, plant_step_s)
     k = np.asarray(position_gain_per_s, dtype=float)
-    KG = k[:, None] * joint_space_selection(J, selection, variant)
-    # Affine in (x, u_prev, u): x_N = A^N x + sum A^(N-1-j) B u_j.
-    A_N = np.linalg.matrix_power(A, steps)
-    B_prev = sum((np.linalg.matrix_power(A, steps - 1 - j) @ B for j in range(delay)),
-                 np.zeros_like(B))
-    B_new = sum((np.linalg.matrix_power(A, steps - 1 - j) @ B for j in range(delay, steps)),
-                np.zeros_like(B))
-    feedback = np.hstack([-KG, np.zeros((n, n))])          # u = -K_P G e
+    F = np.hstack([-(k[:, None] * joint_space_selection(J, selection, variant)),
+                   np.zeros((n, n))])                     # u = -K_P G e
+
+    def propagate(count):
+        # x_count = A^count x + (sum_j A^j) B u for a held u.
+        held = sum((np.linalg.matrix_power(A, j) @ B for j in range(count)), np.zeros_like(B))
+        return np.linalg.matrix_power(A, count), held
+
+    A_d, B_d = propagate(d)                 # u_prev over the first d steps
+    A_r, B_r = propagate(steps - d)         # u over the rest
+    sample = np.hstack([A_d, B_d])          # (x, u_prev) -> x(t_k + d h)
+    command = F @ sample                    # (x, u_prev) -> u
     M = np.zeros((3 * n, 3 * n))
-    M[:2 * n, :2 * n] = A_N + B_new @ feedback
-    M[:2 * n, 2 * n:] = B_prev
-    M[2 * n:, :2 * n] = feedback
+    M[:2 * n] = A_r @ sample + B_r @ command
+    M[2 * n:] = command
     return M
 
 
@@ -274,6 +283,10 @@ class SampledCrossCheck:
     spectral_radius: float
     analysis_spectral_radius: float
     implemented_spectral_radius: float
+    # The leading non-structural pole (largest |z| of the reduced analysis
+    # spectrum) and the finite-difference eigenvalue matched to it.
+    analysis_leading_pole: complex = 0j
+    finite_difference_leading_pole: complex = 0j
     perturbations: dict = field(default_factory=dict)
 
     def to_dict(self):
@@ -284,6 +297,8 @@ class SampledCrossCheck:
                 "max_eigenvalue_difference_to_analysis": self.max_difference_to_analysis,
                 "max_eigenvalue_difference_to_implemented_model":
                     self.max_difference_to_implemented,
+                "leading_pole_analysis": abs(self.analysis_leading_pole),
+                "leading_pole_finite_difference": abs(self.finite_difference_leading_pole),
                 "perturbations": dict(self.perturbations)}
 
 
@@ -367,6 +382,9 @@ def finite_difference_sampled_map(scenario, *, position_step_rad=1e-5,
     eig_i = np.linalg.eigvals(implemented)
     d_a, _ = spectrum_distance(eig_a, eig)
     d_i, _ = spectrum_distance(eig_i, eig)
+    eig_red = np.linalg.eigvals(sampled_free_motion_matrix(J, s, k, t, variant, ts))
+    _, matched = spectrum_distance(eig_red, eig)
+    lead = int(np.argmax(np.abs(eig_red)))
     return SampledCrossCheck(
         variant=variant, period_s=ts, finite_difference_map=M, eigenvalues=eig,
         analysis_map=analysis, analysis_eigenvalues=eig_a, implemented_map=implemented,
@@ -374,6 +392,8 @@ def finite_difference_sampled_map(scenario, *, position_step_rad=1e-5,
         max_difference_to_implemented=d_i, spectral_radius=float(np.abs(eig).max()),
         analysis_spectral_radius=float(np.abs(eig_a).max()),
         implemented_spectral_radius=float(np.abs(eig_i).max()),
+        analysis_leading_pole=complex(eig_red[lead]),
+        finite_difference_leading_pole=complex(matched[lead]),
         perturbations={"position_step_rad": position_step_rad,
                        "velocity_step_rad_per_s": velocity_step_rad_per_s,
                        "command_step_rad_per_s": command_step_rad_per_s})

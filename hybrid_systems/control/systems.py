@@ -322,12 +322,17 @@ class HybridForceMotionController(LeafSystem):
 
     def compute_command(self, q, v, X_WT_desired, V_WT_desired, F_measured, selection6,
                         F_desired):
-        """q'_r from sampled inputs (the update's body; also usable outside a Diagram)."""
+        """q'_r from sampled inputs (the update's body; also usable outside a Diagram).
+
+        ``V_WT_desired`` is used only with feed-forward (may be None otherwise).
+        """
         X_WT, J, R_WF = self.tcp_kinematics(q)
-        x_e6 = np.empty(6)
-        x_e6[:3] = laws.orientation_error_quaternion(
-            X_WT.rotation().ToQuaternion().wxyz(), X_WT_desired[:4])
-        x_e6[3:] = X_WT_desired[4:] - X_WT.translation()
+        e_R = laws.orientation_error_quaternion(X_WT.rotation().ToQuaternion().wxyz(),
+                                                X_WT_desired[:4]).tolist()
+        p_d = X_WT_desired[4:].tolist() if isinstance(X_WT_desired, np.ndarray) else [
+            float(v) for v in X_WT_desired[4:]]
+        px, py, pz = X_WT.translation().tolist()
+        x_e6 = np.array([e_R[0], e_R[1], e_R[2], p_d[0] - px, p_d[1] - py, p_d[2] - pz])
         x_e = self._to_task(x_e6, R_WF)
         selection = np.asarray(selection6, dtype=float)[self._rows]
         if not set(selection.tolist()) <= {0.0, 1.0}:
@@ -362,8 +367,11 @@ class HybridForceMotionController(LeafSystem):
     def _update(self, context, discrete_state):
         x = self._state_port.Eval(context)
         n = self._n
+        # V_WT_desired is read only with feed-forward (it is not evaluated otherwise).
+        V_desired = (self._V_desired_port.Eval(context)
+                     if self._config.feedforward_reference_velocity else None)
         command = self.compute_command(
-            x[:n], x[n:], self._X_desired_port.Eval(context), self._V_desired_port.Eval(context),
+            x[:n], x[n:], self._X_desired_port.Eval(context), V_desired,
             self._F_measured_port.Eval(context), self._selection_port.Eval(context),
             self._F_desired_port.Eval(context))
         discrete_state.get_mutable_vector(self._command_index).SetFromVector(command)
