@@ -28,7 +28,7 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from hybrid_systems.metrics import compute_metrics
 from hybrid_systems.plotting import plot_run
 from hybrid_systems.scenario import PlanarArm, dump_scenario
-from hybrid_systems.station import MakeHybridStation
+from hybrid_systems.station import MakeHybridStation, set_consistent_arm_state
 
 __all__ = ["RunResult", "run_scenario", "signals_frame"]
 
@@ -147,9 +147,10 @@ def run_scenario(scenario, *, name, out_dir, scenario_dir=None, meshcat=None, ht
     ApplySimulatorConfig(resolved.simulator, simulator)
     context = simulator.get_mutable_context()
     if resolved.initial_joint_velocities_rad_per_s is not None:
-        plant_context = station.plant.GetMyMutableContextFromRoot(context)
-        station.plant.SetVelocities(plant_context, station.robot_instance,
-                                    np.asarray(resolved.initial_joint_velocities_rad_per_s))
+        # In the plant and in the velocity loop's state, or the stiff servo
+        # would remove the perturbation within milliseconds.
+        set_consistent_arm_state(station, context, resolved.initial_joint_positions_rad,
+                                 resolved.initial_joint_velocities_rad_per_s)
     status, reason = "ok", None
     if meshcat is not None and html:
         meshcat.StartRecording()
@@ -190,9 +191,11 @@ def run_scenario(scenario, *, name, out_dir, scenario_dir=None, meshcat=None, ht
     if station.design is not None:
         metrics["designed_D_N_s_per_m"] = list(station.design.to_dict()["D_N_s_per_m"])
     _write_json(out_dir / "metrics.json", metrics)
-    if len(signals) > 1 and not isinstance(resolved.robot, PlanarArm):
+    if len(signals) > 1:
+        # A planar arm moves in x-y: show x, the first of its task directions.
+        axis = "x" if isinstance(resolved.robot, PlanarArm) else _switched_axis(resolved)
         plot_run(signals, out_dir / "plot.png", title=f"{name}: {resolved.description}"[:110],
-                 axis=_switched_axis(resolved))
+                 axis=axis)
     return RunResult(out_dir=out_dir, signals=signals, metrics=metrics, station=station)
 
 

@@ -24,11 +24,12 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from hybrid_systems import config as cfg
 from hybrid_systems.arm import TCP_FRAME_NAME, add_yumi_right_arm
-from hybrid_systems.errors import ConfigError
+from hybrid_systems.errors import ConfigError, DimensionError
 from hybrid_systems.planar_arm import add_planar_arm
 from hybrid_systems.scenario import PlanarArm, Scenario, num_joints
 
-__all__ = ["Station", "MakeHybridStation", "tcp_pose_at", "exported_port_names"]
+__all__ = ["Station", "MakeHybridStation", "tcp_pose_at", "exported_port_names",
+           "set_consistent_arm_state"]
 
 
 @dataclass
@@ -345,3 +346,56 @@ def _log_period(scenario):
     if h <= 0:
         return scenario.logging.period_s
     return max(1, round(scenario.logging.period_s / h)) * h
+
+
+def _lag_permutation(plant, instance):
+    """P with (vector in actuator order) = P (vector in the instance's joint order)."""
+    from pydrake.multibody.tree import JointActuatorIndex
+
+    starts = sorted(plant.get_joint(j).velocity_start() for j in plant.GetJointIndices(instance)
+                    if plant.get_joint(j).num_velocities() > 0)
+    local = {start: i for i, start in enumerate(starts)}
+    actuators = [plant.get_joint_actuator(JointActuatorIndex(i))
+                 for i in range(plant.num_actuators())]
+    actuators = [a for a in actuators if a.model_instance() == instance]
+    P = np.zeros((len(actuators), len(starts)))
+    for row, actuator in enumerate(actuators):
+        P[row, local[actuator.joint().velocity_start()]] = 1.0
+    return P
+
+
+def _lag_system(station):
+    loop = station.systems.get("velocity_loop")
+    if loop is None or not loop.HasSubsystemNamed("reference"):
+        raise ConfigError("the station has no velocity loop with a 'reference' lag",
+                          field="velocity_loop", value=None)
+    return loop.GetSubsystemByName("reference")
+
+
+def set_consistent_arm_state(station, root_context, q, v):
+    """Puts the arm at (q, v) in the plant AND in the ideal velocity loop's lag.
+
+    The lag's state is [q - q0; q'] in actuator order (``AddVelocityControlledArm``),
+    q0 the scenario's initial posture. Only the ideal loop has that state; a PI
+    loop's integrator state is set to q - q0 (its velocity state is the plant's).
+    """
+    plant, instance = station.plant, station.robot_instance
+    n = plant.num_positions(instance)
+    q = np.asarray(q, dtype=float)
+    v = np.asarray(v, dtype=float)
+    if q.shape != (n,) or v.shape != (n,):
+        raise DimensionError(f"q and v must have shape ({n},); got {q.shape} and {v.shape}")
+    plant_context = plant.GetMyMutableContextFromRoot(root_context)
+    plant.SetPositions(plant_context, instance, q)
+    plant.SetVelocities(plant_context, instance, v)
+    lag = _lag_system(station)
+    P = _lag_permutation(plant, instance)
+    q0 = np.asarray(station.scenario.initial_joint_positions_rad, dtype=float)
+    lag_context = lag.GetMyMutableContextFromRoot(root_context)
+    size = lag_context.get_discrete_state(0).size()
+    if size == 2 * n:
+        lag_context.SetDiscreteState(0, np.concatenate([P @ (q - q0), P @ v]))
+    elif size == n:
+        lag_context.SetDiscreteState(0, P @ (q - q0))
+    else:
+        raise DimensionError(f"unexpected velocity-loop state size {size} for {n} joints")

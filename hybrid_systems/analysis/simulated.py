@@ -43,6 +43,7 @@ from hybrid_systems.analysis.linearization import (
     selection_vector,
 )
 from hybrid_systems.errors import ConfigError, DimensionError, SimulationError
+from hybrid_systems.station import set_consistent_arm_state
 
 __all__ = [
     "scenario_variant",
@@ -142,59 +143,6 @@ def predicted_free_motion(scenario):
 
 # --------------------------------------------------------------------------
 # Simulation from a consistent initial state
-
-
-def _lag_permutation(plant, instance):
-    """P with (vector in actuator order) = P (vector in the instance's joint order)."""
-    from pydrake.multibody.tree import JointActuatorIndex
-
-    starts = sorted(plant.get_joint(j).velocity_start() for j in plant.GetJointIndices(instance)
-                    if plant.get_joint(j).num_velocities() > 0)
-    local = {start: i for i, start in enumerate(starts)}
-    actuators = [plant.get_joint_actuator(JointActuatorIndex(i))
-                 for i in range(plant.num_actuators())]
-    actuators = [a for a in actuators if a.model_instance() == instance]
-    P = np.zeros((len(actuators), len(starts)))
-    for row, actuator in enumerate(actuators):
-        P[row, local[actuator.joint().velocity_start()]] = 1.0
-    return P
-
-
-def _lag_system(station):
-    loop = station.systems.get("velocity_loop")
-    if loop is None or not loop.HasSubsystemNamed("reference"):
-        raise ConfigError("the station has no velocity loop with a 'reference' lag",
-                          field="velocity_loop", value=None)
-    return loop.GetSubsystemByName("reference")
-
-
-def set_consistent_arm_state(station, root_context, q, v):
-    """Puts the arm at (q, v) in the plant AND in the ideal velocity loop's lag.
-
-    The lag's state is [q - q0; q'] in actuator order (``AddVelocityControlledArm``),
-    q0 the scenario's initial posture. Only the ideal loop has that state; a PI
-    loop's integrator state is set to q - q0 (its velocity state is the plant's).
-    """
-    plant, instance = station.plant, station.robot_instance
-    n = plant.num_positions(instance)
-    q = np.asarray(q, dtype=float)
-    v = np.asarray(v, dtype=float)
-    if q.shape != (n,) or v.shape != (n,):
-        raise DimensionError(f"q and v must have shape ({n},); got {q.shape} and {v.shape}")
-    plant_context = plant.GetMyMutableContextFromRoot(root_context)
-    plant.SetPositions(plant_context, instance, q)
-    plant.SetVelocities(plant_context, instance, v)
-    lag = _lag_system(station)
-    P = _lag_permutation(plant, instance)
-    q0 = np.asarray(station.scenario.initial_joint_positions_rad, dtype=float)
-    lag_context = lag.GetMyMutableContextFromRoot(root_context)
-    size = lag_context.get_discrete_state(0).size()
-    if size == 2 * n:
-        lag_context.SetDiscreteState(0, np.concatenate([P @ (q - q0), P @ v]))
-    elif size == n:
-        lag_context.SetDiscreteState(0, P @ (q - q0))
-    else:
-        raise DimensionError(f"unexpected velocity-loop state size {size} for {n} joints")
 
 
 def simulate_scenario(scenario, *, duration_s=None, scenario_dir=None, initial_positions=None,
@@ -406,7 +354,7 @@ def _damping_vector(scenario):
 
 
 def energy_audit_of_run(signals, scenario, *, alpha_2=None, posture_stride=25,
-                        force_source="sensor"):
+                        force_source="sensor", start_s=None, end_s=None):
     """Inequality (26) on a simulated YuMi contact run (``analysis.energy.energy_audit``).
 
     Parameters
@@ -420,6 +368,10 @@ def energy_audit_of_run(signals, scenario, *, alpha_2=None, posture_stride=25,
         the task rows, M(q) from Drake.
     force_source : "sensor" (the F/T reading, [torque; force], the default)
         or "contact" (the simulator's contact force, forces only).
+    start_s, end_s : optional audit window (the integrals start at start_s).
+        Inequality (26) is a statement about the force loop (21); before the
+        switch to force control the position loop drives the arm and is no
+        part of the supply rate, so audit a contact run from its switch time.
 
     tau_e = J^T (f_d - f_ext) with f_ext the wrench the tool exerts on the
     environment (docs/conventions.md) and f_d the desired wrench, which is 0
@@ -436,6 +388,17 @@ def energy_audit_of_run(signals, scenario, *, alpha_2=None, posture_stride=25,
         raise ConfigError("the energy audit of a run needs a contact run of the YuMi arm",
                           field="robot", value="PlanarArm", allowed=["YumiRightArm"])
     n = len(scenario.initial_joint_positions_rad)
+    time_all = signals["time_s"].to_numpy()
+    keep = np.ones(time_all.size, dtype=bool)
+    if start_s is not None:
+        keep &= time_all >= start_s - 1e-12
+    if end_s is not None:
+        keep &= time_all <= end_s + 1e-12
+    if keep.sum() < 2:
+        raise ConfigError("the audit window holds fewer than 2 samples", field="start_s",
+                          value=(start_s, end_s),
+                          allowed=f"inside [{time_all[0]}, {time_all[-1]}]")
+    signals = signals[keep]
     t = signals["time_s"].to_numpy()
     q = signals[[f"q_{i}" for i in range(n)]].to_numpy()
     qd = signals[[f"qdot_{i}" for i in range(n)]].to_numpy()
@@ -457,7 +420,7 @@ def energy_audit_of_run(signals, scenario, *, alpha_2=None, posture_stride=25,
     if "force_ref_z_N" in signals:
         desired[:, 5] = signals["force_ref_z_N"].to_numpy()
     tau_e = external_joint_torques(J, wrench[:, rows], desired[:, rows])
-    info = {"force_source": force_source}
+    info = {"force_source": force_source, "window_s": [float(t[0]), float(t[-1])]}
     if alpha_2 is None:
         stride = max(1, int(posture_stride))
         postures = q[::stride]

@@ -561,11 +561,12 @@ def modified_velocity_command(*, jacobian, pose_error, force_measured, force_des
                              null_space_vector, reference_velocity, deadband)
     split = _split_rows(selection)
     q_r = None
-    full_factors = None
+    full_factors = position_factors = None
     if split.position_count:
         # Position part: (S_perp J)^+ from the SVD of the position rows only.
         pick = split.position_pick
-        factors = _svd_factors(J[pick], pinv_damping, manipulability_threshold)
+        factors = position_factors = _svd_factors(J[pick], pinv_damping,
+                                                  manipulability_threshold)
         if not split.force_count:
             full_factors = factors
         q_r = np.asarray(position_gain) * _pinv_apply(
@@ -588,11 +589,51 @@ def modified_velocity_command(*, jacobian, pose_error, force_measured, force_des
         term = _pinv_apply(factors, cart_velocity[pick])
         q_r = term if q_r is None else q_r + term
     if null_space_vector is not None:
-        if full_factors is None:
-            full_factors = _svd_factors(J, pinv_damping, manipulability_threshold)
         zeta = np.asarray(null_space_vector, dtype=float)
-        q_r += zeta - _pinv_apply(full_factors, J @ zeta)
+        if full_factors is None:
+            projected = _row_space_projection_from_split(
+                J, split, position_factors, zeta, pinv_damping, manipulability_threshold)
+            if projected is None:
+                full_factors = _svd_factors(J, pinv_damping, manipulability_threshold)
+                projected = _pinv_apply(full_factors, J @ zeta)
+        else:
+            projected = _pinv_apply(full_factors, J @ zeta)
+        q_r += zeta - projected
     return q_r
+
+
+def _row_space_projection_from_split(J, split, position_factors, zeta, damping,
+                                     manipulability_threshold):
+    """J^+ J zeta for a mixed selection from the SVD of the position rows, or None.
+
+    With V_P the right singular vectors of J_P (the position rows) and
+    R = J_F (I - V_P^T V_P) the part of the force rows J_F outside the row
+    space of J_P, the row space of J is that of V_P plus that of R, so
+
+        J^+ J = V_P^T V_P + V_R^T V_R   (exact Moore-Penrose J^+),
+
+    V_R from the SVD of R (closed form for one force row). The manipulability
+    of J factors the same way: det(J J^T) = det(J_P J_P^T) det(R R^T), i.e.
+    w_J = w_P w_R (Schur complement), so the damping of J^+ is known without
+    its SVD. Returns None (the caller then takes the SVD of J) when J^+ would
+    be damped (w_J below the threshold) or when J_P or R is within sqrt(eps)
+    of losing rank, where the two computations could differ beyond round-off.
+    """
+    U_P, _, V_P, s_P, w_P = position_factors[:5]
+    if s_P.size != split.position_count:
+        return None
+    scale = float(s_P[0])
+    guard = math.sqrt(_EPS) * scale
+    if not s_P[-1] > guard:
+        return None
+    J_F = J[split.force_pick]
+    R = J_F - (J_F @ V_P.T) @ V_P
+    _, _, V_R, s_R, w_R, _ = _svd_factors(R, 0.0, 0.0)
+    if s_R.size != split.force_count or not s_R[-1] > guard:
+        return None
+    if nakamura_hanafusa_damping(w_P * w_R, damping, manipulability_threshold) > 0.0:
+        return None
+    return V_P.T @ (V_P @ zeta) + V_R.T @ (V_R @ zeta)
 
 
 def classical_velocity_command(*, jacobian, pose_error, force_measured, force_desired,
