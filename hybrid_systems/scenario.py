@@ -326,6 +326,14 @@ class _Checker:
                 self.add(path, f"must be a non-zero direction (got {list(values)!r})")
 
 
+def _check_contact(c, env):
+    """The contact fields shared by the native environments."""
+    c.number("environment.contact_stiffness_N_per_m", env.contact_stiffness_N_per_m,
+             low=0.0, low_open=True)
+    c.number("environment.contact_damping_N_s_per_m", env.contact_damping_N_s_per_m, low=0.0)
+    c.number("environment.friction_coefficient", env.friction_coefficient, low=0.0)
+
+
 def num_joints(scenario):
     """Number of joints of the scenario's robot."""
     if isinstance(scenario.robot, PlanarArm):
@@ -452,22 +460,14 @@ def validate_scenario(scenario, *, scenario_dir=None):
                  allow_none=True)
         c.number("environment.gap_m", env.gap_m, low=0.0, low_open=True)
         c.vector("environment.plate_size_m", env.plate_size_m, length=3, low=0.0, low_open=True)
-        c.number("environment.contact_stiffness_N_per_m", env.contact_stiffness_N_per_m,
-                 low=0.0, low_open=True)
-        c.number("environment.contact_damping_N_s_per_m", env.contact_damping_N_s_per_m,
-                 low=0.0)
-        c.number("environment.friction_coefficient", env.friction_coefficient, low=0.0)
+        _check_contact(c, env)
     elif isinstance(env, cfg.Wall):
         c.vector("environment.surface_position_m", env.surface_position_m, length=3,
                  allow_none=True)
         c.number("environment.gap_m", env.gap_m, low=0.0, low_open=True)
         c.unit_vector("environment.normal", env.normal)
         c.vector("environment.size_m", env.size_m, length=3, low=0.0, low_open=True)
-        c.number("environment.contact_stiffness_N_per_m", env.contact_stiffness_N_per_m,
-                 low=0.0, low_open=True)
-        c.number("environment.contact_damping_N_s_per_m", env.contact_damping_N_s_per_m,
-                 low=0.0)
-        c.number("environment.friction_coefficient", env.friction_coefficient, low=0.0)
+        _check_contact(c, env)
     elif isinstance(env, cfg.FmuEnvironment):
         path = resolve_fmu_path(env.fmu_path, scenario_dir)
         if path is None:

@@ -278,6 +278,22 @@ def _contact_properties(*, stiffness_N_per_m, dissipation_s_per_m, relaxation_ti
     return props
 
 
+def _linear_contact_properties(*, stiffness_N_per_m, damping_N_s_per_m, friction_coefficient,
+                               reference_force_N):
+    """Properties of one side of a pair with linear damping ``c`` (both sides get them).
+
+    SAP: relaxation time ``tau = c / k``; Hunt-Crossley (lagged, similar):
+    ``d = c / F_ref``, equal to ``c`` at the reference normal force.
+    """
+    dissipation = damping_N_s_per_m / reference_force_N
+    tau = sap_relaxation_time_s(contact_stiffness_N_per_m=stiffness_N_per_m,
+                                dissipation_s_per_m=dissipation,
+                                reference_force_N=reference_force_N)
+    return _contact_properties(stiffness_N_per_m=stiffness_N_per_m,
+                               dissipation_s_per_m=dissipation, relaxation_time_s=tau,
+                               friction_coefficient=friction_coefficient)
+
+
 def _tool_tip_geometry(plant, scene_graph, tool_body_name, tool_geometry_name):
     if not plant.HasBodyNamed(tool_body_name):
         raise ConfigError(f"the plant has no tool body named '{tool_body_name}'",
@@ -377,17 +393,10 @@ def AddGuidedSpring(*, plant, config, X_WT0=None, scene_graph=None,
     p_WS = environment_surface_position(config.surface_position_m, config.gap_m, normal, X_WT0,
                                         field_prefix=prefix)
     # Reference force of the Hunt-Crossley equivalent: the spring at mid-travel.
-    d_c = c_c / (0.5 * k_e * travel)
-    tau = sap_relaxation_time_s(contact_stiffness_N_per_m=k_c, dissipation_s_per_m=d_c,
-                                reference_force_N=0.5 * k_e * travel)
-    props = _contact_properties(stiffness_N_per_m=k_c, dissipation_s_per_m=d_c,
-                                relaxation_time_s=tau,
-                                friction_coefficient=mu)
-    _assign_tool_tip_properties(plant, scene_graph, tool_body_name, tool_geometry_name,
-                                _contact_properties(stiffness_N_per_m=k_c,
-                                                    dissipation_s_per_m=d_c,
-                                                    relaxation_time_s=tau,
-                                friction_coefficient=mu))
+    props = _linear_contact_properties(stiffness_N_per_m=k_c, damping_N_s_per_m=c_c,
+                                       friction_coefficient=mu,
+                                       reference_force_N=0.5 * k_e * travel)
+    _assign_tool_tip_properties(plant, scene_graph, tool_body_name, tool_geometry_name, props)
 
     instance = plant.AddModelInstance("guided_spring")
     thickness = size[2]
@@ -447,14 +456,9 @@ def AddWall(*, plant, config, X_WT0=None, scene_graph=None, tool_body_name=GRIPP
     p_WS = environment_surface_position(config.surface_position_m, config.gap_m, normal, X_WT0,
                                         field_prefix=prefix)
     # Reference force of the Hunt-Crossley equivalent: 1 mm of penetration.
-    d_c = c_c / (k_c * 1e-3)
-    tau = sap_relaxation_time_s(contact_stiffness_N_per_m=k_c, dissipation_s_per_m=d_c,
-                                reference_force_N=k_c * 1e-3)
-    _assign_tool_tip_properties(plant, scene_graph, tool_body_name, tool_geometry_name,
-                                _contact_properties(stiffness_N_per_m=k_c,
-                                                    dissipation_s_per_m=d_c,
-                                                    relaxation_time_s=tau,
-                                friction_coefficient=mu))
+    props = _linear_contact_properties(stiffness_N_per_m=k_c, damping_N_s_per_m=c_c,
+                                       friction_coefficient=mu, reference_force_N=k_c * 1e-3)
+    _assign_tool_tip_properties(plant, scene_graph, tool_body_name, tool_geometry_name, props)
     instance = plant.AddModelInstance("wall")
     M = SpatialInertia.SolidBoxWithMass(_WALL_MASS_KG, *size)
     wall = plant.AddRigidBody("wall", instance, M)
@@ -462,9 +466,6 @@ def AddWall(*, plant, config, X_WT0=None, scene_graph=None, tool_body_name=GRIPP
     X_WF = RigidTransform(_frame_with_z_along(normal), p_WS)
     joint = plant.AddJoint(WeldJoint("wall_weld", plant.world_frame(), wall.body_frame(), X_WF))
     X_FG = RigidTransform([0.0, 0.0, -0.5 * size[2]])
-    props = _contact_properties(stiffness_N_per_m=k_c, dissipation_s_per_m=d_c,
-                                relaxation_time_s=tau,
-                                friction_coefficient=mu)
     geometry_id = plant.RegisterCollisionGeometry(wall, X_FG, Box(*size), "wall_collision", props)
     plant.RegisterVisualGeometry(wall, X_FG, Box(*size), "wall_visual", [0.7, 0.6, 0.5, 1.0])
     return NativeEnvironment(
