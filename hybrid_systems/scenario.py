@@ -41,6 +41,7 @@ __all__ = [
     "list_scenarios",
     "validate_scenario",
     "dump_scenario",
+    "resolve_defaults",
 ]
 
 
@@ -613,7 +614,7 @@ def load_scenario(filename, scenario_name=None, *, scenario_text=None, validate=
     except (RuntimeError, ValueError) as exc:
         raise ScenarioError(filename=filename, scenario_name=scenario_name,
                             problems=[Problem("", str(exc))]) from exc
-    _normalize(scenario)
+    resolve_defaults(scenario)
     if validate:
         problems = validate_scenario(scenario, scenario_dir=path.parent)
         if problems:
@@ -628,8 +629,9 @@ def load_scenarios(filename):
     return [(name, *load_scenario(filename, name)[::2]) for name, _ in list_scenarios(filename)]
 
 
-def _normalize(scenario):
-    """Fills derived defaults that depend on the robot."""
+def resolve_defaults(scenario):
+    """Fills, in place, the defaults that depend on the robot (initial posture,
+    a planar arm's loop sizes and task directions). Idempotent."""
     if scenario.initial_joint_positions_rad is None:
         if isinstance(scenario.robot, PlanarArm):
             n = len(scenario.robot.link_lengths_m)

@@ -26,7 +26,8 @@ from hybrid_systems import config as cfg
 from hybrid_systems.arm import TCP_FRAME_NAME, add_yumi_right_arm
 from hybrid_systems.errors import ConfigError, DimensionError
 from hybrid_systems.planar_arm import add_planar_arm
-from hybrid_systems.scenario import PlanarArm, Scenario, num_joints
+from hybrid_systems.scenario import (PlanarArm, Scenario, ScenarioError, num_joints,
+                                     resolve_defaults, validate_scenario)
 
 __all__ = ["Station", "MakeHybridStation", "tcp_pose_at", "exported_port_names",
            "set_consistent_arm_state"]
@@ -201,6 +202,11 @@ def MakeHybridStation(scenario, *, scenario_dir=None, meshcat=None,
     from hybrid_systems.velocity_loop import AddVelocityControlledArm, ConfigureArmServos
 
     scenario = copy.deepcopy(scenario)
+    resolve_defaults(scenario)
+    # A scenario built in code has not been through load_scenario's checks.
+    problems = validate_scenario(scenario, scenario_dir=scenario_dir)
+    if problems:
+        raise ScenarioError(filename=None, problems=problems)
     n = num_joints(scenario)
     q0 = np.asarray(scenario.initial_joint_positions_rad, float)
     builder = DiagramBuilder()

@@ -1,0 +1,76 @@
+"""The station builder for integrators: callbacks, exported ports, open loop."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+
+from hybrid_systems import config as cfg
+from hybrid_systems.scenario import Scenario, load_scenario
+from hybrid_systems.station import MakeHybridStation, exported_port_names
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+
+
+def test_callbacks_run_in_order_and_ports_are_named_model_dot_port():
+    calls = []
+    scenario, _, folder = load_scenario(SCENARIOS / "fig5_designed.yaml")
+
+    def prefinalize(plant, robot):
+        assert not plant.is_finalized()
+        calls.append("prefinalize")
+
+    def prebuild(builder, station):
+        assert station.plant.is_finalized() and station.diagram is None
+        calls.append("prebuild")
+
+    station = MakeHybridStation(scenario, scenario_dir=folder,
+                                parser_prefinalize_callback=prefinalize,
+                                prebuild_callback=prebuild)
+    assert calls == ["prefinalize", "prebuild"]
+    inputs, outputs = exported_port_names(station.diagram)
+    assert inputs == []
+    for name in ["robot.state", "sensor.F_TCP_W_measured", "controller.velocity_command",
+                 "contact_switch.mode", "contact_switch.selection", "reference.X_WT_desired",
+                 "environment.F_contact_W", "plant.contact_results"]:
+        assert name in outputs, name
+    assert all("." in name for name in outputs)
+
+
+def test_the_callers_scenario_is_not_modified():
+    scenario, _, folder = load_scenario(SCENARIOS / "fig5_designed.yaml")
+    before = list(scenario.controller.damping_N_s_per_m)
+    station = MakeHybridStation(scenario, scenario_dir=folder)
+    assert scenario.controller.damping_N_s_per_m == before
+    assert station.scenario.controller.damping_N_s_per_m[2] != before[2]
+
+
+def test_open_loop_station_takes_an_integrators_command():
+    scenario = Scenario(environment=cfg.NoEnvironment())
+    station = MakeHybridStation(scenario, include_controller=False, add_loggers=False)
+    inputs, outputs = exported_port_names(station.diagram)
+    assert inputs == ["robot.velocity_command"]
+    builder = DiagramBuilder()
+    inner = builder.AddSystem(station.diagram)
+    command = np.array([0.1, 0, 0, 0, 0, 0, 0])
+    source = builder.AddSystem(ConstantVectorSource(command))
+    builder.Connect(source.get_output_port(), inner.GetInputPort("robot.velocity_command"))
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    simulator.AdvanceTo(0.3)
+    x = inner.GetOutputPort("robot.state").Eval(inner.GetMyContextFromRoot(
+        simulator.get_context()))
+    # The ideal lag: 0.1 (1 - exp(-0.3 / 0.03)) on joint 1, nothing elsewhere.
+    assert x[7] == pytest.approx(0.1 * (1 - np.exp(-10.0)), rel=1e-3)
+    assert np.abs(x[8:]).max() < 1e-6
+
+
+def test_a_scenario_built_in_code_is_validated():
+    from hybrid_systems.scenario import ScenarioError
+    bad = Scenario(controller=cfg.ModifiedHybridController(damping_N_s_per_m=[40.0, 40.0, 0.0]))
+    with pytest.raises(ScenarioError, match=r"controller.damping_N_s_per_m\[2\]: must be > 0"):
+        MakeHybridStation(bad)
