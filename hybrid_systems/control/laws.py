@@ -49,6 +49,7 @@ __all__ = [
     "rotation_vector",
     "orientation_error",
     "orientation_error_quaternion",
+    "orientation_error_quaternion_scalars",
     "pose_error",
     "apply_deadband",
     "deadband_per_direction",
@@ -420,6 +421,11 @@ def orientation_error_quaternion(q_WT, q_WTd):
     shorter of the two equivalent rotations). Scalar arithmetic only: this is
     the form the controller uses in its update. Inputs need not be normalized.
     """
+    return np.array(orientation_error_quaternion_scalars(q_WT, q_WTd))
+
+
+def orientation_error_quaternion_scalars(q_WT, q_WTd):
+    """:func:`orientation_error_quaternion` as a tuple of 3 floats (the hot path)."""
     w1, x1, y1, z1 = q_WT.tolist() if isinstance(q_WT, np.ndarray) else map(float, q_WT)
     w2, x2, y2, z2 = q_WTd.tolist() if isinstance(q_WTd, np.ndarray) else map(float, q_WTd)
     n1 = math.sqrt(w1 * w1 + x1 * x1 + y1 * y1 + z1 * z1)
@@ -435,9 +441,9 @@ def orientation_error_quaternion(q_WT, q_WTd):
         w, x, y, z = -w, -x, -y, -z
     vnorm = math.sqrt(x * x + y * y + z * z)
     if vnorm < 1e-300:
-        return np.zeros(3)
+        return (0.0, 0.0, 0.0)
     scale = 2.0 * math.atan2(vnorm, w) / vnorm
-    return np.array([x * scale, y * scale, z * scale])
+    return (x * scale, y * scale, z * scale)
 
 
 def pose_error(R_WT, p_WT, R_WTd, p_WTd):
@@ -619,7 +625,7 @@ def _row_space_projection_from_split(J, split, position_factors, zeta, damping,
     be damped (w_J below the threshold) or when J_P or R is within sqrt(eps)
     of losing rank, where the two computations could differ beyond round-off.
     """
-    U_P, _, V_P, s_P, w_P = position_factors[:5]
+    _, _, V_P, s_P, w_P = position_factors[:5]
     if s_P.size != split.position_count:
         return None
     scale = float(s_P[0])
@@ -628,6 +634,15 @@ def _row_space_projection_from_split(J, split, position_factors, zeta, damping,
         return None
     J_F = J[split.force_pick]
     R = J_F - (J_F @ V_P.T) @ V_P
+    if split.force_count == 1:
+        # One force row r: V_R = r / |r|, w_R = |r|.
+        r = R[0]
+        r_squared = float(r @ r)
+        w_R = math.sqrt(r_squared)
+        if not w_R > guard or nakamura_hanafusa_damping(
+                w_P * w_R, damping, manipulability_threshold) > 0.0:
+            return None
+        return V_P.T @ (V_P @ zeta) + r * (float(r @ zeta) / r_squared)
     _, _, V_R, s_R, w_R, _ = _svd_factors(R, 0.0, 0.0)
     if s_R.size != split.force_count or not s_R[-1] > guard:
         return None

@@ -327,14 +327,16 @@ class HybridForceMotionController(LeafSystem):
         ``V_WT_desired`` is used only with feed-forward (may be None otherwise).
         """
         X_WT, J, R_WF = self.tcp_kinematics(q)
-        e_R = laws.orientation_error_quaternion(X_WT.rotation().ToQuaternion().wxyz(),
-                                                X_WT_desired[:4]).tolist()
+        e_R = laws.orientation_error_quaternion_scalars(X_WT.rotation().ToQuaternion().wxyz(),
+                                                         X_WT_desired[:4])
         p_d = X_WT_desired[4:].tolist() if isinstance(X_WT_desired, np.ndarray) else [
-            float(v) for v in X_WT_desired[4:]]
+            float(value) for value in X_WT_desired[4:]]
         px, py, pz = X_WT.translation().tolist()
         x_e6 = np.array([e_R[0], e_R[1], e_R[2], p_d[0] - px, p_d[1] - py, p_d[2] - pz])
         x_e = self._to_task(x_e6, R_WF)
-        selection = np.asarray(selection6, dtype=float)[self._rows]
+        selection = np.asarray(selection6, dtype=float)
+        if not self._identity_rows:
+            selection = selection[self._rows]
         if not set(selection.tolist()) <= {0.0, 1.0}:
             laws.validate_selection(selection, size=self._m)
         f = self._to_task(np.asarray(F_measured, dtype=float), R_WF)
@@ -453,6 +455,7 @@ class ContactSwitch(LeafSystem):
         self._switched[indices] = True
         self._desired = np.zeros(6)
         self._desired[indices] = desired
+        self._desired_list = self._desired.tolist()
         self._threshold = np.array([config.threshold_N_m] * 3 + [config.threshold_N] * 3)
         ratio = 1.0 if release is None else release / config.threshold_N
         # Rotational directions use the same release ratio as the translational ones.
@@ -500,7 +503,8 @@ class ContactSwitch(LeafSystem):
         output.SetFromVector(self._next(context).force_mode)
 
     def _calc_desired(self, context, output):
-        f = np.where(self._next(context).force_mode > 0.5, self._desired, 0.0)
+        mode = self._next(context).force_mode.tolist()
+        f = np.array([d if m > 0.5 else 0.0 for m, d in zip(mode, self._desired_list)])
         if self._R_WF is not None:
             f = np.concatenate([self._R_WF @ f[:3], self._R_WF @ f[3:]])
         output.SetFromVector(f)

@@ -1,0 +1,449 @@
+"""Benchmark: realtime rate of the Fig. 5 experiment against a C++-only floor.
+
+Run alone: ``python benchmarks/bench_realtime.py [--duration S] [--repeats R]``
+(``python benchmarks/run_all.py`` runs it with the per-call benchmark).
+
+Cases (all built once; building is not timed):
+
+- ``floor``: the open-loop station of scenarios/fig5_designed.yaml
+  (``MakeHybridStation(..., include_controller=False, add_loggers=False)``:
+  the arm, the velocity loop, the native guided spring, contact, the 1 ms SAP
+  plant) with a ConstantVectorSource on ``robot.velocity_command``, in an
+  outer DiagramBuilder. The constant joint velocity is the minimum-norm
+  solution of ``J(q0) q' = V`` for a TCP velocity ``V`` of -5 mm/s along W z,
+  so the tool reaches the plate (5 mm below) after 1 s and then presses the
+  spring: the floor has contact like the real run. The diagram is checked
+  to hold no Python system (:func:`common.require_no_python_systems`); this
+  is the fastest the same physics runs in Drake.
+- ``native`` / ``fmu``: scenarios/fig5_designed.yaml and
+  scenarios/fig5_designed_fmu.yaml as ``hybrid_systems.runner`` builds them
+  (controller, switch, reference, F/T sensor, loggers every 2 ms).
+- ``native_no_loggers`` / ``fmu_no_loggers``: the same without loggers, to
+  separate what the logging costs (the loggers publish every 2 ms and
+  evaluate their input ports, i.e. the Python sensor, switch and reference).
+
+Diagnostic cases (C++ physics, to explain the gap to the floor):
+
+- ``floor_replay``: the open-loop station driven by a C++ TrajectorySource
+  that replays, zero-order hold, the joint velocity commands of one native
+  run (logged before timing): the closed loop's exact trajectory and contact
+  history without its Python systems. Equal to the floor within noise
+  means the gap is the Python systems, not a costlier trajectory.
+- ``floor_python_noops``: the floor plus as many do-nothing Python
+  LeafSystems (no ports, no events) as the native diagram has Python
+  systems. pydrake calls into every Python LeafSystem once per simulator
+  step (``DoGetWitnessFunctions``, with a GIL acquisition), so this is the
+  fixed per-step price of having those systems at all.
+
+Realtime rate = simulated time / wall time of ``Simulator.AdvanceTo(duration)``
+(a new Simulator per repetition, configured by the scenario's
+``simulator`` config; ``Initialize()`` not timed); the process CPU time of
+the same call is recorded too (less sensitive to other processes on a
+shared machine). Repetitions are interleaved over the cases (floor, native,
+fmu, floor, ...) so a change of the machine's load affects all alike; the
+figures are medians, and a case's ratio to the floor is the median of the
+per-round ratios (wall time; ``cpu_ratio_to_floor`` from CPU times;
+``best_ratio_to_floor`` = best round of the case / best round of the floor).
+"""
+
+import argparse
+import cProfile
+import pstats
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from common import (  # noqa: E402
+    ROOT,
+    BenchmarkError,
+    median,
+    python_systems,
+    require_no_python_systems,
+    write_json,
+)
+
+from pydrake.multibody.tree import JacobianWrtVariable  # noqa: E402
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator  # noqa: E402
+from pydrake.systems.framework import DiagramBuilder, LeafSystem  # noqa: E402
+from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource  # noqa: E402
+from pydrake.trajectories import PiecewisePolynomial  # noqa: E402
+
+from hybrid_systems.scenario import load_scenario  # noqa: E402
+from hybrid_systems.station import MakeHybridStation  # noqa: E402
+
+__all__ = [
+    "NATIVE_SCENARIO",
+    "FMU_SCENARIO",
+    "FLOOR_TCP_VELOCITY_W",
+    "CASES",
+    "Case",
+    "floor_joint_velocity",
+    "build_floor",
+    "build_floor_replay",
+    "build_floor_python_noops",
+    "build_scenario_case",
+    "build_cases",
+    "time_advance",
+    "run_realtime",
+    "profile_case",
+]
+
+NATIVE_SCENARIO = ROOT / "scenarios" / "fig5_designed.yaml"
+FMU_SCENARIO = ROOT / "scenarios" / "fig5_designed_fmu.yaml"
+#: TCP spatial velocity of the floor, [w; v] in W: 5 mm/s down onto the plate.
+FLOOR_TCP_VELOCITY_W = np.array([0.0, 0.0, 0.0, 0.0, 0.0, -0.005])
+#: Case names in the order of one round (the first three are the headline).
+CASES = ("floor", "native", "fmu", "native_no_loggers", "fmu_no_loggers", "floor_replay",
+         "floor_python_noops")
+
+
+@dataclass
+class Case:
+    """One built diagram to time."""
+
+    name: str
+    diagram: object
+    station: object
+    simulator_config: object
+    duration_s: float
+    initial_velocities: object = None
+    python_systems: list = field(default_factory=list)
+    extra: dict = field(default_factory=dict)
+
+    def close(self):
+        self.station.close()
+
+
+def floor_joint_velocity(station, tcp_velocity_W=FLOOR_TCP_VELOCITY_W):
+    """Constant joint velocity (n,) giving the TCP spatial velocity ``tcp_velocity_W``
+    at the station's initial posture: the minimum-norm solution of J q' = V,
+
+        q' = J^T y,   (J J^T) y = V,
+
+    with J (6 x n) the TCP's spatial velocity Jacobian in W at q0 (a solve,
+    no pseudo-inverse; J has full row rank away from singularities).
+    Returns (q', J q') so the caller can check the second against V.
+    """
+    plant, instance = station.plant, station.robot_instance
+    context = plant.CreateDefaultContext()
+    q0 = np.asarray(station.scenario.initial_joint_positions_rad, dtype=float)
+    plant.SetPositions(context, instance, q0)
+    tcp = plant.GetFrameByName(station.scenario.controller.tcp_frame, instance)
+    J_all = plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kV, tcp, np.zeros(3),
+                                              plant.world_frame(), plant.world_frame())
+    columns = plant.GetVelocitiesFromArray(
+        instance, np.arange(plant.num_velocities(), dtype=float)).astype(int)
+    J = J_all[:, columns]
+    V = np.asarray(tcp_velocity_W, dtype=float)
+    qdot = J.T @ np.linalg.solve(J @ J.T, V)
+    return qdot, J @ qdot
+
+
+def build_floor(scenario_path=NATIVE_SCENARIO, *, tcp_velocity_W=FLOOR_TCP_VELOCITY_W,
+                duration_s=None):
+    """The floor Case: open-loop station + ConstantVectorSource (no Python system).
+
+    Raises BenchmarkError when the diagram holds a Python system or the
+    constant command does not give ``tcp_velocity_W`` at q0.
+    """
+    scenario, _, scenario_dir = load_scenario(scenario_path)
+    station = MakeHybridStation(scenario, scenario_dir=scenario_dir, include_controller=False,
+                                add_loggers=False)
+    qdot, V = floor_joint_velocity(station, tcp_velocity_W)
+    if not np.allclose(V, tcp_velocity_W, atol=1e-12):
+        raise BenchmarkError(f"floor command gives TCP velocity {V.tolist()}, "
+                             f"expected {list(tcp_velocity_W)}")
+    builder = DiagramBuilder()
+    builder.AddNamedSystem("station", station.diagram)
+    command = builder.AddNamedSystem("constant_velocity_command", ConstantVectorSource(qdot))
+    builder.Connect(command.get_output_port(),
+                    station.diagram.GetInputPort("robot.velocity_command"))
+    diagram = builder.Build()
+    diagram.set_name("floor")
+    systems = require_no_python_systems(diagram, "the floor diagram")
+    return Case(name="floor", diagram=diagram, station=station,
+                simulator_config=station.scenario.simulator,
+                duration_s=station.scenario.duration_s if duration_s is None else duration_s,
+                extra={"joint_velocity_rad_per_s": qdot.tolist(),
+                       "tcp_velocity_W": V.tolist(), "systems": systems})
+
+
+def _open_loop_with_source(source_factory, name, scenario_path=NATIVE_SCENARIO,
+                           duration_s=None, extra_systems=()):
+    """Open-loop station + a C++ source on robot.velocity_command (+ extras)."""
+    scenario, _, scenario_dir = load_scenario(scenario_path)
+    station = MakeHybridStation(scenario, scenario_dir=scenario_dir, include_controller=False,
+                                add_loggers=False)
+    builder = DiagramBuilder()
+    builder.AddNamedSystem("station", station.diagram)
+    source = builder.AddNamedSystem("velocity_command_source", source_factory(station))
+    builder.Connect(source.get_output_port(),
+                    station.diagram.GetInputPort("robot.velocity_command"))
+    for index, system in enumerate(extra_systems):
+        builder.AddNamedSystem(f"extra_{index}", system)
+    diagram = builder.Build()
+    diagram.set_name(name)
+    return Case(name=name, diagram=diagram, station=station,
+                simulator_config=station.scenario.simulator,
+                duration_s=station.scenario.duration_s if duration_s is None else duration_s,
+                python_systems=python_systems(diagram))
+
+
+def build_floor_replay(*, duration_s=None):
+    """The ``floor_replay`` Case: the native run's logged commands replayed (C++ only).
+
+    Runs scenarios/fig5_designed.yaml once (not timed) and feeds its logged
+    ``qdot_cmd`` samples (every logging period; the command changes only at
+    controller samples, which are logging samples) as a zero-order-hold
+    TrajectorySource. Raises BenchmarkError if a Python system is in it.
+    """
+    native = build_scenario_case("native", NATIVE_SCENARIO, duration_s=duration_s)
+    try:
+        _, simulator = time_advance(native)
+        sink, _ = native.station.loggers["command"]
+        log = sink.FindLog(simulator.get_context())
+        times, commands = log.sample_times().copy(), log.data().copy()
+    finally:
+        native.close()
+    if times.size < 2:  # a ZOH needs two breaks; hold the single sample
+        times = np.array([0.0, max(native.duration_s, 1e-3)])
+        commands = np.repeat(commands[:, :1], 2, axis=1)
+    trajectory = PiecewisePolynomial.ZeroOrderHold(times, commands)
+    case = _open_loop_with_source(lambda station: TrajectorySource(trajectory), "floor_replay",
+                                  duration_s=duration_s)
+    require_no_python_systems(case.diagram, "the replay floor")
+    case.extra["replayed_samples"] = int(times.size)
+    return case
+
+
+class _NoOpPythonSystem(LeafSystem):
+    """
+    .. pydrake_system::
+
+        name: _NoOpPythonSystem
+        input_ports: []
+        output_ports: []
+
+    A Python LeafSystem that declares nothing: what remains is pydrake's
+    per-step call into every Python system (the benchmark's
+    ``floor_python_noops`` case).
+    """
+
+    def __init__(self):
+        LeafSystem.__init__(self)
+
+
+def build_floor_python_noops(count, *, duration_s=None):
+    """The ``floor_python_noops`` Case: the floor plus ``count`` do-nothing Python systems."""
+    case = _open_loop_with_source(
+        lambda station: ConstantVectorSource(floor_joint_velocity(station)[0]),
+        "floor_python_noops", duration_s=duration_s,
+        extra_systems=[_NoOpPythonSystem() for _ in range(count)])
+    case.extra["python_noop_systems"] = count
+    return case
+
+
+def build_scenario_case(name, scenario_path, *, add_loggers=True, duration_s=None):
+    """A Case of the closed-loop scenario as the runner builds it."""
+    scenario, _, scenario_dir = load_scenario(scenario_path)
+    station = MakeHybridStation(scenario, scenario_dir=scenario_dir, add_loggers=add_loggers)
+    resolved = station.scenario
+    return Case(name=name, diagram=station.diagram, station=station,
+                simulator_config=resolved.simulator,
+                duration_s=resolved.duration_s if duration_s is None else duration_s,
+                initial_velocities=resolved.initial_joint_velocities_rad_per_s,
+                python_systems=python_systems(station.diagram))
+
+
+def build_cases(names=CASES, *, duration_s=None):
+    """Builds the named cases (see :data:`CASES`); returns {name: Case}."""
+    builders = {
+        "floor": lambda: build_floor(duration_s=duration_s),
+        "floor_replay": lambda: build_floor_replay(duration_s=duration_s),
+        "floor_python_noops": lambda: build_floor_python_noops(
+            len(built["native"].python_systems), duration_s=duration_s),
+        "native": lambda: build_scenario_case("native", NATIVE_SCENARIO, duration_s=duration_s),
+        "fmu": lambda: build_scenario_case("fmu", FMU_SCENARIO, duration_s=duration_s),
+        "native_no_loggers": lambda: build_scenario_case(
+            "native_no_loggers", NATIVE_SCENARIO, add_loggers=False, duration_s=duration_s),
+        "fmu_no_loggers": lambda: build_scenario_case(
+            "fmu_no_loggers", FMU_SCENARIO, add_loggers=False, duration_s=duration_s),
+    }
+    unknown = [n for n in names if n not in builders]
+    if unknown:
+        raise BenchmarkError(f"unknown cases {unknown}; known: {list(builders)}")
+    names = list(names)
+    if "floor_python_noops" in names and (
+            "native" not in names or names.index("native") > names.index("floor_python_noops")):
+        raise BenchmarkError("floor_python_noops takes its system count from the native case: "
+                             f"list 'native' before it; got {names}")
+    built = {}
+    for name in names:
+        built[name] = builders[name]()
+    return built
+
+
+def _new_simulator(case):
+    simulator = Simulator(case.diagram)
+    ApplySimulatorConfig(case.simulator_config, simulator)
+    if case.initial_velocities is not None:
+        plant = case.station.plant
+        plant.SetVelocities(plant.GetMyMutableContextFromRoot(simulator.get_mutable_context()),
+                            case.station.robot_instance, np.asarray(case.initial_velocities))
+    simulator.Initialize()
+    return simulator
+
+
+def time_advance(case):
+    """(realtime rate, simulator) of one ``AdvanceTo(case.duration_s)`` from a new Simulator."""
+    rate, _, simulator = time_advance_wall_cpu(case)
+    return rate, simulator
+
+
+def time_advance_wall_cpu(case):
+    """(wall realtime rate, CPU realtime rate, simulator) of one timed AdvanceTo."""
+    simulator = _new_simulator(case)
+    cpu_start = time.process_time()
+    start = time.perf_counter()
+    simulator.AdvanceTo(case.duration_s)
+    wall = time.perf_counter() - start
+    cpu = time.process_time() - cpu_start
+    sim_time = simulator.get_context().get_time()
+    return sim_time / wall, sim_time / max(cpu, 1e-9), simulator
+
+
+def _floor_contact(case, simulator):
+    """Contact state of the floor at the end of a run: pairs and spring force."""
+    station = case.station
+    plant = station.plant
+    plant_context = plant.GetMyContextFromRoot(simulator.get_context())
+    env = station.systems["environment"]
+    compression = env.compression_m(plant, plant_context)
+    pairs = plant.get_contact_results_output_port().Eval(plant_context).num_point_pair_contacts()
+    return {"point_contacts_at_end": int(pairs),
+            "spring_compression_at_end_m": float(compression),
+            "spring_force_at_end_N": float(compression * env.spring_stiffness_N_per_m)}
+
+
+def run_realtime(*, repeats=3, duration_s=None, cases=CASES, progress=None):
+    """Interleaved realtime-rate measurement of ``cases``; returns the report dict.
+
+    ``duration_s`` None: each scenario's own duration (3 s for Fig. 5).
+    ``progress``: optional callable(str) told about each repetition.
+    """
+    if repeats < 1:
+        raise BenchmarkError(f"repeats must be >= 1; got {repeats}")
+    if "floor" not in cases:
+        raise BenchmarkError("the floor case is needed for the ratios")
+    built = build_cases(cases, duration_s=duration_s)
+    rates = {name: [] for name in cases}
+    cpu_rates = {name: [] for name in cases}
+    extra = {}
+    try:
+        for round_index in range(repeats):
+            for name, case in built.items():
+                rate, cpu_rate, simulator = time_advance_wall_cpu(case)
+                rates[name].append(rate)
+                cpu_rates[name].append(cpu_rate)
+                if name == "floor":
+                    extra["floor_contact"] = _floor_contact(case, simulator)
+                if progress is not None:
+                    progress(f"round {round_index + 1}/{repeats} {name}: realtime rate {rate:.3f}")
+    finally:
+        for case in built.values():
+            case.close()
+    report = {"repeats": repeats, "cases": {}}
+    for name, case in built.items():
+        ratios = [r / f for r, f in zip(rates[name], rates["floor"])]
+        cpu_ratios = [r / f for r, f in zip(cpu_rates[name], cpu_rates["floor"])]
+        report["cases"][name] = {
+            "realtime_rate": median(rates[name]),
+            "ratio_to_floor": median(ratios),
+            "cpu_realtime_rate": median(cpu_rates[name]),
+            "cpu_ratio_to_floor": median(cpu_ratios),
+            # Best round of each (least disturbed by other load on the machine).
+            "best_realtime_rate": max(rates[name]),
+            "best_ratio_to_floor": max(rates[name]) / max(rates["floor"]),
+            # Wall time per simulated second, and its excess over the floor
+            # per 1 ms plant step (us): the extra cost of the case per step.
+            "wall_s_per_simulated_s": 1.0 / median(rates[name]),
+            "excess_over_floor_per_step_us": (1.0 / median(rates[name])
+                                              - 1.0 / median(rates["floor"]))
+            * case.station.plant.time_step() * 1e6,
+            "samples": rates[name],
+            "duration_s": case.duration_s,
+            "python_systems": case.python_systems,
+            **{k: v for k, v in case.extra.items() if k in (
+                "replayed_samples", "python_noop_systems")},
+        }
+    floor = built["floor"]
+    report["floor"] = {
+        "scenario": str(NATIVE_SCENARIO.relative_to(ROOT)),
+        "tcp_velocity_W": floor.extra["tcp_velocity_W"],
+        "joint_velocity_rad_per_s": floor.extra["joint_velocity_rad_per_s"],
+        "python_systems": [],
+        "systems": floor.extra["systems"],
+        **extra.get("floor_contact", {}),
+    }
+    return report
+
+
+def profile_case(name, *, duration_s=None, top=15):
+    """cProfile of one run of a case: top functions by own time, and how often
+    each project function is called per simulated second (1000/s would be the
+    plant rate, 500/s the logging rate, 25/s the controller rate)."""
+    case = build_cases([name], duration_s=duration_s)[name]
+    try:
+        simulator = _new_simulator(case)
+        profiler = cProfile.Profile()
+        start = time.perf_counter()
+        profiler.enable()
+        simulator.AdvanceTo(case.duration_s)
+        profiler.disable()
+        wall = time.perf_counter() - start
+        sim_time = simulator.get_context().get_time()
+    finally:
+        case.close()
+    stats = pstats.Stats(profiler)
+    rows = []
+    for (file_name, line, function), (_, calls, own, total, _) in stats.stats.items():
+        rows.append({"function": f"{Path(file_name).name}:{line}({function})"
+                     if line else function, "file": file_name, "calls": calls,
+                     "own_time_s": own, "total_time_s": total})
+    rows.sort(key=lambda r: r["own_time_s"], reverse=True)
+    project = sorted((r for r in rows if str(ROOT / "hybrid_systems") in r["file"]),
+                     key=lambda r: r["total_time_s"], reverse=True)
+    return {
+        "case": name, "simulated_time_s": sim_time, "profiled_wall_time_s": wall,
+        "top_own_time": [{k: r[k] for k in ("function", "calls", "own_time_s", "total_time_s")}
+                         for r in rows[:top]],
+        "project_calls_per_simulated_s": {
+            r["function"]: r["calls"] / sim_time for r in project[:top]},
+        "project_total_time_fraction": {
+            r["function"]: r["total_time_s"] / wall for r in project[:top]},
+    }
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=None,
+                        help="simulated time per run, s (default: the scenario's)")
+    parser.add_argument("--repeats", type=int, default=3, help="interleaved rounds (median)")
+    parser.add_argument("--out", type=Path, default=None, help="also write the report as JSON")
+    args = parser.parse_args(argv)
+    report = run_realtime(repeats=args.repeats, duration_s=args.duration, progress=print)
+    for name, row in report["cases"].items():
+        print(f"{name:20s} realtime rate {row['realtime_rate']:6.3f}  "
+              f"ratio to floor {row['ratio_to_floor']:5.3f}")
+    if args.out is not None:
+        print(f"wrote {write_json(args.out, report)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,144 @@
+"""Smoke test of benchmarks/: the code paths run and the JSON holds what docs/benchmarks.md lists.
+
+Tiny durations and repetitions (a few seconds); no timing is asserted.
+"""
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
+sys.path.insert(0, str(BENCHMARKS))
+
+import run_all  # noqa: E402
+from common import BenchmarkError, is_python_system, python_systems  # noqa: E402
+
+from pydrake.systems.framework import DiagramBuilder, LeafSystem  # noqa: E402
+from pydrake.systems.primitives import ConstantVectorSource, Gain  # noqa: E402
+
+REALTIME_CASE_KEYS = {"realtime_rate", "ratio_to_floor", "cpu_realtime_rate", "cpu_ratio_to_floor",
+                      "wall_s_per_simulated_s", "excess_over_floor_per_step_us", "samples",
+                      "duration_s", "python_systems"}
+PER_CALL_KEYS = {
+    "controller_update_position_us", "controller_update_mixed_us",
+    "controller_update_position_posture_null_space_us",
+    "controller_update_mixed_posture_null_space_us", "controller_law_position_us",
+    "controller_law_mixed_us", "controller_law_position_posture_null_space_us",
+    "controller_law_mixed_posture_null_space_us", "sensor_output_us", "sensor_ideal_reading_us",
+    "contact_switch_outputs_us", "reference_outputs_us", "fmu_rig_plant_alone_step_us",
+    "fmu_environment_step_us", "python_law_system_step_us", "fmu_do_step_us",
+    "fmu_set_step_get_us"}
+
+
+@pytest.fixture(scope="module")
+def written(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench") / "benchmarks.json"
+    run_all.main(["--quick", "--quiet", "--out", str(out), "--duration-s", "0.05",
+                  "--repeats", "1", "--calls", "5", "--batches", "1", "--fmu-steps", "20",
+                  "--fmu-repeats", "1", "--cases", "floor", "native", "fmu"])
+    return json.loads(out.read_text())
+
+
+def test_json_has_the_documented_keys_and_positive_figures(written):
+    assert {"schema_version", "command", "mode", "sizes", "machine", "realtime", "per_call",
+            "profile", "profile_fmu", "targets"} <= set(written)
+    cases = written["realtime"]["cases"]
+    assert set(cases) == {"floor", "native", "fmu"}
+    for name, row in cases.items():
+        assert REALTIME_CASE_KEYS <= set(row), name
+        assert row["realtime_rate"] > 0 and row["cpu_realtime_rate"] > 0
+        assert row["ratio_to_floor"] > 0 and row["wall_s_per_simulated_s"] > 0
+        assert row["duration_s"] == pytest.approx(0.05)
+    assert cases["floor"]["ratio_to_floor"] == pytest.approx(1.0)
+    assert cases["floor"]["python_systems"] == []
+    # The closed loop does hold the project's Python systems (the check finds them).
+    names = " ".join(cases["native"]["python_systems"])
+    for system in ("WristForceTorqueSensor", "HybridForceMotionController", "ContactSwitch"):
+        assert system in names
+    assert "FmuEnvironment" in " ".join(cases["fmu"]["python_systems"])
+
+    figures = written["per_call"]["figures"]
+    assert PER_CALL_KEYS <= set(figures)
+    for key in PER_CALL_KEYS:
+        assert math.isfinite(figures[key]) and figures[key] > 0, key
+    assert written["per_call"]["operating_point"]["selection"][5] == 1.0
+
+    assert set(written["targets"]) == set(run_all.TARGETS)
+    for target in written["targets"].values():
+        assert isinstance(target["met"], bool) and target["value"] > 0
+
+
+def test_floor_command_moves_the_tcp_down_and_reaches_no_python(written):
+    floor = written["realtime"]["floor"]
+    V = np.asarray(floor["tcp_velocity_W"])
+    np.testing.assert_allclose(V, [0, 0, 0, 0, 0, -0.005], atol=1e-12)
+    assert np.linalg.norm(floor["joint_velocity_rad_per_s"]) > 0
+    assert any(path.endswith("/plant") for path in floor["systems"])
+    assert any(path.endswith("constant_velocity_command") for path in floor["systems"])
+
+
+def test_profile_counts_calls_per_simulated_second(written):
+    profile = written["profile"]
+    assert profile["simulated_time_s"] == pytest.approx(0.05)
+    rates = profile["project_calls_per_simulated_s"]
+    assert rates and all(rate > 0 for rate in rates.values())
+    # The sensor is evaluated by the loggers: about once per logging period.
+    sensor = [rate for name, rate in rates.items() if "ideal_reading" in name]
+    assert sensor and 100 < sensor[0] < 2000
+    # The FMU environment steps at its communication step (= the 1 ms plant step).
+    fmu_rates = written["profile_fmu"]["project_calls_per_simulated_s"]
+    update = [rate for name, rate in fmu_rates.items() if "fmu.py" in name and "_update" in name]
+    assert update and 900 < update[0] < 1100
+
+
+class _PythonSource(LeafSystem):
+    """
+    .. pydrake_system::
+
+        name: _PythonSource
+        input_ports: []
+        output_ports:
+        - y
+    """
+
+    def __init__(self):
+        LeafSystem.__init__(self)
+        self.DeclareVectorOutputPort("y", 1, lambda context, output: output.SetAtIndex(0, 1.0))
+
+
+def test_python_system_check_tells_cpp_from_python():
+    builder = DiagramBuilder()
+    source = builder.AddNamedSystem("cpp_source", ConstantVectorSource([1.0]))
+    gain = builder.AddNamedSystem("cpp_gain", Gain(2.0, 1))
+    builder.Connect(source.get_output_port(), gain.get_input_port())
+    cpp_only = builder.Build()
+    assert python_systems(cpp_only) == []
+    assert not is_python_system(source) and not is_python_system(cpp_only)
+
+    builder = DiagramBuilder()
+    builder.AddNamedSystem("inner", cpp_only)
+    py = builder.AddNamedSystem("py_source", _PythonSource())
+    builder.AddNamedSystem("gain", Gain(1.0, 1))
+    mixed = builder.Build()
+    assert is_python_system(py)
+    found = python_systems(mixed)
+    assert len(found) == 1 and "py_source" in found[0] and "_PythonSource" in found[0]
+
+    from common import require_no_python_systems
+    with pytest.raises(BenchmarkError, match="py_source"):
+        require_no_python_systems(mixed, "the test diagram")
+
+
+def test_targets_are_checked_against_their_thresholds():
+    report = {"realtime": {"cases": {"native": {"ratio_to_floor": 0.8},
+                                     "fmu": {"ratio_to_floor": 0.5}}},
+              "per_call": {"figures": {"controller_update_mixed_us": 120.0}}}
+    targets = run_all.check_targets(report)
+    assert targets["native_ratio_to_floor"]["met"] is True
+    assert targets["fmu_ratio_to_floor"]["met"] is False
+    assert targets["controller_update_mixed_us"]["met"] is False
+    assert "controller_update_position_us" not in targets  # absent figures are not judged
