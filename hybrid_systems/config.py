@@ -435,7 +435,10 @@ class LoggingConfig:
     """What goes into signals.csv."""
 
     # Logging period, s (> 0; rounded to a multiple of the plant step).
-    period_s: float = 0.002
+    # 4 ms (10 samples per controller period) resolves the contact dynamics;
+    # each sample evaluates the Python F/T sensor and contact monitor, so a
+    # shorter period costs speed (docs/benchmarks.md).
+    period_s: float = 0.004
 
 
 def default_plant_config():

@@ -25,6 +25,7 @@ import pandas as pd
 
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
+from hybrid_systems.config import DIRECTION_NAMES
 from hybrid_systems.metrics import compute_metrics
 from hybrid_systems.plotting import plot_run
 from hybrid_systems.scenario import PlanarArm, dump_scenario
@@ -89,18 +90,29 @@ def signals_frame(station, context):
     out = pd.DataFrame({c: raw[c] for c in order if c in raw})
     for i, axis in enumerate("xyz"):
         out[f"tcp_{axis}_m"] = positions[:, i]
-    for axis in "xyz":
-        col = f"tcp_ref_{axis}_m"
-        out[col] = raw[col] if col in raw else np.nan
+    reference = station.systems.get("reference")
+    refs = np.full((len(raw), 3), np.nan)
+    if reference is not None and len(raw):
+        refs = np.array([reference.position_at(t)[0] for t in raw["time_s"].to_numpy()])
+    for i, axis in enumerate("xyz"):
+        out[f"tcp_ref_{axis}_m"] = refs[:, i]
     for axis in "xyz":
         out[f"force_{axis}_N"] = raw.get(f"force_{axis}_N", 0.0)
     for axis in "xyz":
         out[f"torque_{axis}_N_m"] = raw.get(f"torque_{axis}_N_m", 0.0)
-    out["force_ref_z_N"] = raw.get("force_ref_z_N", 0.0)
+    # f_d in z while z is force-controlled (the mode held by the switch).
+    switch = station.scenario.contact_switch
+    desired_z = (switch.desired_force[switch.directions.index("z")]
+                 if "z" in switch.directions else 0.0)
+    switch_system = station.systems.get("contact_switch")
+    mode_col = (f"selection_{DIRECTION_NAMES[switch_system.first_switched_index]}"
+                if switch_system is not None else None)
+    mode = raw[mode_col].to_numpy() if mode_col in raw else np.zeros(len(raw))
+    out["force_ref_z_N"] = np.where(mode > 0.5, desired_z, 0.0)
     for axis in "xyz":
         col = f"contact_force_{axis}_N"
         out[col] = raw[col] if col in raw else 0.0
-    out["mode"] = raw["mode"] if "mode" in raw else 0.0
+    out["mode"] = mode
     return out
 
 

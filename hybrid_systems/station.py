@@ -319,15 +319,15 @@ def MakeHybridStation(scenario, *, scenario_dir=None, meshcat=None,
         log("state", arm.state, [f"q_{i}" for i in range(n)] + [f"qdot_{i}" for i in range(n)])
         log("command", controller.GetOutputPort("velocity_command"),
             [f"qdot_cmd_{i}" for i in range(n)])
-        log("reference", reference.GetOutputPort("X_WT_desired"),
-            ["ref_qw", "ref_qx", "ref_qy", "ref_qz", "tcp_ref_x_m", "tcp_ref_y_m",
-             "tcp_ref_z_m"])
+        # The reference and the desired force are functions of time and of
+        # the logged mode: the runner computes them after the run instead of
+        # calling two Python systems at every logging sample.
         log("force", force_port, ["torque_x_N_m", "torque_y_N_m", "torque_z_N_m",
                                   "force_x_N", "force_y_N", "force_z_N"])
-        log("force_ref", switch.GetOutputPort("F_TCP_W_desired"),
-            ["torque_ref_x_N_m", "torque_ref_y_N_m", "torque_ref_z_N_m",
-             "force_ref_x_N", "force_ref_y_N", "force_ref_z_N"])
-        log("mode", switch.GetOutputPort("latched_mode"), ["mode"])
+        # The held selection comes from a state output port (no Python call);
+        # "mode" is its first switched direction.
+        log("selection", switch.GetOutputPort("latched_selection"),
+            [f"selection_{d}" for d in cfg.DIRECTION_NAMES])
         if contact_port is not None:
             log("contact", contact_port,
                 ["contact_force_x_N", "contact_force_y_N", "contact_force_z_N"])

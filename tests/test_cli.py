@@ -39,7 +39,7 @@ def test_run_writes_every_result(tmp_path, name):
     signals = pd.read_csv(out / "signals.csv")
     missing = [c for c in REQUIRED_COLUMNS if c not in signals]
     assert not missing
-    assert signals.time_s.iloc[-1] == pytest.approx(0.4, abs=0.005)
+    assert signals.time_s.iloc[-1] == pytest.approx(0.4, abs=0.0041)
     metrics = json.loads((out / "metrics.json").read_text())
     assert [k for k in REQUIRED_METRICS if k not in metrics] == []
     assert metrics["status"] == "ok"
@@ -62,8 +62,9 @@ def test_a_failing_run_keeps_what_it_simulated(tmp_path):
     assert "doStep" in metrics["reason"] or "fmi2DoStep" in metrics["reason"]
     assert metrics["simulated_time_s"] == pytest.approx(0.3, abs=0.002)
     signals = pd.read_csv(out / "signals.csv")
-    assert signals.time_s.iloc[-1] == pytest.approx(0.3, abs=0.003)
-    assert len(signals) > 100
+    # The last logged sample is within one logging period (4 ms) of the failure.
+    assert 0.3 - 0.004 - 1e-9 <= signals.time_s.iloc[-1] <= 0.3
+    assert len(signals) > 50
     assert (out / "scenario_resolved.yaml").is_file()
 
 

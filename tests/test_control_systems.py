@@ -385,7 +385,7 @@ def test_switch_outputs_follow_input_before_latching():
     np.testing.assert_array_equal(switch.GetOutputPort("F_TCP_W_desired").Eval(ctx), -2.0 * Z_ONLY)
     assert switch.GetOutputPort("switch_time").Eval(ctx)[0] == 0.08
     assert np.isnan(switch.latched_switch_time(ctx))  # not latched yet
-    ctx.SetDiscreteState(switch.EvalUniquePeriodicDiscreteUpdate(ctx).get_vector().get_value())
+    ctx.SetDiscreteState(switch.EvalUniquePeriodicDiscreteUpdate(ctx))  # both state groups
     assert switch.latched_switch_time(ctx) == 0.08
     np.testing.assert_array_equal(switch.latched_selection(ctx), Z_ONLY)
 

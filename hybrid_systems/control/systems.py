@@ -391,6 +391,7 @@ class ContactSwitch(LeafSystem):
         - F_TCP_W_desired
         - mode
         - latched_mode
+        - latched_selection
         - switch_time
 
     Switches the configured directions from position to force control on
@@ -411,7 +412,9 @@ class ContactSwitch(LeafSystem):
     force-controlled switched direction, 0 elsewhere), ``mode`` (1: 0
     position, 1 force, of the first switched direction), ``latched_mode`` (1:
     the mode held in state since the latest sample, i.e. the mode the
-    controller acts on; no feedthrough, what the runner logs), ``switch_time``
+    controller acts on; no feedthrough), ``latched_selection`` (6: the held
+    selection, a state output port, which the runner logs without a Python
+    call per sample), ``switch_time``
     (1: time of the first switch, NaN before).
 
     ``initial_force_controlled`` starts the switched directions in force
@@ -422,7 +425,7 @@ class ContactSwitch(LeafSystem):
     compared and desired forces given in F.
     """
 
-    _MODE, _LOST, _TIME = slice(0, 6), slice(6, 12), 12
+    _LOST, _TIME = slice(0, 6), 6
 
     def __init__(self, config, *, period_s, R_WF=None):
         LeafSystem.__init__(self)
@@ -468,15 +471,18 @@ class ContactSwitch(LeafSystem):
         self._force_port = self.DeclareVectorInputPort("F_TCP_W_measured", 6)
         initial_mode = (self._switched.astype(float) if config.initial_force_controlled
                         else np.zeros(6))
-        initial = np.concatenate([initial_mode, np.full(6, np.nan), [np.nan]])
-        self._state_index = self.DeclareDiscreteState(initial)
+        # Two groups: the held selection (its own group, so a state output port
+        # serves it without a Python call) and the loss timers plus switch time.
+        self._mode_index = self.DeclareDiscreteState(initial_mode)
+        self._state_index = self.DeclareDiscreteState(np.full(7, np.nan))
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._latch)
         self.DeclareVectorOutputPort("selection", 6, self._calc_selection)
         self.DeclareVectorOutputPort("F_TCP_W_desired", 6, self._calc_desired)
         self.DeclareVectorOutputPort("mode", 1, self._calc_mode)
         self.DeclareVectorOutputPort(
             "latched_mode", 1, self._calc_latched_mode,
-            prerequisites_of_calc={self.discrete_state_ticket(self._state_index)})
+            prerequisites_of_calc={self.discrete_state_ticket(self._mode_index)})
+        self.DeclareStateOutputPort("latched_selection", self._mode_index)
         self.DeclareVectorOutputPort("switch_time", 1, self._calc_switch_time)
 
     @property
@@ -484,20 +490,22 @@ class ContactSwitch(LeafSystem):
         return self._period
 
     def _next(self, context):
+        mode = context.get_discrete_state(self._mode_index).get_value()
         x = context.get_discrete_state(self._state_index).get_value()
         f = self._force_port.Eval(context)
         if self._R_WF is not None:
             f = np.concatenate([self._R_WF.T @ f[:3], self._R_WF.T @ f[3:]])
         # The transition reads its inputs into new arrays: no copies needed here.
-        state = laws.SwitchState(x[self._MODE], x[self._LOST], float(x[self._TIME]))
+        state = laws.SwitchState(mode, x[self._LOST], float(x[self._TIME]))
         return laws.contact_switch_transition(
             state, np.abs(f), context.get_time(), switched=self._switched,
             threshold=self._threshold, release=self._release, return_after_s=self._return_after)
 
     def _latch(self, context, discrete_state):
         new = self._next(context)
+        discrete_state.get_mutable_vector(self._mode_index).SetFromVector(new.force_mode)
         discrete_state.get_mutable_vector(self._state_index).SetFromVector(
-            np.concatenate([new.force_mode, new.lost_since, [new.switch_time]]))
+            np.concatenate([new.lost_since, [new.switch_time]]))
 
     def _calc_selection(self, context, output):
         output.SetFromVector(self._next(context).force_mode)
@@ -513,7 +521,7 @@ class ContactSwitch(LeafSystem):
         output.SetAtIndex(0, self._next(context).force_mode[self._first])
 
     def _calc_latched_mode(self, context, output):
-        x = context.get_discrete_state(self._state_index).get_value()
+        x = context.get_discrete_state(self._mode_index).get_value()
         output.SetAtIndex(0, x[self._first])
 
     def _calc_switch_time(self, context, output):
@@ -535,8 +543,13 @@ class ContactSwitch(LeafSystem):
 
     def latched_selection(self, context):
         """The selection held in state (6), without the current input."""
-        x = self._own_context(context).get_discrete_state(self._state_index).get_value()
-        return x[self._MODE].copy()
+        x = self._own_context(context).get_discrete_state(self._mode_index).get_value()
+        return x.copy()
+
+    @property
+    def first_switched_index(self):
+        """Index (spatial order) of the first switched direction: what ``mode`` reports."""
+        return self._first
 
 
 def straight_approach(t, p_start, direction, speed, distance, delay):
