@@ -63,8 +63,13 @@ def test_json_has_the_documented_keys_and_positive_figures(written):
 
     figures = written["per_call"]["figures"]
     assert PER_CALL_KEYS <= set(figures)
+    # Two figures are differences of timings (a rig minus its plant alone):
+    # with the smoke test's tiny batches noise can make them negative.
+    differences = {"fmu_environment_step_us", "python_law_system_step_us"}
     for key in PER_CALL_KEYS:
-        assert math.isfinite(figures[key]) and figures[key] > 0, key
+        assert math.isfinite(figures[key]), key
+        if key not in differences:
+            assert figures[key] > 0, key
     assert written["per_call"]["operating_point"]["selection"][5] == 1.0
 
     assert set(written["targets"]) == set(run_all.TARGETS)

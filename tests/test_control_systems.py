@@ -402,7 +402,7 @@ def test_cartesian_approach_reference():
     ctx = ref.CreateDefaultContext()
     quat = pose_vector_from_transform(X0)[:4]
     start = np.array([0.31, -0.2, 0.2])
-    for t, s, v in ((0.0, 0.0, 0.0), (0.5, 0.0, 0.0), (1.0, 0.01, 0.02), (2.0, 0.03, 0.0),
+    for t, s, v in ((0.0, 0.0, 0.0), (0.4999, 0.0, 0.0), (1.0, 0.01, 0.02), (2.0001, 0.03, 0.0),
                     (9.0, 0.03, 0.0)):
         ctx.SetTime(t)
         X = ref.GetOutputPort("X_WT_desired").Eval(ctx)
@@ -410,6 +410,13 @@ def test_cartesian_approach_reference():
         np.testing.assert_allclose(X[:4], quat, atol=1e-15)
         np.testing.assert_allclose(X[4:], start + [0, 0, -s], atol=1e-15)
         np.testing.assert_allclose(V, [0, 0, 0, 0, 0, -v], atol=1e-15)
+    # The Python evaluation for post-processing agrees with the simulated one,
+    # also at the break instants.
+    for t in (0.0, 0.5, 1.0, 2.0, 2.5):
+        ctx.SetTime(t)
+        p, v = ref.position_at(t)
+        np.testing.assert_allclose(ref.GetOutputPort("X_WT_desired").Eval(ctx)[4:], p, atol=1e-15)
+        np.testing.assert_allclose(ref.GetOutputPort("V_WT_desired").Eval(ctx)[3:], v, atol=1e-15)
 
 
 def pose_rotation(angle):

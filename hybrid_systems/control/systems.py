@@ -18,7 +18,7 @@ import numpy as np
 
 from pydrake.math import RigidTransform
 from pydrake.multibody.tree import JacobianWrtVariable
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import LeafSystem, Diagram, DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from hybrid_systems.config import (
@@ -556,20 +556,22 @@ def straight_approach(t, p_start, direction, speed, distance, delay):
     """Position and velocity of a straight approach at time t.
 
     ``s(t) = speed * clip(t - delay, 0, distance / speed)``; p = p_start + s u,
-    v = speed u while moving, 0 before and after (speed 0: always at p_start).
+    v = speed u while moving, on the closed interval [delay, delay + distance /
+    speed] (the convention of a first-order-hold trajectory's derivative), 0
+    before and after (speed 0: always at p_start).
     """
     if speed <= 0.0 or distance <= 0.0:
         return np.asarray(p_start, dtype=float).copy(), np.zeros(3)
     duration = distance / speed
     tau = t - delay
-    if tau <= 0.0:
+    if tau < 0.0:
         return np.asarray(p_start, dtype=float).copy(), np.zeros(3)
-    if tau >= duration:
+    if tau > duration:
         return np.asarray(p_start) + distance * np.asarray(direction), np.zeros(3)
     return np.asarray(p_start) + speed * tau * np.asarray(direction), speed * np.asarray(direction)
 
 
-class CartesianApproachReference(LeafSystem):
+class CartesianApproachReference(Diagram):
     """
     .. pydrake_system::
 
@@ -585,12 +587,17 @@ class CartesianApproachReference(LeafSystem):
     that of X_WT0. A pure function of time (no state):
     ``X_WT_desired`` = [qw qx qy qz x y z], ``V_WT_desired`` = [0; v].
 
+    Built from Drake's C++ systems (a first-order-hold TrajectorySource of the
+    position with its derivative, constant sources, multiplexers), so it adds
+    no Python call to the simulation's steps; :meth:`position_at` evaluates
+    the same reference in Python (``straight_approach``) for post-processing.
+
     Preconditions: direction non-zero (it is normalized), speed, distance and
     delay >= 0.
     """
 
     def __init__(self, config, X_WT0):
-        LeafSystem.__init__(self)
+        Diagram.__init__(self)
         if not isinstance(config, CartesianApproach):
             raise ConfigError("expected a CartesianApproach", field="reference",
                               value=type(config).__name__, allowed=["CartesianApproach"])
@@ -614,23 +621,45 @@ class CartesianApproachReference(LeafSystem):
         self._delay = float(config.start_delay_s)
         self._p_start = X_WT0.translation() + offset
         self._quaternion = pose_vector_from_transform(X_WT0)[:4]
-        ticket = {self.time_ticket()}
-        self.DeclareVectorOutputPort("X_WT_desired", 7, self._calc_pose, prerequisites_of_calc=ticket)
-        self.DeclareVectorOutputPort("V_WT_desired", 6, self._calc_velocity,
-                                     prerequisites_of_calc=ticket)
+        self._build()
+
+    def _build(self):
+        from pydrake.systems.primitives import (ConstantVectorSource, Demultiplexer,
+                                                Multiplexer, TrajectorySource)
+        from pydrake.trajectories import PiecewisePolynomial
+        p0 = self._p_start
+        if self._speed > 0.0 and self._distance > 0.0:
+            duration = self._distance / self._speed
+            p1 = p0 + self._distance * self._direction
+            breaks = ([0.0] if self._delay <= 0.0 else [0.0, self._delay]) + [
+                self._delay + duration]
+            samples = [p0] * (len(breaks) - 1) + [p1]
+        else:
+            breaks, samples = [0.0, 1.0], [p0, p0]
+        # First-order hold: linear between breaks, clamped beyond them; its
+        # derivative (zero beyond the limits) is the reference velocity.
+        path = PiecewisePolynomial.FirstOrderHold(breaks, np.column_stack(samples))
+        builder = DiagramBuilder()
+        source = builder.AddNamedSystem("path", TrajectorySource(
+            path, output_derivative_order=1, zero_derivatives_beyond_limits=True))
+        split = builder.AddNamedSystem("split", Demultiplexer([3, 3]))
+        quaternion = builder.AddNamedSystem("orientation", ConstantVectorSource(self._quaternion))
+        no_rotation = builder.AddNamedSystem("no_rotation", ConstantVectorSource(np.zeros(3)))
+        pose = builder.AddNamedSystem("pose", Multiplexer([4, 3]))
+        twist = builder.AddNamedSystem("twist", Multiplexer([3, 3]))
+        builder.Connect(source.get_output_port(), split.get_input_port())
+        builder.Connect(quaternion.get_output_port(), pose.get_input_port(0))
+        builder.Connect(split.get_output_port(0), pose.get_input_port(1))
+        builder.Connect(no_rotation.get_output_port(), twist.get_input_port(0))
+        builder.Connect(split.get_output_port(1), twist.get_input_port(1))
+        builder.ExportOutput(pose.get_output_port(), "X_WT_desired")
+        builder.ExportOutput(twist.get_output_port(), "V_WT_desired")
+        builder.BuildInto(self)
 
     def position_at(self, t):
         """Reference TCP position and velocity at time t."""
         return straight_approach(t, self._p_start, self._direction, self._speed,
                                  self._distance, self._delay)
-
-    def _calc_pose(self, context, output):
-        p, _ = self.position_at(context.get_time())
-        output.SetFromVector(np.concatenate([self._quaternion, p]))
-
-    def _calc_velocity(self, context, output):
-        _, v = self.position_at(context.get_time())
-        output.SetFromVector(np.concatenate([np.zeros(3), v]))
 
 
 @dataclass
