@@ -312,6 +312,20 @@ def _c_sources(model: Model, fmi_version: int) -> list[str]:
     return ["fmu_core.c", GLUE[fmi_version], model.c_file]
 
 
+def _variable_attributes(v):
+    """The attributes a variable has in both FMI versions' modelDescription."""
+    attrs = {
+        "name": v.name,
+        "valueReference": str(v.vr),
+        "description": v.description,
+        "causality": v.causality,
+        "variability": v.variability,
+    }
+    if v.causality == "output":
+        attrs["initial"] = "calculated"
+    return attrs
+
+
 def _model_description_fmi2(model: Model) -> str:
     root = ET.Element(
         "fmiModelDescription",
@@ -354,15 +368,7 @@ def _model_description_fmi2(model: Model) -> str:
     index = {}
     for i, v in enumerate(sorted(model.variables, key=lambda v: v.vr), start=1):
         index[v.vr] = i
-        attrs = {
-            "name": v.name,
-            "valueReference": str(v.vr),
-            "description": v.description,
-            "causality": v.causality,
-            "variability": v.variability,
-        }
-        if v.causality == "output":
-            attrs["initial"] = "calculated"
+        attrs = _variable_attributes(v)
         sv = ET.SubElement(mv, "ScalarVariable", attrs)
         real = {"unit": v.unit}
         if v.start is not None:
@@ -444,15 +450,7 @@ def _model_description_fmi3(model: Model) -> str:
         },
     )
     for v in sorted(model.variables, key=lambda v: v.vr):
-        attrs = {
-            "name": v.name,
-            "valueReference": str(v.vr),
-            "description": v.description,
-            "causality": v.causality,
-            "variability": v.variability,
-        }
-        if v.causality == "output":
-            attrs["initial"] = "calculated"
+        attrs = _variable_attributes(v)
         attrs["unit"] = v.unit
         if v.start is not None:
             attrs["start"] = _fmt(v.start)

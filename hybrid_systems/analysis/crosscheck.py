@@ -44,6 +44,7 @@ from hybrid_systems.analysis.simulated import (
     scenario_jacobian,
     scenario_position_gain,
     scenario_selection,
+    require_fixed_selection_free_motion,
     scenario_variant,
     set_consistent_arm_state,
 )
@@ -311,7 +312,7 @@ def finite_difference_sampled_map(scenario, *, position_step_rad=1e-5,
     ``!NoEnvironment``, ``contact_switch.initial_force_controlled``, a
     reference that holds the start pose, the ideal velocity loop) is started
     at t = 0 from q = q_d + e, q' = e' (plant and lag consistent,
-    ``simulated.set_consistent_arm_state``) with the controller's held command
+    ``station.set_consistent_arm_state``) with the controller's held command
     u_prev, simulated to t = Ts (the controller's update at 0 is applied, the
     one at Ts not yet), and (q - q_d, q', command) read back. Column j is
     (X(+step_j) - X(-step_j)) / (2 step_j).
@@ -320,13 +321,7 @@ def finite_difference_sampled_map(scenario, *, position_step_rad=1e-5,
 
     from hybrid_systems.station import MakeHybridStation
 
-    if not isinstance(scenario.environment, cfg.NoEnvironment):
-        raise ConfigError("the sampled-map cross-check needs free motion", field="environment",
-                          value=type(scenario.environment).__name__, allowed=["NoEnvironment"])
-    if not scenario.contact_switch.initial_force_controlled:
-        raise ConfigError("the selection must be fixed from the start",
-                          field="contact_switch.initial_force_controlled", value=False,
-                          allowed=[True])
+    require_fixed_selection_free_motion(scenario, "the sampled-map cross-check")
     if not isinstance(scenario.velocity_loop, cfg.IdealVelocityLoop):
         raise ConfigError("the sampled-map cross-check models the ideal velocity loop",
                           field="velocity_loop", value=type(scenario.velocity_loop).__name__,

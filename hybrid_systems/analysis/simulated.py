@@ -51,6 +51,7 @@ __all__ = [
     "scenario_selection",
     "scenario_jacobian",
     "predicted_free_motion",
+    "require_fixed_selection_free_motion",
     "set_consistent_arm_state",
     "simulate_scenario",
     "position_error",
@@ -64,6 +65,18 @@ __all__ = [
 
 # --------------------------------------------------------------------------
 # What the scenario says, in the analysis' terms
+
+
+def require_fixed_selection_free_motion(scenario, purpose):
+    """Raises ConfigError unless the scenario is free motion with S fixed from t = 0
+    (the setting of eqs. (8)/(13))."""
+    if not isinstance(scenario.environment, cfg.NoEnvironment):
+        raise ConfigError(f"{purpose} needs free motion (!NoEnvironment)", field="environment",
+                          value=type(scenario.environment).__name__, allowed=["NoEnvironment"])
+    if not scenario.contact_switch.initial_force_controlled:
+        raise ConfigError("the selection must be fixed from the start",
+                          field="contact_switch.initial_force_controlled", value=False,
+                          allowed=[True])
 
 
 def _is_planar(scenario):
@@ -289,13 +302,7 @@ def free_motion_growth(scenario, *, fit_start_s, fit_end_s=None, duration_s=None
     :func:`fit_exponential_rate` over [fit_start_s, fit_end_s]; the window
     should start after the non-dominant modes have died out.
     """
-    if not isinstance(scenario.environment, cfg.NoEnvironment):
-        raise ConfigError("free-motion growth needs !NoEnvironment", field="environment",
-                          value=type(scenario.environment).__name__, allowed=["NoEnvironment"])
-    if not scenario.contact_switch.initial_force_controlled:
-        raise ConfigError("the selection must be fixed from the start",
-                          field="contact_switch.initial_force_controlled", value=False,
-                          allowed=[True])
+    require_fixed_selection_free_motion(scenario, "free-motion growth")
     station, signals = simulate_scenario(scenario, duration_s=duration_s,
                                          scenario_dir=scenario_dir)
     t, errors, rows = position_error(station, signals)
