@@ -158,6 +158,33 @@ def apply_gain_design(scenario, plant=None, instance=None):
     return result
 
 
+def _add_plate_contact_force(builder, plant, native_env):
+    """The ground-truth contact force of a frictionless guided spring, in C++ only.
+
+    Without friction the tool can only push the plate along the contact
+    normal, and the guide takes every component but the one along its axis,
+    so the plate joint's generalized contact force (a C++ output of the plant)
+    IS the force the tool exerts on the plate along the guide axis. A
+    MatrixGain turns it into ``F_contact_W`` (3, in W) with no Python call per
+    logging sample (the Python ContactForceMonitor, which reads the contact
+    results, serves walls and plates with friction).
+    """
+    from pydrake.systems.framework import DiagramBuilder as _Builder
+    from pydrake.systems.primitives import MatrixGain
+    joint = native_env.joint
+    context = plant.CreateDefaultContext()
+    R_WF = joint.frame_on_parent().CalcPoseInWorld(context).rotation().matrix()
+    axis_W = R_WF @ np.asarray(joint.translation_axis(), float)
+    inner = _Builder()
+    gain = inner.AddNamedSystem("along_guide_axis", MatrixGain(axis_W.reshape(3, 1)))
+    inner.ExportInput(gain.get_input_port(), "generalized_contact_force")
+    inner.ExportOutput(gain.get_output_port(), "F_contact_W")
+    monitor = builder.AddNamedSystem("contact_monitor", inner.Build())
+    builder.Connect(plant.get_generalized_contact_forces_output_port(native_env.model_instance),
+                    monitor.GetInputPort("generalized_contact_force"))
+    return monitor
+
+
 def exported_port_names(diagram):
     """Names of the station's exported input and output ports."""
     inputs = [diagram.get_input_port(i).get_name() for i in range(diagram.num_input_ports())]
@@ -282,7 +309,10 @@ def MakeHybridStation(scenario, *, scenario_dir=None, meshcat=None,
     closables = []
     contact_port = None
     if native_env is not None and add_loggers:
-        monitor = native_env.AddContactForceMonitor(builder=builder, plant=plant)
+        if isinstance(env, cfg.GuidedSpring) and env.friction_coefficient == 0.0:
+            monitor = _add_plate_contact_force(builder, plant, native_env)
+        else:
+            monitor = native_env.AddContactForceMonitor(builder=builder, plant=plant)
         systems["contact_monitor"] = monitor
         contact_port = monitor.GetOutputPort("F_contact_W")
     if native_env is not None:

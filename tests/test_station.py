@@ -74,3 +74,28 @@ def test_a_scenario_built_in_code_is_validated():
     bad = Scenario(controller=cfg.ModifiedHybridController(damping_N_s_per_m=[40.0, 40.0, 0.0]))
     with pytest.raises(ScenarioError, match=r"controller.damping_N_s_per_m\[2\]: must be > 0"):
         MakeHybridStation(bad)
+
+
+def test_frictionless_plate_ground_truth_equals_the_contact_results():
+    """The C++ ground truth (plate joint's generalized contact force along the
+    guide) equals the Python ContactForceMonitor that sums the contact results."""
+    from hybrid_systems.environments.native import ContactForceMonitor
+    scenario, _, folder = load_scenario(SCENARIOS / "fig5_designed.yaml")
+    station = MakeHybridStation(scenario, scenario_dir=folder)
+    monitor = station.systems["contact_monitor"]
+    assert not isinstance(monitor, ContactForceMonitor)
+    simulator = Simulator(station.diagram)
+    reference = ContactForceMonitor(plant=station.plant)
+    checked = 0
+    for t in (0.35, 0.6, 1.0):
+        simulator.AdvanceTo(t)
+        root = simulator.get_context()
+        plant_context = station.plant.GetMyContextFromRoot(root)
+        ref_context = reference.CreateDefaultContext()
+        reference.GetInputPort("contact_results").FixValue(
+            ref_context, station.plant.get_contact_results_output_port().Eval(plant_context))
+        expected = reference.GetOutputPort("F_contact_W").Eval(ref_context)
+        actual = monitor.GetOutputPort("F_contact_W").Eval(monitor.GetMyContextFromRoot(root))
+        np.testing.assert_allclose(actual, expected, atol=1e-9)
+        checked += expected[2] < -0.1
+    assert checked == 3
