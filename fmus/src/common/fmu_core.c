@@ -331,6 +331,18 @@ HsStatus hs_do_step(HsCore *core, const char *function, double t, double h) {
     (HS_IN(HS_MODE_INSTANTIATED) | HS_IN(HS_MODE_INITIALIZATION) | HS_IN(HS_MODE_STEP) |       \
      HS_IN(HS_MODE_TERMINATED) | HS_IN(HS_MODE_ERROR))
 
+/* The snapshot to write into: the caller's own, or a new one (NULL: out of memory). */
+static HsSnapshot *hs_snapshot_to_fill(HsCore *core, const char *function, HsSnapshot *given) {
+    HsSnapshot *s = given;
+    if (s == NULL) {
+        s = (HsSnapshot *)core->alloc(1, sizeof *s);
+        if (s == NULL) {
+            hs_log_error(core, function, "out of memory");
+        }
+    }
+    return s;
+}
+
 HsStatus hs_get_state(HsCore *core, const char *function, HsSnapshot **state) {
     HsSnapshot *s;
     if (!hs_check_mode(core, function, HS_MASK_STATE_ACCESS)) {
@@ -340,15 +352,12 @@ HsStatus hs_get_state(HsCore *core, const char *function, HsSnapshot **state) {
         hs_log_error(core, function, "NULL argument");
         return HS_ERROR;
     }
-    s = *state;
-    if (s == NULL) {
-        s = (HsSnapshot *)core->alloc(1, sizeof *s);
-        if (s == NULL) {
-            hs_log_error(core, function, "out of memory");
-            return HS_ERROR;
-        }
-    } else if (s->magic != HS_SNAPSHOT_MAGIC) {
+    if (*state != NULL && (*state)->magic != HS_SNAPSHOT_MAGIC) {
         hs_log_error(core, function, "the given FMU state was not created by this FMU");
+        return HS_ERROR;
+    }
+    s = hs_snapshot_to_fill(core, function, *state);
+    if (s == NULL) {
         return HS_ERROR;
     }
     s->magic = HS_SNAPSHOT_MAGIC;
@@ -457,13 +466,9 @@ HsStatus hs_deserialize_state(HsCore *core, const char *function, const unsigned
         hs_log_error(core, function, "serialized FMU state has an invalid mode");
         return HS_ERROR;
     }
-    s = *state;
+    s = hs_snapshot_to_fill(core, function, *state);
     if (s == NULL) {
-        s = (HsSnapshot *)core->alloc(1, sizeof *s);
-        if (s == NULL) {
-            hs_log_error(core, function, "out of memory");
-            return HS_ERROR;
-        }
+        return HS_ERROR;
     }
     s->magic = HS_SNAPSHOT_MAGIC;
     s->mode = (int)mode;
