@@ -32,15 +32,15 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
 from pydrake.common.value import AbstractValue  # noqa: E402
-from pydrake.math import RigidTransform  # noqa: E402
-from pydrake.multibody.math import SpatialForce, SpatialVelocity  # noqa: E402
+from pydrake.multibody.math import SpatialForce  # noqa: E402
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce  # noqa: E402
 from pydrake.systems.analysis import Simulator  # noqa: E402
 from pydrake.systems.framework import LeafSystem  # noqa: E402
 
 from hybrid_systems.config import FmuEnvironment as FmuConfig  # noqa: E402
 from hybrid_systems.config import FmuParameter  # noqa: E402
-from hybrid_systems.environments.fmu import AddFmuEnvironment, FmuInstance  # noqa: E402
+from hybrid_systems.environments.fmu import (  # noqa: E402
+    AddFmuEnvironment, FmuInstance, TcpPointKinematics)
 from hybrid_systems.fmu_build import ensure_fmus, fmu_path  # noqa: E402
 
 from test_environments import build_tool_rig  # noqa: E402
@@ -56,31 +56,27 @@ class PythonSpringDamperWall(LeafSystem):
 
         name: PythonSpringDamperWall
         input_ports:
-        - body_poses
-        - body_spatial_velocities
+        - plant_state
         output_ports:
         - applied_spatial_force
         - F_contact_W
 
     ``F = max(0, k d + c v)`` for penetration ``d = -z_TCP > 0`` (wall at
-    z = 0), applied along +z at the TCP; same ports, states and periodic
-    unrestricted update as FmuEnvironment (the reference of the benchmark).
+    z = 0), applied along +z at the TCP; same ports, kinematics
+    (:class:`TcpPointKinematics`), states and periodic unrestricted update as
+    FmuEnvironment (the reference of the benchmark).
     """
 
     def __init__(self, plant, period_s):
         super().__init__()
         tcp = plant.GetFrameByName("tcp")
-        self._body = tcp.body().index()
-        self._body_int = int(self._body)
-        self._p_BT = np.asarray(tcp.GetFixedPoseInBodyFrame().translation(), float)
-        self._p_BT_list = self._p_BT.tolist()
+        self._kinematics = TcpPointKinematics(plant, tcp)
         self._applied = ExternallyAppliedSpatialForce()
-        self._applied.body_index = self._body
-        self._applied.p_BoBq_B = self._p_BT
+        self._applied.body_index = tcp.body().index()
+        self._applied.p_BoBq_B = np.asarray(tcp.GetFixedPoseInBodyFrame().translation(), float)
         self._F = np.zeros(6)
-        self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
-        self.DeclareAbstractInputPort("body_spatial_velocities",
-                                      AbstractValue.Make([SpatialVelocity()]))
+        self._state_port = self.DeclareVectorInputPort("plant_state",
+                                                       plant.num_multibody_states())
         self._outputs = self.DeclareDiscreteState(2)
         self._force = self.DeclareDiscreteState(3)
         self._serial = self.DeclareDiscreteState(1)
@@ -91,16 +87,9 @@ class PythonSpringDamperWall(LeafSystem):
 
     def _update(self, context, state):
         int(context.get_discrete_state(self._serial).GetAtIndex(0))
-        X = self.get_input_port(0).Eval(context)[self._body_int]
-        V = self.get_input_port(1).Eval(context)[self._body_int]
-        (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz) = \
-            X.GetAsMatrix34().tolist()
-        bx, by, bz = self._p_BT_list
-        rx, ry, rz = (r00 * bx + r01 * by + r02 * bz, r10 * bx + r11 * by + r12 * bz,
-                      r20 * bx + r21 * by + r22 * bz)
-        wx, wy, wz, vx, vy, vz = V.get_coeffs().tolist()
-        d = -(pz + rz)
-        v = -(vz + wx * ry - wy * rx)
+        p_WT, v_WT = self._kinematics.position_velocity(self._state_port.Eval(context))
+        d = -float(p_WT[2])
+        v = -float(v_WT[2])
         force = max(0.0, STIFFNESS * d + DAMPING * v) if d > 0 else 0.0
         outputs = np.array([force, max(d, 0.0)])
         previous = context.get_discrete_state(self._outputs).GetAtIndex(0)
@@ -119,9 +108,7 @@ def _rig(kind):
     closer = None
     if kind == "python":
         system = builder.AddSystem(PythonSpringDamperWall(plant, plant.time_step()))
-        builder.Connect(plant.GetOutputPort("body_poses"), system.GetInputPort("body_poses"))
-        builder.Connect(plant.GetOutputPort("body_spatial_velocities"),
-                        system.GetInputPort("body_spatial_velocities"))
+        builder.Connect(plant.get_state_output_port(), system.GetInputPort("plant_state"))
         builder.Connect(system.GetOutputPort("applied_spatial_force"),
                         plant.GetInputPort("applied_spatial_force"))
     elif kind.startswith("fmi"):

@@ -70,7 +70,7 @@ from common import (  # noqa: E402
 from pydrake.multibody.tree import JacobianWrtVariable  # noqa: E402
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator  # noqa: E402
 from pydrake.systems.framework import DiagramBuilder, LeafSystem  # noqa: E402
-from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource  # noqa: E402
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, TrajectorySource  # noqa: E402
 from pydrake.trajectories import PiecewisePolynomial  # noqa: E402
 
 from hybrid_systems.scenario import load_scenario  # noqa: E402
@@ -195,29 +195,52 @@ def _open_loop_with_source(source_factory, name, scenario_path=NATIVE_SCENARIO,
 
 
 def build_floor_replay(*, duration_s=None):
-    """The ``floor_replay`` Case: the native run's logged commands replayed (C++ only).
+    """The ``floor_replay`` Case: the native run's commands replayed (C++ only).
 
-    Runs scenarios/fig5_designed.yaml once (not timed) and feeds its logged
-    ``qdot_cmd`` samples (every logging period; the command changes only at
-    controller samples, which are logging samples) as a zero-order-hold
-    TrajectorySource. Raises BenchmarkError if a Python system is in it.
+    Runs scenarios/fig5_designed.yaml once (not timed) with the controller's
+    ``velocity_command`` logged at every plant step, and feeds it back as a
+    zero-order-hold TrajectorySource whose breaks sit half a step before each
+    plant step: the step at ``s`` then reads the value the closed loop's step
+    at ``s`` read (the controller's state before its update at ``s``). The
+    open loop reproduces the closed loop's trajectory and contact history
+    (checked after the timed runs: ``replay_final_state_error``). Raises
+    BenchmarkError if a Python system is in it.
     """
-    native = build_scenario_case("native", NATIVE_SCENARIO, duration_s=duration_s)
+    scenario, _, scenario_dir = load_scenario(NATIVE_SCENARIO)
+    h = scenario.plant.time_step
+    step_logs = {}
+
+    def log_every_step(builder, station):
+        step_logs["command"] = LogVectorOutput(
+            station.systems["controller"].GetOutputPort("velocity_command"), builder, h)
+
+    station = MakeHybridStation(scenario, scenario_dir=scenario_dir, add_loggers=False,
+                                prebuild_callback=log_every_step)
+    resolved = station.scenario
+    native = Case(name="native_for_replay", diagram=station.diagram, station=station,
+                  simulator_config=resolved.simulator,
+                  duration_s=resolved.duration_s if duration_s is None else duration_s,
+                  initial_velocities=resolved.initial_joint_velocities_rad_per_s)
     try:
         _, simulator = time_advance(native)
-        sink, _ = native.station.loggers["command"]
-        log = sink.FindLog(simulator.get_context())
+        log = step_logs["command"].FindLog(simulator.get_context())
         times, commands = log.sample_times().copy(), log.data().copy()
+        plant = station.plant
+        final_state = plant.GetPositionsAndVelocities(
+            plant.GetMyContextFromRoot(simulator.get_context())).copy()
     finally:
         native.close()
     if times.size < 2:  # a ZOH needs two breaks; hold the single sample
         times = np.array([0.0, max(native.duration_s, 1e-3)])
         commands = np.repeat(commands[:, :1], 2, axis=1)
-    trajectory = PiecewisePolynomial.ZeroOrderHold(times, commands)
+    breaks = times - 0.5 * h
+    breaks[0] = min(0.0, breaks[0])
+    trajectory = PiecewisePolynomial.ZeroOrderHold(breaks, commands)
     case = _open_loop_with_source(lambda station: TrajectorySource(trajectory), "floor_replay",
                                   duration_s=duration_s)
     require_no_python_systems(case.diagram, "the replay floor")
     case.extra["replayed_samples"] = int(times.size)
+    case.extra["closed_loop_final_state"] = final_state
     return case
 
 
@@ -352,6 +375,12 @@ def run_realtime(*, repeats=3, duration_s=None, cases=CASES, progress=None):
                 cpu_rates[name].append(cpu_rate)
                 if name == "floor":
                     extra["floor_contact"] = _floor_contact(case, simulator)
+                if name == "floor_replay":
+                    plant = case.station.plant
+                    x = plant.GetPositionsAndVelocities(
+                        plant.GetMyContextFromRoot(simulator.get_context()))
+                    case.extra["replay_final_state_error"] = float(np.max(np.abs(
+                        x - case.extra["closed_loop_final_state"])))
                 if progress is not None:
                     progress(f"round {round_index + 1}/{repeats} {name}: realtime rate {rate:.3f}")
     finally:
@@ -379,8 +408,13 @@ def run_realtime(*, repeats=3, duration_s=None, cases=CASES, progress=None):
             "duration_s": case.duration_s,
             "python_systems": case.python_systems,
             **{k: v for k, v in case.extra.items() if k in (
-                "replayed_samples", "python_noop_systems")},
+                "replayed_samples", "python_noop_systems", "replay_final_state_error")},
         }
+        if "floor_replay" in rates:
+            # Against the closed loop's own physics (its replay, no Python):
+            # what the Python systems cost, without the contact regime.
+            report["cases"][name]["ratio_to_replay"] = median(
+                [r / f for r, f in zip(rates[name], rates["floor_replay"])])
     floor = built["floor"]
     report["floor"] = {
         "scenario": str(NATIVE_SCENARIO.relative_to(ROOT)),

@@ -430,15 +430,25 @@ class GainDesignConfig:
     domain: str = "discrete"
 
 
+#: Allowed values of ``logging.measured_force``.
+MEASURED_FORCE_LOGGING = ("controller_samples", "every_sample")
+
+
 @dataclass
 class LoggingConfig:
     """What goes into signals.csv."""
 
     # Logging period, s (> 0; rounded to a multiple of the plant step).
-    # 4 ms (10 samples per controller period) resolves the contact dynamics;
-    # each sample evaluates the Python F/T sensor and contact monitor, so a
-    # shorter period costs speed (docs/benchmarks.md).
+    # 4 ms (10 samples per controller period) resolves the contact dynamics.
     period_s: float = 0.004
+    # What the force_* / torque_* columns hold (the ground truth contact_force_*
+    # is logged every sample either way):
+    # "controller_samples": the F/T reading the controller sampled, held until
+    #   its next sample (a C++ zero-order hold at controller.period_s, so the
+    #   Python sensor runs only at the controller's samples);
+    # "every_sample": the sensor evaluated at every logging sample (one Python
+    #   sensor call per sample: slower, docs/benchmarks.md).
+    measured_force: str = "controller_samples"
 
 
 def default_plant_config():

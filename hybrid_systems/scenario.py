@@ -510,6 +510,7 @@ def validate_scenario(scenario, *, scenario_dir=None):
                 c.add(f"contact_switch.directions[{i}]",
                       f"gain design supports translational directions only (got {d!r})")
     c.number("logging.period_s", scenario.logging.period_s, low=0.0, low_open=True)
+    c.choice("logging.measured_force", scenario.logging.measured_force, cfg.MEASURED_FORCE_LOGGING)
     return c.problems
 
 

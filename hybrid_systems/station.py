@@ -20,7 +20,7 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
 from pydrake.multibody.tree import JointIndex
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, ZeroOrderHold
 
 from hybrid_systems import config as cfg
 from hybrid_systems.arm import TCP_FRAME_NAME, add_yumi_right_arm
@@ -352,8 +352,17 @@ def MakeHybridStation(scenario, *, scenario_dir=None, meshcat=None,
         # The reference and the desired force are functions of time and of
         # the logged mode: the runner computes them after the run instead of
         # calling two Python systems at every logging sample.
-        log("force", force_port, ["torque_x_N_m", "torque_y_N_m", "torque_z_N_m",
-                                  "force_x_N", "force_y_N", "force_z_N"])
+        logged_force = force_port
+        if scenario.logging.measured_force == "controller_samples":
+            # What the controller sampled, held by a C++ zero-order hold at its
+            # sample times (the same context, so the same cached reading): the
+            # Python sensor is not called again per logging sample.
+            hold = builder.AddNamedSystem("measured_force_hold", ZeroOrderHold(
+                scenario.controller.period_s, 6))
+            builder.Connect(force_port, hold.get_input_port())
+            logged_force = hold.get_output_port()
+        log("force", logged_force, ["torque_x_N_m", "torque_y_N_m", "torque_z_N_m",
+                                    "force_x_N", "force_y_N", "force_z_N"])
         # The held selection comes from a state output port (no Python call);
         # "mode" is its first switched direction.
         log("selection", switch.GetOutputPort("latched_selection"),

@@ -54,7 +54,7 @@ OneOfEverything:
     damping_ratio: [1.0]
     stiffness_estimate_N_per_m: [5000.0]
     domain: continuous
-  logging: {period_s: 0.004}
+  logging: {period_s: 0.004, measured_force: every_sample}
 OneOfEverythingFmu:
   description: "The FMU environment with every mapping option (SpringDamperWall, FMI 3.0)"
   duration_s: 1.0

@@ -91,9 +91,10 @@ def test_profile_counts_calls_per_simulated_second(written):
     assert profile["simulated_time_s"] == pytest.approx(0.05)
     rates = profile["project_calls_per_simulated_s"]
     assert rates and all(rate > 0 for rate in rates.values())
-    # The sensor is evaluated by the loggers: about once per logging period.
+    # The sensor runs at the controller's samples only (the force log holds
+    # them through a C++ zero-order hold): t = 0 and 0.04 s in 0.05 s.
     sensor = [rate for name, rate in rates.items() if "ideal_reading" in name]
-    assert sensor and 100 < sensor[0] < 2000
+    assert sensor and sensor[0] == pytest.approx(2 / 0.05)
     # The FMU environment steps at its communication step (= the 1 ms plant step).
     fmu_rates = written["profile_fmu"]["project_calls_per_simulated_s"]
     update = [rate for name, rate in fmu_rates.items() if "fmu.py" in name and "_update" in name]

@@ -9,6 +9,7 @@ the arm still carries the approach's joint velocity; from t = 0.4 s on the
 inequality holds. Wall time about 3 s.
 """
 
+import copy
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +27,8 @@ FIG5 = Path(__file__).resolve().parents[1] / "scenarios" / "fig5_designed.yaml"
 
 @pytest.fixture(scope="module")
 def run():
-    scenario = load_scenario(FIG5, "fig5_designed", scenario_text="{duration_s: 1.5}")[0]
+    scenario = load_scenario(FIG5, "fig5_designed", scenario_text=(
+        "{duration_s: 1.5, logging: {measured_force: every_sample}}"))[0]
     station, signals = simulate_scenario(scenario)
     t = signals["time_s"].to_numpy()
     switch = float(t[np.nonzero(signals["mode"].to_numpy() > 0.5)[0][0]])
@@ -84,3 +86,13 @@ def test_bad_window_and_source_are_typed_errors(run):
         energy_audit_of_run(signals, scenario, start_s=10.0)
     with pytest.raises(ConfigError, match="force_source"):
         energy_audit_of_run(signals, scenario, force_source="magic")
+
+
+def test_sensor_audit_refuses_a_log_of_held_controller_samples(run):
+    scenario, signals, _ = run
+    held = copy.deepcopy(scenario)
+    held.logging.measured_force = "controller_samples"
+    with pytest.raises(ConfigError, match="logging.measured_force"):
+        energy_audit_of_run(signals, held, force_source="sensor")
+    # The contact force is logged every sample either way.
+    energy_audit_of_run(signals, held, force_source="contact")

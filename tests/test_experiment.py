@@ -73,10 +73,18 @@ def test_designed_damping_comes_from_the_design_tool(native_runs):
 
 def test_switch_happens_on_the_first_sample_after_the_threshold(native_runs):
     s = native_runs["fig5_designed"].signals
-    crossing = s.time_s[np.abs(s.force_z_N) > 0.3].iloc[0]
+    crossing = s.time_s[np.abs(s.contact_force_z_N) > 0.3].iloc[0]
     switch = native_runs["fig5_designed"].metrics["switch_time_s"]
     assert crossing < switch <= crossing + 0.04 + 1e-9
     assert switch / 0.04 == pytest.approx(round(switch / 0.04), abs=1e-6)
+    # The force columns hold the controller's samples (logging.measured_force
+    # default): the one taken at the switch is the first above the threshold,
+    # logged from just after the switch on, and held for one period.
+    held = np.abs(s.force_z_N.to_numpy())
+    t = s.time_s.to_numpy()
+    assert np.all(held[t <= switch + 1e-9] <= 0.3)
+    after = (t > switch + 1e-9) & (t <= switch + 0.04 + 1e-9)
+    assert held[after][0] > 0.3 and np.ptp(held[after]) == 0.0
 
 
 def test_native_and_fmu_guided_spring_agree_on_fig5(native_runs, tmp_path):

@@ -28,6 +28,7 @@ from hybrid_systems.environments.fmu import (
     FmuStepError,
     FmuUnitError,
     FmuVariableError,
+    TcpPointKinematics,
     resolve_fmu_path,
 )
 from hybrid_systems.environments.native import AddGuidedSpring
@@ -408,3 +409,39 @@ def test_add_fmu_environment_refuses_a_connected_force_input():
     with pytest.raises(ConfigError, match="already connected"):
         AddFmuEnvironment(builder=rig["builder"], plant=rig["plant"], config=_fmu_config(2),
                           X_WT0=None)
+
+
+def test_tcp_kinematics_from_the_state_vector_equal_the_plant_body_outputs():
+    # The update's route (scratch context, J_v v) against the plant's own
+    # body pose and spatial velocity outputs through tool_coordinates, on the
+    # YuMi arm at random states.
+    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+    from pydrake.systems.framework import DiagramBuilder
+
+    from hybrid_systems.arm import add_yumi_right_arm
+
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=0.001), builder)
+    add_yumi_right_arm(plant)
+    plant.Finalize()
+    config = FmuConfig(fmu_path=str(_guided_fmu(2)), axis=[0.3, -0.4, 0.866], sign=-1.0,
+                       offset_m=0.1)
+    rng = np.random.default_rng(7)
+    with FmuEnvironment(plant=plant, config=config, fmu_path=config.fmu_path) as env:
+        context = plant.CreateDefaultContext()
+        tcp = plant.GetFrameByName("tcp")
+        kinematics = TcpPointKinematics(plant, tcp)
+        for _ in range(20):
+            x = np.concatenate([rng.uniform(-1.5, 1.5, 7), rng.uniform(-2.0, 2.0, 7)])
+            plant.SetPositionsAndVelocities(context, x)
+            body = tcp.body()
+            X_WB = plant.get_body_poses_output_port().Eval(context)[int(body.index())]
+            V_WB = plant.get_body_spatial_velocities_output_port().Eval(context)[
+                int(body.index())]
+            expected = env.tool_coordinates(X_WB, V_WB)
+            p_WT, v_WT = kinematics.position_velocity(x)
+            np.testing.assert_allclose(p_WT, tcp.CalcPoseInWorld(context).translation(),
+                                       atol=1e-12)
+            np.testing.assert_allclose(
+                v_WT, tcp.CalcSpatialVelocityInWorld(context).translational(), atol=1e-12)
+            np.testing.assert_allclose(env.point_coordinates(p_WT, v_WT), expected, atol=1e-12)

@@ -99,3 +99,38 @@ def test_frictionless_plate_ground_truth_equals_the_contact_results():
         np.testing.assert_allclose(actual, expected, atol=1e-9)
         checked += expected[2] < -0.1
     assert checked == 3
+
+
+def test_logged_measured_force_is_what_the_controller_sampled():
+    """Default log: the sensor reading at each controller sample, held (C++
+    zero-order hold). Against the every-sample log of the same run, the held
+    value after sample t_k is the reading taken at t_k (the controller's update
+    at t_k sees the state the log shows at t_k + h, one plant step later), and
+    the run itself does not change."""
+    from hybrid_systems.analysis.simulated import simulate_scenario
+    runs = {}
+    for mode in cfg.MEASURED_FORCE_LOGGING:
+        scenario, _, folder = load_scenario(
+            SCENARIOS / "fig5_designed.yaml", scenario_text=(
+                f"{{duration_s: 0.6, logging: {{period_s: 0.001, measured_force: {mode}}}}}"))
+        station, signals = simulate_scenario(scenario, scenario_dir=folder)
+        runs[mode] = signals
+        assert ("measured_force_hold" in {s.get_name() for s in station.diagram.GetSystems()}) \
+            == (mode == "controller_samples")
+    held, every = runs["controller_samples"], runs["every_sample"]
+    np.testing.assert_array_equal(held.q_3.to_numpy(), every.q_3.to_numpy())
+    t = held.time_s.to_numpy()
+    columns = [f"force_{a}_N" for a in "xyz"] + [f"torque_{a}_N_m" for a in "xyz"]
+    ts, h = 0.04, 0.001
+    checked = 0
+    for k in range(1, 15):
+        t_k = k * ts
+        window = (t > t_k + 1e-9) & (t <= t_k + ts + 1e-9)
+        sampled = every[np.isclose(t, t_k + h)][columns].to_numpy()[0]
+        np.testing.assert_array_equal(held[window][columns].to_numpy(),
+                                      np.tile(sampled, (window.sum(), 1)))
+        checked += abs(sampled[2]) > 0.3
+    assert checked >= 5  # the check covers the contact phase
+    with pytest.raises(Exception, match="measured_force"):
+        load_scenario(SCENARIOS / "fig5_designed.yaml",
+                      scenario_text="{logging: {measured_force: sometimes}}")

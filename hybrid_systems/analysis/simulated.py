@@ -373,8 +373,11 @@ def energy_audit_of_run(signals, scenario, *, alpha_2=None, posture_stride=25,
     alpha_2 : float, optional. Default: eq. (25) over the run's postures
         (every ``posture_stride``-th sample), D the controller's damping on
         the task rows, M(q) from Drake.
-    force_source : "sensor" (the F/T reading, [torque; force], the default)
-        or "contact" (the simulator's contact force, forces only).
+    force_source : "sensor" (the F/T reading, [torque; force], the default;
+        needs a run logged with ``logging.measured_force: every_sample``, since
+        the default log holds the controller's held samples, not the
+        continuous reading) or "contact" (the simulator's contact force,
+        forces only).
     start_s, end_s : optional audit window (the integrals start at start_s).
         Inequality (26) is a statement about the force loop (21); before the
         switch to force control the position loop drives the arm and is no
@@ -414,6 +417,13 @@ def energy_audit_of_run(signals, scenario, *, alpha_2=None, posture_stride=25,
     J = J6[:, rows]
     wrench = np.zeros((t.size, 6))
     if force_source == "sensor":
+        if scenario.logging.measured_force != "every_sample":
+            raise ConfigError(
+                "the audit's supply rate needs the continuous F/T reading, but this run's "
+                "force_* columns hold the controller's held samples; rerun with "
+                "logging.measured_force: every_sample, or use force_source='contact'",
+                field="logging.measured_force", value=scenario.logging.measured_force,
+                allowed=["every_sample"])
         for i, a in enumerate("xyz"):
             wrench[:, i] = signals[f"torque_{a}_N_m"].to_numpy()
             wrench[:, 3 + i] = signals[f"force_{a}_N"].to_numpy()

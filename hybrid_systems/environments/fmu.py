@@ -31,9 +31,9 @@ from pathlib import Path
 import numpy as np
 
 from pydrake.common.value import AbstractValue
-from pydrake.math import RigidTransform
-from pydrake.multibody.math import SpatialForce, SpatialVelocity
+from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
 from hybrid_systems.arm import TCP_FRAME_NAME
@@ -50,6 +50,7 @@ __all__ = [
     "FmuStateError",
     "FmuInstance",
     "FmuEnvironment",
+    "TcpPointKinematics",
     "AddFmuEnvironment",
     "resolve_fmu_path",
     "REPO_ROOT",
@@ -619,6 +620,34 @@ class _Snapshot:
         self.time_s = time_s
 
 
+class TcpPointKinematics:
+    """Position and velocity in W of a frame's origin, from the plant's state vector.
+
+    ``position_velocity(x)`` with ``x = [q; v]`` of the whole plant returns
+    ``p_WT`` (3,) and ``v_WT = J_v(q) v`` (3,), ``J_v`` the translational
+    Jacobian of the frame's origin w.r.t. v. It sets q in a scratch context
+    of the plant that only ever holds kinematics (no state of any system
+    lives there), so it is a pure function of ``x``.
+    """
+
+    def __init__(self, plant, frame):
+        self._plant = plant
+        self._frame = frame
+        self._world = plant.world_frame()
+        self._context = plant.CreateDefaultContext()
+        self._nq = plant.num_positions()
+        self._origin = np.zeros(3)
+
+    def position_velocity(self, x):
+        plant, ctx, nq = self._plant, self._context, self._nq
+        plant.SetPositions(ctx, x[:nq])
+        J_v = plant.CalcJacobianTranslationalVelocity(
+            ctx, JacobianWrtVariable.kV, self._frame, self._origin, self._world, self._world)
+        # The pose reuses the position kinematics the Jacobian just cached.
+        p_WT = self._frame.CalcPoseInWorld(ctx).translation()
+        return p_WT, J_v @ x[nq:]
+
+
 class FmuEnvironment(LeafSystem):
     """An environment FMU (FMI 2.0/3.0 Co-Simulation) acting on the tool at the TCP.
 
@@ -626,8 +655,7 @@ class FmuEnvironment(LeafSystem):
 
         name: FmuEnvironment
         input_ports:
-        - body_poses
-        - body_spatial_velocities
+        - plant_state
         output_ports:
         - applied_spatial_force
         - F_contact_W
@@ -639,7 +667,11 @@ class FmuEnvironment(LeafSystem):
     sigma a . v_WT``; its force output ``F`` (>= 0 when pushing back) is
     applied to the tool body at the TCP as ``f_W = -sigma F a`` (the
     environment pushes back). ``F_contact_W = +sigma F a`` is the force the
-    tool exerts on the environment (docs/conventions.md). ``fmu_outputs``
+    tool exerts on the environment (docs/conventions.md). ``p_WT`` and
+    ``v_WT = J_v v`` come from ``plant_state`` (the plant's [q; v]) through
+    a kinematics-only scratch context of the plant (:class:`TcpPointKinematics`):
+    two vector reads instead of the plant's lists of all body poses and
+    velocities, which cost more than the FMU step. ``fmu_outputs``
     holds all Real outputs of the FMU (``output_names``), end of the last
     step. All three outputs are state outputs: no feedthrough, no algebraic
     loop, and the plant's per-step evaluation calls no Python.
@@ -668,7 +700,8 @@ class FmuEnvironment(LeafSystem):
     threads).
 
     Preconditions: the plant is finalized, discrete (time step > 0) and has
-    the frame ``tcp_frame_name``; ``applied_spatial_force`` is connected to
+    the frame ``tcp_frame_name``; its kinematic parameters are the defaults
+    (the scratch context's); ``applied_spatial_force`` is connected to
     the plant's ``applied_spatial_force`` input (see
     :func:`AddFmuEnvironment`). Call :meth:`close` (idempotent) or use the
     system as a context manager to free the FMU.
@@ -716,7 +749,6 @@ class FmuEnvironment(LeafSystem):
                               field="tcp_frame_name", value=tcp_frame_name)
         tcp = plant.GetFrameByName(tcp_frame_name)
         self._body_index = tcp.body().index()
-        self._body_index_int = int(self._body_index)
         self.p_BT = np.asarray(tcp.GetFixedPoseInBodyFrame().translation(), float)
         self._p_BT_list = self.p_BT.tolist()
         self._axis_list = self.axis_W.tolist()
@@ -756,11 +788,9 @@ class FmuEnvironment(LeafSystem):
         self._output_view = np.ctypeslib.as_array(fmu.output_values)
         self._initial_outputs = initial_outputs
 
-        self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
-        self.DeclareAbstractInputPort("body_spatial_velocities",
-                                      AbstractValue.Make([SpatialVelocity()]))
-        self._poses_port = self.GetInputPort("body_poses")
-        self._velocities_port = self.GetInputPort("body_spatial_velocities")
+        self._kinematics = TcpPointKinematics(plant, tcp)
+        self._state_port = self.DeclareVectorInputPort("plant_state",
+                                                       plant.num_multibody_states())
         force0 = initial_outputs[self._force_index]
         self._outputs_index = self.DeclareDiscreteState(initial_outputs)
         self._force_W_index = self.DeclareDiscreteState(self.sign * force0 * self.axis_W)
@@ -776,10 +806,19 @@ class FmuEnvironment(LeafSystem):
 
     # ---- the law ------------------------------------------------------------
 
+    def point_coordinates(self, p_WT, v_WT):
+        """FMU position and velocity of a TCP at ``p_WT`` moving at ``v_WT``
+        (both in W): ``sigma (a . p_WT - o)``, ``sigma a . v_WT``."""
+        ax, ay, az = self._axis_list
+        along = ax * p_WT[0] + ay * p_WT[1] + az * p_WT[2]
+        rate = ax * v_WT[0] + ay * v_WT[1] + az * v_WT[2]
+        return self.sign * (along - self.offset_m), self.sign * rate
+
     def tool_coordinates(self, X_WB, V_WB):
-        """FMU position and velocity of the TCP: ``sigma (a . p_WT - o)``,
-        ``sigma a . v_WT`` with ``p_WT = p_WB + R_WB p_BT`` and
-        ``v_WT = v_WB + w_WB x (R_WB p_BT)``.
+        """FMU position and velocity of the TCP from the tool body's pose and
+        spatial velocity: :meth:`point_coordinates` of ``p_WT = p_WB + R_WB
+        p_BT`` and ``v_WT = v_WB + w_WB x (R_WB p_BT)`` (a second route to
+        the same numbers as the update's Jacobian one; the tests compare them).
 
         Plain float arithmetic: numpy's small-array calls cost more than the
         FMU step here.
@@ -856,8 +895,8 @@ class FmuEnvironment(LeafSystem):
         if not (serial == self._live_serial and not fmu.failed
                 and abs(fmu.time - t) <= 1e-9 + 1e-12 * abs(t)):
             self._make_live(serial, t)
-        x, v = self.tool_coordinates(self._poses_port.Eval(context)[self._body_index_int],
-                                     self._velocities_port.Eval(context)[self._body_index_int])
+        p_WT, v_WT = self._kinematics.position_velocity(self._state_port.Eval(context))
+        x, v = self.point_coordinates(p_WT.tolist(), v_WT.tolist())
         values = fmu.input_values
         values[0] = x
         if self._has_velocity:
@@ -931,8 +970,8 @@ def AddFmuEnvironment(*, builder, plant, config, X_WT0, scenario_dir=None,
                       tcp_frame_name=TCP_FRAME_NAME, name="fmu_environment"):
     """Adds an :class:`FmuEnvironment` and connects it to the plant by port name.
 
-    ``body_poses`` and ``body_spatial_velocities`` come from the plant's
-    outputs of those names; ``applied_spatial_force`` drives the plant's
+    ``plant_state`` comes from the plant's ``state`` output (the whole
+    plant's [q; v]); ``applied_spatial_force`` drives the plant's
     input of that name (which must not be connected yet; to combine several
     external forces use an ``ExternallyAppliedSpatialForceMultiplexer``).
     ``config.fmu_path`` is resolved with :func:`resolve_fmu_path`.
@@ -952,9 +991,7 @@ def AddFmuEnvironment(*, builder, plant, config, X_WT0, scenario_dir=None,
                          tcp_frame_name=tcp_frame_name)
     try:
         builder.AddNamedSystem(name, env)
-        builder.Connect(plant.GetOutputPort("body_poses"), env.GetInputPort("body_poses"))
-        builder.Connect(plant.GetOutputPort("body_spatial_velocities"),
-                        env.GetInputPort("body_spatial_velocities"))
+        builder.Connect(plant.get_state_output_port(), env.GetInputPort("plant_state"))
         builder.Connect(env.GetOutputPort("applied_spatial_force"), applied_input)
     except Exception:
         env.close()
