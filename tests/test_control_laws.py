@@ -473,3 +473,60 @@ def test_damped_pinv_bounded_near_real_yumi_singularity():
         assert np.linalg.norm(q_r) <= 8.0 * 0.01 / (2.0 * result.damping) + 1e-9
     # The undamped inverse would blow up there.
     assert max(exact_norms) > 1e3
+
+
+# --------------------------------------------------------------------------
+# The Cholesky route of the hot path (laws._fast_factors)
+
+
+def _yumi_jacobians(count, seed):
+    from hybrid_systems.analysis.kinematics import tcp_jacobian
+    from hybrid_systems.arm import YUMI_HOME_Q
+    rng = np.random.default_rng(seed)
+    q = np.asarray(YUMI_HOME_Q) + rng.uniform(-0.6, 0.6, (count, 7))
+    return tcp_jacobian(q), rng
+
+
+def test_cholesky_route_equals_the_svd_route_over_yumi_postures(monkeypatch):
+    # To the route's error bound, cond(A A^T) eps <= 1e-10 relative (measured
+    # here: about 2e-12 of the largest command entry).
+    J_all, rng = _yumi_jacobians(60, seed=11)
+    fast = laws._fast_factors
+    taken = 0
+    for J in J_all:
+        taken += isinstance(fast(J, 0.0, 0.0), laws._CholeskyFactors)
+        kwargs = dict(jacobian=J, pose_error=rng.normal(0, 1e-3, 6),
+                      force_measured=rng.normal(0, 1, 6), force_desired=np.zeros(6),
+                      joint_velocity=rng.normal(0, 0.1, 7), position_gain=np.full(7, 2.0),
+                      damping=np.array([4, 4, 4, 40, 40, 160.0]),
+                      velocity_feedback=np.full(6, 0.5))
+        for selection in (np.zeros(6), np.eye(6)[5], np.eye(6)[3] + np.eye(6)[5]):
+            for zeta in (None, rng.normal(0, 0.2, 7)):
+                for law in (laws.modified_velocity_command, laws.classical_velocity_command):
+                    args = dict(kwargs, selection=selection, null_space_vector=zeta)
+                    if law is laws.classical_velocity_command:
+                        args.pop("velocity_feedback")
+                    monkeypatch.setattr(laws, "_fast_factors", fast)
+                    got = law(**args)
+                    monkeypatch.setattr(laws, "_fast_factors", lambda A, d, t: laws._svd_factors(A, d, t))
+                    expected = law(**args)
+                    np.testing.assert_allclose(got, expected, rtol=0,
+                                               atol=1e-10 * np.abs(expected).max())
+    assert taken >= 0.9 * len(J_all)  # the route the workspace uses (59 of 60 here)
+
+
+def test_cholesky_route_falls_back_to_the_svd_when_damped_or_ill_conditioned():
+    J_all, _ = _yumi_jacobians(1, seed=3)
+    U, s, Vt = np.linalg.svd(J_all[0], full_matrices=False)
+    near_singular = (U * np.array([s[0], s[1], s[2], s[3], s[4], 1e-5])) @ Vt
+    # Damped (manipulability below the threshold): the SVD with lambda > 0.
+    factors = laws._fast_factors(near_singular, 0.05, 1e-2)
+    assert isinstance(factors, tuple) and factors[5] > 0.0
+    # Undamped but cond(J J^T) ~ (s_0 / 1e-5)^2 > 1 / _CHOLESKY_MIN_RCOND: the SVD.
+    factors = laws._fast_factors(near_singular, 0.0, 0.0)
+    assert isinstance(factors, tuple)
+    y = np.arange(6.0)
+    np.testing.assert_allclose(laws._pinv_apply(factors, y), np.linalg.pinv(near_singular) @ y,
+                               rtol=1e-9)
+    # One row: the closed form, never Cholesky.
+    assert isinstance(laws._fast_factors(J_all[0][:1], 0.0, 0.0), tuple)

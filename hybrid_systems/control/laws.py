@@ -18,7 +18,10 @@ Notation (Listmann, Hans, Wahrburg; "the paper")
 - ``K_P`` (n, diagonal), ``D`` (m x m, positive definite), ``P`` (m x m, >= 0).
 
 Pseudo-inverses are computed from one SVD per matrix with LAPACK's ``dgesvd``
-called directly (numpy's wrapper costs twice as much for a 6 x 7 matrix).
+called directly (numpy's wrapper costs twice as much for a 6 x 7 matrix). The
+laws' hot path takes a cheaper exact route when it is safe: an undamped,
+well-conditioned block of k >= 2 rows is inverted as ``A^T (A A^T)^-1`` from a
+Cholesky factorization (:func:`_fast_factors`, docs/controller.md).
 """
 
 import functools
@@ -272,8 +275,57 @@ def _svd_factors(A, damping, manipulability_threshold, rank=None):
     return U, gains, Vt, s, w, lam
 
 
+class _CholeskyFactors:
+    """A^+ = A^T (A A^T)^-1 of an undamped, well-conditioned A (k x n, k <= n):
+    the lower Cholesky factor L of the Gram matrix A A^T (see :func:`_fast_factors`)."""
+
+    __slots__ = ("A", "L")
+
+    def __init__(self, A, L):
+        self.A = A
+        self.L = L
+
+
+#: Smallest reciprocal condition estimate of A A^T for the Cholesky route:
+#: its relative error is about cond(A A^T) eps = cond(A)^2 eps, so 1e-6
+#: bounds it near 1e-10 (the YuMi's 5- and 6-row blocks have cond(A A^T)
+#: of 3e2 to 2e4 over its workspace); worse blocks take the SVD.
+_CHOLESKY_MIN_RCOND = 1e-6
+
+
+def _fast_factors(A, damping, manipulability_threshold):
+    """Factors of A^+ for :func:`_pinv_apply`, the cheapest exact route first.
+
+    A full-row-rank block whose pseudo-inverse is undamped is the
+    Moore-Penrose inverse ``A^T (A A^T)^-1``: one Cholesky factorization of
+    the k x k Gram matrix (LAPACK dpotrf) replaces the SVD, and its diagonal
+    gives the manipulability for the damping test, ``w = sqrt(det(A A^T)) =
+    prod(diag L)``. The route is taken only when the Cholesky succeeds, w is
+    at or above the damping threshold, and LAPACK's condition estimate
+    (dpocon, with the upper bound sqrt(k) tr(A A^T) of the 1-norm, so the
+    estimate is conservative) is at least :data:`_CHOLESKY_MIN_RCOND`;
+    otherwise (damped, near singular, one row) :func:`_svd_factors`.
+    """
+    k = A.shape[0]
+    if k <= 1 or k > A.shape[1]:
+        return _svd_factors(A, damping, manipulability_threshold)
+    G = A @ A.T
+    L, info = _lapack.dpotrf(G, lower=1, clean=1)
+    if info == 0:
+        w = math.prod(L.ravel()[:: k + 1].tolist())
+        if nakamura_hanafusa_damping(w, damping, manipulability_threshold) == 0.0:
+            # ||G||_1 <= sqrt(k) ||G||_2 <= sqrt(k) tr(G): a conservative 1-norm.
+            rcond, info = _lapack.dpocon(L, math.sqrt(k) * float(G.trace()), uplo="L")
+            if info == 0 and rcond >= _CHOLESKY_MIN_RCOND:
+                return _CholeskyFactors(A, L)
+    return _svd_factors(A, damping, manipulability_threshold)
+
+
 def _pinv_apply(factors, y):
-    """A^+ y from the factors of :func:`_svd_factors` (two matrix-vector products)."""
+    """A^+ y from the factors of :func:`_svd_factors` or :func:`_fast_factors`."""
+    if type(factors) is _CholeskyFactors:
+        x, _ = _lapack.dpotrs(factors.L, y, lower=1)
+        return factors.A.T @ x
     U, gains, Vt = factors[0], factors[1], factors[2]
     if U is _ONE_BY_ONE:
         return Vt[0] * (float(gains[0]) * float(y[0]))
@@ -571,8 +623,8 @@ def modified_velocity_command(*, jacobian, pose_error, force_measured, force_des
     if split.position_count:
         # Position part: (S_perp J)^+ from the SVD of the position rows only.
         pick = split.position_pick
-        factors = position_factors = _svd_factors(J[pick], pinv_damping,
-                                                  manipulability_threshold)
+        factors = position_factors = _fast_factors(J[pick], pinv_damping,
+                                                   manipulability_threshold)
         if not split.force_count:
             full_factors = factors
         q_r = np.asarray(position_gain) * _pinv_apply(
@@ -589,7 +641,7 @@ def modified_velocity_command(*, jacobian, pose_error, force_measured, force_des
         if velocity_feedback is not None:
             cart_velocity = cart_velocity - _apply_matrix(
                 velocity_feedback, J @ np.asarray(joint_velocity, dtype=float))
-        factors = _svd_factors(J[pick], pinv_damping, manipulability_threshold)
+        factors = _fast_factors(J[pick], pinv_damping, manipulability_threshold)
         if not split.position_count:
             full_factors = factors
         term = _pinv_apply(factors, cart_velocity[pick])
@@ -597,10 +649,16 @@ def modified_velocity_command(*, jacobian, pose_error, force_measured, force_des
     if null_space_vector is not None:
         zeta = np.asarray(null_space_vector, dtype=float)
         if full_factors is None:
-            projected = _row_space_projection_from_split(
-                J, split, position_factors, zeta, pinv_damping, manipulability_threshold)
+            # A mixed selection: J^+ J zeta from a factorization of the whole J
+            # (Cholesky when it is exact and safe), else from the position
+            # rows' SVD and the force rows, else from J's SVD.
+            full_factors = _fast_factors(J, pinv_damping, manipulability_threshold)
+            projected = None
+            if type(full_factors) is not _CholeskyFactors and \
+                    type(position_factors) is not _CholeskyFactors:
+                projected = _row_space_projection_from_split(
+                    J, split, position_factors, zeta, pinv_damping, manipulability_threshold)
             if projected is None:
-                full_factors = _svd_factors(J, pinv_damping, manipulability_threshold)
                 projected = _pinv_apply(full_factors, J @ zeta)
         else:
             projected = _pinv_apply(full_factors, J @ zeta)
@@ -662,7 +720,7 @@ def classical_velocity_command(*, jacobian, pose_error, force_measured, force_de
 
     with the Cartesian error x_e taken for J q_e, i.e.
     ``q'_r = K_P J^+ S_perp x_e + J^+ S D^-1 (f_d - f_ext) + (I - J^+ J) zeta``
-    (plus ``J^+ S_perp x'_d`` with feed-forward). One SVD (of J) serves all
+    (plus ``J^+ S_perp x'_d`` with feed-forward). One factorization of J serves all
     three terms. Arguments as in :func:`modified_velocity_command`;
     ``joint_velocity`` is accepted for a uniform call but unused.
     """
@@ -674,7 +732,7 @@ def classical_velocity_command(*, jacobian, pose_error, force_measured, force_de
                              null_space_vector, reference_velocity, deadband)
     split = _split_rows(selection)
     force_rows, position_rows = split.force, split.position
-    factors = _svd_factors(J, pinv_damping, manipulability_threshold)
+    factors = _fast_factors(J, pinv_damping, manipulability_threshold)
     cart = np.asarray(pose_error, dtype=float).copy()
     cart[force_rows] = 0.0
     if reference_velocity is not None:
@@ -922,8 +980,20 @@ def _picker(indices):
 
 def _split_rows(selection):
     """The :class:`_RowSplit` of a selection diagonal (0/1 per task row)."""
+    if type(selection) is np.ndarray and selection.dtype == np.float64:
+        # The hot path: keyed by the bytes of the diagonal.
+        key = selection.tobytes()
+        split = _SPLITS_BY_BYTES.get(key)
+        if split is None:
+            split = _split_rows_of(tuple([v > 0.5 for v in selection.tolist()]))
+            if len(_SPLITS_BY_BYTES) < 256:
+                _SPLITS_BY_BYTES[key] = split
+        return split
     values = selection.tolist() if isinstance(selection, np.ndarray) else list(selection)
-    return _split_rows_of(tuple(float(v) > 0.5 for v in values))
+    return _split_rows_of(tuple([float(v) > 0.5 for v in values]))
+
+
+_SPLITS_BY_BYTES = {}
 
 
 @functools.lru_cache(maxsize=256)
