@@ -18,12 +18,11 @@ import numpy as np
 
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
-from pydrake.multibody.tree import JointIndex
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, ZeroOrderHold
 
 from hybrid_systems import config as cfg
-from hybrid_systems.arm import TCP_FRAME_NAME, add_yumi_right_arm
+from hybrid_systems.arm import add_yumi_right_arm
 from hybrid_systems.errors import ConfigError, DimensionError
 from hybrid_systems.planar_arm import add_planar_arm
 from hybrid_systems.scenario import (PlanarArm, Scenario, ScenarioError, num_joints,

@@ -14,7 +14,6 @@ def _simulate_ideal(J, M, T, D, K_e, q0_velocity, x0, duration=1.0, samples=4001
     """Eq. (21) in contact with a spring f_ext = K_e x on all task rows, constant J and M."""
     JT_sharp, _ = dynamically_consistent_inverses(J, M)
     A = np.linalg.pinv(J) @ (JT_sharp / D[:, None])          # S = I: (SJ)^+ D^-1 J^{T#}
-    n = J.shape[1]
 
     def rhs(_, y):
         x, qd = y[:J.shape[0]], y[J.shape[0]:]

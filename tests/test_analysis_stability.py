@@ -1,7 +1,6 @@
 """Free-motion linearization (eqs. 8, 13), the instability cases, scans and maps."""
 
 import itertools
-import time
 
 import numpy as np
 import pytest
