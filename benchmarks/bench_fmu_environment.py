@@ -102,12 +102,89 @@ class PythonSpringDamperWall(LeafSystem):
         state.get_mutable_discrete_state(self._serial).SetAtIndex(0, 1.0)
 
 
+#: The in-loop price list: each level adds one piece of what a Python system
+#: stepping at 1 ms with FmuEnvironment's structure does (level: description).
+PRICE_LIST_LEVELS = {
+    1: "Python system, empty periodic unrestricted update (pydrake's dispatch)",
+    2: "+ read the plant's state vector port",
+    3: "+ TCP position and velocity (TcpPointKinematics)",
+    4: "+ one discrete-state write",
+    5: "+ two more discrete-state writes",
+    6: "+ build the SpatialForce",
+    7: "+ write it to the abstract state (list -> C++ vector)",
+}
+
+
+class InLoopPriceSystem(LeafSystem):
+    """
+    .. pydrake_system::
+
+        name: InLoopPriceSystem
+        input_ports:
+        - plant_state
+        output_ports:
+        - applied_spatial_force
+
+    Does the first ``level`` pieces of :data:`PRICE_LIST_LEVELS` in a periodic
+    unrestricted update at the plant step, and nothing else. The applied force
+    it writes is of order 1e-3 N (it varies every step, as a contact force
+    does, so the write is never skipped), on the tool at the TCP.
+    """
+
+    def __init__(self, plant, level):
+        super().__init__()
+        self._level = int(level)
+        tcp = plant.GetFrameByName("tcp")
+        self._kinematics = TcpPointKinematics(plant, tcp)
+        self._applied = ExternallyAppliedSpatialForce()
+        self._applied.body_index = tcp.body().index()
+        self._F = np.zeros(6)
+        self._count = 0
+        self._state_port = self.DeclareVectorInputPort("plant_state",
+                                                       plant.num_multibody_states())
+        self._outputs = self.DeclareDiscreteState(2)
+        self._force = self.DeclareDiscreteState(3)
+        self._serial = self.DeclareDiscreteState(1)
+        self._state = self.DeclareAbstractState(AbstractValue.Make([self._applied]))
+        self.DeclareStateOutputPort("applied_spatial_force", self._state)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(plant.time_step(), 0.0, self._update)
+
+    def _update(self, context, state):
+        level = self._level
+        if level < 2:
+            return
+        x = self._state_port.Eval(context)
+        if level < 3:
+            return
+        self._kinematics.position_velocity(x)
+        if level < 4:
+            return
+        state.get_mutable_discrete_state(self._outputs).set_value(np.array([1.0, 0.0]))
+        if level < 5:
+            return
+        state.get_mutable_discrete_state(self._force).set_value(np.array([0.0, 0.0, 1.0]))
+        state.get_mutable_discrete_state(self._serial).SetAtIndex(0, float(self._count))
+        if level < 6:
+            return
+        self._count += 1
+        self._F[5] = 1e-3 * (self._count % 7)
+        self._applied.F_Bq_W = SpatialForce(self._F)
+        if level < 7:
+            return
+        state.get_mutable_abstract_state(self._state).set_value([self._applied])
+
+
 def _rig(kind):
     rig = build_tool_rig([0.0, 0.02, 0.1], [0.001, 0.001, -DEPTH_M])
     builder, plant = rig["builder"], rig["plant"]
     closer = None
     if kind == "python":
         system = builder.AddSystem(PythonSpringDamperWall(plant, plant.time_step()))
+        builder.Connect(plant.get_state_output_port(), system.GetInputPort("plant_state"))
+        builder.Connect(system.GetOutputPort("applied_spatial_force"),
+                        plant.GetInputPort("applied_spatial_force"))
+    elif kind.startswith("price_"):
+        system = builder.AddSystem(InLoopPriceSystem(plant, int(kind.split("_")[1])))
         builder.Connect(plant.get_state_output_port(), system.GetInputPort("plant_state"))
         builder.Connect(system.GetOutputPort("applied_spatial_force"),
                         plant.GetInputPort("applied_spatial_force"))

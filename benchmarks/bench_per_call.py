@@ -263,10 +263,19 @@ def time_fmu_environment_step(*, steps, repeats):
     from hybrid_systems.fmu_build import ensure_fmus
 
     ensure_fmus()
-    times, forces = fmu_bench.time_diagrams(["plant", "python", "fmi2"], steps, repeats)
+    levels = list(fmu_bench.PRICE_LIST_LEVELS)
+    times, forces = fmu_bench.time_diagrams(
+        ["plant", "python", "fmi2"] + [f"price_{level}" for level in levels], steps, repeats)
     calls = fmu_bench.time_fmu_calls(2, steps, repeats)
     step_cost = times["fmi2"] - times["plant"]
+    price_list, previous = [], 0.0
+    for level in levels:
+        cumulative = times[f"price_{level}"] - times["plant"]
+        price_list.append({"level": level, "piece": fmu_bench.PRICE_LIST_LEVELS[level],
+                           "cumulative_us": cumulative, "increment_us": cumulative - previous})
+        previous = cumulative
     return {
+        "fmu_step_price_list": price_list,
         "fmu_rig_plant_alone_step_us": times["plant"],
         "fmu_environment_step_us": step_cost,
         "python_law_system_step_us": times["python"] - times["plant"],

@@ -39,11 +39,12 @@ Realtime rate = simulated time / wall time of ``Simulator.AdvanceTo(duration)``
 (a new Simulator per repetition, configured by the scenario's
 ``simulator`` config; ``Initialize()`` not timed); the process CPU time of
 the same call is recorded too (less sensitive to other processes on a
-shared machine). Repetitions are interleaved over the cases (floor, native,
-fmu, floor, ...) so a change of the machine's load affects all alike; the
-figures are medians, and a case's ratio to the floor is the median of the
-per-round ratios (wall time; ``cpu_ratio_to_floor`` from CPU times;
-``best_ratio_to_floor`` = best round of the case / best round of the floor).
+shared machine). Each round runs every case between two floor runs (floor,
+native, floor, fmu, floor, ...); a run's ratio is its rate over the mean of
+the two floor runs around it, so a change of the machine's speed affects
+both alike; the figures are medians over the rounds (wall time;
+``cpu_ratio_to_floor`` from CPU times; ``best_ratio_to_floor`` = best run of
+the case / best floor run).
 """
 
 import argparse
@@ -366,36 +367,58 @@ def run_realtime(*, repeats=3, duration_s=None, cases=CASES, progress=None):
     built = build_cases(cases, duration_s=duration_s)
     rates = {name: [] for name in cases}
     cpu_rates = {name: [] for name in cases}
+    # Each case's run is bracketed by floor runs (floor, a, floor, b, floor,
+    # ...): its ratio is to the mean of the two floor runs around it, so a
+    # change of the machine's speed within a round moves both alike.
+    ratios = {name: [] for name in cases}
+    cpu_ratios = {name: [] for name in cases}
     extra = {}
+
+    def timed(name, round_index):
+        case = built[name]
+        rate, cpu_rate, simulator = time_advance_wall_cpu(case)
+        if name == "floor":
+            extra["floor_contact"] = _floor_contact(case, simulator)
+        if name == "floor_replay":
+            plant = case.station.plant
+            x = plant.GetPositionsAndVelocities(
+                plant.GetMyContextFromRoot(simulator.get_context()))
+            case.extra["replay_final_state_error"] = float(np.max(np.abs(
+                x - case.extra["closed_loop_final_state"])))
+        if progress is not None:
+            progress(f"round {round_index + 1}/{repeats} {name}: realtime rate {rate:.3f}")
+        return rate, cpu_rate
+
+    others = [name for name in cases if name != "floor"]
     try:
         for round_index in range(repeats):
-            for name, case in built.items():
-                rate, cpu_rate, simulator = time_advance_wall_cpu(case)
+            before = timed("floor", round_index)
+            floor_runs = [before]
+            for name in others:
+                rate, cpu_rate = timed(name, round_index)
+                after = timed("floor", round_index)
+                floor_runs.append(after)
                 rates[name].append(rate)
                 cpu_rates[name].append(cpu_rate)
-                if name == "floor":
-                    extra["floor_contact"] = _floor_contact(case, simulator)
-                if name == "floor_replay":
-                    plant = case.station.plant
-                    x = plant.GetPositionsAndVelocities(
-                        plant.GetMyContextFromRoot(simulator.get_context()))
-                    case.extra["replay_final_state_error"] = float(np.max(np.abs(
-                        x - case.extra["closed_loop_final_state"])))
-                if progress is not None:
-                    progress(f"round {round_index + 1}/{repeats} {name}: realtime rate {rate:.3f}")
+                ratios[name].append(rate / (0.5 * (before[0] + after[0])))
+                cpu_ratios[name].append(cpu_rate / (0.5 * (before[1] + after[1])))
+                before = after
+            rates["floor"].extend(r for r, _ in floor_runs)
+            cpu_rates["floor"].extend(c for _, c in floor_runs)
+            ratios["floor"].extend(1.0 for _ in floor_runs)
+            cpu_ratios["floor"].extend(1.0 for _ in floor_runs)
     finally:
         for case in built.values():
             case.close()
-    report = {"repeats": repeats, "cases": {}}
+    report = {"repeats": repeats, "bracketing": "each case run between two floor runs",
+              "cases": {}}
     for name, case in built.items():
-        ratios = [r / f for r, f in zip(rates[name], rates["floor"])]
-        cpu_ratios = [r / f for r, f in zip(cpu_rates[name], cpu_rates["floor"])]
         report["cases"][name] = {
             "realtime_rate": median(rates[name]),
-            "ratio_to_floor": median(ratios),
+            "ratio_to_floor": median(ratios[name]),
             "cpu_realtime_rate": median(cpu_rates[name]),
-            "cpu_ratio_to_floor": median(cpu_ratios),
-            # Best round of each (least disturbed by other load on the machine).
+            "cpu_ratio_to_floor": median(cpu_ratios[name]),
+            # Best run of each (least disturbed by other load on the machine).
             "best_realtime_rate": max(rates[name]),
             "best_ratio_to_floor": max(rates[name]) / max(rates["floor"]),
             # Wall time per simulated second, and its excess over the floor
@@ -405,6 +428,7 @@ def run_realtime(*, repeats=3, duration_s=None, cases=CASES, progress=None):
                                               - 1.0 / median(rates["floor"]))
             * case.station.plant.time_step() * 1e6,
             "samples": rates[name],
+            "ratio_samples": ratios[name],
             "duration_s": case.duration_s,
             "python_systems": case.python_systems,
             **{k: v for k, v in case.extra.items() if k in (
@@ -413,8 +437,8 @@ def run_realtime(*, repeats=3, duration_s=None, cases=CASES, progress=None):
         if "floor_replay" in rates:
             # Against the closed loop's own physics (its replay, no Python):
             # what the Python systems cost, without the contact regime.
-            report["cases"][name]["ratio_to_replay"] = median(
-                [r / f for r, f in zip(rates[name], rates["floor_replay"])])
+            report["cases"][name]["ratio_to_replay"] = (
+                median(ratios[name]) / median(ratios["floor_replay"]))
     floor = built["floor"]
     report["floor"] = {
         "scenario": str(NATIVE_SCENARIO.relative_to(ROOT)),

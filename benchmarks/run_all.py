@@ -127,11 +127,18 @@ def format_table(report):
     lines.append(f"Realtime rate = simulated / wall time of AdvanceTo({duration:g} s), median of "
                  f"{rt['repeats']} interleaved rounds ({report['mode']} mode)")
     lines.append(f"{'case':22s} {'realtime':>9s} {'ratio':>7s} {'cpu ratio':>9s} "
-                 f"{'best ratio':>10s} {'excess/step':>12s}  python systems")
+                 f"{'best ratio':>10s} {'excess/step':>12s}  python systems  to replay")
     for name, row in rt["cases"].items():
+        replay = row.get("ratio_to_replay")
         lines.append(f"{name:22s} {row['realtime_rate']:9.3f} {row['ratio_to_floor']:7.3f} "
                      f"{row['cpu_ratio_to_floor']:9.3f} {row['best_ratio_to_floor']:10.3f} "
-                     f"{row['excess_over_floor_per_step_us']:9.1f} us  {len(row['python_systems'])}")
+                     f"{row['excess_over_floor_per_step_us']:9.1f} us  "
+                     f"{len(row['python_systems']):14d}"
+                     + (f"  {replay:9.3f}" if replay is not None else ""))
+    replay_row = rt["cases"].get("floor_replay", {})
+    if "replay_final_state_error" in replay_row:
+        lines.append(f"floor_replay: the native run's commands replayed; final plant state "
+                     f"differs from the closed loop's by {replay_row['replay_final_state_error']:.1e}")
     floor = rt["floor"]
     lines.append(f"floor: constant qdot = J^+ [0 0 0 0 0 -5 mm/s] at q0; at the end "
                  f"{floor.get('point_contacts_at_end', '?')} contact(s), spring force "
@@ -148,6 +155,12 @@ def format_table(report):
             best = figures.get(key.replace("_us", "_best_us"))
             lines.append(f"  {label:52s} {figures[key]:8.1f}"
                          + (f" {best:7.1f}" if best is not None else ""))
+    if figures.get("fmu_step_price_list"):
+        lines.append("  FmuEnvironment's per-step pieces, priced in the simulation loop "
+                     "(rig, us/step: increment, cumulative)")
+        for row in figures["fmu_step_price_list"]:
+            lines.append(f"    {row['piece']:72s} {row['increment_us']:6.1f} "
+                         f"{row['cumulative_us']:6.1f}")
     for key, label in (("profile", "native"), ("profile_fmu", "fmu")):
         if key not in report:
             continue

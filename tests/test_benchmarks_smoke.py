@@ -22,7 +22,7 @@ from pydrake.systems.primitives import ConstantVectorSource, Gain  # noqa: E402
 
 REALTIME_CASE_KEYS = {"realtime_rate", "ratio_to_floor", "cpu_realtime_rate", "cpu_ratio_to_floor",
                       "wall_s_per_simulated_s", "excess_over_floor_per_step_us", "samples",
-                      "duration_s", "python_systems"}
+                      "ratio_samples", "duration_s", "python_systems"}
 PER_CALL_KEYS = {
     "controller_update_position_us", "controller_update_mixed_us",
     "controller_update_position_posture_null_space_us",
@@ -39,7 +39,7 @@ def written(tmp_path_factory):
     out = tmp_path_factory.mktemp("bench") / "benchmarks.json"
     run_all.main(["--quick", "--quiet", "--out", str(out), "--duration-s", "0.05",
                   "--repeats", "1", "--calls", "5", "--batches", "1", "--fmu-steps", "20",
-                  "--fmu-repeats", "1", "--cases", "floor", "native", "fmu"])
+                  "--fmu-repeats", "1", "--cases", "floor", "native", "fmu", "floor_replay"])
     return json.loads(out.read_text())
 
 
@@ -47,7 +47,7 @@ def test_json_has_the_documented_keys_and_positive_figures(written):
     assert {"schema_version", "command", "mode", "sizes", "machine", "realtime", "per_call",
             "profile", "profile_fmu", "targets"} <= set(written)
     cases = written["realtime"]["cases"]
-    assert set(cases) == {"floor", "native", "fmu"}
+    assert set(cases) == {"floor", "native", "fmu", "floor_replay"}
     for name, row in cases.items():
         assert REALTIME_CASE_KEYS <= set(row), name
         assert row["realtime_rate"] > 0 and row["cpu_realtime_rate"] > 0
@@ -55,6 +55,14 @@ def test_json_has_the_documented_keys_and_positive_figures(written):
         assert row["duration_s"] == pytest.approx(0.05)
     assert cases["floor"]["ratio_to_floor"] == pytest.approx(1.0)
     assert cases["floor"]["python_systems"] == []
+    # Every case ran between two floor runs: one floor run more than the cases.
+    assert len(cases["floor"]["samples"]) == 4 and len(cases["native"]["ratio_samples"]) == 1
+    # The replay reproduces the closed loop exactly (same plant, same commands
+    # at the same steps), and holds no Python system.
+    assert cases["floor_replay"]["replay_final_state_error"] == 0.0
+    assert cases["floor_replay"]["python_systems"] == []
+    assert cases["native"]["ratio_to_replay"] == pytest.approx(
+        cases["native"]["ratio_to_floor"] / cases["floor_replay"]["ratio_to_floor"])
     # The closed loop does hold the project's Python systems (the check finds them).
     names = " ".join(cases["native"]["python_systems"])
     for system in ("WristForceTorqueSensor", "HybridForceMotionController", "ContactSwitch"):
@@ -71,6 +79,9 @@ def test_json_has_the_documented_keys_and_positive_figures(written):
         if key not in differences:
             assert figures[key] > 0, key
     assert written["per_call"]["operating_point"]["selection"][5] == 1.0
+    prices = figures["fmu_step_price_list"]
+    assert [row["level"] for row in prices] == list(range(1, 8))
+    assert sum(row["increment_us"] for row in prices) == pytest.approx(prices[-1]["cumulative_us"])
 
     assert set(written["targets"]) == set(run_all.TARGETS)
     for target in written["targets"].values():
