@@ -39,7 +39,7 @@ TARGETS = {
 
 #: Run sizes of the two modes.
 PROFILES = {
-    "full": dict(duration_s=None, repeats=5, calls=2000, batches=7, fmu_steps=2000,
+    "full": dict(duration_s=None, repeats=11, calls=2000, batches=7, fmu_steps=2000,
                  fmu_repeats=5),
     "quick": dict(duration_s=1.0, repeats=3, calls=300, batches=3, fmu_steps=500,
                   fmu_repeats=3),

@@ -105,7 +105,7 @@ def _cmd_run(args):
                           meshcat=meshcat, html=args.html, progress=not args.no_progress,
                           debug=args.debug)
     m = result.metrics
-    keys = ["status", "switch_time_s", "peak_force_N", "contact_onsets",
+    keys = ["status", "switch_time_s", "peak_force_N", "peak_contact_force_N", "contact_onsets",
             "force_settling_time_s", "final_force_N", "max_position_deviation_m",
             "realtime_rate"]
     print(f"{name}: " + ", ".join(f"{k}={_fmt(m.get(k))}" for k in keys))

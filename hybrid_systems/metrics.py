@@ -14,7 +14,8 @@ __all__ = ["compute_metrics", "count_contact_onsets", "settling_time", "METRIC_D
 #: Definitions of the metrics in metrics.json.
 METRIC_DOCS = {
     "status": "'ok', or 'failed' with 'reason': why the run stopped early",
-    "peak_force_N": "max |force_<axis>_N| (sensor, switched direction) over the run",
+    "peak_force_N": "max |force_<axis>_N| (sensor, switched direction) over the run; with the "
+                    "default logging.measured_force these are the controller's samples",
     "peak_contact_force_N": "max |contact_force_<axis>_N| (simulator ground truth)",
     "contact_onsets": "number of separate contact phases in the ground-truth contact force: "
                       "rising crossings of contact_threshold_N after at least "
@@ -25,7 +26,8 @@ METRIC_DOCS = {
     "contact_threshold_N": "force above which the tool counts as in contact for contact_onsets",
     "switch_time_s": "first time the switched direction is in force control (NaN: never)",
     "force_settling_time_s": "first time after which |f - f_final| <= 0.1 N for the rest of "
-                             "the run (sensor force, switched direction)",
+                             "the run (sensor force, switched direction; on the controller's "
+                             "sample grid with the default logging.measured_force)",
     "max_position_deviation_m": "max |tcp - tcp_ref| over the run in the translational "
                                 "directions that stay position-controlled",
     "final_force_N": "mean sensor force in the switched direction over the last 5 % of the run",

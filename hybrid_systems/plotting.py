@@ -9,8 +9,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 __all__ = ["plot_run"]
 
 
-def plot_run(signals, path, *, title="", axis="z"):
-    """Writes a two-panel PNG: TCP position along ``axis`` (and reference) and force."""
+def plot_run(signals, path, *, title="", axis="z", measured_label="measured force"):
+    """Writes a two-panel PNG: TCP position along ``axis`` (and reference) and force.
+
+    The measured force is drawn as steps (a held sample stays flat until the
+    next one), the contact force as a line.
+    """
     t = signals["time_s"]
     fig, (ax_pos, ax_force) = plt.subplots(2, 1, sharex=True, figsize=(7.0, 5.2))
     ax_pos.plot(t, 1e3 * signals[f"tcp_{axis}_m"], color="C0", label=f"TCP {axis}")
@@ -19,7 +23,8 @@ def plot_run(signals, path, *, title="", axis="z"):
     ax_pos.set_ylabel(f"position {axis} / mm")
     ax_pos.legend(loc="best", fontsize="small")
     ax_pos.grid(True, alpha=0.3)
-    ax_force.plot(t, signals[f"force_{axis}_N"], color="C1", label=f"measured force {axis}")
+    ax_force.step(t, signals[f"force_{axis}_N"], where="post", color="C1",
+                  label=f"{measured_label} {axis}")
     if f"contact_force_{axis}_N" in signals:
         ax_force.plot(t, signals[f"contact_force_{axis}_N"], color="C2", linewidth=0.8,
                       alpha=0.8, label="contact force (ground truth)")

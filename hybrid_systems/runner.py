@@ -206,8 +206,11 @@ def run_scenario(scenario, *, name, out_dir, scenario_dir=None, meshcat=None, ht
     if len(signals) > 1:
         # A planar arm moves in x-y: show x, the first of its task directions.
         axis = "x" if isinstance(resolved.robot, PlanarArm) else _switched_axis(resolved)
+        measured = ("measured force (controller's samples)"
+                    if resolved.logging.measured_force == "controller_samples"
+                    else "measured force")
         plot_run(signals, out_dir / "plot.png", title=f"{name}: {resolved.description}"[:110],
-                 axis=axis)
+                 axis=axis, measured_label=measured)
     return RunResult(out_dir=out_dir, signals=signals, metrics=metrics, station=station)
 
 
