@@ -2,8 +2,8 @@
 
 Run::
 
-    python benchmarks/run_all.py            # full: 3 s runs, 5 interleaved rounds (~1-2 min)
-    python benchmarks/run_all.py --quick    # 1 s runs, 3 rounds, fewer calls (~15 s)
+    python benchmarks/run_all.py            # full: 3 s runs, 11 bracketed rounds (~4 min)
+    python benchmarks/run_all.py --quick    # smoke run: 1 s, 3 rounds (~20 s; ratios too noisy)
 
 Prints a table and writes the same figures to benchmarks/results/benchmarks.json
 (the folder is git-ignored). What each figure means: docs/benchmarks.md.

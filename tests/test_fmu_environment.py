@@ -12,9 +12,12 @@ import zipfile
 import numpy as np
 import pytest
 
+from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialVelocity
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import LeafSystem
 from pydrake.systems.primitives import LogVectorOutput
 
 from hybrid_systems.config import FmuEnvironment as FmuConfig
@@ -445,3 +448,73 @@ def test_tcp_kinematics_from_the_state_vector_equal_the_plant_body_outputs():
             np.testing.assert_allclose(
                 v_WT, tcp.CalcSpatialVelocityInWorld(context).translational(), atol=1e-12)
             np.testing.assert_allclose(env.point_coordinates(p_WT, v_WT), expected, atol=1e-12)
+
+
+class _PlantPhaseProbe(LeafSystem):
+    """
+    .. pydrake_system::
+
+        name: _PlantPhaseProbe
+        input_ports:
+        - applied_spatial_force
+        - fmu_outputs
+        output_ports: []
+
+    A periodic unrestricted update at the plant step, as the sampled plant's
+    own step is: it records (t, force on the tool, FMU outputs) as the
+    plant's step at t sees them.
+    """
+
+    def __init__(self, period_s, output_count):
+        super().__init__()
+        self._applied = self.DeclareAbstractInputPort(
+            "applied_spatial_force", AbstractValue.Make([ExternallyAppliedSpatialForce()]))
+        self._outputs = self.DeclareVectorInputPort("fmu_outputs", output_count)
+        self.seen = []
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, 0.0, self._record)
+
+    def _record(self, context, state):
+        forces = self._applied.Eval(context)
+        self.seen.append((context.get_time(), forces[0].F_Bq_W.translational()[2],
+                          np.array(self._outputs.Eval(context))))
+
+
+def test_the_plant_applies_the_force_of_the_previous_communication_step():
+    # Drake computes simultaneous unrestricted updates (the sampled plant's
+    # step and the environment's) from the same context: the plant's step at
+    # t_k applies the force the FMU returned at t_k, i.e. from its step over
+    # [t_k - h, t_k] with the tool of t_k - h (docs/environments.md).
+    rig = build_tool_rig(PROFILE_TIMES, PROFILE_HEIGHTS)
+    env = AddFmuEnvironment(builder=rig["builder"], plant=rig["plant"], config=_fmu_config(2),
+                            X_WT0=None)
+    h = rig["plant"].time_step()
+    probe = rig["builder"].AddSystem(_PlantPhaseProbe(h, len(env.output_names)))
+    rig["builder"].Connect(env.GetOutputPort("applied_spatial_force"),
+                           probe.GetInputPort("applied_spatial_force"))
+    rig["builder"].Connect(env.GetOutputPort("fmu_outputs"), probe.GetInputPort("fmu_outputs"))
+    returned = {}  # FMU force by the end time of the step that returned it, in steps
+    original = env.fmu.step
+
+    def recording_step(step_h):
+        result = original(step_h)
+        returned[round(env.fmu.time / h)] = float(result[env._force_index])
+        return result
+
+    env.fmu.step = recording_step
+    with env:
+        simulator = Simulator(rig["builder"].Build())
+        simulator.AdvanceTo(0.25)
+    in_contact = 0
+    for t, force_on_tool_z, outputs in probe.seen[1:]:
+        k = round(t / h)
+        F = returned[k]
+        assert outputs[env._force_index] == F
+        # f_W = -sigma F a on the tool (the environment pushes back).
+        assert force_on_tool_z == pytest.approx(-env.sign * F * env.axis_W[2], abs=1e-15)
+        in_contact += F > 0.0
+    assert in_contact > 50
+    # The force changes from step to step in contact, so the equalities above
+    # single out the step: the one that ended at t_k, not the one starting there.
+    changing = sum(returned[k] != returned[k + 1] for k in returned if k + 1 in returned
+                   and returned[k] > 0.0)
+    assert changing > 50

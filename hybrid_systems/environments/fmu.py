@@ -13,8 +13,11 @@ Two layers:
 
 Coupling (explicit co-simulation, see docs/environments.md): at each
 communication point ``t_k`` the TCP position and velocity of the plant at
-``t_k`` are set, the FMU advances to ``t_k + h``, and the force it returns is
-held (discrete state) and applied by the plant over ``[t_k, t_k + h)``.
+``t_k`` are set, the FMU advances to ``t_k + h``, and the force it returns
+(its output at ``t_k + h``) is held in state and applied by the plant over
+``[t_k + h, t_k + 2h)``: the sampled plant's step is an unrestricted update
+too, and Drake computes simultaneous updates from the same context, so the
+plant's step at ``t_k`` applies the force of the previous communication step.
 
 The FMU's internal state lives OUTSIDE the Drake Context, in the FMU
 instance; see :class:`FmuEnvironment` for how it is tied to contexts.
@@ -678,9 +681,12 @@ class FmuEnvironment(LeafSystem):
 
     Coupling: a periodic unrestricted update at the communication step
     ``h`` (an integer multiple of the plant step) reads the TCP at ``t_k``,
-    calls set-inputs / doStep(t_k, h) / get-outputs and holds the result
-    over ``[t_k, t_k + h)`` (explicit co-simulation; the FMU's own
-    integration runs over the same interval).
+    calls set-inputs / doStep(t_k, h) / get-outputs and holds the result,
+    the FMU's output at ``t_k + h``; the plant's step at ``t_k``, computed
+    from the same context, still applies the previous one, so this force acts
+    over ``[t_k + h, t_k + 2h)`` (explicit co-simulation of Jacobi type: the
+    force lags the tool by one communication step;
+    tests/test_fmu_environment.py pins it).
 
     State model. The FMU's state lives OUTSIDE the Context, in the one FMU
     instance this system owns. To keep contexts honest, every update gives
