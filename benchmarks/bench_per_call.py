@@ -211,10 +211,22 @@ def controller_timers(controller, context):
     return update, (lambda k: controller.compute_command(*args)), command
 
 
-def output_timer(system, context):
-    """A timer of ``CalcOutput`` of all of a system's outputs into a preallocated output."""
+def output_timer(system, context, *, nudge_time=False):
+    """A timer of ``CalcOutput`` of all of a system's outputs into a preallocated output.
+
+    ``nudge_time``: move the context time by 1 ns per call, so that a system
+    that caches a time-dependent computation (the contact switch's
+    transition) computes it every call.
+    """
     output = system.AllocateOutput()
-    return lambda k: system.CalcOutput(context, output)
+    if not nudge_time:
+        return lambda k: system.CalcOutput(context, output)
+    t0 = context.get_time()
+
+    def timer(k):
+        context.SetTime(t0 + k * 1e-9)
+        system.CalcOutput(context, output)
+    return timer
 
 
 def _controller_variant(station, null_space):
@@ -302,7 +314,8 @@ def run_per_call(*, calls=2000, batches=7, fmu_steps=2000, fmu_repeats=5):
         for name in ("contact_switch", "reference"):
             system = station.systems[name]
             timers[f"{name}_outputs"] = output_timer(
-                system, fixed_input_context(system, system.GetMyContextFromRoot(root)))
+                system, fixed_input_context(system, system.GetMyContextFromRoot(root)),
+                nudge_time=True)
         figures = {}
         for name, (med, best) in time_interleaved(timers, calls=calls, batches=batches).items():
             figures[f"{name}_us"] = med

@@ -534,3 +534,30 @@ def test_bad_switch_config(config, fragments):
         ContactSwitch(ContactSwitchConfig(desired_force=[0.0, 1.0]), period_s=0.04)
     with pytest.raises(ConfigError, match="reference.direction.*non-zero"):
         CartesianApproachReference(CartesianApproach(direction=[0, 0, 0]), RigidTransform())
+
+
+def test_contact_switch_computes_its_transition_once_per_context():
+    from unittest import mock
+
+    from hybrid_systems.config import ContactSwitchConfig
+    from hybrid_systems.control import laws as switch_laws
+    switch = ContactSwitch(ContactSwitchConfig(directions=["z"]), period_s=0.04)
+    context = switch.CreateDefaultContext()
+    force = switch.GetInputPort("F_TCP_W_measured")
+    force.FixValue(context, np.array([0, 0, 0, 0, 0, -0.5]))
+    names = ["selection", "F_TCP_W_desired", "mode", "switch_time"]
+    with mock.patch.object(switch_laws, "contact_switch_transition",
+                           wraps=switch_laws.contact_switch_transition) as transition:
+        values = [switch.GetOutputPort(name).Eval(context).copy() for name in names]
+        latched = switch.EvalUniquePeriodicDiscreteUpdate(context)
+        assert transition.call_count == 1  # four outputs and the latch share it
+        assert values[0][5] == 1.0 and latched.get_vector(0).get_value()[5] == 1.0
+        # A new input, time or state is a new transition.
+        force.FixValue(context, np.array([0, 0, 0, 0, 0, -0.1]))
+        assert switch.GetOutputPort("selection").Eval(context)[5] == 0.0
+        context.SetTime(0.04)
+        switch.GetOutputPort("selection").Eval(context)
+        context.SetDiscreteState(0, np.eye(6)[5])
+        # Held force control stays on (no return to position control configured).
+        assert switch.GetOutputPort("selection").Eval(context)[5] == 1.0
+        assert transition.call_count == 4

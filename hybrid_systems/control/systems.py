@@ -16,9 +16,10 @@ from typing import Optional
 
 import numpy as np
 
+from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.multibody.tree import JacobianWrtVariable
-from pydrake.systems.framework import LeafSystem, Diagram, DiagramBuilder
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, ValueProducer
 from pydrake.systems.primitives import ConstantVectorSource
 
 from hybrid_systems.config import (
@@ -475,6 +476,15 @@ class ContactSwitch(LeafSystem):
         # serves it without a Python call) and the loss timers plus switch time.
         self._mode_index = self.DeclareDiscreteState(initial_mode)
         self._state_index = self.DeclareDiscreteState(np.full(7, np.nan))
+        # The transition of the current context, computed once and shared by
+        # the latch and every output (the controller reads two of them at
+        # each sample); it depends on time, state and the force input.
+        self._transition = self.DeclareCacheEntry(
+            description="contact switch transition",
+            value_producer=ValueProducer(allocate=lambda: AbstractValue.Make(None),
+                                         calc=self._calc_transition),
+            prerequisites_of_calc={self.time_ticket(), self.xd_ticket(),
+                                   self.input_port_ticket(self._force_port.get_index())})
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._latch)
         self.DeclareVectorOutputPort("selection", 6, self._calc_selection)
         self.DeclareVectorOutputPort("F_TCP_W_desired", 6, self._calc_desired)
@@ -490,6 +500,13 @@ class ContactSwitch(LeafSystem):
         return self._period
 
     def _next(self, context):
+        """The transition at ``context`` (cached: computed once per context)."""
+        return self._transition.Eval(context)
+
+    def _calc_transition(self, context, value):
+        value.set_value(self._compute_next(context))
+
+    def _compute_next(self, context):
         mode = context.get_discrete_state(self._mode_index).get_value()
         x = context.get_discrete_state(self._state_index).get_value()
         f = self._force_port.Eval(context)
