@@ -19,7 +19,8 @@ import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, ZeroOrderHold
+from pydrake.systems.primitives import (ConstantVectorSource, LogVectorOutput, Multiplexer,
+                                        ZeroOrderHold)
 
 from hybrid_systems import config as cfg
 from hybrid_systems.arm import add_yumi_right_arm
@@ -48,7 +49,8 @@ class Station:
     # Named subsystems ("velocity_loop", "controller", "contact_switch",
     # "reference", "sensor", "environment", "contact_monitor").
     systems: dict = field(default_factory=dict)
-    # Loggers by signal group name: (VectorLogSink, column names).
+    # Loggers by name: (VectorLogSink, column names of its rows). The station
+    # logs all its signal groups through one multiplexer into "signals".
     loggers: dict = field(default_factory=dict)
     # Result of the gain design, when the scenario asked for one.
     design: object = None
@@ -340,10 +342,10 @@ def MakeHybridStation(scenario, *, scenario_dir=None, meshcat=None,
     if add_loggers and include_controller:
         period = _log_period(scenario)
 
+        groups = []
+
         def log(name, port, columns):
-            sink = LogVectorOutput(port, builder, period)
-            sink.set_name(f"log_{name}")
-            loggers[name] = (sink, columns)
+            groups.append((name, port, columns))
 
         log("state", arm.state, [f"q_{i}" for i in range(n)] + [f"qdot_{i}" for i in range(n)])
         log("command", controller.GetOutputPort("velocity_command"),
@@ -369,6 +371,17 @@ def MakeHybridStation(scenario, *, scenario_dir=None, meshcat=None,
         if contact_port is not None:
             log("contact", contact_port,
                 ["contact_force_x_N", "contact_force_y_N", "contact_force_z_N"])
+        # One C++ multiplexer into one sink: one publish event per logging
+        # sample instead of one per signal group (five sinks cost about 2 %
+        # of the C++ floor's speed, one costs nothing measurable;
+        # docs/benchmarks.md).
+        mux = builder.AddNamedSystem("signals_mux", Multiplexer(
+            [len(columns) for _, _, columns in groups]))
+        for index, (_, port, _) in enumerate(groups):
+            builder.Connect(port, mux.get_input_port(index))
+        sink = LogVectorOutput(mux.get_output_port(), builder, period)
+        sink.set_name("log_signals")
+        loggers["signals"] = (sink, [c for _, _, columns in groups for c in columns])
 
     if meshcat is not None:
         from pydrake.visualization import AddDefaultVisualization
