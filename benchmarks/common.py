@@ -110,13 +110,19 @@ def median(values):
 
 def machine_info():
     """Python, Drake, NumPy versions and the processor, for the record."""
+    import importlib.metadata
+
     import numpy
-    import pydrake
+    try:
+        drake_version = importlib.metadata.version("drake")
+    except importlib.metadata.PackageNotFoundError:  # a source build of pydrake
+        import pydrake
+        drake_version = getattr(pydrake, "__version__", "unknown")
     try:
         cpus = len(__import__("os").sched_getaffinity(0))
     except AttributeError:  # not on Linux
         cpus = __import__("os").cpu_count()
-    return {"python": platform.python_version(), "drake": getattr(pydrake, "__version__", "?"),
+    return {"python": platform.python_version(), "drake": drake_version,
             "numpy": numpy.__version__, "machine": platform.machine(),
             "processor": platform.processor() or platform.machine(), "cpus": cpus,
             "platform": platform.platform()}

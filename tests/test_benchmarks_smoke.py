@@ -46,6 +46,8 @@ def written(tmp_path_factory):
 def test_json_has_the_documented_keys_and_positive_figures(written):
     assert {"schema_version", "command", "mode", "sizes", "machine", "realtime", "per_call",
             "profile", "profile_fmu", "targets"} <= set(written)
+    import importlib.metadata
+    assert written["machine"]["drake"] == importlib.metadata.version("drake")
     cases = written["realtime"]["cases"]
     assert set(cases) == {"floor", "native", "fmu", "floor_replay"}
     for name, row in cases.items():
