@@ -18,6 +18,8 @@ Cases (all built once; building is not timed):
 - ``native`` / ``fmu``: scenarios/fig5_designed.yaml and
   scenarios/fig5_designed_fmu.yaml as ``hybrid_systems.runner`` builds them
   (controller, switch, reference, F/T sensor, loggers every 2 ms).
+- ``fmu_communication_2ms``: the FMU scenario with a 2 ms communication step
+  (the FMU coupling at half the plant rate: a speed/accuracy option).
 - ``native_no_loggers`` / ``fmu_no_loggers``: the same without loggers, to
   separate what the logging costs (the loggers publish every 2 ms and
   evaluate their input ports, i.e. the Python sensor, switch and reference).
@@ -100,7 +102,13 @@ FMU_SCENARIO = ROOT / "scenarios" / "fig5_designed_fmu.yaml"
 FLOOR_TCP_VELOCITY_W = np.array([0.0, 0.0, 0.0, 0.0, 0.0, -0.005])
 #: Case names in the order of one round (the first three are the headline).
 CASES = ("floor", "native", "fmu", "native_no_loggers", "fmu_no_loggers", "floor_replay",
-         "floor_python_noops")
+         "floor_python_noops", "fmu_communication_2ms")
+
+
+def _communication_step(seconds):
+    def edit(scenario):
+        scenario.environment.communication_step_s = seconds
+    return edit
 
 
 @dataclass
@@ -272,9 +280,12 @@ def build_floor_python_noops(count, *, duration_s=None):
     return case
 
 
-def build_scenario_case(name, scenario_path, *, add_loggers=True, duration_s=None):
-    """A Case of the closed-loop scenario as the runner builds it."""
+def build_scenario_case(name, scenario_path, *, add_loggers=True, duration_s=None, edit=None):
+    """A Case of the closed-loop scenario as the runner builds it (``edit(scenario)``
+    may change the loaded scenario first)."""
     scenario, _, scenario_dir = load_scenario(scenario_path)
+    if edit is not None:
+        edit(scenario)
     station = MakeHybridStation(scenario, scenario_dir=scenario_dir, add_loggers=add_loggers)
     resolved = station.scenario
     return Case(name=name, diagram=station.diagram, station=station,
@@ -297,6 +308,9 @@ def build_cases(names=CASES, *, duration_s=None):
             "native_no_loggers", NATIVE_SCENARIO, add_loggers=False, duration_s=duration_s),
         "fmu_no_loggers": lambda: build_scenario_case(
             "fmu_no_loggers", FMU_SCENARIO, add_loggers=False, duration_s=duration_s),
+        "fmu_communication_2ms": lambda: build_scenario_case(
+            "fmu_communication_2ms", FMU_SCENARIO, duration_s=duration_s,
+            edit=_communication_step(0.002)),
     }
     unknown = [n for n in names if n not in builders]
     if unknown:
