@@ -17,12 +17,13 @@ Cases (all built once; building is not timed):
   is the fastest the same physics runs in Drake.
 - ``native`` / ``fmu``: scenarios/fig5_designed.yaml and
   scenarios/fig5_designed_fmu.yaml as ``hybrid_systems.runner`` builds them
-  (controller, switch, reference, F/T sensor, loggers every 2 ms).
+  (controller, switch, reference, F/T sensor, one logger every 4 ms).
 - ``fmu_communication_2ms``: the FMU scenario with a 2 ms communication step
   (the FMU coupling at half the plant rate: a speed/accuracy option).
 - ``native_no_loggers`` / ``fmu_no_loggers``: the same without loggers, to
-  separate what the logging costs (the loggers publish every 2 ms and
-  evaluate their input ports, i.e. the Python sensor, switch and reference).
+  separate what the logging costs (the logger publishes every 4 ms and
+  evaluates C++ ports only: the measured force is the controller's held
+  sample).
 
 Diagnostic cases (C++ physics, to explain the gap to the floor):
 
@@ -468,7 +469,7 @@ def run_realtime(*, repeats=3, duration_s=None, cases=CASES, progress=None):
 def profile_case(name, *, duration_s=None, top=15):
     """cProfile of one run of a case: top functions by own time, and how often
     each project function is called per simulated second (1000/s would be the
-    plant rate, 500/s the logging rate, 25/s the controller rate)."""
+    plant rate, 250/s the logging rate, 25/s the controller rate)."""
     case = build_cases([name], duration_s=duration_s)[name]
     try:
         simulator = _new_simulator(case)
