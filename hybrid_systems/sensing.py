@@ -209,7 +209,8 @@ class WristForceTorqueSensor(LeafSystem):
     def ideal_reading(self, context):
         """Noise- and filter-free reading (6): compensated wrench about the TCP in W, plus bias.
 
-        Written for speed (the loggers evaluate it every logging period): the
+        Written for speed (the controller and switch read it every sample, and a
+        ``logging.measured_force: every_sample`` log every logging period): the
         3-vector algebra is done in scalar arithmetic on tuples (NumPy's
         per-call overhead on 3-vectors, ~40 us for one ``np.cross`` here,
         dominated the reading), and ``I_cm alpha`` is evaluated as
