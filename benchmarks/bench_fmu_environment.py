@@ -49,7 +49,40 @@ STIFFNESS, DAMPING = 1.0e4, 20.0  # the SpringDamperWall FMU's defaults
 DEPTH_M = 0.2e-3
 
 
-class PythonSpringDamperWall(LeafSystem):
+class _CouplingStructure(LeafSystem):
+    """
+    .. pydrake_system::
+
+        name: _CouplingStructure
+        input_ports:
+        - plant_state
+        output_ports:
+        - applied_spatial_force
+
+    FmuEnvironment's ports, states and update structure without an FMU:
+    the ``plant_state`` input and its kinematics, the ``applied_spatial_force``
+    abstract state and output, three discrete states (outputs, force, serial),
+    a periodic unrestricted update ``self._update`` at ``period_s``."""
+
+    def __init__(self, plant, period_s):
+        super().__init__()
+        tcp = plant.GetFrameByName("tcp")
+        self._kinematics = TcpPointKinematics(plant, tcp)
+        self._applied = ExternallyAppliedSpatialForce()
+        self._applied.body_index = tcp.body().index()
+        self._applied.p_BoBq_B = np.asarray(tcp.GetFixedPoseInBodyFrame().translation(), float)
+        self._F = np.zeros(6)
+        self._state_port = self.DeclareVectorInputPort("plant_state",
+                                                       plant.num_multibody_states())
+        self._outputs = self.DeclareDiscreteState(2)
+        self._force = self.DeclareDiscreteState(3)
+        self._serial = self.DeclareDiscreteState(1)
+        self._state = self.DeclareAbstractState(AbstractValue.Make([self._applied]))
+        self.DeclareStateOutputPort("applied_spatial_force", self._state)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, 0.0, self._update)
+
+
+class PythonSpringDamperWall(_CouplingStructure):
     """Same law as the SpringDamperWall FMU, in Python.
 
     .. pydrake_system::
@@ -68,22 +101,8 @@ class PythonSpringDamperWall(LeafSystem):
     """
 
     def __init__(self, plant, period_s):
-        super().__init__()
-        tcp = plant.GetFrameByName("tcp")
-        self._kinematics = TcpPointKinematics(plant, tcp)
-        self._applied = ExternallyAppliedSpatialForce()
-        self._applied.body_index = tcp.body().index()
-        self._applied.p_BoBq_B = np.asarray(tcp.GetFixedPoseInBodyFrame().translation(), float)
-        self._F = np.zeros(6)
-        self._state_port = self.DeclareVectorInputPort("plant_state",
-                                                       plant.num_multibody_states())
-        self._outputs = self.DeclareDiscreteState(2)
-        self._force = self.DeclareDiscreteState(3)
-        self._serial = self.DeclareDiscreteState(1)
-        self._state = self.DeclareAbstractState(AbstractValue.Make([self._applied]))
-        self.DeclareStateOutputPort("applied_spatial_force", self._state)
+        super().__init__(plant, period_s)
         self.DeclareStateOutputPort("F_contact_W", self._force)
-        self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, 0.0, self._update)
 
     def _update(self, context, state):
         int(context.get_discrete_state(self._serial).GetAtIndex(0))
@@ -115,7 +134,7 @@ PRICE_LIST_LEVELS = {
 }
 
 
-class InLoopPriceSystem(LeafSystem):
+class InLoopPriceSystem(_CouplingStructure):
     """
     .. pydrake_system::
 
@@ -132,22 +151,9 @@ class InLoopPriceSystem(LeafSystem):
     """
 
     def __init__(self, plant, level):
-        super().__init__()
+        super().__init__(plant, plant.time_step())
         self._level = int(level)
-        tcp = plant.GetFrameByName("tcp")
-        self._kinematics = TcpPointKinematics(plant, tcp)
-        self._applied = ExternallyAppliedSpatialForce()
-        self._applied.body_index = tcp.body().index()
-        self._F = np.zeros(6)
         self._count = 0
-        self._state_port = self.DeclareVectorInputPort("plant_state",
-                                                       plant.num_multibody_states())
-        self._outputs = self.DeclareDiscreteState(2)
-        self._force = self.DeclareDiscreteState(3)
-        self._serial = self.DeclareDiscreteState(1)
-        self._state = self.DeclareAbstractState(AbstractValue.Make([self._applied]))
-        self.DeclareStateOutputPort("applied_spatial_force", self._state)
-        self.DeclarePeriodicUnrestrictedUpdateEvent(plant.time_step(), 0.0, self._update)
 
     def _update(self, context, state):
         level = self._level
