@@ -80,7 +80,7 @@ def run(*, quick=False, cases=bench_realtime.CASES, profile=True, progress=None,
         raise BenchmarkError(f"unknown run sizes {unknown}; known: {sorted(sizes)}")
     sizes.update(overrides)
     report = {
-        "schema_version": 1,
+        "schema_version": 2,  # 2: bracketed ratios, ratio_samples, price list, exact replay
         "command": "python benchmarks/run_all.py" + (" --quick" if quick else ""),
         "mode": "quick" if quick else "full",
         "sizes": sizes,
