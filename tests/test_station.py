@@ -134,3 +134,27 @@ def test_logged_measured_force_is_what_the_controller_sampled():
     with pytest.raises(Exception, match="measured_force"):
         load_scenario(SCENARIOS / "fig5_designed.yaml",
                       scenario_text="{logging: {measured_force: sometimes}}")
+
+
+def test_a_failing_simulation_becomes_a_simulation_error_with_its_time():
+    from pydrake.systems.framework import LeafSystem
+
+    from hybrid_systems.analysis.simulated import initialize_and_advance
+    from hybrid_systems.errors import SimulationError
+
+    class FailsAtTenMilliseconds(LeafSystem):
+        def __init__(self):
+            super().__init__()
+            self.DeclareDiscreteState(1)
+            self.DeclarePeriodicDiscreteUpdateEvent(0.001, 0.0, self._update)
+
+        def _update(self, context, discrete_state):
+            if context.get_time() >= 0.01 - 1e-12:
+                raise RuntimeError("the model left its valid range")
+
+    builder = DiagramBuilder()
+    builder.AddSystem(FailsAtTenMilliseconds())
+    simulator = Simulator(builder.Build())
+    with pytest.raises(SimulationError, match="probe run failed: .*valid range") as info:
+        initialize_and_advance(simulator, 1.0, what="probe run")
+    assert info.value.time_s == pytest.approx(0.01)

@@ -41,6 +41,7 @@ from hybrid_systems.analysis.linearization import (
     sampled_free_motion_matrix,
 )
 from hybrid_systems.analysis.simulated import (
+    initialize_and_advance,
     scenario_jacobian,
     scenario_position_gain,
     scenario_selection,
@@ -49,7 +50,7 @@ from hybrid_systems.analysis.simulated import (
     set_consistent_arm_state,
 )
 from hybrid_systems import config as cfg
-from hybrid_systems.errors import ConfigError, DimensionError, SimulationError
+from hybrid_systems.errors import ConfigError, DimensionError
 
 __all__ = [
     "spectrum_distance",
@@ -343,12 +344,7 @@ def finite_difference_sampled_map(scenario, *, position_step_rad=1e-5,
             raise DimensionError("expected the controller to hold one discrete state (command)")
         controller_context.SetDiscreteState(0, x[2 * n:])
         simulator = Simulator(diagram, context)
-        try:
-            simulator.Initialize()
-            simulator.AdvanceTo(ts)
-        except RuntimeError as exc:
-            raise SimulationError(f"one-period simulation failed: {exc}",
-                                  time_s=context.get_time()) from exc
+        initialize_and_advance(simulator, ts, what="one-period simulation")
         plant_context = plant.GetMyContextFromRoot(context)
         return np.concatenate([plant.GetPositions(plant_context, instance) - q_d,
                                plant.GetVelocities(plant_context, instance),

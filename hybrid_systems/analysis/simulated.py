@@ -54,6 +54,7 @@ __all__ = [
     "require_fixed_selection_free_motion",
     "set_consistent_arm_state",
     "simulate_scenario",
+    "initialize_and_advance",
     "position_error",
     "fit_exponential_rate",
     "FreeMotionGrowth",
@@ -189,14 +190,21 @@ def simulate_scenario(scenario, *, duration_s=None, scenario_dir=None, initial_p
     set_consistent_arm_state(station, context, q, v)
     duration = resolved.duration_s if duration_s is None else float(duration_s)
     try:
-        simulator.Initialize()
-        simulator.AdvanceTo(duration)
-    except RuntimeError as exc:
-        raise SimulationError(f"simulation of the scenario failed: {exc}",
-                              time_s=context.get_time()) from exc
+        initialize_and_advance(simulator, duration, what="simulation of the scenario")
     finally:
         station.close()
     return station, signals_frame(station, context)
+
+
+def initialize_and_advance(simulator, until_s, *, what):
+    """``Initialize()`` then ``AdvanceTo(until_s)``; a Drake failure becomes a
+    SimulationError naming ``what`` and the time the simulation reached."""
+    try:
+        simulator.Initialize()
+        simulator.AdvanceTo(until_s)
+    except RuntimeError as exc:
+        raise SimulationError(f"{what} failed: {exc}",
+                              time_s=simulator.get_context().get_time()) from exc
 
 
 # --------------------------------------------------------------------------
