@@ -574,3 +574,15 @@ def test_build_error_names_model_and_shows_gcc_output(tmp_path, monkeypatch):
     assert "error" in err.stderr and "guided_spring.c" in err.stderr
     assert err.stderr.strip() in str(err)
     assert not (tmp_path / "out" / "GuidedSpring_fmi2.fmu").exists()
+
+
+@pytest.mark.parametrize("model,version", ALL, ids=IDS)
+def test_debug_logging_accepts_the_declared_categories_only(model, version, sim_factory):
+    from hybrid_systems.fmu_build import LOG_CATEGORIES
+    sim = sim_factory(model, version)
+    declared = [c.name for c in sim.md.logCategories]
+    assert declared == [name for name, _ in LOG_CATEGORIES]
+    sim.fmu.setDebugLogging(True, declared)  # every declared category: OK
+    assert sim.errors() == []
+    assert call_fails(sim.fmu.setDebugLogging, True, ["logEverything"]) == ERROR
+    assert any("unknown category 'logEverything'" in m for m in sim.errors())

@@ -40,31 +40,11 @@ const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 
 const char *fmi2GetVersion(void) { return fmi2Version; }
 
-static const char *const log_categories[] = {"logStatusError", "logStatusWarning", "logInfo"};
-
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
                                const fmi2String categories[]) {
-    size_t i, j;
     GET_CORE(c)
-    if (!hs_check_mode(core, "fmi2SetDebugLogging", HS_MASK_ANY_BUT_FATAL)) {
-        return fmi2Error;
-    }
-    for (i = 0; i < nCategories; i++) {
-        int known = 0;
-        for (j = 0; j < sizeof log_categories / sizeof log_categories[0]; j++) {
-            if (categories != NULL && categories[i] != NULL &&
-                strcmp(categories[i], log_categories[j]) == 0) {
-                known = 1;
-            }
-        }
-        if (!known) {
-            hs_log(core, HS_ERROR, "logStatusError", "fmi2SetDebugLogging: unknown category '%s'",
-                   (categories != NULL && categories[i] != NULL) ? categories[i] : "(null)");
-            return fmi2Error;
-        }
-    }
-    core->logging_on = loggingOn ? 1 : 0;
-    return fmi2OK;
+    return (fmi2Status)hs_set_debug_logging(core, "fmi2SetDebugLogging", loggingOn ? 1 : 0,
+                                            nCategories, (const char *const *)categories);
 }
 
 /* ---- instantiation -------------------------------------------------------- */

@@ -46,31 +46,11 @@ static HsCore *core_of(fmi3Instance instance) {
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
 
-static const char *const log_categories[] = {"logStatusError", "logStatusWarning", "logInfo"};
-
 fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t nCategories,
                                const fmi3String categories[]) {
-    size_t i, j;
     GET_CORE(instance)
-    if (!hs_check_mode(core, "fmi3SetDebugLogging", HS_MASK_ANY_BUT_FATAL)) {
-        return fmi3Error;
-    }
-    for (i = 0; i < nCategories; i++) {
-        int known = 0;
-        for (j = 0; j < sizeof log_categories / sizeof log_categories[0]; j++) {
-            if (categories != NULL && categories[i] != NULL &&
-                strcmp(categories[i], log_categories[j]) == 0) {
-                known = 1;
-            }
-        }
-        if (!known) {
-            hs_log(core, HS_ERROR, "logStatusError", "fmi3SetDebugLogging: unknown category '%s'",
-                   (categories != NULL && categories[i] != NULL) ? categories[i] : "(null)");
-            return fmi3Error;
-        }
-    }
-    core->logging_on = loggingOn ? 1 : 0;
-    return fmi3OK;
+    return (fmi3Status)hs_set_debug_logging(core, "fmi3SetDebugLogging", loggingOn ? 1 : 0,
+                                            nCategories, (const char *const *)categories);
 }
 
 /* ---- instantiation ------------------------------------------------------------ */

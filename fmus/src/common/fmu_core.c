@@ -112,6 +112,32 @@ int hs_check_mode(HsCore *core, const char *function, unsigned mask) {
     return 1;
 }
 
+static const char *const hs_log_categories[] = {"logStatusError", "logStatusWarning", "logInfo"};
+
+HsStatus hs_set_debug_logging(HsCore *core, const char *function, int logging_on,
+                              size_t n_categories, const char *const categories[]) {
+    size_t i, j;
+    if (!hs_check_mode(core, function, HS_MASK_ANY_BUT_FATAL)) {
+        return HS_ERROR;
+    }
+    for (i = 0; i < n_categories; i++) {
+        const char *name = categories != NULL ? categories[i] : NULL;
+        int known = 0;
+        for (j = 0; j < sizeof hs_log_categories / sizeof hs_log_categories[0]; j++) {
+            if (name != NULL && strcmp(name, hs_log_categories[j]) == 0) {
+                known = 1;
+            }
+        }
+        if (!known) {
+            hs_log(core, HS_ERROR, "logStatusError", "%s: unknown category '%s'", function,
+                   name != NULL ? name : "(null)");
+            return HS_ERROR;
+        }
+    }
+    core->logging_on = logging_on ? 1 : 0;
+    return HS_OK;
+}
+
 HsStatus hs_not_supported(HsCore *core, const char *function) {
     hs_log_error(core, function, "function not supported by this FMU");
     return HS_ERROR;

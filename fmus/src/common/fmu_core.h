@@ -97,6 +97,11 @@ HsStatus hs_serialize_state(HsCore *core, const char *function, const HsSnapshot
 HsStatus hs_deserialize_state(HsCore *core, const char *function, const unsigned char *buffer,
                               size_t size, HsSnapshot **state);
 
+/* fmi2/fmi3SetDebugLogging: checks the mode and every category (the ones
+ * the model description lists), then switches logging. */
+HsStatus hs_set_debug_logging(HsCore *core, const char *function, int logging_on,
+                              size_t n_categories, const char *const categories[]);
+
 /* Used by the glue for functions the FMU does not support. */
 HsStatus hs_not_supported(HsCore *core, const char *function);
 
