@@ -18,10 +18,7 @@
 #include <string.h>
 
 #include "fmi2FunctionTypes.h"
-
-#define N_STEPS 1000
-#define DT 1e-3
-#define N_REPLAY 50
+#include "host_common.h"
 
 static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
                    fmi2String category, fmi2String message, ...) {
@@ -30,26 +27,7 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
             category ? category : "", message ? message : "");
 }
 
-static void *lib;
-
-static void *sym(const char *name) {
-    void *p = dlsym(lib, name);
-    if (p == NULL) {
-        fprintf(stderr, "missing symbol %s\n", name);
-        exit(10);
-    }
-    return p;
-}
-
-#define LOAD(T, name) T *name = (T *)sym(#name)
-#define CHECK(call, code)                                                                        \
-    do {                                                                                         \
-        fmi2Status st_ = (call);                                                                 \
-        if (st_ != fmi2OK) {                                                                     \
-            fprintf(stderr, "FAIL: %s returned %d\n", #call, (int)st_);                          \
-            return code;                                                                         \
-        }                                                                                        \
-    } while (0)
+#define CHECK(call, code) CHECK_STATUS(fmi2Status, fmi2OK, call, code)
 
 int main(int argc, char **argv) {
     fmi2CallbackFunctions cb;

@@ -13,10 +13,7 @@
 #include <string.h>
 
 #include "fmi3FunctionTypes.h"
-
-#define N_STEPS 1000
-#define DT 1e-3
-#define N_REPLAY 50
+#include "host_common.h"
 
 static void logger(fmi3InstanceEnvironment env, fmi3Status status, fmi3String category,
                    fmi3String message) {
@@ -25,26 +22,7 @@ static void logger(fmi3InstanceEnvironment env, fmi3Status status, fmi3String ca
             message ? message : "");
 }
 
-static void *lib;
-
-static void *sym(const char *name) {
-    void *p = dlsym(lib, name);
-    if (p == NULL) {
-        fprintf(stderr, "missing symbol %s\n", name);
-        exit(10);
-    }
-    return p;
-}
-
-#define LOAD(T, name) T *name = (T *)sym(#name)
-#define CHECK(call, code)                                                                        \
-    do {                                                                                         \
-        fmi3Status st_ = (call);                                                                 \
-        if (st_ != fmi3OK) {                                                                     \
-            fprintf(stderr, "FAIL: %s returned %d\n", #call, (int)st_);                          \
-            return code;                                                                         \
-        }                                                                                        \
-    } while (0)
+#define CHECK(call, code) CHECK_STATUS(fmi3Status, fmi3OK, call, code)
 
 int main(int argc, char **argv) {
     fmi3Instance c;
