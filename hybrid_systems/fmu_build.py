@@ -326,21 +326,31 @@ def _variable_attributes(v):
     return attrs
 
 
+def _value_attributes(v: Variable) -> dict:
+    """unit, start and (closed) min of a Real / Float64 variable, the same in FMI 2 and 3."""
+    attrs = {"unit": v.unit}
+    if v.start is not None:
+        attrs["start"] = _fmt(v.start)
+    if v.min is not None and not v.min_open:
+        attrs["min"] = _fmt(v.min)
+    return attrs
+
+
+def _root_attributes(model: Model, version: int) -> dict:
+    """The fmiModelDescription attributes; the model's token is FMI 2's guid and FMI 3's
+    instantiationToken."""
+    attrs = {"fmiVersion": f"{version}.0", "modelName": model.name,
+             "guid" if version == 2 else "instantiationToken": model.token,
+             "description": model.description, "author": "hybrid_systems project",
+             "version": "1.0", "generationTool": "hybrid_systems.fmu_build",
+             "variableNamingConvention": "flat"}
+    if version == 2:
+        attrs["numberOfEventIndicators"] = "0"
+    return attrs
+
+
 def _model_description_fmi2(model: Model) -> str:
-    root = ET.Element(
-        "fmiModelDescription",
-        {
-            "fmiVersion": "2.0",
-            "modelName": model.name,
-            "guid": model.token,
-            "description": model.description,
-            "author": "hybrid_systems project",
-            "version": "1.0",
-            "generationTool": "hybrid_systems.fmu_build",
-            "variableNamingConvention": "flat",
-            "numberOfEventIndicators": "0",
-        },
-    )
+    root = ET.Element("fmiModelDescription", _root_attributes(model, 2))
     cs = ET.SubElement(
         root,
         "CoSimulation",
@@ -370,12 +380,7 @@ def _model_description_fmi2(model: Model) -> str:
         index[v.vr] = i
         attrs = _variable_attributes(v)
         sv = ET.SubElement(mv, "ScalarVariable", attrs)
-        real = {"unit": v.unit}
-        if v.start is not None:
-            real["start"] = _fmt(v.start)
-        if v.min is not None and not v.min_open:
-            real["min"] = _fmt(v.min)
-        ET.SubElement(sv, "Real", real)
+        ET.SubElement(sv, "Real", _value_attributes(v))
     ms = ET.SubElement(root, "ModelStructure")
     outputs = [v for v in sorted(model.variables, key=lambda v: v.vr) if v.causality == "output"]
     out_el = ET.SubElement(ms, "Outputs")
@@ -399,19 +404,7 @@ def _model_description_fmi2(model: Model) -> str:
 
 
 def _model_description_fmi3(model: Model) -> str:
-    root = ET.Element(
-        "fmiModelDescription",
-        {
-            "fmiVersion": "3.0",
-            "modelName": model.name,
-            "instantiationToken": model.token,
-            "description": model.description,
-            "author": "hybrid_systems project",
-            "version": "1.0",
-            "generationTool": "hybrid_systems.fmu_build",
-            "variableNamingConvention": "flat",
-        },
-    )
+    root = ET.Element("fmiModelDescription", _root_attributes(model, 3))
     ET.SubElement(
         root,
         "CoSimulation",
@@ -451,11 +444,7 @@ def _model_description_fmi3(model: Model) -> str:
     )
     for v in sorted(model.variables, key=lambda v: v.vr):
         attrs = _variable_attributes(v)
-        attrs["unit"] = v.unit
-        if v.start is not None:
-            attrs["start"] = _fmt(v.start)
-        if v.min is not None and not v.min_open:
-            attrs["min"] = _fmt(v.min)
+        attrs.update(_value_attributes(v))
         ET.SubElement(mv, "Float64", attrs)
     ms = ET.SubElement(root, "ModelStructure")
     outputs = [v for v in sorted(model.variables, key=lambda v: v.vr) if v.causality == "output"]
