@@ -220,9 +220,10 @@ def build_floor_replay(*, duration_s=None):
     h = scenario.plant.time_step
     step_logs = {}
 
-    def log_every_step(builder, station):
+    def log_every_step(builder):
         step_logs["command"] = LogVectorOutput(
-            station.systems["controller"].GetOutputPort("velocity_command"), builder, h)
+            builder.GetSubsystemByName("controller").GetOutputPort("velocity_command"),
+            builder, h)
 
     station = MakeHybridStation(scenario, scenario_dir=scenario_dir, add_loggers=False,
                                 prebuild_callback=log_every_step)

@@ -62,7 +62,7 @@ def _parser():
     p = sub.add_parser("diagram", help="write the built diagram's Graphviz (.dot, and .svg "
                                        "when graphviz is installed)")
     _add_scenario_args(p)
-    p.add_argument("--out-dir", default=None, help="folder (default: the repository's diagrams/)")
+    p.add_argument("--out-dir", default=None, help="folder (default: the current folder)")
     p.add_argument("--all", action="store_true", help="every scenario of the file")
 
     p = sub.add_parser("analyze", help="eigenvalues of eq. (8)/(13) and the alpha bounds")
@@ -165,9 +165,9 @@ def _cmd_analyze(args):
 
 def _cmd_design(args):
     from hybrid_systems.scenario_analysis import design_scenario
-    scenario, name, _ = _load(args)
+    scenario, name, scenario_dir = _load(args)
     out = Path(args.out) if args.out else Path("results") / f"{name}_design"
-    report = design_scenario(scenario, name=name, out_dir=out)
+    report = design_scenario(scenario, name=name, out_dir=out, scenario_dir=scenario_dir)
     if args.json:
         print(json.dumps(report["json"], indent=2))
     else:

@@ -1,10 +1,13 @@
-"""Configuration dataclasses: the scenario schema, one class per swappable part.
+"""The scenario schema: one dataclass tree, one class per swappable part.
 
 Every field carries its meaning, unit and default in the comment above it.
 These classes are loaded from YAML with Drake's ``yaml_load_typed``; a
 ``Union`` field is chosen by YAML tag (``velocity_loop: !PiVelocityLoop {}``).
-Validation with dotted field paths lives in ``hybrid_systems.scenario``; the
-systems that consume a config also check it (typed ``ConfigError``).
+The root is :class:`Scenario`. Loading and validation with dotted field paths
+live in ``hybrid_systems.scenario`` (the one place with a rule per field);
+everything derived from a scenario (defaults that depend on the robot, K_P, the
+designed D, the stiffness estimate, the absolute FMU path) is filled in once by
+``hybrid_systems.resolve.resolve_scenario``.
 
 Conventions used throughout (see docs/conventions.md):
 - base frame = Drake's world frame W (the YuMi body frame is welded to it);
@@ -18,6 +21,7 @@ from dataclasses import dataclass, field
 from typing import Optional, Union
 
 from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.analysis import SimulatorConfig
 
 __all__ = [
     "DIRECTION_NAMES",
@@ -45,6 +49,10 @@ __all__ = [
     "GainDesignConfig",
     "LoggingConfig",
     "default_plant_config",
+    "YumiRightArm",
+    "PlanarArm",
+    "RobotConfig",
+    "Scenario",
 ]
 
 #: Names of the 6 Cartesian directions, in Drake's spatial-vector order.
@@ -400,6 +408,13 @@ class FmuEnvironment:
     force_output: str = "contact_force"
     # Parameters set before initialization.
     parameters: list[FmuParameter] = field(default_factory=list)
+    # Names of the FMU parameters that make up the environment's stiffness
+    # along ``axis``, combined in series (our GuidedSpring FMU:
+    # [spring_stiffness, contact_stiffness]). Their values come from
+    # ``parameters`` when set there, else from the FMU's model description.
+    # Empty: the FMU declares no stiffness, and a gain design then needs
+    # ``gain_design.stiffness_estimate_N_per_m``.
+    stiffness_parameters: list[str] = field(default_factory=list)
     # Communication step, s: an integer multiple (>= 1) of the plant step.
     # None: the plant step.
     communication_step_s: Optional[float] = None
@@ -424,8 +439,14 @@ class GainDesignConfig:
     # Target damping ratio delta per force-controlled direction (> 0).
     damping_ratio: list[float] = field(default_factory=lambda: [1.0])
     # Environment stiffness estimate per force-controlled direction, N/m (> 0).
-    # None: from the environment config.
+    # None: from the environment (the native model's config, or the FMU's
+    # ``stiffness_parameters``).
     stiffness_estimate_N_per_m: Optional[list[float]] = None
+    # Velocity-loop time constants T_VR the design (and the default K_P =
+    # T_VR^-1 / 4) assumes, s (> 0), one per joint. None: the velocity loop's
+    # own ``time_constants_s``. Set it to study a wrong T_VR estimate: the
+    # plant keeps ``velocity_loop.time_constants_s``.
+    time_constants_estimate_s: Optional[list[float]] = None
     # Design in "continuous" time (the paper) or "discrete" time at Ts.
     domain: str = "discrete"
 
@@ -459,3 +480,75 @@ def default_plant_config():
     """
     return MultibodyPlantConfig(time_step=0.001, discrete_contact_approximation="sap",
                                 contact_model="point", penetration_allowance=0.0005)
+
+
+# --------------------------------------------------------------------------
+# Robots and the scenario root
+
+
+@dataclass
+class YumiRightArm:
+    """The ABB YuMi right arm of the paper (the package's URDF)."""
+
+
+@dataclass
+class PlanarArm:
+    """A planar serial arm (joints about W z, links along their x axes).
+
+    Used for the paper's footnote (elbow up / elbow down) and for integrator
+    examples; its task space is (x, y).
+    """
+
+    # Link lengths, m (> 0); the number of links is the number of joints.
+    link_lengths_m: list[float] = field(default_factory=lambda: [0.4, 0.3, 0.2])
+    # Link masses, kg (> 0), one per link.
+    link_masses_kg: list[float] = field(default_factory=lambda: [1.0, 0.8, 0.5])
+
+
+RobotConfig = Union[YumiRightArm, PlanarArm]
+
+
+def _default_simulator_config():
+    # The plant is discrete; no continuous state is integrated, so the
+    # integrator settings do not matter. Publishing every step is off: loggers
+    # publish at their own period.
+    return SimulatorConfig(target_realtime_rate=0.0, publish_every_time_step=False)
+
+
+@dataclass
+class Scenario:
+    """One simulation: robot, velocity loop, controller, sensor, environment."""
+
+    # Free text shown by `hybrid-sim list`.
+    description: str = ""
+    # Simulated time, s (> 0).
+    duration_s: float = 3.0
+    # The robot. Default: the YuMi right arm.
+    robot: RobotConfig = field(default_factory=YumiRightArm)
+    # Joint positions at t = 0, rad, one per joint. None: the YuMi home
+    # posture (tool down); for a planar arm 0 at the base and 0.5 rad bends.
+    initial_joint_positions_rad: Optional[list[float]] = None
+    # Drake's plant configuration (1 ms discrete SAP plant by default).
+    plant: MultibodyPlantConfig = field(default_factory=default_plant_config)
+    # Drake's simulator configuration.
+    simulator: SimulatorConfig = field(default_factory=_default_simulator_config)
+    # Inner joint velocity loop (eq. 6).
+    velocity_loop: VelocityLoopConfig = field(default_factory=IdealVelocityLoop)
+    # The hybrid controller of Fig. 1, modified (default) or classical.
+    controller: ControllerConfig = field(default_factory=ModifiedHybridController)
+    # Position-to-force switching on contact.
+    contact_switch: ContactSwitchConfig = field(default_factory=ContactSwitchConfig)
+    # Wrist force/torque sensor.
+    sensor: FtSensorConfig = field(default_factory=FtSensorConfig)
+    # The Cartesian reference trajectory.
+    reference: CartesianApproach = field(default_factory=CartesianApproach)
+    # What the tool touches.
+    environment: EnvironmentConfig = field(default_factory=GuidedSpring)
+    # When set, the force damping D is designed for a target damping ratio and
+    # replaces controller.damping_N_s_per_m in the force-controlled directions.
+    gain_design: Optional[GainDesignConfig] = None
+    # Small initial joint-velocity perturbation, rad/s (for stability demos);
+    # None: start at rest.
+    initial_joint_velocities_rad_per_s: Optional[list[float]] = None
+    # What is logged.
+    logging: LoggingConfig = field(default_factory=LoggingConfig)

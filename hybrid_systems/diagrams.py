@@ -11,7 +11,6 @@ import shutil
 import subprocess
 from pathlib import Path
 
-from hybrid_systems.scenario import repository_root
 from hybrid_systems.station import MakeHybridStation
 
 __all__ = ["normalized_graphviz", "write_diagram", "diagram_text"]
@@ -56,8 +55,12 @@ def diagram_text(scenario, *, scenario_dir=None, max_depth=1):
 
 
 def write_diagram(scenario, *, name, scenario_dir=None, out_dir=None):
-    """Writes ``<out_dir>/<name>.dot`` (and ``.svg`` when graphviz's ``dot`` exists)."""
-    out_dir = Path(out_dir) if out_dir is not None else repository_root() / "diagrams"
+    """Writes ``<out_dir>/<name>.dot`` (and ``.svg`` when graphviz's ``dot`` exists).
+
+    ``out_dir`` defaults to the current folder (never into the installed
+    package); the repository's shipped ones are ``--out-dir diagrams``.
+    """
+    out_dir = Path(out_dir) if out_dir is not None else Path.cwd()
     out_dir.mkdir(parents=True, exist_ok=True)
     dot_path = out_dir / f"{name}.dot"
     dot_path.write_text(diagram_text(scenario, scenario_dir=scenario_dir))

@@ -28,7 +28,9 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from hybrid_systems.config import DIRECTION_NAMES
 from hybrid_systems.metrics import compute_metrics
 from hybrid_systems.plotting import plot_run
-from hybrid_systems.scenario import PlanarArm, dump_scenario
+from hybrid_systems.config import PlanarArm
+from hybrid_systems.resolve import resolve_scenario
+from hybrid_systems.scenario import dump_scenario
 from hybrid_systems.station import MakeHybridStation, set_consistent_arm_state
 
 __all__ = ["RunResult", "run_scenario", "signals_frame"]
@@ -139,22 +141,27 @@ def _write_json(path, data):
     Path(path).write_text(json.dumps(clean(data), indent=2, sort_keys=False) + "\n")
 
 
-def run_scenario(scenario, *, name, out_dir, scenario_dir=None, meshcat=None, html=False,
-                 progress=True, debug=False):
+def run_scenario(scenario, *, name: str, out_dir, scenario_dir=None, meshcat=None,
+                 html: bool = False, progress: bool = True, debug: bool = False) -> RunResult:
     """Builds, simulates and writes the results of one scenario.
 
-    Returns a RunResult; never raises for a failure of the simulation itself
-    (it is recorded in metrics.json), but does raise for a scenario that
-    cannot be built (a ConfigError / ScenarioError, reported by the CLI).
+    ``scenario``: a Scenario (resolved here, relative paths from
+    ``scenario_dir``) or a ResolvedScenario. Returns a RunResult; never
+    raises for a failure of the simulation itself (it is recorded in
+    metrics.json), but does raise for a scenario that cannot be built (a
+    ConfigError / ScenarioError, reported by the CLI).
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     if html and meshcat is None:
         from pydrake.geometry import Meshcat, MeshcatParams
         meshcat = Meshcat(MeshcatParams(host="localhost"))
-    station = MakeHybridStation(scenario, scenario_dir=scenario_dir, meshcat=meshcat)
-    (out_dir / "scenario_resolved.yaml").write_text(dump_scenario(station.scenario, name))
-    resolved = station.scenario
+    # Resolved once (defaults, K_P, designed D, FMU path); the station and
+    # everything below read this, nothing is derived again.
+    resolution = resolve_scenario(scenario, scenario_dir)
+    (out_dir / "scenario_resolved.yaml").write_text(dump_scenario(resolution.scenario, name))
+    station = MakeHybridStation(resolution, meshcat=meshcat)
+    resolved = resolution.scenario
     simulator = Simulator(station.diagram)
     ApplySimulatorConfig(resolved.simulator, simulator)
     context = simulator.get_mutable_context()

@@ -13,6 +13,7 @@ naming the file and the scenario.
 import dataclasses
 import difflib
 import math
+import re
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,12 +23,10 @@ import numpy as np
 import yaml
 
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
-from pydrake.multibody.plant import MultibodyPlantConfig
-from pydrake.systems.analysis import SimulatorConfig
 
 from hybrid_systems import config as cfg
-from hybrid_systems.arm import YUMI_HOME_Q
 from hybrid_systems.errors import ConfigError
+from hybrid_systems.resolve import apply_robot_defaults, num_joints, task_direction_names
 
 __all__ = [
     "YumiRightArm",
@@ -37,80 +36,19 @@ __all__ = [
     "ScenarioError",
     "Problem",
     "load_scenario",
-    "load_scenarios",
     "list_scenarios",
     "validate_scenario",
     "dump_scenario",
-    "resolve_defaults",
+    "num_joints",
+    "task_direction_names",
 ]
 
-
-@dataclass
-class YumiRightArm:
-    """The ABB YuMi right arm of the paper (the package's URDF)."""
-
-
-@dataclass
-class PlanarArm:
-    """A planar serial arm (joints about W z, links along their x axes).
-
-    Used for the paper's footnote (elbow up / elbow down) and for integrator
-    examples; its task space is (x, y).
-    """
-
-    # Link lengths, m (> 0); the number of links is the number of joints.
-    link_lengths_m: list[float] = field(default_factory=lambda: [0.4, 0.3, 0.2])
-    # Link masses, kg (> 0), one per link.
-    link_masses_kg: list[float] = field(default_factory=lambda: [1.0, 0.8, 0.5])
-
-
-RobotConfig = Union[YumiRightArm, PlanarArm]
-
-
-def _default_simulator_config():
-    # The plant is discrete; no continuous state is integrated, so the
-    # integrator settings do not matter. Publishing every step is off: loggers
-    # publish at their own period.
-    return SimulatorConfig(target_realtime_rate=0.0, publish_every_time_step=False)
-
-
-@dataclass
-class Scenario:
-    """One simulation: robot, velocity loop, controller, sensor, environment."""
-
-    # Free text shown by `hybrid-sim list`.
-    description: str = ""
-    # Simulated time, s (> 0).
-    duration_s: float = 3.0
-    # The robot. Default: the YuMi right arm.
-    robot: RobotConfig = field(default_factory=YumiRightArm)
-    # Joint positions at t = 0, rad, one per joint. None: the YuMi home
-    # posture (tool down), or all zeros... for a planar arm: elbow-up 0.5 rad bends.
-    initial_joint_positions_rad: Optional[list[float]] = None
-    # Drake's plant configuration (1 ms discrete SAP plant by default).
-    plant: MultibodyPlantConfig = field(default_factory=cfg.default_plant_config)
-    # Drake's simulator configuration.
-    simulator: SimulatorConfig = field(default_factory=_default_simulator_config)
-    # Inner joint velocity loop (eq. 6).
-    velocity_loop: cfg.VelocityLoopConfig = field(default_factory=cfg.IdealVelocityLoop)
-    # The hybrid controller of Fig. 1, modified (default) or classical.
-    controller: cfg.ControllerConfig = field(default_factory=cfg.ModifiedHybridController)
-    # Position-to-force switching on contact.
-    contact_switch: cfg.ContactSwitchConfig = field(default_factory=cfg.ContactSwitchConfig)
-    # Wrist force/torque sensor.
-    sensor: cfg.FtSensorConfig = field(default_factory=cfg.FtSensorConfig)
-    # The Cartesian reference trajectory.
-    reference: cfg.CartesianApproach = field(default_factory=cfg.CartesianApproach)
-    # What the tool touches.
-    environment: cfg.EnvironmentConfig = field(default_factory=cfg.GuidedSpring)
-    # When set, the force damping D is designed for a target damping ratio and
-    # replaces controller.damping_N_s_per_m in the force-controlled directions.
-    gain_design: Optional[cfg.GainDesignConfig] = None
-    # Small initial joint-velocity perturbation, rad/s (for stability demos);
-    # None: start at rest.
-    initial_joint_velocities_rad_per_s: Optional[list[float]] = None
-    # What is logged.
-    logging: cfg.LoggingConfig = field(default_factory=cfg.LoggingConfig)
+# The schema lives in config.py; these names are re-exported for callers that
+# import them from here.
+YumiRightArm = cfg.YumiRightArm
+PlanarArm = cfg.PlanarArm
+RobotConfig = cfg.RobotConfig
+Scenario = cfg.Scenario
 
 
 # ---------------------------------------------------------------------------
@@ -177,6 +115,17 @@ def _construct_tagged(loader, tag_suffix, node):
 
 
 _TagLoader.add_multi_constructor("!", _construct_tagged)
+
+# YAML 1.2 (and Drake's loader) read 1e5, 1.0e5, 1e-3 and .inf as numbers;
+# PyYAML's YAML 1.1 resolver reads the first three as strings. The pre-check
+# must not be stricter than the loader it guards.
+_FLOAT_1_2 = re.compile(r"""^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?
+                        |[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$""", re.X)
+_TagLoader.yaml_implicit_resolvers = {
+    key: [(tag, regexp) for tag, regexp in resolvers if tag != "tag:yaml.org,2002:float"]
+    for key, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+_TagLoader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_1_2,
+                                 list("-+0123456789."))
 
 
 def _schema_fields(schema):
@@ -335,20 +284,6 @@ def _check_contact(c, env):
     c.number("environment.friction_coefficient", env.friction_coefficient, low=0.0)
 
 
-def num_joints(scenario):
-    """Number of joints of the scenario's robot."""
-    if isinstance(scenario.robot, PlanarArm):
-        return len(scenario.robot.link_lengths_m)
-    return 7
-
-
-def task_direction_names(scenario):
-    """The task directions the robot can have (planar arms: x and y)."""
-    if isinstance(scenario.robot, PlanarArm):
-        return ("x", "y")
-    return cfg.DIRECTION_NAMES
-
-
 def validate_scenario(scenario, *, scenario_dir=None):
     """Returns every semantic problem of a loaded scenario (empty list: valid)."""
     c = _Checker()
@@ -470,11 +405,15 @@ def validate_scenario(scenario, *, scenario_dir=None):
         c.vector("environment.size_m", env.size_m, length=3, low=0.0, low_open=True)
         _check_contact(c, env)
     elif isinstance(env, cfg.FmuEnvironment):
-        path = resolve_fmu_path(env.fmu_path, scenario_dir)
-        if path is None:
-            c.add("environment.fmu_path", f"FMU file not found: {env.fmu_path!r} (looked in "
-                  f"the scenario's folder and the repository's fmus/ folder; build ours "
-                  f"with `hybrid-sim build-fmus`)")
+        from hybrid_systems.paths import resolve_fmu_path
+        try:
+            resolve_fmu_path(env.fmu_path, scenario_dir)
+        except ConfigError as exc:
+            c.add("environment.fmu_path", str(exc).split(": ", 1)[-1]
+                  if str(exc).startswith("environment.fmu_path") else str(exc))
+        for i, name in enumerate(env.stiffness_parameters):
+            if not name:
+                c.add(f"environment.stiffness_parameters[{i}]", "must name an FMU parameter")
         c.unit_vector("environment.axis", env.axis)
         if env.sign not in (1.0, -1.0):
             c.add("environment.sign", f"must be +1 or -1 (got {env.sign!r})")
@@ -501,10 +440,18 @@ def validate_scenario(scenario, *, scenario_dir=None):
         c.vector("gain_design.stiffness_estimate_N_per_m", gd.stiffness_estimate_N_per_m,
                  length=len(sw.directions), low=0.0, low_open=True, allow_none=True)
         c.choice("gain_design.domain", gd.domain, ["continuous", "discrete"])
-        if gd.stiffness_estimate_N_per_m is None and not isinstance(
-                env, (cfg.GuidedSpring, cfg.Wall, cfg.FmuEnvironment)):
-            c.add("gain_design.stiffness_estimate_N_per_m",
-                  "must be given when the environment has no stiffness")
+        c.vector("gain_design.time_constants_estimate_s", gd.time_constants_estimate_s,
+                 length=n, low=0.0, low_open=True, allow_none=True)
+        if gd.stiffness_estimate_N_per_m is None:
+            if isinstance(env, cfg.FmuEnvironment) and not env.stiffness_parameters:
+                c.add("gain_design.stiffness_estimate_N_per_m",
+                      "must be given: the FMU environment declares no stiffness "
+                      "(set environment.stiffness_parameters to the FMU parameter(s) that "
+                      "make up its stiffness, or give the estimate here, N/m); the design "
+                      "never assumes one")
+            elif not isinstance(env, (cfg.GuidedSpring, cfg.Wall, cfg.FmuEnvironment)):
+                c.add("gain_design.stiffness_estimate_N_per_m",
+                      f"must be given: a {type(env).__name__} environment has no stiffness")
         for i, d in enumerate(sw.directions):
             if d not in ("x", "y", "z"):
                 c.add(f"contact_switch.directions[{i}]",
@@ -512,41 +459,6 @@ def validate_scenario(scenario, *, scenario_dir=None):
     c.number("logging.period_s", scenario.logging.period_s, low=0.0, low_open=True)
     c.choice("logging.measured_force", scenario.logging.measured_force, cfg.MEASURED_FORCE_LOGGING)
     return c.problems
-
-
-def repository_root():
-    """The repository root of an editable install (holds fmus/, scenarios/)."""
-    return Path(__file__).resolve().parents[1]
-
-
-def resolve_fmu_path(fmu_path, scenario_dir=None):
-    """Finds an FMU: absolute, from the scenario's folder, from the repo, or from fmus/."""
-    p = Path(fmu_path)
-    candidates = [p] if p.is_absolute() else []
-    if not p.is_absolute():
-        if scenario_dir is not None:
-            candidates.append(Path(scenario_dir) / p)
-        candidates += [repository_root() / p, repository_root() / "fmus" / p]
-    for cand in candidates:
-        if cand.is_file():
-            return cand.resolve()
-    # Our own FMUs are built on demand.
-    if p.name.endswith(".fmu") and p.parent.name in ("fmus", ""):
-        try:
-            from hybrid_systems import fmu_build
-        except ImportError:
-            return None
-        stem = p.name[: -len(".fmu")]
-        for model in ("GuidedSpring", "SpringDamperWall"):
-            for version in (2, 3):
-                if stem == f"{model}_fmi{version}":
-                    try:
-                        fmu_build.ensure_fmus()
-                    except Exception:  # reported by validation as not found
-                        return None
-                    built = fmu_build.fmu_path(model, version)
-                    return Path(built).resolve() if Path(built).is_file() else None
-    return None
 
 
 # ---------------------------------------------------------------------------
@@ -615,7 +527,7 @@ def load_scenario(filename, scenario_name=None, *, scenario_text=None, validate=
     except (RuntimeError, ValueError) as exc:
         raise ScenarioError(filename=filename, scenario_name=scenario_name,
                             problems=[Problem("", str(exc))]) from exc
-    resolve_defaults(scenario)
+    apply_robot_defaults(scenario)
     if validate:
         problems = validate_scenario(scenario, scenario_dir=path.parent)
         if problems:
@@ -623,31 +535,6 @@ def load_scenario(filename, scenario_name=None, *, scenario_text=None, validate=
                                 problems=problems)
     scenario_dir = path.parent.resolve()
     return scenario, scenario_name, scenario_dir
-
-
-def load_scenarios(filename):
-    """All scenarios of a file, as (name, scenario, scenario_dir) tuples."""
-    return [(name, *load_scenario(filename, name)[::2]) for name, _ in list_scenarios(filename)]
-
-
-def resolve_defaults(scenario):
-    """Fills, in place, the defaults that depend on the robot (initial posture,
-    a planar arm's loop sizes and task directions). Idempotent."""
-    if scenario.initial_joint_positions_rad is None:
-        if isinstance(scenario.robot, PlanarArm):
-            n = len(scenario.robot.link_lengths_m)
-            scenario.initial_joint_positions_rad = [0.0] + [0.5] * (n - 1)
-        else:
-            scenario.initial_joint_positions_rad = [float(v) for v in YUMI_HOME_Q]
-    n = num_joints(scenario)
-    # A planar arm's loops default to 7 time constants: trim to its joints.
-    vl = scenario.velocity_loop
-    if isinstance(scenario.robot, PlanarArm) and len(vl.time_constants_s) == 7 and n != 7:
-        vl.time_constants_s = vl.time_constants_s[:1] * n
-    if isinstance(scenario.robot, PlanarArm):
-        ctl = scenario.controller
-        if list(ctl.task_directions) == list(cfg.DIRECTION_NAMES):
-            ctl.task_directions = ["x", "y"]
 
 
 def dump_scenario(scenario, name):

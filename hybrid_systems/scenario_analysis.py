@@ -85,14 +85,16 @@ def analyze_scenario(scenario, *, out_dir=None, samples=200, seed=0, points=61):
     return {"json": report, "text": analysis_report(report), "plots": plots}
 
 
-def design_scenario(scenario, *, name, out_dir):
+def design_scenario(scenario, *, name, out_dir, scenario_dir=None):
     """The ``design`` report: designs D, writes a resolved scenario that uses it."""
-    from hybrid_systems.station import apply_gain_design
+    from hybrid_systems.resolve import resolve_scenario
     designed = copy.deepcopy(scenario)
     if designed.gain_design is None:
         designed.gain_design = cfg.GainDesignConfig(
             damping_ratio=[1.0] * len(designed.contact_switch.directions))
-    result = apply_gain_design(designed)
+    resolution = resolve_scenario(designed, scenario_dir)
+    result = resolution.design
+    designed = resolution.scenario
     data = result.to_dict()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -830,3 +830,32 @@ def simulate_free_motion(*, config, duration_s=10.0, q0=None, plant_config=None)
         "final_velocity_error_vs_lag_rad_per_s": float(np.max(np.abs(v - lag))),
         "final_joint_excursion_rad": float(np.max(np.abs(q - rig.arm.q0))),
     }
+
+
+# PROVISIONAL: replaced by the velocity-loop package split.
+def joint_inertia_diagonal(plant, context, model_instance):
+    M = plant.CalcMassMatrix(context)
+    starts = sorted(plant.get_joint(j).velocity_start() for j in plant.GetJointIndices(model_instance)
+                    if plant.get_joint(j).num_velocities() == 1)
+    return np.array([M[i, i] for i in starts])
+
+
+def set_consistent_arm_state(*, plant, model_instance, velocity_loop, root_context, q, v, q0):
+    from hybrid_systems.errors import DimensionError
+    n = plant.num_positions(model_instance)
+    q = np.asarray(q, dtype=float)
+    v = np.asarray(v, dtype=float)
+    plant_context = plant.GetMyMutableContextFromRoot(root_context)
+    plant.SetPositions(plant_context, model_instance, q)
+    plant.SetVelocities(plant_context, model_instance, v)
+    lag = velocity_loop.GetSubsystemByName("reference")
+    P = _actuator_permutation(plant, model_instance, _arm_actuators(plant, model_instance))
+    lag_context = lag.GetMyMutableContextFromRoot(root_context)
+    size = lag_context.get_discrete_state(0).size()
+    q0 = np.asarray(q0, dtype=float)
+    if size == 2 * n:
+        lag_context.SetDiscreteState(0, np.concatenate([P @ (q - q0), P @ v]))
+    elif size == n:
+        lag_context.SetDiscreteState(0, P @ (q - q0))
+    else:
+        raise DimensionError(f"unexpected velocity-loop state size {size} for {n} joints")

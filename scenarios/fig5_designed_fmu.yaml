@@ -33,6 +33,9 @@ fig5_designed_fmu:
     - {name: travel, value: 0.03, unit: m}
     - {name: contact_stiffness, value: 100000.0, unit: N/m}
     - {name: contact_damping, value: 100.0, unit: N.s/m}
+    # The FMU's stiffness along the axis: the spring in series with the contact
+    # (what a gain design uses; never guessed from parameter names).
+    stiffness_parameters: [spring_stiffness, contact_stiffness]
     gap_m: 0.005
   gain_design:
     damping_ratio: [1.0]

@@ -71,4 +71,5 @@ OneOfEverythingFmu:
     parameters:
     - {name: stiffness, value: 5000.0, unit: N/m}
     - {name: damping, value: 10.0, unit: N.s/m}
+    stiffness_parameters: [stiffness]
     communication_step_s: 0.002

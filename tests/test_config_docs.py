@@ -9,9 +9,10 @@ from pathlib import Path
 
 import pytest
 
-from hybrid_systems import config, scenario
+from hybrid_systems import config
 
-MODULES = [config, scenario]
+# The whole schema lives in config.py (scenario.py loads and validates it).
+MODULES = [config]
 
 
 def _dataclass_nodes(module):

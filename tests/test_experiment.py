@@ -58,13 +58,10 @@ def test_native_figures_reproduce_the_papers_behaviour(native_runs, stem):
 
 
 def test_designed_damping_comes_from_the_design_tool(native_runs):
-    from hybrid_systems.station import apply_gain_design
-    import copy
+    from hybrid_systems.resolve import resolve_scenario
     result = native_runs["fig5_designed"]
-    scenario, _, _ = load_scenario(SCENARIOS / "fig5_designed.yaml")
-    designed = copy.deepcopy(scenario)
-    apply_gain_design(designed)
-    D = designed.controller.damping_N_s_per_m[2]
+    scenario, _, folder = load_scenario(SCENARIOS / "fig5_designed.yaml")
+    D = resolve_scenario(scenario, folder).scenario.controller.damping_N_s_per_m[2]
     assert result.metrics["designed_D_N_s_per_m"] == [pytest.approx(D)]
     assert result.station.scenario.controller.damping_N_s_per_m[2] == pytest.approx(D)
     # The sampled loop needs much more damping than the continuous design's 4 K T.

@@ -18,9 +18,15 @@ import pytest
 from hybrid_systems.analysis.instability import instability_cases
 from hybrid_systems.analysis.simulated import free_motion_growth, predicted_free_motion
 from hybrid_systems.scenario import PlanarArm, list_scenarios, load_scenario
-from hybrid_systems.station import joint_inertia_at
+from hybrid_systems.resolve import robot_plant
+from hybrid_systems.velocity_loop import joint_inertia_diagonal
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+
+
+def _plant_context_instance(scenario):
+    plant, instance, context = robot_plant(scenario)
+    return plant, context, instance
 FILES = {
     "planar3_instability_elbow_down": "instability_planar3_elbow_down.yaml",
     "yumi_right_instability_z_critical_per_joint": "instability_yumi_z_critical_per_joint.yaml",
@@ -74,7 +80,7 @@ def test_scenario_parameters_are_the_cases(case_name):
             assert isinstance(s.robot, PlanarArm)
             assert tuple(s.robot.link_lengths_m) == tuple(case.link_lengths_m)
             # Servo at bandwidth 30 / T_VR (see the file's header), from M_ii at the posture.
-            m = joint_inertia_at(s, s.initial_joint_positions_rad)
+            m = joint_inertia_diagonal(*_plant_context_instance(s))
             w = 30.0 / np.asarray(s.velocity_loop.time_constants_s)
             assert s.velocity_loop.servo_stiffness_N_m_per_rad == pytest.approx(m * w ** 2,
                                                                                  rel=1e-6)

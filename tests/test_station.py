@@ -20,18 +20,26 @@ def test_callbacks_run_in_order_and_ports_are_named_model_dot_port():
     calls = []
     scenario, _, folder = load_scenario(SCENARIOS / "fig5_designed.yaml")
 
-    def prefinalize(plant, robot):
-        assert not plant.is_finalized()
+    def preload(parser):
+        # Before the robot: the plant holds no arm yet.
+        assert not parser.plant().HasModelInstanceNamed("yumi_right_arm")
+        calls.append("preload")
+
+    def prefinalize(parser):
+        assert not parser.plant().is_finalized()
+        assert parser.plant().HasModelInstanceNamed("yumi_right_arm")
         calls.append("prefinalize")
 
-    def prebuild(builder, station):
-        assert station.plant.is_finalized() and station.diagram is None
+    def prebuild(builder):
+        controller = builder.GetSubsystemByName("controller")
+        assert controller.GetOutputPort("velocity_command").size() == 7
         calls.append("prebuild")
 
     station = MakeHybridStation(scenario, scenario_dir=folder,
+                                parser_preload_callback=preload,
                                 parser_prefinalize_callback=prefinalize,
                                 prebuild_callback=prebuild)
-    assert calls == ["prefinalize", "prebuild"]
+    assert calls == ["preload", "prefinalize", "prebuild"]
     inputs, outputs = exported_port_names(station.diagram)
     assert inputs == []
     for name in ["robot.state", "sensor.F_TCP_W_measured", "controller.velocity_command",

@@ -51,6 +51,7 @@ from hybrid_systems.analysis.simulated import (
 )
 from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError, DimensionError
+from hybrid_systems.resolve import add_robot
 
 __all__ = [
     "spectrum_distance",
@@ -86,17 +87,6 @@ def spectrum_distance(reference, other):
 
 # --------------------------------------------------------------------------
 # 1. Continuous diagram of Drake primitives, linearized by Drake
-
-
-def _add_robot(plant, scenario):
-    from hybrid_systems.arm import add_yumi_right_arm
-    from hybrid_systems.planar_arm import add_planar_arm
-    from hybrid_systems.scenario import PlanarArm
-
-    if isinstance(scenario.robot, PlanarArm):
-        return add_planar_arm(plant, link_lengths_m=scenario.robot.link_lengths_m,
-                              link_masses_kg=scenario.robot.link_masses_kg)
-    return add_yumi_right_arm(plant)
 
 
 def drake_task_jacobian(plant, context, instance, scenario):
@@ -168,7 +158,7 @@ def drake_continuous_linearization(scenario):
 
     builder = DiagramBuilder()
     plant = builder.AddSystem(MultibodyPlant(0.0))
-    instance = _add_robot(plant, scenario)
+    instance = add_robot(plant, scenario)
     plant.Finalize()
     n = plant.num_positions(instance)
     if plant.num_positions() != n or plant.num_velocities() != n:

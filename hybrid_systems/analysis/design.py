@@ -50,6 +50,7 @@ from hybrid_systems.errors import ConfigError, DimensionError
 __all__ = [
     "DesignResult",
     "design_force_damping",
+    "design_force_damping_at",
     "reduced_force_model",
     "continuous_force_poles",
     "critical_damping_1d",
@@ -466,6 +467,38 @@ def design_force_damping(*, J, time_constants_s, stiffness_N_per_m, damping_rati
         velocity_feedback=list(P), equivalent_time_constants_s=list(np.diag(A)),
         period_s=period_s, continuous_D_N_s_per_m=list(D_cont),
         discrete_D_N_s_per_m=None if D_disc is None else list(D_disc), designs=designs)
+
+
+def design_force_damping_at(plant, context, *, model_instance, tcp_frame="tcp",
+                            time_constants_s, stiffness_N_per_m, damping_ratio,
+                            velocity_feedback=0.0, force_directions=("z",),
+                            task_directions=DIRECTION_NAMES, period_s=None):
+    """:func:`design_force_damping` at the posture of a plant's context.
+
+    The Jacobian is Drake's: the spatial velocity Jacobian of the origin of
+    ``tcp_frame`` (of ``model_instance``) with respect to the arm's joint
+    velocities, expressed in the world frame, in Drake's [angular; linear]
+    order, columns in the instance's joint order. Works for any arm in any
+    plant (finalized), before or after the station is built.
+    """
+    from pydrake.multibody.tree import JacobianWrtVariable
+
+    if not plant.is_finalized():
+        raise ConfigError("the plant must be finalized before a gain design",
+                          field="plant", value="not finalized")
+    if not plant.HasFrameNamed(tcp_frame, model_instance):
+        raise ConfigError("no such frame in the arm's model", field="tcp_frame", value=tcp_frame)
+    frame = plant.GetFrameByName(tcp_frame, model_instance)
+    world = plant.world_frame()
+    J_all = plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kV, frame,
+                                              np.zeros(3), world, world)
+    columns = plant.GetVelocitiesFromArray(
+        model_instance, np.arange(plant.num_velocities(), dtype=float)).astype(int)
+    return design_force_damping(
+        J=J_all[:, columns], time_constants_s=time_constants_s,
+        stiffness_N_per_m=stiffness_N_per_m, damping_ratio=damping_ratio,
+        velocity_feedback=velocity_feedback, force_directions=force_directions,
+        task_directions=task_directions, period_s=period_s)
 
 
 def compare_designs(result, extra_damping=()):

@@ -694,7 +694,8 @@ class HybridControllerSystems:
 
 def AddHybridController(*, builder, plant, model_instance, controller_config, switch_config,
                         reference_config, time_constants_s, q0, fixed_selection=None,
-                        fixed_desired_wrench_W=None, name_prefix="hybrid"):
+                        fixed_desired_wrench_W=None, X_WT0=None,
+                        name_prefix="hybrid") -> "HybridControllerSystems":
     """Adds the controller, the contact switch and the reference, connected among themselves.
 
     The reference starts at the TCP pose of ``q0``; the posture null space
@@ -702,6 +703,11 @@ def AddHybridController(*, builder, plant, model_instance, controller_config, sw
     None there is no switch: the selection is the constant ``fixed_selection``
     (6, default all 0) and the desired wrench ``fixed_desired_wrench_W`` (6,
     default 0). With ``reference_config`` None the reference holds X_WT0.
+    ``X_WT0``: the TCP pose the reference starts from (default: the
+    controller's own kinematics at ``q0``). The switch samples at
+    ``switch_config.period_s`` (None: the controller's period). Systems are
+    named ``{name_prefix}_controller`` etc., or ``controller``,
+    ``reference``, ``contact_switch`` with an empty prefix.
 
     Left for the station builder (see :func:`ConnectHybridController`): the
     controller's ``estimated_state`` and ``F_TCP_W_measured``, the switch's
@@ -711,21 +717,27 @@ def AddHybridController(*, builder, plant, model_instance, controller_config, sw
     controller = builder.AddSystem(HybridForceMotionController(
         plant, controller_config, model_instance=model_instance,
         time_constants_s=time_constants_s, q_rest=q0))
-    controller.set_name(f"{name_prefix}_controller")
+    def named(part):
+        return f"{name_prefix}_{part}" if name_prefix else part
+
+    controller.set_name(named("controller"))
     if q0.shape != (controller._n,):
         raise DimensionError(f"q0 must have shape ({controller._n},); got {q0.shape}")
-    X_WT0, _, R_WF = controller.tcp_kinematics(q0)
+    X_WT0_q0, _, R_WF = controller.tcp_kinematics(q0)
+    if X_WT0 is None:
+        X_WT0 = X_WT0_q0
     reference = builder.AddSystem(CartesianApproachReference(
         reference_config if reference_config is not None else CartesianApproach(distance_m=0.0),
         X_WT0))
-    reference.set_name(f"{name_prefix}_reference")
+    reference.set_name(named("reference"))
     builder.Connect(reference.GetOutputPort("X_WT_desired"), controller.GetInputPort("X_WT_desired"))
     builder.Connect(reference.GetOutputPort("V_WT_desired"), controller.GetInputPort("V_WT_desired"))
     systems = HybridControllerSystems(controller=controller, reference=reference, X_WT0=X_WT0)
     if switch_config is not None:
-        switch = builder.AddSystem(ContactSwitch(switch_config, period_s=controller_config.period_s,
-                                                 R_WF=R_WF))
-        switch.set_name(f"{name_prefix}_contact_switch")
+        switch = builder.AddSystem(ContactSwitch(
+            switch_config, period_s=switch_config.period_s or controller_config.period_s,
+            R_WF=R_WF))
+        switch.set_name(named("contact_switch"))
         builder.Connect(switch.GetOutputPort("selection"), controller.GetInputPort("selection"))
         builder.Connect(switch.GetOutputPort("F_TCP_W_desired"),
                         controller.GetInputPort("F_TCP_W_desired"))
@@ -739,9 +751,9 @@ def AddHybridController(*, builder, plant, model_instance, controller_config, sw
                                  f"got {selection.shape} and {wrench.shape}")
         laws.validate_selection(selection, size=6, name="fixed_selection")
         systems.selection_source = builder.AddSystem(ConstantVectorSource(selection))
-        systems.selection_source.set_name(f"{name_prefix}_selection")
+        systems.selection_source.set_name(named("selection"))
         systems.desired_wrench_source = builder.AddSystem(ConstantVectorSource(wrench))
-        systems.desired_wrench_source.set_name(f"{name_prefix}_desired_wrench")
+        systems.desired_wrench_source.set_name(named("desired_wrench"))
         builder.Connect(systems.selection_source.get_output_port(),
                         controller.GetInputPort("selection"))
         builder.Connect(systems.desired_wrench_source.get_output_port(),

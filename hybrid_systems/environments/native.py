@@ -59,6 +59,9 @@ __all__ = [
     "environment_surface_position",
     "sap_relaxation_time_s",
     "total_tool_contact_force",
+    "tool_tip_contact_properties",
+    "SetToolTipContactProperties",
+    "AddGuideAxisContactForce",
 ]
 
 #: Default Coulomb friction (static = dynamic) of the tool tip on a wall: dry
@@ -309,6 +312,76 @@ def _tool_tip_geometry(plant, scene_graph, tool_body_name, tool_geometry_name):
     raise ConfigError(f"body '{tool_body_name}' has no collision geometry named "
                       f"'{tool_geometry_name}'", field="tool_geometry_name",
                       value=tool_geometry_name, allowed=names)
+
+
+def tool_tip_contact_properties(*, stiffness_N_per_m, damping_N_s_per_m, friction_coefficient,
+                                reference_force_N):
+    """Proximity properties that give a tool-tip/environment pair EXACTLY the stiffness k.
+
+    Drake combines the two sides' point stiffnesses in series, so a geometry
+    of your own set to k against a tool tip left at Drake's default does not
+    make a contact of stiffness k. Give these same properties to both sides
+    (your geometry, and the tool tip through :func:`SetToolTipContactProperties`):
+    each side gets 2 k and half the relaxation time, and the pair has k and
+    the linear damping ``damping_N_s_per_m`` (module docstring);
+    ``reference_force_N`` is the normal force at which the Hunt-Crossley
+    equivalent (lagged and similar approximations) equals that damping.
+    """
+    k = _positive(stiffness_N_per_m, "stiffness_N_per_m")
+    c = _positive(damping_N_s_per_m, "damping_N_s_per_m", allow_zero=True)
+    mu = _positive(friction_coefficient, "friction_coefficient", allow_zero=True)
+    f_ref = _positive(reference_force_N, "reference_force_N")
+    return _linear_contact_properties(stiffness_N_per_m=k, damping_N_s_per_m=c,
+                                      friction_coefficient=mu, reference_force_N=f_ref)
+
+
+def SetToolTipContactProperties(*, plant, scene_graph, properties,
+                                tool_body_name=GRIPPER_BODY_NAME,
+                                tool_geometry_name=TOOL_TIP_GEOMETRY_NAME):
+    """Replaces the tool tip's proximity properties (before ``plant.Finalize()``).
+
+    ``properties``: from :func:`tool_tip_contact_properties`, the same ones
+    your environment geometry gets. Raises ConfigError when the plant is
+    finalized, the scene graph is missing, or the body/geometry is unknown
+    (the message lists the body's collision geometries).
+    """
+    _assign_tool_tip_properties(plant, scene_graph, tool_body_name, tool_geometry_name,
+                                properties)
+
+
+def AddGuideAxisContactForce(*, builder, plant, environment):
+    """The ground-truth contact force of a FRICTIONLESS guided spring, in C++ only.
+
+    Without friction the tool can only push the plate along the contact
+    normal, and the guide takes every component but the one along its axis,
+    so the plate joint's generalized contact force (a C++ output of the plant)
+    IS the force the tool exerts on the plate along the guide axis. A
+    MatrixGain turns it into ``F_contact_W`` (3, in W) with no Python call per
+    logging sample (:class:`ContactForceMonitor`, which reads the contact
+    results, serves walls and plates with friction). Returns the subsystem
+    ``contact_monitor`` (output ``F_contact_W``).
+
+    Preconditions: ``plant`` finalized and in ``builder``; ``environment``
+    from :func:`AddGuidedSpring`.
+    """
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import MatrixGain
+
+    joint = environment.joint
+    if not isinstance(joint, PrismaticJoint):
+        raise ConfigError("the guide-axis contact force is defined for the guided spring only",
+                          field="environment", value=environment.name)
+    context = plant.CreateDefaultContext()
+    R_WF = joint.frame_on_parent().CalcPoseInWorld(context).rotation().matrix()
+    axis_W = R_WF @ np.asarray(joint.translation_axis(), float)
+    inner = DiagramBuilder()
+    gain = inner.AddNamedSystem("along_guide_axis", MatrixGain(axis_W.reshape(3, 1)))
+    inner.ExportInput(gain.get_input_port(), "generalized_contact_force")
+    inner.ExportOutput(gain.get_output_port(), "F_contact_W")
+    monitor = builder.AddNamedSystem("contact_monitor", inner.Build())
+    builder.Connect(plant.get_generalized_contact_forces_output_port(environment.model_instance),
+                    monitor.GetInputPort("generalized_contact_force"))
+    return monitor
 
 
 def _assign_tool_tip_properties(plant, scene_graph, tool_body_name, tool_geometry_name, props):

@@ -1,0 +1,314 @@
+"""One resolved scenario: everything derived from a Scenario, filled in once.
+
+``resolve_scenario(scenario, scenario_dir)`` is the one step between the typed
+YAML and the systems. It works on a copy (the caller's scenario is never
+modified) and, in this order:
+
+1. fills the defaults that depend on the robot (initial posture, a planar
+   arm's loop sizes and task directions);
+2. validates the whole scenario once (``scenario.validate_scenario``: one rule
+   per field, every problem at once, dotted paths) and raises ScenarioError;
+3. makes the FMU path absolute (``environment.fmu_path``);
+4. fills K_P (``controller.position_gain_per_s``: T_VR^-1 / 4 of the time
+   constants the controller assumes when the scenario leaves it None);
+5. takes the environment's stiffness estimate (the native model's config, the
+   FMU's declared ``stiffness_parameters``, or ``gain_design``'s estimate);
+6. runs the gain design (when ``gain_design`` is set) on the robot's own
+   plant at the initial posture and writes the designed D into
+   ``controller.damping_N_s_per_m``.
+
+The result's ``scenario`` is what ``scenario_resolved.yaml`` holds; the station
+consumes a ResolvedScenario and validates nothing again.
+"""
+
+import copy
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from hybrid_systems import config as cfg
+from hybrid_systems.errors import ConfigError
+
+__all__ = [
+    "ResolvedScenario",
+    "resolve_scenario",
+    "apply_robot_defaults",
+    "num_joints",
+    "task_direction_names",
+    "controller_variant",
+    "stiffness_estimate",
+    "add_robot",
+    "robot_plant",
+]
+
+
+def num_joints(scenario: cfg.Scenario) -> int:
+    """Number of joints of the scenario's robot."""
+    if isinstance(scenario.robot, cfg.PlanarArm):
+        return len(scenario.robot.link_lengths_m)
+    return 7
+
+
+def task_direction_names(scenario: cfg.Scenario) -> tuple:
+    """The task directions the robot can have (planar arms: x and y)."""
+    if isinstance(scenario.robot, cfg.PlanarArm):
+        return ("x", "y")
+    return cfg.DIRECTION_NAMES
+
+
+def controller_variant(controller: cfg.ControllerConfig) -> str:
+    """'modified' (the paper's scheme) or 'classical'."""
+    return "modified" if isinstance(controller, cfg.ModifiedHybridController) else "classical"
+
+
+def apply_robot_defaults(scenario: cfg.Scenario) -> cfg.Scenario:
+    """Fills, in place, the defaults that depend on the robot; returns the scenario.
+
+    The initial posture (YuMi: its home posture, tool down; planar arm: 0 at
+    the base, 0.5 rad bends), a planar arm's loop sizes (the schema's 7
+    default time constants trimmed to its joints) and task directions (x, y).
+    Idempotent.
+    """
+    from hybrid_systems.arm import YUMI_HOME_Q
+
+    planar = isinstance(scenario.robot, cfg.PlanarArm)
+    if scenario.initial_joint_positions_rad is None:
+        if planar:
+            n = len(scenario.robot.link_lengths_m)
+            scenario.initial_joint_positions_rad = [0.0] + [0.5] * (n - 1)
+        else:
+            scenario.initial_joint_positions_rad = [float(v) for v in YUMI_HOME_Q]
+    n = num_joints(scenario)
+    vl = scenario.velocity_loop
+    if planar and len(vl.time_constants_s) == 7 and n != 7:
+        vl.time_constants_s = vl.time_constants_s[:1] * n
+    if planar and list(scenario.controller.task_directions) == list(cfg.DIRECTION_NAMES):
+        scenario.controller.task_directions = ["x", "y"]
+    return scenario
+
+
+@dataclass
+class ResolvedScenario:
+    """A scenario with everything derived filled in, ready for the station.
+
+    ``scenario`` is a complete Scenario (loadable again from
+    ``scenario_resolved.yaml``); the other fields are the derived values the
+    station and the runner read, so that nothing is computed twice.
+    """
+
+    # The complete scenario: robot defaults, K_P, the designed D and the
+    # absolute FMU path written in.
+    scenario: cfg.Scenario
+    # Folder relative paths of the scenario file were taken from.
+    scenario_dir: Optional[Path]
+    # Number of joints of the robot.
+    num_joints: int
+    # Initial joint positions, rad (n,).
+    q0: np.ndarray
+    # "modified" or "classical".
+    variant: str
+    # K_P per joint, 1/s (n,).
+    position_gain_per_s: np.ndarray
+    # T_VR per joint the controller and the design assume, s (n,) (the velocity
+    # loop's own unless gain_design.time_constants_estimate_s is set).
+    time_constants_assumed_s: np.ndarray
+    # D per direction name (x, y, z in N s/m; rx, ry, rz in N m s/rad).
+    damping_per_direction: dict = field(default_factory=dict)
+    # P per direction name (modified scheme; 0 for the classical one).
+    velocity_feedback_per_direction: dict = field(default_factory=dict)
+    # Stiffness estimate per force-controlled direction, N/m (None: none
+    # known and none needed).
+    stiffness_estimate_N_per_m: Optional[list] = None
+    # Where the stiffness estimate came from (for reports).
+    stiffness_source: Optional[str] = None
+    # Result of the gain design (analysis.design.DesignResult), or None.
+    design: object = None
+    # Absolute path of the environment FMU, or None.
+    fmu_path: Optional[Path] = None
+
+
+def add_robot(plant, scenario: cfg.Scenario):
+    """Adds the scenario's robot to an unfinalized plant; returns its model instance."""
+    if isinstance(scenario.robot, cfg.PlanarArm):
+        from hybrid_systems.planar_arm import add_planar_arm
+        return add_planar_arm(plant, link_lengths_m=scenario.robot.link_lengths_m,
+                              link_masses_kg=scenario.robot.link_masses_kg)
+    from hybrid_systems.arm import add_yumi_right_arm
+    return add_yumi_right_arm(plant)
+
+
+def robot_plant(scenario: cfg.Scenario, q=None):
+    """A finalized continuous plant of the robot alone, and a context at ``q``.
+
+    Returns (plant, instance, context); ``q`` defaults to the initial posture.
+    For kinematics before the station's plant exists (or before it is
+    finalized): the TCP pose, the Jacobian, the mass matrix.
+    """
+    from pydrake.multibody.plant import MultibodyPlant
+
+    plant = MultibodyPlant(0.0)
+    instance = add_robot(plant, scenario)
+    plant.Finalize()
+    context = plant.CreateDefaultContext()
+    if q is None:
+        q = apply_robot_defaults(copy.deepcopy(scenario)).initial_joint_positions_rad
+    plant.SetPositions(context, instance, np.asarray(q, dtype=float))
+    return plant, instance, context
+
+
+def _series(values):
+    """Springs in series: k1 k2 / (k1 + k2), folded over the list."""
+    total = float(values[0])
+    for value in values[1:]:
+        total = total * value / (total + value)
+    return total
+
+
+def stiffness_estimate(scenario: cfg.Scenario, fmu_path: Optional[Path] = None):
+    """(stiffness along the contact normal in N/m, where it came from), or (None, reason).
+
+    Native guided spring: the spring in series with the (much stiffer)
+    contact; wall: its contact stiffness; FMU: its declared
+    ``stiffness_parameters`` in series, each from the mapping's
+    ``parameters`` when set there, else the FMU's model description start
+    value. Never a guess: an FMU that declares none gives None.
+    """
+    env = scenario.environment
+    if isinstance(env, cfg.GuidedSpring):
+        return (_series([env.stiffness_N_per_m, env.contact_stiffness_N_per_m]),
+                "environment (guided spring in series with the contact)")
+    if isinstance(env, cfg.Wall):
+        return env.contact_stiffness_N_per_m, "environment.contact_stiffness_N_per_m"
+    if isinstance(env, cfg.FmuEnvironment):
+        if not env.stiffness_parameters:
+            return None, ("the FMU environment declares no stiffness_parameters")
+        given = {p.name: float(p.value) for p in env.parameters}
+        values = []
+        for index, name in enumerate(env.stiffness_parameters):
+            if name in given:
+                values.append(given[name])
+                continue
+            values.append(_fmu_start_value(fmu_path, name,
+                                           f"environment.stiffness_parameters[{index}]"))
+        return (_series(values), "FMU parameters " + " in series with ".join(
+            env.stiffness_parameters))
+    return None, f"a {type(env).__name__} environment has no stiffness"
+
+
+def _fmu_start_value(fmu_path, name, field_path):
+    from hybrid_systems.environments.fmi_instance import fmu_parameters
+
+    parameters = fmu_parameters(fmu_path)
+    if name not in parameters:
+        raise ConfigError(f"the FMU {fmu_path} has no parameter {name!r}", field=field_path,
+                          value=name, allowed=sorted(parameters))
+    start = parameters[name].start
+    if start is None or not math.isfinite(start) or start <= 0:
+        raise ConfigError(f"the FMU parameter {name!r} has no positive start value in "
+                          f"{fmu_path}; set it under environment.parameters",
+                          field=field_path, value=start)
+    return float(start)
+
+
+def _per_direction(values_angular, values_linear):
+    return dict(zip(cfg.DIRECTION_NAMES, [float(v) for v in values_angular]
+                    + [float(v) for v in values_linear]))
+
+
+def _design(resolved: ResolvedScenario):
+    """The gain design on the robot's plant at the initial posture; writes D in."""
+    from hybrid_systems.analysis.design import design_force_damping_at
+
+    scenario = resolved.scenario
+    gd = scenario.gain_design
+    directions = list(scenario.contact_switch.directions)
+    if gd.stiffness_estimate_N_per_m:
+        stiffness = [float(v) for v in gd.stiffness_estimate_N_per_m]
+        resolved.stiffness_source = "gain_design.stiffness_estimate_N_per_m"
+    else:
+        if resolved.stiffness_estimate_N_per_m is None:
+            raise ConfigError(
+                f"a gain design needs the environment's stiffness, and {resolved.stiffness_source}",
+                field="gain_design.stiffness_estimate_N_per_m", value=None,
+                allowed="a list of stiffnesses > 0 (N/m), one per force direction, or "
+                        "environment.stiffness_parameters naming the FMU's stiffness")
+        stiffness = list(resolved.stiffness_estimate_N_per_m)
+    resolved.stiffness_estimate_N_per_m = stiffness
+    ctl = scenario.controller
+    plant, instance, context = robot_plant(scenario)
+    result = design_force_damping_at(
+        plant, context, model_instance=instance, tcp_frame=ctl.tcp_frame,
+        time_constants_s=resolved.time_constants_assumed_s, stiffness_N_per_m=stiffness,
+        damping_ratio=gd.damping_ratio,
+        velocity_feedback=[resolved.velocity_feedback_per_direction[d] for d in directions],
+        force_directions=directions, task_directions=ctl.task_directions,
+        period_s=ctl.period_s if gd.domain == "discrete" else None)
+    damping = list(ctl.damping_N_s_per_m)
+    for direction, value in zip(result.force_directions, result.D_N_s_per_m):
+        damping["xyz".index(direction)] = float(value)
+    ctl.damping_N_s_per_m = damping
+    return result
+
+
+def resolve_scenario(scenario: cfg.Scenario, scenario_dir=None, *,
+                     validate: bool = True) -> ResolvedScenario:
+    """Everything derived from ``scenario``, filled in once (see the module docstring).
+
+    ``scenario_dir``: the folder a relative ``environment.fmu_path`` is taken
+    from (the scenario file's folder). A ResolvedScenario passes through
+    unchanged. Raises ScenarioError (every validation problem at once) or
+    ConfigError (the gain design cannot run); never modifies ``scenario``.
+    """
+    from hybrid_systems.scenario import ScenarioError, validate_scenario
+
+    if isinstance(scenario, ResolvedScenario):
+        return scenario
+    if not isinstance(scenario, cfg.Scenario):
+        raise ConfigError("expected a Scenario", field="scenario",
+                          value=type(scenario).__name__, allowed=["Scenario", "ResolvedScenario"])
+    scenario = apply_robot_defaults(copy.deepcopy(scenario))
+    scenario_dir = Path(scenario_dir).resolve() if scenario_dir is not None else None
+    if validate:
+        problems = validate_scenario(scenario, scenario_dir=scenario_dir)
+        if problems:
+            raise ScenarioError(filename=None, problems=problems)
+
+    fmu_path = None
+    env = scenario.environment
+    if isinstance(env, cfg.FmuEnvironment):
+        from hybrid_systems.paths import resolve_fmu_path
+        fmu_path = resolve_fmu_path(env.fmu_path, scenario_dir)
+        env.fmu_path = str(fmu_path)
+
+    n = num_joints(scenario)
+    ctl = scenario.controller
+    gd = scenario.gain_design
+    assumed = (gd.time_constants_estimate_s if gd is not None and gd.time_constants_estimate_s
+               else scenario.velocity_loop.time_constants_s)
+    assumed = np.asarray(assumed, dtype=float)
+    if ctl.position_gain_per_s is None:
+        # K_P = T_VR^-1 / 4: critically damped joint loops (the paper's 4.2).
+        ctl.position_gain_per_s = [float(v) for v in 0.25 / assumed]
+    feedback = ([0.0] * 3, [0.0] * 3)
+    if isinstance(ctl, cfg.ModifiedHybridController):
+        feedback = (ctl.velocity_feedback_angular, ctl.velocity_feedback_linear)
+
+    resolved = ResolvedScenario(
+        scenario=scenario, scenario_dir=scenario_dir, num_joints=n,
+        q0=np.asarray(scenario.initial_joint_positions_rad, dtype=float),
+        variant=controller_variant(ctl),
+        position_gain_per_s=np.asarray(ctl.position_gain_per_s, dtype=float),
+        time_constants_assumed_s=assumed,
+        velocity_feedback_per_direction=_per_direction(*feedback), fmu_path=fmu_path)
+    k, source = stiffness_estimate(scenario, fmu_path)
+    resolved.stiffness_source = source
+    if k is not None:
+        resolved.stiffness_estimate_N_per_m = [float(k)] * len(scenario.contact_switch.directions)
+    if gd is not None:
+        resolved.design = _design(resolved)
+    resolved.damping_per_direction = _per_direction(ctl.damping_N_m_s_per_rad,
+                                                    ctl.damping_N_s_per_m)
+    return resolved
