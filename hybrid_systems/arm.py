@@ -13,7 +13,7 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from hybrid_systems.errors import ModelFileError
+from hybrid_systems.errors import ModelFileError, ModelFileNotFoundError
 
 __all__ = [
     "JointRow",
@@ -27,6 +27,7 @@ __all__ = [
     "TOOL_TIP_GEOMETRY_NAME",
     "BASE_BODY_NAME",
     "add_yumi_right_arm",
+    "yumi_tcp_pose",
 ]
 
 
@@ -87,7 +88,7 @@ TOOL_TIP_GEOMETRY_NAME = "tool_tip"
 
 def _check_model_file(path: Path):
     if not path.is_file():
-        raise ModelFileError(f"arm model file not found: {path}")
+        raise ModelFileNotFoundError(f"arm model file not found: {path}")
     try:
         root = ET.parse(path).getroot()
     except ET.ParseError as exc:
@@ -140,3 +141,33 @@ def add_yumi_right_arm(plant, *, model_path=None, weld_to_world=True, X_WB=None,
                          plant.GetFrameByName(BASE_BODY_NAME, instance),
                          X_WB if X_WB is not None else RigidTransform())
     return instance
+
+
+def yumi_tcp_pose(q, *, X_WB=None, model_path=None, frame_name: str = TCP_FRAME_NAME):
+    """X_WT of the YuMi right arm at joint positions ``q`` (7), for use BEFORE Finalize().
+
+    Environments are placed relative to the initial TCP pose before the
+    plant is finalized (``AddGuidedSpring(..., X_WT0=...)``), when the plant
+    cannot make a context yet. This evaluates the same model file on a
+    scratch plant holding only the arm, welded at ``X_WB`` (identity by
+    default), so the result equals the pose in your plant for the same base
+    weld. ``frame_name``: any frame of the arm's model ("tcp" by default).
+    """
+    import numpy as np
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.plant import MultibodyPlant
+
+    q = np.asarray(q, dtype=float)
+    if q.shape != (len(YUMI_JOINT_NAMES),):
+        from hybrid_systems.errors import DimensionError
+        raise DimensionError(f"q must have shape ({len(YUMI_JOINT_NAMES)},); got {q.shape}")
+    plant = MultibodyPlant(0.0)
+    instance = add_yumi_right_arm(plant, model_path=model_path,
+                                  X_WB=X_WB if X_WB is not None else RigidTransform())
+    plant.Finalize()
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, instance, q)
+    if not plant.HasFrameNamed(frame_name, instance):
+        raise ModelFileError(f"the arm model has no frame named {frame_name!r}")
+    return plant.CalcRelativeTransform(context, plant.world_frame(),
+                                       plant.GetFrameByName(frame_name, instance))

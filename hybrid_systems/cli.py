@@ -10,9 +10,11 @@
     hybrid-sim identify [--json]
     hybrid-sim build-fmus [--force]
 
-Exit codes: 0 success; 2 bad input (a message names the file, the field, the
-value and what is allowed); 3 a run that failed part-way (its results are
-written); 1 an internal error. ``--debug`` shows tracebacks.
+Exit codes: 0 success; 2 bad input, every user error (a message names the file,
+the field, the value and what is allowed; also an output folder that cannot be
+written); 3 a run that failed part-way or failed a health check (its results
+are written); 130 interrupted (Ctrl-C); 1 only for a bug of ours ("please
+report"). ``--debug`` shows tracebacks.
 """
 
 import argparse
@@ -26,6 +28,8 @@ from hybrid_systems.errors import HybridSystemsError
 __all__ = ["main"]
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_RUN_FAILED = 0, 1, 2, 3
+# 128 + SIGINT, the shell's convention for Ctrl-C.
+EXIT_INTERRUPTED = 130
 
 
 def _add_scenario_args(p, *, text=True):
@@ -92,10 +96,28 @@ def _load(args):
     return scenario, name, scenario_dir
 
 
+class OutputFolderError(HybridSystemsError, PermissionError):
+    """The output folder cannot be created or written."""
+
+
+def _writable_folder(path):
+    """Creates ``path`` and checks that files can be written into it (exit 2 if not)."""
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / ".hybrid_sim_write_check"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise OutputFolderError(f"cannot write results into {path}: "
+                                f"{exc.strerror or exc}; choose another folder with --out") from exc
+    return path
+
+
 def _cmd_run(args):
     from hybrid_systems.runner import run_scenario
     scenario, name, scenario_dir = _load(args)
-    out = Path(args.out) if args.out else Path("results") / name
+    out = _writable_folder(Path(args.out) if args.out else Path("results") / name)
     meshcat = None
     if args.meshcat:
         from pydrake.geometry import Meshcat, MeshcatParams
@@ -213,12 +235,12 @@ def main(argv=None):
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
-        return EXIT_INTERNAL
-    except Exception as exc:  # an internal error: short message unless --debug
+        return EXIT_INTERRUPTED
+    except Exception as exc:  # a bug of ours: short message unless --debug
         if args.debug:
             traceback.print_exc()
-        print(f"internal error: {type(exc).__name__}: {exc} (run with --debug for the "
-              f"traceback)", file=sys.stderr)
+        print(f"internal error (a bug in hybrid-sim, please report it with the scenario and "
+              f"the output of --debug): {type(exc).__name__}: {exc}", file=sys.stderr)
         return EXIT_INTERNAL
 
 

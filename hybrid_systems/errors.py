@@ -10,6 +10,7 @@ __all__ = [
     "ConfigError",
     "DimensionError",
     "ModelFileError",
+    "ModelFileNotFoundError",
     "SimulationError",
 ]
 
@@ -43,8 +44,12 @@ class DimensionError(HybridSystemsError, ValueError):
     """An array has the wrong shape; the message names it and the expected shape."""
 
 
-class ModelFileError(HybridSystemsError, FileNotFoundError):
-    """A model file is missing, malformed or does not describe the expected robot."""
+class ModelFileError(HybridSystemsError, ValueError):
+    """A model file is malformed or does not describe the expected robot."""
+
+
+class ModelFileNotFoundError(ModelFileError, FileNotFoundError):
+    """A model file does not exist (a ModelFileError and a FileNotFoundError)."""
 
 
 class SimulationError(HybridSystemsError, RuntimeError):

@@ -29,6 +29,7 @@ from hybrid_systems.config import DIRECTION_NAMES
 from hybrid_systems.metrics import compute_metrics
 from hybrid_systems.plotting import plot_run
 from hybrid_systems.config import PlanarArm
+from hybrid_systems.errors import ConfigError, HybridSystemsError
 from hybrid_systems.resolve import resolve_scenario
 from hybrid_systems.scenario import dump_scenario
 from hybrid_systems.station import MakeHybridStation, set_consistent_arm_state
@@ -141,6 +142,27 @@ def _write_json(path, data):
     Path(path).write_text(json.dumps(clean(data), indent=2, sort_keys=False) + "\n")
 
 
+class ScenarioBuildError(ConfigError):
+    """Drake refused to build a validated scenario (a user error: exit 2)."""
+
+
+def build_station(resolution, *, meshcat=None):
+    """MakeHybridStation, with Drake's own build errors reported as input errors.
+
+    Validation catches what it knows; whatever Drake still refuses while the
+    diagram is built (a geometry it cannot make, a value outside what a
+    system accepts) comes from the scenario's values, so it is reported as
+    a ScenarioBuildError naming Drake's message, not as an internal error.
+    """
+    try:
+        return MakeHybridStation(resolution, meshcat=meshcat)
+    except HybridSystemsError:
+        raise
+    except (RuntimeError, ValueError) as exc:
+        raise ScenarioBuildError(f"Drake could not build the scenario: {exc}",
+                                 field="scenario") from exc
+
+
 def run_scenario(scenario, *, name: str, out_dir, scenario_dir=None, meshcat=None,
                  html: bool = False, progress: bool = True, debug: bool = False) -> RunResult:
     """Builds, simulates and writes the results of one scenario.
@@ -160,7 +182,7 @@ def run_scenario(scenario, *, name: str, out_dir, scenario_dir=None, meshcat=Non
     # everything below read this, nothing is derived again.
     resolution = resolve_scenario(scenario, scenario_dir)
     (out_dir / "scenario_resolved.yaml").write_text(dump_scenario(resolution.scenario, name))
-    station = MakeHybridStation(resolution, meshcat=meshcat)
+    station = build_station(resolution, meshcat=meshcat)
     resolved = resolution.scenario
     simulator = Simulator(station.diagram)
     ApplySimulatorConfig(resolved.simulator, simulator)

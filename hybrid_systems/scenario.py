@@ -465,8 +465,34 @@ def validate_scenario(scenario, *, scenario_dir=None):
 # Loading
 
 
+#: Largest scenario file (or --scenario_text) read, bytes. Scenario files are
+#: a few kB; a larger one is a mistake (a data file, a generated list) and
+#: would make the YAML parser hold gigabytes before any check could run.
+MAX_SCENARIO_BYTES = 1 << 20
+
+
 def _read_raw(filename=None, data=None):
-    text = Path(filename).read_text() if filename is not None else data
+    if filename is not None:
+        path = Path(filename)
+        if path.is_dir():
+            raise ScenarioError(filename=filename, problems=[Problem(
+                "", "is a directory, not a scenario file")])
+        size = path.stat().st_size
+        if size > MAX_SCENARIO_BYTES:
+            raise ScenarioError(filename=filename, problems=[Problem(
+                "", f"is {size / 1e6:.1f} MB; a scenario file may hold at most "
+                    f"{MAX_SCENARIO_BYTES // 1024} KiB (is it a scenario file?)")])
+        try:
+            text = path.read_text()
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ScenarioError(filename=filename, problems=[Problem(
+                "", f"cannot be read: {exc}")]) from exc
+    else:
+        text = data
+        if len(text.encode()) > MAX_SCENARIO_BYTES:
+            raise ScenarioError(filename=None, problems=[Problem(
+                "", f"--scenario_text holds {len(text.encode())} bytes; at most "
+                    f"{MAX_SCENARIO_BYTES} are read")])
     try:
         return yaml.load(text, Loader=_TagLoader) or {}
     except yaml.YAMLError as exc:
@@ -476,7 +502,7 @@ def _read_raw(filename=None, data=None):
 def list_scenarios(filename):
     """Names and descriptions of the scenarios in a file, in file order."""
     path = Path(filename)
-    if not path.is_file():
+    if not path.exists():
         raise ScenarioError(filename=filename, problems=[Problem("", "file not found")])
     raw = _read_raw(filename=path)
     if not isinstance(raw, dict):
@@ -496,7 +522,7 @@ def load_scenario(filename, scenario_name=None, *, scenario_text=None, validate=
     Raises ScenarioError listing every problem with its dotted path.
     """
     path = Path(filename)
-    if not path.is_file():
+    if not path.exists():
         raise ScenarioError(filename=filename, problems=[Problem("", "file not found")])
     raw = _read_raw(filename=path)
     if not isinstance(raw, dict) or not raw:

@@ -12,7 +12,7 @@ from hybrid_systems.arm import (
     TCP_FRAME_NAME, YUMI_HOME_Q, YUMI_JOINT_NAMES, YUMI_MODEL_PATH, YUMI_RIGHT_ARM_TABLE,
     add_yumi_right_arm)
 from hybrid_systems.config import default_plant_config
-from hybrid_systems.errors import ModelFileError
+from hybrid_systems.errors import ModelFileError, ModelFileNotFoundError
 
 GRIPPER_MASS_KG = 0.25
 GRAVITY = 9.81
@@ -159,16 +159,19 @@ def test_sensor_weld_reaction_at_rest_equals_gripper_weight():
 
 def test_missing_model_file_raises(tmp_path):
     plant = MultibodyPlant(time_step=0.001)
-    with pytest.raises(ModelFileError, match="not found"):
+    with pytest.raises(ModelFileNotFoundError, match="not found") as info:
         add_yumi_right_arm(plant, model_path=tmp_path / "no_such_arm.urdf")
+    assert isinstance(info.value, FileNotFoundError) and isinstance(info.value, ModelFileError)
 
 
 def test_malformed_model_file_raises(tmp_path):
     path = tmp_path / "broken.urdf"
     path.write_text('<robot name="x"><link name="a"></robot>')
     plant = MultibodyPlant(time_step=0.001)
-    with pytest.raises(ModelFileError, match="well-formed"):
+    with pytest.raises(ModelFileError, match="well-formed") as info:
         add_yumi_right_arm(plant, model_path=path)
+    # A malformed file is a bad value, not a missing file.
+    assert not isinstance(info.value, FileNotFoundError) and isinstance(info.value, ValueError)
 
 
 def test_six_joint_model_raises_naming_the_count(tmp_path):
