@@ -45,7 +45,10 @@ the same call is recorded too (less sensitive to other processes on a
 shared machine). Each round runs every case between two floor runs (floor,
 native, floor, fmu, floor, ...); a run's ratio is its rate over the mean of
 the two floor runs around it, so a change of the machine's speed affects
-both alike; the figures are medians over the rounds (wall time;
+both alike. The floor's own ratio is each floor run over the mean of the
+floor runs next to it (``floor_self_ratios``): its repeatability, which
+bounds how far apart two cases must be to differ. The figures are medians
+over the rounds (wall time;
 ``cpu_ratio_to_floor`` from CPU times; ``best_ratio_to_floor`` = best run of
 the case / best floor run).
 """
@@ -369,6 +372,22 @@ def _floor_contact(case, simulator):
             "spring_force_at_end_N": float(compression * env.spring_stiffness_N_per_m)}
 
 
+def floor_self_ratios(floor_rates):
+    """Each floor run of a round over the mean of the floor runs next to it.
+
+    ``floor_rates``: the round's floor runs in the order they ran (one more
+    than the cases they bracket). Run k's ratio is f_k / mean(f_{k-1},
+    f_{k+1}), with only the neighbour that exists at either end; a round of
+    a single floor run has no neighbour and gives no ratio.
+    """
+    out = []
+    for k, rate in enumerate(floor_rates):
+        neighbours = floor_rates[max(0, k - 1):k] + floor_rates[k + 1:k + 2]
+        if neighbours:
+            out.append(rate / (sum(neighbours) / len(neighbours)))
+    return out
+
+
 def run_realtime(*, repeats=3, duration_s=None, cases=CASES, progress=None):
     """Interleaved realtime-rate measurement of ``cases``; returns the report dict.
 
@@ -420,8 +439,10 @@ def run_realtime(*, repeats=3, duration_s=None, cases=CASES, progress=None):
                 before = after
             rates["floor"].extend(r for r, _ in floor_runs)
             cpu_rates["floor"].extend(c for _, c in floor_runs)
-            ratios["floor"].extend(1.0 for _ in floor_runs)
-            cpu_ratios["floor"].extend(1.0 for _ in floor_runs)
+            # The floor against its own bracketing floor runs: its
+            # repeatability within a round (1 only for a perfectly steady machine).
+            ratios["floor"].extend(floor_self_ratios([r for r, _ in floor_runs]))
+            cpu_ratios["floor"].extend(floor_self_ratios([c for _, c in floor_runs]))
     finally:
         for case in built.values():
             case.close()
@@ -430,9 +451,11 @@ def run_realtime(*, repeats=3, duration_s=None, cases=CASES, progress=None):
     for name, case in built.items():
         report["cases"][name] = {
             "realtime_rate": median(rates[name]),
-            "ratio_to_floor": median(ratios[name]),
+            # NaN for the floor when it ran alone (no neighbour to compare with).
+            "ratio_to_floor": median(ratios[name]) if ratios[name] else float("nan"),
             "cpu_realtime_rate": median(cpu_rates[name]),
-            "cpu_ratio_to_floor": median(cpu_ratios[name]),
+            "cpu_ratio_to_floor": (median(cpu_ratios[name]) if cpu_ratios[name]
+                                   else float("nan")),
             # Best run of each (least disturbed by other load on the machine).
             "best_realtime_rate": max(rates[name]),
             "best_ratio_to_floor": max(rates[name]) / max(rates["floor"]),

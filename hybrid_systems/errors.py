@@ -11,6 +11,7 @@ __all__ = [
     "DimensionError",
     "ModelFileError",
     "SimulationError",
+    "BuildOrderError",
 ]
 
 
@@ -53,3 +54,16 @@ class SimulationError(HybridSystemsError, RuntimeError):
     def __init__(self, message, *, time_s=None):
         self.time_s = time_s
         super().__init__(message if time_s is None else f"{message} (at t = {time_s:.6g} s)")
+
+
+class BuildOrderError(HybridSystemsError, RuntimeError):
+    """A builder call came in the wrong order relative to another one.
+
+    The message names the call that must come first, e.g. "ConfigureArmServos
+    must be called before plant.Finalize()". ``required_first`` holds that
+    call's name.
+    """
+
+    def __init__(self, message, *, required_first=None):
+        self.required_first = required_first
+        super().__init__(message)

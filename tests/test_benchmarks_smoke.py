@@ -15,6 +15,7 @@ BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
 sys.path.insert(0, str(BENCHMARKS))
 
 import run_all  # noqa: E402
+from bench_realtime import floor_self_ratios  # noqa: E402
 from common import BenchmarkError, is_python_system, python_systems  # noqa: E402
 
 from pydrake.systems.framework import DiagramBuilder, LeafSystem  # noqa: E402
@@ -55,7 +56,12 @@ def test_json_has_the_documented_keys_and_positive_figures(written):
         assert row["realtime_rate"] > 0 and row["cpu_realtime_rate"] > 0
         assert row["ratio_to_floor"] > 0 and row["wall_s_per_simulated_s"] > 0
         assert row["duration_s"] == pytest.approx(0.05)
-    assert cases["floor"]["ratio_to_floor"] == pytest.approx(1.0)
+    # The floor's ratio comes from its own runs (each against the floor runs
+    # next to it in the round), not a constant: recompute it from the samples.
+    floor_samples = cases["floor"]["samples"]
+    assert cases["floor"]["ratio_samples"] == pytest.approx(floor_self_ratios(floor_samples))
+    assert cases["floor"]["ratio_to_floor"] == pytest.approx(
+        float(np.median(floor_self_ratios(floor_samples))))
     assert cases["floor"]["python_systems"] == []
     # Every case ran between two floor runs: one floor run more than the cases.
     assert len(cases["floor"]["samples"]) == 4 and len(cases["native"]["ratio_samples"]) == 1
@@ -88,6 +94,41 @@ def test_json_has_the_documented_keys_and_positive_figures(written):
     assert set(written["targets"]) == set(run_all.TARGETS)
     for target in written["targets"].values():
         assert isinstance(target["met"], bool) and target["value"] > 0
+
+
+def test_floor_self_ratios_compare_each_floor_run_with_its_neighbours():
+    # Runs 2, 4, 2: the ends see one neighbour (4), the middle two (2 and 2).
+    assert floor_self_ratios([2.0, 4.0, 2.0]) == pytest.approx([0.5, 2.0, 0.5])
+    assert floor_self_ratios([3.0, 3.0]) == pytest.approx([1.0, 1.0])
+    assert floor_self_ratios([3.0]) == []
+
+
+def test_free_motion_follows_the_lag_and_reports_the_time_reached():
+    from pydrake.systems.framework import EventStatus
+
+    from free_motion import simulate_free_motion
+    from hybrid_systems.config import IdealVelocityLoop
+
+    result = simulate_free_motion(config=IdealVelocityLoop(), duration_s=0.3)
+    assert result["sim_time_s"] == pytest.approx(0.3)
+    assert result["realtime_rate"] == pytest.approx(result["sim_time_s"] / result["wall_time_s"])
+    # Sampling the continuous command at the plant step costs about
+    # h/2 * |d q'_r / dt| <= 0.5 ms * 0.3 rad/s * 2 pi 0.55 Hz ~ 5e-4 rad/s.
+    assert result["final_velocity_error_vs_lag_rad_per_s"] < 1e-3
+    # Excursion after 0.3 s: about A_i w_i t^2 / 2 <= 0.3 * 2 pi 0.55 * 0.045 = 0.047 rad.
+    assert 1e-3 < result["final_joint_excursion_rad"] < 0.05
+
+    # A monitor that stops the run early: the results refer to the time reached.
+    def stop_after_0_1_s(context):
+        if context.get_time() >= 0.1:
+            return EventStatus.ReachedTermination(None, "stop")
+        return EventStatus.Succeeded()
+
+    early = simulate_free_motion(config=IdealVelocityLoop(), duration_s=0.3,
+                                 monitor=stop_after_0_1_s)
+    assert early["sim_time_s"] == pytest.approx(0.1, abs=1.5e-3)
+    assert early["final_velocity_error_vs_lag_rad_per_s"] < 1e-3
+    assert early["final_joint_excursion_rad"] < result["final_joint_excursion_rad"]
 
 
 def test_floor_command_moves_the_tcp_down_and_reaches_no_python(written):

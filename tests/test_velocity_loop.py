@@ -19,12 +19,13 @@ from pydrake.systems.primitives import ConstantValueSource
 from hybrid_systems.arm import GRIPPER_BODY_NAME, TCP_FRAME_NAME, YUMI_HOME_Q, YUMI_JOINT_NAMES, \
     add_yumi_right_arm
 from hybrid_systems.config import IdealVelocityLoop, PiVelocityLoop, default_plant_config
-from hybrid_systems.errors import ConfigError
+from hybrid_systems.errors import BuildOrderError, ConfigError, HybridSystemsError
 from hybrid_systems.velocity_loop import (
     FIT_WINDOW_IN_TIME_CONSTANTS, AddVelocityControlledArm, ConfigureArmServos,
-    arm_joint_inertia, design_pi_gains, fit_first_order_time_constant, ideal_lag_discretization,
-    identify_velocity_loop, make_arm_rig, pi_closed_loop_poles, pi_pole_time_constant_factor,
-    pi_step_response, simulate_free_motion)
+    actuator_permutation, arm_joint_inertia, design_pi_gains, fit_first_order_time_constant,
+    ideal_lag_discretization, identify_velocity_loop, joint_inertia_diagonal, make_arm_rig,
+    pi_closed_loop_poles, pi_pole_time_constant_factor, pi_step_response,
+    set_consistent_arm_state)
 
 N = len(YUMI_JOINT_NAMES)
 UNEQUAL_T = [0.02, 0.025, 0.03, 0.035, 0.04, 0.045, 0.05]
@@ -283,18 +284,7 @@ def test_pi_effort_limits_clamp_the_servo_torque():
 
 
 # --------------------------------------------------------------------------
-# Free motion, result formats
-
-
-def test_free_motion_follows_the_lag_and_reports_realtime_rate():
-    result = simulate_free_motion(config=IdealVelocityLoop(), duration_s=1.0)
-    print(result)
-    assert result["realtime_rate"] > 0.0
-    assert result["sim_time_s"] == 1.0
-    # Sampling the continuous command at the plant step costs about
-    # h/2 * |d q'_r / dt| <= 0.5 ms * 0.3 rad/s * 2 pi 0.55 Hz ~ 5e-4 rad/s.
-    assert result["final_velocity_error_vs_lag_rad_per_s"] < 1e-3
-    assert 0.01 < result["final_joint_excursion_rad"] < 0.3
+# Result formats
 
 
 def test_identification_result_formats():
@@ -343,12 +333,112 @@ def test_wiring_errors():
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(default_plant_config(), builder)
     instance = add_yumi_right_arm(plant)
-    with pytest.raises(ConfigError, match="finalized"):
+    with pytest.raises(BuildOrderError, match=r"call plant.Finalize\(\) before "
+                       "AddVelocityControlledArm") as info:
         AddVelocityControlledArm(builder=builder, plant=plant, model_instance=instance,
                                  config=IdealVelocityLoop())
+    assert info.value.required_first == "plant.Finalize()"
     plant.Finalize()
-    with pytest.raises(ConfigError, match="ConfigureArmServos"):
+    with pytest.raises(BuildOrderError, match="call ConfigureArmServos before") as info:
         AddVelocityControlledArm(builder=builder, plant=plant, model_instance=instance,
                                  config=IdealVelocityLoop())
-    with pytest.raises(ConfigError, match="before plant.Finalize"):
+    assert info.value.required_first == "ConfigureArmServos"
+    with pytest.raises(BuildOrderError, match=r"must be called before plant.Finalize\(\)") as info:
         ConfigureArmServos(plant=plant, model_instance=instance, config=IdealVelocityLoop())
+    assert info.value.required_first == "ConfigureArmServos"
+    # Catchable as the project's base error and as the built-in it extends.
+    assert isinstance(info.value, HybridSystemsError) and isinstance(info.value, RuntimeError)
+    assert not isinstance(info.value, ConfigError)
+
+
+# --------------------------------------------------------------------------
+# Shared facts of the arm's joints
+
+
+def _plant_with_shuffled_actuators():
+    """The YuMi arm whose actuators are declared in reverse joint order (a URDF may do so)."""
+    from pydrake.multibody.plant import MultibodyPlant
+    from pydrake.multibody.tree import JointActuatorIndex
+
+    plant = MultibodyPlant(0.001)
+    instance = add_yumi_right_arm(plant)
+    # Remove the parsed actuators and add them again, last joint first.
+    joints = []
+    for i in range(plant.num_actuators()):
+        actuator = plant.get_joint_actuator(JointActuatorIndex(i))
+        joints.append((actuator.joint(), actuator.effort_limit()))
+    for i in reversed(range(plant.num_actuators())):
+        plant.RemoveJointActuator(plant.get_joint_actuator(JointActuatorIndex(i)))
+    for joint, limit in reversed(joints):
+        plant.AddJointActuator(f"{joint.name()}_motor", joint, limit)
+    return plant, instance
+
+
+def test_actuator_permutation_maps_joint_order_to_actuator_order():
+    rig = make_arm_rig(config=IdealVelocityLoop(), log_state=False)
+    # The YuMi URDF declares its actuators in joint order: P = I.
+    np.testing.assert_array_equal(actuator_permutation(rig.plant, rig.instance), np.eye(N))
+    plant, instance = _plant_with_shuffled_actuators()
+    plant.Finalize()
+    P = actuator_permutation(plant, instance)
+    joint_values = np.arange(N, dtype=float) + 10.0
+    # Actuator k drives the joint of the k-th actuator's joint: read the plant's own map.
+    actuators = [plant.get_joint_actuator(a) for a in plant.GetJointActuatorIndices(instance)]
+    expected = [joint_values[plant.GetVelocitiesFromArray(
+        instance, np.arange(plant.num_velocities(), dtype=float)).tolist().index(
+            a.joint().velocity_start())] for a in actuators]
+    np.testing.assert_array_equal(P @ joint_values, expected)
+    assert not np.array_equal(P, np.eye(N))  # really a permutation here
+    np.testing.assert_array_equal(P @ P.T, np.eye(N))
+
+
+def test_joint_inertia_diagonal_is_the_mass_matrix_diagonal_and_needs_a_finalized_plant():
+    rig = make_arm_rig(config=IdealVelocityLoop(), log_state=False)
+    context = rig.plant.CreateDefaultContext()
+    q = YUMI_HOME_Q + 0.1
+    rig.plant.SetPositions(context, rig.instance, q)
+    inertia = joint_inertia_diagonal(rig.plant, context, rig.instance)
+    np.testing.assert_array_equal(inertia, np.diag(rig.plant.CalcMassMatrix(context)))
+    # It depends on the posture (j1 sees the whole arm's inertia about its axis).
+    assert not np.allclose(inertia, arm_joint_inertia(YUMI_HOME_Q), rtol=1e-6)
+    np.testing.assert_array_equal(arm_joint_inertia(q), inertia)
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(default_plant_config(), builder)
+    instance = add_yumi_right_arm(plant)
+    with pytest.raises(BuildOrderError, match="Finalize"):
+        joint_inertia_diagonal(plant, None, instance)
+
+
+@pytest.mark.parametrize("config", [IdealVelocityLoop(), PiVelocityLoop()], ids=["ideal", "pi"])
+def test_set_consistent_arm_state_starts_plant_and_loop_together(config):
+    """From a consistent (q, v), a constant command v keeps the arm at velocity v."""
+    rig = make_arm_rig(config=config)
+    diagram = rig.build()
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    q = YUMI_HOME_Q + np.linspace(-0.05, 0.05, N)
+    v = np.array([0.1, -0.1, 0.05, 0.1, -0.05, 0.1, 0.1])
+    set_consistent_arm_state(plant=rig.plant, model_instance=rig.instance,
+                             velocity_loop=rig.arm.system, root_context=context, q=q, v=v,
+                             q0=rig.arm.q0)
+    reference = rig.arm.system.GetSubsystemByName("reference")
+    state = reference.GetMyContextFromRoot(context).get_discrete_state(0).get_value()
+    expected = np.concatenate([q - rig.arm.q0, v]) if isinstance(config, IdealVelocityLoop) \
+        else q - rig.arm.q0
+    np.testing.assert_array_equal(state, expected)  # P = I for the YuMi URDF
+    diagram.GetInputPort("velocity_command").FixValue(context, v)
+    simulator.AdvanceTo(0.2)
+    x = rig.logger.FindLog(context).data()
+    # Ideal: the lag is at its equilibrium v from t = 0 and the stiff servo
+    # follows it (tracking error ~1e-6 rad/s, docs/velocity_loop.md); the PI
+    # loop starts with the integrator at q and the P term at beta v = 0
+    # (I-P form), so it has a transient: bound only its position drift.
+    if isinstance(config, IdealVelocityLoop):
+        assert np.max(np.abs(x[N:] - v[:, None])) < 1e-4
+        np.testing.assert_allclose(x[:N, -1], q + 0.2 * v, atol=1e-6)
+    else:
+        np.testing.assert_allclose(x[:N, -1], q + 0.2 * v, atol=0.01)
+    with pytest.raises(ConfigError, match="velocity_loop"):
+        set_consistent_arm_state(plant=rig.plant, model_instance=rig.instance,
+                                 velocity_loop=None, root_context=context, q=q, v=v,
+                                 q0=rig.arm.q0)
