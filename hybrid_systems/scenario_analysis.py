@@ -35,15 +35,16 @@ def scenario_gains(scenario):
     T = np.asarray(scenario.velocity_loop.time_constants_s, float)
     K = (np.asarray(ctl.position_gain_per_s, float) if ctl.position_gain_per_s is not None
          else 0.25 / T)
+    # The report works in spatial order (analyze_scenario's ``task``): J's rows
+    # and D in that order, whatever the order of controller.task_directions.
+    task = [d for d in cfg.DIRECTION_NAMES if d in ctl.task_directions]
     if isinstance(scenario.robot, PlanarArm):
-        J = planar_jacobian(q0, scenario.robot.link_lengths_m)
-        rows = ["x", "y"]
-        J = J[[rows.index(d) for d in ctl.task_directions], :]
+        J = select_rows(planar_jacobian(q0, scenario.robot.link_lengths_m), task, ("x", "y"))
     else:
-        J = select_rows(tcp_jacobian(q0), ctl.task_directions)
+        J = select_rows(tcp_jacobian(q0), task)
     damping_all = dict(zip(cfg.DIRECTION_NAMES, list(ctl.damping_N_m_s_per_rad)
                            + list(ctl.damping_N_s_per_m)))
-    D = np.array([damping_all[d] for d in cfg.DIRECTION_NAMES if d in ctl.task_directions])
+    D = np.array([damping_all[d] for d in task])
     return J, T, K, D, q0
 
 

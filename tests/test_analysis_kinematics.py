@@ -79,3 +79,22 @@ def test_bad_shapes_and_names_raise_typed_errors():
         planar_jacobian(np.zeros(2), [0.3, -0.1])
     with pytest.raises(ConfigError, match="task_directions"):
         select_rows(np.zeros((6, 7)), ["z", "w"])
+
+
+def test_select_rows_keeps_the_named_order_so_rows_match_the_selection():
+    """Rows come in the order named (the controller's), like selection_vector's entries."""
+    from hybrid_systems.analysis.linearization import joint_space_selection, selection_vector
+
+    J6 = tcp_jacobian(YUMI_HOME_Q)
+    np.testing.assert_array_equal(select_rows(J6, ["z", "x"]), J6[[5, 3]])
+    # The same task in two orders with z force-controlled: the same joint-space
+    # selection G = (S_perp J)^+ (S_perp J) (the projector onto the x, y rows).
+    G = {}
+    for task in (["x", "y", "z"], ["z", "x", "y"]):
+        G[task[0]] = joint_space_selection(select_rows(J6, task), selection_vector(["z"], task),
+                                           "modified")
+    np.testing.assert_allclose(G["z"], G["x"], atol=1e-12)
+    # Not vacuous: force-controlling x instead gives another projector.
+    other = joint_space_selection(select_rows(J6, ["x", "y", "z"]),
+                                  selection_vector(["x"], ["x", "y", "z"]), "modified")
+    assert np.max(np.abs(other - G["x"])) > 0.1

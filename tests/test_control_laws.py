@@ -9,6 +9,7 @@ error against Drake's Jacobian, and the bad-input table.
 import numpy as np
 import pytest
 
+from hybrid_systems.analysis.linearization import free_motion_matrix
 from hybrid_systems.config import DIRECTION_NAMES
 from hybrid_systems.control import laws
 from hybrid_systems.errors import ConfigError, DimensionError
@@ -195,9 +196,9 @@ def test_free_motion_modified_has_no_unstable_eigenvalue():
         T = rng.uniform(0.005, 0.1, n)
         kp = rng.uniform(0.01, 1.0, n) / T
         assert np.all(1.0 - kp * T >= 0)
-        Gm = laws.free_motion_matrix(J, s, kp, T, "modified")
+        Gm = free_motion_matrix(J, s, kp, T, "modified")
         worst_modified = max(worst_modified, np.linalg.eigvals(Gm).real.max())
-        Gc = laws.free_motion_matrix(J, s, kp, T, "classical")
+        Gc = free_motion_matrix(J, s, kp, T, "classical")
         classical_unstable += np.linalg.eigvals(Gc).real.max() > 1e-9
     assert worst_modified < 1e-9
     assert classical_unstable > 0

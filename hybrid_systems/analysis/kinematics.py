@@ -21,7 +21,9 @@ from hybrid_systems.arm import (
     SENSOR_TO_GRIPPER,
     YUMI_RIGHT_ARM_TABLE,
 )
-from hybrid_systems.errors import ConfigError, DimensionError
+from hybrid_systems.config import DIRECTION_NAMES
+from hybrid_systems.control.laws import direction_indices as _direction_indices
+from hybrid_systems.errors import DimensionError
 
 __all__ = [
     "rpy_to_rotation",
@@ -34,7 +36,6 @@ __all__ = [
     "direction_indices",
 ]
 
-DIRECTION_NAMES = ("rx", "ry", "rz", "x", "y", "z")
 PLANAR_DIRECTION_NAMES = ("x", "y")
 
 
@@ -173,19 +174,22 @@ def planar_jacobian(q, lengths, *, with_orientation=False):
 
 
 def direction_indices(directions, allowed=DIRECTION_NAMES, *, name="directions"):
-    """Row indices of named directions in ``allowed`` (keeps the order of ``allowed``)."""
+    """Deprecated alias for ``analysis/design.py`` only: the indices of
+    :func:`hybrid_systems.control.laws.direction_indices`, sorted (spatial order).
 
-    unknown = [d for d in directions if d not in allowed]
-    if unknown:
-        raise ConfigError(f"unknown direction(s) {unknown}", field=name, allowed=list(allowed))
-    if len(set(directions)) != len(directions):
-        raise ConfigError("directions repeat", field=name, value=list(directions))
-    return [i for i, d in enumerate(allowed) if d in directions]
+    The one implementation (validation, order) is the controller's; design
+    should call ``sorted(laws.direction_indices(..., parameter=...))`` itself,
+    after which this alias goes.
+    """
+    return sorted(_direction_indices(directions, parameter=name, within=allowed).tolist())
 
 
 def select_rows(J, task_directions, allowed=DIRECTION_NAMES):
-    """The task Jacobian: rows of ``J`` (..., len(allowed), n) named in task_directions."""
+    """The task Jacobian: rows of ``J`` (..., len(allowed), n) named in ``task_directions``,
+    in the order named (the controller's task-row order, so the rows line up
+    with ``linearization.selection_vector(force_directions, task_directions)``)."""
     J = np.asarray(J, dtype=float)
     if J.shape[-2] != len(allowed):
         raise DimensionError(f"J must have {len(allowed)} rows {list(allowed)}; got shape {J.shape}")
-    return J[..., direction_indices(task_directions, allowed, name="task_directions"), :]
+    return J[..., _direction_indices(task_directions, parameter="task_directions",
+                                     within=allowed), :]

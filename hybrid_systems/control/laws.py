@@ -61,7 +61,6 @@ __all__ = [
     "clamp_null_space_vector",
     "modified_velocity_command",
     "classical_velocity_command",
-    "free_motion_matrix",
     "validate_gain_vector",
     "validate_positive_definite",
     "validate_selection",
@@ -753,44 +752,6 @@ def classical_velocity_command(*, jacobian, pose_error, force_measured, force_de
         zeta = np.asarray(null_space_vector, dtype=float)
         q_r += zeta - _pinv_apply(factors, J @ zeta)
     return q_r
-
-
-def free_motion_matrix(jacobian, selection, position_gain, time_constants_s, variant="modified"):
-    """Linearised free-motion error dynamics of the position part (eqs. 8 and 13).
-
-        Gamma = [[0, I], [-T_VR^-1 K_P Pi, -T_VR^-1]],
-        Pi = (S_perp J)^+ (S_perp J)   (modified; symmetric projector), or
-        Pi = J^+ S_perp J             (classical; idempotent, not symmetric).
-
-    For the modified scheme the error obeys T s^2 + s + K_P Pi = 0; with
-    K_P^-1 (diagonal > 0) this is a symmetric quadratic pencil with positive
-    definite mass and damping and a positive semidefinite stiffness, so no
-    eigenvalue lies in the open right half plane (section 4.2).
-    """
-    J = _as_matrix(jacobian, "jacobian")
-    m, n = J.shape
-    s = np.asarray(selection, dtype=float)
-    if s.shape != (m,):
-        raise DimensionError(f"selection must have shape ({m},); got {s.shape}")
-    kp = np.asarray(position_gain, dtype=float)
-    T = np.asarray(time_constants_s, dtype=float)
-    if kp.shape != (n,) or T.shape != (n,):
-        raise DimensionError(
-            f"position_gain and time_constants_s must have shape ({n},); got {kp.shape}, {T.shape}")
-    s_perp = 1.0 - s
-    if variant == "modified":
-        Pi = selected_pinv(J, s_perp) @ (s_perp[:, None] * J)
-    elif variant == "classical":
-        Pi = classical_position_projection(J, s_perp)
-    else:
-        raise ConfigError("unknown variant", field="variant", value=variant,
-                          allowed=["modified", "classical"])
-    Tinv = 1.0 / T
-    Gamma = np.zeros((2 * n, 2 * n))
-    Gamma[:n, n:] = np.eye(n)
-    Gamma[n:, :n] = -(Tinv * kp)[:, None] * Pi
-    Gamma[n:, n:] = -np.diag(Tinv)
-    return Gamma
 
 
 # --------------------------------------------------------------------------
