@@ -1,4 +1,5 @@
-"""Tests of the pure control laws (hybrid_systems.control.laws).
+"""Tests of the pure control laws (hybrid_systems.control.laws) and their
+pseudo-inverse numerics (hybrid_systems.control.pinv).
 
 Hand derivations on small matrices, projection identities of the paper,
 the free-motion stability claim of section 4.2, the damped inverse near a
@@ -11,7 +12,7 @@ import pytest
 
 from hybrid_systems.analysis.linearization import free_motion_matrix
 from hybrid_systems.config import DIRECTION_NAMES
-from hybrid_systems.control import laws
+from hybrid_systems.control import laws, pinv
 from hybrid_systems.errors import ConfigError, DimensionError
 
 RNG_SEED = 20240611
@@ -39,8 +40,9 @@ def test_selected_pinv_by_hand():
     np.testing.assert_allclose(SJ_pinv, [[0.5, 0.0], [0.5, 0.0], [0.0, 0.0]], atol=1e-15)
     np.testing.assert_allclose(laws.classical_force_projection(J_HAND, [1.0, 0.0]),
                                [[2 / 3, 0.0], [1 / 3, 0.0], [-1 / 3, 0.0]], atol=1e-15)
-    # The full-matrix form of S gives the same answer.
-    np.testing.assert_allclose(laws.selected_pinv(J_HAND, np.diag([1.0, 0.0])), SJ_pinv, atol=1e-15)
+    # S is given by its diagonal only (there is no rotated task frame).
+    with pytest.raises(DimensionError, match=r"\(2,\)"):
+        laws.selected_pinv(J_HAND, np.diag([1.0, 0.0]))
 
 
 def test_modified_law_by_hand():
@@ -301,24 +303,14 @@ def test_orientation_error_first_order_matches_drake_jacobian():
 # Selection matrices
 
 
-def test_selection_matrix_world_and_rotated():
+def test_selection_matrix_and_complement():
     S = laws.selection_matrix(["z"], list(DIRECTION_NAMES))
-    np.testing.assert_array_equal(np.diag(S), [0, 0, 0, 0, 0, 1])
+    np.testing.assert_array_equal(S, np.diag([0, 0, 0, 0, 0, 1]))
     np.testing.assert_array_equal(laws.selection_complement(S) + S, np.eye(6))
-    R_WF = _rotation([1, 1, 0], 0.4)
-    S_W = laws.selection_matrix(["z"], list(DIRECTION_NAMES), R_WF)
-    np.testing.assert_allclose(S_W @ S_W, S_W, atol=1e-14)
-    np.testing.assert_allclose(S_W, S_W.T, atol=1e-14)
-    assert np.max(np.abs(S_W - np.diag(np.diag(S_W)))) > 0.1  # no longer diagonal
-    # Selecting z of F in W equals selecting the row z of F's Jacobian:
-    # (S_W J_W)^+ = (S_F J_F)^+ R^T with J_F = R^T J_W.
-    J_W = np.random.default_rng(5).standard_normal((6, 7))
-    R = laws.block_rotation(R_WF, list(DIRECTION_NAMES))
-    lhs = laws.selected_pinv(J_W, S_W)
-    rhs = laws.selected_pinv(R.T @ J_W, np.diag(S)) @ R.T
-    np.testing.assert_allclose(lhs, rhs, atol=1e-12)
-    # Subsets keep the order of the task directions.
+    # Subsets keep the order of the task directions, as named.
     np.testing.assert_array_equal(np.diag(laws.selection_matrix(["z"], ["x", "z"])), [0, 1])
+    np.testing.assert_array_equal(np.diag(laws.selection_matrix(["z"], ["z", "x"])), [1, 0])
+    np.testing.assert_array_equal(laws.direction_indices(["z", "rx", "x"]), [5, 0, 3])
 
 
 # --------------------------------------------------------------------------
@@ -409,8 +401,6 @@ def test_bad_law_inputs(override, error, fragments):
      ["directions", "'q'", "rx", "z"]),
     (lambda: laws.selection_matrix(["y"], ["x", "z"]), ConfigError, ["['y']", "['x', 'z']"]),
     (lambda: laws.selection_matrix(["z"], ["x", "x"]), ConfigError, ["task_directions", "twice"]),
-    (lambda: laws.selection_matrix(["z"], ["x", "z"], np.eye(3)), ConfigError,
-     ["task_directions", "triples"]),
     (lambda: laws.direction_indices("z"), ConfigError, ["list of direction names"]),
     (lambda: laws.dynamically_consistent_inverse(J_HAND, np.eye(2)), DimensionError,
      ["M", "(3, 3)", "(2, 2)"]),
@@ -477,7 +467,7 @@ def test_damped_pinv_bounded_near_real_yumi_singularity():
 
 
 # --------------------------------------------------------------------------
-# The Cholesky route of the hot path (laws._fast_factors)
+# The Cholesky route of the hot path (pinv._fast_factors)
 
 
 def _yumi_jacobians(count, seed):
@@ -492,10 +482,10 @@ def test_cholesky_route_equals_the_svd_route_over_yumi_postures(monkeypatch):
     # To the route's error bound, cond(A A^T) eps <= 1e-10 relative (measured
     # here: about 2e-12 of the largest command entry).
     J_all, rng = _yumi_jacobians(60, seed=11)
-    fast = laws._fast_factors
+    fast = pinv._fast_factors
     taken = 0
     for J in J_all:
-        taken += isinstance(fast(J, 0.0, 0.0), laws._CholeskyFactors)
+        taken += isinstance(fast(J, 0.0, 0.0), pinv._CholeskyFactors)
         kwargs = dict(jacobian=J, pose_error=rng.normal(0, 1e-3, 6),
                       force_measured=rng.normal(0, 1, 6), force_desired=np.zeros(6),
                       joint_velocity=rng.normal(0, 0.1, 7), position_gain=np.full(7, 2.0),
@@ -507,9 +497,11 @@ def test_cholesky_route_equals_the_svd_route_over_yumi_postures(monkeypatch):
                     args = dict(kwargs, selection=selection, null_space_vector=zeta)
                     if law is laws.classical_velocity_command:
                         args.pop("velocity_feedback")
+                        args.pop("joint_velocity")
+                    # The laws look the route up in their own module.
                     monkeypatch.setattr(laws, "_fast_factors", fast)
                     got = law(**args)
-                    monkeypatch.setattr(laws, "_fast_factors", lambda A, d, t: laws._svd_factors(A, d, t))
+                    monkeypatch.setattr(laws, "_fast_factors", lambda A, d, t: pinv._svd_factors(A, d, t))
                     expected = law(**args)
                     np.testing.assert_allclose(got, expected, rtol=0,
                                                atol=1e-10 * np.abs(expected).max())
@@ -521,13 +513,19 @@ def test_cholesky_route_falls_back_to_the_svd_when_damped_or_ill_conditioned():
     U, s, Vt = np.linalg.svd(J_all[0], full_matrices=False)
     near_singular = (U * np.array([s[0], s[1], s[2], s[3], s[4], 1e-5])) @ Vt
     # Damped (manipulability below the threshold): the SVD with lambda > 0.
-    factors = laws._fast_factors(near_singular, 0.05, 1e-2)
+    factors = pinv._fast_factors(near_singular, 0.05, 1e-2)
     assert isinstance(factors, tuple) and factors[5] > 0.0
     # Undamped but cond(J J^T) ~ (s_0 / 1e-5)^2 > 1 / _CHOLESKY_MIN_RCOND: the SVD.
-    factors = laws._fast_factors(near_singular, 0.0, 0.0)
+    factors = pinv._fast_factors(near_singular, 0.0, 0.0)
     assert isinstance(factors, tuple)
     y = np.arange(6.0)
-    np.testing.assert_allclose(laws._pinv_apply(factors, y), np.linalg.pinv(near_singular) @ y,
+    np.testing.assert_allclose(pinv._pinv_apply(factors, y), np.linalg.pinv(near_singular) @ y,
                                rtol=1e-9)
     # One row: the closed form, never Cholesky.
-    assert isinstance(laws._fast_factors(J_all[0][:1], 0.0, 0.0), tuple)
+    assert isinstance(pinv._fast_factors(J_all[0][:1], 0.0, 0.0), tuple)
+
+
+def test_laws_re_export_the_pinv_numerics():
+    for name in pinv.__all__:
+        assert getattr(laws, name) is getattr(pinv, name), name
+        assert name in laws.__all__, name

@@ -362,7 +362,7 @@ def test_switch_selection_seen_by_controller_at_the_same_sample():
     assert systems.switch.latched_switch_time(root) == pytest.approx(0.16)
     command = systems.controller.GetOutputPort("velocity_command").Eval(
         systems.controller.GetMyContextFromRoot(root))
-    _, J, _ = systems.controller.tcp_kinematics(q0)
+    _, J = systems.controller.tcp_kinematics(q0)
     expected = laws.modified_velocity_command(
         jacobian=J, pose_error=np.zeros(2), force_measured=[0.0, -0.32], force_desired=[0.0, 0.0],
         joint_velocity=np.zeros(3), selection=[0.0, 1.0], position_gain=np.full(3, 0.25 / 0.03),
@@ -438,7 +438,7 @@ def test_update_cost():
         plant, ModifiedHybridController(null_space=PostureNullSpace()), model_instance=instance,
         time_constants_s=[0.03] * 7, q_rest=YUMI_HOME_Q)
     ctx = controller.CreateDefaultContext()
-    X0, _, _ = controller.tcp_kinematics(YUMI_HOME_Q)
+    X0, _ = controller.tcp_kinematics(YUMI_HOME_Q)
     controller.GetInputPort("estimated_state").FixValue(
         ctx, np.concatenate([YUMI_HOME_Q + 0.01, np.full(7, 0.1)]))
     controller.GetInputPort("X_WT_desired").FixValue(ctx, pose_vector_from_transform(X0))
@@ -471,7 +471,11 @@ def _yumi_plant():
 @pytest.mark.parametrize("make, error, fragments", [
     (lambda: ModifiedHybridController(tcp_frame="nope"), ConfigError,
      ["controller.tcp_frame", "'nope'", "tcp", "world"]),
-    (lambda: ModifiedHybridController(task_frame="nope"), ConfigError, ["controller.task_frame"]),
+    (lambda: ModifiedHybridController(task_frame="nope"), ConfigError,
+     ["controller.task_frame", "'nope'", "['world']"]),
+    # A frame that exists is refused too: the task rows are W's (the only task frame).
+    (lambda: ModifiedHybridController(task_frame="tcp"), ConfigError,
+     ["controller.task_frame", "'tcp'", "['world']"]),
     (lambda: ModifiedHybridController(task_directions=["x", "w"]), ConfigError,
      ["controller.task_directions", "'w'", "'rx'"]),
     (lambda: ModifiedHybridController(position_gain_per_s=[1.0] * 6 + [0.0]), ConfigError,
@@ -514,7 +518,7 @@ def test_bad_controller_construction():
     controller = HybridForceMotionController(plant, ModifiedHybridController(),
                                              model_instance=instance, time_constants_s=[0.03] * 7)
     with pytest.raises(ConfigError, match="selection.*0.5"):
-        X0, _, _ = controller.tcp_kinematics(YUMI_HOME_Q)
+        X0, _ = controller.tcp_kinematics(YUMI_HOME_Q)
         controller.compute_command(YUMI_HOME_Q, np.zeros(7), pose_vector_from_transform(X0),
                                    np.zeros(6), np.zeros(6), [0, 0, 0, 0, 0, 0.5], np.zeros(6))
 

@@ -6,10 +6,10 @@ systems in :mod:`hybrid_systems.control.systems` are thin wrappers around it.
 Notation (Listmann, Hans, Wahrburg; "the paper")
 ------------------------------------------------
 - ``J`` (m x n): rows of the spatial velocity Jacobian of the TCP, in Drake's
-  spatial order ``[rx ry rz x y z]`` restricted to the task directions and
-  expressed in the task frame F (F = W unless configured otherwise).
+  spatial order ``[rx ry rz x y z]`` restricted to the task directions (in
+  the order named), expressed in the world frame W (the only task frame).
 - ``S`` (m x m): selection matrix, 1 = force-controlled, 0 = position-controlled
-  (section 2.2); ``S_perp = I - S``. The laws take its diagonal in F, a 0/1
+  (section 2.2); ``S_perp = I - S``. The laws take its diagonal, a 0/1
   vector ``selection``.
 - ``x_e`` (m): Cartesian pose error ``[e_R; p_d - p]`` (see
   :func:`orientation_error`).
@@ -17,20 +17,29 @@ Notation (Listmann, Hans, Wahrburg; "the paper")
   ON THE ENVIRONMENT, ``[torque; force]`` (docs/conventions.md).
 - ``K_P`` (n, diagonal), ``D`` (m x m, positive definite), ``P`` (m x m, >= 0).
 
-Pseudo-inverses are computed from one SVD per matrix with LAPACK's ``dgesvd``
-called directly (numpy's wrapper costs twice as much for a 6 x 7 matrix). The
-laws' hot path takes a cheaper exact route when it is safe: an undamped,
-well-conditioned block of k >= 2 rows is inverted as ``A^T (A A^T)^-1`` from a
-Cholesky factorization (:func:`_fast_factors`, docs/controller.md).
+The pseudo-inverse numerics (one SVD per matrix, the Cholesky fast route and
+its guard, the row splits of a selection) are in
+:mod:`hybrid_systems.control.pinv`; its public names are re-exported here.
 """
 
-import functools
 import math
 
 import numpy as np
-from scipy.linalg import lapack as _lapack
 
 from hybrid_systems.config import DIRECTION_NAMES
+from hybrid_systems.control.pinv import (
+    PseudoInverse,
+    _as_matrix,
+    _CholeskyFactors,
+    _fast_factors,
+    _pinv_apply,
+    _row_space_projection_from_split,
+    _split_rows,
+    damped_pinv,
+    damped_pinv_svd,
+    nakamura_hanafusa_damping,
+    selected_pinv,
+)
 from hybrid_systems.errors import ConfigError, DimensionError
 
 __all__ = [
@@ -39,7 +48,6 @@ __all__ = [
     "direction_indices",
     "selection_matrix",
     "selection_complement",
-    "block_rotation",
     "PseudoInverse",
     "damped_pinv",
     "damped_pinv_svd",
@@ -67,8 +75,6 @@ __all__ = [
     "SwitchState",
     "contact_switch_transition",
 ]
-
-_EPS = float(np.finfo(float).eps)
 
 ROTATIONAL_DIRECTIONS = DIRECTION_NAMES[:3]
 TRANSLATIONAL_DIRECTIONS = DIRECTION_NAMES[3:]
@@ -101,51 +107,13 @@ def direction_indices(directions, *, parameter="directions", within=DIRECTION_NA
     return np.array(out, dtype=int)
 
 
-def block_rotation(R_WF, task_directions):
-    """The m x m rotation that maps task-row vectors from F to W.
-
-    For the full 6 directions it is ``blkdiag(R_WF, R_WF)``. For a subset the
-    rotational and the translational rows must each be all three or none
-    (otherwise a rotated frame would mix a task row with a non-task row);
-    ConfigError otherwise.
-    """
-    R_WF = np.asarray(R_WF, dtype=float)
-    if R_WF.shape != (3, 3):
-        raise DimensionError(f"R_WF must have shape (3, 3); got {R_WF.shape}")
-    rows = direction_indices(task_directions, parameter="task_directions")
-    m = len(rows)
-    for block in ((0, 1, 2), (3, 4, 5)):
-        present = [r for r in rows if r in block]
-        if present and len(present) != 3:
-            raise ConfigError(
-                "with a rotated task frame the task directions must hold each of the "
-                "rotational and translational triples completely or not at all",
-                field="task_directions", value=list(task_directions),
-                allowed="['rx','ry','rz'] and/or ['x','y','z']")
-    R = np.zeros((m, m))
-    for block in ((0, 1, 2), (3, 4, 5)):
-        positions = [i for i, r in enumerate(rows) if r in block]
-        if positions:
-            # Map within-block order of the task rows onto x, y, z.
-            local = [rows[i] - block[0] for i in positions]
-            R[np.ix_(positions, positions)] = R_WF[np.ix_(local, local)]
-    return R
-
-
-def selection_matrix(directions, task_directions, R_WF=None):
+def selection_matrix(directions, task_directions):
     """Selection matrix S (m x m) of the hybrid scheme (section 2.2).
 
-    ``S_F = diag(s_1..s_m)`` with ``s_i = 1`` when task direction i is in
-    ``directions`` (force-controlled) and 0 otherwise (position-controlled).
-
-    With a task frame F rotated by ``R_WF`` against W the matrix expressed in W is
-
-        S_W = R S_F R^T,   R = blkdiag(R_WF, R_WF)   (restricted to the task rows),
-
-    a symmetric idempotent matrix (an orthogonal projector) that is no longer
-    diagonal: selecting "z of F" selects a direction that mixes W's x, y, z.
-    ``S_perp = I - S`` (:func:`selection_complement`) is the complementary
-    projector in both cases.
+    ``S = diag(s_1..s_m)`` with ``s_i = 1`` when task direction i is in
+    ``directions`` (force-controlled) and 0 otherwise (position-controlled),
+    the task rows in the order of ``task_directions``. ``S_perp = I - S``
+    (:func:`selection_complement`) is the complementary projector.
     """
     task = direction_indices(task_directions, parameter="task_directions")
     chosen = direction_indices(directions, parameter="directions")
@@ -154,11 +122,7 @@ def selection_matrix(directions, task_directions, R_WF=None):
         raise ConfigError(f"force-controlled directions {missing} are not task directions",
                           field="directions", value=list(directions),
                           allowed=list(task_directions))
-    S_F = np.diag([1.0 if r in chosen else 0.0 for r in task])
-    if R_WF is None:
-        return S_F
-    R = block_rotation(R_WF, task_directions)
-    return R @ S_F @ R.T
+    return np.diag([1.0 if r in chosen else 0.0 for r in task])
 
 
 def selection_complement(S):
@@ -170,205 +134,7 @@ def selection_complement(S):
 
 
 # --------------------------------------------------------------------------
-# Pseudo-inverses
-
-
-class PseudoInverse:
-    """Result of :func:`damped_pinv_svd`.
-
-    Attributes
-    ----------
-    pinv : (n, k) the (damped) pseudo-inverse A^+.
-    singular_values : (r,) the singular values of A used (r = rank considered).
-    Vt : (r, n) the matching right singular vectors (rows).
-    manipulability : w = prod(singular_values) = sqrt(det(A A^T)) for full rank.
-    damping : the lambda actually applied (0 above the threshold).
-    """
-
-    __slots__ = ("pinv", "singular_values", "Vt", "manipulability", "damping")
-
-    def __init__(self, pinv, singular_values, Vt, manipulability, damping):
-        self.pinv = pinv
-        self.singular_values = singular_values
-        self.Vt = Vt
-        self.manipulability = manipulability
-        self.damping = damping
-
-
-def nakamura_hanafusa_damping(manipulability, damping, manipulability_threshold):
-    """Damping lambda applied at manipulability w (Nakamura and Hanafusa, 1986).
-
-        lambda = damping * (1 - w / w_0)   if w < w_0,   else 0,
-
-    so lambda^2 = damping^2 (1 - w/w_0)^2 ramps in continuously from 0 at the
-    threshold w_0 to ``damping`` at a singularity (w = 0).
-    """
-    if manipulability_threshold <= 0.0 or manipulability >= manipulability_threshold:
-        return 0.0
-    return damping * (1.0 - manipulability / manipulability_threshold)
-
-
-def damped_pinv_svd(A, damping=0.0, manipulability_threshold=0.0, rank=None):
-    """Damped least-squares inverse of A (k x n) from one SVD, with its factors.
-
-    With ``A = U diag(sigma) V^T`` (thin SVD, r = min(k, n) values, or the
-    largest ``rank`` of them when the caller knows A's rank, e.g. for S J with
-    a non-diagonal S),
-
-        A^+ = V diag(sigma_i / (sigma_i^2 + lambda^2)) U^T
-            = (A^T A + lambda^2 I)^-1 A^T on the row space,
-
-    where lambda is :func:`nakamura_hanafusa_damping` of the manipulability
-    ``w = prod_i sigma_i`` (= sqrt(det(A A^T)) for k <= n). Above the
-    threshold lambda = 0 and A^+ is the exact Moore-Penrose inverse. Below it
-    every gain obeys ``sigma / (sigma^2 + lambda^2) <= 1 / (2 lambda)``, so
-    ``||A^+||_2 <= 1 / (2 lambda)`` and the inverse stays bounded through a
-    singularity. An empty or all-zero A gives a zero inverse.
-    """
-    A = np.asarray(A, dtype=float)
-    if A.ndim != 2:
-        raise DimensionError(f"A must be a matrix; got shape {A.shape}")
-    U, gains, Vt, s, w, lam = _svd_factors(A, damping, manipulability_threshold, rank)
-    pinv = (Vt.T * gains) @ U.T
-    return PseudoInverse(pinv, s, Vt, w, lam)
-
-
-def _svd_factors(A, damping, manipulability_threshold, rank=None):
-    """(U, gains, Vt, sigma, w, lambda) with A^+ = Vt^T diag(gains) U^T (one SVD).
-
-    The hot path applies A^+ to vectors with :func:`_pinv_apply` instead of
-    forming the matrix.
-    """
-    k, n = A.shape
-    if k == 0 or n == 0:
-        return np.zeros((k, 0)), np.zeros(0), np.zeros((0, n)), np.zeros(0), 0.0, 0.0
-    if k == 1 and rank is None:
-        # One row a: A = [1] |a| (a^T / |a|) is its SVD; scalars, no LAPACK call.
-        row = A[0]
-        sigma = math.sqrt(float(row @ row))
-        if sigma == 0.0:
-            return _ONE_BY_ONE, np.zeros(1), np.zeros((1, n)), np.zeros(1), 0.0, 0.0
-        lam = nakamura_hanafusa_damping(sigma, damping, manipulability_threshold)
-        gain = sigma / (sigma * sigma + lam * lam) if lam > 0.0 else 1.0 / sigma
-        return _ONE_BY_ONE, np.array([gain]), A / sigma, np.array([sigma]), sigma, lam
-    U, s, Vt, info = _lapack.dgesvd(A, compute_uv=1, full_matrices=0)
-    if info != 0:
-        raise np.linalg.LinAlgError(f"SVD did not converge (LAPACK dgesvd info = {info})")
-    if rank is not None:
-        r = int(rank)
-        U, s, Vt = U[:, :r], s[:r], Vt[:r]
-    values = s.tolist()
-    if not values or values[0] == 0.0:
-        return U, np.zeros(len(values)), Vt, s, 0.0, 0.0
-    w = math.prod(values)
-    lam = nakamura_hanafusa_damping(w, damping, manipulability_threshold)
-    if lam > 0.0:
-        gains = s / (s * s + lam * lam)
-    else:
-        # Exact Moore-Penrose; values at round-off level count as zero.
-        tol = max(k, n) * _EPS * values[0]
-        if values[-1] > tol:
-            gains = 1.0 / s
-        else:
-            gains = np.array([1.0 / v if v > tol else 0.0 for v in values])
-    return U, gains, Vt, s, w, lam
-
-
-class _CholeskyFactors:
-    """A^+ = A^T (A A^T)^-1 of an undamped, well-conditioned A (k x n, k <= n):
-    the lower Cholesky factor L of the Gram matrix A A^T (see :func:`_fast_factors`)."""
-
-    __slots__ = ("A", "L")
-
-    def __init__(self, A, L):
-        self.A = A
-        self.L = L
-
-
-#: Smallest reciprocal condition estimate of A A^T for the Cholesky route:
-#: its relative error is about cond(A A^T) eps = cond(A)^2 eps, so 1e-6
-#: bounds it near 1e-10 (the YuMi's 5- and 6-row blocks have cond(A A^T)
-#: of 3e2 to 2e4 over its workspace); worse blocks take the SVD.
-_CHOLESKY_MIN_RCOND = 1e-6
-
-
-def _fast_factors(A, damping, manipulability_threshold):
-    """Factors of A^+ for :func:`_pinv_apply`, the cheapest exact route first.
-
-    A full-row-rank block whose pseudo-inverse is undamped is the
-    Moore-Penrose inverse ``A^T (A A^T)^-1``: one Cholesky factorization of
-    the k x k Gram matrix (LAPACK dpotrf) replaces the SVD, and its diagonal
-    gives the manipulability for the damping test, ``w = sqrt(det(A A^T)) =
-    prod(diag L)``. The route is taken only when the Cholesky succeeds, w is
-    at or above the damping threshold, and LAPACK's condition estimate
-    (dpocon, with the upper bound sqrt(k) tr(A A^T) of the 1-norm, so the
-    estimate is conservative) is at least :data:`_CHOLESKY_MIN_RCOND`;
-    otherwise (damped, near singular, one row) :func:`_svd_factors`.
-    """
-    k = A.shape[0]
-    if k <= 1 or k > A.shape[1]:
-        return _svd_factors(A, damping, manipulability_threshold)
-    G = A @ A.T
-    L, info = _lapack.dpotrf(G, lower=1, clean=1)
-    if info == 0:
-        w = math.prod(L.ravel()[:: k + 1].tolist())
-        if nakamura_hanafusa_damping(w, damping, manipulability_threshold) == 0.0:
-            # ||G||_1 <= sqrt(k) ||G||_2 <= sqrt(k) tr(G): a conservative 1-norm.
-            rcond, info = _lapack.dpocon(L, math.sqrt(k) * float(G.trace()), uplo="L")
-            if info == 0 and rcond >= _CHOLESKY_MIN_RCOND:
-                return _CholeskyFactors(A, L)
-    return _svd_factors(A, damping, manipulability_threshold)
-
-
-def _pinv_apply(factors, y):
-    """A^+ y from the factors of :func:`_svd_factors` or :func:`_fast_factors`."""
-    if type(factors) is _CholeskyFactors:
-        x, _ = _lapack.dpotrs(factors.L, y, lower=1)
-        return factors.A.T @ x
-    U, gains, Vt = factors[0], factors[1], factors[2]
-    if U is _ONE_BY_ONE:
-        return Vt[0] * (float(gains[0]) * float(y[0]))
-    return Vt.T @ (gains * (U.T @ y))
-
-
-# U of the one-row SVD (shared, read-only).
-_ONE_BY_ONE = np.ones((1, 1))
-_ONE_BY_ONE.flags.writeable = False
-
-
-def damped_pinv(A, damping=0.0, manipulability_threshold=0.0):
-    """A^+ of :func:`damped_pinv_svd` (the matrix only)."""
-    return damped_pinv_svd(A, damping, manipulability_threshold).pinv
-
-
-def selected_pinv(J, selection, damping=0.0, manipulability_threshold=0.0):
-    """(S J)^+ (n x m) of eqs. (10), (12a), and (S_perp J)^+ of (12b).
-
-    ``selection`` is either the diagonal of S (0/1 vector of length m) or a
-    full m x m orthogonal projector (S_W of a rotated task frame). For a
-    diagonal S, S J is J with the unselected rows zeroed, so
-
-        (S J)^+ = [ (J_sel)^+ placed in the selected columns, 0 elsewhere ],
-
-    computed from the SVD of the k selected rows only (k = number of ones;
-    the manipulability of the damping is that of J_sel). For a projector S of
-    rank k, S J has rank k and its SVD is truncated to the k largest values.
-    """
-    J = _as_matrix(J, "J")
-    m, n = J.shape
-    sel = np.asarray(selection, dtype=float)
-    if sel.ndim == 2:
-        if sel.shape != (m, m):
-            raise DimensionError(f"selection matrix must have shape ({m}, {m}); got {sel.shape}")
-        rank = int(round(np.trace(sel)))
-        return damped_pinv_svd(sel @ J, damping, manipulability_threshold, rank=rank).pinv
-    if sel.shape != (m,):
-        raise DimensionError(f"selection must have shape ({m},) (one per task row); got {sel.shape}")
-    rows = np.flatnonzero(sel > 0.5)
-    out = np.zeros((n, m))
-    if rows.size:
-        out[:, rows] = damped_pinv_svd(J[rows], damping, manipulability_threshold).pinv
-    return out
+# Projections
 
 
 def null_space_projector(J, J_pinv=None):
@@ -665,54 +431,12 @@ def modified_velocity_command(*, jacobian, pose_error, force_measured, force_des
     return q_r
 
 
-def _row_space_projection_from_split(J, split, position_factors, zeta, damping,
-                                     manipulability_threshold):
-    """J^+ J zeta for a mixed selection from the SVD of the position rows, or None.
-
-    With V_P the right singular vectors of J_P (the position rows) and
-    R = J_F (I - V_P^T V_P) the part of the force rows J_F outside the row
-    space of J_P, the row space of J is that of V_P plus that of R, so
-
-        J^+ J = V_P^T V_P + V_R^T V_R   (exact Moore-Penrose J^+),
-
-    V_R from the SVD of R (closed form for one force row). The manipulability
-    of J factors the same way: det(J J^T) = det(J_P J_P^T) det(R R^T), i.e.
-    w_J = w_P w_R (Schur complement), so the damping of J^+ is known without
-    its SVD. Returns None (the caller then takes the SVD of J) when J^+ would
-    be damped (w_J below the threshold) or when J_P or R is within sqrt(eps)
-    of losing rank, where the two computations could differ beyond round-off.
-    """
-    _, _, V_P, s_P, w_P = position_factors[:5]
-    if s_P.size != split.position_count:
-        return None
-    scale = float(s_P[0])
-    guard = math.sqrt(_EPS) * scale
-    if not s_P[-1] > guard:
-        return None
-    J_F = J[split.force_pick]
-    R = J_F - (J_F @ V_P.T) @ V_P
-    if split.force_count == 1:
-        # One force row r: V_R = r / |r|, w_R = |r|.
-        r = R[0]
-        r_squared = float(r @ r)
-        w_R = math.sqrt(r_squared)
-        if not w_R > guard or nakamura_hanafusa_damping(
-                w_P * w_R, damping, manipulability_threshold) > 0.0:
-            return None
-        return V_P.T @ (V_P @ zeta) + r * (float(r @ zeta) / r_squared)
-    _, _, V_R, s_R, w_R, _ = _svd_factors(R, 0.0, 0.0)
-    if s_R.size != split.force_count or not s_R[-1] > guard:
-        return None
-    if nakamura_hanafusa_damping(w_P * w_R, damping, manipulability_threshold) > 0.0:
-        return None
-    return V_P.T @ (V_P @ zeta) + V_R.T @ (V_R @ zeta)
-
 
 def classical_velocity_command(*, jacobian, pose_error, force_measured, force_desired,
                                selection, position_gain, damping, null_space_vector=None,
                                reference_velocity=None, deadband=None,
                                pinv_damping=0.0, manipulability_threshold=0.0,
-                               joint_velocity=None, validate=True):
+                               validate=True):
     """The classical velocity-based hybrid law (section 2.2, Craig and Raibert):
 
         q'_r = K_P J^+ S_perp J q_e + J^+ S D^-1 (f_d - f_ext) + (I - J^+ J) zeta,
@@ -720,14 +444,12 @@ def classical_velocity_command(*, jacobian, pose_error, force_measured, force_de
     with the Cartesian error x_e taken for J q_e, i.e.
     ``q'_r = K_P J^+ S_perp x_e + J^+ S D^-1 (f_d - f_ext) + (I - J^+ J) zeta``
     (plus ``J^+ S_perp x'_d`` with feed-forward). One factorization of J serves all
-    three terms. Arguments as in :func:`modified_velocity_command`;
-    ``joint_velocity`` is accepted for a uniform call but unused.
+    three terms. Arguments as in :func:`modified_velocity_command` (no
+    joint velocity: the classical law has no velocity feedback).
     """
     J = np.asarray(jacobian, dtype=float)
     if validate:
-        _validate_law_inputs(J, pose_error, force_measured, force_desired,
-                             np.zeros(J.shape[1]) if joint_velocity is None else joint_velocity,
-                             selection, position_gain, damping, None,
+        _validate_law_inputs(J, pose_error, force_measured, force_desired, None, selection, position_gain, damping, None,
                              null_space_vector, reference_velocity, deadband)
     split = _split_rows(selection)
     force_rows, position_rows = split.force, split.position
@@ -876,13 +598,6 @@ def validate_selection(selection, *, size, name="selection"):
 # Internals
 
 
-def _as_matrix(A, name):
-    A = np.asarray(A, dtype=float)
-    if A.ndim != 2:
-        raise DimensionError(f"{name} must be a matrix; got shape {A.shape}")
-    return A
-
-
 def _diag_or_matrix(value, m):
     arr = np.asarray(value, dtype=float)
     if arr.ndim == 1:
@@ -907,61 +622,6 @@ def _apply_matrix(value, vector):
     return v * vector if v.ndim == 1 else v @ vector
 
 
-class _RowSplit:
-    """Force-controlled (S = 1) and position-controlled rows of a selection.
-
-    ``force`` / ``position``: read-only index arrays; ``force_pick`` /
-    ``position_pick``: the same as a slice when the rows are contiguous (a
-    view instead of a copy when picking rows), else the index array.
-    """
-
-    __slots__ = ("force", "position", "force_pick", "position_pick", "force_count",
-                 "position_count")
-
-    def __init__(self, force_mask):
-        self.force = _index_array([i for i, f in enumerate(force_mask) if f])
-        self.position = _index_array([i for i, f in enumerate(force_mask) if not f])
-        self.force_pick = _picker(self.force)
-        self.position_pick = _picker(self.position)
-        self.force_count = int(self.force.size)
-        self.position_count = int(self.position.size)
-
-
-def _index_array(indices):
-    out = np.array(indices, dtype=np.intp)
-    out.flags.writeable = False
-    return out
-
-
-def _picker(indices):
-    if indices.size and np.array_equal(indices, np.arange(indices[0], indices[-1] + 1)):
-        return slice(int(indices[0]), int(indices[-1]) + 1)
-    return indices
-
-
-def _split_rows(selection):
-    """The :class:`_RowSplit` of a selection diagonal (0/1 per task row)."""
-    if type(selection) is np.ndarray and selection.dtype == np.float64:
-        # The hot path: keyed by the bytes of the diagonal.
-        key = selection.tobytes()
-        split = _SPLITS_BY_BYTES.get(key)
-        if split is None:
-            split = _split_rows_of(tuple([v > 0.5 for v in selection.tolist()]))
-            if len(_SPLITS_BY_BYTES) < 256:
-                _SPLITS_BY_BYTES[key] = split
-        return split
-    values = selection.tolist() if isinstance(selection, np.ndarray) else list(selection)
-    return _split_rows_of(tuple([float(v) > 0.5 for v in values]))
-
-
-_SPLITS_BY_BYTES = {}
-
-
-@functools.lru_cache(maxsize=256)
-def _split_rows_of(force_mask):
-    # Built once per selection pattern: the controller sees only a few.
-    return _RowSplit(force_mask)
-
 
 def _deadband_rows(f, width, rows):
     """f with the continuous deadband of :func:`apply_deadband` applied to ``rows``."""
@@ -984,6 +644,8 @@ def _validate_law_inputs(J, pose_error, force_measured, force_desired, joint_vel
     for name, value, size in (("pose_error", pose_error, m), ("force_measured", force_measured, m),
                               ("force_desired", force_desired, m),
                               ("joint_velocity", joint_velocity, n)):
+        if value is None and name == "joint_velocity":
+            continue  # the classical law takes none
         arr = np.asarray(value, dtype=float)
         if arr.shape != (size,):
             raise DimensionError(f"{name} must have shape ({size},) to match jacobian {J.shape}; "

@@ -131,7 +131,7 @@ class HybridForceMotionController(LeafSystem):
         q'_r = K_P J^+ S_perp x_e + J^+ S D^-1 (f_d - f_ext) + (I - J^+ J) zeta
 
     with J the rows ``task_directions`` of the TCP's spatial velocity Jacobian
-    (w.r.t. v, about the origin of ``tcp_frame``, expressed in the task frame),
+    (w.r.t. v, about the origin of ``tcp_frame``, expressed in W, the task frame),
     x_e = [rotation vector of R_d R^T; p_d - p] (:func:`laws.orientation_error`),
     f the deadbanded measured wrench (tool on environment), S from the
     ``selection`` input, zeta from the null-space config.
@@ -140,7 +140,7 @@ class HybridForceMotionController(LeafSystem):
     [qw qx qy qz x y z]), ``V_WT_desired`` (6: [w; v], used with
     feed-forward only), ``F_TCP_W_measured`` and ``F_TCP_W_desired`` (6,
     [torque; force] in W), ``selection`` (6, 0/1 per spatial direction of the
-    task frame; only task rows are read). Output ``velocity_command`` (n).
+    world frame; only task rows are read). Output ``velocity_command`` (n).
 
     Preconditions: ``plant`` finalized; the arm's joints have one position per
     velocity (revolute/prismatic); other model instances do not move the arm's
@@ -186,9 +186,12 @@ class HybridForceMotionController(LeafSystem):
                               allowed=list(DIRECTION_NAMES))
         self._tcp = _find_frame(plant, config.tcp_frame, model_instance,
                                 field="controller.tcp_frame")
-        self._task_frame = _find_frame(plant, config.task_frame, model_instance,
-                                       field="controller.task_frame")
-        self._world_task = config.task_frame == "world"
+        if config.task_frame != "world":
+            # The task rows are those of W: the selection, the gains and the
+            # wrenches refer to W's axes (scenario validation allows no other).
+            raise ConfigError("the task frame must be the world frame",
+                              field="controller.task_frame", value=config.task_frame,
+                              allowed=["world"])
 
         # Gains.
         if config.position_gain_per_s is None:
@@ -297,7 +300,7 @@ class HybridForceMotionController(LeafSystem):
     # ---- the law
 
     def tcp_kinematics(self, q):
-        """X_WT, the task-frame Jacobian J (m x n) and R_WF at q (uses the cache context)."""
+        """X_WT and the task Jacobian J (m x n, rows of W) at q (uses the cache context)."""
         plant, ctx = self._plant, self._plant_context
         if self._model_instance is None:
             plant.SetPositions(ctx, q)
@@ -308,18 +311,11 @@ class HybridForceMotionController(LeafSystem):
                                                self._zero_point, self._world, self._world)
         if self._select_columns:
             J6 = J6[:, self._velocity_columns]
-        if self._world_task:
-            return X_WT, (J6 if self._identity_rows else J6[self._rows]), None
-        R_WF = self._task_frame.CalcPoseInWorld(ctx).rotation().matrix()
-        J6 = np.vstack([R_WF.T @ J6[:3], R_WF.T @ J6[3:]])
-        return X_WT, J6[self._rows], R_WF
+        return X_WT, (J6 if self._identity_rows else J6[self._rows])
 
-    def _to_task(self, vector6, R_WF):
-        if R_WF is None:
-            # All six rows in spatial order: nothing to pick (the laws do not modify inputs).
-            return vector6 if self._identity_rows else vector6[self._rows]
-        out = np.concatenate([R_WF.T @ vector6[:3], R_WF.T @ vector6[3:]])
-        return out[self._rows]
+    def _to_task(self, vector6):
+        # All six rows in spatial order: nothing to pick (the laws do not modify inputs).
+        return vector6 if self._identity_rows else vector6[self._rows]
 
     def compute_command(self, q, v, X_WT_desired, V_WT_desired, F_measured, selection6,
                         F_desired):
@@ -327,22 +323,22 @@ class HybridForceMotionController(LeafSystem):
 
         ``V_WT_desired`` is used only with feed-forward (may be None otherwise).
         """
-        X_WT, J, R_WF = self.tcp_kinematics(q)
+        X_WT, J = self.tcp_kinematics(q)
         e_R = laws.orientation_error_quaternion_scalars(X_WT.rotation().ToQuaternion().wxyz(),
                                                          X_WT_desired[:4])
         p_d = X_WT_desired[4:].tolist() if isinstance(X_WT_desired, np.ndarray) else [
             float(value) for value in X_WT_desired[4:]]
         px, py, pz = X_WT.translation().tolist()
         x_e6 = np.array([e_R[0], e_R[1], e_R[2], p_d[0] - px, p_d[1] - py, p_d[2] - pz])
-        x_e = self._to_task(x_e6, R_WF)
+        x_e = self._to_task(x_e6)
         selection = np.asarray(selection6, dtype=float)
         if not self._identity_rows:
             selection = selection[self._rows]
         if not set(selection.tolist()) <= {0.0, 1.0}:
             laws.validate_selection(selection, size=self._m)
-        f = self._to_task(np.asarray(F_measured, dtype=float), R_WF)
-        f_d = self._to_task(np.asarray(F_desired, dtype=float), R_WF)
-        ff = (self._to_task(np.asarray(V_WT_desired, dtype=float), R_WF)
+        f = self._to_task(np.asarray(F_measured, dtype=float))
+        f_d = self._to_task(np.asarray(F_desired, dtype=float))
+        ff = (self._to_task(np.asarray(V_WT_desired, dtype=float))
               if self._config.feedforward_reference_velocity else None)
         zeta = None
         if self._null_kind == "posture":
@@ -408,7 +404,7 @@ class ContactSwitch(LeafSystem):
     at the very sample whose force crossed the threshold, not one period
     later.
 
-    Outputs: ``selection`` (6, 0/1 per spatial direction of the task frame),
+    Outputs: ``selection`` (6, 0/1 per spatial direction of W),
     ``F_TCP_W_desired`` (6, [torque; force] in W: ``desired_force`` in each
     force-controlled switched direction, 0 elsewhere), ``mode`` (1: 0
     position, 1 force, of the first switched direction), ``latched_mode`` (1:
@@ -421,14 +417,13 @@ class ContactSwitch(LeafSystem):
     ``initial_force_controlled`` starts the switched directions in force
     control (free-motion demonstrations of a fixed selection).
 
-    Preconditions: directions are names of DIRECTION_NAMES; thresholds > 0;
-    ``R_WF`` (optional, constant) rotates the task frame against W: forces are
-    compared and desired forces given in F.
+    Preconditions: directions are names of DIRECTION_NAMES (axes of W);
+    thresholds > 0.
     """
 
     _LOST, _TIME = slice(0, 6), 6
 
-    def __init__(self, config, *, period_s, R_WF=None):
+    def __init__(self, config, *, period_s):
         LeafSystem.__init__(self)
         if not isinstance(config, ContactSwitchConfig):
             raise ConfigError("expected a ContactSwitchConfig", field="contact_switch",
@@ -465,9 +460,6 @@ class ContactSwitch(LeafSystem):
         # Rotational directions use the same release ratio as the translational ones.
         self._release = self._threshold * ratio
         self._return_after = config.return_to_position_after_s
-        self._R_WF = None if R_WF is None else np.asarray(R_WF, dtype=float)
-        if self._R_WF is not None and self._R_WF.shape != (3, 3):
-            raise DimensionError(f"R_WF must have shape (3, 3); got {self._R_WF.shape}")
 
         self._force_port = self.DeclareVectorInputPort("F_TCP_W_measured", 6)
         initial_mode = (self._switched.astype(float) if config.initial_force_controlled
@@ -510,8 +502,6 @@ class ContactSwitch(LeafSystem):
         mode = context.get_discrete_state(self._mode_index).get_value()
         x = context.get_discrete_state(self._state_index).get_value()
         f = self._force_port.Eval(context)
-        if self._R_WF is not None:
-            f = np.concatenate([self._R_WF.T @ f[:3], self._R_WF.T @ f[3:]])
         # The transition reads its inputs into new arrays: no copies needed here.
         state = laws.SwitchState(mode, x[self._LOST], float(x[self._TIME]))
         return laws.contact_switch_transition(
@@ -529,10 +519,8 @@ class ContactSwitch(LeafSystem):
 
     def _calc_desired(self, context, output):
         mode = self._next(context).force_mode.tolist()
-        f = np.array([d if m > 0.5 else 0.0 for m, d in zip(mode, self._desired_list)])
-        if self._R_WF is not None:
-            f = np.concatenate([self._R_WF @ f[:3], self._R_WF @ f[3:]])
-        output.SetFromVector(f)
+        output.SetFromVector(
+            np.array([d if m > 0.5 else 0.0 for m, d in zip(mode, self._desired_list)]))
 
     def _calc_mode(self, context, output):
         output.SetAtIndex(0, self._next(context).force_mode[self._first])
@@ -714,7 +702,7 @@ def AddHybridController(*, builder, plant, model_instance, controller_config, sw
     controller.set_name(f"{name_prefix}_controller")
     if q0.shape != (controller._n,):
         raise DimensionError(f"q0 must have shape ({controller._n},); got {q0.shape}")
-    X_WT0, _, R_WF = controller.tcp_kinematics(q0)
+    X_WT0, _ = controller.tcp_kinematics(q0)
     reference = builder.AddSystem(CartesianApproachReference(
         reference_config if reference_config is not None else CartesianApproach(distance_m=0.0),
         X_WT0))
@@ -723,8 +711,7 @@ def AddHybridController(*, builder, plant, model_instance, controller_config, sw
     builder.Connect(reference.GetOutputPort("V_WT_desired"), controller.GetInputPort("V_WT_desired"))
     systems = HybridControllerSystems(controller=controller, reference=reference, X_WT0=X_WT0)
     if switch_config is not None:
-        switch = builder.AddSystem(ContactSwitch(switch_config, period_s=controller_config.period_s,
-                                                 R_WF=R_WF))
+        switch = builder.AddSystem(ContactSwitch(switch_config, period_s=controller_config.period_s))
         switch.set_name(f"{name_prefix}_contact_switch")
         builder.Connect(switch.GetOutputPort("selection"), controller.GetInputPort("selection"))
         builder.Connect(switch.GetOutputPort("F_TCP_W_desired"),
