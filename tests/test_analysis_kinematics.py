@@ -69,7 +69,11 @@ def test_planar_jacobian_hand_case_and_finite_differences():
         fd = np.stack([(planar_forward(qi + h * e, L) - planar_forward(qi - h * e, L)) / (2 * h)
                        for e in np.eye(3)], axis=1)
         np.testing.assert_allclose(Ji, fd, atol=1e-8)
-    assert planar_jacobian(q, L, with_orientation=True).shape == (5, 3, 3)
+    # With the orientation row: the end link's angle q1 + q2 + q3 moves by 1
+    # per joint (row of ones) and comes first, as rz in Drake's order.
+    J_full = planar_jacobian(q, L, with_orientation=True)
+    np.testing.assert_array_equal(J_full[:, 0, :], np.ones((5, 3)))
+    np.testing.assert_array_equal(J_full[:, 1:, :], planar_jacobian(q, L))
 
 
 def test_bad_shapes_and_names_raise_typed_errors():

@@ -135,6 +135,12 @@ def test_ten_thousand_posture_scan_prints_its_time():
           f"{(result['classical'] > 0).mean():.2%}, modified {(result['modified'] > 0).mean():.2%}")
     assert result["classical"].shape == (10_000,)
     assert (result["modified"] < 0).all()
+    # The vectorized scan gives, posture by posture, what max_real_part gives
+    # for that posture alone (first, middle and last few of the stack).
+    for i in (0, 1, 4_999, 9_998, 9_999):
+        for variant in ("classical", "modified"):
+            alone = max_real_part(tcp_jacobian(q[i]), s, 1 / (4 * T), T, variant)
+            assert result[variant][i] == pytest.approx(float(alone), rel=1e-9, abs=1e-12)
 
 
 def test_grid_map_and_plot(tmp_path):
@@ -143,5 +149,13 @@ def test_grid_map_and_plot(tmp_path):
                        case.selection, case.position_gain_per_s, case.time_constants_s, points=31)
     assert m["classical"].shape == (31, 31)
     assert m["classical"].max() > 0 and m["modified"].max() < 0
+    # Entry [b, a] is the posture with joint 3 at q_a[a] and joint 4 at q_b[b]
+    # (image convention, joint_grid_map's docstring).
+    a_index, b_index = 7, 20
+    q = np.array(case.posture_rad, dtype=float)
+    q[3], q[4] = m["q_a"][a_index], m["q_b"][b_index]
+    alone = max_real_part(tcp_jacobian(q), case.selection, case.position_gain_per_s,
+                          case.time_constants_s, "classical")
+    assert m["classical"][b_index, a_index] == pytest.approx(float(alone), rel=1e-9, abs=1e-12)
     path = plot_stability_maps(m, tmp_path / "map.png")
     assert path.stat().st_size > 10_000
