@@ -43,7 +43,7 @@ from hybrid_systems.analysis.linearization import (
     selection_vector,
 )
 from hybrid_systems.errors import ConfigError, DimensionError, SimulationError
-from hybrid_systems.station import set_consistent_arm_state
+from hybrid_systems.velocity_loop import set_consistent_arm_state
 
 __all__ = [
     "scenario_variant",
@@ -52,7 +52,7 @@ __all__ = [
     "scenario_jacobian",
     "predicted_free_motion",
     "require_fixed_selection_free_motion",
-    "set_consistent_arm_state",
+    "set_station_arm_state",
     "simulate_scenario",
     "initialize_and_advance",
     "position_error",
@@ -159,6 +159,19 @@ def predicted_free_motion(scenario):
 # Simulation from a consistent initial state
 
 
+def set_station_arm_state(station, root_context, q, v):
+    """The station's arm at (q, v) in the plant and in its velocity loop's state.
+
+    :func:`hybrid_systems.velocity_loop.set_consistent_arm_state` with the
+    station's plant, arm instance and "velocity_loop", and q0 = the
+    scenario's initial posture (the posture the loop's states are offset from).
+    """
+    set_consistent_arm_state(
+        plant=station.plant, model_instance=station.robot_instance,
+        velocity_loop=station.systems.get("velocity_loop"), root_context=root_context, q=q, v=v,
+        q0=np.asarray(station.scenario.initial_joint_positions_rad, dtype=float))
+
+
 def simulate_scenario(scenario, *, duration_s=None, scenario_dir=None, initial_positions=None,
                       initial_velocities=None):
     """Builds the station of ``scenario`` and simulates it; returns (station, signals).
@@ -167,7 +180,7 @@ def simulate_scenario(scenario, *, duration_s=None, scenario_dir=None, initial_p
     posture, which is also where the reference holds the TCP) with joint
     velocities ``initial_velocities`` (default: the scenario's
     ``initial_joint_velocities_rad_per_s`` or 0), set consistently in the
-    plant and the lag (:func:`set_consistent_arm_state`). ``signals`` is the
+    plant and the lag (:func:`set_station_arm_state`). ``signals`` is the
     runner's table (``runner.signals_frame``). Raises SimulationError when the
     simulation stops early.
     """
@@ -187,7 +200,7 @@ def simulate_scenario(scenario, *, duration_s=None, scenario_dir=None, initial_p
     simulator = Simulator(station.diagram)
     ApplySimulatorConfig(resolved.simulator, simulator)
     context = simulator.get_mutable_context()
-    set_consistent_arm_state(station, context, q, v)
+    set_station_arm_state(station, context, q, v)
     duration = resolved.duration_s if duration_s is None else float(duration_s)
     try:
         initialize_and_advance(simulator, duration, what="simulation of the scenario")
