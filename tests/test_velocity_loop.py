@@ -110,7 +110,10 @@ def test_pi_i_p_form_is_much_stiffer_than_pi_on_error():
     """Load stiffness Ki = r J / (kappa T)^2; the I-P form is ~140x stiffer."""
     k_ip = 0.1 / pi_pole_time_constant_factor(0.1, 0.0) ** 2
     k_pi = 0.1 / pi_pole_time_constant_factor(0.1, 1.0) ** 2
-    assert k_ip > 9.0 and k_pi < 0.1 and k_ip / k_pi > 100.0
+    # kappa(0.1, 0) = 0.0994 and kappa(0.1, 1) = 1.172 (docs/velocity_loop.md):
+    # 0.1 / 0.0994^2 = 10.1 and 0.1 / 1.172^2 = 0.073, 139x apart.
+    assert k_ip == pytest.approx(10.1, rel=0.01) and k_pi == pytest.approx(0.0728, rel=0.01)
+    assert k_ip / k_pi > 100.0
 
 
 # --------------------------------------------------------------------------
@@ -146,7 +149,8 @@ def test_servo_gains_and_effort_limits_set_on_the_plant():
         # Drake's own mass matrix of the integrator's plant gives the same J.
         context = rig.plant.CreateDefaultContext()
         np.testing.assert_allclose(np.diag(rig.plant.CalcMassMatrix(context)), inertia, rtol=1e-12)
-    # Reflected rotor inertia is in J: at least N^2 I_rotor = 0.12 kg m^2 on j1.
+    # Reflected rotor inertia is in J: at least N^2 I_rotor = 100^2 x 1.2e-5 =
+    # 0.12 kg m^2 on j1 (gear ratio and rotor inertia of the URDF's actuators).
     assert inertia[0] > 0.12
 
 
@@ -181,6 +185,9 @@ def test_ideal_step_response_matches_lag_with_unequal_time_constants():
     expected = step[:, None] * (1.0 - np.exp(-t[None, :] / np.array(UNEQUAL_T)[:, None]))
     error = np.abs(x[N:] - expected) / np.abs(step)[:, None]
     print("ideal step, max |error| / step per joint:", np.round(error.max(axis=1), 5))
+    # Measured 0.43 % of the step (docs/velocity_loop.md, "Identification"): the
+    # servo's error while accelerating is J a / (Kp h + Kd) = 0.19 % of the step
+    # per joint ("Servo gains"), plus the coupling of all joints moving at once.
     assert np.max(error) < 0.01
     # The lag is really there (not an instant step): at t = T_i the velocity is 63 %.
     for i, t_i in enumerate(UNEQUAL_T):
@@ -191,6 +198,8 @@ def test_ideal_step_response_matches_lag_with_unequal_time_constants():
 def test_ideal_identification_returns_t_vr_within_one_percent():
     result = identify_velocity_loop(config=IdealVelocityLoop(time_constants_s=UNEQUAL_T))
     print(result.to_table())
+    # Measured: within 0.01 % of T_VR, RMS 0.011 % of the step
+    # (docs/velocity_loop.md, "Identification"); the bounds leave 100x margin.
     for joint in result.joints:
         assert abs(joint.relative_deviation) < 0.01, joint
         assert joint.relative_rms_fit_error < 0.01
@@ -207,6 +216,9 @@ def test_ideal_holds_velocity_under_a_10_newton_tcp_force(command):
     lag = command[:, None] * (1.0 - np.exp(-t / t_vr))
     late = t >= 5 * t_vr
     error = np.max(np.abs(x[N:, late] - lag[:, late]))
+    # The stiff servo's velocity error is J a / (Kp h + Kd), 0.19 % of the
+    # command while the lag accelerates (docs/velocity_loop.md, "Servo gains"),
+    # 2e-4 rad/s for 0.1 rad/s; the 10 N load only deflects by Kp^-1 J^T F.
     print(f"ideal, 10 N on the TCP ({'moving' if command.any() else 'at rest'}): "
           f"max velocity error after 5 T_VR = {error:.2e} rad/s")
     assert error < 1e-3
@@ -249,6 +261,8 @@ def test_pi_holds_position_and_velocity_against_a_tcp_force():
     _add_tcp_force(rig, force)
     simulator, t, x = _run(rig, np.zeros(N), 2.0)
     late = t >= 1.0
+    # Measured 1.2e-8 rad/s after 1 s (docs/velocity_loop.md, "Why beta = 0"):
+    # the integral carries the load, so the joints settle and do not drift.
     assert np.max(np.abs(x[N:, late])) < 1e-5
     drift = np.max(np.abs(x[:N, -1] - x[:N, np.argmax(late)]))
     assert drift < 1e-6
@@ -266,6 +280,8 @@ def test_pi_velocity_error_under_force_while_moving_is_small():
     _, t, x = _run(rig, command, 1.5)
     late = t >= 0.5
     error = np.max(np.abs(x[N:, late] - command[:, None]))
+    # The configuration-dependent load J(q)^T F changes by ~0.2 N m/s; the error
+    # is d(tau / Ki)/dt, measured < 7e-4 rad/s (docs/velocity_loop.md, "Why beta = 0").
     print(f"PI, moving under 10 N: max velocity error after 0.5 s = {error:.2e} rad/s")
     assert error < 2e-3
 
@@ -279,6 +295,9 @@ def test_pi_effort_limits_clamp_the_servo_torque():
         _add_tcp_force(rig, force)
         _, t, x = _run(rig, np.zeros(N), 0.5)
         speeds[limits] = np.max(np.abs(x[N:, t >= 0.4]))
+    # 300 N at the TCP needs far more than the wrist's 8 N m: clamped, the
+    # joint yields (> 0.1 rad/s); unclamped, the integral holds it (docs/velocity_loop.md,
+    # "Torque limits").
     assert speeds[False] < 1e-4
     assert speeds[True] > 0.1
 
@@ -427,17 +446,23 @@ def test_set_consistent_arm_state_starts_plant_and_loop_together(config):
         else q - rig.arm.q0
     np.testing.assert_array_equal(state, expected)  # P = I for the YuMi URDF
     diagram.GetInputPort("velocity_command").FixValue(context, v)
-    simulator.AdvanceTo(0.2)
+    simulator.AdvanceTo(0.5)
     x = rig.logger.FindLog(context).data()
-    # Ideal: the lag is at its equilibrium v from t = 0 and the stiff servo
-    # follows it (tracking error ~1e-6 rad/s, docs/velocity_loop.md); the PI
-    # loop starts with the integrator at q and the P term at beta v = 0
-    # (I-P form), so it has a transient: bound only its position drift.
     if isinstance(config, IdealVelocityLoop):
-        assert np.max(np.abs(x[N:] - v[:, None])) < 1e-4
-        np.testing.assert_allclose(x[:N, -1], q + 0.2 * v, atol=1e-6)
+        # The lag starts at its equilibrium v and the stiff servo follows it:
+        # only the Coriolis load of the motion, through Kp ~ 1e6 N m/rad,
+        # remains (measured 2e-7 rad/s, 4e-10 rad).
+        assert np.max(np.abs(x[N:] - v[:, None])) < 1e-6
+        np.testing.assert_allclose(x[:N, -1], q + 0.5 * v, rtol=0, atol=1e-8)
     else:
-        np.testing.assert_allclose(x[:N, -1], q + 0.2 * v, atol=0.01)
+        # I-P form (beta = 0): the P term acts on the measurement, so moving at
+        # v needs Kv (0 - v) + Ki (z - q) = 0, i.e. the joint runs a steady
+        # (Kv / Ki) v = (T' / r) v behind the integrator z = P (q(0) - q0) + t v
+        # (T' / r = 2.98 ms / 0.1 = 29.8 ms, docs/velocity_loop.md). Reached
+        # after the slow pole's transient (37.8 1/s: e^-19 by 0.5 s).
+        lag = rig.servo.pi_pole_time_constants_s / PiVelocityLoop().integral_ratio
+        np.testing.assert_allclose(x[N:, -1], v, rtol=0, atol=1e-5)
+        np.testing.assert_allclose(x[:N, -1], q + 0.5 * v - lag * v, rtol=0, atol=1e-6)
     with pytest.raises(ConfigError, match="velocity_loop"):
         set_consistent_arm_state(plant=rig.plant, model_instance=rig.instance,
                                  velocity_loop=None, root_context=context, q=q, v=v,
