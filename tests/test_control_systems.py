@@ -142,7 +142,11 @@ def test_free_motion_small_step_matches_sampled_lag_model():
     t_model, x_model = sampled_lag_step(0.03, 0.04, 0.25 / 0.03, 1.2)
     z = -(run["p"][:, 2] - run["p0"][2]) / step
     model = np.interp(run["t"], t_model, x_model)
+    # Measured 0.76 % of the step: the model is the linear, decoupled loop of
+    # one direction; the arm's kinematics are nonlinear over the 2 mm.
     assert np.max(np.abs(z - model)) < 0.015
+    # Decoupling: with S = 0, equal T_VR and K_P = k I, J K_P J^+ = k I, so the
+    # directions decouple to first order; measured 0.1 % of the step sideways.
     lateral = np.linalg.norm(run["p"][:, :2] - run["p0"][:2], axis=1)
     assert np.max(lateral) < 0.01 * step
 
@@ -152,6 +156,8 @@ def test_free_motion_2cm_step_converges():
     run = yumi_run(ModifiedHybridController(), duration_s=1.6,
                    reference=CartesianApproach(distance_m=0.0, start_offset_m=[0, 0, -step]))
     target = run["p0"] + [0, 0, -step]
+    # After 1.6 s = 15 time constants of the slow pole (~0.1 s) the error is
+    # round-off (measured 1e-11 m); 0.1 mm only flags a loop that does not converge.
     assert np.linalg.norm(run["p"][-1] - target) < 1e-4
     overshoot = (run["p0"][2] - step - run["p"][:, 2].min()) / step
     # Sampling at Ts = 40 ms > T_VR = 30 ms: the linear sampled-data model predicts 1.7 %
@@ -207,6 +213,7 @@ def test_contact_switch_in_closed_loop():
     # The contact force first exceeded the threshold, then f_d = 0 with the 0.3 N deadband
     # brings it back to the deadband's edge (approached from outside).
     assert np.max(np.abs(run["f"][:, 5])) > 0.5
+    # The deadband's edge is 0.3 N (f_d = 0 regulates the deadbanded force to 0).
     assert abs(run["f"][-1, 5]) < 0.32
 
 
@@ -454,6 +461,8 @@ def test_update_cost():
         controller.EvalUniquePeriodicDiscreteUpdate(ctx)
     per_call = (time.perf_counter() - start) / calls
     print(f"controller update: {per_call * 1e6:.1f} us per call")
+    # docs/benchmarks.md measures 48-91 us on this machine (twice that in its
+    # slow state); 1 ms only catches a gross regression on a loaded machine.
     assert per_call < 1e-3
 
 
