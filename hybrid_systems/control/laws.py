@@ -362,7 +362,7 @@ def modified_velocity_command(*, jacobian, pose_error, force_measured, force_des
 
     Parameters
     ----------
-    jacobian : (m, n) J in the task frame.
+    jacobian : (m, n) J, task rows of W.
     pose_error : (m,) x_e.
     force_measured, force_desired : (m,) f_ext and f_d (tool on environment).
     joint_velocity : (n,) q'.
