@@ -1,6 +1,6 @@
 """Pure design functions of the velocity loop of eq. (6): T_VR q'' + q' = q'_r.
 
-No Drake here: config validation, the lag's discretization at the plant
+No Drake calls here: config validation, the lag's discretization at the plant
 step, the ideal kind's stiff servo gains, the PI kind's gains and its
 continuous step response, and the least-squares fit of a first-order lag
 that defines a loop's "equivalent" time constant (docs/velocity_loop.md).
