@@ -30,6 +30,7 @@ from typing import Optional
 import numpy as np
 
 from hybrid_systems import config as cfg
+from hybrid_systems.analysis.design import design_force_damping_at
 from hybrid_systems.errors import ConfigError
 
 __all__ = [
@@ -220,8 +221,6 @@ def _per_direction(values_angular, values_linear):
 
 def _design(resolved: ResolvedScenario):
     """The gain design on the robot's plant at the initial posture; writes D in."""
-    from hybrid_systems.analysis.design import design_force_damping_at
-
     scenario = resolved.scenario
     gd = scenario.gain_design
     directions = list(scenario.contact_switch.directions)
@@ -238,13 +237,18 @@ def _design(resolved: ResolvedScenario):
         stiffness = list(resolved.stiffness_estimate_N_per_m)
     resolved.stiffness_estimate_N_per_m = stiffness
     ctl = scenario.controller
+    # The design's per-direction inputs are positional in spatial order
+    # (rx ry rz x y z); the scenario gives them in contact_switch order.
+    order = sorted(range(len(directions)), key=lambda i: cfg.DIRECTION_NAMES.index(directions[i]))
     plant, instance, context = robot_plant(scenario)
     result = design_force_damping_at(
         plant, context, model_instance=instance, tcp_frame=ctl.tcp_frame,
-        time_constants_s=resolved.time_constants_assumed_s, stiffness_N_per_m=stiffness,
-        damping_ratio=gd.damping_ratio,
-        velocity_feedback=[resolved.velocity_feedback_per_direction[d] for d in directions],
-        force_directions=directions, task_directions=ctl.task_directions,
+        time_constants_s=resolved.time_constants_assumed_s,
+        stiffness_N_per_m=[stiffness[i] for i in order],
+        damping_ratio=[gd.damping_ratio[i] for i in order],
+        velocity_feedback=[resolved.velocity_feedback_per_direction[directions[i]]
+                           for i in order],
+        force_directions=[directions[i] for i in order], task_directions=ctl.task_directions,
         period_s=ctl.period_s if gd.domain == "discrete" else None)
     damping = list(ctl.damping_N_s_per_m)
     for direction, value in zip(result.force_directions, result.D_N_s_per_m):

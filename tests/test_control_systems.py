@@ -142,7 +142,11 @@ def test_free_motion_small_step_matches_sampled_lag_model():
     t_model, x_model = sampled_lag_step(0.03, 0.04, 0.25 / 0.03, 1.2)
     z = -(run["p"][:, 2] - run["p0"][2]) / step
     model = np.interp(run["t"], t_model, x_model)
+    # Measured 0.76 % of the step: the model is the linear, decoupled loop of
+    # one direction; the arm's kinematics are nonlinear over the 2 mm.
     assert np.max(np.abs(z - model)) < 0.015
+    # Decoupling: with S = 0, equal T_VR and K_P = k I, J K_P J^+ = k I, so the
+    # directions decouple to first order; measured 0.1 % of the step sideways.
     lateral = np.linalg.norm(run["p"][:, :2] - run["p0"][:2], axis=1)
     assert np.max(lateral) < 0.01 * step
 
@@ -152,6 +156,8 @@ def test_free_motion_2cm_step_converges():
     run = yumi_run(ModifiedHybridController(), duration_s=1.6,
                    reference=CartesianApproach(distance_m=0.0, start_offset_m=[0, 0, -step]))
     target = run["p0"] + [0, 0, -step]
+    # After 1.6 s = 15 time constants of the slow pole (~0.1 s) the error is
+    # round-off (measured 1e-11 m); 0.1 mm only flags a loop that does not converge.
     assert np.linalg.norm(run["p"][-1] - target) < 1e-4
     overshoot = (run["p0"][2] - step - run["p"][:, 2].min()) / step
     # Sampling at Ts = 40 ms > T_VR = 30 ms: the linear sampled-data model predicts 1.7 %
@@ -207,6 +213,7 @@ def test_contact_switch_in_closed_loop():
     # The contact force first exceeded the threshold, then f_d = 0 with the 0.3 N deadband
     # brings it back to the deadband's edge (approached from outside).
     assert np.max(np.abs(run["f"][:, 5])) > 0.5
+    # The deadband's edge is 0.3 N (f_d = 0 regulates the deadbanded force to 0).
     assert abs(run["f"][-1, 5]) < 0.32
 
 
@@ -362,7 +369,7 @@ def test_switch_selection_seen_by_controller_at_the_same_sample():
     assert systems.switch.latched_switch_time(root) == pytest.approx(0.16)
     command = systems.controller.GetOutputPort("velocity_command").Eval(
         systems.controller.GetMyContextFromRoot(root))
-    _, J, _ = systems.controller.tcp_kinematics(q0)
+    _, J = systems.controller.tcp_kinematics(q0)
     expected = laws.modified_velocity_command(
         jacobian=J, pose_error=np.zeros(2), force_measured=[0.0, -0.32], force_desired=[0.0, 0.0],
         joint_velocity=np.zeros(3), selection=[0.0, 1.0], position_gain=np.full(3, 0.25 / 0.03),
@@ -438,7 +445,7 @@ def test_update_cost():
         plant, ModifiedHybridController(null_space=PostureNullSpace()), model_instance=instance,
         time_constants_s=[0.03] * 7, q_rest=YUMI_HOME_Q)
     ctx = controller.CreateDefaultContext()
-    X0, _, _ = controller.tcp_kinematics(YUMI_HOME_Q)
+    X0, _ = controller.tcp_kinematics(YUMI_HOME_Q)
     controller.GetInputPort("estimated_state").FixValue(
         ctx, np.concatenate([YUMI_HOME_Q + 0.01, np.full(7, 0.1)]))
     controller.GetInputPort("X_WT_desired").FixValue(ctx, pose_vector_from_transform(X0))
@@ -454,6 +461,8 @@ def test_update_cost():
         controller.EvalUniquePeriodicDiscreteUpdate(ctx)
     per_call = (time.perf_counter() - start) / calls
     print(f"controller update: {per_call * 1e6:.1f} us per call")
+    # docs/benchmarks.md measures 48-91 us on this machine (twice that in its
+    # slow state); 1 ms only catches a gross regression on a loaded machine.
     assert per_call < 1e-3
 
 
@@ -471,7 +480,11 @@ def _yumi_plant():
 @pytest.mark.parametrize("make, error, fragments", [
     (lambda: ModifiedHybridController(tcp_frame="nope"), ConfigError,
      ["controller.tcp_frame", "'nope'", "tcp", "world"]),
-    (lambda: ModifiedHybridController(task_frame="nope"), ConfigError, ["controller.task_frame"]),
+    (lambda: ModifiedHybridController(task_frame="nope"), ConfigError,
+     ["controller.task_frame", "'nope'", "['world']"]),
+    # A frame that exists is refused too: the task rows are W's (the only task frame).
+    (lambda: ModifiedHybridController(task_frame="tcp"), ConfigError,
+     ["controller.task_frame", "'tcp'", "['world']"]),
     (lambda: ModifiedHybridController(task_directions=["x", "w"]), ConfigError,
      ["controller.task_directions", "'w'", "'rx'"]),
     (lambda: ModifiedHybridController(position_gain_per_s=[1.0] * 6 + [0.0]), ConfigError,
@@ -514,7 +527,7 @@ def test_bad_controller_construction():
     controller = HybridForceMotionController(plant, ModifiedHybridController(),
                                              model_instance=instance, time_constants_s=[0.03] * 7)
     with pytest.raises(ConfigError, match="selection.*0.5"):
-        X0, _, _ = controller.tcp_kinematics(YUMI_HOME_Q)
+        X0, _ = controller.tcp_kinematics(YUMI_HOME_Q)
         controller.compute_command(YUMI_HOME_Q, np.zeros(7), pose_vector_from_transform(X0),
                                    np.zeros(6), np.zeros(6), [0, 0, 0, 0, 0, 0.5], np.zeros(6))
 

@@ -19,12 +19,13 @@ from pydrake.systems.primitives import ConstantValueSource
 from hybrid_systems.arm import GRIPPER_BODY_NAME, TCP_FRAME_NAME, YUMI_HOME_Q, YUMI_JOINT_NAMES, \
     add_yumi_right_arm
 from hybrid_systems.config import IdealVelocityLoop, PiVelocityLoop, default_plant_config
-from hybrid_systems.errors import ConfigError
+from hybrid_systems.errors import BuildOrderError, ConfigError, HybridSystemsError
 from hybrid_systems.velocity_loop import (
     FIT_WINDOW_IN_TIME_CONSTANTS, AddVelocityControlledArm, ConfigureArmServos,
-    arm_joint_inertia, design_pi_gains, fit_first_order_time_constant, ideal_lag_discretization,
-    identify_velocity_loop, make_arm_rig, pi_closed_loop_poles, pi_pole_time_constant_factor,
-    pi_step_response, simulate_free_motion)
+    actuator_permutation, arm_joint_inertia, design_pi_gains, fit_first_order_time_constant,
+    ideal_lag_discretization, identify_velocity_loop, joint_inertia_diagonal, make_arm_rig,
+    pi_closed_loop_poles, pi_pole_time_constant_factor, pi_step_response,
+    set_consistent_arm_state)
 
 N = len(YUMI_JOINT_NAMES)
 UNEQUAL_T = [0.02, 0.025, 0.03, 0.035, 0.04, 0.045, 0.05]
@@ -109,7 +110,10 @@ def test_pi_i_p_form_is_much_stiffer_than_pi_on_error():
     """Load stiffness Ki = r J / (kappa T)^2; the I-P form is ~140x stiffer."""
     k_ip = 0.1 / pi_pole_time_constant_factor(0.1, 0.0) ** 2
     k_pi = 0.1 / pi_pole_time_constant_factor(0.1, 1.0) ** 2
-    assert k_ip > 9.0 and k_pi < 0.1 and k_ip / k_pi > 100.0
+    # kappa(0.1, 0) = 0.0994 and kappa(0.1, 1) = 1.172 (docs/velocity_loop.md):
+    # 0.1 / 0.0994^2 = 10.1 and 0.1 / 1.172^2 = 0.073, 139x apart.
+    assert k_ip == pytest.approx(10.1, rel=0.01) and k_pi == pytest.approx(0.0728, rel=0.01)
+    assert k_ip / k_pi > 100.0
 
 
 # --------------------------------------------------------------------------
@@ -145,7 +149,8 @@ def test_servo_gains_and_effort_limits_set_on_the_plant():
         # Drake's own mass matrix of the integrator's plant gives the same J.
         context = rig.plant.CreateDefaultContext()
         np.testing.assert_allclose(np.diag(rig.plant.CalcMassMatrix(context)), inertia, rtol=1e-12)
-    # Reflected rotor inertia is in J: at least N^2 I_rotor = 0.12 kg m^2 on j1.
+    # Reflected rotor inertia is in J: at least N^2 I_rotor = 100^2 x 1.2e-5 =
+    # 0.12 kg m^2 on j1 (gear ratio and rotor inertia of the URDF's actuators).
     assert inertia[0] > 0.12
 
 
@@ -180,6 +185,9 @@ def test_ideal_step_response_matches_lag_with_unequal_time_constants():
     expected = step[:, None] * (1.0 - np.exp(-t[None, :] / np.array(UNEQUAL_T)[:, None]))
     error = np.abs(x[N:] - expected) / np.abs(step)[:, None]
     print("ideal step, max |error| / step per joint:", np.round(error.max(axis=1), 5))
+    # Measured 0.43 % of the step (docs/velocity_loop.md, "Identification"): the
+    # servo's error while accelerating is J a / (Kp h + Kd) = 0.19 % of the step
+    # per joint ("Servo gains"), plus the coupling of all joints moving at once.
     assert np.max(error) < 0.01
     # The lag is really there (not an instant step): at t = T_i the velocity is 63 %.
     for i, t_i in enumerate(UNEQUAL_T):
@@ -190,6 +198,8 @@ def test_ideal_step_response_matches_lag_with_unequal_time_constants():
 def test_ideal_identification_returns_t_vr_within_one_percent():
     result = identify_velocity_loop(config=IdealVelocityLoop(time_constants_s=UNEQUAL_T))
     print(result.to_table())
+    # Measured: within 0.01 % of T_VR, RMS 0.011 % of the step
+    # (docs/velocity_loop.md, "Identification"); the bounds leave 100x margin.
     for joint in result.joints:
         assert abs(joint.relative_deviation) < 0.01, joint
         assert joint.relative_rms_fit_error < 0.01
@@ -206,6 +216,9 @@ def test_ideal_holds_velocity_under_a_10_newton_tcp_force(command):
     lag = command[:, None] * (1.0 - np.exp(-t / t_vr))
     late = t >= 5 * t_vr
     error = np.max(np.abs(x[N:, late] - lag[:, late]))
+    # The stiff servo's velocity error is J a / (Kp h + Kd), 0.19 % of the
+    # command while the lag accelerates (docs/velocity_loop.md, "Servo gains"),
+    # 2e-4 rad/s for 0.1 rad/s; the 10 N load only deflects by Kp^-1 J^T F.
     print(f"ideal, 10 N on the TCP ({'moving' if command.any() else 'at rest'}): "
           f"max velocity error after 5 T_VR = {error:.2e} rad/s")
     assert error < 1e-3
@@ -248,6 +261,8 @@ def test_pi_holds_position_and_velocity_against_a_tcp_force():
     _add_tcp_force(rig, force)
     simulator, t, x = _run(rig, np.zeros(N), 2.0)
     late = t >= 1.0
+    # Measured 1.2e-8 rad/s after 1 s (docs/velocity_loop.md, "Why beta = 0"):
+    # the integral carries the load, so the joints settle and do not drift.
     assert np.max(np.abs(x[N:, late])) < 1e-5
     drift = np.max(np.abs(x[:N, -1] - x[:N, np.argmax(late)]))
     assert drift < 1e-6
@@ -265,6 +280,8 @@ def test_pi_velocity_error_under_force_while_moving_is_small():
     _, t, x = _run(rig, command, 1.5)
     late = t >= 0.5
     error = np.max(np.abs(x[N:, late] - command[:, None]))
+    # The configuration-dependent load J(q)^T F changes by ~0.2 N m/s; the error
+    # is d(tau / Ki)/dt, measured < 7e-4 rad/s (docs/velocity_loop.md, "Why beta = 0").
     print(f"PI, moving under 10 N: max velocity error after 0.5 s = {error:.2e} rad/s")
     assert error < 2e-3
 
@@ -278,23 +295,15 @@ def test_pi_effort_limits_clamp_the_servo_torque():
         _add_tcp_force(rig, force)
         _, t, x = _run(rig, np.zeros(N), 0.5)
         speeds[limits] = np.max(np.abs(x[N:, t >= 0.4]))
+    # 300 N at the TCP needs far more than the wrist's 8 N m: clamped, the
+    # joint yields (> 0.1 rad/s); unclamped, the integral holds it (docs/velocity_loop.md,
+    # "Torque limits").
     assert speeds[False] < 1e-4
     assert speeds[True] > 0.1
 
 
 # --------------------------------------------------------------------------
-# Free motion, result formats
-
-
-def test_free_motion_follows_the_lag_and_reports_realtime_rate():
-    result = simulate_free_motion(config=IdealVelocityLoop(), duration_s=1.0)
-    print(result)
-    assert result["realtime_rate"] > 0.0
-    assert result["sim_time_s"] == 1.0
-    # Sampling the continuous command at the plant step costs about
-    # h/2 * |d q'_r / dt| <= 0.5 ms * 0.3 rad/s * 2 pi 0.55 Hz ~ 5e-4 rad/s.
-    assert result["final_velocity_error_vs_lag_rad_per_s"] < 1e-3
-    assert 0.01 < result["final_joint_excursion_rad"] < 0.3
+# Result formats
 
 
 def test_identification_result_formats():
@@ -343,12 +352,118 @@ def test_wiring_errors():
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(default_plant_config(), builder)
     instance = add_yumi_right_arm(plant)
-    with pytest.raises(ConfigError, match="finalized"):
+    with pytest.raises(BuildOrderError, match=r"call plant.Finalize\(\) before "
+                       "AddVelocityControlledArm") as info:
         AddVelocityControlledArm(builder=builder, plant=plant, model_instance=instance,
                                  config=IdealVelocityLoop())
+    assert info.value.required_first == "plant.Finalize()"
     plant.Finalize()
-    with pytest.raises(ConfigError, match="ConfigureArmServos"):
+    with pytest.raises(BuildOrderError, match="call ConfigureArmServos before") as info:
         AddVelocityControlledArm(builder=builder, plant=plant, model_instance=instance,
                                  config=IdealVelocityLoop())
-    with pytest.raises(ConfigError, match="before plant.Finalize"):
+    assert info.value.required_first == "ConfigureArmServos"
+    with pytest.raises(BuildOrderError, match=r"must be called before plant.Finalize\(\)") as info:
         ConfigureArmServos(plant=plant, model_instance=instance, config=IdealVelocityLoop())
+    assert info.value.required_first == "ConfigureArmServos"
+    # Catchable as the project's base error and as the built-in it extends.
+    assert isinstance(info.value, HybridSystemsError) and isinstance(info.value, RuntimeError)
+    assert not isinstance(info.value, ConfigError)
+
+
+# --------------------------------------------------------------------------
+# Shared facts of the arm's joints
+
+
+def _plant_with_shuffled_actuators():
+    """The YuMi arm whose actuators are declared in reverse joint order (a URDF may do so)."""
+    from pydrake.multibody.plant import MultibodyPlant
+    from pydrake.multibody.tree import JointActuatorIndex
+
+    plant = MultibodyPlant(0.001)
+    instance = add_yumi_right_arm(plant)
+    # Remove the parsed actuators and add them again, last joint first.
+    joints = []
+    for i in range(plant.num_actuators()):
+        actuator = plant.get_joint_actuator(JointActuatorIndex(i))
+        joints.append((actuator.joint(), actuator.effort_limit()))
+    for i in reversed(range(plant.num_actuators())):
+        plant.RemoveJointActuator(plant.get_joint_actuator(JointActuatorIndex(i)))
+    for joint, limit in reversed(joints):
+        plant.AddJointActuator(f"{joint.name()}_motor", joint, limit)
+    return plant, instance
+
+
+def test_actuator_permutation_maps_joint_order_to_actuator_order():
+    rig = make_arm_rig(config=IdealVelocityLoop(), log_state=False)
+    # The YuMi URDF declares its actuators in joint order: P = I.
+    np.testing.assert_array_equal(actuator_permutation(rig.plant, rig.instance), np.eye(N))
+    plant, instance = _plant_with_shuffled_actuators()
+    plant.Finalize()
+    P = actuator_permutation(plant, instance)
+    joint_values = np.arange(N, dtype=float) + 10.0
+    # Actuator k drives the joint of the k-th actuator's joint: read the plant's own map.
+    actuators = [plant.get_joint_actuator(a) for a in plant.GetJointActuatorIndices(instance)]
+    expected = [joint_values[plant.GetVelocitiesFromArray(
+        instance, np.arange(plant.num_velocities(), dtype=float)).tolist().index(
+            a.joint().velocity_start())] for a in actuators]
+    np.testing.assert_array_equal(P @ joint_values, expected)
+    assert not np.array_equal(P, np.eye(N))  # really a permutation here
+    np.testing.assert_array_equal(P @ P.T, np.eye(N))
+
+
+def test_joint_inertia_diagonal_is_the_mass_matrix_diagonal_and_needs_a_finalized_plant():
+    rig = make_arm_rig(config=IdealVelocityLoop(), log_state=False)
+    context = rig.plant.CreateDefaultContext()
+    q = YUMI_HOME_Q + 0.1
+    rig.plant.SetPositions(context, rig.instance, q)
+    inertia = joint_inertia_diagonal(rig.plant, context, rig.instance)
+    np.testing.assert_array_equal(inertia, np.diag(rig.plant.CalcMassMatrix(context)))
+    # It depends on the posture (j1 sees the whole arm's inertia about its axis).
+    assert not np.allclose(inertia, arm_joint_inertia(YUMI_HOME_Q), rtol=1e-6)
+    np.testing.assert_array_equal(arm_joint_inertia(q), inertia)
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(default_plant_config(), builder)
+    instance = add_yumi_right_arm(plant)
+    with pytest.raises(BuildOrderError, match="Finalize"):
+        joint_inertia_diagonal(plant, None, instance)
+
+
+@pytest.mark.parametrize("config", [IdealVelocityLoop(), PiVelocityLoop()], ids=["ideal", "pi"])
+def test_set_consistent_arm_state_starts_plant_and_loop_together(config):
+    """From a consistent (q, v), a constant command v keeps the arm at velocity v."""
+    rig = make_arm_rig(config=config)
+    diagram = rig.build()
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    q = YUMI_HOME_Q + np.linspace(-0.05, 0.05, N)
+    v = np.array([0.1, -0.1, 0.05, 0.1, -0.05, 0.1, 0.1])
+    set_consistent_arm_state(plant=rig.plant, model_instance=rig.instance,
+                             velocity_loop=rig.arm.system, root_context=context, q=q, v=v,
+                             q0=rig.arm.q0)
+    reference = rig.arm.system.GetSubsystemByName("reference")
+    state = reference.GetMyContextFromRoot(context).get_discrete_state(0).get_value()
+    expected = np.concatenate([q - rig.arm.q0, v]) if isinstance(config, IdealVelocityLoop) \
+        else q - rig.arm.q0
+    np.testing.assert_array_equal(state, expected)  # P = I for the YuMi URDF
+    diagram.GetInputPort("velocity_command").FixValue(context, v)
+    simulator.AdvanceTo(0.5)
+    x = rig.logger.FindLog(context).data()
+    if isinstance(config, IdealVelocityLoop):
+        # The lag starts at its equilibrium v and the stiff servo follows it:
+        # only the Coriolis load of the motion, through Kp ~ 1e6 N m/rad,
+        # remains (measured 2e-7 rad/s, 4e-10 rad).
+        assert np.max(np.abs(x[N:] - v[:, None])) < 1e-6
+        np.testing.assert_allclose(x[:N, -1], q + 0.5 * v, rtol=0, atol=1e-8)
+    else:
+        # I-P form (beta = 0): the P term acts on the measurement, so moving at
+        # v needs Kv (0 - v) + Ki (z - q) = 0, i.e. the joint runs a steady
+        # (Kv / Ki) v = (T' / r) v behind the integrator z = P (q(0) - q0) + t v
+        # (T' / r = 2.98 ms / 0.1 = 29.8 ms, docs/velocity_loop.md). Reached
+        # after the slow pole's transient (37.8 1/s: e^-19 by 0.5 s).
+        lag = rig.servo.pi_pole_time_constants_s / PiVelocityLoop().integral_ratio
+        np.testing.assert_allclose(x[N:, -1], v, rtol=0, atol=1e-5)
+        np.testing.assert_allclose(x[:N, -1], q + 0.5 * v - lag * v, rtol=0, atol=1e-6)
+    with pytest.raises(ConfigError, match="velocity_loop"):
+        set_consistent_arm_state(plant=rig.plant, model_instance=rig.instance,
+                                 velocity_loop=None, root_context=context, q=q, v=v,
+                                 q0=rig.arm.q0)

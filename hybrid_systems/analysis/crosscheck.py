@@ -47,11 +47,11 @@ from hybrid_systems.analysis.simulated import (
     scenario_selection,
     require_fixed_selection_free_motion,
     scenario_variant,
-    set_consistent_arm_state,
 )
 from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError, DimensionError
 from hybrid_systems.resolve import add_robot
+from hybrid_systems.station import MakeHybridStation, set_consistent_arm_state
 
 __all__ = [
     "spectrum_distance",
@@ -310,7 +310,6 @@ def finite_difference_sampled_map(scenario, *, position_step_rad=1e-5,
     """
     from pydrake.systems.analysis import Simulator
 
-    from hybrid_systems.station import MakeHybridStation
 
     require_fixed_selection_free_motion(scenario, "the sampled-map cross-check")
     if not isinstance(scenario.velocity_loop, cfg.IdealVelocityLoop):

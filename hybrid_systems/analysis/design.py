@@ -43,7 +43,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
-from hybrid_systems.analysis.kinematics import DIRECTION_NAMES, direction_indices
+from hybrid_systems.config import DIRECTION_NAMES
+from hybrid_systems.control.laws import direction_indices
 from hybrid_systems.analysis.linearization import _right_pinv, lag_zoh_matrices
 from hybrid_systems.errors import ConfigError, DimensionError
 
@@ -305,7 +306,9 @@ def contact_closed_loop(*, J, time_constants_s, force_directions, task_direction
 
 def _task_rows(J, task_directions, force_directions):
     J = np.asarray(J, dtype=float)
-    task_idx = direction_indices(task_directions, name="task_directions")
+    # The design works in spatial order; its inputs per force direction are
+    # positional in that order (DesignResult.force_directions names it).
+    task_idx = sorted(direction_indices(task_directions, parameter="task_directions").tolist())
     if J.ndim != 2:
         raise DimensionError(f"J must be a matrix (m, n); got shape {J.shape}")
     if J.shape[0] == len(DIRECTION_NAMES) and len(task_idx) != len(DIRECTION_NAMES):
