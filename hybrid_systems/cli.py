@@ -80,8 +80,12 @@ def _parser():
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.add_argument("--kind", choices=["pi", "ideal"], default="pi")
 
-    p = sub.add_parser("build-fmus", help="build the project's FMUs from fmus/src")
+    p = sub.add_parser("build-fmus", help="build the project's FMUs (default: into the "
+                       "per-user cache, where scenarios find them)")
     p.add_argument("--force", action="store_true", help="rebuild even when up to date")
+    p.add_argument("--out-dir", default=None, metavar="DIR",
+                   help="write the archives to DIR instead of the per-user cache "
+                        "(override the cache with $HYBRID_SIM_CACHE_DIR)")
     return parser
 
 
@@ -190,7 +194,7 @@ def _cmd_identify(args):
 
 def _cmd_build_fmus(args):
     from hybrid_systems.fmu_build import build_fmus
-    for path in build_fmus(force=args.force):
+    for path in build_fmus(out_dir=args.out_dir, force=args.force):
         print(path)
     return EXIT_OK
 

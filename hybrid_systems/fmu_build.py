@@ -5,12 +5,23 @@ each ``modelDescription.xml`` and into a generated C header
 (``<Model>_vars.h``) that the C sources include, so the XML and the binary
 cannot disagree about value references, defaults or causalities.
 
+The parameters the native environments also have (plate mass, stiffnesses,
+dampings, travel) take their default start values from the default instances
+``hybrid_systems.config.GuidedSpring()`` and ``Wall()``, so the native and the
+FMU environments have one set of defaults.
+
 Usage::
 
-    python -m hybrid_systems.fmu_build          # build stale archives
-    python -m hybrid_systems.fmu_build --force  # rebuild all four
+    hybrid-sim build-fmus [--force] [--out-dir DIR]
+    python -m hybrid_systems.fmu_build [--force] [--out-dir DIR]
 
-Archives are written to ``<repo>/fmus/<Model>_fmi<2|3>.fmu``; see docs/fmus.md.
+By default archives go to the per-user cache,
+``<cache>/fmus/<source key>/<Model>_fmi<2|3>.fmu`` (:func:`default_out_dir`;
+``<cache>`` is :func:`hybrid_systems.paths.cache_dir`), never into the package
+folder. The source key is a digest of everything an archive is built from, so
+builds of different sources never overwrite each other. Test builds
+(``test_hooks=True``) add the ``fail_at_time`` and ``abort_at_time``
+parameters, compiled in with ``-DHS_TEST_HOOKS``. See docs/fmus.md.
 """
 
 from __future__ import annotations
@@ -18,6 +29,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import fcntl
+import hashlib
 import os
 import platform
 import shutil
@@ -30,23 +42,36 @@ from dataclasses import dataclass
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
+from hybrid_systems import paths
+from hybrid_systems.config import GuidedSpring as _GuidedSpringDefaults
+from hybrid_systems.config import Wall as _WallDefaults
+from hybrid_systems.errors import HybridSystemsError
+
 __all__ = [
     "FmuBuildError",
     "MODELS",
     "FMI_VERSIONS",
+    "TEST_HOOK_PARAMETERS",
+    "build_fmu",
     "build_fmus",
+    "ensure_fmu",
     "ensure_fmus",
     "fmu_path",
+    "default_out_dir",
+    "source_key",
     "fmi_include_dir",
+    "main",
 ]
 
-FMUS_DIR = Path(__file__).resolve().parents[1] / "fmus"
-SRC_DIR = FMUS_DIR / "src"
+SRC_DIR = paths.fmu_sources_dir()
 COMMON_DIR = SRC_DIR / "common"
 MODELS_DIR = SRC_DIR / "models"
-BUILD_DIR = FMUS_DIR / "build"
 
-FMI_VERSIONS = (2, 3)
+FMI_VERSIONS = paths.OWN_FMI_VERSIONS
+
+#: Parameters only a test build (``test_hooks=True``, ``-DHS_TEST_HOOKS``) has.
+TEST_HOOK_PARAMETERS = ("fail_at_time", "abort_at_time")
+TEST_HOOKS_FLAG = "-DHS_TEST_HOOKS"
 
 CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror"]
 # Keep internal symbols private (only the fmi2*/fmi3* functions are exported,
@@ -55,7 +80,7 @@ CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror"]
 EXTRA_FLAGS = ["-fvisibility=hidden", "-Wl,-z,defs"]
 
 
-class FmuBuildError(RuntimeError):
+class FmuBuildError(HybridSystemsError, RuntimeError):
     """Raised when an FMU cannot be built; names the model and carries gcc's stderr."""
 
     def __init__(self, model: str, fmi_version: int, message: str, stderr: str = ""):
@@ -114,11 +139,14 @@ class Model:
     c_file: str
     description: str
     variables: tuple[Variable, ...]
+    # A test build: declares the TEST_HOOK_PARAMETERS and is compiled with -DHS_TEST_HOOKS.
+    test_hooks: bool = False
 
     @property
     def token(self) -> str:
-        """GUID / instantiationToken; changes whenever the interface changes."""
-        text = self.name + "|" + "|".join(repr(v) for v in self.variables)
+        """GUID / instantiationToken; changes whenever the interface or a source changes."""
+        text = (self.name + "|" + "|".join(repr(v) for v in self.variables)
+                + f"|test_hooks={self.test_hooks}|sources={source_key()}")
         return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "hybrid_systems:" + text)) + "}"
 
     def var(self, name: str) -> Variable:
@@ -128,64 +156,110 @@ class Model:
         raise KeyError(name)
 
 
-def _guided_spring() -> Model:
+def _numbered(specs, test_hooks):
+    """Variables with value references 1..N in order, the test hooks (if any) last.
+
+    ``specs``: (name, causality, variability, unit, description, start, min,
+    min_open, output_deps, initial_deps), the dependencies given by name.
+    """
+    specs = list(specs)
+    if test_hooks:
+        specs += [
+            ("fail_at_time", "parameter", "tunable", "s",
+             "Test hook: doStep returns an error once the end of the step reaches this time "
+             "(< 0: never)", -1.0, None, False, (), ()),
+            ("abort_at_time", "parameter", "tunable", "s",
+             "Test hook: doStep calls abort() (kills the process) once the end of the step "
+             "reaches this time (< 0: never)", -1.0, None, False, (), ()),
+        ]
+    vr = {s[0]: i for i, s in enumerate(specs, start=1)}
+    return tuple(Variable(name, vr[name], causality, variability, unit, description, start,
+                          vmin, min_open, tuple(vr[d] for d in out_deps),
+                          tuple(vr[d] for d in init_deps))
+                 for (name, causality, variability, unit, description, start, vmin, min_open,
+                      out_deps, init_deps) in specs)
+
+
+def _guided_spring(test_hooks: bool = False) -> Model:
+    """GuidedSpring; the parameters the native model shares start at config.GuidedSpring()'s
+    defaults."""
     P, I, O = "parameter", "input", "output"
-    tool_in = (11, 12)
-    v = (
-        Variable("plate_mass", 1, P, "fixed", "kg", "Mass of the guided plate (> 0)", 0.05, 0.0, True),
-        Variable("spring_stiffness", 2, P, "tunable", "N/m", "Stiffness of the return spring", 1000.0, 0.0),
-        Variable("guide_damping", 3, P, "tunable", "N.s/m", "Viscous damping of the guide", 0.5, 0.0),
-        Variable("travel", 4, P, "fixed", "m", "Travel of the plate: 0 <= s <= travel (> 0)", 0.03, 0.0, True),
-        Variable("end_stop_stiffness", 5, P, "fixed", "N/m", "Stiffness of the end stops at s = 0 and s = travel", 1.0e6, 0.0),
-        Variable("end_stop_damping", 6, P, "fixed", "N.s/m", "Damping of the end stops (push only)", 50.0, 0.0),
-        Variable("contact_stiffness", 7, P, "tunable", "N/m", "Penalty stiffness of the tool-plate contact", 1.0e5, 0.0),
-        Variable("contact_damping", 8, P, "tunable", "N.s/m", "Penalty damping of the tool-plate contact", 50.0, 0.0),
-        Variable("internal_step", 9, P, "fixed", "s", "Internal integration step (symplectic Euler, > 0)", 1.0e-4, 0.0, True),
-        Variable("fail_at_time", 10, P, "tunable", "s",
-                 "Test hook: doStep returns an error once the end of the step reaches this time (< 0: never)", -1.0),
-        Variable("tool_position", 11, I, "continuous", "m",
-                 "Tool tip position along s; 0 = tip at the rest surface of the plate, > 0 toward the plate", 0.0),
-        Variable("tool_velocity", 12, I, "continuous", "m/s",
-                 "Tool tip velocity along s; also extrapolates tool_position within a step", 0.0),
-        Variable("contact_force", 13, O, "continuous", "N",
-                 "Force of the tool on the plate along +s (>= 0), end of step",
-                 output_deps=tool_in, initial_deps=(7, 8, 11, 12)),
-        Variable("plate_position", 14, O, "continuous", "m", "Plate position s, end of step",
-                 output_deps=tool_in, initial_deps=()),
-        Variable("plate_velocity", 15, O, "continuous", "m/s", "Plate velocity ds/dt, end of step",
-                 output_deps=tool_in, initial_deps=()),
-        Variable("compression", 16, O, "continuous", "m", "Spring compression (= plate_position), end of step",
-                 output_deps=tool_in, initial_deps=()),
+    d = _GuidedSpringDefaults()
+    tool_in = ("tool_position", "tool_velocity")
+    specs = (
+        ("plate_mass", P, "fixed", "kg", "Mass of the guided plate (> 0)",
+         d.plate_mass_kg, 0.0, True, (), ()),
+        ("spring_stiffness", P, "tunable", "N/m", "Stiffness of the return spring",
+         d.stiffness_N_per_m, 0.0, False, (), ()),
+        ("guide_damping", P, "tunable", "N.s/m", "Viscous damping of the guide",
+         d.guide_damping_N_s_per_m, 0.0, False, (), ()),
+        ("travel", P, "fixed", "m", "Travel of the plate: 0 <= s <= travel (> 0)",
+         d.travel_m, 0.0, True, (), ()),
+        ("end_stop_stiffness", P, "fixed", "N/m",
+         "Stiffness of the end stops at s = 0 and s = travel", 1.0e6, 0.0, False, (), ()),
+        ("end_stop_damping", P, "fixed", "N.s/m", "Damping of the end stops (push only)",
+         50.0, 0.0, False, (), ()),
+        ("contact_stiffness", P, "tunable", "N/m", "Penalty stiffness of the tool-plate contact",
+         d.contact_stiffness_N_per_m, 0.0, False, (), ()),
+        ("contact_damping", P, "tunable", "N.s/m", "Penalty damping of the tool-plate contact",
+         d.contact_damping_N_s_per_m, 0.0, False, (), ()),
+        ("internal_step", P, "fixed", "s", "Internal integration step (symplectic Euler, > 0)",
+         1.0e-4, 0.0, True, (), ()),
+        ("tool_position", I, "continuous", "m",
+         "Tool tip position along s; 0 = tip at the rest surface of the plate, > 0 toward the "
+         "plate", 0.0, None, False, (), ()),
+        ("tool_velocity", I, "continuous", "m/s",
+         "Tool tip velocity along s; also extrapolates tool_position within a step", 0.0, None,
+         False, (), ()),
+        ("contact_force", O, "continuous", "N",
+         "Force of the tool on the plate along +s (>= 0), end of step", None, None, False,
+         tool_in, ("contact_stiffness", "contact_damping") + tool_in),
+        ("plate_position", O, "continuous", "m", "Plate position s, end of step",
+         None, None, False, tool_in, ()),
+        ("plate_velocity", O, "continuous", "m/s", "Plate velocity ds/dt, end of step",
+         None, None, False, tool_in, ()),
+        ("compression", O, "continuous", "m", "Spring compression (= plate_position), end of step",
+         None, None, False, tool_in, ()),
     )
-    return Model(
-        "GuidedSpring",
-        "guided_spring.c",
-        "Guided spring-loaded plate touched by a tool through a penalty contact",
-        v,
-    )
+    return Model("GuidedSpring", "guided_spring.c",
+                 "Guided spring-loaded plate touched by a tool through a penalty contact",
+                 _numbered(specs, test_hooks), test_hooks)
 
 
-def _spring_damper_wall() -> Model:
+def _spring_damper_wall(test_hooks: bool = False) -> Model:
+    """SpringDamperWall; stiffness and damping start at config.Wall()'s defaults."""
     P, I, O = "parameter", "input", "output"
-    v = (
-        Variable("stiffness", 1, P, "tunable", "N/m", "Penalty stiffness of the wall", 1.0e4, 0.0),
-        Variable("damping", 2, P, "tunable", "N.s/m", "Penalty damping of the wall", 20.0, 0.0),
-        Variable("wall_position", 3, P, "tunable", "m", "Wall surface position along the tool axis", 0.0),
-        Variable("fail_at_time", 4, P, "tunable", "s",
-                 "Test hook: doStep returns an error once the end of the step reaches this time (< 0: never)", -1.0),
-        Variable("tool_position", 5, I, "continuous", "m", "Tool tip position along the axis, > 0 into the wall", 0.0),
-        Variable("tool_velocity", 6, I, "continuous", "m/s", "Tool tip velocity along the axis", 0.0),
-        Variable("contact_force", 7, O, "continuous", "N",
-                 "Force the tool exerts on the wall along +axis (>= 0), from the inputs set before doStep",
-                 output_deps=(5, 6), initial_deps=(1, 2, 3, 5, 6)),
-        Variable("penetration", 8, O, "continuous", "m",
-                 "max(0, tool_position - wall_position), from the inputs set before doStep",
-                 output_deps=(5,), initial_deps=(3, 5)),
+    d = _WallDefaults()
+    specs = (
+        ("stiffness", P, "tunable", "N/m", "Penalty stiffness of the wall",
+         d.contact_stiffness_N_per_m, 0.0, False, (), ()),
+        ("damping", P, "tunable", "N.s/m", "Penalty damping of the wall",
+         d.contact_damping_N_s_per_m, 0.0, False, (), ()),
+        ("wall_position", P, "tunable", "m", "Wall surface position along the tool axis",
+         0.0, None, False, (), ()),
+        ("tool_position", I, "continuous", "m",
+         "Tool tip position along the axis, > 0 into the wall", 0.0, None, False, (), ()),
+        ("tool_velocity", I, "continuous", "m/s", "Tool tip velocity along the axis",
+         0.0, None, False, (), ()),
+        ("contact_force", O, "continuous", "N",
+         "Force the tool exerts on the wall along +axis (>= 0), from the inputs set before "
+         "doStep", None, None, False, ("tool_position", "tool_velocity"),
+         ("stiffness", "damping", "wall_position", "tool_position", "tool_velocity")),
+        ("penetration", O, "continuous", "m",
+         "max(0, tool_position - wall_position), from the inputs set before doStep",
+         None, None, False, ("tool_position",), ("wall_position", "tool_position")),
     )
-    return Model("SpringDamperWall", "spring_damper_wall.c", "Static penalty wall (spring-damper contact)", v)
+    return Model("SpringDamperWall", "spring_damper_wall.c",
+                 "Static penalty wall (spring-damper contact)", _numbered(specs, test_hooks),
+                 test_hooks)
 
 
-MODELS: dict[str, Model] = {m.name: m for m in (_guided_spring(), _spring_damper_wall())}
+_FACTORIES = {"GuidedSpring": _guided_spring, "SpringDamperWall": _spring_damper_wall}
+
+#: The shipped models (without test hooks), by name.
+MODELS: dict[str, Model] = {name: make() for name, make in _FACTORIES.items()}
+if tuple(MODELS) != paths.OWN_FMU_MODELS:  # paths resolves our names without importing this
+    raise AssertionError(f"paths.OWN_FMU_MODELS {paths.OWN_FMU_MODELS} != {tuple(MODELS)}")
 
 COMMON_SOURCES = ("fmu_core.c", "fmu_core.h", "model.h")
 GLUE = {2: "fmi2_glue.c", 3: "fmi3_glue.c"}
@@ -203,18 +277,42 @@ LOG_CATEGORIES = (
 # ---------------------------------------------------------------------------
 
 
-def _check(model: str, fmi_version: int) -> Model:
+def _check(model: str, fmi_version: int, test_hooks: bool = False) -> Model:
     if model not in MODELS:
         raise KeyError(f"unknown model {model!r}; known: {sorted(MODELS)}")
     if fmi_version not in FMI_VERSIONS:
-        raise ValueError(f"fmi_version must be 2 or 3, not {fmi_version!r}")
-    return MODELS[model]
+        raise ValueError(f"fmi_version must be one of {list(FMI_VERSIONS)}, not {fmi_version!r}")
+    return _FACTORIES[model](True) if test_hooks else MODELS[model]
+
+
+def source_key() -> str:
+    """Digest (16 hex digits) of every input of the builds: the C sources, this
+    module (the metadata and the XML writers) and the compiler flags."""
+    digest = hashlib.sha256()
+    files = [COMMON_DIR / f for f in (*COMMON_SOURCES, *GLUE.values())]
+    files += [MODELS_DIR / m.c_file for m in MODELS.values()]
+    files.append(Path(__file__).resolve())
+    for f in files:
+        digest.update(f.name.encode() + b"\0")
+        try:
+            digest.update(f.read_bytes())
+        except FileNotFoundError:
+            digest.update(b"<missing>")
+        digest.update(b"\0")
+    digest.update(" ".join(CFLAGS + EXTRA_FLAGS).encode())
+    return digest.hexdigest()[:16]
+
+
+def default_out_dir() -> Path:
+    """Where builds go by default: ``<cache>/fmus/<source key>`` (not created here)."""
+    return paths.cache_dir() / "fmus" / source_key()
 
 
 def fmu_path(model: str, fmi_version: int) -> Path:
-    """Path of the archive ``fmus/<model>_fmi<fmi_version>.fmu`` (not built here)."""
+    """Path of the archive ``<default_out_dir>/<model>_fmi<fmi_version>.fmu`` (not built
+    here; :func:`ensure_fmu` builds it)."""
     _check(model, fmi_version)
-    return FMUS_DIR / f"{model}_fmi{fmi_version}.fmu"
+    return default_out_dir() / f"{model}_fmi{fmi_version}.fmu"
 
 
 def fmi_include_dir() -> Path:
@@ -227,20 +325,27 @@ def fmi_include_dir() -> Path:
     return path
 
 
-def _source_files(model: Model, fmi_version: int) -> list[Path]:
-    """Every input the archive is built from (for the staleness check)."""
-    files = [COMMON_DIR / f for f in COMMON_SOURCES]
-    files.append(COMMON_DIR / GLUE[fmi_version])
-    files.append(MODELS_DIR / model.c_file)
-    files.append(Path(__file__).resolve())  # metadata and XML writer
-    return files
+def _archive_token(archive: Path, fmi_version: int) -> str | None:
+    """The guid / instantiationToken of an archive, None if it is not a readable FMU of
+    this FMI version with its binary."""
+    try:
+        with zipfile.ZipFile(archive) as zf:
+            root = ET.fromstring(zf.read("modelDescription.xml"))
+            names = set(zf.namelist())
+    except (OSError, KeyError, zipfile.BadZipFile, ET.ParseError):
+        return None
+    binary = f"binaries/{BINARY_DIR[fmi_version]}/{root.get('modelName')}.so"
+    if root.get("fmiVersion") != f"{fmi_version}.0" or binary not in names:
+        return None
+    return root.get("guid") or root.get("instantiationToken")
 
 
 def _is_stale(model: Model, fmi_version: int, archive: Path) -> bool:
+    """True unless ``archive`` is an FMU built from the current sources and metadata
+    (its token, a digest of both, equals the model's)."""
     if not archive.is_file():
         return True
-    built = archive.stat().st_mtime
-    return any(f.stat().st_mtime > built for f in _source_files(model, fmi_version))
+    return _archive_token(archive, fmi_version) != model.token
 
 
 # ---------------------------------------------------------------------------
@@ -273,6 +378,18 @@ def _vars_header(model: Model) -> str:
         f"#define HS_GENERATED_NUM_VARS {n}u",
         "",
     ]
+    if model.test_hooks:
+        lines += ["/* A test build: it declares the test hooks, so it must be compiled with them. */",
+                  "#ifndef HS_TEST_HOOKS",
+                  f'#error "this {model.name} variant declares the test hooks: compile with '
+                  f'{TEST_HOOKS_FLAG}"',
+                  "#endif", ""]
+    else:
+        lines += ["/* A shipped build: no test hooks. */",
+                  "#ifdef HS_TEST_HOOKS",
+                  f'#error "this {model.name} variant has no test hooks: compile without '
+                  f'{TEST_HOOKS_FLAG}"',
+                  "#endif", ""]
     for v in model.variables:
         lines.append(f"#define VR_{v.name} {v.vr}u")
     lines += ["", "#define HS_GENERATED_VAR_TABLE { \\", '    {"time", HS_KIND_LOCAL, 0.0, 0.0, 0}, \\']
@@ -486,9 +603,10 @@ def _check_platform(model: str, fmi_version: int) -> None:
         )
 
 
-def stage_fmu(model_name: str, fmi_version: int, stage_dir: Path) -> Path:
+def stage_fmu(model_name: str, fmi_version: int, stage_dir: Path, test_hooks: bool = False) -> Path:
     """Write modelDescription.xml and sources/ of one FMU into stage_dir (no binary)."""
-    model = _check(model_name, fmi_version)
+    model = _check(model_name, fmi_version, test_hooks)
+    stage_dir = Path(stage_dir)
     if stage_dir.exists():
         shutil.rmtree(stage_dir)
     sources = stage_dir / "sources"
@@ -519,6 +637,7 @@ def _compile(model: Model, fmi_version: int, stage_dir: Path) -> Path:
         gcc,
         *CFLAGS,
         *EXTRA_FLAGS,
+        *([TEST_HOOKS_FLAG] if model.test_hooks else []),
         f"-I{sources}",
         f"-I{fmi_include_dir()}",
         *[str(sources / f) for f in _c_sources(model, fmi_version)],
@@ -552,23 +671,47 @@ def zip_fmu(stage_dir: Path, archive: Path) -> Path:
     return archive
 
 
-def build_fmu(model_name: str, fmi_version: int, out_dir: Path | None = None) -> Path:
-    """Build one FMU archive and return its path."""
-    model = _check(model_name, fmi_version)
+def _out_dir(out_dir, test_hooks: bool) -> Path:
+    if out_dir is not None:
+        return Path(out_dir).expanduser().resolve()
+    # Test builds never take the shipped archives' place in the cache.
+    return default_out_dir() / "test_hooks" if test_hooks else default_out_dir()
+
+
+def build_fmu(model_name: str, fmi_version: int, out_dir: str | os.PathLike | None = None,
+              test_hooks: bool = False) -> Path:
+    """Build one FMU archive ``<out_dir>/<model>_fmi<version>.fmu`` and return its path.
+
+    Parameters
+    ----------
+    model_name : str
+        One of :data:`MODELS` (``GuidedSpring``, ``SpringDamperWall``).
+    fmi_version : int
+        2 or 3.
+    out_dir : path, optional
+        Output folder (created). Default: :func:`default_out_dir`, or its
+        ``test_hooks/`` subfolder for a test build.
+    test_hooks : bool
+        A test build: compiled with ``-DHS_TEST_HOOKS`` and declaring the
+        tunable parameters ``fail_at_time`` (doStep returns Error once the end
+        of the step reaches it) and ``abort_at_time`` (doStep calls abort()
+        there), both in s, -1 = never. The shipped archives have neither.
+    """
+    model = _check(model_name, fmi_version, test_hooks)
     _check_platform(model.name, fmi_version)
-    out_dir = Path(out_dir) if out_dir is not None else FMUS_DIR
-    BUILD_DIR.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix=f"{model.name}_fmi{fmi_version}_", dir=BUILD_DIR) as tmp:
-        stage = stage_fmu(model.name, fmi_version, Path(tmp) / "fmu")
+    out = _out_dir(out_dir, test_hooks)
+    out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix=f".{model.name}_fmi{fmi_version}_", dir=out) as tmp:
+        stage = stage_fmu(model.name, fmi_version, Path(tmp) / "fmu", test_hooks)
         _compile(model, fmi_version, stage)
-        return zip_fmu(stage, out_dir / f"{model.name}_fmi{fmi_version}.fmu")
+        return zip_fmu(stage, out / f"{model.name}_fmi{fmi_version}.fmu")
 
 
 @contextlib.contextmanager
-def _build_lock():
-    """Serialize builds across processes (e.g. pytest-xdist workers)."""
-    FMUS_DIR.mkdir(parents=True, exist_ok=True)
-    with open(FMUS_DIR / ".build.lock", "w") as fh:
+def _build_lock(out_dir: Path):
+    """Serialize builds into one folder across processes (e.g. pytest-xdist workers)."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with open(out_dir / ".build.lock", "w") as fh:
         fcntl.flock(fh, fcntl.LOCK_EX)
         try:
             yield
@@ -576,41 +719,58 @@ def _build_lock():
             fcntl.flock(fh, fcntl.LOCK_UN)
 
 
-def build_fmus(out_dir: str | os.PathLike | None = None, force: bool = False) -> list[Path]:
+def build_fmus(out_dir: str | os.PathLike | None = None, force: bool = False,
+               test_hooks: bool = False) -> list[Path]:
     """Build the four archives (GuidedSpring, SpringDamperWall x FMI 2.0, 3.0).
 
-    Archives that are up to date (newer than all their sources) are kept
-    unless ``force`` is true.  Returns the paths of all four archives.
-    Raises FmuBuildError if a build fails.
+    Archives that are up to date (built from the current sources and metadata,
+    which their token records) are kept unless ``force`` is true. ``out_dir``
+    and ``test_hooks`` as in :func:`build_fmu`. Returns the paths of all four
+    archives. Raises FmuBuildError if a build fails.
     """
-    out = Path(out_dir) if out_dir is not None else FMUS_DIR
-    paths = []
-    with _build_lock():
-        for name, model in MODELS.items():
+    out = _out_dir(out_dir, test_hooks)
+    paths_ = []
+    with _build_lock(out):
+        for name in MODELS:
             for version in FMI_VERSIONS:
                 archive = out / f"{name}_fmi{version}.fmu"
-                if force or _is_stale(model, version, archive):
-                    build_fmu(name, version, out)
-                paths.append(archive)
-    return paths
+                if force or _is_stale(_check(name, version, test_hooks), version, archive):
+                    build_fmu(name, version, out, test_hooks)
+                paths_.append(archive)
+    return paths_
+
+
+def ensure_fmu(model_name: str, fmi_version: int) -> Path:
+    """The shipped archive of one model and FMI version in the cache, built if it is
+    missing or stale: the one place where the project builds its FMUs on demand."""
+    model = _check(model_name, fmi_version)
+    out = default_out_dir()
+    archive = out / f"{model.name}_fmi{fmi_version}.fmu"
+    if not _is_stale(model, fmi_version, archive):  # the fast path takes no lock
+        return archive
+    with _build_lock(out):
+        if _is_stale(model, fmi_version, archive):
+            build_fmu(model.name, fmi_version, out)
+    return archive
 
 
 def ensure_fmus() -> list[Path]:
-    """Rebuild any archive in fmus/ that is missing or older than its sources."""
-    return build_fmus(out_dir=None, force=False)
+    """All four shipped archives in the cache, each built if missing or stale."""
+    return [ensure_fmu(name, version) for name in MODELS for version in FMI_VERSIONS]
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m hybrid_systems.fmu_build", description=__doc__.splitlines()[0])
     parser.add_argument("--force", action="store_true", help="rebuild even if the archives are up to date")
-    parser.add_argument("--out-dir", type=Path, default=None, help="output folder (default: <repo>/fmus)")
+    parser.add_argument("--out-dir", type=Path, default=None,
+                        help=f"output folder (default: the per-user cache, now {default_out_dir()})")
     args = parser.parse_args(argv)
     try:
-        paths = build_fmus(out_dir=args.out_dir, force=args.force)
+        built = build_fmus(out_dir=args.out_dir, force=args.force)
     except FmuBuildError as exc:
         print(exc, file=sys.stderr)
         return 1
-    for p in paths:
+    for p in built:
         print(p)
     return 0
 

@@ -36,7 +36,7 @@ from hybrid_systems.environments.fmu import (
 )
 from hybrid_systems.environments.native import AddGuidedSpring
 from hybrid_systems.errors import ConfigError, SimulationError
-from hybrid_systems.fmu_build import ensure_fmus, fmu_path
+from hybrid_systems.fmu_build import build_fmu, ensure_fmus, fmu_path
 
 from test_environments import TIP_RADIUS_M, build_tool_rig
 
@@ -151,7 +151,7 @@ def test_variable_and_unit_errors_list_what_is_valid(version):
     assert info.value.variable == "spring_stiffness"
 
 
-def test_resolve_fmu_path_finds_the_repository_fmus(tmp_path):
+def test_resolve_fmu_path_finds_the_cached_builds_of_our_fmus(tmp_path):
     assert resolve_fmu_path("fmus/GuidedSpring_fmi2.fmu") == fmu_path("GuidedSpring", 2)
     assert resolve_fmu_path("GuidedSpring_fmi3.fmu").resolve() == fmu_path("GuidedSpring", 3)
     local = tmp_path / "GuidedSpring_fmi2.fmu"
@@ -321,9 +321,16 @@ def test_communication_step_of_several_plant_steps_holds_the_force():
     assert np.min(force) < -1.0
 
 
-def test_fmu_error_mid_run_raises_with_its_time_and_the_log_keeps_its_samples():
+@pytest.fixture(scope="module")
+def hooked_guided_fmu3(tmp_path_factory):
+    """The test build of the FMI 3 GuidedSpring (with the fail_at_time hook)."""
+    return build_fmu("GuidedSpring", 3, out_dir=tmp_path_factory.mktemp("hooks"), test_hooks=True)
+
+
+def test_fmu_error_mid_run_raises_with_its_time_and_the_log_keeps_its_samples(hooked_guided_fmu3):
     fail_at = 0.05
     config = _fmu_config(3, parameters=[FmuParameter("fail_at_time", fail_at, "s")])
+    config.fmu_path = str(hooked_guided_fmu3)
     rig, env, diagram, force_log, _ = _fmu_rig(config)
     with env:
         simulator = Simulator(diagram)

@@ -22,6 +22,9 @@ except ImportError:  # not installed: fall back to the source tree
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
     from hybrid_systems import fmu_build
 
+from hybrid_systems.config import GuidedSpring as GuidedSpringConfig
+from hybrid_systems.config import Wall as WallConfig
+from hybrid_systems.errors import HybridSystemsError
 from hybrid_systems.fmu_build import FmuBuildError, build_fmu, build_fmus, ensure_fmus, fmu_path
 
 fmpy = pytest.importorskip("fmpy")
@@ -36,10 +39,17 @@ ALL = [(m, v) for m in ("GuidedSpring", "SpringDamperWall") for v in (2, 3)]
 IDS = [f"{m}-fmi{v}" for m, v in ALL]
 ERROR = 3  # fmi2Error == fmi3Error
 
-# defaults (must match the modelDescription; checked in test_defaults_match_xml)
-GS = dict(plate_mass=0.05, spring_stiffness=1000.0, guide_damping=0.5, travel=0.03,
-          end_stop_stiffness=1e6, end_stop_damping=50.0, contact_stiffness=1e5, contact_damping=50.0)
-WALL = dict(stiffness=1e4, damping=20.0, wall_position=0.0)
+# Defaults: those the native environments share come from config's default instances
+# (test_shared_defaults_come_from_the_config_dataclasses); all must match the
+# modelDescription (test_defaults_match_xml).
+_gs, _wall = GuidedSpringConfig(), WallConfig()
+GS = dict(plate_mass=_gs.plate_mass_kg, spring_stiffness=_gs.stiffness_N_per_m,
+          guide_damping=_gs.guide_damping_N_s_per_m, travel=_gs.travel_m,
+          end_stop_stiffness=1e6, end_stop_damping=50.0,
+          contact_stiffness=_gs.contact_stiffness_N_per_m,
+          contact_damping=_gs.contact_damping_N_s_per_m)
+WALL = dict(stiffness=_wall.contact_stiffness_N_per_m, damping=_wall.contact_damping_N_s_per_m,
+            wall_position=0.0)
 
 
 def static_force(model: str, x: float, p: dict | None = None) -> float:
@@ -59,6 +69,14 @@ def static_force(model: str, x: float, p: dict | None = None) -> float:
 @pytest.fixture(scope="session", autouse=True)
 def fmus():
     return ensure_fmus()
+
+
+@pytest.fixture(scope="session")
+def hooked(tmp_path_factory):
+    """The test builds (-DHS_TEST_HOOKS: fail_at_time, abort_at_time), by (model, version)."""
+    out = tmp_path_factory.mktemp("test_hooks")
+    built = build_fmus(out_dir=out, test_hooks=True)
+    return {(m, v): out / f"{m}_fmi{v}.fmu" for m, v in ALL if out / f"{m}_fmi{v}.fmu" in built}
 
 
 class Sim:
@@ -190,6 +208,38 @@ def test_fmpy_validation_has_no_problems(model, version):
     assert validate_fmu(str(fmu_path(model, version))) == []
 
 
+def _fmutool_problems(path: Path) -> tuple[int, list[str]]:
+    """Exit code (the number of errors) and ERROR / WARNING lines of `fmutool -input <path> -check`."""
+    exe = shutil.which("fmutool")
+    if exe is None:
+        pytest.skip("fmutool (package fmu-manipulation-toolbox) is not installed")
+    proc = subprocess.run([exe, "-input", str(path), "-check"], capture_output=True, text=True,
+                          timeout=120)
+    text = proc.stdout + proc.stderr
+    assert "Generic Conformity Checks" in text, text  # it did check
+    return proc.returncode, [line for line in text.splitlines() if line.startswith(("ERROR", "WARNING"))]
+
+
+@pytest.mark.parametrize("model,version", ALL, ids=IDS)
+def test_fmutool_check_has_no_problems(model, version):
+    assert _fmutool_problems(fmu_path(model, version)) == (0, [])
+
+
+def test_fmutool_check_finds_a_broken_model_description(tmp_path):
+    """The second checker can fail: outputs declared initial="exact" without a start value."""
+    source = fmu_path("GuidedSpring", 2)
+    broken = tmp_path / "broken.fmu"
+    with zipfile.ZipFile(source) as src, zipfile.ZipFile(broken, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                data = data.replace(b'initial="calculated"', b'initial="exact"')
+            dst.writestr(item, data)
+    status, problems = _fmutool_problems(broken)
+    assert status > 0
+    assert any("contact_force" in line and "start value" in line for line in problems), problems
+
+
 @pytest.mark.parametrize("model,version", ALL, ids=IDS)
 def test_archive_layout_and_model_description(model, version):
     path = fmu_path(model, version)
@@ -238,6 +288,50 @@ def test_archive_layout_and_model_description(model, version):
     init = {u.variable.name: {d.name for d in u.dependencies} for u in md.initialUnknowns}
     assert set(init) == set(outputs)
     assert {"tool_position", "tool_velocity"} <= init["contact_force"]
+
+
+@pytest.mark.parametrize("model,version", ALL, ids=IDS)
+def test_shared_defaults_come_from_the_config_dataclasses(model, version):
+    md = read_model_description(str(fmu_path(model, version)))
+    starts = {v.name: float(v.start) for v in md.modelVariables if v.causality == "parameter"}
+    expected = GS if model == "GuidedSpring" else WALL
+    assert {k: starts[k] for k in expected} == expected
+    if model == "GuidedSpring":  # the native plate's defaults, not the FMU's old 0.05 kg, 50 N s/m
+        assert starts["plate_mass"] == GuidedSpringConfig().plate_mass_kg
+        assert starts["contact_damping"] == GuidedSpringConfig().contact_damping_N_s_per_m
+    else:
+        assert starts["stiffness"] == WallConfig().contact_stiffness_N_per_m
+
+
+@pytest.mark.parametrize("model,version", ALL, ids=IDS)
+def test_shipped_fmus_have_no_test_hooks_and_test_builds_do(model, version, hooked):
+    shipped = {v.name for v in read_model_description(str(fmu_path(model, version))).modelVariables}
+    assert not shipped & {"fail_at_time", "abort_at_time"}
+    test_build = read_model_description(str(hooked[(model, version)]))
+    hooks = {v.name: v for v in test_build.modelVariables if v.name in fmu_build.TEST_HOOK_PARAMETERS}
+    assert set(hooks) == {"fail_at_time", "abort_at_time"}
+    assert all(v.causality == "parameter" and v.variability == "tunable" and float(v.start) == -1.0
+               and v.unit == "s" for v in hooks.values())
+    # every other variable is the same, with the same value reference
+    same = {(v.name, v.valueReference) for v in test_build.modelVariables if v.name not in hooks}
+    assert same == {(v.name, v.valueReference)
+                    for v in read_model_description(str(fmu_path(model, version))).modelVariables}
+    assert test_build.guid != read_model_description(str(fmu_path(model, version))).guid
+    # the shipped binary does not even contain the hook's message
+    with zipfile.ZipFile(fmu_path(model, version)) as zf:
+        binary = zf.read(f"binaries/{'linux64' if version == 2 else 'x86_64-linux'}/{model}.so")
+    assert b"fail_at_time" not in binary and b"abort_at_time" not in binary
+
+
+def test_hook_variant_sources_refuse_the_wrong_build_flag(tmp_path):
+    """A generated header pins its variant: compiling with the wrong flag is an #error."""
+    for hooks in (False, True):
+        stage = fmu_build.stage_fmu("SpringDamperWall", 2, tmp_path / f"s{hooks}", test_hooks=hooks)
+        src = stage / "sources"
+        cmd = ["gcc", "-std=c99", "-fsyntax-only", f"-I{src}", f"-I{fmu_build.fmi_include_dir()}",
+               *([] if hooks else ["-DHS_TEST_HOOKS"]), str(src / "spring_damper_wall.c")]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        assert proc.returncode != 0 and "-DHS_TEST_HOOKS" in proc.stderr, proc.stderr
 
 
 @pytest.mark.parametrize("model,version", ALL, ids=IDS)
@@ -325,7 +419,7 @@ def test_guided_spring_static_force(version, x, params, sim_factory):
 
 @pytest.mark.parametrize("version", (2, 3))
 def test_wall_force_law(version, sim_factory):
-    sim = sim_factory("SpringDamperWall", version).init(wall_position=0.002)
+    sim = sim_factory("SpringDamperWall", version).init(wall_position=0.002, stiffness=1e4, damping=20.0)
     cases = [
         (0.012, 0.0, 1e4 * 0.01, 0.01),
         (0.012, 0.1, 1e4 * 0.01 + 20 * 0.1, 0.01),
@@ -427,8 +521,9 @@ def test_serialization_round_trip(model, version, sim_factory):
 
 
 @pytest.mark.parametrize("model,version", ALL, ids=IDS)
-def test_fail_at_time_hook(model, version, sim_factory):
-    sim = sim_factory(model, version).init(tool_position=0.005, fail_at_time=0.01)
+def test_fail_at_time_hook(model, version, sim_factory, hooked):
+    sim = sim_factory(model, version, hooked[(model, version)]).init(tool_position=0.005,
+                                                                   fail_at_time=0.01)
     sim.run(5)
     saved = sim.get_state()
     sim.run(4)  # up to t = 0.009
@@ -447,8 +542,29 @@ def test_fail_at_time_hook(model, version, sim_factory):
     # reset returns to the instantiated state with default parameters
     sim.fmu.reset()
     sim.init(tool_position=0.005)
-    sim.run(20)
-    assert sim.get("contact_force")[0] > 0.0
+    assert sim.get("fail_at_time")[0] == -1.0
+    assert sim.run(20).max() > 0.0  # in contact (the light plate may bounce off at times)
+
+
+_ABORT_SCRIPT = """
+import sys
+from fmpy import simulate_fmu
+simulate_fmu(sys.argv[1], stop_time=0.05, step_size=1e-3, fmi_type="CoSimulation",
+             start_values={"abort_at_time": float(sys.argv[2])})
+print("finished")
+"""
+
+
+@pytest.mark.parametrize("model,version", [ALL[0], ALL[3]], ids=[IDS[0], IDS[3]])
+def test_abort_at_time_hook_kills_the_process(model, version, hooked, tmp_path):
+    path = hooked[(model, version)]
+    killed = subprocess.run([sys.executable, "-c", _ABORT_SCRIPT, str(path), "0.02"],
+                            capture_output=True, text=True, timeout=120)
+    assert killed.returncode == -6, killed.stderr  # SIGABRT
+    assert "finished" not in killed.stdout
+    survived = subprocess.run([sys.executable, "-c", _ABORT_SCRIPT, str(path), "-1"],
+                              capture_output=True, text=True, timeout=120)
+    assert survived.returncode == 0 and "finished" in survived.stdout, survived.stderr
 
 
 @pytest.mark.parametrize("model,version", ALL, ids=IDS)
@@ -482,7 +598,8 @@ def test_calls_in_wrong_state_are_rejected(model, version, sim_factory):
     assert call_fails(sim.fmu.doStep, 0.0, 1e-3) == ERROR
     if model == "GuidedSpring":
         assert call_fails(sim.set, plate_mass=0.0) == ERROR  # must be > 0
-    assert call_fails(sim.set, fail_at_time=float("nan")) == ERROR
+    assert call_fails(sim.set, **{"spring_stiffness" if model == "GuidedSpring" else "stiffness":
+                                  float("nan")}) == ERROR
     sim.init()
     assert call_fails(sim.fmu.exitInitializationMode) == ERROR
     assert call_fails(sim.set, contact_force=1.0) == ERROR  # outputs are not settable
@@ -542,16 +659,42 @@ def test_build_fmus_skips_up_to_date_and_force_rebuilds(tmp_path):
     stamps = {p: p.stat().st_mtime_ns for p in paths}
     assert build_fmus(out_dir=tmp_path) == paths
     assert {p: p.stat().st_mtime_ns for p in paths} == stamps
-    os.utime(paths[0], ns=(0, 0))  # older than its sources -> stale
+    os.utime(paths[0], ns=(0, 0))  # an old file built from the same sources is up to date
     build_fmus(out_dir=tmp_path)
-    assert paths[0].stat().st_mtime_ns > 0
-    assert all(paths[i].stat().st_mtime_ns == stamps[paths[i]] for i in range(1, 4))
+    assert paths[0].stat().st_mtime_ns == 0
+    paths[1].write_bytes(b"not an FMU")  # unreadable -> stale
+    shutil.copy(paths[3], paths[2])  # another model's FMU under this name -> stale
+    build_fmus(out_dir=tmp_path)
+    assert read_model_description(str(paths[1])).fmiVersion == "3.0"
+    assert read_model_description(str(paths[2])).modelName == "SpringDamperWall"
+    assert read_model_description(str(paths[2])).fmiVersion == "2.0"
+    assert paths[3].stat().st_mtime_ns == stamps[paths[3]]
     build_fmus(out_dir=tmp_path, force=True)
-    assert all(p.stat().st_mtime_ns >= stamps[p] for p in paths)
+    assert all(p.stat().st_mtime_ns >= stamps[p] for p in paths if p != paths[0])
 
 
-def test_fmu_path():
-    assert fmu_path("GuidedSpring", 3) == Path(fmu_build.__file__).resolve().parents[1] / "fmus" / "GuidedSpring_fmi3.fmu"
+def test_a_source_change_gives_a_new_cache_folder_and_token(tmp_path, monkeypatch):
+    models = tmp_path / "models"
+    shutil.copytree(fmu_build.MODELS_DIR, models)
+    key, token = fmu_build.source_key(), fmu_build.MODELS["GuidedSpring"].token
+    monkeypatch.setattr(fmu_build, "MODELS_DIR", models)
+    assert fmu_build.source_key() == key  # same content, same key
+    with open(models / "guided_spring.c", "a") as fh:
+        fh.write("\n/* an edit */\n")
+    assert fmu_build.source_key() != key
+    assert fmu_build.MODELS["GuidedSpring"].token != token
+    assert fmu_build.default_out_dir().name == fmu_build.source_key()
+
+
+def test_fmu_path_is_in_the_cache_folder(tmp_path, monkeypatch):
+    monkeypatch.setenv("HYBRID_SIM_CACHE_DIR", str(tmp_path / "cache"))
+    expected = tmp_path / "cache" / "fmus" / fmu_build.source_key() / "GuidedSpring_fmi3.fmu"
+    assert fmu_path("GuidedSpring", 3) == expected
+    assert not expected.exists()  # not built by asking
+    monkeypatch.delenv("HYBRID_SIM_CACHE_DIR")
+    import platformdirs
+    assert fmu_path("GuidedSpring", 3).is_relative_to(platformdirs.user_cache_dir("hybrid-systems"))
+    assert "site-packages" not in str(fmu_path("GuidedSpring", 3))
     with pytest.raises(KeyError):
         fmu_path("NoSuchModel", 2)
     with pytest.raises(ValueError):
@@ -569,7 +712,7 @@ def test_build_error_names_model_and_shows_gcc_output(tmp_path, monkeypatch):
     with pytest.raises(FmuBuildError) as info:
         build_fmu("GuidedSpring", 2, out_dir=tmp_path / "out")
     err = info.value
-    assert isinstance(err, RuntimeError)
+    assert isinstance(err, RuntimeError) and isinstance(err, HybridSystemsError)
     assert err.model == "GuidedSpring" and "GuidedSpring" in str(err)
     assert "error" in err.stderr and "guided_spring.c" in err.stderr
     assert err.stderr.strip() in str(err)

@@ -1,15 +1,13 @@
-"""Environments as FMUs: any FMI 2.0 or 3.0 Co-Simulation FMU, in a Drake diagram.
+"""Environments as FMUs in a Drake diagram: the ``FmuEnvironment`` LeafSystem.
 
-Two layers:
-
-- :class:`FmuInstance` loads and checks an FMU with fmpy (model description,
-  CoSimulation interface, binary for this platform, variable names, units),
-  instantiates and initializes it, and steps it through the raw FMI function
-  pointers with value references looked up once and preallocated ctypes
-  arrays (fmpy's convenience calls cost about twice as much per step).
-- :class:`FmuEnvironment`, a LeafSystem that maps the TCP's motion along an
-  axis to the FMU's inputs and its force output to an
-  ``ExternallyAppliedSpatialForce`` on the tool body at the TCP.
+:class:`FmuEnvironment` maps the TCP's motion along an axis to the inputs of
+an FMI 2.0 or 3.0 Co-Simulation FMU and its force output to an
+``ExternallyAppliedSpatialForce`` on the tool body at the TCP;
+:func:`AddFmuEnvironment` adds and connects it. The FMU itself (loading,
+checks, stepping, state snapshots, the ``FmuError`` family) is the Drake-free
+:mod:`hybrid_systems.environments.fmi_instance`, whose public names are
+re-exported here; FMU paths are resolved by
+:func:`hybrid_systems.paths.resolve_fmu_path`.
 
 Coupling (explicit co-simulation, see docs/environments.md): at each
 communication point ``t_k`` the TCP position and velocity of the plant at
@@ -23,13 +21,8 @@ The FMU's internal state lives OUTSIDE the Drake Context, in the FMU
 instance; see :class:`FmuEnvironment` for how it is tied to contexts.
 """
 
-import contextlib
 import ctypes
-import shutil
-import tempfile
-import zipfile
 from collections import deque
-from pathlib import Path
 
 import numpy as np
 
@@ -41,8 +34,25 @@ from pydrake.systems.framework import LeafSystem
 
 from hybrid_systems.arm import TCP_FRAME_NAME
 from hybrid_systems.config import FmuEnvironment as FmuEnvironmentConfig
-from hybrid_systems.config import FmuParameter
-from hybrid_systems.errors import ConfigError, DimensionError, HybridSystemsError, SimulationError
+from hybrid_systems.environments.fmi_instance import (  # noqa: F401 (re-exported)
+    _FMI_WARNING,
+    DEFAULT_STIFFNESS_PARAMETERS,
+    FmuDescription,
+    FmuError,
+    FmuInstance,
+    FmuLoadError,
+    FmuParameterInfo,
+    FmuStateError,
+    FmuStepError,
+    FmuUnitError,
+    FmuVariableError,
+    check_fmu_environment,
+    default_stiffness_parameters,
+    fmu_parameters,
+    fmu_stiffness,
+)
+from hybrid_systems.errors import ConfigError, DimensionError
+from hybrid_systems.paths import FmuPathError, resolve_fmu_path
 
 __all__ = [
     "FmuError",
@@ -51,563 +61,18 @@ __all__ = [
     "FmuUnitError",
     "FmuStepError",
     "FmuStateError",
+    "FmuPathError",
+    "FmuParameterInfo",
+    "FmuDescription",
     "FmuInstance",
+    "fmu_parameters",
+    "fmu_stiffness",
+    "check_fmu_environment",
     "FmuEnvironment",
     "TcpPointKinematics",
     "AddFmuEnvironment",
     "resolve_fmu_path",
-    "REPO_ROOT",
 ]
-
-#: The repository root (holds ``fmus/``).
-REPO_ROOT = Path(__file__).resolve().parents[2]
-
-_FMI_OK, _FMI_WARNING, _FMI_DISCARD, _FMI_ERROR, _FMI_FATAL = range(5)
-_STATUS_NAMES = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
-_REAL_TYPES = {2: ("Real",), 3: ("Float64",)}
-_INTEGER_TYPES = {"Integer", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64",
-                  "UInt64", "Enumeration"}
-
-
-# --------------------------------------------------------------------------
-# errors
-
-
-class FmuError(HybridSystemsError, RuntimeError):
-    """An FMU could not be loaded, configured or stepped.
-
-    Attributes ``fmu`` (file or model name), ``variable``, ``call`` (the FMI
-    function) and ``time_s`` are set when they apply.
-    """
-
-    def __init__(self, message, *, fmu=None, variable=None, call=None, time_s=None):
-        self.fmu = fmu
-        self.variable = variable
-        self.call = call
-        self.time_s = time_s
-        parts = []
-        if fmu is not None:
-            parts.append(f"FMU {fmu}: ")
-        if call is not None:
-            parts.append(f"{call}: ")
-        parts.append(message)
-        if time_s is not None:
-            parts.append(f" (at t = {time_s:.6g} s)")
-        RuntimeError.__init__(self, "".join(parts))
-
-
-class FmuLoadError(FmuError):
-    """The file is missing or not an FMU, has no CoSimulation interface or no
-    binary for this platform, or could not be instantiated."""
-
-
-class FmuVariableError(FmuError):
-    """A variable name is unknown or has the wrong causality or type."""
-
-
-class FmuUnitError(FmuError):
-    """A parameter's unit differs from the unit the model description declares."""
-
-
-class FmuStepError(FmuError, SimulationError):
-    """An FMI call returned an error status during the simulation; ``time_s``
-    is the communication point at which it failed."""
-
-
-class FmuStateError(FmuError):
-    """The FMU state that belongs to a Context cannot be restored."""
-
-
-# --------------------------------------------------------------------------
-# loading
-
-
-def resolve_fmu_path(fmu_path, scenario_dir=None):
-    """The FMU file a config names.
-
-    An absolute path is taken as is. A relative one is looked up in the
-    scenario's folder, then the repository root, then the repository's
-    ``fmus/`` folder. The project's own FMUs (``fmus/<Model>_fmi<2|3>.fmu``)
-    are (re)built on demand with ``hybrid_systems.fmu_build.ensure_fmus``.
-    Returns a Path (which may not exist: the loader reports that).
-    """
-    path = Path(fmu_path)
-    if path.is_absolute():
-        candidates = [path]
-    else:
-        candidates = []
-        if scenario_dir is not None:
-            candidates.append(Path(scenario_dir) / path)
-        candidates += [REPO_ROOT / path, REPO_ROOT / "fmus" / path]
-    own_dir = (REPO_ROOT / "fmus").resolve()
-    for candidate in candidates:
-        if candidate.resolve().parent == own_dir and _is_own_fmu(candidate.name):
-            from hybrid_systems.fmu_build import ensure_fmus
-            ensure_fmus()
-        if candidate.is_file():
-            return candidate
-    return candidates[0]
-
-
-def _is_own_fmu(file_name):
-    try:
-        from hybrid_systems.fmu_build import FMI_VERSIONS, MODELS
-    except ImportError:
-        return False
-    return any(file_name == f"{model}_fmi{version}.fmu"
-               for model in MODELS for version in FMI_VERSIONS)
-
-
-def _binary_folder(fmi_major):
-    import fmpy
-    return fmpy.platform if fmi_major == 2 else fmpy.platform_tuple
-
-
-def _variable_unit(variable):
-    if variable.unit:
-        return variable.unit
-    if variable.declaredType is not None and variable.declaredType.unit:
-        return variable.declaredType.unit
-    return ""
-
-
-class FmuInstance:
-    """One instantiated and initialized Co-Simulation FMU, stepped through raw calls.
-
-    Parameters
-    ----------
-    path : str or Path
-        The ``.fmu`` archive.
-    parameters : sequence of FmuParameter
-        Set by name before initialization; a non-empty ``unit`` must equal
-        the variable's declared unit.
-    inputs : sequence of str
-        Real (FMI 3: Float64) inputs set by :meth:`step`, in this order.
-    outputs : sequence of str or None
-        Real outputs read after each step; None: all of them, in model
-        description order.
-    required_outputs : sequence of str
-        Outputs that must exist (checked before anything is loaded).
-    initial_inputs : sequence of float, optional
-        Input values during initialization (default: the start values).
-    start_time : float
-        Communication point of initialization, s.
-    instance_name : str, optional
-
-    Notes
-    -----
-    ``fmpy``'s ``freeInstance`` also unloads the shared library, so an
-    instance is never instantiated twice: re-initialization uses the FMI
-    reset. :meth:`close` (idempotent; also the context manager's exit)
-    frees every FMU state snapshot, the instance and the extracted files.
-    """
-
-    def __init__(self, path, *, parameters=(), inputs=(), outputs=None, required_outputs=(),
-                 initial_inputs=None, start_time=0.0, instance_name=None):
-        self._closed = True  # until instantiated: close() has nothing to do
-        self._tmpdir = None
-        self.path = Path(path)
-        self.name = self.path.name
-        self._check_archive()
-        self._read_description()
-        self._variables = {v.name: v for v in self.model_description.modelVariables}
-        self.input_names = tuple(inputs)
-        self._input_vars = [self._real_variable(n, "input") for n in self.input_names]
-        if outputs is None:
-            self.output_names = tuple(
-                v.name for v in self.model_description.modelVariables
-                if v.causality == "output" and v.type in _REAL_TYPES[self.fmi_major])
-        else:
-            self.output_names = tuple(outputs)
-        for name in required_outputs:
-            self._real_variable(name, "output")
-        self._output_vars = [self._real_variable(n, "output") for n in self.output_names]
-        self._parameters = self._check_parameters(parameters)
-        n_in, n_out = len(self._input_vars), len(self._output_vars)
-        # Preallocated ctypes buffers of the raw calls.
-        self._in_vr = (ctypes.c_uint32 * n_in)(*[v.valueReference for v in self._input_vars])
-        self._out_vr = (ctypes.c_uint32 * n_out)(*[v.valueReference for v in self._output_vars])
-        self.input_values = (ctypes.c_double * n_in)()
-        self.output_values = (ctypes.c_double * n_out)()
-        self._n_in, self._n_out = n_in, n_out
-        if initial_inputs is None:
-            initial_inputs = [float(v.start) if v.start is not None else 0.0
-                              for v in self._input_vars]
-        if len(initial_inputs) != n_in:
-            raise DimensionError(f"initial_inputs must have {n_in} values "
-                                 f"({list(self.input_names)}); got {len(initial_inputs)}")
-        self._initial_inputs = [float(x) for x in initial_inputs]
-        self.log_messages = deque(maxlen=50)
-        self._states = []  # every FMU state handle we own (freed on close)
-        self._instantiate(instance_name)
-        try:
-            self.initialize(start_time)
-        except Exception:
-            self.close()
-            raise
-
-    # ---- checks ---------------------------------------------------------
-
-    def _check_archive(self):
-        if not self.path.exists():
-            raise FmuLoadError(f"file not found: {self.path}", fmu=self.name)
-        if not self.path.is_file() or not zipfile.is_zipfile(self.path):
-            raise FmuLoadError(f"{self.path} is not an FMU (not a zip archive)", fmu=self.name)
-
-    def _read_description(self):
-        from fmpy import read_model_description
-        try:
-            md = read_model_description(str(self.path), validate=False)
-        except Exception as exc:  # fmpy raises plain Exceptions for malformed files
-            raise FmuLoadError(f"cannot read modelDescription.xml: {exc}", fmu=self.name) from exc
-        self.model_description = md
-        version = md.fmiVersion or ""
-        if version.startswith("2."):
-            self.fmi_major = 2
-        elif version.startswith("3."):
-            self.fmi_major = 3
-        else:
-            raise FmuLoadError(f"FMI version {version!r} is not supported; expected 2.0 or 3.0",
-                               fmu=self.name)
-        self.name = f"{self.path.name} ({md.modelName})"
-        if md.coSimulation is None:
-            kinds = [k for k, v in (("ModelExchange", md.modelExchange),
-                                    ("ScheduledExecution", getattr(md, "scheduledExecution", None)))
-                     if v is not None]
-            raise FmuLoadError(f"has no CoSimulation interface (it provides {kinds or 'none'}); "
-                               "only Co-Simulation FMUs can be used", fmu=self.name)
-        self.model_identifier = md.coSimulation.modelIdentifier
-        self.can_get_and_set_state = bool(md.coSimulation.canGetAndSetFMUstate)
-        folder = _binary_folder(self.fmi_major)
-        import fmpy
-        binary = f"binaries/{folder}/{self.model_identifier}{fmpy.sharedLibraryExtension}"
-        with zipfile.ZipFile(self.path) as archive:
-            names = archive.namelist()
-        if binary not in names:
-            present = sorted({n.split("/")[1] for n in names
-                              if n.startswith("binaries/") and n.count("/") >= 2 and n.split("/")[1]})
-            raise FmuLoadError(f"no binary for this platform: {binary} is missing "
-                               f"(binaries for: {present or 'none'})", fmu=self.name)
-
-    def _real_variable(self, name, causality):
-        variable = self._variables.get(name)
-        if variable is None or variable.causality != causality:
-            valid = sorted(v.name for v in self.model_description.modelVariables
-                           if v.causality == causality)
-            what = "unknown" if variable is None else f"has causality '{variable.causality}'"
-            raise FmuVariableError(f"{causality} variable '{name}' {what}; the FMU's "
-                                   f"{causality}s are {valid}", fmu=self.name, variable=name)
-        if variable.type not in _REAL_TYPES[self.fmi_major]:
-            raise FmuVariableError(f"variable '{name}' has type {variable.type}; expected "
-                                   f"{_REAL_TYPES[self.fmi_major][0]}", fmu=self.name,
-                                   variable=name)
-        if variable.dimensions:
-            raise FmuVariableError(f"variable '{name}' is an array; only scalars are supported",
-                                   fmu=self.name, variable=name)
-        return variable
-
-    def _check_parameters(self, parameters):
-        """Checks every parameter; reports all unknown names, then all unit problems."""
-        valid = sorted(v.name for v in self.model_description.modelVariables
-                       if v.causality == "parameter")
-        unknown, units, checked = [], [], []
-        for p in parameters:
-            if not isinstance(p, FmuParameter):
-                raise ConfigError("expected FmuParameter entries", field="parameters",
-                                  value=type(p).__name__)
-            variable = self._variables.get(p.name)
-            if variable is None or variable.causality != "parameter":
-                unknown.append(p.name)
-                continue
-            declared = _variable_unit(variable)
-            if p.unit and p.unit != declared:
-                units.append(f"'{p.name}' given in '{p.unit}' but declared in "
-                             f"'{declared or '(no unit)'}'")
-            if variable.variability == "constant":
-                unknown.append(p.name)
-                continue
-            if variable.type in _INTEGER_TYPES and float(p.value) != int(p.value):
-                raise FmuVariableError(f"parameter '{p.name}' is {variable.type}; got "
-                                       f"{p.value!r}", fmu=self.name, variable=p.name)
-            checked.append((variable, float(p.value)))
-        if unknown:
-            raise FmuVariableError(f"unknown parameter(s) {unknown}; valid parameters: {valid}",
-                                   fmu=self.name, variable=unknown[0])
-        if units:
-            raise FmuUnitError("unit mismatch: " + "; ".join(units), fmu=self.name,
-                               variable=units[0].split("'")[1])
-        return checked
-
-    # ---- instantiation --------------------------------------------------
-
-    def _log(self, *args):
-        # FMI 2: (env, instanceName, status, category, message);
-        # FMI 3: (env, status, category, message).
-        status, category, message = args[-3:]
-        text = message.decode("utf-8", "replace") if message else ""
-        label = _STATUS_NAMES[status] if 0 <= status < len(_STATUS_NAMES) else str(status)
-        self.log_messages.append(f"[{label}] {text}")
-
-    def _instantiate(self, instance_name):
-        import fmpy
-        from fmpy import fmi2, fmi3
-        self._tmpdir = Path(tempfile.mkdtemp(prefix="hs_fmu_"))
-        try:
-            fmpy.extract(str(self.path), self._tmpdir)
-        except Exception as exc:
-            shutil.rmtree(self._tmpdir, ignore_errors=True)
-            raise FmuLoadError(f"cannot extract the archive: {exc}", fmu=self.name) from exc
-        md = self.model_description
-        kwargs = dict(guid=md.guid if self.fmi_major == 2 else md.instantiationToken,
-                      unzipDirectory=str(self._tmpdir), modelIdentifier=self.model_identifier,
-                      instanceName=instance_name or "hybrid_systems_environment")
-        try:
-            if self.fmi_major == 2:
-                self._fmu = fmi2.FMU2Slave(**kwargs)
-                self._callbacks = fmi2.fmi2CallbackFunctions()
-                self._callbacks.logger = fmi2.fmi2CallbackLoggerTYPE(self._log)
-                self._callbacks.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
-                self._callbacks.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmpy.free)
-                self._fmu.instantiate(callbacks=self._callbacks)
-            else:
-                self._fmu = fmi3.FMU3Slave(**kwargs)
-                self._fmu.instantiate(logMessage=self._log)
-        except Exception as exc:
-            shutil.rmtree(self._tmpdir, ignore_errors=True)
-            raise FmuLoadError(f"cannot instantiate: {exc} {list(self.log_messages)}",
-                               fmu=self.name, call="instantiate") from exc
-        self._closed = False
-        f = self._fmu._functions
-        self._component = ctypes.c_void_p(self._fmu.component)
-        if self.fmi_major == 2:
-            self._raw_set = f["fmi2SetReal"]
-            self._raw_get = f["fmi2GetReal"]
-            self._raw_do_step = f["fmi2DoStep"]
-            self._raw_get_state = f.get("fmi2GetFMUstate")
-            self._raw_set_state = f.get("fmi2SetFMUstate")
-            self._raw_free_state = f.get("fmi2FreeFMUstate")
-            self._raw_terminate = f["fmi2Terminate"]
-            self._raw_reset = f["fmi2Reset"]
-            self._call_names = ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal")
-        else:
-            self._raw_set = f["fmi3SetFloat64"]
-            self._raw_get = f["fmi3GetFloat64"]
-            self._raw_do_step = f["fmi3DoStep"]
-            self._raw_get_state = f.get("fmi3GetFMUState")
-            self._raw_set_state = f.get("fmi3SetFMUState")
-            self._raw_free_state = f.get("fmi3FreeFMUState")
-            self._raw_terminate = f["fmi3Terminate"]
-            self._raw_reset = f["fmi3Reset"]
-            self._call_names = ("fmi3SetFloat64", "fmi3DoStep", "fmi3GetFloat64")
-            self._event_needed = ctypes.c_bool()
-            self._terminate = ctypes.c_bool()
-            self._early_return = ctypes.c_bool()
-            self._last_time = ctypes.c_double()
-            self._do_step_refs = (ctypes.byref(self._event_needed), ctypes.byref(self._terminate),
-                                  ctypes.byref(self._early_return), ctypes.byref(self._last_time))
-        self._needs_reset = False
-
-    def _fail(self, call, status, *, time_s=None, error=FmuStepError):
-        recent = "; ".join(list(self.log_messages)[-3:])
-        label = _STATUS_NAMES[status] if 0 <= status < len(_STATUS_NAMES) else str(status)
-        raise error(f"returned {label}" + (f": {recent}" if recent else ""), fmu=self.name,
-                    call=call, time_s=time_s)
-
-    def _set_parameters_and_initialize(self, start_time):
-        fmu = self._fmu
-        try:
-            if self.fmi_major == 2:
-                fmu.setupExperiment(startTime=start_time)
-            for variable, value in self._parameters:
-                self._set_start_value(variable, value)
-            if self._n_in:
-                values = (ctypes.c_double * self._n_in)(*self._initial_inputs)
-                extra = (self._n_in,) if self.fmi_major == 3 else ()
-                status = self._raw_set(self._component, self._in_vr, self._n_in, values, *extra)
-                if status > _FMI_WARNING:
-                    self._fail(self._call_names[0], status, error=FmuLoadError)
-            if self.fmi_major == 2:
-                fmu.enterInitializationMode()
-            else:
-                fmu.enterInitializationMode(startTime=start_time)
-            fmu.exitInitializationMode()
-        except FmuError:
-            raise
-        except Exception as exc:  # fmpy's FMICallException
-            recent = "; ".join(list(self.log_messages)[-3:])
-            raise FmuLoadError(f"initialization failed: {exc}" + (f": {recent}" if recent else ""),
-                               fmu=self.name, call="initialize") from exc
-
-    def _set_start_value(self, variable, value):
-        fmu, vr = self._fmu, [variable.valueReference]
-        t = variable.type
-        if t in ("Real", "Float64"):
-            (fmu.setReal if self.fmi_major == 2 else fmu.setFloat64)(vr, [value])
-        elif t == "Float32":
-            fmu.setFloat32(vr, [value])
-        elif t == "Boolean":
-            fmu.setBoolean(vr, [bool(value)])
-        elif t in _INTEGER_TYPES:
-            if self.fmi_major == 2:
-                fmu.setInteger(vr, [int(value)])
-            else:
-                setter = "setInt32" if t == "Enumeration" else "set" + t
-                getattr(fmu, setter)(vr, [int(value)])
-        else:
-            raise FmuVariableError(f"parameter '{variable.name}' has type {t}, which cannot be "
-                                   "set from a number", fmu=self.name, variable=variable.name)
-
-    def initialize(self, start_time):
-        """(Re)initializes at ``start_time``: FMI reset if needed, parameters,
-        initial inputs, initialization mode; then reads the outputs."""
-        self._check_open()
-        if self._needs_reset:
-            status = self._raw_reset(self._component)
-            if status > _FMI_WARNING:
-                self._fail("reset", status, error=FmuStateError)
-        self._needs_reset = True
-        self._set_parameters_and_initialize(float(start_time))
-        self.time = float(start_time)
-        self.failed = False
-        self.read_outputs()
-
-    # ---- the fast path ----------------------------------------------------
-
-    def read_outputs(self):
-        """Reads the outputs into ``output_values`` (use only right after a
-        step or initialization: FMI 2 forbids get after set without a step)."""
-        if self._n_out:
-            if self.fmi_major == 2:
-                status = self._raw_get(self._component, self._out_vr, self._n_out,
-                                       self.output_values)
-            else:
-                status = self._raw_get(self._component, self._out_vr, self._n_out,
-                                       self.output_values, self._n_out)
-            if status > _FMI_WARNING:
-                self.failed = True
-                self._fail(self._call_names[2], status, time_s=self.time)
-        return self.output_values
-
-    def step(self, h):
-        """Sets ``input_values``, advances from ``self.time`` by ``h``, reads
-        the outputs into ``output_values``; raises FmuStepError on an error
-        status (``time_s`` = the communication point of the failed step)."""
-        c, t = self._component, self.time
-        if self.fmi_major == 2:
-            if self._n_in:
-                status = self._raw_set(c, self._in_vr, self._n_in, self.input_values)
-                if status > _FMI_WARNING:
-                    self.failed = True
-                    self._fail(self._call_names[0], status, time_s=t)
-            status = self._raw_do_step(c, t, h, 0)
-            if status > _FMI_WARNING:
-                self.failed = True
-                self._fail(self._call_names[1], status, time_s=t)
-            if self._n_out:
-                status = self._raw_get(c, self._out_vr, self._n_out, self.output_values)
-                if status > _FMI_WARNING:
-                    self.failed = True
-                    self._fail(self._call_names[2], status, time_s=t)
-        else:
-            if self._n_in:
-                status = self._raw_set(c, self._in_vr, self._n_in, self.input_values, self._n_in)
-                if status > _FMI_WARNING:
-                    self.failed = True
-                    self._fail(self._call_names[0], status, time_s=t)
-            status = self._raw_do_step(c, t, h, False, *self._do_step_refs)
-            if status > _FMI_WARNING:
-                self.failed = True
-                self._fail(self._call_names[1], status, time_s=t)
-            if self._terminate.value or self._early_return.value:
-                self.failed = True
-                raise FmuStepError("the FMU asked to terminate or returned early (at "
-                                   f"{self._last_time.value:.6g} s)", fmu=self.name,
-                                   call=self._call_names[1], time_s=t)
-            if self._n_out:
-                status = self._raw_get(c, self._out_vr, self._n_out, self.output_values,
-                                       self._n_out)
-                if status > _FMI_WARNING:
-                    self.failed = True
-                    self._fail(self._call_names[2], status, time_s=t)
-        self.time = t + h
-        return self.output_values
-
-    # ---- FMU states -------------------------------------------------------
-
-    def get_state(self, handle=None):
-        """Snapshot of the FMU state. Pass a handle from an earlier call to
-        overwrite it in place (FMI allows the FMU to reuse its memory)."""
-        self._check_open()
-        if not self.can_get_and_set_state or self._raw_get_state is None:
-            raise FmuStateError("the FMU cannot get and set its state (canGetAndSetFMUstate "
-                                "is false)", fmu=self.name, call="getFMUstate")
-        new = handle is None
-        if new:
-            handle = ctypes.c_void_p()
-        status = self._raw_get_state(self._component, ctypes.byref(handle))
-        if status > _FMI_WARNING:
-            self._fail("getFMUstate", status, time_s=self.time, error=FmuStateError)
-        if new:
-            self._states.append(handle)
-        return handle
-
-    def set_state(self, handle, time_s):
-        """Restores a snapshot taken at ``time_s``."""
-        self._check_open()
-        status = self._raw_set_state(self._component, handle)
-        if status > _FMI_WARNING:
-            self._fail("setFMUstate", status, time_s=time_s, error=FmuStateError)
-        self.time = float(time_s)
-        self.failed = False
-
-    def free_state(self, handle):
-        """Frees a snapshot from :meth:`get_state`."""
-        if handle in self._states:
-            self._states.remove(handle)
-            if not self._closed and handle.value:
-                self._raw_free_state(self._component, ctypes.byref(handle))
-
-    # ---- clean-up ---------------------------------------------------------
-
-    def _check_open(self):
-        if self._closed:
-            raise FmuStateError("the FMU instance is closed", fmu=self.name)
-
-    @property
-    def closed(self):
-        return self._closed
-
-    def close(self):
-        """Frees every FMU state, terminates and frees the instance (which
-        unloads the library) and deletes the extracted files. Idempotent."""
-        if self._closed:
-            if self._tmpdir is not None:
-                shutil.rmtree(self._tmpdir, ignore_errors=True)
-                self._tmpdir = None
-            return
-        self._closed = True
-        for handle in self._states:
-            if handle.value:
-                self._raw_free_state(self._component, ctypes.byref(handle))
-        self._states = []
-        # Clean-up must not raise: statuses are ignored (the FMU may be in
-        # its error state, where terminate is not allowed).
-        with contextlib.suppress(Exception):
-            self._raw_terminate(self._component)
-        with contextlib.suppress(Exception):
-            self._fmu.freeInstance()
-        shutil.rmtree(self._tmpdir, ignore_errors=True)
-        self._tmpdir = None
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
-    def __del__(self):
-        with contextlib.suppress(Exception):
-            self.close()
 
 
 # --------------------------------------------------------------------------

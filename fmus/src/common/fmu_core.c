@@ -8,6 +8,7 @@
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h> /* abort() of the test hook */
 #include <string.h>
 
 #define HS_SNAPSHOT_MAGIC 0x4d465348u /* "HSFM" little endian */
@@ -306,7 +307,9 @@ HsStatus hs_set_real(HsCore *core, const char *function, const unsigned vr[], si
 
 HsStatus hs_do_step(HsCore *core, const char *function, double t, double h) {
     size_t i;
-    double fail_at;
+#ifdef HS_TEST_HOOKS
+    double fail_at, abort_at;
+#endif
     char msg[256];
     if (!hs_check_mode(core, function, HS_IN(HS_MODE_STEP))) {
         return HS_ERROR;
@@ -331,6 +334,7 @@ HsStatus hs_do_step(HsCore *core, const char *function, double t, double h) {
             return HS_ERROR;
         }
     }
+#ifdef HS_TEST_HOOKS
     fail_at = core->data.v[HS_MODEL_FAIL_AT_TIME_VR];
     if (fail_at >= 0.0 && t + h >= fail_at - 1e-9 * h) {
         hs_log(core, HS_ERROR, "logStatusError",
@@ -339,6 +343,14 @@ HsStatus hs_do_step(HsCore *core, const char *function, double t, double h) {
         core->mode = HS_MODE_ERROR;
         return HS_ERROR;
     }
+    abort_at = core->data.v[HS_MODEL_ABORT_AT_TIME_VR];
+    if (abort_at >= 0.0 && t + h >= abort_at - 1e-9 * h) {
+        hs_log(core, HS_FATAL, "logStatusError",
+               "%s: test hook: abort_at_time = %g reached by the step from t = %g to %g; "
+               "calling abort()", function, abort_at, t, t + h);
+        abort();
+    }
+#endif
     core->data.time = t;
     msg[0] = '\0';
     if (hs_model_step(&core->data, h, msg, sizeof msg) != 0) {

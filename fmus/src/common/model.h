@@ -49,7 +49,14 @@ extern const char HS_MODEL_IDENTIFIER[];  /* e.g. "GuidedSpring" */
 extern const char HS_MODEL_TOKEN[];       /* FMI 2 GUID / FMI 3 instantiationToken */
 extern const size_t HS_MODEL_NUM_VARS;    /* highest value reference in use */
 extern const HsVarInfo HS_MODEL_VARS[];   /* indexed by value reference; [0] = time */
-extern const unsigned HS_MODEL_FAIL_AT_TIME_VR; /* value reference of fail_at_time */
+#ifdef HS_TEST_HOOKS
+/* Test builds only (-DHS_TEST_HOOKS; the shipped FMUs neither have nor declare
+ * these): value references of the tunable parameters fail_at_time (doStep
+ * returns Error once the step's end reaches it) and abort_at_time (doStep
+ * calls abort() there); a negative value means never. */
+extern const unsigned HS_MODEL_FAIL_AT_TIME_VR;
+extern const unsigned HS_MODEL_ABORT_AT_TIME_VR;
+#endif
 
 /* Check the parameters as a set (called at exitInitializationMode and after a
  * tunable parameter changed).  Returns 0 if valid, otherwise writes a reason

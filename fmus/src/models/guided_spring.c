@@ -29,7 +29,10 @@ const char HS_MODEL_IDENTIFIER[] = "GuidedSpring";
 const char HS_MODEL_TOKEN[] = HS_GENERATED_TOKEN;
 const size_t HS_MODEL_NUM_VARS = HS_GENERATED_NUM_VARS;
 const HsVarInfo HS_MODEL_VARS[] = HS_GENERATED_VAR_TABLE;
+#ifdef HS_TEST_HOOKS
 const unsigned HS_MODEL_FAIL_AT_TIME_VR = VR_fail_at_time;
+const unsigned HS_MODEL_ABORT_AT_TIME_VR = VR_abort_at_time;
+#endif
 
 #define X_POS 0
 #define X_VEL 1

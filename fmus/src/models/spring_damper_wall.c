@@ -19,7 +19,10 @@ const char HS_MODEL_IDENTIFIER[] = "SpringDamperWall";
 const char HS_MODEL_TOKEN[] = HS_GENERATED_TOKEN;
 const size_t HS_MODEL_NUM_VARS = HS_GENERATED_NUM_VARS;
 const HsVarInfo HS_MODEL_VARS[] = HS_GENERATED_VAR_TABLE;
+#ifdef HS_TEST_HOOKS
 const unsigned HS_MODEL_FAIL_AT_TIME_VR = VR_fail_at_time;
+const unsigned HS_MODEL_ABORT_AT_TIME_VR = VR_abort_at_time;
+#endif
 
 static void update_outputs(HsModelData *d) {
     double pen = d->v[VR_tool_position] - d->v[VR_wall_position];
