@@ -183,6 +183,19 @@ class FmuDescription:
             raise FmuLoadError(f"file not found: {self.path}", fmu=self.name)
         if not self.path.is_file() or not zipfile.is_zipfile(self.path):
             raise FmuLoadError(f"{self.path} is not an FMU (not a zip archive)", fmu=self.name)
+        from xml.etree import ElementTree
+
+        try:
+            with zipfile.ZipFile(self.path) as archive:
+                root = ElementTree.fromstring(archive.read("modelDescription.xml"))
+        except KeyError:
+            raise FmuLoadError("the archive has no modelDescription.xml", fmu=self.name) from None
+        except (ElementTree.ParseError, zipfile.BadZipFile, OSError) as exc:
+            raise FmuLoadError(f"cannot read modelDescription.xml: {exc}", fmu=self.name) from exc
+        declared = root.get("fmiVersion") or ""
+        if not declared.startswith(("2.", "3.")):
+            raise FmuLoadError(f"FMI version {declared!r} is not supported; expected 2.0 or 3.0",
+                               fmu=self.name)
         from fmpy import read_model_description
         try:
             md = read_model_description(str(self.path), validate=False)
@@ -370,9 +383,14 @@ _STIFFNESS_EXPONENTS = {"kg": 1, "s": -2}  # N/m = kg s^-2
 
 
 def default_stiffness_parameters(path):
-    """The stiffness parameters of one of the project's own FMUs (by its model
-    name), or None for any other FMU."""
-    return DEFAULT_STIFFNESS_PARAMETERS.get(FmuDescription(path).model_name)
+    """The stiffness parameters of one of the project's own FMUs (its model name
+    is in :data:`DEFAULT_STIFFNESS_PARAMETERS` and it has those parameters), or
+    None for any other FMU."""
+    description = FmuDescription(path)
+    names = DEFAULT_STIFFNESS_PARAMETERS.get(description.model_name)
+    if names is None or not set(names) <= set(description.parameters()):
+        return None
+    return names
 
 
 def _stiffness_in_N_per_m(description, info, value):
@@ -435,7 +453,7 @@ def fmu_stiffness(path, parameter_names, overrides=None):
     overrides = dict(overrides or {})
     description = FmuDescription(path)
     infos = description.parameters()
-    compliance = 0.0
+    stiffnesses = []
     for name in parameter_names:
         info = infos.get(name)
         if info is None:
@@ -454,10 +472,12 @@ def fmu_stiffness(path, parameter_names, overrides=None):
         if not value >= 0.0:
             raise ConfigError(f"stiffness parameter '{name}' must be >= 0",
                               field="stiffness_parameters", value=value)
-        k = _stiffness_in_N_per_m(description, info, value)
-        if k == 0.0:
-            return 0.0
-        compliance += 1.0 / k
+        stiffnesses.append(_stiffness_in_N_per_m(description, info, value))
+    if len(stiffnesses) == 1:  # exactly the value, without the round trip through 1/k
+        return stiffnesses[0]
+    if 0.0 in stiffnesses:
+        return 0.0
+    compliance = sum(1.0 / k for k in stiffnesses)
     return math.inf if compliance == 0.0 else 1.0 / compliance
 
 
