@@ -49,9 +49,12 @@ def test_run_writes_every_result(tmp_path, name):
 
 
 def test_a_failing_run_keeps_what_it_simulated(tmp_path):
+    from hybrid_systems.fmu_build import build_fmu
+    # The fail_at_time hook is only in a test build (-DHS_TEST_HOOKS).
+    hooked = build_fmu("GuidedSpring", 2, out_dir=tmp_path / "hooks", test_hooks=True)
     out = tmp_path / "failed"
     text = ("{duration_s: 1.0, environment: !FmuEnvironment {fmu_path: "
-            "fmus/GuidedSpring_fmi2.fmu, parameters: [{name: fail_at_time, value: 0.3, "
+            f"'{hooked}', parameters: [{{name: fail_at_time, value: 0.3, "
             "unit: s}]}}")
     proc = _cli("run", TEST_FILE, "--scenario", "Defaults", "--scenario_text", text,
                 "--out", out, "--no-progress")
