@@ -110,7 +110,9 @@ def test_guided_spring_stiffness_is_spring_and_contact_in_series(version):
     names = default_stiffness_parameters(path)
     assert names == ("spring_stiffness", "contact_stiffness")
     k, kc = GuidedSpring().stiffness_N_per_m, GuidedSpring().contact_stiffness_N_per_m
-    assert fmu_stiffness(path, names) == pytest.approx(k * kc / (k + kc), rel=1e-15)
+    assert fmu_stiffness(path, names) == k * kc / (k + kc)  # bit for bit the hand formula
+    assert fmu_stiffness(path, names[::-1]) == pytest.approx(k * kc / (k + kc), rel=1e-15)
+    assert fmu_stiffness(path, ["spring_stiffness"] * 3) == pytest.approx(k / 3, rel=1e-15)
     assert fmu_stiffness(path, names, {"spring_stiffness": 2000.0, "other": 5.0}) == \
         pytest.approx(2000.0 * kc / (2000.0 + kc), rel=1e-15)
     assert fmu_stiffness(path, ["spring_stiffness"]) == k

@@ -415,7 +415,8 @@ def _stiffness_in_N_per_m(description, info, value):
 def fmu_stiffness(path, parameter_names, overrides=None):
     """The stiffness of several named stiffness parameters of an FMU in series, N/m.
 
-    ``1 / k = sum_i 1 / k_i`` with ``k_i`` the value in ``overrides`` (a
+    ``1 / k = sum_i 1 / k_i`` (computed pairwise, ``k_1 k_2 / (k_1 + k_2)``),
+    with ``k_i`` the value in ``overrides`` (a
     mapping name -> value in the parameter's declared unit, e.g. the
     scenario's ``FmuParameter`` values) or else the FMU's start value. Our
     GuidedSpring FMU: ``spring_stiffness`` in series with ``contact_stiffness``.
@@ -473,12 +474,16 @@ def fmu_stiffness(path, parameter_names, overrides=None):
             raise ConfigError(f"stiffness parameter '{name}' must be >= 0",
                               field="stiffness_parameters", value=value)
         stiffnesses.append(_stiffness_in_N_per_m(description, info, value))
-    if len(stiffnesses) == 1:  # exactly the value, without the round trip through 1/k
-        return stiffnesses[0]
-    if 0.0 in stiffnesses:
-        return 0.0
-    compliance = sum(1.0 / k for k in stiffnesses)
-    return math.inf if compliance == 0.0 else 1.0 / compliance
+    # Pairwise k = k k_i / (k + k_i): exact for one spring, and for two the same
+    # floating-point result as the hand formula (1/(1/k + 1/k_i) differs in the last bit).
+    total = stiffnesses[0]
+    for k in stiffnesses[1:]:
+        if total == 0.0 or k == 0.0:
+            return 0.0
+        if math.isinf(k):
+            continue
+        total = k if math.isinf(total) else total * k / (total + k)
+    return total
 
 
 def check_fmu_environment(config, scenario_dir=None):
