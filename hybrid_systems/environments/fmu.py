@@ -67,6 +67,8 @@ __all__ = [
     "FmuInstance",
     "fmu_parameters",
     "fmu_stiffness",
+    "DEFAULT_STIFFNESS_PARAMETERS",
+    "default_stiffness_parameters",
     "check_fmu_environment",
     "FmuEnvironment",
     "TcpPointKinematics",
