@@ -389,7 +389,8 @@ class FmuEnvironment:
     """
 
     # FMU archive; a relative path is taken from the scenario file's folder,
-    # then from the repository's fmus/ folder.
+    # then from the current folder; ``fmus/<Model>_fmi<2|3>.fmu`` names one of
+    # our own FMUs, built on first use into the per-user cache (docs/fmus.md).
     fmu_path: str = "fmus/GuidedSpring_fmi2.fmu"
     # Unit axis in W along which the tool's motion is measured.
     axis: list[float] = field(default_factory=lambda: [0.0, 0.0, -1.0])
@@ -412,9 +413,10 @@ class FmuEnvironment:
     # along ``axis``, combined in series (our GuidedSpring FMU:
     # [spring_stiffness, contact_stiffness]). Their values come from
     # ``parameters`` when set there, else from the FMU's model description.
-    # Empty: the FMU declares no stiffness, and a gain design then needs
-    # ``gain_design.stiffness_estimate_N_per_m``.
-    stiffness_parameters: list[str] = field(default_factory=list)
+    # None: our own FMUs declare theirs by model name; a vendor FMU then
+    # declares none, and a gain design needs
+    # ``gain_design.stiffness_estimate_N_per_m`` (the stiffness is never guessed).
+    stiffness_parameters: Optional[list[str]] = None
     # Communication step, s: an integer multiple (>= 1) of the plant step.
     # None: the plant step.
     communication_step_s: Optional[float] = None

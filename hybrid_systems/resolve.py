@@ -184,34 +184,18 @@ def stiffness_estimate(scenario: cfg.Scenario, fmu_path: Optional[Path] = None):
     if isinstance(env, cfg.Wall):
         return env.contact_stiffness_N_per_m, "environment.contact_stiffness_N_per_m"
     if isinstance(env, cfg.FmuEnvironment):
-        if not env.stiffness_parameters:
-            return None, ("the FMU environment declares no stiffness_parameters")
-        given = {p.name: float(p.value) for p in env.parameters}
-        values = []
-        for index, name in enumerate(env.stiffness_parameters):
-            if name in given:
-                values.append(given[name])
-                continue
-            values.append(_fmu_start_value(fmu_path, name,
-                                           f"environment.stiffness_parameters[{index}]"))
-        return (_series(values), "FMU parameters " + " in series with ".join(
-            env.stiffness_parameters))
+        from hybrid_systems.environments.fmi_instance import (default_stiffness_parameters,
+                                                              fmu_stiffness)
+        names = env.stiffness_parameters
+        source = "environment.stiffness_parameters"
+        if names is None:
+            names = default_stiffness_parameters(fmu_path)
+            source = "the project's own FMU's stiffness parameters"
+        if not names:
+            return None, "the FMU environment declares no stiffness_parameters"
+        k = fmu_stiffness(fmu_path, names, {p.name: float(p.value) for p in env.parameters})
+        return k, f"{source} ({' in series with '.join(names)})"
     return None, f"a {type(env).__name__} environment has no stiffness"
-
-
-def _fmu_start_value(fmu_path, name, field_path):
-    from hybrid_systems.environments.fmi_instance import fmu_parameters
-
-    parameters = fmu_parameters(fmu_path)
-    if name not in parameters:
-        raise ConfigError(f"the FMU {fmu_path} has no parameter {name!r}", field=field_path,
-                          value=name, allowed=sorted(parameters))
-    start = parameters[name].start
-    if start is None or not math.isfinite(start) or start <= 0:
-        raise ConfigError(f"the FMU parameter {name!r} has no positive start value in "
-                          f"{fmu_path}; set it under environment.parameters",
-                          field=field_path, value=start)
-    return float(start)
 
 
 def _per_direction(values_angular, values_linear):

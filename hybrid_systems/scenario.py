@@ -284,6 +284,19 @@ def _check_contact(c, env):
     c.number("environment.friction_coefficient", env.friction_coefficient, low=0.0)
 
 
+def _fmu_declares_stiffness(env, scenario_dir):
+    if env.stiffness_parameters:
+        return True
+    if env.stiffness_parameters is not None:
+        return False
+    from hybrid_systems.environments.fmi_instance import FmuError, default_stiffness_parameters
+    from hybrid_systems.paths import resolve_fmu_path
+    try:
+        return bool(default_stiffness_parameters(resolve_fmu_path(env.fmu_path, scenario_dir)))
+    except (ConfigError, FmuError):
+        return True  # the file itself is reported at environment.fmu_path
+
+
 def validate_scenario(scenario, *, scenario_dir=None):
     """Returns every semantic problem of a loaded scenario (empty list: valid)."""
     c = _Checker()
@@ -405,15 +418,11 @@ def validate_scenario(scenario, *, scenario_dir=None):
         c.vector("environment.size_m", env.size_m, length=3, low=0.0, low_open=True)
         _check_contact(c, env)
     elif isinstance(env, cfg.FmuEnvironment):
-        from hybrid_systems.paths import resolve_fmu_path
-        try:
-            resolve_fmu_path(env.fmu_path, scenario_dir)
-        except ConfigError as exc:
-            c.add("environment.fmu_path", str(exc).split(": ", 1)[-1]
-                  if str(exc).startswith("environment.fmu_path") else str(exc))
-        for i, name in enumerate(env.stiffness_parameters):
-            if not name:
-                c.add(f"environment.stiffness_parameters[{i}]", "must name an FMU parameter")
+        # The same checks as a run (file, archive, model description,
+        # platform binary, variables, parameters, units), nothing instantiated.
+        from hybrid_systems.environments.fmi_instance import check_fmu_environment
+        for path, message in check_fmu_environment(env, scenario_dir):
+            c.add(path, message)
         c.unit_vector("environment.axis", env.axis)
         if env.sign not in (1.0, -1.0):
             c.add("environment.sign", f"must be +1 or -1 (got {env.sign!r})")
@@ -443,7 +452,8 @@ def validate_scenario(scenario, *, scenario_dir=None):
         c.vector("gain_design.time_constants_estimate_s", gd.time_constants_estimate_s,
                  length=n, low=0.0, low_open=True, allow_none=True)
         if gd.stiffness_estimate_N_per_m is None:
-            if isinstance(env, cfg.FmuEnvironment) and not env.stiffness_parameters:
+            if isinstance(env, cfg.FmuEnvironment) and not _fmu_declares_stiffness(env,
+                                                                                    scenario_dir):
                 c.add("gain_design.stiffness_estimate_N_per_m",
                       "must be given: the FMU environment declares no stiffness "
                       "(set environment.stiffness_parameters to the FMU parameter(s) that "

@@ -121,17 +121,37 @@ def test_an_fmu_stiffness_not_set_in_the_mapping_comes_from_its_model_descriptio
     assert resolved.stiffness_estimate_N_per_m == [start]
 
 
-def test_an_fmu_without_declared_stiffness_is_refused_for_a_design():
-    scenario, folder = _fmu_wall(stiffness_parameters=[])
+def _vendor_copy(tmp_path, resolved_fmu):
+    """Our wall FMU under another model name: to the project, a vendor's FMU."""
+    import zipfile
+    out = tmp_path / "VendorWall.fmu"
+    with zipfile.ZipFile(resolved_fmu) as src, zipfile.ZipFile(out, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                data = data.replace(b'modelName="SpringDamperWall"', b'modelName="VendorWall"')
+            dst.writestr(item, data)
+    return out
+
+
+def test_a_vendor_fmu_without_declared_stiffness_is_refused_for_a_design(tmp_path):
+    scenario, folder = _fmu_wall()
+    vendor = _vendor_copy(tmp_path, resolve_scenario(scenario, folder).fmu_path)
+    scenario.environment.fmu_path = str(vendor)
+    scenario.environment.stiffness_parameters = None
     with pytest.raises(ScenarioError, match="gain_design.stiffness_estimate_N_per_m: must be "
                                             "given: the FMU environment declares no stiffness"):
         resolve_scenario(scenario, folder)
+    # Declared, it designs for the FMU's own value (no 1000 N/m assumed).
+    scenario.environment.stiffness_parameters = ["stiffness"]
+    scenario.environment.parameters = [cfg.FmuParameter("stiffness", 20000.0, "N/m")]
+    assert resolve_scenario(scenario, folder).stiffness_estimate_N_per_m == [20000.0]
 
 
 def test_an_unknown_fmu_stiffness_parameter_lists_the_real_ones():
     scenario, folder = _fmu_wall(parameters=[], stiffness_parameters=["spring_k"])
-    with pytest.raises(ConfigError, match=r"environment.stiffness_parameters\[0\].*'spring_k'"
-                                          r".*allowed: \[.*'stiffness'"):
+    with pytest.raises(ScenarioError, match=r"environment.stiffness_parameters.*'spring_k'"
+                                            r"(.|\n)*'stiffness'"):
         resolve_scenario(scenario, folder)
 
 
