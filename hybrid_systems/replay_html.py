@@ -34,7 +34,8 @@ from typing import Optional, Sequence
 import numpy as np
 
 __all__ = ["ReplayBox", "arm_chain", "box_from_geometry", "decimation_indices",
-           "plate_offset_from_tcp", "replay_data", "write_replay_html",
+           "plate_offset_from_tcp", "replay_data", "station_environment_boxes",
+           "write_replay_html",
            "POSITION_UNIT_M", "FORCE_UNIT_N", "TIME_UNIT_S"]
 
 # Quanta of the embedded integers.
@@ -270,6 +271,29 @@ def box_from_geometry(plant, scene_graph, geometry_id, *, color: str = "#8f9bb3"
                                                           shape.height()],
                      R=X_WG.rotation().matrix(), color=color,
                      z_offset_column=z_offset_column, label=label)
+
+
+def station_environment_boxes(station, signals, *, color: str = "#8f9bb3",
+                              offset_column: str = "plate_dz_m"):
+    """(boxes, signals) for a station's native environment, ready for write_replay_html.
+
+    The wall, fixed; or the guided spring's plate, moving by
+    ``plate_offset_from_tcp`` in a column ``offset_column`` added to a copy
+    of ``signals``. FMU environments have no geometry in the plant: no box.
+    """
+    from hybrid_systems.environments.native import NativeEnvironment
+
+    env = getattr(station, "systems", {}).get("environment")
+    if not isinstance(env, NativeEnvironment):
+        return [], signals
+    if env.name == "guided_spring":
+        signals = signals.assign(**{offset_column: plate_offset_from_tcp(
+            signals, float(env.surface_position_W[2]))})
+        return [box_from_geometry(station.plant, station.scene_graph, env.geometry_id,
+                                  color=color, z_offset_column=offset_column,
+                                  label="plate (guided spring)")], signals
+    return [box_from_geometry(station.plant, station.scene_graph, env.geometry_id,
+                              color=color, label=env.name)], signals
 
 
 def plate_offset_from_tcp(signals, surface_z_m: float, *, column: str = "tcp_z_m"):
