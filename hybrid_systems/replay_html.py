@@ -535,13 +535,14 @@ _SCRIPT = r"""
     pc.textAlign = "center"; pc.fillStyle = "#5b6374";
     for (v = Math.ceil(tMin / st) * st; v <= tMax + 1e-9; v += st) {
       pc.strokeStyle = "#eceef2"; pc.beginPath(); pc.moveTo(X(v), M.t); pc.lineTo(X(v), M.t + ph); pc.stroke();
-      pc.fillText(v.toFixed(st < 0.1 ? 2 : 1), X(v), M.t + ph + 16);
+      pc.fillText((Math.abs(v) < st * 1e-6 ? 0 : v).toFixed(st < 0.1 ? 2 : 1), X(v), M.t + ph + 16);
     }
     pc.textAlign = "right";
     for (v = Math.ceil(fLo / sf) * sf; v <= fHi + 1e-9; v += sf) {
       pc.strokeStyle = Math.abs(v) < sf / 2 ? "#b8bdc9" : "#eceef2";
       pc.beginPath(); pc.moveTo(M.l, Y(v)); pc.lineTo(M.l + pw, Y(v)); pc.stroke();
-      pc.fillText(v.toFixed(sf < 0.1 ? 2 : sf < 1 ? 1 : 0), M.l - 6, Y(v) + 4);
+      var label = Math.abs(v) < sf * 1e-6 ? 0 : v;
+      pc.fillText(label.toFixed(sf < 0.1 ? 2 : sf < 1 ? 1 : 0), M.l - 6, Y(v) + 4);
     }
     pc.strokeStyle = "#8a91a3"; pc.strokeRect(M.l, M.t, pw, ph);
     pc.textAlign = "center"; pc.fillText("time (s)", M.l + pw / 2, h - 6);
@@ -583,6 +584,7 @@ _SCRIPT = r"""
   function setFrame(k) {
     frame = Math.max(0, Math.min(n - 1, k)) || 0;
     slider.value = String(frame);
+    document.documentElement.setAttribute("data-frame", String(frame));
     draw();
   }
   function frameAt(t) {
@@ -652,11 +654,13 @@ _SCRIPT = r"""
     else if (e.key === "ArrowLeft") { setFrame(frame - 1); simT = T[frame]; }
   });
   window.addEventListener("resize", draw);
-  // Optional start from the address: replay.html#t=1.5 (seconds), "&follow" zooms on the TCP.
+  // Optional start from the address: replay.html#t=1.5 (seconds); "follow" zooms on the
+  // TCP, "play" starts playing (e.g. replay.html#t=0.3&follow&play).
   var h = window.location.hash, m0 = /t=([0-9.eE+-]+)/.exec(h);
   if (/follow/.test(h)) { follow = true; cam.dist = 0.05; }
   setFrame(m0 && n ? frameAt(parseFloat(m0[1])) : 0);
   simT = n ? T[frame] : 0;
+  if (/play/.test(h)) togglePlay();
   document.documentElement.setAttribute("data-replay", "ready");
 })();
 """

@@ -268,6 +268,12 @@ def test_headless_browser_draws_the_canvas(run, tmp_path):
     dom = subprocess.run(flags + ["--dump-dom", path.as_uri()], capture_output=True, text=True,
                          timeout=120)
     assert 'data-replay="ready"' in dom.stdout, dom.stderr[-2000:]  # the script ran to its end
+    assert 'data-frame="0"' in dom.stdout
+    # Playing (started from the address) advances the frames.
+    played = subprocess.run(flags + ["--dump-dom", path.as_uri() + "#play"], capture_output=True,
+                            text=True, timeout=120)
+    frame = re.search(r'data-frame="(\d+)"', played.stdout)
+    assert frame and 0 < int(frame.group(1)) < len(run[0]), played.stdout[:300]
     shot = tmp_path / "shot.png"
     subprocess.run(flags + ["--window-size=1300,700", f"--screenshot={shot}", path.as_uri()],
                    capture_output=True, timeout=120)
