@@ -7,7 +7,8 @@ Output directory contents:
 - ``scenario_resolved.yaml``: the whole scenario with defaults and designed
   gains filled in, loadable again with ``--scenario <name>``;
 - ``plot.png``: TCP position and force over time, references dashed;
-- ``replay.html`` with ``html=True``: Meshcat's self-contained replay.
+- ``replay.html`` with ``html=True``: a self-contained replay that opens from
+  disk, written without any server (docs/replay.md).
 
 A run that fails part-way still writes everything it has, with
 ``status: failed`` and the reason.
@@ -175,9 +176,6 @@ def run_scenario(scenario, *, name: str, out_dir, scenario_dir=None, meshcat=Non
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    if html and meshcat is None:
-        from pydrake.geometry import Meshcat, MeshcatParams
-        meshcat = Meshcat(MeshcatParams(host="localhost"))
     # Resolved once (defaults, K_P, designed D, FMU path); the station and
     # everything below read this, nothing is derived again.
     resolution = resolve_scenario(scenario, scenario_dir)
@@ -193,8 +191,6 @@ def run_scenario(scenario, *, name: str, out_dir, scenario_dir=None, meshcat=Non
         set_consistent_arm_state(station, context, resolved.initial_joint_positions_rad,
                                  resolved.initial_joint_velocities_rad_per_s)
     status, reason = "ok", None
-    if meshcat is not None and html:
-        meshcat.StartRecording()
     wall_start = time.perf_counter()
     try:
         simulator.Initialize()
@@ -207,12 +203,15 @@ def run_scenario(scenario, *, name: str, out_dir, scenario_dir=None, meshcat=Non
     wall = time.perf_counter() - wall_start
     sim_time = context.get_time()
     station.close()
-    if meshcat is not None and html:
-        meshcat.StopRecording()
-        meshcat.PublishRecording()
-        (out_dir / "replay.html").write_text(meshcat.StaticHtml())
     signals = signals_frame(station, context)
     signals.to_csv(out_dir / "signals.csv", index=False, float_format="%.9g")
+    if html:
+        # Our own self-contained replay: no Meshcat server (docs/replay.md).
+        from hybrid_systems.replay_html import station_environment_boxes, write_replay_html
+        boxes, replay_signals = station_environment_boxes(station, signals)
+        write_replay_html(out_dir / "replay.html", signals=replay_signals, plant=station.plant,
+                          model_instance=station.robot_instance, environment_boxes=boxes,
+                          title=f"{name}: {resolved.description}"[:110])
     position_axes = [a for a in ("x", "y", "z")
                      if a in resolved.controller.task_directions
                      and a not in resolved.contact_switch.directions]
