@@ -196,7 +196,7 @@ def _resolve_path(model_file):
 def _frame(plant, instance, name, what, path):
     if plant.HasFrameNamed(name, instance):
         return plant.GetFrameByName(name, instance)
-    valid = sorted(plant.GetFrameByIndex(i).name() for i in plant.GetFrameIndices(instance))
+    valid = sorted(plant.get_frame(i).name() for i in plant.GetFrameIndices(instance))
     raise MissingFrameError(f"arm model {path}: no {what} frame {name!r}; frames in the model: "
                             f"{valid}")
 
