@@ -573,8 +573,9 @@ def one_d_promise(J, *, time_constants_s, force_directions, task_directions, sti
     double pole). Delivered: the full loop's poles with that D. The promise
     is kept when the full loop's slowest non-structural pole decays at least
     ``(1 - rate_tolerance)`` times as fast as the promised pair's slower pole
-    AND every pole has at least ``damping_ratio - 0.05`` (sampled: of
-    ln z / Ts). Returns a dict with both, ``promise_kept`` and a sentence.
+    AND every pole that moves with D has at least ``damping_ratio - 0.05``
+    (sampled: of ln z / Ts; the position loop's own modes are not the
+    rule's business). Returns a dict with both, ``promise_kept`` and a sentence.
     """
     from hybrid_systems.analysis.design import design_force_damping
 
@@ -586,21 +587,23 @@ def one_d_promise(J, *, time_constants_s, force_directions, task_directions, sti
                                   force_directions=force_directions,
                                   task_directions=task_directions, period_s=period_s)
     D = np.asarray(result.D_N_s_per_m, dtype=float)
-    loop = full_loop(J, time_constants_s=time_constants_s, force_directions=force_directions,
-                     task_directions=task_directions, damping=D,
-                     stiffness_N_per_m=stiffness_N_per_m,
-                     position_gain_per_s=position_gain_per_s,
-                     velocity_feedback=velocity_feedback, variant=variant, period_s=period_s)
+
+    def loop_of(D):
+        return full_loop(J, time_constants_s=time_constants_s, force_directions=force_directions,
+                         task_directions=task_directions, damping=D,
+                         stiffness_N_per_m=stiffness_N_per_m,
+                         position_gain_per_s=position_gain_per_s,
+                         velocity_feedback=velocity_feedback, variant=variant, period_s=period_s)
+
+    loop = loop_of(D)
     domain = "discrete" if period_s is not None else "continuous"
     if domain == "discrete":
         promised = np.asarray(result.discrete_poles)
         promised_rate = float(-np.log(np.abs(promised).max()) / period_s)
-        delivered_rate = loop.discrete_decay_rate_per_s
     else:
         promised = np.asarray(result.continuous_poles)
         promised_rate = float(-promised.real.max())
-        delivered_rate = loop.decay_rate_per_s
-    delivered_zeta = loop.min_damping_ratio(domain)
+    delivered_rate, delivered_zeta = _rate_and_zeta(loop, domain, loop_of(D * 1.01))
     target = float(np.min(np.atleast_1d(damping_ratio)))
     kept = bool(delivered_rate >= (1.0 - rate_tolerance) * promised_rate
                 and delivered_zeta >= target - 0.05)
