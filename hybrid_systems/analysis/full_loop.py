@@ -400,28 +400,44 @@ def slow_pole_closed_form(c, *, position_gain_per_s, stiffness_N_per_m, damping,
     return out
 
 
+def _double_pole_gain(time_constant, period_s):
+    """lam of the sampled pair's double real pole (gain_design.md section 4, P = 0)."""
+    e = np.exp(-period_s / time_constant)
+    b = period_s - time_constant * (1.0 - e)
+    alpha, beta = 1.0 + e, e
+    cc = time_constant * (1.0 - e) ** 2 - b * e
+    qa, qb, qc = b * b, -(2.0 * alpha * b + 4.0 * cc), alpha * alpha - 4.0 * beta
+    return (-qb - np.sqrt(qb * qb - 4.0 * qa * qc)) / (2.0 * qa)
+
+
 def slow_pole_bound(c, *, position_gain_per_s, time_constant_s, period_s=None):
     """The rate no D can give the slow pole (docs/full_loop_design.md, section 3).
 
     lam_slow < k (1 - c) for every kappa = K_e / D > 0 and tends to it as
-    D -> 0; the joint pair's slow rate grows with lam, so
+    D -> 0. The slow pole's rate r(lam) is increasing in lam up to the
+    pair's double-pole gain (continuous: 1 / (4 T); sampled: the smaller
+    root of gain_design.md's discriminant, 6.06 1/s at T = 0.03 s,
+    Ts = 0.04 s) and constant (continuous) or decreasing (sampled) beyond, so
 
-        continuous:  rate < (1 - sqrt(1 - 4 T k (1 - c))) / (2 T)   (>= k (1 - c))
-        sampled:     rate < -ln z_slow(k (1 - c)) / Ts
+        continuous:  rate < (1 - sqrt(1 - 4 T min(k (1 - c), 1/(4T)))) / (2 T)   (>= k (1 - c))
+        sampled:     rate < -ln z_slow(min(k (1 - c), lam_double)) / Ts
 
     Returns a dict ``lam_bound`` = k (1 - c), ``rate_bound_continuous_per_s``,
-    and with ``period_s`` ``rate_bound_sampled_per_s``. (Both suprema are
-    approached only as D -> 0, where the sampled loop is unstable:
-    ``design_full_loop_damping`` finds the best stable D.)
+    and with ``period_s`` ``rate_bound_sampled_per_s`` and ``lam_double``.
+    (The suprema are approached only as D -> 0, where the sampled loop is
+    unstable: ``design_full_loop_damping`` finds the best stable D.)
     """
     k, T = float(position_gain_per_s), float(time_constant_s)
     lam = k * (1.0 - float(c))
+    lam_c = min(lam, 1.0 / (4.0 * T))
     out = {"lam_bound": lam,
-           "rate_bound_continuous_per_s": float((1.0 - np.sqrt(max(1.0 - 4.0 * T * lam, 0.0)))
+           "rate_bound_continuous_per_s": float((1.0 - np.sqrt(1.0 - 4.0 * T * lam_c))
                                                 / (2.0 * T))}
     if period_s is not None:
-        z = _sampled_pair_roots(lam, T, period_s)
+        lam_double = float(_double_pole_gain(T, period_s))
+        z = _sampled_pair_roots(min(lam, lam_double), T, period_s)
         out["rate_bound_sampled_per_s"] = float(-np.log(np.abs(z).max()) / period_s)
+        out["lam_double"] = lam_double
     return out
 
 
@@ -736,9 +752,15 @@ def plot_coupling_map(maps, path, *, title=None):
             rate = -cm.slow_pole_per_s.real
             label = "continuous"
         ax_r.scatter(cm.coupling, rate, s=8, alpha=0.6, label=f"{cm.arm} ({label})")
-    k = maps[0].settings["position_gain_per_s"][0]
+    st = maps[0].settings
+    k = st["position_gain_per_s"][0]
     cc = np.linspace(0, 1, 101)
-    ax_r.plot(cc, k * (1 - cc), "k--", lw=1, label="K_P (1 - c)")
+    ax_r.plot(cc, k * (1 - cc), "k--", lw=1, label="K_P (1 - c): bound of the slow eigenvalue")
+    if len(set(st["time_constants_s"])) == 1 and len(set(st["position_gain_per_s"])) == 1:
+        key = "rate_bound_sampled_per_s" if st["period_s"] else "rate_bound_continuous_per_s"
+        bound = [slow_pole_bound(v, position_gain_per_s=k, time_constant_s=st["time_constants_s"][0],
+                                 period_s=st["period_s"])[key] for v in cc]
+        ax_r.plot(cc, bound, "k:", lw=1.2, label="bound of the slow pole's rate (no D exceeds it)")
     ax_c.set_xlabel("coupling c = J_f J_p^+ J_p J_f^+")
     ax_c.set_ylabel("postures")
     ax_c.legend()
