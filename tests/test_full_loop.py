@@ -352,3 +352,31 @@ def test_optimized_posture_settles_faster_in_simulation(yumi, tmp_path):
     print(t)
     assert t["classical"] < t["best"] < t["home"] - 0.3
     assert best.metrics["contact_onsets"] == 1
+
+
+@pytest.mark.slow
+def test_velocity_feedback_and_posture_reach_the_classical_settling(yumi, tmp_path):
+    """P = 0.5 lets the full-loop design lower D at the same damping ratio (0.564): the slow
+    pole moves from -1.41 to -2.47 1/s at home and to -3.99 1/s at the optimized posture,
+    where the force settles as fast as with the classical scheme (0.684 s)."""
+    kin, info = yumi
+    cases = {}
+    for name, q in (("home", info.home_q), ("best", np.array(Q_BEST))):
+        J = kin.tcp_jacobian(q)
+        design = design_full_loop_damping(J, velocity_feedback=0.5, target_damping_ratio=0.564,
+                                          **KW)
+        assert design.target_met
+        D = design.D_N_s_per_m[0]
+        text = ("{initial_joint_positions_rad: [%s], gain_design: null, controller: "
+                "!ModifiedHybridController {period_s: 0.04, damping_N_s_per_m: [40.0, 40.0, %r], "
+                "velocity_feedback_linear: [0.0, 0.0, 0.5]}}"
+                % (", ".join(repr(float(v)) for v in q), D))
+        _, run = _run(tmp_path / name, text)
+        rate, _ = _fitted_slow_rate(run)
+        print(name, "D", D, "predicted", -design.decay_rate_per_s, "simulated", rate,
+              run.metrics["force_settling_time_s"])
+        assert rate == pytest.approx(-design.decay_rate_per_s, rel=0.03)
+        cases[name] = run.metrics["force_settling_time_s"]
+    _, classical = _run(tmp_path / "cl", "{controller: !ClassicalHybridController {period_s: 0.04}}")
+    assert cases["home"] < 1.2
+    assert cases["best"] <= classical.metrics["force_settling_time_s"] + 0.05
