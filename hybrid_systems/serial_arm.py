@@ -51,6 +51,7 @@ __all__ = [
     "JointOrderError",
     "add_serial_arm",
     "load_serial_arm",
+    "mass_matrices",
     "yumi_right_arm_config",
     "franka_panda_config",
     "MODELS_DIR",
@@ -365,3 +366,23 @@ def load_serial_arm(config, *, time_step=0.0):
     info = add_serial_arm(plant, config)
     plant.Finalize()
     return plant, info
+
+
+def mass_matrices(config, q):
+    """M(q) of the arm (reflected rotor inertia included), (..., n, n), for q (..., n).
+
+    The generic counterpart of ``analysis.bounds.yumi_mass_matrix`` (one
+    Drake call per posture on a scratch plant of the arm alone).
+    """
+    plant, info = load_serial_arm(config)
+    context = plant.CreateDefaultContext()
+    q = np.asarray(q, dtype=float)
+    n = info.num_joints
+    if q.ndim == 0 or q.shape[-1] != n:
+        raise JointOrderError(f"q must have shape (..., {n}) for {info.model_file}; got {q.shape}")
+    flat = q.reshape(-1, n)
+    out = np.empty((flat.shape[0], n, n))
+    for i, qi in enumerate(flat):
+        plant.SetPositions(context, info.model_instance, qi)
+        out[i] = plant.CalcMassMatrix(context)
+    return out.reshape(q.shape + (n,))

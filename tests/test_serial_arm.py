@@ -14,6 +14,7 @@ from hybrid_systems.errors import ModelFileError
 from hybrid_systems.serial_arm import (ChainBranchError, JointOrderError, MissingFrameError,
                                        MissingWeldJointError, SerialArmConfig, SerialArmError,
                                        SerialArmFileError, UnsupportedJointError, add_serial_arm,
+                                       mass_matrices,
                                        franka_panda_config, load_serial_arm, MODELS_DIR,
                                        yumi_right_arm_config)
 
@@ -167,3 +168,14 @@ def test_relative_model_file_is_found_in_the_models_folder():
     assert not Path(config.model_file).is_absolute()
     info = _add(config)
     assert info.joint_names == YUMI_JOINT_NAMES
+
+
+def test_mass_matrices_equal_the_yumi_helper():
+    from hybrid_systems.analysis.bounds import yumi_mass_matrix
+    q = np.vstack([YUMI_HOME_Q, YUMI_HOME_Q + 0.2])
+    np.testing.assert_allclose(mass_matrices(yumi_right_arm_config(), q), yumi_mass_matrix(q),
+                               rtol=1e-12, atol=1e-14)
+    M = mass_matrices(franka_panda_config(), np.zeros((2, 3, 7)))
+    assert M.shape == (2, 3, 7, 7)
+    with pytest.raises(JointOrderError):
+        mass_matrices(franka_panda_config(), np.zeros(6))
