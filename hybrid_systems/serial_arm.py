@@ -65,8 +65,8 @@ PANDA_MODEL_PATH = MODELS_DIR / "franka_panda.urdf"
 
 #: The "ready" posture of the shared figures (tool about 5.7 deg off vertical).
 PANDA_READY_Q = (0.0, -0.3, 0.0, -2.2, 0.0, 2.0, np.pi / 4)
-#: Panda home: the ready posture with q6 = q4 - q2... i.e. q6 = 2.2 - 0.3 = 1.9 rad,
-#: so that the tool points straight down (-z of the world): TCP at
+#: Panda home: the ready posture with q6 = q2 - q4 = 1.9 rad (with q1 = q3 = q5 = 0
+#: the arm is planar and that q6 points the tool straight down, -z of the world): TCP at
 #: (0.4635, 0, 0.3678) m, tool x axis along world x (tests/test_panda_model.py).
 PANDA_HOME_Q = (0.0, -0.3, 0.0, -2.2, 0.0, 1.9, np.pi / 4)
 
