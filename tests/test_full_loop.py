@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from hybrid_systems.analysis.design import contact_closed_loop, sampled_force_poles_1d
-from hybrid_systems.analysis.full_loop import (coupling, coupling_map, design_full_loop_damping,
+from hybrid_systems.analysis.full_loop import (analyze_sampling, coupling, coupling_map, design_full_loop_damping,
                                                full_loop, one_d_promise, plot_coupling_map,
                                                slow_pole_bound, slow_pole_closed_form,
                                                tool_down_postures)
@@ -186,6 +186,22 @@ def test_bound_holds_on_the_full_numeric_loop(yumi):
         assert -real.max() < bound["rate_bound_continuous_per_s"]
 
 
+def test_bound_holds_numerically_with_velocity_feedback(yumi):
+    """Not proven for P > 0 (docs/full_loop_design.md, section 3); checked on a grid."""
+    kin, info = yumi
+    J = kin.tcp_jacobian(info.home_q)
+    c = coupling(J, force_directions=["z"], task_directions=TASK)[0, 0]
+    bound = slow_pole_bound(c, position_gain_per_s=K_P, time_constant_s=T, period_s=TS)
+    for P in (0.25, 1.0, 3.0):
+        for D in np.geomspace(0.05, 1e4, 15):
+            loop = full_loop(J, damping=D, velocity_feedback=P, **KW)
+            s = loop.continuous_poles
+            assert -s[np.abs(s.imag) < 1e-9].real.max() < bound["rate_bound_continuous_per_s"]
+            z = loop.discrete_poles
+            real = z[(np.abs(z.imag) < 1e-9) & (z.real > 0)].real
+            assert -np.log(real.max()) / TS < bound["rate_bound_sampled_per_s"]
+
+
 def test_classical_scheme_with_equal_joints_has_no_coupling(yumi):
     kin, info = yumi
     J = kin.tcp_jacobian(info.home_q)
@@ -253,7 +269,8 @@ def test_coupling_map_over_the_analyze_sampling(yumi, panda, tmp_path):
     for name, (kin, info) in (("yumi", yumi), ("panda", panda)):
         rng = np.random.default_rng(0)
         lo, hi = kin.position_lower_rad + 0.3, kin.position_upper_rad - 0.3
-        P = np.vstack([info.home_q, lo + (hi - lo) * rng.random((200, 7))])
+        P = np.vstack([info.home_q, lo + (hi - lo) * rng.random((200, 7))])   # as analyze does
+        np.testing.assert_array_equal(analyze_sampling(kin, info.home_q), P)
         cm = coupling_map(kin.tcp_jacobian, P, arm=name, damping=D_FIG5, **KW)
         # Vectorized figures equal one-posture full loops.
         for i in (0, 7, 31):

@@ -56,6 +56,7 @@ __all__ = [
     "one_d_promise",
     "CouplingMap",
     "coupling_map",
+    "analyze_sampling",
     "plot_coupling_map",
     "tool_down_postures",
 ]
@@ -450,9 +451,11 @@ class FullLoopDesign:
     """Outcome of :func:`design_full_loop_damping`.
 
     ``D_N_s_per_m``: the chosen D per force row; ``loop``: the FullLoop with
-    it; ``objective``, ``target_damping_ratio``; ``target_met``: every
-    non-structural pole has at least the target damping ratio;
-    ``scan``: (D grid, decay rate, min damping ratio) of the search;
+    it; ``objective``, ``target_damping_ratio``; ``target_met``: every pole
+    that moves with D has at least the target damping ratio;
+    ``decay_rate_per_s``: the whole loop's (sampled when ``domain`` is
+    "discrete"); ``min_damping_ratio``: the smallest of the poles that move
+    with D; ``scan``: (D grid, decay rate, min damping ratio) of the search;
     ``note``: what limited the design.
     """
 
@@ -703,6 +706,13 @@ def coupling_map(jacobian, postures, *, arm, time_constants_s, force_directions,
                 "task_directions": task, "min_singular_value": min_singular_value}
     return CouplingMap(arm=arm, postures=postures, coupling=c_max, slow_pole_per_s=slow_s,
                        slow_pole_z=slow_z, smallest_singular_value=sv, settings=settings)
+
+
+def analyze_sampling(kinematics, q0, *, samples=200, seed=0, margin_rad=0.3):
+    """The postures ``hybrid-sim analyze`` samples: q0, then ``samples`` uniform ones inside
+    the limits less ``margin_rad`` (``numpy.random.default_rng(seed)``), shape (samples + 1, n)."""
+    return np.vstack([np.asarray(q0, dtype=float),
+                      kinematics.random_postures(samples, margin_rad=margin_rad, seed=seed)])
 
 
 def tool_down_postures(kinematics, count, *, seed=0, margin_rad=0.3, iterations=40,
