@@ -51,7 +51,9 @@ __all__ = [
     "default_plant_config",
     "YumiRightArm",
     "PlanarArm",
+    "SerialArm",
     "RobotConfig",
+    "SelfMotionPosture",
     "Scenario",
 ]
 
@@ -507,7 +509,69 @@ class PlanarArm:
     link_masses_kg: list[float] = field(default_factory=lambda: [1.0, 0.8, 0.5])
 
 
-RobotConfig = Union[YumiRightArm, PlanarArm]
+@dataclass
+class SerialArm:
+    """Any serial arm of revolute joints from a URDF/SDF model file (docs/arms.md).
+
+    Kinematics, Jacobian, limits, servo inertias and the home posture are read
+    from the plant the file builds (``hybrid_systems.serial_arm``). The model
+    must hold a revolute chain from ``base_frame`` to ``flange_frame``, a weld
+    joint ``sensor_weld`` between the flange and the TCP (the wrist F/T
+    sensor), and a collision geometry named ``tool_tip`` on the body that
+    carries ``tcp_frame`` (what the native environments touch).
+    """
+
+    # URDF or SDF file. A relative path is taken from the scenario file's
+    # folder, then from hybrid_systems/models/ (e.g. "franka_panda.urdf").
+    model_file: str = "franka_panda.urdf"
+    # Frame welded to the world W at the identity (a body or named frame).
+    base_frame: str = "panda_link0"
+    # Frame of the last link of the revolute chain (the flange).
+    flange_frame: str = "panda_link8"
+    # Name of the weld joint that is the wrist force/torque sensor.
+    sensor_weld: str = "ft_sensor_weld"
+    # Frame whose origin is the TCP; must equal controller.tcp_frame.
+    tcp_frame: str = "tcp"
+    # Home posture, rad, one value per chain joint (base to flange); the
+    # initial posture when initial_joint_positions_rad is None. Default: the
+    # Panda home (tool straight down, docs/arms.md). (Named as in the issue
+    # and serial_arm.SerialArmConfig; the unit is rad.)
+    home_q: list[float] = field(default_factory=lambda: [
+        0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.7853981633974483])
+    # Optional check: the chain's joint names, base to flange. None: take the
+    # model's chain as it is.
+    joint_order: Optional[list[str]] = None
+
+
+RobotConfig = Union[YumiRightArm, PlanarArm, SerialArm]
+
+
+#: Allowed values of ``SelfMotionPosture.objective``.
+SELF_MOTION_OBJECTIVES = ("coupling", "slow_pole")
+
+
+@dataclass
+class SelfMotionPosture:
+    """Replace the initial posture by the best one with the same TCP pose.
+
+    A 7-joint arm with a 6-row task moves along a one-dimensional self-motion
+    without moving the TCP. Resolution (``resolve.resolve_scenario``) traces
+    it through the TCP pose of ``initial_joint_positions_rad`` inside the
+    joint limits and writes the best posture into
+    ``initial_joint_positions_rad`` (so scenario_resolved.yaml holds it), for
+    the contact loop of ``contact_switch.directions``
+    (docs/full_loop_design.md, sections 6 and 9).
+    """
+
+    # "coupling": minimize c = J_f J_p^+ J_p J_f^+; "slow_pole": maximize the
+    # decay rate of the sampled loop's slow coupled pole (with the
+    # controller's D before any gain design, K_P, T_VR and the environment's
+    # stiffness). With equal T_VR both give the same posture.
+    objective: str = "coupling"
+    # Distance kept from every joint limit, rad (>= 0).
+    margin_rad: float = 0.1
+    # Step along the self-motion curve, rad (> 0).
+    step_rad: float = 0.01
 
 
 def _default_simulator_config():
@@ -528,8 +592,14 @@ class Scenario:
     # The robot. Default: the YuMi right arm.
     robot: RobotConfig = field(default_factory=YumiRightArm)
     # Joint positions at t = 0, rad, one per joint. None: the YuMi home
-    # posture (tool down); for a planar arm 0 at the base and 0.5 rad bends.
+    # posture (tool down); a SerialArm's home_q; for a planar arm 0 at the
+    # base and 0.5 rad bends.
     initial_joint_positions_rad: Optional[list[float]] = None
+    # When set, the initial posture is replaced (once, on resolution) by the
+    # posture on the self-motion through the same TCP pose that lowers the
+    # contact coupling (!SelfMotionPosture; 7-joint arms, 6 task rows).
+    # None: the initial posture as given.
+    initial_posture_optimization: Optional[SelfMotionPosture] = None
     # Drake's plant configuration (1 ms discrete SAP plant by default).
     plant: MultibodyPlantConfig = field(default_factory=default_plant_config)
     # Drake's simulator configuration.

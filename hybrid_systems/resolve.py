@@ -4,11 +4,16 @@
 YAML and the systems. It works on a copy (the caller's scenario is never
 modified) and, in this order:
 
-1. fills the defaults that depend on the robot (initial posture, a planar
-   arm's loop sizes and task directions);
+1. fills the defaults that depend on the robot (initial posture: the YuMi's
+   or a SerialArm's ``home_q``; a planar or non-7-joint arm's loop sizes and
+   a planar arm's task directions);
 2. validates the whole scenario once (``scenario.validate_scenario``: one rule
    per field, every problem at once, dotted paths) and raises ScenarioError;
-3. makes the FMU path absolute (``environment.fmu_path``);
+3. makes the FMU path absolute (``environment.fmu_path``), and a SerialArm's
+   ``model_file`` when it was found relative to the scenario's folder;
+3a. with ``initial_posture_optimization`` set, replaces the initial posture by
+   the best one on the self-motion through its TCP pose (and clears the
+   option: the resolved scenario holds the posture itself);
 4. fills K_P (``controller.position_gain_per_s``: T_VR^-1 / 4 of the time
    constants the controller assumes when the scenario leaves it None);
 5. takes the environment's stiffness estimate (the native model's config, the
@@ -42,7 +47,11 @@ __all__ = [
     "controller_variant",
     "stiffness_estimate",
     "add_robot",
+    "add_robot_arm",
     "robot_plant",
+    "robot_kinematics",
+    "resolve_model_file",
+    "optimize_initial_posture",
 ]
 
 
@@ -50,6 +59,8 @@ def num_joints(scenario: cfg.Scenario) -> int:
     """Number of joints of the scenario's robot."""
     if isinstance(scenario.robot, cfg.PlanarArm):
         return len(scenario.robot.link_lengths_m)
+    if isinstance(scenario.robot, cfg.SerialArm):
+        return len(scenario.robot.home_q)
     return 7
 
 
@@ -68,10 +79,11 @@ def controller_variant(controller: cfg.ControllerConfig) -> str:
 def apply_robot_defaults(scenario: cfg.Scenario) -> cfg.Scenario:
     """Fills, in place, the defaults that depend on the robot; returns the scenario.
 
-    The initial posture (YuMi: its home posture, tool down; planar arm: 0 at
-    the base, 0.5 rad bends), a planar arm's loop sizes (the schema's 7
-    default time constants trimmed to its joints) and task directions (x, y).
-    Idempotent.
+    The initial posture (YuMi: its home posture, tool down; SerialArm: its
+    ``home_q``; planar arm: 0 at the base, 0.5 rad bends), the loop sizes of
+    an arm that does not have 7 joints (the schema's 7 default time
+    constants trimmed or extended to its joints) and a planar arm's task
+    directions (x, y). Idempotent.
     """
     from hybrid_systems.arm import YUMI_HOME_Q
 
@@ -80,11 +92,15 @@ def apply_robot_defaults(scenario: cfg.Scenario) -> cfg.Scenario:
         if planar:
             n = len(scenario.robot.link_lengths_m)
             scenario.initial_joint_positions_rad = [0.0] + [0.5] * (n - 1)
+        elif isinstance(scenario.robot, cfg.SerialArm):
+            scenario.initial_joint_positions_rad = [float(v) for v in scenario.robot.home_q]
         else:
             scenario.initial_joint_positions_rad = [float(v) for v in YUMI_HOME_Q]
     n = num_joints(scenario)
     vl = scenario.velocity_loop
-    if planar and len(vl.time_constants_s) == 7 and n != 7:
+    if (len(vl.time_constants_s) == 7 and n != 7 and n > 0
+            and (planar or len(set(vl.time_constants_s)) == 1)):
+        # The schema's default (7 equal values) sized to the robot.
         vl.time_constants_s = vl.time_constants_s[:1] * n
     if planar and list(scenario.controller.task_directions) == list(cfg.DIRECTION_NAMES):
         scenario.controller.task_directions = ["x", "y"]
@@ -129,16 +145,77 @@ class ResolvedScenario:
     design: object = None
     # Absolute path of the environment FMU, or None.
     fmu_path: Optional[Path] = None
+    # The self-motion search of ``initial_posture_optimization``
+    # (analysis.redundancy.RedundancyResult), or None.
+    posture_optimization: object = None
+    # The initial posture as given, before ``initial_posture_optimization``
+    # replaced it, rad (n,); None without the option.
+    q0_requested: Optional[np.ndarray] = None
+
+
+def add_robot_arm(plant, scenario: cfg.Scenario):
+    """Adds the scenario's robot to an unfinalized plant: (model instance, ArmInfo or None).
+
+    A SerialArm gives its ``serial_arm.ArmInfo`` (chain, limits, sensor weld,
+    tool body, home posture, all read from the plant); the YuMi and the
+    planar arm are added by their own builders (unchanged) and give None.
+    Raises ``serial_arm.SerialArmError`` when the model lacks what is needed.
+    """
+    robot = scenario.robot
+    if isinstance(robot, cfg.PlanarArm):
+        from hybrid_systems.planar_arm import add_planar_arm
+        return add_planar_arm(plant, link_lengths_m=robot.link_lengths_m,
+                              link_masses_kg=robot.link_masses_kg), None
+    if isinstance(robot, cfg.SerialArm):
+        from hybrid_systems.serial_arm import add_serial_arm
+        info = add_serial_arm(plant, robot)
+        return info.model_instance, info
+    from hybrid_systems.arm import add_yumi_right_arm
+    return add_yumi_right_arm(plant), None
 
 
 def add_robot(plant, scenario: cfg.Scenario):
     """Adds the scenario's robot to an unfinalized plant; returns its model instance."""
-    if isinstance(scenario.robot, cfg.PlanarArm):
-        from hybrid_systems.planar_arm import add_planar_arm
-        return add_planar_arm(plant, link_lengths_m=scenario.robot.link_lengths_m,
-                              link_masses_kg=scenario.robot.link_masses_kg)
-    from hybrid_systems.arm import add_yumi_right_arm
-    return add_yumi_right_arm(plant)
+    return add_robot_arm(plant, scenario)[0]
+
+
+def resolve_model_file(model_file: str, scenario_dir=None) -> Optional[Path]:
+    """The SerialArm model file: absolute, else relative to ``scenario_dir``, else to
+    ``hybrid_systems/models/``; None when none of those is a file."""
+    from hybrid_systems.serial_arm import MODELS_DIR
+    path = Path(model_file)
+    candidates = [path] if path.is_absolute() else (
+        ([Path(scenario_dir) / path] if scenario_dir is not None else []) + [MODELS_DIR / path])
+    return next((c.resolve() for c in candidates if c.is_file()), None)
+
+
+_KINEMATICS_CACHE = {}
+
+
+def robot_kinematics(robot: cfg.RobotConfig):
+    """``analysis.plant_kinematics.PlantKinematics`` of a YuMi or SerialArm robot config.
+
+    Read once from the robot's own finalized plant and cached per
+    configuration (the kinematics are constant). A planar arm has its own
+    closed form (``analysis.kinematics.planar_jacobian``): ConfigError.
+    """
+    from hybrid_systems.analysis.plant_kinematics import plant_kinematics
+    from hybrid_systems.serial_arm import yumi_right_arm_config
+
+    if isinstance(robot, cfg.YumiRightArm):
+        config, key = yumi_right_arm_config(), ("YumiRightArm",)
+    elif isinstance(robot, cfg.SerialArm):
+        config = robot
+        key = ("SerialArm", str(robot.model_file), robot.base_frame, robot.flange_frame,
+               robot.sensor_weld, robot.tcp_frame, tuple(float(v) for v in robot.home_q),
+               None if robot.joint_order is None else tuple(robot.joint_order))
+    else:
+        raise ConfigError("plant kinematics are for spatial serial arms",
+                          field="robot", value=type(robot).__name__,
+                          allowed=["YumiRightArm", "SerialArm"])
+    if key not in _KINEMATICS_CACHE:
+        _KINEMATICS_CACHE[key] = plant_kinematics(config)[0]
+    return _KINEMATICS_CACHE[key]
 
 
 def robot_plant(scenario: cfg.Scenario, q=None):
@@ -151,7 +228,7 @@ def robot_plant(scenario: cfg.Scenario, q=None):
     from pydrake.multibody.plant import MultibodyPlant
 
     plant = MultibodyPlant(0.0)
-    instance = add_robot(plant, scenario)
+    instance, _ = add_robot_arm(plant, scenario)
     plant.Finalize()
     context = plant.CreateDefaultContext()
     if q is None:
@@ -241,6 +318,42 @@ def _design(resolved: ResolvedScenario):
     return result
 
 
+def optimize_initial_posture(scenario: cfg.Scenario, *, stiffness_N_per_m=None):
+    """The self-motion search of ``scenario.initial_posture_optimization`` (not applied).
+
+    Traces the self-motion through the TCP pose of the scenario's initial
+    posture (``analysis.redundancy.optimize_self_motion``) for the contact
+    loop of ``contact_switch.directions`` with the controller's task rows,
+    K_P (T_VR^-1 / 4 when None), the controller's D and P, and the
+    stiffness; returns the RedundancyResult (``q_best`` is the posture).
+    """
+    from hybrid_systems.analysis.redundancy import optimize_self_motion
+
+    opt = scenario.initial_posture_optimization
+    ctl = scenario.controller
+    gd = scenario.gain_design
+    T = np.asarray(gd.time_constants_estimate_s if gd is not None and
+                   gd.time_constants_estimate_s else scenario.velocity_loop.time_constants_s,
+                   dtype=float)
+    K = (np.asarray(ctl.position_gain_per_s, dtype=float)
+         if ctl.position_gain_per_s is not None else 0.25 / T)
+    force = [d for d in cfg.DIRECTION_NAMES if d in scenario.contact_switch.directions]
+    damping = _per_direction(ctl.damping_N_m_s_per_rad, ctl.damping_N_s_per_m)
+    feedback = (_per_direction(ctl.velocity_feedback_angular, ctl.velocity_feedback_linear)
+                if isinstance(ctl, cfg.ModifiedHybridController)
+                else dict.fromkeys(cfg.DIRECTION_NAMES, 0.0))
+    if stiffness_N_per_m is None:
+        stiffness_N_per_m = 1000.0  # only the "slow_pole" objective depends on it
+    task = [d for d in cfg.DIRECTION_NAMES if d in ctl.task_directions]
+    return optimize_self_motion(
+        robot_kinematics(scenario.robot), np.asarray(scenario.initial_joint_positions_rad, float),
+        time_constants_s=T, force_directions=force, task_directions=task,
+        damping=[damping[d] for d in force], stiffness_N_per_m=stiffness_N_per_m,
+        position_gain_per_s=K, period_s=ctl.period_s,
+        velocity_feedback=[feedback[d] for d in force], objective=opt.objective,
+        step_rad=opt.step_rad, margin_rad=opt.margin_rad)
+
+
 def resolve_scenario(scenario: cfg.Scenario, scenario_dir=None, *,
                      validate: bool = True) -> ResolvedScenario:
     """Everything derived from ``scenario``, filled in once (see the module docstring).
@@ -270,6 +383,24 @@ def resolve_scenario(scenario: cfg.Scenario, scenario_dir=None, *,
         from hybrid_systems.paths import resolve_fmu_path
         fmu_path = resolve_fmu_path(env.fmu_path, scenario_dir)
         env.fmu_path = str(fmu_path)
+    robot = scenario.robot
+    if isinstance(robot, cfg.SerialArm) and scenario_dir is not None \
+            and not Path(robot.model_file).is_absolute() \
+            and (scenario_dir / robot.model_file).is_file():
+        # Found beside the scenario: absolute, so the resolved scenario loads anywhere.
+        # (Names of the package's models stay relative: they resolve everywhere.)
+        robot.model_file = str((scenario_dir / robot.model_file).resolve())
+
+    k, source = stiffness_estimate(scenario, fmu_path)
+    posture_result, q_requested = None, None
+    if scenario.initial_posture_optimization is not None:
+        q_requested = np.asarray(scenario.initial_joint_positions_rad, dtype=float)
+        gd = scenario.gain_design
+        estimate = (gd.stiffness_estimate_N_per_m[0] if gd is not None
+                    and gd.stiffness_estimate_N_per_m else k)
+        posture_result = optimize_initial_posture(scenario, stiffness_N_per_m=estimate)
+        scenario.initial_joint_positions_rad = [float(v) for v in posture_result.q_best]
+        scenario.initial_posture_optimization = None
 
     n = num_joints(scenario)
     ctl = scenario.controller
@@ -290,8 +421,8 @@ def resolve_scenario(scenario: cfg.Scenario, scenario_dir=None, *,
         variant=controller_variant(ctl),
         position_gain_per_s=np.asarray(ctl.position_gain_per_s, dtype=float),
         time_constants_assumed_s=assumed,
-        velocity_feedback_per_direction=_per_direction(*feedback), fmu_path=fmu_path)
-    k, source = stiffness_estimate(scenario, fmu_path)
+        velocity_feedback_per_direction=_per_direction(*feedback), fmu_path=fmu_path,
+        posture_optimization=posture_result, q0_requested=q_requested)
     resolved.stiffness_source = source
     if k is not None:
         resolved.stiffness_estimate_N_per_m = [float(k)] * len(scenario.contact_switch.directions)

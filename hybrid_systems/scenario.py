@@ -47,6 +47,7 @@ __all__ = [
 # import them from here.
 YumiRightArm = cfg.YumiRightArm
 PlanarArm = cfg.PlanarArm
+SerialArm = cfg.SerialArm
 RobotConfig = cfg.RobotConfig
 Scenario = cfg.Scenario
 
@@ -297,6 +298,52 @@ def _fmu_declares_stiffness(env, scenario_dir):
         return True  # the file itself is reported at environment.fmu_path
 
 
+def _check_serial_arm(c, scenario, scenario_dir):
+    """The SerialArm robot: model file, frames, weld, chain, home_q (``robot.<field>``)."""
+    from hybrid_systems.resolve import resolve_model_file
+    from hybrid_systems.serial_arm import MODELS_DIR, SerialArmError, add_serial_arm
+
+    robot = scenario.robot
+    c.vector("robot.home_q", robot.home_q)
+    if not robot.home_q:
+        c.add("robot.home_q", "must give one angle (rad) per chain joint (got none)")
+    path = resolve_model_file(robot.model_file, scenario_dir)
+    if path is None:
+        where = ([str(Path(scenario_dir) / robot.model_file)] if scenario_dir is not None
+                 else []) + [str(MODELS_DIR / robot.model_file)]
+        c.add("robot.model_file", f"model file {robot.model_file!r} not found (looked for "
+              f"{', '.join(where)}); the package's models: "
+              f"{sorted(p.name for p in MODELS_DIR.glob('*.urdf'))}")
+    if scenario.controller.tcp_frame != robot.tcp_frame:
+        c.add("controller.tcp_frame", f"must be the robot's TCP frame robot.tcp_frame = "
+              f"{robot.tcp_frame!r} (got {scenario.controller.tcp_frame!r})")
+    if path is None or not robot.home_q:
+        return
+    from pydrake.multibody.plant import MultibodyPlant
+    try:
+        add_serial_arm(MultibodyPlant(0.0), dataclasses.replace(robot, model_file=str(path)))
+    except SerialArmError as exc:
+        c.add(f"robot.{exc.field}", str(exc))
+
+
+def _check_posture_optimization(c, scenario):
+    """``initial_posture_optimization``: a 7-joint spatial arm with all six task rows."""
+    opt = scenario.initial_posture_optimization
+    if opt is None:
+        return
+    path = "initial_posture_optimization"
+    c.choice(f"{path}.objective", opt.objective, cfg.SELF_MOTION_OBJECTIVES)
+    c.number(f"{path}.margin_rad", opt.margin_rad, low=0.0)
+    c.number(f"{path}.step_rad", opt.step_rad, low=0.0, low_open=True)
+    if isinstance(scenario.robot, PlanarArm):
+        c.add(path, "needs a spatial arm (YumiRightArm or SerialArm), not a PlanarArm")
+    elif num_joints(scenario) != 7 or sorted(scenario.controller.task_directions) != sorted(
+            cfg.DIRECTION_NAMES):
+        c.add(path, "needs one redundant degree of freedom: 7 joints and all six task "
+              f"directions (got {num_joints(scenario)} joints, task "
+              f"{list(scenario.controller.task_directions)})")
+
+
 def validate_scenario(scenario, *, scenario_dir=None):
     """Returns every semantic problem of a loaded scenario (empty list: valid)."""
     c = _Checker()
@@ -309,6 +356,9 @@ def validate_scenario(scenario, *, scenario_dir=None):
         if len(scenario.robot.link_lengths_m) < 2:
             c.add("robot.link_lengths_m", "a planar arm needs at least 2 links "
                   f"(got {len(scenario.robot.link_lengths_m)})")
+    if isinstance(scenario.robot, SerialArm):
+        _check_serial_arm(c, scenario, scenario_dir)
+    _check_posture_optimization(c, scenario)
     c.vector("initial_joint_positions_rad", scenario.initial_joint_positions_rad,
              length=n, allow_none=True)
     c.vector("initial_joint_velocities_rad_per_s", scenario.initial_joint_velocities_rad_per_s,

@@ -76,7 +76,20 @@ PANDA_HOME_Q = (0.0, -0.3, 0.0, -2.2, 0.0, 1.9, np.pi / 4)
 
 
 class SerialArmError(HybridSystemsError, ValueError):
-    """The model file does not describe the serial arm the configuration names."""
+    """The model file does not describe the serial arm the configuration names.
+
+    ``field`` names the configuration field the problem is about
+    (``model_file``, ``base_frame``, ``flange_frame``, ``sensor_weld``,
+    ``tcp_frame``, ``home_q`` or ``joint_order``): scenario validation
+    reports it at ``robot.<field>``.
+    """
+
+    #: The field a problem of this kind is reported at, unless the raise names one.
+    default_field = "model_file"
+
+    def __init__(self, message, *, field=None):
+        self.field = field or self.default_field
+        super().__init__(message)
 
 
 class SerialArmFileError(ModelFileError, SerialArmError):
@@ -90,9 +103,13 @@ class MissingFrameError(SerialArmError):
 class MissingWeldJointError(SerialArmError):
     """No weld joint of the sensor's name, or it is not between flange and TCP."""
 
+    default_field = "sensor_weld"
+
 
 class ChainBranchError(SerialArmError):
     """A movable joint off the base-flange chain, or no chain from base to flange."""
+
+    default_field = "flange_frame"
 
 
 class UnsupportedJointError(SerialArmError):
@@ -101,6 +118,8 @@ class UnsupportedJointError(SerialArmError):
 
 class JointOrderError(SerialArmError):
     """``joint_order`` is not the chain's order, or ``home_q`` has the wrong length."""
+
+    default_field = "joint_order"
 
 
 # --------------------------------------------------------------------------
@@ -199,7 +218,7 @@ def _frame(plant, instance, name, what, path):
         return plant.GetFrameByName(name, instance)
     valid = sorted(plant.get_frame(i).name() for i in plant.GetFrameIndices(instance))
     raise MissingFrameError(f"arm model {path}: no {what} frame {name!r}; frames in the model: "
-                            f"{valid}")
+                            f"{valid}", field=f"{what.lower()}_frame")
 
 
 def _joints_of(plant, instance):
@@ -337,7 +356,7 @@ def add_serial_arm(plant, config, *, X_WB=None, model_name=None):
     home = np.asarray(config.home_q, dtype=float)
     if home.shape != (len(names),):
         raise JointOrderError(f"arm model {path}: home_q has {home.size} values; the chain has "
-                              f"{len(names)} joints {list(names)}")
+                              f"{len(names)} joints {list(names)}", field="home_q")
 
     from pydrake.multibody.tree import JointActuatorIndex
     actuator_limit = {}

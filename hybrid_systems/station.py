@@ -34,7 +34,7 @@ from pydrake.systems.primitives import (ConstantVectorSource, LogVectorOutput, M
 
 from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError
-from hybrid_systems.resolve import ResolvedScenario, add_robot, resolve_scenario, robot_plant
+from hybrid_systems.resolve import ResolvedScenario, add_robot_arm, resolve_scenario, robot_plant
 
 __all__ = ["Station", "MakeHybridStation", "exported_port_names", "set_consistent_arm_state",
            "log_period_s"]
@@ -65,6 +65,9 @@ class Station:
     loggers: dict = field(default_factory=dict)
     # Objects that must be closed after the simulation (FMU environments).
     closables: list = field(default_factory=list)
+    # A SerialArm's serial_arm.ArmInfo (chain, limits, sensor weld, tool body);
+    # None for the YuMi and the planar arm.
+    arm_info: object = None
 
     @property
     def scenario(self) -> cfg.Scenario:
@@ -100,6 +103,7 @@ class _Build:
     robot: object = None
     X_WT0: RigidTransform = None
     arm: object = None
+    arm_info: object = None
     native_env: object = None
     force_port: object = None
     contact_port: object = None
@@ -122,7 +126,7 @@ def _AddPlant(b: _Build):
 
 
 def _AddArm(b: _Build):
-    b.robot = add_robot(b.plant, b.scenario)
+    b.robot, b.arm_info = add_robot_arm(b.plant, b.scenario)
     joints = [b.plant.get_joint(j) for j in b.plant.GetJointIndices(b.robot)
               if b.plant.get_joint(j).num_positions() == 1]
     for joint, value in zip(joints, b.resolved.q0):
@@ -134,16 +138,21 @@ def _AddArm(b: _Build):
         plant.GetFrameByName(b.scenario.controller.tcp_frame, instance))
 
 
+def _tool_names(b: _Build) -> dict:
+    """The tool body the environments touch: a SerialArm's TCP body; the YuMi's default."""
+    return {} if b.arm_info is None else {"tool_body_name": b.arm_info.tool_body_name}
+
+
 def _AddNativeEnvironment(b: _Build):
     env = b.scenario.environment
     if isinstance(env, cfg.GuidedSpring):
         from hybrid_systems.environments.native import AddGuidedSpring
         b.native_env = AddGuidedSpring(plant=b.plant, scene_graph=b.scene_graph, config=env,
-                                       X_WT0=b.X_WT0)
+                                       X_WT0=b.X_WT0, **_tool_names(b))
     elif isinstance(env, cfg.Wall):
         from hybrid_systems.environments.native import AddWall
         b.native_env = AddWall(plant=b.plant, scene_graph=b.scene_graph, config=env,
-                               X_WT0=b.X_WT0)
+                               X_WT0=b.X_WT0, **_tool_names(b))
     if b.native_env is not None:
         b.systems["environment"] = b.native_env
 
@@ -172,8 +181,12 @@ def _AddSensor(b: _Build):
         b.force_port = sensor.get_output_port()
     else:
         from hybrid_systems.sensing import AddWristForceTorqueSensor
+        names = {} if b.arm_info is None else {
+            "weld_joint_name": b.arm_info.sensor_weld.name(),
+            "tcp_frame_name": b.arm_info.tcp_frame.name()}
         sensor = AddWristForceTorqueSensor(builder=b.builder, plant=b.plant,
-                                           config=b.scenario.sensor, model_instance=b.robot)
+                                           config=b.scenario.sensor, model_instance=b.robot,
+                                           **names)
         b.force_port = sensor.GetOutputPort("F_TCP_W_measured")
     b.systems["sensor"] = sensor
 
@@ -359,7 +372,8 @@ def MakeHybridStation(scenario, *, scenario_dir=None, meshcat=None,
     _AddVisualization(b, meshcat)
     station = Station(diagram=None, plant=b.plant, scene_graph=b.scene_graph,
                       robot_instance=b.robot, resolved=resolved, X_WT0=b.X_WT0,
-                      systems=b.systems, loggers=b.loggers, closables=b.closables)
+                      systems=b.systems, loggers=b.loggers, closables=b.closables,
+                      arm_info=b.arm_info)
     if prebuild_callback is not None:
         prebuild_callback(b.builder)
     diagram = b.builder.Build()
