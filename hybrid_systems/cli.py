@@ -178,9 +178,9 @@ def _cmd_diagram(args):
 
 def _cmd_analyze(args):
     from hybrid_systems.scenario_analysis import analyze_scenario
-    scenario, name, _ = _load(args)
+    scenario, name, scenario_dir = _load(args)
     out = Path(args.out) if args.out else Path("results") / f"{name}_analysis"
-    report = analyze_scenario(scenario, out_dir=out)
+    report = analyze_scenario(scenario, out_dir=out, scenario_dir=scenario_dir)
     if args.json:
         print(json.dumps(report["json"], indent=2))
     else:

@@ -50,6 +50,7 @@ __all__ = [
     "add_robot_arm",
     "robot_plant",
     "robot_kinematics",
+    "robot_mass_matrices",
     "resolve_model_file",
     "optimize_initial_posture",
 ]
@@ -216,6 +217,22 @@ def robot_kinematics(robot: cfg.RobotConfig):
     if key not in _KINEMATICS_CACHE:
         _KINEMATICS_CACHE[key] = plant_kinematics(config)[0]
     return _KINEMATICS_CACHE[key]
+
+
+def robot_mass_matrices(robot: cfg.RobotConfig, q):
+    """M(q) (reflected rotor inertia included), (..., n, n), of a YuMi or SerialArm config.
+
+    The YuMi: ``analysis.bounds.yumi_mass_matrix`` (its cached plant); a
+    SerialArm: ``serial_arm.mass_matrices`` on its own plant.
+    """
+    if isinstance(robot, cfg.YumiRightArm):
+        from hybrid_systems.analysis.bounds import yumi_mass_matrix
+        return yumi_mass_matrix(q)
+    if isinstance(robot, cfg.SerialArm):
+        from hybrid_systems.serial_arm import mass_matrices
+        return mass_matrices(robot, q)
+    raise ConfigError("mass matrices from the plant are for spatial serial arms", field="robot",
+                      value=type(robot).__name__, allowed=["YumiRightArm", "SerialArm"])
 
 
 def robot_plant(scenario: cfg.Scenario, q=None):

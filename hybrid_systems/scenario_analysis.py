@@ -3,6 +3,19 @@
 The scenario gives the posture (``initial_joint_positions_rad``), T_VR (the
 velocity loop), K_P and D (the controller), S (``contact_switch.directions``)
 and K_e (the environment); ``hybrid_systems.analysis`` does the maths.
+
+The kinematics of a spatial arm (the YuMi or any ``!SerialArm``) are read
+from its plant (``resolve.robot_kinematics``, a cached
+``analysis.plant_kinematics.PlantKinematics``), the mass matrix of (25) from
+the same model; the hand-written YuMi kinematics of ``analysis.kinematics``
+remain the independent cross-check in the tests (equal to 1e-12).
+
+Beside the paper's analysis, ``analyze`` reports the whole sampled contact
+loop at the initial posture (``analysis.full_loop``: every pole, the coupling
+c, the slow coupled pole and the bound no D can beat) and the coupling map
+over the same sampled postures; ``design`` prints the 1-D rule's design, the
+full-loop design, and whether the 1-D rule's promise is what the full loop
+delivers (docs/full_loop_design.md).
 """
 
 import copy
@@ -11,17 +24,29 @@ from pathlib import Path
 import numpy as np
 
 from hybrid_systems import config as cfg
-from hybrid_systems.analysis.kinematics import planar_jacobian, select_rows, tcp_jacobian
+from hybrid_systems.analysis.kinematics import planar_jacobian, select_rows
 from hybrid_systems.analysis.plots import plot_stability_maps
 from hybrid_systems.analysis.report import analysis_report, analyze
-from hybrid_systems.arm import YUMI_RIGHT_ARM_TABLE
+from hybrid_systems.resolve import robot_kinematics, robot_mass_matrices
 from hybrid_systems.scenario import PlanarArm, dump_scenario
 
-__all__ = ["scenario_gains", "analyze_scenario", "design_scenario"]
+__all__ = ["scenario_gains", "scenario_kinematics", "contact_loop_inputs", "analyze_scenario",
+           "design_scenario", "map_joints"]
 
-#: Joints swept by the stability map of ``analyze`` (YuMi: j2 and j3, the
-#: shoulder and elbow pitch that shape the arm's posture the most).
+#: Joints swept by the stability map of ``analyze`` (YuMi: j2 and j4, the
+#: shoulder and elbow pitch that shape the arm's posture the most; the same
+#: indices are the Panda's shoulder and elbow pitch).
 MAP_JOINTS_YUMI = (1, 3)
+
+
+def map_joints(num_joints):
+    """The two joints the stability map sweeps: (1, 3) with 4 joints or more, else (0, 1)."""
+    return MAP_JOINTS_YUMI if num_joints >= 4 else (0, 1)
+
+
+def scenario_kinematics(scenario):
+    """The plant kinematics of the scenario's spatial arm (``resolve.robot_kinematics``)."""
+    return robot_kinematics(scenario.robot)
 
 
 def _variant(controller):
@@ -41,16 +66,107 @@ def scenario_gains(scenario):
     if isinstance(scenario.robot, PlanarArm):
         J = select_rows(planar_jacobian(q0, scenario.robot.link_lengths_m), task, ("x", "y"))
     else:
-        J = select_rows(tcp_jacobian(q0), task)
+        J = select_rows(scenario_kinematics(scenario).tcp_jacobian(q0), task)
     damping_all = dict(zip(cfg.DIRECTION_NAMES, list(ctl.damping_N_m_s_per_rad)
                            + list(ctl.damping_N_s_per_m)))
     D = np.array([damping_all[d] for d in task])
     return J, T, K, D, q0
 
 
-def analyze_scenario(scenario, *, out_dir=None, samples=200, seed=0, points=61):
+def _robot_name(scenario):
+    robot = scenario.robot
+    if isinstance(robot, cfg.SerialArm):
+        return f"SerialArm {Path(robot.model_file).name}"
+    return type(robot).__name__
+
+
+def contact_loop_inputs(scenario, scenario_dir=None):
+    """Everything the full contact loop needs, from the resolved scenario.
+
+    Resolves ``scenario`` (the posture the run starts from, the designed D,
+    the stiffness estimate) and returns a dict: ``resolved``, ``J`` (6, n) at
+    q0, ``q0``, ``time_constants_s``, ``position_gain_per_s``,
+    ``force_directions`` (spatial order), ``task_directions``, ``damping``
+    and ``velocity_feedback`` of the force rows, ``stiffness_N_per_m`` (one
+    per force row), ``variant``, ``period_s``; or None with ``reason`` when
+    the scenario has no contact loop to analyze (no stiffness, no force
+    direction).
+    """
+    from hybrid_systems.resolve import resolve_scenario
+    resolved = resolve_scenario(scenario, scenario_dir)
+    s = resolved.scenario
+    ctl = s.controller
+    task = [d for d in cfg.DIRECTION_NAMES if d in ctl.task_directions]
+    force = [d for d in cfg.DIRECTION_NAMES if d in s.contact_switch.directions]
+    if not force or any(d not in task for d in force):
+        return None, "no force-controlled direction among the task directions"
+    if resolved.stiffness_estimate_N_per_m is None:
+        return None, f"no stiffness estimate ({resolved.stiffness_source})"
+    order = [s.contact_switch.directions.index(d) for d in force]
+    return {
+        "resolved": resolved, "q0": resolved.q0,
+        "J": scenario_kinematics(s).tcp_jacobian(resolved.q0),
+        "time_constants_s": resolved.time_constants_assumed_s,
+        "position_gain_per_s": resolved.position_gain_per_s,
+        "force_directions": force, "task_directions": task,
+        "damping": [resolved.damping_per_direction[d] for d in force],
+        "velocity_feedback": [resolved.velocity_feedback_per_direction[d] for d in force],
+        "stiffness_N_per_m": [resolved.stiffness_estimate_N_per_m[i] for i in order],
+        "variant": resolved.variant, "period_s": ctl.period_s}, None
+
+
+def _loop_kwargs(inputs):
+    keys = ("time_constants_s", "force_directions", "task_directions", "stiffness_N_per_m",
+            "position_gain_per_s", "velocity_feedback", "variant", "period_s")
+    return {k: inputs[k] for k in keys}
+
+
+def _equal(values):
+    values = np.asarray(values, dtype=float)
+    return bool(np.all(values == values[0]))
+
+
+def _contact_loop_report(scenario, postures, scenario_dir):
+    """The ``full_loop``, ``slow_pole_bound`` and ``coupling_map`` keys of ``analyze``."""
+    from hybrid_systems.analysis.full_loop import coupling_map, full_loop, slow_pole_bound
+    inputs, reason = contact_loop_inputs(scenario, scenario_dir)
+    if inputs is None:
+        return {"full_loop": None, "full_loop_reason": reason, "slow_pole_bound": None,
+                "coupling_map": None}, None
+    kw = _loop_kwargs(inputs)
+    loop = full_loop(inputs["J"], damping=inputs["damping"], **kw)
+    data = loop.to_dict()
+    data.update(posture_rad=[float(v) for v in inputs["q0"]],
+                damping=list(inputs["damping"]),
+                stiffness_N_per_m=list(inputs["stiffness_N_per_m"]))
+    resolved = inputs["resolved"]
+    if resolved.posture_optimization is not None:
+        data["posture_optimization"] = resolved.posture_optimization.to_dict()
+    bound = None
+    T, K = inputs["time_constants_s"], inputs["position_gain_per_s"]
+    c = np.linalg.eigvals(np.atleast_2d(loop.coupling)).real.max()
+    if _equal(T) and _equal(K) and inputs["variant"] == "modified" \
+            and not np.any(inputs["velocity_feedback"]):
+        bound = slow_pole_bound(c, position_gain_per_s=K[0], time_constant_s=T[0],
+                                period_s=inputs["period_s"])
+    # The same postures as the stability analysis, at the run's posture first.
+    sample = np.vstack([inputs["q0"], postures[1:]])
+    cm = coupling_map(scenario_kinematics(resolved.scenario).tcp_jacobian, sample,
+                      arm=_robot_name(scenario), damping=inputs["damping"], **kw)
+    return {"full_loop": data, "slow_pole_bound": bound, "coupling_map": cm.summary()}, cm
+
+
+def analyze_scenario(scenario, *, out_dir=None, samples=200, seed=0, points=61,
+                     scenario_dir=None):
     """The ``analyze`` report of a scenario: dict with ``json``, ``text``, ``plots``."""
     from hybrid_systems.analysis.linearization import joint_grid_map, selection_vector
+    if scenario.initial_posture_optimization is not None:
+        # Analyze the posture the run starts from (resolved once, as the run does).
+        from hybrid_systems.resolve import resolve_scenario
+        q = resolve_scenario(scenario, scenario_dir).scenario.initial_joint_positions_rad
+        scenario = copy.deepcopy(scenario)
+        scenario.initial_joint_positions_rad = list(q)
+        scenario.initial_posture_optimization = None
     J, T, K, D, q0 = scenario_gains(scenario)
     ctl = scenario.controller
     task = [d for d in cfg.DIRECTION_NAMES if d in ctl.task_directions]
@@ -59,27 +175,36 @@ def analyze_scenario(scenario, *, out_dir=None, samples=200, seed=0, points=61):
                   time_constants_s=T, variant=_variant(ctl), period_s=ctl.period_s)
     plots = []
     if not isinstance(scenario.robot, PlanarArm):
-        from hybrid_systems.analysis.bounds import yumi_mass_matrix
-        rng = np.random.default_rng(seed)
-        lo = np.array([r.lower_rad for r in YUMI_RIGHT_ARM_TABLE]) + 0.3
-        hi = np.array([r.upper_rad for r in YUMI_RIGHT_ARM_TABLE]) - 0.3
-        postures = np.vstack([q0, lo + (hi - lo) * rng.random((samples, 7))])
-        Js = select_rows(tcp_jacobian(postures), task)
+        from hybrid_systems.analysis.full_loop import analyze_sampling
+        kin = scenario_kinematics(scenario)
+        # q0, then uniform samples inside the limits less 0.3 rad (seed ``seed``).
+        postures = analyze_sampling(kin, q0, samples=samples, seed=seed, margin_rad=0.3)
+        Js = select_rows(kin.tcp_jacobian(postures), task)
         # Keep the non-singular set of eq. (24): drop near-singular samples.
         keep = np.linalg.svd(Js, compute_uv=False).min(axis=-1) >= 0.03
-        report = analyze(**kwargs, damping=D, mass_matrix=yumi_mass_matrix(postures[keep]),
+        report = analyze(**kwargs, damping=D,
+                         mass_matrix=robot_mass_matrices(scenario.robot, postures[keep]),
                          sample_jacobians=Js[keep], sample_postures=postures[keep])
         report["alpha_2_sampled_postures"] = int(keep.sum())
+        report["robot"] = _robot_name(scenario)
+        report["joint_names"] = list(kin.joint_names)
+        loop_report, coupling = _contact_loop_report(scenario, postures, scenario_dir)
+        report.update(loop_report)
         if out_dir is not None:
             Path(out_dir).mkdir(parents=True, exist_ok=True)
-            ja, jb = MAP_JOINTS_YUMI
-            ranges = [(YUMI_RIGHT_ARM_TABLE[j].lower_rad, YUMI_RIGHT_ARM_TABLE[j].upper_rad)
-                      for j in (ja, jb)]
-            grid = joint_grid_map(lambda q: select_rows(tcp_jacobian(q), task), q0, (ja, jb),
+            ja, jb = map_joints(kin.num_joints)
+            ranges = [(kin.position_lower_rad[j], kin.position_upper_rad[j]) for j in (ja, jb)]
+            grid = joint_grid_map(lambda q: select_rows(kin.tcp_jacobian(q), task), q0, (ja, jb),
                                   ranges, selection_vector(force, task), K, T, points=points)
             path = Path(out_dir) / "stability_map.png"
-            plot_stability_maps(grid, path, joint_names=[r.name for r in YUMI_RIGHT_ARM_TABLE])
+            plot_stability_maps(grid, path, joint_names=list(kin.joint_names))
             plots.append(str(path))
+            if coupling is not None:
+                from hybrid_systems.analysis.full_loop import plot_coupling_map
+                path = Path(out_dir) / "coupling_map.png"
+                plot_coupling_map(coupling, path, title=f"coupling map, {report['robot']}, "
+                                  f"{coupling.coupling.size} sampled postures")
+                plots.append(str(path))
     else:
         report = analyze(**kwargs)
     report["plots"] = plots
@@ -114,4 +239,74 @@ def design_scenario(scenario, *, name, out_dir, scenario_dir=None):
         if data.get(key):
             lines.append(f"{key}: " + ", ".join(
                 f"{re:+.5g}{im:+.5g}j" for re, im in data[key]))
+    if not isinstance(designed.robot, PlanarArm):
+        full, text = _full_loop_designs(designed, scenario_dir)
+        data.update(full)
+        lines.extend(text)
     return {"json": data, "text": "\n".join(lines), "resolved_path": str(path)}
+
+
+def _full_loop_designs(scenario, scenario_dir):
+    """The 1-D rule's promise against the full loop, and the full-loop design of D.
+
+    Returns (JSON keys ``one_d_promise`` and ``full_loop_design``, text lines).
+    The full-loop design targets the smallest damping ratio the 1-D design
+    actually delivers on the full loop (so that it is the fastest D at the
+    same damping), and ``full_loop_design_target`` the ratio the 1-D rule
+    was asked for (often out of reach on a coupled loop: it says so).
+    """
+    from hybrid_systems.analysis.full_loop import design_full_loop_damping, one_d_promise
+    inputs, reason = contact_loop_inputs(scenario, scenario_dir)
+    if inputs is None:
+        return {"one_d_promise": None, "full_loop_design": None}, [
+            f"full-loop design: not run ({reason})"]
+    gd = scenario.gain_design
+    order = [scenario.contact_switch.directions.index(d) for d in inputs["force_directions"]]
+    ratio = [gd.damping_ratio[i] for i in order]
+    kw = _loop_kwargs(inputs)
+    if gd.domain != "discrete":
+        kw["period_s"] = None
+    promise = one_d_promise(inputs["J"], damping_ratio=ratio, **kw)
+    delivered = promise["delivered_min_damping_ratio"]
+    designs = {
+        "at_delivered_damping": design_full_loop_damping(
+            inputs["J"], target_damping_ratio=delivered, **kw),
+        "at_requested_damping": design_full_loop_damping(
+            inputs["J"], target_damping_ratio=float(min(ratio)), **kw),
+        "fastest": design_full_loop_damping(inputs["J"], target_damping_ratio=None, **kw)}
+    loop = promise["loop"].to_dict()
+    promise_json = {k: v for k, v in promise.items() if k not in ("loop", "promised_poles")}
+    promise_json["promised_poles"] = [[float(np.real(v)), float(np.imag(v))]
+                                      for v in np.atleast_1d(promise["promised_poles"])]
+    promise_json["loop"] = loop
+    lines = ["", "1-D rule against the full sampled loop at the contact posture:"
+             if kw["period_s"] else "1-D rule against the full loop at the contact posture:",
+             "  " + promise["summary"]]
+    if not promise["promise_kept"]:
+        lines.append(f"  WARNING: the 1-D rule promises {promise['promised_rate_per_s']:.4g} 1/s; "
+                     f"the full loop delivers {promise['delivered_rate_per_s']:.4g} 1/s (slow "
+                     f"coupled pole, c = {_c(loop['coupling']):.4f}) at damping ratio "
+                     f"{delivered:.3f}")
+    key = "discrete_poles" if loop.get("discrete_poles") else "continuous_poles"
+    lines.append(f"  every pole of the full loop with the 1-D D ({'z' if 'disc' in key else '1/s'}): "
+                 + ", ".join(f"{re:+.5f}{im:+.5f}j" for re, im in loop[key]))
+    lines.append("full-loop design of D (one D on the force rows, whole loop):")
+    for name, res in designs.items():
+        what = {"at_delivered_damping": f"fastest at damping ratio >= {delivered:.3f} (what the "
+                                        f"1-D D delivers)",
+                "at_requested_damping": f"fastest at damping ratio >= {min(ratio):g} (asked "
+                                        f"of the 1-D rule)",
+                "fastest": "fastest whole-loop decay"}[name]
+        lp = res.loop
+        slow = lp.slow_pole_z if lp.discrete_poles is not None else lp.slow_pole
+        lines.append(f"  {what}: D = {', '.join(f'{v:.5g}' for v in res.D_N_s_per_m)} N s/m, "
+                     f"slowest rate {res.decay_rate_per_s:.4g} 1/s (slow pole {slow:.5f}), "
+                     f"smallest damping ratio {res.min_damping_ratio:.3f}"
+                     + ("" if res.target_met or res.target_damping_ratio is None
+                        else f" [target not met: {res.note}]"))
+    return {"one_d_promise": promise_json,
+            "full_loop_design": {k: v.to_dict() for k, v in designs.items()}}, lines
+
+
+def _c(coupling):
+    return float(np.linalg.eigvals(np.atleast_2d(np.asarray(coupling, float))).real.max())

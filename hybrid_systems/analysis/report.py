@@ -126,4 +126,56 @@ def analysis_report(result):
                      f"(selected rows: {result['alpha_2_selected']:.6g})")
     lines.append("eigenvalues (re, im):")
     lines.extend(f"  {re:+14.6g} {im:+14.6g}j" for re, im in result["eigenvalues"])
+    lines.extend(contact_loop_report(result))
     return "\n".join(lines)
+
+
+def _c_text(coupling):
+    c = np.atleast_2d(np.asarray(coupling, dtype=float))
+    return ", ".join(f"{v:.4f}" for v in np.linalg.eigvals(c).real)
+
+
+def contact_loop_report(result):
+    """Text lines of the ``full_loop``, ``slow_pole_bound`` and ``coupling_map`` keys."""
+    loop = result.get("full_loop")
+    if loop is None:
+        reason = result.get("full_loop_reason")
+        return [f"full contact loop: not analyzed ({reason})"] if reason else []
+    lines = [f"full contact loop at the initial posture ({loop['variant']}, force "
+             f"{' '.join(loop['force_directions'])}, D = "
+             f"{', '.join(f'{v:.5g}' for v in loop['damping'])}, K_e = "
+             f"{', '.join(f'{v:.5g}' for v in loop['stiffness_N_per_m'])} N/m):",
+             f"  coupling c                 {_c_text(loop['coupling'])}",
+             f"  slow pole (continuous)     {loop['slow_pole_per_s'][0]:+.5g}"
+             f"{loop['slow_pole_per_s'][1]:+.5g}j 1/s"]
+    if loop.get("slow_pole_z") is not None:
+        z = complex(*loop["slow_pole_z"])
+        lines.append(f"  slow pole (sampled)        z = {z.real:.5f}{z.imag:+.5f}j, rate "
+                     f"{loop['discrete_decay_rate_per_s']:.4g} 1/s, smallest damping ratio "
+                     f"{loop['min_damping_ratio_discrete']:.3f}")
+    bound = result.get("slow_pole_bound")
+    if bound:
+        text = f"  no D lifts the slow pole above: K_P (1 - c) = {bound['lam_bound']:.4g}, rate " \
+               f"< {bound['rate_bound_continuous_per_s']:.4g} 1/s continuous"
+        if "rate_bound_sampled_per_s" in bound:
+            text += f", < {bound['rate_bound_sampled_per_s']:.4g} 1/s sampled"
+        lines.append(text)
+    lines.append(f"  structural poles (self-motion, z = 1): {loop['structural_poles']}")
+    key = "discrete_poles" if loop.get("discrete_poles") else "continuous_poles"
+    lines.append(f"  every pole ({'z' if key == 'discrete_poles' else '1/s'}):")
+    lines.extend(f"    {re:+.6f} {im:+.6f}j" for re, im in loop[key])
+    if loop.get("posture_optimization"):
+        po = loop["posture_optimization"]
+        lines.append(f"  posture from the self-motion ({po['objective']}): c "
+                     f"{po['coupling_start']:.4f} -> {po['coupling_best']:.4f}, slow rate "
+                     f"{po['slow_rate_start_per_s']:.4g} -> {po['slow_rate_best_per_s']:.4g} 1/s")
+    cm = result.get("coupling_map")
+    if cm:
+        text = (f"coupling map ({cm['arm']}, {cm['postures']} non-singular sampled postures): "
+                f"c median {cm['coupling_median']:.3f} (min {cm['coupling_min']:.3f}, max "
+                f"{cm['coupling_max']:.3f}); slow rate median "
+                f"{cm['slow_rate_median_per_s']:.3g} 1/s continuous")
+        if "sampled_slow_rate_median_per_s" in cm:
+            text += f", {cm['sampled_slow_rate_median_per_s']:.3g} 1/s sampled"
+        lines.append(text)
+    return lines
