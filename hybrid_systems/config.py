@@ -597,7 +597,8 @@ class Scenario:
     initial_joint_positions_rad: Optional[list[float]] = None
     # When set, the initial posture is replaced (once, on resolution) by the
     # posture on the self-motion through the same TCP pose that lowers the
-    # contact coupling (!SelfMotionPosture; 7-joint arms, 6 task rows).
+    # contact coupling (a SelfMotionPosture mapping, e.g. {objective: coupling};
+    # 7-joint arms, 6 task rows).
     # None: the initial posture as given.
     initial_posture_optimization: Optional[SelfMotionPosture] = None
     # Drake's plant configuration (1 ms discrete SAP plant by default).

@@ -1,15 +1,19 @@
-# (Kept in scenarios/drafts/ until the wiring lands: tests/test_scenario.py and
-# tests/test_cli.py load every scenarios/*.yaml. Move it to scenarios/ with the wiring,
-# and write its diagrams: hybrid-sim diagram scenarios/panda_fig5_designed.yaml --all.)
-# DRAFT: runs once the lead has added `robot: !SerialArm {...}` to the scenario
-# schema and the station builds a SerialArm (see docs/arms.md, "Wiring").
-# The paper's Fig. 5 experiment on the Franka Panda (models/franka_panda.urdf):
-# tool straight down at the Panda home posture (TCP at (0.4635, 0, 0.3678) m),
-# approach down at 0.03 m/s onto the guided spring (K_e = 1000 N/m), switch to
-# force control in z at |f_z| > 0.3 N, f_d = 0, Ts = 0.04 s, D_z from the 1-D
-# discrete design (163.4 N s/m, the same as on the YuMi: equal T_VR, so a = T).
-# Predicted by hybrid_systems.analysis.full_loop: c = 0.810, slow pole
-# z = 0.9714 (-0.726 1/s): the Panda home posture couples more than the YuMi's.
+# The paper's experiment on the Franka Panda (models/franka_panda.urdf, docs/arms.md),
+# beside the YuMi's scenarios/fig5_designed.yaml. Same experiment: the tool moves down in z
+# at 0.03 m/s, hits the guided spring (K_e = 1000 N/m) unexpectedly, switches to
+# force control in z once |f_z| > 0.3 N and regulates f_d = 0 N, Ts = 0.04 s.
+# The Panda's own assumptions (stated, not Franka data):
+# - home posture PANDA_HOME_Q = (0, -0.3, 0, -2.2, 0, 1.9, pi/4) rad: the "ready"
+#   posture with q6 = q2 - q4 = 1.9 rad, so the tool points straight down; TCP at
+#   (0.4635, 0, 0.3678) m;
+# - T_VR = 0.03 s on every joint (ideal first-order velocity loop): no figure for the
+#   lag of the Panda's joint-velocity interface is available, so the YuMi's value is
+#   kept and the two arms differ only in kinematics and inertia; K_P = 1/(4 T_VR).
+# Fig. 5: D_z designed for damping ratio 1 on the Panda's own plant at its initial
+# posture (1-D discrete rule, docs/gain_design.md): 163.42 N s/m, the same value as
+# on the YuMi (equal T_VR). The full loop (docs/full_loop_design.md) predicts
+# c = 0.810 and a slow coupled pole z = 0.9714 (-0.726 1/s): the Panda home posture
+# couples more than the YuMi's (c = 0.659, -1.414 1/s).
 panda_fig5_designed:
   description: "Fig. 5 on the Franka Panda: modified scheme, D_z designed for damping ratio 1"
   duration_s: 4.0
@@ -22,7 +26,6 @@ panda_fig5_designed:
     home_q: [0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.7853981633974483]
     joint_order: [panda_joint1, panda_joint2, panda_joint3, panda_joint4, panda_joint5,
                   panda_joint6, panda_joint7]
-  initial_joint_positions_rad: [0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.7853981633974483]
   velocity_loop: !IdealVelocityLoop
     time_constants_s: [0.03, 0.03, 0.03, 0.03, 0.03, 0.03, 0.03]
   controller: !ModifiedHybridController
@@ -44,9 +47,10 @@ panda_fig5_designed:
   gain_design:
     damping_ratio: [1.0]
     domain: discrete
-# The same TCP pose from the least-coupled posture on the Panda's self-motion
-# (hybrid_systems.analysis.redundancy.optimize_self_motion): c = 0.657,
-# predicted slow pole -1.424 1/s with the same D.
+# The same TCP pose from the least-coupled posture on the Panda's self-motion: the
+# initial posture is replaced on resolution (initial_posture_optimization, traced
+# inside the joint limits less 0.1 rad; scenario_resolved.yaml holds the posture):
+# c 0.810 -> 0.657, predicted slow pole -0.726 -> -1.424 1/s with the same D.
 panda_fig5_least_coupled:
   description: "Fig. 5 on the Panda from the least-coupled posture through the same TCP pose"
   duration_s: 4.0
@@ -57,9 +61,11 @@ panda_fig5_least_coupled:
     sensor_weld: ft_sensor_weld
     tcp_frame: tcp
     home_q: [0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.7853981633974483]
-  initial_joint_positions_rad: [-1.673292700631, -1.227187922203, 1.044196563433,
-                                -2.103008747498, 0.993273253865, 1.331710080293,
-                                -0.014121164717]
+    joint_order: [panda_joint1, panda_joint2, panda_joint3, panda_joint4, panda_joint5,
+                  panda_joint6, panda_joint7]
+  initial_posture_optimization:
+    objective: coupling
+    margin_rad: 0.1
   velocity_loop: !IdealVelocityLoop
     time_constants_s: [0.03, 0.03, 0.03, 0.03, 0.03, 0.03, 0.03]
   controller: !ModifiedHybridController
@@ -81,9 +87,11 @@ panda_fig5_least_coupled:
   gain_design:
     damping_ratio: [1.0]
     domain: discrete
-# Least-coupled posture plus the full-loop design with velocity feedback P = 0.5:
-# D_z = 46.08 N s/m is the fastest D whose poles keep damping ratio >= 0.564
-# (what the 1-D design delivers at the YuMi home); predicted slow pole -2.49 1/s.
+# Least-coupled posture plus velocity feedback P = 0.5 and the full-loop design of D:
+# D_z = 46.078 N s/m is the fastest D (analysis.full_loop.design_full_loop_damping,
+# sampled, P = 0.5) whose poles keep the damping ratio 0.564 that the 1-D D delivers
+# at this posture without P (panda_fig5_least_coupled); predicted slow pole z = 0.9051
+# (-2.49 1/s). tests/test_panda_scenarios.py re-derives the value.
 panda_fig5_full_loop_design:
   description: "Fig. 5 on the Panda: least-coupled posture, P = 0.5, D_z from the full-loop design"
   duration_s: 4.0
@@ -94,9 +102,11 @@ panda_fig5_full_loop_design:
     sensor_weld: ft_sensor_weld
     tcp_frame: tcp
     home_q: [0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.7853981633974483]
-  initial_joint_positions_rad: [-1.673292700631, -1.227187922203, 1.044196563433,
-                                -2.103008747498, 0.993273253865, 1.331710080293,
-                                -0.014121164717]
+    joint_order: [panda_joint1, panda_joint2, panda_joint3, panda_joint4, panda_joint5,
+                  panda_joint6, panda_joint7]
+  initial_posture_optimization:
+    objective: coupling
+    margin_rad: 0.1
   velocity_loop: !IdealVelocityLoop
     time_constants_s: [0.03, 0.03, 0.03, 0.03, 0.03, 0.03, 0.03]
   controller: !ModifiedHybridController
