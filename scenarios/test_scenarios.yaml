@@ -73,3 +73,42 @@ OneOfEverythingFmu:
     - {name: damping, value: 10.0, unit: N.s/m}
     stiffness_parameters: [stiffness]
     communication_step_s: 0.002
+OneOfEverythingSerialArm:
+  description: "Any serial arm from its model file (the Panda) with every robot option"
+  duration_s: 1.0
+  robot: !SerialArm
+    model_file: franka_panda.urdf
+    base_frame: panda_link0
+    flange_frame: panda_link8
+    sensor_weld: ft_sensor_weld
+    tcp_frame: tcp
+    home_q: [0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.7853981633974483]
+    joint_order: [panda_joint1, panda_joint2, panda_joint3, panda_joint4, panda_joint5,
+                  panda_joint6, panda_joint7]
+  initial_posture_optimization:
+    objective: slow_pole
+    margin_rad: 0.15
+    step_rad: 0.02
+  velocity_loop: !PiVelocityLoop
+    time_constants_s: [0.03, 0.03, 0.03, 0.03, 0.03, 0.03, 0.03]
+    integral_ratio: 0.1
+    torque_limits: true
+  controller: !ModifiedHybridController
+    period_s: 0.04
+    damping_N_s_per_m: [60.0, 60.0, 150.0]
+    null_space: !JointLimitNullSpace {margin_rad: 0.2, gain_per_s: 0.5}
+  contact_switch:
+    directions: [z]
+    threshold_N: 0.3
+    desired_force: [-1.0]
+  reference:
+    direction: [0.0, 0.0, -1.0]
+    speed_m_per_s: 0.03
+    distance_m: 0.01
+  environment: !Wall
+    gap_m: 0.004
+    contact_stiffness_N_per_m: 5000.0
+    contact_damping_N_s_per_m: 10.0
+  gain_design:
+    damping_ratio: [1.0]
+    domain: discrete
