@@ -349,3 +349,24 @@ def test_redundancy_and_full_loop_design_against_the_station(tmp_path, name, pre
     assert -_fit_rate(run)[0] == pytest.approx(predicted, rel=0.03)
     # Home posture, same experiment: 2.604 s.
     assert run.metrics["force_settling_time_s"] < settling_below_s
+
+
+def test_servo_inertia_and_scenario_jacobian_of_any_arm():
+    from hybrid_systems.analysis.simulated import scenario_jacobian
+    from hybrid_systems.errors import ConfigError
+    from hybrid_systems.serial_arm import franka_panda_config, mass_matrices
+    from hybrid_systems.velocity_loop import arm_joint_inertia
+    q = np.array(PANDA_HOME_Q)
+    inertia = arm_joint_inertia(q, arm=franka_panda_config())
+    np.testing.assert_allclose(inertia, np.diag(mass_matrices(franka_panda_config(), q)),
+                               rtol=1e-12)
+    # Reflected rotor inertia is in it: 100^2 * 1.5e-5 = 0.15 kg m^2 on joints 1-4.
+    assert np.all(inertia[:4] > 0.15)
+    with pytest.raises(ConfigError, match="either arm"):
+        arm_joint_inertia(q, arm=franka_panda_config(), model_path="x.urdf")
+    s, _, _ = _panda()
+    np.testing.assert_allclose(scenario_jacobian(s), robot_kinematics(s.robot).tcp_jacobian(q),
+                               atol=0)
+    yumi = load_scenario(SCENARIOS / "fig5_designed.yaml")[0]
+    assert np.abs(scenario_jacobian(yumi)
+                  - hand.tcp_jacobian(np.array(yumi.initial_joint_positions_rad))).max() < 1e-12

@@ -35,7 +35,6 @@ from hybrid_systems.analysis.kinematics import (
     PLANAR_DIRECTION_NAMES,
     planar_jacobian,
     select_rows,
-    tcp_jacobian,
 )
 from hybrid_systems.analysis.linearization import (
     free_motion_eigenvalues,
@@ -43,6 +42,7 @@ from hybrid_systems.analysis.linearization import (
     selection_vector,
 )
 from hybrid_systems.errors import ConfigError, DimensionError, SimulationError
+from hybrid_systems.resolve import robot_kinematics, robot_mass_matrices
 from hybrid_systems.runner import signals_frame
 from hybrid_systems.station import MakeHybridStation, set_consistent_arm_state
 
@@ -112,7 +112,9 @@ def scenario_selection(scenario):
 def scenario_jacobian(scenario, q=None):
     """Task Jacobian (rows ``controller.task_directions``) at q (default: initial posture).
 
-    From the analysis' own kinematics (``analysis.kinematics``), not Drake's.
+    A spatial arm's kinematics are read from its plant once
+    (``resolve.robot_kinematics``, vectorized NumPy; for the YuMi equal to the
+    hand-written ``analysis.kinematics`` to 1e-12); a planar arm's closed form.
     q may be a stack (..., n).
     """
     q = np.asarray(scenario.initial_joint_positions_rad if q is None else q, dtype=float)
@@ -125,7 +127,7 @@ def scenario_jacobian(scenario, q=None):
                               allowed=list(PLANAR_DIRECTION_NAMES))
         return select_rows(planar_jacobian(q, scenario.robot.link_lengths_m), rows,
                            PLANAR_DIRECTION_NAMES)
-    return select_rows(tcp_jacobian(q), rows, DIRECTION_NAMES)
+    return select_rows(robot_kinematics(scenario.robot).tcp_jacobian(q), rows, DIRECTION_NAMES)
 
 
 def predicted_free_motion(scenario):
@@ -397,12 +399,12 @@ def energy_audit_of_run(signals, scenario, *, alpha_2=None, posture_stride=25,
     Returns (EnergyAudit, info dict with alpha_2, alpha_2_selected, the
     postures used and the force source).
     """
-    from hybrid_systems.analysis.bounds import alpha_2_bound, yumi_mass_matrix
+    from hybrid_systems.analysis.bounds import alpha_2_bound
     from hybrid_systems.analysis.energy import energy_audit, external_joint_torques
 
     if _is_planar(scenario):
-        raise ConfigError("the energy audit of a run needs a contact run of the YuMi arm",
-                          field="robot", value="PlanarArm", allowed=["YumiRightArm"])
+        raise ConfigError("the energy audit of a run needs a contact run of a spatial arm",
+                          field="robot", value="PlanarArm", allowed=["YumiRightArm", "SerialArm"])
     n = len(scenario.initial_joint_positions_rad)
     time_all = signals["time_s"].to_numpy()
     keep = np.ones(time_all.size, dtype=bool)
@@ -419,7 +421,7 @@ def energy_audit_of_run(signals, scenario, *, alpha_2=None, posture_stride=25,
     q = signals[[f"q_{i}" for i in range(n)]].to_numpy()
     qd = signals[[f"qdot_{i}" for i in range(n)]].to_numpy()
     rows = [DIRECTION_NAMES.index(d) for d in scenario.controller.task_directions]
-    J6 = tcp_jacobian(q)
+    J6 = robot_kinematics(scenario.robot).tcp_jacobian(q)
     J = J6[:, rows]
     wrench = np.zeros((t.size, 6))
     if force_source == "sensor":
@@ -452,7 +454,8 @@ def energy_audit_of_run(signals, scenario, *, alpha_2=None, posture_stride=25,
                     if s in scenario.controller.task_directions]
         selection = np.zeros(len(rows))
         selection[switched] = 1.0
-        bound = alpha_2_bound(J[::stride], yumi_mass_matrix(postures), d, postures,
+        bound = alpha_2_bound(J[::stride], robot_mass_matrices(scenario.robot, postures), d,
+                              postures,
                               selection=selection)
         alpha_2 = bound.alpha_2
         info.update(alpha_2_selected=bound.alpha_2_selected, postures=int(postures.shape[0]),

@@ -184,17 +184,26 @@ def set_consistent_arm_state(*, plant, model_instance, velocity_loop, root_conte
         raise DimensionError(f"unexpected velocity-loop state size {size} for {n} joints")
 
 
-def arm_joint_inertia(q0=None, *, model_path=None):
-    """:func:`joint_inertia_diagonal` of the YuMi arm at q0, on a scratch plant, kg m^2.
+def arm_joint_inertia(q0=None, *, model_path=None, arm=None):
+    """:func:`joint_inertia_diagonal` of an arm at q0, on a scratch plant, kg m^2.
 
-    Built on a scratch plant parsed from ``model_path`` (the project's YuMi
-    model by default), because the integrator's plant is not finalized yet
-    when the servo gains must be set. q0 None: the joints' default angles.
+    Built on a scratch plant, because the integrator's plant is not finalized
+    yet when the servo gains must be set. The arm: ``arm``, a
+    ``serial_arm.SerialArmConfig`` (or the scenario's ``!SerialArm``) of any
+    serial arm; else the YuMi parsed from ``model_path`` (the project's YuMi
+    model by default). q0 None: the joints' default angles.
     """
     from pydrake.multibody.plant import MultibodyPlant
 
     scratch = MultibodyPlant(time_step=0.0)
-    instance = add_yumi_right_arm(scratch, model_path=model_path)
+    if arm is not None:
+        if model_path is not None:
+            raise ConfigError("give either arm (any serial arm) or model_path (a YuMi model)",
+                              field="model_path", value=str(model_path))
+        from hybrid_systems.serial_arm import add_serial_arm
+        instance = add_serial_arm(scratch, arm).model_instance
+    else:
+        instance = add_yumi_right_arm(scratch, model_path=model_path)
     scratch.Finalize()
     context = scratch.CreateDefaultContext()
     if q0 is not None:
