@@ -126,13 +126,35 @@ def _equal(values):
     return bool(np.all(values == values[0]))
 
 
-def _contact_loop_report(scenario, postures, scenario_dir):
-    """The ``full_loop``, ``slow_pole_bound`` and ``coupling_map`` keys of ``analyze``."""
+def _package_arms():
+    """The two arms the package ships, as robot configs: (name, config, home posture)."""
+    from hybrid_systems.arm import YUMI_HOME_Q
+    from hybrid_systems.serial_arm import PANDA_HOME_Q
+    return [("YumiRightArm", cfg.YumiRightArm(), np.array(YUMI_HOME_Q, float)),
+            ("SerialArm franka_panda.urdf", cfg.SerialArm(), np.array(PANDA_HOME_Q, float))]
+
+
+def _same_arm(a, b):
+    if type(a) is not type(b):
+        return False
+    if isinstance(a, cfg.SerialArm):
+        return Path(a.model_file).name == Path(b.model_file).name and a.tcp_frame == b.tcp_frame
+    return True
+
+
+def _contact_loop_report(scenario, postures, scenario_dir, *, samples=200, seed=0):
+    """The ``full_loop``, ``slow_pole_bound``, ``coupling_map`` and
+    ``coupling_map_other_arms`` keys of ``analyze`` (and the maps to plot).
+
+    The coupling map of the scenario's arm is taken over the stability
+    analysis' postures; beside it, each other arm the package ships (YuMi,
+    Panda) with the same gains, over the same sampling of its own limits
+    around its home posture, so that both arms' maps are in one report."""
     from hybrid_systems.analysis.full_loop import coupling_map, full_loop, slow_pole_bound
     inputs, reason = contact_loop_inputs(scenario, scenario_dir)
     if inputs is None:
         return {"full_loop": None, "full_loop_reason": reason, "slow_pole_bound": None,
-                "coupling_map": None}, None
+                "coupling_map": None, "coupling_map_other_arms": {}}, None
     kw = _loop_kwargs(inputs)
     loop = full_loop(inputs["J"], damping=inputs["damping"], **kw)
     data = loop.to_dict()
@@ -153,7 +175,19 @@ def _contact_loop_report(scenario, postures, scenario_dir):
     sample = np.vstack([inputs["q0"], postures[1:]])
     cm = coupling_map(scenario_kinematics(resolved.scenario).tcp_jacobian, sample,
                       arm=_robot_name(scenario), damping=inputs["damping"], **kw)
-    return {"full_loop": data, "slow_pole_bound": bound, "coupling_map": cm.summary()}, cm
+    maps, others = [cm], {}
+    from hybrid_systems.analysis.full_loop import analyze_sampling
+    for name, robot, home in _package_arms():
+        kin = robot_kinematics(robot)
+        if _same_arm(robot, scenario.robot) or kin.num_joints != len(inputs["q0"]):
+            continue
+        other = coupling_map(kin.tcp_jacobian, analyze_sampling(kin, home, samples=samples,
+                                                                seed=seed, margin_rad=0.3),
+                             arm=name, damping=inputs["damping"], **kw)
+        maps.append(other)
+        others[name] = other.summary()
+    return {"full_loop": data, "slow_pole_bound": bound, "coupling_map": cm.summary(),
+            "coupling_map_other_arms": others}, maps
 
 
 def analyze_scenario(scenario, *, out_dir=None, samples=200, seed=0, points=61,
@@ -188,7 +222,8 @@ def analyze_scenario(scenario, *, out_dir=None, samples=200, seed=0, points=61,
         report["alpha_2_sampled_postures"] = int(keep.sum())
         report["robot"] = _robot_name(scenario)
         report["joint_names"] = list(kin.joint_names)
-        loop_report, coupling = _contact_loop_report(scenario, postures, scenario_dir)
+        loop_report, coupling = _contact_loop_report(scenario, postures, scenario_dir,
+                                                     samples=samples, seed=seed)
         report.update(loop_report)
         if out_dir is not None:
             Path(out_dir).mkdir(parents=True, exist_ok=True)
@@ -202,8 +237,8 @@ def analyze_scenario(scenario, *, out_dir=None, samples=200, seed=0, points=61,
             if coupling is not None:
                 from hybrid_systems.analysis.full_loop import plot_coupling_map
                 path = Path(out_dir) / "coupling_map.png"
-                plot_coupling_map(coupling, path, title=f"coupling map, {report['robot']}, "
-                                  f"{coupling.coupling.size} sampled postures")
+                plot_coupling_map(coupling, path, title="coupling c and the slow pole over sampled "
+                                  "postures (both arms, the scenario's gains)")
                 plots.append(str(path))
     else:
         report = analyze(**kwargs)

@@ -226,6 +226,12 @@ def test_analyze_reports_the_full_loop_and_the_coupling_map_of_both_arms(tmp_pat
         assert any(p.endswith("stability_map.png") for p in report["plots"])
     assert yumi["json"]["coupling_map"]["postures"] == 149
     assert panda["json"]["coupling_map"]["postures"] == 164
+    # Both arms in each report: the other arm's map equals its own scenario's.
+    assert yumi["json"]["coupling_map_other_arms"]["SerialArm franka_panda.urdf"] == \
+        panda["json"]["coupling_map"]
+    assert panda["json"]["coupling_map_other_arms"]["YumiRightArm"] == yumi["json"]["coupling_map"]
+    assert yumi["json"]["coupling_map"]["coupling_median"] == pytest.approx(0.895, abs=1e-3)
+    assert panda["json"]["coupling_map"]["coupling_median"] == pytest.approx(0.877, abs=1e-3)
     assert panda["json"]["joint_names"][0] == "panda_joint1"
     # Second way: the full loop computed here from the plant Jacobian.
     kin = robot_kinematics(_panda()[0].robot)

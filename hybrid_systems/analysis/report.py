@@ -169,8 +169,9 @@ def contact_loop_report(result):
         lines.append(f"  posture from the self-motion ({po['objective']}): c "
                      f"{po['coupling_start']:.4f} -> {po['coupling_best']:.4f}, slow rate "
                      f"{po['slow_rate_start_per_s']:.4g} -> {po['slow_rate_best_per_s']:.4g} 1/s")
-    cm = result.get("coupling_map")
-    if cm:
+    maps = ([result["coupling_map"]] if result.get("coupling_map") else []) + list(
+        (result.get("coupling_map_other_arms") or {}).values())
+    for cm in maps:
         text = (f"coupling map ({cm['arm']}, {cm['postures']} non-singular sampled postures): "
                 f"c median {cm['coupling_median']:.3f} (min {cm['coupling_min']:.3f}, max "
                 f"{cm['coupling_max']:.3f}); slow rate median "
