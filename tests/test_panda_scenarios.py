@@ -20,10 +20,12 @@ from hybrid_systems.serial_arm import PANDA_HOME_Q, PANDA_MODEL_PATH, SerialArmE
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
-PANDA_FIG5 = SCENARIOS / "panda_fig5_designed.yaml"
+PANDA_FIG5 = SCENARIOS / "panda_fig5_designed.yaml"   # the Fig. 5 scenario, home posture
 
 
-def _panda(name="panda_fig5_designed", file=PANDA_FIG5, text=None, validate=True):
+def _panda(name="panda_fig5_designed", file=None, text=None, validate=True):
+    """A shipped Panda scenario: scenarios/<name>.yaml holds the scenario <name>."""
+    file = SCENARIOS / f"{name}.yaml" if file is None else file
     return load_scenario(file, name, scenario_text=text, validate=validate)
 
 
