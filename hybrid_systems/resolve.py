@@ -53,6 +53,7 @@ __all__ = [
     "robot_mass_matrices",
     "resolve_model_file",
     "optimize_initial_posture",
+    "posture_search_damping",
 ]
 
 
@@ -335,6 +336,14 @@ def _design(resolved: ResolvedScenario):
     return result
 
 
+def posture_search_damping(scenario: cfg.Scenario) -> list:
+    """D of the force rows (spatial order) the self-motion search uses: the controller's
+    as written, before any gain design (the design runs at the posture found)."""
+    ctl = scenario.controller
+    damping = _per_direction(ctl.damping_N_m_s_per_rad, ctl.damping_N_s_per_m)
+    return [damping[d] for d in cfg.DIRECTION_NAMES if d in scenario.contact_switch.directions]
+
+
 def optimize_initial_posture(scenario: cfg.Scenario, *, stiffness_N_per_m=None):
     """The self-motion search of ``scenario.initial_posture_optimization`` (not applied).
 
@@ -355,7 +364,7 @@ def optimize_initial_posture(scenario: cfg.Scenario, *, stiffness_N_per_m=None):
     K = (np.asarray(ctl.position_gain_per_s, dtype=float)
          if ctl.position_gain_per_s is not None else 0.25 / T)
     force = [d for d in cfg.DIRECTION_NAMES if d in scenario.contact_switch.directions]
-    damping = _per_direction(ctl.damping_N_m_s_per_rad, ctl.damping_N_s_per_m)
+    damping = posture_search_damping(scenario)
     feedback = (_per_direction(ctl.velocity_feedback_angular, ctl.velocity_feedback_linear)
                 if isinstance(ctl, cfg.ModifiedHybridController)
                 else dict.fromkeys(cfg.DIRECTION_NAMES, 0.0))
@@ -365,7 +374,7 @@ def optimize_initial_posture(scenario: cfg.Scenario, *, stiffness_N_per_m=None):
     return optimize_self_motion(
         robot_kinematics(scenario.robot), np.asarray(scenario.initial_joint_positions_rad, float),
         time_constants_s=T, force_directions=force, task_directions=task,
-        damping=[damping[d] for d in force], stiffness_N_per_m=stiffness_N_per_m,
+        damping=damping, stiffness_N_per_m=stiffness_N_per_m,
         position_gain_per_s=K, period_s=ctl.period_s,
         velocity_feedback=[feedback[d] for d in force], objective=opt.objective,
         step_rad=opt.step_rad, margin_rad=opt.margin_rad)

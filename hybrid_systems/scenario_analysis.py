@@ -162,8 +162,6 @@ def _contact_loop_report(scenario, postures, scenario_dir, *, samples=200, seed=
                 damping=list(inputs["damping"]),
                 stiffness_N_per_m=list(inputs["stiffness_N_per_m"]))
     resolved = inputs["resolved"]
-    if resolved.posture_optimization is not None:
-        data["posture_optimization"] = resolved.posture_optimization.to_dict()
     bound = None
     T, K = inputs["time_constants_s"], inputs["position_gain_per_s"]
     c = np.linalg.eigvals(np.atleast_2d(loop.coupling)).real.max()
@@ -194,12 +192,17 @@ def analyze_scenario(scenario, *, out_dir=None, samples=200, seed=0, points=61,
                      scenario_dir=None):
     """The ``analyze`` report of a scenario: dict with ``json``, ``text``, ``plots``."""
     from hybrid_systems.analysis.linearization import joint_grid_map, selection_vector
+    posture = None
     if scenario.initial_posture_optimization is not None:
         # Analyze the posture the run starts from (resolved once, as the run does).
         from hybrid_systems.resolve import resolve_scenario
-        q = resolve_scenario(scenario, scenario_dir).scenario.initial_joint_positions_rad
+        resolved = resolve_scenario(scenario, scenario_dir)
+        from hybrid_systems.resolve import posture_search_damping
+        posture = dict(resolved.posture_optimization.to_dict(),
+                       q_requested_rad=[float(v) for v in resolved.q0_requested],
+                       damping_used=posture_search_damping(scenario))
         scenario = copy.deepcopy(scenario)
-        scenario.initial_joint_positions_rad = list(q)
+        scenario.initial_joint_positions_rad = list(resolved.scenario.initial_joint_positions_rad)
         scenario.initial_posture_optimization = None
     J, T, K, D, q0 = scenario_gains(scenario)
     ctl = scenario.controller
@@ -224,6 +227,8 @@ def analyze_scenario(scenario, *, out_dir=None, samples=200, seed=0, points=61,
         report["joint_names"] = list(kin.joint_names)
         loop_report, coupling = _contact_loop_report(scenario, postures, scenario_dir,
                                                      samples=samples, seed=seed)
+        if posture is not None and loop_report["full_loop"] is not None:
+            loop_report["full_loop"]["posture_optimization"] = posture
         report.update(loop_report)
         if out_dir is not None:
             Path(out_dir).mkdir(parents=True, exist_ok=True)

@@ -143,6 +143,22 @@ def test_list_and_identify_and_design_json():
     assert data["variant"] == "modified" and data["max_real_part"] < 0
 
 
+def test_analyze_and_design_of_a_serial_arm_print_the_full_loop(tmp_path):
+    """The Panda through the command line: both designs, the broken promise, both arms' maps."""
+    proc = _cli("design", SCENARIOS / "panda_fig5_designed.yaml", "--out", tmp_path / "d")
+    assert proc.returncode == 0, proc.stderr
+    assert "promise NOT kept" in proc.stdout and "WARNING: the 1-D rule promises 13.72" in proc.stdout
+    assert "fastest at damping ratio >= 0.542" in proc.stdout
+    proc = _cli("analyze", SCENARIOS / "panda_fig5_least_coupled.yaml", "--json",
+                "--out", tmp_path / "a")
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    assert data["full_loop"]["posture_optimization"]["coupling_best"] < 0.66
+    assert data["joint_names"][6] == "panda_joint7"
+    assert set(data["coupling_map_other_arms"]) == {"YumiRightArm"}
+    assert (tmp_path / "a" / "coupling_map.png").is_file()
+
+
 def test_identify_prints_the_fitted_time_constants():
     proc = _cli("identify", "--kind", "pi", "--json")
     assert proc.returncode == 0, proc.stderr

@@ -166,8 +166,11 @@ def contact_loop_report(result):
     lines.extend(f"    {re:+.6f} {im:+.6f}j" for re, im in loop[key])
     if loop.get("posture_optimization"):
         po = loop["posture_optimization"]
+        used = po.get("damping_used")
+        with_d = f" with D = {', '.join(f'{v:.5g}' for v in used)}" if used else ""
         lines.append(f"  posture from the self-motion ({po['objective']}): c "
-                     f"{po['coupling_start']:.4f} -> {po['coupling_best']:.4f}, slow rate "
+                     f"{po['coupling_start']:.4f} -> {po['coupling_best']:.4f}; slow rate"
+                     f"{with_d} (the search's, before any gain design) "
                      f"{po['slow_rate_start_per_s']:.4g} -> {po['slow_rate_best_per_s']:.4g} 1/s")
     maps = ([result["coupling_map"]] if result.get("coupling_map") else []) + list(
         (result.get("coupling_map_other_arms") or {}).values())
