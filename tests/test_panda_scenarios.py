@@ -378,3 +378,20 @@ def test_servo_inertia_and_scenario_jacobian_of_any_arm():
     yumi = load_scenario(SCENARIOS / "fig5_designed.yaml")[0]
     assert np.abs(scenario_jacobian(yumi)
                   - hand.tcp_jacobian(np.array(yumi.initial_joint_positions_rad))).max() < 1e-12
+
+
+@pytest.mark.parametrize("config, bound", [
+    (cfg.IdealVelocityLoop(), 0.01),     # the lag itself: within 0.01 % measured
+    (cfg.PiVelocityLoop(), 0.06),        # PI gains from the Panda's own inertias
+], ids=["ideal", "pi"])
+def test_the_panda_velocity_loop_is_identified_on_its_own_plant(config, bound):
+    from hybrid_systems.serial_arm import franka_panda_config
+    from hybrid_systems.velocity_loop import identify_velocity_loop
+    result = identify_velocity_loop(config=config, arm=franka_panda_config(),
+                                    joints=["panda_joint1", "panda_joint4", 6])
+    assert [j.joint for j in result.joints] == ["panda_joint1", "panda_joint4", "panda_joint7"]
+    for joint in result.joints:
+        assert joint.design_time_constant_s == pytest.approx(0.03)
+        assert abs(joint.relative_deviation) < bound, joint
+    with pytest.raises(Exception, match="unknown joint"):
+        identify_velocity_loop(config=config, arm=franka_panda_config(), joints=["yumi_joint_1_r"])

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from hybrid_systems.arm import YUMI_HOME_Q, YUMI_JOINT_NAMES
+from hybrid_systems.arm import YUMI_HOME_Q
 from hybrid_systems.config import PiVelocityLoop
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.velocity_loop.design import (
@@ -91,8 +91,8 @@ def format_identification(result):
     return "\n".join(lines)
 
 
-def identify_velocity_loop(*, config=None, q0=YUMI_HOME_Q, step_rad_per_s=0.2, duration_s=None,
-                           joints=None, plant_config=None):
+def identify_velocity_loop(*, config=None, q0=None, step_rad_per_s=0.2, duration_s=None,
+                           joints=None, plant_config=None, arm=None):
     """Identifies each joint's equivalent T_VR,i from a simulated velocity step.
 
     For each joint i (all by default; ``joints`` = names or indices), starting
@@ -100,6 +100,10 @@ def identify_velocity_loop(*, config=None, q0=YUMI_HOME_Q, step_rad_per_s=0.2, d
     other joints zero), records the plant's joint velocity at every plant
     step over ``duration_s`` (default 10 T_VR,i), and fits
     q'_i(t) = step (1 - exp(-t / T)) by least squares.
+
+    ``arm``: a ``serial_arm.SerialArmConfig`` (or a scenario's ``!SerialArm``)
+    of any serial arm, q0 default its ``home_q``; None: the YuMi at
+    YUMI_HOME_Q (``make_arm_rig``).
 
     Returns
     -------
@@ -111,11 +115,14 @@ def identify_velocity_loop(*, config=None, q0=YUMI_HOME_Q, step_rad_per_s=0.2, d
     if not math.isfinite(step_rad_per_s) or step_rad_per_s == 0.0:
         raise ConfigError("expected a finite non-zero step", field="step_rad_per_s",
                           value=step_rad_per_s)
-    rig = make_arm_rig(config=config, q0=q0, plant_config=plant_config)
+    if arm is None and q0 is None:
+        q0 = YUMI_HOME_Q
+    rig = make_arm_rig(config=config, q0=q0, plant_config=plant_config, arm=arm)
     diagram = rig.build()
-    n = len(YUMI_JOINT_NAMES)
+    names = list(rig.joint_names)
+    n = len(names)
     time_constants = rig.servo.time_constants_s
-    indices = _joint_indices(joints, n)
+    indices = _joint_indices(joints, names)
     h = rig.plant.time_step()
     result = IdentificationResult(kind=type(config).__name__, time_step_s=h, duration_s=[])
     for i in indices:
@@ -138,23 +145,24 @@ def identify_velocity_loop(*, config=None, q0=YUMI_HOME_Q, step_rad_per_s=0.2, d
         fitted, rms = fit_first_order_time_constant(t[keep], v[keep], step_rad_per_s,
                                                     initial_guess_s=time_constants[i])
         result.joints.append(JointIdentification(
-            joint=YUMI_JOINT_NAMES[i], design_time_constant_s=float(time_constants[i]),
+            joint=names[i], design_time_constant_s=float(time_constants[i]),
             fitted_time_constant_s=fitted, rms_fit_error_rad_per_s=rms,
             step_rad_per_s=float(step_rad_per_s)))
         result.duration_s.append(window)
     return result
 
 
-def _joint_indices(joints, n):
+def _joint_indices(joints, names):
+    n = len(names)
     if joints is None:
         return list(range(n))
     out = []
     for joint in joints:
         if isinstance(joint, str):
-            if joint not in YUMI_JOINT_NAMES:
+            if joint not in names:
                 raise ConfigError("unknown joint", field="joints", value=joint,
-                                  allowed=list(YUMI_JOINT_NAMES))
-            out.append(YUMI_JOINT_NAMES.index(joint))
+                                  allowed=list(names))
+            out.append(names.index(joint))
         elif isinstance(joint, (int, np.integer)) and 0 <= joint < n:
             out.append(int(joint))
         else:

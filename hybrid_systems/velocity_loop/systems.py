@@ -403,6 +403,8 @@ class ArmRig:
     servo: ServoDesign
     logger: object = None
     diagram: object = None
+    # The arm's joint names in the plant's order (the YuMi's by default).
+    joint_names: tuple = tuple(YUMI_JOINT_NAMES)
 
     def build(self):
         """Exports ``velocity_command`` and builds the diagram (once)."""
@@ -415,25 +417,42 @@ class ArmRig:
         return self.plant.GetMyContextFromRoot(root_context)
 
 
-def make_arm_rig(*, config, q0=None, plant_config=None, log_state=True, model_path=None):
-    """Builder with the plant, the arm at ``q0`` (default YUMI_HOME_Q), its
-    velocity loop and (``log_state``) a VectorLogSink of the arm state at every
-    plant step. Call ``rig.build()`` to get the Diagram."""
+def make_arm_rig(*, config, q0=None, plant_config=None, log_state=True, model_path=None,
+                 arm=None):
+    """Builder with the plant, the arm at ``q0``, its velocity loop and
+    (``log_state``) a VectorLogSink of the arm state at every plant step. Call
+    ``rig.build()`` to get the Diagram.
+
+    The arm: ``arm``, a ``serial_arm.SerialArmConfig`` (or a scenario's
+    ``!SerialArm``) of any serial arm, q0 default its ``home_q``; else the
+    YuMi from ``model_path``, q0 default YUMI_HOME_Q. ``ArmRig.joint_names``
+    are the chain's joints in the plant's order."""
     from pydrake.multibody.plant import AddMultibodyPlant
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import LogVectorOutput
 
-    q0 = YUMI_HOME_Q if q0 is None else q0
-    q0 = _as_vector(q0, name="q0", n=len(YUMI_JOINT_NAMES))
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(plant_config or default_plant_config(), builder)
-    instance = add_yumi_right_arm(plant, model_path=model_path)
+    if arm is not None:
+        if model_path is not None:
+            raise ConfigError("give either arm (any serial arm) or model_path (a YuMi model)",
+                              field="model_path", value=str(model_path))
+        from hybrid_systems.serial_arm import add_serial_arm
+        info = add_serial_arm(plant, arm)
+        instance, names = info.model_instance, tuple(info.joint_names)
+        q0 = _as_vector(info.home_q if q0 is None else q0, name="q0", n=len(names))
+        inertia = arm_joint_inertia(q0, arm=arm)
+    else:
+        instance, names = add_yumi_right_arm(plant, model_path=model_path), YUMI_JOINT_NAMES
+        q0 = _as_vector(YUMI_HOME_Q if q0 is None else q0, name="q0", n=len(names))
+        inertia = None
     servo = ConfigureArmServos(plant=plant, model_instance=instance, config=config, q0=q0,
-                               model_path=model_path)
+                               model_path=model_path, joint_inertia=inertia)
     plant.Finalize()
     plant.SetDefaultPositions(instance, q0)
-    arm = AddVelocityControlledArm(builder=builder, plant=plant, model_instance=instance,
-                                   config=config)
-    logger = LogVectorOutput(arm.state, builder, publish_period=plant.time_step()) if log_state else None
-    return ArmRig(builder=builder, plant=plant, instance=instance, arm=arm, servo=servo,
-                  logger=logger)
+    loop = AddVelocityControlledArm(builder=builder, plant=plant, model_instance=instance,
+                                    config=config)
+    logger = (LogVectorOutput(loop.state, builder, publish_period=plant.time_step())
+              if log_state else None)
+    return ArmRig(builder=builder, plant=plant, instance=instance, arm=loop, servo=servo,
+                  logger=logger, joint_names=tuple(names))
