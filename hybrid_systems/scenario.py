@@ -319,11 +319,26 @@ def _check_serial_arm(c, scenario, scenario_dir):
               f"{robot.tcp_frame!r} (got {scenario.controller.tcp_frame!r})")
     if path is None or not robot.home_q:
         return
+    from pydrake.geometry import SceneGraph
     from pydrake.multibody.plant import MultibodyPlant
+    plant, scene_graph = MultibodyPlant(0.0), SceneGraph()
+    plant.RegisterAsSourceForSceneGraph(scene_graph)
     try:
-        add_serial_arm(MultibodyPlant(0.0), dataclasses.replace(robot, model_file=str(path)))
+        info = add_serial_arm(plant, dataclasses.replace(robot, model_file=str(path)))
     except SerialArmError as exc:
         c.add(f"robot.{exc.field}", str(exc))
+        return
+    if isinstance(scenario.environment, (cfg.GuidedSpring, cfg.Wall)):
+        # The native environments touch the TCP body's collision geometry "tool_tip".
+        from hybrid_systems.arm import TOOL_TIP_GEOMETRY_NAME as tip
+        inspector = scene_graph.model_inspector()
+        body = plant.GetBodyByName(info.tool_body_name, info.model_instance)
+        names = [inspector.GetName(g) for g in plant.GetCollisionGeometriesForBody(body)]
+        if not any(n == tip or n.endswith("::" + tip) for n in names):
+            c.add("robot.model_file", f"arm model {path}: the TCP body {info.tool_body_name!r} "
+                  f"has no collision geometry named {tip!r}, which the "
+                  f"{type(scenario.environment).__name__} environment touches; its collision "
+                  f"geometries: {names}")
 
 
 def _check_posture_optimization(c, scenario):

@@ -105,6 +105,21 @@ def test_branches_and_non_revolute_joints_are_named(tmp_path):
     assert "prismatic" in problems["robot.model_file"]
 
 
+def test_a_tool_without_the_tool_tip_geometry_is_a_problem_for_a_native_environment(tmp_path):
+    text = PANDA_MODEL_PATH.read_text()
+    bad = text.replace('<collision name="tool_tip">', '<collision name="finger_pad">')
+    assert bad != text
+    (tmp_path / "arm.urdf").write_text(bad)
+    s, _, _ = _panda()
+    s.robot = dataclasses.replace(s.robot, model_file="arm.urdf")
+    message = _problems(s, tmp_path)["robot.model_file"]
+    assert "'panda_hand' has no collision geometry named 'tool_tip'" in message
+    assert "finger_pad" in message
+    s.environment = cfg.NoEnvironment()
+    s.gain_design = None
+    assert _problems(s, tmp_path) == {}     # free motion touches nothing
+
+
 def test_the_controller_must_control_the_robots_tcp():
     s, _, _ = _panda()
     s.controller.tcp_frame = "panda_hand"
