@@ -410,3 +410,37 @@ def test_the_panda_velocity_loop_is_identified_on_its_own_plant(config, bound):
         assert abs(joint.relative_deviation) < bound, joint
     with pytest.raises(Exception, match="unknown joint"):
         identify_velocity_loop(config=config, arm=franka_panda_config(), joints=["yumi_joint_1_r"])
+
+
+def test_the_instability_search_runs_on_any_arm_from_its_plant():
+    """Unequal T_VR (critical K_P per joint): the classical scheme is unstable at some
+    Panda postures, the modified one never; the YuMi counts equal the hand-written search's."""
+    from hybrid_systems.analysis.instability import (YUMI_VARIED_TIME_CONSTANTS_S,
+                                                     search_instability)
+    from hybrid_systems.analysis.linearization import max_real_part, selection_vector
+    from hybrid_systems.serial_arm import franka_panda_config, load_serial_arm
+    T = np.array(YUMI_VARIED_TIME_CONSTANTS_S)
+    gains = {"critical_per_joint": (0.25 / T, T)}
+    task = list(cfg.DIRECTION_NAMES)
+    yumi = robot_kinematics(cfg.YumiRightArm())
+    q = yumi.random_postures(300, seed=0)
+    plant_based = search_instability(arm=yumi, gain_sets=gains, postures=q, task_directions=task)
+    assert plant_based.counts == search_instability(arm="yumi_right", gain_sets=gains,
+                                                    postures=q, task_directions=task).counts
+    panda = robot_kinematics(cfg.SerialArm())
+    result = search_instability(arm=panda, gain_sets=gains, task_directions=task,
+                                postures=panda.random_postures(300, seed=0), arm_name="panda")
+    unstable = sum(v[0] for v in result.counts.values())
+    assert unstable > 20 and result.modified_unstable() == 0
+    case = result.best["critical_per_joint"]
+    assert case.arm == "panda"
+    # Second way: the Jacobian from Drake's CalcJacobianSpatialVelocity at the found posture.
+    from pydrake.multibody.tree import JacobianWrtVariable
+    plant, info = load_serial_arm(franka_panda_config())
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, np.array(case.posture_rad))
+    J = plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kV, info.tcp_frame,
+                                          np.zeros(3), plant.world_frame(), plant.world_frame())
+    s = selection_vector(case.force_directions, task)
+    assert max_real_part(J, s, 0.25 / T, T, "classical") > 0
+    assert max_real_part(J, s, 0.25 / T, T, "modified") < 0

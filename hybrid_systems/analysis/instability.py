@@ -172,12 +172,16 @@ class SearchResult:
 
 def search_instability(*, arm, gain_sets, postures, task_directions, selections=None,
                        min_singular_value=0.05, joint_margin_rad=None, joint_limits_rad=None,
-                       link_lengths_m=PLANAR_LINK_LENGTHS_M, tolerance=1e-9, found_by=""):
+                       link_lengths_m=PLANAR_LINK_LENGTHS_M, tolerance=1e-9, found_by="",
+                       arm_name=None):
     """Counts classical/modified instabilities over postures x selections x gain sets.
 
     Parameters
     ----------
-    arm : {"planar3", "yumi_right"}
+    arm : "planar3", "yumi_right" (the hand-written kinematics), or the
+        plant kinematics of any serial arm (an ``analysis.plant_kinematics.
+        PlantKinematics``, e.g. ``resolve.robot_kinematics(robot)``; the cases
+        are then named after ``arm_name``)
     gain_sets : dict name -> (position_gain_per_s (n,), time_constants_s (n,))
         Each must satisfy Sigma = I - K_P T_VR >= 0 (eq. 19), else ConfigError.
     postures : ndarray (N, n)
@@ -199,8 +203,14 @@ def search_instability(*, arm, gain_sets, postures, task_directions, selections=
                         PLANAR_DIRECTION_NAMES)
     elif arm == "yumi_right":
         J = select_rows(tcp_jacobian(postures), task_directions, DIRECTION_NAMES)
+    elif hasattr(arm, "tcp_jacobian"):
+        J = select_rows(arm.tcp_jacobian(postures), task_directions, DIRECTION_NAMES)
+        if joint_limits_rad is None and joint_margin_rad is not None:
+            joint_limits_rad = (arm.position_lower_rad, arm.position_upper_rad)
+        arm = arm_name or "serial_arm"
     else:
-        raise ConfigError("unknown arm", field="arm", value=arm, allowed=["planar3", "yumi_right"])
+        raise ConfigError("unknown arm", field="arm", value=arm,
+                          allowed=["planar3", "yumi_right", "a PlantKinematics"])
     keep = np.linalg.svd(J, compute_uv=False)[:, -1] >= min_singular_value
     if joint_margin_rad is not None:
         lo, hi = (np.asarray(a, dtype=float) for a in joint_limits_rad)
