@@ -40,7 +40,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from hybrid_systems.analysis.kinematics import DIRECTION_NAMES, direction_indices
+from hybrid_systems.config import DIRECTION_NAMES
+from hybrid_systems.control.laws import direction_indices
 from hybrid_systems.analysis.linearization import lag_zoh_matrices
 from hybrid_systems.errors import ConfigError, DimensionError
 
@@ -75,7 +76,9 @@ def _pinv_rows(A):
 
 
 def _rows(task_directions, force_directions):
-    task = [DIRECTION_NAMES[i] for i in direction_indices(task_directions, name="task_directions")]
+    # Spatial order (rx ry rz x y z), as the design module.
+    task = [DIRECTION_NAMES[i] for i in sorted(
+        direction_indices(task_directions, parameter="task_directions").tolist())]
     bad = [f for f in force_directions if f not in task]
     if bad or not force_directions:
         raise ConfigError("force directions must be a non-empty subset of the task directions",
