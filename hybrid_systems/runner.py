@@ -26,6 +26,7 @@ import pandas as pd
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from hybrid_systems.config import DIRECTION_NAMES
+from hybrid_systems.health import HealthMonitor
 from hybrid_systems.metrics import compute_metrics
 from hybrid_systems.plotting import plot_run
 from hybrid_systems.scenario import PlanarArm, dump_scenario
@@ -166,10 +167,13 @@ def run_scenario(scenario, *, name, out_dir, scenario_dir=None, meshcat=None, ht
     status, reason = "ok", None
     if meshcat is not None and html:
         meshcat.StartRecording()
+    # Health checks after every chunk (docs/health.md); a violation stops the run.
+    monitor = (HealthMonitor(station, scenario_dir=scenario_dir)
+               if "signals" in station.loggers else None)
     wall_start = time.perf_counter()
     try:
         simulator.Initialize()
-        _advance(simulator, resolved.duration_s, progress)
+        _advance(simulator, resolved.duration_s, progress, monitor=monitor)
     except Exception as exc:  # keep what was simulated, say why it stopped
         status = "failed"
         reason = f"{type(exc).__name__}: {exc}".strip()
@@ -197,6 +201,8 @@ def run_scenario(scenario, *, name, out_dir, scenario_dir=None, meshcat=None, ht
         # Exact, from the switch's state (the log sees it one sample late).
         first = switch.latched_switch_time(context)
         metrics["switch_time_s"] = first if math.isfinite(first) else None
+    if monitor is not None:
+        metrics["health"] = monitor.results()
     metrics["simulated_time_s"] = sim_time
     metrics["wall_time_s"] = wall
     metrics["realtime_rate"] = sim_time / wall if wall > 0 else None
@@ -214,7 +220,7 @@ def run_scenario(scenario, *, name, out_dir, scenario_dir=None, meshcat=None, ht
     return RunResult(out_dir=out_dir, signals=signals, metrics=metrics, station=station)
 
 
-def _advance(simulator, duration, progress):
+def _advance(simulator, duration, progress, monitor=None):
     from tqdm import tqdm
     chunk = 0.05
     t0 = simulator.get_context().get_time()
@@ -226,5 +232,7 @@ def _advance(simulator, duration, progress):
         while t < t0 + duration - 1e-12:
             t_next = min(t + chunk, t0 + duration)
             simulator.AdvanceTo(t_next)
+            if monitor is not None:
+                monitor.update(simulator.get_context())
             bar.update(t_next - t)
             t = t_next

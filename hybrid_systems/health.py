@@ -1,0 +1,596 @@
+"""Every run judges its own physics: health checks on the logged signals.
+
+The runner advances in 0.05 s chunks; after each chunk :class:`HealthMonitor`
+reads the samples logged so far (only the new ones are processed), and a
+violated check stops the run with :class:`HealthCheckFailed` (a
+``SimulationError``), so the run ends ``status: failed`` with a reason naming
+the check, keeping everything written so far. ``metrics.json`` records every
+check as ``health: {name: {value, limit, passed}}``. Limits and reasons:
+docs/health.md. The checks themselves are pure NumPy functions of arrays
+(``check_*``), usable on a signals.csv after the fact.
+
+Checks
+------
+finite_signals
+    NaN or Inf in any logged column.
+velocity_tracking
+    Measured joint velocity against eq. (6), T_VR q'' + q' = q'_r, integrated
+    exactly from the logged command (the command reaches the velocity loop one
+    plant step after the controller's sample); bound = margin x (the loop's
+    own deviation from eq. (6) after the command's recent steps) + floor.
+penetration
+    How far the TCP is inside the environment beyond what its contact force
+    explains statically, against a fraction of the environment's travel.
+contact_force_limit
+    |contact force| against k_env x (the arm's reach) + c_env x (max TCP speed).
+tcp_speed
+    TCP speed (finite differences of the logged posture) against the arm's
+    maximum TCP speed.
+adhesion
+    The contact force pulling the tool into the environment.
+environment_passivity
+    The work the tool has done on the environment, W(t) = integral F . dp,
+    must stay >= 0 (a passive environment never returns more energy than it
+    received); an unstable explicit coupling feeds energy into the tool.
+"""
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from hybrid_systems.errors import SimulationError
+
+__all__ = [
+    "HealthConfig",
+    "CheckResult",
+    "HealthCheckFailed",
+    "EnvironmentGeometry",
+    "HealthMonitor",
+    "check_finite",
+    "predict_lag_velocity",
+    "mismatch_envelope_ideal",
+    "mismatch_envelope_pi",
+    "velocity_tracking_bound",
+    "check_velocity_tracking",
+    "static_depth_m",
+    "check_penetration",
+    "check_contact_force_limit",
+    "check_tcp_speed",
+    "check_adhesion",
+    "environment_work_J",
+    "check_passivity",
+    "CHECK_NAMES",
+]
+
+#: Every check, in the order they are reported.
+CHECK_NAMES = ("finite_signals", "velocity_tracking", "penetration", "contact_force_limit",
+               "tcp_speed", "adhesion", "environment_passivity")
+
+
+@dataclass
+class HealthConfig:
+    """Limits of the health checks (docs/health.md gives each one's reason).
+
+    Until the lead moves it into the scenario schema the runner uses the
+    defaults.
+    """
+
+    # Run the checks at all.
+    enabled: bool = True
+    # Stop the run at the first chunk with a violation (else only record it).
+    stop_on_violation: bool = True
+    # Safety factor on the derived velocity-loop deviation from eq. (6),
+    # dimensionless (>= 1).
+    velocity_tracking_margin: float = 3.0
+    # Absolute allowance on the joint-velocity tracking error, rad/s (>= 0):
+    # contact loads and joint coupling the decoupled lag model leaves out.
+    velocity_tracking_floor_rad_per_s: float = 2e-3
+    # Penetration beyond the static depth its force explains, as a fraction
+    # of the environment's travel (plate travel, wall thickness), dimensionless.
+    penetration_fraction_of_travel: float = 0.1
+    # Travel assumed for an FMU that declares none (no `travel` parameter), m.
+    default_travel_m: float = 0.03
+    # The arm's maximum TCP speed, m/s (the YuMi's is 1.5 m/s).
+    max_tcp_speed_m_per_s: float = 1.5
+    # Largest contact force that may pull the tool (tool-on-environment force
+    # against the into-environment direction), N: contact_threshold_N of metrics.
+    adhesion_tolerance_N: float = 0.05
+    # Work the environment may return beyond what it received, absolute, J.
+    passivity_tolerance_J: float = 1e-5
+    # ... and relative to the largest work it has received so far.
+    passivity_relative_tolerance: float = 0.1
+
+
+@dataclass
+class CheckResult:
+    """One check's verdict: the worst value seen, its limit, pass or fail."""
+
+    name: str
+    value: float
+    limit: float
+    passed: bool
+    # Where and what (time, joint, ...), for the reason.
+    detail: str = ""
+
+    def to_dict(self):
+        clean = {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                 for k, v in asdict(self).items() if k != "name"}
+        return clean
+
+    def describe(self):
+        return (f"{self.name}: {self.value:.6g} > limit {self.limit:.6g}"
+                + (f" ({self.detail})" if self.detail else ""))
+
+
+class HealthCheckFailed(SimulationError):
+    """A health check failed during a run; ``results`` lists the failed checks."""
+
+    def __init__(self, results, *, time_s=None):
+        self.results = list(results)
+        super().__init__("health check failed: " + "; ".join(r.describe() for r in self.results),
+                         time_s=time_s)
+
+
+# --------------------------------------------------------------------------
+# Pure checks on arrays
+
+
+def check_finite(columns):
+    """``columns``: {name: array}. Fails on any NaN/Inf; value = their count."""
+    bad = {name: int(np.count_nonzero(~np.isfinite(np.asarray(v, float))))
+           for name, v in columns.items()}
+    count = sum(bad.values())
+    names = [n for n, c in bad.items() if c]
+    return CheckResult("finite_signals", float(count), 0.0, count == 0,
+                       f"non-finite in {names[:5]}" if names else "")
+
+
+def predict_lag_velocity(time_s, command, initial_velocity, time_constants_s, plant_step_s,
+                         *, state=None):
+    """q'(t) of eq. (6) at the log samples, from the logged command.
+
+    The controller's command is held between its samples and logged (every
+    sample shows the value held BEFORE that instant's update); the velocity
+    loop reads it one plant step later (both update at the sample instant
+    from the same context). Over the log interval [t_j, t_{j+1}) of N plant
+    steps the lag therefore sees ``command[j]`` for one step and
+    ``command[j+1]`` for N - 1, integrated exactly (zero-order hold):
+    ``v <- a v + (1 - a) u``, ``a = exp(-dt / T)``.
+
+    ``state`` continues a previous call (the last predicted velocity);
+    returns the predictions, shape (len(time_s), n), the first row being
+    ``initial_velocity`` (or ``state``).
+    """
+    t = np.asarray(time_s, float)
+    u = np.asarray(command, float)
+    T = np.asarray(time_constants_s, float)
+    v = np.empty_like(u)
+    v[0] = initial_velocity if state is None else state
+    h = float(plant_step_s)
+    a1 = np.exp(-h / T)
+    for j in range(t.size - 1):
+        dt = t[j + 1] - t[j]
+        rest = max(dt - h, 0.0)
+        x = a1 * v[j] + (1.0 - a1) * u[j] if dt >= h - 1e-12 else v[j]
+        a = np.exp(-rest / T)
+        v[j + 1] = a * x + (1.0 - a) * u[j + 1]
+    return v
+
+
+def mismatch_envelope_ideal(joint_inertia, servo_stiffness, servo_damping, time_constants_s,
+                            plant_step_s):
+    """Envelope of the ideal loop's velocity error after a unit command step.
+
+    The plant's implicit PD follows the lag's state; while it accelerates the
+    joint at a = du / T it lags by ``J a / (Kp h + Kd)`` (docs/velocity_loop.md),
+    i.e. ``delta_s = (J / T) / (Kp h + Kd)`` per unit step (0.19 % for the
+    default bandwidth 100 / T, 1.1 % for the instability demos' 30 / T),
+    decaying with the lag: ``delta(tau) = delta_s exp(-tau / T)``.
+    Returns a function of (tau (s), joint index) -> envelope.
+    """
+    J = np.asarray(joint_inertia, float)
+    T = np.asarray(time_constants_s, float)
+    delta = (J / T) / (np.asarray(servo_stiffness, float) * plant_step_s
+                       + np.asarray(servo_damping, float))
+
+    def envelope(tau):
+        tau = np.asarray(tau, float)
+        return delta * np.exp(-np.maximum(tau, 0.0)[..., None] / T)
+    return envelope
+
+
+def mismatch_envelope_pi(time_constants_s, integral_ratio, setpoint_weight=0.0):
+    """Envelope of the PI loop's deviation from eq. (6) after a unit command step.
+
+    delta(tau) = y_PI(tau) - (1 - exp(-tau / T)), y_PI the PI loop's step
+    response (``velocity_loop.pi_step_response`` with T' = kappa T, the design
+    that makes its equivalent lag T), made monotone: env(tau) = sup over
+    tau' >= tau of |delta(tau')|. It depends on tau / T only; for the default
+    (r, beta) = (0.1, 0) its peak is 7.0 % of the step at 0.2 T.
+    """
+    from hybrid_systems.velocity_loop import pi_pole_time_constant_factor, pi_step_response
+
+    kappa = pi_pole_time_constant_factor(integral_ratio, setpoint_weight)
+    u = np.linspace(0.0, 60.0, 12001)
+    delta = np.abs(pi_step_response(u, kappa, integral_ratio, setpoint_weight) - (1 - np.exp(-u)))
+    env = np.maximum.accumulate(delta[::-1])[::-1]
+    T = np.asarray(time_constants_s, float)
+
+    def envelope(tau):
+        tau = np.asarray(tau, float)
+        return np.interp(np.maximum(tau, 0.0)[..., None] / T, u, env, right=0.0)
+    return envelope
+
+
+def velocity_tracking_bound(time_s, step_times_s, step_sizes, envelope, *, margin, floor):
+    """Bound on |q' - q'_eq6| at the samples, shape (len(time_s), n).
+
+    A linear loop's deviation from eq. (6) is the sum over the command's
+    steps du_k (at t_k) of du_k delta(t - t_k), so |e(t)| <= sum_k |du_k|
+    env(t - t_k); times ``margin``, plus ``floor``.
+    """
+    t = np.asarray(time_s, float)
+    sizes = np.abs(np.asarray(step_sizes, float))
+    if sizes.size == 0:
+        return np.full((t.size, 1), floor)
+    total = np.zeros((t.size, sizes.shape[1]))
+    for tk, du in zip(step_times_s, sizes):
+        later = t >= tk
+        if later.any():
+            total[later] += du * envelope(t[later] - tk)
+    return margin * total + floor
+
+
+def check_velocity_tracking(time_s, velocity, predicted, bound):
+    """Fails where |velocity - predicted| > bound; value/limit at the worst ratio."""
+    err = np.abs(np.asarray(velocity, float) - np.asarray(predicted, float))
+    if err.size == 0:
+        return CheckResult("velocity_tracking", 0.0, 0.0, True)
+    ratio = err / bound
+    k, i = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
+    return CheckResult("velocity_tracking", float(err[k, i]), float(bound[k, i]),
+                       bool(ratio[k, i] <= 1.0),
+                       f"joint {i} at t = {float(np.asarray(time_s)[k]):.3f} s, rad/s")
+
+
+def static_depth_m(pushing_force_N, *, contact_stiffness_N_per_m, spring_stiffness_N_per_m=None,
+                   travel_m=None):
+    """Depth of the TCP below the rest surface that a static force F explains.
+
+    Contact alone (a wall): F / k_c. Contact in series with a guided spring
+    K_e that stops after ``travel``: F / k_c + min(F / K_e, travel).
+    """
+    f = np.maximum(np.asarray(pushing_force_N, float), 0.0)
+    depth = f / contact_stiffness_N_per_m
+    if spring_stiffness_N_per_m:
+        spring = f / spring_stiffness_N_per_m
+        depth = depth + (np.minimum(spring, travel_m) if travel_m else spring)
+    return depth
+
+
+def check_penetration(time_s, depth_m, explained_depth_m, allowance_m):
+    """Fails where depth - explained depth > allowance (the tool is inside the
+    environment further than its force says: it went through)."""
+    excess = np.asarray(depth_m, float) - np.asarray(explained_depth_m, float)
+    if excess.size == 0:
+        return CheckResult("penetration", 0.0, allowance_m, True)
+    k = int(np.argmax(excess))
+    return CheckResult("penetration", float(max(excess[k], 0.0)), float(allowance_m),
+                       bool(excess[k] <= allowance_m),
+                       f"m beyond the static depth, at t = {float(np.asarray(time_s)[k]):.3f} s")
+
+
+def check_contact_force_limit(time_s, force_W, limit_N):
+    """Fails where |F| exceeds ``limit_N``."""
+    mag = np.linalg.norm(np.asarray(force_W, float).reshape(-1, 3), axis=1)
+    if mag.size == 0:
+        return CheckResult("contact_force_limit", 0.0, limit_N, True)
+    k = int(np.argmax(mag))
+    return CheckResult("contact_force_limit", float(mag[k]), float(limit_N),
+                       bool(mag[k] <= limit_N), f"N at t = {float(np.asarray(time_s)[k]):.3f} s")
+
+
+def check_tcp_speed(time_s, tcp_position_m, limit_m_per_s):
+    """Fails where |dp/dt| (finite differences of the samples) exceeds the limit."""
+    t = np.asarray(time_s, float)
+    p = np.asarray(tcp_position_m, float).reshape(-1, 3)
+    if t.size < 2:
+        return CheckResult("tcp_speed", 0.0, limit_m_per_s, True)
+    speed = np.linalg.norm(np.diff(p, axis=0), axis=1) / np.diff(t)
+    k = int(np.argmax(speed))
+    return CheckResult("tcp_speed", float(speed[k]), float(limit_m_per_s),
+                       bool(speed[k] <= limit_m_per_s), f"m/s at t = {t[k + 1]:.3f} s")
+
+
+def check_adhesion(time_s, force_W, into_W, tolerance_N):
+    """Fails where the tool-on-environment force points out of the environment
+    (it pulls the tool in) by more than ``tolerance_N``."""
+    pull = -np.asarray(force_W, float).reshape(-1, 3) @ np.asarray(into_W, float)
+    if pull.size == 0:
+        return CheckResult("adhesion", 0.0, tolerance_N, True)
+    k = int(np.argmax(pull))
+    return CheckResult("adhesion", float(max(pull[k], 0.0)), float(tolerance_N),
+                       bool(pull[k] <= tolerance_N),
+                       f"N pulling at t = {float(np.asarray(time_s)[k]):.3f} s")
+
+
+def environment_work_J(force_W, tcp_position_m, initial_work_J=0.0):
+    """W_k = work done by the tool on the environment up to sample k (trapezoid
+    over the logged path), J. ``force_W`` is the force the tool exerts."""
+    F = np.asarray(force_W, float).reshape(-1, 3)
+    p = np.asarray(tcp_position_m, float).reshape(-1, 3)
+    if F.shape[0] < 2:
+        return np.full(F.shape[0], float(initial_work_J))
+    dW = 0.5 * np.sum((F[1:] + F[:-1]) * np.diff(p, axis=0), axis=1)
+    return initial_work_J + np.concatenate([[0.0], np.cumsum(dW)])
+
+
+def check_passivity(time_s, work_J, *, tolerance_J, relative_tolerance, prior_max_J=0.0):
+    """Fails where W(t) < -(tolerance + relative x max W so far); ``prior_max_J``
+    is the largest W before the first sample (a continued check)."""
+    W = np.asarray(work_J, float)
+    if W.size == 0:
+        return CheckResult("environment_passivity", 0.0, tolerance_J, True)
+    allowed = tolerance_J + relative_tolerance * np.maximum(
+        prior_max_J, np.maximum.accumulate(np.maximum(W, 0.0)))
+    margin = -W - allowed
+    k = int(np.argmax(margin))
+    return CheckResult("environment_passivity", float(max(-W[k], 0.0)), float(allowed[k]),
+                       bool(margin[k] <= 0.0),
+                       f"J returned by the environment at t = {float(np.asarray(time_s)[k]):.3f} s")
+
+
+# --------------------------------------------------------------------------
+# The environment as the checks see it
+
+
+@dataclass
+class EnvironmentGeometry:
+    """What the checks need to know about the environment (W frame)."""
+
+    # Unit direction into the environment (the tool pushes along it).
+    into_W: np.ndarray
+    # A point of the contact surface at rest.
+    surface_W: np.ndarray
+    # Stiffness and damping facing the tool (contact), N/m, N s/m.
+    contact_stiffness_N_per_m: float
+    contact_damping_N_s_per_m: float
+    # Spring in series behind the contact (guided spring), N/m; None: a wall.
+    spring_stiffness_N_per_m: float = None
+    # Travel of the environment (plate travel, wall thickness), m.
+    travel_m: float = 0.03
+
+    @classmethod
+    def from_station(cls, station, *, scenario_dir=None, default_travel_m=0.03):
+        """The geometry of the station's environment; None for free motion."""
+        from hybrid_systems import config as cfg
+
+        env = station.scenario.environment
+        system = station.systems.get("environment")
+        if isinstance(env, cfg.GuidedSpring):
+            return cls(into_W=-np.asarray(system.surface_normal_W, float),
+                       surface_W=np.asarray(system.surface_position_W, float),
+                       contact_stiffness_N_per_m=env.contact_stiffness_N_per_m,
+                       contact_damping_N_s_per_m=env.contact_damping_N_s_per_m,
+                       spring_stiffness_N_per_m=env.stiffness_N_per_m, travel_m=env.travel_m)
+        if isinstance(env, cfg.Wall):
+            return cls(into_W=-np.asarray(system.surface_normal_W, float),
+                       surface_W=np.asarray(system.surface_position_W, float),
+                       contact_stiffness_N_per_m=env.contact_stiffness_N_per_m,
+                       contact_damping_N_s_per_m=env.contact_damping_N_s_per_m,
+                       travel_m=float(env.size_m[2]))
+        if isinstance(env, cfg.FmuEnvironment):
+            from hybrid_systems.environments.coupling import fmu_parameter_values
+            values = fmu_parameter_values(env, scenario_dir)
+            axis = np.asarray(system.axis_W, float)
+            p0 = np.asarray(station.X_WT0.translation(), float)
+            # The environment lies where its surface is, seen from the
+            # tool's start: the default offset puts it gap_m along +axis,
+            # whatever ``sign`` says about the FMU's coordinate.
+            side = np.sign(system.offset_m - axis @ p0) or system.sign
+            into = side * axis
+            surface = p0 + (system.offset_m - axis @ p0) * axis
+            if "contact_stiffness" in values:
+                k, c = values["contact_stiffness"], values.get("contact_damping", 0.0)
+                spring = values.get("spring_stiffness")
+            else:
+                k, c = values.get("stiffness", math.inf), values.get("damping", 0.0)
+                spring = None
+            return cls(into_W=into, surface_W=surface, contact_stiffness_N_per_m=k,
+                       contact_damping_N_s_per_m=c, spring_stiffness_N_per_m=spring,
+                       travel_m=values.get("travel", default_travel_m))
+        return None
+
+
+def arm_reach_m(plant, context, model_instance, tcp_frame):
+    """Upper bound of the arm's reach: the length of its kinematic chain, the
+    sum of the distances between successive joint frames and on to the TCP."""
+    points = []
+    for index in plant.GetJointIndices(model_instance):
+        joint = plant.get_joint(index)
+        if joint.num_velocities() > 0:
+            points.append(joint.frame_on_child().CalcPoseInWorld(context).translation())
+    points.append(tcp_frame.CalcPoseInWorld(context).translation())
+    points = np.asarray(points)
+    return float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
+
+
+# --------------------------------------------------------------------------
+# The in-run monitor
+
+
+class HealthMonitor:
+    """Runs the checks on a station's log as the simulation advances.
+
+    ``update(context)`` after each chunk processes the samples logged since
+    the last call and raises :class:`HealthCheckFailed` when a check fails
+    (``config.stop_on_violation``); ``results()`` is the record for
+    metrics.json. Column names are the station's (``q_i``, ``qdot_i``,
+    ``qdot_cmd_i``, ``contact_force_<axis>_N``).
+    """
+
+    def __init__(self, station, *, config=None, scenario_dir=None):
+        from hybrid_systems import config as cfg
+        from hybrid_systems.environments.coupling import servo_gains
+        from hybrid_systems.station import joint_inertia_at
+
+        self.config = config or HealthConfig()
+        self.station = station
+        scenario = station.scenario
+        sink, names = station.loggers["signals"]
+        self._sink = sink
+        self._names = list(names)
+        self._index = {name: i for i, name in enumerate(self._names)}
+        plant, instance = station.plant, station.robot_instance
+        self._plant, self._instance = plant, instance
+        self._n = plant.num_positions(instance)
+        self._plant_context = plant.CreateDefaultContext()
+        self._tcp = plant.GetFrameByName(scenario.controller.tcp_frame, instance)
+        self._h = float(scenario.plant.time_step)
+        loop = scenario.velocity_loop
+        self._T = np.asarray(loop.time_constants_s, float)
+        if isinstance(loop, cfg.PiVelocityLoop):
+            self._envelope = mismatch_envelope_pi(self._T, loop.integral_ratio,
+                                                  loop.setpoint_weight)
+        else:
+            q0 = np.asarray(scenario.initial_joint_positions_rad, float)
+            k, b = servo_gains(scenario)
+            self._envelope = mismatch_envelope_ideal(joint_inertia_at(scenario, q0), k, b,
+                                                     self._T, self._h)
+        self.geometry = EnvironmentGeometry.from_station(
+            station, scenario_dir=scenario_dir, default_travel_m=self.config.default_travel_m)
+        plant.SetPositions(self._plant_context, instance,
+                           np.asarray(scenario.initial_joint_positions_rad, float))
+        self.reach_m = arm_reach_m(plant, self._plant_context, instance, self._tcp)
+        self._contact_cols = [self._index.get(f"contact_force_{a}_N") for a in "xyz"]
+        self._has_contact = all(c is not None for c in self._contact_cols)
+        # Running state.
+        self._done = 0            # samples processed
+        self._v_hat = None        # last predicted velocity
+        self._u_last = None
+        self._v_last = None
+        self._steps_t, self._steps_du = [], []
+        self._p_last = None
+        self._F_last = None
+        self._W_last = 0.0
+        self._W_max = 0.0
+        self._t_last = None
+        self._worst = {}
+
+    # limits derived from the environment and the arm
+    def contact_force_limit_N(self):
+        g = self.geometry
+        if g is None:
+            return math.inf
+        return (g.contact_stiffness_N_per_m * self.reach_m
+                + g.contact_damping_N_s_per_m * self.config.max_tcp_speed_m_per_s)
+
+    def _keep(self, result):
+        """Keeps the worst result of each check (failed beats passed, then the
+        larger value/limit ratio)."""
+        old = self._worst.get(result.name)
+
+        def score(r):
+            ratio = r.value / r.limit if r.limit > 0 else (math.inf if r.value > 0 else 0.0)
+            return (not r.passed, ratio)
+        if old is None or score(result) > score(old):
+            self._worst[result.name] = result
+
+    def _tcp_positions(self, q):
+        out = np.empty((q.shape[0], 3))
+        world = self._plant.world_frame()
+        for k in range(q.shape[0]):
+            self._plant.SetPositions(self._plant_context, self._instance, q[k])
+            out[k] = self._plant.CalcRelativeTransform(self._plant_context, world,
+                                                       self._tcp).translation()
+        return out
+
+    def update(self, context):
+        """Checks the samples logged since the last call; returns the new failures
+        (and raises HealthCheckFailed with them when stopping on violations)."""
+        if not self.config.enabled:
+            return []
+        log = self._sink.FindLog(context)
+        t_all = log.sample_times()
+        if t_all.size <= self._done:
+            return []
+        start = max(self._done - 1, 0)   # one sample of overlap for differences
+        t = np.asarray(t_all[start:], float)
+        data = np.asarray(log.data()[:, start:], float)
+        new = slice(self._done - start, None)
+        failures = []
+
+        def col(prefix):
+            return data[[self._index[f"{prefix}_{i}"] for i in range(self._n)]].T
+
+        finite = check_finite({name: data[i, new] for name, i in self._index.items()})
+        self._keep(finite)
+        if not finite.passed:
+            failures.append(finite)
+        else:
+            failures += self._physics(t, col("q"), col("qdot"), col("qdot_cmd"), data, new)
+        self._done = t_all.size
+        failed = [r for r in failures if not r.passed]
+        if failed and self.config.stop_on_violation:
+            raise HealthCheckFailed(failed, time_s=float(t_all[-1]))
+        return failed
+
+    def _physics(self, t, q, v, u, data, new):
+        cfg = self.config
+        out = []
+        # velocity tracking
+        first = self._v_hat is None
+        if first:
+            self._v_hat = v[0].copy()
+            self._u_last = u[0].copy()
+            # The initial velocity's own transient counts as a step.
+            self._steps_t.append(float(t[0]))
+            self._steps_du.append(np.abs(v[0] - u[0]))
+        v_hat = predict_lag_velocity(t, u, None, self._T, self._h, state=self._v_hat)
+        du = np.diff(u, axis=0)
+        for j in np.nonzero(np.any(du != 0.0, axis=1))[0]:
+            self._steps_t.append(float(t[j]) + self._h)
+            self._steps_du.append(np.abs(du[j]))
+        sel = slice(0, None) if first else slice(1, None)
+        bound = velocity_tracking_bound(
+            t[sel], self._steps_t, self._steps_du, self._envelope,
+            margin=cfg.velocity_tracking_margin, floor=cfg.velocity_tracking_floor_rad_per_s)
+        out.append(check_velocity_tracking(t[sel], v[sel], v_hat[sel], bound))
+        self._v_hat = v_hat[-1].copy()
+        # TCP motion
+        p = self._tcp_positions(q[sel])
+        if not first:
+            p = np.vstack([self._p_last[None, :], p])
+        out.append(check_tcp_speed(t, p, cfg.max_tcp_speed_m_per_s))
+        self._p_last = p[-1].copy()
+        g = self.geometry
+        if g is not None and self._has_contact:
+            F = data[self._contact_cols].T
+            F_sel = F
+            depth = (p - g.surface_W) @ g.into_W
+            pushing = F_sel @ g.into_W
+            explained = static_depth_m(pushing, contact_stiffness_N_per_m=g.contact_stiffness_N_per_m,
+                                       spring_stiffness_N_per_m=g.spring_stiffness_N_per_m,
+                                       travel_m=g.travel_m)
+            out.append(check_penetration(t, depth, explained,
+                                         cfg.penetration_fraction_of_travel * g.travel_m))
+            out.append(check_contact_force_limit(t, F_sel, self.contact_force_limit_N()))
+            out.append(check_adhesion(t, F_sel, g.into_W, cfg.adhesion_tolerance_N))
+            W = environment_work_J(F_sel, p, self._W_last)
+            out.append(check_passivity(t, W, tolerance_J=cfg.passivity_tolerance_J,
+                                       relative_tolerance=cfg.passivity_relative_tolerance,
+                                       prior_max_J=self._W_max))
+            self._W_last = float(W[-1])
+            self._W_max = max(self._W_max, float(np.max(W)))
+        for r in out:
+            self._keep(r)
+        return out
+
+    def results(self):
+        """{check name: {value, limit, passed}} in CHECK_NAMES order (checks that
+        never ran, e.g. contact checks in free motion, are left out)."""
+        return {name: self._worst[name].to_dict() for name in CHECK_NAMES if name in self._worst}
+
+    def failed(self):
+        return [r for r in self._worst.values() if not r.passed]
