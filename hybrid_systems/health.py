@@ -47,6 +47,7 @@ __all__ = [
     "HealthCheckFailed",
     "EnvironmentGeometry",
     "HealthMonitor",
+    "health_config_for",
     "check_finite",
     "predict_lag_velocity",
     "mismatch_envelope_ideal",
@@ -420,6 +421,13 @@ def arm_reach_m(plant, context, model_instance, tcp_frame):
 # The in-run monitor
 
 
+def health_config_for(scenario):
+    """The scenario's HealthConfig: its ``health`` field once the schema has
+    one (the lead's), else the defaults."""
+    config = getattr(scenario, "health", None)
+    return config if isinstance(config, HealthConfig) else HealthConfig()
+
+
 class HealthMonitor:
     """Runs the checks on a station's log as the simulation advances.
 
@@ -435,7 +443,7 @@ class HealthMonitor:
         from hybrid_systems.environments.coupling import servo_gains
         from hybrid_systems.station import joint_inertia_at
 
-        self.config = config or HealthConfig()
+        self.config = config or health_config_for(station.scenario)
         self.station = station
         scenario = station.scenario
         sink, names = station.loggers["signals"]

@@ -9,7 +9,8 @@ import math
 
 import numpy as np
 
-__all__ = ["compute_metrics", "count_contact_onsets", "settling_time", "METRIC_DOCS"]
+__all__ = ["compute_metrics", "count_contact_onsets", "settling_time", "METRIC_DOCS",
+           "NULL_REASONS"]
 
 #: Definitions of the metrics in metrics.json.
 METRIC_DOCS = {
@@ -25,9 +26,20 @@ METRIC_DOCS = {
     "contact_dropouts": "every rising crossing of contact_threshold_N, however short the gap",
     "contact_threshold_N": "force above which the tool counts as in contact for contact_onsets",
     "switch_time_s": "first time the switched direction is in force control (NaN: never)",
-    "force_settling_time_s": "first time after which |f - f_final| <= 0.1 N for the rest of "
-                             "the run (sensor force, switched direction; on the controller's "
-                             "sample grid with the default logging.measured_force)",
+    "force_settling_time_s": "first time after which |f - f_d| <= force_deadband_N + "
+                             "settle_band_N holds to the end of the run: f the sensor force "
+                             "in the switched direction (on the controller's sample grid with "
+                             "the default logging.measured_force), f_d the force reference "
+                             "(force_ref_z_N); the deadband is the controller's, within which "
+                             "it does not act. Independent of the run's length once settled. "
+                             "null (see null_reasons) when the run failed, never touched, or "
+                             "is outside the band at its end",
+    "force_settling_band_N": "the band of force_settling_time_s: force_deadband_N + settle_band_N",
+    "force_settling_to_final_time_s": "first time after which |f - final_force_N| <= "
+                                      "settle_band_N holds to the end: settling to the run's "
+                                      "own last value (the former force_settling_time_s); it "
+                                      "depends on the run's length. null as above",
+    "null_reasons": "for every metric that is null: why it is not defined",
     "max_position_deviation_m": "max |tcp - tcp_ref| over the run in the translational "
                                 "directions that stay position-controlled",
     "final_force_N": "mean sensor force in the switched direction over the last 5 % of the run",
@@ -36,7 +48,8 @@ METRIC_DOCS = {
                                "controller's first force-control sample is excluded)",
     "force_rebound_N": "largest rise of the ground-truth contact force magnitude after its "
                        "controlled peak (max over t > t_peak of |f|(t) - min |f| on [t_peak, t])",
-    "force_rebound_fraction": "force_rebound_N / controlled_peak_force_N",
+    "force_rebound_fraction": "force_rebound_N / controlled_peak_force_N (null: no contact "
+                              "force after the switch)",
     "realtime_rate": "simulated time / wall-clock time of the simulation loop",
     "wall_time_s": "wall-clock time of the simulation loop, s",
     "simulated_time_s": "time the simulation reached, s",
@@ -75,6 +88,18 @@ def settling_time(time, signal, final, band):
     return float(time[last + 1]) if last + 1 < time.size else math.nan
 
 
+#: Why a metric is null (the values of metrics.json's null_reasons).
+NULL_REASONS = {
+    "failed": "the run failed (status: failed), so the figure would describe a truncated or "
+              "unphysical run",
+    "no_contact": "the tool never touched the environment (contact_onsets = 0)",
+    "not_settled": "the force is outside the band at the end of the run",
+    "no_switch": "the switched direction never went to force control",
+    "no_controlled_force": "no contact force after the switch to force control",
+    "no_position_axes": "no translational direction stays position-controlled",
+}
+
+
 def _rebound(magnitude):
     if magnitude.size == 0:
         return 0.0
@@ -91,18 +116,26 @@ def _nan_to_none(value):
 
 
 def compute_metrics(signals, *, switched_axis="z", position_axes=("x", "y"),
-                    contact_threshold_N=0.05, contact_separation_s=0.02, settle_band_N=0.1):
+                    contact_threshold_N=0.05, contact_separation_s=0.02, settle_band_N=0.1,
+                    force_deadband_N=0.0, failed=False):
     """Metrics of a run from its signals DataFrame (see METRIC_DOCS).
 
     ``switched_axis`` is the translational direction that switches to force
-    control; ``position_axes`` those that stay position-controlled.
+    control; ``position_axes`` those that stay position-controlled;
+    ``force_deadband_N`` the controller's deadband (settling band =
+    deadband + ``settle_band_N``); ``failed``: the run did not complete
+    physically, so figures that need a whole run are null. A null metric has
+    its reason in ``null_reasons``.
     """
     t = signals["time_s"].to_numpy()
     out = {}
+    reasons = {}
     force_col = f"force_{switched_axis}_N"
     contact_col = f"contact_force_{switched_axis}_N"
+    ref_col = f"force_ref_{switched_axis}_N"
     f = signals[force_col].to_numpy() if force_col in signals else np.zeros_like(t)
     fc = signals[contact_col].to_numpy() if contact_col in signals else np.zeros_like(t)
+    fd = signals[ref_col].to_numpy() if ref_col in signals else np.zeros_like(t)
     fc_mag = np.abs(fc)
     out["peak_force_N"] = float(np.max(np.abs(f))) if f.size else 0.0
     out["peak_contact_force_N"] = float(np.max(fc_mag)) if fc.size else 0.0
@@ -114,17 +147,46 @@ def compute_metrics(signals, *, switched_axis="z", position_axes=("x", "y"),
     mode = signals["mode"].to_numpy() if "mode" in signals else np.zeros_like(t)
     switched = np.nonzero(mode > 0.5)[0]
     out["switch_time_s"] = float(t[switched[0]]) if switched.size else math.nan
+    if not switched.size:
+        reasons["switch_time_s"] = NULL_REASONS["no_switch"]
     n_tail = max(1, int(round(0.05 * t.size)))
-    final = float(np.mean(f[-n_tail:])) if f.size else 0.0
+    final = float(np.mean(f[-n_tail:])) if f.size else math.nan
     out["final_force_N"] = final
-    out["force_settling_time_s"] = settling_time(t, f, final, settle_band_N)
+    band = force_deadband_N + settle_band_N
+    out["force_settling_band_N"] = band
+    settle = settling_time(t, f - fd, 0.0, band) if f.size else math.nan
+    settle_final = settling_time(t, f, final, settle_band_N) if f.size else math.nan
+    if failed:
+        why = NULL_REASONS["failed"]
+    elif out["contact_onsets"] == 0:
+        why = NULL_REASONS["no_contact"]
+    else:
+        why = None
+    for key, value in (("force_settling_time_s", settle),
+                       ("force_settling_to_final_time_s", settle_final)):
+        if why is None and not math.isfinite(value):
+            reasons[key] = NULL_REASONS["not_settled"]
+        elif why is not None:
+            reasons[key] = why
+            value = math.nan
+        out[key] = value
+    if failed:
+        out["final_force_N"] = math.nan
+        reasons["final_force_N"] = NULL_REASONS["failed"]
     deviations = [np.abs(signals[f"tcp_{a}_m"].to_numpy() - signals[f"tcp_ref_{a}_m"].to_numpy())
                   for a in position_axes if f"tcp_{a}_m" in signals]
-    out["max_position_deviation_m"] = float(np.max(deviations)) if deviations else 0.0
+    out["max_position_deviation_m"] = float(np.max(deviations)) if deviations else math.nan
+    if not deviations:
+        reasons["max_position_deviation_m"] = NULL_REASONS["no_position_axes"]
     controlled = fc_mag[switched[0]:] if switched.size else fc_mag
     out["controlled_peak_force_N"] = float(np.max(controlled)) if controlled.size else 0.0
     rebound = _rebound(controlled)
     out["force_rebound_N"] = rebound
     peak = out["controlled_peak_force_N"]
-    out["force_rebound_fraction"] = rebound / peak if peak > 0 else 0.0
-    return {k: _nan_to_none(v) for k, v in out.items()}
+    out["force_rebound_fraction"] = rebound / peak if peak > 0 else math.nan
+    if not peak > 0:
+        reasons["force_rebound_fraction"] = NULL_REASONS["no_controlled_force"]
+    out = {k: _nan_to_none(v) for k, v in out.items()}
+    out["null_reasons"] = {k: reasons.get(k, "not defined")
+                           for k, v in out.items() if v is None}
+    return out

@@ -195,12 +195,16 @@ def run_scenario(scenario, *, name, out_dir, scenario_dir=None, meshcat=None, ht
     if reason:
         metrics["reason"] = reason
     metrics.update(compute_metrics(signals, switched_axis=_switched_axis(resolved),
-                                   position_axes=position_axes))
+                                   position_axes=position_axes,
+                                   force_deadband_N=resolved.controller.force_deadband_N,
+                                   failed=status != "ok"))
     switch = station.systems.get("contact_switch")
     if switch is not None and hasattr(switch, "latched_switch_time"):
         # Exact, from the switch's state (the log sees it one sample late).
         first = switch.latched_switch_time(context)
         metrics["switch_time_s"] = first if math.isfinite(first) else None
+        if metrics["switch_time_s"] is not None:
+            metrics["null_reasons"].pop("switch_time_s", None)
     if monitor is not None:
         metrics["health"] = monitor.results()
     metrics["simulated_time_s"] = sim_time

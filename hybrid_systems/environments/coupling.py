@@ -321,14 +321,16 @@ _FMU_FACING = (("contact_stiffness", "contact_damping", "linear"),
                ("stiffness", "damping", "none"))
 
 
-def fmu_coupling_verdict(scenario, *, scenario_dir=None, servo=True):
+def fmu_coupling_verdict(scenario, *, scenario_dir=None, servo=False):
     """The coupling verdict of a scenario with an FmuEnvironment (else None).
 
     The FMU's stiffness and damping facing the tool come from its parameters
     (``contact_stiffness``/``contact_damping``, else ``stiffness``/``damping``;
     a ConfigError when it has neither). The arm's effective mass and servo at
     the TCP are taken at the initial posture along ``environment.axis``.
-    ``servo=False`` ignores the servo (a free mass: conservative).
+    ``servo=False`` (default) ignores the servo: a free mass, the model the
+    runs confirm (docs/environments.md); ``servo=True`` adds the velocity
+    loop's servo at the TCP, which the runs show to be optimistic.
     """
     from hybrid_systems import config as cfg
     from hybrid_systems.scenario import resolve_defaults
