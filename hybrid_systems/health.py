@@ -35,6 +35,7 @@ environment_passivity
 """
 
 import math
+import time
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -53,6 +54,7 @@ __all__ = [
     "mismatch_envelope_ideal",
     "mismatch_envelope_pi",
     "velocity_tracking_bound",
+    "unresolved_command_bound",
     "check_velocity_tracking",
     "static_depth_m",
     "check_penetration",
@@ -235,12 +237,32 @@ def velocity_tracking_bound(time_s, step_times_s, step_sizes, envelope, *, margi
     sizes = np.abs(np.asarray(step_sizes, float))
     if sizes.size == 0:
         return np.full((t.size, 1), floor)
-    total = np.zeros((t.size, sizes.shape[1]))
-    for tk, du in zip(step_times_s, sizes):
-        later = t >= tk
-        if later.any():
-            total[later] += du * envelope(t[later] - tk)
+    tau = t[:, None] - np.asarray(step_times_s, float)[None, :]      # (samples, steps)
+    weights = envelope(tau) * (tau >= 0.0)[..., None]                # (samples, steps, n)
+    total = np.einsum("skn,kn->sn", weights, sizes)
     return margin * total + floor
+
+
+def unresolved_command_bound(time_s, command, time_constants_s, *, state=None):
+    """Extra bound when the controller samples faster than the log.
+
+    Between two log samples the command then takes values the log does not
+    show. If it moves monotonically from u_j to u_{j+1} (a sampled smooth
+    signal), the lag's velocity at t_{j+1} differs from the prediction with
+    u_{j+1} held by at most (1 - a) |u_{j+1} - u_j|, a = exp(-dt / T), and
+    that error decays like the lag: r_{j+1} = a r_j + (1 - a) |u_{j+1} - u_j|.
+    Returns r at the samples (first row ``state`` or 0).
+    """
+    t = np.asarray(time_s, float)
+    u = np.asarray(command, float)
+    T = np.asarray(time_constants_s, float)
+    r = np.zeros_like(u)
+    if state is not None:
+        r[0] = state
+    for j in range(t.size - 1):
+        a = np.exp(-(t[j + 1] - t[j]) / T)
+        r[j + 1] = a * r[j] + (1.0 - a) * np.abs(u[j + 1] - u[j])
+    return r
 
 
 def check_velocity_tracking(time_s, velocity, predicted, bound):
@@ -471,6 +493,12 @@ class HealthMonitor:
         plant.SetPositions(self._plant_context, instance,
                            np.asarray(scenario.initial_joint_positions_rad, float))
         self.reach_m = arm_reach_m(plant, self._plant_context, instance, self._tcp)
+        # The log resolves the command when the controller's period is a
+        # multiple of the logging period (docs/health.md).
+        log_period = float(scenario.logging.period_s)
+        ratio = float(scenario.controller.period_s) / log_period
+        self._command_resolved = ratio >= 1.0 - 1e-9 and abs(ratio - round(ratio)) < 1e-6
+        self._r = None
         self._contact_cols = [self._index.get(f"contact_force_{a}_N") for a in "xyz"]
         self._has_contact = all(c is not None for c in self._contact_cols)
         # Running state.
@@ -485,6 +513,8 @@ class HealthMonitor:
         self._W_max = 0.0
         self._t_last = None
         self._worst = {}
+        # Wall-clock time spent in the checks, s.
+        self.wall_time_s = 0.0
 
     # limits derived from the environment and the arm
     def contact_force_limit_N(self):
@@ -519,6 +549,13 @@ class HealthMonitor:
         (and raises HealthCheckFailed with them when stopping on violations)."""
         if not self.config.enabled:
             return []
+        start_clock = time.perf_counter()
+        try:
+            return self._update(context)
+        finally:
+            self.wall_time_s += time.perf_counter() - start_clock
+
+    def _update(self, context):
         log = self._sink.FindLog(context)
         t_all = log.sample_times()
         if t_all.size <= self._done:
@@ -560,10 +597,20 @@ class HealthMonitor:
         for j in np.nonzero(np.any(du != 0.0, axis=1))[0]:
             self._steps_t.append(float(t[j]) + self._h)
             self._steps_du.append(np.abs(du[j]))
+        # Steps older than 40 time constants no longer count (the ideal
+        # envelope is down to e^-40, the PI one is 0 beyond 30 T).
+        horizon = float(t[0]) - 40.0 * float(np.max(self._T))
+        while self._steps_t and self._steps_t[0] < horizon:
+            self._steps_t.pop(0)
+            self._steps_du.pop(0)
         sel = slice(0, None) if first else slice(1, None)
         bound = velocity_tracking_bound(
             t[sel], self._steps_t, self._steps_du, self._envelope,
             margin=cfg.velocity_tracking_margin, floor=cfg.velocity_tracking_floor_rad_per_s)
+        if not self._command_resolved:
+            r = unresolved_command_bound(t, u, self._T, state=self._r)
+            self._r = r[-1].copy()
+            bound = bound + cfg.velocity_tracking_margin * r[sel]
         out.append(check_velocity_tracking(t[sel], v[sel], v_hat[sel], bound))
         self._v_hat = v_hat[-1].copy()
         # TCP motion

@@ -207,6 +207,7 @@ def run_scenario(scenario, *, name, out_dir, scenario_dir=None, meshcat=None, ht
             metrics["null_reasons"].pop("switch_time_s", None)
     if monitor is not None:
         metrics["health"] = monitor.results()
+        metrics["health_wall_time_s"] = monitor.wall_time_s
     metrics["simulated_time_s"] = sim_time
     metrics["wall_time_s"] = wall
     metrics["realtime_rate"] = sim_time / wall if wall > 0 else None
