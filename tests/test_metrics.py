@@ -6,7 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hybrid_systems.metrics import compute_metrics, count_contact_onsets, settling_time
+from hybrid_systems.metrics import (NULL_REASONS, compute_metrics, count_contact_onsets,
+                                    settling_time)
 
 
 def _frame(t, force, contact=None, mode=None, dev=0.0):
@@ -64,3 +65,44 @@ def test_bounce_and_rebound_are_detected():
     assert m["contact_onsets"] == 4
     # The second lobe's peak, 3 exp(-0.625), relative to the first, 3 exp(-0.125).
     assert m["force_rebound_fraction"] == pytest.approx(math.exp(-0.5), rel=2e-2)
+
+
+def _contact_run(duration, fd=-1.0, deadband=0.3):
+    # Touch at 0.2 s, force control from 0.24 s, then the force decays onto
+    # f_d - deadband (the controller does not act inside the deadband).
+    t = np.arange(0.0, duration + 1e-9, 0.004)
+    target = fd - deadband
+    f = np.where(t < 0.2, 0.0, target + (-3.0 - target) * np.exp(-(t - 0.2) / 0.15))
+    mode = (t >= 0.24).astype(float)
+    frame = _frame(t, f, mode=mode)
+    frame["force_ref_z_N"] = np.where(mode > 0.5, fd, 0.0)
+    return frame
+
+
+def test_settling_is_against_the_reference_with_the_deadband_and_independent_of_length():
+    values = []
+    for duration in (1.0, 3.0, 6.0):
+        m = compute_metrics(_contact_run(duration), force_deadband_N=0.3)
+        assert m["force_settling_band_N"] == pytest.approx(0.4)
+        values.append(m["force_settling_time_s"])
+    # |f - f_d| = 0.3 + 1.7 exp(-tau/0.15) <= 0.4 from tau = 0.15 ln 17.
+    expected = 0.2 + 0.15 * math.log(17.0)
+    assert values == pytest.approx([expected] * 3, abs=0.0041)
+    # Without the deadband in the band the same run never settles: null, with a reason.
+    m = compute_metrics(_contact_run(3.0), force_deadband_N=0.0)
+    assert m["force_settling_time_s"] is None
+    assert m["null_reasons"]["force_settling_time_s"] == NULL_REASONS["not_settled"]
+
+
+def test_settling_is_null_without_contact_and_for_a_failed_run():
+    t = np.linspace(0, 1, 251)
+    m = compute_metrics(_frame(t, np.zeros_like(t)))
+    assert m["contact_onsets"] == 0
+    assert m["force_settling_time_s"] is None
+    assert m["null_reasons"]["force_settling_time_s"] == NULL_REASONS["no_contact"]
+    assert m["force_rebound_fraction"] is None and "force_rebound_fraction" in m["null_reasons"]
+    m = compute_metrics(_contact_run(3.0), force_deadband_N=0.3, failed=True)
+    assert m["force_settling_time_s"] is None and m["final_force_N"] is None
+    assert m["null_reasons"]["force_settling_time_s"] == NULL_REASONS["failed"]
+    # Every null metric has its reason.
+    assert set(m["null_reasons"]) == {k for k, v in m.items() if v is None}
