@@ -44,6 +44,7 @@ from hybrid_systems.errors import SimulationError
 
 __all__ = [
     "HealthConfig",
+    "validate_health_config",
     "CheckResult",
     "HealthCheckFailed",
     "EnvironmentGeometry",
@@ -103,6 +104,24 @@ class HealthConfig:
     passivity_tolerance_J: float = 1e-5
     # ... and relative to the largest work it has received so far.
     passivity_relative_tolerance: float = 0.1
+
+
+def validate_health_config(config, *, field_prefix="health"):
+    """Problems of a HealthConfig as (dotted path, message) pairs (empty: valid)."""
+    problems = []
+    for name, value in asdict(config).items():
+        path = f"{field_prefix}.{name}"
+        if isinstance(value, bool):
+            continue
+        if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+            problems.append((path, f"must be a finite number >= 0 (got {value!r})"))
+    if config.velocity_tracking_margin < 1.0:
+        problems.append((f"{field_prefix}.velocity_tracking_margin",
+                         f"must be >= 1 (got {config.velocity_tracking_margin!r})"))
+    for name in ("max_tcp_speed_m_per_s", "default_travel_m"):
+        if getattr(config, name) == 0:
+            problems.append((f"{field_prefix}.{name}", "must be > 0"))
+    return problems
 
 
 @dataclass

@@ -149,3 +149,10 @@ def test_findings_of_the_issue_fail_with_the_check_named(tmp_path, case):
     assert metrics["simulated_time_s"] < float(text.split("duration_s: ")[1].split(",")[0])
     assert metrics["force_settling_time_s"] is None
     assert metrics["null_reasons"]["force_settling_time_s"].startswith("the run failed")
+
+
+def test_health_config_validation_names_the_field():
+    assert hl.validate_health_config(hl.HealthConfig()) == []
+    bad = hl.HealthConfig(velocity_tracking_margin=0.5, max_tcp_speed_m_per_s=-1.0)
+    paths = [p for p, _ in hl.validate_health_config(bad)]
+    assert "health.velocity_tracking_margin" in paths and "health.max_tcp_speed_m_per_s" in paths
