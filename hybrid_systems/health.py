@@ -245,6 +245,45 @@ def mismatch_envelope_pi(time_constants_s, integral_ratio, setpoint_weight=0.0):
     return envelope
 
 
+def load_envelope(joint_inertia, servo_stiffness, servo_damping):
+    """Envelope of a joint's velocity response to a unit load-torque step, (rad/s)/(N m).
+
+    Under the plant's PD (stiffness K, damping B; for the PI loop K = Ki,
+    B = Kv) a joint of inertia J answers a load torque step with the velocity
+    v(t) = g(t), g the impulse response of 1 / (J s^2 + B s + K):
+    (exp(p1 t) - exp(p2 t)) / (J (p1 - p2)) for distinct roots p1,2 of
+    J s^2 + B s + K, t exp(p t) / J for a double root (and the damped sine
+    for complex roots). Made monotone as in ``mismatch_envelope_pi``. The
+    ideal loop's stiff servo gives about 1 / (J omega_s e), the PI loop's
+    about T' / J: a contact load is rejected there only by the integral action.
+    Returns a function of tau (s) -> envelope, shape tau.shape + (n,).
+    """
+    J = np.asarray(joint_inertia, float)
+    K = np.asarray(servo_stiffness, float)
+    B = np.asarray(servo_damping, float)
+    # Time grid per joint, normalized by its slowest time scale.
+    disc = B * B - 4.0 * J * K
+    roots = np.stack([(-B + np.sqrt(disc + 0j)) / (2 * J), (-B - np.sqrt(disc + 0j)) / (2 * J)])
+    slow = np.min(np.abs(roots.real), axis=0)
+    span = 40.0 / slow
+    grids, envs = [], []
+    for i in range(J.size):
+        t = np.linspace(0.0, span[i], 8001)
+        p1, p2 = roots[0, i], roots[1, i]
+        if abs(p1 - p2) < 1e-9 * abs(p1):
+            g = t * np.exp(p1.real * t) / J[i]
+        else:
+            g = ((np.exp(p1 * t) - np.exp(p2 * t)) / (J[i] * (p1 - p2))).real
+        grids.append(t)
+        envs.append(np.maximum.accumulate(np.abs(g)[::-1])[::-1])
+
+    def envelope(tau):
+        tau = np.maximum(np.asarray(tau, float), 0.0)
+        return np.stack([np.interp(tau, grids[i], envs[i], right=0.0) for i in range(J.size)],
+                        axis=-1)
+    return envelope
+
+
 def velocity_tracking_bound(time_s, step_times_s, step_sizes, envelope, *, margin, floor):
     """Bound on |q' - q'_eq6| at the samples, shape (len(time_s), n).
 
@@ -507,6 +546,14 @@ class HealthMonitor:
             k, b = servo_gains(scenario)
             self._envelope = mismatch_envelope_ideal(joint_inertia_at(scenario, q0), k, b,
                                                      self._T, self._h)
+        q0 = np.asarray(scenario.initial_joint_positions_rad, float)
+        k_servo, b_servo = servo_gains(scenario)
+        self._load_envelope = load_envelope(joint_inertia_at(scenario, q0), k_servo, b_servo)
+        self._arm_velocities = sorted(
+            plant.get_joint(j).velocity_start() for j in plant.GetJointIndices(instance)
+            if plant.get_joint(j).num_velocities() == 1)
+        self._load_t, self._load_dtau = [], []
+        self._tau_last = None
         self.geometry = EnvironmentGeometry.from_station(
             station, scenario_dir=scenario_dir, default_travel_m=self.config.default_travel_m)
         plant.SetPositions(self._plant_context, instance,
@@ -553,6 +600,18 @@ class HealthMonitor:
             return (not r.passed, ratio)
         if old is None or score(result) > score(old):
             self._worst[result.name] = result
+
+    def _load_torques(self, q, force_W):
+        """|J_v(q)^T F| per sample and joint (the contact force at the TCP)."""
+        from pydrake.multibody.tree import JacobianWrtVariable
+        out = np.empty((q.shape[0], self._n))
+        world = self._plant.world_frame()
+        for k in range(q.shape[0]):
+            self._plant.SetPositions(self._plant_context, self._instance, q[k])
+            Jv = self._plant.CalcJacobianTranslationalVelocity(
+                self._plant_context, JacobianWrtVariable.kV, self._tcp, np.zeros(3), world, world)
+            out[k] = Jv[:, self._arm_velocities].T @ force_W[k]
+        return out
 
     def _tcp_positions(self, q):
         out = np.empty((q.shape[0], 3))
@@ -626,6 +685,26 @@ class HealthMonitor:
         bound = velocity_tracking_bound(
             t[sel], self._steps_t, self._steps_du, self._envelope,
             margin=cfg.velocity_tracking_margin, floor=cfg.velocity_tracking_floor_rad_per_s)
+        if self._has_contact:
+            # Contact loads: the joint torques J_v^T F of the logged contact force.
+            tau = self._load_torques(q, data[self._contact_cols].T)
+            if self._tau_last is None:
+                self._tau_last = np.zeros(self._n)
+            previous = np.vstack([self._tau_last[None, :], tau[:-1]]) if first else tau[:-1]
+            current = tau if first else tau[1:]
+            times = t if first else t[1:]
+            for tk, d in zip(times, np.abs(current - previous)):
+                if np.any(d > 0.0):
+                    self._load_t.append(float(tk))
+                    self._load_dtau.append(d)
+            self._tau_last = tau[-1].copy()
+            while self._load_t and self._load_t[0] < horizon:
+                self._load_t.pop(0)
+                self._load_dtau.pop(0)
+            if self._load_t:
+                bound = bound + velocity_tracking_bound(
+                    t[sel], self._load_t, self._load_dtau, self._load_envelope,
+                    margin=cfg.velocity_tracking_margin, floor=0.0)
         if not self._command_resolved:
             r = unresolved_command_bound(t, u, self._T, state=self._r)
             self._r = r[-1].copy()
