@@ -156,3 +156,17 @@ def test_health_config_validation_names_the_field():
     bad = hl.HealthConfig(velocity_tracking_margin=0.5, max_tcp_speed_m_per_s=-1.0)
     paths = [p for p, _ in hl.validate_health_config(bad)]
     assert "health.velocity_tracking_margin" in paths and "health.max_tcp_speed_m_per_s" in paths
+
+
+def test_load_envelope_peaks_at_one_over_J_omega_e_for_a_critically_damped_joint():
+    J, w = np.array([0.2]), 300.0
+    env = hl.load_envelope(J, J * w ** 2, 2 * J * w)
+    assert env(np.array([0.0]))[0, 0] == pytest.approx(1 / (0.2 * w * np.e), rel=1e-4)
+    assert env(np.array([1.0 / w]))[0, 0] == pytest.approx(1 / (0.2 * w * np.e), rel=1e-4)
+    assert env(np.array([40.0 / w]))[0, 0] < 1e-12
+    # Overdamped (the PI loop's Ki, Kv): the same formula through distinct roots.
+    env2 = hl.load_envelope(J, np.array([10.0]), np.array([50.0]))
+    t = np.linspace(0, 2, 20001)
+    p1, p2 = np.roots([0.2, 50.0, 10.0])
+    g = (np.exp(p1 * t) - np.exp(p2 * t)) / (0.2 * (p1 - p2))
+    assert env2(np.array([0.0]))[0, 0] == pytest.approx(np.abs(g).max(), rel=1e-3)
