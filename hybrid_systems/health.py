@@ -601,26 +601,21 @@ class HealthMonitor:
         if old is None or score(result) > score(old):
             self._worst[result.name] = result
 
-    def _load_torques(self, q, force_W):
-        """|J_v(q)^T F| per sample and joint (the contact force at the TCP)."""
+    def _kinematics(self, q, *, jacobian):
+        """TCP positions (samples, 3) and, with ``jacobian``, the arm's
+        translational TCP Jacobians (samples, 3, n), one posture update each."""
         from pydrake.multibody.tree import JacobianWrtVariable
-        out = np.empty((q.shape[0], self._n))
-        world = self._plant.world_frame()
+        plant, ctx, world = self._plant, self._plant_context, self._plant.world_frame()
+        p = np.empty((q.shape[0], 3))
+        J = np.empty((q.shape[0], 3, self._n)) if jacobian else None
         for k in range(q.shape[0]):
-            self._plant.SetPositions(self._plant_context, self._instance, q[k])
-            Jv = self._plant.CalcJacobianTranslationalVelocity(
-                self._plant_context, JacobianWrtVariable.kV, self._tcp, np.zeros(3), world, world)
-            out[k] = Jv[:, self._arm_velocities].T @ force_W[k]
-        return out
-
-    def _tcp_positions(self, q):
-        out = np.empty((q.shape[0], 3))
-        world = self._plant.world_frame()
-        for k in range(q.shape[0]):
-            self._plant.SetPositions(self._plant_context, self._instance, q[k])
-            out[k] = self._plant.CalcRelativeTransform(self._plant_context, world,
-                                                       self._tcp).translation()
-        return out
+            plant.SetPositions(ctx, self._instance, q[k])
+            p[k] = self._tcp.CalcPoseInWorld(ctx).translation()
+            if jacobian:
+                J[k] = plant.CalcJacobianTranslationalVelocity(
+                    ctx, JacobianWrtVariable.kV, self._tcp, np.zeros(3), world,
+                    world)[:, self._arm_velocities]
+        return p, J
 
     def update(self, context):
         """Checks the samples logged since the last call; returns the new failures
@@ -685,9 +680,10 @@ class HealthMonitor:
         bound = velocity_tracking_bound(
             t[sel], self._steps_t, self._steps_du, self._envelope,
             margin=cfg.velocity_tracking_margin, floor=cfg.velocity_tracking_floor_rad_per_s)
+        p_all, J_all = self._kinematics(q, jacobian=self._has_contact)
         if self._has_contact:
             # Contact loads: the joint torques J_v^T F of the logged contact force.
-            tau = self._load_torques(q, data[self._contact_cols].T)
+            tau = np.einsum("sjn,sj->sn", J_all, data[self._contact_cols].T)
             if self._tau_last is None:
                 self._tau_last = np.zeros(self._n)
             previous = np.vstack([self._tau_last[None, :], tau[:-1]]) if first else tau[:-1]
@@ -712,9 +708,7 @@ class HealthMonitor:
         out.append(check_velocity_tracking(t[sel], v[sel], v_hat[sel], bound))
         self._v_hat = v_hat[-1].copy()
         # TCP motion
-        p = self._tcp_positions(q[sel])
-        if not first:
-            p = np.vstack([self._p_last[None, :], p])
+        p = p_all if first else np.vstack([self._p_last[None, :], p_all[1:]])
         out.append(check_tcp_speed(t, p, cfg.max_tcp_speed_m_per_s))
         self._p_last = p[-1].copy()
         g = self.geometry

@@ -63,7 +63,7 @@ def test_shipped_fmu_scenarios_and_the_finding():
     assert not v.stable and v.stiffness_limit_N_per_m < 1e9
 
 
-def _wall_run(tmp_path, stiffness):
+def _wall_run(tmp_path, stiffness, *, run=True):
     from hybrid_systems.health import HealthConfig
     from hybrid_systems.runner import run_scenario
     from hybrid_systems.scenario import load_scenario
@@ -73,6 +73,8 @@ def _wall_run(tmp_path, stiffness):
     s, name, folder = load_scenario(REPO / "scenarios" / "test_scenarios.yaml", "Defaults",
                                     scenario_text=text)
     verdict = fmu_coupling_verdict(s, scenario_dir=folder)
+    if not run:
+        return verdict, None
     s.health = HealthConfig(stop_on_violation=False)   # record every check to the end
     result = run_scenario(s, name=name, out_dir=tmp_path / f"k{stiffness:g}",
                           scenario_dir=folder, progress=False)
@@ -80,7 +82,7 @@ def _wall_run(tmp_path, stiffness):
 
 
 def test_runs_on_both_sides_of_the_predicted_limit(tmp_path):
-    low, _ = _wall_run(tmp_path, 1.0)
+    low, _ = _wall_run(tmp_path, 1.0, run=False)
     limit = low.stiffness_limit_N_per_m
     below, run_below = _wall_run(tmp_path, 0.5 * limit)
     above, run_above = _wall_run(tmp_path, 5.0 * limit)

@@ -52,6 +52,8 @@ __all__ = [
     "tcp_coupling_model",
     "fmu_parameter_values",
     "fmu_coupling_verdict",
+    "coupling_problem",
+    "servo_gains",
 ]
 
 
@@ -405,3 +407,22 @@ def servo_gains(scenario):
     if loop.servo_damping_N_m_s_per_rad is not None:
         b = np.asarray(loop.servo_damping_N_m_s_per_rad, float)
     return np.asarray(k, float), np.asarray(b, float)
+
+
+def coupling_problem(scenario, *, scenario_dir=None):
+    """A message for scenario validation when the FMU coupling is predicted
+    unstable (None when it is stable or there is no FMU environment).
+
+    The lead's validation pass reports it at ``environment`` (exit 2) unless
+    the user allows it explicitly.
+    """
+    verdict = fmu_coupling_verdict(scenario, scenario_dir=scenario_dir)
+    if verdict is None or verdict.stable:
+        return None
+    return (f"the explicit FMU coupling is predicted unstable: spectral radius "
+            f"{verdict.spectral_radius:.6g} > 1 for stiffness {verdict.stiffness_N_per_m:.4g} "
+            f"N/m, damping {verdict.damping_N_s_per_m:.4g} N s/m, tool mass "
+            f"{verdict.effective_mass_kg:.4g} kg at the TCP, communication step "
+            f"{verdict.step_s:.4g} s; stable up to {verdict.stiffness_limit_N_per_m:.4g} N/m "
+            f"(k < (c / h)(1 - c h / m) for the free mass, docs/environments.md): lower the "
+            f"stiffness, raise the damping or shorten environment.communication_step_s")
