@@ -26,7 +26,7 @@ import pandas as pd
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from hybrid_systems.config import DIRECTION_NAMES
-from hybrid_systems.health import HealthMonitor
+from hybrid_systems.health import HealthCheckFailed, HealthMonitor
 from hybrid_systems.metrics import compute_metrics
 from hybrid_systems.plotting import plot_run
 from hybrid_systems.scenario import PlanarArm, dump_scenario
@@ -180,6 +180,10 @@ def run_scenario(scenario, *, name, out_dir, scenario_dir=None, meshcat=None, ht
         if debug:
             traceback.print_exc()
     wall = time.perf_counter() - wall_start
+    if status == "ok" and monitor is not None and monitor.failed():
+        # Checks that recorded without stopping (health.stop_on_violation: false).
+        exc = HealthCheckFailed(monitor.failed(), time_s=context.get_time())
+        status, reason = "failed", f"{type(exc).__name__}: {exc}"
     sim_time = context.get_time()
     station.close()
     if meshcat is not None and html:

@@ -93,3 +93,6 @@ def test_runs_on_both_sides_of_the_predicted_limit(tmp_path):
           f"{ha['environment_passivity']}, peak {run_above.metrics['peak_contact_force_N']:.4g} N")
     assert hb["environment_passivity"]["passed"] and hb["tcp_speed"]["passed"]
     assert not ha["environment_passivity"]["passed"]
+    assert run_below.metrics["status"] == "ok"
+    assert run_above.metrics["status"] == "failed"
+    assert "environment_passivity" in run_above.metrics["reason"]
