@@ -275,7 +275,6 @@ def tcp_coupling_model(plant, context, *, tcp_frame, axis_W, model_instance,
     Jn = n @ J
     # Only the arm's velocities: the rest (a plate, say) is not the tool.
     arm = np.zeros(plant.num_velocities(), bool)
-    start = None
     for index in plant.GetJointIndices(model_instance):
         joint = plant.get_joint(index)
         if joint.num_velocities() > 0:
@@ -283,7 +282,6 @@ def tcp_coupling_model(plant, context, *, tcp_frame, axis_W, model_instance,
     Ma = M[np.ix_(arm, arm)]
     Jna = Jn[arm]
     mass = 1.0 / float(Jna @ np.linalg.solve(Ma, Jna))
-    del start
     ks = 0.0 if servo_stiffness_N_m_per_rad is None else _series_along(
         Jna, servo_stiffness_N_m_per_rad)
     bs = 0.0 if servo_damping_N_m_s_per_rad is None else _series_along(
