@@ -21,6 +21,7 @@ import argparse
 import json
 import sys
 import traceback
+import warnings
 from pathlib import Path
 
 from hybrid_systems.errors import HybridSystemsError
@@ -36,6 +37,9 @@ def _add_scenario_args(p, *, text=True):
     p.add_argument("file", help="scenario YAML file")
     p.add_argument("--scenario", default=None,
                    help="scenario name in the file (needed when it holds several)")
+    p.add_argument("--allow-unstable-coupling", action="store_true",
+                   help="run an FMU environment whose explicit coupling is predicted unstable "
+                        "(a warning instead of exit 2; the health checks judge the run)")
     if text:
         p.add_argument("--scenario_text", default=None,
                        help="YAML overrides applied on top of the scenario")
@@ -94,9 +98,14 @@ def _parser():
 
 
 def _load(args):
-    from hybrid_systems.scenario import load_scenario
-    scenario, name, scenario_dir = load_scenario(
-        args.file, args.scenario, scenario_text=getattr(args, "scenario_text", None))
+    from hybrid_systems.scenario import CouplingWarning, load_scenario
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", CouplingWarning)
+        scenario, name, scenario_dir = load_scenario(
+            args.file, args.scenario, scenario_text=getattr(args, "scenario_text", None),
+            allow_unstable_coupling=getattr(args, "allow_unstable_coupling", False))
+    for item in caught:
+        print(f"warning: {item.message}", file=sys.stderr)
     return scenario, name, scenario_dir
 
 
@@ -119,8 +128,11 @@ def _writable_folder(path):
 
 
 def _cmd_run(args):
+    from hybrid_systems.resolve import resolve_scenario
     from hybrid_systems.runner import run_scenario
     scenario, name, scenario_dir = _load(args)
+    # load_scenario validated it: resolve without validating a second time.
+    scenario = resolve_scenario(scenario, scenario_dir, validate=False)
     out = _writable_folder(Path(args.out) if args.out else Path("results") / name)
     meshcat = None
     if args.meshcat:

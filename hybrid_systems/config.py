@@ -53,6 +53,8 @@ __all__ = [
     "PlanarArm",
     "RobotConfig",
     "Scenario",
+    "HealthConfig",
+    "COUPLING_CHECKS",
 ]
 
 #: Names of the 6 Cartesian directions, in Drake's spatial-vector order.
@@ -417,9 +419,19 @@ class FmuEnvironment:
     # declares none, and a gain design needs
     # ``gain_design.stiffness_estimate_N_per_m`` (the stiffness is never guessed).
     stiffness_parameters: Optional[list[str]] = None
+    # Names of the FMU parameters that damp the contact facing the tool,
+    # N s/m, summed (our GuidedSpring FMU: [contact_damping]); with
+    # ``stiffness_parameters`` they feed the coupling check before a run
+    # (docs/environments.md). None: our own FMUs declare theirs by model name.
+    damping_parameters: Optional[list[str]] = None
     # Communication step, s: an integer multiple (>= 1) of the plant step.
     # None: the plant step.
     communication_step_s: Optional[float] = None
+    # What validation does when the explicit coupling is predicted unstable
+    # (docs/environments.md): "refuse" (exit 2, with the numbers) or "warn"
+    # (run anyway; the health checks then judge the run). The CLI's
+    # --allow-unstable-coupling sets "warn".
+    coupling_check: str = "refuse"
 
 
 @dataclass
@@ -453,6 +465,9 @@ class GainDesignConfig:
     domain: str = "discrete"
 
 
+#: Allowed values of ``environment.coupling_check`` (FMU environments).
+COUPLING_CHECKS = ("refuse", "warn")
+
 #: Allowed values of ``logging.measured_force``.
 MEASURED_FORCE_LOGGING = ("controller_samples", "every_sample")
 
@@ -482,6 +497,41 @@ def default_plant_config():
     """
     return MultibodyPlantConfig(time_step=0.001, discrete_contact_approximation="sap",
                                 contact_model="point", penetration_allowance=0.0005)
+
+
+# --------------------------------------------------------------------------
+# Health checks
+
+@dataclass
+class HealthConfig:
+    """Limits of the health checks run during every run (docs/health.md gives
+    each one's reason); a run that violates one ends ``status: failed``."""
+
+    # Run the checks at all.
+    enabled: bool = True
+    # Stop the run at the first chunk with a violation (else only record it).
+    stop_on_violation: bool = True
+    # Safety factor on the derived velocity-loop deviation from eq. (6),
+    # dimensionless (>= 1).
+    velocity_tracking_margin: float = 3.0
+    # Absolute allowance on the joint-velocity tracking error, rad/s (>= 0):
+    # contact loads and joint coupling the decoupled lag model leaves out.
+    velocity_tracking_floor_rad_per_s: float = 2e-3
+    # Penetration beyond the static depth its force explains, as a fraction
+    # of the environment's travel (plate travel, wall thickness), dimensionless.
+    penetration_fraction_of_travel: float = 0.1
+    # Travel assumed for an FMU that declares none (no `travel` parameter), m.
+    default_travel_m: float = 0.03
+    # The arm's maximum TCP speed, m/s (the YuMi's is 1.5 m/s).
+    max_tcp_speed_m_per_s: float = 1.5
+    # Largest contact force that may pull the tool (tool-on-environment force
+    # against the into-environment direction), N: contact_threshold_N of metrics.
+    adhesion_tolerance_N: float = 0.05
+    # Work the environment may return beyond what it received, absolute, J.
+    passivity_tolerance_J: float = 1e-5
+    # ... and relative to the largest work it has received so far.
+    passivity_relative_tolerance: float = 0.1
+
 
 
 # --------------------------------------------------------------------------
@@ -554,3 +604,5 @@ class Scenario:
     initial_joint_velocities_rad_per_s: Optional[list[float]] = None
     # What is logged.
     logging: LoggingConfig = field(default_factory=LoggingConfig)
+    # Limits of the checks that judge the run's physics (docs/health.md).
+    health: HealthConfig = field(default_factory=HealthConfig)
