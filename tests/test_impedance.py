@@ -1,0 +1,153 @@
+"""Impedance control at the velocity interface (compliance_laws, compliance_systems).
+
+The law against hand derivations (identity Jacobian; the Cartesian lag for
+unequal time constants; the paper's force law as the special case
+M = T B / (1 + P)), the design rule against the closed loop's poles
+(continuous: exact; sampled: the hybrid's discrete design as the special
+case), and closed loops on the YuMi arm (rig of test_admittance.py).
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from test_admittance import _finalized_yumi, run_yumi
+
+from hybrid_systems.analysis import design as hybrid_design
+from hybrid_systems.control import compliance_laws as cl
+from hybrid_systems.control import laws
+from hybrid_systems.control.compliance_systems import (ImpedanceController,
+                                                       ImpedanceVelocityController)
+from hybrid_systems.errors import ConfigError
+
+T_VR, TS, K_E = 0.03, 0.04, 1000.0
+
+
+def _call(**overrides):
+    args = dict(jacobian=np.eye(3), pose_error=[0.01, 0.02, 0.0], force_measured=[1.0, 0.0, -4.0],
+                force_desired=[0.0, 0.0, -5.0], joint_velocity=[0.1, -0.2, 0.05],
+                selection=[0, 0, 1], mass=[2.0, 2.0, 2.0], damping=[100.0, 100.0, 100.0],
+                stiffness=[500.0, 500.0, 500.0], time_constants_s=[T_VR] * 3)
+    args.update(overrides)
+    return cl.impedance_velocity_command(**args), args
+
+
+def test_command_by_hand_on_an_identity_jacobian():
+    # u = v + T/M (f_e - B v + K_s x_e), K_s = 0 in the force row z.
+    q_r, a = _call()
+    v = np.array(a["joint_velocity"])
+    f_e = np.array(a["force_desired"]) - np.array(a["force_measured"])
+    K_s = np.array([500.0, 500.0, 0.0])
+    expected = v + T_VR / 2.0 * (f_e - 100.0 * v + K_s * np.array(a["pose_error"]))
+    np.testing.assert_allclose(q_r, expected, rtol=1e-14)
+    # Row x by hand: 0.1 + 0.015 (-1 - 10 + 5) = 0.01.
+    assert q_r[0] == pytest.approx(0.01, rel=1e-12)
+
+
+def test_closed_loop_acceleration_is_the_target_for_unequal_time_constants():
+    # T q'' + q' = q'_r  =>  x'' = J T^-1 (q'_r - q'); with q' = J^+ x' (row space) the
+    # Cartesian acceleration must be M^-1 (f_e - B x' + K x_e).
+    rng = np.random.default_rng(4)
+    J = rng.normal(size=(3, 5))
+    T = np.array([0.02, 0.03, 0.04, 0.025, 0.05])
+    xdot = rng.normal(size=3)
+    qd = np.linalg.pinv(J) @ xdot
+    M, B, K = np.array([1.0, 2.0, 3.0]), np.array([50.0, 60.0, 70.0]), np.array([100.0, 0, 300])
+    x_e, f, f_d = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3)
+    q_r = cl.impedance_velocity_command(jacobian=J, pose_error=x_e, force_measured=f,
+                                        force_desired=f_d, joint_velocity=qd,
+                                        selection=np.zeros(3), mass=M, damping=B, stiffness=K,
+                                        time_constants_s=T)
+    xddot = J @ ((q_r - qd) / T)
+    np.testing.assert_allclose(xddot, (f_d - f - B * xdot + K * x_e) / M, rtol=1e-9)
+
+
+def test_natural_mass_gives_the_papers_force_law():
+    # M = T B / (1 + P), K = 0 (all rows force): u = -P x' + (1 + P)/B f_e, i.e. the
+    # modified law with S = I (so (S J)^+ = J^+), D = B / (1 + P) and feedback P.
+    rng = np.random.default_rng(5)
+    J = rng.normal(size=(6, 7))
+    B, P = 150.0, 0.5
+    f, f_d, qd, x_e = (rng.normal(size=6), rng.normal(size=6), rng.normal(size=7),
+                       rng.normal(size=6))
+    ours = cl.impedance_velocity_command(
+        jacobian=J, pose_error=x_e, force_measured=f, force_desired=f_d, joint_velocity=qd,
+        selection=np.ones(6), mass=np.full(6, T_VR * B / (1 + P)), damping=np.full(6, B),
+        stiffness=np.full(6, 1e3), time_constants_s=[T_VR] * 7)
+    hybrid = laws.modified_velocity_command(
+        jacobian=J, pose_error=x_e, force_measured=f, force_desired=f_d, joint_velocity=qd,
+        selection=np.ones(6), position_gain=np.full(7, 1.0), damping=np.full(6, B / (1 + P)),
+        velocity_feedback=np.full(6, P))
+    np.testing.assert_allclose(ours, hybrid, rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("ratio", [0.4, 0.7, 1.0])
+def test_continuous_design_gives_the_target_ratio_exactly(ratio):
+    M, K = 2.0, 500.0
+    B = cl.design_impedance_damping(mass_kg=M, env_stiffness_N_per_m=K_E, time_constant_s=T_VR,
+                                    damping_ratio=ratio, stiffness_N_per_m=K)
+    assert B == pytest.approx(2 * ratio * math.sqrt(M * (K + K_E)), rel=1e-14)
+    A, _ = cl.impedance_row_loop(mass_kg=M, damping_N_s_per_m=B, stiffness_N_per_m=K,
+                                 env_stiffness_N_per_m=K_E, time_constant_s=T_VR)
+    s = np.linalg.eigvals(A)
+    assert cl.least_damping_ratio(s) == pytest.approx(ratio, abs=1e-6)
+    # omega_n^2 = (K + K_e) / M.
+    assert np.prod(s).real == pytest.approx((K + K_E) / M, rel=1e-9)
+
+
+def test_sampled_loop_with_the_natural_mass_is_the_hybrid_sampled_loop():
+    B = 140.0
+    _, Phi = cl.impedance_row_loop(mass_kg=T_VR * B, damping_N_s_per_m=B, stiffness_N_per_m=0.0,
+                                   env_stiffness_N_per_m=K_E, time_constant_s=T_VR, period_s=TS)
+    np.testing.assert_allclose(Phi, hybrid_design.sampled_force_loop_1d(K_E, T_VR, B, 0.0, TS),
+                               atol=1e-13)
+
+
+@pytest.mark.parametrize("ratio", [0.5, 0.7])
+def test_sampled_design_gives_the_target_ratio(ratio):
+    M = 3.0
+    B = cl.design_impedance_damping(mass_kg=M, env_stiffness_N_per_m=K_E, time_constant_s=T_VR,
+                                    damping_ratio=ratio, period_s=TS)
+    _, Phi = cl.impedance_row_loop(mass_kg=M, damping_N_s_per_m=B, stiffness_N_per_m=0.0,
+                                   env_stiffness_N_per_m=K_E, time_constant_s=T_VR, period_s=TS)
+    assert cl.least_damping_ratio(np.linalg.eigvals(Phi), TS) == pytest.approx(ratio, abs=1e-9)
+
+
+def test_sampled_critical_design_with_the_natural_mass_is_the_hybrid_design():
+    D = hybrid_design.discrete_damping_for_ratio_1d(K_E, T_VR, 1.0, 0.0, TS)   # 165.05
+    B = cl.design_impedance_damping(mass_kg=T_VR * D, env_stiffness_N_per_m=K_E,
+                                    time_constant_s=T_VR, damping_ratio=1.0, period_s=TS)
+    assert B == pytest.approx(D, rel=1e-6)
+
+
+def test_a_heavy_target_mass_cannot_be_critically_damped_at_the_papers_period():
+    # M = 1 kg needs u = (1 - T B / M) x' ~ -4 x': the sampled velocity feedback caps zeta.
+    with pytest.raises(ConfigError, match="largest reached"):
+        cl.design_impedance_damping(mass_kg=1.0, env_stiffness_N_per_m=K_E, time_constant_s=T_VR,
+                                    damping_ratio=1.0, period_s=TS)
+
+
+def test_impedance_needs_time_constants():
+    with pytest.raises(ConfigError, match="time constants"):
+        ImpedanceVelocityController(_finalized_yumi(), ImpedanceController())
+
+
+def test_closed_loop_force_row_reaches_the_desired_force():
+    cfg = ImpedanceController()
+    run = run_yumi(cfg, duration_s=2.0, selection=[0, 0, 0, 0, 0, 1.0],
+                   desired_wrench=[0, 0, 0, 0, 0, -5.0], spring_gap_m=0.002)
+    f_z = run["f"][:, 5]
+    assert f_z[-1] == pytest.approx(-5.0, abs=0.02)
+    assert np.linalg.norm(run["p"][:, :2] - run["p0"][:2], axis=1).max() < 2e-4
+    assert f_z.min() > -5.0 * 1.02
+
+
+def test_closed_loop_static_stiffness_is_K():
+    # No contact: f_d = +2 N in x on a position (K) row moves the TCP by f / K.
+    cfg = ImpedanceController()
+    run = run_yumi(cfg, duration_s=2.0, selection=np.zeros(6),
+                   desired_wrench=[0, 0, 0, 2.0, 0, 0])
+    dx = run["p"][-1] - run["p0"]
+    assert dx[0] == pytest.approx(2.0 / cfg.stiffness_N_per_m[0], rel=0.01)
+    assert abs(dx[1]) < 1e-5 and abs(dx[2]) < 1e-5
