@@ -1,0 +1,405 @@
+"""Peg-in-hole: a square peg on the YuMi gripper and a hole fixture of box primitives.
+
+Native Drake model, added to a MultibodyPlant before ``Finalize()`` by
+:func:`AddPegInHole` (in the style of ``native.AddGuidedSpring``):
+
+- **peg** (model instance ``peg``): a box ``peg_side_m x peg_side_m x
+  peg_length_m`` of mass ``peg_mass_kg``, WELDED to the gripper body
+  ``gripper_r``, i.e. downstream of the F/T weld ``ft_sensor_weld``: the wrist
+  sensor sees its weight and inertia (and compensates them like the
+  gripper's). The peg's axis is the TCP's z axis; its tip face (the body
+  origin, frame ``peg_tip``) lies ``peg_tip_offset_m`` beyond the TCP along
+  the TCP's z (0: the tip face centre IS the TCP). The tool-tip sphere
+  ``tool_tip`` loses its proximity role: the peg is the only collision
+  geometry of the tool.
+- **fixture** (model instance ``hole_fixture``): one body welded to the
+  world, frame H at the centre of the hole's entrance (top of the straight
+  bore), z along the hole axis pointing OUT of the hole. Four wall boxes
+  around a square bore of side ``s = peg_side_m + clearance_m`` (clearance =
+  bore side minus peg side: ``clearance_m / 2`` per side when centred), a
+  bottom box at ``hole_depth_m`` below the entrance, and, with
+  ``chamfer_width_m > 0``, four tilted boxes ON the walls whose inner faces
+  slope from the bore edge (z = 0) outward by ``chamfer_width_m`` at
+  ``chamfer_angle_deg`` above the horizontal: a funnel of height
+  ``w tan(angle)`` above the entrance.
+- **pose error**: the task's nominal hole frame N is ``hole_position_m``
+  (or ``gap_m`` below the peg tip of the initial pose, with the hole axis
+  along W z); the real fixture is ``X_WH = X_WN * Translation([dx, dy, 0]) *
+  RotX(tilt_x) * RotY(tilt_y)`` with ``lateral_offset_m = [dx, dy]`` and
+  ``tilt_rad = [tilt_x, tilt_y]`` (tilt about the nominal entrance centre).
+
+Contact (``contact_model``):
+
+- ``"point"`` (default, for sweeps): compliant point contact, stiffness
+  ``contact_stiffness_N_per_m`` exactly for the pair (each side 2 k, as in
+  native.py), linear damping ``contact_damping_N_s_per_m`` (SAP relaxation
+  time c / k), Coulomb ``friction_coefficient``. Box-box point contact gives
+  one point per touching pair (the deepest), so a face-on-face contact acts
+  at one point: fine for forces, coarse for torques.
+- ``"hydroelastic"``: compliant peg (``peg_hydroelastic_modulus_Pa``), rigid
+  fixture, hydroelastic margin ``hydroelastic_margin_m`` on both (Drake's
+  guide: about 10 um at a 1 ms step; it must stay well below the clearance
+  per side), Hunt-Crossley dissipation ``hunt_crossley_dissipation_s_per_m``.
+  The plant's contact model is set to ``hydroelastic_with_fallback``.
+"""
+
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+
+from pydrake.geometry import (
+    AddCompliantHydroelasticProperties,
+    AddContactMaterial,
+    AddRigidHydroelasticProperties,
+    Box,
+    ProximityProperties,
+    Role,
+)
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.multibody.plant import ContactModel, CoulombFriction
+from pydrake.multibody.tree import FixedOffsetFrame, SpatialInertia, WeldJoint
+
+from hybrid_systems.arm import GRIPPER_BODY_NAME, TCP_FRAME_NAME, TOOL_TIP_GEOMETRY_NAME
+from hybrid_systems.environments.native import ContactForceMonitor
+from hybrid_systems.errors import ConfigError, DimensionError
+
+__all__ = [
+    "PegInHole",
+    "PegInHoleEnvironment",
+    "AddPegInHole",
+    "hole_box_layout",
+    "PEG_BODY_NAME",
+    "PEG_TIP_FRAME_NAME",
+    "FIXTURE_BODY_NAME",
+]
+
+PEG_BODY_NAME = "peg"
+PEG_TIP_FRAME_NAME = "peg_tip"
+FIXTURE_BODY_NAME = "hole_fixture"
+#: Mass given to the welded fixture body (only has to be valid), kg.
+_FIXTURE_MASS_KG = 1.0
+CONTACT_MODELS = ("point", "hydroelastic")
+
+
+@dataclass
+class PegInHole:
+    """A square peg on the gripper and a square hole in a fixture (box primitives)."""
+
+    # Side of the square peg, m (> 0).
+    peg_side_m: float = 0.010
+    # Length of the peg along the tool axis, m (> 0).
+    peg_length_m: float = 0.040
+    # Mass of the peg, kg (> 0); uniform box inertia.
+    peg_mass_kg: float = 0.02
+    # Distance of the peg's tip face beyond the TCP along the TCP's z axis, m
+    # (0: the tip face centre is the TCP; > 0: the tip is further out).
+    peg_tip_offset_m: float = 0.0
+    # Diametral clearance: bore side minus peg side, m (> 0; 0.1-0.5 mm
+    # typical). Per side, when centred: clearance_m / 2.
+    clearance_m: float = 0.0003
+    # Depth of the bore from its entrance to the bottom, m (> 0).
+    hole_depth_m: float = 0.020
+    # Thickness of the four walls, m (> 0).
+    wall_thickness_m: float = 0.010
+    # Thickness of the bottom plate, m (> 0).
+    bottom_thickness_m: float = 0.005
+    # Horizontal width of the chamfer at the entrance, m (>= 0; 0: none).
+    chamfer_width_m: float = 0.0
+    # Angle of the chamfer's faces above the horizontal, deg (in (0, 90)).
+    chamfer_angle_deg: float = 45.0
+    # Nominal centre of the hole's entrance, W, m. None: on the peg axis,
+    # gap_m below the peg tip of the initial pose (the hole axis along W z).
+    hole_position_m: Optional[list[float]] = None
+    # Gap between the peg tip and the nominal entrance at the start, m (> 0;
+    # used when hole_position_m is None; measured to the chamfer top if any
+    # only through hole_position_m).
+    gap_m: float = 0.005
+    # Fixture position error: offset of the real hole from the nominal in W
+    # x and y, m.
+    lateral_offset_m: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    # Fixture tilt error about W x and y through the nominal entrance, rad.
+    tilt_rad: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    # "point" (compliant point contact) or "hydroelastic" (compliant peg,
+    # rigid fixture).
+    contact_model: str = "point"
+    # Point contact: stiffness of the peg-fixture pair, N/m (> 0). Default:
+    # a gripped peg (finger compliance in series with the contact), 50 um at
+    # 5 N. The force controllers' gains must be designed for it
+    # (docs/compliance_controllers.md, docs/assembly.md).
+    contact_stiffness_N_per_m: float = 1.0e5
+    # Point contact: linear damping of the pair, N s/m (>= 0). Default: a
+    # damping ratio of about 0.5 for 0.3 kg (gripper and peg) on 1e5 N/m.
+    contact_damping_N_s_per_m: float = 60.0
+    # Coulomb friction coefficient peg on fixture (static = dynamic, >= 0).
+    friction_coefficient: float = 0.2
+    # Hydroelastic: modulus of the compliant peg, Pa (> 0).
+    peg_hydroelastic_modulus_Pa: float = 1.0e8
+    # Hydroelastic: margin of both geometries, m (>= 0); Drake suggests about
+    # 1e-5 at a 1 ms step; keep it well below clearance_m / 2.
+    hydroelastic_margin_m: float = 1.0e-5
+    # Hydroelastic: Hunt-Crossley dissipation, s/m (>= 0).
+    hunt_crossley_dissipation_s_per_m: float = 5.0
+
+
+@dataclass(frozen=True)
+class PegInHoleEnvironment:
+    """What :func:`AddPegInHole` added.
+
+    Attributes
+    ----------
+    peg_body, fixture_body : RigidBody
+    peg_instance, fixture_instance : ModelInstanceIndex
+    peg_geometry_id : GeometryId
+    fixture_geometry_ids : dict name -> GeometryId (walls, bottom, chamfers)
+    peg_tip_frame : Frame  (``peg_tip`` on the peg; z along the TCP's z)
+    X_WN : RigidTransform  nominal hole frame (what the task believes)
+    X_WH : RigidTransform  real hole frame (with the pose error)
+    bore_side_m, clearance_m, hole_depth_m : float
+    contact_model : str
+    """
+
+    peg_body: object
+    fixture_body: object
+    peg_instance: object
+    fixture_instance: object
+    peg_geometry_id: object
+    fixture_geometry_ids: dict
+    peg_tip_frame: object
+    X_WN: RigidTransform
+    X_WH: RigidTransform
+    bore_side_m: float
+    clearance_m: float
+    hole_depth_m: float
+    contact_model: str
+    name: str = "peg_in_hole"
+
+    def AddContactForceMonitor(self, *, builder, plant):
+        """A ContactForceMonitor of the peg (output ``F_contact_W``: the force the
+        peg exerts on the fixture, W). Precondition: plant finalized, in builder."""
+        monitor = builder.AddNamedSystem(
+            f"{self.name}_contact_monitor",
+            ContactForceMonitor(plant=plant, tool_body_name=PEG_BODY_NAME))
+        builder.Connect(plant.GetOutputPort("contact_results"),
+                        monitor.GetInputPort("contact_results"))
+        return monitor
+
+    def insertion_depth_m(self, plant, plant_context):
+        """Depth of the peg tip below the REAL entrance along the hole axis, m
+        (< 0 above it)."""
+        X_WP = self.peg_tip_frame.CalcPoseInWorld(plant_context)
+        return -float(self.X_WH.inverse().multiply(X_WP.translation())[2])
+
+
+def _positive(value, name, *, allow_zero=False):
+    ok = value is not None and np.isfinite(value) and (value >= 0 if allow_zero else value > 0)
+    if not ok:
+        raise ConfigError(f"must be {'>= 0' if allow_zero else '> 0'}", field=name, value=value)
+    return float(value)
+
+
+def _vector(value, n, name):
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (n,):
+        raise DimensionError(f"{name} must have shape ({n},); got {arr.shape} ({value!r})")
+    if not np.all(np.isfinite(arr)):
+        raise ConfigError("must be finite", field=name, value=arr.tolist())
+    return arr
+
+
+def hole_box_layout(config):
+    """The fixture's boxes in the hole frame H: list of (name, X_HB, size (3,)).
+
+    Bore of side s = peg_side + clearance centred on the z axis, entrance at
+    z = 0, bottom face at z = -depth. Walls ``wall_+x``/``wall_-x`` are
+    ``t x (s + 2t) x depth`` at x = +-(s + t)/2; ``wall_+y``/``wall_-y`` are
+    ``s x t x depth`` at y = +-(s + t)/2; ``bottom`` covers the whole
+    footprint. A chamfer box ``chamfer_<side>`` of length ``s + 2 w`` along its
+    side has its inner face on the line from (s/2, 0) to (s/2 + w, w tan a)
+    (for +x; the others by symmetry) and its thickness ``w`` behind that face.
+    """
+    prefix = "environment"
+    a = _positive(config.peg_side_m, f"{prefix}.peg_side_m")
+    c = _positive(config.clearance_m, f"{prefix}.clearance_m")
+    depth = _positive(config.hole_depth_m, f"{prefix}.hole_depth_m")
+    t = _positive(config.wall_thickness_m, f"{prefix}.wall_thickness_m")
+    b = _positive(config.bottom_thickness_m, f"{prefix}.bottom_thickness_m")
+    w = _positive(config.chamfer_width_m, f"{prefix}.chamfer_width_m", allow_zero=True)
+    s = a + c
+    boxes = [
+        ("wall_+x", RigidTransform([0.5 * (s + t), 0.0, -0.5 * depth]), np.array([t, s + 2 * t, depth])),
+        ("wall_-x", RigidTransform([-0.5 * (s + t), 0.0, -0.5 * depth]), np.array([t, s + 2 * t, depth])),
+        ("wall_+y", RigidTransform([0.0, 0.5 * (s + t), -0.5 * depth]), np.array([s, t, depth])),
+        ("wall_-y", RigidTransform([0.0, -0.5 * (s + t), -0.5 * depth]), np.array([s, t, depth])),
+        ("bottom", RigidTransform([0.0, 0.0, -depth - 0.5 * b]), np.array([s + 2 * t, s + 2 * t, b])),
+    ]
+    if w > 0.0:
+        angle_deg = config.chamfer_angle_deg
+        if not (np.isfinite(angle_deg) and 0.0 < angle_deg < 90.0):
+            raise ConfigError("must be in (0, 90)", field=f"{prefix}.chamfer_angle_deg",
+                              value=angle_deg)
+        phi = np.radians(angle_deg)
+        length = w / np.cos(phi)                # along the slope
+        # +x side: slope direction d = (cos, sin) in (x, z), inner normal n = (-sin, cos).
+        mid = np.array([0.5 * s + 0.5 * w, 0.5 * w * np.tan(phi)])
+        n_in = np.array([-np.sin(phi), np.cos(phi)])
+        centre = mid - 0.5 * w * n_in           # the box lies behind its inner face
+        for name, yaw in (("chamfer_+x", 0.0), ("chamfer_+y", 0.5 * np.pi),
+                          ("chamfer_-x", np.pi), ("chamfer_-y", -0.5 * np.pi)):
+            # Box frame for +x: rotated about y by -phi so its x axis is the slope.
+            R_side = RotationMatrix.MakeZRotation(yaw)
+            R = R_side.multiply(RotationMatrix.MakeYRotation(-phi))
+            p = R_side.multiply(np.array([centre[0], 0.0, centre[1]]))
+            boxes.append((name, RigidTransform(R, p), np.array([length, s + 2 * w, w])))
+    return boxes
+
+
+def _tool_tip_id(plant, scene_graph, body):
+    inspector = scene_graph.model_inspector()
+    for geometry_id in plant.GetCollisionGeometriesForBody(body):
+        name = inspector.GetName(geometry_id)
+        if name == TOOL_TIP_GEOMETRY_NAME or name.endswith("::" + TOOL_TIP_GEOMETRY_NAME):
+            return geometry_id
+    return None
+
+
+def _point_properties(stiffness, damping, mu):
+    props = ProximityProperties()
+    # Each side 2 k and half the relaxation time c / k: the pair has k and c
+    # (native.py). The Hunt-Crossley dissipation (used by the lagged/similar
+    # approximations only) equals c at the force of 1 mm penetration, as for
+    # native.AddWall.
+    AddContactMaterial(dissipation=damping / (stiffness * 1e-3),
+                       point_stiffness=2.0 * stiffness, friction=CoulombFriction(mu, mu),
+                       properties=props)
+    props.AddProperty("material", "relaxation_time", 0.5 * damping / stiffness)
+    return props
+
+
+def AddPegInHole(*, plant, scene_graph, config, X_WT0=None, tool_body_name=GRIPPER_BODY_NAME,
+                 tcp_frame_name=TCP_FRAME_NAME):
+    """Adds the peg (welded to the tool body) and the hole fixture; before Finalize.
+
+    Parameters
+    ----------
+    plant : MultibodyPlant, not finalized, with the arm (body ``tool_body_name``
+        and frame ``tcp_frame_name``).
+    scene_graph : SceneGraph of the plant (the tool tip's proximity role is removed).
+    config : PegInHole
+    X_WT0 : RigidTransform, optional
+        Initial TCP pose; needed when ``hole_position_m`` is None (the nominal
+        entrance is then ``gap_m`` below the peg tip, hole axis = W z).
+
+    Returns
+    -------
+    PegInHoleEnvironment
+    """
+    if not isinstance(config, PegInHole):
+        raise ConfigError("expected a PegInHole config", field="environment",
+                          value=type(config).__name__)
+    if plant.is_finalized():
+        raise ConfigError("environments must be added before plant.Finalize()", field="plant")
+    if scene_graph is None:
+        raise ConfigError("scene_graph is required (the tool tip's proximity role is removed)",
+                          field="scene_graph")
+    prefix = "environment"
+    if config.contact_model not in CONTACT_MODELS:
+        raise ConfigError("unknown contact model", field=f"{prefix}.contact_model",
+                          value=config.contact_model, allowed=list(CONTACT_MODELS))
+    a = _positive(config.peg_side_m, f"{prefix}.peg_side_m")
+    length = _positive(config.peg_length_m, f"{prefix}.peg_length_m")
+    mass = _positive(config.peg_mass_kg, f"{prefix}.peg_mass_kg")
+    tip_offset = float(config.peg_tip_offset_m)
+    if not np.isfinite(tip_offset):
+        raise ConfigError("must be finite", field=f"{prefix}.peg_tip_offset_m", value=tip_offset)
+    mu = _positive(config.friction_coefficient, f"{prefix}.friction_coefficient", allow_zero=True)
+    offset = _vector(config.lateral_offset_m, 2, f"{prefix}.lateral_offset_m")
+    tilt = _vector(config.tilt_rad, 2, f"{prefix}.tilt_rad")
+    boxes = hole_box_layout(config)   # validates the fixture's sizes
+    if config.contact_model == "point":
+        k = _positive(config.contact_stiffness_N_per_m, f"{prefix}.contact_stiffness_N_per_m")
+        c = _positive(config.contact_damping_N_s_per_m, f"{prefix}.contact_damping_N_s_per_m",
+                      allow_zero=True)
+        peg_props = _point_properties(k, c, mu)
+        fixture_props = _point_properties(k, c, mu)
+    else:
+        modulus = _positive(config.peg_hydroelastic_modulus_Pa,
+                            f"{prefix}.peg_hydroelastic_modulus_Pa")
+        margin = _positive(config.hydroelastic_margin_m, f"{prefix}.hydroelastic_margin_m",
+                           allow_zero=True)
+        if margin >= 0.25 * config.clearance_m:
+            raise ConfigError("the hydroelastic margin must stay below a quarter of the "
+                              "clearance (it would make the peg touch the walls early)",
+                              field=f"{prefix}.hydroelastic_margin_m", value=margin,
+                              allowed=f"< {0.25 * config.clearance_m:g}")
+        d = _positive(config.hunt_crossley_dissipation_s_per_m,
+                      f"{prefix}.hunt_crossley_dissipation_s_per_m", allow_zero=True)
+        peg_props = ProximityProperties()
+        AddCompliantHydroelasticProperties(resolution_hint=0.5 * a, hydroelastic_modulus=modulus,
+                                           properties=peg_props)
+        fixture_props = ProximityProperties()
+        AddRigidHydroelasticProperties(resolution_hint=0.5 * a, properties=fixture_props)
+        for props in (peg_props, fixture_props):
+            AddContactMaterial(dissipation=d, friction=CoulombFriction(mu, mu), properties=props)
+            props.AddProperty("hydroelastic", "margin", margin)
+        plant.set_contact_model(ContactModel.kHydroelasticWithFallback)
+
+    if not plant.HasBodyNamed(tool_body_name):
+        raise ConfigError(f"the plant has no tool body named '{tool_body_name}'",
+                          field="tool_body_name", value=tool_body_name)
+    tool = plant.GetBodyByName(tool_body_name)
+    tcp = plant.GetFrameByName(tcp_frame_name)
+    tip_id = _tool_tip_id(plant, scene_graph, tool)
+    if tip_id is not None:
+        scene_graph.RemoveRole(plant.get_source_id(), tip_id, Role.kProximity)
+
+    # Peg: body frame P at the centre of the tip face, z along the TCP's z
+    # (out of the tip), the box behind it.
+    peg_instance = plant.AddModelInstance("peg")
+    M_PPo = SpatialInertia.SolidBoxWithMass(mass, a, a, length).Shift([0.0, 0.0, -0.5 * length])
+    peg = plant.AddRigidBody(PEG_BODY_NAME, peg_instance, M_PPo)
+    X_GT = tcp.GetFixedPoseInBodyFrame() if tcp.body().index() == tool.index() else None
+    if X_GT is None:
+        raise ConfigError("the TCP frame must be fixed on the tool body", field="tcp_frame_name",
+                          value=tcp_frame_name)
+    X_GP = X_GT.multiply(RigidTransform([0.0, 0.0, tip_offset]))
+    plant.AddJoint(WeldJoint("peg_weld", tool.body_frame(), peg.body_frame(), X_GP))
+    X_PG_box = RigidTransform([0.0, 0.0, -0.5 * length])
+    peg_id = plant.RegisterCollisionGeometry(peg, X_PG_box, Box(a, a, length), "peg_collision",
+                                             peg_props)
+    plant.RegisterVisualGeometry(peg, X_PG_box, Box(a, a, length), "peg_visual",
+                                 [0.8, 0.6, 0.2, 1.0])
+    tip_frame = plant.AddFrame(FixedOffsetFrame(PEG_TIP_FRAME_NAME, peg.body_frame(),
+                                                RigidTransform(), peg_instance))
+
+    # Nominal hole frame N and the real one H.
+    if config.hole_position_m is not None:
+        X_WN = RigidTransform(_vector(config.hole_position_m, 3, f"{prefix}.hole_position_m"))
+    else:
+        if X_WT0 is None:
+            raise ConfigError("hole_position_m is None, so X_WT0 (the initial TCP pose) is needed",
+                              field=f"{prefix}.hole_position_m")
+        gap = _positive(config.gap_m, f"{prefix}.gap_m")
+        p_tip = X_WT0.multiply(np.array([0.0, 0.0, tip_offset]))
+        X_WN = RigidTransform(p_tip - np.array([0.0, 0.0, gap]))
+    X_NH = RigidTransform([offset[0], offset[1], 0.0]).multiply(
+        RigidTransform(RotationMatrix.MakeXRotation(tilt[0]).multiply(
+            RotationMatrix.MakeYRotation(tilt[1]))))
+    X_WH = X_WN.multiply(X_NH)
+
+    fixture_instance = plant.AddModelInstance("hole_fixture")
+    fixture = plant.AddRigidBody(FIXTURE_BODY_NAME, fixture_instance,
+                                 SpatialInertia.SolidBoxWithMass(_FIXTURE_MASS_KG, 0.05, 0.05, 0.05))
+    plant.AddJoint(WeldJoint("hole_fixture_weld", plant.world_frame(), fixture.body_frame(), X_WH))
+    ids = {}
+    for name, X_HB, size in boxes:
+        ids[name] = plant.RegisterCollisionGeometry(fixture, X_HB, Box(*size),
+                                                    f"fixture_{name}", fixture_props)
+        plant.RegisterVisualGeometry(fixture, X_HB, Box(*size), f"fixture_{name}_visual",
+                                     [0.5, 0.55, 0.6, 0.6])
+    return PegInHoleEnvironment(
+        peg_body=peg, fixture_body=fixture, peg_instance=peg_instance,
+        fixture_instance=fixture_instance, peg_geometry_id=peg_id, fixture_geometry_ids=ids,
+        peg_tip_frame=tip_frame, X_WN=X_WN, X_WH=X_WH, bore_side_m=a + config.clearance_m,
+        clearance_m=float(config.clearance_m), hole_depth_m=float(config.hole_depth_m),
+        contact_model=config.contact_model)
