@@ -1,0 +1,382 @@
+"""The peg-in-hole task as a reference sequence: approach, contact, insert, done / jammed.
+
+A pure transition function (:func:`assembly_transition`) and a pure reference
+(:func:`assembly_reference`) wrapped by the LeafSystem
+:class:`AssemblyTaskSequencer`, which replaces the experiment's
+``CartesianApproachReference`` + ``ContactSwitch`` pair: it outputs the
+controller's ``X_WT_desired``, ``V_WT_desired``, ``selection`` and
+``F_TCP_W_desired`` and the task phase ``task_state`` (logged, not inferred
+afterwards). It works with every controller of the project (hybrid,
+admittance, impedance): "compliant" directions are requested as force
+control with f_d = 0 (the admittance and impedance laws then drop their
+stiffness in those rows; the hybrid law drives them by D^-1 f_e).
+
+Phases (``task_state`` values), with the peg tip p measured from the
+NOMINAL entrance N (the task does not know the fixture's pose error), the
+insertion axis -z of W (the nominal hole is vertical), depth
+``d = z_N - z_tip`` and the axial force ``f_a = -f_z`` (the tool pushing
+down, in the hole's direction, gives f_a > 0):
+
+0 APPROACH  position control; the tip moves at ``approach_speed_m_per_s`` to
+            ``approach_height_m`` above N, then down along the axis at
+            ``search_speed_m_per_s``.
+            -> CONTACT when |f_a| > ``contact_threshold_N``;
+            -> INSERT when d > ``entry_depth_m`` (entered without touching).
+1 CONTACT   z force-controlled with f_d = -``insertion_force_N`` (pressing
+            into the hole), ``compliant_directions`` force-controlled with
+            f_d = 0 (a chamfer can guide the peg), the rest position-held at
+            the contact pose.
+            -> INSERT when d > ``entry_depth_m``;
+            -> JAMMED after ``contact_timeout_s`` without entering (missed
+            the hole: the peg sits on the top face).
+2 INSERT    as CONTACT.
+            -> DONE when d >= ``target_depth_m``;
+            -> JAMMED when the depth has grown by less than
+            ``jam_progress_m`` over ``jam_window_s`` (pushing with no
+            progress), or |f| > ``max_force_N``.
+3 DONE      position hold at the pose where it ended (all rows position).
+4 JAMMED    position hold likewise.
+
+Any phase but DONE goes to JAMMED at ``time_limit_s`` (timeout). DONE and
+JAMMED are final. The reason of a JAMMED is held in state
+(``jam_reason``: 1 timeout, 2 no progress, 3 force limit, 4 missed).
+
+Timing: the state is latched by a periodic update every ``period_s`` (the
+controller's Ts) from t = 0; the outputs are functions of the latched state
+and time only (no direct feedthrough), so a transition detected at sample k
+reaches the controller at sample k + 1.
+"""
+
+from dataclasses import dataclass, field, replace
+from typing import Optional
+
+import numpy as np
+
+from pydrake.systems.framework import LeafSystem
+
+from hybrid_systems.config import DIRECTION_NAMES
+from hybrid_systems.control import laws
+from hybrid_systems.errors import ConfigError, DimensionError
+
+__all__ = [
+    "AssemblyTask",
+    "APPROACH",
+    "CONTACT",
+    "INSERT",
+    "DONE",
+    "JAMMED",
+    "PHASE_NAMES",
+    "JAM_REASONS",
+    "TaskState",
+    "initial_task_state",
+    "assembly_transition",
+    "approach_path",
+    "assembly_reference",
+    "AssemblyTaskSequencer",
+]
+
+APPROACH, CONTACT, INSERT, DONE, JAMMED = 0, 1, 2, 3, 4
+PHASE_NAMES = ("approach", "contact", "insert", "done", "jammed")
+JAM_REASONS = {0: "", 1: "timeout", 2: "no progress", 3: "force limit", 4: "missed the hole"}
+
+
+@dataclass
+class AssemblyTask:
+    """The peg-in-hole reference sequence (phases in the module docstring)."""
+
+    # Period of the task's state update, s (> 0); use the controller's Ts.
+    period_s: float = 0.004
+    # Height of the approach point above the nominal entrance, m (> 0).
+    approach_height_m: float = 0.003
+    # Speed of the move to the approach point, m/s (> 0).
+    approach_speed_m_per_s: float = 0.02
+    # Speed of the descent along the hole axis from the approach point until
+    # contact, m/s (> 0).
+    search_speed_m_per_s: float = 0.005
+    # |axial force| that counts as contact, N (> 0).
+    contact_threshold_N: float = 1.0
+    # Desired axial force while in contact and inserting, N (> 0): the tool
+    # pushes with it into the hole (f_d,z = -insertion_force_N).
+    insertion_force_N: float = 5.0
+    # Directions force-controlled with f_d = 0 (compliant) during contact and
+    # insertion, from DIRECTION_NAMES except "z" (which carries the
+    # insertion force).
+    compliant_directions: list[str] = field(default_factory=lambda: ["x", "y"])
+    # Depth below the nominal entrance at which the peg counts as entered, m (> 0).
+    entry_depth_m: float = 0.001
+    # Depth below the nominal entrance at which the task is done, m (> entry).
+    target_depth_m: float = 0.015
+    # Jamming: less depth progress than this over jam_window_s, m (> 0).
+    jam_progress_m: float = 0.0002
+    # Jamming: the window of the progress test, s (> 0).
+    jam_window_s: float = 1.0
+    # Time in contact without entering after which the hole counts as missed, s (> 0).
+    contact_timeout_s: float = 2.0
+    # Largest allowed |force| (any direction) while in contact, N (> 0).
+    max_force_N: float = 30.0
+    # Time limit of the whole task, s (> 0).
+    time_limit_s: float = 10.0
+
+
+@dataclass(frozen=True)
+class TaskState:
+    """The task's latched state (also its discrete state vector, in this order)."""
+
+    phase: int = APPROACH
+    phase_since_s: float = 0.0
+    hold_position_W: tuple = (np.nan, np.nan, np.nan)   # tip position held, m
+    window_depth_m: float = np.nan                       # depth at the window start
+    window_since_s: float = np.nan
+    contact_time_s: float = np.nan                       # first contact (NaN before)
+    end_time_s: float = np.nan                           # DONE / JAMMED time
+    jam_reason: int = 0
+
+    SIZE = 10
+
+    def to_vector(self):
+        return np.array([self.phase, self.phase_since_s, *self.hold_position_W,
+                         self.window_depth_m, self.window_since_s, self.contact_time_s,
+                         self.end_time_s, self.jam_reason], dtype=float)
+
+    @staticmethod
+    def from_vector(x):
+        x = np.asarray(x, dtype=float)
+        return TaskState(int(round(x[0])), float(x[1]), tuple(float(v) for v in x[2:5]),
+                         float(x[5]), float(x[6]), float(x[7]), float(x[8]), int(round(x[9])))
+
+
+def initial_task_state():
+    return TaskState()
+
+
+def validate_task(config):
+    """Checks an AssemblyTask; returns the compliant row indices (spatial order)."""
+    if not isinstance(config, AssemblyTask):
+        raise ConfigError("expected an AssemblyTask", field="task", value=type(config).__name__)
+    for name in ("period_s", "approach_height_m", "approach_speed_m_per_s",
+                 "search_speed_m_per_s", "contact_threshold_N", "insertion_force_N",
+                 "entry_depth_m", "target_depth_m", "jam_progress_m", "jam_window_s",
+                 "contact_timeout_s", "max_force_N", "time_limit_s"):
+        value = getattr(config, name)
+        if not (value is not None and np.isfinite(value) and value > 0):
+            raise ConfigError("must be > 0", field=f"task.{name}", value=value)
+    if config.target_depth_m <= config.entry_depth_m:
+        raise ConfigError("must exceed entry_depth_m", field="task.target_depth_m",
+                          value=config.target_depth_m, allowed=f"> {config.entry_depth_m}")
+    rows = laws.direction_indices(config.compliant_directions,
+                                  parameter="task.compliant_directions")
+    if 5 in rows.tolist():
+        raise ConfigError("z carries the insertion force; it cannot be compliant",
+                          field="task.compliant_directions", value=config.compliant_directions,
+                          allowed=[d for d in DIRECTION_NAMES if d != "z"])
+    return rows
+
+
+def assembly_transition(state, *, time_s, tip_position_W, force_W, entrance_W, config):
+    """The next TaskState from the latched one and the sampled measurements.
+
+    ``tip_position_W`` (3): peg tip in W; ``force_W`` (6): measured wrench
+    [torque; force] (tool on environment, W); ``entrance_W`` (3): nominal
+    entrance centre. Pure: no state outside the arguments.
+    """
+    p = np.asarray(tip_position_W, dtype=float)
+    f = np.asarray(force_W, dtype=float)
+    depth = float(entrance_W[2] - p[2])
+    axial = -float(f[5])
+    hold = tuple(float(v) for v in p)
+    t = float(time_s)
+    phase = state.phase
+
+    def go(new_phase, **kw):
+        return replace(state, phase=new_phase, phase_since_s=t, **kw)
+
+    if phase in (DONE, JAMMED):
+        return state
+    if t >= config.time_limit_s:
+        return go(JAMMED, hold_position_W=hold, end_time_s=t, jam_reason=1)
+    if phase == APPROACH:
+        if abs(axial) > config.contact_threshold_N:
+            return go(CONTACT, hold_position_W=hold, contact_time_s=t, window_depth_m=depth,
+                      window_since_s=t)
+        if depth > config.entry_depth_m:
+            return go(INSERT, hold_position_W=hold, window_depth_m=depth, window_since_s=t)
+        return state
+    # CONTACT or INSERT
+    if float(np.max(np.abs(f[3:]))) > config.max_force_N:
+        return go(JAMMED, hold_position_W=hold, end_time_s=t, jam_reason=3)
+    if phase == CONTACT:
+        if depth > config.entry_depth_m:
+            return go(INSERT, hold_position_W=hold, window_depth_m=depth, window_since_s=t)
+        if t - state.phase_since_s >= config.contact_timeout_s:
+            return go(JAMMED, hold_position_W=hold, end_time_s=t, jam_reason=4)
+        return state
+    # INSERT
+    if depth >= config.target_depth_m:
+        return go(DONE, hold_position_W=hold, end_time_s=t)
+    if t - state.window_since_s >= config.jam_window_s:
+        if depth - state.window_depth_m < config.jam_progress_m:
+            return go(JAMMED, hold_position_W=hold, end_time_s=t, jam_reason=2)
+        return replace(state, window_depth_m=depth, window_since_s=t)
+    return state
+
+
+def approach_path(t, *, start_W, entrance_W, config):
+    """Tip position and velocity of the APPROACH reference at time t (from t = 0).
+
+    A straight move at ``approach_speed_m_per_s`` from ``start_W`` to the
+    approach point ``entrance + [0, 0, approach_height]``, then down along -z
+    at ``search_speed_m_per_s`` without end (contact or entry ends it).
+    """
+    p0 = np.asarray(start_W, dtype=float)
+    p_a = np.asarray(entrance_W, dtype=float) + np.array([0.0, 0.0, config.approach_height_m])
+    leg = p_a - p0
+    length = float(np.linalg.norm(leg))
+    duration = length / config.approach_speed_m_per_s
+    if t < duration:
+        u = leg / length
+        return p0 + config.approach_speed_m_per_s * t * u, config.approach_speed_m_per_s * u
+    v = np.array([0.0, 0.0, -config.search_speed_m_per_s])
+    return p_a + (t - duration) * v, v
+
+
+def assembly_reference(state, time_s, *, start_W, entrance_W, config, compliant_rows):
+    """(tip position (3), tip velocity (3), selection (6), F_desired (6)) for the controller."""
+    selection = np.zeros(6)
+    wrench = np.zeros(6)
+    if state.phase == APPROACH:
+        p, v = approach_path(time_s, start_W=start_W, entrance_W=entrance_W, config=config)
+        return p, v, selection, wrench
+    p = np.asarray(state.hold_position_W, dtype=float)
+    if state.phase in (CONTACT, INSERT):
+        selection[5] = 1.0
+        selection[compliant_rows] = 1.0
+        wrench[5] = -config.insertion_force_N
+    return p, np.zeros(3), selection, wrench
+
+
+class AssemblyTaskSequencer(LeafSystem):
+    """
+    .. pydrake_system::
+
+        name: AssemblyTaskSequencer
+        input_ports:
+        - estimated_state
+        - F_TCP_W_measured
+        output_ports:
+        - X_WT_desired
+        - V_WT_desired
+        - selection
+        - F_TCP_W_desired
+        - task_state
+
+    The peg-in-hole sequence of the module docstring. Every ``period_s`` (from
+    t = 0) it computes the peg tip's position from ``estimated_state`` (2n:
+    q, v of the arm; the kinematics use the plant's own context) and, with the
+    measured wrench ``F_TCP_W_measured`` (6), latches
+    :func:`assembly_transition`. Outputs, from the latched state and time
+    (:func:`assembly_reference`), no direct feedthrough:
+    ``X_WT_desired`` (7, [qw qx qy qz x y z]: the TCP pose whose tip is at the
+    reference, orientation of the initial pose), ``V_WT_desired`` (6),
+    ``selection`` (6), ``F_TCP_W_desired`` (6) and ``task_state`` (1: the
+    phase 0..4).
+
+    Preconditions: ``plant`` finalized; ``tip_frame`` fixed to the TCP's body
+    (its offset from the TCP is constant); the nominal hole is vertical (axis
+    W z).
+    """
+
+    def __init__(self, plant, config, *, entrance_W, q0, model_instance=None,
+                 tcp_frame="tcp", tip_frame="tcp"):
+        LeafSystem.__init__(self)
+        self._compliant = validate_task(config)
+        if not plant.is_finalized():
+            raise ConfigError("the plant must be finalized", field="plant")
+        self._config = config
+        self._plant = plant
+        self._instance = model_instance
+        n = plant.num_positions(model_instance) if model_instance is not None else \
+            plant.num_positions()
+        self._n = n
+        self._entrance = np.asarray(entrance_W, dtype=float)
+        if self._entrance.shape != (3,):
+            raise DimensionError(f"entrance_W must have shape (3,); got {self._entrance.shape}")
+        self._tcp = plant.GetFrameByName(tcp_frame)
+        self._tip = plant.GetFrameByName(tip_frame)
+        self._ctx = plant.CreateDefaultContext()
+        q0 = np.asarray(q0, dtype=float)
+        if q0.shape != (n,):
+            raise DimensionError(f"q0 must have shape ({n},); got {q0.shape}")
+        self._set_q(q0)
+        X_WT0 = self._tcp.CalcPoseInWorld(self._ctx)
+        X_WP0 = self._tip.CalcPoseInWorld(self._ctx)
+        # Tip in the TCP frame (constant) and the held orientation.
+        self._p_TP = X_WT0.inverse().multiply(X_WP0.translation())
+        self._R_WT0 = X_WT0.rotation()
+        q = self._R_WT0.ToQuaternion()
+        self._quaternion = np.array([q.w(), q.x(), q.y(), q.z()])
+        self._start = X_WP0.translation().copy()
+
+        self._state_port = self.DeclareVectorInputPort("estimated_state", 2 * n)
+        self._force_port = self.DeclareVectorInputPort("F_TCP_W_measured", 6)
+        self._index = self.DeclareDiscreteState(initial_task_state().to_vector())
+        self.DeclarePeriodicDiscreteUpdateEvent(config.period_s, 0.0, self._latch)
+        xd = {self.discrete_state_ticket(self._index), self.time_ticket()}
+        self.DeclareVectorOutputPort("X_WT_desired", 7, self._calc_pose, prerequisites_of_calc=xd)
+        self.DeclareVectorOutputPort("V_WT_desired", 6, self._calc_twist, prerequisites_of_calc=xd)
+        self.DeclareVectorOutputPort("selection", 6, self._calc_selection,
+                                     prerequisites_of_calc=xd)
+        self.DeclareVectorOutputPort("F_TCP_W_desired", 6, self._calc_wrench,
+                                     prerequisites_of_calc=xd)
+        self.DeclareVectorOutputPort("task_state", 1, self._calc_phase,
+                                     prerequisites_of_calc={self.discrete_state_ticket(self._index)})
+
+    def _set_q(self, q):
+        if self._instance is None:
+            self._plant.SetPositions(self._ctx, q)
+        else:
+            self._plant.SetPositions(self._ctx, self._instance, q)
+
+    def tip_position(self, q):
+        self._set_q(q)
+        return self._tip.CalcPoseInWorld(self._ctx).translation()
+
+    def _state(self, context):
+        return TaskState.from_vector(context.get_discrete_state(self._index).get_value())
+
+    def _latch(self, context, discrete_state):
+        x = self._state_port.Eval(context)
+        new = assembly_transition(self._state(context), time_s=context.get_time(),
+                                  tip_position_W=self.tip_position(x[:self._n]),
+                                  force_W=self._force_port.Eval(context),
+                                  entrance_W=self._entrance, config=self._config)
+        discrete_state.get_mutable_vector(self._index).SetFromVector(new.to_vector())
+
+    def _reference(self, context):
+        return assembly_reference(self._state(context), context.get_time(), start_W=self._start,
+                                  entrance_W=self._entrance, config=self._config,
+                                  compliant_rows=self._compliant)
+
+    def _calc_pose(self, context, output):
+        p_tip = self._reference(context)[0]
+        p_tcp = p_tip - self._R_WT0.multiply(self._p_TP)
+        output.SetFromVector(np.concatenate([self._quaternion, p_tcp]))
+
+    def _calc_twist(self, context, output):
+        output.SetFromVector(np.concatenate([np.zeros(3), self._reference(context)[1]]))
+
+    def _calc_selection(self, context, output):
+        output.SetFromVector(self._reference(context)[2])
+
+    def _calc_wrench(self, context, output):
+        output.SetFromVector(self._reference(context)[3])
+
+    def _calc_phase(self, context, output):
+        output.SetAtIndex(0, float(self._state(context).phase))
+
+    def task_state(self, context):
+        """The latched TaskState, from the root or this system's context."""
+        try:
+            context = self.GetMyContextFromRoot(context)
+        except RuntimeError:
+            pass
+        return self._state(context)

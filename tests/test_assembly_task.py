@@ -1,0 +1,236 @@
+"""The peg-in-hole task sequence (hybrid_systems.control.assembly_task).
+
+Transitions of the pure function case by case, the reference it outputs, and
+closed-loop insertions on the YuMi arm with the peg-in-hole environment (a
+chamfered hole 1 mm off its nominal position: done; 3 mm off, beyond the
+chamfer: jammed, "missed the hole"), with the admittance controller designed
+for the contact stiffness.
+"""
+
+import numpy as np
+import pytest
+
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.primitives import LogVectorOutput
+
+from hybrid_systems.arm import YUMI_HOME_Q
+from hybrid_systems.control import assembly_task as at
+from hybrid_systems.errors import ConfigError
+
+ENTRANCE = np.array([0.4, -0.2, 0.1])
+CFG = at.AssemblyTask()
+
+
+def step(state, t, tip, force_z=0.0, lateral=0.0):
+    f = np.zeros(6)
+    f[5] = force_z
+    f[3] = lateral
+    return at.assembly_transition(state, time_s=t, tip_position_W=tip, force_W=f,
+                                  entrance_W=ENTRANCE, config=CFG)
+
+
+def above(h):
+    return ENTRANCE + [0.0, 0.0, h]
+
+
+def test_approach_to_contact_on_axial_force():
+    s = at.initial_task_state()
+    s = step(s, 0.1, above(0.001), force_z=-0.5)
+    assert s.phase == at.APPROACH                     # 0.5 N < 1 N threshold
+    s = step(s, 0.2, above(0.0005), force_z=-1.5)
+    assert s.phase == at.CONTACT and s.contact_time_s == 0.2 and s.phase_since_s == 0.2
+    assert s.hold_position_W == pytest.approx(tuple(above(0.0005)))
+
+
+def test_approach_straight_into_the_hole_without_contact():
+    s = step(at.initial_task_state(), 0.3, above(-0.0011))
+    assert s.phase == at.INSERT and np.isnan(s.contact_time_s)
+
+
+def test_contact_to_insert_and_done():
+    s = step(at.initial_task_state(), 0.2, above(0.0), force_z=-2.0)
+    s = step(s, 0.3, above(-0.0005), force_z=-5.0)
+    assert s.phase == at.CONTACT
+    s = step(s, 0.4, above(-0.0012), force_z=-5.0)
+    assert s.phase == at.INSERT and s.window_depth_m == pytest.approx(0.0012)
+    s = step(s, 1.0, above(-0.0149), force_z=-5.0)
+    assert s.phase == at.INSERT
+    s = step(s, 1.1, above(-0.015), force_z=-5.0)
+    assert s.phase == at.DONE and s.end_time_s == 1.1 and s.jam_reason == 0
+    # Final.
+    assert step(s, 5.0, above(0.01), force_z=-50.0) == s
+
+
+def test_no_progress_over_the_window_is_a_jam():
+    s = step(at.initial_task_state(), 0.0, above(-0.002))
+    assert s.phase == at.INSERT
+    s = step(s, 0.9, above(-0.0021), force_z=-5.0)
+    assert s.phase == at.INSERT
+    s = step(s, 1.0, above(-0.0021), force_z=-5.0)    # 0.1 mm < 0.2 mm in 1 s
+    assert s.phase == at.JAMMED and at.JAM_REASONS[s.jam_reason] == "no progress"
+
+
+def test_progress_restarts_the_window():
+    s = step(at.initial_task_state(), 0.0, above(-0.002))
+    s = step(s, 1.0, above(-0.003), force_z=-5.0)     # 1 mm in 1 s: fine
+    assert s.phase == at.INSERT and s.window_since_s == 1.0 and s.window_depth_m == pytest.approx(0.003)
+
+
+def test_force_limit_missed_hole_and_timeout():
+    s = step(at.initial_task_state(), 0.1, above(0.0), force_z=-2.0)
+    j = step(s, 0.2, above(0.0), force_z=-5.0, lateral=31.0)
+    assert j.phase == at.JAMMED and at.JAM_REASONS[j.jam_reason] == "force limit"
+    m = step(s, 0.1 + CFG.contact_timeout_s, above(0.0), force_z=-5.0)
+    assert m.phase == at.JAMMED and at.JAM_REASONS[m.jam_reason] == "missed the hole"
+    t = step(at.initial_task_state(), CFG.time_limit_s, above(0.05))
+    assert t.phase == at.JAMMED and at.JAM_REASONS[t.jam_reason] == "timeout"
+
+
+def test_state_vector_round_trip():
+    s = step(at.initial_task_state(), 0.2, above(0.0), force_z=-2.0)
+    assert at.TaskState.from_vector(s.to_vector()) == s or np.allclose(
+        at.TaskState.from_vector(s.to_vector()).to_vector(), s.to_vector(), equal_nan=True)
+
+
+def test_reference_per_phase():
+    start = above(0.023)
+    # Approach: 20 mm to the approach point at 20 mm/s (1 s), then down at 5 mm/s.
+    p, v = at.approach_path(0.5, start_W=start, entrance_W=ENTRANCE, config=CFG)
+    np.testing.assert_allclose(p, above(0.013), atol=1e-12)
+    np.testing.assert_allclose(v, [0, 0, -0.02], atol=1e-12)
+    p, v = at.approach_path(1.2, start_W=start, entrance_W=ENTRANCE, config=CFG)
+    np.testing.assert_allclose(p, above(0.003 - 0.001), atol=1e-12)
+    np.testing.assert_allclose(v, [0, 0, -0.005], atol=1e-12)
+    rows = at.validate_task(CFG)
+    s = step(at.initial_task_state(), 0.2, above(0.0), force_z=-2.0)
+    p, v, sel, f = at.assembly_reference(s, 0.3, start_W=start, entrance_W=ENTRANCE, config=CFG,
+                                         compliant_rows=rows)
+    np.testing.assert_array_equal(sel, [0, 0, 0, 1, 1, 1])
+    np.testing.assert_array_equal(f, [0, 0, 0, 0, 0, -5.0])
+    np.testing.assert_allclose(p, above(0.0))
+    done = at.TaskState(phase=at.DONE, hold_position_W=tuple(above(-0.015)))
+    _, _, sel, f = at.assembly_reference(done, 3.0, start_W=start, entrance_W=ENTRANCE,
+                                         config=CFG, compliant_rows=rows)
+    assert not sel.any() and not f.any()
+
+
+@pytest.mark.parametrize("field, value", [("target_depth_m", 0.0005), ("period_s", 0.0),
+                                          ("compliant_directions", ["z"]),
+                                          ("compliant_directions", ["w"])])
+def test_bad_task_config(field, value):
+    cfg = at.AssemblyTask()
+    setattr(cfg, field, value)
+    with pytest.raises(ConfigError, match=f"task.{field}"):
+        at.validate_task(cfg)
+
+
+# --------------------------------------------------------------------------
+# Closed loop
+
+
+def run_assembly(env_config, controller_config, task_config, *, duration_s, log_period_s=0.004):
+    """YuMi + peg-in-hole + sensor + velocity loop + controller + task sequencer.
+    Returns the signals frame of hybrid_systems.assembly_metrics and the run's systems."""
+    from test_peg_in_hole import _tcp_pose, build
+    from hybrid_systems.assembly_metrics import signals_frame
+    from hybrid_systems.control.compliance_systems import MakeCompliantController
+    from hybrid_systems.environments.peg_in_hole import PEG_TIP_FRAME_NAME
+
+    rig = build(env_config)
+    builder, plant, env = rig["builder"], rig["plant"], rig["env"]
+    from hybrid_systems.config import FtSensorConfig, IdealVelocityLoop
+    from hybrid_systems.sensing import AddWristForceTorqueSensor
+    from hybrid_systems.velocity_loop import AddVelocityControlledArm
+    loop = IdealVelocityLoop()
+    arm = AddVelocityControlledArm(builder=builder, plant=plant, model_instance=rig["instance"],
+                                   config=loop)
+    sensor = AddWristForceTorqueSensor(builder=builder, plant=plant, config=FtSensorConfig())
+    controller = builder.AddSystem(MakeCompliantController(
+        plant, controller_config, model_instance=rig["instance"],
+        time_constants_s=loop.time_constants_s, q_rest=YUMI_HOME_Q))
+    task = builder.AddSystem(at.AssemblyTaskSequencer(
+        plant, task_config, entrance_W=env.X_WN.translation(), q0=YUMI_HOME_Q,
+        model_instance=rig["instance"], tip_frame=PEG_TIP_FRAME_NAME))
+    F = sensor.GetOutputPort("F_TCP_W_measured")
+    builder.Connect(arm.state, controller.GetInputPort("estimated_state"))
+    builder.Connect(arm.state, task.GetInputPort("estimated_state"))
+    builder.Connect(F, controller.GetInputPort("F_TCP_W_measured"))
+    builder.Connect(F, task.GetInputPort("F_TCP_W_measured"))
+    for name in ("X_WT_desired", "V_WT_desired", "selection", "F_TCP_W_desired"):
+        builder.Connect(task.GetOutputPort(name), controller.GetInputPort(name))
+    builder.Connect(controller.GetOutputPort("velocity_command"), arm.velocity_command)
+    monitor = env.AddContactForceMonitor(builder=builder, plant=plant)
+    logs = dict(
+        state=LogVectorOutput(arm.state, builder, log_period_s),
+        force=LogVectorOutput(F, builder, log_period_s),
+        contact=LogVectorOutput(monitor.GetOutputPort("F_contact_W"), builder, log_period_s),
+        task=LogVectorOutput(task.GetOutputPort("task_state"), builder, log_period_s))
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    simulator.AdvanceTo(duration_s)
+    root = simulator.get_context()
+    data = {k: v.FindLog(root) for k, v in logs.items()}
+    depth = []
+    ctx = plant.CreateDefaultContext()
+    tip = plant.GetFrameByName(PEG_TIP_FRAME_NAME)
+    lateral = []
+    for q in data["state"].data()[:7].T:
+        plant.SetPositions(ctx, rig["instance"], q)
+        p = tip.CalcPoseInWorld(ctx).translation()
+        depth.append(env.X_WN.translation()[2] - p[2])
+        lateral.append(p[:2] - env.X_WN.translation()[:2])
+    frame = signals_frame(t=data["state"].sample_times(), depth_m=np.array(depth),
+                          wrench_W=data["force"].data().T,
+                          contact_force_W=data["contact"].data().T,
+                          task_state=data["task"].data()[0])
+    return frame, dict(task=task, root=root, env=env, lateral=np.array(lateral))
+
+
+def _designed_admittance(k_contact, period_s, ratio=0.3):
+    from hybrid_systems.control.compliance_laws import design_admittance_damping
+    from hybrid_systems.control.compliance_systems import AdmittanceController
+    B = design_admittance_damping(mass_kg=1.0, env_stiffness_N_per_m=k_contact,
+                                  time_constant_s=0.03, damping_ratio=ratio, period_s=period_s)
+    return AdmittanceController(period_s=period_s, damping_N_s_per_m=[B, B, B],
+                                selected_axes=[]), B
+
+
+def test_chamfer_guides_an_offset_peg_in_and_the_task_ends_done():
+    from hybrid_systems.environments.peg_in_hole import PegInHole
+    env_cfg = PegInHole(clearance_m=3e-4, hole_depth_m=0.010, chamfer_width_m=0.002,
+                        lateral_offset_m=[0.001, 0.0], gap_m=0.004)
+    ctrl, B = _designed_admittance(env_cfg.contact_stiffness_N_per_m, 0.004)
+    task = at.AssemblyTask(period_s=0.004, target_depth_m=0.006, insertion_force_N=5.0,
+                           time_limit_s=6.0)
+    frame, out = run_assembly(env_cfg, ctrl, task, duration_s=4.0)
+    final = out["task"].task_state(out["root"])
+    assert at.PHASE_NAMES[final.phase] == "done", (final, B)
+    phases = frame["task_state"].to_numpy()
+    # The logged phases are monotone and went through contact (the chamfer).
+    assert np.all(np.diff(phases) >= 0) and at.CONTACT in phases
+    # The peg followed the real hole: 1 mm off the nominal axis (within the clearance).
+    assert out["lateral"][-1][0] == pytest.approx(0.001, abs=0.5 * env_cfg.clearance_m + 5e-5)
+    # And the metrics agree: a success, reached after the contact on the chamfer.
+    from hybrid_systems.assembly_metrics import AssemblyMetricsConfig, assembly_metrics
+    m = assembly_metrics(frame, AssemblyMetricsConfig(target_depth_m=0.006, time_limit_s=6.0))
+    assert m["success"], m["reason"]
+    assert m["first_contact_time_s"] < m["depth_reached_time_s"] <= m["task_done_time_s"] + 0.008
+    assert 0.5 < m["peak_contact_force_N"] < 10.0
+
+
+def test_a_peg_beyond_the_chamfer_misses_and_the_task_ends_jammed():
+    from hybrid_systems.assembly_metrics import AssemblyMetricsConfig, assembly_metrics
+    from hybrid_systems.environments.peg_in_hole import PegInHole
+    env_cfg = PegInHole(clearance_m=3e-4, hole_depth_m=0.010, chamfer_width_m=0.002,
+                        lateral_offset_m=[0.0, 0.0035], gap_m=0.002)
+    ctrl, _ = _designed_admittance(env_cfg.contact_stiffness_N_per_m, 0.004)
+    task = at.AssemblyTask(period_s=0.004, target_depth_m=0.006, contact_timeout_s=1.0,
+                           time_limit_s=6.0)
+    frame, out = run_assembly(env_cfg, ctrl, task, duration_s=2.5)
+    final = out["task"].task_state(out["root"])
+    assert at.PHASE_NAMES[final.phase] == "jammed"
+    assert at.JAM_REASONS[final.jam_reason] == "missed the hole"
+    m = assembly_metrics(frame, AssemblyMetricsConfig(target_depth_m=0.006, time_limit_s=2.5))
+    assert not m["success"] and "task sequence ended jammed" in m["reason"]
+    # It pressed on the top face with the insertion force, within 10 %.
+    assert -frame["force_z_N"].iloc[-int(0.5 / 0.004)] == pytest.approx(5.0, rel=0.1)
