@@ -79,7 +79,8 @@ ASSEMBLY_METRIC_DOCS = {
     "peak_axial_force_N": "max of -force_z_N (sensor; pushing into the hole > 0)",
     "peak_lateral_force_N": "max hypot(force_x_N, force_y_N) (sensor)",
     "peak_torque_N_m": "max |torque| (sensor)",
-    "jam_time_s": "first end of a window of jam_window_s with depth progress < "
+    "jam_time_s": "first end of a window of jam_window_s, starting at or after the first "
+                  "contact, with depth progress < "
                   "jam_progress_m, axial force at its end >= jam_force_N and not below its "
                   "start, before the depth was reached (NaN: none)",
     "task_final_state": "last task_state (None when not logged)",
@@ -131,17 +132,18 @@ def first_contact_time(frame, threshold_N):
     return float(frame["time_s"].to_numpy()[above[0]]) if above.size else math.nan
 
 
-def jam_time(frame, config, *, until_s=math.inf):
-    """First end time of a jam window (see ASSEMBLY_METRIC_DOCS["jam_time_s"]), NaN if none."""
+def jam_time(frame, config, *, after_s=-math.inf, until_s=math.inf):
+    """First end time of a jam window (see ASSEMBLY_METRIC_DOCS["jam_time_s"]) that starts
+    at or after ``after_s`` (the first contact) and ends by ``until_s``; NaN if none."""
     t = frame["time_s"].to_numpy()
     depth = frame["insertion_depth_m"].to_numpy()
     axial = -frame["force_z_N"].to_numpy()
-    start = np.searchsorted(t, t - config.jam_window_s + 1e-12, side="left")
+    start = np.searchsorted(t, t - config.jam_window_s - 1e-9, side="left")
     for k in range(t.size):
         if t[k] > until_s:
             break
         j = start[k]
-        if t[k] - t[j] < config.jam_window_s - 1e-9:
+        if t[j] < after_s - 1e-12 or t[k] - t[j] < config.jam_window_s - 1e-9:
             continue
         if (depth[k] - depth[j] < config.jam_progress_m and axial[k] >= config.jam_force_N
                 and axial[k] >= axial[j]):
@@ -189,8 +191,9 @@ def assembly_metrics(frame, config=None):
         out["rms_contact_force_N"] = float(np.sqrt(np.mean(mag[window] ** 2)))
         impact = (t >= t_contact) & (t <= t_contact + config.impact_window_s)
         out["impact_force_N"] = float(mag[impact].max())
-    out["jam_time_s"] = jam_time(frame, config,
-                                 until_s=t_reached if not math.isnan(t_reached) else math.inf)
+    out["jam_time_s"] = math.nan if math.isnan(t_contact) else jam_time(
+        frame, config, after_s=t_contact,
+        until_s=t_reached if not math.isnan(t_reached) else math.inf)
     task_final = None
     out["task_done_time_s"] = math.nan
     if "task_state" in frame:
