@@ -403,3 +403,33 @@ def test_closed_loop_compliant_row_yields_to_a_push_by_K():
     dx = run["p"][-1] - run["p0"]
     assert dx[0] == pytest.approx(2.0 / 500.0, rel=0.01)
     assert abs(dx[1]) < 1e-5 and abs(dx[2]) < 1e-5
+
+
+def contact_experiment(controller_config):
+    """The paper's experiment in this rig: approach at 30 mm/s onto K_e = 1000 N/m 5 mm
+    below, switch z to force control at |f_z| > 0.3 N with f_d = 0, back to position
+    control after 0.2 s below 0.1 N; Ts = 0.04 s. Returns the run and summary figures."""
+    from hybrid_systems.metrics import count_contact_onsets
+    reference = CartesianApproach(speed_m_per_s=0.03, distance_m=0.008)
+    switch = ContactSwitchConfig(threshold_N=0.3, release_threshold_N=0.1,
+                                 return_to_position_after_s=0.2)
+    run = run_yumi(controller_config, duration_s=3.0, reference=reference, switch_config=switch,
+                   spring_gap_m=0.005, log_period_s=0.004)
+    f = np.abs(run["f"][:, 5])
+    k = int(np.argmax(f))
+    after = f[k:]
+    rebound = max(after[i] - after[:i + 1].min() for i in range(after.size))
+    return run, dict(peak=float(f.max()), onsets=count_contact_onsets(f, 0.3, run["t"], 0.05),
+                     rebound_fraction=float(rebound / f.max()),
+                     xy=float(np.linalg.norm(run["p"][:, :2] - run["p0"][:2], axis=1).max()))
+
+
+def test_guided_spring_experiment_with_the_designed_admittance():
+    """Designed B (critical at Ts for M = 1 kg): one contact, no rebound, the force settles
+    at the deadband's edge, and no sideways motion (J^+ decouples the rows; the modified
+    hybrid scheme moves 1.2 mm sideways in the same run)."""
+    _, s = contact_experiment(AdmittanceController(force_deadband_N=0.3))
+    assert s["onsets"] == 1
+    assert s["rebound_fraction"] < 1e-3
+    assert 1.2 < s["peak"] < 1.7
+    assert s["xy"] < 5e-5

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from test_admittance import _finalized_yumi, run_yumi
+from test_admittance import _finalized_yumi, contact_experiment, run_yumi
 
 from hybrid_systems.analysis import design as hybrid_design
 from hybrid_systems.control import compliance_laws as cl
@@ -151,3 +151,23 @@ def test_closed_loop_static_stiffness_is_K():
     dx = run["p"][-1] - run["p0"]
     assert dx[0] == pytest.approx(2.0 / cfg.stiffness_N_per_m[0], rel=0.01)
     assert abs(dx[1]) < 1e-5 and abs(dx[2]) < 1e-5
+
+
+def test_guided_spring_experiment_with_the_designed_impedance():
+
+    _, s = contact_experiment(ImpedanceController(force_deadband_N=0.3))
+    assert s["onsets"] == 1
+    assert s["rebound_fraction"] < 1e-3
+    assert 1.2 < s["peak"] < 1.7
+    assert s["xy"] < 5e-5
+
+
+def test_guided_spring_experiment_bounces_with_the_papers_trial_and_error_damping():
+    # B = 40 with the natural mass T B (= the hybrid's D = 40 in z, sampled zeta 0.287):
+    # without the modified scheme's coupling to the position rows, the decoupled row
+    # bounces (7 contact phases here, where the hybrid D = 40 has 2).
+    cfg = ImpedanceController(force_deadband_N=0.3, mass_kg=[1.2] * 3, damping_N_s_per_m=[40.0] * 3,
+                              stiffness_N_per_m=[333.3] * 3)
+    _, s = contact_experiment(cfg)
+    assert s["onsets"] >= 3
+    assert s["rebound_fraction"] > 0.5
