@@ -251,3 +251,25 @@ def test_pressing_on_the_bottom_gives_the_contact_law():
     assert run["penetration"][-1] == pytest.approx(5.0 / k, rel=0.05)
     # Designed (0.7): the force overshoots f_d by less than the 2nd-order value 4.6 % + 5 %.
     assert run["force"][:, 2].min() > -5.0 * 1.10
+
+
+def test_hydroelastic_peg_on_the_bottom():
+    """The bottom test with the hydroelastic option (compliant peg, rigid fixture, 10 um
+    margin): the force settles at f_d and the tip face's effective stiffness is about
+    E A / (a / 2) = 5e6 * 1e-4 / 5e-3 = 1e5 N/m (checked within a factor 1.5: the
+    pressure field of a box is not exactly linear in the depth of a face)."""
+    from hybrid_systems.control.compliance_laws import design_admittance_damping
+    B = design_admittance_damping(mass_kg=1.0, env_stiffness_N_per_m=1e5, time_constant_s=0.03,
+                                  damping_ratio=0.7, period_s=0.004)
+    p_tip = _tcp_pose(YUMI_HOME_Q).translation()
+    depth = 0.010
+    cfg = PegInHole(clearance_m=3e-4, hole_depth_m=depth, contact_model="hydroelastic",
+                    hole_position_m=list(p_tip + [0.0, 0.0, depth - 2e-4]))
+    ctrl = AdmittanceController(period_s=0.004, selected_axes=["x", "y"],
+                                damping_N_s_per_m=[B, B, B])
+    run = _insert(cfg, controller_config=ctrl, reference=None, duration_s=1.5,
+                  selection=[0, 0, 0, 0, 0, 1.0], desired_wrench=[0, 0, 0, 0, 0, -5.0])
+    assert run["rig"]["env"].contact_model == "hydroelastic"
+    assert run["force"][-1][2] == pytest.approx(-5.0, abs=0.05)
+    sink = run["depth"][-1] - depth
+    assert 5.0 / 1.5e5 < sink < 1.5 * 5.0 / 1e5

@@ -133,8 +133,11 @@ class PegInHole:
     contact_damping_N_s_per_m: float = 60.0
     # Coulomb friction coefficient peg on fixture (static = dynamic, >= 0).
     friction_coefficient: float = 0.2
-    # Hydroelastic: modulus of the compliant peg, Pa (> 0).
-    peg_hydroelastic_modulus_Pa: float = 1.0e8
+    # Hydroelastic: modulus of the compliant peg, Pa (> 0). A face of area A
+    # pressed flat sees about E A / (a / 2) (the box's pressure field rises
+    # from 0 at the surface to E at its centre, a / 2 inside): the default
+    # gives about 1e5 N/m on the tip face, the point contact's default.
+    peg_hydroelastic_modulus_Pa: float = 5.0e6
     # Hydroelastic: margin of both geometries, m (>= 0); Drake suggests about
     # 1e-5 at a 1 ms step; keep it well below clearance_m / 2.
     hydroelastic_margin_m: float = 1.0e-5
