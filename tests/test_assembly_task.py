@@ -145,7 +145,12 @@ def run_assembly(env_config, controller_config, task_config, *, duration_s, log_
     arm = AddVelocityControlledArm(builder=builder, plant=plant, model_instance=rig["instance"],
                                    config=loop)
     sensor = AddWristForceTorqueSensor(builder=builder, plant=plant, config=FtSensorConfig())
-    controller = builder.AddSystem(MakeCompliantController(
+    from hybrid_systems.config import ClassicalHybridController, ModifiedHybridController
+    if isinstance(controller_config, (ModifiedHybridController, ClassicalHybridController)):
+        from hybrid_systems.control.systems import HybridForceMotionController as make
+    else:
+        make = MakeCompliantController
+    controller = builder.AddSystem(make(
         plant, controller_config, model_instance=rig["instance"],
         time_constants_s=loop.time_constants_s, q_rest=YUMI_HOME_Q))
     task = builder.AddSystem(at.AssemblyTaskSequencer(

@@ -1,0 +1,112 @@
+# DRAFT (not loadable yet): peg-in-hole scenarios for the controller comparison of
+# docs/assembly.md. They need, in the schema (hybrid_systems/config.py, scenario.py):
+#   - environment union += PegInHole        (hybrid_systems/environments/peg_in_hole.py)
+#   - controller union  += AdmittanceController, ImpedanceController
+#                                           (hybrid_systems/control/compliance_systems.py)
+#   - a new optional top-level `task: AssemblyTask` (hybrid_systems/control/assembly_task.py):
+#     when set, the AssemblyTaskSequencer replaces `reference` and `contact_switch`
+#   - a new optional `assembly_metrics: AssemblyMetricsConfig` (hybrid_systems/assembly_metrics.py)
+# Gains: designed for the contact stiffness 1e5 N/m at Ts = 4 ms, damping ratio 0.3
+# (docs/compliance_controllers.md section 3): admittance force rows B = 1460.4 N s/m
+# (M = 1 kg); hybrid D = 1458.3 N s/m; impedance with the natural mass M = T_VR B =
+# 43.75 kg, B = 1458.3 N s/m, K = B / (4 T_VR) = 12152 N/m.
+# Measured with these values (tests/test_assembly_task.py rig, docs/assembly.md): see the
+# tables there.
+assembly_admittance_offset_1mm:
+  description: "Chamfered hole 1 mm off its nominal position, admittance (Remark 3)"
+  duration_s: 6.0
+  velocity_loop: !IdealVelocityLoop {}
+  controller: !AdmittanceController
+    period_s: 0.004
+    selected_axes: []
+    mass_kg: [1.0, 1.0, 1.0]
+    damping_N_s_per_m: [1460.4, 1460.4, 1460.4]
+    force_deadband_N: 0.0
+  environment: !PegInHole
+    clearance_m: 0.0003
+    hole_depth_m: 0.010
+    chamfer_width_m: 0.002
+    chamfer_angle_deg: 45.0
+    lateral_offset_m: [0.001, 0.0]
+    tilt_rad: [0.0, 0.0]
+    gap_m: 0.004
+    contact_model: point
+  task: !AssemblyTask
+    period_s: 0.004
+    insertion_force_N: 5.0
+    compliant_directions: [x, y]
+    target_depth_m: 0.006
+    contact_timeout_s: 2.0
+    time_limit_s: 6.0
+  assembly_metrics:
+    target_depth_m: 0.006
+    time_limit_s: 6.0
+    max_force_N: 30.0
+assembly_impedance_offset_1mm:
+  description: "Chamfered hole 1 mm off its nominal position, impedance at the velocity interface"
+  duration_s: 6.0
+  velocity_loop: !IdealVelocityLoop {}
+  controller: !ImpedanceController
+    period_s: 0.004
+    mass_kg: [43.75, 43.75, 43.75]
+    damping_N_s_per_m: [1458.3, 1458.3, 1458.3]
+    stiffness_N_per_m: [12152.0, 12152.0, 12152.0]
+    inertia_kg_m2: [0.4375, 0.4375, 0.4375]
+    damping_N_m_s_per_rad: [14.583, 14.583, 14.583]
+    stiffness_N_m_per_rad: [121.52, 121.52, 121.52]
+  environment: !PegInHole
+    clearance_m: 0.0003
+    hole_depth_m: 0.010
+    chamfer_width_m: 0.002
+    lateral_offset_m: [0.001, 0.0]
+    gap_m: 0.004
+  task: !AssemblyTask
+    period_s: 0.004
+    target_depth_m: 0.006
+    contact_timeout_s: 2.0
+    time_limit_s: 6.0
+  assembly_metrics: {target_depth_m: 0.006, time_limit_s: 6.0}
+assembly_hybrid_offset_1mm:
+  description: "Chamfered hole 1 mm off its nominal position, the paper's modified scheme"
+  duration_s: 6.0
+  velocity_loop: !IdealVelocityLoop {}
+  controller: !ModifiedHybridController
+    period_s: 0.004
+    damping_N_s_per_m: [1458.3, 1458.3, 1458.3]
+    damping_N_m_s_per_rad: [14.583, 14.583, 14.583]
+    force_deadband_N: 0.0
+    torque_deadband_N_m: 0.0
+  environment: !PegInHole
+    clearance_m: 0.0003
+    hole_depth_m: 0.010
+    chamfer_width_m: 0.002
+    lateral_offset_m: [0.001, 0.0]
+    gap_m: 0.004
+  task: !AssemblyTask
+    period_s: 0.004
+    target_depth_m: 0.006
+    contact_timeout_s: 2.0
+    time_limit_s: 6.0
+  assembly_metrics: {target_depth_m: 0.006, time_limit_s: 6.0}
+assembly_admittance_hydroelastic_tilted:
+  description: "Hydroelastic contact (compliant peg, rigid fixture), fixture tilted 0.01 rad"
+  duration_s: 6.0
+  velocity_loop: !IdealVelocityLoop {}
+  controller: !AdmittanceController
+    period_s: 0.004
+    selected_axes: []
+    damping_N_s_per_m: [1460.4, 1460.4, 1460.4]
+  environment: !PegInHole
+    clearance_m: 0.0003
+    hole_depth_m: 0.010
+    chamfer_width_m: 0.002
+    tilt_rad: [0.01, 0.0]
+    contact_model: hydroelastic
+    peg_hydroelastic_modulus_Pa: 5.0e6
+    hydroelastic_margin_m: 1.0e-5
+  task: !AssemblyTask
+    period_s: 0.004
+    compliant_directions: [x, y, rx, ry]
+    target_depth_m: 0.006
+    time_limit_s: 6.0
+  assembly_metrics: {target_depth_m: 0.006, time_limit_s: 6.0}
