@@ -239,3 +239,64 @@ def test_a_peg_beyond_the_chamfer_misses_and_the_task_ends_jammed():
     assert not m["success"] and "task sequence ended jammed" in m["reason"]
     # It pressed on the top face with the insertion force, within 10 %.
     assert -frame["force_z_N"].iloc[-int(0.5 / 0.004)] == pytest.approx(5.0, rel=0.1)
+
+
+# --------------------------------------------------------------------------
+# The comparison of docs/assembly.md (slow: about 5 s per run)
+
+STUDY_PERIOD_S = 0.004
+
+
+def study_controllers():
+    """The three controllers with gains designed for 1e5 N/m at Ts = 4 ms, ratio 0.3."""
+    from hybrid_systems.analysis.design import discrete_damping_for_ratio_1d
+    from hybrid_systems.config import ModifiedHybridController
+    from hybrid_systems.control.compliance_systems import ImpedanceController
+    admittance, _ = _designed_admittance(1e5, STUDY_PERIOD_S)
+    D = discrete_damping_for_ratio_1d(1e5, 0.03, 0.3, 0.0, STUDY_PERIOD_S)
+    return {
+        "hybrid": ModifiedHybridController(period_s=STUDY_PERIOD_S, damping_N_s_per_m=[D] * 3,
+                                           damping_N_m_s_per_rad=[0.01 * D] * 3,
+                                           force_deadband_N=0.0, torque_deadband_N_m=0.0),
+        "admittance": admittance,
+        "impedance": ImpedanceController(period_s=STUDY_PERIOD_S, mass_kg=[0.03 * D] * 3,
+                                         damping_N_s_per_m=[D] * 3,
+                                         stiffness_N_per_m=[D / 0.12] * 3,
+                                         inertia_kg_m2=[0.0003 * D] * 3,
+                                         damping_N_m_s_per_rad=[0.01 * D] * 3,
+                                         stiffness_N_m_per_rad=[D / 12.0] * 3),
+    }
+
+
+def study_run(controller, offset_m, *, clearance_m=3e-4, compliant=("x", "y")):
+    from hybrid_systems.assembly_metrics import AssemblyMetricsConfig, assembly_metrics
+    from hybrid_systems.environments.peg_in_hole import PegInHole
+    env_cfg = PegInHole(clearance_m=clearance_m, hole_depth_m=0.010, chamfer_width_m=0.002,
+                        lateral_offset_m=[offset_m, 0.0], gap_m=0.004)
+    task = at.AssemblyTask(period_s=STUDY_PERIOD_S, target_depth_m=0.006, time_limit_s=6.0,
+                           contact_timeout_s=2.0, compliant_directions=list(compliant))
+    frame, out = run_assembly(env_cfg, study_controllers()[controller], task, duration_s=5.0)
+    return assembly_metrics(frame, AssemblyMetricsConfig(target_depth_m=0.006, time_limit_s=6.0))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("controller", ["admittance", "impedance"])
+@pytest.mark.parametrize("offset_mm, succeeds", [(0.0, True), (1.0, True), (2.0, True),
+                                                 (2.5, False)])
+def test_study_offset_sweep_compliance_controllers(controller, offset_mm, succeeds):
+    # The chamfer (2 mm) plus half the clearance (0.15 mm) is the reach of the guidance.
+    m = study_run(controller, 1e-3 * offset_mm)
+    assert m["success"] is succeeds, m["reason"]
+    if succeeds and offset_mm > 0:
+        assert 7.0 < m["peak_contact_force_N"] < 9.0
+
+
+@pytest.mark.slow
+def test_study_modified_scheme_pushes_the_peg_into_the_wall_unless_all_rows_are_force():
+    # Rotations position-controlled: the (S J)^+ / (S_perp J)^+ split drives the centred
+    # peg into the bore wall (about 8 N sideways) and it does not reach 6 mm in 5 s.
+    split = study_run("hybrid", 0.0)
+    assert not split["success"] and split["peak_lateral_force_N"] > 5.0
+    # All six rows force-controlled (S = I, (S J)^+ = J^+): it inserts like the others.
+    full = study_run("hybrid", 1e-3, compliant=("x", "y", "rx", "ry", "rz"))
+    assert full["success"], full["reason"]
