@@ -433,3 +433,48 @@ def test_guided_spring_experiment_with_the_designed_admittance():
     assert s["rebound_fraction"] < 1e-3
     assert 1.2 < s["peak"] < 1.7
     assert s["xy"] < 5e-5
+
+
+def simulate_force_row_1d(*, law, duration_s, gap_m=0.002, f_d=-5.0, K_e=1000.0, T=0.03, Ts=0.04,
+                          h=0.001, log_every=10):
+    """The 1-D design model of a z force row, simulated at the plant step: the lag integrated
+    exactly per step h, the controller ``law(f_e, z_velocity) -> z velocity command`` every
+    Ts with the command held; a frictionless plate ``gap_m`` below. Returns f_ext,z at
+    every ``log_every`` steps (tool on environment, W)."""
+    e = math.exp(-h / T)
+    y, v, u = -gap_m, 0.0, 0.0          # penetration (down +) and its rate
+    out = []
+    every = int(round(Ts / h))
+    for k in range(int(round(duration_s / h)) + 1):
+        f_ext = -K_e * max(y, 0.0)
+        if k % every == 0:
+            u = -law(f_d - f_ext, -v)
+        if k % log_every == 0:
+            out.append(f_ext)
+        y, v = y + T * (1 - e) * v + (h - T * (1 - e)) * u, e * v + (1 - e) * u
+    return np.array(out)
+
+
+def test_the_sampled_design_model_predicts_the_arm():
+    """Admittance force row designed for ratio 0.5 (sampled): the YuMi closed loop's
+    force equals the 1-D model's within 0.2 N (RMS 0.05 N), overshoot included (the
+    remaining difference is the plant's one-step output sampling during the ramp)."""
+    M = 1.0
+    B = cl.design_admittance_damping(mass_kg=M, env_stiffness_N_per_m=K_E, time_constant_s=T_VR,
+                                     damping_ratio=0.5, period_s=TS)
+    a, g = cl.mass_damper_zoh(M, B, TS)
+    state = {"w": 0.0}
+
+    def law(f_e, _):
+        state["w"] = a * state["w"] + g * f_e
+        return state["w"]
+
+    model = simulate_force_row_1d(law=law, duration_s=2.0)
+    run = run_yumi(AdmittanceController(damping_N_s_per_m=[B] * 3), duration_s=2.0,
+                   selection=[0, 0, 0, 0, 0, 1.0], desired_wrench=[0, 0, 0, 0, 0, -5.0],
+                   spring_gap_m=0.002, log_period_s=0.01)
+    sim = run["f"][:model.size, 5]
+    err = np.abs(sim - model)
+    assert err.max() < 0.2 and np.sqrt(np.mean(err ** 2)) < 0.05
+    assert sim.min() == pytest.approx(model.min(), abs=0.05)
+    assert model.min() < -5.5          # the designed 0.5 overshoots (about 18 %)

@@ -171,3 +171,22 @@ def test_guided_spring_experiment_bounces_with_the_papers_trial_and_error_dampin
     _, s = contact_experiment(cfg)
     assert s["onsets"] >= 3
     assert s["rebound_fraction"] > 0.5
+
+
+def test_the_sampled_design_model_predicts_the_arm():
+    """Impedance force row with M = 2 kg, B designed for ratio 0.5 at Ts: the YuMi closed
+    loop's force equals the 1-D sampled model's (u = x' + T/M (f_e - B x'))."""
+    from test_admittance import simulate_force_row_1d
+    M = 2.0
+    B = cl.design_impedance_damping(mass_kg=M, env_stiffness_N_per_m=K_E, time_constant_s=T_VR,
+                                    damping_ratio=0.5, period_s=TS)
+    model = simulate_force_row_1d(law=lambda f_e, vz: vz + T_VR / M * (f_e - B * vz),
+                                  duration_s=2.0)
+    run = run_yumi(ImpedanceController(mass_kg=[M] * 3, damping_N_s_per_m=[B] * 3,
+                                       stiffness_N_per_m=[B / (4 * T_VR)] * 3),
+                   duration_s=2.0, selection=[0, 0, 0, 0, 0, 1.0],
+                   desired_wrench=[0, 0, 0, 0, 0, -5.0], spring_gap_m=0.002, log_period_s=0.01)
+    sim = run["f"][:model.size, 5]
+    err = np.abs(sim - model)
+    assert err.max() < 0.3 and np.sqrt(np.mean(err ** 2)) < 0.06
+    assert sim.min() == pytest.approx(model.min(), abs=0.08)
