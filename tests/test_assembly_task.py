@@ -300,3 +300,43 @@ def test_study_modified_scheme_pushes_the_peg_into_the_wall_unless_all_rows_are_
     # All six rows force-controlled (S = I, (S J)^+ = J^+): it inserts like the others.
     full = study_run("hybrid", 1e-3, compliant=("x", "y", "rx", "ry", "rz"))
     assert full["success"], full["reason"]
+
+
+def test_sequencer_outputs_the_tcp_pose_of_the_tip_reference_and_latches_per_sample():
+    from test_peg_in_hole import build
+    from hybrid_systems.environments.peg_in_hole import PEG_TIP_FRAME_NAME, PegInHole
+    rig = build(PegInHole(peg_tip_offset_m=0.012, gap_m=0.005))
+    plant, env = rig["plant"], rig["env"]
+    cfg = at.AssemblyTask()
+    seq = at.AssemblyTaskSequencer(plant, cfg, entrance_W=env.X_WN.translation(), q0=YUMI_HOME_Q,
+                                   model_instance=rig["instance"], tip_frame=PEG_TIP_FRAME_NAME)
+    ports = ([seq.get_input_port(i).get_name() for i in range(seq.num_input_ports())],
+             [seq.get_output_port(i).get_name() for i in range(seq.num_output_ports())])
+    assert ports == (["estimated_state", "F_TCP_W_measured"],
+                     ["X_WT_desired", "V_WT_desired", "selection", "F_TCP_W_desired",
+                      "task_state"])
+    ctx = seq.CreateDefaultContext()
+    seq.GetInputPort("estimated_state").FixValue(ctx, np.concatenate([YUMI_HOME_Q, np.zeros(7)]))
+    seq.GetInputPort("F_TCP_W_measured").FixValue(ctx, np.zeros(6))
+    X0 = rig["X_WT0"]
+    pose = seq.GetOutputPort("X_WT_desired").Eval(ctx)
+    np.testing.assert_allclose(pose[4:], X0.translation(), atol=1e-12)
+    # 2 mm to the approach point (5 mm gap - 3 mm height) at 20 mm/s: at 0.05 s the
+    # reference is 1 mm lower, for the TCP as for the tip.
+    ctx.SetTime(0.05)
+    pose = seq.GetOutputPort("X_WT_desired").Eval(ctx)
+    np.testing.assert_allclose(pose[4:], X0.translation() - [0, 0, 0.001], atol=1e-12)
+    np.testing.assert_allclose(seq.GetOutputPort("V_WT_desired").Eval(ctx), [0, 0, 0, 0, 0, -0.02],
+                               atol=1e-12)
+    # A contact force: the phase changes only when the periodic update latches it.
+    seq.GetInputPort("F_TCP_W_measured").FixValue(ctx, [0, 0, 0, 0, 0, -2.0])
+    assert seq.GetOutputPort("task_state").Eval(ctx)[0] == at.APPROACH
+    simulator = Simulator(seq, ctx)
+    simulator.AdvanceTo(0.0519)          # no sample in (0.05, 0.0519]
+    assert seq.GetOutputPort("task_state").Eval(ctx)[0] == at.APPROACH
+    simulator.AdvanceTo(0.0521)          # the sample at 0.052 latches the contact
+    assert seq.GetOutputPort("task_state").Eval(ctx)[0] == at.CONTACT
+    assert seq.task_state(ctx).contact_time_s == pytest.approx(0.052)
+    np.testing.assert_array_equal(seq.GetOutputPort("selection").Eval(ctx), [0, 0, 0, 1, 1, 1])
+    np.testing.assert_array_equal(seq.GetOutputPort("F_TCP_W_desired").Eval(ctx),
+                                  [0, 0, 0, 0, 0, -5.0])
