@@ -173,18 +173,16 @@ def admittance_update(offset, rate, pose_error, force_error, modes, discretizati
     x_e = np.asarray(pose_error, float)
     f_e = np.asarray(force_error, float)
     d = discretization
-    e_new = np.zeros_like(e)
-    w_new = np.zeros_like(w)
+    # Every row's compliant and force update (a few 6-vector operations), then the
+    # one its kind asks for: cheaper than masking the (m, 2, 2) matrices.
+    Phi, Gamma = d.Phi, d.Gamma
+    e_comp = Phi[:, 0, 0] * e + Phi[:, 0, 1] * w + Gamma[:, 0] * f_e
+    w_comp = Phi[:, 1, 0] * e + Phi[:, 1, 1] * w + Gamma[:, 1] * f_e
+    w_force = d.a * w + d.g * f_e
     comp = modes == ROW_COMPLIANT
     force = modes == ROW_FORCE
-    if comp.any():
-        Phi, Gamma = d.Phi[comp], d.Gamma[comp]
-        e_c, w_c, f_c = e[comp], w[comp], f_e[comp]
-        e_new[comp] = Phi[:, 0, 0] * e_c + Phi[:, 0, 1] * w_c + Gamma[:, 0] * f_c
-        w_new[comp] = Phi[:, 1, 0] * e_c + Phi[:, 1, 1] * w_c + Gamma[:, 1] * f_c
-    if force.any():
-        w_new[force] = d.a[force] * w[force] + d.g[force] * f_e[force]
-        e_new[force] = -x_e[force]
+    e_new = np.where(comp, e_comp, np.where(force, -x_e, 0.0))
+    w_new = np.where(comp, w_comp, np.where(force, w_force, 0.0))
     return e_new, w_new
 
 

@@ -316,7 +316,8 @@ class _CompliantVelocityController(LeafSystem):
                                                          X_d[:4])
         x_e6 = np.concatenate([np.asarray(e_R, float), X_d[4:] - X_WT.translation()])
         selection = np.asarray(selection6, dtype=float)[self._rows]
-        laws.validate_selection(selection, size=self._m)
+        if not set(selection.tolist()) <= {0.0, 1.0}:
+            laws.validate_selection(selection, size=self._m)
         f = self._to_task(F_measured, R_WF)
         f = laws.apply_deadband(f, self._deadband)
         zeta = None
