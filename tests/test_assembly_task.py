@@ -114,9 +114,53 @@ def test_reference_per_phase():
     assert not sel.any() and not f.any()
 
 
+def test_spiral_by_hand():
+    cfg = at.AssemblyTask(spiral_after_s=0.5, spiral_pitch_m=0.001, spiral_speed_m_per_s=0.005)
+    assert at.spiral_offset(0.4, cfg) is None
+    off, vel = at.spiral_offset(0.5, cfg)
+    np.testing.assert_array_equal(off, [0.0, 0.0])
+    # One full turn (theta = 2 pi, r = pitch) after tau = pitch pi / v.
+    tau = 0.001 * np.pi / 0.005
+    off, vel = at.spiral_offset(0.5 + tau, cfg)
+    np.testing.assert_allclose(off, [0.001, 0.0], atol=1e-15)
+    theta = 2 * np.pi
+    assert np.linalg.norm(vel) == pytest.approx(0.005 * np.sqrt(1 + theta ** 2) / theta, rel=1e-12)
+    # Velocity = derivative of the offset (central difference).
+    d = 1e-7
+    num = (at.spiral_offset(0.5 + tau + d, cfg)[0] - at.spiral_offset(0.5 + tau - d, cfg)[0]) / (2 * d)
+    np.testing.assert_allclose(vel, num, rtol=1e-6)
+
+
+def test_spiral_search_in_the_contact_phase():
+    cfg = at.AssemblyTask(spiral_after_s=0.5, spiral_max_radius_m=0.002, contact_timeout_s=30.0)
+    rows = at.validate_task(cfg)
+    s = at.assembly_transition(at.initial_task_state(), time_s=1.0, tip_position_W=above(0.0),
+                               force_W=[0, 0, 0, 0, 0, -2.0], entrance_W=ENTRANCE, config=cfg)
+    assert s.phase == at.CONTACT
+    p, v, sel, f = at.assembly_reference(s, 1.4, start_W=above(0.02), entrance_W=ENTRANCE,
+                                         config=cfg, compliant_rows=rows)
+    np.testing.assert_array_equal(sel, [0, 0, 0, 1, 1, 1])            # not yet searching
+    tau = 0.001 * np.pi / 0.005
+    p, v, sel, f = at.assembly_reference(s, 1.5 + tau, start_W=above(0.02), entrance_W=ENTRANCE,
+                                         config=cfg, compliant_rows=rows)
+    np.testing.assert_array_equal(sel, [0, 0, 0, 0, 0, 1])            # x, y follow the spiral
+    np.testing.assert_allclose(p, above(0.0) + [0.001, 0.0, 0.0], atol=1e-12)
+    assert f[5] == -cfg.insertion_force_N
+    # A drop of 0.3 mm below the contact depth while searching: over the hole, insert.
+    drop = at.assembly_transition(s, time_s=1.5 + tau, tip_position_W=above(-0.00031),
+                                  force_W=[0, 0, 0, 0, 0, -5.0], entrance_W=ENTRANCE, config=cfg)
+    assert drop.phase == at.INSERT
+    # Past the largest radius (2 mm: two turns, tau = 4 pi pitch / v): missed.
+    far = 1.5 + 4 * 0.001 * np.pi / 0.005 + 0.01
+    j = at.assembly_transition(s, time_s=far, tip_position_W=above(0.0),
+                               force_W=[0, 0, 0, 0, 0, -5.0], entrance_W=ENTRANCE, config=cfg)
+    assert j.phase == at.JAMMED and at.JAM_REASONS[j.jam_reason] == "missed the hole"
+
+
 @pytest.mark.parametrize("field, value", [("target_depth_m", 0.0005), ("period_s", 0.0),
                                           ("compliant_directions", ["z"]),
-                                          ("compliant_directions", ["w"])])
+                                          ("compliant_directions", ["w"]),
+                                          ("spiral_after_s", -1.0), ("spiral_pitch_m", 0.0)])
 def test_bad_task_config(field, value):
     cfg = at.AssemblyTask()
     setattr(cfg, field, value)
@@ -206,7 +250,7 @@ def test_chamfer_guides_an_offset_peg_in_and_the_task_ends_done():
                         lateral_offset_m=[0.001, 0.0], gap_m=0.004)
     ctrl, B = _designed_admittance(env_cfg.contact_stiffness_N_per_m, 0.004)
     task = at.AssemblyTask(period_s=0.004, target_depth_m=0.006, insertion_force_N=5.0,
-                           time_limit_s=6.0)
+                           entry_depth_m=0.0025, time_limit_s=6.0)
     frame, out = run_assembly(env_cfg, ctrl, task, duration_s=4.0)
     final = out["task"].task_state(out["root"])
     assert at.PHASE_NAMES[final.phase] == "done", (final, B)
@@ -274,7 +318,8 @@ def study_run(controller, offset_m, *, clearance_m=3e-4, compliant=("x", "y")):
     env_cfg = PegInHole(clearance_m=clearance_m, hole_depth_m=0.010, chamfer_width_m=0.002,
                         lateral_offset_m=[offset_m, 0.0], gap_m=0.004)
     task = at.AssemblyTask(period_s=STUDY_PERIOD_S, target_depth_m=0.006, time_limit_s=6.0,
-                           contact_timeout_s=2.0, compliant_directions=list(compliant))
+                           entry_depth_m=0.0025, contact_timeout_s=2.0,
+                           compliant_directions=list(compliant))
     frame, out = run_assembly(env_cfg, study_controllers()[controller], task, duration_s=5.0)
     return assembly_metrics(frame, AssemblyMetricsConfig(target_depth_m=0.006, time_limit_s=6.0))
 
@@ -340,3 +385,20 @@ def test_sequencer_outputs_the_tcp_pose_of_the_tip_reference_and_latches_per_sam
     np.testing.assert_array_equal(seq.GetOutputPort("selection").Eval(ctx), [0, 0, 0, 1, 1, 1])
     np.testing.assert_array_equal(seq.GetOutputPort("F_TCP_W_desired").Eval(ctx),
                                   [0, 0, 0, 0, 0, -5.0])
+
+
+def test_spiral_search_finds_a_hole_beyond_the_chamfer():
+    """2.5 mm off (beyond the chamfer's 2.15 mm reach, where direct insertion misses):
+    the spiral (1 mm pitch, 5 mm/s) starts 0.3 s after contact and the peg drops in."""
+    from hybrid_systems.assembly_metrics import AssemblyMetricsConfig, assembly_metrics
+    from hybrid_systems.environments.peg_in_hole import PegInHole
+    env_cfg = PegInHole(clearance_m=3e-4, hole_depth_m=0.010, chamfer_width_m=0.002,
+                        lateral_offset_m=[0.0025, 0.0], gap_m=0.004)
+    ctrl, _ = _designed_admittance(env_cfg.contact_stiffness_N_per_m, 0.004)
+    task = at.AssemblyTask(period_s=0.004, target_depth_m=0.006, spiral_after_s=0.3,
+                           contact_timeout_s=4.0, time_limit_s=8.0)
+    frame, out = run_assembly(env_cfg, ctrl, task, duration_s=5.0)
+    final = out["task"].task_state(out["root"])
+    assert at.PHASE_NAMES[final.phase] == "done", final
+    m = assembly_metrics(frame, AssemblyMetricsConfig(target_depth_m=0.006, time_limit_s=8.0))
+    assert m["success"], m["reason"]

@@ -148,20 +148,46 @@ def test_tool_tip_sphere_no_longer_collides():
     assert inspector.GetProximityProperties(tip) is None
 
 
-def test_chamfer_faces_slope_from_the_bore_edge():
+def test_chamfer_is_a_funnel_cut_into_a_flat_top_face():
     cfg = PegInHole(chamfer_width_m=0.002, chamfer_angle_deg=45.0)
     s = cfg.peg_side_m + cfg.clearance_m
+    w, h = 0.002, 0.002                         # tan 45 deg = 1
     boxes = {name: (X, size) for name, X, size in hole_box_layout(cfg)}
     X, size = boxes["chamfer_+x"]
-    # Corners of the inner face (local z = +size/2): x from s/2 to s/2 + w, z from 0 to w.
+    # Corners of the inner face (local z = +size/2): from the bore edge (s/2, -h) to the
+    # top face at (s/2 + w, 0).
     lo = X.multiply(np.array([-0.5 * size[0], 0.0, 0.5 * size[2]]))
     hi = X.multiply(np.array([0.5 * size[0], 0.0, 0.5 * size[2]]))
-    np.testing.assert_allclose(lo, [0.5 * s, 0.0, 0.0], atol=1e-12)
-    np.testing.assert_allclose(hi, [0.5 * s + 0.002, 0.0, 0.002], atol=1e-12)
-    # The -y chamfer is the +x one turned by -90 deg about z.
+    np.testing.assert_allclose(lo, [0.5 * s, 0.0, -h], atol=1e-12)
+    np.testing.assert_allclose(hi, [0.5 * s + w, 0.0, 0.0], atol=1e-12)
+    # Nothing stands above the top face z = 0, and the top boxes' faces are in it.
+    for name, (X_b, size_b) in boxes.items():
+        corners = [X_b.multiply(0.5 * size_b * np.array([i, j, k]))
+                   for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)]
+        assert max(c[2] for c in corners) <= 1e-12, name
+    X_t, size_t = boxes["top_+x"]
+    assert X_t.translation()[2] + 0.5 * size_t[2] == pytest.approx(0.0, abs=1e-15)
+    assert X_t.translation()[0] - 0.5 * size_t[0] == pytest.approx(0.5 * s + w, abs=1e-15)
+    # The walls start below the funnel; the -y chamfer is the +x one turned by -90 deg.
+    X_w, size_w = boxes["wall_+x"]
+    assert X_w.translation()[2] + 0.5 * size_w[2] == pytest.approx(-h, abs=1e-15)
     X_y, _ = boxes["chamfer_-y"]
     lo_y = X_y.multiply(np.array([-0.5 * size[0], 0.0, 0.5 * size[2]]))
-    np.testing.assert_allclose(lo_y, [0.0, -0.5 * s, 0.0], atol=1e-12)
+    np.testing.assert_allclose(lo_y, [0.0, -0.5 * s, -h], atol=1e-12)
+
+
+def test_a_peg_centred_over_the_funnel_edge_touches_the_top_face_at_its_height():
+    # Drake's signed distance: the peg 1 mm above the top face with its axis 6 mm off the
+    # hole's, so it spans 1..11 mm from the hole axis and overhangs the flat top beyond
+    # the funnel's edge at s/2 + w = 7.15 mm: 1 mm to the top box.
+    p_tip = _tcp_pose(YUMI_HOME_Q).translation()
+    cfg = PegInHole(chamfer_width_m=0.002, hole_position_m=list(p_tip + [-0.006, 0.0, -0.001]))
+    rig = build(cfg)
+    _, _, query = _query(rig)
+    env = rig["env"]
+    d = query.ComputeSignedDistancePairClosestPoints(
+        env.peg_geometry_id, env.fixture_geometry_ids["top_+x"]).distance
+    assert d == pytest.approx(0.001, abs=2e-6)
 
 
 def test_pose_error_moves_and_tilts_the_fixture():
@@ -174,7 +200,8 @@ def test_pose_error_moves_and_tilts_the_fixture():
 
 
 @pytest.mark.parametrize("field, value", [("clearance_m", 0.0), ("contact_model", "mesh"),
-                                          ("chamfer_angle_deg", 90.0), ("peg_side_m", -1.0)])
+                                          ("chamfer_angle_deg", 90.0), ("peg_side_m", -1.0),
+                                          ("chamfer_width_m", 0.011), ("hole_depth_m", 0.0005)])
 def test_bad_config(field, value):
     cfg = PegInHole(chamfer_width_m=0.001)
     setattr(cfg, field, value)

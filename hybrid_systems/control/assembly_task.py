@@ -19,16 +19,24 @@ down, in the hole's direction, gives f_a > 0):
 
 0 APPROACH  position control; the tip moves at ``approach_speed_m_per_s`` to
             ``approach_height_m`` above N, then down along the axis at
-            ``search_speed_m_per_s``.
+            ``descent_speed_m_per_s`` (a guarded move).
             -> CONTACT when |f_a| > ``contact_threshold_N``;
             -> INSERT when d > ``entry_depth_m`` (entered without touching).
 1 CONTACT   z force-controlled with f_d = -``insertion_force_N`` (pressing
             into the hole), ``compliant_directions`` force-controlled with
             f_d = 0 (a chamfer can guide the peg), the rest position-held at
             the contact pose.
-            -> INSERT when d > ``entry_depth_m``;
-            -> JAMMED after ``contact_timeout_s`` without entering (missed
-            the hole: the peg sits on the top face).
+            With ``spiral_after_s`` set: after that long in contact without
+            entering, x and y become position-controlled along an Archimedean
+            spiral around the contact point (pitch ``spiral_pitch_m`` per
+            turn, path speed ``spiral_speed_m_per_s``) while z keeps pressing,
+            until the peg drops in or the radius exceeds
+            ``spiral_max_radius_m``.
+            -> INSERT when d > ``entry_depth_m``, or, searching, when d has
+            grown by ``spiral_drop_m`` since the contact (over the hole);
+            -> JAMMED after ``contact_timeout_s`` without entering, or past
+            the spiral's largest radius (missed the hole: the peg sits on
+            the top face).
 2 INSERT    as CONTACT.
             -> DONE when d >= ``target_depth_m``;
             -> JAMMED when the depth has grown by less than
@@ -71,6 +79,7 @@ __all__ = [
     "initial_task_state",
     "assembly_transition",
     "approach_path",
+    "spiral_offset",
     "assembly_reference",
     "AssemblyTaskSequencer",
 ]
@@ -92,7 +101,7 @@ class AssemblyTask:
     approach_speed_m_per_s: float = 0.02
     # Speed of the descent along the hole axis from the approach point until
     # contact, m/s (> 0).
-    search_speed_m_per_s: float = 0.005
+    descent_speed_m_per_s: float = 0.005
     # |axial force| that counts as contact, N (> 0).
     contact_threshold_N: float = 1.0
     # Desired axial force while in contact and inserting, N (> 0): the tool
@@ -112,6 +121,19 @@ class AssemblyTask:
     jam_window_s: float = 1.0
     # Time in contact without entering after which the hole counts as missed, s (> 0).
     contact_timeout_s: float = 2.0
+    # Spiral search: time in contact without entering after which it starts,
+    # s (> 0). None: direct insertion only (no search).
+    spiral_after_s: Optional[float] = None
+    # Spiral search: radial growth per turn, m (> 0); keep it below the
+    # chamfer width plus half the clearance (the reach of the guidance).
+    spiral_pitch_m: float = 0.001
+    # Spiral search: speed along the spiral, m/s (> 0).
+    spiral_speed_m_per_s: float = 0.005
+    # Spiral search: radius at which the search gives up (missed), m (> 0).
+    spiral_max_radius_m: float = 0.004
+    # Spiral search: a drop of the tip by this much below the depth at contact
+    # ends the search (the peg is over the hole): on to INSERT, m (> 0).
+    spiral_drop_m: float = 0.0003
     # Largest allowed |force| (any direction) while in contact, N (> 0).
     max_force_N: float = 30.0
     # Time limit of the whole task, s (> 0).
@@ -154,12 +176,17 @@ def validate_task(config):
     if not isinstance(config, AssemblyTask):
         raise ConfigError("expected an AssemblyTask", field="task", value=type(config).__name__)
     for name in ("period_s", "approach_height_m", "approach_speed_m_per_s",
-                 "search_speed_m_per_s", "contact_threshold_N", "insertion_force_N",
+                 "descent_speed_m_per_s", "contact_threshold_N", "insertion_force_N",
                  "entry_depth_m", "target_depth_m", "jam_progress_m", "jam_window_s",
-                 "contact_timeout_s", "max_force_N", "time_limit_s"):
+                 "contact_timeout_s", "max_force_N", "time_limit_s", "spiral_pitch_m",
+                 "spiral_speed_m_per_s", "spiral_max_radius_m", "spiral_drop_m"):
         value = getattr(config, name)
         if not (value is not None and np.isfinite(value) and value > 0):
             raise ConfigError("must be > 0", field=f"task.{name}", value=value)
+    if config.spiral_after_s is not None and not (np.isfinite(config.spiral_after_s)
+                                                  and config.spiral_after_s > 0):
+        raise ConfigError("must be > 0 or None", field="task.spiral_after_s",
+                          value=config.spiral_after_s)
     if config.target_depth_m <= config.entry_depth_m:
         raise ConfigError("must exceed entry_depth_m", field="task.target_depth_m",
                           value=config.target_depth_m, allowed=f"> {config.entry_depth_m}")
@@ -209,6 +236,13 @@ def assembly_transition(state, *, time_s, tip_position_W, force_W, entrance_W, c
             return go(INSERT, hold_position_W=hold, window_depth_m=depth, window_since_s=t)
         if t - state.phase_since_s >= config.contact_timeout_s:
             return go(JAMMED, hold_position_W=hold, end_time_s=t, jam_reason=4)
+        spiral = spiral_offset(t - state.phase_since_s, config)
+        if spiral is not None:
+            if depth - state.window_depth_m > config.spiral_drop_m:
+                # Dropped into the funnel: stop searching, insert compliantly.
+                return go(INSERT, hold_position_W=hold, window_depth_m=depth, window_since_s=t)
+            if float(np.hypot(*spiral[0])) > config.spiral_max_radius_m:
+                return go(JAMMED, hold_position_W=hold, end_time_s=t, jam_reason=4)
         return state
     # INSERT
     if depth >= config.target_depth_m:
@@ -225,7 +259,7 @@ def approach_path(t, *, start_W, entrance_W, config):
 
     A straight move at ``approach_speed_m_per_s`` from ``start_W`` to the
     approach point ``entrance + [0, 0, approach_height]``, then down along -z
-    at ``search_speed_m_per_s`` without end (contact or entry ends it).
+    at ``descent_speed_m_per_s`` without end (contact or entry ends it).
     """
     p0 = np.asarray(start_W, dtype=float)
     p_a = np.asarray(entrance_W, dtype=float) + np.array([0.0, 0.0, config.approach_height_m])
@@ -235,8 +269,32 @@ def approach_path(t, *, start_W, entrance_W, config):
     if t < duration:
         u = leg / length
         return p0 + config.approach_speed_m_per_s * t * u, config.approach_speed_m_per_s * u
-    v = np.array([0.0, 0.0, -config.search_speed_m_per_s])
+    v = np.array([0.0, 0.0, -config.descent_speed_m_per_s])
     return p_a + (t - duration) * v, v
+
+
+def spiral_offset(time_in_contact_s, config):
+    """Lateral offset and velocity (2,) each of the spiral search, or None (not searching).
+
+    Archimedean spiral ``r = b theta``, ``b = pitch / (2 pi)``, followed at the path
+    speed v: with the arc length ``s ~ b theta^2 / 2`` (exact for large theta, the
+    spiral starts at the centre), ``theta = sqrt(2 v tau / b)``, tau the time since the
+    search started.
+    """
+    if config.spiral_after_s is None or time_in_contact_s < config.spiral_after_s:
+        return None
+    tau = time_in_contact_s - config.spiral_after_s
+    b = config.spiral_pitch_m / (2.0 * np.pi)
+    v = config.spiral_speed_m_per_s
+    theta = np.sqrt(2.0 * v * tau / b)
+    r = b * theta
+    c, s = np.cos(theta), np.sin(theta)
+    offset = np.array([r * c, r * s])
+    if theta == 0.0:
+        return offset, np.zeros(2)
+    theta_dot = v / (b * theta)          # from s' = b theta theta' = v
+    velocity = b * theta_dot * np.array([c - theta * s, s + theta * c])
+    return offset, velocity
 
 
 def assembly_reference(state, time_s, *, start_W, entrance_W, config, compliant_rows):
@@ -247,11 +305,19 @@ def assembly_reference(state, time_s, *, start_W, entrance_W, config, compliant_
         p, v = approach_path(time_s, start_W=start_W, entrance_W=entrance_W, config=config)
         return p, v, selection, wrench
     p = np.asarray(state.hold_position_W, dtype=float)
+    v = np.zeros(3)
     if state.phase in (CONTACT, INSERT):
         selection[5] = 1.0
         selection[compliant_rows] = 1.0
         wrench[5] = -config.insertion_force_N
-    return p, np.zeros(3), selection, wrench
+        spiral = (spiral_offset(time_s - state.phase_since_s, config)
+                  if state.phase == CONTACT else None)
+        if spiral is not None:
+            # Searching: x, y follow the spiral in position control, z keeps pressing.
+            p = p + np.array([spiral[0][0], spiral[0][1], 0.0])
+            v = np.array([spiral[1][0], spiral[1][1], 0.0])
+            selection[3:5] = 0.0
+    return p, v, selection, wrench
 
 
 class AssemblyTaskSequencer(LeafSystem):

@@ -13,11 +13,11 @@ Native Drake model, added to a MultibodyPlant before ``Finalize()`` by
   ``tool_tip`` loses its proximity role: the peg is the only collision
   geometry of the tool.
 - **fixture** (model instance ``hole_fixture``): one body welded to the
-  world, frame H at the centre of the hole's entrance (top of the straight
-  bore), z along the hole axis pointing OUT of the hole. Four wall boxes
+  world, frame H at the centre of the hole's entrance in the fixture's flat
+  top face, z along the hole axis pointing OUT of the hole. Four wall boxes
   around a square bore of side ``s = peg_side_m + clearance_m`` (clearance =
   bore side minus peg side: ``clearance_m / 2`` per side when centred), a
-  bottom box at ``hole_depth_m`` below the entrance, and, with
+  bottom box at ``hole_depth_m`` below the top face, and, with
   ``chamfer_width_m > 0``, four tilted boxes ON the walls whose inner faces
   slope from the bore edge (z = 0) outward by ``chamfer_width_m`` at
   ``chamfer_angle_deg`` above the horizontal: a funnel of height
@@ -98,9 +98,10 @@ class PegInHole:
     # Diametral clearance: bore side minus peg side, m (> 0; 0.1-0.5 mm
     # typical). Per side, when centred: clearance_m / 2.
     clearance_m: float = 0.0003
-    # Depth of the bore from its entrance to the bottom, m (> 0).
+    # Depth of the hole from the fixture's top face (the entrance, chamfer
+    # included) to the bottom, m (> the chamfer height).
     hole_depth_m: float = 0.020
-    # Thickness of the four walls, m (> 0).
+    # Thickness of the four walls, m (> 0; > chamfer_width_m).
     wall_thickness_m: float = 0.010
     # Thickness of the bottom plate, m (> 0).
     bottom_thickness_m: float = 0.005
@@ -213,13 +214,17 @@ def _vector(value, n, name):
 def hole_box_layout(config):
     """The fixture's boxes in the hole frame H: list of (name, X_HB, size (3,)).
 
-    Bore of side s = peg_side + clearance centred on the z axis, entrance at
-    z = 0, bottom face at z = -depth. Walls ``wall_+x``/``wall_-x`` are
-    ``t x (s + 2t) x depth`` at x = +-(s + t)/2; ``wall_+y``/``wall_-y`` are
-    ``s x t x depth`` at y = +-(s + t)/2; ``bottom`` covers the whole
-    footprint. A chamfer box ``chamfer_<side>`` of length ``s + 2 w`` along its
-    side has its inner face on the line from (s/2, 0) to (s/2 + w, w tan a)
-    (for +x; the others by symmetry) and its thickness ``w`` behind that face.
+    H: origin at the centre of the entrance in the fixture's top face (z = 0), z out
+    of the hole. Bore of side s = peg_side + clearance, bottom face at z = -depth.
+    Without chamfer the walls ``wall_+x``/``wall_-x`` (``t x (s + 2t) x depth`` at
+    x = +-(s + t)/2) and ``wall_+y``/``wall_-y`` (``s x t x depth`` at
+    y = +-(s + t)/2) reach the top face. With a chamfer of width w and angle a the
+    entrance is cut into the top: the walls stop at z = -h, h = w tan(a); the faces of
+    the boxes ``chamfer_<side>`` run from the bore edge (s/2, -h) to (s/2 + w, 0) (for
+    +x; the others by symmetry), w thick behind the face and s + 2 w long; the boxes
+    ``top_<side>`` fill the top layer z in [-h, 0] outside the funnel (|x| from
+    s/2 + w to s/2 + t), so the top face is flat up to the funnel's edge. ``bottom``
+    covers the whole footprint. Needs t > w and depth > h.
     """
     prefix = "environment"
     a = _positive(config.peg_side_m, f"{prefix}.peg_side_m")
@@ -229,31 +234,50 @@ def hole_box_layout(config):
     b = _positive(config.bottom_thickness_m, f"{prefix}.bottom_thickness_m")
     w = _positive(config.chamfer_width_m, f"{prefix}.chamfer_width_m", allow_zero=True)
     s = a + c
-    boxes = [
-        ("wall_+x", RigidTransform([0.5 * (s + t), 0.0, -0.5 * depth]), np.array([t, s + 2 * t, depth])),
-        ("wall_-x", RigidTransform([-0.5 * (s + t), 0.0, -0.5 * depth]), np.array([t, s + 2 * t, depth])),
-        ("wall_+y", RigidTransform([0.0, 0.5 * (s + t), -0.5 * depth]), np.array([s, t, depth])),
-        ("wall_-y", RigidTransform([0.0, -0.5 * (s + t), -0.5 * depth]), np.array([s, t, depth])),
-        ("bottom", RigidTransform([0.0, 0.0, -depth - 0.5 * b]), np.array([s + 2 * t, s + 2 * t, b])),
-    ]
+    h = 0.0
     if w > 0.0:
         angle_deg = config.chamfer_angle_deg
         if not (np.isfinite(angle_deg) and 0.0 < angle_deg < 90.0):
             raise ConfigError("must be in (0, 90)", field=f"{prefix}.chamfer_angle_deg",
                               value=angle_deg)
-        phi = np.radians(angle_deg)
+        if w >= t:
+            raise ConfigError("must be smaller than wall_thickness_m", field=f"{prefix}.chamfer_width_m",
+                              value=w, allowed=f"< {t}")
+        h = w * np.tan(np.radians(angle_deg))
+        if h >= depth:
+            raise ConfigError("the chamfer is deeper than the hole", field=f"{prefix}.hole_depth_m",
+                              value=depth, allowed=f"> {h:g} (chamfer height)")
+    wall_height = depth - h
+    z_wall = -h - 0.5 * wall_height
+    boxes = [
+        ("wall_+x", RigidTransform([0.5 * (s + t), 0.0, z_wall]), np.array([t, s + 2 * t, wall_height])),
+        ("wall_-x", RigidTransform([-0.5 * (s + t), 0.0, z_wall]), np.array([t, s + 2 * t, wall_height])),
+        ("wall_+y", RigidTransform([0.0, 0.5 * (s + t), z_wall]), np.array([s, t, wall_height])),
+        ("wall_-y", RigidTransform([0.0, -0.5 * (s + t), z_wall]), np.array([s, t, wall_height])),
+        ("bottom", RigidTransform([0.0, 0.0, -depth - 0.5 * b]), np.array([s + 2 * t, s + 2 * t, b])),
+    ]
+    if w > 0.0:
+        phi = np.radians(config.chamfer_angle_deg)
         length = w / np.cos(phi)                # along the slope
-        # +x side: slope direction d = (cos, sin) in (x, z), inner normal n = (-sin, cos).
-        mid = np.array([0.5 * s + 0.5 * w, 0.5 * w * np.tan(phi)])
+        # +x side, in (x, z): slope from (s/2, -h) to (s/2 + w, 0), direction
+        # (cos, sin), inner normal n = (-sin, cos); the box lies behind its face.
+        mid = np.array([0.5 * s + 0.5 * w, -0.5 * h])
         n_in = np.array([-np.sin(phi), np.cos(phi)])
-        centre = mid - 0.5 * w * n_in           # the box lies behind its inner face
-        for name, yaw in (("chamfer_+x", 0.0), ("chamfer_+y", 0.5 * np.pi),
-                          ("chamfer_-x", np.pi), ("chamfer_-y", -0.5 * np.pi)):
+        centre = mid - 0.5 * w * n_in
+        outer = 0.5 * s + w                     # the funnel's edge in the top face
+        top_width = 0.5 * s + t - outer
+        for name, yaw in (("+x", 0.0), ("+y", 0.5 * np.pi), ("-x", np.pi), ("-y", -0.5 * np.pi)):
             # Box frame for +x: rotated about y by -phi so its x axis is the slope.
             R_side = RotationMatrix.MakeZRotation(yaw)
             R = R_side.multiply(RotationMatrix.MakeYRotation(-phi))
             p = R_side.multiply(np.array([centre[0], 0.0, centre[1]]))
-            boxes.append((name, RigidTransform(R, p), np.array([length, s + 2 * w, w])))
+            boxes.append((f"chamfer_{name}", RigidTransform(R, p), np.array([length, s + 2 * w, w])))
+            # Top layer outside the funnel: the x sides span the full footprint in y,
+            # the y sides fit between them.
+            span = s + 2 * t if name.endswith("x") else 2 * outer
+            p_top = R_side.multiply(np.array([outer + 0.5 * top_width, 0.0, -0.5 * h]))
+            boxes.append((f"top_{name}", RigidTransform(R_side, p_top),
+                          np.array([top_width, span, h])))
     return boxes
 
 
