@@ -339,9 +339,12 @@ def test_study_offset_sweep_compliance_controllers(controller, offset_mm, succee
 @pytest.mark.slow
 def test_study_modified_scheme_pushes_the_peg_into_the_wall_unless_all_rows_are_force():
     # Rotations position-controlled: the (S J)^+ / (S_perp J)^+ split drives the centred
-    # peg into the bore wall (about 8 N sideways) and it does not reach 6 mm in 5 s.
-    split = study_run("hybrid", 0.0)
-    assert not split["success"] and split["peak_lateral_force_N"] > 5.0
+    # peg into the bore wall (about 8 N sideways; the others: none), and a peg 1 mm off
+    # stalls on the chamfer where the others slide in.
+    centred = study_run("hybrid", 0.0)
+    assert centred["peak_lateral_force_N"] > 5.0
+    split = study_run("hybrid", 1e-3)
+    assert not split["success"]
     # All six rows force-controlled (S = I, (S J)^+ = J^+): it inserts like the others.
     full = study_run("hybrid", 1e-3, compliant=("x", "y", "rx", "ry", "rz"))
     assert full["success"], full["reason"]
