@@ -35,6 +35,7 @@ assembly_admittance_offset_1mm:
     period_s: 0.004
     insertion_force_N: 5.0
     compliant_directions: [x, y]
+    entry_depth_m: 0.0025
     target_depth_m: 0.006
     contact_timeout_s: 2.0
     time_limit_s: 6.0
@@ -62,6 +63,7 @@ assembly_impedance_offset_1mm:
     gap_m: 0.004
   task: !AssemblyTask
     period_s: 0.004
+    entry_depth_m: 0.0025
     target_depth_m: 0.006
     contact_timeout_s: 2.0
     time_limit_s: 6.0
@@ -84,6 +86,7 @@ assembly_hybrid_offset_1mm:
     gap_m: 0.004
   task: !AssemblyTask
     period_s: 0.004
+    entry_depth_m: 0.0025
     target_depth_m: 0.006
     contact_timeout_s: 2.0
     time_limit_s: 6.0
@@ -107,6 +110,32 @@ assembly_admittance_hydroelastic_tilted:
   task: !AssemblyTask
     period_s: 0.004
     compliant_directions: [x, y, rx, ry]
+    entry_depth_m: 0.0025
     target_depth_m: 0.006
     time_limit_s: 6.0
   assembly_metrics: {target_depth_m: 0.006, time_limit_s: 6.0}
+assembly_admittance_spiral_2p5mm:
+  description: "2.5 mm off, beyond the funnel's reach: spiral search after 0.3 s of contact"
+  duration_s: 6.0
+  velocity_loop: !IdealVelocityLoop {}
+  controller: !AdmittanceController
+    period_s: 0.004
+    selected_axes: []
+    damping_N_s_per_m: [1460.4, 1460.4, 1460.4]
+  environment: !PegInHole
+    clearance_m: 0.0003
+    hole_depth_m: 0.010
+    chamfer_width_m: 0.002
+    lateral_offset_m: [0.0025, 0.0]
+    gap_m: 0.004
+  task: !AssemblyTask
+    period_s: 0.004
+    entry_depth_m: 0.0025
+    target_depth_m: 0.006
+    spiral_after_s: 0.3
+    spiral_pitch_m: 0.001
+    spiral_speed_m_per_s: 0.005
+    spiral_max_radius_m: 0.004
+    contact_timeout_s: 4.0
+    time_limit_s: 8.0
+  assembly_metrics: {target_depth_m: 0.006, time_limit_s: 8.0}
