@@ -478,3 +478,21 @@ def test_the_sampled_design_model_predicts_the_arm():
     assert err.max() < 0.2 and np.sqrt(np.mean(err ** 2)) < 0.05
     assert sim.min() == pytest.approx(model.min(), abs=0.05)
     assert model.min() < -5.5          # the designed 0.5 overshoots (about 18 %)
+
+
+def test_null_space_term_moves_no_cartesian_row():
+    J, x_e, _, _, _ = _random_case(6)
+    zeta = np.linspace(-1.0, 1.0, 7)
+    modes = np.array([0, 1, 2, 1, 2, 0])
+    args = dict(jacobian=J, pose_error=x_e, offset=np.full(6, 0.01), rate=np.full(6, 0.02),
+                modes=modes, position_gain=np.full(7, 8.0))
+    with_zeta = cl.admittance_velocity_command(null_space_vector=zeta, **args)
+    without = cl.admittance_velocity_command(**args)
+    np.testing.assert_allclose(J @ (with_zeta - without), 0.0, atol=1e-12)
+    assert np.linalg.norm(with_zeta - without) > 0.1
+    imp = dict(jacobian=J, pose_error=x_e, force_measured=np.zeros(6), force_desired=np.ones(6),
+               joint_velocity=np.zeros(7), selection=np.zeros(6), mass=np.ones(6),
+               damping=np.full(6, 10.0), stiffness=np.full(6, 100.0), time_constants_s=[T_VR] * 7)
+    delta = (cl.impedance_velocity_command(null_space_vector=zeta, **imp)
+             - cl.impedance_velocity_command(**imp))
+    np.testing.assert_allclose(J @ delta, 0.0, atol=1e-12)
