@@ -49,6 +49,7 @@ __all__ = [
     "add_robot",
     "add_robot_arm",
     "robot_plant",
+    "robot_joint_inertia",
     "robot_kinematics",
     "robot_mass_matrices",
     "resolve_model_file",
@@ -253,6 +254,15 @@ def robot_plant(scenario: cfg.Scenario, q=None):
         q = apply_robot_defaults(copy.deepcopy(scenario)).initial_joint_positions_rad
     plant.SetPositions(context, instance, np.asarray(q, dtype=float))
     return plant, instance, context
+
+
+def robot_joint_inertia(scenario: cfg.Scenario, q=None) -> np.ndarray:
+    """Diagonal of the robot's mass matrix at ``q`` (default: the initial posture),
+    reflected rotor inertia included, kg m^2 (the servo and health models use it)."""
+    from hybrid_systems.velocity_loop import joint_inertia_diagonal
+
+    plant, instance, context = robot_plant(scenario, q)
+    return joint_inertia_diagonal(plant, context, instance)
 
 
 def _series(values):

@@ -27,6 +27,7 @@ import pandas as pd
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from hybrid_systems.config import DIRECTION_NAMES
+from hybrid_systems.health import HealthCheckFailed, HealthMonitor
 from hybrid_systems.metrics import compute_metrics
 from hybrid_systems.plotting import plot_run
 from hybrid_systems.config import PlanarArm
@@ -191,16 +192,23 @@ def run_scenario(scenario, *, name: str, out_dir, scenario_dir=None, meshcat=Non
         set_consistent_arm_state(station, context, resolved.initial_joint_positions_rad,
                                  resolved.initial_joint_velocities_rad_per_s)
     status, reason = "ok", None
+    # Health checks after every chunk (docs/health.md); a violation stops the run.
+    monitor = (HealthMonitor(station, scenario_dir=scenario_dir)
+               if "signals" in station.loggers else None)
     wall_start = time.perf_counter()
     try:
         simulator.Initialize()
-        _advance(simulator, resolved.duration_s, progress)
+        _advance(simulator, resolved.duration_s, progress, monitor=monitor)
     except Exception as exc:  # keep what was simulated, say why it stopped
         status = "failed"
         reason = f"{type(exc).__name__}: {exc}".strip()
         if debug:
             traceback.print_exc()
     wall = time.perf_counter() - wall_start
+    if status == "ok" and monitor is not None and monitor.failed():
+        # Checks that recorded without stopping (health.stop_on_violation: false).
+        exc = HealthCheckFailed(monitor.failed(), time_s=context.get_time())
+        status, reason = "failed", f"{type(exc).__name__}: {exc}"
     sim_time = context.get_time()
     station.close()
     signals = signals_frame(station, context)
@@ -219,12 +227,19 @@ def run_scenario(scenario, *, name: str, out_dir, scenario_dir=None, meshcat=Non
     if reason:
         metrics["reason"] = reason
     metrics.update(compute_metrics(signals, switched_axis=_switched_axis(resolved),
-                                   position_axes=position_axes))
+                                   position_axes=position_axes,
+                                   force_deadband_N=resolved.controller.force_deadband_N,
+                                   failed=status != "ok"))
     switch = station.systems.get("contact_switch")
     if switch is not None and hasattr(switch, "latched_switch_time"):
         # Exact, from the switch's state (the log sees it one sample late).
         first = switch.latched_switch_time(context)
         metrics["switch_time_s"] = first if math.isfinite(first) else None
+        if metrics["switch_time_s"] is not None:
+            metrics["null_reasons"].pop("switch_time_s", None)
+    if monitor is not None:
+        metrics["health"] = monitor.results()
+        metrics["health_wall_time_s"] = monitor.wall_time_s
     metrics["simulated_time_s"] = sim_time
     metrics["wall_time_s"] = wall
     metrics["realtime_rate"] = sim_time / wall if wall > 0 else None
@@ -242,7 +257,7 @@ def run_scenario(scenario, *, name: str, out_dir, scenario_dir=None, meshcat=Non
     return RunResult(out_dir=out_dir, signals=signals, metrics=metrics, station=station)
 
 
-def _advance(simulator, duration, progress):
+def _advance(simulator, duration, progress, monitor=None):
     from tqdm import tqdm
     chunk = 0.05
     t0 = simulator.get_context().get_time()
@@ -254,5 +269,7 @@ def _advance(simulator, duration, progress):
         while t < t0 + duration - 1e-12:
             t_next = min(t + chunk, t0 + duration)
             simulator.AdvanceTo(t_next)
+            if monitor is not None:
+                monitor.update(simulator.get_context())
             bar.update(t_next - t)
             t = t_next

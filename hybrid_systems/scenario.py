@@ -501,6 +501,7 @@ def validate_scenario(scenario, *, scenario_dir=None):
             if not p.name:
                 c.add(f"environment.parameters[{i}].name", "must name an FMU parameter")
             c.number(f"environment.parameters[{i}].value", p.value)
+        c.choice("environment.coupling_check", env.coupling_check, cfg.COUPLING_CHECKS)
         c.number("environment.communication_step_s", env.communication_step_s,
                  low=0.0, low_open=True, allow_none=True)
     if isinstance(scenario.robot, PlanarArm) and not isinstance(env, cfg.NoEnvironment):
@@ -533,7 +534,37 @@ def validate_scenario(scenario, *, scenario_dir=None):
                       f"gain design supports translational directions only (got {d!r})")
     c.number("logging.period_s", scenario.logging.period_s, low=0.0, low_open=True)
     c.choice("logging.measured_force", scenario.logging.measured_force, cfg.MEASURED_FORCE_LOGGING)
+    from hybrid_systems.health import validate_health_config
+    for path, message in validate_health_config(scenario.health):
+        c.add(path, message)
+    if isinstance(env, cfg.FmuEnvironment) and not c.problems:
+        _check_coupling(c, scenario, scenario_dir)
     return c.problems
+
+
+class CouplingWarning(UserWarning):
+    """An FMU coupling predicted unstable, run anyway (``coupling_check: warn``)."""
+
+
+def _check_coupling(c, scenario, scenario_dir):
+    """The explicit FMU coupling's stability (docs/environments.md), before any run."""
+    import warnings
+    from hybrid_systems.environments.coupling import coupling_problem, fmu_coupling_verdict
+
+    if fmu_coupling_verdict(scenario, scenario_dir=scenario_dir) is None:
+        warnings.warn(CouplingWarning(
+            "the explicit FMU coupling was not checked: the FMU is not one of ours and "
+            "declares no environment.stiffness_parameters / damping_parameters"))
+        return
+    message = coupling_problem(scenario, scenario_dir=scenario_dir)
+    if message is None:
+        return
+    if scenario.environment.coupling_check == "warn":
+        warnings.warn(CouplingWarning(message + " (running anyway: coupling_check is 'warn'; "
+                                                "the health checks judge the run)"))
+        return
+    c.add("environment", message + "; to run it anyway set environment.coupling_check: warn "
+                                   "or pass --allow-unstable-coupling")
 
 
 # ---------------------------------------------------------------------------
@@ -590,11 +621,14 @@ def list_scenarios(filename):
     return out
 
 
-def load_scenario(filename, scenario_name=None, *, scenario_text=None, validate=True):
+def load_scenario(filename, scenario_name=None, *, scenario_text=None, validate=True,
+                  allow_unstable_coupling=False):
     """Loads one scenario of a YAML file (and applies ``scenario_text`` overrides).
 
     ``scenario_name`` may be omitted when the file holds exactly one scenario.
-    Raises ScenarioError listing every problem with its dotted path.
+    ``allow_unstable_coupling``: an FMU environment's ``coupling_check`` is
+    set to "warn" (the CLI's --allow-unstable-coupling). Raises ScenarioError
+    listing every problem with its dotted path.
     """
     path = Path(filename)
     if not path.exists():
@@ -629,6 +663,8 @@ def load_scenario(filename, scenario_name=None, *, scenario_text=None, validate=
         raise ScenarioError(filename=filename, scenario_name=scenario_name,
                             problems=[Problem("", str(exc))]) from exc
     apply_robot_defaults(scenario)
+    if allow_unstable_coupling and isinstance(scenario.environment, cfg.FmuEnvironment):
+        scenario.environment.coupling_check = "warn"
     if validate:
         problems = validate_scenario(scenario, scenario_dir=path.parent)
         if problems:

@@ -97,6 +97,9 @@ def test_resolved_yaml_loads_back_to_the_same_scenario(tmp_path):
 def _fmu_wall(**environment):
     scenario, _, folder = load_scenario(SCENARIOS / "test_scenarios.yaml", "OneOfEverythingFmu")
     scenario.gain_design = cfg.GainDesignConfig()
+    # These tests are about the stiffness for the design, not the coupling
+    # check (a 20000 N/m wall at 2 ms is refused by it: tests/test_health.py).
+    scenario.environment.coupling_check = "warn"
     for key, value in environment.items():
         setattr(scenario.environment, key, value)
     return scenario, folder

@@ -76,7 +76,9 @@ def _pinv_rows(A):
 
 
 def _rows(task_directions, force_directions):
-    task = [DIRECTION_NAMES[i] for i in direction_indices(task_directions, parameter="task_directions")]
+    # Spatial order (rx ry rz x y z), as the design module.
+    task = [DIRECTION_NAMES[i] for i in sorted(
+        direction_indices(task_directions, parameter="task_directions").tolist())]
     bad = [f for f in force_directions if f not in task]
     if bad or not force_directions:
         raise ConfigError("force directions must be a non-empty subset of the task directions",
