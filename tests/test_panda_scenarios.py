@@ -370,7 +370,7 @@ def test_redundancy_and_full_loop_design_against_the_station(tmp_path, name, pre
     assert run.ok
     assert _predicted_rate(s, folder) == pytest.approx(predicted, abs=1e-3)
     assert -_fit_rate(run)[0] == pytest.approx(predicted, rel=0.03)
-    # Home posture, same experiment: 2.604 s.
+    # Home posture, same experiment: 3.284 s (force_settling_time_s).
     assert run.metrics["force_settling_time_s"] < settling_below_s
 
 
