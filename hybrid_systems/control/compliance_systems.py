@@ -574,7 +574,7 @@ def AddCompliantController(*, builder, plant, model_instance, controller_config,
     controller.set_name(f"{name_prefix}_controller")
     if q0.shape != (controller._n,):
         raise DimensionError(f"q0 must have shape ({controller._n},); got {q0.shape}")
-    X_WT0, _, R_WF = controller.tcp_kinematics(q0)
+    X_WT0, _, _ = controller.tcp_kinematics(q0)
     reference = builder.AddSystem(CartesianApproachReference(
         reference_config if reference_config is not None else CartesianApproach(distance_m=0.0),
         X_WT0))
@@ -583,8 +583,8 @@ def AddCompliantController(*, builder, plant, model_instance, controller_config,
     builder.Connect(reference.GetOutputPort("V_WT_desired"), controller.GetInputPort("V_WT_desired"))
     systems = HybridControllerSystems(controller=controller, reference=reference, X_WT0=X_WT0)
     if switch_config is not None:
-        switch = builder.AddSystem(ContactSwitch(switch_config, period_s=controller_config.period_s,
-                                                 R_WF=R_WF))
+        switch = builder.AddSystem(ContactSwitch(
+            switch_config, period_s=switch_config.period_s or controller_config.period_s))
         switch.set_name(f"{name_prefix}_contact_switch")
         builder.Connect(switch.GetOutputPort("selection"), controller.GetInputPort("selection"))
         builder.Connect(switch.GetOutputPort("F_TCP_W_desired"),
