@@ -1,0 +1,32 @@
+"""Sweeps and robustness maps: many variations of one scenario, run in parallel.
+
+A sweep file names a base scenario and the fields to vary (dotted paths as
+the validator prints them); :func:`resolve_sweep` turns it into points,
+each a whole validated scenario, before anything runs; :func:`run_sweep`
+runs them through a process pool or a Dask cluster into a folder with one
+results row per point (``runs.parquet``, ``runs.csv``). Format and options:
+docs/sweeps.md; command line: ``hybrid-sim sweep``.
+
+    from hybrid_systems.sweep import load_sweep, resolve_sweep, run_sweep
+    resolved = resolve_sweep(load_sweep("scenarios/sweep_fig5.yaml"))
+    summary = run_sweep(resolved, "results/sweep_fig5", workers=2)
+"""
+
+from hybrid_systems.sweep.execute import (WORKER_DIED, InlineExecutor, PointTask, run_point,
+                                          run_sweep, tasks_for, write_resolved)
+from hybrid_systems.sweep.points import (ResolvedSweep, SweepPoint, expand_factors,
+                                         resolve_field, resolve_sweep)
+from hybrid_systems.sweep.results import (JOURNAL, RESOLVED, TABLE_CSV, TABLE_PARQUET,
+                                          TIMING_COLUMNS, SweepSummary, code_version,
+                                          read_journal, results_frame)
+from hybrid_systems.sweep.spec import (SweepError, SweepPointError, SweepSpec, SweepSpecError,
+                                       list_sweeps, load_sweep, parse_path, parse_sweep)
+
+__all__ = [
+    "SweepError", "SweepSpecError", "SweepPointError", "SweepSpec", "SweepPoint",
+    "ResolvedSweep", "SweepSummary", "PointTask", "InlineExecutor", "load_sweep",
+    "list_sweeps", "parse_sweep", "parse_path", "resolve_sweep", "resolve_field",
+    "expand_factors", "run_sweep", "run_point", "tasks_for", "write_resolved",
+    "results_frame", "read_journal", "code_version", "TIMING_COLUMNS", "JOURNAL",
+    "TABLE_PARQUET", "TABLE_CSV", "RESOLVED", "WORKER_DIED",
+]

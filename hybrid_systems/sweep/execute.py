@@ -1,0 +1,524 @@
+"""Running a sweep's points through a ``concurrent.futures.Executor``.
+
+Backends (all behind the standard Executor interface; no scheduler of our own):
+
+- local (default): a ``ProcessPoolExecutor`` with the *spawn* start method;
+  its workers stay alive across points and import Drake once;
+- Dask: ``distributed.Client(address).get_executor()``, the same task
+  function (``dask="local:N"`` starts a ``LocalCluster`` of N processes);
+- in-process (``workers=0``): the points run one after the other here (for
+  debugging; a crash of a point is a crash of the sweep).
+
+Each task carries the point's plain data (the resolved scenario's YAML text,
+its name and folder): a worker builds its own diagram, since Drake diagrams
+cannot be pickled. Workers get no Meshcat.
+
+Reliability. A point whose run fails (``metrics["status"] == "failed"``) or
+raises is recorded with its reason, and the sweep goes on. A worker that dies
+hard (abort, segfault, OOM kill) breaks a ``ProcessPoolExecutor`` as a whole:
+every future in flight fails with ``BrokenProcessPool`` and the other workers
+are terminated, so the futures do not say whose process died. The points that
+were in flight are therefore re-run, each alone in a fresh one-process pool:
+the point that kills its worker again is recorded as failed (identified, not
+guessed), the others get their results, and the sweep continues on a new
+pool. (Dask retries a task whose worker died on other workers and reports
+``KilledWorker`` after ``distributed.scheduler.allowed-failures``; that point
+is recorded as failed.) Ctrl-C stops the workers and leaves the journal and a
+valid table of what finished.
+"""
+
+import collections
+import contextlib
+import multiprocessing
+import os
+import signal
+import sys
+import tempfile
+import threading
+import time
+from concurrent.futures import (FIRST_COMPLETED, CancelledError, Executor, Future,
+                                ProcessPoolExecutor, wait)
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional
+
+from hybrid_systems.sweep.results import (JOURNAL, RESOLVED, Journal, SweepSummary,
+                                          failure_kind, read_journal, results_frame,
+                                          write_table)
+from hybrid_systems.sweep.spec import SweepError, dump_tagged_yaml
+
+__all__ = [
+    "PointTask",
+    "run_point",
+    "InlineExecutor",
+    "run_sweep",
+    "tasks_for",
+    "write_resolved",
+    "WORKER_DIED",
+]
+
+#: Reason prefix of a point whose worker process died.
+WORKER_DIED = "worker process died"
+
+
+@dataclass(frozen=True)
+class PointTask:
+    """What a worker needs to run one point (plain, picklable data)."""
+
+    index: int
+    # Scenario name (the key of resolved_text).
+    name: str
+    # The whole resolved scenario, dump_scenario's YAML.
+    resolved_text: str
+    # Folder relative paths of the scenario are taken from (FMUs).
+    scenario_dir: str
+    content_hash: str
+    # Run folder to keep (signals.csv, metrics.json, ...); None: a temporary
+    # folder, deleted after the run.
+    out_dir: Optional[str] = None
+
+
+# ---------------------------------------------------------------------------
+# The task (runs in the worker)
+
+
+_skip_plot = threading.local()
+
+
+def _runner_keywords():
+    """Keywords for run_scenario; installs the plot switch on an older runner."""
+    import inspect
+
+    from hybrid_systems import runner
+    params = inspect.signature(runner.run_scenario).parameters
+    if "plot" in params:
+        return "keyword"
+    # The runner has no switch for its plot (0.2-0.3 s a point): wrap its
+    # plot function once so a thread can skip it (thread-safe, idempotent).
+    original = getattr(runner, "plot_run", None)
+    if original is not None and not getattr(original, "_sweep_switch", False):
+        def plot_run(*args, **kwargs):
+            if getattr(_skip_plot, "on", False):
+                return None
+            return original(*args, **kwargs)
+        plot_run._sweep_switch = True
+        runner.plot_run = plot_run
+    return "switch"
+
+
+@contextlib.contextmanager
+def _run_folder(task):
+    if task.out_dir is not None:
+        Path(task.out_dir).mkdir(parents=True, exist_ok=True)
+        yield Path(task.out_dir)
+    else:
+        with tempfile.TemporaryDirectory(prefix="hybrid-sweep-") as tmp:
+            yield Path(tmp)
+
+
+def _worker_id():
+    if "distributed" in sys.modules:
+        try:
+            from distributed import get_worker
+            return str(get_worker().name)
+        except (ImportError, ValueError):
+            pass
+    return f"pid {os.getpid()}"
+
+
+def run_point(task):
+    """Runs one point; returns its outcome (a dict of plain data), never raises.
+
+    The outcome: index, content_hash, status ('ok' or 'failed'), reason,
+    failure ('run': the simulation failed; 'error': the point raised), the
+    run's metrics, point_wall_time_s (the whole point in the worker: loading,
+    building, simulating, writing) and worker.
+    """
+    start = time.perf_counter()
+    metrics, failure = {}, None
+    try:
+        from pydrake.common.yaml import yaml_load_typed
+
+        from hybrid_systems.runner import run_scenario
+        from hybrid_systems.scenario import Scenario, resolve_defaults
+        scenario = yaml_load_typed(schema=Scenario, data=task.resolved_text,
+                                   child_name=task.name)
+        resolve_defaults(scenario)
+        keep = task.out_dir is not None
+        mode = _runner_keywords()
+        extra = {"plot": keep} if mode == "keyword" else {}
+        with _run_folder(task) as folder:
+            _skip_plot.on = not keep
+            try:
+                result = run_scenario(scenario, name=task.name, out_dir=folder,
+                                      scenario_dir=task.scenario_dir, progress=False, **extra)
+            finally:
+                _skip_plot.on = False
+        metrics = dict(result.metrics)
+        status = metrics.get("status", "failed")
+        reason = metrics.get("reason")
+        if status != "ok":
+            failure = "run"
+            reason = reason or "the run reported status failed without a reason"
+    except Exception as exc:  # recorded, the sweep goes on
+        status, failure = "failed", "error"
+        reason = f"{type(exc).__name__}: {exc}".strip()
+    return {"index": task.index, "content_hash": task.content_hash, "status": status,
+            "reason": reason, "failure": failure, "metrics": metrics,
+            "point_wall_time_s": time.perf_counter() - start, "worker": _worker_id()}
+
+
+def _init_worker():
+    """Local pool worker: leave Ctrl-C to the parent; import Drake and the runner once."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    import hybrid_systems.runner  # noqa: F401
+    _runner_keywords()
+
+
+def _failed(task, reason, failure):
+    return {"index": task.index, "content_hash": task.content_hash, "status": "failed",
+            "reason": reason, "failure": failure, "metrics": {}, "point_wall_time_s": None,
+            "worker": None}
+
+
+# ---------------------------------------------------------------------------
+# Executors
+
+
+class InlineExecutor(Executor):
+    """An Executor that runs each call at submit, in this process."""
+
+    def submit(self, fn, /, *args, **kwargs):
+        future = Future()
+        try:
+            future.set_result(fn(*args, **kwargs))
+        except BaseException as exc:  # delivered through the future, as a pool does
+            if isinstance(exc, KeyboardInterrupt):
+                raise
+            future.set_exception(exc)
+        return future
+
+
+def _spawn_pool(workers):
+    return ProcessPoolExecutor(max_workers=workers,
+                               mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_init_worker)
+
+
+def _stop_pool(pool):
+    """Stops a process pool now: running points are abandoned."""
+    terminate = getattr(pool, "terminate_workers", None)  # Python >= 3.14
+    if terminate is not None:
+        terminate()
+        return
+    for process in list(getattr(pool, "_processes", {}).values()):
+        process.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)
+
+
+class _LocalBackend:
+    recoverable = True
+
+    def __init__(self, workers):
+        self.workers = workers
+        self.window = workers
+
+    def start(self):
+        return _spawn_pool(self.workers)
+
+    def isolated(self):
+        return _spawn_pool(1)
+
+    def stop(self, executor):
+        _stop_pool(executor)
+
+    def close(self, executor):
+        executor.shutdown(wait=True)
+
+
+class _InlineBackend:
+    recoverable = False
+    window = 1
+    workers = 1
+
+    def start(self):
+        return InlineExecutor()
+
+    def stop(self, executor):
+        pass
+
+    def close(self, executor):
+        pass
+
+
+class _DaskBackend:
+    recoverable = False
+
+    def __init__(self, address):
+        from distributed import Client, LocalCluster
+        self.cluster = None
+        if address.startswith("local:"):
+            count = address.split(":", 1)[1]
+            if not count.isdigit() or int(count) < 1:
+                raise SweepError("--dask local:N needs a number of workers >= 1",
+                                 field="--dask", value=address,
+                                 allowed="local:N or a scheduler address (tcp://host:8786)")
+            self.cluster = LocalCluster(n_workers=int(count), threads_per_worker=1,
+                                        processes=True, dashboard_address=None)
+            self.client = Client(self.cluster)
+        else:
+            self.client = Client(address)
+        threads = sum(self.client.nthreads().values()) or 1
+        self.workers = threads
+        self.window = 2 * threads
+
+    def start(self):
+        return self.client.get_executor(pure=False)
+
+    def stop(self, executor):
+        executor.shutdown(wait=False)
+
+    def close(self, executor):
+        executor.shutdown(wait=True)
+
+    def shutdown(self):
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+
+# ---------------------------------------------------------------------------
+# The driver
+
+
+def _outcome(future, task):
+    """The outcome of a finished future; None when its process pool broke."""
+    try:
+        return future.result()
+    except BrokenProcessPool:
+        return None
+    except CancelledError:
+        return _failed(task, "cancelled: the executor cancelled the point", "error")
+    except Exception as exc:
+        if type(exc).__name__ == "KilledWorker":  # Dask: the task's workers died
+            return _failed(task, f"{WORKER_DIED}: {exc}", "worker_died")
+        return _failed(task, f"{type(exc).__name__}: {exc}".strip(), "error")
+
+
+def _isolate(backend, suspects, task_fn, record, live):
+    """Re-runs the points in flight when a pool broke, each alone in its own process."""
+    for k in range(0, len(suspects), backend.workers):
+        group = suspects[k:k + backend.workers]
+        pools = [backend.isolated() for _ in group]
+        live.extend(pools)
+        futures = {pool.submit(task_fn, t): t for pool, t in zip(pools, group)}
+        wait(futures)
+        for future, t in futures.items():
+            outcome = _outcome(future, t)
+            if outcome is None:
+                outcome = _failed(t, f"{WORKER_DIED}: its process exited abruptly while "
+                                     f"running this point alone in a fresh process (abort, "
+                                     f"segfault or kill; BrokenProcessPool)", "worker_died")
+            record(outcome)
+        for pool in pools:
+            pool.shutdown(wait=True)
+            live.remove(pool)
+
+
+def _drive(backend, tasks, task_fn, record):
+    queue = collections.deque(tasks)
+    executor = backend.start()
+    live = [executor]
+    inflight = {}
+    try:
+        while queue or inflight:
+            while queue and len(inflight) < backend.window:
+                t = queue.popleft()
+                inflight[executor.submit(task_fn, t)] = t
+            done, _ = wait(list(inflight), return_when=FIRST_COMPLETED)
+            suspects = []
+            for future in done:
+                t = inflight.pop(future)
+                outcome = _outcome(future, t)
+                if outcome is None:
+                    suspects.append(t)
+                else:
+                    record(outcome)
+            if suspects and backend.recoverable:
+                # Broken pool: the rest in flight fail too (a point that
+                # finished before the break keeps its result).
+                wait(list(inflight))
+                for future, t in list(inflight.items()):
+                    outcome = _outcome(future, t)
+                    if outcome is None:
+                        suspects.append(t)
+                    else:
+                        record(outcome)
+                inflight.clear()
+                executor.shutdown(wait=True)
+                live.remove(executor)
+                suspects.sort(key=lambda t: t.index)
+                _isolate(backend, suspects, task_fn, record, live)
+                executor = backend.start()
+                live.append(executor)
+            else:
+                for t in suspects:
+                    record(_failed(t, f"{WORKER_DIED} (BrokenProcessPool)", "worker_died"))
+    except BaseException:
+        for ex in live:
+            backend.stop(ex)
+        raise
+    backend.close(executor)
+
+
+def tasks_for(resolved, out_dir=None, *, keep_signals=False):
+    """The PointTasks of a resolved sweep (run folders under ``out_dir/points``)."""
+    tasks = []
+    for p in resolved.points:
+        folder = (str((Path(out_dir) / "points" / f"{p.index:04d}").resolve())
+                  if keep_signals else None)
+        tasks.append(PointTask(index=p.index, name=resolved.scenario_name,
+                               resolved_text=p.resolved_text,
+                               scenario_dir=str(resolved.scenario_dir),
+                               content_hash=p.content_hash, out_dir=folder))
+    return tasks
+
+
+def write_resolved(resolved, out_dir):
+    """Writes sweep_resolved.yaml: the sweep and every point's overrides."""
+    import yaml
+
+    from hybrid_systems.sweep.spec import Tagged
+    spec = resolved.spec
+
+    def plain(node):
+        if isinstance(node, Tagged):
+            return {f"!{node.tag}": {k: plain(v) for k, v in node.items()}}
+        if isinstance(node, dict):
+            return {k: plain(v) for k, v in node.items()}
+        if isinstance(node, list):
+            return [plain(v) for v in node]
+        return node
+
+    raw = plain(spec.raw) if spec.raw is not None else {}
+    doc = {
+        "sweep": spec.name,
+        "sweep_file": str(spec.filename),
+        "description": spec.description,
+        "base": {"file": str(spec.base_file), "scenario": resolved.scenario_name},
+        "overrides": spec.overrides_text,
+        "factors": raw.get("factors"),
+        "code_version": resolved.code_version,
+        "points": [{"index": p.index, "values": dict(p.values),
+                    "scenario_text": p.scenario_text, "content_hash": p.content_hash}
+                   for p in resolved.points],
+    }
+    path = Path(out_dir) / RESOLVED
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(yaml.safe_dump(doc, sort_keys=False, width=100))
+    os.replace(tmp, path)
+    return path
+
+
+def _default_workers():
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:
+        return os.cpu_count() or 1
+
+
+def run_sweep(resolved, out_dir, *, workers=None, dask=None, resume=False, keep_signals=False,
+              progress=True, task_fn=run_point, table_interval_s=2.0):
+    """Runs a resolved sweep into ``out_dir``; returns a SweepSummary.
+
+    ``workers``: local worker processes (default: the CPUs this process may
+    use; 0: in this process). ``dask``: a scheduler address or ``local:N``
+    (then ``workers`` is ignored). ``resume``: skip the points whose content
+    hash has a result in the folder's journal; without it, a folder that
+    holds a journal is refused. ``keep_signals``: keep each point's run
+    folder under ``points/NNNN/``. ``task_fn``: the picklable task (default
+    :func:`run_point`). On Ctrl-C the table of what finished is written and
+    KeyboardInterrupt re-raised (with ``summary`` attached).
+    """
+    out_dir = Path(out_dir)
+    journal_path = out_dir / JOURNAL
+    if not resume and journal_path.is_file() and journal_path.stat().st_size > 0:
+        raise SweepError(f"the folder holds the results of an earlier sweep ({JOURNAL}); "
+                         f"continue it with --resume or choose another --out",
+                         field="--out", value=str(out_dir))
+    if workers is not None and workers < 0:
+        raise SweepError("must be >= 0 (0: run in this process)", field="--workers",
+                         value=workers)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_resolved(resolved, out_dir)
+    outcomes = read_journal(journal_path) if resume else {}
+    current = {p.content_hash for p in resolved.points}
+    outcomes = {h: o for h, o in outcomes.items() if h in current}
+    tasks = [t for t in tasks_for(resolved, out_dir, keep_signals=keep_signals)
+             if t.content_hash not in outcomes]
+    summary = SweepSummary(name=resolved.spec.name, out_dir=out_dir,
+                           total=len(resolved.points),
+                           skipped=len(resolved.points) - len(tasks))
+    start = time.perf_counter()
+    journal = Journal(journal_path)
+    last_table = [0.0]
+
+    def table(force=False):
+        now = time.perf_counter()
+        if force or now - last_table[0] >= table_interval_s:
+            write_table(results_frame(resolved.points, outcomes, resolved.value_columns),
+                        out_dir)
+            last_table[0] = now
+
+    from tqdm import tqdm
+    bar = tqdm(total=len(resolved.points), initial=summary.skipped, unit="pt",
+               desc=resolved.spec.name, disable=not progress, file=sys.stderr,
+               dynamic_ncols=True)
+    counts = collections.Counter()
+
+    def record(outcome):
+        journal.append(outcome)
+        outcomes[outcome["content_hash"]] = outcome
+        counts[outcome["status"]] += 1
+        bar.update(1)
+        bar.set_postfix(ok=counts["ok"], failed=counts["failed"], refresh=False)
+        table()
+
+    backend = None
+    try:
+        if dask:
+            backend = _DaskBackend(dask)
+        elif workers == 0:
+            backend = _InlineBackend()
+        else:
+            n = workers or _default_workers()
+            backend = _LocalBackend(max(1, min(n, len(tasks) or 1)))
+        if tasks:
+            _drive(backend, tasks, task_fn, record)
+    except KeyboardInterrupt as exc:
+        summary.interrupted = True
+        _finish(summary, outcomes, resolved, start, table, journal, bar)
+        exc.summary = summary
+        raise
+    finally:
+        if isinstance(backend, _DaskBackend):
+            backend.shutdown()
+    _finish(summary, outcomes, resolved, start, table, journal, bar)
+    return summary
+
+
+def _finish(summary, outcomes, resolved, start, table, journal, bar):
+    bar.close()
+    journal.close()
+    table(force=True)
+    summary.ok = sum(1 for p in resolved.points
+                     if outcomes.get(p.content_hash, {}).get("status") == "ok")
+    summary.failed = sum(1 for p in resolved.points
+                         if outcomes.get(p.content_hash, {}).get("status") == "failed")
+    summary.reasons.clear()
+    for p in resolved.points:
+        o = outcomes.get(p.content_hash)
+        if o is not None and o["status"] != "ok":
+            summary.reasons[failure_kind(o.get("reason"))] += 1
+    summary.wall_time_s = time.perf_counter() - start
