@@ -9,10 +9,13 @@
     hybrid-sim design FILE [--scenario NAME] [--json] [--out DIR]
     hybrid-sim identify [--json]
     hybrid-sim build-fmus [--force]
+    hybrid-sim sweep FILE [--sweep NAME] [--workers N] [--dask ADDRESS] [--out DIR]
+                          [--resume] [--keep-signals] [--scenario_text YAML] [--dry-run]
 
 Exit codes: 0 success; 2 bad input (a message names the file, the field, the
 value and what is allowed); 3 a run that failed part-way (its results are
-written); 1 an internal error. ``--debug`` shows tracebacks.
+written; for a sweep: some point failed); 130 a sweep stopped by Ctrl-C; 1 an
+internal error. ``--debug`` shows tracebacks.
 """
 
 import argparse
@@ -26,6 +29,8 @@ from hybrid_systems.errors import HybridSystemsError
 __all__ = ["main"]
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_RUN_FAILED = 0, 1, 2, 3
+# hybrid-sim sweep stopped by Ctrl-C (SIGINT): the table holds what finished.
+EXIT_INTERRUPTED = 130
 
 
 def _add_scenario_args(p, *, text=True):
@@ -79,6 +84,30 @@ def _parser():
     p = sub.add_parser("identify", help="identify T_VR of the realistic velocity loop")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.add_argument("--kind", choices=["pi", "ideal"], default="pi")
+
+    p = sub.add_parser("sweep", help="run a sweep of scenario variations (docs/sweeps.md)")
+    p.add_argument("file", help="sweep YAML file")
+    p.add_argument("--sweep", default=None,
+                   help="sweep name in the file (needed when it holds several)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="local worker processes (default: the CPUs available; 0: run the "
+                        "points in this process)")
+    p.add_argument("--dask", default=None, metavar="ADDRESS",
+                   help="run on a Dask cluster: its scheduler address (tcp://host:8786), or "
+                        "local:N to start a local cluster of N worker processes")
+    p.add_argument("--out", default=None, help="sweep folder (default: results/<sweep>)")
+    p.add_argument("--resume", action="store_true",
+                   help="skip the points that already have a result in the folder")
+    p.add_argument("--keep-signals", action="store_true",
+                   help="keep every point's run folder (signals.csv, plot.png, ...) under "
+                        "points/NNNN/")
+    p.add_argument("--scenario_text", default=None,
+                   help="YAML overrides applied to every point (on top of the sweep's "
+                        "overrides)")
+    p.add_argument("--dry-run", action="store_true",
+                   help="resolve and validate every point, write sweep_resolved.yaml, run "
+                        "nothing")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     p = sub.add_parser("build-fmus", help="build the project's FMUs from fmus/src")
     p.add_argument("--force", action="store_true", help="rebuild even when up to date")
@@ -188,6 +217,31 @@ def _cmd_identify(args):
     return EXIT_OK
 
 
+def _cmd_sweep(args):
+    from hybrid_systems.sweep import load_sweep, resolve_sweep, run_sweep, write_resolved
+    spec = load_sweep(args.file, args.sweep)
+    resolved = resolve_sweep(spec, scenario_text=args.scenario_text)
+    out = Path(args.out) if args.out else Path("results") / spec.name
+    if args.dry_run:
+        out.mkdir(parents=True, exist_ok=True)
+        path = write_resolved(resolved, out)
+        print(f"sweep {spec.name}: {len(resolved.points)} valid points; nothing run; "
+              f"points in {path}")
+        return EXIT_OK
+    try:
+        summary = run_sweep(resolved, out, workers=args.workers, dask=args.dask,
+                            resume=args.resume, keep_signals=args.keep_signals,
+                            progress=not args.no_progress)
+    except KeyboardInterrupt as exc:
+        summary = getattr(exc, "summary", None)
+        if summary is None:
+            raise
+        print(summary, file=sys.stderr)
+        return EXIT_INTERRUPTED
+    print(summary)
+    return EXIT_OK if summary.failed == 0 else EXIT_RUN_FAILED
+
+
 def _cmd_build_fmus(args):
     from hybrid_systems.fmu_build import build_fmus
     for path in build_fmus(force=args.force):
@@ -198,7 +252,7 @@ def _cmd_build_fmus(args):
 _COMMANDS = {
     "run": _cmd_run, "validate": _cmd_validate, "list": _cmd_list, "diagram": _cmd_diagram,
     "analyze": _cmd_analyze, "design": _cmd_design, "identify": _cmd_identify,
-    "build-fmus": _cmd_build_fmus,
+    "build-fmus": _cmd_build_fmus, "sweep": _cmd_sweep,
 }
 
 

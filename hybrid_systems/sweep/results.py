@@ -235,8 +235,12 @@ def results_frame(points, outcomes, value_columns):
         records.append(row)
     frame = pd.DataFrame.from_records(records, columns=ordered)
     for col in frame.columns:
-        frame[col] = _normalize(frame[col].astype("object").where(frame[col].notna(), None))
+        column = frame[col].astype("object").where(frame[col].notna(), None)
+        frame[col] = column if col in _TEXT_COLUMNS else _normalize(column)
     return frame
+
+
+_TEXT_COLUMNS = ("status", "reason", "worker", "content_hash")
 
 
 def _atomic(path, write):
