@@ -333,19 +333,25 @@ def _drive(backend, tasks, task_fn, record):
     inflight = {}
     try:
         while queue or inflight:
+            broken = False
             while queue and len(inflight) < backend.window:
-                t = queue.popleft()
-                inflight[executor.submit(task_fn, t)] = t
-            done, _ = wait(list(inflight), return_when=FIRST_COMPLETED)
+                try:
+                    future = executor.submit(task_fn, queue[0])
+                except BrokenProcessPool:  # a worker died since the last wait
+                    broken = True
+                    break
+                inflight[future] = queue.popleft()
             suspects = []
-            for future in done:
-                t = inflight.pop(future)
-                outcome = _outcome(future, t)
-                if outcome is None:
-                    suspects.append(t)
-                else:
-                    record(outcome)
-            if suspects and backend.recoverable:
+            if not broken:
+                done, _ = wait(list(inflight), return_when=FIRST_COMPLETED)
+                for future in done:
+                    t = inflight.pop(future)
+                    outcome = _outcome(future, t)
+                    if outcome is None:
+                        suspects.append(t)
+                    else:
+                        record(outcome)
+            if (suspects or broken) and backend.recoverable:
                 # Broken pool: the rest in flight fail too (a point that
                 # finished before the break keeps its result).
                 wait(list(inflight))
@@ -360,8 +366,9 @@ def _drive(backend, tasks, task_fn, record):
                 live.remove(executor)
                 suspects.sort(key=lambda t: t.index)
                 _isolate(backend, suspects, task_fn, record, live)
-                executor = backend.start()
-                live.append(executor)
+                executor = backend.start() if queue else None
+                if executor is not None:
+                    live.append(executor)
             else:
                 for t in suspects:
                     record(_failed(t, f"{WORKER_DIED} (BrokenProcessPool)", "worker_died"))
@@ -369,7 +376,8 @@ def _drive(backend, tasks, task_fn, record):
         for ex in live:
             backend.stop(ex)
         raise
-    backend.close(executor)
+    if executor is not None:
+        backend.close(executor)
 
 
 def tasks_for(resolved, out_dir=None, *, keep_signals=False):
@@ -452,11 +460,14 @@ def run_sweep(resolved, out_dir, *, workers=None, dask=None, resume=False, keep_
                          value=workers)
     out_dir.mkdir(parents=True, exist_ok=True)
     write_resolved(resolved, out_dir)
-    outcomes = read_journal(journal_path) if resume else {}
-    current = {p.content_hash for p in resolved.points}
-    outcomes = {h: o for h, o in outcomes.items() if h in current}
+    # Outcomes by point index: from the journal (by content hash) on resume,
+    # then from this run. Points with the same resolved scenario share a hash
+    # but are rows of their own.
+    earlier = read_journal(journal_path) if resume else {}
+    outcomes = {p.index: earlier[p.content_hash] for p in resolved.points
+                if p.content_hash in earlier}
     tasks = [t for t in tasks_for(resolved, out_dir, keep_signals=keep_signals)
-             if t.content_hash not in outcomes]
+             if t.index not in outcomes]
     summary = SweepSummary(name=resolved.spec.name, out_dir=out_dir,
                            total=len(resolved.points),
                            skipped=len(resolved.points) - len(tasks))
@@ -479,7 +490,7 @@ def run_sweep(resolved, out_dir, *, workers=None, dask=None, resume=False, keep_
 
     def record(outcome):
         journal.append(outcome)
-        outcomes[outcome["content_hash"]] = outcome
+        outcomes[outcome["index"]] = outcome
         counts[outcome["status"]] += 1
         bar.update(1)
         bar.set_postfix(ok=counts["ok"], failed=counts["failed"], refresh=False)
@@ -513,12 +524,12 @@ def _finish(summary, outcomes, resolved, start, table, journal, bar):
     journal.close()
     table(force=True)
     summary.ok = sum(1 for p in resolved.points
-                     if outcomes.get(p.content_hash, {}).get("status") == "ok")
+                     if outcomes.get(p.index, {}).get("status") == "ok")
     summary.failed = sum(1 for p in resolved.points
-                         if outcomes.get(p.content_hash, {}).get("status") == "failed")
+                         if outcomes.get(p.index, {}).get("status") == "failed")
     summary.reasons.clear()
     for p in resolved.points:
-        o = outcomes.get(p.content_hash)
+        o = outcomes.get(p.index)
         if o is not None and o["status"] != "ok":
             summary.reasons[failure_kind(o.get("reason"))] += 1
     summary.wall_time_s = time.perf_counter() - start

@@ -130,7 +130,7 @@ class Journal:
         self._file = open(self.path, "a", encoding="utf-8")
 
     def append(self, outcome):
-        self._file.write(json.dumps(_json_clean(outcome), sort_keys=True) + "\n")
+        self._file.write(json.dumps(_json_clean(outcome)) + "\n")
         self._file.flush()
         os.fsync(self._file.fileno())
 
@@ -196,14 +196,14 @@ def _normalize(column):
 def results_frame(points, outcomes, value_columns):
     """The results table: one row per point of ``points`` that has an outcome.
 
-    ``outcomes`` maps content hashes to outcomes (journal records). Rows are
+    ``outcomes`` maps point indices to outcomes (journal records). Rows are
     in point order; metric columns in their order of first appearance (health
     checks first), so the table does not depend on completion order.
     """
     rows = []
     metric_keys = {}
     for point in points:
-        outcome = outcomes.get(point.content_hash)
+        outcome = outcomes.get(point.index)
         if outcome is None:
             continue
         metrics = dict(outcome.get("metrics") or {})
