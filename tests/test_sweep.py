@@ -126,9 +126,16 @@ def test_resume_skips_finished_points_and_a_second_run_is_identical(quick, pool_
     resumed = pd.read_parquet(part / "runs.parquet")
     pd.testing.assert_frame_equal(_metrics_columns(resumed), _metrics_columns(full))
     assert set(resumed["worker"][[1, 2]]) != set(full["worker"][[1, 2]])
-    # A second run from scratch, on one in-process worker: the same table.
+    # A second run from scratch, in this process and keeping every point's
+    # run folder: the same table.
     fresh = tmp_path / "fresh"
-    run_sweep(resolved, fresh, workers=0, progress=False)
+    run_sweep(resolved, fresh, workers=0, progress=False, keep_signals=True)
+    for i in range(4):
+        folder = fresh / "points" / f"{i:04d}"
+        for name in ("signals.csv", "metrics.json", "scenario_resolved.yaml", "plot.png"):
+            assert (folder / name).is_file(), (i, name)
+    assert json.loads((fresh / "points" / "0002" / "metrics.json").read_text())[
+        "peak_contact_force_N"] == full["peak_contact_force_N"][2]
     pd.testing.assert_frame_equal(_metrics_columns(pd.read_parquet(fresh / "runs.parquet")),
                                   _metrics_columns(full))
     pd.testing.assert_frame_equal(_metrics_columns(pd.read_csv(fresh / "runs.csv")),

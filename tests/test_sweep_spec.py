@@ -4,6 +4,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 import yaml
 
@@ -204,3 +205,33 @@ def test_content_hash_and_flatten():
                     "D": [1.0, 2.0], "x": None}) == {
         "health.energy.passed": True, "health.energy.margin": 0.1, "D[0]": 1.0, "D[1]": 2.0,
         "x": None}
+
+
+def test_results_table_flattens_health_and_metrics_in_a_stable_order():
+    from hybrid_systems.sweep import SweepPoint, results_frame
+    points = [SweepPoint(index=i, values={"environment.stiffness_N_per_m": k,
+                                          "velocity_loop.time_constants_s": [0.03, 0.04]},
+                         scenario_text="", resolved_text="", content_hash=f"h{i}")
+              for i, k in enumerate([500.0, 1000.0, 2000.0])]
+    ok = {"status": "ok", "metrics": {"status": "ok", "peak_force_N": 1.5, "contact_onsets": 1,
+                                      "health": {"energy": {"passed": True, "margin": 0.2}},
+                                      "designed_D_N_s_per_m": [163.4]},
+          "point_wall_time_s": 1.0, "worker": "pid 1"}
+    failed = {"status": "failed", "reason": "SimulationError: boom (at t = 0.2 s)",
+              "metrics": {"status": "failed", "peak_force_N": 0.5, "contact_onsets": 0,
+                          "health": {"energy": {"passed": False, "margin": -1.0}}},
+              "point_wall_time_s": 0.5, "worker": "pid 2"}
+    # Point 1 has no outcome (not run yet); the outcomes come in any order.
+    frame = results_frame(points, {2: failed, 0: ok}, ("environment.stiffness_N_per_m",
+                                                       "velocity_loop.time_constants_s"))
+    assert list(frame.columns) == [
+        "point", "status", "reason", "environment.stiffness_N_per_m",
+        "velocity_loop.time_constants_s", "health.energy.passed", "health.energy.margin",
+        "peak_force_N", "contact_onsets", "designed_D_N_s_per_m[0]", "point_wall_time_s",
+        "worker", "content_hash"]
+    assert list(frame["point"]) == [0, 2]
+    assert list(frame["health.energy.passed"]) == [True, False]
+    assert frame["contact_onsets"].dtype == "int64"
+    assert frame["velocity_loop.time_constants_s"][0] == "[0.03, 0.04]"
+    assert pd.isna(frame["designed_D_N_s_per_m[0]"][1])
+    assert frame["reason"][1].startswith("SimulationError")
