@@ -46,7 +46,7 @@ from typing import Optional
 from hybrid_systems.sweep.results import (JOURNAL, RESOLVED, Journal, SweepSummary,
                                           failure_kind, read_journal, results_frame,
                                           write_table)
-from hybrid_systems.sweep.spec import SweepError, dump_tagged_yaml
+from hybrid_systems.sweep.spec import SweepError
 
 __all__ = [
     "PointTask",

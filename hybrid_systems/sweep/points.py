@@ -22,6 +22,7 @@ point, the field and the message of the validator.
 
 import copy
 import dataclasses
+import difflib
 import itertools
 import math
 import typing
@@ -137,7 +138,6 @@ def resolve_field(base, path):
                 raise ValueError(f"{where or '<scenario>'} is a value, not a configuration: "
                                  f"it has no field '{tok}'")
             if tok not in fields:
-                import difflib
                 hint = difflib.get_close_matches(tok, list(fields), n=1)
                 extra = f" (did you mean '{hint[0]}'?)" if hint else ""
                 kind = getattr(schema, "__name__", str(schema))
@@ -348,7 +348,7 @@ def resolve_sweep(spec, *, scenario_text=None):
     base_plain = read_tagged_yaml(dump_scenario(base, name))[name]
     refs, problems = {}, []
     for factor in spec.factors:
-        for i, path in enumerate(factor_paths(factor)):
+        for path in factor_paths(factor):
             try:
                 refs[path] = resolve_field(base, path)
             except ValueError as exc:

@@ -375,7 +375,8 @@ def _check_keys(node, where, allowed, problems, what):
         if key not in allowed:
             hint = difflib.get_close_matches(str(key), allowed, n=1)
             extra = f" (did you mean '{hint[0]}'?)" if hint else ""
-            problems.add(f"{where}.{key}", f"unknown key{extra}; {what} takes: {list(allowed)}")
+            problems.add(f"{where}.{key}" if where else str(key),
+                         f"unknown key{extra}; {what} takes: {list(allowed)}")
 
 
 def _path(node, where, problems):
@@ -534,7 +535,6 @@ def parse_sweep(name, node, *, filename):
         raise SweepSpecError(filename=filename, sweep_name=name, problems=[
             ("", f"a sweep is a mapping with keys {list(_SWEEP_KEYS)}, got {node!r}")])
     _check_keys(node, "", list(_SWEEP_KEYS), problems, "a sweep")
-    problems[:] = [(p.lstrip("."), m) for p, m in problems]
     description = node.get("description", "")
     if not isinstance(description, str):
         problems.add("description", f"expected a string, got {description!r}")
