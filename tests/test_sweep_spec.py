@@ -142,11 +142,17 @@ def test_a_field_inside_a_tagged_union_keeps_its_tag():
 def test_scalars_fill_list_fields_and_indexes_replace_one_entry():
     spec = _spec([{"path": "velocity_loop.time_constants_s", "values": [0.05]},
                   {"path": "controller.damping_N_s_per_m[2]", "values": [99.0]},
-                  {"path": "gain_design.stiffness_estimate_N_per_m", "values": [700.0]}])
-    body = yaml.safe_load(resolve_sweep(spec).points[0].resolved_text)["fig5_designed"]
+                  {"path": "gain_design.stiffness_estimate_N_per_m", "values": [700.0]},
+                  {"path": "initial_joint_velocities_rad_per_s", "values": [0.01, 0.02]}])
+    points = resolve_sweep(spec).points
+    body = yaml.safe_load(points[0].resolved_text)["fig5_designed"]
     assert body["velocity_loop"]["time_constants_s"] == [0.05] * 7
     assert body["controller"]["damping_N_s_per_m"] == [40.0, 40.0, 99.0]
     assert body["gain_design"]["stiffness_estimate_N_per_m"] == [700.0]
+    # Null in the base scenario: as many entries as the validator asks for.
+    assert body["initial_joint_velocities_rad_per_s"] == [0.01] * 7
+    second = yaml.safe_load(points[1].resolved_text)["fig5_designed"]
+    assert second["initial_joint_velocities_rad_per_s"] == [0.02] * 7
 
 
 def test_bad_points_fail_the_whole_sweep_before_any_run():

@@ -25,6 +25,7 @@ import dataclasses
 import difflib
 import itertools
 import math
+import re
 import typing
 from dataclasses import dataclass
 from pathlib import Path
@@ -238,9 +239,9 @@ def expand_factors(factors):
 # Overrides
 
 
-def _leaf_value(ref, value):
+def _leaf_value(ref, value, lengths):
     if ref.is_list and not isinstance(value, list):
-        return [value] * (ref.base_length or 1)
+        return [value] * (ref.base_length or lengths.get(ref.path) or 1)
     return value
 
 
@@ -254,13 +255,15 @@ def _plain(value):
     return value
 
 
-def override_tree(assignments, refs, base_plain):
+def override_tree(assignments, refs, base_plain, lengths=None):
     """The nested override mapping of one point.
 
     ``refs`` maps paths to FieldRefs; ``base_plain`` is the base scenario as
     plain YAML data (its dump, tags as :class:`Tagged`), the source of whole
-    lists for indexed paths.
+    lists for indexed paths; ``lengths`` gives list lengths for list fields
+    that are null in the base scenario (default: one entry).
     """
+    lengths = lengths or {}
     tree = {}
     for path, value in assignments.items():
         ref = refs[path]
@@ -279,7 +282,7 @@ def override_tree(assignments, refs, base_plain):
                 plain_child = plain[tok] if isinstance(plain, list) else None
                 node = node[tok]
             plain = plain_child
-        node[tokens[-1]] = _leaf_value(ref, _plain(value))
+        node[tokens[-1]] = _leaf_value(ref, _plain(value), lengths)
     return tree
 
 
@@ -320,6 +323,23 @@ def _fixed_tree(spec, extra_text):
 # Resolving
 
 
+_LENGTH_RE = re.compile(r"must have (\d+) entries")
+
+
+def _learn_lengths(error, assignments, refs, lengths):
+    """Records the lengths the validator asks of scalar-filled null lists; True if any."""
+    learnt = False
+    for problem in error.problems:
+        ref = refs.get(problem.path)
+        match = _LENGTH_RE.search(problem.message)
+        if (ref is not None and match and ref.is_list and ref.base_length is None
+                and not isinstance(assignments.get(problem.path), list)
+                and problem.path not in lengths):
+            lengths[problem.path] = int(match.group(1))
+            learnt = True
+    return learnt
+
+
 def _value_for(problem_path, assignments):
     """The varied value behind a validator problem (the path or a prefix of it)."""
     for path, value in assignments.items():
@@ -357,14 +377,25 @@ def resolve_sweep(spec, *, scenario_text=None):
         raise SweepSpecError(filename=spec.filename, sweep_name=spec.name, problems=problems)
     version = code_version()
     digests = {}
+    # Lengths of list fields that are null in the base scenario, learnt from
+    # the validator ("must have 7 entries") when a scalar was given for them.
+    lengths = {}
     points, bad, bad_values = [], [], {}
     for index, (assignments, columns) in enumerate(expand_factors(spec.factors)):
-        tree = merge_overrides(fixed, override_tree(assignments, refs, base_plain))
-        text = dump_tagged_yaml(tree) if tree else ""
-        try:
-            scenario, _, _ = load_scenario(spec.base_file, name, scenario_text=text or None)
-        except ScenarioError as exc:
-            for problem in exc.problems:
+        for attempt in range(2):
+            tree = merge_overrides(fixed, override_tree(assignments, refs, base_plain, lengths))
+            text = dump_tagged_yaml(tree) if tree else ""
+            try:
+                scenario, _, _ = load_scenario(spec.base_file, name,
+                                               scenario_text=text or None)
+                error = None
+                break
+            except ScenarioError as exc:
+                error = exc
+                if attempt or not _learn_lengths(exc, assignments, refs, lengths):
+                    break
+        if error is not None:
+            for problem in error.problems:
                 bad.append((index, problem.path, problem.message))
                 _, value = _value_for(problem.path, assignments)
                 bad_values[(index, problem.path)] = value
