@@ -193,7 +193,7 @@ def test_cli_refuses_a_bad_sweep_with_exit_2(tmp_path, capsys):
 
 
 def test_the_example_sweeps_resolve():
-    path = REPO / "scenarios" / "sweep_fig5.yaml"
+    path = REPO / "scenarios" / "sweeps" / "sweep_fig5.yaml"
     counts = {}
     for name in ("fig5_stiffness_damping", "fig5_stiffness_mismatch",
                  "fig5_velocity_loop_random"):

@@ -1,8 +1,8 @@
 # Sweeps of the paper's Fig. 5 experiment (docs/sweeps.md):
-#   hybrid-sim sweep scenarios/sweep_fig5.yaml --sweep fig5_stiffness_damping
+#   hybrid-sim sweep scenarios/sweeps/sweep_fig5.yaml --sweep fig5_stiffness_damping
 fig5_stiffness_damping:
   description: "Fig. 5 robustness map: plate stiffness K_e x force damping D_z (no gain design)"
-  base: {file: fig5_designed.yaml, scenario: fig5_designed}
+  base: {file: ../fig5_designed.yaml, scenario: fig5_designed}
   overrides:
     gain_design: null        # D_z as given, not designed
   factors:
@@ -13,7 +13,7 @@ fig5_stiffness_damping:
 
 fig5_stiffness_mismatch:
   description: "Fig. 5 with D_z designed for an estimate K_est of the plate stiffness; the plate has K_e = K_est * ratio"
-  base: {file: fig5_designed.yaml, scenario: fig5_designed}
+  base: {file: ../fig5_designed.yaml, scenario: fig5_designed}
   factors:
   - pair:
       paths: [gain_design.stiffness_estimate_N_per_m, environment.stiffness_N_per_m]
@@ -22,7 +22,7 @@ fig5_stiffness_mismatch:
 
 fig5_velocity_loop_random:
   description: "Fig. 5 under uncertain T_VR and sensor noise: Latin hypercube of 16 points"
-  base: {file: fig5_designed.yaml, scenario: fig5_designed}
+  base: {file: ../fig5_designed.yaml, scenario: fig5_designed}
   factors:
   - random:
       method: latin_hypercube
