@@ -66,7 +66,7 @@ def measure(*, quick):
             table = pd.read_parquet(out / "runs.parquet")
             runs[workers] = (wall, summary, table)
     wall1, summary1, table1 = runs[1]
-    wall2, summary2, _ = runs[2]
+    wall2, summary2, table2 = runs[2]
     ok = table1[table1["status"] == "ok"]
     overhead = (ok["point_wall_time_s"] - ok["wall_time_s"]) / ok["wall_time_s"]
     return {
@@ -77,6 +77,10 @@ def measure(*, quick):
         "wall_s_2_workers": wall2,
         "speedup_2_over_1": wall1 / wall2,
         "median_simulation_loop_s": float(statistics.median(ok["wall_time_s"])),
+        # The same loop with two workers: slower when the two cores are not
+        # both free (other processes), which caps the speedup.
+        "median_simulation_loop_s_2_workers": float(statistics.median(
+            table2[table2["status"] == "ok"]["wall_time_s"])),
         "median_point_total_s": float(statistics.median(ok["point_wall_time_s"])),
         "median_overhead_s": float(statistics.median(ok["point_wall_time_s"]
                                                      - ok["wall_time_s"])),
@@ -114,6 +118,9 @@ def main(argv=None):
           f"{'' if checks['speedup_2_over_1']['met'] else '  NOT MET'}")
     print(f"  per point: simulation loop {figures['median_simulation_loop_s']:.3f} s, "
           f"outside it {figures['median_overhead_s']:.3f} s (medians)")
+    print(f"  simulation loop with 2 workers: "
+          f"{figures['median_simulation_loop_s_2_workers']:.3f} s a point (median; equal to "
+          f"the 1-worker figure when both cores are free)")
     print(f"  overhead ratio: {figures['overhead_ratio']:.3f} (target <= 0.25)"
           f"{'' if checks['overhead_ratio']['met'] else '  NOT MET'}")
     print(f"  load average (1 min) before/after: {figures['load_average_1min_before']:.1f} / "
