@@ -91,7 +91,7 @@ def _parser():
                    help="sweep name in the file (needed when it holds several)")
     p.add_argument("--workers", type=int, default=None,
                    help="local worker processes (default: the CPUs available; 0: run the "
-                        "points in this process)")
+                        "points in this process; ignored with --dask)")
     p.add_argument("--dask", default=None, metavar="ADDRESS",
                    help="run on a Dask cluster: its scheduler address (tcp://host:8786), or "
                         "local:N to start a local cluster of N worker processes")

@@ -268,7 +268,12 @@ class _DaskBackend:
                                         processes=True, dashboard_address=None)
             self.client = Client(self.cluster)
         else:
-            self.client = Client(address)
+            try:
+                self.client = Client(address, timeout="30s")
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise SweepError(f"cannot reach the Dask scheduler: {exc}", field="--dask",
+                                 value=address, allowed="local:N or a scheduler address "
+                                 "(tcp://host:8786)") from exc
         threads = sum(self.client.nthreads().values()) or 1
         self.workers = threads
         self.window = 2 * threads
