@@ -1,8 +1,8 @@
 """Sweeps that run: local pool and Dask equal to serial runs, resume, failures, dead
 workers, Ctrl-C. Short Fig. 5 runs (0.45 s: contact at 0.17 s, switch at 0.32 s).
 
-The Dask cluster and the Ctrl-C subprocess test are marked slow (each starts
-several fresh interpreters that import Drake): ``pytest -m slow tests/test_sweep.py``.
+The Ctrl-C test (two command-line runs in subprocesses, each starting a pool
+that imports Drake) is marked slow: ``pytest -m slow tests/test_sweep.py``.
 """
 
 import functools
@@ -142,7 +142,6 @@ def test_resume_skips_finished_points_and_a_second_run_is_identical(quick, pool_
                                   _metrics_columns(pd.read_csv(out / "runs.csv")))
 
 
-@pytest.mark.slow
 def test_dask_local_cluster_equals_serial_runs(quick, tmp_path):
     pytest.importorskip("distributed")
     resolved, serial, _ = quick

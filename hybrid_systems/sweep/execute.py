@@ -514,13 +514,13 @@ def run_sweep(resolved, out_dir, *, workers=None, dask=None, resume=False, keep_
             _drive(backend, tasks, task_fn, record)
     except KeyboardInterrupt as exc:
         summary.interrupted = True
-        _finish(summary, outcomes, resolved, start, table, journal, bar)
         exc.summary = summary
         raise
     finally:
+        # Also on Ctrl-C or an error: the table of what finished.
+        _finish(summary, outcomes, resolved, start, table, journal, bar)
         if isinstance(backend, _DaskBackend):
             backend.shutdown()
-    _finish(summary, outcomes, resolved, start, table, journal, bar)
     return summary
 
 
