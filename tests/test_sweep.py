@@ -256,3 +256,20 @@ def test_ctrl_c_leaves_a_valid_table_and_resume_finishes(tmp_path):
     final = pd.read_parquet(out / "runs.parquet")
     assert list(final["point"]) == list(range(6)) and set(final["status"]) == {"ok"}
     pd.testing.assert_frame_equal(_metrics_columns(final.iloc[:done]), _metrics_columns(table))
+
+
+def test_cli_sweep_reports_failed_points_with_exit_3(tmp_path, capsys):
+    from hybrid_systems.cli import main
+    base = tmp_path / "fmu_base.yaml"
+    base.write_text(FMU_BASE.format(duration=0.3, fmu="fmus/GuidedSpring_fmi2.fmu",
+                                    hook="fail_at_time"))
+    sweep = _write_sweep(tmp_path, [{"path": "environment.parameters[1].value",
+                                     "values": [-1.0, 0.1]}], base=base, duration=0.3)
+    out = tmp_path / "out"
+    code = main(["sweep", str(sweep), "--workers", "0", "--out", str(out), "--no-progress"])
+    stdout = capsys.readouterr().out
+    assert code == 3
+    assert "2/2 points, 1 ok, 1 failed" in stdout and "failed x1: FmuStepError" in stdout
+    table = pd.read_csv(out / "runs.csv")
+    assert list(table["status"]) == ["ok", "failed"]
+    assert list(table["environment.parameters[1].value"]) == [-1.0, 0.1]
