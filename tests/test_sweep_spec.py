@@ -234,7 +234,7 @@ def test_results_table_flattens_health_and_metrics_in_a_stable_order():
         "point", "status", "reason", "environment.stiffness_N_per_m",
         "velocity_loop.time_constants_s", "health.energy.passed", "health.energy.margin",
         "peak_force_N", "contact_onsets", "designed_D_N_s_per_m[0]", "point_wall_time_s",
-        "worker", "content_hash"]
+        "point_cpu_time_s", "worker", "content_hash"]
     assert list(frame["point"]) == [0, 2]
     assert list(frame["health.energy.passed"]) == [True, False]
     assert frame["contact_onsets"].dtype == "int64"

@@ -8,7 +8,8 @@ results row per point (``runs.parquet``, ``runs.csv``). Format and options:
 docs/sweeps.md; command line: ``hybrid-sim sweep``.
 
     from hybrid_systems.sweep import load_sweep, resolve_sweep, run_sweep
-    resolved = resolve_sweep(load_sweep("scenarios/sweeps/sweep_fig5.yaml", "fig5_stiffness_damping"))
+    spec = load_sweep("scenarios/sweeps/sweep_fig5.yaml", "fig5_stiffness_damping")
+    resolved = resolve_sweep(spec)
     summary = run_sweep(resolved, "results/sweep_fig5", workers=2)
 """
 

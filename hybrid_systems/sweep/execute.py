@@ -133,9 +133,10 @@ def run_point(task):
     The outcome: index, content_hash, status ('ok' or 'failed'), reason,
     failure ('run': the simulation failed; 'error': the point raised), the
     run's metrics, point_wall_time_s (the whole point in the worker: loading,
-    building, simulating, writing) and worker.
+    building, simulating, writing), point_cpu_time_s (the worker process's
+    CPU time over the same span) and worker.
     """
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     metrics, failure = {}, None
     try:
         from pydrake.common.yaml import yaml_load_typed
@@ -166,7 +167,8 @@ def run_point(task):
         reason = f"{type(exc).__name__}: {exc}".strip()
     return {"index": task.index, "content_hash": task.content_hash, "status": status,
             "reason": reason, "failure": failure, "metrics": metrics,
-            "point_wall_time_s": time.perf_counter() - start, "worker": _worker_id()}
+            "point_wall_time_s": time.perf_counter() - start,
+            "point_cpu_time_s": time.process_time() - cpu_start, "worker": _worker_id()}
 
 
 def _init_worker():
@@ -179,7 +181,7 @@ def _init_worker():
 def _failed(task, reason, failure):
     return {"index": task.index, "content_hash": task.content_hash, "status": "failed",
             "reason": reason, "failure": failure, "metrics": {}, "point_wall_time_s": None,
-            "worker": None}
+            "point_cpu_time_s": None, "worker": None}
 
 
 # ---------------------------------------------------------------------------

@@ -49,7 +49,8 @@ RESOLVED = "sweep_resolved.yaml"
 
 #: Columns that differ between two runs of the same sweep (timing, placement);
 #: every other column is reproducible.
-TIMING_COLUMNS = ("point_wall_time_s", "worker", "wall_time_s", "realtime_rate")
+TIMING_COLUMNS = ("point_wall_time_s", "point_cpu_time_s", "worker", "wall_time_s",
+                  "realtime_rate")
 
 _SOURCE_SUFFIXES = (".py", ".urdf", ".sdf", ".yaml", ".c", ".h")
 
@@ -218,15 +219,16 @@ def results_frame(points, outcomes, value_columns):
             row[col] = _cell(point.values.get(col))
         row["_metrics"] = flat
         row["point_wall_time_s"] = outcome.get("point_wall_time_s")
+        row["point_cpu_time_s"] = outcome.get("point_cpu_time_s")
         row["worker"] = outcome.get("worker")
         row["content_hash"] = point.content_hash
         rows.append(row)
-    reserved = {"point", "status", "reason", "point_wall_time_s", "worker", "content_hash",
-                *value_columns}
+    reserved = {"point", "status", "reason", "point_wall_time_s", "point_cpu_time_s", "worker",
+                "content_hash", *value_columns}
     keys = sorted(metric_keys, key=lambda k: 0 if k.startswith("health.") else 1)
     names = {k: (f"metrics.{k}" if k in reserved else k) for k in keys}
     ordered = (["point", "status", "reason", *value_columns] + [names[k] for k in keys]
-               + ["point_wall_time_s", "worker", "content_hash"])
+               + ["point_wall_time_s", "point_cpu_time_s", "worker", "content_hash"])
     records = []
     for row in rows:
         flat = row.pop("_metrics")
