@@ -22,7 +22,7 @@ import yaml
 from hybrid_systems.runner import run_scenario
 from hybrid_systems.scenario import load_scenario
 from hybrid_systems.sweep import (JOURNAL, TIMING_COLUMNS, WORKER_DIED, SweepError, load_sweep,
-                                  resolve_sweep, run_point, run_sweep)
+                                  read_journal, resolve_sweep, run_point, run_sweep)
 
 REPO = Path(__file__).resolve().parents[1]
 FIG5 = REPO / "scenarios" / "fig5_designed.yaml"
@@ -123,6 +123,7 @@ def test_resume_skips_finished_points_and_a_second_run_is_identical(quick, pool_
     (part / JOURNAL).write_text(by_point[0] + "\n" + by_point[3] + "\n" + by_point[1][:40])
     summary = run_sweep(resolved, part, workers=1, progress=False, resume=True)
     assert (summary.skipped, summary.ok, summary.failed) == (2, 4, 0)
+    assert len(read_journal(part / JOURNAL)) == 4  # the cut line did not spoil the next one
     resumed = pd.read_parquet(part / "runs.parquet")
     pd.testing.assert_frame_equal(_metrics_columns(resumed), _metrics_columns(full))
     assert set(resumed["worker"][[1, 2]]) != set(full["worker"][[1, 2]])

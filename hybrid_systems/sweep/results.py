@@ -128,7 +128,14 @@ class Journal:
 
     def __init__(self, path):
         self.path = Path(path)
+        cut = False
+        if self.path.is_file() and self.path.stat().st_size:
+            with open(self.path, "rb") as f:
+                f.seek(-1, os.SEEK_END)
+                cut = f.read(1) != b"\n"
         self._file = open(self.path, "a", encoding="utf-8")
+        if cut:  # a line cut by an interruption: end it, so the next one stays whole
+            self._file.write("\n")
 
     def append(self, outcome):
         self._file.write(json.dumps(_json_clean(outcome)) + "\n")
