@@ -274,3 +274,17 @@ def test_cli_sweep_reports_failed_points_with_exit_3(tmp_path, capsys):
     table = pd.read_csv(out / "runs.csv")
     assert list(table["status"]) == ["ok", "failed"]
     assert list(table["environment.parameters[1].value"]) == [-1.0, 0.1]
+
+
+def test_points_without_kept_signals_skip_the_plot(quick, tmp_path, monkeypatch):
+    from hybrid_systems import runner
+    from hybrid_systems.sweep import tasks_for
+    calls = []
+    monkeypatch.setattr(runner, "plot_run", lambda *a, **k: calls.append(a))
+    resolved, serial, _ = quick
+    task = tasks_for(resolved)[0]
+    outcome = run_point(task)
+    assert outcome["status"] == "ok" and calls == []
+    assert outcome["metrics"]["peak_contact_force_N"] == serial[0]["peak_contact_force_N"]
+    kept = tasks_for(resolved, tmp_path, keep_signals=True)[0]
+    assert run_point(kept)["status"] == "ok" and len(calls) == 1

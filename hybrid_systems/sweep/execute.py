@@ -86,14 +86,17 @@ class PointTask:
 _skip_plot = threading.local()
 
 
-def _runner_keywords():
-    """Keywords for run_scenario; installs the plot switch on an older runner."""
+def _runner_keywords(keep):
+    """Keywords for run_scenario that skip what a point without ``keep`` does not
+    need (the plot, signals.csv), as far as the runner offers them; on a runner
+    without a ``plot`` keyword, installs a switch around its plot function."""
     import inspect
 
     from hybrid_systems import runner
     params = inspect.signature(runner.run_scenario).parameters
+    extra = {k: keep for k in ("plot", "write_signals") if k in params}
     if "plot" in params:
-        return "keyword"
+        return extra
     # The runner has no switch for its plot (0.2-0.3 s a point): wrap its
     # plot function once so a thread can skip it (thread-safe, idempotent).
     original = getattr(runner, "plot_run", None)
@@ -104,7 +107,7 @@ def _runner_keywords():
             return original(*args, **kwargs)
         plot_run._sweep_switch = True
         runner.plot_run = plot_run
-    return "switch"
+    return extra
 
 
 @contextlib.contextmanager
@@ -147,8 +150,7 @@ def run_point(task):
                                    child_name=task.name)
         resolve_defaults(scenario)
         keep = task.out_dir is not None
-        mode = _runner_keywords()
-        extra = {"plot": keep} if mode == "keyword" else {}
+        extra = _runner_keywords(keep)
         with _run_folder(task) as folder:
             _skip_plot.on = not keep
             try:
@@ -175,7 +177,7 @@ def _init_worker():
     """Local pool worker: leave Ctrl-C to the parent; import Drake and the runner once."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     import hybrid_systems.runner  # noqa: F401
-    _runner_keywords()
+    _runner_keywords(False)
 
 
 def _failed(task, reason, failure):
