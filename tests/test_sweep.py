@@ -176,6 +176,22 @@ fmu_base:
 """
 
 
+def _build_fmu_accepts_test_hooks():
+    from hybrid_systems import fmu_build
+    return "test_hooks" in inspect.signature(fmu_build.build_fmu).parameters
+
+
+@pytest.fixture(scope="module")
+def hook_fmu(tmp_path_factory):
+    """A guided-spring FMU with the test hooks: a test build where the builder makes
+    them (the shipped archives then have none), else the shipped one (fail_at_time)."""
+    if _build_fmu_accepts_test_hooks():
+        from hybrid_systems.fmu_build import build_fmu
+        folder = tmp_path_factory.mktemp("fmu")
+        return str(Path(build_fmu("GuidedSpring", 2, out_dir=folder, test_hooks=True)).resolve())
+    return "fmus/GuidedSpring_fmi2.fmu"
+
+
 def _fmu_sweep(folder, fmu, hook, times):
     base = Path(folder) / "fmu_base.yaml"
     base.write_text(FMU_BASE.format(duration=DURATION, fmu=fmu, hook=hook))
@@ -183,10 +199,9 @@ def _fmu_sweep(folder, fmu, hook, times):
         folder, [{"path": "environment.parameters[1].value", "values": times}], base=base)))
 
 
-def test_a_failed_run_and_a_killed_worker_cost_their_points_only(tmp_path):
+def test_a_failed_run_and_a_killed_worker_cost_their_points_only(tmp_path, hook_fmu):
     # Point 1's FMU fails at t = 0.2 s (fail_at_time); point 2's worker aborts.
-    resolved = _fmu_sweep(tmp_path, "fmus/GuidedSpring_fmi2.fmu", "fail_at_time",
-                          [-1.0, 0.2, -1.0, -1.0])
+    resolved = _fmu_sweep(tmp_path, hook_fmu, "fail_at_time", [-1.0, 0.2, -1.0, -1.0])
     summary = run_sweep(resolved, tmp_path / "out", workers=2, progress=False,
                         task_fn=functools.partial(_abort_on, index=2))
     table = pd.read_parquet(tmp_path / "out" / "runs.parquet")
@@ -203,19 +218,11 @@ def test_a_failed_run_and_a_killed_worker_cost_their_points_only(tmp_path):
     assert table["peak_contact_force_N"][0] == table["peak_contact_force_N"][3]
 
 
-def _build_fmu_accepts_test_hooks():
-    from hybrid_systems import fmu_build
-    return "test_hooks" in inspect.signature(fmu_build.build_fmu).parameters
-
-
 @pytest.mark.skipif(not _build_fmu_accepts_test_hooks(),
                     reason="fmu_build.build_fmu does not accept test_hooks yet (abort_at_time "
                            "hook of the FMU builder)")
-def test_an_fmu_that_aborts_its_process_costs_its_point_only(tmp_path):
-    from hybrid_systems.fmu_build import build_fmu
-    fmu = build_fmu("GuidedSpring", 2, out_dir=tmp_path / "fmu", test_hooks=True)
-    resolved = _fmu_sweep(tmp_path, str(Path(fmu).resolve()), "abort_at_time",
-                          [-1.0, -1.0, 0.2, -1.0])
+def test_an_fmu_that_aborts_its_process_costs_its_point_only(tmp_path, hook_fmu):
+    resolved = _fmu_sweep(tmp_path, hook_fmu, "abort_at_time", [-1.0, -1.0, 0.2, -1.0])
     summary = run_sweep(resolved, tmp_path / "out", workers=2, progress=False)
     table = pd.read_parquet(tmp_path / "out" / "runs.parquet")
     assert list(table["status"]) == ["ok", "ok", "failed", "ok"]
@@ -259,11 +266,10 @@ def test_ctrl_c_leaves_a_valid_table_and_resume_finishes(tmp_path):
     pd.testing.assert_frame_equal(_metrics_columns(final.iloc[:done]), _metrics_columns(table))
 
 
-def test_cli_sweep_reports_failed_points_with_exit_3(tmp_path, capsys):
+def test_cli_sweep_reports_failed_points_with_exit_3(tmp_path, capsys, hook_fmu):
     from hybrid_systems.cli import main
     base = tmp_path / "fmu_base.yaml"
-    base.write_text(FMU_BASE.format(duration=0.3, fmu="fmus/GuidedSpring_fmi2.fmu",
-                                    hook="fail_at_time"))
+    base.write_text(FMU_BASE.format(duration=0.3, fmu=hook_fmu, hook="fail_at_time"))
     sweep = _write_sweep(tmp_path, [{"path": "environment.parameters[1].value",
                                      "values": [-1.0, 0.1]}], base=base, duration=0.3)
     out = tmp_path / "out"
