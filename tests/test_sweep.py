@@ -21,8 +21,9 @@ import yaml
 
 from hybrid_systems.runner import run_scenario
 from hybrid_systems.scenario import load_scenario
-from hybrid_systems.sweep import (JOURNAL, TIMING_COLUMNS, WORKER_DIED, SweepError, load_sweep,
-                                  read_journal, resolve_sweep, run_point, run_sweep)
+from hybrid_systems.sweep import (JOURNAL, WORKER_DIED, SweepError, load_sweep, read_journal,
+                                  resolve_sweep, run_point, run_sweep, timing_columns)
+from hybrid_systems.sweep.results import flatten
 
 REPO = Path(__file__).resolve().parents[1]
 FIG5 = REPO / "scenarios" / "fig5_designed.yaml"
@@ -42,7 +43,7 @@ FOUR_POINTS = [{"path": "environment.stiffness_N_per_m", "values": [500.0, 2000.
 
 
 def _metrics_columns(frame):
-    return frame.drop(columns=[c for c in TIMING_COLUMNS if c in frame])
+    return frame.drop(columns=timing_columns(frame.columns))
 
 
 @pytest.fixture(scope="module")
@@ -71,13 +72,13 @@ def _assert_equal_to_serial(table, serial):
     assert list(table["point"]) == [0, 1, 2, 3]
     assert set(table["status"]) == {"ok"}
     for _, row in table.iterrows():
-        expected = {k: v for k, v in serial[row["point"]].items()
-                    if k not in ("status", "wall_time_s", "realtime_rate")}
+        # Every metric of the serial run (nested ones flattened as in the table).
+        expected = flatten({k: v for k, v in serial[row["point"]].items()
+                            if k not in ("status", "reason")})
+        expected = {k: v for k, v in expected.items() if not timing_columns([k])}
+        assert expected
         for key, value in expected.items():
-            if isinstance(value, list):
-                for i, v in enumerate(value):
-                    assert row[f"{key}[{i}]"] == v, (row["point"], key)
-            elif value is None:
+            if value is None:
                 assert pd.isna(row[key]), (row["point"], key)
             else:
                 assert row[key] == value, (row["point"], key, row[key], value)

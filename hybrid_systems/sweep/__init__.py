@@ -19,7 +19,7 @@ from hybrid_systems.sweep.points import (ResolvedSweep, SweepPoint, expand_facto
                                          resolve_field, resolve_sweep)
 from hybrid_systems.sweep.results import (JOURNAL, RESOLVED, TABLE_CSV, TABLE_PARQUET,
                                           TIMING_COLUMNS, SweepSummary, code_version,
-                                          read_journal, results_frame)
+                                          read_journal, results_frame, timing_columns)
 from hybrid_systems.sweep.spec import (SweepError, SweepPointError, SweepSpec, SweepSpecError,
                                        list_sweeps, load_sweep, parse_path, parse_sweep)
 
@@ -28,6 +28,6 @@ __all__ = [
     "ResolvedSweep", "SweepSummary", "PointTask", "InlineExecutor", "load_sweep",
     "list_sweeps", "parse_sweep", "parse_path", "resolve_sweep", "resolve_field",
     "expand_factors", "run_sweep", "run_point", "tasks_for", "write_resolved",
-    "results_frame", "read_journal", "code_version", "TIMING_COLUMNS", "JOURNAL",
+    "results_frame", "read_journal", "code_version", "TIMING_COLUMNS", "timing_columns", "JOURNAL",
     "TABLE_PARQUET", "TABLE_CSV", "RESOLVED", "WORKER_DIED",
 ]

@@ -130,6 +130,16 @@ def _worker_id():
     return f"pid {os.getpid()}"
 
 
+def _load_resolved(task):
+    """The task's scenario, through load_scenario (validated before the sweep ran)."""
+    from hybrid_systems.scenario import load_scenario
+    with tempfile.TemporaryDirectory(prefix="hybrid-sweep-scenario-") as tmp:
+        path = Path(tmp) / "scenario.yaml"
+        path.write_text(task.resolved_text)
+        scenario, _, _ = load_scenario(path, task.name, validate=False)
+    return scenario
+
+
 def run_point(task):
     """Runs one point; returns its outcome (a dict of plain data), never raises.
 
@@ -142,13 +152,8 @@ def run_point(task):
     start, cpu_start = time.perf_counter(), time.process_time()
     metrics, failure = {}, None
     try:
-        from pydrake.common.yaml import yaml_load_typed
-
         from hybrid_systems.runner import run_scenario
-        from hybrid_systems.scenario import Scenario, resolve_defaults
-        scenario = yaml_load_typed(schema=Scenario, data=task.resolved_text,
-                                   child_name=task.name)
-        resolve_defaults(scenario)
+        scenario = _load_resolved(task)
         keep = task.out_dir is not None
         extra = _runner_keywords(keep)
         with _run_folder(task) as folder:

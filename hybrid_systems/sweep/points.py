@@ -33,8 +33,7 @@ from typing import Optional, Union
 
 import numpy as np
 
-from hybrid_systems.scenario import (Scenario, ScenarioError, dump_scenario, load_scenario,
-                                     resolve_fmu_path)
+from hybrid_systems.scenario import Scenario, ScenarioError, dump_scenario, load_scenario
 from hybrid_systems.sweep.results import code_version, content_hash, file_digest
 from hybrid_systems.sweep.spec import (Axis, Pair, RandomDesign, SweepPointError,
                                        SweepSpecError, Tagged, Zip, dump_tagged_yaml,
@@ -323,6 +322,18 @@ def _fixed_tree(spec, extra_text):
 # Resolving
 
 
+def _fmu_file(fmu_path, scenario_dir):
+    """The FMU file a valid scenario runs (for its digest); None if not found."""
+    try:
+        from hybrid_systems.paths import resolve_fmu_path
+    except ImportError:  # before hybrid_systems.paths existed
+        from hybrid_systems.scenario import resolve_fmu_path
+    try:
+        return resolve_fmu_path(fmu_path, scenario_dir)
+    except (OSError, ValueError):  # the validation reports a missing FMU
+        return None
+
+
 _LENGTH_RE = re.compile(r"must have (\d+) entries")
 
 
@@ -404,7 +415,7 @@ def resolve_sweep(spec, *, scenario_text=None):
         extra = ""
         fmu = getattr(scenario.environment, "fmu_path", None)
         if fmu is not None:
-            found = resolve_fmu_path(fmu, scenario_dir)
+            found = _fmu_file(fmu, scenario_dir)
             if found is not None:
                 if found not in digests:
                     digests[found] = file_digest(found)

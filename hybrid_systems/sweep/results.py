@@ -30,6 +30,7 @@ __all__ = [
     "TABLE_CSV",
     "RESOLVED",
     "TIMING_COLUMNS",
+    "timing_columns",
     "code_version",
     "content_hash",
     "file_digest",
@@ -48,9 +49,16 @@ TABLE_CSV = "runs.csv"
 RESOLVED = "sweep_resolved.yaml"
 
 #: Columns that differ between two runs of the same sweep (timing, placement);
-#: every other column is reproducible.
+#: every other column is reproducible. Any metric named ``*wall_time_s``,
+#: ``*cpu_time_s`` or ``*realtime_rate`` counts too (:func:`timing_columns`).
 TIMING_COLUMNS = ("point_wall_time_s", "point_cpu_time_s", "worker", "wall_time_s",
                   "realtime_rate")
+_TIMING_SUFFIXES = ("wall_time_s", "cpu_time_s", "realtime_rate")
+
+
+def timing_columns(columns):
+    """The timing and placement columns among ``columns`` (of a results table)."""
+    return [c for c in columns if c in TIMING_COLUMNS or str(c).endswith(_TIMING_SUFFIXES)]
 
 _SOURCE_SUFFIXES = (".py", ".urdf", ".sdf", ".yaml", ".c", ".h")
 
