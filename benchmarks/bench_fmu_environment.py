@@ -45,7 +45,9 @@ from hybrid_systems.fmu_build import ensure_fmus, fmu_path  # noqa: E402
 
 from test_environments import build_tool_rig  # noqa: E402
 
-STIFFNESS, DAMPING = 1.0e4, 20.0  # the SpringDamperWall FMU's defaults
+# The wall the FMU and the Python stand-in both model (set explicitly on the
+# FMU: its defaults follow config.Wall, which may change).
+STIFFNESS, DAMPING = 1.0e4, 20.0
 DEPTH_M = 0.2e-3
 
 
@@ -197,7 +199,9 @@ def _rig(kind):
     elif kind.startswith("fmi"):
         version = int(kind[3])
         config = FmuConfig(fmu_path=str(fmu_path("SpringDamperWall", version)), offset_m=0.0,
-                           parameters=[FmuParameter("wall_position", 0.0, "m")])
+                           parameters=[FmuParameter("wall_position", 0.0, "m"),
+                                       FmuParameter("stiffness", STIFFNESS, "N/m"),
+                                       FmuParameter("damping", DAMPING, "N.s/m")])
         closer = AddFmuEnvironment(builder=builder, plant=plant, config=config, X_WT0=None)
     return builder.Build(), closer
 

@@ -12,16 +12,19 @@
     hybrid-sim sweep FILE [--sweep NAME] [--workers N] [--dask ADDRESS] [--out DIR]
                           [--resume] [--keep-signals] [--scenario_text YAML] [--dry-run]
 
-Exit codes: 0 success; 2 bad input (a message names the file, the field, the
-value and what is allowed); 3 a run that failed part-way (its results are
-written; for a sweep: some point failed); 130 a sweep stopped by Ctrl-C; 1 an
-internal error. ``--debug`` shows tracebacks.
+Exit codes: 0 success; 2 bad input, every user error (a message names the file,
+the field, the value and what is allowed; also an output folder that cannot be
+written); 3 a run that failed part-way or failed a health check (its results
+are written; for a sweep: some point failed); 130 interrupted (Ctrl-C; a
+sweep's table holds what finished); 1 only for a bug of ours ("please
+report"). ``--debug`` shows tracebacks.
 """
 
 import argparse
 import json
 import sys
 import traceback
+import warnings
 from pathlib import Path
 
 from hybrid_systems.errors import HybridSystemsError
@@ -29,7 +32,7 @@ from hybrid_systems.errors import HybridSystemsError
 __all__ = ["main"]
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_RUN_FAILED = 0, 1, 2, 3
-# hybrid-sim sweep stopped by Ctrl-C (SIGINT): the table holds what finished.
+# 128 + SIGINT, the shell's convention for Ctrl-C.
 EXIT_INTERRUPTED = 130
 
 
@@ -37,6 +40,9 @@ def _add_scenario_args(p, *, text=True):
     p.add_argument("file", help="scenario YAML file")
     p.add_argument("--scenario", default=None,
                    help="scenario name in the file (needed when it holds several)")
+    p.add_argument("--allow-unstable-coupling", action="store_true",
+                   help="run an FMU environment whose explicit coupling is predicted unstable "
+                        "(a warning instead of exit 2; the health checks judge the run)")
     if text:
         p.add_argument("--scenario_text", default=None,
                        help="YAML overrides applied on top of the scenario")
@@ -67,7 +73,7 @@ def _parser():
     p = sub.add_parser("diagram", help="write the built diagram's Graphviz (.dot, and .svg "
                                        "when graphviz is installed)")
     _add_scenario_args(p)
-    p.add_argument("--out-dir", default=None, help="folder (default: the repository's diagrams/)")
+    p.add_argument("--out-dir", default=None, help="folder (default: the current folder)")
     p.add_argument("--all", action="store_true", help="every scenario of the file")
 
     p = sub.add_parser("analyze", help="eigenvalues of eq. (8)/(13) and the alpha bounds")
@@ -109,22 +115,52 @@ def _parser():
                         "nothing")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
-    p = sub.add_parser("build-fmus", help="build the project's FMUs from fmus/src")
+    p = sub.add_parser("build-fmus", help="build the project's FMUs (default: into the "
+                       "per-user cache, where scenarios find them)")
     p.add_argument("--force", action="store_true", help="rebuild even when up to date")
+    p.add_argument("--out-dir", default=None, metavar="DIR",
+                   help="write the archives to DIR instead of the per-user cache "
+                        "(override the cache with $HYBRID_SIM_CACHE_DIR)")
     return parser
 
 
 def _load(args):
-    from hybrid_systems.scenario import load_scenario
-    scenario, name, scenario_dir = load_scenario(
-        args.file, args.scenario, scenario_text=getattr(args, "scenario_text", None))
+    from hybrid_systems.scenario import CouplingWarning, load_scenario
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", CouplingWarning)
+        scenario, name, scenario_dir = load_scenario(
+            args.file, args.scenario, scenario_text=getattr(args, "scenario_text", None),
+            allow_unstable_coupling=getattr(args, "allow_unstable_coupling", False))
+    for item in caught:
+        print(f"warning: {item.message}", file=sys.stderr)
     return scenario, name, scenario_dir
 
 
+class OutputFolderError(HybridSystemsError, PermissionError):
+    """The output folder cannot be created or written."""
+
+
+def _writable_folder(path):
+    """Creates ``path`` and checks that files can be written into it (exit 2 if not)."""
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / ".hybrid_sim_write_check"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise OutputFolderError(f"cannot write results into {path}: "
+                                f"{exc.strerror or exc}; choose another folder with --out") from exc
+    return path
+
+
 def _cmd_run(args):
+    from hybrid_systems.resolve import resolve_scenario
     from hybrid_systems.runner import run_scenario
     scenario, name, scenario_dir = _load(args)
-    out = Path(args.out) if args.out else Path("results") / name
+    # load_scenario validated it: resolve without validating a second time.
+    scenario = resolve_scenario(scenario, scenario_dir, validate=False)
+    out = _writable_folder(Path(args.out) if args.out else Path("results") / name)
     meshcat = None
     if args.meshcat:
         from pydrake.geometry import Meshcat, MeshcatParams
@@ -194,9 +230,9 @@ def _cmd_analyze(args):
 
 def _cmd_design(args):
     from hybrid_systems.scenario_analysis import design_scenario
-    scenario, name, _ = _load(args)
+    scenario, name, scenario_dir = _load(args)
     out = Path(args.out) if args.out else Path("results") / f"{name}_design"
-    report = design_scenario(scenario, name=name, out_dir=out)
+    report = design_scenario(scenario, name=name, out_dir=out, scenario_dir=scenario_dir)
     if args.json:
         print(json.dumps(report["json"], indent=2))
     else:
@@ -221,9 +257,8 @@ def _cmd_sweep(args):
     from hybrid_systems.sweep import load_sweep, resolve_sweep, run_sweep, write_resolved
     spec = load_sweep(args.file, args.sweep)
     resolved = resolve_sweep(spec, scenario_text=args.scenario_text)
-    out = Path(args.out) if args.out else Path("results") / spec.name
+    out = _writable_folder(Path(args.out) if args.out else Path("results") / spec.name)
     if args.dry_run:
-        out.mkdir(parents=True, exist_ok=True)
         path = write_resolved(resolved, out)
         print(f"sweep {spec.name}: {len(resolved.points)} valid points; nothing run; "
               f"points in {path}")
@@ -244,7 +279,7 @@ def _cmd_sweep(args):
 
 def _cmd_build_fmus(args):
     from hybrid_systems.fmu_build import build_fmus
-    for path in build_fmus(force=args.force):
+    for path in build_fmus(out_dir=args.out_dir, force=args.force):
         print(path)
     return EXIT_OK
 
@@ -267,12 +302,12 @@ def main(argv=None):
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
-        return EXIT_INTERNAL
-    except Exception as exc:  # an internal error: short message unless --debug
+        return EXIT_INTERRUPTED
+    except Exception as exc:  # a bug of ours: short message unless --debug
         if args.debug:
             traceback.print_exc()
-        print(f"internal error: {type(exc).__name__}: {exc} (run with --debug for the "
-              f"traceback)", file=sys.stderr)
+        print(f"internal error (a bug in hybrid-sim, please report it with the scenario and "
+              f"the output of --debug): {type(exc).__name__}: {exc}", file=sys.stderr)
         return EXIT_INTERNAL
 
 

@@ -1,10 +1,13 @@
-"""Configuration dataclasses: the scenario schema, one class per swappable part.
+"""The scenario schema: one dataclass tree, one class per swappable part.
 
 Every field carries its meaning, unit and default in the comment above it.
 These classes are loaded from YAML with Drake's ``yaml_load_typed``; a
 ``Union`` field is chosen by YAML tag (``velocity_loop: !PiVelocityLoop {}``).
-Validation with dotted field paths lives in ``hybrid_systems.scenario``; the
-systems that consume a config also check it (typed ``ConfigError``).
+The root is :class:`Scenario`. Loading and validation with dotted field paths
+live in ``hybrid_systems.scenario`` (the one place with a rule per field);
+everything derived from a scenario (defaults that depend on the robot, K_P, the
+designed D, the stiffness estimate, the absolute FMU path) is filled in once by
+``hybrid_systems.resolve.resolve_scenario``.
 
 Conventions used throughout (see docs/conventions.md):
 - base frame = Drake's world frame W (the YuMi body frame is welded to it);
@@ -18,6 +21,7 @@ from dataclasses import dataclass, field
 from typing import Optional, Union
 
 from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.analysis import SimulatorConfig
 
 __all__ = [
     "DIRECTION_NAMES",
@@ -45,6 +49,12 @@ __all__ = [
     "GainDesignConfig",
     "LoggingConfig",
     "default_plant_config",
+    "YumiRightArm",
+    "PlanarArm",
+    "RobotConfig",
+    "Scenario",
+    "HealthConfig",
+    "COUPLING_CHECKS",
 ]
 
 #: Names of the 6 Cartesian directions, in Drake's spatial-vector order.
@@ -381,7 +391,8 @@ class FmuEnvironment:
     """
 
     # FMU archive; a relative path is taken from the scenario file's folder,
-    # then from the repository's fmus/ folder.
+    # then from the current folder; ``fmus/<Model>_fmi<2|3>.fmu`` names one of
+    # our own FMUs, built on first use into the per-user cache (docs/fmus.md).
     fmu_path: str = "fmus/GuidedSpring_fmi2.fmu"
     # Unit axis in W along which the tool's motion is measured.
     axis: list[float] = field(default_factory=lambda: [0.0, 0.0, -1.0])
@@ -400,9 +411,27 @@ class FmuEnvironment:
     force_output: str = "contact_force"
     # Parameters set before initialization.
     parameters: list[FmuParameter] = field(default_factory=list)
+    # Names of the FMU parameters that make up the environment's stiffness
+    # along ``axis``, combined in series (our GuidedSpring FMU:
+    # [spring_stiffness, contact_stiffness]). Their values come from
+    # ``parameters`` when set there, else from the FMU's model description.
+    # None: our own FMUs declare theirs by model name; a vendor FMU then
+    # declares none, and a gain design needs
+    # ``gain_design.stiffness_estimate_N_per_m`` (the stiffness is never guessed).
+    stiffness_parameters: Optional[list[str]] = None
+    # Names of the FMU parameters that damp the contact facing the tool,
+    # N s/m, summed (our GuidedSpring FMU: [contact_damping]); with
+    # ``stiffness_parameters`` they feed the coupling check before a run
+    # (docs/environments.md). None: our own FMUs declare theirs by model name.
+    damping_parameters: Optional[list[str]] = None
     # Communication step, s: an integer multiple (>= 1) of the plant step.
     # None: the plant step.
     communication_step_s: Optional[float] = None
+    # What validation does when the explicit coupling is predicted unstable
+    # (docs/environments.md): "refuse" (exit 2, with the numbers) or "warn"
+    # (run anyway; the health checks then judge the run). The CLI's
+    # --allow-unstable-coupling sets "warn".
+    coupling_check: str = "refuse"
 
 
 @dataclass
@@ -424,11 +453,20 @@ class GainDesignConfig:
     # Target damping ratio delta per force-controlled direction (> 0).
     damping_ratio: list[float] = field(default_factory=lambda: [1.0])
     # Environment stiffness estimate per force-controlled direction, N/m (> 0).
-    # None: from the environment config.
+    # None: from the environment (the native model's config, or the FMU's
+    # ``stiffness_parameters``).
     stiffness_estimate_N_per_m: Optional[list[float]] = None
+    # Velocity-loop time constants T_VR the design (and the default K_P =
+    # T_VR^-1 / 4) assumes, s (> 0), one per joint. None: the velocity loop's
+    # own ``time_constants_s``. Set it to study a wrong T_VR estimate: the
+    # plant keeps ``velocity_loop.time_constants_s``.
+    time_constants_estimate_s: Optional[list[float]] = None
     # Design in "continuous" time (the paper) or "discrete" time at Ts.
     domain: str = "discrete"
 
+
+#: Allowed values of ``environment.coupling_check`` (FMU environments).
+COUPLING_CHECKS = ("refuse", "warn")
 
 #: Allowed values of ``logging.measured_force``.
 MEASURED_FORCE_LOGGING = ("controller_samples", "every_sample")
@@ -459,3 +497,112 @@ def default_plant_config():
     """
     return MultibodyPlantConfig(time_step=0.001, discrete_contact_approximation="sap",
                                 contact_model="point", penetration_allowance=0.0005)
+
+
+# --------------------------------------------------------------------------
+# Health checks
+
+@dataclass
+class HealthConfig:
+    """Limits of the health checks run during every run (docs/health.md gives
+    each one's reason); a run that violates one ends ``status: failed``."""
+
+    # Run the checks at all.
+    enabled: bool = True
+    # Stop the run at the first chunk with a violation (else only record it).
+    stop_on_violation: bool = True
+    # Safety factor on the derived velocity-loop deviation from eq. (6),
+    # dimensionless (>= 1).
+    velocity_tracking_margin: float = 3.0
+    # Absolute allowance on the joint-velocity tracking error, rad/s (>= 0):
+    # contact loads and joint coupling the decoupled lag model leaves out.
+    velocity_tracking_floor_rad_per_s: float = 2e-3
+    # Penetration beyond the static depth its force explains, as a fraction
+    # of the environment's travel (plate travel, wall thickness), dimensionless.
+    penetration_fraction_of_travel: float = 0.1
+    # Travel assumed for an FMU that declares none (no `travel` parameter), m.
+    default_travel_m: float = 0.03
+    # The arm's maximum TCP speed, m/s (the YuMi's is 1.5 m/s).
+    max_tcp_speed_m_per_s: float = 1.5
+    # Largest contact force that may pull the tool (tool-on-environment force
+    # against the into-environment direction), N: contact_threshold_N of metrics.
+    adhesion_tolerance_N: float = 0.05
+    # Work the environment may return beyond what it received, absolute, J.
+    passivity_tolerance_J: float = 1e-5
+    # ... and relative to the largest work it has received so far.
+    passivity_relative_tolerance: float = 0.1
+
+
+
+# --------------------------------------------------------------------------
+# Robots and the scenario root
+
+
+@dataclass
+class YumiRightArm:
+    """The ABB YuMi right arm of the paper (the package's URDF)."""
+
+
+@dataclass
+class PlanarArm:
+    """A planar serial arm (joints about W z, links along their x axes).
+
+    Used for the paper's footnote (elbow up / elbow down) and for integrator
+    examples; its task space is (x, y).
+    """
+
+    # Link lengths, m (> 0); the number of links is the number of joints.
+    link_lengths_m: list[float] = field(default_factory=lambda: [0.4, 0.3, 0.2])
+    # Link masses, kg (> 0), one per link.
+    link_masses_kg: list[float] = field(default_factory=lambda: [1.0, 0.8, 0.5])
+
+
+RobotConfig = Union[YumiRightArm, PlanarArm]
+
+
+def _default_simulator_config():
+    # The plant is discrete; no continuous state is integrated, so the
+    # integrator settings do not matter. Publishing every step is off: loggers
+    # publish at their own period.
+    return SimulatorConfig(target_realtime_rate=0.0, publish_every_time_step=False)
+
+
+@dataclass
+class Scenario:
+    """One simulation: robot, velocity loop, controller, sensor, environment."""
+
+    # Free text shown by `hybrid-sim list`.
+    description: str = ""
+    # Simulated time, s (> 0).
+    duration_s: float = 3.0
+    # The robot. Default: the YuMi right arm.
+    robot: RobotConfig = field(default_factory=YumiRightArm)
+    # Joint positions at t = 0, rad, one per joint. None: the YuMi home
+    # posture (tool down); for a planar arm 0 at the base and 0.5 rad bends.
+    initial_joint_positions_rad: Optional[list[float]] = None
+    # Drake's plant configuration (1 ms discrete SAP plant by default).
+    plant: MultibodyPlantConfig = field(default_factory=default_plant_config)
+    # Drake's simulator configuration.
+    simulator: SimulatorConfig = field(default_factory=_default_simulator_config)
+    # Inner joint velocity loop (eq. 6).
+    velocity_loop: VelocityLoopConfig = field(default_factory=IdealVelocityLoop)
+    # The hybrid controller of Fig. 1, modified (default) or classical.
+    controller: ControllerConfig = field(default_factory=ModifiedHybridController)
+    # Position-to-force switching on contact.
+    contact_switch: ContactSwitchConfig = field(default_factory=ContactSwitchConfig)
+    # Wrist force/torque sensor.
+    sensor: FtSensorConfig = field(default_factory=FtSensorConfig)
+    # The Cartesian reference trajectory.
+    reference: CartesianApproach = field(default_factory=CartesianApproach)
+    # What the tool touches.
+    environment: EnvironmentConfig = field(default_factory=GuidedSpring)
+    # When set, the force damping D is designed for a target damping ratio and
+    # replaces controller.damping_N_s_per_m in the force-controlled directions.
+    gain_design: Optional[GainDesignConfig] = None
+    # Small initial joint-velocity perturbation, rad/s (for stability demos);
+    # None: start at rest.
+    initial_joint_velocities_rad_per_s: Optional[list[float]] = None
+    # What is logged.
+    logging: LoggingConfig = field(default_factory=LoggingConfig)
+    # Limits of the checks that judge the run's physics (docs/health.md).
+    health: HealthConfig = field(default_factory=HealthConfig)

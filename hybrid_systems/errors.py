@@ -10,7 +10,9 @@ __all__ = [
     "ConfigError",
     "DimensionError",
     "ModelFileError",
+    "ModelFileNotFoundError",
     "SimulationError",
+    "BuildOrderError",
 ]
 
 
@@ -43,8 +45,12 @@ class DimensionError(HybridSystemsError, ValueError):
     """An array has the wrong shape; the message names it and the expected shape."""
 
 
-class ModelFileError(HybridSystemsError, FileNotFoundError):
-    """A model file is missing, malformed or does not describe the expected robot."""
+class ModelFileError(HybridSystemsError, ValueError):
+    """A model file is malformed or does not describe the expected robot."""
+
+
+class ModelFileNotFoundError(ModelFileError, FileNotFoundError):
+    """A model file does not exist (a ModelFileError and a FileNotFoundError)."""
 
 
 class SimulationError(HybridSystemsError, RuntimeError):
@@ -53,3 +59,16 @@ class SimulationError(HybridSystemsError, RuntimeError):
     def __init__(self, message, *, time_s=None):
         self.time_s = time_s
         super().__init__(message if time_s is None else f"{message} (at t = {time_s:.6g} s)")
+
+
+class BuildOrderError(HybridSystemsError, RuntimeError):
+    """A builder call came in the wrong order relative to another one.
+
+    The message names the call that must come first, e.g. "ConfigureArmServos
+    must be called before plant.Finalize()". ``required_first`` holds that
+    call's name.
+    """
+
+    def __init__(self, message, *, required_first=None):
+        self.required_first = required_first
+        super().__init__(message)

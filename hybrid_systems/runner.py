@@ -7,7 +7,8 @@ Output directory contents:
 - ``scenario_resolved.yaml``: the whole scenario with defaults and designed
   gains filled in, loadable again with ``--scenario <name>``;
 - ``plot.png``: TCP position and force over time, references dashed;
-- ``replay.html`` with ``html=True``: Meshcat's self-contained replay.
+- ``replay.html`` with ``html=True``: a self-contained replay that opens from
+  disk, written without any server (docs/replay.md).
 
 A run that fails part-way still writes everything it has, with
 ``status: failed`` and the reason.
@@ -26,9 +27,13 @@ import pandas as pd
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from hybrid_systems.config import DIRECTION_NAMES
+from hybrid_systems.health import HealthCheckFailed, HealthMonitor
 from hybrid_systems.metrics import compute_metrics
 from hybrid_systems.plotting import plot_run
-from hybrid_systems.scenario import PlanarArm, dump_scenario
+from hybrid_systems.config import PlanarArm
+from hybrid_systems.errors import ConfigError, HybridSystemsError
+from hybrid_systems.resolve import resolve_scenario
+from hybrid_systems.scenario import dump_scenario
 from hybrid_systems.station import MakeHybridStation, set_consistent_arm_state
 
 __all__ = ["RunResult", "run_scenario", "signals_frame"]
@@ -139,22 +144,45 @@ def _write_json(path, data):
     Path(path).write_text(json.dumps(clean(data), indent=2, sort_keys=False) + "\n")
 
 
-def run_scenario(scenario, *, name, out_dir, scenario_dir=None, meshcat=None, html=False,
-                 progress=True, debug=False):
+class ScenarioBuildError(ConfigError):
+    """Drake refused to build a validated scenario (a user error: exit 2)."""
+
+
+def build_station(resolution, *, meshcat=None):
+    """MakeHybridStation, with Drake's own build errors reported as input errors.
+
+    Validation catches what it knows; whatever Drake still refuses while the
+    diagram is built (a geometry it cannot make, a value outside what a
+    system accepts) comes from the scenario's values, so it is reported as
+    a ScenarioBuildError naming Drake's message, not as an internal error.
+    """
+    try:
+        return MakeHybridStation(resolution, meshcat=meshcat)
+    except HybridSystemsError:
+        raise
+    except (RuntimeError, ValueError) as exc:
+        raise ScenarioBuildError(f"Drake could not build the scenario: {exc}",
+                                 field="scenario") from exc
+
+
+def run_scenario(scenario, *, name: str, out_dir, scenario_dir=None, meshcat=None,
+                 html: bool = False, progress: bool = True, debug: bool = False) -> RunResult:
     """Builds, simulates and writes the results of one scenario.
 
-    Returns a RunResult; never raises for a failure of the simulation itself
-    (it is recorded in metrics.json), but does raise for a scenario that
-    cannot be built (a ConfigError / ScenarioError, reported by the CLI).
+    ``scenario``: a Scenario (resolved here, relative paths from
+    ``scenario_dir``) or a ResolvedScenario. Returns a RunResult; never
+    raises for a failure of the simulation itself (it is recorded in
+    metrics.json), but does raise for a scenario that cannot be built (a
+    ConfigError / ScenarioError, reported by the CLI).
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    if html and meshcat is None:
-        from pydrake.geometry import Meshcat, MeshcatParams
-        meshcat = Meshcat(MeshcatParams(host="localhost"))
-    station = MakeHybridStation(scenario, scenario_dir=scenario_dir, meshcat=meshcat)
-    (out_dir / "scenario_resolved.yaml").write_text(dump_scenario(station.scenario, name))
-    resolved = station.scenario
+    # Resolved once (defaults, K_P, designed D, FMU path); the station and
+    # everything below read this, nothing is derived again.
+    resolution = resolve_scenario(scenario, scenario_dir)
+    (out_dir / "scenario_resolved.yaml").write_text(dump_scenario(resolution.scenario, name))
+    station = build_station(resolution, meshcat=meshcat)
+    resolved = resolution.scenario
     simulator = Simulator(station.diagram)
     ApplySimulatorConfig(resolved.simulator, simulator)
     context = simulator.get_mutable_context()
@@ -164,26 +192,34 @@ def run_scenario(scenario, *, name, out_dir, scenario_dir=None, meshcat=None, ht
         set_consistent_arm_state(station, context, resolved.initial_joint_positions_rad,
                                  resolved.initial_joint_velocities_rad_per_s)
     status, reason = "ok", None
-    if meshcat is not None and html:
-        meshcat.StartRecording()
+    # Health checks after every chunk (docs/health.md); a violation stops the run.
+    monitor = (HealthMonitor(station, scenario_dir=scenario_dir)
+               if "signals" in station.loggers else None)
     wall_start = time.perf_counter()
     try:
         simulator.Initialize()
-        _advance(simulator, resolved.duration_s, progress)
+        _advance(simulator, resolved.duration_s, progress, monitor=monitor)
     except Exception as exc:  # keep what was simulated, say why it stopped
         status = "failed"
         reason = f"{type(exc).__name__}: {exc}".strip()
         if debug:
             traceback.print_exc()
     wall = time.perf_counter() - wall_start
+    if status == "ok" and monitor is not None and monitor.failed():
+        # Checks that recorded without stopping (health.stop_on_violation: false).
+        exc = HealthCheckFailed(monitor.failed(), time_s=context.get_time())
+        status, reason = "failed", f"{type(exc).__name__}: {exc}"
     sim_time = context.get_time()
     station.close()
-    if meshcat is not None and html:
-        meshcat.StopRecording()
-        meshcat.PublishRecording()
-        (out_dir / "replay.html").write_text(meshcat.StaticHtml())
     signals = signals_frame(station, context)
     signals.to_csv(out_dir / "signals.csv", index=False, float_format="%.9g")
+    if html:
+        # Our own self-contained replay: no Meshcat server (docs/replay.md).
+        from hybrid_systems.replay_html import station_environment_boxes, write_replay_html
+        boxes, replay_signals = station_environment_boxes(station, signals)
+        write_replay_html(out_dir / "replay.html", signals=replay_signals, plant=station.plant,
+                          model_instance=station.robot_instance, environment_boxes=boxes,
+                          title=f"{name}: {resolved.description}"[:110])
     position_axes = [a for a in ("x", "y", "z")
                      if a in resolved.controller.task_directions
                      and a not in resolved.contact_switch.directions]
@@ -191,12 +227,19 @@ def run_scenario(scenario, *, name, out_dir, scenario_dir=None, meshcat=None, ht
     if reason:
         metrics["reason"] = reason
     metrics.update(compute_metrics(signals, switched_axis=_switched_axis(resolved),
-                                   position_axes=position_axes))
+                                   position_axes=position_axes,
+                                   force_deadband_N=resolved.controller.force_deadband_N,
+                                   failed=status != "ok"))
     switch = station.systems.get("contact_switch")
     if switch is not None and hasattr(switch, "latched_switch_time"):
         # Exact, from the switch's state (the log sees it one sample late).
         first = switch.latched_switch_time(context)
         metrics["switch_time_s"] = first if math.isfinite(first) else None
+        if metrics["switch_time_s"] is not None:
+            metrics["null_reasons"].pop("switch_time_s", None)
+    if monitor is not None:
+        metrics["health"] = monitor.results()
+        metrics["health_wall_time_s"] = monitor.wall_time_s
     metrics["simulated_time_s"] = sim_time
     metrics["wall_time_s"] = wall
     metrics["realtime_rate"] = sim_time / wall if wall > 0 else None
@@ -214,7 +257,7 @@ def run_scenario(scenario, *, name, out_dir, scenario_dir=None, meshcat=None, ht
     return RunResult(out_dir=out_dir, signals=signals, metrics=metrics, station=station)
 
 
-def _advance(simulator, duration, progress):
+def _advance(simulator, duration, progress, monitor=None):
     from tqdm import tqdm
     chunk = 0.05
     t0 = simulator.get_context().get_time()
@@ -226,5 +269,7 @@ def _advance(simulator, duration, progress):
         while t < t0 + duration - 1e-12:
             t_next = min(t + chunk, t0 + duration)
             simulator.AdvanceTo(t_next)
+            if monitor is not None:
+                monitor.update(simulator.get_context())
             bar.update(t_next - t)
             t = t_next

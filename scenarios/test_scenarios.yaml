@@ -70,5 +70,9 @@ OneOfEverythingFmu:
     force_output: contact_force
     parameters:
     - {name: stiffness, value: 5000.0, unit: N/m}
-    - {name: damping, value: 10.0, unit: N.s/m}
+    # 20 N s/m keeps the explicit 2 ms coupling inside the check's stable
+    # region (k < (c / h)(1 - c h / m) = 9.9e3 N/m here; docs/environments.md).
+    - {name: damping, value: 20.0, unit: N.s/m}
+    stiffness_parameters: [stiffness]
+    damping_parameters: [damping]
     communication_step_s: 0.002

@@ -43,7 +43,8 @@ from hybrid_systems.analysis.linearization import (
     selection_vector,
 )
 from hybrid_systems.errors import ConfigError, DimensionError, SimulationError
-from hybrid_systems.station import set_consistent_arm_state
+from hybrid_systems.runner import signals_frame
+from hybrid_systems.station import MakeHybridStation, set_consistent_arm_state
 
 __all__ = [
     "scenario_variant",
@@ -52,7 +53,6 @@ __all__ = [
     "scenario_jacobian",
     "predicted_free_motion",
     "require_fixed_selection_free_motion",
-    "set_consistent_arm_state",
     "simulate_scenario",
     "initialize_and_advance",
     "position_error",
@@ -167,14 +167,12 @@ def simulate_scenario(scenario, *, duration_s=None, scenario_dir=None, initial_p
     posture, which is also where the reference holds the TCP) with joint
     velocities ``initial_velocities`` (default: the scenario's
     ``initial_joint_velocities_rad_per_s`` or 0), set consistently in the
-    plant and the lag (:func:`set_consistent_arm_state`). ``signals`` is the
+    plant and the lag (:func:`set_station_arm_state`). ``signals`` is the
     runner's table (``runner.signals_frame``). Raises SimulationError when the
     simulation stops early.
     """
     from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
-    from hybrid_systems.runner import signals_frame
-    from hybrid_systems.station import MakeHybridStation
 
     station = MakeHybridStation(scenario, scenario_dir=scenario_dir)
     resolved = station.scenario
