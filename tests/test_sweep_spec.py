@@ -196,11 +196,16 @@ def test_the_example_sweeps_resolve():
     path = REPO / "scenarios" / "sweeps" / "sweep_fig5.yaml"
     counts = {}
     for name in ("fig5_stiffness_damping", "fig5_stiffness_mismatch",
-                 "fig5_velocity_loop_random"):
+                 "fig5_velocity_loop_random", "fig5_tvr_mismatch"):
         counts[name] = len(resolve_sweep(load_sweep(path, name)).points)
     assert counts == {"fig5_stiffness_damping": 24, "fig5_stiffness_mismatch": 9,
-                      "fig5_velocity_loop_random": 16}
-    with pytest.raises(SweepSpecError, match="holds 3 sweeps; choose one with --sweep"):
+                      "fig5_velocity_loop_random": 16, "fig5_tvr_mismatch": 5}
+    # T_VR estimate vs truth: the estimate (null in the base) gets one entry per joint.
+    last = resolve_sweep(load_sweep(path, "fig5_tvr_mismatch")).points[-1]
+    body = yaml.safe_load(last.resolved_text)["fig5_designed"]
+    assert body["gain_design"]["time_constants_estimate_s"] == [0.03] * 7
+    assert body["velocity_loop"]["time_constants_s"] == [0.06] * 7
+    with pytest.raises(SweepSpecError, match="holds 4 sweeps; choose one with --sweep"):
         load_sweep(path)
 
 

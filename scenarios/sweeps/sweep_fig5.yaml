@@ -32,3 +32,12 @@ fig5_velocity_loop_random:
       - {path: velocity_loop.time_constants_s, log_uniform: {low: 0.015, high: 0.06}}
       - {path: sensor.noise_std_N, uniform: {low: 0.0, high: 0.2}}
       - {path: environment.contact_damping_N_s_per_m, normal: {mean: 100.0, std: 10.0}}
+
+fig5_tvr_mismatch:
+  description: "Fig. 5 with D_z designed for T_VR,est = 0.03 s; the arm's loop has T_VR = T_VR,est * ratio"
+  base: {file: ../fig5_designed.yaml, scenario: fig5_designed}
+  factors:
+  - pair:
+      paths: [gain_design.time_constants_estimate_s, velocity_loop.time_constants_s]
+      value: {values: [0.03]}
+      ratio: {values: [0.5, 0.75, 1.0, 1.5, 2.0]}
