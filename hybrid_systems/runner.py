@@ -166,14 +166,17 @@ def build_station(resolution, *, meshcat=None):
 
 
 def run_scenario(scenario, *, name: str, out_dir, scenario_dir=None, meshcat=None,
-                 html: bool = False, progress: bool = True, debug: bool = False) -> RunResult:
+                 html: bool = False, progress: bool = True, debug: bool = False,
+                 plot: bool = True, write_signals: bool = True) -> RunResult:
     """Builds, simulates and writes the results of one scenario.
 
     ``scenario``: a Scenario (resolved here, relative paths from
     ``scenario_dir``) or a ResolvedScenario. Returns a RunResult; never
     raises for a failure of the simulation itself (it is recorded in
     metrics.json), but does raise for a scenario that cannot be built (a
-    ConfigError / ScenarioError, reported by the CLI).
+    ConfigError / ScenarioError, reported by the CLI). ``plot=False`` and
+    ``write_signals=False`` skip plot.png and signals.csv (sweeps: the
+    signals stay in the returned RunResult).
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -212,7 +215,8 @@ def run_scenario(scenario, *, name: str, out_dir, scenario_dir=None, meshcat=Non
     sim_time = context.get_time()
     station.close()
     signals = signals_frame(station, context)
-    signals.to_csv(out_dir / "signals.csv", index=False, float_format="%.9g")
+    if write_signals:
+        signals.to_csv(out_dir / "signals.csv", index=False, float_format="%.9g")
     if html:
         # Our own self-contained replay: no Meshcat server (docs/replay.md).
         from hybrid_systems.replay_html import station_environment_boxes, write_replay_html
@@ -246,7 +250,7 @@ def run_scenario(scenario, *, name: str, out_dir, scenario_dir=None, meshcat=Non
     if station.design is not None:
         metrics["designed_D_N_s_per_m"] = list(station.design.to_dict()["D_N_s_per_m"])
     _write_json(out_dir / "metrics.json", metrics)
-    if len(signals) > 1:
+    if plot and len(signals) > 1:
         # A planar arm moves in x-y: show x, the first of its task directions.
         axis = "x" if isinstance(resolved.robot, PlanarArm) else _switched_axis(resolved)
         measured = ("measured force (controller's samples)"

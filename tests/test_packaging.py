@@ -48,7 +48,7 @@ def test_the_data_packages_map_to_the_top_level_folders():
     needed = {f"common/{f}" for f in (*fmu_build.COMMON_SOURCES, *fmu_build.GLUE.values())}
     needed |= {f"models/{m.c_file}" for m in fmu_build.MODELS.values()}
     assert needed <= sources
-    assert data["hybrid_systems._scenarios"] == ["*.yaml"]
+    assert data["hybrid_systems._scenarios"] == ["*.yaml", "sweeps/*.yaml"]
 
 
 def _run(cmd, **kwargs):

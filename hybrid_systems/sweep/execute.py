@@ -34,7 +34,6 @@ import os
 import signal
 import sys
 import tempfile
-import threading
 import time
 from concurrent.futures import (FIRST_COMPLETED, CancelledError, Executor, Future,
                                 ProcessPoolExecutor, wait)
@@ -83,33 +82,6 @@ class PointTask:
 # The task (runs in the worker)
 
 
-_skip_plot = threading.local()
-
-
-def _runner_keywords(keep):
-    """Keywords for run_scenario that skip what a point without ``keep`` does not
-    need (the plot, signals.csv), as far as the runner offers them; on a runner
-    without a ``plot`` keyword, installs a switch around its plot function."""
-    import inspect
-
-    from hybrid_systems import runner
-    params = inspect.signature(runner.run_scenario).parameters
-    extra = {k: keep for k in ("plot", "write_signals") if k in params}
-    if "plot" in params:
-        return extra
-    # The runner has no switch for its plot (0.2-0.3 s a point): wrap its
-    # plot function once so a thread can skip it (thread-safe, idempotent).
-    original = getattr(runner, "plot_run", None)
-    if original is not None and not getattr(original, "_sweep_switch", False):
-        def plot_run(*args, **kwargs):
-            if getattr(_skip_plot, "on", False):
-                return None
-            return original(*args, **kwargs)
-        plot_run._sweep_switch = True
-        runner.plot_run = plot_run
-    return extra
-
-
 @contextlib.contextmanager
 def _run_folder(task):
     if task.out_dir is not None:
@@ -155,14 +127,12 @@ def run_point(task):
         from hybrid_systems.runner import run_scenario
         scenario = _load_resolved(task)
         keep = task.out_dir is not None
-        extra = _runner_keywords(keep)
         with _run_folder(task) as folder:
-            _skip_plot.on = not keep
-            try:
-                result = run_scenario(scenario, name=task.name, out_dir=folder,
-                                      scenario_dir=task.scenario_dir, progress=False, **extra)
-            finally:
-                _skip_plot.on = False
+            # Without kept signals a point writes only metrics.json (into a
+            # temporary folder): no plot, no signals.csv.
+            result = run_scenario(scenario, name=task.name, out_dir=folder,
+                                  scenario_dir=task.scenario_dir, progress=False, plot=keep,
+                                  write_signals=keep)
         metrics = dict(result.metrics)
         status = metrics.get("status", "failed")
         reason = metrics.get("reason")
@@ -182,7 +152,6 @@ def _init_worker():
     """Local pool worker: leave Ctrl-C to the parent; import Drake and the runner once."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     import hybrid_systems.runner  # noqa: F401
-    _runner_keywords(False)
 
 
 def _failed(task, reason, failure):
