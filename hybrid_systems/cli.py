@@ -8,7 +8,8 @@
     hybrid-sim analyze FILE [--scenario NAME] [--json] [--out DIR]
     hybrid-sim design FILE [--scenario NAME] [--json] [--out DIR]
     hybrid-sim identify [--json]
-    hybrid-sim build-fmus [--force]
+    hybrid-sim robustness FILE [--sweep NAME] [--results DIR] [--out DIR] [--json]
+    hybrid-sim build-fmus [--force] [--out-dir DIR]
     hybrid-sim sweep FILE [--sweep NAME] [--workers N] [--dask ADDRESS] [--out DIR]
                           [--resume] [--keep-signals] [--scenario_text YAML] [--dry-run]
 
@@ -114,6 +115,16 @@ def _parser():
                    help="resolve and validate every point, write sweep_resolved.yaml, run "
                         "nothing")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    p = sub.add_parser("robustness", help="a finished sweep's outcomes beside the design "
+                                          "models' predictions: maps and agreement "
+                                          "(docs/robustness.md)")
+    p.add_argument("file", help="the sweep file the results came from")
+    p.add_argument("--sweep", default=None, help="sweep name in the file")
+    p.add_argument("--results", default=None,
+                   help="the sweep's results folder (default: results/<sweep>)")
+    p.add_argument("--out", default=None, help="folder for the maps (default: the results folder)")
+    p.add_argument("--json", action="store_true", help="machine-readable summary")
 
     p = sub.add_parser("build-fmus", help="build the project's FMUs (default: into the "
                        "per-user cache, where scenarios find them)")
@@ -277,6 +288,25 @@ def _cmd_sweep(args):
     return EXIT_OK if summary.failed == 0 else EXIT_RUN_FAILED
 
 
+def _cmd_robustness(args):
+    from hybrid_systems.robustness import write_robustness_report
+    from hybrid_systems.sweep import load_sweep, resolve_sweep
+    spec = load_sweep(args.file, args.sweep)
+    resolved = resolve_sweep(spec)
+    results = Path(args.results) if args.results else Path("results") / spec.name
+    out = _writable_folder(Path(args.out) if args.out else results)
+    summary = write_robustness_report(resolved, results, out)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(f"{spec.name}: {summary['points_ran_ok']} of {summary['points']} points ran ok "
+              f"({summary['points_failed']} failed); bounced in simulation: "
+              f"{summary['simulated_bounce']}, predicted: {summary['predicted_bounce']}; "
+              f"prediction and simulation agree at {summary['agreement_fraction']:.1%}")
+        print(f"maps and table in {out}/ (robustness_maps.png, robustness.csv, robustness.json)")
+    return EXIT_OK
+
+
 def _cmd_build_fmus(args):
     from hybrid_systems.fmu_build import build_fmus
     for path in build_fmus(out_dir=args.out_dir, force=args.force):
@@ -287,7 +317,7 @@ def _cmd_build_fmus(args):
 _COMMANDS = {
     "run": _cmd_run, "validate": _cmd_validate, "list": _cmd_list, "diagram": _cmd_diagram,
     "analyze": _cmd_analyze, "design": _cmd_design, "identify": _cmd_identify,
-    "build-fmus": _cmd_build_fmus, "sweep": _cmd_sweep,
+    "build-fmus": _cmd_build_fmus, "sweep": _cmd_sweep, "robustness": _cmd_robustness,
 }
 
 

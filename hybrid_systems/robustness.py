@@ -1,0 +1,174 @@
+"""Robustness maps: a finished sweep's simulated outcomes beside the design models' predictions.
+
+For each point of a sweep (re-resolved from the sweep file, so the exact
+scenario each worker ran), ``analysis.robustness.predict_force_loop``
+evaluates the 1-D and the full sampled force loop at the plant's TRUE
+values with the gains actually used. The table joins that with the run's
+metrics from ``runs.parquet``; the maps draw, over two varied axes, the
+simulated contact phases, force rebound, settling time against f_d and peak
+force, with the predicted stability boundary (spectral radius 1) and the
+points where prediction and simulation disagree on "bounces or not".
+
+Definitions (docs/robustness.md):
+- simulated bounce: more than one contact phase (``contact_onsets > 1``);
+- predicted bounce: the sampled loop is unstable (spectral radius >= 1);
+- a point whose run failed (health, error) counts as a bounce in neither
+  column and is listed apart: it is not a data point.
+"""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from hybrid_systems.errors import ConfigError
+
+__all__ = ["prediction_table", "robustness_table", "agreement", "plot_maps",
+           "write_robustness_report"]
+
+#: Simulated-outcome columns drawn on the maps, with their labels.
+MAP_METRICS = (
+    ("contact_onsets", "contact phases"),
+    ("force_rebound_fraction", "force rebound after the peak"),
+    ("force_settling_time_s", "force settling against f_d (s)"),
+    ("peak_contact_force_N", "peak contact force (N)"),
+)
+
+
+def prediction_table(resolved_sweep) -> pd.DataFrame:
+    """One row per point: its number (``point``) and the design models' predictions (``predicted_*``)."""
+    from pydrake.common.yaml import yaml_load_typed
+
+    from hybrid_systems.analysis.robustness import predict_force_loop
+    from hybrid_systems.config import Scenario
+    from hybrid_systems.resolve import resolve_scenario
+
+    rows = []
+    for point in resolved_sweep.points:
+        scenario = yaml_load_typed(schema=Scenario, data=point.resolved_text,
+                                   child_name=resolved_sweep.scenario_name)
+        resolved = resolve_scenario(scenario, resolved_sweep.scenario_dir, validate=False)
+        p = predict_force_loop(resolved).to_dict()
+        p.pop("one_d_poles_z")
+        rows.append({"point": point.index, **{f"predicted_{k}": v for k, v in p.items()}})
+    return pd.DataFrame(rows)
+
+
+def robustness_table(resolved_sweep, results_dir) -> pd.DataFrame:
+    """The sweep's ``runs.parquet`` joined with :func:`prediction_table` on ``point``."""
+    path = Path(results_dir) / "runs.parquet"
+    if not path.is_file():
+        raise ConfigError("no sweep results here (run the sweep first)", field="results",
+                          value=str(path))
+    runs = pd.read_parquet(path)
+    return runs.merge(prediction_table(resolved_sweep), on="point", how="left")
+
+
+def agreement(table: pd.DataFrame) -> dict:
+    """Fraction of the points that ran where prediction and simulation agree on bouncing."""
+    ok = table[table["status"] == "ok"]
+    simulated = ok["contact_onsets"] > 1
+    predicted = ok["predicted_predicted_bounce"].astype(bool)
+    agree = simulated == predicted
+    disagree = ok[~agree]
+    return {
+        "points": int(len(table)),
+        "points_ran_ok": int(len(ok)),
+        "points_failed": int((table["status"] != "ok").sum()),
+        "failed_reasons": sorted(set(table.loc[table["status"] != "ok", "reason"].astype(str))),
+        "simulated_bounce": int(simulated.sum()),
+        "predicted_bounce": int(predicted.sum()),
+        "agreement_fraction": float(agree.mean()) if len(ok) else math.nan,
+        "bounce_not_predicted": disagree[simulated[~agree]]["point"].tolist(),
+        "predicted_not_simulated": disagree[~simulated[~agree]]["point"].tolist(),
+    }
+
+
+def _grid(table, x, y, column):
+    xs = np.sort(table[x].unique())
+    ys = np.sort(table[y].unique())
+    Z = np.full((len(ys), len(xs)), np.nan)
+    for _, row in table.iterrows():
+        value = row.get(column)
+        if row["status"] == "ok" and value is not None and np.isfinite(value):
+            Z[np.searchsorted(ys, row[y]), np.searchsorted(xs, row[x])] = float(value)
+    return xs, ys, Z
+
+
+def plot_maps(table: pd.DataFrame, *, x: str, y: str, out_png, title: str,
+              x_label=None, y_label=None):
+    """Four maps over (x, y): the MAP_METRICS, with the predicted boundary and disagreements."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 2, figsize=(11, 8.5), constrained_layout=True)
+    xs, ys, rho = _grid(table, x, y, "predicted_full_loop_spectral_radius")
+    failed = table[table["status"] != "ok"]
+    ok = table[table["status"] == "ok"]
+    wrong = ok[(ok["contact_onsets"] > 1) != ok["predicted_predicted_bounce"].astype(bool)]
+    for ax, (column, label) in zip(axes.flat, MAP_METRICS):
+        _, _, Z = _grid(table, x, y, column)
+        mesh = ax.pcolormesh(xs, ys, Z, shading="nearest", cmap="viridis")
+        fig.colorbar(mesh, ax=ax, label=label)
+        if np.isfinite(rho).any() and np.nanmin(rho) < 1.0 < np.nanmax(rho):
+            ax.contour(xs, ys, rho, levels=[1.0], colors="red", linewidths=2)
+        ax.plot([], [], color="red", lw=2, label="predicted |z|max = 1")
+        if len(wrong):
+            ax.scatter(wrong[x], wrong[y], marker="x", color="white", s=60,
+                       label="prediction disagrees")
+        if len(failed):
+            ax.scatter(failed[x], failed[y], marker="s", facecolors="none", edgecolors="red",
+                       s=70, label="run failed (health)")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel(x_label or x)
+        ax.set_ylabel(y_label or y)
+        ax.set_title(label)
+        ax.legend(loc="lower left", fontsize=7)
+    fig.suptitle(title)
+    fig.savefig(out_png, dpi=110)
+    plt.close(fig)
+    return Path(out_png)
+
+
+#: Short axis labels of the varied columns the robustness sweeps use.
+AXIS_LABELS = {
+    "environment.stiffness_N_per_m / gain_design.stiffness_estimate_N_per_m":
+        "true K_e / estimated K_e",
+    "velocity_loop.time_constants_s / gain_design.time_constants_estimate_s":
+        "true T_VR / estimated T_VR",
+    "environment.stiffness_N_per_m": "true K_e (N/m)",
+    "velocity_loop.time_constants_s": "true T_VR (s)",
+    "controller.period_s": "sample period Ts (s)",
+    "reference.speed_m_per_s": "approach speed (m/s)",
+}
+
+
+def _axes_of(table, resolved_sweep):
+    ratios = [c for c in resolved_sweep.value_columns if " / " in c]
+    if len(ratios) >= 2:
+        return ratios[0], ratios[1]
+    columns = [c for c in resolved_sweep.value_columns if table[c].nunique() > 1]
+    if len(columns) < 2:
+        raise ConfigError("a map needs two varied axes", field="sweep",
+                          value=list(resolved_sweep.value_columns))
+    return columns[0], columns[1]
+
+
+def write_robustness_report(resolved_sweep, results_dir, out_dir=None) -> dict:
+    """robustness.csv, robustness.json (agreement) and robustness_maps.png; returns the summary."""
+    table = robustness_table(resolved_sweep, results_dir)
+    out_dir = Path(out_dir) if out_dir is not None else Path(results_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    table.to_csv(out_dir / "robustness.csv", index=False)
+    summary = agreement(table)
+    x, y = _axes_of(table, resolved_sweep)
+    summary["axes"] = [x, y]
+    plot_maps(table, x=x, y=y, out_png=out_dir / "robustness_maps.png",
+              title=f"{resolved_sweep.spec.name}: simulated outcome, predicted boundary (red)",
+              x_label=AXIS_LABELS.get(x), y_label=AXIS_LABELS.get(y))
+    (out_dir / "robustness.json").write_text(json.dumps(summary, indent=2) + "\n")
+    return summary

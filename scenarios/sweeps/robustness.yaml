@@ -1,0 +1,79 @@
+# The paper's robustness claim put to the test (docs/robustness.md).
+#
+# Gains are designed for the ESTIMATES K_e = 1000 N/m and T_VR = 0.03 s; the
+# plant has the TRUE values K_e = 1000 * ratio (0.25x to 4x, log grid) and
+# T_VR = 0.03 * ratio (0.5x to 2x, log grid). K_P = T_VR,est^-1 / 4 in every
+# sweep (the controller knows only the estimate). The gain design takes the
+# estimate of the spring alone (1000 N/m; the 1e5 N/m contact in series
+# lowers it by 1 %).
+#
+#   hybrid-sim sweep scenarios/sweeps/robustness.yaml --sweep robustness_discrete --workers 2
+#   hybrid-sim robustness scenarios/sweeps/robustness.yaml --sweep robustness_discrete \
+#       --results results/robustness_discrete
+
+robustness_discrete:
+  description: "D designed at Ts for damping ratio 1 (the sampled design), true K_e and T_VR varied"
+  base: {file: ../fig5_designed.yaml, scenario: fig5_designed}
+  factors:
+  - pair:
+      paths: [gain_design.stiffness_estimate_N_per_m, environment.stiffness_N_per_m]
+      value: {values: [1000.0]}
+      ratio: {log_range: {start: 0.25, stop: 4.0, num: 9}}
+  - pair:
+      paths: [gain_design.time_constants_estimate_s, velocity_loop.time_constants_s]
+      value: {values: [0.03]}
+      ratio: {log_range: {start: 0.5, stop: 2.0, num: 7}}
+
+robustness_continuous:
+  description: "D designed in continuous time for damping ratio 1 (the paper's design), true K_e and T_VR varied"
+  base: {file: ../fig5_designed.yaml, scenario: fig5_designed}
+  overrides:
+    gain_design: {damping_ratio: [1.0], domain: continuous}
+  factors:
+  - pair:
+      paths: [gain_design.stiffness_estimate_N_per_m, environment.stiffness_N_per_m]
+      value: {values: [1000.0]}
+      ratio: {log_range: {start: 0.25, stop: 4.0, num: 9}}
+  - pair:
+      paths: [gain_design.time_constants_estimate_s, velocity_loop.time_constants_s]
+      value: {values: [0.03]}
+      ratio: {log_range: {start: 0.5, stop: 2.0, num: 7}}
+
+robustness_d40:
+  description: "The paper's trial-and-error D = 40 N s/m (Fig. 3), true K_e and T_VR varied"
+  base: {file: ../fig3_damping_40.yaml, scenario: fig3_damping_40}
+  overrides:
+    controller: !ModifiedHybridController
+      period_s: 0.04
+      damping_N_s_per_m: [40.0, 40.0, 40.0]
+      position_gain_per_s: [8.333333333333334, 8.333333333333334, 8.333333333333334, 8.333333333333334, 8.333333333333334, 8.333333333333334, 8.333333333333334]
+  factors:
+  - path: environment.stiffness_N_per_m
+    log_range: {start: 250.0, stop: 4000.0, num: 9}
+  - path: velocity_loop.time_constants_s
+    log_range: {start: 0.015, stop: 0.06, num: 7}
+
+robustness_d5:
+  description: "The paper's trial-and-error D = 5 N s/m (Fig. 4), true K_e and T_VR varied"
+  base: {file: ../fig4_damping_5.yaml, scenario: fig4_damping_5}
+  overrides:
+    controller: !ModifiedHybridController
+      period_s: 0.04
+      damping_N_s_per_m: [40.0, 40.0, 5.0]
+      position_gain_per_s: [8.333333333333334, 8.333333333333334, 8.333333333333334, 8.333333333333334, 8.333333333333334, 8.333333333333334, 8.333333333333334]
+  factors:
+  - path: environment.stiffness_N_per_m
+    log_range: {start: 250.0, stop: 4000.0, num: 9}
+  - path: velocity_loop.time_constants_s
+    log_range: {start: 0.015, stop: 0.06, num: 7}
+
+robustness_speed_period:
+  description: "Second study: approach speed x sample period Ts, D designed at each Ts (nominal K_e, T_VR)"
+  base: {file: ../fig5_designed.yaml, scenario: fig5_designed}
+  factors:
+  - path: gain_design.domain
+    values: [discrete, continuous]
+  - path: controller.period_s
+    values: [0.01, 0.02, 0.04, 0.08]
+  - path: reference.speed_m_per_s
+    values: [0.01, 0.02, 0.03, 0.05, 0.08]
