@@ -621,6 +621,47 @@ def list_scenarios(filename):
     return out
 
 
+def _keep_union_classes(schema, node, base):
+    """``node`` (raw YAML) with the base's class tag on every untagged union mapping.
+
+    ``{controller: {damping_N_s_per_m: [...]}}`` over a
+    ``!ClassicalHybridController`` stays classical; an explicit tag still
+    switches the class.
+    """
+    origin = typing.get_origin(schema)
+    if origin is Union:
+        alternatives = [a for a in typing.get_args(schema) if a is not type(None)]
+        if len(alternatives) == 1:
+            return _keep_union_classes(alternatives[0], node, base)
+        if isinstance(node, _Tagged):
+            chosen = [a for a in alternatives if _type_name(a) == node.tag]
+            same = chosen and base is not None and type(base) is chosen[0]
+            inner = _keep_union_classes(chosen[0], dict(node), base if same else None) \
+                if chosen else dict(node)
+            return _Tagged(node.tag, inner)
+        if isinstance(node, dict) and base is not None and type(base) in alternatives:
+            return _Tagged(type(base).__name__,
+                           _keep_union_classes(type(base), node, base))
+        return node
+    fields = _schema_fields(schema)
+    if fields is not None and isinstance(node, dict) and not isinstance(node, _Tagged):
+        return {key: (_keep_union_classes(fields[key], value, getattr(base, key, None))
+                      if key in fields else value) for key, value in node.items()}
+    return node
+
+
+class _TaggedDumper(yaml.SafeDumper):
+    pass
+
+
+_TaggedDumper.add_representer(
+    _Tagged, lambda dumper, data: dumper.represent_mapping(f"!{data.tag}", dict(data)))
+
+
+def _dump_tagged(node):
+    return yaml.dump(node, Dumper=_TaggedDumper, default_flow_style=True, sort_keys=False)
+
+
 def load_scenario(filename, scenario_name=None, *, scenario_text=None, validate=True,
                   allow_unstable_coupling=False):
     """Loads one scenario of a YAML file (and applies ``scenario_text`` overrides).
@@ -658,7 +699,11 @@ def load_scenario(filename, scenario_name=None, *, scenario_text=None, validate=
     try:
         scenario = yaml_load_typed(schema=Scenario, filename=str(path), child_name=scenario_name)
         if scenario_text:
-            scenario = yaml_load_typed(schema=Scenario, data=scenario_text, defaults=scenario)
+            # An untagged mapping for a swappable part keeps the base
+            # scenario's class (Drake's loader would take the union's first).
+            tagged = _keep_union_classes(Scenario, _read_raw(data=scenario_text), scenario)
+            scenario = yaml_load_typed(schema=Scenario, data=_dump_tagged(tagged),
+                                       defaults=scenario)
     except (RuntimeError, ValueError) as exc:
         raise ScenarioError(filename=filename, scenario_name=scenario_name,
                             problems=[Problem("", str(exc))]) from exc
