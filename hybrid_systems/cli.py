@@ -302,7 +302,11 @@ def _cmd_robustness(args):
         print(f"{spec.name}: {summary['points_ran_ok']} of {summary['points']} points ran ok "
               f"({summary['points_failed']} failed); bounced in simulation: "
               f"{summary['simulated_bounce']}, predicted: {summary['predicted_bounce']}; "
-              f"prediction and simulation agree at {summary['agreement_fraction']:.1%}")
+              f"prediction (unstable sampled loop) and simulation agree at "
+              f"{summary['agreement_fraction']:.1%}")
+        lift = summary["liftoff_criterion"]
+        print(f"  lift-off criterion (unstable, or least damping ratio < 0.25): predicted "
+              f"{lift['predicted_bounce']}, agreement {lift['agreement_fraction']:.1%}")
         print(f"maps and table in {out}/ (robustness_maps.png, robustness.csv, robustness.json)")
     return EXIT_OK
 

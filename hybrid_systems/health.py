@@ -374,14 +374,35 @@ def environment_work_J(force_W, tcp_position_m, initial_work_J=0.0):
     return initial_work_J + np.concatenate([[0.0], np.cumsum(dW)])
 
 
-def check_passivity(time_s, work_J, *, tolerance_J, relative_tolerance, prior_max_J=0.0):
-    """Fails where W(t) < -(tolerance + relative x max W so far); ``prior_max_J``
-    is the largest W before the first sample (a continued check)."""
+def work_quadrature_error_J(force_W, tcp_position_m, initial_error_J=0.0):
+    """Bound on the trapezoid's error in :func:`environment_work_J`, J (cumulative).
+
+    On each logged step the true work lies between the left and the right
+    sums (force held at either end), which differ by dF . dp; the trapezoid
+    is their mean, so it is off by at most |dF . dp| / 2. An impact of a few
+    milliseconds between two 4 ms samples makes this the dominant term, which
+    a relative tolerance alone does not cover.
+    """
+    F = np.asarray(force_W, float).reshape(-1, 3)
+    p = np.asarray(tcp_position_m, float).reshape(-1, 3)
+    if F.shape[0] < 2:
+        return np.full(F.shape[0], float(initial_error_J))
+    e = 0.5 * np.abs(np.sum(np.diff(F, axis=0) * np.diff(p, axis=0), axis=1))
+    return initial_error_J + np.concatenate([[0.0], np.cumsum(e)])
+
+
+def check_passivity(time_s, work_J, *, tolerance_J, relative_tolerance, prior_max_J=0.0,
+                    quadrature_error_J=None):
+    """Fails where W(t) < -(tolerance + relative x max W so far + the quadrature
+    error bound so far); ``prior_max_J`` is the largest W before the first
+    sample (a continued check)."""
     W = np.asarray(work_J, float)
     if W.size == 0:
         return CheckResult("environment_passivity", 0.0, tolerance_J, True)
     allowed = tolerance_J + relative_tolerance * np.maximum(
         prior_max_J, np.maximum.accumulate(np.maximum(W, 0.0)))
+    if quadrature_error_J is not None:
+        allowed = allowed + np.asarray(quadrature_error_J, float)
     margin = -W - allowed
     k = int(np.argmax(margin))
     return CheckResult("environment_passivity", float(max(-W[k], 0.0)), float(allowed[k]),
@@ -521,6 +542,11 @@ class HealthMonitor:
             if plant.get_joint(j).num_velocities() == 1)
         self._load_t, self._load_dtau = [], []
         self._tau_last = None
+        # Drake's own (implicit SAP) contact is passive by construction: there
+        # an energy "returned" can only be the 4 ms log's quadrature error, so
+        # the check allows its bound. An FMU's explicit coupling can inject
+        # energy: there the check stays strict (its reason to exist).
+        self._allow_quadrature_error = not isinstance(scenario.environment, cfg.FmuEnvironment)
         self.geometry = EnvironmentGeometry.from_station(
             station, scenario_dir=scenario_dir, default_travel_m=self.config.default_travel_m)
         plant.SetPositions(self._plant_context, instance,
@@ -544,6 +570,7 @@ class HealthMonitor:
         self._F_last = None
         self._W_last = 0.0
         self._W_max = 0.0
+        self._W_err = 0.0
         self._t_last = None
         self._worst = {}
         # Wall-clock time spent in the checks, s.
@@ -692,10 +719,14 @@ class HealthMonitor:
             out.append(check_contact_force_limit(t, F_sel, self.contact_force_limit_N()))
             out.append(check_adhesion(t, F_sel, g.into_W, cfg.adhesion_tolerance_N))
             W = environment_work_J(F_sel, p, self._W_last)
+            W_err = work_quadrature_error_J(F_sel, p, self._W_err)
             out.append(check_passivity(t, W, tolerance_J=cfg.passivity_tolerance_J,
                                        relative_tolerance=cfg.passivity_relative_tolerance,
-                                       prior_max_J=self._W_max))
+                                       prior_max_J=self._W_max,
+                                       quadrature_error_J=W_err
+                                       if self._allow_quadrature_error else None))
             self._W_last = float(W[-1])
+            self._W_err = float(W_err[-1])
             self._W_max = max(self._W_max, float(np.max(W)))
         for r in out:
             self._keep(r)

@@ -12,6 +12,8 @@ points where prediction and simulation disagree on "bounces or not".
 Definitions (docs/robustness.md):
 - simulated bounce: more than one contact phase (``contact_onsets > 1``);
 - predicted bounce: the sampled loop is unstable (spectral radius >= 1);
+  a second criterion, lift-off, adds the stable loops whose least damping
+  ratio is below ``analysis.robustness.LIFTOFF_DAMPING_RATIO``;
 - a point whose run failed (health, error) counts as a bounce in neither
   column and is listed apart: it is not a data point.
 """
@@ -66,11 +68,15 @@ def robustness_table(resolved_sweep, results_dir) -> pd.DataFrame:
     return runs.merge(prediction_table(resolved_sweep), on="point", how="left")
 
 
-def agreement(table: pd.DataFrame) -> dict:
-    """Fraction of the points that ran where prediction and simulation agree on bouncing."""
+def agreement(table: pd.DataFrame, predicted: str = "predicted_predicted_bounce") -> dict:
+    """Fraction of the points that ran where prediction and simulation agree on bouncing.
+
+    ``predicted``: the prediction column (default: the sampled loop is
+    unstable; ``predicted_predicted_liftoff`` adds the lightly damped loops).
+    """
     ok = table[table["status"] == "ok"]
     simulated = ok["contact_onsets"] > 1
-    predicted = ok["predicted_predicted_bounce"].astype(bool)
+    predicted = ok[predicted].astype(bool)
     agree = simulated == predicted
     disagree = ok[~agree]
     return {
@@ -165,6 +171,7 @@ def write_robustness_report(resolved_sweep, results_dir, out_dir=None) -> dict:
     out_dir.mkdir(parents=True, exist_ok=True)
     table.to_csv(out_dir / "robustness.csv", index=False)
     summary = agreement(table)
+    summary["liftoff_criterion"] = agreement(table, predicted="predicted_predicted_liftoff")
     x, y = _axes_of(table, resolved_sweep)
     summary["axes"] = [x, y]
     plot_maps(table, x=x, y=y, out_png=out_dir / "robustness_maps.png",
