@@ -110,8 +110,12 @@ def plot_maps(table: pd.DataFrame, *, x: str, y: str, out_png, title: str,
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from matplotlib.ticker import NullFormatter
+    from hybrid_systems.analysis.robustness import LIFTOFF_DAMPING_RATIO
+
     fig, axes = plt.subplots(2, 2, figsize=(11, 8.5), constrained_layout=True)
     xs, ys, rho = _grid(table, x, y, "predicted_full_loop_spectral_radius")
+    _, _, zeta = _grid(table, x, y, "predicted_full_loop_min_damping_ratio")
     failed = table[table["status"] != "ok"]
     ok = table[table["status"] == "ok"]
     wrong = ok[(ok["contact_onsets"] > 1) != ok["predicted_predicted_bounce"].astype(bool)]
@@ -122,6 +126,11 @@ def plot_maps(table: pd.DataFrame, *, x: str, y: str, out_png, title: str,
         if np.isfinite(rho).any() and np.nanmin(rho) < 1.0 < np.nanmax(rho):
             ax.contour(xs, ys, rho, levels=[1.0], colors="red", linewidths=2)
         ax.plot([], [], color="red", lw=2, label="predicted |z|max = 1")
+        if np.isfinite(zeta).any() and np.nanmin(zeta) < LIFTOFF_DAMPING_RATIO < np.nanmax(zeta):
+            ax.contour(xs, ys, zeta, levels=[LIFTOFF_DAMPING_RATIO], colors="white",
+                       linestyles="--", linewidths=1.5)
+        ax.plot([], [], color="white", ls="--", lw=1.5,
+                label=f"predicted least damping ratio = {LIFTOFF_DAMPING_RATIO}")
         if len(wrong):
             ax.scatter(wrong[x], wrong[y], marker="x", color="white", s=60,
                        label="prediction disagrees")
@@ -130,10 +139,15 @@ def plot_maps(table: pd.DataFrame, *, x: str, y: str, out_png, title: str,
                        s=70, label="run failed (health)")
         ax.set_xscale("log")
         ax.set_yscale("log")
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.yaxis.set_minor_formatter(NullFormatter())
+        ax.set_xticks(xs[::2], [f"{v:.3g}" for v in xs[::2]])
+        ax.set_yticks(ys[::2], [f"{v:.3g}" for v in ys[::2]])
+        ax.set_facecolor("#cccccc")
         ax.set_xlabel(x_label or x)
         ax.set_ylabel(y_label or y)
         ax.set_title(label)
-        ax.legend(loc="lower left", fontsize=7)
+        ax.legend(loc="lower left", fontsize=7, facecolor="#999999")
     fig.suptitle(title)
     fig.savefig(out_png, dpi=110)
     plt.close(fig)
@@ -153,11 +167,22 @@ AXIS_LABELS = {
 }
 
 
+def _numeric(table, column):
+    return pd.api.types.is_numeric_dtype(table[column])
+
+
+def _categories(table, resolved_sweep):
+    """Varied columns that are not numbers (e.g. gain_design.domain): one map each."""
+    return [c for c in resolved_sweep.value_columns
+            if c in table and not _numeric(table, c) and table[c].nunique() > 1]
+
+
 def _axes_of(table, resolved_sweep):
     ratios = [c for c in resolved_sweep.value_columns if " / " in c]
     if len(ratios) >= 2:
         return ratios[0], ratios[1]
-    columns = [c for c in resolved_sweep.value_columns if table[c].nunique() > 1]
+    columns = [c for c in resolved_sweep.value_columns
+               if c in table and _numeric(table, c) and table[c].nunique() > 1]
     if len(columns) < 2:
         raise ConfigError("a map needs two varied axes", field="sweep",
                           value=list(resolved_sweep.value_columns))
@@ -174,8 +199,18 @@ def write_robustness_report(resolved_sweep, results_dir, out_dir=None) -> dict:
     summary["liftoff_criterion"] = agreement(table, predicted="predicted_predicted_liftoff")
     x, y = _axes_of(table, resolved_sweep)
     summary["axes"] = [x, y]
-    plot_maps(table, x=x, y=y, out_png=out_dir / "robustness_maps.png",
-              title=f"{resolved_sweep.spec.name}: simulated outcome, predicted boundary (red)",
-              x_label=AXIS_LABELS.get(x), y_label=AXIS_LABELS.get(y))
+    categories = _categories(table, resolved_sweep)
+    groups = table.groupby(categories) if categories else [((), table)]
+    summary["maps"] = []
+    for key, part in groups:
+        key = key if isinstance(key, tuple) else (key,)
+        suffix = "".join(f"_{value}" for value in key)
+        png = out_dir / f"robustness_maps{suffix}.png"
+        where = ", ".join(f"{c} = {v}" for c, v in zip(categories, key))
+        plot_maps(part, x=x, y=y, out_png=png,
+                  title=f"{resolved_sweep.spec.name}{': ' + where if where else ''}: simulated "
+                        f"outcome, predicted boundary (red)",
+                  x_label=AXIS_LABELS.get(x), y_label=AXIS_LABELS.get(y))
+        summary["maps"].append(png.name)
     (out_dir / "robustness.json").write_text(json.dumps(summary, indent=2) + "\n")
     return summary
