@@ -36,6 +36,7 @@ import numpy as np
 
 from hybrid_systems import config as cfg
 from hybrid_systems.analysis.design import design_force_damping_at
+from hybrid_systems.control.laws import default_position_gain_per_s
 from hybrid_systems.errors import ConfigError
 
 __all__ = [
@@ -372,7 +373,7 @@ def optimize_initial_posture(scenario: cfg.Scenario, *, stiffness_N_per_m=None):
                    gd.time_constants_estimate_s else scenario.velocity_loop.time_constants_s,
                    dtype=float)
     K = (np.asarray(ctl.position_gain_per_s, dtype=float)
-         if ctl.position_gain_per_s is not None else 0.25 / T)
+         if ctl.position_gain_per_s is not None else default_position_gain_per_s(T))
     force = [d for d in cfg.DIRECTION_NAMES if d in scenario.contact_switch.directions]
     damping = posture_search_damping(scenario)
     feedback = (_per_direction(ctl.velocity_feedback_angular, ctl.velocity_feedback_linear)
@@ -446,7 +447,7 @@ def resolve_scenario(scenario: cfg.Scenario, scenario_dir=None, *,
     assumed = np.asarray(assumed, dtype=float)
     if ctl.position_gain_per_s is None:
         # K_P = T_VR^-1 / 4: critically damped joint loops (the paper's 4.2).
-        ctl.position_gain_per_s = [float(v) for v in 0.25 / assumed]
+        ctl.position_gain_per_s = [float(v) for v in default_position_gain_per_s(assumed)]
     feedback = ([0.0] * 3, [0.0] * 3)
     if isinstance(ctl, cfg.ModifiedHybridController):
         feedback = (ctl.velocity_feedback_angular, ctl.velocity_feedback_linear)

@@ -27,6 +27,7 @@ from hybrid_systems import config as cfg
 from hybrid_systems.analysis.kinematics import planar_jacobian, select_rows
 from hybrid_systems.analysis.plots import plot_stability_maps
 from hybrid_systems.analysis.report import analysis_report, analyze
+from hybrid_systems.control.laws import default_position_gain_per_s
 from hybrid_systems.resolve import robot_kinematics, robot_mass_matrices
 from hybrid_systems.scenario import PlanarArm, dump_scenario
 
@@ -59,7 +60,7 @@ def scenario_gains(scenario):
     ctl = scenario.controller
     T = np.asarray(scenario.velocity_loop.time_constants_s, float)
     K = (np.asarray(ctl.position_gain_per_s, float) if ctl.position_gain_per_s is not None
-         else 0.25 / T)
+         else default_position_gain_per_s(T))
     # The report works in spatial order (analyze_scenario's ``task``): J's rows
     # and D in that order, whatever the order of controller.task_directions.
     task = [d for d in cfg.DIRECTION_NAMES if d in ctl.task_directions]

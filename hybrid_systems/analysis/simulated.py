@@ -41,6 +41,7 @@ from hybrid_systems.analysis.linearization import (
     sampled_free_motion_matrix,
     selection_vector,
 )
+from hybrid_systems.control.laws import default_position_gain_per_s
 from hybrid_systems.errors import ConfigError, DimensionError, SimulationError
 from hybrid_systems.resolve import robot_kinematics, robot_mass_matrices
 from hybrid_systems.runner import signals_frame
@@ -100,7 +101,7 @@ def scenario_position_gain(scenario):
     """K_P in use (n,), 1/s: the configured gains or the default T_VR^-1 / 4."""
     t = np.asarray(scenario.velocity_loop.time_constants_s, dtype=float)
     k = scenario.controller.position_gain_per_s
-    return 0.25 / t if k is None else np.asarray(k, dtype=float)
+    return default_position_gain_per_s(t) if k is None else np.asarray(k, dtype=float)
 
 
 def scenario_selection(scenario):

@@ -490,7 +490,8 @@ def design_admittance_damping(*, mass_kg, env_stiffness_N_per_m, time_constant_s
                           allowed=["force", "compliant"])
     if not damping_ratio > 0:
         raise ConfigError("must be > 0", field="damping_ratio", value=damping_ratio)
-    k = 0.25 / time_constant_s if position_gain_per_s is None else position_gain_per_s
+    k = (float(laws.default_position_gain_per_s(time_constant_s)) if position_gain_per_s is None
+         else position_gain_per_s)
 
     def ratio_of_B(B):
         if row == "force":

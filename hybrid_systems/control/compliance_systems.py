@@ -403,7 +403,7 @@ class AdmittanceVelocityController(_CompliantVelocityController):
                 raise ConfigError("position_gain_per_s is None (K_P = T_VR^-1/4) but no "
                                   "time_constants_s were given",
                                   field="controller.position_gain_per_s", value=None)
-            self._kp = 0.25 / self._T
+            self._kp = laws.default_position_gain_per_s(self._T)
         else:
             self._kp = laws.validate_gain_vector(config.position_gain_per_s,
                                                  name="controller.position_gain_per_s",

@@ -298,6 +298,14 @@ def apply_deadband(f, width, selection=None):
     return np.where(np.asarray(selection) > 0.5, shrunk, f)
 
 
+def default_position_gain_per_s(time_constants_s):
+    """K_P = T_VR^-1 / 4 per joint, 1/s: critically damped joint loops (the paper's 4.2).
+
+    The project's one definition of the default position gain.
+    """
+    return 0.25 / np.asarray(time_constants_s, dtype=float)
+
+
 def posture_zeta(q, q_rest, gain_per_s):
     """Null-space vector toward a rest posture: zeta = k (q_rest - q), rad/s."""
     q = np.asarray(q, dtype=float)

@@ -200,7 +200,7 @@ class HybridForceMotionController(LeafSystem):
                                   "time_constants_s were given", field="controller.position_gain_per_s",
                                   value=None, allowed=f"{n} gains > 0, or pass time_constants_s")
             T = laws.validate_gain_vector(time_constants_s, name="time_constants_s", size=n)
-            self._kp = 0.25 / T
+            self._kp = laws.default_position_gain_per_s(T)
         else:
             self._kp = laws.validate_gain_vector(config.position_gain_per_s,
                                                  name="controller.position_gain_per_s", size=n)
