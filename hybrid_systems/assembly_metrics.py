@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 
 from hybrid_systems.errors import ConfigError, DimensionError
+from hybrid_systems.config import AssemblyMetricsConfig  # noqa: F401  (re-exported)
 
 __all__ = [
     "AssemblyMetricsConfig",
@@ -36,29 +37,6 @@ __all__ = [
 ]
 
 _DONE, _JAMMED = 3, 4
-
-
-@dataclass
-class AssemblyMetricsConfig:
-    """Criteria of success and jamming."""
-
-    # Depth that counts as inserted, m (> 0).
-    target_depth_m: float = 0.015
-    # Time limit for reaching it, s from the start of the run (> 0).
-    time_limit_s: float = 10.0
-    # Largest allowed ground-truth contact force magnitude, N (> 0).
-    max_force_N: float = 30.0
-    # Contact force magnitude that counts as contact, N (> 0).
-    contact_threshold_N: float = 0.5
-    # Window after first contact in which the peak is the impact force, s (> 0).
-    impact_window_s: float = 0.1
-    # Jamming: less depth progress than jam_progress_m over jam_window_s ...
-    jam_window_s: float = 1.0
-    # ... m (> 0) ...
-    jam_progress_m: float = 0.0002
-    # ... while the axial force at the window's end is at least this and not
-    # lower than at its start ("rising with no progress"), N (> 0).
-    jam_force_N: float = 2.0
 
 
 ASSEMBLY_METRIC_DOCS = {

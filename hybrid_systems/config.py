@@ -36,6 +36,9 @@ __all__ = [
     "ControllerBase",
     "ModifiedHybridController",
     "ClassicalHybridController",
+    "CompliantControllerBase",
+    "AdmittanceController",
+    "ImpedanceController",
     "ControllerConfig",
     "ContactSwitchConfig",
     "FtSensorConfig",
@@ -45,7 +48,11 @@ __all__ = [
     "FmuParameter",
     "FmuEnvironment",
     "NoEnvironment",
+    "PegInHole",
+    "PEG_CONTACT_MODELS",
     "EnvironmentConfig",
+    "AssemblyTask",
+    "AssemblyMetricsConfig",
     "GainDesignConfig",
     "LoggingConfig",
     "default_plant_config",
@@ -66,6 +73,10 @@ DEFAULT_T_VR_S = 0.03
 
 def _seven(value):
     return field(default_factory=lambda: [value] * 7)
+
+
+def _three_(value):
+    return field(default_factory=lambda: [value] * 3)
 
 
 # --------------------------------------------------------------------------
@@ -219,7 +230,94 @@ class ClassicalHybridController(ControllerBase):
     + (I - J^+ J) zeta, with J q_e taken as the Cartesian error x_e."""
 
 
-ControllerConfig = Union[ModifiedHybridController, ClassicalHybridController]
+
+
+# Admittance and impedance control at the velocity interface
+# (docs/compliance_controllers.md; systems in control/compliance_systems.py).
+
+
+@dataclass
+class CompliantControllerBase:
+    """Fields shared by the admittance and the impedance controller (as ``ControllerBase``)."""
+
+    # Sample period Ts of the discrete controller, s (> 0).
+    period_s: float = 0.04
+    # Rows of the spatial Jacobian that form the task space, from DIRECTION_NAMES.
+    task_directions: list[str] = field(default_factory=lambda: list(DIRECTION_NAMES))
+    # Frame that holds the TCP (the controlled point is its origin).
+    tcp_frame: str = "tcp"
+    # Frame whose axes the gains and the selection refer to; "world" is W.
+    task_frame: str = "world"
+    # Feed the reference velocity x'_d forward in the rows that are not
+    # force-controlled.
+    feedforward_reference_velocity: bool = False
+    # Deadband on the measured force in the rows that feel it, N (>= 0).
+    force_deadband_N: float = 0.0
+    # Deadband on the measured torque in the rows that feel it, N m (>= 0).
+    torque_deadband_N_m: float = 0.0
+    # Damped least squares near singular postures.
+    pseudo_inverse: PseudoInverseConfig = field(default_factory=PseudoInverseConfig)
+    # The null-space input zeta of (I - J^+ J) zeta.
+    null_space: NullSpaceConfig = field(default_factory=NoNullSpace)
+    # Clamp ||zeta|| <= ||q'|| (the condition after eq. 26).
+    clamp_null_space_to_joint_speed: bool = False
+
+
+@dataclass
+class AdmittanceController(CompliantControllerBase):
+    """Admittance at the velocity interface, the paper's Remark 3 ((S_perp J)^+ = J^+):
+    per row a virtual M e'' + B e' + K e = f_d - f_ext integrated at Ts, and
+    q'_r = K_P J^+ (x_e + e) + J^+ e' + (I - J^+ J) zeta (force rows: K = 0, no x_e)."""
+
+    # Directions in which the virtual dynamics are active (compliant), from
+    # DIRECTION_NAMES; the others are position-controlled (e = 0). Rows whose
+    # ``selection`` input is 1 are force rows whatever this says.
+    selected_axes: list[str] = field(default_factory=lambda: list(DIRECTION_NAMES))
+    # K_P, joint gains of the position loop that tracks the compliant frame,
+    # 1/s (> 0), one per joint. None: T_VR^-1 / 4.
+    position_gain_per_s: Optional[list[float]] = None
+    # Virtual mass M for x, y, z, kg (> 0).
+    mass_kg: list[float] = _three_(1.0)
+    # Virtual damping B for x, y, z, N s/m (>= 0). Default: the sampled
+    # critical design of a force row with M = 1 kg against K_e = 1000 N/m,
+    # T_VR = 0.03 s, Ts = 0.04 s (docs/compliance_controllers.md).
+    damping_N_s_per_m: list[float] = _three_(165.2)
+    # Virtual stiffness K for x, y, z, N/m (>= 0), toward the reference
+    # (compliant rows; force rows use 0).
+    stiffness_N_per_m: list[float] = _three_(500.0)
+    # Virtual inertia for rx, ry, rz, kg m^2 (> 0).
+    inertia_kg_m2: list[float] = _three_(0.01)
+    # Virtual rotational damping for rx, ry, rz, N m s/rad (>= 0).
+    damping_N_m_s_per_rad: list[float] = _three_(1.652)
+    # Virtual rotational stiffness for rx, ry, rz, N m/rad (>= 0).
+    stiffness_N_m_per_rad: list[float] = _three_(5.0)
+
+
+@dataclass
+class ImpedanceController(CompliantControllerBase):
+    """Impedance at the velocity interface: the command
+    u = x' + Lambda^-1 M^-1 (f_d - f_ext + B (x'_d - x') + K x_e), q'_r = J^+ u,
+    makes the lag T q'' + q' = q'_r behave as M x'' + B x' + K (x - x_d) = f_d - f_ext."""
+
+    # Target mass M for x, y, z, kg (> 0). M = T_VR B / (1 + P) is the paper's
+    # force law with D = B / (1 + P) and velocity feedback P; the default
+    # M = T_VR B (P = 0) for T_VR = 0.03 s.
+    mass_kg: list[float] = _three_(4.95)
+    # Target damping B for x, y, z, N s/m (> 0). Default: sampled critical
+    # damping against K_e = 1000 N/m at Ts = 0.04 s with M = 4.95 kg.
+    damping_N_s_per_m: list[float] = _three_(165.0)
+    # Target stiffness K for x, y, z, N/m (>= 0) (0 in force rows).
+    stiffness_N_per_m: list[float] = _three_(1375.0)
+    # Target inertia for rx, ry, rz, kg m^2 (> 0).
+    inertia_kg_m2: list[float] = _three_(0.0495)
+    # Target rotational damping, N m s/rad (> 0).
+    damping_N_m_s_per_rad: list[float] = _three_(1.65)
+    # Target rotational stiffness, N m/rad (>= 0).
+    stiffness_N_m_per_rad: list[float] = _three_(13.75)
+
+
+ControllerConfig = Union[ModifiedHybridController, ClassicalHybridController,
+                         AdmittanceController, ImpedanceController]
 
 
 @dataclass
@@ -439,7 +537,154 @@ class NoEnvironment:
     """Free motion: nothing to touch."""
 
 
-EnvironmentConfig = Union[GuidedSpring, Wall, FmuEnvironment, NoEnvironment]
+#: Contact models of the PegInHole environment.
+PEG_CONTACT_MODELS = ("point", "hydroelastic")
+
+
+@dataclass
+class PegInHole:
+    """A square peg on the gripper and a square hole in a fixture (box primitives)."""
+
+    # Side of the square peg, m (> 0).
+    peg_side_m: float = 0.010
+    # Length of the peg along the tool axis, m (> 0).
+    peg_length_m: float = 0.040
+    # Mass of the peg, kg (> 0); uniform box inertia.
+    peg_mass_kg: float = 0.02
+    # Distance of the peg's tip face beyond the TCP along the TCP's z axis, m
+    # (0: the tip face centre is the TCP; > 0: the tip is further out).
+    peg_tip_offset_m: float = 0.0
+    # Diametral clearance: bore side minus peg side, m (> 0; 0.1-0.5 mm
+    # typical). Per side, when centred: clearance_m / 2.
+    clearance_m: float = 0.0003
+    # Depth of the hole from the fixture's top face (the entrance, chamfer
+    # included) to the bottom, m (> the chamfer height).
+    hole_depth_m: float = 0.020
+    # Thickness of the four walls, m (> 0; > chamfer_width_m).
+    wall_thickness_m: float = 0.010
+    # Thickness of the bottom plate, m (> 0).
+    bottom_thickness_m: float = 0.005
+    # Horizontal width of the chamfer at the entrance, m (>= 0; 0: none).
+    chamfer_width_m: float = 0.0
+    # Angle of the chamfer's faces above the horizontal, deg (in (0, 90)).
+    chamfer_angle_deg: float = 45.0
+    # Nominal centre of the hole's entrance, W, m. None: on the peg axis,
+    # gap_m below the peg tip of the initial pose (the hole axis along W z).
+    hole_position_m: Optional[list[float]] = None
+    # Gap between the peg tip and the nominal entrance at the start, m (> 0;
+    # used when hole_position_m is None; measured to the chamfer top if any
+    # only through hole_position_m).
+    gap_m: float = 0.005
+    # Fixture position error: offset of the real hole from the nominal in W
+    # x and y, m.
+    lateral_offset_m: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    # Fixture tilt error about W x and y through the nominal entrance, rad.
+    tilt_rad: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    # "point" (compliant point contact) or "hydroelastic" (compliant peg,
+    # rigid fixture).
+    contact_model: str = "point"
+    # Point contact: stiffness of the peg-fixture pair, N/m (> 0). Default:
+    # a gripped peg (finger compliance in series with the contact), 50 um at
+    # 5 N. The force controllers' gains must be designed for it
+    # (docs/compliance_controllers.md, docs/assembly.md).
+    contact_stiffness_N_per_m: float = 1.0e5
+    # Point contact: linear damping of the pair, N s/m (>= 0). Default: a
+    # damping ratio of about 0.5 for 0.3 kg (gripper and peg) on 1e5 N/m.
+    contact_damping_N_s_per_m: float = 60.0
+    # Coulomb friction coefficient peg on fixture (static = dynamic, >= 0).
+    friction_coefficient: float = 0.2
+    # Hydroelastic: modulus of the compliant peg, Pa (> 0). A face of area A
+    # pressed flat sees about E A / (a / 2) (the box's pressure field rises
+    # from 0 at the surface to E at its centre, a / 2 inside): the default
+    # gives about 1e5 N/m on the tip face, the point contact's default.
+    peg_hydroelastic_modulus_Pa: float = 5.0e6
+    # Hydroelastic: margin of both geometries, m (>= 0); Drake suggests about
+    # 1e-5 at a 1 ms step; keep it well below clearance_m / 2.
+    hydroelastic_margin_m: float = 1.0e-5
+    # Hydroelastic: Hunt-Crossley dissipation, s/m (>= 0).
+    hunt_crossley_dissipation_s_per_m: float = 5.0
+
+
+EnvironmentConfig = Union[GuidedSpring, Wall, FmuEnvironment, NoEnvironment, PegInHole]
+
+
+# --------------------------------------------------------------------------
+# Assembly task and its metrics (docs/assembly.md; the sequencer is
+# control/assembly_task.py, the metrics assembly_metrics.py)
+
+
+@dataclass
+class AssemblyTask:
+    """The peg-in-hole reference sequence (phases in the module docstring)."""
+
+    # Period of the task's state update, s (> 0); use the controller's Ts.
+    period_s: float = 0.004
+    # Height of the approach point above the nominal entrance, m (> 0).
+    approach_height_m: float = 0.003
+    # Speed of the move to the approach point, m/s (> 0).
+    approach_speed_m_per_s: float = 0.02
+    # Speed of the descent along the hole axis from the approach point until
+    # contact, m/s (> 0).
+    descent_speed_m_per_s: float = 0.005
+    # |axial force| that counts as contact, N (> 0).
+    contact_threshold_N: float = 1.0
+    # Desired axial force while in contact and inserting, N (> 0): the tool
+    # pushes with it into the hole (f_d,z = -insertion_force_N).
+    insertion_force_N: float = 5.0
+    # Directions force-controlled with f_d = 0 (compliant) during contact and
+    # insertion, from DIRECTION_NAMES except "z" (which carries the
+    # insertion force).
+    compliant_directions: list[str] = field(default_factory=lambda: ["x", "y"])
+    # Depth below the nominal entrance at which the peg counts as entered, m (> 0).
+    entry_depth_m: float = 0.001
+    # Depth below the nominal entrance at which the task is done, m (> entry).
+    target_depth_m: float = 0.015
+    # Jamming: less depth progress than this over jam_window_s, m (> 0).
+    jam_progress_m: float = 0.0002
+    # Jamming: the window of the progress test, s (> 0).
+    jam_window_s: float = 1.0
+    # Time in contact without entering after which the hole counts as missed, s (> 0).
+    contact_timeout_s: float = 2.0
+    # Spiral search: time in contact without entering after which it starts,
+    # s (> 0). None: direct insertion only (no search).
+    spiral_after_s: Optional[float] = None
+    # Spiral search: radial growth per turn, m (> 0); keep it below the
+    # chamfer width plus half the clearance (the reach of the guidance).
+    spiral_pitch_m: float = 0.001
+    # Spiral search: speed along the spiral, m/s (> 0).
+    spiral_speed_m_per_s: float = 0.005
+    # Spiral search: radius at which the search gives up (missed), m (> 0).
+    spiral_max_radius_m: float = 0.004
+    # Spiral search: a drop of the tip by this much below the depth at contact
+    # ends the search (the peg is over the hole): on to INSERT, m (> 0).
+    spiral_drop_m: float = 0.0003
+    # Largest allowed |force| (any direction) while in contact, N (> 0).
+    max_force_N: float = 30.0
+    # Time limit of the whole task, s (> 0).
+    time_limit_s: float = 10.0
+
+
+@dataclass
+class AssemblyMetricsConfig:
+    """Criteria of success and jamming."""
+
+    # Depth that counts as inserted, m (> 0).
+    target_depth_m: float = 0.015
+    # Time limit for reaching it, s from the start of the run (> 0).
+    time_limit_s: float = 10.0
+    # Largest allowed ground-truth contact force magnitude, N (> 0).
+    max_force_N: float = 30.0
+    # Contact force magnitude that counts as contact, N (> 0).
+    contact_threshold_N: float = 0.5
+    # Window after first contact in which the peak is the impact force, s (> 0).
+    impact_window_s: float = 0.1
+    # Jamming: less depth progress than jam_progress_m over jam_window_s ...
+    jam_window_s: float = 1.0
+    # ... m (> 0) ...
+    jam_progress_m: float = 0.0002
+    # ... while the axial force at the window's end is at least this and not
+    # lower than at its start ("rising with no progress"), N (> 0).
+    jam_force_N: float = 2.0
 
 
 # --------------------------------------------------------------------------
@@ -520,6 +765,10 @@ class HealthConfig:
     # Penetration beyond the static depth its force explains, as a fraction
     # of the environment's travel (plate travel, wall thickness), dimensionless.
     penetration_fraction_of_travel: float = 0.1
+    # PegInHole: largest penetration of the peg into a bore wall, as a fraction
+    # of the (diametral) clearance, dimensionless. 0.25: half the gap per side
+    # of a centred peg; deeper, the simulated clearance is no longer there.
+    penetration_fraction_of_clearance: float = 0.25
     # Travel assumed for an FMU that declares none (no `travel` parameter), m.
     default_travel_m: float = 0.03
     # The arm's maximum TCP speed, m/s (the YuMi's is 1.5 m/s).
@@ -606,3 +855,12 @@ class Scenario:
     logging: LoggingConfig = field(default_factory=LoggingConfig)
     # Limits of the checks that judge the run's physics (docs/health.md).
     health: HealthConfig = field(default_factory=HealthConfig)
+    # A peg-in-hole task sequence (approach, contact, insert, done / jammed;
+    # docs/assembly.md). When set, its sequencer replaces ``reference`` and
+    # ``contact_switch`` (which are then unused); needs a !PegInHole
+    # environment, and its period_s must equal controller.period_s.
+    task: Optional[AssemblyTask] = None
+    # Success and jamming criteria of the assembly metrics in metrics.json.
+    # None with a task: the task's own target depth, time limit and force
+    # limit (docs/assembly.md section 3).
+    assembly_metrics: Optional[AssemblyMetricsConfig] = None

@@ -60,6 +60,7 @@ __all__ = [
     "check_velocity_tracking",
     "static_depth_m",
     "check_penetration",
+    "check_clearance_penetration",
     "check_contact_force_limit",
     "check_tcp_speed",
     "check_adhesion",
@@ -70,7 +71,7 @@ __all__ = [
 
 #: Every check, in the order they are reported.
 CHECK_NAMES = ("finite_signals", "velocity_tracking", "penetration", "contact_force_limit",
-               "tcp_speed", "adhesion", "environment_passivity")
+               "tcp_speed", "adhesion", "environment_passivity", "clearance_penetration")
 
 
 def validate_health_config(config, *, field_prefix="health"):
@@ -327,6 +328,21 @@ def check_penetration(time_s, depth_m, explained_depth_m, allowance_m):
     return CheckResult("penetration", float(max(excess[k], 0.0)), float(allowance_m),
                        bool(excess[k] <= allowance_m),
                        f"m beyond the static depth, at t = {float(np.asarray(time_s)[k]):.3f} s")
+
+
+def check_clearance_penetration(time_s, wall_depth_m, limit_m):
+    """Fails where the peg is deeper inside a bore wall than ``limit_m`` (a
+    fraction of the clearance): the simulated clearance no longer exists. NaN
+    samples (hydroelastic contact: no depth) are skipped."""
+    depth = np.asarray(wall_depth_m, float)
+    known = np.isfinite(depth)
+    if not np.any(known):
+        return CheckResult("clearance_penetration", 0.0, float(limit_m), True,
+                           "m into a bore wall (no point contact measured)")
+    k = int(np.nanargmax(np.where(known, depth, -np.inf)))
+    return CheckResult("clearance_penetration", float(depth[k]), float(limit_m),
+                       bool(depth[k] <= limit_m),
+                       f"m into a bore wall, at t = {float(np.asarray(time_s)[k]):.3f} s")
 
 
 def check_contact_force_limit(time_s, force_W, limit_N):
@@ -697,6 +713,11 @@ class HealthMonitor:
                                        prior_max_J=self._W_max))
             self._W_last = float(W[-1])
             self._W_max = max(self._W_max, float(np.max(W)))
+        wall = self._index.get("peg_wall_penetration_m")
+        if wall is not None:
+            env = self.station.scenario.environment
+            limit = cfg.penetration_fraction_of_clearance * float(env.clearance_m)
+            out.append(check_clearance_penetration(t[new], data[wall, new], limit))
         for r in out:
             self._keep(r)
         return out

@@ -40,6 +40,9 @@ __all__ = [
     "num_joints",
     "task_direction_names",
     "controller_variant",
+    "is_compliant",
+    "force_directions",
+    "CompliantDesign",
     "stiffness_estimate",
     "add_robot",
     "robot_plant",
@@ -61,9 +64,26 @@ def task_direction_names(scenario: cfg.Scenario) -> tuple:
     return cfg.DIRECTION_NAMES
 
 
+_VARIANTS = {cfg.ModifiedHybridController: "modified", cfg.ClassicalHybridController: "classical",
+             cfg.AdmittanceController: "admittance", cfg.ImpedanceController: "impedance"}
+
+
 def controller_variant(controller: cfg.ControllerConfig) -> str:
-    """'modified' (the paper's scheme) or 'classical'."""
-    return "modified" if isinstance(controller, cfg.ModifiedHybridController) else "classical"
+    """'modified' (the paper's scheme), 'classical', 'admittance' or 'impedance'."""
+    return _VARIANTS[type(controller)]
+
+
+def is_compliant(controller: cfg.ControllerConfig) -> bool:
+    """True for the admittance and impedance controllers (docs/compliance_controllers.md)."""
+    return isinstance(controller, (cfg.AdmittanceController, cfg.ImpedanceController))
+
+
+def force_directions(scenario: cfg.Scenario) -> list:
+    """The directions a gain design sizes: the contact switch's, or with a task
+    its translational force rows (the compliant x / y it names, then z), x, y, z order."""
+    if scenario.task is None:
+        return list(scenario.contact_switch.directions)
+    return [d for d in ("x", "y") if d in scenario.task.compliant_directions] + ["z"]
 
 
 def apply_robot_defaults(scenario: cfg.Scenario) -> cfg.Scenario:
@@ -110,7 +130,7 @@ class ResolvedScenario:
     num_joints: int
     # Initial joint positions, rad (n,).
     q0: np.ndarray
-    # "modified" or "classical".
+    # "modified", "classical", "admittance" or "impedance".
     variant: str
     # K_P per joint, 1/s (n,).
     position_gain_per_s: np.ndarray
@@ -126,7 +146,8 @@ class ResolvedScenario:
     stiffness_estimate_N_per_m: Optional[list] = None
     # Where the stiffness estimate came from (for reports).
     stiffness_source: Optional[str] = None
-    # Result of the gain design (analysis.design.DesignResult), or None.
+    # Result of the gain design (analysis.design.DesignResult for the hybrid
+    # schemes, CompliantDesign for admittance / impedance), or None.
     design: object = None
     # Absolute path of the environment FMU, or None.
     fmu_path: Optional[Path] = None
@@ -193,6 +214,14 @@ def stiffness_estimate(scenario: cfg.Scenario, fmu_path: Optional[Path] = None):
                 "environment (guided spring in series with the contact)")
     if isinstance(env, cfg.Wall):
         return env.contact_stiffness_N_per_m, "environment.contact_stiffness_N_per_m"
+    if isinstance(env, cfg.PegInHole):
+        if env.contact_model == "point":
+            return env.contact_stiffness_N_per_m, "environment.contact_stiffness_N_per_m"
+        # A compliant box pressed face-on: the pressure field rises from 0 at the
+        # surface to E at the centre, a / 2 inside, so k ~ E a^2 / (a / 2) = 2 E a
+        # (measured 50 um at 5 N for the default, docs/assembly.md).
+        return (2.0 * env.peg_hydroelastic_modulus_Pa * env.peg_side_m,
+                "environment (hydroelastic peg tip face, 2 E a)")
     if isinstance(env, cfg.FmuEnvironment):
         from hybrid_systems.environments.fmi_instance import (default_stiffness_parameters,
                                                               fmu_stiffness)
@@ -213,22 +242,94 @@ def _per_direction(values_angular, values_linear):
                     + [float(v) for v in values_linear]))
 
 
+@dataclass
+class CompliantDesign:
+    """The designed B of the admittance / impedance force rows (one per direction).
+
+    Each row is designed on its own 1-D closed loop, exact for these laws since
+    J J^+ = I decouples the Cartesian rows when the joints' T_VR are equal
+    (docs/compliance_controllers.md sections 1.2 and 2.1).
+    """
+
+    # "admittance" or "impedance".
+    law: str
+    # Force-controlled directions designed, x / y / z.
+    force_directions: list
+    # Virtual (admittance) or target (impedance) mass of each row, kg.
+    mass_kg: list
+    # Target damping ratio of each row's least-damped pole.
+    damping_ratio: list
+    # Environment stiffness of each row, N/m.
+    stiffness_N_per_m: list
+    # T_VR the design assumed, s.
+    time_constant_s: float
+    # Sample period of the sampled design, s (None: continuous).
+    period_s: Optional[float]
+    # The designed B, N s/m.
+    B_N_s_per_m: list
+
+    def to_dict(self):
+        return {"law": self.law, "force_directions": list(self.force_directions),
+                "mass_kg": list(self.mass_kg), "damping_ratio": list(self.damping_ratio),
+                "stiffness_N_per_m": list(self.stiffness_N_per_m),
+                "time_constant_s": self.time_constant_s, "period_s": self.period_s,
+                "B_N_s_per_m": list(self.B_N_s_per_m)}
+
+
+def _design_stiffness(resolved: ResolvedScenario, directions):
+    gd = resolved.scenario.gain_design
+    if gd.stiffness_estimate_N_per_m:
+        resolved.stiffness_source = "gain_design.stiffness_estimate_N_per_m"
+        return [float(v) for v in gd.stiffness_estimate_N_per_m]
+    if resolved.stiffness_estimate_N_per_m is None:
+        raise ConfigError(
+            f"a gain design needs the environment's stiffness, and {resolved.stiffness_source}",
+            field="gain_design.stiffness_estimate_N_per_m", value=None,
+            allowed="a list of stiffnesses > 0 (N/m), one per force direction, or "
+                    "environment.stiffness_parameters naming the FMU's stiffness")
+    return list(resolved.stiffness_estimate_N_per_m)
+
+
+def _design_compliant(resolved: ResolvedScenario):
+    """B of every force row of the admittance / impedance controller; writes B in."""
+    from hybrid_systems.control.compliance_laws import (design_admittance_damping,
+                                                        design_impedance_damping)
+
+    scenario = resolved.scenario
+    gd, ctl = scenario.gain_design, scenario.controller
+    directions = force_directions(scenario)
+    stiffness = _design_stiffness(resolved, directions)
+    resolved.stiffness_estimate_N_per_m = stiffness
+    # Validation requires equal time constants for this design (the rows decouple).
+    T = float(resolved.time_constants_assumed_s[0])
+    period = ctl.period_s if gd.domain == "discrete" else None
+    law = controller_variant(ctl)
+    damping = list(ctl.damping_N_s_per_m)
+    masses, values = [], []
+    for i, d in enumerate(directions):
+        k = "xyz".index(d)
+        mass = float(ctl.mass_kg[k])
+        rule = design_admittance_damping if law == "admittance" else design_impedance_damping
+        B = float(rule(mass_kg=mass, env_stiffness_N_per_m=stiffness[i], time_constant_s=T,
+                       damping_ratio=float(gd.damping_ratio[i]), period_s=period))
+        damping[k] = B
+        masses.append(mass)
+        values.append(B)
+    ctl.damping_N_s_per_m = damping
+    return CompliantDesign(law=law, force_directions=directions, mass_kg=masses,
+                           damping_ratio=[float(v) for v in gd.damping_ratio],
+                           stiffness_N_per_m=stiffness, time_constant_s=T, period_s=period,
+                           B_N_s_per_m=values)
+
+
 def _design(resolved: ResolvedScenario):
     """The gain design on the robot's plant at the initial posture; writes D in."""
     scenario = resolved.scenario
     gd = scenario.gain_design
-    directions = list(scenario.contact_switch.directions)
-    if gd.stiffness_estimate_N_per_m:
-        stiffness = [float(v) for v in gd.stiffness_estimate_N_per_m]
-        resolved.stiffness_source = "gain_design.stiffness_estimate_N_per_m"
-    else:
-        if resolved.stiffness_estimate_N_per_m is None:
-            raise ConfigError(
-                f"a gain design needs the environment's stiffness, and {resolved.stiffness_source}",
-                field="gain_design.stiffness_estimate_N_per_m", value=None,
-                allowed="a list of stiffnesses > 0 (N/m), one per force direction, or "
-                        "environment.stiffness_parameters naming the FMU's stiffness")
-        stiffness = list(resolved.stiffness_estimate_N_per_m)
+    if is_compliant(scenario.controller):
+        return _design_compliant(resolved)
+    directions = force_directions(scenario)
+    stiffness = _design_stiffness(resolved, directions)
     resolved.stiffness_estimate_N_per_m = stiffness
     ctl = scenario.controller
     # The design's per-direction inputs are positional in spatial order
@@ -287,9 +388,13 @@ def resolve_scenario(scenario: cfg.Scenario, scenario_dir=None, *,
     assumed = (gd.time_constants_estimate_s if gd is not None and gd.time_constants_estimate_s
                else scenario.velocity_loop.time_constants_s)
     assumed = np.asarray(assumed, dtype=float)
-    if ctl.position_gain_per_s is None:
-        # K_P = T_VR^-1 / 4: critically damped joint loops (the paper's 4.2).
-        ctl.position_gain_per_s = [float(v) for v in 0.25 / assumed]
+    # K_P = T_VR^-1 / 4: critically damped joint loops (the paper's 4.2). The
+    # impedance law has no K_P (its target stiffness K closes the position loop).
+    kp = getattr(ctl, "position_gain_per_s", None)
+    if kp is None:
+        kp = [float(v) for v in 0.25 / assumed]
+        if hasattr(ctl, "position_gain_per_s"):
+            ctl.position_gain_per_s = kp
     feedback = ([0.0] * 3, [0.0] * 3)
     if isinstance(ctl, cfg.ModifiedHybridController):
         feedback = (ctl.velocity_feedback_angular, ctl.velocity_feedback_linear)
@@ -298,13 +403,13 @@ def resolve_scenario(scenario: cfg.Scenario, scenario_dir=None, *,
         scenario=scenario, scenario_dir=scenario_dir, num_joints=n,
         q0=np.asarray(scenario.initial_joint_positions_rad, dtype=float),
         variant=controller_variant(ctl),
-        position_gain_per_s=np.asarray(ctl.position_gain_per_s, dtype=float),
+        position_gain_per_s=np.asarray(kp, dtype=float),
         time_constants_assumed_s=assumed,
         velocity_feedback_per_direction=_per_direction(*feedback), fmu_path=fmu_path)
     k, source = stiffness_estimate(scenario, fmu_path)
     resolved.stiffness_source = source
     if k is not None:
-        resolved.stiffness_estimate_N_per_m = [float(k)] * len(scenario.contact_switch.directions)
+        resolved.stiffness_estimate_N_per_m = [float(k)] * len(force_directions(scenario))
     if gd is not None:
         resolved.design = _design(resolved)
     resolved.damping_per_direction = _per_direction(ctl.damping_N_m_s_per_rad,

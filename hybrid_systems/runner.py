@@ -36,7 +36,7 @@ from hybrid_systems.resolve import resolve_scenario
 from hybrid_systems.scenario import dump_scenario
 from hybrid_systems.station import MakeHybridStation, set_consistent_arm_state
 
-__all__ = ["RunResult", "run_scenario", "signals_frame"]
+__all__ = ["RunResult", "run_scenario", "signals_frame", "assembly_run_metrics"]
 
 
 @dataclass
@@ -99,6 +99,9 @@ def signals_frame(station, context):
     refs = np.full((len(raw), 3), np.nan)
     if reference is not None and len(raw):
         refs = np.array([reference.position_at(t)[0] for t in raw["time_s"].to_numpy()])
+    elif "task_ref_x_m" in raw:
+        # With a task: the sequencer's logged X_WT_desired.
+        refs = raw[["task_ref_x_m", "task_ref_y_m", "task_ref_z_m"]].to_numpy()
     for i, axis in enumerate("xyz"):
         out[f"tcp_ref_{axis}_m"] = refs[:, i]
     for axis in "xyz":
@@ -107,18 +110,71 @@ def signals_frame(station, context):
         out[f"torque_{axis}_N_m"] = raw.get(f"torque_{axis}_N_m", 0.0)
     # f_d in z while z is force-controlled (the mode held by the switch).
     switch = station.scenario.contact_switch
+    task = station.scenario.task
     desired_z = (switch.desired_force[switch.directions.index("z")]
                  if "z" in switch.directions else 0.0)
     switch_system = station.systems.get("contact_switch")
     mode_col = (f"selection_{DIRECTION_NAMES[switch_system.first_switched_index]}"
                 if switch_system is not None else None)
+    if task is not None:
+        # The sequencer presses with -insertion_force_N while z is force-controlled.
+        desired_z, mode_col = -float(task.insertion_force_N), "selection_z"
     mode = raw[mode_col].to_numpy() if mode_col in raw else np.zeros(len(raw))
     out["force_ref_z_N"] = np.where(mode > 0.5, desired_z, 0.0)
     for axis in "xyz":
         col = f"contact_force_{axis}_N"
         out[col] = raw[col] if col in raw else 0.0
     out["mode"] = mode
+    if task is not None:
+        _add_assembly_columns(out, raw, station)
     return out
+
+
+def _add_assembly_columns(out, raw, station):
+    """Assembly scenarios only: the logged task phase, the peg tip's depth below
+    the NOMINAL entrance (the task's own measure, from FK of the logged q) and
+    the peg's penetration into the fixture."""
+    from hybrid_systems.environments.peg_in_hole import PEG_TIP_FRAME_NAME
+
+    plant, instance = station.plant, station.robot_instance
+    env = station.systems["environment"]
+    context = plant.CreateDefaultContext()
+    tip = plant.GetFrameByName(PEG_TIP_FRAME_NAME)
+    n = plant.num_positions(instance)
+    q_all = raw[[f"q_{i}" for i in range(n)]].to_numpy() if len(raw) else np.zeros((0, n))
+    z_entrance = float(env.X_WN.translation()[2])
+    depth = np.zeros(len(raw))
+    for k in range(len(raw)):
+        plant.SetPositions(context, instance, q_all[k])
+        depth[k] = z_entrance - float(tip.CalcPoseInWorld(context).translation()[2])
+    out["task_state"] = raw["task_state"].to_numpy() if "task_state" in raw else np.nan
+    out["insertion_depth_m"] = depth
+    for col in ("peg_wall_penetration_m", "peg_max_penetration_m"):
+        out[col] = raw[col].to_numpy() if col in raw else np.nan
+
+
+def assembly_run_metrics(signals, station, context):
+    """The assembly metrics of a run with a task (docs/assembly.md section 3),
+    the task's own final phase and jam reason, and the contact model used."""
+    from hybrid_systems.assembly_metrics import assembly_metrics
+    from hybrid_systems.config import AssemblyMetricsConfig
+    from hybrid_systems.control.assembly_task import JAM_REASONS, PHASE_NAMES
+
+    scenario = station.scenario
+    task = scenario.task
+    config = scenario.assembly_metrics or AssemblyMetricsConfig(
+        target_depth_m=task.target_depth_m, time_limit_s=task.time_limit_s,
+        max_force_N=task.max_force_N)
+    result = assembly_metrics(signals, config)
+    state = station.systems["task"].task_state(context)
+    result["task_phase"] = PHASE_NAMES[state.phase]
+    result["task_jam_reason"] = JAM_REASONS[state.jam_reason] or None
+    result["contact_model"] = scenario.environment.contact_model
+    result["peak_wall_penetration_m"] = (float(np.nanmax(signals["peg_wall_penetration_m"]))
+                                         if np.any(np.isfinite(signals["peg_wall_penetration_m"]))
+                                         else None)
+    result["controller"] = type(scenario.controller).__name__
+    return result
 
 
 def _switched_axis(scenario):
@@ -244,7 +300,15 @@ def run_scenario(scenario, *, name: str, out_dir, scenario_dir=None, meshcat=Non
     metrics["wall_time_s"] = wall
     metrics["realtime_rate"] = sim_time / wall if wall > 0 else None
     if station.design is not None:
-        metrics["designed_D_N_s_per_m"] = list(station.design.to_dict()["D_N_s_per_m"])
+        design = station.design.to_dict()
+        if "B_N_s_per_m" in design:       # admittance / impedance (resolve.CompliantDesign)
+            metrics["designed_B_N_s_per_m"] = dict(zip(design["force_directions"],
+                                                       design["B_N_s_per_m"]))
+        else:
+            metrics["designed_D_N_s_per_m"] = list(design["D_N_s_per_m"])
+    if resolved.task is not None and len(signals):
+        # A failed insertion is a result: success false with its reason.
+        metrics["assembly"] = assembly_run_metrics(signals, station, context)
     _write_json(out_dir / "metrics.json", metrics)
     if len(signals) > 1:
         # A planar arm moves in x-y: show x, the first of its task directions.

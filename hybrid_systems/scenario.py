@@ -26,7 +26,8 @@ from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
 from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError
-from hybrid_systems.resolve import apply_robot_defaults, num_joints, task_direction_names
+from hybrid_systems.resolve import (apply_robot_defaults, force_directions, num_joints,
+                                    task_direction_names)
 
 __all__ = [
     "YumiRightArm",
@@ -348,12 +349,24 @@ def validate_scenario(scenario, *, scenario_dir=None):
     if len(set(ctl.task_directions)) != len(ctl.task_directions):
         c.add("controller.task_directions", f"has repeated entries: {ctl.task_directions!r}")
     c.choice("controller.task_frame", ctl.task_frame, ["world"])
-    c.vector("controller.position_gain_per_s", ctl.position_gain_per_s, length=n,
-             low=0.0, low_open=True, allow_none=True)
+    c.vector("controller.position_gain_per_s", getattr(ctl, "position_gain_per_s", None),
+             length=n, low=0.0, low_open=True, allow_none=True)
+    # The admittance's virtual damping may be 0 (an undamped compliant row);
+    # the hybrid D and the impedance's target B divide or must damp: > 0.
+    b_open = not isinstance(ctl, cfg.AdmittanceController)
     c.vector("controller.damping_N_s_per_m", ctl.damping_N_s_per_m, length=3,
-             low=0.0, low_open=True)
+             low=0.0, low_open=b_open)
     c.vector("controller.damping_N_m_s_per_rad", ctl.damping_N_m_s_per_rad, length=3,
-             low=0.0, low_open=True)
+             low=0.0, low_open=b_open)
+    if isinstance(ctl, (cfg.AdmittanceController, cfg.ImpedanceController)):
+        c.vector("controller.mass_kg", ctl.mass_kg, length=3, low=0.0, low_open=True)
+        c.vector("controller.inertia_kg_m2", ctl.inertia_kg_m2, length=3, low=0.0, low_open=True)
+        c.vector("controller.stiffness_N_per_m", ctl.stiffness_N_per_m, length=3, low=0.0)
+        c.vector("controller.stiffness_N_m_per_rad", ctl.stiffness_N_m_per_rad, length=3,
+                 low=0.0)
+    if isinstance(ctl, cfg.AdmittanceController):
+        for i, d in enumerate(ctl.selected_axes):
+            c.choice(f"controller.selected_axes[{i}]", d, list(ctl.task_directions))
     c.number("controller.force_deadband_N", ctl.force_deadband_N, low=0.0)
     c.number("controller.torque_deadband_N_m", ctl.torque_deadband_N_m, low=0.0)
     c.number("controller.pseudo_inverse.damping", ctl.pseudo_inverse.damping, low=0.0)
@@ -439,16 +452,35 @@ def validate_scenario(scenario, *, scenario_dir=None):
         c.choice("environment.coupling_check", env.coupling_check, cfg.COUPLING_CHECKS)
         c.number("environment.communication_step_s", env.communication_step_s,
                  low=0.0, low_open=True, allow_none=True)
+    elif isinstance(env, cfg.PegInHole):
+        _check_peg_in_hole(c, scenario)
+    _check_task(c, scenario)
     if isinstance(scenario.robot, PlanarArm) and not isinstance(env, cfg.NoEnvironment):
         c.add("environment", "a planar arm runs in free motion only: use !NoEnvironment "
               f"(got !{type(env).__name__})")
 
     gd = scenario.gain_design
     if gd is not None:
-        c.vector("gain_design.damping_ratio", gd.damping_ratio, length=len(sw.directions),
-                 low=0.0, low_open=True)
+        # With a task the design sizes its force rows (compliant x / y, then z).
+        design_dirs = force_directions(scenario)
+        length_note = ("task.compliant_directions' x / y plus z" if scenario.task is not None
+                       else "contact_switch.directions")
+        for name, values in (("damping_ratio", gd.damping_ratio),
+                             ("stiffness_estimate_N_per_m", gd.stiffness_estimate_N_per_m)):
+            if values is not None and len(values) != len(design_dirs):
+                c.add(f"gain_design.{name}", f"needs {len(design_dirs)} values, one per force "
+                      f"direction {design_dirs} ({length_note}); got {len(values)}")
+        c.vector("gain_design.damping_ratio", gd.damping_ratio, low=0.0, low_open=True)
         c.vector("gain_design.stiffness_estimate_N_per_m", gd.stiffness_estimate_N_per_m,
-                 length=len(sw.directions), low=0.0, low_open=True, allow_none=True)
+                 low=0.0, low_open=True, allow_none=True)
+        if isinstance(ctl, (cfg.AdmittanceController, cfg.ImpedanceController)):
+            assumed = gd.time_constants_estimate_s or vl.time_constants_s
+            if len(set(float(v) for v in assumed)) > 1:
+                c.add("gain_design.time_constants_estimate_s" if gd.time_constants_estimate_s
+                      else "velocity_loop.time_constants_s",
+                      "the admittance / impedance design needs equal time constants on all "
+                      "joints (then J J^+ = I decouples the rows and the 1-D design is exact, "
+                      f"docs/compliance_controllers.md); got {list(assumed)!r}")
         c.choice("gain_design.domain", gd.domain, ["continuous", "discrete"])
         c.vector("gain_design.time_constants_estimate_s", gd.time_constants_estimate_s,
                  length=n, low=0.0, low_open=True, allow_none=True)
@@ -460,10 +492,11 @@ def validate_scenario(scenario, *, scenario_dir=None):
                       "(set environment.stiffness_parameters to the FMU parameter(s) that "
                       "make up its stiffness, or give the estimate here, N/m); the design "
                       "never assumes one")
-            elif not isinstance(env, (cfg.GuidedSpring, cfg.Wall, cfg.FmuEnvironment)):
+            elif not isinstance(env, (cfg.GuidedSpring, cfg.Wall, cfg.FmuEnvironment,
+                                      cfg.PegInHole)):
                 c.add("gain_design.stiffness_estimate_N_per_m",
                       f"must be given: a {type(env).__name__} environment has no stiffness")
-        for i, d in enumerate(sw.directions):
+        for i, d in enumerate(sw.directions if scenario.task is None else []):
             if d not in ("x", "y", "z"):
                 c.add(f"contact_switch.directions[{i}]",
                       f"gain design supports translational directions only (got {d!r})")
@@ -475,6 +508,85 @@ def validate_scenario(scenario, *, scenario_dir=None):
     if isinstance(env, cfg.FmuEnvironment) and not c.problems:
         _check_coupling(c, scenario, scenario_dir)
     return c.problems
+
+
+def _check_peg_in_hole(c, scenario):
+    """The PegInHole fields (the rules AddPegInHole enforces, with dotted paths)."""
+    env = scenario.environment
+    before = len(c.problems)
+    if not isinstance(scenario.robot, cfg.YumiRightArm):
+        c.add("environment", "a !PegInHole environment welds its peg to the YuMi gripper "
+              f"body (gripper_r); got robot !{type(scenario.robot).__name__}")
+    c.choice("environment.contact_model", env.contact_model, list(cfg.PEG_CONTACT_MODELS))
+    for name in ("peg_side_m", "peg_length_m", "peg_mass_kg", "clearance_m", "hole_depth_m",
+                 "wall_thickness_m", "bottom_thickness_m", "gap_m"):
+        c.number(f"environment.{name}", getattr(env, name), low=0.0, low_open=True)
+    c.number("environment.peg_tip_offset_m", env.peg_tip_offset_m)
+    c.number("environment.chamfer_width_m", env.chamfer_width_m, low=0.0)
+    c.number("environment.chamfer_angle_deg", env.chamfer_angle_deg, low=0.0, high=90.0,
+             low_open=True, high_open=True)
+    c.number("environment.friction_coefficient", env.friction_coefficient, low=0.0)
+    c.vector("environment.hole_position_m", env.hole_position_m, length=3, allow_none=True)
+    c.vector("environment.lateral_offset_m", env.lateral_offset_m, length=2)
+    c.vector("environment.tilt_rad", env.tilt_rad, length=2, low=-0.5, high=0.5)
+    c.number("environment.contact_stiffness_N_per_m", env.contact_stiffness_N_per_m, low=0.0,
+             low_open=True)
+    c.number("environment.contact_damping_N_s_per_m", env.contact_damping_N_s_per_m, low=0.0)
+    c.number("environment.peg_hydroelastic_modulus_Pa", env.peg_hydroelastic_modulus_Pa,
+             low=0.0, low_open=True)
+    c.number("environment.hunt_crossley_dissipation_s_per_m",
+             env.hunt_crossley_dissipation_s_per_m, low=0.0)
+    margin_limit = 0.25 * env.clearance_m if env.clearance_m and env.clearance_m > 0 else None
+    c.number("environment.hydroelastic_margin_m", env.hydroelastic_margin_m, low=0.0,
+             high=margin_limit, high_open=True)
+    if len(c.problems) == before:
+        # The fixture's sizes against each other (chamfer inside the wall, the
+        # funnel shorter than the hole): the layout's own rules.
+        from hybrid_systems.environments.peg_in_hole import hole_box_layout
+        try:
+            hole_box_layout(env)
+        except ConfigError as exc:
+            c.add(exc.field or "environment", str(exc))
+
+
+def _check_task(c, scenario):
+    """The assembly task and its metrics (both need the PegInHole environment)."""
+    task, am = scenario.task, scenario.assembly_metrics
+    if task is None:
+        if am is not None:
+            c.add("assembly_metrics", "needs a task (the depth is measured by the "
+                  "AssemblyTask below the PegInHole's nominal entrance)")
+        return
+    if not isinstance(scenario.environment, cfg.PegInHole):
+        c.add("task", "an assembly task needs a !PegInHole environment (got "
+              f"!{type(scenario.environment).__name__})")
+    for name in ("period_s", "approach_height_m", "approach_speed_m_per_s",
+                 "descent_speed_m_per_s", "contact_threshold_N", "insertion_force_N",
+                 "entry_depth_m", "target_depth_m", "jam_progress_m", "jam_window_s",
+                 "contact_timeout_s", "max_force_N", "time_limit_s", "spiral_pitch_m",
+                 "spiral_speed_m_per_s", "spiral_max_radius_m", "spiral_drop_m"):
+        c.number(f"task.{name}", getattr(task, name), low=0.0, low_open=True)
+    c.number("task.spiral_after_s", task.spiral_after_s, low=0.0, low_open=True,
+             allow_none=True)
+    if (isinstance(task.target_depth_m, (int, float)) and isinstance(task.entry_depth_m, (int, float))
+            and task.target_depth_m <= task.entry_depth_m):
+        c.add("task.target_depth_m", f"must exceed task.entry_depth_m = {task.entry_depth_m:g} m "
+              f"(got {task.target_depth_m!r})")
+    env = scenario.environment
+    if isinstance(env, cfg.PegInHole) and task.target_depth_m > env.hole_depth_m:
+        c.add("task.target_depth_m", f"must not exceed environment.hole_depth_m = "
+              f"{env.hole_depth_m:g} m (got {task.target_depth_m!r})")
+    allowed = [d for d in scenario.controller.task_directions if d != "z"]
+    for i, d in enumerate(task.compliant_directions):
+        c.choice(f"task.compliant_directions[{i}]", d, allowed)
+    if task.period_s != scenario.controller.period_s:
+        c.add("task.period_s", "must equal controller.period_s = "
+              f"{scenario.controller.period_s!r} s (the sequencer latches at the controller's "
+              f"samples); got {task.period_s!r}")
+    if am is not None:
+        for name in ("target_depth_m", "time_limit_s", "max_force_N", "contact_threshold_N",
+                     "impact_window_s", "jam_window_s", "jam_progress_m", "jam_force_N"):
+            c.number(f"assembly_metrics.{name}", getattr(am, name), low=0.0, low_open=True)
 
 
 class CouplingWarning(UserWarning):

@@ -58,7 +58,8 @@ class Station:
     # TCP pose at the initial posture.
     X_WT0: RigidTransform
     # Named subsystems ("velocity_loop", "controller", "contact_switch",
-    # "reference", "sensor", "environment", "contact_monitor").
+    # "reference", "sensor", "environment", "contact_monitor"; with a task
+    # "task" in place of "contact_switch" and "reference").
     systems: dict = field(default_factory=dict)
     # Loggers by name: (VectorLogSink, column names of its rows). The station
     # logs all its signal groups through one multiplexer into "signals".
@@ -144,6 +145,12 @@ def _AddNativeEnvironment(b: _Build):
         from hybrid_systems.environments.native import AddWall
         b.native_env = AddWall(plant=b.plant, scene_graph=b.scene_graph, config=env,
                                X_WT0=b.X_WT0)
+    elif isinstance(env, cfg.PegInHole):
+        # Welds the peg below the F/T weld (the sensor counts it as tool) and,
+        # with hydroelastic contact, sets the plant's contact model itself.
+        from hybrid_systems.environments.peg_in_hole import AddPegInHole
+        b.native_env = AddPegInHole(plant=b.plant, scene_graph=b.scene_graph, config=env,
+                                    X_WT0=b.X_WT0)
     if b.native_env is not None:
         b.systems["environment"] = b.native_env
 
@@ -179,19 +186,62 @@ def _AddSensor(b: _Build):
 
 
 def _AddController(b: _Build):
+    """The controller chosen by the config's tag; the reference and contact switch,
+    or, with a task, the assembly sequencer in their place. Same ports either way."""
     from hybrid_systems.control.systems import AddHybridController, ConnectHybridController
 
     s = b.scenario
-    parts = AddHybridController(
-        builder=b.builder, plant=b.plant, model_instance=b.robot, controller_config=s.controller,
-        switch_config=s.contact_switch, reference_config=s.reference,
-        time_constants_s=b.resolved.time_constants_assumed_s, q0=b.resolved.q0,
-        X_WT0=b.X_WT0, name_prefix="")
+    if s.task is not None:
+        _AddTaskController(b)
+        return
+    compliant = isinstance(s.controller, (cfg.AdmittanceController, cfg.ImpedanceController))
+    if compliant:
+        from hybrid_systems.control.compliance_systems import AddCompliantController
+        parts = AddCompliantController(
+            builder=b.builder, plant=b.plant, model_instance=b.robot,
+            controller_config=s.controller, switch_config=s.contact_switch,
+            reference_config=s.reference, time_constants_s=b.resolved.time_constants_assumed_s,
+            q0=b.resolved.q0, name_prefix="")
+    else:
+        parts = AddHybridController(
+            builder=b.builder, plant=b.plant, model_instance=b.robot,
+            controller_config=s.controller, switch_config=s.contact_switch,
+            reference_config=s.reference, time_constants_s=b.resolved.time_constants_assumed_s,
+            q0=b.resolved.q0, X_WT0=b.X_WT0, name_prefix="")
     ConnectHybridController(builder=b.builder, systems=parts, estimated_state=b.arm.state,
                             F_TCP_W_measured=b.force_port,
                             velocity_command=b.arm.velocity_command)
     b.systems.update(reference=parts.reference, contact_switch=parts.switch,
                      controller=parts.controller)
+
+
+def _AddTaskController(b: _Build):
+    """Controller + AssemblyTaskSequencer: the sequencer's four reference outputs
+    feed the controller's ports of the same names (validation guarantees a
+    PegInHole environment and task.period_s == controller.period_s)."""
+    from hybrid_systems.control.assembly_task import AssemblyTaskSequencer
+    from hybrid_systems.environments.peg_in_hole import PEG_TIP_FRAME_NAME
+
+    s = b.scenario
+    if isinstance(s.controller, (cfg.AdmittanceController, cfg.ImpedanceController)):
+        from hybrid_systems.control.compliance_systems import MakeCompliantController as make
+    else:
+        from hybrid_systems.control.systems import HybridForceMotionController as make
+    controller = b.builder.AddNamedSystem("controller", make(
+        b.plant, s.controller, model_instance=b.robot,
+        time_constants_s=b.resolved.time_constants_assumed_s, q_rest=b.resolved.q0))
+    task = b.builder.AddNamedSystem("task", AssemblyTaskSequencer(
+        b.plant, s.task, entrance_W=b.native_env.X_WN.translation(), q0=b.resolved.q0,
+        model_instance=b.robot, tcp_frame=s.controller.tcp_frame, tip_frame=PEG_TIP_FRAME_NAME))
+    connect = b.builder.Connect
+    connect(b.arm.state, controller.GetInputPort("estimated_state"))
+    connect(b.arm.state, task.GetInputPort("estimated_state"))
+    connect(b.force_port, controller.GetInputPort("F_TCP_W_measured"))
+    connect(b.force_port, task.GetInputPort("F_TCP_W_measured"))
+    for name in ("X_WT_desired", "V_WT_desired", "selection", "F_TCP_W_desired"):
+        connect(task.GetOutputPort(name), controller.GetInputPort(name))
+    connect(controller.GetOutputPort("velocity_command"), b.arm.velocity_command)
+    b.systems.update(controller=controller, task=task)
 
 
 def _AddFmuEnvironment(b: _Build):
@@ -220,18 +270,27 @@ def _AddContactMonitor(b: _Build):
         monitor = b.native_env.AddContactForceMonitor(builder=b.builder, plant=b.plant)
     b.systems["contact_monitor"] = monitor
     b.contact_port = monitor.GetOutputPort("F_contact_W")
+    if isinstance(env, cfg.PegInHole):
+        b.systems["penetration_monitor"] = b.native_env.AddPenetrationMonitor(
+            builder=b.builder, plant=b.plant)
 
 
 def _ExportPorts(b: _Build, include_controller: bool):
     export = b.builder.ExportOutput
     export(b.arm.state, "robot.state")
     if include_controller:
-        controller, switch = b.systems["controller"], b.systems["contact_switch"]
+        controller = b.systems["controller"]
         export(b.force_port, "sensor.F_TCP_W_measured")
         export(controller.GetOutputPort("velocity_command"), "controller.velocity_command")
-        export(switch.GetOutputPort("mode"), "contact_switch.mode")
-        export(switch.GetOutputPort("selection"), "contact_switch.selection")
-        export(b.systems["reference"].GetOutputPort("X_WT_desired"), "reference.X_WT_desired")
+        task = b.systems.get("task")
+        if task is None:
+            switch = b.systems["contact_switch"]
+            export(switch.GetOutputPort("mode"), "contact_switch.mode")
+            export(switch.GetOutputPort("selection"), "contact_switch.selection")
+            export(b.systems["reference"].GetOutputPort("X_WT_desired"), "reference.X_WT_desired")
+        else:
+            for name in ("task_state", "selection", "X_WT_desired"):
+                export(task.GetOutputPort(name), f"task.{name}")
     if b.contact_port is not None:
         export(b.contact_port, "environment.F_contact_W")
     export(b.plant.get_contact_results_output_port(), "plant.contact_results")
@@ -248,7 +307,7 @@ def log_period_s(scenario: cfg.Scenario) -> float:
 def _AddLogging(b: _Build):
     s = b.scenario
     n = b.resolved.num_joints
-    controller, switch = b.systems["controller"], b.systems["contact_switch"]
+    controller = b.systems["controller"]
     groups = [
         (b.arm.state, [f"q_{i}" for i in range(n)] + [f"qdot_{i}" for i in range(n)]),
         (controller.GetOutputPort("velocity_command"), [f"qdot_cmd_{i}" for i in range(n)]),
@@ -267,12 +326,29 @@ def _AddLogging(b: _Build):
         logged_force = hold.get_output_port()
     groups.append((logged_force, ["torque_x_N_m", "torque_y_N_m", "torque_z_N_m",
                                   "force_x_N", "force_y_N", "force_z_N"]))
-    # The held selection comes from a state output port (no Python call).
-    groups.append((switch.GetOutputPort("latched_selection"),
-                   [f"selection_{d}" for d in cfg.DIRECTION_NAMES]))
+    task = b.systems.get("task")
+    if task is None:
+        # The held selection comes from a state output port (no Python call).
+        groups.append((b.systems["contact_switch"].GetOutputPort("latched_selection"),
+                       [f"selection_{d}" for d in cfg.DIRECTION_NAMES]))
+    else:
+        # Assembly scenarios only (the other scenarios' columns are unchanged):
+        # the sequencer's selection, its phase (logged, not inferred) and its
+        # TCP reference (the runner's tcp_ref_* columns).
+        groups.append((task.GetOutputPort("selection"),
+                       [f"selection_{d}" for d in cfg.DIRECTION_NAMES]))
+        groups.append((task.GetOutputPort("task_state"), ["task_state"]))
+        groups.append((task.GetOutputPort("X_WT_desired"),
+                       ["task_ref_qw", "task_ref_qx", "task_ref_qy", "task_ref_qz",
+                        "task_ref_x_m", "task_ref_y_m", "task_ref_z_m"]))
     if b.contact_port is not None:
         groups.append((b.contact_port,
                        ["contact_force_x_N", "contact_force_y_N", "contact_force_z_N"]))
+    penetration = b.systems.get("penetration_monitor")
+    if penetration is not None:
+        # PegInHole only: the health check of penetration against the clearance.
+        groups.append((penetration.GetOutputPort("penetration_m"),
+                       ["peg_wall_penetration_m", "peg_max_penetration_m"]))
     # One C++ multiplexer into one sink: one publish event per logging sample
     # instead of one per signal group (docs/benchmarks.md).
     mux = b.builder.AddNamedSystem("signals_mux", Multiplexer([len(c) for _, c in groups]))
@@ -329,8 +405,10 @@ def MakeHybridStation(scenario, *, scenario_dir=None, meshcat=None,
     ``robot.velocity_command``; outputs ``robot.state``,
     ``sensor.F_TCP_W_measured``, ``controller.velocity_command``,
     ``contact_switch.mode``, ``contact_switch.selection``,
-    ``reference.X_WT_desired``, ``environment.F_contact_W`` (when the
-    environment provides it), ``plant.contact_results``.
+    ``reference.X_WT_desired`` (with a task: ``task.task_state``,
+    ``task.selection``, ``task.X_WT_desired`` in place of the switch's and the
+    reference's), ``environment.F_contact_W`` (when the environment provides
+    it), ``plant.contact_results``.
     """
     resolved = resolve_scenario(scenario, scenario_dir)
     b = _Build(builder=DiagramBuilder(), resolved=resolved)

@@ -65,6 +65,7 @@ from pydrake.systems.framework import LeafSystem
 from hybrid_systems.config import DIRECTION_NAMES
 from hybrid_systems.control import laws
 from hybrid_systems.errors import ConfigError, DimensionError
+from hybrid_systems.config import AssemblyTask  # noqa: F401  (re-exported: the schema owns it)
 
 __all__ = [
     "AssemblyTask",
@@ -87,57 +88,6 @@ __all__ = [
 APPROACH, CONTACT, INSERT, DONE, JAMMED = 0, 1, 2, 3, 4
 PHASE_NAMES = ("approach", "contact", "insert", "done", "jammed")
 JAM_REASONS = {0: "", 1: "timeout", 2: "no progress", 3: "force limit", 4: "missed the hole"}
-
-
-@dataclass
-class AssemblyTask:
-    """The peg-in-hole reference sequence (phases in the module docstring)."""
-
-    # Period of the task's state update, s (> 0); use the controller's Ts.
-    period_s: float = 0.004
-    # Height of the approach point above the nominal entrance, m (> 0).
-    approach_height_m: float = 0.003
-    # Speed of the move to the approach point, m/s (> 0).
-    approach_speed_m_per_s: float = 0.02
-    # Speed of the descent along the hole axis from the approach point until
-    # contact, m/s (> 0).
-    descent_speed_m_per_s: float = 0.005
-    # |axial force| that counts as contact, N (> 0).
-    contact_threshold_N: float = 1.0
-    # Desired axial force while in contact and inserting, N (> 0): the tool
-    # pushes with it into the hole (f_d,z = -insertion_force_N).
-    insertion_force_N: float = 5.0
-    # Directions force-controlled with f_d = 0 (compliant) during contact and
-    # insertion, from DIRECTION_NAMES except "z" (which carries the
-    # insertion force).
-    compliant_directions: list[str] = field(default_factory=lambda: ["x", "y"])
-    # Depth below the nominal entrance at which the peg counts as entered, m (> 0).
-    entry_depth_m: float = 0.001
-    # Depth below the nominal entrance at which the task is done, m (> entry).
-    target_depth_m: float = 0.015
-    # Jamming: less depth progress than this over jam_window_s, m (> 0).
-    jam_progress_m: float = 0.0002
-    # Jamming: the window of the progress test, s (> 0).
-    jam_window_s: float = 1.0
-    # Time in contact without entering after which the hole counts as missed, s (> 0).
-    contact_timeout_s: float = 2.0
-    # Spiral search: time in contact without entering after which it starts,
-    # s (> 0). None: direct insertion only (no search).
-    spiral_after_s: Optional[float] = None
-    # Spiral search: radial growth per turn, m (> 0); keep it below the
-    # chamfer width plus half the clearance (the reach of the guidance).
-    spiral_pitch_m: float = 0.001
-    # Spiral search: speed along the spiral, m/s (> 0).
-    spiral_speed_m_per_s: float = 0.005
-    # Spiral search: radius at which the search gives up (missed), m (> 0).
-    spiral_max_radius_m: float = 0.004
-    # Spiral search: a drop of the tip by this much below the depth at contact
-    # ends the search (the peg is over the hole): on to INSERT, m (> 0).
-    spiral_drop_m: float = 0.0003
-    # Largest allowed |force| (any direction) while in contact, N (> 0).
-    max_force_N: float = 30.0
-    # Time limit of the whole task, s (> 0).
-    time_limit_s: float = 10.0
 
 
 @dataclass(frozen=True)

@@ -11,8 +11,8 @@ swap them for the hybrid controller by the config's YAML tag:
     controller: !AdmittanceController {mass_kg: [1, 1, 1], damping_N_s_per_m: [170, 170, 170]}
     controller: !ImpedanceController {damping_N_s_per_m: [165, 165, 165]}
 
-The config classes are defined here (the lead moves them into the schema,
-``hybrid_systems/config.py``, and into the ``ControllerConfig`` union).
+The config classes live in the schema (``hybrid_systems/config.py``, in the
+``ControllerConfig`` union) and are re-exported here.
 Design rules for the gains: docs/compliance_controllers.md.
 """
 
@@ -35,6 +35,11 @@ from hybrid_systems.config import (
 from hybrid_systems.control import compliance_laws as cl
 from hybrid_systems.control import laws
 from hybrid_systems.errors import ConfigError, DimensionError
+from hybrid_systems.config import (  # noqa: F401  (re-exported: the schema owns them)
+    AdmittanceController,
+    CompliantControllerBase,
+    ImpedanceController,
+)
 
 __all__ = [
     "CompliantControllerBase",
@@ -45,94 +50,6 @@ __all__ = [
     "MakeCompliantController",
     "AddCompliantController",
 ]
-
-
-def _three(value):
-    return field(default_factory=lambda: [value] * 3)
-
-
-# --------------------------------------------------------------------------
-# Config (same style as hybrid_systems/config.py)
-
-
-@dataclass
-class CompliantControllerBase:
-    """Fields shared by the admittance and the impedance controller (as ``ControllerBase``)."""
-
-    # Sample period Ts of the discrete controller, s (> 0).
-    period_s: float = 0.04
-    # Rows of the spatial Jacobian that form the task space, from DIRECTION_NAMES.
-    task_directions: list[str] = field(default_factory=lambda: list(DIRECTION_NAMES))
-    # Frame that holds the TCP (the controlled point is its origin).
-    tcp_frame: str = "tcp"
-    # Frame whose axes the gains and the selection refer to; "world" is W.
-    task_frame: str = "world"
-    # Feed the reference velocity x'_d forward in the rows that are not
-    # force-controlled.
-    feedforward_reference_velocity: bool = False
-    # Deadband on the measured force in the rows that feel it, N (>= 0).
-    force_deadband_N: float = 0.0
-    # Deadband on the measured torque in the rows that feel it, N m (>= 0).
-    torque_deadband_N_m: float = 0.0
-    # Damped least squares near singular postures.
-    pseudo_inverse: PseudoInverseConfig = field(default_factory=PseudoInverseConfig)
-    # The null-space input zeta of (I - J^+ J) zeta.
-    null_space: NullSpaceConfig = field(default_factory=NoNullSpace)
-    # Clamp ||zeta|| <= ||q'|| (the condition after eq. 26).
-    clamp_null_space_to_joint_speed: bool = False
-
-
-@dataclass
-class AdmittanceController(CompliantControllerBase):
-    """Admittance at the velocity interface, the paper's Remark 3 ((S_perp J)^+ = J^+):
-    per row a virtual M e'' + B e' + K e = f_d - f_ext integrated at Ts, and
-    q'_r = K_P J^+ (x_e + e) + J^+ e' + (I - J^+ J) zeta (force rows: K = 0, no x_e)."""
-
-    # Directions in which the virtual dynamics are active (compliant), from
-    # DIRECTION_NAMES; the others are position-controlled (e = 0). Rows whose
-    # ``selection`` input is 1 are force rows whatever this says.
-    selected_axes: list[str] = field(default_factory=lambda: list(DIRECTION_NAMES))
-    # K_P, joint gains of the position loop that tracks the compliant frame,
-    # 1/s (> 0), one per joint. None: T_VR^-1 / 4.
-    position_gain_per_s: Optional[list[float]] = None
-    # Virtual mass M for x, y, z, kg (> 0).
-    mass_kg: list[float] = _three(1.0)
-    # Virtual damping B for x, y, z, N s/m (>= 0). Default: the sampled
-    # critical design of a force row with M = 1 kg against K_e = 1000 N/m,
-    # T_VR = 0.03 s, Ts = 0.04 s (docs/compliance_controllers.md).
-    damping_N_s_per_m: list[float] = _three(165.2)
-    # Virtual stiffness K for x, y, z, N/m (>= 0), toward the reference
-    # (compliant rows; force rows use 0).
-    stiffness_N_per_m: list[float] = _three(500.0)
-    # Virtual inertia for rx, ry, rz, kg m^2 (> 0).
-    inertia_kg_m2: list[float] = _three(0.01)
-    # Virtual rotational damping for rx, ry, rz, N m s/rad (>= 0).
-    damping_N_m_s_per_rad: list[float] = _three(1.652)
-    # Virtual rotational stiffness for rx, ry, rz, N m/rad (>= 0).
-    stiffness_N_m_per_rad: list[float] = _three(5.0)
-
-
-@dataclass
-class ImpedanceController(CompliantControllerBase):
-    """Impedance at the velocity interface: the command
-    u = x' + Lambda^-1 M^-1 (f_d - f_ext + B (x'_d - x') + K x_e), q'_r = J^+ u,
-    makes the lag T q'' + q' = q'_r behave as M x'' + B x' + K (x - x_d) = f_d - f_ext."""
-
-    # Target mass M for x, y, z, kg (> 0). M = T_VR B / (1 + P) is the paper's
-    # force law with D = B / (1 + P) and velocity feedback P; the default
-    # M = T_VR B (P = 0) for T_VR = 0.03 s.
-    mass_kg: list[float] = _three(4.95)
-    # Target damping B for x, y, z, N s/m (> 0). Default: sampled critical
-    # damping against K_e = 1000 N/m at Ts = 0.04 s with M = 4.95 kg.
-    damping_N_s_per_m: list[float] = _three(165.0)
-    # Target stiffness K for x, y, z, N/m (>= 0) (0 in force rows).
-    stiffness_N_per_m: list[float] = _three(1375.0)
-    # Target inertia for rx, ry, rz, kg m^2 (> 0).
-    inertia_kg_m2: list[float] = _three(0.0495)
-    # Target rotational damping, N m s/rad (> 0).
-    damping_N_m_s_per_rad: list[float] = _three(1.65)
-    # Target rotational stiffness, N m/rad (>= 0).
-    stiffness_N_m_per_rad: list[float] = _three(13.75)
 
 
 # --------------------------------------------------------------------------
@@ -571,21 +488,25 @@ def AddCompliantController(*, builder, plant, model_instance, controller_config,
     controller = builder.AddSystem(MakeCompliantController(
         plant, controller_config, model_instance=model_instance,
         time_constants_s=time_constants_s, q_rest=q0))
-    controller.set_name(f"{name_prefix}_controller")
+    def named(part):
+        return f"{name_prefix}_{part}" if name_prefix else part
+
+    controller.set_name(named("controller"))
     if q0.shape != (controller._n,):
         raise DimensionError(f"q0 must have shape ({controller._n},); got {q0.shape}")
     X_WT0, _, R_WF = controller.tcp_kinematics(q0)
     reference = builder.AddSystem(CartesianApproachReference(
         reference_config if reference_config is not None else CartesianApproach(distance_m=0.0),
         X_WT0))
-    reference.set_name(f"{name_prefix}_reference")
+    reference.set_name(named("reference"))
     builder.Connect(reference.GetOutputPort("X_WT_desired"), controller.GetInputPort("X_WT_desired"))
     builder.Connect(reference.GetOutputPort("V_WT_desired"), controller.GetInputPort("V_WT_desired"))
     systems = HybridControllerSystems(controller=controller, reference=reference, X_WT0=X_WT0)
     if switch_config is not None:
-        switch = builder.AddSystem(ContactSwitch(switch_config, period_s=controller_config.period_s,
-                                                 R_WF=R_WF))
-        switch.set_name(f"{name_prefix}_contact_switch")
+        switch = builder.AddSystem(ContactSwitch(
+            switch_config, period_s=switch_config.period_s or controller_config.period_s,
+            R_WF=R_WF))
+        switch.set_name(named("contact_switch"))
         builder.Connect(switch.GetOutputPort("selection"), controller.GetInputPort("selection"))
         builder.Connect(switch.GetOutputPort("F_TCP_W_desired"),
                         controller.GetInputPort("F_TCP_W_desired"))
@@ -598,9 +519,9 @@ def AddCompliantController(*, builder, plant, model_instance, controller_config,
         raise DimensionError("fixed_selection and fixed_desired_wrench_W must have shape (6,)")
     laws.validate_selection(selection, size=6, name="fixed_selection")
     systems.selection_source = builder.AddSystem(ConstantVectorSource(selection))
-    systems.selection_source.set_name(f"{name_prefix}_selection")
+    systems.selection_source.set_name(named("selection"))
     systems.desired_wrench_source = builder.AddSystem(ConstantVectorSource(wrench))
-    systems.desired_wrench_source.set_name(f"{name_prefix}_desired_wrench")
+    systems.desired_wrench_source.set_name(named("desired_wrench"))
     builder.Connect(systems.selection_source.get_output_port(), controller.GetInputPort("selection"))
     builder.Connect(systems.desired_wrench_source.get_output_port(),
                     controller.GetInputPort("F_TCP_W_desired"))

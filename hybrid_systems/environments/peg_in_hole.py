@@ -61,14 +61,21 @@ from pydrake.multibody.plant import ContactModel, CoulombFriction
 from pydrake.multibody.tree import FixedOffsetFrame, SpatialInertia, WeldJoint
 
 from hybrid_systems.arm import GRIPPER_BODY_NAME, TCP_FRAME_NAME, TOOL_TIP_GEOMETRY_NAME
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.plant import ContactResults
+from pydrake.systems.framework import LeafSystem
+
 from hybrid_systems.environments.native import ContactForceMonitor
 from hybrid_systems.errors import ConfigError, DimensionError
+from hybrid_systems.config import PEG_CONTACT_MODELS, PegInHole  # noqa: F401  (re-exported: the schema owns it)
 
 __all__ = [
     "PegInHole",
     "PegInHoleEnvironment",
     "AddPegInHole",
     "hole_box_layout",
+    "peg_penetration_m",
+    "PegPenetrationMonitor",
     "PEG_BODY_NAME",
     "PEG_TIP_FRAME_NAME",
     "FIXTURE_BODY_NAME",
@@ -79,71 +86,7 @@ PEG_TIP_FRAME_NAME = "peg_tip"
 FIXTURE_BODY_NAME = "hole_fixture"
 #: Mass given to the welded fixture body (only has to be valid), kg.
 _FIXTURE_MASS_KG = 1.0
-CONTACT_MODELS = ("point", "hydroelastic")
-
-
-@dataclass
-class PegInHole:
-    """A square peg on the gripper and a square hole in a fixture (box primitives)."""
-
-    # Side of the square peg, m (> 0).
-    peg_side_m: float = 0.010
-    # Length of the peg along the tool axis, m (> 0).
-    peg_length_m: float = 0.040
-    # Mass of the peg, kg (> 0); uniform box inertia.
-    peg_mass_kg: float = 0.02
-    # Distance of the peg's tip face beyond the TCP along the TCP's z axis, m
-    # (0: the tip face centre is the TCP; > 0: the tip is further out).
-    peg_tip_offset_m: float = 0.0
-    # Diametral clearance: bore side minus peg side, m (> 0; 0.1-0.5 mm
-    # typical). Per side, when centred: clearance_m / 2.
-    clearance_m: float = 0.0003
-    # Depth of the hole from the fixture's top face (the entrance, chamfer
-    # included) to the bottom, m (> the chamfer height).
-    hole_depth_m: float = 0.020
-    # Thickness of the four walls, m (> 0; > chamfer_width_m).
-    wall_thickness_m: float = 0.010
-    # Thickness of the bottom plate, m (> 0).
-    bottom_thickness_m: float = 0.005
-    # Horizontal width of the chamfer at the entrance, m (>= 0; 0: none).
-    chamfer_width_m: float = 0.0
-    # Angle of the chamfer's faces above the horizontal, deg (in (0, 90)).
-    chamfer_angle_deg: float = 45.0
-    # Nominal centre of the hole's entrance, W, m. None: on the peg axis,
-    # gap_m below the peg tip of the initial pose (the hole axis along W z).
-    hole_position_m: Optional[list[float]] = None
-    # Gap between the peg tip and the nominal entrance at the start, m (> 0;
-    # used when hole_position_m is None; measured to the chamfer top if any
-    # only through hole_position_m).
-    gap_m: float = 0.005
-    # Fixture position error: offset of the real hole from the nominal in W
-    # x and y, m.
-    lateral_offset_m: list[float] = field(default_factory=lambda: [0.0, 0.0])
-    # Fixture tilt error about W x and y through the nominal entrance, rad.
-    tilt_rad: list[float] = field(default_factory=lambda: [0.0, 0.0])
-    # "point" (compliant point contact) or "hydroelastic" (compliant peg,
-    # rigid fixture).
-    contact_model: str = "point"
-    # Point contact: stiffness of the peg-fixture pair, N/m (> 0). Default:
-    # a gripped peg (finger compliance in series with the contact), 50 um at
-    # 5 N. The force controllers' gains must be designed for it
-    # (docs/compliance_controllers.md, docs/assembly.md).
-    contact_stiffness_N_per_m: float = 1.0e5
-    # Point contact: linear damping of the pair, N s/m (>= 0). Default: a
-    # damping ratio of about 0.5 for 0.3 kg (gripper and peg) on 1e5 N/m.
-    contact_damping_N_s_per_m: float = 60.0
-    # Coulomb friction coefficient peg on fixture (static = dynamic, >= 0).
-    friction_coefficient: float = 0.2
-    # Hydroelastic: modulus of the compliant peg, Pa (> 0). A face of area A
-    # pressed flat sees about E A / (a / 2) (the box's pressure field rises
-    # from 0 at the surface to E at its centre, a / 2 inside): the default
-    # gives about 1e5 N/m on the tip face, the point contact's default.
-    peg_hydroelastic_modulus_Pa: float = 5.0e6
-    # Hydroelastic: margin of both geometries, m (>= 0); Drake suggests about
-    # 1e-5 at a 1 ms step; keep it well below clearance_m / 2.
-    hydroelastic_margin_m: float = 1.0e-5
-    # Hydroelastic: Hunt-Crossley dissipation, s/m (>= 0).
-    hunt_crossley_dissipation_s_per_m: float = 5.0
+CONTACT_MODELS = PEG_CONTACT_MODELS
 
 
 @dataclass(frozen=True)
@@ -188,11 +131,78 @@ class PegInHoleEnvironment:
                         monitor.GetInputPort("contact_results"))
         return monitor
 
+    def AddPenetrationMonitor(self, *, builder, plant):
+        """A PegPenetrationMonitor (output ``penetration_m``: [into a bore wall,
+        largest of any pair], m). Precondition: plant finalized, in builder."""
+        walls = {gid for name, gid in self.fixture_geometry_ids.items()
+                 if name.startswith("wall_")}
+        monitor = builder.AddNamedSystem(
+            f"{self.name}_penetration_monitor",
+            PegPenetrationMonitor(peg_geometry_id=self.peg_geometry_id, wall_geometry_ids=walls))
+        builder.Connect(plant.GetOutputPort("contact_results"),
+                        monitor.GetInputPort("contact_results"))
+        return monitor
+
     def insertion_depth_m(self, plant, plant_context):
         """Depth of the peg tip below the REAL entrance along the hole axis, m
         (< 0 above it)."""
         X_WP = self.peg_tip_frame.CalcPoseInWorld(plant_context)
         return -float(self.X_WH.inverse().multiply(X_WP.translation())[2])
+
+
+def peg_penetration_m(pairs, peg_geometry_id, wall_geometry_ids):
+    """[largest penetration into a bore wall, largest of any pair], m, from
+    (id_A, id_B, depth) triples of point contacts (pairs without the peg are
+    ignored). Empty: [0, 0]."""
+    wall, anything = 0.0, 0.0
+    for id_A, id_B, depth in pairs:
+        if peg_geometry_id not in (id_A, id_B):
+            continue
+        other = id_B if id_A == peg_geometry_id else id_A
+        anything = max(anything, float(depth))
+        if other in wall_geometry_ids:
+            wall = max(wall, float(depth))
+    return np.array([wall, anything])
+
+
+class PegPenetrationMonitor(LeafSystem):
+    """Penetration of the peg into the fixture (a health check's input).
+
+    .. pydrake_system::
+
+        name: PegPenetrationMonitor
+        input_ports:
+        - contact_results
+        output_ports:
+        - penetration_m
+
+    ``penetration_m`` (2): [largest point-contact depth of the peg into a bore
+    wall, largest of any of its point contacts], m (:func:`peg_penetration_m`).
+    With compliant point contact the depth is the force over the stiffness; a
+    wall penetration that approaches the clearance means the simulated
+    clearance no longer exists. Hydroelastic contacts report no depth (their
+    pressure field replaces it): NaN while any is active, the check then
+    skips those samples. No state: computed only when evaluated (a logger).
+    """
+
+    def __init__(self, *, peg_geometry_id, wall_geometry_ids):
+        super().__init__()
+        self._peg = peg_geometry_id
+        self._walls = set(wall_geometry_ids)
+        self.DeclareAbstractInputPort("contact_results", AbstractValue.Make(ContactResults()))
+        self.DeclareVectorOutputPort("penetration_m", 2, self._calc,
+                                     prerequisites_of_calc={self.all_input_ports_ticket()})
+
+    def _calc(self, context, output):
+        results = self.get_input_port(0).Eval(context)
+        if results.num_hydroelastic_contacts() > 0:
+            output.SetFromVector(np.full(2, np.nan))
+            return
+        pairs = []
+        for i in range(results.num_point_pair_contacts()):
+            pp = results.point_pair_contact_info(i).point_pair()
+            pairs.append((pp.id_A, pp.id_B, pp.depth))
+        output.SetFromVector(peg_penetration_m(pairs, self._peg, self._walls))
 
 
 def _positive(value, name, *, allow_zero=False):

@@ -31,7 +31,7 @@ assembly_admittance_offset_1mm:
     tilt_rad: [0.0, 0.0]
     gap_m: 0.004
     contact_model: point
-  task: !AssemblyTask
+  task:
     period_s: 0.004
     insertion_force_N: 5.0
     compliant_directions: [x, y]
@@ -61,7 +61,7 @@ assembly_impedance_offset_1mm:
     chamfer_width_m: 0.002
     lateral_offset_m: [0.001, 0.0]
     gap_m: 0.004
-  task: !AssemblyTask
+  task:
     period_s: 0.004
     entry_depth_m: 0.0025
     target_depth_m: 0.006
@@ -84,7 +84,7 @@ assembly_hybrid_offset_1mm:
     chamfer_width_m: 0.002
     lateral_offset_m: [0.001, 0.0]
     gap_m: 0.004
-  task: !AssemblyTask
+  task:
     period_s: 0.004
     entry_depth_m: 0.0025
     target_depth_m: 0.006
@@ -107,7 +107,7 @@ assembly_admittance_hydroelastic_tilted:
     contact_model: hydroelastic
     peg_hydroelastic_modulus_Pa: 5.0e6
     hydroelastic_margin_m: 1.0e-5
-  task: !AssemblyTask
+  task:
     period_s: 0.004
     compliant_directions: [x, y, rx, ry]
     entry_depth_m: 0.0025
@@ -128,7 +128,7 @@ assembly_admittance_spiral_2p5mm:
     chamfer_width_m: 0.002
     lateral_offset_m: [0.0025, 0.0]
     gap_m: 0.004
-  task: !AssemblyTask
+  task:
     period_s: 0.004
     entry_depth_m: 0.0025
     target_depth_m: 0.006
