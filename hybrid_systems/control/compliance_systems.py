@@ -504,8 +504,7 @@ def AddCompliantController(*, builder, plant, model_instance, controller_config,
     systems = HybridControllerSystems(controller=controller, reference=reference, X_WT0=X_WT0)
     if switch_config is not None:
         switch = builder.AddSystem(ContactSwitch(
-            switch_config, period_s=switch_config.period_s or controller_config.period_s,
-            R_WF=R_WF))
+            switch_config, period_s=switch_config.period_s or controller_config.period_s))
         switch.set_name(named("contact_switch"))
         builder.Connect(switch.GetOutputPort("selection"), controller.GetInputPort("selection"))
         builder.Connect(switch.GetOutputPort("F_TCP_W_desired"),

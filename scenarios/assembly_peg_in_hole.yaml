@@ -1,17 +1,11 @@
-# DRAFT (not loadable yet): peg-in-hole scenarios for the controller comparison of
-# docs/assembly.md. They need, in the schema (hybrid_systems/config.py, scenario.py):
-#   - environment union += PegInHole        (hybrid_systems/environments/peg_in_hole.py)
-#   - controller union  += AdmittanceController, ImpedanceController
-#                                           (hybrid_systems/control/compliance_systems.py)
-#   - a new optional top-level `task: AssemblyTask` (hybrid_systems/control/assembly_task.py):
-#     when set, the AssemblyTaskSequencer replaces `reference` and `contact_switch`
-#   - a new optional `assembly_metrics: AssemblyMetricsConfig` (hybrid_systems/assembly_metrics.py)
+# Peg-in-hole scenarios for the controller comparison of docs/assembly.md: the
+# PegInHole environment (native Drake model), the AssemblyTask sequence in place of the
+# reference and the contact switch, and the four controllers on the same ports.
 # Gains: designed for the contact stiffness 1e5 N/m at Ts = 4 ms, damping ratio 0.3
 # (docs/compliance_controllers.md section 3): admittance force rows B = 1460.4 N s/m
 # (M = 1 kg); hybrid D = 1458.3 N s/m; impedance with the natural mass M = T_VR B =
 # 43.75 kg, B = 1458.3 N s/m, K = B / (4 T_VR) = 12152 N/m.
-# Measured with these values (tests/test_assembly_task.py rig, docs/assembly.md): see the
-# tables there.
+# Measured: docs/assembly.md (metrics.json holds the assembly metrics under `assembly`).
 assembly_admittance_offset_1mm:
   description: "Chamfered hole 1 mm off its nominal position, admittance (Remark 3)"
   duration_s: 6.0
@@ -139,3 +133,49 @@ assembly_admittance_spiral_2p5mm:
     contact_timeout_s: 4.0
     time_limit_s: 8.0
   assembly_metrics: {target_depth_m: 0.006, time_limit_s: 8.0}
+assembly_classical_offset_1mm:
+  description: "Chamfered hole 1 mm off its nominal position, classical hybrid (Craig-Raibert)"
+  duration_s: 6.0
+  velocity_loop: !IdealVelocityLoop {}
+  controller: !ClassicalHybridController
+    period_s: 0.004
+    damping_N_s_per_m: [1458.3, 1458.3, 1458.3]
+    damping_N_m_s_per_rad: [14.583, 14.583, 14.583]
+    force_deadband_N: 0.0
+    torque_deadband_N_m: 0.0
+  environment: !PegInHole
+    clearance_m: 0.0003
+    hole_depth_m: 0.010
+    chamfer_width_m: 0.002
+    lateral_offset_m: [0.001, 0.0]
+    gap_m: 0.004
+  task:
+    period_s: 0.004
+    entry_depth_m: 0.0025
+    target_depth_m: 0.006
+    contact_timeout_s: 2.0
+    time_limit_s: 6.0
+  assembly_metrics: {target_depth_m: 0.006, time_limit_s: 6.0}
+assembly_admittance_designed_offset_1mm:
+  description: "As assembly_admittance_offset_1mm, B designed here (x, y, z force rows, ratio 0.3, 1e5 N/m)"
+  duration_s: 6.0
+  velocity_loop: !IdealVelocityLoop {}
+  controller: !AdmittanceController
+    period_s: 0.004
+    selected_axes: []
+    mass_kg: [1.0, 1.0, 1.0]
+  environment: !PegInHole
+    clearance_m: 0.0003
+    hole_depth_m: 0.010
+    chamfer_width_m: 0.002
+    lateral_offset_m: [0.001, 0.0]
+    gap_m: 0.004
+  task:
+    period_s: 0.004
+    entry_depth_m: 0.0025
+    target_depth_m: 0.006
+    contact_timeout_s: 2.0
+    time_limit_s: 6.0
+  gain_design:
+    damping_ratio: [0.3, 0.3, 0.3]
+    domain: discrete

@@ -1,0 +1,139 @@
+"""The studies of docs/assembly.md, run through the project's own run_scenario.
+
+The sweep engine (hybrid_systems/sweep/, `hybrid-sim sweep`) is not on this
+branch yet, so the study points are a plain loop over run_scenario, two worker
+processes. Every point is a scenario of scenarios/assembly_peg_in_hole.yaml or
+scenarios/assembly_guided_spring_compliance.yaml with a few fields changed
+(listed per study below); each run writes its usual out-dir
+(signals.csv, metrics.json, ...) and one line of the study's table (CSV).
+
+    PYTHONPATH=$PWD python3 studies/assembly_study.py offset tilt --out /tmp/study
+    PYTHONPATH=$PWD python3 studies/assembly_study.py guided --out /tmp/study
+"""
+
+import argparse
+import copy
+import json
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[1]
+PEG = ROOT / "scenarios" / "assembly_peg_in_hole.yaml"
+SPRING = ROOT / "scenarios" / "assembly_guided_spring_compliance.yaml"
+
+#: Controller -> the scenario of assembly_peg_in_hole.yaml that holds its gains
+#: (all designed for the 1e5 N/m contact at Ts = 4 ms, ratio 0.3; docs/assembly.md).
+CONTROLLERS = {
+    "admittance": "assembly_admittance_offset_1mm",
+    "impedance": "assembly_impedance_offset_1mm",
+    "modified": "assembly_hybrid_offset_1mm",
+    "classical": "assembly_classical_offset_1mm",
+}
+OFFSETS_MM = (0.0, 0.5, 1.0, 1.5, 2.0, 2.5)
+TILTS_RAD = (0.01, 0.02, 0.03, 0.05)
+CLEARANCES_MM = (0.1, 0.5)
+GUIDED = ("fig5_designed", "guided_spring_classical_designed", "guided_spring_admittance_designed",
+          "guided_spring_impedance_designed", "fig4_damping_5", "fig3_damping_40",
+          "guided_spring_admittance_trial_and_error", "guided_spring_impedance_trial_and_error")
+
+
+def _points(study):
+    if study == "offset":
+        for c in CLEARANCES_MM:
+            for ctl in CONTROLLERS:
+                for dx in OFFSETS_MM:
+                    yield dict(study=study, controller=ctl, clearance_mm=c, offset_mm=dx,
+                               tilt_rad=0.0)
+    elif study == "tilt":
+        for c in CLEARANCES_MM:
+            for ctl in CONTROLLERS:
+                for tilt in TILTS_RAD:
+                    yield dict(study=study, controller=ctl, clearance_mm=c, offset_mm=0.0,
+                               tilt_rad=tilt)
+    elif study == "guided":
+        for name in GUIDED:
+            yield dict(study=study, scenario=name)
+
+
+def _scenario(point):
+    from hybrid_systems.scenario import load_scenario
+    if point["study"] == "guided":
+        name = point["scenario"]
+        path = SPRING if name.startswith("guided_spring") else ROOT / "scenarios" / f"{name}.yaml"
+        return load_scenario(path, name)[0], name
+    s = load_scenario(PEG, CONTROLLERS[point["controller"]])[0]
+    env, task = s.environment, s.task
+    env.clearance_m = 1e-3 * point["clearance_mm"]
+    env.lateral_offset_m = [1e-3 * point["offset_mm"], 0.0]
+    env.tilt_rad = [0.0, point["tilt_rad"]]
+    if point["study"] == "tilt":
+        # Tilt needs depth: a 12 mm hole, 10 mm target (docs/assembly.md section 4).
+        env.hole_depth_m = 0.012
+        task.target_depth_m = s.assembly_metrics.target_depth_m = 0.010
+        s.duration_s = task.time_limit_s = s.assembly_metrics.time_limit_s = 8.0
+    # Record every health check instead of stopping at the first violation.
+    s.health.stop_on_violation = False
+    name = (f"{point['study']}_{point['controller']}_c{point['clearance_mm']}"
+            f"_dx{point['offset_mm']}_t{point['tilt_rad']}")
+    return s, name
+
+
+def run_point(args):
+    point, out = args
+    try:
+        return _run_point(point, out)
+    except Exception as exc:   # a point that cannot be built is a row, not the end
+        return dict(point, status="error", reason=f"{type(exc).__name__}: {exc}")
+
+
+def _run_point(point, out):
+    from hybrid_systems.runner import run_scenario
+    scenario, name = _scenario(point)
+    scenario_dir = PEG.parent
+    result = run_scenario(scenario, name=name, out_dir=Path(out) / name,
+                          scenario_dir=scenario_dir, progress=False)
+    m = result.metrics
+    row = dict(point, name=name, status=m["status"], realtime_rate=m.get("realtime_rate"))
+    failed_health = [k for k, v in m.get("health", {}).items() if not v["passed"]]
+    row["health_failed"] = ",".join(failed_health)
+    if "assembly" in m:
+        a = m["assembly"]
+        for key in ("success", "reason", "task_phase", "task_jam_reason", "insertion_time_s",
+                    "peak_contact_force_N", "rms_contact_force_N", "impact_force_N",
+                    "peak_lateral_force_N", "peak_torque_N_m", "jam_time_s", "max_depth_m",
+                    "peak_wall_penetration_m", "contact_model"):
+            row[key] = a.get(key)
+    else:
+        sig = result.signals
+        for key in ("peak_contact_force_N", "contact_onsets", "force_rebound_fraction",
+                    "force_settling_time_s", "max_position_deviation_m", "final_force_N"):
+            row[key] = m.get(key)
+        lateral = ((sig["tcp_x_m"] - sig["tcp_x_m"].iloc[0]) ** 2
+                   + (sig["tcp_y_m"] - sig["tcp_y_m"].iloc[0]) ** 2) ** 0.5
+        row["max_xy_deviation_m"] = float(lateral.max())
+        row["designed"] = json.dumps(m.get("designed_B_N_s_per_m") or m.get("designed_D_N_s_per_m"))
+    return row
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("studies", nargs="+", choices=["offset", "tilt", "guided"])
+    parser.add_argument("--out", required=True)
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for study in args.studies:
+        points = [(p, str(out)) for p in _points(study)]
+        with ProcessPoolExecutor(args.workers) as pool:
+            rows = list(pool.map(run_point, points))
+        table = pd.DataFrame(rows)
+        table.to_csv(out / f"{study}.csv", index=False)
+        print(f"{study}: {len(rows)} runs -> {out / f'{study}.csv'}", flush=True)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
