@@ -76,3 +76,69 @@ OneOfEverythingFmu:
     stiffness_parameters: [stiffness]
     damping_parameters: [damping]
     communication_step_s: 0.002
+OneOfEverythingAssembly:
+  description: "One example of every assembly option: PegInHole (hydroelastic, tilt, offset, chamfer), AssemblyTask with spiral search, assembly metrics, designed impedance gains"
+  duration_s: 1.0
+  velocity_loop: !IdealVelocityLoop {}
+  controller: !ImpedanceController
+    period_s: 0.004
+    mass_kg: [43.75, 43.75, 43.75]
+    stiffness_N_per_m: [12152.0, 12152.0, 12152.0]
+    inertia_kg_m2: [0.4375, 0.4375, 0.4375]
+    damping_N_m_s_per_rad: [14.583, 14.583, 14.583]
+    stiffness_N_m_per_rad: [121.52, 121.52, 121.52]
+    force_deadband_N: 0.1
+    torque_deadband_N_m: 0.01
+  environment: !PegInHole
+    peg_side_m: 0.010
+    peg_length_m: 0.040
+    peg_mass_kg: 0.02
+    peg_tip_offset_m: 0.0
+    clearance_m: 0.0005
+    hole_depth_m: 0.010
+    wall_thickness_m: 0.010
+    bottom_thickness_m: 0.005
+    chamfer_width_m: 0.002
+    chamfer_angle_deg: 45.0
+    gap_m: 0.004
+    lateral_offset_m: [0.0005, -0.0005]
+    tilt_rad: [0.005, 0.0]
+    contact_model: hydroelastic
+    peg_hydroelastic_modulus_Pa: 5.0e6
+    hydroelastic_margin_m: 1.0e-5
+    hunt_crossley_dissipation_s_per_m: 5.0
+    friction_coefficient: 0.2
+  task:
+    period_s: 0.004
+    approach_height_m: 0.003
+    approach_speed_m_per_s: 0.02
+    descent_speed_m_per_s: 0.005
+    contact_threshold_N: 1.0
+    insertion_force_N: 5.0
+    compliant_directions: [x, y, rx, ry]
+    entry_depth_m: 0.0025
+    target_depth_m: 0.006
+    jam_progress_m: 0.0002
+    jam_window_s: 1.0
+    contact_timeout_s: 2.0
+    spiral_after_s: 0.3
+    spiral_pitch_m: 0.001
+    spiral_speed_m_per_s: 0.005
+    spiral_max_radius_m: 0.004
+    spiral_drop_m: 0.0003
+    max_force_N: 30.0
+    time_limit_s: 6.0
+  assembly_metrics:
+    target_depth_m: 0.006
+    time_limit_s: 6.0
+    max_force_N: 30.0
+    contact_threshold_N: 0.5
+    impact_window_s: 0.1
+    jam_window_s: 1.0
+    jam_progress_m: 0.0002
+    jam_force_N: 2.0
+  gain_design:
+    damping_ratio: [0.3, 0.3, 0.3]
+    domain: discrete
+  health:
+    penetration_fraction_of_clearance: 0.25

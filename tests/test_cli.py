@@ -27,7 +27,8 @@ def _cli(*args, timeout=300):
                           capture_output=True, text=True, timeout=timeout, cwd=REPO)
 
 
-@pytest.mark.parametrize("name", ["Defaults", "OneOfEverything", "OneOfEverythingFmu"])
+@pytest.mark.parametrize("name", ["Defaults", "OneOfEverything", "OneOfEverythingFmu",
+                                  "OneOfEverythingAssembly"])
 def test_run_writes_every_result(tmp_path, name):
     out = tmp_path / name
     proc = _cli("run", TEST_FILE, "--scenario", name, "--scenario_text", "{duration_s: 0.4}",
