@@ -9,6 +9,7 @@ scenarios/assembly_guided_spring_compliance.yaml with a few fields changed
 
     PYTHONPATH=$PWD python3 studies/assembly_study.py offset tilt --out /tmp/study
     PYTHONPATH=$PWD python3 studies/assembly_study.py guided --out /tmp/study
+    PYTHONPATH=$PWD python3 studies/assembly_study.py report --out /tmp/study  # tables, plots
 """
 
 import argparse
@@ -118,15 +119,98 @@ def _run_point(point, out):
     return row
 
 
+def _cell(row):
+    if row.get("status") == "error":
+        return "error"
+    if row["success"] is True or row["success"] == "True":
+        text = f"ok {row['insertion_time_s']:.2f} s, {row['peak_contact_force_N']:.1f} N"
+    else:
+        why = row.get("task_jam_reason") if isinstance(row.get("task_jam_reason"), str) else None
+        text = f"**fail** ({why or row['task_phase']}), {row['peak_contact_force_N']:.1f} N"
+    if isinstance(row.get("health_failed"), str) and row["health_failed"]:
+        text += f" [health: {row['health_failed']}]"
+    return text
+
+
+def report(out, figures):
+    """Markdown tables of the studies and the success plots (docs/figures/)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    for study, axis, label in (("offset", "offset_mm", "lateral offset (mm)"),
+                               ("tilt", "tilt_rad", "tilt about y (rad)")):
+        path = out / f"{study}.csv"
+        if not path.is_file():
+            continue
+        table = pd.read_csv(path)
+        table["success"] = table["success"].astype(str) == "True"
+        fig, axes = plt.subplots(1, len(CLEARANCES_MM), figsize=(10, 3.4), sharey=True)
+        for ax, c in zip(axes, CLEARANCES_MM):
+            sub = table[table.clearance_mm == c]
+            print(f"\n{study}, clearance {c} mm\n")
+            values = sorted(sub[axis].unique())
+            print("| controller | " + " | ".join(f"{v:g}" for v in values) + " |")
+            print("|---" * (len(values) + 1) + "|")
+            for k, ctl in enumerate(CONTROLLERS):
+                rows = sub[sub.controller == ctl].set_index(axis)
+                print(f"| {ctl} | " + " | ".join(_cell(rows.loc[v]) for v in values) + " |")
+                ax.plot(rows.index, rows["success"].astype(float) + 0.03 * (k - 1.5), "o-",
+                        label=ctl)
+            ax.set_title(f"clearance {c} mm")
+            ax.set_xlabel(label)
+            ax.set_yticks([0, 1], ["fail", "success"])
+            ax.grid(True, alpha=0.3)
+        axes[0].legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(Path(figures) / f"assembly_{study}_success.png", dpi=110)
+        plt.close(fig)
+        # Insertion time and peak lateral force of the successful runs.
+        fig, axes = plt.subplots(1, 2, figsize=(10, 3.4))
+        for ctl in CONTROLLERS:
+            for c, style in zip(CLEARANCES_MM, ("o-", "s--")):
+                rows = table[(table.controller == ctl) & (table.clearance_mm == c)]
+                ok = rows[rows.success]
+                axes[0].plot(ok[axis], ok["insertion_time_s"], style, label=f"{ctl} {c} mm")
+                axes[1].plot(rows[axis], rows["peak_lateral_force_N"], style,
+                             label=f"{ctl} {c} mm")
+        axes[0].set_ylabel("insertion time (s), successful runs")
+        axes[1].set_ylabel("peak lateral force, sensor (N)")
+        for ax in axes:
+            ax.set_xlabel(label)
+            ax.grid(True, alpha=0.3)
+        axes[1].legend(fontsize=7, ncol=2)
+        fig.tight_layout()
+        fig.savefig(Path(figures) / f"assembly_{study}_time_force.png", dpi=110)
+        plt.close(fig)
+    path = out / "guided.csv"
+    if path.is_file():
+        table = pd.read_csv(path)
+        print("\nguided spring\n")
+        print("| run | designed gain (N s/m) | peak contact force (N) | contact phases | "
+              "rebound | force settling (s) | max x/y deviation (mm) |")
+        print("|---|---|---|---|---|---|---|")
+        for _, r in table.iterrows():
+            print(f"| {r['scenario']} | {r['designed'] if isinstance(r['designed'], str) else '-'}"
+                  f" | {r['peak_contact_force_N']:.3f} | {int(r['contact_onsets'])} | "
+                  f"{100 * r['force_rebound_fraction']:.0f} % | {r['force_settling_time_s']:.3f} | "
+                  f"{1e3 * r['max_xy_deviation_m']:.3f} |")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("studies", nargs="+", choices=["offset", "tilt", "guided"])
+    parser.add_argument("studies", nargs="+", choices=["offset", "tilt", "guided", "report"])
+    parser.add_argument("--figures", default=str(ROOT / "docs" / "figures"))
     parser.add_argument("--out", required=True)
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for study in args.studies:
+        if study == "report":
+            report(out, args.figures)
+            continue
         points = [(p, str(out)) for p in _points(study)]
         with ProcessPoolExecutor(args.workers) as pool:
             rows = list(pool.map(run_point, points))
