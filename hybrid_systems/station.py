@@ -270,7 +270,9 @@ def _AddContactMonitor(b: _Build):
         monitor = b.native_env.AddContactForceMonitor(builder=b.builder, plant=b.plant)
     b.systems["contact_monitor"] = monitor
     b.contact_port = monitor.GetOutputPort("F_contact_W")
-    if isinstance(env, cfg.PegInHole):
+    if isinstance(env, cfg.PegInHole) and env.contact_model == "point":
+        # Point contact only: hydroelastic contacts have a pressure field, no
+        # depth (the clearance check then does not run; docs/health.md).
         b.systems["penetration_monitor"] = b.native_env.AddPenetrationMonitor(
             builder=b.builder, plant=b.plant)
 

@@ -4,7 +4,7 @@
 # least-damped pole of the sampled force row at damping ratio 1, K_e from the
 # environment: the 1000 N/m spring in series with the 1e5 N/m contact, 990.1 N/m),
 # beside the classical hybrid scheme with its own D design, and the trial-and-error
-# B = 40 N s/m (the Fig. 4 analogue). Results: docs/assembly.md section 5.
+# B = 40 N s/m (the analogue of Fig. 3, D = 40). Results: docs/assembly.md section 5.
 guided_spring_admittance_designed:
   description: "Fig. 5 experiment, admittance: M = 1 kg, B designed (sampled, ratio 1)"
   duration_s: 3.0
@@ -58,7 +58,7 @@ guided_spring_impedance_designed:
     damping_ratio: [1.0]
     domain: discrete
 guided_spring_impedance_trial_and_error:
-  description: "Fig. 4 analogue: impedance with B = 40 N s/m (natural mass 1.2 kg): bounces"
+  description: "Fig. 3 analogue (D = 40): impedance with B = 40 N s/m (natural mass 1.2 kg), trial and error"
   duration_s: 3.0
   velocity_loop: !IdealVelocityLoop {}
   controller: !ImpedanceController
@@ -76,7 +76,7 @@ guided_spring_impedance_trial_and_error:
   reference: {direction: [0.0, 0.0, -1.0], speed_m_per_s: 0.03, distance_m: 0.008}
   environment: !GuidedSpring {stiffness_N_per_m: 1000.0, gap_m: 0.005}
 guided_spring_admittance_trial_and_error:
-  description: "Fig. 4 analogue: admittance with B = 40 N s/m, M = 1 kg: bounces"
+  description: "Fig. 3 analogue (D = 40): admittance with B = 40 N s/m, M = 1 kg, trial and error"
   duration_s: 3.0
   velocity_loop: !IdealVelocityLoop {}
   controller: !AdmittanceController

@@ -54,6 +54,18 @@ def _points(study):
                 for tilt in TILTS_RAD:
                     yield dict(study=study, controller=ctl, clearance_mm=c, offset_mm=0.0,
                                tilt_rad=tilt)
+    elif study == "tilt_rot":
+        # The tilt study at 0.1 mm with the tool's rotations about x and y compliant too.
+        for ctl in CONTROLLERS:
+            for tilt in TILTS_RAD:
+                yield dict(study=study, controller=ctl, clearance_mm=0.1, offset_mm=0.0,
+                           tilt_rad=tilt, compliant=["x", "y", "rx", "ry"])
+    elif study == "hydro":
+        # Spot checks of the offset study with hydroelastic contact (clearance 0.1 mm).
+        for ctl in CONTROLLERS:
+            for dx in (0.0, 1.0, 2.0):
+                yield dict(study=study, controller=ctl, clearance_mm=0.1, offset_mm=dx,
+                           tilt_rad=0.0, contact_model="hydroelastic")
     elif study == "guided":
         for name in GUIDED:
             yield dict(study=study, scenario=name)
@@ -70,7 +82,11 @@ def _scenario(point):
     env.clearance_m = 1e-3 * point["clearance_mm"]
     env.lateral_offset_m = [1e-3 * point["offset_mm"], 0.0]
     env.tilt_rad = [0.0, point["tilt_rad"]]
-    if point["study"] == "tilt":
+    if "contact_model" in point:
+        env.contact_model = point["contact_model"]
+    if "compliant" in point:
+        task.compliant_directions = list(point["compliant"])
+    if point["study"] in ("tilt", "tilt_rot"):
         # Tilt needs depth: a 12 mm hole, 10 mm target (docs/assembly.md section 4).
         env.hole_depth_m = 0.012
         task.target_depth_m = s.assembly_metrics.target_depth_m = 0.010
@@ -122,7 +138,7 @@ def _run_point(point, out):
 def _cell(row):
     if row.get("status") == "error":
         return "error"
-    if row["success"] is True or row["success"] == "True":
+    if bool(row["success"]):
         text = f"ok {row['insertion_time_s']:.2f} s, {row['peak_contact_force_N']:.1f} N"
     else:
         why = row.get("task_jam_reason") if isinstance(row.get("task_jam_reason"), str) else None
@@ -139,6 +155,27 @@ def report(out, figures):
     import matplotlib.pyplot as plt
 
     out = Path(out)
+    path = out / "hydro.csv"
+    if path.is_file():
+        table = pd.read_csv(path)
+        print("\nhydroelastic spot checks, clearance 0.1 mm\n")
+        print("| controller | offset (mm) | result | impact (N) | peak lateral (N) | realtime rate |")
+        print("|---|---|---|---|---|---|")
+        for _, r in table.iterrows():
+            print(f"| {r['controller']} | {r['offset_mm']:g} | {_cell(r)} | "
+                  f"{r['impact_force_N']:.1f} | {r['peak_lateral_force_N']:.2f} | "
+                  f"{r['realtime_rate']:.2f} |")
+    path = out / "tilt_rot.csv"
+    if path.is_file():
+        table = pd.read_csv(path)
+        table["success"] = table["success"].astype(str) == "True"
+        print("\ntilt, clearance 0.1 mm, x, y, rx, ry compliant\n")
+        values = sorted(table["tilt_rad"].unique())
+        print("| controller | " + " | ".join(f"{v:g}" for v in values) + " |")
+        print("|---" * (len(values) + 1) + "|")
+        for ctl in CONTROLLERS:
+            rows = table[table.controller == ctl].set_index("tilt_rad")
+            print(f"| {ctl} | " + " | ".join(_cell(rows.loc[v]) for v in values) + " |")
     for study, axis, label in (("offset", "offset_mm", "lateral offset (mm)"),
                                ("tilt", "tilt_rad", "tilt about y (rad)")):
         path = out / f"{study}.csv"
@@ -200,7 +237,7 @@ def report(out, figures):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("studies", nargs="+", choices=["offset", "tilt", "guided", "report"])
+    parser.add_argument("studies", nargs="+", choices=["offset", "tilt", "tilt_rot", "guided", "hydro", "report"])
     parser.add_argument("--figures", default=str(ROOT / "docs" / "figures"))
     parser.add_argument("--out", required=True)
     parser.add_argument("--workers", type=int, default=2)

@@ -181,8 +181,9 @@ class PegPenetrationMonitor(LeafSystem):
     With compliant point contact the depth is the force over the stiffness; a
     wall penetration that approaches the clearance means the simulated
     clearance no longer exists. Hydroelastic contacts report no depth (their
-    pressure field replaces it): NaN while any is active, the check then
-    skips those samples. No state: computed only when evaluated (a logger).
+    pressure field replaces it): the station adds this monitor for point
+    contact only; should one be active anyway, the output is NaN (the check
+    skips those samples). No state: computed only when evaluated (a logger).
     """
 
     def __init__(self, *, peg_geometry_id, wall_geometry_ids):
