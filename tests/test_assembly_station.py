@@ -218,6 +218,9 @@ def test_run_scenario_inserts_like_the_hand_wired_rig(tmp_path):
     a = result.metrics["assembly"]
     assert a["success"] and a["task_phase"] == "done" and a["contact_model"] == "point"
     assert result.metrics["health"]["clearance_penetration"]["passed"]
+    # The depth column starts gap_m above the nominal entrance (the peg tip is the TCP).
+    assert result.signals["insertion_depth_m"].iloc[0] == pytest.approx(-0.004, abs=1e-9)
+    assert result.signals["insertion_depth_m"].max() == pytest.approx(a["max_depth_m"])
     phases = result.signals["task_state"].to_numpy()
     assert np.all(np.diff(phases) >= 0) and 1 in phases and phases[-1] == 3
 
