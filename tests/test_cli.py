@@ -28,7 +28,8 @@ def _cli(*args, timeout=300):
 
 
 @pytest.mark.parametrize("name", ["Defaults", "OneOfEverything", "OneOfEverythingFmu",
-                                  "OneOfEverythingSerialArm"])
+                                  "OneOfEverythingSerialArm",
+                                  "OneOfEverythingAssembly"])
 def test_run_writes_every_result(tmp_path, name):
     out = tmp_path / name
     proc = _cli("run", TEST_FILE, "--scenario", name, "--scenario_text", "{duration_s: 0.4}",
