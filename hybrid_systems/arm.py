@@ -98,8 +98,9 @@ def _check_model_file(path: Path):
             f"arm model file {path}: root element <{root.tag}>; expected <robot> (URDF) or <sdf>")
 
 
-def add_yumi_right_arm(plant, *, model_path=None, weld_to_world=True, X_WB=None,
-                       model_name=None):
+def add_yumi_right_arm(plant: "MultibodyPlant", *, model_path: "Optional[PathLike]" = None,
+                       weld_to_world: "bool" = True, X_WB: "Optional[RigidTransform]" = None,
+                       model_name: "Optional[str]" = None) -> "ModelInstanceIndex":
     """Parses the YuMi right arm into ``plant`` (not yet finalized).
 
     Returns the arm's ModelInstanceIndex. The body frame is welded to the world
@@ -143,7 +144,9 @@ def add_yumi_right_arm(plant, *, model_path=None, weld_to_world=True, X_WB=None,
     return instance
 
 
-def yumi_tcp_pose(q, *, X_WB=None, model_path=None, frame_name: str = TCP_FRAME_NAME):
+def yumi_tcp_pose(q: "ArrayLike", *, X_WB: "Optional[RigidTransform]" = None,
+                  model_path: "Optional[PathLike]" = None,
+                  frame_name: str = TCP_FRAME_NAME) -> "RigidTransform":
     """X_WT of the YuMi right arm at joint positions ``q`` (7), for use BEFORE Finalize().
 
     Environments are placed relative to the initial TCP pose before the

@@ -178,7 +178,7 @@ class ResolvedScenario:
     q0_requested: Optional[np.ndarray] = None
 
 
-def add_robot_arm(plant, scenario: cfg.Scenario):
+def add_robot_arm(plant: "MultibodyPlant", scenario: cfg.Scenario):
     """Adds the scenario's robot to an unfinalized plant: (model instance, ArmInfo or None).
 
     A SerialArm gives its ``serial_arm.ArmInfo`` (chain, limits, sensor weld,
@@ -199,7 +199,7 @@ def add_robot_arm(plant, scenario: cfg.Scenario):
     return add_yumi_right_arm(plant), None
 
 
-def add_robot(plant, scenario: cfg.Scenario):
+def add_robot(plant: "MultibodyPlant", scenario: cfg.Scenario):
     """Adds the scenario's robot to an unfinalized plant; returns its model instance."""
     return add_robot_arm(plant, scenario)[0]
 

@@ -360,7 +360,8 @@ def _check_posture_optimization(c, scenario):
               f"{list(scenario.controller.task_directions)})")
 
 
-def validate_scenario(scenario, *, scenario_dir=None):
+def validate_scenario(scenario: "Scenario", *,
+                      scenario_dir: "Optional[PathLike]" = None) -> "list[Problem]":
     """Returns every semantic problem of a loaded scenario (empty list: valid)."""
     c = _Checker()
     n = num_joints(scenario)
@@ -717,7 +718,7 @@ def _read_raw(filename=None, data=None):
         raise ScenarioError(filename=filename, problems=[Problem("", f"not valid YAML: {exc}")])
 
 
-def list_scenarios(filename):
+def list_scenarios(filename: "PathLike") -> "list[tuple[str, str]]":
     """Names and descriptions of the scenarios in a file, in file order."""
     path = Path(filename)
     if not path.exists():
@@ -774,8 +775,9 @@ def _dump_tagged(node):
     return yaml.dump(node, Dumper=_TaggedDumper, default_flow_style=True, sort_keys=False)
 
 
-def load_scenario(filename, scenario_name=None, *, scenario_text=None, validate=True,
-                  allow_unstable_coupling=False):
+def load_scenario(filename: "PathLike", scenario_name: "Optional[str]" = None, *,
+                  scenario_text: "Optional[str]" = None, validate: "bool" = True,
+                  allow_unstable_coupling: "bool" = False) -> "tuple[Scenario, str, Path]":
     """Loads one scenario of a YAML file (and applies ``scenario_text`` overrides).
 
     ``scenario_name`` may be omitted when the file holds exactly one scenario.
@@ -831,6 +833,6 @@ def load_scenario(filename, scenario_name=None, *, scenario_text=None, validate=
     return scenario, scenario_name, scenario_dir
 
 
-def dump_scenario(scenario, name):
+def dump_scenario(scenario: "Scenario", name: "str") -> "str":
     """YAML text of a whole scenario (defaults filled in) under ``name``; loadable again."""
     return yaml_dump_typed(data=scenario, child_name=name)

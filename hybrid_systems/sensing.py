@@ -325,9 +325,12 @@ def _body_index(i):
     return BodyIndex(i)
 
 
-def AddWristForceTorqueSensor(*, builder, plant, config, model_instance=None,
-                              weld_joint_name="ft_sensor_weld", tcp_frame_name="tcp",
-                              name="wrist_ft_sensor"):
+def AddWristForceTorqueSensor(*, builder: "DiagramBuilder", plant: "MultibodyPlant",
+                              config: "FtSensorConfig",
+                              model_instance: "ModelInstanceIndex" = None,
+                              weld_joint_name: "str" = "ft_sensor_weld",
+                              tcp_frame_name: "str" = "tcp",
+                              name: "str" = "wrist_ft_sensor") -> "WristForceTorqueSensor":
     """Adds a :class:`WristForceTorqueSensor` and connects it to the plant's ports
     of the same names (reaction_forces, body_poses, body_spatial_velocities,
     body_spatial_accelerations). Returns the sensor; read its ``F_TCP_W_measured``."""

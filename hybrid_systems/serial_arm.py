@@ -261,7 +261,8 @@ def _downstream_bodies(plant, joints, root_body):
     return out
 
 
-def add_serial_arm(plant, config, *, X_WB=None, model_name=None):
+def add_serial_arm(plant: "MultibodyPlant", config: "SerialArmConfig", *,
+                   X_WB: "Optional[RigidTransform]" = None, model_name: "Optional[str]" = None):
     """Parses the arm of ``config`` into ``plant`` (not yet finalized) and checks its chain.
 
     Parameters

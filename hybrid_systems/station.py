@@ -385,7 +385,9 @@ def _AddVisualization(b: _Build, meshcat):
 # The station
 
 
-def MakeHybridStation(scenario, *, scenario_dir=None, meshcat=None,
+def MakeHybridStation(scenario: "Scenario | ResolvedScenario", *,
+                      scenario_dir: "Optional[PathLike]" = None,
+                      meshcat: "Optional[Meshcat]" = None,
                       parser_preload_callback: Optional[Callable] = None,
                       parser_prefinalize_callback: Optional[Callable] = None,
                       prebuild_callback: Optional[Callable] = None,

@@ -422,8 +422,11 @@ def _evaluate(A, P, K, D, period_s):
     return entry
 
 
-def design_force_damping(*, J, time_constants_s, stiffness_N_per_m, damping_ratio,
-                         velocity_feedback, force_directions, task_directions, period_s=None):
+def design_force_damping(*, J: "ArrayLike", time_constants_s: "ArrayLike",
+                         stiffness_N_per_m: "ArrayLike", damping_ratio: "ArrayLike",
+                         velocity_feedback: "ArrayLike", force_directions: "Sequence[str]",
+                         task_directions: "Sequence[str]",
+                         period_s: "Optional[float]" = None) -> "DesignResult":
     """D per force-controlled direction for a target damping ratio (generalized eigenvalues).
 
     Parameters
@@ -472,10 +475,13 @@ def design_force_damping(*, J, time_constants_s, stiffness_N_per_m, damping_rati
         discrete_D_N_s_per_m=None if D_disc is None else list(D_disc), designs=designs)
 
 
-def design_force_damping_at(plant, context, *, model_instance, tcp_frame="tcp",
-                            time_constants_s, stiffness_N_per_m, damping_ratio,
-                            velocity_feedback=0.0, force_directions=("z",),
-                            task_directions=DIRECTION_NAMES, period_s=None):
+def design_force_damping_at(plant: "MultibodyPlant", context: "Context", *,
+                            model_instance: "ModelInstanceIndex", tcp_frame: "str" = "tcp",
+                            time_constants_s: "ArrayLike", stiffness_N_per_m: "ArrayLike",
+                            damping_ratio: "ArrayLike", velocity_feedback: "ArrayLike" = 0.0,
+                            force_directions: "Sequence[str]" = ("z", ),
+                            task_directions: "Sequence[str]" = DIRECTION_NAMES,
+                            period_s: "Optional[float]" = None) -> "DesignResult":
     """:func:`design_force_damping` at the posture of a plant's context.
 
     The Jacobian is Drake's: the spatial velocity Jacobian of the origin of

@@ -449,8 +449,9 @@ class ImpedanceVelocityController(_CompliantVelocityController):
         discrete_state.get_mutable_vector(self._command_index).SetFromVector(command)
 
 
-def MakeCompliantController(plant, config, *, model_instance=None, time_constants_s=None,
-                            q_rest=None):
+def MakeCompliantController(plant: "MultibodyPlant", config: "ControllerConfig", *,
+                            model_instance: "ModelInstanceIndex" = None,
+                            time_constants_s: "ArrayLike" = None, q_rest=None):
     """The controller system for ``config`` (AdmittanceController or ImpedanceController)."""
     if isinstance(config, AdmittanceController):
         cls = AdmittanceVelocityController
@@ -464,8 +465,10 @@ def MakeCompliantController(plant, config, *, model_instance=None, time_constant
                q_rest=q_rest)
 
 
-def AddCompliantController(*, builder, plant, model_instance, controller_config, switch_config,
-                           reference_config, time_constants_s, q0, fixed_selection=None,
+def AddCompliantController(*, builder: "DiagramBuilder", plant: "MultibodyPlant",
+                           model_instance: "ModelInstanceIndex", controller_config, switch_config,
+                           reference_config, time_constants_s: "ArrayLike",
+                           q0: "Optional[ArrayLike]", fixed_selection=None,
                            fixed_desired_wrench_W=None, name_prefix="compliant"):
     """As :func:`hybrid_systems.control.systems.AddHybridController`, with the
     admittance or impedance controller in place of the hybrid one.

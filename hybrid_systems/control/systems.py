@@ -680,9 +680,14 @@ class HybridControllerSystems:
     X_WT0: Optional[RigidTransform] = None
 
 
-def AddHybridController(*, builder, plant, model_instance, controller_config, switch_config,
-                        reference_config, time_constants_s, q0, fixed_selection=None,
-                        fixed_desired_wrench_W=None, X_WT0=None,
+def AddHybridController(*, builder: "DiagramBuilder", plant: "MultibodyPlant",
+                        model_instance: "ModelInstanceIndex",
+                        controller_config: "ControllerConfig",
+                        switch_config: "Optional[ContactSwitchConfig]",
+                        reference_config: "Optional[CartesianApproach]",
+                        time_constants_s: "ArrayLike", q0: "Optional[ArrayLike]",
+                        fixed_selection=None, fixed_desired_wrench_W=None,
+                        X_WT0: "Optional[RigidTransform]" = None,
                         name_prefix="hybrid") -> "HybridControllerSystems":
     """Adds the controller, the contact switch and the reference, connected among themselves.
 
@@ -747,8 +752,9 @@ def AddHybridController(*, builder, plant, model_instance, controller_config, sw
     return systems
 
 
-def ConnectHybridController(*, builder, systems, estimated_state, F_TCP_W_measured,
-                            velocity_command):
+def ConnectHybridController(*, builder: "DiagramBuilder", systems: "HybridControllerSystems",
+                            estimated_state: "OutputPort", F_TCP_W_measured: "OutputPort",
+                            velocity_command: "InputPort") -> "None":
     """Wires the systems of :func:`AddHybridController` to the arm and the sensor.
 
     ``estimated_state``: the arm's state output (2n); ``F_TCP_W_measured``:

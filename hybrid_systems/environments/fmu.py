@@ -439,8 +439,11 @@ class FmuEnvironment(LeafSystem):
         self.close()
 
 
-def AddFmuEnvironment(*, builder, plant, config, X_WT0, scenario_dir=None,
-                      tcp_frame_name=TCP_FRAME_NAME, name="fmu_environment"):
+def AddFmuEnvironment(*, builder: "DiagramBuilder", plant: "MultibodyPlant",
+                      config: "FmuEnvironmentConfig", X_WT0: "Optional[RigidTransform]",
+                      scenario_dir: "Optional[PathLike]" = None,
+                      tcp_frame_name: "str" = TCP_FRAME_NAME,
+                      name: "str" = "fmu_environment") -> "FmuEnvironment":
     """Adds an :class:`FmuEnvironment` and connects it to the plant by port name.
 
     ``plant_state`` comes from the plant's ``state`` output (the whole

@@ -314,8 +314,9 @@ def _tool_tip_geometry(plant, scene_graph, tool_body_name, tool_geometry_name):
                       value=tool_geometry_name, allowed=names)
 
 
-def tool_tip_contact_properties(*, stiffness_N_per_m, damping_N_s_per_m, friction_coefficient,
-                                reference_force_N):
+def tool_tip_contact_properties(*, stiffness_N_per_m: "ArrayLike", damping_N_s_per_m: "float",
+                                friction_coefficient: "float",
+                                reference_force_N: "float") -> "ProximityProperties":
     """Proximity properties that give a tool-tip/environment pair EXACTLY the stiffness k.
 
     Drake combines the two sides' point stiffnesses in series, so a geometry
@@ -335,9 +336,10 @@ def tool_tip_contact_properties(*, stiffness_N_per_m, damping_N_s_per_m, frictio
                                       friction_coefficient=mu, reference_force_N=f_ref)
 
 
-def SetToolTipContactProperties(*, plant, scene_graph, properties,
-                                tool_body_name=GRIPPER_BODY_NAME,
-                                tool_geometry_name=TOOL_TIP_GEOMETRY_NAME):
+def SetToolTipContactProperties(*, plant: "MultibodyPlant", scene_graph: "SceneGraph",
+                                properties: "ProximityProperties",
+                                tool_body_name: "str" = GRIPPER_BODY_NAME,
+                                tool_geometry_name: "str" = TOOL_TIP_GEOMETRY_NAME) -> "None":
     """Replaces the tool tip's proximity properties (before ``plant.Finalize()``).
 
     ``properties``: from :func:`tool_tip_contact_properties`, the same ones
@@ -349,7 +351,8 @@ def SetToolTipContactProperties(*, plant, scene_graph, properties,
                                 properties)
 
 
-def AddGuideAxisContactForce(*, builder, plant, environment):
+def AddGuideAxisContactForce(*, builder: "DiagramBuilder", plant: "MultibodyPlant",
+                             environment: "NativeEnvironment") -> "Diagram":
     """The ground-truth contact force of a FRICTIONLESS guided spring, in C++ only.
 
     Without friction the tool can only push the plate along the contact
@@ -405,9 +408,10 @@ def _frame_with_z_along(normal_W):
 # entry points
 
 
-def AddGuidedSpring(*, plant, config, X_WT0=None, scene_graph=None,
-                    tool_body_name=GRIPPER_BODY_NAME,
-                    tool_geometry_name=TOOL_TIP_GEOMETRY_NAME):
+def AddGuidedSpring(*, plant: "MultibodyPlant", config: "GuidedSpring",
+                    X_WT0: "Optional[RigidTransform]" = None, scene_graph: "SceneGraph" = None,
+                    tool_body_name: "str" = GRIPPER_BODY_NAME,
+                    tool_geometry_name: "str" = TOOL_TIP_GEOMETRY_NAME) -> "NativeEnvironment":
     """Adds the paper's guided spring: a plate on a vertical guide, held by K_e.
 
     Model (model instance ``guided_spring``):
@@ -496,8 +500,9 @@ def AddGuidedSpring(*, plant, config, X_WT0=None, scene_graph=None,
         spring_nominal_position_m=nominal, tool_body_name=tool_body_name)
 
 
-def AddWall(*, plant, config, X_WT0=None, scene_graph=None, tool_body_name=GRIPPER_BODY_NAME,
-            tool_geometry_name=TOOL_TIP_GEOMETRY_NAME):
+def AddWall(*, plant: "MultibodyPlant", config: "Wall", X_WT0: "Optional[RigidTransform]" = None,
+            scene_graph: "SceneGraph" = None, tool_body_name: "str" = GRIPPER_BODY_NAME,
+            tool_geometry_name: "str" = TOOL_TIP_GEOMETRY_NAME) -> "NativeEnvironment":
     """Adds a fixed wall: a box welded to the world with a compliant face.
 
     The box (``size_m``: along the face, along the face, thickness) has its

@@ -314,8 +314,10 @@ def _point_properties(stiffness, damping, mu):
     return props
 
 
-def AddPegInHole(*, plant, scene_graph, config, X_WT0=None, tool_body_name=GRIPPER_BODY_NAME,
-                 tcp_frame_name=TCP_FRAME_NAME):
+def AddPegInHole(*, plant: "MultibodyPlant", scene_graph: "SceneGraph", config: "PegInHole",
+                 X_WT0: "Optional[RigidTransform]" = None,
+                 tool_body_name: "str" = GRIPPER_BODY_NAME,
+                 tcp_frame_name: "str" = TCP_FRAME_NAME):
     """Adds the peg (welded to the tool body) and the hole fixture; before Finalize.
 
     Parameters

@@ -419,8 +419,9 @@ def _default_workers():
         return os.cpu_count() or 1
 
 
-def run_sweep(resolved, out_dir, *, workers=None, dask=None, resume=False, keep_signals=False,
-              progress=True, task_fn=run_point, table_interval_s=2.0):
+def run_sweep(resolved, out_dir: "PathLike", *, workers: "Optional[int]" = None,
+              dask: "Optional[str]" = None, resume: "bool" = False, keep_signals: "bool" = False,
+              progress: "bool" = True, task_fn=run_point, table_interval_s=2.0) -> "SweepSummary":
     """Runs a resolved sweep into ``out_dir``; returns a SweepSummary.
 
     ``workers``: local worker processes (default: the CPUs this process may

@@ -359,7 +359,7 @@ def _value_for(problem_path, assignments):
     return None, None
 
 
-def resolve_sweep(spec, *, scenario_text=None):
+def resolve_sweep(spec, *, scenario_text: "Optional[str]" = None) -> "ResolvedSweep":
     """Every point of ``spec`` resolved to a whole, valid scenario.
 
     ``scenario_text`` adds overrides on top of the sweep's ``overrides`` (as

@@ -608,7 +608,7 @@ def list_sweeps(filename):
             for k, v in raw.items()]
 
 
-def load_sweep(filename, sweep_name=None):
+def load_sweep(filename: "PathLike", sweep_name: "Optional[str]" = None) -> "SweepSpec":
     """Loads one sweep of a sweep file (``sweep_name`` may be omitted for a single one)."""
     raw = _read_file(filename)
     names = [str(k) for k in raw]

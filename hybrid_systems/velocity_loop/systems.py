@@ -143,7 +143,9 @@ def actuator_permutation(plant, model_instance):
     return P
 
 
-def set_consistent_arm_state(*, plant, model_instance, velocity_loop, root_context, q, v, q0):
+def set_consistent_arm_state(*, plant: "MultibodyPlant", model_instance: "ModelInstanceIndex",
+                             velocity_loop: "Diagram", root_context: "Context", q: "ArrayLike",
+                             v: "ArrayLike", q0: "Optional[ArrayLike]") -> "None":
     """Puts the arm at (q, v) in the plant AND in the velocity loop's reference state.
 
     ``velocity_loop`` is the Diagram of :func:`AddVelocityControlledArm`
@@ -212,8 +214,11 @@ def arm_joint_inertia(q0=None, *, model_path=None, arm=None):
     return joint_inertia_diagonal(scratch, context, instance)
 
 
-def ConfigureArmServos(*, plant, model_instance, config, q0=None, model_path=None,
-                       joint_inertia=None, field_prefix="velocity_loop"):
+def ConfigureArmServos(*, plant: "MultibodyPlant", model_instance: "ModelInstanceIndex",
+                       config: "VelocityLoopConfig", q0: "Optional[ArrayLike]" = None,
+                       model_path: "Optional[PathLike]" = None,
+                       joint_inertia: "Optional[ArrayLike]" = None,
+                       field_prefix: "str" = "velocity_loop") -> "ServoDesign":
     """Sets the implicit PD gains (and effort limits) of the arm's actuators.
 
     Call BEFORE ``plant.Finalize()``. The gains come from the config kind:
@@ -280,8 +285,10 @@ def ConfigureArmServos(*, plant, model_instance, config, q0=None, model_path=Non
                        effort_limits_N_m=np.array([a.effort_limit() for a in actuators]))
 
 
-def AddVelocityControlledArm(*, builder, plant, model_instance, config, q0=None,
-                             field_prefix="velocity_loop"):
+def AddVelocityControlledArm(*, builder: "DiagramBuilder", plant: "MultibodyPlant",
+                             model_instance: "ModelInstanceIndex", config: "VelocityLoopConfig",
+                             q0: "Optional[ArrayLike]" = None,
+                             field_prefix: "str" = "velocity_loop") -> "VelocityControlledArm":
     """Adds the "velocity_loop" Diagram and wires it to the plant's arm.
 
     Call AFTER ``plant.Finalize()`` (and after ConfigureArmServos before it).
