@@ -207,20 +207,17 @@ def _AddController(b: _Build):
     if s.task is not None:
         _AddTaskController(b)
         return
-    compliant = isinstance(s.controller, (cfg.AdmittanceController, cfg.ImpedanceController))
-    if compliant:
-        from hybrid_systems.control.compliance_systems import AddCompliantController
-        parts = AddCompliantController(
-            builder=b.builder, plant=b.plant, model_instance=b.robot,
-            controller_config=s.controller, switch_config=s.contact_switch,
-            reference_config=s.reference, time_constants_s=b.resolved.time_constants_assumed_s,
-            q0=b.resolved.q0, name_prefix="")
-    else:
-        parts = AddHybridController(
-            builder=b.builder, plant=b.plant, model_instance=b.robot,
-            controller_config=s.controller, switch_config=s.contact_switch,
-            reference_config=s.reference, time_constants_s=b.resolved.time_constants_assumed_s,
-            q0=b.resolved.q0, X_WT0=b.X_WT0, name_prefix="")
+    factory, X_WT0 = None, b.X_WT0
+    if isinstance(s.controller, (cfg.AdmittanceController, cfg.ImpedanceController)):
+        # The same Add step with the admittance or impedance law; its reference
+        # starts from its own TCP kinematics (its tcp_frame).
+        from hybrid_systems.control.compliance_systems import MakeCompliantController
+        factory, X_WT0 = MakeCompliantController, None
+    parts = AddHybridController(
+        builder=b.builder, plant=b.plant, model_instance=b.robot,
+        controller_config=s.controller, switch_config=s.contact_switch,
+        reference_config=s.reference, time_constants_s=b.resolved.time_constants_assumed_s,
+        q0=b.resolved.q0, X_WT0=X_WT0, name_prefix="", controller_factory=factory)
     ConnectHybridController(builder=b.builder, systems=parts, estimated_state=b.arm.state,
                             F_TCP_W_measured=b.force_port,
                             velocity_command=b.arm.velocity_command)

@@ -469,62 +469,17 @@ def AddCompliantController(*, builder: "DiagramBuilder", plant: "MultibodyPlant"
                            model_instance: "ModelInstanceIndex", controller_config, switch_config,
                            reference_config, time_constants_s: "ArrayLike",
                            q0: "Optional[ArrayLike]", fixed_selection=None,
-                           fixed_desired_wrench_W=None, name_prefix="compliant"):
-    """As :func:`hybrid_systems.control.systems.AddHybridController`, with the
-    admittance or impedance controller in place of the hybrid one.
-
-    Adds the controller (:func:`MakeCompliantController`), the experiment's
-    :class:`~hybrid_systems.control.systems.CartesianApproachReference` from
-    the TCP pose at ``q0`` and, with ``switch_config``, a
-    :class:`~hybrid_systems.control.systems.ContactSwitch` (else constant
-    ``fixed_selection`` / ``fixed_desired_wrench_W``), connected among
-    themselves. Returns a ``HybridControllerSystems``; wire it to the arm and
-    the sensor with ``ConnectHybridController`` (the ports are the same).
+                           fixed_desired_wrench_W=None, X_WT0=None, name_prefix="compliant"):
+    """:func:`hybrid_systems.control.systems.AddHybridController` with the
+    admittance or impedance controller (:func:`MakeCompliantController`) in
+    place of the hybrid one: the same reference, contact switch (or constant
+    selection and wrench), ports and wiring (``ConnectHybridController``).
     """
-    from pydrake.systems.primitives import ConstantVectorSource
+    from hybrid_systems.control.systems import AddHybridController
 
-    from hybrid_systems.config import CartesianApproach
-    from hybrid_systems.control.systems import (CartesianApproachReference, ContactSwitch,
-                                                HybridControllerSystems)
-
-    q0 = np.asarray(q0, dtype=float)
-    controller = builder.AddSystem(MakeCompliantController(
-        plant, controller_config, model_instance=model_instance,
-        time_constants_s=time_constants_s, q_rest=q0))
-    def named(part):
-        return f"{name_prefix}_{part}" if name_prefix else part
-
-    controller.set_name(named("controller"))
-    if q0.shape != (controller._n,):
-        raise DimensionError(f"q0 must have shape ({controller._n},); got {q0.shape}")
-    X_WT0, _, _ = controller.tcp_kinematics(q0)
-    reference = builder.AddSystem(CartesianApproachReference(
-        reference_config if reference_config is not None else CartesianApproach(distance_m=0.0),
-        X_WT0))
-    reference.set_name(named("reference"))
-    builder.Connect(reference.GetOutputPort("X_WT_desired"), controller.GetInputPort("X_WT_desired"))
-    builder.Connect(reference.GetOutputPort("V_WT_desired"), controller.GetInputPort("V_WT_desired"))
-    systems = HybridControllerSystems(controller=controller, reference=reference, X_WT0=X_WT0)
-    if switch_config is not None:
-        switch = builder.AddSystem(ContactSwitch(
-            switch_config, period_s=switch_config.period_s or controller_config.period_s))
-        switch.set_name(named("contact_switch"))
-        builder.Connect(switch.GetOutputPort("selection"), controller.GetInputPort("selection"))
-        builder.Connect(switch.GetOutputPort("F_TCP_W_desired"),
-                        controller.GetInputPort("F_TCP_W_desired"))
-        systems.switch = switch
-        return systems
-    selection = np.zeros(6) if fixed_selection is None else np.asarray(fixed_selection, float)
-    wrench = np.zeros(6) if fixed_desired_wrench_W is None else np.asarray(fixed_desired_wrench_W,
-                                                                           float)
-    if selection.shape != (6,) or wrench.shape != (6,):
-        raise DimensionError("fixed_selection and fixed_desired_wrench_W must have shape (6,)")
-    laws.validate_selection(selection, size=6, name="fixed_selection")
-    systems.selection_source = builder.AddSystem(ConstantVectorSource(selection))
-    systems.selection_source.set_name(named("selection"))
-    systems.desired_wrench_source = builder.AddSystem(ConstantVectorSource(wrench))
-    systems.desired_wrench_source.set_name(named("desired_wrench"))
-    builder.Connect(systems.selection_source.get_output_port(), controller.GetInputPort("selection"))
-    builder.Connect(systems.desired_wrench_source.get_output_port(),
-                    controller.GetInputPort("F_TCP_W_desired"))
-    return systems
+    return AddHybridController(
+        builder=builder, plant=plant, model_instance=model_instance,
+        controller_config=controller_config, switch_config=switch_config,
+        reference_config=reference_config, time_constants_s=time_constants_s, q0=q0,
+        fixed_selection=fixed_selection, fixed_desired_wrench_W=fixed_desired_wrench_W,
+        X_WT0=X_WT0, name_prefix=name_prefix, controller_factory=MakeCompliantController)

@@ -12,7 +12,7 @@ between samples (zero-order hold). See docs/controller.md.
 """
 
 from dataclasses import dataclass
-from typing import Optional
+from typing import Callable, Optional
 
 import numpy as np
 
@@ -688,8 +688,16 @@ def AddHybridController(*, builder: "DiagramBuilder", plant: "MultibodyPlant",
                         time_constants_s: "ArrayLike", q0: "Optional[ArrayLike]",
                         fixed_selection=None, fixed_desired_wrench_W=None,
                         X_WT0: "Optional[RigidTransform]" = None,
-                        name_prefix="hybrid") -> "HybridControllerSystems":
+                        name_prefix="hybrid",
+                        controller_factory: "Optional[Callable]" = None,
+                        ) -> "HybridControllerSystems":
     """Adds the controller, the contact switch and the reference, connected among themselves.
+
+    ``controller_factory(plant, config, *, model_instance, time_constants_s,
+    q_rest)`` makes the controller: default HybridForceMotionController; any
+    system with the same ports and a ``tcp_kinematics(q)`` whose first value
+    is X_WT serves (the admittance and impedance laws,
+    ``compliance_systems.MakeCompliantController``).
 
     The reference starts at the TCP pose of ``q0``; the posture null space
     (when its ``q_rest_rad`` is None) rests at ``q0``. With ``switch_config``
@@ -707,9 +715,10 @@ def AddHybridController(*, builder: "DiagramBuilder", plant: "MultibodyPlant",
     ``F_TCP_W_measured``, and the controller's ``velocity_command`` output.
     """
     q0 = np.asarray(q0, dtype=float)
-    controller = builder.AddSystem(HybridForceMotionController(
-        plant, controller_config, model_instance=model_instance,
-        time_constants_s=time_constants_s, q_rest=q0))
+    make = controller_factory or HybridForceMotionController
+    controller = builder.AddSystem(make(plant, controller_config, model_instance=model_instance,
+                                        time_constants_s=time_constants_s, q_rest=q0))
+
     def named(part):
         return f"{name_prefix}_{part}" if name_prefix else part
 
@@ -717,7 +726,7 @@ def AddHybridController(*, builder: "DiagramBuilder", plant: "MultibodyPlant",
     if q0.shape != (controller._n,):
         raise DimensionError(f"q0 must have shape ({controller._n},); got {q0.shape}")
     if X_WT0 is None:
-        X_WT0, _ = controller.tcp_kinematics(q0)
+        X_WT0 = controller.tcp_kinematics(q0)[0]
     reference = builder.AddSystem(CartesianApproachReference(
         reference_config if reference_config is not None else CartesianApproach(distance_m=0.0),
         X_WT0))
