@@ -5,8 +5,12 @@ Each subclasses a built-in so callers can catch it broadly (``ValueError``,
 what was expected.
 """
 
+from dataclasses import dataclass
+
 __all__ = [
     "HybridSystemsError",
+    "Problem",
+    "ScenarioError",
     "ConfigError",
     "DimensionError",
     "ModelFileError",
@@ -72,3 +76,37 @@ class BuildOrderError(HybridSystemsError, RuntimeError):
     def __init__(self, message, *, required_first=None):
         self.required_first = required_first
         super().__init__(message)
+
+
+@dataclass
+class Problem:
+    """One thing wrong with a scenario, at a dotted field path."""
+
+    path: str
+    message: str
+
+    def __str__(self):
+        return f"{self.path or '<scenario>'}: {self.message}"
+
+
+class ScenarioError(ConfigError):
+    """A scenario file could not be loaded or is invalid.
+
+    ``problems`` lists every problem found, each with its dotted path.
+    """
+
+    def __init__(self, *, filename=None, scenario_name=None, problems):
+        self.filename = str(filename) if filename is not None else None
+        self.scenario_name = scenario_name
+        self.problems = list(problems)
+        where = self.filename or "<text>"
+        if scenario_name:
+            where += f" [scenario {scenario_name}]"
+        count = len(self.problems)
+        head = f"{where}: {count} problem{'s' if count != 1 else ''}"
+        body = "\n".join(f"  {p}" for p in self.problems)
+        first = self.problems[0] if self.problems else None
+        ValueError.__init__(self, f"{head}\n{body}")
+        self.field = first.path if first else None
+        self.value = None
+        self.allowed = None

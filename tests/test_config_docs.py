@@ -10,9 +10,11 @@ from pathlib import Path
 import pytest
 
 from hybrid_systems import config
+from hybrid_systems.schema import control, environments
 
-# The whole schema lives in config.py (scenario.py loads and validates it).
-MODULES = [config]
+# The schema: config.py (the root and its public face) and the parts it
+# re-exports (scenario.py loads and validates it).
+MODULES = [config, control, environments]
 
 
 def _dataclass_nodes(module):

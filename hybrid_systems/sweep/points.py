@@ -21,7 +21,6 @@ point, the field and the message of the validator.
 """
 
 import copy
-import dataclasses
 import difflib
 import itertools
 import math
@@ -38,6 +37,7 @@ from hybrid_systems.sweep.results import code_version, content_hash, file_digest
 from hybrid_systems.sweep.spec import (Axis, Pair, RandomDesign, SweepPointError,
                                        SweepSpecError, Tagged, Zip, dump_tagged_yaml,
                                        factor_paths, parse_path, read_tagged_yaml)
+from hybrid_systems.tagged_yaml import schema_fields
 
 __all__ = [
     "FieldRef",
@@ -101,16 +101,6 @@ class ResolvedSweep:
 # Paths against the schema and the base scenario
 
 
-def _schema_fields(schema):
-    if dataclasses.is_dataclass(schema):
-        hints = typing.get_type_hints(schema)
-        return {f.name: hints[f.name] for f in dataclasses.fields(schema)}
-    fields = getattr(schema, "__fields__", None)
-    if fields is not None:
-        return {f.name: f.type for f in fields}
-    return None
-
-
 def _unwrap(schema, value):
     """(schema, tag) of a field: Optional removed, a tagged union resolved by the value."""
     if typing.get_origin(schema) is Union:
@@ -133,7 +123,7 @@ def resolve_field(base, path):
     where = ""
     for tok in tokens:
         if isinstance(tok, str):
-            fields = _schema_fields(schema)
+            fields = schema_fields(schema)
             if fields is None:
                 raise ValueError(f"{where or '<scenario>'} is a value, not a configuration: "
                                  f"it has no field '{tok}'")
@@ -161,7 +151,7 @@ def resolve_field(base, path):
             obj = obj[tok]
             tags.append(tag)
             where = f"{where}[{tok}]"
-    if _schema_fields(schema) is not None:
+    if schema_fields(schema) is not None:
         raise ValueError(f"{path} is a whole sub-configuration ({schema.__name__}); "
                          f"vary its fields (e.g. {path}.<field>) or set it in `overrides`")
     is_list = _is_list(schema)

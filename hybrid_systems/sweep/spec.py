@@ -45,6 +45,8 @@ import numpy as np
 import yaml
 
 from hybrid_systems.errors import ConfigError
+from hybrid_systems.tagged_yaml import Tagged, dump_tagged_yaml
+from hybrid_systems.tagged_yaml import read_tagged_yaml as _read_tagged
 
 __all__ = [
     "SweepError",
@@ -130,62 +132,10 @@ class SweepPointError(SweepError):
 # YAML with scenario tags
 
 
-class Tagged(dict):
-    """A YAML mapping that carries a scenario tag (``!GuidedSpring {...}``)."""
-
-    def __init__(self, tag, mapping=()):
-        super().__init__(mapping)
-        self.tag = tag
-
-    def __repr__(self):
-        return f"!{self.tag} {dict.__repr__(self)}"
-
-    def __eq__(self, other):
-        return (isinstance(other, Tagged) and self.tag == other.tag
-                and dict.__eq__(self, other))
-
-    __hash__ = None
-
-
-class _Loader(yaml.SafeLoader):
-    pass
-
-
-def _construct_tagged(loader, suffix, node):
-    if isinstance(node, yaml.MappingNode):
-        return Tagged(suffix, loader.construct_mapping(node, deep=True))
-    if isinstance(node, yaml.ScalarNode) and loader.construct_scalar(node) in ("", None):
-        return Tagged(suffix, {})
-    raise yaml.constructor.ConstructorError(
-        None, None, f"tag !{suffix} must mark a mapping", node.start_mark)
-
-
-_Loader.add_multi_constructor("!", _construct_tagged)
-
-
-class _Dumper(yaml.SafeDumper):
-    pass
-
-
-def _represent_tagged(dumper, data):
-    return dumper.represent_mapping(f"!{data.tag}", dict(data))
-
-
-_Dumper.add_representer(Tagged, _represent_tagged)
-_Dumper.add_representer(np.float64, lambda d, v: d.represent_float(float(v)))
-_Dumper.add_representer(np.int64, lambda d, v: d.represent_int(int(v)))
-
-
 def read_tagged_yaml(text):
-    """Parses YAML text keeping ``!Tag`` mappings as :class:`Tagged`."""
-    return yaml.load(text, Loader=_Loader)
-
-
-def dump_tagged_yaml(data, *, flow=True):
-    """YAML text of plain data and :class:`Tagged` mappings (one line when ``flow``)."""
-    text = yaml.dump(data, Dumper=_Dumper, default_flow_style=flow, sort_keys=False,
-                     width=math.inf if flow else 100)
-    return text.strip() if flow else text
+    """Parses sweep YAML keeping ``!Tag`` mappings as :class:`Tagged` (a tag must
+    mark a mapping): :func:`hybrid_systems.tagged_yaml.read_tagged_yaml`, strict."""
+    return _read_tagged(text, strict=True)
 
 
 # ---------------------------------------------------------------------------
