@@ -319,8 +319,8 @@ def stiffness_estimate(scenario: cfg.Scenario, fmu_path: Optional[Path] = None):
         return (2.0 * env.peg_hydroelastic_modulus_Pa * env.peg_side_m,
                 "environment (hydroelastic peg tip face, 2 E a)")
     if isinstance(env, cfg.FmuEnvironment):
-        from hybrid_systems.environments.fmi_instance import (default_stiffness_parameters,
-                                                              fmu_stiffness)
+        from hybrid_systems.environments.fmi_description import (default_stiffness_parameters,
+                                                                 fmu_stiffness)
         names = env.stiffness_parameters
         source = "environment.stiffness_parameters"
         if names is None:

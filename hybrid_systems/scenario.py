@@ -291,7 +291,8 @@ def _fmu_declares_stiffness(env, scenario_dir):
         return True
     if env.stiffness_parameters is not None:
         return False
-    from hybrid_systems.environments.fmi_instance import FmuError, default_stiffness_parameters
+    from hybrid_systems.environments.fmi_description import (FmuError,
+                                                             default_stiffness_parameters)
     from hybrid_systems.paths import resolve_fmu_path
     try:
         return bool(default_stiffness_parameters(resolve_fmu_path(env.fmu_path, scenario_dir)))
@@ -499,7 +500,7 @@ def validate_scenario(scenario: "Scenario", *,
     elif isinstance(env, cfg.FmuEnvironment):
         # The same checks as a run (file, archive, model description,
         # platform binary, variables, parameters, units), nothing instantiated.
-        from hybrid_systems.environments.fmi_instance import check_fmu_environment
+        from hybrid_systems.environments.fmi_description import check_fmu_environment
         for path, message in check_fmu_environment(env, scenario_dir):
             c.add(path, message)
         c.unit_vector("environment.axis", env.axis)

@@ -63,14 +63,26 @@ def _vendor_wall(tmp_path, version=2):
                         fmu_path("SpringDamperWall", version), edit)
 
 
-def test_the_module_does_not_import_pydrake():
-    code = ("import sys, hybrid_systems.environments.fmi_instance as m; "
-            "assert m.FmuInstance and m.check_fmu_environment; "
+@pytest.mark.parametrize("module, names", [
+    ("fmi_instance", "m.FmuInstance and m.check_fmu_environment"),
+    ("fmi_description", "m.FmuDescription and m.check_fmu_environment and "
+                        "'hybrid_systems.environments.fmi_instance' not in sys.modules"),
+], ids=["fmi_instance", "fmi_description"])
+def test_the_module_does_not_import_pydrake(module, names):
+    code = (f"import sys, hybrid_systems.environments.{module} as m; "
+            f"assert {names}; "
             "print('pydrake' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          env={"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"})
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "False"
+
+
+def test_fmi_instance_re_exports_the_description_names():
+    from hybrid_systems.environments import fmi_description
+    for name in fmi_description.__all__:
+        assert name in fmi_instance.__all__, name
+        assert getattr(fmi_instance, name) is getattr(fmi_description, name), name
 
 
 def test_fmu_module_re_exports_the_moved_names():

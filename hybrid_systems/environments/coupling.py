@@ -297,7 +297,7 @@ def tcp_coupling_model(plant, context, *, tcp_frame, axis_W, model_instance,
 def fmu_parameter_values(config, scenario_dir=None):
     """The FMU's Real parameters: start values of its model description, then
     the config's ``parameters`` on top. Returns {name: float}."""
-    from hybrid_systems.environments.fmi_instance import fmu_parameters
+    from hybrid_systems.environments.fmi_description import fmu_parameters
     from hybrid_systems.paths import resolve_fmu_path
 
     path = resolve_fmu_path(config.fmu_path, scenario_dir)
@@ -328,7 +328,7 @@ def facing_stiffness_and_damping(env, scenario_dir=None):
     which the criterion rejects for any k > 0), no extrapolation assumed.
     Else None: the stiffness is never guessed from parameter names.
     """
-    from hybrid_systems.environments.fmi_instance import FmuDescription
+    from hybrid_systems.environments.fmi_description import FmuDescription
     from hybrid_systems.paths import resolve_fmu_path
 
     values = fmu_parameter_values(env, scenario_dir)

@@ -4,8 +4,9 @@
 an FMI 2.0 or 3.0 Co-Simulation FMU and its force output to an
 ``ExternallyAppliedSpatialForce`` on the tool body at the TCP;
 :func:`AddFmuEnvironment` adds and connects it. The FMU itself (loading,
-checks, stepping, state snapshots, the ``FmuError`` family) is the Drake-free
-:mod:`hybrid_systems.environments.fmi_instance`, whose public names are
+checks, stepping, state snapshots, the ``FmuError`` family) is Drake-free:
+:mod:`hybrid_systems.environments.fmi_description` reads and checks it,
+:mod:`hybrid_systems.environments.fmi_instance` runs it; their public names are
 re-exported here; FMU paths are resolved by
 :func:`hybrid_systems.paths.resolve_fmu_path`.
 
@@ -34,12 +35,10 @@ from pydrake.systems.framework import LeafSystem
 
 from hybrid_systems.arm import TCP_FRAME_NAME
 from hybrid_systems.config import FmuEnvironment as FmuEnvironmentConfig
-from hybrid_systems.environments.fmi_instance import (  # noqa: F401 (re-exported)
-    _FMI_WARNING,
+from hybrid_systems.environments.fmi_description import (  # noqa: F401 (re-exported)
     DEFAULT_STIFFNESS_PARAMETERS,
     FmuDescription,
     FmuError,
-    FmuInstance,
     FmuLoadError,
     FmuParameterInfo,
     FmuStateError,
@@ -51,6 +50,7 @@ from hybrid_systems.environments.fmi_instance import (  # noqa: F401 (re-exporte
     fmu_parameters,
     fmu_stiffness,
 )
+from hybrid_systems.environments.fmi_instance import _FMI_WARNING, FmuInstance  # noqa: F401
 from hybrid_systems.errors import ConfigError, DimensionError
 from hybrid_systems.paths import FmuPathError, resolve_fmu_path
 
