@@ -259,6 +259,25 @@ def robot_mass_matrices(robot: cfg.RobotConfig, q):
                       value=type(robot).__name__, allowed=["YumiRightArm", "SerialArm"])
 
 
+#: Finalized scratch plants of the robots, by robot config (and folder, for a
+#: relative model file): one resolution, station build and health set-up ask
+#: for the robot's kinematics and mass matrix several times; the model is
+#: parsed once. Read-only: every caller gets a context of its own.
+_ROBOT_PLANTS = {}
+
+
+def _robot_model(scenario: cfg.Scenario):
+    from pydrake.multibody.plant import MultibodyPlant
+
+    key = (repr(scenario.robot), str(Path.cwd()))
+    if key not in _ROBOT_PLANTS:
+        plant = MultibodyPlant(0.0)
+        instance, _ = add_robot_arm(plant, scenario)
+        plant.Finalize()
+        _ROBOT_PLANTS[key] = (plant, instance)
+    return _ROBOT_PLANTS[key]
+
+
 def robot_plant(scenario: cfg.Scenario, q=None):
     """A finalized continuous plant of the robot alone, and a context at ``q``.
 
@@ -266,11 +285,7 @@ def robot_plant(scenario: cfg.Scenario, q=None):
     For kinematics before the station's plant exists (or before it is
     finalized): the TCP pose, the Jacobian, the mass matrix.
     """
-    from pydrake.multibody.plant import MultibodyPlant
-
-    plant = MultibodyPlant(0.0)
-    instance, _ = add_robot_arm(plant, scenario)
-    plant.Finalize()
+    plant, instance = _robot_model(scenario)
     context = plant.CreateDefaultContext()
     if q is None:
         q = apply_robot_defaults(copy.deepcopy(scenario)).initial_joint_positions_rad
