@@ -21,20 +21,12 @@ from typing import Optional
 
 import numpy as np
 
-from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
-from hybrid_systems.config import (
-    DIRECTION_NAMES,
-    JointLimitNullSpace,
-    NoNullSpace,
-    NullSpaceConfig,
-    PostureNullSpace,
-    PseudoInverseConfig,
-)
 from hybrid_systems.control import compliance_laws as cl
 from hybrid_systems.control import laws
-from hybrid_systems.errors import ConfigError, DimensionError
+from hybrid_systems.control.systems import TaskVelocityControllerBase, _spatial_values
+from hybrid_systems.errors import ConfigError
 from hybrid_systems.config import (  # noqa: F401  (re-exported: the schema owns them)
     AdmittanceController,
     CompliantControllerBase,
@@ -52,212 +44,43 @@ __all__ = [
 ]
 
 
-# --------------------------------------------------------------------------
-# helpers
-
-
-def _check_scalar(value, name, *, allow_zero=False):
-    ok = value is not None and np.isfinite(value) and (value >= 0 if allow_zero else value > 0)
-    if not ok:
-        raise ConfigError("out of range", field=name, value=value,
-                          allowed=">= 0" if allow_zero else "> 0")
-    return float(value)
-
-
-def _per_row(angular, linear, rows, name_angular, name_linear, *, strictly_positive):
-    values = []
-    for arr, name in ((angular, name_angular), (linear, name_linear)):
-        a = np.asarray(arr, dtype=float)
-        if a.shape != (3,):
-            raise DimensionError(f"{name} must have 3 entries; got {a.shape} ({a.tolist()})")
-        bad = (a <= 0) if strictly_positive else (a < 0)
-        if bad.any() or not np.all(np.isfinite(a)):
-            raise ConfigError("out of range", field=name, value=a.tolist(),
-                              allowed="> 0" if strictly_positive else ">= 0")
-        values.append(a)
-    return np.concatenate(values)[rows]
-
-
-def _find_frame(plant, name, model_instance, *, field_name):
-    if name == "world":
-        return plant.world_frame()
-    if model_instance is not None and plant.HasFrameNamed(name, model_instance):
-        return plant.GetFrameByName(name, model_instance)
-    if model_instance is None and plant.HasFrameNamed(name):
-        return plant.GetFrameByName(name)
-    raise ConfigError(f"frame {name!r} not found in the plant", field=field_name, value=name)
-
-
-class _CompliantVelocityController(LeafSystem):
-    """Ports, kinematics and null space shared by both controllers."""
+class _CompliantVelocityController(TaskVelocityControllerBase):
+    """The plumbing of :class:`TaskVelocityControllerBase` plus the per-row
+    mass, damping and stiffness both compliant laws take."""
 
     _CONFIG = CompliantControllerBase
 
     def __init__(self, plant, config, *, model_instance=None, time_constants_s=None,
                  q_rest=None, virtual_states=0):
         LeafSystem.__init__(self)
-        if not isinstance(config, self._CONFIG):
-            raise ConfigError(f"controller config must be {self._CONFIG.__name__}",
-                              field="controller", value=type(config).__name__,
-                              allowed=[self._CONFIG.__name__])
-        if not plant.is_finalized():
-            raise ConfigError("the plant must be finalized before building the controller",
-                              field="plant", value="not finalized")
-        self._plant = plant
-        self._config = config
-        self._model_instance = model_instance
-        if model_instance is None:
-            n, nv = plant.num_positions(), plant.num_velocities()
-            self._columns = np.arange(nv)
-        else:
-            n, nv = plant.num_positions(model_instance), plant.num_velocities(model_instance)
-            self._columns = plant.GetVelocitiesFromArray(
-                model_instance, np.arange(plant.num_velocities(), dtype=float)).astype(int)
-        if n != nv:
-            raise ConfigError("the controlled joints need one position per velocity",
-                              field="model_instance", value=(n, nv), allowed="nq == nv")
-        self._n = n
-        self._period = _check_scalar(config.period_s, "controller.period_s")
-        self._rows = laws.direction_indices(config.task_directions,
-                                            parameter="controller.task_directions")
-        self._m = len(self._rows)
-        if self._m == 0:
-            raise ConfigError("at least one task direction is needed",
-                              field="controller.task_directions", value=[])
-        self._tcp = _find_frame(plant, config.tcp_frame, model_instance,
-                                field_name="controller.tcp_frame")
-        self._task_frame = _find_frame(plant, config.task_frame, model_instance,
-                                       field_name="controller.task_frame")
-        self._world_task = config.task_frame == "world"
-        if not self._world_task:
-            laws.block_rotation(np.eye(3), config.task_directions)  # complete triples
+        self._init_task(plant, config, model_instance, (self._CONFIG,))
         self._T = None
         if time_constants_s is not None:
-            self._T = laws.validate_gain_vector(time_constants_s, name="time_constants_s", size=n)
-        _check_scalar(config.force_deadband_N, "controller.force_deadband_N", allow_zero=True)
-        _check_scalar(config.torque_deadband_N_m, "controller.torque_deadband_N_m",
-                      allow_zero=True)
-        self._deadband = laws.deadband_per_direction(config.task_directions,
-                                                     config.force_deadband_N,
-                                                     config.torque_deadband_N_m)
-        self._pinv_damping = _check_scalar(config.pseudo_inverse.damping,
-                                           "controller.pseudo_inverse.damping", allow_zero=True)
-        self._pinv_threshold = _check_scalar(config.pseudo_inverse.manipulability_threshold,
-                                             "controller.pseudo_inverse.manipulability_threshold",
-                                             allow_zero=True)
-        self._setup_null_space(config.null_space, q_rest)
-        self._plant_context = plant.CreateDefaultContext()
+            self._T = laws.validate_gain_vector(time_constants_s, name="time_constants_s",
+                                                size=self._n)
+        self._init_common(config, q_rest)
+        self._declare_ports(virtual_states)
 
-        self._state_port = self.DeclareVectorInputPort("estimated_state", 2 * n)
-        self._X_desired_port = self.DeclareVectorInputPort("X_WT_desired", 7)
-        self._V_desired_port = self.DeclareVectorInputPort("V_WT_desired", 6)
-        self._F_measured_port = self.DeclareVectorInputPort("F_TCP_W_measured", 6)
-        self._selection_port = self.DeclareVectorInputPort("selection", 6)
-        self._F_desired_port = self.DeclareVectorInputPort("F_TCP_W_desired", 6)
-        self._command_index = self.DeclareDiscreteState(n)
-        self._virtual_index = (self.DeclareDiscreteState(virtual_states)
-                               if virtual_states else None)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
-        self.DeclareStateOutputPort("velocity_command", self._command_index)
-
-    def _setup_null_space(self, null_space, q_rest):
-        n = self._n
-        self._null_kind = "none"
-        if isinstance(null_space, NoNullSpace):
-            return
-        if isinstance(null_space, PostureNullSpace):
-            _check_scalar(null_space.gain_per_s, "controller.null_space.gain_per_s")
-            rest = null_space.q_rest_rad if null_space.q_rest_rad is not None else q_rest
-            if rest is None:
-                raise ConfigError("the posture null space needs a rest posture",
-                                  field="controller.null_space.q_rest_rad", value=None)
-            rest = np.asarray(rest, dtype=float)
-            if rest.shape != (n,):
-                raise DimensionError(f"controller.null_space.q_rest_rad must have shape ({n},); "
-                                     f"got {rest.shape}")
-            self._q_rest, self._null_gain, self._null_kind = rest, float(null_space.gain_per_s), \
-                "posture"
-            return
-        if isinstance(null_space, JointLimitNullSpace):
-            _check_scalar(null_space.gain_per_s, "controller.null_space.gain_per_s")
-            _check_scalar(null_space.margin_rad, "controller.null_space.margin_rad")
-            lower = self._plant.GetPositionLowerLimits()
-            upper = self._plant.GetPositionUpperLimits()
-            if self._model_instance is not None:
-                lower = self._plant.GetPositionsFromArray(self._model_instance, lower)
-                upper = self._plant.GetPositionsFromArray(self._model_instance, upper)
-            self._lower, self._upper = lower, upper
-            self._margin, self._null_gain = float(null_space.margin_rad), float(null_space.gain_per_s)
-            self._null_kind = "joint_limit"
-            return
-        raise ConfigError("unknown null-space config", field="controller.null_space",
-                          value=type(null_space).__name__,
-                          allowed=["NoNullSpace", "PostureNullSpace", "JointLimitNullSpace"])
-
-    @property
-    def period_s(self):
-        return self._period
-
-    @property
-    def task_rows(self):
-        return self._rows.copy()
-
-    def tcp_kinematics(self, q):
-        """X_WT, the task-frame Jacobian J (m x n) and R_WF (None for W) at q."""
-        plant, ctx = self._plant, self._plant_context
-        if self._model_instance is None:
-            plant.SetPositions(ctx, q)
-        else:
-            plant.SetPositions(ctx, self._model_instance, q)
-        X_WT = self._tcp.CalcPoseInWorld(ctx)
-        J6 = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, self._tcp,
-                                               np.zeros(3), plant.world_frame(),
-                                               plant.world_frame())[:, self._columns]
-        if self._world_task:
-            return X_WT, J6[self._rows], None
-        R_WF = self._task_frame.CalcPoseInWorld(ctx).rotation().matrix()
-        J6 = np.vstack([R_WF.T @ J6[:3], R_WF.T @ J6[3:]])
-        return X_WT, J6[self._rows], R_WF
-
-    def _to_task(self, vector6, R_WF):
-        v = np.asarray(vector6, dtype=float)
-        if R_WF is not None:
-            v = np.concatenate([R_WF.T @ v[:3], R_WF.T @ v[3:]])
-        return v[self._rows]
+    def _mass_damping_stiffness(self, config, *, damping_strictly_positive):
+        """M, B, K per task row (M > 0, K >= 0; B > 0 or >= 0)."""
+        rows = self._rows
+        self._mass = _spatial_values(config.inertia_kg_m2, config.mass_kg, rows,
+                                     "controller.inertia_kg_m2", "controller.mass_kg",
+                                     strictly_positive=True)
+        self._damping = _spatial_values(config.damping_N_m_s_per_rad, config.damping_N_s_per_m,
+                                        rows, "controller.damping_N_m_s_per_rad",
+                                        "controller.damping_N_s_per_m",
+                                        strictly_positive=damping_strictly_positive)
+        self._stiffness = _spatial_values(config.stiffness_N_m_per_rad, config.stiffness_N_per_m,
+                                          rows, "controller.stiffness_N_m_per_rad",
+                                          "controller.stiffness_N_per_m", strictly_positive=False)
 
     def _sample(self, q, v, X_WT_desired, V_WT_desired, F_measured, selection6, F_desired):
-        """Task-space quantities of one sample (dict)."""
-        X_WT, J, R_WF = self.tcp_kinematics(q)
-        X_d = np.asarray(X_WT_desired, dtype=float)
-        e_R = laws.orientation_error_quaternion_scalars(X_WT.rotation().ToQuaternion().wxyz(),
-                                                         X_d[:4])
-        x_e6 = np.concatenate([np.asarray(e_R, float), X_d[4:] - X_WT.translation()])
-        selection = np.asarray(selection6, dtype=float)[self._rows]
-        if not set(selection.tolist()) <= {0.0, 1.0}:
-            laws.validate_selection(selection, size=self._m)
-        f = self._to_task(F_measured, R_WF)
-        f = laws.apply_deadband(f, self._deadband)
-        zeta = None
-        if self._null_kind == "posture":
-            zeta = laws.posture_zeta(q, self._q_rest, self._null_gain)
-        elif self._null_kind == "joint_limit":
-            zeta = laws.joint_limit_zeta(q, self._lower, self._upper, self._margin,
-                                         self._null_gain)
-        if zeta is not None and self._config.clamp_null_space_to_joint_speed:
-            zeta = laws.clamp_null_space_vector(zeta, v)
-        ff = (self._to_task(V_WT_desired, R_WF)
-              if self._config.feedforward_reference_velocity else None)
-        return dict(J=J, x_e=self._to_task(x_e6, R_WF), selection=selection, f=f,
-                    f_d=self._to_task(F_desired, R_WF), zeta=zeta, ff=ff)
-
-    def _inputs(self, context):
-        x = self._state_port.Eval(context)
-        n = self._n
-        V_d = (self._V_desired_port.Eval(context)
-               if self._config.feedforward_reference_velocity else None)
-        return (x[:n], x[n:], self._X_desired_port.Eval(context), V_d,
-                self._F_measured_port.Eval(context), self._selection_port.Eval(context),
-                self._F_desired_port.Eval(context))
+        """Task-space quantities of one sample (dict; f deadbanded)."""
+        J, x_e, selection, f, f_d, ff, zeta = self._task_sample(
+            q, v, X_WT_desired, V_WT_desired, F_measured, selection6, F_desired)
+        return dict(J=J, x_e=x_e, selection=selection, f=laws.apply_deadband(f, self._deadband),
+                    f_d=f_d, zeta=zeta, ff=ff)
 
 
 class AdmittanceVelocityController(_CompliantVelocityController):
@@ -325,15 +148,7 @@ class AdmittanceVelocityController(_CompliantVelocityController):
             self._kp = laws.validate_gain_vector(config.position_gain_per_s,
                                                  name="controller.position_gain_per_s",
                                                  size=self._n)
-        self._mass = _per_row(config.inertia_kg_m2, config.mass_kg, rows,
-                              "controller.inertia_kg_m2", "controller.mass_kg",
-                              strictly_positive=True)
-        self._damping = _per_row(config.damping_N_m_s_per_rad, config.damping_N_s_per_m, rows,
-                                 "controller.damping_N_m_s_per_rad",
-                                 "controller.damping_N_s_per_m", strictly_positive=False)
-        self._stiffness = _per_row(config.stiffness_N_m_per_rad, config.stiffness_N_per_m, rows,
-                                   "controller.stiffness_N_m_per_rad",
-                                   "controller.stiffness_N_per_m", strictly_positive=False)
+        self._mass_damping_stiffness(config, damping_strictly_positive=False)
         selected = laws.direction_indices(config.selected_axes,
                                           parameter="controller.selected_axes")
         self._compliant = np.array([r in selected for r in rows])
@@ -422,16 +237,7 @@ class ImpedanceVelocityController(_CompliantVelocityController):
             raise ConfigError("the impedance law needs the velocity loop's time constants",
                               field="time_constants_s", value=None,
                               allowed=f"{self._n} values > 0, s")
-        rows = self._rows
-        self._mass = _per_row(config.inertia_kg_m2, config.mass_kg, rows,
-                              "controller.inertia_kg_m2", "controller.mass_kg",
-                              strictly_positive=True)
-        self._damping = _per_row(config.damping_N_m_s_per_rad, config.damping_N_s_per_m, rows,
-                                 "controller.damping_N_m_s_per_rad",
-                                 "controller.damping_N_s_per_m", strictly_positive=True)
-        self._stiffness = _per_row(config.stiffness_N_m_per_rad, config.stiffness_N_per_m, rows,
-                                   "controller.stiffness_N_m_per_rad",
-                                   "controller.stiffness_N_per_m", strictly_positive=False)
+        self._mass_damping_stiffness(config, damping_strictly_positive=True)
 
     def compute_command(self, q, v, X_WT_desired, V_WT_desired, F_measured, selection6,
                         F_desired):

@@ -102,7 +102,218 @@ def _spatial_values(angular, linear, rows, field_angular, field_linear, *, stric
     return full[rows]
 
 
-class HybridForceMotionController(LeafSystem):
+class TaskVelocityControllerBase(LeafSystem):
+    """Plumbing of the controllers at the velocity interface (not a system by itself).
+
+    What the hybrid, admittance and impedance controllers share: config and
+    plant checks, the arm's velocity columns, the task rows, the TCP frame
+    (task frame: W only), deadband / pseudo-inverse / null-space setup, the
+    kinematics cache (:meth:`tcp_kinematics`), the task-row picking of one
+    sample (:meth:`_task_sample`) and the port block of
+    :class:`HybridForceMotionController` (:meth:`_declare_ports`). The control
+    laws stay in ``laws`` / ``compliance_laws`` (pure NumPy).
+    """
+
+    def _init_task(self, plant, config, model_instance, config_types):
+        """Config type, plant, joints, period, task rows, TCP and task frame."""
+        names = [t.__name__ for t in config_types]
+        if not isinstance(config, tuple(config_types)):
+            raise ConfigError(f"controller config must be {' or '.join(names)}",
+                              field="controller", value=type(config).__name__, allowed=names)
+        if not plant.is_finalized():
+            raise ConfigError("the plant must be finalized before building the controller",
+                              field="plant", value="not finalized")
+        self._plant = plant
+        self._config = config
+        self._model_instance = model_instance
+        if model_instance is None:
+            n, nv = plant.num_positions(), plant.num_velocities()
+            self._velocity_columns = np.arange(nv)
+        else:
+            n = plant.num_positions(model_instance)
+            nv = plant.num_velocities(model_instance)
+            self._velocity_columns = plant.GetVelocitiesFromArray(
+                model_instance, np.arange(plant.num_velocities(), dtype=float)).astype(int)
+        if n != nv:
+            raise ConfigError("the controlled joints need one position per velocity",
+                              field="model_instance", value=(n, nv), allowed="nq == nv")
+        self._n = n
+
+        _check_positive(config.period_s, "controller.period_s")
+        self._period = float(config.period_s)
+        self._rows = laws.direction_indices(config.task_directions,
+                                            parameter="controller.task_directions")
+        self._m = m = len(self._rows)
+        if m == 0:
+            raise ConfigError("at least one task direction is needed",
+                              field="controller.task_directions", value=[],
+                              allowed=list(DIRECTION_NAMES))
+        self._tcp = _find_frame(plant, config.tcp_frame, model_instance,
+                                field="controller.tcp_frame")
+        if config.task_frame != "world":
+            # The task rows are those of W: the selection, the gains and the
+            # wrenches refer to W's axes (scenario validation allows no other).
+            raise ConfigError("the task frame must be the world frame",
+                              field="controller.task_frame", value=config.task_frame,
+                              allowed=["world"])
+
+    def _init_common(self, config, q_rest):
+        """Deadband, pseudo-inverse, null space and the kinematics cache."""
+        plant = self._plant
+        _check_positive(config.force_deadband_N, "controller.force_deadband_N", allow_zero=True)
+        _check_positive(config.torque_deadband_N_m, "controller.torque_deadband_N_m",
+                        allow_zero=True)
+        self._deadband = laws.deadband_per_direction(config.task_directions,
+                                                     config.force_deadband_N,
+                                                     config.torque_deadband_N_m)
+        _check_positive(config.pseudo_inverse.damping, "controller.pseudo_inverse.damping",
+                        allow_zero=True)
+        _check_positive(config.pseudo_inverse.manipulability_threshold,
+                        "controller.pseudo_inverse.manipulability_threshold", allow_zero=True)
+        self._pinv_damping = float(config.pseudo_inverse.damping)
+        self._pinv_threshold = float(config.pseudo_inverse.manipulability_threshold)
+        self._setup_null_space(config.null_space, q_rest)
+
+        # Shortcuts of the hot path: skip picking columns / rows that are all of them.
+        self._select_columns = not np.array_equal(self._velocity_columns,
+                                                  np.arange(plant.num_velocities()))
+        self._identity_rows = np.array_equal(self._rows, np.arange(6))
+        # Kinematics cache: the controller's own plant context (not state).
+        self._plant_context = plant.CreateDefaultContext()
+        self._zero_point = np.zeros(3)
+        self._world = plant.world_frame()
+
+    def _declare_ports(self, virtual_states=0):
+        """The ports of HybridForceMotionController, the command (n) in discrete
+        state (plus ``virtual_states``), updated every ``period_s`` from t = 0."""
+        n = self._n
+        self._state_port = self.DeclareVectorInputPort("estimated_state", 2 * n)
+        self._X_desired_port = self.DeclareVectorInputPort("X_WT_desired", 7)
+        self._V_desired_port = self.DeclareVectorInputPort("V_WT_desired", 6)
+        self._F_measured_port = self.DeclareVectorInputPort("F_TCP_W_measured", 6)
+        self._selection_port = self.DeclareVectorInputPort("selection", 6)
+        self._F_desired_port = self.DeclareVectorInputPort("F_TCP_W_desired", 6)
+        self._command_index = self.DeclareDiscreteState(n)
+        self._virtual_index = (self.DeclareDiscreteState(virtual_states)
+                               if virtual_states else None)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
+        self.DeclareStateOutputPort("velocity_command", self._command_index)
+
+    # ---- configuration helpers
+
+    def _setup_null_space(self, null_space, q_rest):
+        n = self._n
+        self._null_kind = "none"
+        if isinstance(null_space, NoNullSpace):
+            return
+        if isinstance(null_space, PostureNullSpace):
+            _check_positive(null_space.gain_per_s, "controller.null_space.gain_per_s")
+            rest = null_space.q_rest_rad if null_space.q_rest_rad is not None else q_rest
+            if rest is None:
+                raise ConfigError("the posture null space needs a rest posture: set q_rest_rad or "
+                                  "pass q_rest", field="controller.null_space.q_rest_rad",
+                                  value=None, allowed=f"{n} joint positions, rad")
+            rest = np.asarray(rest, dtype=float)
+            if rest.shape != (n,):
+                raise DimensionError(f"controller.null_space.q_rest_rad must have shape ({n},); "
+                                     f"got {rest.shape}")
+            self._q_rest = rest
+            self._null_gain = float(null_space.gain_per_s)
+            self._null_kind = "posture"
+            return
+        if isinstance(null_space, JointLimitNullSpace):
+            _check_positive(null_space.gain_per_s, "controller.null_space.gain_per_s")
+            _check_positive(null_space.margin_rad, "controller.null_space.margin_rad")
+            lower = self._plant.GetPositionLowerLimits()
+            upper = self._plant.GetPositionUpperLimits()
+            if self._model_instance is not None:
+                lower = self._plant.GetPositionsFromArray(self._model_instance, lower)
+                upper = self._plant.GetPositionsFromArray(self._model_instance, upper)
+            self._lower, self._upper = lower, upper
+            self._margin = float(null_space.margin_rad)
+            self._null_gain = float(null_space.gain_per_s)
+            self._null_kind = "joint_limit"
+            return
+        raise ConfigError("unknown null-space config", field="controller.null_space",
+                          value=type(null_space).__name__,
+                          allowed=["NoNullSpace", "PostureNullSpace", "JointLimitNullSpace"])
+
+    @property
+    def period_s(self):
+        return self._period
+
+    @property
+    def task_rows(self):
+        """Indices of the task directions in the 6 spatial directions."""
+        return self._rows.copy()
+
+    # ---- one sample
+
+    def tcp_kinematics(self, q):
+        """X_WT and the task Jacobian J (m x n, rows of W) at q (uses the cache context)."""
+        plant, ctx = self._plant, self._plant_context
+        if self._model_instance is None:
+            plant.SetPositions(ctx, q)
+        else:
+            plant.SetPositions(ctx, self._model_instance, q)
+        X_WT = self._tcp.CalcPoseInWorld(ctx)
+        J6 = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, self._tcp,
+                                               self._zero_point, self._world, self._world)
+        if self._select_columns:
+            J6 = J6[:, self._velocity_columns]
+        return X_WT, (J6 if self._identity_rows else J6[self._rows])
+
+    def _to_task(self, vector6):
+        # All six rows in spatial order: nothing to pick (the laws do not modify inputs).
+        return vector6 if self._identity_rows else vector6[self._rows]
+
+    def _task_sample(self, q, v, X_WT_desired, V_WT_desired, F_measured, selection6, F_desired):
+        """(J, x_e, selection, f, f_d, ff, zeta) of one sample, in the task rows.
+
+        f is the measured wrench as given (not deadbanded); ff is None without
+        feed-forward (``V_WT_desired`` may then be None), zeta None without
+        null space.
+        """
+        X_WT, J = self.tcp_kinematics(q)
+        e_R = laws.orientation_error_quaternion_scalars(X_WT.rotation().ToQuaternion().wxyz(),
+                                                         X_WT_desired[:4])
+        p_d = X_WT_desired[4:].tolist() if isinstance(X_WT_desired, np.ndarray) else [
+            float(value) for value in X_WT_desired[4:]]
+        px, py, pz = X_WT.translation().tolist()
+        x_e6 = np.array([e_R[0], e_R[1], e_R[2], p_d[0] - px, p_d[1] - py, p_d[2] - pz])
+        x_e = self._to_task(x_e6)
+        selection = np.asarray(selection6, dtype=float)
+        if not self._identity_rows:
+            selection = selection[self._rows]
+        if not set(selection.tolist()) <= {0.0, 1.0}:
+            laws.validate_selection(selection, size=self._m)
+        f = self._to_task(np.asarray(F_measured, dtype=float))
+        f_d = self._to_task(np.asarray(F_desired, dtype=float))
+        ff = (self._to_task(np.asarray(V_WT_desired, dtype=float))
+              if self._config.feedforward_reference_velocity else None)
+        zeta = None
+        if self._null_kind == "posture":
+            zeta = laws.posture_zeta(q, self._q_rest, self._null_gain)
+        elif self._null_kind == "joint_limit":
+            zeta = laws.joint_limit_zeta(q, self._lower, self._upper, self._margin,
+                                         self._null_gain)
+        if zeta is not None and self._config.clamp_null_space_to_joint_speed:
+            zeta = laws.clamp_null_space_vector(zeta, v)
+        return J, x_e, selection, f, f_d, ff, zeta
+
+    def _inputs(self, context):
+        """(q, v, X_WT_desired, V_WT_desired, F_measured, selection, F_desired) at ``context``."""
+        x = self._state_port.Eval(context)
+        n = self._n
+        # V_WT_desired is read only with feed-forward (it is not evaluated otherwise).
+        V_desired = (self._V_desired_port.Eval(context)
+                     if self._config.feedforward_reference_velocity else None)
+        return (x[:n], x[n:], self._X_desired_port.Eval(context), V_desired,
+                self._F_measured_port.Eval(context), self._selection_port.Eval(context),
+                self._F_desired_port.Eval(context))
+
+
+class HybridForceMotionController(TaskVelocityControllerBase):
     """
     .. pydrake_system::
 
@@ -151,47 +362,10 @@ class HybridForceMotionController(LeafSystem):
     def __init__(self, plant, config, *, model_instance=None, time_constants_s=None,
                  q_rest=None):
         LeafSystem.__init__(self)
-        if not isinstance(config, (ModifiedHybridController, ClassicalHybridController)):
-            raise ConfigError("controller config must be ModifiedHybridController or "
-                              "ClassicalHybridController", field="controller",
-                              value=type(config).__name__,
-                              allowed=["ModifiedHybridController", "ClassicalHybridController"])
-        if not plant.is_finalized():
-            raise ConfigError("the plant must be finalized before building the controller",
-                              field="plant", value="not finalized")
-        self._plant = plant
-        self._config = config
+        self._init_task(plant, config, model_instance,
+                        (ModifiedHybridController, ClassicalHybridController))
         self._variant = "modified" if isinstance(config, ModifiedHybridController) else "classical"
-        self._model_instance = model_instance
-        if model_instance is None:
-            n, nv = plant.num_positions(), plant.num_velocities()
-            self._velocity_columns = np.arange(nv)
-        else:
-            n = plant.num_positions(model_instance)
-            nv = plant.num_velocities(model_instance)
-            self._velocity_columns = plant.GetVelocitiesFromArray(
-                model_instance, np.arange(plant.num_velocities(), dtype=float)).astype(int)
-        if n != nv:
-            raise ConfigError("the controlled joints need one position per velocity",
-                              field="model_instance", value=(n, nv), allowed="nq == nv")
-        self._n = n
-
-        _check_positive(config.period_s, "controller.period_s")
-        self._rows = laws.direction_indices(config.task_directions,
-                                            parameter="controller.task_directions")
-        self._m = m = len(self._rows)
-        if m == 0:
-            raise ConfigError("at least one task direction is needed",
-                              field="controller.task_directions", value=[],
-                              allowed=list(DIRECTION_NAMES))
-        self._tcp = _find_frame(plant, config.tcp_frame, model_instance,
-                                field="controller.tcp_frame")
-        if config.task_frame != "world":
-            # The task rows are those of W: the selection, the gains and the
-            # wrenches refer to W's axes (scenario validation allows no other).
-            raise ConfigError("the task frame must be the world frame",
-                              field="controller.task_frame", value=config.task_frame,
-                              allowed=["world"])
+        n = self._n
 
         # Gains.
         if config.position_gain_per_s is None:
@@ -213,109 +387,17 @@ class HybridForceMotionController(LeafSystem):
                                 self._rows, "controller.velocity_feedback_angular",
                                 "controller.velocity_feedback_linear", strictly_positive=False)
             self._velocity_feedback = P if np.any(P > 0) else None
-        _check_positive(config.force_deadband_N, "controller.force_deadband_N", allow_zero=True)
-        _check_positive(config.torque_deadband_N_m, "controller.torque_deadband_N_m",
-                        allow_zero=True)
-        self._deadband = laws.deadband_per_direction(config.task_directions,
-                                                     config.force_deadband_N,
-                                                     config.torque_deadband_N_m)
+        self._init_common(config, q_rest)
         if not np.any(self._deadband > 0):
             self._deadband = None
-        _check_positive(config.pseudo_inverse.damping, "controller.pseudo_inverse.damping",
-                        allow_zero=True)
-        _check_positive(config.pseudo_inverse.manipulability_threshold,
-                        "controller.pseudo_inverse.manipulability_threshold", allow_zero=True)
-        self._pinv_damping = float(config.pseudo_inverse.damping)
-        self._pinv_threshold = float(config.pseudo_inverse.manipulability_threshold)
-        self._setup_null_space(config.null_space, q_rest)
-
-        # Shortcuts of the hot path: skip picking columns / rows that are all of them.
-        self._select_columns = not np.array_equal(self._velocity_columns,
-                                                  np.arange(plant.num_velocities()))
-        self._identity_rows = np.array_equal(self._rows, np.arange(6))
-        # Kinematics cache: the controller's own plant context (not state).
-        self._plant_context = plant.CreateDefaultContext()
-        self._zero_point = np.zeros(3)
-        self._world = plant.world_frame()
-
-        self._state_port = self.DeclareVectorInputPort("estimated_state", 2 * n)
-        self._X_desired_port = self.DeclareVectorInputPort("X_WT_desired", 7)
-        self._V_desired_port = self.DeclareVectorInputPort("V_WT_desired", 6)
-        self._F_measured_port = self.DeclareVectorInputPort("F_TCP_W_measured", 6)
-        self._selection_port = self.DeclareVectorInputPort("selection", 6)
-        self._F_desired_port = self.DeclareVectorInputPort("F_TCP_W_desired", 6)
-        self._command_index = self.DeclareDiscreteState(n)
-        self.DeclarePeriodicDiscreteUpdateEvent(config.period_s, 0.0, self._update)
-        self.DeclareStateOutputPort("velocity_command", self._command_index)
-
-    # ---- configuration helpers
-
-    def _setup_null_space(self, null_space, q_rest):
-        n = self._n
-        self._null_kind = "none"
-        if isinstance(null_space, NoNullSpace):
-            return
-        if isinstance(null_space, PostureNullSpace):
-            _check_positive(null_space.gain_per_s, "controller.null_space.gain_per_s")
-            rest = null_space.q_rest_rad if null_space.q_rest_rad is not None else q_rest
-            if rest is None:
-                raise ConfigError("the posture null space needs a rest posture: set q_rest_rad or "
-                                  "pass q_rest", field="controller.null_space.q_rest_rad",
-                                  value=None, allowed=f"{n} joint positions, rad")
-            rest = np.asarray(rest, dtype=float)
-            if rest.shape != (n,):
-                raise DimensionError(f"controller.null_space.q_rest_rad must have shape ({n},); "
-                                     f"got {rest.shape}")
-            self._q_rest = rest
-            self._null_gain = float(null_space.gain_per_s)
-            self._null_kind = "posture"
-            return
-        if isinstance(null_space, JointLimitNullSpace):
-            _check_positive(null_space.gain_per_s, "controller.null_space.gain_per_s")
-            _check_positive(null_space.margin_rad, "controller.null_space.margin_rad")
-            lower = self._plant.GetPositionLowerLimits()
-            upper = self._plant.GetPositionUpperLimits()
-            if self._model_instance is not None:
-                lower = self._plant.GetPositionsFromArray(self._model_instance, lower)
-                upper = self._plant.GetPositionsFromArray(self._model_instance, upper)
-            self._lower, self._upper = lower, upper
-            self._margin = float(null_space.margin_rad)
-            self._null_gain = float(null_space.gain_per_s)
-            self._null_kind = "joint_limit"
-            return
-        raise ConfigError("unknown null-space config", field="controller.null_space",
-                          value=type(null_space).__name__,
-                          allowed=["NoNullSpace", "PostureNullSpace", "JointLimitNullSpace"])
+        self._declare_ports()
 
     @property
     def position_gain(self):
         """K_P in use (n,), 1/s."""
         return self._kp.copy()
 
-    @property
-    def task_rows(self):
-        """Indices of the task directions in the 6 spatial directions."""
-        return self._rows.copy()
-
     # ---- the law
-
-    def tcp_kinematics(self, q):
-        """X_WT and the task Jacobian J (m x n, rows of W) at q (uses the cache context)."""
-        plant, ctx = self._plant, self._plant_context
-        if self._model_instance is None:
-            plant.SetPositions(ctx, q)
-        else:
-            plant.SetPositions(ctx, self._model_instance, q)
-        X_WT = self._tcp.CalcPoseInWorld(ctx)
-        J6 = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, self._tcp,
-                                               self._zero_point, self._world, self._world)
-        if self._select_columns:
-            J6 = J6[:, self._velocity_columns]
-        return X_WT, (J6 if self._identity_rows else J6[self._rows])
-
-    def _to_task(self, vector6):
-        # All six rows in spatial order: nothing to pick (the laws do not modify inputs).
-        return vector6 if self._identity_rows else vector6[self._rows]
 
     def compute_command(self, q, v, X_WT_desired, V_WT_desired, F_measured, selection6,
                         F_desired):
@@ -323,31 +405,8 @@ class HybridForceMotionController(LeafSystem):
 
         ``V_WT_desired`` is used only with feed-forward (may be None otherwise).
         """
-        X_WT, J = self.tcp_kinematics(q)
-        e_R = laws.orientation_error_quaternion_scalars(X_WT.rotation().ToQuaternion().wxyz(),
-                                                         X_WT_desired[:4])
-        p_d = X_WT_desired[4:].tolist() if isinstance(X_WT_desired, np.ndarray) else [
-            float(value) for value in X_WT_desired[4:]]
-        px, py, pz = X_WT.translation().tolist()
-        x_e6 = np.array([e_R[0], e_R[1], e_R[2], p_d[0] - px, p_d[1] - py, p_d[2] - pz])
-        x_e = self._to_task(x_e6)
-        selection = np.asarray(selection6, dtype=float)
-        if not self._identity_rows:
-            selection = selection[self._rows]
-        if not set(selection.tolist()) <= {0.0, 1.0}:
-            laws.validate_selection(selection, size=self._m)
-        f = self._to_task(np.asarray(F_measured, dtype=float))
-        f_d = self._to_task(np.asarray(F_desired, dtype=float))
-        ff = (self._to_task(np.asarray(V_WT_desired, dtype=float))
-              if self._config.feedforward_reference_velocity else None)
-        zeta = None
-        if self._null_kind == "posture":
-            zeta = laws.posture_zeta(q, self._q_rest, self._null_gain)
-        elif self._null_kind == "joint_limit":
-            zeta = laws.joint_limit_zeta(q, self._lower, self._upper, self._margin,
-                                         self._null_gain)
-        if zeta is not None and self._config.clamp_null_space_to_joint_speed:
-            zeta = laws.clamp_null_space_vector(zeta, v)
+        J, x_e, selection, f, f_d, ff, zeta = self._task_sample(
+            q, v, X_WT_desired, V_WT_desired, F_measured, selection6, F_desired)
         if self._variant == "modified":
             return laws.modified_velocity_command(
                 jacobian=J, pose_error=x_e, force_measured=f, force_desired=f_d,
@@ -364,15 +423,7 @@ class HybridForceMotionController(LeafSystem):
             validate=False)
 
     def _update(self, context, discrete_state):
-        x = self._state_port.Eval(context)
-        n = self._n
-        # V_WT_desired is read only with feed-forward (it is not evaluated otherwise).
-        V_desired = (self._V_desired_port.Eval(context)
-                     if self._config.feedforward_reference_velocity else None)
-        command = self.compute_command(
-            x[:n], x[n:], self._X_desired_port.Eval(context), V_desired,
-            self._F_measured_port.Eval(context), self._selection_port.Eval(context),
-            self._F_desired_port.Eval(context))
+        command = self.compute_command(*self._inputs(context))
         discrete_state.get_mutable_vector(self._command_index).SetFromVector(command)
 
 
