@@ -70,12 +70,13 @@ __all__ = [
 # Small helpers
 
 
-def _per_direction(value, m_f, name, *, positive=True, allow_zero=False):
+def _per_direction(value, m_f, name, *, positive=True, allow_zero=False, per="force direction"):
+    """``value`` (scalar or m_f values, one ``per`` item) as an (m_f,) array, checked."""
     v = np.asarray(value, dtype=float)
     if v.ndim == 0:
         v = np.full(m_f, float(v))
     if v.shape != (m_f,):
-        raise DimensionError(f"{name} must be a scalar or have one value per force direction "
+        raise DimensionError(f"{name} must be a scalar or have one value per {per} "
                              f"({m_f}); got shape {v.shape}")
     bad = ~np.isfinite(v) | ((v < 0) if allow_zero else (v <= 0)) if positive else ~np.isfinite(v)
     if np.any(bad):
@@ -316,14 +317,20 @@ def _task_rows(J, task_directions, force_directions):
     if J.shape[0] != len(task_idx):
         raise DimensionError(f"J must have 6 rows or one row per task direction "
                              f"({len(task_idx)}); got shape {J.shape}")
-    tasks = [DIRECTION_NAMES[i] for i in task_idx]
+    idx_f, idx_p = _force_and_position_rows([DIRECTION_NAMES[i] for i in task_idx],
+                                            force_directions)
+    return J, idx_f, idx_p
+
+
+def _force_and_position_rows(tasks, force_directions):
+    """Indices in ``tasks`` of the force directions and of the others (checked)."""
     missing = [f for f in force_directions if f not in tasks]
     if missing or not force_directions:
         raise ConfigError("force directions must be a non-empty subset of the task directions",
                           field="force_directions", value=list(force_directions), allowed=tasks)
     idx_f = [i for i, d in enumerate(tasks) if d in force_directions]
     idx_p = [i for i, d in enumerate(tasks) if d not in force_directions]
-    return J, idx_f, idx_p
+    return idx_f, idx_p
 
 
 # --------------------------------------------------------------------------

@@ -42,6 +42,8 @@ from scipy.optimize import minimize_scalar
 
 from hybrid_systems.config import DIRECTION_NAMES
 from hybrid_systems.control.laws import direction_indices
+from hybrid_systems.analysis.design import (_force_and_position_rows, _per_direction,
+                                            _stiffness_matrix)
 from hybrid_systems.analysis.linearization import lag_zoh_matrices
 from hybrid_systems.errors import ConfigError, DimensionError
 
@@ -79,12 +81,7 @@ def _rows(task_directions, force_directions):
     # Spatial order (rx ry rz x y z), as the design module.
     task = [DIRECTION_NAMES[i] for i in sorted(
         direction_indices(task_directions, parameter="task_directions").tolist())]
-    bad = [f for f in force_directions if f not in task]
-    if bad or not force_directions:
-        raise ConfigError("force directions must be a non-empty subset of the task directions",
-                          field="force_directions", value=list(force_directions), allowed=task)
-    idx_f = [i for i, d in enumerate(task) if d in force_directions]
-    idx_p = [i for i, d in enumerate(task) if d not in force_directions]
+    idx_f, idx_p = _force_and_position_rows(task, force_directions)
     return task, idx_f, idx_p
 
 
@@ -102,27 +99,14 @@ def _task_matrix(J, task):
     return J
 
 
-def _vector(value, size, name, *, allow_zero=False):
-    v = np.asarray(value, dtype=float)
-    if v.ndim == 0:
-        v = np.full(size, float(v))
-    if v.shape != (size,):
-        raise DimensionError(f"{name} must be a scalar or have shape ({size},); got {v.shape}")
-    bad = ~np.isfinite(v) | ((v < 0) if allow_zero else (v <= 0))
-    if np.any(bad):
-        raise ConfigError("must be finite and " + (">= 0" if allow_zero else "> 0"), field=name,
-                          value=v.tolist())
-    return v
-
-
-def _stiffness(value, m_f):
-    K = np.asarray(value, dtype=float)
-    if K.ndim <= 1:
-        return np.diag(_vector(K, m_f, "stiffness_N_per_m"))
-    if K.shape != (m_f, m_f) or not np.allclose(K, K.T) or np.linalg.eigvalsh(K).min() <= 0:
-        raise ConfigError(f"stiffness matrix must be ({m_f}, {m_f}) symmetric positive definite",
-                          field="stiffness_N_per_m", value=K.tolist())
-    return K
+def _loop_gains(time_constants_s, position_gain_per_s, damping, velocity_feedback,
+                stiffness_N_per_m, n, m_f):
+    """(T, K_P, D, P, K) of the loop, checked: n per joint, m_f per force direction."""
+    return (_per_direction(time_constants_s, n, "time_constants_s", per="joint"),
+            _per_direction(position_gain_per_s, n, "position_gain_per_s", per="joint"),
+            _per_direction(damping, m_f, "damping"),
+            _per_direction(velocity_feedback, m_f, "velocity_feedback", allow_zero=True),
+            _stiffness_matrix(stiffness_N_per_m, m_f))
 
 
 def _zeta_of(s):
@@ -330,11 +314,8 @@ def full_loop(J, *, time_constants_s, force_directions, task_directions, damping
                              "(coupling_map handles stacks)")
     m, n = J.shape
     m_f = len(idx_f)
-    t = _vector(time_constants_s, n, "time_constants_s")
-    k_p = _vector(position_gain_per_s, n, "position_gain_per_s")
-    d = _vector(damping, m_f, "damping")
-    P = _vector(velocity_feedback, m_f, "velocity_feedback", allow_zero=True)
-    K = _stiffness(stiffness_N_per_m, m_f)
+    t, k_p, d, P, K = _loop_gains(time_constants_s, position_gain_per_s, damping,
+                                  velocity_feedback, stiffness_N_per_m, n, m_f)
     if period_s is not None and not (np.isfinite(period_s) and period_s > 0):
         raise ConfigError("must be > 0 or None", field="period_s", value=period_s)
     if np.linalg.matrix_rank(J) < m:
@@ -688,11 +669,8 @@ def coupling_map(jacobian, postures, *, arm, time_constants_s, force_directions,
     J, postures, sv = J[keep], postures[keep], sv[keep]
     n = J.shape[-1]
     m_f = len(idx_f)
-    t = _vector(time_constants_s, n, "time_constants_s")
-    k_p = _vector(position_gain_per_s, n, "position_gain_per_s")
-    d = _vector(damping, m_f, "damping")
-    P = _vector(velocity_feedback, m_f, "velocity_feedback", allow_zero=True)
-    K = _stiffness(stiffness_N_per_m, m_f)
+    t, k_p, d, P, K = _loop_gains(time_constants_s, position_gain_per_s, damping,
+                                  velocity_feedback, stiffness_N_per_m, n, m_f)
     c = coupling(J, force_directions=force_directions, task_directions=task)
     c_max = np.linalg.eigvals(c).real.max(axis=-1)
     L = _feedback(J, idx_f, idx_p, t, k_p, d, K, P, variant)

@@ -21,7 +21,7 @@ about the TCP origin, expressed in W; column i is
 
 import numpy as np
 
-from hybrid_systems.errors import DimensionError
+from hybrid_systems.analysis.kinematics import _as_postures, _rot_z
 
 __all__ = ["PlantKinematics", "plant_kinematics", "rotation_taking_z_to"]
 
@@ -43,18 +43,6 @@ def rotation_taking_z_to(axis):
 def _matrix(X):
     """RigidTransform -> 4 x 4 array."""
     return np.asarray(X.GetAsMatrix4(), dtype=float)
-
-
-def _rot_z(angle):
-    c, s = np.cos(angle), np.sin(angle)
-    X = np.zeros(angle.shape + (4, 4))
-    X[..., 0, 0] = c
-    X[..., 0, 1] = -s
-    X[..., 1, 0] = s
-    X[..., 1, 1] = c
-    X[..., 2, 2] = 1.0
-    X[..., 3, 3] = 1.0
-    return X
 
 
 class PlantKinematics:
@@ -137,10 +125,7 @@ class PlantKinematics:
     # ------------------------------------------------------------------
 
     def _postures(self, q):
-        q = np.asarray(q, dtype=float)
-        if q.ndim == 0 or q.shape[-1] != self.num_joints:
-            raise DimensionError(f"q must have shape (..., {self.num_joints}); got {q.shape}")
-        return q
+        return _as_postures(q, self.num_joints)
 
     def joint_frames(self, q):
         """(X_WJ (..., n, 4, 4), X_WT (..., 4, 4)): joint frames (z = axis) and the TCP in W."""

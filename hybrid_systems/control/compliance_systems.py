@@ -16,7 +16,6 @@ The config classes live in the schema (``hybrid_systems/config.py``, in the
 Design rules for the gains: docs/compliance_controllers.md.
 """
 
-from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
@@ -137,21 +136,11 @@ class AdmittanceVelocityController(_CompliantVelocityController):
         super().__init__(plant, config, model_instance=model_instance,
                          time_constants_s=time_constants_s, q_rest=q_rest,
                          virtual_states=2 * m if m else 2)
-        rows = self._rows
-        if config.position_gain_per_s is None:
-            if self._T is None:
-                raise ConfigError("position_gain_per_s is None (K_P = T_VR^-1/4) but no "
-                                  "time_constants_s were given",
-                                  field="controller.position_gain_per_s", value=None)
-            self._kp = laws.default_position_gain_per_s(self._T)
-        else:
-            self._kp = laws.validate_gain_vector(config.position_gain_per_s,
-                                                 name="controller.position_gain_per_s",
-                                                 size=self._n)
+        self._init_position_gain(config, self._T)
         self._mass_damping_stiffness(config, damping_strictly_positive=False)
         selected = laws.direction_indices(config.selected_axes,
                                           parameter="controller.selected_axes")
-        self._compliant = np.array([r in selected for r in rows])
+        self._compliant = np.array([r in selected for r in self._rows])
         self._zoh = cl.admittance_discretization(self._mass, self._damping, self._stiffness,
                                                  self._period)
 

@@ -183,6 +183,20 @@ class TaskVelocityControllerBase(LeafSystem):
         self._zero_point = np.zeros(3)
         self._world = plant.world_frame()
 
+    def _init_position_gain(self, config, time_constants_s):
+        """K_P: ``config.position_gain_per_s``, or T_VR^-1 / 4 from ``time_constants_s``
+        (validated, or None)."""
+        n = self._n
+        if config.position_gain_per_s is None:
+            if time_constants_s is None:
+                raise ConfigError("position_gain_per_s is None (K_P = T_VR^-1/4) but no "
+                                  "time_constants_s were given", field="controller.position_gain_per_s",
+                                  value=None, allowed=f"{n} gains > 0, or pass time_constants_s")
+            self._kp = laws.default_position_gain_per_s(time_constants_s)
+        else:
+            self._kp = laws.validate_gain_vector(config.position_gain_per_s,
+                                                 name="controller.position_gain_per_s", size=n)
+
     def _declare_ports(self, virtual_states=0):
         """The ports of HybridForceMotionController, the command (n) in discrete
         state (plus ``virtual_states``), updated every ``period_s`` from t = 0."""
@@ -367,17 +381,11 @@ class HybridForceMotionController(TaskVelocityControllerBase):
         self._variant = "modified" if isinstance(config, ModifiedHybridController) else "classical"
         n = self._n
 
-        # Gains.
-        if config.position_gain_per_s is None:
-            if time_constants_s is None:
-                raise ConfigError("position_gain_per_s is None (K_P = T_VR^-1/4) but no "
-                                  "time_constants_s were given", field="controller.position_gain_per_s",
-                                  value=None, allowed=f"{n} gains > 0, or pass time_constants_s")
+        # Gains (the time constants are read only for the default K_P).
+        T = None
+        if config.position_gain_per_s is None and time_constants_s is not None:
             T = laws.validate_gain_vector(time_constants_s, name="time_constants_s", size=n)
-            self._kp = laws.default_position_gain_per_s(T)
-        else:
-            self._kp = laws.validate_gain_vector(config.position_gain_per_s,
-                                                 name="controller.position_gain_per_s", size=n)
+        self._init_position_gain(config, T)
         self._damping = _spatial_values(config.damping_N_m_s_per_rad, config.damping_N_s_per_m,
                                         self._rows, "controller.damping_N_m_s_per_rad",
                                         "controller.damping_N_s_per_m", strictly_positive=True)

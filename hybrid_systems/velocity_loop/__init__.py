@@ -35,67 +35,9 @@ Every public name is re-exported here: ``from hybrid_systems.velocity_loop
 import X`` works for all of them.
 """
 
-from hybrid_systems.velocity_loop.design import (
-    FIT_WINDOW_IN_TIME_CONSTANTS,
-    SERVO_BANDWIDTH_FACTOR,
-    SERVO_DAMPING_RATIO,
-    design_ideal_servo_gains,
-    design_pi_gains,
-    fit_first_order_time_constant,
-    ideal_lag_discretization,
-    pi_closed_loop_poles,
-    pi_pole_time_constant_factor,
-    pi_reference_discretization,
-    pi_step_response,
-    validate_velocity_loop_config,
-)
-from hybrid_systems.velocity_loop.identification import (
-    IdentificationResult,
-    JointIdentification,
-    format_identification,
-    identify_velocity_loop,
-)
-from hybrid_systems.velocity_loop.systems import (
-    AddVelocityControlledArm,
-    ArmRig,
-    ConfigureArmServos,
-    ServoDesign,
-    VelocityControlledArm,
-    actuator_permutation,
-    arm_joint_inertia,
-    joint_inertia_diagonal,
-    make_arm_rig,
-    set_consistent_arm_state,
-)
+from hybrid_systems.velocity_loop import design, identification, systems
+from hybrid_systems.velocity_loop.design import *  # noqa: F401,F403
+from hybrid_systems.velocity_loop.identification import *  # noqa: F401,F403
+from hybrid_systems.velocity_loop.systems import *  # noqa: F401,F403
 
-__all__ = [
-    # design
-    "SERVO_BANDWIDTH_FACTOR",
-    "SERVO_DAMPING_RATIO",
-    "FIT_WINDOW_IN_TIME_CONSTANTS",
-    "validate_velocity_loop_config",
-    "ideal_lag_discretization",
-    "pi_reference_discretization",
-    "design_ideal_servo_gains",
-    "design_pi_gains",
-    "pi_closed_loop_poles",
-    "pi_pole_time_constant_factor",
-    "pi_step_response",
-    "fit_first_order_time_constant",
-    # systems
-    "ServoDesign",
-    "VelocityControlledArm",
-    "joint_inertia_diagonal",
-    "actuator_permutation",
-    "set_consistent_arm_state",
-    "arm_joint_inertia",
-    "ConfigureArmServos",
-    "AddVelocityControlledArm",
-    "ArmRig",
-    "make_arm_rig",
-    # identification
-    "JointIdentification",
-    "IdentificationResult",
-    "identify_velocity_loop",
-    "format_identification",
-]
+__all__ = design.__all__ + systems.__all__ + identification.__all__
