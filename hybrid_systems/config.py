@@ -32,51 +32,28 @@ from pydrake.systems.analysis import SimulatorConfig
 # The parts live in hybrid_systems/schema/ (one module per concern); this
 # module is the schema's one public face and re-exports them.
 from hybrid_systems.schema.common import DEFAULT_T_VR_S, DIRECTION_NAMES  # noqa: F401 (re-exported)
+from hybrid_systems.schema import control as _control
+from hybrid_systems.schema import environments as _environments
 from hybrid_systems.schema.control import *  # noqa: F401,F403
 from hybrid_systems.schema.environments import *  # noqa: F401,F403
 
-__all__ = [
-    "DIRECTION_NAMES",
-    "IdealVelocityLoop",
-    "PiVelocityLoop",
-    "VelocityLoopConfig",
-    "PseudoInverseConfig",
-    "NoNullSpace",
-    "PostureNullSpace",
-    "JointLimitNullSpace",
-    "NullSpaceConfig",
-    "ControllerBase",
-    "ModifiedHybridController",
-    "ClassicalHybridController",
-    "CompliantControllerBase",
-    "AdmittanceController",
-    "ImpedanceController",
-    "ControllerConfig",
-    "ContactSwitchConfig",
-    "FtSensorConfig",
-    "CartesianApproach",
-    "GuidedSpring",
-    "Wall",
-    "FmuParameter",
-    "FmuEnvironment",
-    "NoEnvironment",
-    "PegInHole",
-    "PEG_CONTACT_MODELS",
-    "EnvironmentConfig",
-    "AssemblyTask",
-    "AssemblyMetricsConfig",
-    "GainDesignConfig",
-    "LoggingConfig",
-    "default_plant_config",
-    "YumiRightArm",
-    "PlanarArm",
-    "SerialArm",
-    "RobotConfig",
-    "SelfMotionPosture",
-    "Scenario",
-    "HealthConfig",
-    "COUPLING_CHECKS",
-]
+# Every name of the schema: the parts' own lists, then this module's.
+__all__ = (
+    _control.__all__ + _environments.__all__ + [
+        "DIRECTION_NAMES",
+        "FtSensorConfig",
+        "CartesianApproach",
+        "GainDesignConfig",
+        "LoggingConfig",
+        "default_plant_config",
+        "YumiRightArm",
+        "PlanarArm",
+        "SerialArm",
+        "RobotConfig",
+        "SelfMotionPosture",
+        "Scenario",
+        "HealthConfig",
+    ])
 
 # --------------------------------------------------------------------------
 # Sensor
