@@ -80,16 +80,24 @@ def signals_frame(station, context):
     plant = station.plant
     instance = station.robot_instance
     n = plant.num_positions(instance)
-    plant_context = plant.CreateDefaultContext()
-    tcp = plant.GetFrameByName(station.scenario.controller.tcp_frame, instance)
-    world = plant.world_frame()
-    positions = np.zeros((len(raw), 3))
+    frames = [plant.GetFrameByName(station.scenario.controller.tcp_frame, instance)]
+    if station.scenario.task is not None:
+        from hybrid_systems.environments.peg_in_hole import PEG_TIP_FRAME_NAME
+        frames.append(plant.GetFrameByName(PEG_TIP_FRAME_NAME))
     q_cols = [f"q_{i}" for i in range(n)]
+    # One forward-kinematics pass over the logged postures for every frame
+    # the table needs (TCP; the peg tip of an assembly).
+    frame_positions = np.zeros((len(frames), len(raw), 3))
     if len(raw) and all(c in raw for c in q_cols):
+        plant_context = plant.CreateDefaultContext()
+        world = plant.world_frame()
         q_all = raw[q_cols].to_numpy()
         for k in range(len(raw)):
             plant.SetPositions(plant_context, instance, q_all[k])
-            positions[k] = plant.CalcRelativeTransform(plant_context, world, tcp).translation()
+            for j, frame in enumerate(frames):
+                frame_positions[j, k] = plant.CalcRelativeTransform(
+                    plant_context, world, frame).translation()
+    positions = frame_positions[0]
     order = ["time_s"] + q_cols + [f"qdot_{i}" for i in range(n)] + [
         f"qdot_cmd_{i}" for i in range(n)]
     out = pd.DataFrame({c: raw[c] for c in order if c in raw})
@@ -126,29 +134,18 @@ def signals_frame(station, context):
         out[col] = raw[col] if col in raw else 0.0
     out["mode"] = mode
     if task is not None:
-        _add_assembly_columns(out, raw, station)
+        _add_assembly_columns(out, raw, station, frame_positions[1])
     return out
 
 
-def _add_assembly_columns(out, raw, station):
+def _add_assembly_columns(out, raw, station, tip_positions):
     """Assembly scenarios only: the logged task phase, the peg tip's depth below
-    the NOMINAL entrance (the task's own measure, from FK of the logged q) and
-    the peg's penetration into the fixture."""
-    from hybrid_systems.environments.peg_in_hole import PEG_TIP_FRAME_NAME
-
-    plant, instance = station.plant, station.robot_instance
+    the NOMINAL entrance (the task's own measure; ``tip_positions`` from the
+    table's forward-kinematics pass) and the peg's penetration into the fixture."""
     env = station.systems["environment"]
-    context = plant.CreateDefaultContext()
-    tip = plant.GetFrameByName(PEG_TIP_FRAME_NAME)
-    n = plant.num_positions(instance)
-    q_all = raw[[f"q_{i}" for i in range(n)]].to_numpy() if len(raw) else np.zeros((0, n))
     z_entrance = float(env.X_WN.translation()[2])
-    depth = np.zeros(len(raw))
-    for k in range(len(raw)):
-        plant.SetPositions(context, instance, q_all[k])
-        depth[k] = z_entrance - float(tip.CalcPoseInWorld(context).translation()[2])
     out["task_state"] = raw["task_state"].to_numpy() if "task_state" in raw else np.nan
-    out["insertion_depth_m"] = depth
+    out["insertion_depth_m"] = z_entrance - tip_positions[:, 2]
     for col in ("peg_wall_penetration_m", "peg_max_penetration_m"):
         out[col] = raw[col].to_numpy() if col in raw else np.nan
 
