@@ -1,4 +1,5 @@
-"""Build the project's own environment FMUs (C99, FMI 2.0 and FMI 3.0 Co-Simulation).
+"""Build the project's own FMUs (C99, FMI 2.0 and FMI 3.0 Co-Simulation): the
+environments and the velocity-controlled arm of eq. (6).
 
 The variable metadata below is the single source of truth: it is written into
 each ``modelDescription.xml`` and into a generated C header
@@ -42,7 +43,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
+import numpy as np
+
 from hybrid_systems import paths
+from hybrid_systems.arm import (FLANGE_TO_SENSOR, GRIPPER_TO_TCP, SENSOR_TO_GRIPPER,
+                                YUMI_HOME_Q, YUMI_RIGHT_ARM_TABLE)
+from hybrid_systems.config import DEFAULT_T_VR_S
 from hybrid_systems.config import GuidedSpring as _GuidedSpringDefaults
 from hybrid_systems.config import Wall as _WallDefaults
 from hybrid_systems.errors import HybridSystemsError
@@ -76,8 +82,10 @@ TEST_HOOKS_FLAG = "-DHS_TEST_HOOKS"
 CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror"]
 # Keep internal symbols private (only the fmi2*/fmi3* functions are exported,
 # they carry visibility("default") from the FMI headers) and refuse to link
-# if anything outside libc would be needed at load time.
+# if anything outside libc and libm would be needed at load time.
 EXTRA_FLAGS = ["-fvisibility=hidden", "-Wl,-z,defs"]
+# After the sources: the arm's kinematics and exact lag need exp/sin/cos/sqrt.
+LDLIBS = ["-lm"]
 
 
 class FmuBuildError(HybridSystemsError, RuntimeError):
@@ -106,6 +114,9 @@ UNITS: dict[str, dict[str, int]] = {
     "N": {"kg": 1, "m": 1, "s": -2},
     "N/m": {"kg": 1, "s": -2},
     "N.s/m": {"kg": 1, "s": -1},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
 }
 
 _C_KIND = {
@@ -128,9 +139,10 @@ class Variable:
     start: float | None = None  # parameters and inputs
     min: float | None = None  # smallest legal value (parameters)
     min_open: bool = False  # value must be strictly greater than min
-    # ModelStructure (outputs): value references of the knowns they depend on
+    # ModelStructure (outputs): value references of the knowns they depend on;
+    # initial_deps None: on every known (the dependencies attribute is left out)
     output_deps: tuple[int, ...] = ()
-    initial_deps: tuple[int, ...] = ()
+    initial_deps: tuple[int, ...] | None = ()
 
 
 @dataclass(frozen=True)
@@ -141,6 +153,12 @@ class Model:
     variables: tuple[Variable, ...]
     # A test build: declares the TEST_HOOK_PARAMETERS and is compiled with -DHS_TEST_HOOKS.
     test_hooks: bool = False
+    # Shared files of fmus/src/common the model needs besides the runtime (e.g. serial_chain.c).
+    extra_sources: tuple[str, ...] = ()
+    # Written into <Model>_vars.h: (macro, value) defines and (macro, nested variable names)
+    # array initializers of value references, so the C code indexes groups of variables.
+    c_defines: tuple[tuple[str, str], ...] = ()
+    c_arrays: tuple[tuple[str, tuple], ...] = ()
 
     @property
     def token(self) -> str:
@@ -175,7 +193,7 @@ def _numbered(specs, test_hooks):
     vr = {s[0]: i for i, s in enumerate(specs, start=1)}
     return tuple(Variable(name, vr[name], causality, variability, unit, description, start,
                           vmin, min_open, tuple(vr[d] for d in out_deps),
-                          tuple(vr[d] for d in init_deps))
+                          None if init_deps is None else tuple(vr[d] for d in init_deps))
                  for (name, causality, variability, unit, description, start, vmin, min_open,
                       out_deps, init_deps) in specs)
 
@@ -254,7 +272,138 @@ def _spring_damper_wall(test_hooks: bool = False) -> Model:
                  test_hooks)
 
 
-_FACTORIES = {"GuidedSpring": _guided_spring, "SpringDamperWall": _spring_damper_wall}
+def _pose_matrix(xyz, rpy) -> np.ndarray:
+    """4x4 homogeneous transform of URDF xyz / fixed-axis rpy (R = Rz Ry Rx)."""
+    (cr, sr), (cp, sp), (cy, sy) = ((np.cos(a), np.sin(a)) for a in rpy)
+    X = np.eye(4)
+    X[:3, :3] = [[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                 [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                 [-sp, cp * sr, cp * cr]]
+    X[:3, 3] = xyz
+    return X
+
+
+def _xyz_rpy(X: np.ndarray) -> tuple[tuple, tuple]:
+    """Inverse of :func:`_pose_matrix` (pitch in [-pi/2, pi/2])."""
+    R = X[:3, :3]
+    pitch = float(np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0])))
+    roll = float(np.arctan2(R[2, 1], R[2, 2]))
+    yaw = float(np.arctan2(R[1, 0], R[0, 0]))
+    return tuple(float(v) for v in X[:3, 3]), (roll, pitch, yaw)
+
+
+#: Suffixes of the six parameters of one fixed transform (xyz in m, rpy in rad).
+POSE_SUFFIXES = ("x", "y", "z", "roll", "pitch", "yaw")
+
+
+def arm_default_chain():
+    """The YuMi right arm's chain as the arm FMU's default parameters (arm.py's table).
+
+    Returns ``(joints, sensor, tcp)``: per joint ``(xyz, rpy, axis)`` (the joint
+    frame in the previous joint's moving frame, joint 1 in the world; axis in
+    the joint frame), the sensor frame S in the last joint's moving frame (the
+    F/T weld's frame: flange -> sensor body -> weld, = the gripper frame) and
+    the TCP in S, each ``(xyz, rpy)``.
+    """
+    joints = tuple((row.xyz_m, row.rpy_rad, (0.0, 0.0, 1.0)) for row in YUMI_RIGHT_ARM_TABLE)
+    sensor = _xyz_rpy(_pose_matrix(*FLANGE_TO_SENSOR) @ _pose_matrix(*SENSOR_TO_GRIPPER))
+    return joints, sensor, GRIPPER_TO_TCP
+
+
+def _pose_specs(prefix, xyz, rpy, what):
+    return [(f"{prefix}_{axis}", "parameter", "fixed", "m" if i < 3 else "rad",
+             f"{what}: {'position' if i < 3 else 'fixed-axis roll-pitch-yaw'} {axis}",
+             float((tuple(xyz) + tuple(rpy))[i]), None, False, (), ())
+            for i, axis in enumerate(POSE_SUFFIXES)]
+
+
+def _velocity_controlled_arm(test_hooks: bool = False) -> Model:
+    """VelocityControlledArm: eq. (6) per joint on the YuMi right arm's chain (defaults from
+    arm.py; T_VR from config.DEFAULT_T_VR_S; initial posture arm.YUMI_HOME_Q)."""
+    P, I, O = "parameter", "input", "output"
+    joints, sensor, tcp = arm_default_chain()
+    n = len(joints)
+    j = [f"joint_{i + 1}" for i in range(n)]
+    specs = []
+    for i, (xyz, rpy, axis) in enumerate(joints):
+        specs += _pose_specs(f"{j[i]}_origin", xyz, rpy,
+                             f"Joint {i + 1}'s frame in joint {i}'s moving frame"
+                             if i else "Joint 1's frame in the world frame")
+        specs += [(f"{j[i]}_axis_{c}", P, "fixed", None,
+                   f"Joint {i + 1}'s rotation axis in its frame ({c}; normalized)",
+                   float(axis[k]), None, False, (), ()) for k, c in enumerate("xyz")]
+        specs += [(f"{j[i]}_time_constant", P, "fixed", "s",
+                   f"T_VR of joint {i + 1} in eq. (6), T_VR q'' + q' = q'_r (> 0)",
+                   float(DEFAULT_T_VR_S), 0.0, True, (), ()),
+                  (f"{j[i]}_initial_position", P, "fixed", "rad",
+                   f"Joint {i + 1}'s position at the start (the arm starts at rest)",
+                   float(YUMI_HOME_Q[i]), None, False, (), ())]
+    specs += _pose_specs("sensor_origin", *sensor, "Wrist sensor frame S in the last joint's "
+                         "moving frame (the flange)")
+    specs += _pose_specs("tcp_origin", *tcp, "Tool centre point frame T in the sensor frame S")
+    specs += [(f"environment_axis_{c}", P, "fixed", None,
+               f"Environment axis a in the world ({c}; normalized): the direction the tool pushes",
+               (0.0, 0.0, -1.0)[k], None, False, (), ()) for k, c in enumerate("xyz")]
+    specs += [("environment_offset", P, "fixed", "m",
+               "tool_position = a . p_WT - environment_offset", 0.0, None, False, (), ()),
+              ("internal_step", P, "fixed", "s",
+               "Internal step dt of the exact-lag / discrete-plant integration (> 0)",
+               1.0e-3, 0.0, True, (), ())]
+    commands = tuple(f"{name}_velocity_command" for name in j)
+    specs += [(c, I, "continuous", "rad/s", f"Velocity command q'_r of joint {i + 1}", 0.0,
+               None, False, (), ()) for i, c in enumerate(commands)]
+    specs += [("contact_force", I, "continuous", "N",
+               "Force of the environment on the tool along -a (>= 0 when it pushes back), "
+               "e.g. an environment FMU's contact_force", 0.0, None, False, (), ())]
+
+    def out(name, unit, description, deps=commands):
+        return (name, O, "continuous", unit, description, None, None, False, deps, None)
+
+    specs += [out(f"{name}_position", "rad", f"Joint {i + 1}'s position q, end of step")
+              for i, name in enumerate(j)]
+    specs += [out(f"{name}_velocity", "rad/s", f"Joint {i + 1}'s velocity q', end of step")
+              for i, name in enumerate(j)]
+    specs += [out(f"tcp_position_{c}", "m", f"TCP position p_WT ({c}) in the world")
+              for c in "xyz"]
+    specs += [out(f"tcp_orientation_{c}", None, f"TCP orientation R_WT as a unit quaternion ({c}; "
+                  "w >= 0)") for c in "wxyz"]
+    specs += [out(f"tcp_angular_velocity_{c}", "rad/s", f"TCP angular velocity w_WT ({c}) in W")
+              for c in "xyz"]
+    specs += [out(f"tcp_linear_velocity_{c}", "m/s", f"TCP linear velocity v_WT ({c}) in W")
+              for c in "xyz"]
+    specs += [out("tool_position", "m", "a . p_WT - environment_offset (an environment FMU's "
+                  "tool_position)"),
+              out("tool_velocity", "m/s", "a . v_WT (an environment FMU's tool_velocity)")]
+    wrench_deps = commands + ("contact_force",)
+    specs += [out(f"tcp_wrench_{kind}_{c}", unit, f"Wrench of the tool on the environment about "
+                  f"the TCP in W: {kind} {c} (massless tool)", wrench_deps)
+              for kind, unit in (("torque", "N.m"), ("force", "N")) for c in "xyz"]
+    specs += [out(f"sensor_wrench_{kind}_{c}", unit, f"Wrench of the tool on the environment about "
+                  f"the sensor frame's origin in S: {kind} {c} (massless tool)", wrench_deps)
+              for kind, unit in (("torque", "N.m"), ("force", "N")) for c in "xyz"]
+    arrays = (
+        ("HS_ARM_JOINT_ORIGIN_VRS", tuple(tuple(f"{name}_origin_{s}" for s in POSE_SUFFIXES)
+                                          for name in j)),
+        ("HS_ARM_JOINT_AXIS_VRS", tuple(tuple(f"{name}_axis_{c}" for c in "xyz") for name in j)),
+        ("HS_ARM_TIME_CONSTANT_VRS", tuple(f"{name}_time_constant" for name in j)),
+        ("HS_ARM_INITIAL_POSITION_VRS", tuple(f"{name}_initial_position" for name in j)),
+        ("HS_ARM_VELOCITY_COMMAND_VRS", commands),
+        ("HS_ARM_POSITION_VRS", tuple(f"{name}_position" for name in j)),
+        ("HS_ARM_VELOCITY_VRS", tuple(f"{name}_velocity" for name in j)),
+        ("HS_ARM_SENSOR_ORIGIN_VRS", tuple(f"sensor_origin_{s}" for s in POSE_SUFFIXES)),
+        ("HS_ARM_TCP_ORIGIN_VRS", tuple(f"tcp_origin_{s}" for s in POSE_SUFFIXES)),
+        ("HS_ARM_ENVIRONMENT_AXIS_VRS", tuple(f"environment_axis_{c}" for c in "xyz")),
+    )
+    return Model("VelocityControlledArm", "velocity_controlled_arm.c",
+                 "Velocity-controlled serial arm, eq. (6) T_VR q'' + q' = q'_r per joint, with its "
+                 "forward kinematics and the wrist wrench of a massless tool",
+                 _numbered(specs, test_hooks), test_hooks,
+                 extra_sources=("serial_chain.c", "serial_chain.h"),
+                 c_defines=(("HS_ARM_NUM_JOINTS", str(n)),), c_arrays=arrays)
+
+
+_FACTORIES = {"GuidedSpring": _guided_spring, "SpringDamperWall": _spring_damper_wall,
+              "VelocityControlledArm": _velocity_controlled_arm}
 
 #: The shipped models (without test hooks), by name.
 MODELS: dict[str, Model] = {name: make() for name, make in _FACTORIES.items()}
@@ -289,7 +438,8 @@ def source_key() -> str:
     """Digest (16 hex digits) of every input of the builds: the C sources, this
     module (the metadata and the XML writers) and the compiler flags."""
     digest = hashlib.sha256()
-    files = [COMMON_DIR / f for f in (*COMMON_SOURCES, *GLUE.values())]
+    extra = sorted({f for m in MODELS.values() for f in m.extra_sources})
+    files = [COMMON_DIR / f for f in (*COMMON_SOURCES, *GLUE.values(), *extra)]
     files += [MODELS_DIR / m.c_file for m in MODELS.values()]
     files.append(Path(__file__).resolve())
     for f in files:
@@ -299,7 +449,7 @@ def source_key() -> str:
         except FileNotFoundError:
             digest.update(b"<missing>")
         digest.update(b"\0")
-    digest.update(" ".join(CFLAGS + EXTRA_FLAGS).encode())
+    digest.update(" ".join(CFLAGS + EXTRA_FLAGS + LDLIBS).encode())
     return digest.hexdigest()[:16]
 
 
@@ -390,8 +540,14 @@ def _vars_header(model: Model) -> str:
                   f'#error "this {model.name} variant has no test hooks: compile without '
                   f'{TEST_HOOKS_FLAG}"',
                   "#endif", ""]
+    lines += [f"#if HS_GENERATED_NUM_VARS >= HS_MAX_VARS",
+              f'#error "{model.name} has more variables than HS_MAX_VARS (model.h) allows"',
+              "#endif", ""]
     for v in model.variables:
         lines.append(f"#define VR_{v.name} {v.vr}u")
+    lines += [""] + [f"#define {name} {value}" for name, value in model.c_defines]
+    for name, groups in model.c_arrays:
+        lines.append(f"#define {name} {_c_initializer(groups)}")
     lines += ["", "#define HS_GENERATED_VAR_TABLE { \\", '    {"time", HS_KIND_LOCAL, 0.0, 0.0, 0}, \\']
     for vr in range(1, n + 1):
         v = by_vr[vr]
@@ -403,12 +559,19 @@ def _vars_header(model: Model) -> str:
     return "\n".join(lines)
 
 
+def _c_initializer(names) -> str:
+    """A C initializer of value-reference macros: a name, or nested tuples of names."""
+    if isinstance(names, str):
+        return f"VR_{names}"
+    return "{" + ", ".join(_c_initializer(n) for n in names) + "}"
+
+
 def _indent(elem: ET.Element) -> None:
     ET.indent(elem, space="  ")
 
 
 def _unit_definitions(parent: ET.Element, model: Model) -> None:
-    used = sorted({v.unit for v in model.variables} | {"s"})
+    used = sorted({v.unit for v in model.variables if v.unit is not None} | {"s"})
     units = ET.SubElement(parent, "UnitDefinitions")
     for name in used:
         u = ET.SubElement(units, "Unit", name=name)
@@ -426,7 +589,8 @@ def _default_experiment(parent: ET.Element) -> None:
 
 
 def _c_sources(model: Model, fmi_version: int) -> list[str]:
-    return ["fmu_core.c", GLUE[fmi_version], model.c_file]
+    return (["fmu_core.c", GLUE[fmi_version]] + [f for f in model.extra_sources if f.endswith(".c")]
+            + [model.c_file])
 
 
 def _variable_attributes(v):
@@ -445,7 +609,7 @@ def _variable_attributes(v):
 
 def _value_attributes(v: Variable) -> dict:
     """unit, start and (closed) min of a Real / Float64 variable, the same in FMI 2 and 3."""
-    attrs = {"unit": v.unit}
+    attrs = {"unit": v.unit} if v.unit is not None else {}
     if v.start is not None:
         attrs["start"] = _fmt(v.start)
     if v.min is not None and not v.min_open:
@@ -514,8 +678,10 @@ def _model_description_fmi2(model: Model) -> str:
         )
     init_el = ET.SubElement(ms, "InitialUnknowns")
     for v in outputs:
-        deps = [index[d] for d in v.initial_deps]
-        ET.SubElement(init_el, "Unknown", {"index": str(index[v.vr]), "dependencies": " ".join(map(str, deps))})
+        attrs = {"index": str(index[v.vr])}
+        if v.initial_deps is not None:
+            attrs["dependencies"] = " ".join(str(index[d]) for d in v.initial_deps)
+        ET.SubElement(init_el, "Unknown", attrs)
     _indent(root)
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
 
@@ -576,7 +742,10 @@ def _model_description_fmi3(model: Model) -> str:
             },
         )
     for v in outputs:
-        ET.SubElement(ms, "InitialUnknown", {"valueReference": str(v.vr), "dependencies": " ".join(map(str, v.initial_deps))})
+        attrs = {"valueReference": str(v.vr)}
+        if v.initial_deps is not None:
+            attrs["dependencies"] = " ".join(map(str, v.initial_deps))
+        ET.SubElement(ms, "InitialUnknown", attrs)
     _indent(root)
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
 
@@ -614,6 +783,8 @@ def stage_fmu(model_name: str, fmi_version: int, stage_dir: Path, test_hooks: bo
     for f in COMMON_SOURCES:
         shutil.copy2(COMMON_DIR / f, sources / f)
     shutil.copy2(COMMON_DIR / GLUE[fmi_version], sources / GLUE[fmi_version])
+    for f in model.extra_sources:
+        shutil.copy2(COMMON_DIR / f, sources / f)
     shutil.copy2(MODELS_DIR / model.c_file, sources / model.c_file)
     (sources / f"{model.name}_vars.h").write_text(_vars_header(model))
     if fmi_version == 2:
@@ -643,6 +814,7 @@ def _compile(model: Model, fmi_version: int, stage_dir: Path) -> Path:
         *[str(sources / f) for f in _c_sources(model, fmi_version)],
         "-o",
         str(binary),
+        *LDLIBS,
     ]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
@@ -721,11 +893,11 @@ def _build_lock(out_dir: Path):
 
 def build_fmus(out_dir: str | os.PathLike | None = None, force: bool = False,
                test_hooks: bool = False) -> list[Path]:
-    """Build the four archives (GuidedSpring, SpringDamperWall x FMI 2.0, 3.0).
+    """Build every shipped archive (each of :data:`MODELS` x FMI 2.0, 3.0).
 
     Archives that are up to date (built from the current sources and metadata,
     which their token records) are kept unless ``force`` is true. ``out_dir``
-    and ``test_hooks`` as in :func:`build_fmu`. Returns the paths of all four
+    and ``test_hooks`` as in :func:`build_fmu`. Returns the paths of all the
     archives. Raises FmuBuildError if a build fails.
     """
     out = _out_dir(out_dir, test_hooks)
@@ -755,7 +927,7 @@ def ensure_fmu(model_name: str, fmi_version: int) -> Path:
 
 
 def ensure_fmus() -> list[Path]:
-    """All four shipped archives in the cache, each built if missing or stale."""
+    """All shipped archives in the cache, each built if missing or stale."""
     return [ensure_fmu(name, version) for name in MODELS for version in FMI_VERSIONS]
 
 

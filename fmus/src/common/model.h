@@ -1,7 +1,7 @@
 /*
  * model.h - interface between the FMI-independent physics of one model and
- * the shared FMU runtime (fmu_core.c).  Each model file (guided_spring.c,
- * spring_damper_wall.c) implements exactly the objects declared here.
+ * the shared FMU runtime (fmu_core.c).  Each model file (in fmus/src/models)
+ * implements exactly the objects declared here.
  *
  * All model variables are 64-bit reals addressed by their value reference.
  * Value reference 0 is reserved for the independent variable (time); model
@@ -16,8 +16,10 @@
 
 #include <stddef.h>
 
-#define HS_MAX_VARS 32   /* value references 0 .. HS_MAX_VARS-1 */
-#define HS_MAX_STATES 4  /* continuous states integrated inside doStep */
+/* Sizes of the fixed arrays below: the largest model (the 7-joint arm, about
+ * 150 variables and 14 states) fits with room to spare. */
+#define HS_MAX_VARS 256  /* value references 0 .. HS_MAX_VARS-1 */
+#define HS_MAX_STATES 32 /* continuous states integrated inside doStep */
 
 typedef enum {
     HS_KIND_FIXED_PARAMETER = 0,   /* causality=parameter, variability=fixed */
