@@ -655,7 +655,8 @@ def test_rebuild_from_sources_with_fmpy(model, version, tmp_path, sim_factory):
 
 def test_build_fmus_skips_up_to_date_and_force_rebuilds(tmp_path):
     paths = build_fmus(out_dir=tmp_path)
-    assert sorted(p.name for p in paths) == sorted(f"{m}_fmi{v}.fmu" for m, v in ALL)
+    assert sorted(p.name for p in paths) == sorted(f"{m}_fmi{v}.fmu" for m in fmu_build.MODELS
+                                                   for v in (2, 3))
     stamps = {p: p.stat().st_mtime_ns for p in paths}
     assert build_fmus(out_dir=tmp_path) == paths
     assert {p: p.stat().st_mtime_ns for p in paths} == stamps
