@@ -60,6 +60,10 @@ __all__ = [
     "default_out_dir",
     "source_key",
     "fmi_include_dir",
+    "controller_model",
+    "controller_model_name",
+    "build_controller_fmu",
+    "ensure_controller_fmu",
     "main",
 ]
 
@@ -78,6 +82,8 @@ CFLAGS = ["-std=c99", "-O2", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror"]
 # they carry visibility("default") from the FMI headers) and refuse to link
 # if anything outside libc would be needed at load time.
 EXTRA_FLAGS = ["-fvisibility=hidden", "-Wl,-z,defs"]
+# The math library (sqrt, sin, atan2 of the controller's kinematics), after the sources.
+LDLIBS = ["-lm"]
 
 
 class FmuBuildError(HybridSystemsError, RuntimeError):
@@ -106,6 +112,12 @@ UNITS: dict[str, dict[str, int]] = {
     "N": {"kg": 1, "m": 1, "s": -2},
     "N/m": {"kg": 1, "s": -2},
     "N.s/m": {"kg": 1, "s": -1},
+    "1": {},
+    "1/s": {"s": -1},
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
 }
 
 _C_KIND = {
@@ -141,12 +153,23 @@ class Model:
     variables: tuple[Variable, ...]
     # A test build: declares the TEST_HOOK_PARAMETERS and is compiled with -DHS_TEST_HOOKS.
     test_hooks: bool = False
+    # Shared sources of fmus/src/common/ beyond the runtime (COMMON_SOURCES),
+    # .c and .h (the controller's kinematics and pseudo-inverse).
+    extra_sources: tuple[str, ...] = ()
+    # Name of the generated variable header; None: ``<name>_vars.h``.
+    vars_header: str | None = None
+    # Extra ``#define NAME VALUE`` lines of the generated header.
+    defines: tuple[tuple[str, str], ...] = ()
+
+    @property
+    def vars_header_name(self) -> str:
+        return self.vars_header or f"{self.name}_vars.h"
 
     @property
     def token(self) -> str:
         """GUID / instantiationToken; changes whenever the interface or a source changes."""
         text = (self.name + "|" + "|".join(repr(v) for v in self.variables)
-                + f"|test_hooks={self.test_hooks}|sources={source_key()}")
+                + f"|test_hooks={self.test_hooks}|defines={self.defines}|sources={source_key()}")
         return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "hybrid_systems:" + text)) + "}"
 
     def var(self, name: str) -> Variable:
@@ -254,6 +277,184 @@ def _spring_damper_wall(test_hooks: bool = False) -> Model:
                  test_hooks)
 
 
+# ---------------------------------------------------------------------------
+# the hybrid controller (fmus/src/models/hybrid_controller.c)
+# ---------------------------------------------------------------------------
+
+#: The controller's model file and its shared sources in fmus/src/common/.
+CONTROLLER_C_FILE = "hybrid_controller.c"
+CONTROLLER_SOURCES = ("serial_chain.c", "serial_chain.h", "dense_pinv.c", "dense_pinv.h")
+#: Spatial directions in Drake's order, as the suffixes of the 6-vector variables.
+SPATIAL_SUFFIXES = ("rx", "ry", "rz", "x", "y", "z")
+#: Largest joint count the C sources accept (dense_pinv.h, serial_chain.h).
+CONTROLLER_MAX_JOINTS = 16
+#: The scheme parameter's values.
+CONTROLLER_SCHEMES = {"modified": 1.0, "classical": 2.0}
+#: The null_space parameter's values.
+CONTROLLER_NULL_SPACES = {"none": 0.0, "posture": 1.0, "joint_limit": 2.0}
+
+
+def controller_model_name(num_joints: int) -> str:
+    """The modelIdentifier of the controller FMU for ``num_joints`` joints."""
+    return f"HybridController{int(num_joints)}"
+
+
+def _controller_parameter_specs(n: int) -> list:
+    """(name, variability, unit, description, default, min, min_open) of every parameter."""
+    from hybrid_systems.config import ContactSwitchConfig, ModifiedHybridController
+    from hybrid_systems.schema.common import DEFAULT_T_VR_S
+
+    c, sw = ModifiedHybridController(), ContactSwitchConfig()
+    d_ang, d_lin = c.damping_N_m_s_per_rad, c.damping_N_s_per_m
+    F = "fixed"
+    out = [
+        ("scheme", F, "1", "Control law: 1 = modified (eqs. 12a, 12b), 2 = classical (section 2.2)",
+         1.0, None, False),
+        ("sample_period", F, "s", "Controller sample period Ts; every communication step must "
+         "equal it (one step = one sample)", c.period_s, 0.0, True),
+    ]
+    out += [(f"task_row_{a}", F, "1", f"1: direction {a} of W is a task row (row of J), 0: not",
+             1.0, None, False) for a in SPATIAL_SUFFIXES]
+    out += [(f"position_gain_{i}", F, "1/s", f"K_P of joint {i}", 0.25 / DEFAULT_T_VR_S, 0.0,
+             True) for i in range(1, n + 1)]
+    out += [(f"damping_{a}", F, "N.m.s/rad", f"D of direction {a} (force law v = D^-1 f_e)",
+             d_ang[k], 0.0, True) for k, a in enumerate(SPATIAL_SUFFIXES[:3])]
+    out += [(f"damping_{a}", F, "N.s/m", f"D of direction {a} (force law v = D^-1 f_e)",
+             d_lin[k], 0.0, True) for k, a in enumerate(SPATIAL_SUFFIXES[3:])]
+    out += [(f"velocity_feedback_{a}", F, "1", f"P of direction {a}: the term -P J q' of the "
+             "modified scheme (>= 0)", 0.0, 0.0, False) for a in SPATIAL_SUFFIXES]
+    out += [
+        ("force_deadband", F, "N", "Deadband on the measured force in force rows (>= 0)",
+         c.force_deadband_N, 0.0, False),
+        ("torque_deadband", F, "N.m", "Deadband on the measured torque in force rows (>= 0)",
+         c.torque_deadband_N_m, 0.0, False),
+        ("feedforward_reference_velocity", F, "1", "1: add (S_perp J)^+ x'_d (classical: "
+         "J^+ S_perp x'_d) from the twist_desired inputs", 0.0, None, False),
+        ("pinv_damping", F, "1", "lambda of the damped least squares (units of the singular "
+         "values), applied below manipulability_threshold", c.pseudo_inverse.damping, 0.0, False),
+        ("manipulability_threshold", F, "1", "w_0: damping ramps in below w = prod(sigma) < w_0 "
+         "(0: never damped)", c.pseudo_inverse.manipulability_threshold, 0.0, False),
+        ("null_space", F, "1", "zeta of (I - J^+ J) zeta: 0 none, 1 posture k (q_rest - q), "
+         "2 joint limits", 0.0, None, False),
+        ("null_space_gain", F, "1/s", "k of the null-space vector", 1.0, 0.0, False),
+        ("null_space_margin", F, "rad", "Distance from a joint limit where the push starts "
+         "(null_space = 2)", 0.3, 0.0, False),
+        ("clamp_null_space", F, "1", "1: scale zeta so that |zeta| <= |q'| (after eq. 26)",
+         0.0, None, False),
+    ]
+    out += [(f"q_rest_{i}", F, "rad", f"Rest posture of joint {i} (null_space = 1)", 0.0, None,
+             False) for i in range(1, n + 1)]
+    out += [(f"q_lower_{i}", F, "rad", f"Lower position limit of joint {i} (null_space = 2)",
+             -3.14159, None, False) for i in range(1, n + 1)]
+    out += [(f"q_upper_{i}", F, "rad", f"Upper position limit of joint {i} (null_space = 2)",
+             3.14159, None, False) for i in range(1, n + 1)]
+    out += [
+        ("contact_switch", F, "1", "1: the internal contact switch sets the selection; 0: the "
+         "selection_* inputs do", 1.0, None, False),
+    ]
+    out += [(f"switch_{a}", F, "1", f"1: the switch moves direction {a} to force control on "
+             "contact", 1.0 if a in sw.directions else 0.0, None, False)
+            for a in SPATIAL_SUFFIXES]
+    out += [
+        ("switch_threshold_force", F, "N", "Switch once |f| > this in a switched translational "
+         "direction", sw.threshold_N, 0.0, True),
+        ("switch_threshold_torque", F, "N.m", "Switch once |torque| > this in a switched "
+         "rotational direction", sw.threshold_N_m, 0.0, True),
+        ("release_threshold_force", F, "N", "Contact counts as lost while |f| < this (0 < "
+         "release <= threshold)", sw.threshold_N, 0.0, True),
+        ("release_threshold_torque", F, "N.m", "Contact counts as lost while |torque| < this",
+         sw.threshold_N_m, 0.0, True),
+        ("return_to_position_after", F, "s", "Back to position control after contact was lost "
+         "this long (<= 0: never)", -1.0, None, False),
+        ("initial_force_controlled", F, "1", "1: the switched directions start in force control",
+         0.0, None, False),
+    ]
+    for i in range(n + 1):
+        what = ("W to the frame of joint 1" if i == 0 else
+                f"joint {i}'s frame (after its rotation) to " +
+                (f"joint {i + 1}'s frame" if i < n else "the TCP frame"))
+        for r in range(3):
+            for k in range(3):
+                out.append((f"chain_T{i}_R{r + 1}{k + 1}", F, "1",
+                            f"Fixed transform A_{i}, {what}: rotation entry ({r + 1}, {k + 1})",
+                            1.0 if r == k else 0.0, None, False))
+        for k, a in enumerate("xyz"):
+            out.append((f"chain_T{i}_p{a}", F, "m", f"Fixed transform A_{i}, {what}: "
+                        f"translation {a}", 0.0, None, False))
+    for i in range(1, n + 1):
+        for a in "xyz":
+            out.append((f"chain_axis{i}_{a}", F, "1", f"Axis of joint {i} in its frame, {a} "
+                        "(normalized by the FMU)", 1.0 if a == "z" else 0.0, None, False))
+    return out
+
+
+def _controller_io_specs(n: int) -> tuple[list, list]:
+    """(inputs, outputs) as (name, unit, description, start) of the controller."""
+    inputs = [(f"q_{i}", "rad", f"Position of joint {i}", 0.0) for i in range(1, n + 1)]
+    inputs += [(f"qd_{i}", "rad/s", f"Velocity of joint {i}", 0.0) for i in range(1, n + 1)]
+    wrench = [("tx", "N.m", "torque about x"), ("ty", "N.m", "torque about y"),
+              ("tz", "N.m", "torque about z"), ("fx", "N", "force along x"),
+              ("fy", "N", "force along y"), ("fz", "N", "force along z")]
+    inputs += [(f"wrench_measured_{a}", u, f"Measured wrench the tool exerts on the environment, "
+                f"{what}, in W (about the TCP)", 0.0) for a, u, what in wrench]
+    inputs += [(f"pose_desired_{a}", "1", f"Desired TCP orientation, quaternion {a} (W)",
+                1.0 if a == "qw" else 0.0) for a in ("qw", "qx", "qy", "qz")]
+    inputs += [(f"pose_desired_{a}", "m", f"Desired TCP position {a} in W", 0.0) for a in "xyz"]
+    inputs += [(f"twist_desired_{a}", "rad/s", f"Desired TCP angular velocity {a[1]} in W "
+                "(feed-forward only)", 0.0) for a in ("wx", "wy", "wz")]
+    inputs += [(f"twist_desired_{a}", "m/s", f"Desired TCP velocity {a[1]} in W (feed-forward "
+                "only)", 0.0) for a in ("vx", "vy", "vz")]
+    inputs += [(f"wrench_desired_{a}", u, f"Desired wrench f_d (tool on environment), {what}, "
+                "in W; read in force-controlled rows only", 0.0) for a, u, what in wrench]
+    inputs += [(f"selection_{a}", "1", f"Selection of direction {a} (1 force, 0 position), read "
+                "when contact_switch = 0", 0.0) for a in SPATIAL_SUFFIXES]
+    outputs = [(f"qdot_cmd_{i}", "rad/s", f"Joint velocity command q'_r of joint {i}, computed "
+                "from the inputs at the step's start, to hold over the step")
+               for i in range(1, n + 1)]
+    outputs += [(f"selection_active_{a}", "1", f"Selection used in the latest sample, direction "
+                 f"{a}") for a in SPATIAL_SUFFIXES]
+    outputs += [("has_switched", "1", "1 once the contact switch has switched a direction"),
+                ("first_switch_time", "s", "Time of the first switch to force control (0 before)")]
+    return inputs, outputs
+
+
+def controller_model(num_joints: int, start_values: dict | None = None,
+                     test_hooks: bool = False) -> Model:
+    """The controller FMU's Model for ``num_joints`` joints.
+
+    ``start_values``: parameter name -> start value written into the model
+    description (``hybrid-sim export-controller`` writes a scenario's gains
+    and kinematics this way); the others keep their defaults (the config's
+    defaults; an identity chain with z axes). Unknown names: KeyError.
+    """
+    n = int(num_joints)
+    if not 1 <= n <= CONTROLLER_MAX_JOINTS:
+        raise ValueError(f"num_joints must be in 1..{CONTROLLER_MAX_JOINTS}; got {num_joints!r}")
+    P, I, O = "parameter", "input", "output"
+    params = _controller_parameter_specs(n)
+    start_values = dict(start_values or {})
+    unknown = sorted(set(start_values) - {p[0] for p in params})
+    if unknown:
+        raise KeyError(f"unknown controller parameters {unknown}")
+    inputs, outputs = _controller_io_specs(n)
+    switch_deps = ("contact_switch", "initial_force_controlled",
+                   *[f"switch_{a}" for a in SPATIAL_SUFFIXES],
+                   *[f"selection_{a}" for a in SPATIAL_SUFFIXES])
+    specs = [(name, P, var, unit, desc, float(start_values.get(name, start)), vmin, open_, (), ())
+             for name, var, unit, desc, start, vmin, open_ in params]
+    specs += [(name, I, "continuous", unit, desc, start, None, False, (), ())
+              for name, unit, desc, start in inputs]
+    specs += [(name, O, "continuous", unit, desc, None, None, False, (),
+               switch_deps if name.startswith("selection_active") else ())
+              for name, unit, desc in outputs]
+    return Model(controller_model_name(n), CONTROLLER_C_FILE,
+                 f"Velocity-based hybrid force/motion controller (modified and classical schemes) "
+                 f"of a {n}-joint serial arm; one communication step = one sample",
+                 _numbered(specs, test_hooks), test_hooks, extra_sources=CONTROLLER_SOURCES,
+                 vars_header="HybridController_vars.h",
+                 defines=(("HC_NUM_JOINTS", str(n)),))
+
+
 _FACTORIES = {"GuidedSpring": _guided_spring, "SpringDamperWall": _spring_damper_wall}
 
 #: The shipped models (without test hooks), by name.
@@ -291,6 +492,7 @@ def source_key() -> str:
     digest = hashlib.sha256()
     files = [COMMON_DIR / f for f in (*COMMON_SOURCES, *GLUE.values())]
     files += [MODELS_DIR / m.c_file for m in MODELS.values()]
+    files += [MODELS_DIR / CONTROLLER_C_FILE] + [COMMON_DIR / f for f in CONTROLLER_SOURCES]
     files.append(Path(__file__).resolve())
     for f in files:
         digest.update(f.name.encode() + b"\0")
@@ -299,7 +501,7 @@ def source_key() -> str:
         except FileNotFoundError:
             digest.update(b"<missing>")
         digest.update(b"\0")
-    digest.update(" ".join(CFLAGS + EXTRA_FLAGS).encode())
+    digest.update(" ".join(CFLAGS + EXTRA_FLAGS + LDLIBS).encode())
     return digest.hexdigest()[:16]
 
 
@@ -370,12 +572,17 @@ def _vars_header(model: Model) -> str:
         raise ValueError(f"{model.name}: value references must be 1..N without gaps")
     by_vr = {v.vr: v for v in model.variables}
     lines = [
-        f"/* {model.name}_vars.h - GENERATED by hybrid_systems/fmu_build.py, do not edit. */",
+        f"/* {model.vars_header_name} - GENERATED by hybrid_systems/fmu_build.py, do not edit. */",
         f"#ifndef HS_{model.name.upper()}_VARS_H",
         f"#define HS_{model.name.upper()}_VARS_H",
         "",
+        f'#define HS_GENERATED_IDENTIFIER "{model.name}"',
         f'#define HS_GENERATED_TOKEN "{model.token}"',
         f"#define HS_GENERATED_NUM_VARS {n}u",
+        "#if HS_GENERATED_NUM_VARS >= HS_MAX_VARS",
+        '#error "more variables than HS_MAX_VARS (model.h)"',
+        "#endif",
+        *[f"#define {name} {value}" for name, value in model.defines],
         "",
     ]
     if model.test_hooks:
@@ -426,7 +633,8 @@ def _default_experiment(parent: ET.Element) -> None:
 
 
 def _c_sources(model: Model, fmi_version: int) -> list[str]:
-    return ["fmu_core.c", GLUE[fmi_version], model.c_file]
+    return ["fmu_core.c", GLUE[fmi_version], model.c_file,
+            *[f for f in model.extra_sources if f.endswith(".c")]]
 
 
 def _variable_attributes(v):
@@ -605,17 +813,21 @@ def _check_platform(model: str, fmi_version: int) -> None:
 
 def stage_fmu(model_name: str, fmi_version: int, stage_dir: Path, test_hooks: bool = False) -> Path:
     """Write modelDescription.xml and sources/ of one FMU into stage_dir (no binary)."""
-    model = _check(model_name, fmi_version, test_hooks)
+    return _stage_model(_check(model_name, fmi_version, test_hooks), fmi_version, stage_dir)
+
+
+def _stage_model(model: Model, fmi_version: int, stage_dir: Path) -> Path:
+    """:func:`stage_fmu` of a Model object (the controller's are made per joint count)."""
     stage_dir = Path(stage_dir)
     if stage_dir.exists():
         shutil.rmtree(stage_dir)
     sources = stage_dir / "sources"
     sources.mkdir(parents=True)
-    for f in COMMON_SOURCES:
+    for f in (*COMMON_SOURCES, *model.extra_sources):
         shutil.copy2(COMMON_DIR / f, sources / f)
     shutil.copy2(COMMON_DIR / GLUE[fmi_version], sources / GLUE[fmi_version])
     shutil.copy2(MODELS_DIR / model.c_file, sources / model.c_file)
-    (sources / f"{model.name}_vars.h").write_text(_vars_header(model))
+    (sources / model.vars_header_name).write_text(_vars_header(model))
     if fmi_version == 2:
         md = _model_description_fmi2(model)
     else:
@@ -643,6 +855,7 @@ def _compile(model: Model, fmi_version: int, stage_dir: Path) -> Path:
         *[str(sources / f) for f in _c_sources(model, fmi_version)],
         "-o",
         str(binary),
+        *LDLIBS,
     ]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
@@ -698,13 +911,48 @@ def build_fmu(model_name: str, fmi_version: int, out_dir: str | os.PathLike | No
         there), both in s, -1 = never. The shipped archives have neither.
     """
     model = _check(model_name, fmi_version, test_hooks)
+    return _build_model(model, fmi_version, _out_dir(out_dir, test_hooks))
+
+
+def _build_model(model: Model, fmi_version: int, out: Path) -> Path:
     _check_platform(model.name, fmi_version)
-    out = _out_dir(out_dir, test_hooks)
     out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix=f".{model.name}_fmi{fmi_version}_", dir=out) as tmp:
-        stage = stage_fmu(model.name, fmi_version, Path(tmp) / "fmu", test_hooks)
+        stage = _stage_model(model, fmi_version, Path(tmp) / "fmu")
         _compile(model, fmi_version, stage)
         return zip_fmu(stage, out / f"{model.name}_fmi{fmi_version}.fmu")
+
+
+def build_controller_fmu(num_joints: int, fmi_version: int,
+                         out_dir: str | os.PathLike | None = None,
+                         start_values: dict | None = None, test_hooks: bool = False) -> Path:
+    """Build the controller FMU ``<out_dir>/HybridController<n>_fmi<version>.fmu``.
+
+    ``start_values`` as in :func:`controller_model`; ``out_dir`` default:
+    :func:`default_out_dir` (only for the default start values: a build with
+    other start values needs its own folder, as it has another token).
+    """
+    if fmi_version not in FMI_VERSIONS:
+        raise ValueError(f"fmi_version must be one of {list(FMI_VERSIONS)}, not {fmi_version!r}")
+    if out_dir is None and (start_values or test_hooks):
+        raise ValueError("a controller build with start values or test hooks needs an out_dir")
+    model = controller_model(num_joints, start_values, test_hooks)
+    out = default_out_dir() if out_dir is None else Path(out_dir).expanduser().resolve()
+    return _build_model(model, fmi_version, out)
+
+
+def ensure_controller_fmu(num_joints: int, fmi_version: int) -> Path:
+    """The controller FMU with default start values in the cache, built if missing or stale
+    (the Drake loop sets every parameter before initialization)."""
+    model = controller_model(num_joints)
+    out = default_out_dir()
+    archive = out / f"{model.name}_fmi{fmi_version}.fmu"
+    if not _is_stale(model, fmi_version, archive):
+        return archive
+    with _build_lock(out):
+        if _is_stale(model, fmi_version, archive):
+            build_controller_fmu(num_joints, fmi_version)
+    return archive
 
 
 @contextlib.contextmanager

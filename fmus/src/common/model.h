@@ -16,8 +16,8 @@
 
 #include <stddef.h>
 
-#define HS_MAX_VARS 32   /* value references 0 .. HS_MAX_VARS-1 */
-#define HS_MAX_STATES 4  /* continuous states integrated inside doStep */
+#define HS_MAX_VARS 512  /* value references 0 .. HS_MAX_VARS-1 (the controller FMU has ~270) */
+#define HS_MAX_STATES 32 /* states kept inside doStep (continuous or discrete) */
 
 typedef enum {
     HS_KIND_FIXED_PARAMETER = 0,   /* causality=parameter, variability=fixed */
