@@ -1,15 +1,13 @@
 """The VelocityControlledArm FMU's parameters from a scenario: the chain read from Drake's plant.
 
-The arm FMU (fmus/src/models/velocity_controlled_arm.c, docs/fmus.md) is a
-serial chain of fixed transforms and revolute axes. :func:`chain_parameters`
-reads that chain from the robot's own finalized plant, so the FMU and the
-Drake model have one kinematic source: for each revolute joint, the pose of
-its frame on the parent body in the previous joint's frame on the child body
-(the first one in the world, which folds the base weld in) and its axis;
-then the F/T weld's child frame (the sensor frame, where
-``sensing.WristForceTorqueSensor`` reads the reaction) in the last joint's
-child frame, and the TCP in the sensor frame. Poses become URDF xyz and
-fixed-axis roll-pitch-yaw (Drake's ``RollPitchYaw``).
+The arm FMU (fmus/src/models/velocity_controlled_arm.c, docs/fmus.md) takes
+the controller FMU's chain parameters (``chain_T<i>_*``, ``chain_axis<i>_*``:
+``X_WT(q) = A_0 Rz(q_1) A_1 ... Rz(q_n) A_n``), read from the robot's own
+finalized plant by :func:`hybrid_systems.control.fmu_controller.chain_parameters`,
+so the arm, the controller and the Drake model have one kinematic source.
+:func:`chain_parameters` adds the wrist sensor frame S, the F/T weld's child
+frame (where ``sensing.WristForceTorqueSensor`` reads the reaction), as its
+pose X_TS in the TCP frame (``sensor_frame_*``).
 
 :func:`arm_fmu_parameters` adds the scenario's velocity loop (T_VR, the
 ideal loop only), initial posture, the environment axis and offset (the same
@@ -24,53 +22,23 @@ import numpy as np
 
 from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError
-from hybrid_systems.fmu_build import POSE_SUFFIXES
+from hybrid_systems.fmu_build import transform_values
 
 __all__ = ["chain_parameters", "arm_fmu_parameters", "environment_axis_offset",
            "robot_frame_names"]
 
 
-def _pose_values(prefix: str, X) -> dict[str, float]:
-    from pydrake.math import RollPitchYaw  # Drake only where a plant is read
-
-    values = list(X.translation()) + list(RollPitchYaw(X.rotation()).vector())
-    return {f"{prefix}_{s}": float(v) for s, v in zip(POSE_SUFFIXES, values)}
-
-
-def _revolute_chain(plant, instance):
-    """The instance's one-dof joints in velocity order; each must be revolute."""
-    joints = sorted((plant.get_joint(j) for j in plant.GetJointIndices(instance)
-                     if plant.get_joint(j).num_velocities() == 1),
-                    key=lambda joint: joint.velocity_start())
-    for joint in joints:
-        if joint.type_name() != "revolute":
-            raise ConfigError(f"the arm FMU has revolute joints only; joint {joint.name()!r} is "
-                              f"{joint.type_name()}", field="robot", value=joint.name())
-    return joints
-
-
 def chain_parameters(plant, instance, *, sensor_weld_name: str,
                      tcp_frame_name: str) -> dict[str, float]:
-    """The arm FMU's chain parameters (``joint_<i>_origin_*``, ``joint_<i>_axis_*``,
-    ``sensor_origin_*``, ``tcp_origin_*``) of a finalized plant's serial arm."""
-    context = plant.CreateDefaultContext()
-    values: dict[str, float] = {}
-    previous_frame, previous_body = plant.world_frame(), plant.world_body()
-    for i, joint in enumerate(_revolute_chain(plant, instance), start=1):
-        if joint.parent_body().index() != previous_body.index() and i > 1:
-            raise ConfigError(f"joint {joint.name()!r} is not the child of the previous joint's "
-                              "body: not a serial chain", field="robot", value=joint.name())
-        X = plant.CalcRelativeTransform(context, previous_frame, joint.frame_on_parent())
-        values.update(_pose_values(f"joint_{i}_origin", X))
-        values.update({f"joint_{i}_axis_{c}": float(a)
-                       for c, a in zip("xyz", joint.revolute_axis())})
-        previous_frame, previous_body = joint.frame_on_child(), joint.child_body()
-    weld = plant.GetJointByName(sensor_weld_name)
-    sensor_frame = weld.frame_on_child()
-    values.update(_pose_values("sensor_origin", plant.CalcRelativeTransform(
-        context, previous_frame, sensor_frame)))
-    values.update(_pose_values("tcp_origin", plant.CalcRelativeTransform(
-        context, sensor_frame, plant.GetFrameByName(tcp_frame_name))))
+    """The arm FMU's chain parameters (``chain_T<i>_*``, ``chain_axis<i>_*``,
+    ``sensor_frame_*``) of a finalized plant's serial arm."""
+    from hybrid_systems.control import fmu_controller  # Drake: only where a plant is read
+
+    tcp = plant.GetFrameByName(tcp_frame_name, instance)
+    values = fmu_controller.chain_parameters(plant, instance, tcp)
+    sensor = plant.GetJointByName(sensor_weld_name, instance).frame_on_child()
+    X_TS = plant.CalcRelativeTransform(plant.CreateDefaultContext(), tcp, sensor)
+    values.update(transform_values("sensor_frame", X_TS.GetAsMatrix4()))
     return values
 
 
@@ -127,8 +95,8 @@ def arm_fmu_parameters(scenario: cfg.Scenario) -> dict[str, float]:
                               tcp_frame_name=tcp_frame)
     q0 = np.asarray(scenario.initial_joint_positions_rad, float)
     for i, (t, q) in enumerate(zip(loop.time_constants_s, q0), start=1):
-        values[f"joint_{i}_time_constant"] = float(t)
-        values[f"joint_{i}_initial_position"] = float(q)
+        values[f"time_constant_{i}"] = float(t)
+        values[f"q_initial_{i}"] = float(q)
     p_WT0 = plant.GetFrameByName(tcp_frame).CalcPoseInWorld(context).translation()
     axis, offset = environment_axis_offset(scenario.environment, p_WT0)
     values.update({f"environment_axis_{c}": float(a) for c, a in zip("xyz", axis)})

@@ -75,15 +75,14 @@ class Arm:
         shutil.rmtree(self.dir, ignore_errors=True)
 
 
-Q = [f"joint_{i}_position" for i in range(1, N + 1)]
-QD = [f"joint_{i}_velocity" for i in range(1, N + 1)]
-CMD = [f"joint_{i}_velocity_command" for i in range(1, N + 1)]
-P_TCP = [f"tcp_position_{c}" for c in "xyz"]
-QUAT = [f"tcp_orientation_{c}" for c in "wxyz"]
-V_TCP = ([f"tcp_angular_velocity_{c}" for c in "xyz"]
-         + [f"tcp_linear_velocity_{c}" for c in "xyz"])
-W_TCP = [f"tcp_wrench_{k}_{c}" for k in ("torque", "force") for c in "xyz"]
-W_SENSOR = [f"sensor_wrench_{k}_{c}" for k in ("torque", "force") for c in "xyz"]
+Q = [f"q_{i}" for i in range(1, N + 1)]
+QD = [f"qd_{i}" for i in range(1, N + 1)]
+CMD = [f"qdot_cmd_{i}" for i in range(1, N + 1)]
+P_TCP = [f"tcp_{c}" for c in "xyz"]
+QUAT = [f"tcp_q{c}" for c in "wxyz"]
+V_TCP = [f"tcp_{k}{c}" for k in "wv" for c in "xyz"]
+W_TCP = [f"wrench_tcp_{k}{c}" for k in "tf" for c in "xyz"]
+W_SENSOR = [f"wrench_sensor_{k}{c}" for k in "tf" for c in "xyz"]
 
 
 @pytest.fixture
@@ -153,8 +152,8 @@ def test_joint_lag_is_the_drake_plant_discretization(version, arm_factory):
 
     T = 0.01 + 0.01 * np.arange(N)
     q0 = np.linspace(-0.5, 0.5, N)
-    params = {f"joint_{i + 1}_time_constant": T[i] for i in range(N)}
-    params.update({f"joint_{i + 1}_initial_position": q0[i] for i in range(N)})
+    params = {f"time_constant_{i + 1}": T[i] for i in range(N)}
+    params.update({f"q_initial_{i + 1}": q0[i] for i in range(N)})
     arm = arm_factory(version).init(params)
     A, B = ideal_lag_discretization(T, 1e-3)
     x = np.concatenate([np.zeros(N), np.zeros(N)])  # [q - q0; q']
@@ -171,16 +170,16 @@ def test_joint_lag_is_the_drake_plant_discretization(version, arm_factory):
 
 def test_a_shortened_last_substep_is_the_exact_lag(arm_factory):
     """h = 2.5 dt: two full sub-steps and an exact half one (a = exp(-h_s/T))."""
-    arm = arm_factory(2).init({"joint_1_time_constant": 0.02})
-    arm.set({"joint_1_velocity_command": 1.0})
+    arm = arm_factory(2).init({"time_constant_1": 0.02})
+    arm.set({"qdot_cmd_1": 1.0})
     arm.step(2.5e-3)
     v, q = 0.0, 0.0
     for hs in (1e-3, 1e-3, 0.5e-3):
         a = np.exp(-hs / 0.02)
         v = a * v + (1 - a)
         q += hs * v
-    assert arm.get(["joint_1_velocity"])[0] == pytest.approx(v, abs=1e-15)
-    assert arm.get(["joint_1_position"])[0] - 0.3269 == pytest.approx(q, abs=1e-15)
+    assert arm.get(["qd_1"])[0] == pytest.approx(v, abs=1e-15)
+    assert arm.get(["q_1"])[0] - 0.3269 == pytest.approx(q, abs=1e-15)
 
 
 @pytest.mark.parametrize("version", (2, 3))
@@ -248,13 +247,14 @@ def test_at_the_start_the_tool_is_gap_above_the_environment(arm_factory, scenari
 
 def test_chain_read_from_the_plant_gives_the_defaults_kinematics(arm_factory, drake_arm):
     """The generator's defaults (arm.py's table) and the chain read from Drake's plant are
-    the same arm (rpy may differ at the gimbal lock of joint 4; the poses agree)."""
+    the same arm, to round-off (arm.py's table is what the URDF was written from)."""
     plant, instance = drake_arm
     params = chain_parameters(plant, instance, sensor_weld_name="ft_sensor_weld",
                               tcp_frame_name="tcp")
     starts = {v.name: v.start for v in MODELS[ARM].variables}
     assert set(params) <= set(starts)
-    q = {f"joint_{i}_initial_position": 0.3 * i - 1.0 for i in range(1, N + 1)}
+    assert max(abs(params[k] - starts[k]) for k in params) < 1e-12
+    q = {f"q_initial_{i}": 0.3 * i - 1.0 for i in range(1, N + 1)}
     a = arm_factory(2).init(q)
     b = arm_factory(2).init({**q, **params})
     for arm in (a, b):
@@ -271,8 +271,8 @@ def test_bad_parameters_are_rejected_with_a_reason(arm_factory):
     arm.fmu.setupExperiment(startTime=0.0)
     arm.fmu.enterInitializationMode()
     with pytest.raises(FMICallException):  # min: T_VR > 0
-        arm.set({"joint_3_time_constant": 0.0})
-    arm.set({f"joint_2_axis_{c}": 0.0 for c in "xyz"})
+        arm.set({"time_constant_3": 0.0})
+    arm.set({f"chain_axis2_{c}": 0.0 for c in "xyz"})
     with pytest.raises(FMICallException):
         arm.fmu.exitInitializationMode()
 

@@ -1,148 +1,115 @@
 /*
- * serial_chain.c - forward kinematics and geometric Jacobian of a serial
- * chain of fixed transforms and revolute axes (see serial_chain.h).
- *
- * Part of the hybrid_systems project.  C99, libc only.
+ * serial_chain.c - see serial_chain.h.  C99, libc only.
  */
 #include "serial_chain.h"
 
 #include <math.h>
+#include <stddef.h>
 
-void hs_pose_identity(HsPose *X) {
-    int i;
-    for (i = 0; i < 9; i++) {
-        X->R[i] = (i % 4 == 0) ? 1.0 : 0.0;
-    }
-    X->p[0] = X->p[1] = X->p[2] = 0.0;
-}
-
-void hs_pose_from_xyz_rpy(const double xyz[3], const double rpy[3], HsPose *X) {
-    const double cr = cos(rpy[0]), sr = sin(rpy[0]);
-    const double cp = cos(rpy[1]), sp = sin(rpy[1]);
-    const double cy = cos(rpy[2]), sy = sin(rpy[2]);
-    /* Rz(y) Ry(p) Rx(r) */
-    X->R[0] = cy * cp;
-    X->R[1] = cy * sp * sr - sy * cr;
-    X->R[2] = cy * sp * cr + sy * sr;
-    X->R[3] = sy * cp;
-    X->R[4] = sy * sp * sr + cy * cr;
-    X->R[5] = sy * sp * cr - cy * sr;
-    X->R[6] = -sp;
-    X->R[7] = cp * sr;
-    X->R[8] = cp * cr;
-    X->p[0] = xyz[0];
-    X->p[1] = xyz[1];
-    X->p[2] = xyz[2];
-}
-
-void hs_pose_compose(const HsPose *A, const HsPose *B, HsPose *C) {
+void hs_transform_compose(const HsTransform *a, const HsTransform *b, HsTransform *out) {
     int r, c;
     for (r = 0; r < 3; r++) {
         for (c = 0; c < 3; c++) {
-            C->R[3 * r + c] = A->R[3 * r] * B->R[c] + A->R[3 * r + 1] * B->R[3 + c] +
-                              A->R[3 * r + 2] * B->R[6 + c];
+            out->R[3 * r + c] = a->R[3 * r] * b->R[c] + a->R[3 * r + 1] * b->R[3 + c] +
+                                a->R[3 * r + 2] * b->R[6 + c];
         }
-        C->p[r] = A->R[3 * r] * B->p[0] + A->R[3 * r + 1] * B->p[1] + A->R[3 * r + 2] * B->p[2] +
-                  A->p[r];
+        out->p[r] = a->R[3 * r] * b->p[0] + a->R[3 * r + 1] * b->p[1] +
+                    a->R[3 * r + 2] * b->p[2] + a->p[r];
     }
 }
 
-void hs_rotation_axis_angle(const double a[3], double angle, double R[9]) {
-    const double c = cos(angle), s = sin(angle), v = 1.0 - c;
-    R[0] = c + a[0] * a[0] * v;
-    R[1] = a[0] * a[1] * v - a[2] * s;
-    R[2] = a[0] * a[2] * v + a[1] * s;
-    R[3] = a[1] * a[0] * v + a[2] * s;
-    R[4] = c + a[1] * a[1] * v;
-    R[5] = a[1] * a[2] * v - a[0] * s;
-    R[6] = a[2] * a[0] * v - a[1] * s;
-    R[7] = a[2] * a[1] * v + a[0] * s;
-    R[8] = c + a[2] * a[2] * v;
+void hs_axis_rotation(const double axis[3], double angle, double R[9]) {
+    /* Rodrigues: R = c I + s [a]x + (1 - c) a a^T */
+    const double x = axis[0], y = axis[1], z = axis[2];
+    const double c = cos(angle), s = sin(angle), t = 1.0 - c;
+    R[0] = c + t * x * x;
+    R[1] = t * x * y - s * z;
+    R[2] = t * x * z + s * y;
+    R[3] = t * x * y + s * z;
+    R[4] = c + t * y * y;
+    R[5] = t * y * z - s * x;
+    R[6] = t * x * z - s * y;
+    R[7] = t * y * z + s * x;
+    R[8] = c + t * z * z;
 }
 
-void hs_rotation_to_quaternion(const double R[9], double q[4]) {
-    /* Shepperd's method: divide by the largest of the four candidates. */
-    const double tr = R[0] + R[4] + R[8];
-    double w, x, y, z, s;
-    if (tr >= R[0] && tr >= R[4] && tr >= R[8]) {
-        s = 2.0 * sqrt(1.0 + tr);
-        w = 0.25 * s;
-        x = (R[7] - R[5]) / s;
-        y = (R[2] - R[6]) / s;
-        z = (R[3] - R[1]) / s;
-    } else if (R[0] >= R[4] && R[0] >= R[8]) {
-        s = 2.0 * sqrt(1.0 + R[0] - R[4] - R[8]);
-        w = (R[7] - R[5]) / s;
-        x = 0.25 * s;
-        y = (R[1] + R[3]) / s;
-        z = (R[2] + R[6]) / s;
-    } else if (R[4] >= R[8]) {
-        s = 2.0 * sqrt(1.0 + R[4] - R[0] - R[8]);
-        w = (R[2] - R[6]) / s;
-        x = (R[1] + R[3]) / s;
-        y = 0.25 * s;
-        z = (R[5] + R[7]) / s;
-    } else {
-        s = 2.0 * sqrt(1.0 + R[8] - R[0] - R[4]);
-        w = (R[3] - R[1]) / s;
-        x = (R[2] + R[6]) / s;
-        y = (R[5] + R[7]) / s;
-        z = 0.25 * s;
+int hs_chain_kinematics(int n, const HsTransform fixed[], const double axes[], const double q[],
+                        HsTransform *X_WT, double J[]) {
+    double axis_W[HS_CHAIN_MAX_JOINTS][3];
+    double origin_W[HS_CHAIN_MAX_JOINTS][3];
+    HsTransform X = fixed[0], tmp, rot;
+    int i, r;
+    if (n < 1 || n > HS_CHAIN_MAX_JOINTS) {
+        return 1;
     }
-    if (w < 0.0) {
-        w = -w;
-        x = -x;
-        y = -y;
-        z = -z;
-    }
-    s = sqrt(w * w + x * x + y * y + z * z);
-    q[0] = w / s;
-    q[1] = x / s;
-    q[2] = y / s;
-    q[3] = z / s;
-}
-
-void hs_serial_chain_fk(size_t n, const HsPose origin[], const double axis[][3],
-                        const double q[], HsPose *X_W_last, double origins_W[],
-                        double axes_W[]) {
-    HsPose X, X_joint, rotation;
-    size_t i;
-    int r;
-    hs_pose_identity(&X);
-    rotation.p[0] = rotation.p[1] = rotation.p[2] = 0.0;
     for (i = 0; i < n; i++) {
-        hs_pose_compose(&X, &origin[i], &X_joint); /* X_W,J(i) */
-        if (origins_W != NULL) {
-            for (r = 0; r < 3; r++) {
-                origins_W[3 * i + r] = X_joint.p[r];
-            }
+        double a[3];
+        double norm = sqrt(axes[3 * i] * axes[3 * i] + axes[3 * i + 1] * axes[3 * i + 1] +
+                           axes[3 * i + 2] * axes[3 * i + 2]);
+        if (!(norm > 0.0)) {
+            return 1;
         }
-        if (axes_W != NULL) {
-            for (r = 0; r < 3; r++) {
-                axes_W[3 * i + r] = X_joint.R[3 * r] * axis[i][0] +
-                                    X_joint.R[3 * r + 1] * axis[i][1] +
-                                    X_joint.R[3 * r + 2] * axis[i][2];
-            }
+        a[0] = axes[3 * i] / norm;
+        a[1] = axes[3 * i + 1] / norm;
+        a[2] = axes[3 * i + 2] / norm;
+        /* X is the frame of joint i in W: its axis and origin */
+        for (r = 0; r < 3; r++) {
+            axis_W[i][r] = X.R[3 * r] * a[0] + X.R[3 * r + 1] * a[1] + X.R[3 * r + 2] * a[2];
+            origin_W[i][r] = X.p[r];
         }
-        hs_rotation_axis_angle(axis[i], q[i], rotation.R);
-        hs_pose_compose(&X_joint, &rotation, &X); /* X_W,M(i) */
+        hs_axis_rotation(a, q[i], rot.R);
+        rot.p[0] = rot.p[1] = rot.p[2] = 0.0;
+        hs_transform_compose(&X, &rot, &tmp);
+        hs_transform_compose(&tmp, &fixed[i + 1], &X);
     }
-    *X_W_last = X;
-}
-
-void hs_serial_chain_jacobian(size_t n, const double origins_W[], const double axes_W[],
-                              const double p[3], double J[]) {
-    size_t i;
+    *X_WT = X;
+    if (J == NULL) {
+        return 0;
+    }
     for (i = 0; i < n; i++) {
-        const double *a = &axes_W[3 * i];
-        const double dx = p[0] - origins_W[3 * i];
-        const double dy = p[1] - origins_W[3 * i + 1];
-        const double dz = p[2] - origins_W[3 * i + 2];
+        const double *a = axis_W[i];
+        double d[3];
+        d[0] = X.p[0] - origin_W[i][0];
+        d[1] = X.p[1] - origin_W[i][1];
+        d[2] = X.p[2] - origin_W[i][2];
         J[0 * n + i] = a[0];
         J[1 * n + i] = a[1];
         J[2 * n + i] = a[2];
-        J[3 * n + i] = a[1] * dz - a[2] * dy;
-        J[4 * n + i] = a[2] * dx - a[0] * dz;
-        J[5 * n + i] = a[0] * dy - a[1] * dx;
+        J[3 * n + i] = a[1] * d[2] - a[2] * d[1];
+        J[4 * n + i] = a[2] * d[0] - a[0] * d[2];
+        J[5 * n + i] = a[0] * d[1] - a[1] * d[0];
+    }
+    return 0;
+}
+
+void hs_quaternion_from_matrix(const double R[9], double quat[4]) {
+    const double r00 = R[0], r11 = R[4], r22 = R[8];
+    const double trace = r00 + r11 + r22;
+    double m = r00 > r11 ? r00 : r11;
+    m = m > r22 ? m : r22;
+    if (trace >= m) {
+        double w4 = 2.0 * sqrt(fmax(1.0 + trace, 0.0));
+        quat[0] = 0.25 * w4;
+        quat[1] = (R[7] - R[5]) / w4;
+        quat[2] = (R[2] - R[6]) / w4;
+        quat[3] = (R[3] - R[1]) / w4;
+    } else if (r00 >= r11 && r00 >= r22) {
+        double x4 = 2.0 * sqrt(fmax(1.0 + r00 - r11 - r22, 0.0));
+        quat[0] = (R[7] - R[5]) / x4;
+        quat[1] = 0.25 * x4;
+        quat[2] = (R[1] + R[3]) / x4;
+        quat[3] = (R[2] + R[6]) / x4;
+    } else if (r11 >= r22) {
+        double y4 = 2.0 * sqrt(fmax(1.0 - r00 + r11 - r22, 0.0));
+        quat[0] = (R[2] - R[6]) / y4;
+        quat[1] = (R[1] + R[3]) / y4;
+        quat[2] = 0.25 * y4;
+        quat[3] = (R[5] + R[7]) / y4;
+    } else {
+        double z4 = 2.0 * sqrt(fmax(1.0 - r00 - r11 + r22, 0.0));
+        quat[0] = (R[3] - R[1]) / z4;
+        quat[1] = (R[2] + R[6]) / z4;
+        quat[2] = (R[5] + R[7]) / z4;
+        quat[3] = 0.25 * z4;
     }
 }

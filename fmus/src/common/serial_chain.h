@@ -1,60 +1,49 @@
 /*
- * serial_chain.h - kinematics of a serial chain of fixed transforms and
- * revolute axes: forward kinematics and the geometric Jacobian.
+ * serial_chain.h - forward kinematics and the spatial TCP Jacobian of a serial
+ * chain of revolute joints (C99, libc only), shared by the project's robot-side
+ * FMUs (the hybrid controller; the velocity-controlled arm).
  *
- * A chain of n revolute joints is described by, for each joint i:
- *   origin[i] : the pose of joint i's frame J_i in the moving frame of joint
- *               i-1 (for i = 0: in the world frame W), the fixed transform
- *               X_{M(i-1) J_i};
- *   axis[i]   : the joint's unit rotation axis, expressed in J_i (= in M_i).
- * Joint i's moving frame is M_i = J_i rotated by q_i about axis[i]:
- *   X_W,M(i) = X_W,M(i-1) * origin[i] * Rot(axis[i], q_i).
- * Frames after the last joint (sensor, tool centre point) are fixed
- * transforms from M(n-1), composed with hs_pose_compose.
+ * The chain is given as n + 1 fixed rigid transforms and n joint axes:
  *
- * This is what a URDF chain is (origin xyz/rpy, axis); Drake's revolute
- * joints with a child frame offset fold that offset into the next origin.
+ *     X_WT(q) = A_0 Rot(a_1, q_1) A_1 Rot(a_2, q_2) ... Rot(a_n, q_n) A_n,
  *
- * Part of the hybrid_systems project.  C99, libc (math.h) only.
+ * A_0 from the world W to the frame of joint 1, A_i from joint i's frame
+ * (after its rotation) to joint i+1's frame, A_n from joint n's frame to the
+ * TCP frame T; a_i the unit axis of joint i in its own frame (normalized
+ * here), Rot(a, q) the rotation by q about a (Rodrigues).  This is the form
+ * hybrid_systems/analysis/plant_kinematics.py reads from a Drake plant (with
+ * every a_i = z there).
+ *
+ * The Jacobian is Drake's CalcJacobianSpatialVelocity(kV, T, [0,0,0], W, W):
+ * rows [w; v] = [rx ry rz x y z] about the TCP origin, expressed in W;
+ * column i = [a_i^W; a_i^W x (p_WT - o_i^W)], o_i the origin of joint i.
  */
 #ifndef HS_SERIAL_CHAIN_H
 #define HS_SERIAL_CHAIN_H
 
-#include <stddef.h>
+#define HS_CHAIN_MAX_JOINTS 16
 
-/* A rigid transform: p_AB and R_AB (row-major 3x3), x_A = R x_B + p. */
+/* A rigid transform: rotation R (row-major 3 x 3) and translation p. */
 typedef struct {
     double R[9];
     double p[3];
-} HsPose;
+} HsTransform;
 
-void hs_pose_identity(HsPose *X);
+/* Composition out = a * b (out may alias neither a nor b). */
+void hs_transform_compose(const HsTransform *a, const HsTransform *b, HsTransform *out);
 
-/* URDF/Drake fixed-axis roll-pitch-yaw: R = Rz(yaw) Ry(pitch) Rx(roll). */
-void hs_pose_from_xyz_rpy(const double xyz[3], const double rpy[3], HsPose *X);
+/* Rotation by angle about the unit axis (row-major 3 x 3). */
+void hs_axis_rotation(const double axis[3], double angle, double R[9]);
 
-/* X_AC = X_AB * X_BC (out may alias neither input). */
-void hs_pose_compose(const HsPose *X_AB, const HsPose *X_BC, HsPose *X_AC);
+/* X_WT and the 6 x n spatial Jacobian J (row-major, J[r * n + i]) at q.
+ * fixed: n + 1 transforms; axes: 3 n numbers (need not be unit).
+ * J may be NULL (pose only).  Returns 0, or 1 when n is out of range or an
+ * axis is zero. */
+int hs_chain_kinematics(int n, const HsTransform fixed[], const double axes[], const double q[],
+                        HsTransform *X_WT, double J[]);
 
-/* Rotation of angle (rad) about the unit axis (Rodrigues), row-major. */
-void hs_rotation_axis_angle(const double axis[3], double angle, double R[9]);
-
-/* Unit quaternion (w, x, y, z) of a rotation matrix, w >= 0. */
-void hs_rotation_to_quaternion(const double R[9], double quaternion[4]);
-
-/* Forward kinematics: the pose of the last moving frame M(n-1) in W and,
- * if not NULL, each joint's origin (W, origins_W[3*i..]) and unit axis
- * (W, axes_W[3*i..]).  origin and axis have n entries; the axes must be
- * unit vectors. */
-void hs_serial_chain_fk(size_t n, const HsPose origin[], const double axis[][3],
-                        const double q[], HsPose *X_W_last, double origins_W[],
-                        double axes_W[]);
-
-/* Geometric Jacobian of a point P fixed to the last moving frame, w.r.t.
- * the joint rates: J (6 x n, row-major) maps q' to the spatial velocity
- * [w_W; v_WP] (angular rows first, as Drake's kV Jacobian of revolute
- * joints): column i = [a_i; a_i x (p_WP - o_i)]. */
-void hs_serial_chain_jacobian(size_t n, const double origins_W[], const double axes_W[],
-                              const double p_WP[3], double J[]);
+/* Unit quaternion (w, x, y, z) of a rotation matrix (Shepperd's branch choice,
+ * the one hybrid_systems.control.laws._quaternion_from_matrix uses). */
+void hs_quaternion_from_matrix(const double R[9], double quat[4]);
 
 #endif /* HS_SERIAL_CHAIN_H */
