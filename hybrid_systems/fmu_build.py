@@ -49,6 +49,7 @@ from hybrid_systems import paths
 from hybrid_systems.arm import (FLANGE_TO_SENSOR, GRIPPER_TO_TCP, SENSOR_TO_GRIPPER,
                                 YUMI_HOME_Q, YUMI_RIGHT_ARM_TABLE)
 from hybrid_systems.config import DEFAULT_T_VR_S
+from hybrid_systems.config import CartesianApproach as _CartesianApproachDefaults
 from hybrid_systems.config import GuidedSpring as _GuidedSpringDefaults
 from hybrid_systems.config import Wall as _WallDefaults
 from hybrid_systems.errors import HybridSystemsError
@@ -423,8 +424,72 @@ def _velocity_controlled_arm(test_hooks: bool = False) -> Model:
                  defines=(("HS_ARM_NUM_JOINTS", str(n)),), c_arrays=arrays)
 
 
+def _rot_z(angle: float) -> np.ndarray:
+    X = np.eye(4)
+    X[:2, :2] = [[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]]
+    return X
+
+
+def _quaternion(R: np.ndarray) -> tuple[float, float, float, float]:
+    """(w, x, y, z), w >= 0, of a rotation matrix (Shepperd)."""
+    trace = np.trace(R)
+    i = int(np.argmax([trace, R[0, 0], R[1, 1], R[2, 2]]))
+    if i == 0:
+        s = 2.0 * np.sqrt(1.0 + trace)
+        q = [0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s]
+    else:
+        a, b, c = (i - 1, i % 3, (i + 1) % 3)
+        s = 2.0 * np.sqrt(1.0 + R[a, a] - R[b, b] - R[c, c])
+        q = [0.0] * 4
+        q[0] = (R[c, b] - R[b, c]) / s
+        q[1 + a] = 0.25 * s
+        q[1 + b] = (R[a, b] + R[b, a]) / s
+        q[1 + c] = (R[a, c] + R[c, a]) / s
+    q = np.asarray(q) * (1.0 if q[0] >= 0 else -1.0)
+    return tuple(float(v) for v in q / np.linalg.norm(q))
+
+
+def _cartesian_approach(test_hooks: bool = False) -> Model:
+    """CartesianApproach: the reference of config.CartesianApproach (its defaults), starting
+    at the TCP of the arm FMU's default chain and posture (the YuMi home pose)."""
+    P, O = "parameter", "output"
+    d = _CartesianApproachDefaults()
+    A, _ = arm_default_chain()
+    X_WT = A[0]
+    for q, A_i in zip(YUMI_HOME_Q, A[1:]):
+        X_WT = X_WT @ _rot_z(q) @ A_i
+    quaternion = _quaternion(X_WT[:3, :3])
+    specs = [(f"orientation_q{c}", P, "fixed", None, f"Desired TCP orientation, held: unit "
+              f"quaternion {c} (W)", quaternion[k], None, False, (), ())
+             for k, c in enumerate("wxyz")]
+    specs += [(f"start_{c}", P, "fixed", "m", f"Start of the approach, {c} in W",
+               float(X_WT[k, 3] + d.start_offset_m[k]), None, False, (), ())
+              for k, c in enumerate("xyz")]
+    specs += [(f"direction_{c}", P, "fixed", None, f"Direction of the approach in W, {c} "
+               "(normalized by the FMU)", float(d.direction[k]), None, False, (), ())
+              for k, c in enumerate("xyz")]
+    specs += [("speed", P, "fixed", "m/s", "Speed of the approach (>= 0)", d.speed_m_per_s,
+               0.0, False, (), ()),
+              ("distance", P, "fixed", "m", "Length of the approach (>= 0)", d.distance_m, 0.0,
+               False, (), ()),
+              ("start_delay", P, "fixed", "s", "Time before the motion starts (>= 0)",
+               d.start_delay_s, 0.0, False, (), ())]
+    pose = [(f"q{c}", None, f"orientation quaternion {c}") for c in "wxyz"]
+    pose += [(c, "m", f"position {c} in W") for c in "xyz"]
+    twist = [(f"w{c}", "rad/s", f"angular velocity {c} in W (0)") for c in "xyz"]
+    twist += [(f"v{c}", "m/s", f"velocity {c} in W") for c in "xyz"]
+    specs += [(f"pose_desired_{a}", O, "continuous", unit, f"Desired TCP pose: {what}, at the "
+               "end of the step", None, None, False, (), None) for a, unit, what in pose]
+    specs += [(f"twist_desired_{a}", O, "continuous", unit, f"Desired TCP twist: {what}, at "
+               "the end of the step", None, None, False, (), None) for a, unit, what in twist]
+    return Model("CartesianApproach", "cartesian_approach.c",
+                 "Straight Cartesian approach of the TCP at constant speed, then hold: the "
+                 "hybrid controller's reference pose", _numbered(specs, test_hooks), test_hooks)
+
+
 _FACTORIES = {"GuidedSpring": _guided_spring, "SpringDamperWall": _spring_damper_wall,
-              "VelocityControlledArm": _velocity_controlled_arm}
+              "VelocityControlledArm": _velocity_controlled_arm,
+              "CartesianApproach": _cartesian_approach}
 
 
 # ---------------------------------------------------------------------------

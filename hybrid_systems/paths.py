@@ -48,7 +48,8 @@ CACHE_DIR_ENV = "HYBRID_SIM_CACHE_DIR"
 
 #: The project's own FMU models and FMI versions (``fmu_build.MODELS`` checks
 #: that it builds exactly these).
-OWN_FMU_MODELS = ("GuidedSpring", "SpringDamperWall", "VelocityControlledArm")
+OWN_FMU_MODELS = ("GuidedSpring", "SpringDamperWall", "VelocityControlledArm",
+                  "CartesianApproach")
 OWN_FMI_VERSIONS = (2, 3)
 
 _PACKAGE_DIR = Path(__file__).resolve().parent

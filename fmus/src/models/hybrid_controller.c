@@ -11,8 +11,12 @@
  * One communication step is one controller sample: doStep(t, h) reads the
  * inputs set before it (their values at t), runs the contact switch at t,
  * computes the joint velocity command q'_r(t) and outputs it; the command is
- * meant to be held over [t, t + h) (zero-order hold).  h must equal
- * sample_period.
+ * meant to be held over [t, t + h) (zero-order hold).  h equals
+ * sample_period, or divides it: then the steps that start on a multiple of
+ * sample_period sample and the others hold the outputs, so that a master
+ * stepping every FMU at the plant's step applies the command one plant step
+ * after its sample, as the Drake loop does (instead of one whole sample
+ * later).
  *
  *   modified (scheme = 1, eqs. 12a, 12b):
  *     q'_r = K_P (S_perp J)^+ x_e + (S J)^+ (D^-1 (f_d - f) - P J q') + (I - J^+ J) zeta
@@ -427,10 +431,19 @@ int hs_model_step(HsModelData *d, double h, char *msg, size_t msg_len) {
     double q[NJ], qd[NJ], zeta[NJ], q_r[NJ], selection6[6];
     Sample S;
     int i, has_zeta, failed;
-    if (fabs(h - V(sample_period)) > 1e-9 * V(sample_period)) {
-        snprintf(msg, msg_len, "the communication step %.17g s is not the controller's "
-                 "sample_period %.17g s (one step = one sample)", h, V(sample_period));
+    const double steps_per_sample = V(sample_period) / h;
+    const double whole = floor(steps_per_sample + 0.5);
+    const double phase = t / V(sample_period) - floor(t / V(sample_period) + 0.5);
+    if (!(whole >= 1.0) || fabs(steps_per_sample - whole) > 1e-9 * steps_per_sample) {
+        snprintf(msg, msg_len, "the communication step %.17g s neither is nor divides the "
+                 "controller's sample_period %.17g s", h, V(sample_period));
         return 1;
+    }
+    /* A finer communication grid (a co-simulation master whose base step is the
+     * plant's): sample at the steps that start on a multiple of sample_period,
+     * hold the command (and the switch) over the others. */
+    if (fabs(phase) * whole > 1e-6) {
+        return 0;
     }
     for (i = 0; i < NJ; i++) {
         q[i] = VEC(q_1, i);
