@@ -79,8 +79,13 @@ def environment_axis_offset(environment, p_WT0) -> tuple[np.ndarray, float]:
                       allowed=["GuidedSpring", "FmuEnvironment"])
 
 
-def arm_fmu_parameters(scenario: cfg.Scenario) -> dict[str, float]:
-    """Every chain, loop and environment-axis parameter of the arm FMU for a scenario."""
+def arm_fmu_parameters(scenario: cfg.Scenario, *, drake_timing: bool = True) -> dict[str, float]:
+    """Every chain, loop and environment-axis parameter of the arm FMU for a scenario.
+
+    ``drake_timing``: output_lead = 1, the outputs one plant step ahead under the held
+    command, so that a Jacobi master's loop has the Drake loop's timing (False: the
+    outputs at the end of each step).
+    """
     from hybrid_systems.resolve import apply_robot_defaults, robot_plant
 
     scenario = apply_robot_defaults(copy.deepcopy(scenario))
@@ -102,4 +107,6 @@ def arm_fmu_parameters(scenario: cfg.Scenario) -> dict[str, float]:
     values.update({f"environment_axis_{c}": float(a) for c, a in zip("xyz", axis)})
     values["environment_offset"] = offset
     values["internal_step"] = float(scenario.plant.time_step)
+    # A one-step predictor cancels the Jacobi master's coupling step (docs/fmus.md).
+    values["output_lead"] = 1.0 if drake_timing else 0.0
     return values

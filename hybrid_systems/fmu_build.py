@@ -367,7 +367,11 @@ def _velocity_controlled_arm(test_hooks: bool = False) -> Model:
                "tool_position = a . p_WT - environment_offset", 0.0, None, False, (), ()),
               ("internal_step", P, "fixed", "s",
                "Internal step dt of the exact-lag / discrete-plant integration (> 0)",
-               1.0e-3, 0.0, True, (), ())]
+               1.0e-3, 0.0, True, (), ()),
+              ("output_lead", P, "fixed", None,
+               "0: the outputs are the joints' state at the end of the step; 1: one internal "
+               "step ahead under the held command (cancels a Jacobi master's one-step coupling "
+               "delay; docs/fmus.md)", 0.0, None, False, (), ())]
     commands = tuple(f"qdot_cmd_{i}" for i in range(1, n + 1))
     specs += [(c, I, "continuous", "rad/s", f"Velocity command q'_r of joint {i}, held over "
                "the step", 0.0, None, False, (), ()) for i, c in enumerate(commands, start=1)]

@@ -139,7 +139,10 @@ def test_a_failed_build_of_our_fmu_is_a_path_error_with_the_cause(tmp_path, monk
 
 def test_own_fmu_names():
     assert paths.own_fmu_names() == ["GuidedSpring_fmi2.fmu", "GuidedSpring_fmi3.fmu",
-                                     "SpringDamperWall_fmi2.fmu", "SpringDamperWall_fmi3.fmu"]
+                                     "SpringDamperWall_fmi2.fmu", "SpringDamperWall_fmi3.fmu",
+                                     "VelocityControlledArm_fmi2.fmu",
+                                     "VelocityControlledArm_fmi3.fmu",
+                                     "CartesianApproach_fmi2.fmu", "CartesianApproach_fmi3.fmu"]
     assert paths.parse_own_fmu_name("SpringDamperWall_fmi3.fmu") == ("SpringDamperWall", 3)
     assert paths.parse_own_fmu_name("GuidedSpring_fmi4.fmu") is None
     assert paths.parse_own_fmu_name("Other_fmi2.fmu") is None

@@ -16,6 +16,12 @@
  *
  * The command is held over the communication step h, which is split into
  * N = ceil(h/dt) sub-steps, the last one shortened so that they add up to h.
+ * With output_lead = 1 every output reports the joints one internal step
+ * ahead of the lag, under the held command (a one-step predictor): a Jacobi
+ * co-simulation master passes each output on one communication step late,
+ * and the lead cancels that step in the loop through the arm, so that the
+ * controller's sample acts on the plant step right after the state it read,
+ * as in the project's Drake loop (docs/fmus.md measures both).
  *
  * Kinematics (serial_chain.c, shared with the controller FMU, and the same
  * chain_* parameters): X_WT(q) = A_0 Rot(a_1, q_1) A_1 ... Rot(a_n, q_n) A_n.
@@ -55,9 +61,15 @@ const unsigned HS_MODEL_ABORT_AT_TIME_VR = VR_abort_at_time;
 #endif
 
 #define NJ HS_ARM_NUM_JOINTS
-#if 2 * NJ > HS_MAX_STATES
+#if 4 * NJ > HS_MAX_STATES
 #error "HS_MAX_STATES is too small for the arm's joint states"
 #endif
+
+/* d->x: the lag's state [q; q'] (eq. 6), then the joints' state [q; q'] the outputs
+ * report: the lag's with output_lead = 0, the lag's one internal step ahead under the
+ * held command with output_lead = 1. */
+#define LAG 0
+#define JOINTS (2 * NJ)
 #if NJ > HS_CHAIN_MAX_JOINTS
 #error "more joints than serial_chain.h accepts"
 #endif
@@ -105,7 +117,7 @@ static int chain_kinematics(const HsModelData *d, HsTransform *X_WT, double J[])
             axes[3 * i + k] = d->v[AXIS_VR[i][k]];
         }
     }
-    return hs_chain_kinematics(NJ, fixed, axes, d->x, X_WT, J);
+    return hs_chain_kinematics(NJ, fixed, axes, &d->x[JOINTS], X_WT, J);
 }
 
 /* All outputs from the joint state and the (held) force input. */
@@ -120,8 +132,8 @@ static void update_outputs(HsModelData *d) {
     size_t i;
     int r, c;
     for (i = 0; i < NJ; i++) {
-        d->v[POSITION_VR[i]] = d->x[i];
-        d->v[VELOCITY_VR[i]] = d->x[NJ + i];
+        d->v[POSITION_VR[i]] = d->x[JOINTS + i];
+        d->v[VELOCITY_VR[i]] = d->x[JOINTS + NJ + i];
     }
     if (chain_kinematics(d, &X_WT, J) != 0) {
         /* a zero axis (rejected at exitInitializationMode): finite placeholders */
@@ -132,7 +144,7 @@ static void update_outputs(HsModelData *d) {
     }
     for (r = 0; r < 6; r++) {
         for (i = 0; i < NJ; i++) {
-            V[r] += J[r * NJ + i] * d->x[NJ + i];
+            V[r] += J[r * NJ + i] * d->x[JOINTS + NJ + i];
         }
         d->v[TCP_TWIST_VR[r]] = V[r];
     }
@@ -237,6 +249,10 @@ int hs_model_check_parameters(const HsModelData *d, char *msg, size_t msg_len) {
         snprintf(msg, msg_len, "internal_step must be > 0");
         return 1;
     }
+    if (d->v[VR_output_lead] != 0.0 && d->v[VR_output_lead] != 1.0) {
+        snprintf(msg, msg_len, "output_lead must be 0 or 1 (got %g)", d->v[VR_output_lead]);
+        return 1;
+    }
     return 0;
 }
 
@@ -244,14 +260,15 @@ void hs_model_initialize(HsModelData *d) {
     size_t i;
     /* The arm starts at rest at its initial posture. */
     for (i = 0; i < NJ; i++) {
-        d->x[i] = d->v[INITIAL_POSITION_VR[i]];
-        d->x[NJ + i] = 0.0;
+        d->x[LAG + i] = d->x[JOINTS + i] = d->v[INITIAL_POSITION_VR[i]];
+        d->x[LAG + NJ + i] = d->x[JOINTS + NJ + i] = 0.0;
     }
     update_outputs(d);
 }
 
 int hs_model_step(HsModelData *d, double h, char *msg, size_t msg_len) {
     const double dt = d->v[VR_internal_step];
+    const int lead = d->v[VR_output_lead] == 1.0;
     double ratio = h / dt;
     double decay_full[NJ], command[NJ];
     long n, k;
@@ -280,11 +297,19 @@ int hs_model_step(HsModelData *d, double h, char *msg, size_t msg_len) {
         for (i = 0; i < NJ; i++) {
             const double a = (last && hs != dt) ? exp(-hs / d->v[TIME_CONSTANT_VR[i]])
                                                 : decay_full[i];
-            d->x[NJ + i] = a * d->x[NJ + i] + (1.0 - a) * command[i];
-            d->x[i] += hs * d->x[NJ + i];
+            d->x[LAG + NJ + i] = a * d->x[LAG + NJ + i] + (1.0 - a) * command[i];
+            d->x[LAG + i] += hs * d->x[LAG + NJ + i];
         }
     }
-    for (i = 0; i < 2 * NJ; i++) {
+    for (i = 0; i < NJ; i++) {
+        double v = d->x[LAG + NJ + i];
+        if (lead) { /* one more internal step under the held command, not kept */
+            v = decay_full[i] * v + (1.0 - decay_full[i]) * command[i];
+        }
+        d->x[JOINTS + NJ + i] = v;
+        d->x[JOINTS + i] = d->x[LAG + i] + (lead ? dt * v : 0.0);
+    }
+    for (i = 0; i < 4 * NJ; i++) {
         if (!isfinite(d->x[i])) {
             snprintf(msg, msg_len, "joint state is not finite");
             return 1;
