@@ -10,6 +10,8 @@
     hybrid-sim identify [--json]
     hybrid-sim robustness FILE [--sweep NAME] [--results DIR] [--out DIR] [--json]
     hybrid-sim build-fmus [--force] [--out-dir DIR]
+    hybrid-sim export-ssp FILE [--scenario NAME] [--scenario_text YAML] [--out X.ssp]
+                          [--fmi-version 2|3] [--no-output-lead]
     hybrid-sim sweep FILE [--sweep NAME] [--workers N] [--dask ADDRESS] [--out DIR]
                           [--resume] [--keep-signals] [--scenario_text YAML] [--dry-run]
 
@@ -132,6 +134,20 @@ def _parser():
     p.add_argument("--out-dir", default=None, metavar="DIR",
                    help="write the archives to DIR instead of the per-user cache "
                         "(override the cache with $HYBRID_SIM_CACHE_DIR)")
+
+    p = sub.add_parser("export-ssp", help="write the experiment as an SSP package (arm, "
+                       "controller, reference and environment FMUs) for libcosim and other "
+                       "co-simulation tools")
+    _add_scenario_args(p)
+    p.add_argument("--out", default=None, metavar="X.ssp",
+                   help="the package to write (default: <scenario>.ssp)")
+    p.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
+                   help="FMI version of the FMUs (default 2; the environment is the "
+                        "scenario's own FMU)")
+    p.add_argument("--no-output-lead", action="store_true",
+                   help="the arm FMU's outputs at the end of each step (default: one step "
+                        "ahead, which gives a Jacobi master the Drake loop's timing; "
+                        "docs/fmus.md)")
     return parser
 
 
@@ -318,10 +334,24 @@ def _cmd_build_fmus(args):
     return EXIT_OK
 
 
+def _cmd_export_ssp(args):
+    from hybrid_systems.ssp import ssp_system, write_ssp
+    scenario, name, scenario_dir = _load(args)
+    system = ssp_system(scenario, scenario_dir, fmi_version=args.fmi_version, name=name,
+                        output_lead=not args.no_output_lead)
+    out = Path(args.out) if args.out is not None else Path(f"{name}.ssp")
+    _writable_folder(out.resolve().parent)
+    path = write_ssp(system, out)
+    print(f"{name}: {path} ({len(system.components)} FMUs, {len(system.connections)} "
+          f"connections, {system.duration_s:g} s at a {system.base_step_s:g} s base step)")
+    return EXIT_OK
+
+
 _COMMANDS = {
     "run": _cmd_run, "validate": _cmd_validate, "list": _cmd_list, "diagram": _cmd_diagram,
     "analyze": _cmd_analyze, "design": _cmd_design, "identify": _cmd_identify,
     "build-fmus": _cmd_build_fmus, "sweep": _cmd_sweep, "robustness": _cmd_robustness,
+    "export-ssp": _cmd_export_ssp,
 }
 
 

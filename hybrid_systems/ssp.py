@@ -20,14 +20,19 @@ pose, the environment's from the scenario (a native ``GuidedSpring`` becomes
 our GuidedSpring FMU with the same physics).
 
 Timing. The master's base step is the plant step h (1 ms); the arm, the
-reference and the controller step at h, the environment at its
-communication step. libcosim's fixed-step algorithm is of Jacobi type: every
-output computed in the step to t reaches the inputs at t. So the controller
-samples at t_k = k Ts from the arm's state at t_k and the command acts from
-t_k + h (the Drake loop applies it from the plant step after the sample, the
-same), and the force of the environment's step to t acts on the arm's wrench
-output of the next step (Drake: the FMU force of the step to t is applied
-over [t, t + h) and read by the sensor at t + h; the same).
+reference and the controller step at h (the controller samples on multiples
+of Ts and holds in between), the environment at its communication step.
+libcosim's fixed-step algorithm is of Jacobi type: the outputs at the end of
+a step reach the inputs of the next one, so every connection is one step
+late. In the project's Drake loop the controller's sample acts on the plant
+step right after the state it read; through the co-simulation the loop arm
+-> controller -> arm would be one step longer. The arm FMU's ``output_lead``
+(its outputs one internal step ahead under the held command) cancels that
+step: libcosim then gives the Drake run's joint positions to 3e-7 rad and its
+Fig. 5 force to 0.1 N in the impact transient, 7e-5 N after 1 s (docs/fmus.md,
+benchmarks/bench_ssp_libcosim.py). Drake logs a discrete state after its
+update at t (the value held over [t, t + h)); with the lead, libcosim's
+sample at t - h is Drake's at t.
 
 :func:`run_ssp_libcosim` runs a package in libcosim (libcosimpy, a test
 dependency) and returns the observed outputs.
@@ -49,7 +54,8 @@ from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError, HybridSystemsError
 
 __all__ = ["SspComponent", "SspSystem", "SspError", "ssp_system", "write_ssp", "export_ssp",
-           "run_ssp_libcosim", "SSD_NAME", "WRENCH_SUFFIXES"]
+           "run_ssp_libcosim", "drake_comparison_observables", "compare_with_drake",
+           "SSD_NAME", "WRENCH_SUFFIXES"]
 
 SSD_NAME = "SystemStructure.ssd"
 WRENCH_SUFFIXES = ("tx", "ty", "tz", "fx", "fy", "fz")
@@ -161,8 +167,12 @@ def _controller_and_reference(station) -> tuple[dict, dict]:
 
 
 def ssp_system(scenario: cfg.Scenario, scenario_dir=None, *, fmi_version: int = 2,
-               name: str = "experiment") -> SspSystem:
-    """The SSP system of a scenario (FMUs built into the cache as needed)."""
+               name: str = "experiment", output_lead: bool = True) -> SspSystem:
+    """The SSP system of a scenario (FMUs built into the cache as needed).
+
+    ``output_lead``: the arm FMU's one-step predictor, which gives libcosim's Jacobi
+    coupling the Drake loop's timing (module docstring; docs/fmus.md).
+    """
     from hybrid_systems.arm_fmu import arm_fmu_parameters
     from hybrid_systems.fmu_build import ensure_controller_fmu, ensure_fmu
     from hybrid_systems.resolve import num_joints
@@ -181,7 +191,7 @@ def ssp_system(scenario: cfg.Scenario, scenario_dir=None, *, fmi_version: int = 
     environment, env_config = _environment_component(resolved, scenario_dir, fmi_version, h)
     components = [
         SspComponent("arm", ensure_fmu("VelocityControlledArm", fmi_version),
-                     arm_fmu_parameters(resolved), h),
+                     arm_fmu_parameters(resolved, drake_timing=output_lead), h),
         SspComponent("controller", ensure_controller_fmu(n, fmi_version), controller_params, h),
         SspComponent("reference", ensure_fmu("CartesianApproach", fmi_version),
                      reference_params, h),
@@ -268,13 +278,14 @@ def write_ssp(system: SspSystem, out) -> Path:
 
 
 def export_ssp(filename, scenario_name=None, out=None, *, scenario_text=None,
-               fmi_version: int = 2) -> Path:
+               fmi_version: int = 2, output_lead: bool = True) -> Path:
     """Loads a scenario and writes its SSP package (``out`` default: ``<scenario>.ssp``)."""
     from hybrid_systems.scenario import load_scenario
 
     scenario, name, scenario_dir = load_scenario(filename, scenario_name,
                                                  scenario_text=scenario_text)
-    system = ssp_system(scenario, scenario_dir, fmi_version=fmi_version, name=name)
+    system = ssp_system(scenario, scenario_dir, fmi_version=fmi_version, name=name,
+                        output_lead=output_lead)
     return write_ssp(system, Path(out) if out is not None else Path(f"{name}.ssp"))
 
 
@@ -293,7 +304,10 @@ def run_ssp_libcosim(path, *, observe: dict, duration_s: float | None = None,
     """
     from libcosimpy.CosimEnums import CosimVariableType  # lazy: a test dependency only
     from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
+
+    log_output_level(CosimLogLevel.WARNING)  # its debug log names every FMI call
 
     path = Path(path).resolve()
     root = ET.fromstring(zipfile.ZipFile(path).read(SSD_NAME))
@@ -329,3 +343,47 @@ def run_ssp_libcosim(path, *, observe: dict, duration_s: float | None = None,
             result["time_s"] = np.asarray(times, float) * 1e-9
         del execution
     return result
+
+
+def drake_comparison_observables(num_joints: int = 7) -> dict:
+    """What :func:`run_ssp_libcosim` must observe for :func:`compare_with_drake`."""
+    return {"environment": ["contact_force"],
+            "arm": [f"q_{i}" for i in range(1, num_joints + 1)] + ["tcp_z"]}
+
+
+def compare_with_drake(signals, result, *, lead_steps: int = 1, base_step_s: float = 1e-3,
+                       windows=((0.0, 0.28), (0.28, 0.4), (0.4, 1.0), (1.0, math.inf))) -> dict:
+    """Largest differences between a libcosim run of the SSP and the project's Drake run.
+
+    ``signals``: the Drake run's signal table (runner.RunResult.signals; the
+    contact force ``contact_force_z_N`` = -F for the downward axis); ``result``:
+    :func:`run_ssp_libcosim` with :func:`drake_comparison_observables`. Drake's
+    sample at t is libcosim's at t - lead_steps * h (the arm's output lead;
+    module docstring). Returns max |difference| of the force (N, overall and
+    per time window), the joint positions (rad) and the TCP height (m), and the
+    number of samples compared.
+    """
+    t_drake = np.asarray(signals["time_s"], float)
+    t_cosim = np.asarray(result["time_s"], float) + lead_steps * base_step_s
+    keep = t_drake >= t_cosim[0] - 1e-9
+    t = t_drake[keep]
+    index = np.searchsorted(t_cosim, t - 1e-9)
+    keep2 = (index < len(t_cosim))
+    t, index = t[keep2], index[keep2]
+    if not np.allclose(t_cosim[index], t, atol=1e-9):
+        raise SspError("the Drake and libcosim sample times do not line up")
+    rows = np.flatnonzero(keep)[keep2]
+    force = np.abs(result[("environment", "contact_force")][index]
+                   + np.asarray(signals["contact_force_z_N"], float)[rows])
+    n = sum(1 for key in result if key[0] == "arm" and key[1].startswith("q_"))
+    joints = max(np.abs(result[("arm", f"q_{i}")][index]
+                        - np.asarray(signals[f"q_{i - 1}"], float)[rows]).max()
+                 for i in range(1, n + 1))
+    height = np.abs(result[("arm", "tcp_z")][index] - np.asarray(signals["tcp_z_m"], float)[rows])
+    out = {"samples": int(len(t)), "force_max_N": float(force.max()),
+           "joint_position_max_rad": float(joints), "tcp_z_max_m": float(height.max())}
+    for lo, hi in windows:
+        inside = (t >= lo) & (t < hi)
+        if inside.any():
+            out[f"force_max_N[{lo:g},{hi:g})"] = float(force[inside].max())
+    return out
