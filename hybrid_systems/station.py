@@ -213,6 +213,12 @@ def _AddController(b: _Build):
         # starts from its own TCP kinematics (its tcp_frame).
         from hybrid_systems.control.compliance_systems import MakeCompliantController
         factory, X_WT0 = MakeCompliantController, None
+    elif _runs_fmu(s.controller):
+        # The controller FMU in place of the Python law, with its own contact
+        # switch (the Python switch stays for the logs and checks it each sample).
+        from hybrid_systems.control.fmu_controller import MakeFmuController
+        factory = MakeFmuController(switch_config=s.contact_switch,
+                                    fmi_version=s.controller.implementation.fmi_version)
     parts = AddHybridController(
         builder=b.builder, plant=b.plant, model_instance=b.robot,
         controller_config=s.controller, switch_config=s.contact_switch,
@@ -223,6 +229,13 @@ def _AddController(b: _Build):
                             velocity_command=b.arm.velocity_command)
     b.systems.update(reference=parts.reference, contact_switch=parts.switch,
                      controller=parts.controller)
+    if _runs_fmu(s.controller):
+        b.closables.append(parts.controller)
+
+
+def _runs_fmu(controller) -> bool:
+    """True when the scenario asks for the controller FMU (``!FmuImplementation``)."""
+    return isinstance(getattr(controller, "implementation", None), cfg.FmuImplementation)
 
 
 def _AddTaskController(b: _Build):
@@ -235,6 +248,10 @@ def _AddTaskController(b: _Build):
     s = b.scenario
     if isinstance(s.controller, (cfg.AdmittanceController, cfg.ImpedanceController)):
         from hybrid_systems.control.compliance_systems import MakeCompliantController as make
+    elif _runs_fmu(s.controller):
+        # The controller FMU; the task sets its selection and f_d (no switch of its own).
+        from hybrid_systems.control.fmu_controller import MakeFmuController
+        make = MakeFmuController(fmi_version=s.controller.implementation.fmi_version)
     else:
         from hybrid_systems.control.systems import HybridForceMotionController as make
     controller = b.builder.AddNamedSystem("controller", make(
@@ -252,6 +269,8 @@ def _AddTaskController(b: _Build):
         connect(task.GetOutputPort(name), controller.GetInputPort(name))
     connect(controller.GetOutputPort("velocity_command"), b.arm.velocity_command)
     b.systems.update(controller=controller, task=task)
+    if _runs_fmu(s.controller):
+        b.closables.append(controller)
 
 
 def _AddFmuEnvironment(b: _Build):

@@ -233,6 +233,15 @@ def validate_scenario(scenario: "Scenario", *,
     elif isinstance(ns, cfg.JointLimitNullSpace):
         c.number("controller.null_space.margin_rad", ns.margin_rad, low=0.0, low_open=True)
         c.number("controller.null_space.gain_per_s", ns.gain_per_s, low=0.0, low_open=True)
+    impl = getattr(ctl, "implementation", None)
+    if isinstance(impl, cfg.FmuImplementation):
+        c.choice("controller.implementation.fmi_version", impl.fmi_version, [2, 3])
+        if scenario.contact_switch is not None and scenario.task is None and \
+                scenario.contact_switch.period_s not in (None, ctl.period_s):
+            c.add("contact_switch.period_s",
+                  f"must be None or controller.period_s = {ctl.period_s} with the controller "
+                  f"FMU (it runs its switch at every sample); got "
+                  f"{scenario.contact_switch.period_s}")
     if isinstance(ctl, cfg.ModifiedHybridController):
         c.vector("controller.velocity_feedback_linear", ctl.velocity_feedback_linear,
                  length=3, low=0.0)

@@ -272,7 +272,7 @@ class FmuController(HybridForceMotionController):
         if self._fmu is None or (t == 0.0 and self._next_time != 0.0):
             self.close()
             self._open()
-        if t != self._next_time:
+        if abs(t - self._next_time) > 1e-9 * self._period:
             raise SimulationError(f"{self.get_name()}: the controller FMU was stepped to "
                                   f"{self._next_time:.9g} s and cannot go to {t:.9g} s "
                                   "(it holds the contact switch's state)", time_s=t)

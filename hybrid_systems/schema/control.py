@@ -19,6 +19,9 @@ __all__ = [
     "PostureNullSpace",
     "JointLimitNullSpace",
     "NullSpaceConfig",
+    "PythonImplementation",
+    "FmuImplementation",
+    "ControllerImplementation",
     "ControllerBase",
     "ModifiedHybridController",
     "ClassicalHybridController",
@@ -124,6 +127,23 @@ NullSpaceConfig = Union[NoNullSpace, PostureNullSpace, JointLimitNullSpace]
 
 
 @dataclass
+class PythonImplementation:
+    """The control law evaluated in Python (control/laws.py): the reference."""
+
+
+@dataclass
+class FmuImplementation:
+    """The same law computed by the controller FMU (fmus/src/models/hybrid_controller.c),
+    run through FMI in the Drake loop (control/fmu_controller.py, docs/fmus.md)."""
+
+    # FMI version of the controller FMU the station builds and runs: 2 or 3.
+    fmi_version: int = 2
+
+
+ControllerImplementation = Union[PythonImplementation, FmuImplementation]
+
+
+@dataclass
 class ControllerBase:
     """Fields shared by both variants of the hybrid controller."""
 
@@ -160,6 +180,9 @@ class ControllerBase:
     null_space: NullSpaceConfig = field(default_factory=NoNullSpace)
     # Clamp ||zeta|| <= ||q'|| (the condition after eq. 26).
     clamp_null_space_to_joint_speed: bool = False
+    # Who evaluates the law: !PythonImplementation (default, the reference) or
+    # !FmuImplementation (the controller FMU in the loop, same law).
+    implementation: ControllerImplementation = field(default_factory=PythonImplementation)
 
 
 @dataclass

@@ -1,0 +1,344 @@
+"""The controller FMU (fmus/src/models/hybrid_controller.c) against the Python controller.
+
+The Python path is the reference: ``HybridForceMotionController.compute_command``
+(laws.modified_velocity_command / classical_velocity_command with Drake's
+kinematics) and ``laws.contact_switch_transition``. The FMU gets the same
+parameters (control/fmu_controller.controller_parameters) and the same inputs;
+its command must agree at every sample. The closed-loop runs in the Drake loop
+are further down (Fig. 3-5, peg-in-hole).
+"""
+
+import copy
+import math
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pydrake")
+pytest.importorskip("fmpy")
+
+from fmpy.validation import validate_fmu  # noqa: E402
+
+from hybrid_systems import config as cfg  # noqa: E402
+from hybrid_systems import fmu_build  # noqa: E402
+from hybrid_systems.control import laws  # noqa: E402
+from hybrid_systems.control.fmu_controller import (  # noqa: E402
+    controller_fmu_io_names, controller_parameters, switch_parameters)
+from hybrid_systems.control.systems import HybridForceMotionController  # noqa: E402
+from hybrid_systems.environments.fmi_instance import FmuInstance  # noqa: E402
+from hybrid_systems.resolve import robot_plant  # noqa: E402
+
+N = 7
+TS = 0.04  # the controllers' default period_s, the FMU's sample_period here
+EPS = float(np.finfo(float).eps)
+
+
+@pytest.fixture(scope="module")
+def yumi():
+    plant, instance, _ = robot_plant(cfg.Scenario())
+    return plant, instance
+
+
+def _controller(yumi, config):
+    plant, instance = yumi
+    return HybridForceMotionController(plant, config, model_instance=instance,
+                                       time_constants_s=[0.03] * N, q_rest=np.zeros(N))
+
+
+def _fmu(parameters, version=2, path=None):
+    inputs, outputs = controller_fmu_io_names(N)
+    path = path or fmu_build.ensure_controller_fmu(N, version)
+    return FmuInstance(path, inputs=inputs, outputs=outputs,
+                       parameters=[cfg.FmuParameter(name=k, value=v)
+                                   for k, v in parameters.items()])
+
+
+def _random_inputs(rng, q):
+    v = 0.3 * rng.normal(size=N)
+    quat = rng.normal(size=4)
+    X_d = np.concatenate([quat / np.linalg.norm(quat), 0.3 * rng.normal(size=3)])
+    V_d = rng.normal(size=6)
+    F = 3.0 * rng.normal(size=6)
+    F_d = rng.normal(size=6)
+    selection = rng.integers(0, 2, 6).astype(float)
+    return q, v, X_d, V_d, F, selection, F_d
+
+
+def _step(fmu, inputs):
+    q, v, X_d, V_d, F, selection, F_d = inputs
+    fmu.input_values[:] = np.concatenate([q, v, F, X_d, V_d, F_d, selection]).tolist()
+    out = fmu.step(TS)
+    return np.array(out[:N]), np.array(out[N:N + 6])
+
+
+LAWS = {
+    "modified": cfg.ModifiedHybridController(),
+    "modified_all_options": cfg.ModifiedHybridController(
+        velocity_feedback_linear=[0.1, 0.2, 0.3], velocity_feedback_angular=[0.05, 0.0, 0.1],
+        feedforward_reference_velocity=True, clamp_null_space_to_joint_speed=True,
+        null_space=cfg.PostureNullSpace(q_rest_rad=[0.1, -0.2, 0.3, -0.4, 0.5, -0.6, 0.7],
+                                        gain_per_s=2.0)),
+    "modified_translation_rows": cfg.ModifiedHybridController(
+        task_directions=["x", "y", "z"], null_space=cfg.JointLimitNullSpace(margin_rad=0.5)),
+    "modified_strongly_damped": cfg.ModifiedHybridController(
+        pseudo_inverse=cfg.PseudoInverseConfig(damping=0.05, manipulability_threshold=0.5),
+        null_space=cfg.PostureNullSpace(q_rest_rad=[0.0] * N)),
+    "classical": cfg.ClassicalHybridController(),
+    "classical_all_options": cfg.ClassicalHybridController(
+        feedforward_reference_velocity=True, force_deadband_N=0.5, torque_deadband_N_m=0.1,
+        null_space=cfg.JointLimitNullSpace()),
+}
+
+
+@pytest.mark.parametrize("law", sorted(LAWS))
+def test_fmu_command_equals_python_law_on_random_inputs(yumi, law):
+    """300 random postures in the limits (about 2 % of them below the damping
+    threshold w_0 = 1e-4), random selections, wrenches, references."""
+    controller = _controller(yumi, LAWS[law])
+    plant, _ = yumi
+    lower, upper = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
+    rng = np.random.default_rng(22)
+    worst = 0.0
+    with _fmu(controller_parameters(controller)) as fmu:
+        for _ in range(300):
+            inputs = _random_inputs(rng, rng.uniform(lower, upper))
+            python = controller.compute_command(*inputs)
+            command, active = _step(fmu, inputs)
+            assert active.tolist() == inputs[5].tolist()
+            worst = max(worst, float(np.max(np.abs(command - python))
+                                     / max(1.0, float(np.max(np.abs(python))))))
+    assert worst < 1e-10, worst
+
+
+def _near_singular_postures(rng, count):
+    """Postures at distances 1e-9 .. 1e-1 rad from q = 0, where the YuMi's J loses rank
+    (sigma_min(J(0)) ~ 4e-13)."""
+    for exponent in np.linspace(-9, -1, count):
+        yield rng.normal(size=N) * 10.0 ** exponent
+
+
+@pytest.mark.parametrize("law", ["modified", "classical", "modified_all_options"])
+def test_fmu_command_equals_python_law_near_a_singularity_with_damping(yumi, law):
+    """With the default damping (lambda = 0.02 below w_0 = 1e-4) the inverse is
+    bounded by 1 / (2 lambda) and the two agree to round-off, singular or not."""
+    controller = _controller(yumi, LAWS[law])
+    rng = np.random.default_rng(5)
+    with _fmu(controller_parameters(controller)) as fmu:
+        for q in _near_singular_postures(rng, 60):
+            inputs = _random_inputs(rng, q)
+            python = controller.compute_command(*inputs)
+            command, _ = _step(fmu, inputs)
+            assert np.max(np.abs(command - python)) < 1e-10 * max(1.0, np.max(np.abs(python)))
+
+
+def test_undamped_inverse_near_a_singularity_agrees_to_eps_times_condition(yumi):
+    """Without damping (manipulability_threshold = 0) the exact Moore-Penrose
+    inverse near a singularity amplifies round-off by cond(J): C and Python
+    (Jacobi SVD vs LAPACK dgesvd / Cholesky) then agree only to about
+    eps cond(J)^2 relative, the documented behaviour (docs/fmus.md)."""
+    config = cfg.ModifiedHybridController(
+        pseudo_inverse=cfg.PseudoInverseConfig(damping=0.0, manipulability_threshold=0.0))
+    controller = _controller(yumi, config)
+    rng = np.random.default_rng(6)
+    with _fmu(controller_parameters(controller)) as fmu:
+        for q in _near_singular_postures(rng, 30):
+            inputs = list(_random_inputs(rng, q))
+            inputs[5] = np.zeros(6)  # all rows position-controlled: J^+ of the whole J
+            python = controller.compute_command(*inputs)
+            command, _ = _step(fmu, inputs)
+            s = np.linalg.svd(controller.tcp_kinematics(q)[1], compute_uv=False)
+            condition = s[0] / s[-1]
+            bound = 1e3 * EPS * condition ** 2 * max(1.0, float(np.max(np.abs(python))))
+            assert np.max(np.abs(command - python)) <= bound
+
+
+def test_fmu_kinematics_equal_drake_through_the_position_law(yumi):
+    """A pure position sample with K_P = 1 returns J^+ x_e: with x_e = J dq the
+    command is dq (J full row rank), which checks the FMU's own J against
+    Drake's to round-off without the law's other terms."""
+    config = cfg.ModifiedHybridController(position_gain_per_s=[1.0] * N)
+    controller = _controller(yumi, config)
+    rng = np.random.default_rng(7)
+    with _fmu(controller_parameters(controller)) as fmu:
+        for _ in range(50):
+            q = rng.uniform(-1.5, 1.5, N)
+            X_WT, J = controller.tcp_kinematics(q)
+            from hybrid_systems.control.switch_reference import pose_vector_from_transform
+            inputs = list(_random_inputs(rng, q))
+            inputs[2] = pose_vector_from_transform(X_WT)  # x_e = 0
+            inputs[5] = np.zeros(6)
+            command, _ = _step(fmu, inputs)
+            assert np.max(np.abs(command)) < 1e-12
+            dp = 1e-3 * rng.normal(size=3)
+            inputs[2] = inputs[2].copy()
+            inputs[2][4:] += dp  # x_e = [0; dp]
+            command, _ = _step(fmu, inputs)
+            expected = np.linalg.pinv(J) @ np.concatenate([np.zeros(3), dp])
+            assert np.allclose(command, expected, rtol=0, atol=1e-12)
+
+
+def test_fmu_contact_switch_equals_python_transition():
+    """The switch state machine over 400 samples of a force that crosses the
+    threshold, dwells between release and threshold, and is lost for longer
+    than return_to_position_after_s: the FMU's selection equals
+    laws.contact_switch_transition's at every sample."""
+    switch = cfg.ContactSwitchConfig(directions=["z", "rx"], threshold_N=0.3, threshold_N_m=0.05,
+                                     release_threshold_N=0.1, return_to_position_after_s=0.2)
+    Ts = 0.04
+    parameters = {"sample_period": Ts, **switch_parameters(switch, Ts)}
+    rng = np.random.default_rng(8)
+    t = np.arange(400) * Ts
+    force = np.zeros((400, 6))
+    force[:, 5] = 0.35 * np.sin(0.9 * t) + 0.05 * rng.normal(size=400)
+    force[:, 0] = 0.06 * np.sin(1.3 * t + 0.5)
+    threshold = np.array([0.05] * 3 + [0.3] * 3)
+    release = threshold * (0.1 / 0.3)
+    switched = np.array([1, 0, 0, 0, 0, 1], dtype=bool)
+    state = laws.SwitchState(np.zeros(6), np.full(6, np.nan), math.nan)
+    modes = []
+    with _fmu(parameters) as fmu:
+        for k in range(400):
+            state = laws.contact_switch_transition(
+                state, np.abs(force[k]), t[k], switched=switched, threshold=threshold,
+                release=release, return_after_s=0.2)
+            inputs = (np.zeros(N), np.zeros(N), np.array([1.0, 0, 0, 0, 0, 0, 0]), np.zeros(6),
+                      force[k], np.zeros(6), np.zeros(6))
+            fmu.time = float(t[k])
+            _, active = _step(fmu, inputs)
+            assert active.tolist() == state.force_mode.tolist(), k
+            modes.append(state.force_mode[5])
+    assert 0.0 < np.mean(modes) < 1.0  # both modes visited, with returns
+    assert np.count_nonzero(np.diff(modes) < 0) >= 2
+
+
+def test_fmu_refuses_a_step_that_is_not_one_sample(yumi):
+    controller = _controller(yumi, cfg.ModifiedHybridController())
+    from hybrid_systems.environments.fmi_instance import FmuStepError
+    with _fmu(controller_parameters(controller)) as fmu:
+        with pytest.raises(FmuStepError, match="sample_period"):
+            fmu.step(0.02)
+
+
+def test_fmu_rejects_bad_parameters_with_their_names(yumi):
+    controller = _controller(yumi, cfg.ModifiedHybridController())
+    parameters = controller_parameters(controller)
+    parameters["scheme"] = 3.0
+    with pytest.raises(Exception, match="scheme must be 1"):
+        _fmu(parameters)
+
+
+# --------------------------------------------------------------------------
+# The archives: validation, fmutool, a run in fmpy
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_controller_fmu_passes_fmpy_validation_and_fmutool(version):
+    path = fmu_build.ensure_controller_fmu(N, version)
+    assert validate_fmu(str(path)) == []
+    exe = shutil.which("fmutool")
+    if exe is None:
+        pytest.skip("fmutool (fmu-manipulation-toolbox) is not installed")
+    proc = subprocess.run([exe, "-input", str(path), "-check"], capture_output=True, text=True,
+                          timeout=120)
+    text = proc.stdout + proc.stderr
+    assert "Generic Conformity Checks" in text, text
+    assert proc.returncode == 0, text
+    assert not [line for line in text.splitlines() if line.startswith(("ERROR", "WARNING"))]
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_fmpy_simulate_fmu_runs_the_controller_like_the_python_law(yumi, version, tmp_path):
+    """fmpy's own simulate_fmu (its master, not our FmuInstance) at Ts with
+    constant inputs: the command at every step is the Python law's; the
+    internal switch turns z to force control at the first sample (|f_z| > 0.3 N)."""
+    import fmpy
+
+    controller = _controller(yumi, cfg.ModifiedHybridController())
+    switch = cfg.ContactSwitchConfig()
+    parameters = controller_parameters(controller, switch_config=switch)
+    q = np.array([0.3, -0.8, 0.2, 0.4, 0.1, 0.9, -0.2])
+    X_WT, _ = controller.tcp_kinematics(q)
+    from hybrid_systems.control.switch_reference import pose_vector_from_transform
+    X_d = pose_vector_from_transform(X_WT) + np.array([0, 0, 0, 0, 0.01, -0.02, 0.005])
+    F = np.array([0.0, 0.0, 0.0, 0.2, -0.1, 0.8])
+    inputs_names, _ = controller_fmu_io_names(N)
+    values = np.concatenate([q, np.zeros(N), F, X_d, np.zeros(6), np.zeros(6), np.zeros(6)])
+    start = dict(parameters)
+    start.update(dict(zip(inputs_names, values.tolist())))
+    result = fmpy.simulate_fmu(str(fmu_build.ensure_controller_fmu(N, version)), start_time=0.0,
+                               stop_time=0.4, step_size=0.04, output_interval=0.04,
+                               start_values=start, output=[f"qdot_cmd_{i}" for i in
+                                                           range(1, N + 1)] + ["selection_active_z"])
+    selection = np.array([0, 0, 0, 0, 0, 1.0])
+    python = controller.compute_command(q, np.zeros(N), X_d, None, F, selection, np.zeros(6))
+    commands = np.array([[row[f"qdot_cmd_{i}"] for i in range(1, N + 1)] for row in result])
+    assert len(result) >= 10
+    assert np.allclose(commands[1:], python, rtol=0, atol=1e-12)
+    assert result["selection_active_z"][1:].tolist() == [1.0] * (len(result) - 1)
+
+
+# --------------------------------------------------------------------------
+# In the Drake loop: the FmuController in place of the Python controller
+
+
+def _run_both(file, name, version, tmp_path):
+    from hybrid_systems.runner import run_scenario
+    from hybrid_systems.scenario import load_scenario
+
+    scenario, loaded, folder = load_scenario(file, name)
+    out = {}
+    for kind in ("python", "fmu"):
+        s = copy.deepcopy(scenario)
+        if kind == "fmu":
+            s.controller.implementation = cfg.FmuImplementation(fmi_version=version)
+        result = run_scenario(s, name=loaded, out_dir=tmp_path / kind, scenario_dir=folder,
+                              progress=False, plot=False, write_signals=False)
+        assert result.ok, result.metrics
+        out[kind] = result
+    return out["python"], out["fmu"]
+
+
+def _assert_runs_agree(python, fmu):
+    a, b = python.signals, fmu.signals
+    assert a.shape == b.shape and list(a.columns) == list(b.columns)
+    assert np.array_equal(a["time_s"].values, b["time_s"].values)
+    commands = [c for c in a.columns if c.startswith("qdot_cmd_")]
+    forces = [c for c in a.columns if c.endswith("_N") and ("force" in c)]
+    assert commands and forces
+    assert np.max(np.abs(a[commands].values - b[commands].values)) <= 1e-9
+    difference = np.abs(a[forces].values - b[forces].values)
+    assert np.nanmax(difference) <= 1e-6
+    assert python.metrics.get("switch_time_s") == fmu.metrics.get("switch_time_s")
+
+
+ROOT = Path(__file__).resolve().parents[1]
+FIGURE_RUNS = [("fig3_damping_40", 2), ("fig4_damping_5", 3), ("fig5_designed", 2)]
+
+
+@pytest.mark.parametrize("name,version", FIGURE_RUNS[:1])
+def test_fig3_run_with_the_controller_fmu_equals_the_python_run(name, version, tmp_path):
+    """Fig. 3 (switch, hysteresis, return to position control) in the Drake
+    loop: every logged command within 1e-9 rad/s, every force within 1e-6 N."""
+    _assert_runs_agree(*_run_both(ROOT / "scenarios" / f"{name}.yaml", name, version, tmp_path))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name,version", FIGURE_RUNS[1:])
+def test_fig4_fig5_runs_with_the_controller_fmu_equal_the_python_runs(name, version, tmp_path):
+    _assert_runs_agree(*_run_both(ROOT / "scenarios" / f"{name}.yaml", name, version, tmp_path))
+
+
+@pytest.mark.slow
+def test_peg_in_hole_run_with_the_controller_fmu_equals_the_python_run(tmp_path):
+    """The assembly task drives the FMU's selection and f_d inputs (its own
+    switch off); 6 s at Ts = 4 ms with the peg's point contact, classical
+    scheme. (The modified-scheme run, assembly_hybrid_offset_1mm, amplifies
+    round-off in its stick-slip phase: a 1-ulp change of the Python command
+    alone moves it by as much as the FMU does; docs/fmus.md.)"""
+    python, fmu = _run_both(ROOT / "scenarios" / "assembly_peg_in_hole.yaml",
+                            "assembly_classical_offset_1mm", 2, tmp_path)
+    _assert_runs_agree(python, fmu)
+    assert python.metrics["assembly"]["success"] == fmu.metrics["assembly"]["success"]
