@@ -132,6 +132,13 @@ def _parser():
     p.add_argument("--out-dir", default=None, metavar="DIR",
                    help="write the archives to DIR instead of the per-user cache "
                         "(override the cache with $HYBRID_SIM_CACHE_DIR)")
+
+    p = sub.add_parser("export-controller", help="write the scenario's hybrid controller as "
+                       "FMI 2.0 and 3.0 FMUs with a vendor README (docs/vendors.md)")
+    _add_scenario_args(p)
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument("--fmi-version", type=int, choices=(2, 3), action="append", default=None,
+                   help="FMI version to write (repeatable; default: both)")
     return parser
 
 
@@ -318,10 +325,25 @@ def _cmd_build_fmus(args):
     return EXIT_OK
 
 
+def _cmd_export_controller(args):
+    from hybrid_systems.controller_export import export_controller
+    from hybrid_systems.resolve import resolve_scenario
+    scenario, name, scenario_dir = _load(args)
+    resolved = resolve_scenario(scenario, scenario_dir, validate=False)
+    out = _writable_folder(Path(args.out))
+    result = export_controller(resolved, name=name, out_dir=out,
+                               fmi_versions=tuple(args.fmi_version or (2, 3)))
+    for path in result.fmus:
+        print(path)
+    print(result.readme)
+    return EXIT_OK
+
+
 _COMMANDS = {
     "run": _cmd_run, "validate": _cmd_validate, "list": _cmd_list, "diagram": _cmd_diagram,
     "analyze": _cmd_analyze, "design": _cmd_design, "identify": _cmd_identify,
     "build-fmus": _cmd_build_fmus, "sweep": _cmd_sweep, "robustness": _cmd_robustness,
+    "export-controller": _cmd_export_controller,
 }
 
 

@@ -422,7 +422,7 @@ def controller_model(num_joints: int, start_values: dict | None = None,
                      test_hooks: bool = False) -> Model:
     """The controller FMU's Model for ``num_joints`` joints.
 
-    ``start_values``: parameter name -> start value written into the model
+    ``start_values``: parameter or input name -> start value written into the model
     description (``hybrid-sim export-controller`` writes a scenario's gains
     and kinematics this way); the others keep their defaults (the config's
     defaults; an identity chain with z axes). Unknown names: KeyError.
@@ -433,17 +433,17 @@ def controller_model(num_joints: int, start_values: dict | None = None,
     P, I, O = "parameter", "input", "output"
     params = _controller_parameter_specs(n)
     start_values = dict(start_values or {})
-    unknown = sorted(set(start_values) - {p[0] for p in params})
-    if unknown:
-        raise KeyError(f"unknown controller parameters {unknown}")
     inputs, outputs = _controller_io_specs(n)
+    unknown = sorted(set(start_values) - {p[0] for p in params} - {i[0] for i in inputs})
+    if unknown:
+        raise KeyError(f"unknown controller parameters or inputs {unknown}")
     switch_deps = ("contact_switch", "initial_force_controlled",
                    *[f"switch_{a}" for a in SPATIAL_SUFFIXES],
                    *[f"selection_{a}" for a in SPATIAL_SUFFIXES])
     specs = [(name, P, var, unit, desc, float(start_values.get(name, start)), vmin, open_, (), ())
              for name, var, unit, desc, start, vmin, open_ in params]
-    specs += [(name, I, "continuous", unit, desc, start, None, False, (), ())
-              for name, unit, desc, start in inputs]
+    specs += [(name, I, "continuous", unit, desc, float(start_values.get(name, start)), None,
+               False, (), ()) for name, unit, desc, start in inputs]
     specs += [(name, O, "continuous", unit, desc, None, None, False, (),
                switch_deps if name.startswith("selection_active") else ())
               for name, unit, desc in outputs]

@@ -342,3 +342,58 @@ def test_peg_in_hole_run_with_the_controller_fmu_equals_the_python_run(tmp_path)
                             "assembly_classical_offset_1mm", 2, tmp_path)
     _assert_runs_agree(python, fmu)
     assert python.metrics["assembly"]["success"] == fmu.metrics["assembly"]["success"]
+
+
+# --------------------------------------------------------------------------
+# hybrid-sim export-controller
+
+
+def test_export_controller_writes_fmus_whose_start_values_are_the_scenario(tmp_path):
+    """The exported FMU, run with its start values only (no parameter set by
+    us), computes the Python controller's command of the resolved scenario."""
+    from hybrid_systems.cli import main
+    from hybrid_systems.controller_export import controller_start_values
+    from hybrid_systems.resolve import resolve_scenario
+    from hybrid_systems.scenario import load_scenario
+
+    file = ROOT / "scenarios" / "fig5_designed.yaml"
+    assert main(["export-controller", str(file), "--scenario", "fig5_designed",
+                 "--out", str(tmp_path)]) == 0
+    readme = (tmp_path / "README.md").read_text()
+    for needed in ("tool exerts on the environment", "wrench_measured_fz", "qdot_cmd_7",
+                   "sample_period = 0.04 s", "damping_z = 163.4"):
+        assert needed in readme, needed
+    scenario, _, folder = load_scenario(file, "fig5_designed")
+    resolved = resolve_scenario(scenario, folder)
+    values, controller = controller_start_values(resolved)
+    assert values["damping_z"] == resolved.damping_per_direction["z"]
+    inputs_names, outputs = controller_fmu_io_names(N)
+    for version in (2, 3):
+        path = tmp_path / f"HybridController7_fmi{version}.fmu"
+        assert validate_fmu(str(path)) == []
+        rng = np.random.default_rng(version)
+        with FmuInstance(path, inputs=inputs_names, outputs=outputs) as fmu:
+            state = laws.SwitchState(np.zeros(6), np.full(6, np.nan), math.nan)
+            for k in range(20):
+                q = resolved.q0 + 0.05 * rng.normal(size=N)
+                inputs = list(_random_inputs(rng, q))
+                inputs[6] = np.zeros(6)
+                state = laws.contact_switch_transition(
+                    state, np.abs(inputs[4]), k * TS, switched=np.eye(6)[5] > 0,
+                    threshold=np.array([0.05] * 3 + [0.3] * 3),
+                    release=np.array([0.05] * 3 + [0.3] * 3) * (0.1 / 0.3), return_after_s=0.2)
+                inputs[5] = state.force_mode
+                command, active = _step(fmu, inputs)
+                assert active.tolist() == state.force_mode.tolist()
+                python = controller.compute_command(*inputs)
+                assert np.max(np.abs(command - python)) < 1e-10 * max(1, np.max(np.abs(python)))
+
+
+def test_export_controller_refuses_a_compliant_controller(tmp_path, capsys):
+    from hybrid_systems.cli import main
+
+    code = main(["export-controller", str(ROOT / "scenarios" / "assembly_peg_in_hole.yaml"),
+                 "--scenario", "assembly_admittance_offset_1mm", "--out", str(tmp_path)])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "controller" in err and "ModifiedHybridController" in err and "Admittance" in err
