@@ -68,9 +68,13 @@ def _random_inputs(rng, q):
 
 
 def _step(fmu, inputs):
+    return _step_by(fmu, inputs, TS)
+
+
+def _step_by(fmu, inputs, h):
     q, v, X_d, V_d, F, selection, F_d = inputs
     fmu.input_values[:] = np.concatenate([q, v, F, X_d, V_d, F_d, selection]).tolist()
-    out = fmu.step(TS)
+    out = fmu.step(h)
     return np.array(out[:N]), np.array(out[N:N + 6])
 
 
@@ -214,12 +218,29 @@ def test_fmu_contact_switch_equals_python_transition():
     assert np.count_nonzero(np.diff(modes) < 0) >= 2
 
 
-def test_fmu_refuses_a_step_that_is_not_one_sample(yumi):
+def test_fmu_refuses_a_step_that_neither_is_nor_divides_one_sample(yumi):
     controller = _controller(yumi, cfg.ModifiedHybridController())
     from hybrid_systems.environments.fmi_instance import FmuStepError
     with _fmu(controller_parameters(controller)) as fmu:
         with pytest.raises(FmuStepError, match="sample_period"):
-            fmu.step(0.02)
+            fmu.step(0.03)
+
+
+def test_fmu_stepped_finer_samples_on_multiples_of_the_period_and_holds(yumi):
+    """h = Ts / 40 (a co-simulation master at the plant step): the steps from k Ts give
+    the command of one Ts step from the same inputs; the others hold it."""
+    controller = _controller(yumi, cfg.ModifiedHybridController())
+    rng = np.random.default_rng(7)
+    q = rng.normal(scale=0.5, size=N)
+    parameters = controller_parameters(controller)
+    with _fmu(parameters) as coarse, _fmu(parameters) as fine:
+        for k in range(3):
+            inputs = _random_inputs(rng, q)
+            expected, _ = _step(coarse, inputs)
+            for j in range(40):
+                command, _ = _step_by(fine, inputs if j == 0 else _random_inputs(rng, q),
+                                      TS / 40)
+                assert command.tolist() == expected.tolist(), (k, j)
 
 
 def test_fmu_rejects_bad_parameters_with_their_names(yumi):
