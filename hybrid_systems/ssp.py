@@ -259,8 +259,10 @@ def _ssd(system: SspSystem) -> bytes:
                                stopTime=repr(system.duration_s))
     note = ET.SubElement(ET.SubElement(experiment, "ssd:Annotations"), "ssc:Annotation",
                          type="com.opensimulationplatform")
+    # One worker thread: the four FMUs take microseconds per step, less than handing
+    # them to a pool and back (libcosim's default is one thread per core).
     ET.SubElement(ET.SubElement(note, "osp:Algorithm"), "osp:FixedStepAlgorithm",
-                  baseStepSize=repr(system.base_step_s))
+                  baseStepSize=repr(system.base_step_s), numWorkerThreads="1")
     ET.indent(root, space="  ")
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8") + b"\n"
 
@@ -319,7 +321,10 @@ def run_ssp_libcosim(path, *, observe: dict, duration_s: float | None = None,
     steps = int(round(stop / step))
     with tempfile.TemporaryDirectory(prefix="ssp_") as tmp:  # libcosim reads a folder or .ssp
         shutil.copy(path, Path(tmp) / path.name)
-        execution = CosimExecution.from_ssp_file(str(Path(tmp) / path.name), step_ns)
+        archive = str(Path(tmp) / path.name)
+        # Without a step: the package's own algorithm (its base step, one worker thread).
+        execution = (CosimExecution.from_ssp_file(archive) if base_step_s is None
+                     else CosimExecution.from_ssp_file(archive, step_ns))
         observer = CosimObserver.create_time_series(buffer_size=steps + 2)
         execution.add_observer(observer)
         refs = {}
@@ -361,7 +366,7 @@ def compare_with_drake(signals, result, *, lead_steps: int = 1, base_step_s: flo
     sample at t is libcosim's at t - lead_steps * h (the arm's output lead;
     module docstring). Returns max |difference| of the force (N, overall and
     per time window), the joint positions (rad) and the TCP height (m), and the
-    number of samples compared.
+    number of samples compared, and the peak and final force of both on those samples.
     """
     t_drake = np.asarray(signals["time_s"], float)
     t_cosim = np.asarray(result["time_s"], float) + lead_steps * base_step_s
@@ -380,8 +385,14 @@ def compare_with_drake(signals, result, *, lead_steps: int = 1, base_step_s: flo
                         - np.asarray(signals[f"q_{i - 1}"], float)[rows]).max()
                  for i in range(1, n + 1))
     height = np.abs(result[("arm", "tcp_z")][index] - np.asarray(signals["tcp_z_m"], float)[rows])
+    force_cosim = result[("environment", "contact_force")][index]
+    force_drake = -np.asarray(signals["contact_force_z_N"], float)[rows]
     out = {"samples": int(len(t)), "force_max_N": float(force.max()),
-           "joint_position_max_rad": float(joints), "tcp_z_max_m": float(height.max())}
+           "joint_position_max_rad": float(joints), "tcp_z_max_m": float(height.max()),
+           # on the compared samples (Drake's log grid): the peak and the last value of each
+           "peak_force_N": {"drake": float(force_drake.max()), "libcosim": float(force_cosim.max())},
+           "final_force_N": {"drake": float(force_drake[-1]), "libcosim": float(force_cosim[-1])},
+           "final_time_s": float(t[-1])}
     for lo, hi in windows:
         inside = (t >= lo) & (t < hi)
         if inside.any():

@@ -140,3 +140,18 @@ def test_a_wrong_component_name_is_named(fig5_ssp):
         run_ssp_libcosim(fig5_ssp, observe={"robot": ["q_1"]}, duration_s=0.002)
     with pytest.raises(SspError, match="no variable 'q_9'"):
         run_ssp_libcosim(fig5_ssp, observe={"arm": ["q_9"]}, duration_s=0.002)
+
+
+def test_the_benchmark_runs_and_reports_its_ratio(tmp_path):
+    """Smoke test of benchmarks/bench_ssp_libcosim.py (no timing asserted)."""
+    import sys
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from bench_ssp_libcosim import main
+
+    out = tmp_path / "b.json"
+    assert main(["--repeats", "1", "--duration", "0.05", "--out", str(out)]) == 0
+    import json
+    data = json.loads(out.read_text())
+    assert set(data["libcosim_over_drake"]) == {"libcosim", "libcosim_no_observer"}
+    assert data["libcosim_over_drake"]["libcosim"] > 0
+    assert data["agreement"]["samples"] >= 10
