@@ -138,7 +138,8 @@ def test_undamped_inverse_near_a_singularity_agrees_to_eps_times_condition(yumi)
     """Without damping (manipulability_threshold = 0) the exact Moore-Penrose
     inverse near a singularity amplifies round-off by cond(J): C and Python
     (Jacobi SVD vs LAPACK dgesvd / Cholesky) then agree only to about
-    eps cond(J)^2 relative, the documented behaviour (docs/fmus.md)."""
+    eps cond(J) relative (measured: 0.05 to 0.5 eps cond(J) for cond(J) up to
+    4e9), the documented behaviour (docs/fmus.md)."""
     config = cfg.ModifiedHybridController(
         pseudo_inverse=cfg.PseudoInverseConfig(damping=0.0, manipulability_threshold=0.0))
     controller = _controller(yumi, config)
@@ -151,7 +152,7 @@ def test_undamped_inverse_near_a_singularity_agrees_to_eps_times_condition(yumi)
             command, _ = _step(fmu, inputs)
             s = np.linalg.svd(controller.tcp_kinematics(q)[1], compute_uv=False)
             condition = s[0] / s[-1]
-            bound = 1e3 * EPS * condition ** 2 * max(1.0, float(np.max(np.abs(python))))
+            bound = 10.0 * EPS * condition * max(1.0, float(np.max(np.abs(python))))
             assert np.max(np.abs(command - python)) <= bound
 
 

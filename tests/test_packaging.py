@@ -47,6 +47,8 @@ def test_the_data_packages_map_to_the_top_level_folders():
     from hybrid_systems import fmu_build
     needed = {f"common/{f}" for f in (*fmu_build.COMMON_SOURCES, *fmu_build.GLUE.values())}
     needed |= {f"models/{m.c_file}" for m in fmu_build.MODELS.values()}
+    needed |= {f"models/{fmu_build.CONTROLLER_C_FILE}"}
+    needed |= {f"common/{f}" for f in fmu_build.CONTROLLER_SOURCES}
     assert needed <= sources
     assert data["hybrid_systems._scenarios"] == ["*.yaml", "sweeps/*.yaml"]
 
