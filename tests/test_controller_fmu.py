@@ -398,3 +398,59 @@ def test_export_controller_refuses_a_compliant_controller(tmp_path, capsys):
     assert code == 2
     err = capsys.readouterr().err
     assert "controller" in err and "ModifiedHybridController" in err and "Admittance" in err
+
+
+def test_fmu_controller_stops_a_run_whose_fmu_switch_disagrees_with_the_station(
+        tmp_path, monkeypatch):
+    """The station's Python switch checks the FMU's own at every sample: an FMU
+    switch with another threshold (0.9 N instead of 0.3 N) makes the run fail
+    at the sample where the two part, instead of reporting a run the Python
+    path would not have made."""
+    from hybrid_systems.control import fmu_controller
+    from hybrid_systems.runner import run_scenario
+    from hybrid_systems.scenario import load_scenario
+
+    original = fmu_controller.switch_parameters
+
+    def shifted(switch_config, period_s):
+        values = original(switch_config, period_s)
+        values["switch_threshold_force"] = 0.9
+        return values
+
+    monkeypatch.setattr(fmu_controller, "switch_parameters", shifted)
+    scenario, name, folder = load_scenario(ROOT / "scenarios" / "fig3_damping_40.yaml")
+    scenario.controller.implementation = cfg.FmuImplementation()
+    scenario.duration_s = 1.0
+    result = run_scenario(scenario, name=name, out_dir=tmp_path, scenario_dir=folder,
+                          progress=False, plot=False, write_signals=False)
+    assert not result.ok
+    assert "contact switch selected" in result.metrics["reason"]
+    assert "t = 0.32 s" in result.metrics["reason"]  # the Python switch's sample
+
+
+def test_fmu_controller_refuses_to_go_back_in_time(yumi):
+    from hybrid_systems.control.fmu_controller import FmuController
+    from hybrid_systems.errors import SimulationError
+
+    plant, instance = yumi
+    controller = FmuController(plant, cfg.ModifiedHybridController(), model_instance=instance,
+                               time_constants_s=[0.03] * N, q_rest=np.zeros(N))
+    context = controller.CreateDefaultContext()
+    X_WT, _ = controller.tcp_kinematics(np.zeros(N))
+    from hybrid_systems.control.switch_reference import pose_vector_from_transform
+    for name, value in (("estimated_state", np.full(2 * N, 0.1)),
+                        ("X_WT_desired", pose_vector_from_transform(X_WT)),
+                        ("V_WT_desired", np.zeros(6)), ("F_TCP_W_measured", np.zeros(6)),
+                        ("selection", np.zeros(6)), ("F_TCP_W_desired", np.zeros(6))):
+        controller.GetInputPort(name).FixValue(context, value)
+    for k in range(3):
+        context.SetTime(k * TS)
+        first = controller.EvalUniquePeriodicDiscreteUpdate(context).get_vector(0).get_value()
+    python = controller.compute_command(np.full(N, 0.1), np.full(N, 0.1),
+                                        pose_vector_from_transform(X_WT), None, np.zeros(6),
+                                        np.zeros(6), np.zeros(6))
+    assert np.allclose(first, python, rtol=0, atol=1e-12)
+    context.SetTime(TS)
+    with pytest.raises(SimulationError, match="cannot go to"):
+        controller.EvalUniquePeriodicDiscreteUpdate(context)
+    controller.close()
