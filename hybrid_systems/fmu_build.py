@@ -335,12 +335,20 @@ def _transform_specs(prefix, X, what):
              value, None, False, (), ()) for name, value in transform_values(prefix, X).items()]
 
 
-def _velocity_controlled_arm(test_hooks: bool = False) -> Model:
-    """VelocityControlledArm: eq. (6) per joint on the YuMi right arm's chain (defaults from
-    arm.py; T_VR config.DEFAULT_T_VR_S; initial posture arm.YUMI_HOME_Q). Its chain
-    parameters are the controller FMU's (chain_T<i>_*, chain_axis<i>_*)."""
-    P, I, O = "parameter", "input", "output"
-    A, X_TS = arm_default_chain()
+#: Suffixes of the arm FMU's vector outputs: TCP pose and twist, wrench (with units, what).
+ARM_POSE = ((("qw", None, "orientation R_WT, quaternion w (>= 0)"),)
+            + tuple((f"q{c}", None, f"orientation R_WT, quaternion {c}") for c in "xyz")
+            + tuple((c, "m", f"position p_WT, {c}, in W") for c in "xyz"))
+ARM_TWIST = (tuple((f"w{c}", "rad/s", f"angular velocity w_WT, {c}, in W") for c in "xyz")
+             + tuple((f"v{c}", "m/s", f"velocity v_WT, {c}, in W") for c in "xyz"))
+ARM_WRENCH = (tuple((f"t{c}", "N.m", f"torque about {c}") for c in "xyz")
+              + tuple((f"f{c}", "N", f"force along {c}") for c in "xyz"))
+
+
+def _arm_parameter_specs(A, X_TS) -> list:
+    """The arm FMU's parameters: the chain (A_0 .. A_n, axes), the sensor frame, T_VR, q0,
+    the environment axis and offset, the integration."""
+    P = "parameter"
     n = len(A) - 1
     specs = []
     for i in range(n + 1):
@@ -372,8 +380,14 @@ def _velocity_controlled_arm(test_hooks: bool = False) -> Model:
                "0: the outputs are the joints' state at the end of the step; 1: one internal "
                "step ahead under the held command (cancels a Jacobi master's one-step coupling "
                "delay; docs/fmus.md)", 0.0, None, False, (), ())]
+    return specs
+
+
+def _arm_io_specs(n: int) -> list:
+    """The arm FMU's inputs (commands, contact force) and outputs."""
+    I, O = "input", "output"
     commands = tuple(f"qdot_cmd_{i}" for i in range(1, n + 1))
-    specs += [(c, I, "continuous", "rad/s", f"Velocity command q'_r of joint {i}, held over "
+    specs = [(c, I, "continuous", "rad/s", f"Velocity command q'_r of joint {i}, held over "
                "the step", 0.0, None, False, (), ()) for i, c in enumerate(commands, start=1)]
     specs += [("contact_force", I, "continuous", "N",
                "Force of the environment on the tool along -a (>= 0 when it pushes back), "
@@ -386,24 +400,28 @@ def _velocity_controlled_arm(test_hooks: bool = False) -> Model:
               for i in range(1, n + 1)]
     specs += [out(f"qd_{i}", "rad/s", f"Velocity of joint {i}, end of step")
               for i in range(1, n + 1)]
-    pose = [("qw", None, "orientation R_WT, quaternion w (>= 0)")]
-    pose += [(f"q{c}", None, f"orientation R_WT, quaternion {c}") for c in "xyz"]
-    pose += [(c, "m", f"position p_WT, {c}, in W") for c in "xyz"]
-    twist = [(f"w{c}", "rad/s", f"angular velocity w_WT, {c}, in W") for c in "xyz"]
-    twist += [(f"v{c}", "m/s", f"velocity v_WT, {c}, in W") for c in "xyz"]
-    specs += [out(f"tcp_{a}", unit, f"TCP {what}, end of step") for a, unit, what in pose + twist]
+    specs += [out(f"tcp_{a}", unit, f"TCP {what}, end of step")
+              for a, unit, what in ARM_POSE + ARM_TWIST]
     specs += [out("tool_position", "m", "a . p_WT - environment_offset (an environment FMU's "
                   "tool_position)"),
               out("tool_velocity", "m/s", "a . v_WT (an environment FMU's tool_velocity)")]
-    wrench = [(f"t{c}", "N.m", f"torque about {c}") for c in "xyz"]
-    wrench += [(f"f{c}", "N", f"force along {c}") for c in "xyz"]
     deps = commands + ("contact_force",)
     specs += [out(f"wrench_tcp_{a}", unit, f"Wrench the tool exerts on the environment, {what}, "
                   "about the TCP in W (massless tool; the controller's wrench_measured)", deps)
-              for a, unit, what in wrench]
+              for a, unit, what in ARM_WRENCH]
     specs += [out(f"wrench_sensor_{a}", unit, f"Wrench the tool exerts on the environment, "
                   f"{what}, about the sensor frame's origin in S (massless tool)", deps)
-              for a, unit, what in wrench]
+              for a, unit, what in ARM_WRENCH]
+    return specs
+
+
+def _velocity_controlled_arm(test_hooks: bool = False) -> Model:
+    """VelocityControlledArm: eq. (6) per joint on the YuMi right arm's chain (defaults from
+    arm.py; T_VR config.DEFAULT_T_VR_S; initial posture arm.YUMI_HOME_Q). Its chain
+    parameters are the controller FMU's (chain_T<i>_*, chain_axis<i>_*)."""
+    A, X_TS = arm_default_chain()
+    n = len(A) - 1
+    specs = _arm_parameter_specs(A, X_TS) + _arm_io_specs(n)
     joints = range(1, n + 1)
     arrays = (
         ("HS_ARM_CHAIN_VRS", tuple(transform_names(f"chain_T{i}") for i in range(n + 1))),
@@ -411,13 +429,13 @@ def _velocity_controlled_arm(test_hooks: bool = False) -> Model:
         ("HS_ARM_SENSOR_FRAME_VRS", transform_names("sensor_frame")),
         ("HS_ARM_TIME_CONSTANT_VRS", tuple(f"time_constant_{i}" for i in joints)),
         ("HS_ARM_INITIAL_POSITION_VRS", tuple(f"q_initial_{i}" for i in joints)),
-        ("HS_ARM_VELOCITY_COMMAND_VRS", commands),
+        ("HS_ARM_VELOCITY_COMMAND_VRS", tuple(f"qdot_cmd_{i}" for i in joints)),
         ("HS_ARM_POSITION_VRS", tuple(f"q_{i}" for i in joints)),
         ("HS_ARM_VELOCITY_VRS", tuple(f"qd_{i}" for i in joints)),
-        ("HS_ARM_TCP_POSE_VRS", tuple(f"tcp_{a}" for a, _, _ in pose)),
-        ("HS_ARM_TCP_TWIST_VRS", tuple(f"tcp_{a}" for a, _, _ in twist)),
-        ("HS_ARM_WRENCH_TCP_VRS", tuple(f"wrench_tcp_{a}" for a, _, _ in wrench)),
-        ("HS_ARM_WRENCH_SENSOR_VRS", tuple(f"wrench_sensor_{a}" for a, _, _ in wrench)),
+        ("HS_ARM_TCP_POSE_VRS", tuple(f"tcp_{a}" for a, _, _ in ARM_POSE)),
+        ("HS_ARM_TCP_TWIST_VRS", tuple(f"tcp_{a}" for a, _, _ in ARM_TWIST)),
+        ("HS_ARM_WRENCH_TCP_VRS", tuple(f"wrench_tcp_{a}" for a, _, _ in ARM_WRENCH)),
+        ("HS_ARM_WRENCH_SENSOR_VRS", tuple(f"wrench_sensor_{a}" for a, _, _ in ARM_WRENCH)),
         ("HS_ARM_ENVIRONMENT_AXIS_VRS", tuple(f"environment_axis_{c}" for c in "xyz")),
     )
     return Model("VelocityControlledArm", "velocity_controlled_arm.c",

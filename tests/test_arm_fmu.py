@@ -289,3 +289,40 @@ def test_export_refuses_what_the_arm_fmu_is_not(scenario):
         arm_fmu_parameters(pi)
     with pytest.raises(ConfigError, match="GuidedSpring"):
         environment_axis_offset(cfg.NoEnvironment(), np.zeros(3))
+
+
+@pytest.mark.parametrize("version", (2, 3))
+def test_the_reference_fmu_is_straight_approach(version):
+    """CartesianApproach's outputs at the end of each step equal the Drake reference's
+    Python law (switch_reference.straight_approach) at that time, with a delay and a hold."""
+    from hybrid_systems.control.switch_reference import straight_approach
+
+    path = str(ensure_fmu("CartesianApproach", version))
+    md = read_model_description(path)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    unzipped = extract(path)
+    cls = FMU2Slave if version == 2 else FMU3Slave
+    fmu = cls(guid=md.guid, unzipDirectory=unzipped, instanceName="ref",
+              modelIdentifier=md.coSimulation.modelIdentifier)
+    fmu.instantiate()
+    set_, get = (fmu.setReal, fmu.getReal) if version == 2 else (fmu.setFloat64, fmu.getFloat64)
+    params = dict(start_x=0.4, start_y=-0.2, start_z=0.18, direction_x=1.0, direction_y=0.0,
+                  direction_z=-1.0, speed=0.05, distance=0.01, start_delay=0.02)
+    if version == 2:
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+    else:
+        fmu.enterInitializationMode(startTime=0.0)
+    set_([vr[k] for k in params], list(params.values()))
+    fmu.exitInitializationMode()
+    u = np.array([1.0, 0.0, -1.0]) / np.sqrt(2.0)
+    start = np.array([0.4, -0.2, 0.18])
+    names = [f"pose_desired_{c}" for c in "xyz"] + [f"twist_desired_v{c}" for c in "xyz"]
+    try:
+        for k in range(400):
+            fmu.doStep(k * 1e-3, 1e-3)
+            p, v = straight_approach((k + 1) * 1e-3, start, u, 0.05, 0.01, 0.02)
+            np.testing.assert_allclose(get([vr[n] for n in names]), np.r_[p, v], atol=1e-15)
+    finally:
+        fmu.freeInstance()
+        shutil.rmtree(unzipped, ignore_errors=True)
