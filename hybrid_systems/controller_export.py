@@ -117,11 +117,22 @@ def vendor_readme(resolved, *, name, values, num_joints, fmu_names):
         "off: the selection_* inputs choose force (1) or position (0) control per direction")
     gains = _row([f"position_gain_{i}" for i in range(1, n + 1)], values)
     damping = _row([f"damping_{a}" for a in ("rx", "ry", "rz", "x", "y", "z")], values)
-    return f"""# Hybrid force/motion controller FMU: scenario `{name}`
+    fields = dict(
+        name=name, description=s.description, files=", ".join(f"`{f}`" for f in fmu_names),
+        scheme=scheme, n=n, rows=rows, gains=gains, damping=damping, switch_text=switch_text,
+        tcp_frame=s.controller.tcp_frame,
+        feedforward="on" if values["feedforward_reference_velocity"] == 1.0 else "off",
+        **{k: values[k] for k in ("pinv_damping", "manipulability_threshold", "force_deadband",
+                                  "torque_deadband", "sample_period")})
+    return _README.format(**fields)
 
-{s.description}
 
-Files: {", ".join(f"`{f}`" for f in fmu_names)} (FMI 2.0 and 3.0 Co-Simulation; C99
+#: The vendor README (docs/vendors.md); fields filled by :func:`vendor_readme`.
+_README = """# Hybrid force/motion controller FMU: scenario `{name}`
+
+{description}
+
+Files: {files} (FMI Co-Simulation, version in the name; C99
 sources in `sources/`, a Linux x86_64 binary in `binaries/`). Written by
 `hybrid-sim export-controller` of the hybrid_systems project; every start value
 below is the resolved scenario's. Rebuild the binary for another platform from
@@ -139,16 +150,16 @@ interface (each joint follows T_VR q'' + q' = q'_r):
 J: rows {rows} of the TCP's spatial Jacobian (computed inside the FMU from
 the chain parameters `chain_*`), x_e = [rotation vector of R_d R^T; p_d - p],
 S the selection (1 = force-controlled), every pseudo-inverse a damped least
-squares one (lambda = {values['pinv_damping']:g} ramped in below manipulability
-{values['manipulability_threshold']:g}).
+squares one (lambda = {pinv_damping:g} ramped in below manipulability
+{manipulability_threshold:g}).
 
 Gains: {gains} (1/s); {damping} (N s/m and N m s/rad);
-deadbands {values['force_deadband']:g} N, {values['torque_deadband']:g} N m.
+deadbands {force_deadband:g} N, {torque_deadband:g} N m.
 Contact switch: {switch_text}.
 
 ## Timing: one communication step = one controller sample
 
-Use the communication step Ts = sample_period = {values['sample_period']:g} s (another
+Use the communication step Ts = sample_period = {sample_period:g} s (another
 step size is an error). doStep(t, Ts) reads the inputs you set before it, as
 their values at t, runs the contact switch at t and outputs q'_r(t), the joint
 velocity command to apply (hold) over [t, t + Ts). Before the first step the
@@ -166,7 +177,7 @@ master (all FMUs stepped on the values of t) applies it one sample later.
 | `wrench_measured_fx fy fz` | N | measured force at the TCP, in W |
 | `pose_desired_qw qx qy qz` | 1 | desired TCP orientation, unit quaternion of R_WT (w first) |
 | `pose_desired_x y z` | m | desired TCP position in W (start: the TCP at the initial posture) |
-| `twist_desired_wx .. vz` | rad/s, m/s | reference velocity in W (used with feed-forward only: {'on' if values['feedforward_reference_velocity'] == 1.0 else 'off'}) |
+| `twist_desired_wx .. vz` | rad/s, m/s | reference velocity in W (used with feed-forward only: {feedforward}) |
 | `wrench_desired_tx .. fz` | N m, N | f_d, read in force-controlled directions only |
 | `selection_rx .. z` | 1 | selection when the internal switch is off |
 
@@ -177,7 +188,7 @@ reading (the environment on the tool) is its negative. With f_d = 0 a tool
 that presses down is commanded up.
 
 **Frames:** W is the robot's base frame (the world of the chain: `chain_T0_*`
-is the transform from W to joint 1's frame); T is the TCP frame `{s.controller.tcp_frame}`
+is the transform from W to joint 1's frame); T is the TCP frame `{tcp_frame}`
 (`chain_T{n}_*` ends there). Joint i rotates about `chain_axis{{i}}_*` in its frame.
 
 ## Outputs

@@ -23,8 +23,6 @@ import math
 
 import numpy as np
 
-from pydrake.systems.framework import LeafSystem  # noqa: F401 (the base's base)
-
 from hybrid_systems.config import ContactSwitchConfig
 from hybrid_systems.control import laws
 from hybrid_systems.control.systems import HybridForceMotionController

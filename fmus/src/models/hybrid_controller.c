@@ -244,14 +244,11 @@ typedef struct {
     int force[6], position[6], n_force, n_position;
 } Sample;
 
-static int picked(const Sample *S, const int which[], int count, const double full[],
-                  double out[]) {
+static void picked(const int which[], int count, const double full[], double out[]) {
     int i;
     for (i = 0; i < count; i++) {
         out[i] = full[which[i]];
     }
-    (void)S;
-    return count;
 }
 
 static void picked_rows(const Sample *S, const int which[], int count, double out[]) {
@@ -294,11 +291,11 @@ static int modified_law(const HsModelData *d, const Sample *S, const double qd[]
         picked_rows(S, S->position, S->n_position, A);
         if (factor(d, S->n_position, A, &pos, msg, msg_len)) return 1;
         if (!S->n_force) full_p = &pos;
-        picked(S, S->position, S->n_position, S->x_e, y);
+        picked(S->position, S->n_position, S->x_e, y);
         hs_pinv_apply(&pos, y, x);
         for (j = 0; j < NJ; j++) q_r[j] = VEC(position_gain_1, j) * x[j];
         if (V(feedforward_reference_velocity) == 1.0) {
-            picked(S, S->position, S->n_position, S->ff, y);
+            picked(S->position, S->n_position, S->ff, y);
             hs_pinv_apply(&pos, y, x);
             for (j = 0; j < NJ; j++) q_r[j] += x[j];
         }
@@ -317,7 +314,7 @@ static int modified_law(const HsModelData *d, const Sample *S, const double qd[]
         picked_rows(S, S->force, S->n_force, A);
         if (factor(d, S->n_force, A, &frc, msg, msg_len)) return 1;
         if (!S->n_position) full_p = &frc;
-        picked(S, S->force, S->n_force, cv, y);
+        picked(S->force, S->n_force, cv, y);
         hs_pinv_apply(&frc, y, x);
         for (j = 0; j < NJ; j++) q_r[j] = q_r[j] + x[j];
     }
