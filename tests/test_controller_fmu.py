@@ -454,3 +454,50 @@ def test_fmu_controller_refuses_to_go_back_in_time(yumi):
     with pytest.raises(SimulationError, match="cannot go to"):
         controller.EvalUniquePeriodicDiscreteUpdate(context)
     controller.close()
+
+
+def _panda_robot():
+    from hybrid_systems.scenario import load_scenario
+    scenario, _, _ = load_scenario(ROOT / "scenarios" / "panda_fig3_damping_40.yaml")
+    return scenario.robot
+
+
+@pytest.mark.parametrize("robot,task", [
+    ("planar3", ["x", "y"]),                  # k = 2 < n = 3
+    ("planar3", ["rz", "x", "y"]),            # k = n = 3
+    ("planar3", ["rx", "ry", "rz", "x", "y", "z"]),  # k = 6 > n = 3: rank 3, the columns side
+    ("panda", ["rx", "ry", "rz", "x", "y", "z"]),     # another 7-joint chain (SerialArm)
+])
+def test_fmu_command_equals_python_law_on_other_arms(robot, task, tmp_path):
+    """Other chains through the same parameters: the planar 3-joint arm (also
+    with more task rows than joints, where the Jacobi SVD rotates J's columns
+    and the zero singular values are cut at max(k, n) eps sigma_max) and the
+    Franka Panda read from its URDF."""
+    robot_config = cfg.PlanarArm() if robot == "planar3" else _panda_robot()
+    plant, instance, _ = robot_plant(cfg.Scenario(robot=robot_config))
+    n = plant.num_positions(instance)
+    config = cfg.ModifiedHybridController(task_directions=task,
+                                          null_space=cfg.PostureNullSpace(gain_per_s=0.5))
+    controller = HybridForceMotionController(plant, config, model_instance=instance,
+                                             time_constants_s=[0.03] * n, q_rest=np.zeros(n))
+    inputs_names, outputs = controller_fmu_io_names(n)
+    path = fmu_build.build_controller_fmu(n, 2, out_dir=tmp_path)
+    rng = np.random.default_rng(11)
+    with FmuInstance(path, inputs=inputs_names, outputs=outputs,
+                     parameters=[cfg.FmuParameter(name=k, value=v)
+                                 for k, v in controller_parameters(controller).items()]) as fmu:
+        for k in range(100):
+            # Also the stretched q = 0, where the planar arm's x row is zero exactly.
+            q = np.zeros(n) if k < 3 else rng.uniform(-2.0, 2.0, n)
+            v = 0.3 * rng.normal(size=n)
+            X_WT, _ = controller.tcp_kinematics(q)
+            from hybrid_systems.control.switch_reference import pose_vector_from_transform
+            X_d = pose_vector_from_transform(X_WT) + np.concatenate(
+                [0.05 * rng.normal(size=4), 0.02 * rng.normal(size=3)])
+            F, F_d = rng.normal(size=6), rng.normal(size=6)
+            selection = rng.integers(0, 2, 6).astype(float)
+            python = controller.compute_command(q, v, X_d, None, F, selection, F_d)
+            fmu.input_values[:] = np.concatenate(
+                [q, v, F, X_d, np.zeros(6), F_d, selection]).tolist()
+            command = np.array(fmu.step(TS)[:n])
+            assert np.max(np.abs(command - python)) < 1e-10 * max(1.0, np.max(np.abs(python)))

@@ -17,15 +17,24 @@ double hs_nakamura_hanafusa_damping(double w, double damping, double threshold) 
 
 /* One-sided Jacobi on p vectors (rows of vec, length len): rotates pairs until
  * they are mutually orthogonal, accumulating the rotations in G (p x p,
- * G[i][j]), vec_out = G^T vec_in.  Returns the number of sweeps, or -1. */
+ * G[i][j]), vec_out = G^T vec_in.  A vector whose norm is below eps times the
+ * Frobenius norm of the whole set is round-off of a lost rank: it is not
+ * rotated (its singular value is below the cut-off of hs_pinv_factor, so its
+ * gain is 0 whatever its direction), else rotations of noise against noise
+ * would never meet the orthogonality test.  Returns the sweeps, or -1. */
 static int hs_jacobi(int p, int len, double vec[][HS_PINV_MAX_COLS],
                      double G[][HS_PINV_MAX_RANK]) {
     int sweep, i, j, t;
+    double frobenius = 0.0, negligible;
     for (i = 0; i < p; i++) {
         for (j = 0; j < p; j++) {
             G[i][j] = (i == j) ? 1.0 : 0.0;
         }
+        for (t = 0; t < len; t++) {
+            frobenius += vec[i][t] * vec[i][t];
+        }
     }
+    negligible = DBL_EPSILON * DBL_EPSILON * frobenius; /* (eps |A|_F)^2 */
     for (sweep = 1; sweep <= HS_JACOBI_MAX_SWEEPS; sweep++) {
         int rotated = 0;
         for (i = 0; i < p - 1; i++) {
@@ -36,7 +45,8 @@ static int hs_jacobi(int p, int len, double vec[][HS_PINV_MAX_COLS],
                     beta += vec[j][t] * vec[j][t];
                     gamma += vec[i][t] * vec[j][t];
                 }
-                if (gamma == 0.0 || fabs(gamma) <= DBL_EPSILON * sqrt(alpha * beta)) {
+                if (gamma == 0.0 || fabs(gamma) <= DBL_EPSILON * sqrt(alpha * beta) ||
+                    alpha <= negligible || beta <= negligible) {
                     continue;
                 }
                 rotated = 1;
