@@ -301,10 +301,10 @@ def controller_model_name(num_joints: int) -> str:
 
 def _controller_parameter_specs(n: int) -> list:
     """(name, variability, unit, description, default, min, min_open) of every parameter."""
-    from hybrid_systems.config import ContactSwitchConfig, ModifiedHybridController
+    from hybrid_systems.config import ModifiedHybridController
     from hybrid_systems.schema.common import DEFAULT_T_VR_S
 
-    c, sw = ModifiedHybridController(), ContactSwitchConfig()
+    c = ModifiedHybridController()
     d_ang, d_lin = c.damping_N_m_s_per_rad, c.damping_N_s_per_m
     F = "fixed"
     out = [
@@ -348,7 +348,16 @@ def _controller_parameter_specs(n: int) -> list:
              -3.14159, None, False) for i in range(1, n + 1)]
     out += [(f"q_upper_{i}", F, "rad", f"Upper position limit of joint {i} (null_space = 2)",
              3.14159, None, False) for i in range(1, n + 1)]
-    out += [
+    return out + _controller_switch_and_chain_specs(n)
+
+
+def _controller_switch_and_chain_specs(n: int) -> list:
+    """The contact switch's and the kinematic chain's rows of :func:`_controller_parameter_specs`."""
+    from hybrid_systems.config import ContactSwitchConfig
+
+    sw = ContactSwitchConfig()
+    F = "fixed"
+    out = [
         ("contact_switch", F, "1", "1: the internal contact switch sets the selection; 0: the "
          "selection_* inputs do", 1.0, None, False),
     ]
