@@ -155,3 +155,14 @@ def test_the_benchmark_runs_and_reports_its_ratio(tmp_path):
     assert set(data["libcosim_over_drake"]) == {"libcosim", "libcosim_no_observer"}
     assert data["libcosim_over_drake"]["libcosim"] > 0
     assert data["agreement"]["samples"] >= 10
+
+
+def test_an_fmi3_package_holds_fmi3_fmus(tmp_path):
+    """--fmi-version 3 (for importers with FMI 3.0; libcosimpy 0.0.6 cannot run it)."""
+    archive = _export(tmp_path, "--fmi-version", "3", text="{duration_s: 0.05}")
+    with zipfile.ZipFile(archive) as zf:
+        for component in ("arm", "controller", "reference", "environment"):
+            inner = zipfile.ZipFile(__import__("io").BytesIO(zf.read(f"resources/{component}.fmu")))
+            root = ET.fromstring(inner.read("modelDescription.xml"))
+            expected = "2.0" if component == "environment" else "3.0"  # the scenario's own FMU
+            assert root.get("fmiVersion") == expected, component
