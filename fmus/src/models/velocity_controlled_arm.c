@@ -35,9 +35,9 @@
  * pushes back) acts on the tool at the TCP along -a.  The tool is massless
  * (no gravity, no inertia), so the wrist sensor reads that force alone:
  * the wrench the tool exerts on the environment, +F a at the TCP, is output
- *   - about the TCP in W (tcp_wrench_*: the Python controller's
+ *   - about the TCP in W (wrench_tcp_*: the Python controller's
  *     F_TCP_W_measured), and
- *   - about the sensor frame's origin in the sensor frame S (sensor_wrench_*:
+ *   - about the sensor frame's origin in the sensor frame S (wrench_sensor_*:
  *     f_S = R_SW F a, tau_S = p_ST_S x f_S; S is given by its pose X_TS
  *     in the TCP frame, the sensor_frame_* parameters).
  * The wrench outputs use the force input held over the step.  The force does
