@@ -326,3 +326,52 @@ def test_the_reference_fmu_is_straight_approach(version):
     finally:
         fmu.freeInstance()
         shutil.rmtree(unzipped, ignore_errors=True)
+
+
+@pytest.mark.parametrize("model,version", [(ARM, 3), ("CartesianApproach", 2)])
+def test_rebuilt_from_the_archive_sources_it_gives_the_same_outputs(model, version, tmp_path):
+    """The archive carries everything to rebuild it (fmpy's CMake build, warnings as errors)."""
+    from fmpy.build import build_platform_binary
+    from fmpy.util import create_zip_archive
+
+    shipped = ensure_fmu(model, version)
+    unzipped = tmp_path / "unzipped"
+    with zipfile.ZipFile(shipped) as zf:
+        zf.extractall(unzipped)
+    shutil.rmtree(unzipped / "binaries")
+    build_platform_binary(unzipped.resolve(), build_dir=None, all_warnings=True,
+                          cmake_options={"CMAKE_COMPILE_WARNING_AS_ERROR:BOOL": "ON"})
+    rebuilt = tmp_path / f"{model}_rebuilt.fmu"
+    create_zip_archive(rebuilt, unzipped)
+    assert validate_fmu(str(rebuilt)) == []
+    outputs = {}
+    for label, path in (("ours", shipped), ("rebuilt", rebuilt)):
+        md = read_model_description(str(path))
+        vr = {v.name: v.valueReference for v in md.modelVariables}
+        names = [v.name for v in md.modelVariables if v.causality == "output"]
+        inputs = [v.name for v in md.modelVariables if v.causality == "input"]
+        d = extract(str(path))
+        cls = FMU2Slave if version == 2 else FMU3Slave
+        fmu = cls(guid=md.guid, unzipDirectory=d, instanceName=label,
+                  modelIdentifier=md.coSimulation.modelIdentifier)
+        fmu.instantiate()
+        set_, get = ((fmu.setReal, fmu.getReal) if version == 2
+                     else (fmu.setFloat64, fmu.getFloat64))
+        if version == 2:
+            fmu.setupExperiment(startTime=0.0)
+            fmu.enterInitializationMode()
+        else:
+            fmu.enterInitializationMode(startTime=0.0)
+        fmu.exitInitializationMode()
+        rows = []
+        for k in range(100):
+            if inputs:
+                set_([vr[n] for n in inputs],
+                     [0.2 * np.sin(0.05 * k + i) for i in range(len(inputs))])
+            fmu.doStep(k * 1e-2, 1e-2)
+            rows.append(get([vr[n] for n in names]))
+        fmu.freeInstance()
+        shutil.rmtree(d, ignore_errors=True)
+        outputs[label] = np.array(rows)
+    assert np.ptp(outputs["ours"], axis=0).max() > 1e-3
+    np.testing.assert_allclose(outputs["rebuilt"], outputs["ours"], rtol=1e-12, atol=1e-14)
