@@ -12,6 +12,7 @@
     hybrid-sim build-fmus [--force] [--out-dir DIR]
     hybrid-sim sweep FILE [--sweep NAME] [--workers N] [--dask ADDRESS] [--out DIR]
                           [--resume] [--keep-signals] [--scenario_text YAML] [--dry-run]
+                          [--allow-large-sweep] [--points-per-worker N]
 
 Exit codes: 0 success; 2 bad input, every user error (a message names the file,
 the field, the value and what is allowed; also an output folder that cannot be
@@ -112,8 +113,15 @@ def _parser():
                    help="YAML overrides applied to every point (on top of the sweep's "
                         "overrides)")
     p.add_argument("--dry-run", action="store_true",
-                   help="resolve and validate every point, write sweep_resolved.yaml, run "
-                        "nothing")
+                   help="count the points, validate them (a sample above the limit of "
+                        "--allow-large-sweep), estimate the time from a short run of one "
+                        "point, write sweep_resolved.yaml, run nothing")
+    p.add_argument("--allow-large-sweep", action="store_true",
+                   help="run a sweep of more points than the limit (10,000): a sample is "
+                        "validated up front, every other point just before it runs")
+    p.add_argument("--points-per-worker", type=int, default=None, metavar="N",
+                   help="replace a local worker process by a fresh one after N points, "
+                        "which bounds its memory (default: 40; 0: never)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     p = sub.add_parser("robustness", help="a finished sweep's outcomes beside the design "
@@ -265,27 +273,68 @@ def _cmd_identify(args):
 
 
 def _cmd_sweep(args):
-    from hybrid_systems.sweep import load_sweep, resolve_sweep, run_sweep, write_resolved
+    from hybrid_systems.sweep import POINTS_PER_WORKER, load_sweep, resolve_sweep, run_sweep
     spec = load_sweep(args.file, args.sweep)
-    resolved = resolve_sweep(spec, scenario_text=args.scenario_text)
-    out = _writable_folder(Path(args.out) if args.out else Path("results") / spec.name)
+    resolved = resolve_sweep(spec, scenario_text=args.scenario_text,
+                             allow_large=args.allow_large_sweep or args.dry_run,
+                             progress=not args.no_progress)
+    out = Path(args.out) if args.out else Path("results") / spec.name
+    existed = out.exists()
+    _writable_folder(out)
     if args.dry_run:
-        path = write_resolved(resolved, out)
-        print(f"sweep {spec.name}: {len(resolved.points)} valid points; nothing run; "
-              f"points in {path}")
-        return EXIT_OK
+        return _dry_run(args, resolved, out)
+    per_worker = (POINTS_PER_WORKER if args.points_per_worker is None
+                  else args.points_per_worker)
     try:
         summary = run_sweep(resolved, out, workers=args.workers, dask=args.dask,
                             resume=args.resume, keep_signals=args.keep_signals,
-                            progress=not args.no_progress)
+                            progress=not args.no_progress, points_per_worker=per_worker)
     except KeyboardInterrupt as exc:
         summary = getattr(exc, "summary", None)
         if summary is None:
             raise
         print(summary, file=sys.stderr)
         return EXIT_INTERRUPTED
+    except HybridSystemsError:
+        if not existed:  # nothing ran (e.g. no Dask scheduler): leave no empty folder
+            _remove_empty_sweep_folder(out)
+        raise
     print(summary)
     return EXIT_OK if summary.failed == 0 else EXIT_RUN_FAILED
+
+
+def _remove_empty_sweep_folder(out):
+    from hybrid_systems.sweep import LOCK
+    if {p.name for p in out.iterdir()} <= {LOCK}:
+        (out / LOCK).unlink(missing_ok=True)
+        out.rmdir()
+
+
+def _dry_run(args, resolved, out):
+    from hybrid_systems.sweep import (MAX_POINTS, default_workers, estimate_point_time,
+                                      folder_lock, write_resolved)
+    count = len(resolved.points)
+    with folder_lock(out):
+        path = write_resolved(resolved, out)
+    if resolved.validated == "sample":
+        checked = (f"a sample of {len(resolved.sample)} validated (the grid's corners and "
+                   f"evenly spaced points; the others are validated as they run)")
+    else:
+        checked = "every point validated"
+    print(f"sweep {resolved.spec.name}: {count:,} points, {checked}; nothing run")
+    seconds, how = estimate_point_time(resolved)
+    if args.dask:
+        print(f"estimated time: {seconds:.2g} s a point, {count * seconds:.3g} s of work for "
+              f"the Dask cluster's workers to share ({how})")
+    else:
+        workers = max(args.workers if args.workers is not None else default_workers(), 1)
+        total = count * seconds / workers
+        print(f"estimated time: {total:.3g} s ({total / 3600:.3g} h) on {workers} worker"
+              f"{'s' if workers != 1 else ''}, {seconds:.2g} s a point ({how})")
+    if count > MAX_POINTS:
+        print(f"above the limit of {MAX_POINTS:,} points: run it with --allow-large-sweep")
+    print(f"points in {path}")
+    return EXIT_OK
 
 
 def _cmd_robustness(args):

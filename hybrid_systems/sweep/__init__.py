@@ -2,7 +2,8 @@
 
 A sweep file names a base scenario and the fields to vary (dotted paths as
 the validator prints them); :func:`resolve_sweep` turns it into points,
-each a whole validated scenario, before anything runs; :func:`run_sweep`
+each a whole validated scenario, before anything runs (a sample of them for a
+sweep above MAX_POINTS or a dry run, the rest as they run); :func:`run_sweep`
 runs them through a process pool or a Dask cluster into a folder with one
 results row per point (``runs.parquet``, ``runs.csv``). Format and options:
 docs/sweeps.md; command line: ``hybrid-sim sweep``.
@@ -13,13 +14,17 @@ docs/sweeps.md; command line: ``hybrid-sim sweep``.
     summary = run_sweep(resolved, "results/sweep_fig5", workers=2)
 """
 
-from hybrid_systems.sweep.execute import (WORKER_DIED, InlineExecutor, PointTask, run_point,
-                                          run_sweep, tasks_for, write_resolved)
-from hybrid_systems.sweep.points import (ResolvedSweep, SweepPoint, expand_factors,
-                                         resolve_field, resolve_sweep)
-from hybrid_systems.sweep.results import (JOURNAL, RESOLVED, TABLE_CSV, TABLE_PARQUET,
-                                          TIMING_COLUMNS, SweepSummary, code_version,
-                                          read_journal, results_frame, timing_columns)
+from hybrid_systems.sweep.execute import (DASK_CONNECT_TIMEOUT_S, INVALID_POINT,
+                                          POINTS_PER_WORKER, WORKER_DIED, InlineExecutor,
+                                          PointTask, default_workers, estimate_point_time, run_point, run_sweep,
+                                          tasks_for, write_resolved)
+from hybrid_systems.sweep.points import (MAX_POINTS, PointGrid, ResolvedSweep, SweepPoint,
+                                         SweepPoints, expand_factors, resolve_field,
+                                         resolve_sweep, sample_indices)
+from hybrid_systems.sweep.results import (JOURNAL, LOCK, RESOLVED, TABLE_CSV, TABLE_PARQUET,
+                                          TIMING_COLUMNS, SweepFolderBusyError, SweepSummary,
+                                          code_version, folder_lock, read_journal,
+                                          results_frame, timing_columns)
 from hybrid_systems.sweep.spec import (SweepError, SweepPointError, SweepSpec, SweepSpecError,
                                        list_sweeps, load_sweep, parse_path, parse_sweep)
 
@@ -30,4 +35,7 @@ __all__ = [
     "expand_factors", "run_sweep", "run_point", "tasks_for", "write_resolved",
     "results_frame", "read_journal", "code_version", "TIMING_COLUMNS", "timing_columns", "JOURNAL",
     "TABLE_PARQUET", "TABLE_CSV", "RESOLVED", "WORKER_DIED",
+    "INVALID_POINT", "POINTS_PER_WORKER", "DASK_CONNECT_TIMEOUT_S", "MAX_POINTS", "PointGrid",
+    "SweepPoints", "sample_indices", "estimate_point_time", "default_workers", "LOCK", "SweepFolderBusyError",
+    "folder_lock",
 ]

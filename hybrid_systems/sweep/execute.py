@@ -42,9 +42,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
+from tqdm import tqdm
+
 from hybrid_systems.sweep.results import (JOURNAL, RESOLVED, Journal, SweepSummary,
-                                          failure_kind, read_journal, results_frame,
-                                          write_table)
+                                          failure_kind, folder_lock, read_journal,
+                                          results_frame, write_table)
 from hybrid_systems.sweep.spec import SweepError
 
 __all__ = [
@@ -54,11 +56,29 @@ __all__ = [
     "run_sweep",
     "tasks_for",
     "write_resolved",
+    "estimate_point_time",
+    "default_workers",
     "WORKER_DIED",
+    "INVALID_POINT",
+    "POINTS_PER_WORKER",
+    "DASK_CONNECT_TIMEOUT_S",
 ]
 
 #: Reason prefix of a point whose worker process died.
 WORKER_DIED = "worker process died"
+#: Reason prefix of a point found invalid as it was about to run (a sweep above
+#: MAX_POINTS, validated on a sample up front).
+INVALID_POINT = "invalid point"
+#: Points a local worker process runs before it is replaced by a fresh one
+#: (``max_tasks_per_child``): Drake 1.51's Python LeafSystems leak about 2 MiB
+#: a run in a loop (drake #23161, #23930), and a worker recycled every 40
+#: points stays within about 90 MiB of a fresh one's RSS, at the cost of one
+#: process start (importing Drake, about 2-3 s) per 40 points
+#: (benchmarks/bench_sweep_soak.py; docs/sweeps.md, "Memory").
+POINTS_PER_WORKER = 40
+#: Seconds to wait for a Dask scheduler before giving up (an address that does
+#: not answer is an error, reported before anything is written).
+DASK_CONNECT_TIMEOUT_S = 5
 
 
 @dataclass(frozen=True)
@@ -178,10 +198,11 @@ class InlineExecutor(Executor):
         return future
 
 
-def _spawn_pool(workers):
+def _spawn_pool(workers, points_per_worker=None):
     return ProcessPoolExecutor(max_workers=workers,
                                mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_init_worker)
+                               initializer=_init_worker,
+                               max_tasks_per_child=points_per_worker or None)
 
 
 def _stop_pool(pool):
@@ -198,12 +219,13 @@ def _stop_pool(pool):
 class _LocalBackend:
     recoverable = True
 
-    def __init__(self, workers):
+    def __init__(self, workers, points_per_worker):
         self.workers = workers
         self.window = workers
+        self.points_per_worker = points_per_worker
 
     def start(self):
-        return _spawn_pool(self.workers)
+        return _spawn_pool(self.workers, self.points_per_worker)
 
     def isolated(self):
         return _spawn_pool(1)
@@ -213,6 +235,9 @@ class _LocalBackend:
 
     def close(self, executor):
         executor.shutdown(wait=True)
+
+    def shutdown(self):
+        pass
 
 
 class _InlineBackend:
@@ -227,6 +252,9 @@ class _InlineBackend:
         pass
 
     def close(self, executor):
+        pass
+
+    def shutdown(self):
         pass
 
 
@@ -247,10 +275,13 @@ class _DaskBackend:
             self.client = Client(self.cluster)
         else:
             try:
-                self.client = Client(address, timeout="30s")
+                self.client = Client(address, timeout=f"{DASK_CONNECT_TIMEOUT_S}s")
             except (OSError, TimeoutError, ValueError) as exc:
-                raise SweepError(f"cannot reach the Dask scheduler: {exc}", field="--dask",
-                                 value=address, allowed="local:N or a scheduler address "
+                raise SweepError(f"cannot reach the Dask scheduler within "
+                                 f"{DASK_CONNECT_TIMEOUT_S} s ({exc}); is `dask scheduler` "
+                                 f"running there? Nothing was run or written",
+                                 field="--dask", value=address,
+                                 allowed="local:N or a scheduler address "
                                  "(tcp://host:8786)") from exc
         threads = sum(self.client.nthreads().values()) or 1
         self.workers = threads
@@ -309,8 +340,33 @@ def _isolate(backend, suspects, task_fn, record, live):
             live.remove(pool)
 
 
+class _Feed:
+    """The tasks still to submit, made from an iterator one at a time (a lookahead of one)."""
+
+    def __init__(self, tasks):
+        self._tasks = iter(tasks)
+        self._head = None
+        self._advance()
+
+    def _advance(self):
+        self._head = next(self._tasks, None)
+
+    def __bool__(self):
+        return self._head is not None
+
+    def peek(self):
+        return self._head
+
+    def pop(self):
+        head = self._head
+        self._advance()
+        return head
+
+
 def _drive(backend, tasks, task_fn, record):
-    queue = collections.deque(tasks)
+    queue = _Feed(tasks)
+    if not queue:
+        return
     executor = backend.start()
     live = [executor]
     inflight = {}
@@ -319,11 +375,11 @@ def _drive(backend, tasks, task_fn, record):
             broken = False
             while queue and len(inflight) < backend.window:
                 try:
-                    future = executor.submit(task_fn, queue[0])
+                    future = executor.submit(task_fn, queue.peek())
                 except BrokenProcessPool:  # a worker died since the last wait
                     broken = True
                     break
-                inflight[future] = queue.popleft()
+                inflight[future] = queue.pop()
             suspects = []
             if not broken:
                 done, _ = wait(list(inflight), return_when=FIRST_COMPLETED)
@@ -363,37 +419,43 @@ def _drive(backend, tasks, task_fn, record):
         backend.close(executor)
 
 
+def _task(resolved, point, out_dir, keep_signals):
+    folder = (str((Path(out_dir) / "points" / f"{point.index:04d}").resolve())
+              if keep_signals else None)
+    return PointTask(index=point.index, name=resolved.scenario_name,
+                     resolved_text=point.resolved_text, scenario_dir=str(resolved.scenario_dir),
+                     content_hash=point.content_hash, out_dir=folder)
+
+
 def tasks_for(resolved, out_dir=None, *, keep_signals=False):
     """The PointTasks of a resolved sweep (run folders under ``out_dir/points``)."""
-    tasks = []
-    for p in resolved.points:
-        folder = (str((Path(out_dir) / "points" / f"{p.index:04d}").resolve())
-                  if keep_signals else None)
-        tasks.append(PointTask(index=p.index, name=resolved.scenario_name,
-                               resolved_text=p.resolved_text,
-                               scenario_dir=str(resolved.scenario_dir),
-                               content_hash=p.content_hash, out_dir=folder))
-    return tasks
+    return [_task(resolved, p, out_dir, keep_signals) for p in resolved.points]
+
+
+def _plain_yaml(node):
+    from hybrid_systems.sweep.spec import Tagged
+    if isinstance(node, Tagged):
+        return {f"!{node.tag}": {k: _plain_yaml(v) for k, v in node.items()}}
+    if isinstance(node, dict):
+        return {k: _plain_yaml(v) for k, v in node.items()}
+    if isinstance(node, list):
+        return [_plain_yaml(v) for v in node]
+    return node
 
 
 def write_resolved(resolved, out_dir):
-    """Writes sweep_resolved.yaml: the sweep and every point's overrides."""
+    """Writes sweep_resolved.yaml: the sweep and the overrides of every validated point.
+
+    A sweep validated in full lists every point; one validated on a sample
+    (a dry run, a sweep above MAX_POINTS) lists the sample, with
+    ``points_total`` and ``points_listed: sample``. Written point by point
+    (no document of all points in memory), then moved into place.
+    """
     import yaml
-
-    from hybrid_systems.sweep.spec import Tagged
     spec = resolved.spec
-
-    def plain(node):
-        if isinstance(node, Tagged):
-            return {f"!{node.tag}": {k: plain(v) for k, v in node.items()}}
-        if isinstance(node, dict):
-            return {k: plain(v) for k, v in node.items()}
-        if isinstance(node, list):
-            return [plain(v) for v in node]
-        return node
-
-    raw = plain(spec.raw) if spec.raw is not None else {}
-    doc = {
+    raw = _plain_yaml(spec.raw) if spec.raw is not None else {}
+    listed = resolved.sample if resolved.validated == "sample" else range(len(resolved.points))
+    head = {
         "sweep": spec.name,
         "sweep_file": str(spec.filename),
         "description": spec.description,
@@ -401,27 +463,79 @@ def write_resolved(resolved, out_dir):
         "overrides": spec.overrides_text,
         "factors": raw.get("factors"),
         "code_version": resolved.code_version,
-        "points": [{"index": p.index, "values": dict(p.values),
-                    "scenario_text": p.scenario_text, "content_hash": p.content_hash}
-                   for p in resolved.points],
+        "points_total": len(resolved.points),
+        "points_listed": "sample" if resolved.validated == "sample" else "all",
     }
     path = Path(out_dir) / RESOLVED
     tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(yaml.safe_dump(doc, sort_keys=False, width=100))
+    with open(tmp, "w") as f:
+        f.write(yaml.safe_dump(head, sort_keys=False, width=100))
+        f.write("points:\n")
+        for index in listed:
+            p = resolved.points[index]
+            entry = {"index": p.index, "values": dict(p.values),
+                     "scenario_text": p.scenario_text, "content_hash": p.content_hash}
+            f.write(yaml.safe_dump([entry], sort_keys=False, width=100))
     os.replace(tmp, path)
     return path
 
 
-def _default_workers():
+def estimate_point_time(resolved, index=None, *, probe_s=0.2):
+    """Estimated wall time of one point, in seconds, from a short run here.
+
+    Runs point ``index`` (default: the first validated) in this process for
+    ``min(duration_s, probe_s)`` simulated seconds and extrapolates linearly in
+    simulated time: the time outside the simulation loop (loading, building,
+    metrics) once, plus the loop's wall time scaled to the point's
+    ``duration_s``. Returns (seconds, the probe's description). It does not
+    see a point whose run is slower than the probe's (stiffer contact later
+    on), nor other jobs that take the cores later.
+    """
+    import dataclasses
+
+    from hybrid_systems.runner import run_scenario
+    if index is None:
+        index = resolved.sample[0] if resolved.sample else 0
+    point = resolved.points[index]
+    task = _task(resolved, point, None, False)
+    scenario = _load_resolved(task)
+    duration = scenario.duration_s
+    probe = dataclasses.replace(scenario, duration_s=min(duration, probe_s))
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="hybrid-sweep-probe-") as tmp:
+        result = run_scenario(probe, name=task.name, out_dir=tmp,
+                              scenario_dir=task.scenario_dir, progress=False, plot=False,
+                              write_signals=False)
+    total = time.perf_counter() - start
+    loop = float(result.metrics.get("wall_time_s") or 0.0)
+    simulated = float(result.metrics.get("simulated_time_s") or probe.duration_s)
+    seconds = max(total - loop, 0.0) + loop * duration / max(simulated, 1e-9)
+    return seconds, (f"point {index} run here for {simulated:g} s of its {duration:g} s "
+                     f"({total:.2f} s wall, {loop:.2f} s of it in the simulation loop), "
+                     f"extrapolated linearly")
+
+
+def default_workers():
+    """The CPUs this process may use (the default number of local workers)."""
     try:
         return len(os.sched_getaffinity(0))
     except AttributeError:
         return os.cpu_count() or 1
 
 
+def _backend(dask, workers, points, points_per_worker):
+    if dask:
+        return _DaskBackend(dask)
+    if workers == 0:
+        return _InlineBackend()
+    n = workers or default_workers()
+    return _LocalBackend(max(1, min(n, points or 1)), points_per_worker)
+
+
 def run_sweep(resolved, out_dir: "PathLike", *, workers: "Optional[int]" = None,
               dask: "Optional[str]" = None, resume: "bool" = False, keep_signals: "bool" = False,
-              progress: "bool" = True, task_fn=run_point, table_interval_s=2.0) -> "SweepSummary":
+              progress: "bool" = True, task_fn=run_point, table_interval_s=2.0,
+              points_per_worker: "Optional[int]" = POINTS_PER_WORKER) -> "SweepSummary":
     """Runs a resolved sweep into ``out_dir``; returns a SweepSummary.
 
     ``workers``: local worker processes (default: the CPUs this process may
@@ -430,46 +544,53 @@ def run_sweep(resolved, out_dir: "PathLike", *, workers: "Optional[int]" = None,
     hash has a result in the folder's journal; without it, a folder that
     holds a journal is refused. ``keep_signals``: keep each point's run
     folder under ``points/NNNN/``. ``task_fn``: the picklable task (default
-    :func:`run_point`). On Ctrl-C the table of what finished is written and
+    :func:`run_point`). ``points_per_worker``: a local worker process is
+    replaced after this many points (None or 0: never; default
+    :data:`POINTS_PER_WORKER`). The folder is locked for the whole sweep
+    (:func:`~hybrid_systems.sweep.results.folder_lock`: a second sweep into
+    it raises SweepFolderBusyError). The Dask scheduler is reached before
+    anything is written. On Ctrl-C the table of what finished is written and
     KeyboardInterrupt re-raised (with ``summary`` attached).
     """
     out_dir = Path(out_dir)
+    if workers is not None and workers < 0:
+        raise SweepError("must be >= 0 (0: run in this process)", field="--workers",
+                         value=workers)
+    if points_per_worker is not None and points_per_worker < 0:
+        raise SweepError("must be >= 0 (0: never replace a worker)",
+                         field="--points-per-worker", value=points_per_worker)
+    backend = _backend(dask, workers, len(resolved.points), points_per_worker)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        with folder_lock(out_dir):
+            return _run_locked(resolved, out_dir, backend, resume=resume,
+                               keep_signals=keep_signals, progress=progress, task_fn=task_fn,
+                               table_interval_s=table_interval_s)
+    finally:
+        backend.shutdown()
+
+
+def _run_locked(resolved, out_dir, backend, *, resume, keep_signals, progress, task_fn,
+                table_interval_s):
     journal_path = out_dir / JOURNAL
     if not resume and journal_path.is_file() and journal_path.stat().st_size > 0:
         raise SweepError(f"the folder holds the results of an earlier sweep ({JOURNAL}); "
                          f"continue it with --resume or choose another --out",
                          field="--out", value=str(out_dir))
-    if workers is not None and workers < 0:
-        raise SweepError("must be >= 0 (0: run in this process)", field="--workers",
-                         value=workers)
-    out_dir.mkdir(parents=True, exist_ok=True)
     write_resolved(resolved, out_dir)
     # Outcomes by point index: from the journal (by content hash) on resume,
     # then from this run. Points with the same resolved scenario share a hash
     # but are rows of their own.
     earlier = read_journal(journal_path) if resume else {}
-    outcomes = {p.index: earlier[p.content_hash] for p in resolved.points
-                if p.content_hash in earlier}
-    tasks = [t for t in tasks_for(resolved, out_dir, keep_signals=keep_signals)
-             if t.index not in outcomes]
-    summary = SweepSummary(name=resolved.spec.name, out_dir=out_dir,
-                           total=len(resolved.points),
-                           skipped=len(resolved.points) - len(tasks))
+    total = len(resolved.points)
+    summary = SweepSummary(name=resolved.spec.name, out_dir=out_dir, total=total)
+    outcomes = {}
     start = time.perf_counter()
     journal = Journal(journal_path)
-    last_table = [0.0]
+    table = _TableWriter(resolved, outcomes, out_dir, table_interval_s)
 
-    def table(force=False):
-        now = time.perf_counter()
-        if force or now - last_table[0] >= table_interval_s:
-            write_table(results_frame(resolved.points, outcomes, resolved.value_columns),
-                        out_dir)
-            last_table[0] = now
-
-    from tqdm import tqdm
-    bar = tqdm(total=len(resolved.points), initial=summary.skipped, unit="pt",
-               desc=resolved.spec.name, disable=not progress, file=sys.stderr,
-               dynamic_ncols=True)
+    bar = tqdm(total=total, unit="pt", desc=resolved.spec.name, disable=not progress,
+               file=sys.stderr, dynamic_ncols=True)
     counts = collections.Counter()
 
     def record(outcome):
@@ -480,40 +601,66 @@ def run_sweep(resolved, out_dir: "PathLike", *, workers: "Optional[int]" = None,
         bar.set_postfix(ok=counts["ok"], failed=counts["failed"], refresh=False)
         table()
 
-    backend = None
+    def tasks():
+        """The points to run, resolved one at a time (skipped: on resume, found in the
+        journal; recorded as failed: invalid, for a sweep validated on a sample)."""
+        for index in range(total):
+            point, bad = resolved.points.resolve(index) if hasattr(
+                resolved.points, "resolve") else (resolved.points[index], None)
+            if point is None:
+                record(_invalid(index, bad))
+            elif point.content_hash in earlier:
+                outcomes[index] = earlier[point.content_hash]
+                summary.skipped += 1
+                bar.update(1)
+            else:
+                yield _task(resolved, point, out_dir, keep_signals)
+
     try:
-        if dask:
-            backend = _DaskBackend(dask)
-        elif workers == 0:
-            backend = _InlineBackend()
-        else:
-            n = workers or _default_workers()
-            backend = _LocalBackend(max(1, min(n, len(tasks) or 1)))
-        if tasks:
-            _drive(backend, tasks, task_fn, record)
+        _drive(backend, tasks(), task_fn, record)
     except KeyboardInterrupt as exc:
         summary.interrupted = True
         exc.summary = summary
         raise
     finally:
         # Also on Ctrl-C or an error: the table of what finished.
-        _finish(summary, outcomes, resolved, start, table, journal, bar)
-        if isinstance(backend, _DaskBackend):
-            backend.shutdown()
+        _finish(summary, outcomes, start, table, journal, bar)
     return summary
 
 
-def _finish(summary, outcomes, resolved, start, table, journal, bar):
+def _invalid(index, bad):
+    message = "; ".join(f"{f or '<scenario>'}: {m}" for _, f, m, _ in bad)
+    return {"index": index, "content_hash": None, "status": "failed",
+            "reason": f"{INVALID_POINT}: {message}", "failure": "invalid", "metrics": {},
+            "point_wall_time_s": None, "point_cpu_time_s": None, "worker": None}
+
+
+class _TableWriter:
+    """Rewrites the results table at most every ``interval_s``, and at least 10 times
+    as far apart as one write takes (a table of many rows is not rewritten per point)."""
+
+    def __init__(self, resolved, outcomes, out_dir, interval_s):
+        self.resolved, self.outcomes, self.out_dir = resolved, outcomes, out_dir
+        self.interval_s = interval_s
+        self.next_s = 0.0
+
+    def __call__(self, force=False):
+        now = time.perf_counter()
+        if force or now >= self.next_s:
+            write_table(results_frame(self.resolved.points, self.outcomes,
+                                      self.resolved.value_columns), self.out_dir)
+            took = time.perf_counter() - now
+            self.next_s = now + max(self.interval_s, 10.0 * took)
+
+
+def _finish(summary, outcomes, start, table, journal, bar):
     bar.close()
     journal.close()
     table(force=True)
-    summary.ok = sum(1 for p in resolved.points
-                     if outcomes.get(p.index, {}).get("status") == "ok")
-    summary.failed = sum(1 for p in resolved.points
-                         if outcomes.get(p.index, {}).get("status") == "failed")
+    summary.ok = sum(1 for o in outcomes.values() if o.get("status") == "ok")
+    summary.failed = sum(1 for o in outcomes.values() if o.get("status") == "failed")
     summary.reasons.clear()
-    for p in resolved.points:
-        o = outcomes.get(p.index)
-        if o is not None and o["status"] != "ok":
+    for o in outcomes.values():
+        if o["status"] != "ok":
             summary.reasons[failure_kind(o.get("reason"))] += 1
     summary.wall_time_s = time.perf_counter() - start

@@ -17,20 +17,26 @@ the nested override mapping is built from the paths, and
 
 Every point is resolved to a whole scenario (``dump_scenario``) and validated
 before anything runs; a bad point raises :class:`SweepPointError` naming the
-point, the field and the message of the validator.
+point, the field and the message of the validator. Points are made one at a
+time (:class:`PointGrid` decodes point i from i; :class:`SweepPoints`
+resolves it when asked): a sweep above :data:`MAX_POINTS` is validated on a
+sample up front and point by point as it runs, and a dry run of any size
+validates a sample only (docs/sweeps.md, "Large sweeps").
 """
 
+import collections.abc
 import copy
 import difflib
-import itertools
 import math
 import re
+import sys
 import typing
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional, Union
 
 import numpy as np
+from tqdm import tqdm
 
 from hybrid_systems.scenario import Scenario, ScenarioError, dump_scenario, load_scenario
 from hybrid_systems.sweep.results import code_version, content_hash, file_digest
@@ -43,6 +49,10 @@ __all__ = [
     "FieldRef",
     "SweepPoint",
     "ResolvedSweep",
+    "SweepPoints",
+    "PointGrid",
+    "MAX_POINTS",
+    "sample_indices",
     "resolve_field",
     "expand_factors",
     "override_tree",
@@ -82,19 +92,6 @@ class SweepPoint:
     resolved_text: str
     # Hash of resolved_text, the scenario name, the code version and the FMU file.
     content_hash: str
-
-
-@dataclass(frozen=True)
-class ResolvedSweep:
-    """A sweep whose points are resolved and valid."""
-
-    spec: object
-    scenario_name: str
-    scenario_dir: Path
-    code_version: str
-    points: tuple
-    # Column names of the varied values, in factor order.
-    value_columns: tuple
 
 
 # ---------------------------------------------------------------------------
@@ -206,22 +203,62 @@ def _factor_rows(factor):
     raise TypeError(f"unknown factor {factor!r}")
 
 
-def expand_factors(factors):
-    """The full factorial of the factors (first varies slowest).
+class PointGrid(collections.abc.Sequence):
+    """The full factorial of the factors, point by point, without listing it.
 
-    Returns a list of (assignments, columns): ``assignments`` maps dotted
-    paths to values, ``columns`` the result-table values (assignments plus
-    pair ratios), in factor order.
+    ``grid[i]`` is point i's (assignments, columns): ``assignments`` maps
+    dotted paths to values, ``columns`` the result-table values (assignments
+    plus pair ratios), in factor order. Point i is decoded from i in the
+    mixed radix of the factors' sizes (the first factor varies slowest, as
+    ``itertools.product``), so a grid of 10^6 points costs the memory of its
+    factors, not of its points.
     """
-    rows = []
-    for combo in itertools.product(*[_factor_rows(f) for f in factors]):
+
+    def __init__(self, factors):
+        self._rows = [_factor_rows(f) for f in factors]
+        self._sizes = [len(r) for r in self._rows]
+        self._count = math.prod(self._sizes)
+
+    def __len__(self):
+        return self._count
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            return [self[i] for i in range(*index.indices(self._count))]
+        if index < 0:
+            index += self._count
+        if not 0 <= index < self._count:
+            raise IndexError(f"point {index} of a grid of {self._count}")
+        picks = []
+        for size in reversed(self._sizes):
+            index, k = divmod(index, size)
+            picks.append(k)
         assignments, columns = {}, {}
-        for assign, extra in combo:
+        for rows, k in zip(self._rows, reversed(picks)):
+            assign, extra = rows[k]
             assignments.update(assign)
             columns.update(assign)
             columns.update(extra)
-        rows.append((assignments, columns))
-    return rows
+        return assignments, columns
+
+    def corners(self):
+        """Indices of the grid's extremes: all first, all last, and each factor at its
+        last row with the others at their first (a sample that sees every factor's ends)."""
+        out = {0, self._count - 1}
+        stride = self._count
+        for size in self._sizes:
+            stride //= size
+            out.add((size - 1) * stride)
+        return sorted(out)
+
+
+def expand_factors(factors):
+    """The full factorial of the factors (first varies slowest), as a list.
+
+    Returns a list of (assignments, columns) (see :class:`PointGrid`, which
+    gives the same points one at a time).
+    """
+    return list(PointGrid(factors))
 
 
 # ---------------------------------------------------------------------------
@@ -349,14 +386,157 @@ def _value_for(problem_path, assignments):
     return None, None
 
 
-def resolve_sweep(spec, *, scenario_text: "Optional[str]" = None) -> "ResolvedSweep":
-    """Every point of ``spec`` resolved to a whole, valid scenario.
+class _Resolver:
+    """Point values to a whole, validated scenario (what :class:`SweepPoints` calls)."""
 
-    ``scenario_text`` adds overrides on top of the sweep's ``overrides`` (as
-    ``--scenario_text`` does for a run). Raises SweepSpecError for a bad
-    path or base scenario and SweepPointError listing every bad point; runs
-    nothing.
+    def __init__(self, spec, fixed, name, scenario_dir, refs, base_plain, version):
+        self.spec, self.fixed, self.name = spec, fixed, name
+        self.scenario_dir, self.refs, self.base_plain = scenario_dir, refs, base_plain
+        self.version = version
+        self.digests = {}
+        # Lengths of list fields that are null in the base scenario, learnt from
+        # the validator ("must have 7 entries") when a scalar was given for them.
+        self.lengths = {}
+
+    def __call__(self, index, assignments, columns):
+        """(SweepPoint, None) or (None, [(index, field, message, value), ...])."""
+        for attempt in range(2):
+            tree = merge_overrides(self.fixed, override_tree(assignments, self.refs,
+                                                             self.base_plain, self.lengths))
+            text = dump_tagged_yaml(tree) if tree else ""
+            try:
+                scenario, _, _ = load_scenario(self.spec.base_file, self.name,
+                                               scenario_text=text or None)
+                error = None
+                break
+            except ScenarioError as exc:
+                error = exc
+                if attempt or not _learn_lengths(exc, assignments, self.refs, self.lengths):
+                    break
+        if error is not None:
+            return None, [(index, problem.path, problem.message,
+                           _value_for(problem.path, assignments)[1])
+                          for problem in error.problems]
+        resolved = dump_scenario(scenario, self.name)
+        extra = ""
+        fmu = getattr(scenario.environment, "fmu_path", None)
+        if fmu is not None:
+            found = _fmu_file(fmu, self.scenario_dir)
+            if found is not None:
+                if found not in self.digests:
+                    self.digests[found] = file_digest(found)
+                extra = self.digests[found]
+        return SweepPoint(index=index, values=columns, scenario_text=text,
+                          resolved_text=resolved,
+                          content_hash=content_hash(resolved, self.name, self.version,
+                                                    extra)), None
+
+
+def _point_error(sweep_name, bad):
+    return SweepPointError(sweep_name=sweep_name, problems=[(i, f, m) for i, f, m, _ in bad],
+                           values={(i, f): v for i, f, _, v in bad})
+
+
+class SweepPoints(collections.abc.Sequence):
+    """The points of a resolved sweep, each resolved and validated when first asked for.
+
+    ``points[i]`` is a :class:`SweepPoint` (raises :class:`SweepPointError`
+    for an invalid point). The points validated up front are kept
+    (``resolve_sweep`` keeps every point of a sweep of at most
+    :data:`MAX_POINTS`); a larger sweep keeps no resolved scenario, only each
+    asked-for point's table values and content hash (:meth:`row`).
     """
+
+    def __init__(self, grid, resolver, sweep_name):
+        self._grid, self._resolver, self._sweep_name = grid, resolver, sweep_name
+        self._kept = {}
+        self._rows = {}
+
+    def __len__(self):
+        return len(self._grid)
+
+    def resolve(self, index, *, keep=False):
+        """(SweepPoint, None) or (None, problems) for point ``index``; never raises for a bad point."""
+        if index < 0:
+            index += len(self)
+        point = self._kept.get(index)
+        if point is not None:
+            return point, None
+        assignments, columns = self._grid[index]
+        point, bad = self._resolver(index, assignments, columns)
+        if point is not None:
+            self._rows[index] = (point.values, point.content_hash)
+            if keep:
+                self._kept[index] = point
+        return point, bad
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            return [self[i] for i in range(*index.indices(len(self)))]
+        point, bad = self.resolve(index)
+        if point is None:
+            raise _point_error(self._sweep_name, bad)
+        return point
+
+    def __iter__(self):
+        for i in range(len(self)):
+            yield self[i]
+
+    def values(self, index):
+        """Point ``index``'s table values (the varied fields), without resolving it."""
+        return self._grid[index][1]
+
+    def row(self, index):
+        """(values, content_hash) of point ``index`` (resolved once, then remembered;
+        content_hash None for an invalid point)."""
+        if index not in self._rows:
+            point, _ = self.resolve(index)
+            if point is None:
+                return self.values(index), None
+        return self._rows[index]
+
+
+@dataclass(frozen=True)
+class ResolvedSweep:
+    """A sweep whose points are resolved and valid (all of them, or a sample: ``validated``)."""
+
+    spec: object
+    scenario_name: str
+    scenario_dir: Path
+    code_version: str
+    # A SweepPoints sequence (or any sequence of SweepPoint by index).
+    points: object
+    # Column names of the varied values, in factor order.
+    value_columns: tuple
+    # "all": every point was validated before anything runs; "sample": only
+    # ``sample`` was (a dry run, or a sweep above MAX_POINTS run with
+    # allow_large: the other points are validated as they run).
+    validated: str = "all"
+    sample: tuple = ()
+
+
+#: A sweep of more points than this is refused unless allowed (``allow_large``,
+#: ``hybrid-sim sweep --allow-large-sweep``): a full validation alone would take
+#: about 0.02 s a point, and a mistyped range (num: 1000 on three axes) should not
+#: start a 10^9-point run.
+MAX_POINTS = 10_000
+#: Points validated in a sample: the grid's corners (every factor at its ends)
+#: and evenly spaced points, up to this many in all.
+SAMPLE_POINTS = 24
+
+
+def sample_indices(grid, count=SAMPLE_POINTS):
+    """Point indices of a validation sample: the grid's corners and evenly spaced points."""
+    picks = set(grid.corners()[:count])
+    n = len(grid)
+    spread = max(count - len(picks), 0)
+    for k in range(spread):
+        picks.add(round(k * (n - 1) / max(spread - 1, 1)))
+    return tuple(sorted(picks))
+
+
+def _prepare(spec, scenario_text):
+    """The resolver of a sweep's points (base scenario and paths checked)."""
     fixed = _fixed_tree(spec, scenario_text)
     fixed_text = dump_tagged_yaml(fixed) if fixed else None
     try:
@@ -376,46 +556,48 @@ def resolve_sweep(spec, *, scenario_text: "Optional[str]" = None) -> "ResolvedSw
                 problems.append((factor.where, f"{path}: {exc}"))
     if problems:
         raise SweepSpecError(filename=spec.filename, sweep_name=spec.name, problems=problems)
-    version = code_version()
-    digests = {}
-    # Lengths of list fields that are null in the base scenario, learnt from
-    # the validator ("must have 7 entries") when a scalar was given for them.
-    lengths = {}
-    points, bad, bad_values = [], [], {}
-    for index, (assignments, columns) in enumerate(expand_factors(spec.factors)):
-        for attempt in range(2):
-            tree = merge_overrides(fixed, override_tree(assignments, refs, base_plain, lengths))
-            text = dump_tagged_yaml(tree) if tree else ""
-            try:
-                scenario, _, _ = load_scenario(spec.base_file, name,
-                                               scenario_text=text or None)
-                error = None
-                break
-            except ScenarioError as exc:
-                error = exc
-                if attempt or not _learn_lengths(exc, assignments, refs, lengths):
-                    break
-        if error is not None:
-            for problem in error.problems:
-                bad.append((index, problem.path, problem.message))
-                _, value = _value_for(problem.path, assignments)
-                bad_values[(index, problem.path)] = value
-            continue
-        resolved = dump_scenario(scenario, name)
-        extra = ""
-        fmu = getattr(scenario.environment, "fmu_path", None)
-        if fmu is not None:
-            found = _fmu_file(fmu, scenario_dir)
-            if found is not None:
-                if found not in digests:
-                    digests[found] = file_digest(found)
-                extra = digests[found]
-        points.append(SweepPoint(index=index, values=columns, scenario_text=text,
-                                 resolved_text=resolved,
-                                 content_hash=content_hash(resolved, name, version, extra)))
+    return _Resolver(spec, fixed, name, scenario_dir, refs, base_plain, code_version())
+
+
+def resolve_sweep(spec, *, scenario_text: "Optional[str]" = None, sample_only: "bool" = False,
+                  allow_large: "bool" = False, max_points: "int" = MAX_POINTS,
+                  progress: "bool" = False) -> "ResolvedSweep":
+    """The points of ``spec``, resolved to whole scenarios and validated; runs nothing.
+
+    ``scenario_text`` adds overrides on top of the sweep's ``overrides`` (as
+    ``--scenario_text`` does for a run). Every point is validated (with a
+    progress bar on stderr when ``progress``) unless ``sample_only`` (a dry
+    run) or the sweep holds more than ``max_points`` points: then only a
+    sample (:func:`sample_indices`) is, and the others are validated as they
+    run; such a sweep is refused without ``allow_large`` (a dry run needs
+    none). Raises SweepSpecError for a bad path, base scenario or size, and
+    SweepPointError listing every bad point validated.
+    """
+    resolver = _prepare(spec, scenario_text)
+    grid = PointGrid(spec.factors)
+    count = len(grid)
+    large = count > max_points
+    if large and not (allow_large or sample_only):
+        raise SweepSpecError(filename=spec.filename, sweep_name=spec.name, problems=[(
+            "factors", f"{count:,} points exceed the limit of {max_points:,} a sweep runs "
+                       f"without asking; check the sizes of the factors "
+                       f"({' x '.join(str(s) for s in grid._sizes)}), see the count, a "
+                       f"validated sample and the estimated time with --dry-run, and run it "
+                       f"with --allow-large-sweep (its points are then validated as they run)")])
+    points = SweepPoints(grid, resolver, spec.name)
+    indices = sample_indices(grid) if (large or sample_only) else range(count)
+    bad = []
+    for index in tqdm(indices, desc=f"validating {spec.name}", unit="pt", file=sys.stderr,
+                      disable=not progress or len(indices) < 50, dynamic_ncols=True):
+        point, problems = points.resolve(index, keep=True)
+        if point is None:
+            bad.extend(problems)
     if bad:
-        raise SweepPointError(sweep_name=spec.name, problems=bad, values=bad_values)
-    value_columns = tuple(points[0].values) if points else ()
-    return ResolvedSweep(spec=spec, scenario_name=name, scenario_dir=Path(scenario_dir),
-                         code_version=version, points=tuple(points),
-                         value_columns=value_columns)
+        raise _point_error(spec.name, bad)
+    value_columns = tuple(grid[0][1]) if count else ()
+    validated = "sample" if (large or sample_only) else "all"
+    return ResolvedSweep(spec=spec, scenario_name=resolver.name,
+                         scenario_dir=Path(resolver.scenario_dir),
+                         code_version=resolver.version, points=points,
+                         value_columns=value_columns, validated=validated,
+                         sample=tuple(indices) if validated == "sample" else ())

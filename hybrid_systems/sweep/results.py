@@ -10,10 +10,14 @@ Files of a sweep folder:
   sweep leaves a valid table of what finished;
 - ``sweep_resolved.yaml``: the sweep with every point's overrides;
 - ``points/NNNN/``: a point's run folder (signals.csv, metrics.json, ...),
-  only with ``keep_signals``.
+  only with ``keep_signals``;
+- ``.sweep.lock``: the lock a running sweep holds on the folder
+  (:func:`folder_lock`).
 """
 
 import collections
+import contextlib
+import fcntl
 import functools
 import hashlib
 import json
@@ -24,11 +28,16 @@ from pathlib import Path
 
 import pandas as pd
 
+from hybrid_systems.sweep.spec import SweepError
+
 __all__ = [
     "JOURNAL",
     "TABLE_PARQUET",
     "TABLE_CSV",
     "RESOLVED",
+    "LOCK",
+    "SweepFolderBusyError",
+    "folder_lock",
     "TIMING_COLUMNS",
     "timing_columns",
     "code_version",
@@ -47,6 +56,7 @@ JOURNAL = "runs.jsonl"
 TABLE_PARQUET = "runs.parquet"
 TABLE_CSV = "runs.csv"
 RESOLVED = "sweep_resolved.yaml"
+LOCK = ".sweep.lock"
 
 #: Columns that differ between two runs of the same sweep (timing, placement);
 #: every other column is reproducible. Any metric named ``*wall_time_s``,
@@ -125,6 +135,44 @@ def failure_kind(reason):
     if not reason:
         return "unknown"
     return reason.split(":", 1)[0].strip()[:80] or "unknown"
+
+
+# ---------------------------------------------------------------------------
+# The folder's lock
+
+
+class SweepFolderBusyError(SweepError):
+    """Another process is running a sweep into the folder."""
+
+
+@contextlib.contextmanager
+def folder_lock(out_dir):
+    """Holds an exclusive lock on a sweep folder; SweepFolderBusyError if another process does.
+
+    The lock is ``flock`` on ``out_dir/.sweep.lock`` (which records the
+    holder's pid for the message): the kernel releases it when the holder's
+    file descriptor closes, so also when the process dies (killed, OOM), and
+    a lock file left by a dead sweep never blocks the next one. The file
+    itself stays; its existence means nothing. The descriptor is not
+    inherited by the worker processes (Python opens files non-inheritable),
+    so a worker that outlives its sweep does not hold the folder.
+    """
+    path = Path(out_dir) / LOCK
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 64, 0).decode(errors="replace").strip() or "unknown"
+            raise SweepFolderBusyError(
+                f"another sweep is running into {out_dir} (process {holder} holds its lock "
+                f"{path.name}); wait for it to finish, or choose another --out",
+                field="--out", value=str(out_dir)) from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        yield path
+    finally:
+        os.close(fd)  # releases the flock
 
 
 # ---------------------------------------------------------------------------
@@ -212,31 +260,31 @@ def _normalize(column):
 def results_frame(points, outcomes, value_columns):
     """The results table: one row per point of ``points`` that has an outcome.
 
-    ``outcomes`` maps point indices to outcomes (journal records). Rows are
-    in point order; metric columns in their order of first appearance (health
+    ``outcomes`` maps point indices to outcomes (journal records); only
+    those points are looked up in ``points`` (a SweepPoints or a sequence of
+    SweepPoint by index). Rows are in point order; metric columns in their order of first appearance (health
     checks first), so the table does not depend on completion order.
     """
     rows = []
     metric_keys = {}
-    for point in points:
-        outcome = outcomes.get(point.index)
-        if outcome is None:
-            continue
+    for index in sorted(outcomes):
+        outcome = outcomes[index]
+        values, point_hash = _point_row(points, index)
         metrics = dict(outcome.get("metrics") or {})
         metrics.pop("status", None)
         metrics.pop("reason", None)
         flat = flatten(metrics)
         for key in flat:
             metric_keys.setdefault(key, None)
-        row = {"point": point.index, "status": outcome["status"],
+        row = {"point": index, "status": outcome["status"],
                "reason": outcome.get("reason")}
         for col in value_columns:
-            row[col] = _cell(point.values.get(col))
+            row[col] = _cell(values.get(col))
         row["_metrics"] = flat
         row["point_wall_time_s"] = outcome.get("point_wall_time_s")
         row["point_cpu_time_s"] = outcome.get("point_cpu_time_s")
         row["worker"] = outcome.get("worker")
-        row["content_hash"] = point.content_hash
+        row["content_hash"] = point_hash or outcome.get("content_hash")
         rows.append(row)
     reserved = {"point", "status", "reason", "point_wall_time_s", "point_cpu_time_s", "worker",
                 "content_hash", *value_columns}
@@ -258,6 +306,16 @@ def results_frame(points, outcomes, value_columns):
 
 
 _TEXT_COLUMNS = ("status", "reason", "worker", "content_hash")
+
+
+def _point_row(points, index):
+    """(values, content hash) of a point: from a SweepPoints without resolving it
+    again, or from a plain sequence of SweepPoint."""
+    row = getattr(points, "row", None)
+    if row is not None:
+        return row(index)
+    point = points[index]
+    return point.values, point.content_hash
 
 
 def _atomic(path, write):
