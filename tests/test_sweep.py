@@ -253,6 +253,7 @@ def test_ctrl_c_leaves_a_valid_table_and_resume_finishes(tmp_path):
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert "interrupted" in err and "--resume" in err
+    assert "leaked semaphore" not in err  # the terminated worker held no named semaphore
     table = pd.read_parquet(out / "runs.parquet")
     done = len(table)
     assert 2 <= done < 6

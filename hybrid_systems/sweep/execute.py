@@ -34,6 +34,7 @@ import os
 import signal
 import sys
 import tempfile
+import threading
 import time
 from concurrent.futures import (FIRST_COMPLETED, CancelledError, Executor, Future,
                                 ProcessPoolExecutor, wait)
@@ -169,8 +170,15 @@ def run_point(task):
 
 
 def _init_worker():
-    """Local pool worker: leave Ctrl-C to the parent; import Drake and the runner once."""
+    """Local pool worker: leave Ctrl-C to the parent; import Drake and the runner once.
+
+    tqdm's default write lock is a multiprocessing RLock, a named semaphore in a
+    spawned process; a worker terminated on Ctrl-C cannot unlink it, and the
+    resource tracker then warns of a "leaked semaphore". The runner's (disabled)
+    bars need no lock across processes: a thread lock does.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    tqdm.set_lock(threading.RLock())
     import hybrid_systems.runner  # noqa: F401
 
 
