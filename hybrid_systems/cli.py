@@ -215,7 +215,7 @@ def _cmd_validate(args):
 
 
 def _cmd_list(args):
-    from hybrid_systems.scenario import list_scenarios
+    from hybrid_systems.scenario_file import list_scenarios
     for name, desc in list_scenarios(args.file):
         print(f"{name}\t{desc}")
     return EXIT_OK

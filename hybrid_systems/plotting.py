@@ -1,10 +1,13 @@
 """Plots in the style of the paper's Figs. 3 to 5: TCP position and force over
-time, references dashed."""
+time, references dashed.
 
-import matplotlib
+Drawn on a bare ``matplotlib.figure.Figure`` with the Agg canvas, not through
+pyplot: no GUI backend is looked for, and the import costs a fraction of
+pyplot's (benchmarks/bench_cli_startup.py).
+"""
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
 __all__ = ["plot_run"]
 
@@ -16,7 +19,9 @@ def plot_run(signals, path, *, title="", axis="z", measured_label="measured forc
     next one), the contact force as a line.
     """
     t = signals["time_s"]
-    fig, (ax_pos, ax_force) = plt.subplots(2, 1, sharex=True, figsize=(7.0, 5.2))
+    fig = Figure(figsize=(7.0, 5.2))
+    FigureCanvasAgg(fig)
+    ax_pos, ax_force = fig.subplots(2, 1, sharex=True)
     ax_pos.plot(t, 1e3 * signals[f"tcp_{axis}_m"], color="C0", label=f"TCP {axis}")
     ax_pos.plot(t, 1e3 * signals[f"tcp_ref_{axis}_m"], color="C0", linestyle="--",
                 label=f"reference {axis}")
@@ -43,6 +48,8 @@ def plot_run(signals, path, *, title="", axis="z", measured_label="measured forc
     ax_force.grid(True, alpha=0.3)
     if title:
         fig.suptitle(title, fontsize="medium")
-    fig.tight_layout()
+    # Fixed margins (room for the labels and the mode axis on the right), not
+    # tight_layout: that draws the figure once more, a third of the plot's time.
+    fig.subplots_adjust(left=0.11, right=0.91, bottom=0.09, top=0.92 if title else 0.97,
+                        hspace=0.12)
     fig.savefig(path, dpi=110)
-    plt.close(fig)

@@ -35,8 +35,7 @@ from typing import Optional
 import numpy as np
 
 from hybrid_systems import config as cfg
-from hybrid_systems.analysis.design import design_force_damping_at
-from hybrid_systems.control.laws import default_position_gain_per_s
+from hybrid_systems.control.defaults import default_position_gain_per_s
 from hybrid_systems.errors import ConfigError
 
 __all__ = [
@@ -447,6 +446,9 @@ def _design(resolved: ResolvedScenario):
     # (rx ry rz x y z); the scenario gives them in contact_switch order.
     order = sorted(range(len(directions)), key=lambda i: cfg.DIRECTION_NAMES.index(directions[i]))
     plant, instance, context = robot_plant(scenario)
+    # Lazy: the design pulls scipy.optimize (~1 s of import) that scenarios without
+    # gain_design, `validate` and `list` do not need.
+    from hybrid_systems.analysis.design import design_force_damping_at
     result = design_force_damping_at(
         plant, context, model_instance=instance, tcp_frame=ctl.tcp_frame,
         time_constants_s=resolved.time_constants_assumed_s,

@@ -29,7 +29,6 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from hybrid_systems.config import DIRECTION_NAMES
 from hybrid_systems.health import HealthCheckFailed, HealthMonitor
 from hybrid_systems.metrics import compute_metrics
-from hybrid_systems.plotting import plot_run
 from hybrid_systems.config import PlanarArm
 from hybrid_systems.errors import ConfigError, HybridSystemsError
 from hybrid_systems.resolve import resolve_scenario
@@ -195,6 +194,13 @@ def _write_json(path, data):
             return [clean(x) for x in v]
         return v
     Path(path).write_text(json.dumps(clean(data), indent=2, sort_keys=False) + "\n")
+
+
+def plot_run(*args, **kwargs):
+    """:func:`hybrid_systems.plotting.plot_run`, imported when a run draws its plot."""
+    # Lazy: matplotlib costs ~0.3-1 s of import that sweep points (no plot) skip.
+    from hybrid_systems import plotting
+    return plotting.plot_run(*args, **kwargs)
 
 
 class ScenarioBuildError(ConfigError):

@@ -17,14 +17,14 @@ import typing
 from pathlib import Path
 from typing import Union
 
-import yaml
-
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
 from hybrid_systems import config as cfg
 from hybrid_systems.errors import Problem, ScenarioError
 from hybrid_systems.resolve import apply_robot_defaults, num_joints, task_direction_names
-from hybrid_systems.tagged_yaml import Tagged, dump_tagged_yaml, read_tagged_yaml, schema_fields, type_name
+from hybrid_systems.scenario_file import MAX_SCENARIO_BYTES, list_scenarios  # noqa: F401 (re-exported)
+from hybrid_systems.scenario_file import read_raw as _read_raw
+from hybrid_systems.tagged_yaml import Tagged, dump_tagged_yaml, schema_fields, type_name
 from hybrid_systems.validation import CouplingWarning, validate_scenario
 
 __all__ = [
@@ -144,56 +144,6 @@ def _check_raw(schema, node, path, problems):
 
 # ---------------------------------------------------------------------------
 # Loading
-
-
-#: Largest scenario file (or --scenario_text) read, bytes. Scenario files are
-#: a few kB; a larger one is a mistake (a data file, a generated list) and
-#: would make the YAML parser hold gigabytes before any check could run.
-MAX_SCENARIO_BYTES = 1 << 20
-
-
-def _read_raw(filename=None, data=None):
-    if filename is not None:
-        path = Path(filename)
-        if path.is_dir():
-            raise ScenarioError(filename=filename, problems=[Problem(
-                "", "is a directory, not a scenario file")])
-        size = path.stat().st_size
-        if size > MAX_SCENARIO_BYTES:
-            raise ScenarioError(filename=filename, problems=[Problem(
-                "", f"is {size / 1e6:.1f} MB; a scenario file may hold at most "
-                    f"{MAX_SCENARIO_BYTES // 1024} KiB (is it a scenario file?)")])
-        try:
-            text = path.read_text()
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ScenarioError(filename=filename, problems=[Problem(
-                "", f"cannot be read: {exc}")]) from exc
-    else:
-        text = data
-        if len(text.encode()) > MAX_SCENARIO_BYTES:
-            raise ScenarioError(filename=None, problems=[Problem(
-                "", f"--scenario_text holds {len(text.encode())} bytes; at most "
-                    f"{MAX_SCENARIO_BYTES} are read")])
-    try:
-        return read_tagged_yaml(text) or {}
-    except yaml.YAMLError as exc:
-        raise ScenarioError(filename=filename, problems=[Problem("", f"not valid YAML: {exc}")])
-
-
-def list_scenarios(filename: "PathLike") -> "list[tuple[str, str]]":
-    """Names and descriptions of the scenarios in a file, in file order."""
-    path = Path(filename)
-    if not path.exists():
-        raise ScenarioError(filename=filename, problems=[Problem("", "file not found")])
-    raw = _read_raw(filename=path)
-    if not isinstance(raw, dict):
-        raise ScenarioError(filename=filename, problems=[Problem(
-            "", "a scenario file is a mapping from scenario names to scenarios")])
-    out = []
-    for name, body in raw.items():
-        desc = body.get("description", "") if isinstance(body, dict) else ""
-        out.append((str(name), desc))
-    return out
 
 
 def _keep_union_classes(schema, node, base):

@@ -5,33 +5,38 @@ Pure NumPy/SciPy; Drake is used only for M(q) (``bounds.yumi_mass_matrix``).
 See docs/analysis.md and docs/gain_design.md.
 """
 
-from hybrid_systems.analysis.bounds import (
-    alpha_1_range,
-    alpha_2_bound,
-    check_gains,
-    lyapunov_check,
-    yumi_mass_matrix,
-)
-from hybrid_systems.analysis.design import DesignResult, compare_designs, design_force_damping
-from hybrid_systems.analysis.energy import energy_audit, external_joint_torques
-from hybrid_systems.analysis.instability import instability_cases, search_instability
-from hybrid_systems.analysis.kinematics import planar_jacobian, tcp_jacobian
-from hybrid_systems.analysis.linearization import (
-    free_motion_eigenvalues,
-    free_motion_matrix,
-    joint_grid_map,
-    max_real_part,
-    scan_postures,
-)
-from hybrid_systems.analysis.report import analysis_report, analyze
+import importlib
+import pkgutil
 
-__all__ = [
-    "alpha_1_range", "alpha_2_bound", "check_gains", "lyapunov_check", "yumi_mass_matrix",
-    "DesignResult", "compare_designs", "design_force_damping",
-    "energy_audit", "external_joint_torques",
-    "instability_cases", "search_instability",
-    "planar_jacobian", "tcp_jacobian",
-    "free_motion_eigenvalues", "free_motion_matrix", "joint_grid_map", "max_real_part",
-    "scan_postures",
-    "analysis_report", "analyze",
-]
+# Each name and the submodule that defines it. The submodules load when a name is
+# first used (PEP 562): the run path imports analysis.design alone, and should not
+# pay for the reports' and the energy audit's imports.
+_EXPORTS = {
+    "alpha_1_range": "bounds", "alpha_2_bound": "bounds", "check_gains": "bounds",
+    "lyapunov_check": "bounds", "yumi_mass_matrix": "bounds",
+    "DesignResult": "design", "compare_designs": "design", "design_force_damping": "design",
+    "energy_audit": "energy", "external_joint_torques": "energy",
+    "instability_cases": "instability", "search_instability": "instability",
+    "planar_jacobian": "kinematics", "tcp_jacobian": "kinematics",
+    "free_motion_eigenvalues": "linearization", "free_motion_matrix": "linearization",
+    "joint_grid_map": "linearization", "max_real_part": "linearization",
+    "scan_postures": "linearization",
+    "analysis_report": "report", "analyze": "report",
+}
+_SUBMODULES = {m.name for m in pkgutil.iter_modules(__path__)}
+
+__all__ = list(_EXPORTS)
+
+
+def __getattr__(name):
+    if name in _EXPORTS:
+        value = getattr(importlib.import_module(f"{__name__}.{_EXPORTS[name]}"), name)
+        globals()[name] = value
+        return value
+    if name in _SUBMODULES:
+        return importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_EXPORTS) | _SUBMODULES)

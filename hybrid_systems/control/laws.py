@@ -27,6 +27,7 @@ import math
 import numpy as np
 
 from hybrid_systems.config import DIRECTION_NAMES
+from hybrid_systems.control.defaults import default_position_gain_per_s  # noqa: F401 (re-exported)
 from hybrid_systems.control.pinv import (
     PseudoInverse,
     _as_matrix,
@@ -296,14 +297,6 @@ def apply_deadband(f, width, selection=None):
     if selection is None:
         return shrunk
     return np.where(np.asarray(selection) > 0.5, shrunk, f)
-
-
-def default_position_gain_per_s(time_constants_s):
-    """K_P = T_VR^-1 / 4 per joint, 1/s: critically damped joint loops (the paper's 4.2).
-
-    The project's one definition of the default position gain.
-    """
-    return 0.25 / np.asarray(time_constants_s, dtype=float)
 
 
 def posture_zeta(q, q_rest, gain_per_s):
