@@ -1,8 +1,12 @@
 """Sweeps that run: local pool and Dask equal to serial runs, resume, failures, dead
 workers, Ctrl-C. Short Fig. 5 runs (0.45 s: contact at 0.17 s, switch at 0.32 s).
 
-The Ctrl-C test (two command-line runs in subprocesses, each starting a pool
-that imports Drake) is marked slow: ``pytest -m slow tests/test_sweep.py``.
+Marked slow (``pytest -m slow tests/test_sweep.py``), as each starts several
+process pools or clusters that import Drake: the Ctrl-C test (two command-line
+runs in subprocesses), the killed-worker and aborting-FMU tests (a broken pool,
+then each suspect point alone in a fresh process: 25-40 s each), and the Dask
+LocalCluster test (tests/test_sweep_scale.py runs a real scheduler and two
+workers in the default suite).
 """
 
 import functools
@@ -144,6 +148,7 @@ def test_resume_skips_finished_points_and_a_second_run_is_identical(quick, pool_
                                   _metrics_columns(pd.read_csv(out / "runs.csv")))
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_equals_serial_runs(quick, tmp_path):
     pytest.importorskip("distributed")
     resolved, serial, _ = quick
@@ -200,6 +205,7 @@ def _fmu_sweep(folder, fmu, hook, times):
         folder, [{"path": "environment.parameters[1].value", "values": times}], base=base)))
 
 
+@pytest.mark.slow
 def test_a_failed_run_and_a_killed_worker_cost_their_points_only(tmp_path, hook_fmu):
     # Point 1's FMU fails at t = 0.2 s (fail_at_time); point 2's worker aborts.
     resolved = _fmu_sweep(tmp_path, hook_fmu, "fail_at_time", [-1.0, 0.2, -1.0, -1.0])
@@ -219,6 +225,7 @@ def test_a_failed_run_and_a_killed_worker_cost_their_points_only(tmp_path, hook_
     assert table["peak_contact_force_N"][0] == table["peak_contact_force_N"][3]
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not _build_fmu_accepts_test_hooks(),
                     reason="fmu_build.build_fmu does not accept test_hooks yet (abort_at_time "
                            "hook of the FMU builder)")

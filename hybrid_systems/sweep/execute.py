@@ -3,11 +3,17 @@
 Backends (all behind the standard Executor interface; no scheduler of our own):
 
 - local (default): a ``ProcessPoolExecutor`` with the *spawn* start method;
-  its workers stay alive across points and import Drake once;
+  a worker imports Drake once and runs :data:`POINTS_PER_WORKER` points, then
+  a fresh process replaces it (``max_tasks_per_child``: Drake's Python
+  systems leak a little per run, docs/sweeps.md "Memory");
 - Dask: ``distributed.Client(address).get_executor()``, the same task
   function (``dask="local:N"`` starts a ``LocalCluster`` of N processes);
 - in-process (``workers=0``): the points run one after the other here (for
   debugging; a crash of a point is a crash of the sweep).
+
+The sweep folder is locked for the whole run (``results.folder_lock``), the
+Dask scheduler is reached before anything is written, and the points are made
+one at a time as the workers take them (``points.SweepPoints``).
 
 Each task carries the point's plain data (the resolved scenario's YAML text,
 its name and folder): a worker builds its own diagram, since Drake diagrams
@@ -29,6 +35,7 @@ valid table of what finished.
 
 import collections
 import contextlib
+import dataclasses
 import multiprocessing
 import os
 import signal
@@ -48,7 +55,7 @@ from tqdm import tqdm
 from hybrid_systems.sweep.results import (JOURNAL, RESOLVED, Journal, SweepSummary,
                                           failure_kind, folder_lock, read_journal,
                                           results_frame, write_table)
-from hybrid_systems.sweep.spec import SweepError
+from hybrid_systems.sweep.spec import SweepError, Tagged
 
 __all__ = [
     "PointTask",
@@ -441,7 +448,6 @@ def tasks_for(resolved, out_dir=None, *, keep_signals=False):
 
 
 def _plain_yaml(node):
-    from hybrid_systems.sweep.spec import Tagged
     if isinstance(node, Tagged):
         return {f"!{node.tag}": {k: _plain_yaml(v) for k, v in node.items()}}
     if isinstance(node, dict):
@@ -499,9 +505,7 @@ def estimate_point_time(resolved, index=None, *, probe_s=0.2):
     see a point whose run is slower than the probe's (stiffer contact later
     on), nor other jobs that take the cores later.
     """
-    import dataclasses
-
-    from hybrid_systems.runner import run_scenario
+    from hybrid_systems.runner import run_scenario  # lazy, as in run_point: Drake
     if index is None:
         index = resolved.sample[0] if resolved.sample else 0
     point = resolved.points[index]
