@@ -50,6 +50,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
+import yaml
 from tqdm import tqdm
 
 from hybrid_systems.sweep.results import (JOURNAL, RESOLVED, Journal, SweepSummary,
@@ -80,9 +81,10 @@ INVALID_POINT = "invalid point"
 #: Points a local worker process runs before it is replaced by a fresh one
 #: (``max_tasks_per_child``): Drake 1.51's Python LeafSystems leak about 2 MiB
 #: a run in a loop (drake #23161, #23930), and a worker recycled every 40
-#: points stays within about 90 MiB of a fresh one's RSS, at the cost of one
-#: process start (importing Drake, about 2-3 s) per 40 points
-#: (benchmarks/bench_sweep_soak.py; docs/sweeps.md, "Memory").
+#: points stays within 40 runs' growth of a fresh one's RSS (48 MiB, 1.17x, in
+#: a 2,000-point soak of 0.15 s points), at the cost of one process start
+#: (importing Drake, about 2-3 s) per 40 points (benchmarks/bench_sweep_soak.py;
+#: docs/sweeps.md, "Memory").
 POINTS_PER_WORKER = 40
 #: Seconds to wait for a Dask scheduler before giving up (an address that does
 #: not answer is an error, reported before anything is written).
@@ -465,7 +467,6 @@ def write_resolved(resolved, out_dir):
     ``points_total`` and ``points_listed: sample``. Written point by point
     (no document of all points in memory), then moved into place.
     """
-    import yaml
     spec = resolved.spec
     raw = _plain_yaml(spec.raw) if spec.raw is not None else {}
     listed = resolved.sample if resolved.validated == "sample" else range(len(resolved.points))
