@@ -126,10 +126,11 @@ def main(argv=None):
     }
     Path(args.json).parent.mkdir(parents=True, exist_ok=True)
     Path(args.json).write_text(json.dumps(figures, indent=2) + "\n")
+    recycling = (f"a worker replaced every {args.points_per_worker} points"
+                 if args.points_per_worker else "no worker replaced")
     print(f"soak: {args.points} points of {args.duration:g} s on {args.workers} workers, "
-          f"a worker replaced every {args.points_per_worker or 'never'} points "
-          f"({len(pids)} worker processes), {summary.ok} ok, {summary.failed} failed, "
-          f"{wall:.0f} s")
+          f"{recycling} ({len(pids)} worker processes), {summary.ok} ok, {summary.failed} "
+          f"failed, {wall:.0f} s")
     print(f"  peak worker RSS {peak:.0f} MiB / single run RSS {single:.0f} MiB = "
           f"{peak / single:.2f} (goal <= {GOAL_RSS_RATIO})")
     print(f"figures in {args.json}")
