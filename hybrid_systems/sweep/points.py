@@ -222,6 +222,11 @@ class PointGrid(collections.abc.Sequence):
     def __len__(self):
         return self._count
 
+    @property
+    def sizes(self):
+        """The number of rows of each factor, in factor order."""
+        return tuple(self._sizes)
+
     def __getitem__(self, index):
         if isinstance(index, slice):
             return [self[i] for i in range(*index.indices(self._count))]
@@ -581,7 +586,7 @@ def resolve_sweep(spec, *, scenario_text: "Optional[str]" = None, sample_only: "
         raise SweepSpecError(filename=spec.filename, sweep_name=spec.name, problems=[(
             "factors", f"{count:,} points exceed the limit of {max_points:,} a sweep runs "
                        f"without asking; check the sizes of the factors "
-                       f"({' x '.join(str(s) for s in grid._sizes)}), see the count, a "
+                       f"({' x '.join(str(s) for s in grid.sizes)}), see the count, a "
                        f"validated sample and the estimated time with --dry-run, and run it "
                        f"with --allow-large-sweep (its points are then validated as they run)")])
     points = SweepPoints(grid, resolver, spec.name)
