@@ -27,9 +27,16 @@ def _cli(*args, timeout=300):
                           capture_output=True, text=True, timeout=timeout, cwd=REPO)
 
 
-@pytest.mark.parametrize("name", ["Defaults", "OneOfEverything", "OneOfEverythingFmu",
-                                  "OneOfEverythingSerialArm",
-                                  "OneOfEverythingAssembly"])
+# The FMU, serial-arm and assembly runs through the command line are slow (each a
+# fresh process that imports Drake and builds a larger station); their stations and
+# runs are covered in-process by test_fmu_environment, test_serial_arm and
+# test_assembly_station.
+@pytest.mark.parametrize("name", ["Defaults", "OneOfEverything",
+                                  pytest.param("OneOfEverythingFmu", marks=pytest.mark.slow),
+                                  pytest.param("OneOfEverythingSerialArm",
+                                               marks=pytest.mark.slow),
+                                  pytest.param("OneOfEverythingAssembly",
+                                               marks=pytest.mark.slow)])
 def test_run_writes_every_result(tmp_path, name):
     out = tmp_path / name
     proc = _cli("run", TEST_FILE, "--scenario", name, "--scenario_text", "{duration_s: 0.4}",
@@ -144,6 +151,7 @@ def test_list_and_identify_and_design_json():
     assert data["variant"] == "modified" and data["max_real_part"] < 0
 
 
+@pytest.mark.slow  # two fresh processes with the Panda's full-loop design and maps
 def test_analyze_and_design_of_a_serial_arm_print_the_full_loop(tmp_path):
     """The Panda through the command line: both designs, the broken promise, both arms' maps."""
     proc = _cli("design", SCENARIOS / "panda_fig5_designed.yaml", "--out", tmp_path / "d")

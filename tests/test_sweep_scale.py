@@ -171,22 +171,22 @@ def test_a_million_point_grid_is_refused_without_the_flag_and_a_dry_run_samples_
 
 def test_a_large_sweep_validates_a_sample_first_and_records_a_bad_point_as_it_comes(
         tmp_path):
-    values = [500.0 + 10 * k for k in range(60)]
+    values = [500.0 + 10 * k for k in range(40)]
     sample = sample_indices(PointGrid(parse_factors(
         [{"path": "environment.stiffness_N_per_m", "values": values}])))
-    bad = next(i for i in range(60) if i not in sample)
+    bad = next(i for i in range(40) if i not in sample)
     values[bad] = -1.0
     spec = load_sweep(_sweep_file(tmp_path, [{"path": "environment.stiffness_N_per_m",
                                               "values": values}], overrides={
         "duration_s": 0.3, "gain_design": None}))
-    with pytest.raises(SweepSpecError, match="60 points exceed the limit of 50"):
-        resolve_sweep(spec, max_points=50)
-    resolved = resolve_sweep(spec, max_points=50, allow_large=True)
+    with pytest.raises(SweepSpecError, match="40 points exceed the limit of 30"):
+        resolve_sweep(spec, max_points=30)
+    resolved = resolve_sweep(spec, max_points=30, allow_large=True)
     assert resolved.validated == "sample" and resolved.sample == sample
     summary = run_sweep(resolved, tmp_path / "out", workers=0, progress=False, task_fn=_echo)
-    assert (summary.ok, summary.failed) == (59, 1)
+    assert (summary.ok, summary.failed) == (39, 1)
     table = pd.read_parquet(tmp_path / "out" / "runs.parquet")
-    assert list(table["point"]) == list(range(60))
+    assert list(table["point"]) == list(range(40))
     row = table.iloc[bad]
     assert row["status"] == "failed"
     assert row["reason"].startswith(f"{INVALID_POINT}: environment.stiffness_N_per_m: must be > 0")
