@@ -79,11 +79,12 @@ def task_direction_names(scenario: cfg.Scenario) -> tuple:
 
 
 _VARIANTS = {cfg.ModifiedHybridController: "modified", cfg.ClassicalHybridController: "classical",
+             cfg.DecoupledHybridController: "decoupled",
              cfg.AdmittanceController: "admittance", cfg.ImpedanceController: "impedance"}
 
 
 def controller_variant(controller: cfg.ControllerConfig) -> str:
-    """'modified' (the paper's scheme), 'classical', 'admittance' or 'impedance'."""
+    """'modified' (the paper's scheme), 'classical', 'decoupled', 'admittance' or 'impedance'."""
     return _VARIANTS[type(controller)]
 
 
@@ -455,7 +456,8 @@ def _design(resolved: ResolvedScenario):
         velocity_feedback=[resolved.velocity_feedback_per_direction[directions[i]]
                            for i in order],
         force_directions=[directions[i] for i in order], task_directions=ctl.task_directions,
-        period_s=ctl.period_s if gd.domain == "discrete" else None)
+        period_s=ctl.period_s if gd.domain == "discrete" else None,
+        force_map="decoupled" if resolved.variant == "decoupled" else "modified")
     damping = list(ctl.damping_N_s_per_m)
     for direction, value in zip(result.force_directions, result.D_N_s_per_m):
         damping["xyz".index(direction)] = float(value)
@@ -493,7 +495,7 @@ def optimize_initial_posture(scenario: cfg.Scenario, *, stiffness_N_per_m=None):
     force = [d for d in cfg.DIRECTION_NAMES if d in scenario.contact_switch.directions]
     damping = posture_search_damping(scenario)
     feedback = (_per_direction(ctl.velocity_feedback_angular, ctl.velocity_feedback_linear)
-                if isinstance(ctl, cfg.ModifiedHybridController)
+                if isinstance(ctl, (cfg.ModifiedHybridController, cfg.DecoupledHybridController))
                 else dict.fromkeys(cfg.DIRECTION_NAMES, 0.0))
     if stiffness_N_per_m is None:
         stiffness_N_per_m = 1000.0  # only the "slow_pole" objective depends on it
@@ -569,7 +571,7 @@ def resolve_scenario(scenario: cfg.Scenario, scenario_dir=None, *,
         if hasattr(ctl, "position_gain_per_s"):
             ctl.position_gain_per_s = kp
     feedback = ([0.0] * 3, [0.0] * 3)
-    if isinstance(ctl, cfg.ModifiedHybridController):
+    if isinstance(ctl, (cfg.ModifiedHybridController, cfg.DecoupledHybridController)):
         feedback = (ctl.velocity_feedback_angular, ctl.velocity_feedback_linear)
 
     resolved = ResolvedScenario(

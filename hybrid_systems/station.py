@@ -213,6 +213,8 @@ def _AddController(b: _Build):
         # starts from its own TCP kinematics (its tcp_frame).
         from hybrid_systems.control.compliance_systems import MakeCompliantController
         factory, X_WT0 = MakeCompliantController, None
+    elif isinstance(s.controller, cfg.DecoupledHybridController):
+        from hybrid_systems.control.decoupled import DecoupledForceMotionController as factory
     parts = AddHybridController(
         builder=b.builder, plant=b.plant, model_instance=b.robot,
         controller_config=s.controller, switch_config=s.contact_switch,
@@ -235,6 +237,8 @@ def _AddTaskController(b: _Build):
     s = b.scenario
     if isinstance(s.controller, (cfg.AdmittanceController, cfg.ImpedanceController)):
         from hybrid_systems.control.compliance_systems import MakeCompliantController as make
+    elif isinstance(s.controller, cfg.DecoupledHybridController):
+        from hybrid_systems.control.decoupled import DecoupledForceMotionController as make
     else:
         from hybrid_systems.control.systems import HybridForceMotionController as make
     controller = b.builder.AddNamedSystem("controller", make(

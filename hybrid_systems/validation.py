@@ -233,11 +233,16 @@ def validate_scenario(scenario: "Scenario", *,
     elif isinstance(ns, cfg.JointLimitNullSpace):
         c.number("controller.null_space.margin_rad", ns.margin_rad, low=0.0, low_open=True)
         c.number("controller.null_space.gain_per_s", ns.gain_per_s, low=0.0, low_open=True)
-    if isinstance(ctl, cfg.ModifiedHybridController):
+    if isinstance(ctl, (cfg.ModifiedHybridController, cfg.DecoupledHybridController)):
         c.vector("controller.velocity_feedback_linear", ctl.velocity_feedback_linear,
                  length=3, low=0.0)
         c.vector("controller.velocity_feedback_angular", ctl.velocity_feedback_angular,
                  length=3, low=0.0)
+    if isinstance(ctl, cfg.DecoupledHybridController):
+        c.number("controller.force_pseudo_inverse.damping", ctl.force_pseudo_inverse.damping,
+                 low=0.0)
+        c.number("controller.force_pseudo_inverse.manipulability_threshold",
+                 ctl.force_pseudo_inverse.manipulability_threshold, low=0.0)
 
     sw = scenario.contact_switch
     for i, d in enumerate(sw.directions):

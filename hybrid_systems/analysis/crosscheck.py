@@ -113,11 +113,11 @@ def joint_space_selection_from(J, selection, variant):
     if variant == "classical":
         J_plus = J.T @ np.linalg.solve(J @ J.T, np.eye(J.shape[0]))
         return J_plus @ (s_perp[:, None] * J)
-    if variant == "modified":
+    if variant in ("modified", "decoupled"):
         J_p = J[s_perp == 1.0]
         return J_p.T @ np.linalg.solve(J_p @ J_p.T, J_p)
     raise ConfigError("unknown controller variant", field="variant", value=variant,
-                      allowed=["classical", "modified"])
+                      allowed=["classical", "modified", "decoupled"])
 
 
 @dataclass

@@ -124,13 +124,22 @@ def discrete_pair_damping_ratio(z1, z2, period_s):
 # Continuous design
 
 
-def reduced_force_model(J_force, time_constants_s):
-    """A = J_f T J_f^+ (m_f x m_f), the 'mass' of the reduced force loop."""
+def reduced_force_model(J_force, time_constants_s, J_position=None):
+    """A = J_f T F (m_f x m_f), the 'mass' of the reduced force loop.
+
+    F is the map of the force correction: J_f^+ (modified scheme, ``J_position``
+    None) or (J_f N_p)^+ (the decoupled law, N_p = I - J_p^+ J_p from
+    ``J_position``; docs/decoupled_controller.md section 3). Both give A = T I
+    when every T_VR is T (J_f F = I).
+    """
     J_force = np.asarray(J_force, dtype=float)
     t = np.asarray(time_constants_s, dtype=float)
     if J_force.ndim != 2 or J_force.shape[1] != t.size:
         raise DimensionError(f"J_force must have shape (m_f, {t.size}); got {J_force.shape}")
-    return (J_force * t) @ _right_pinv(J_force)
+    if J_position is None:
+        return (J_force * t) @ _right_pinv(J_force)
+    from hybrid_systems.control.decoupled import decoupled_force_inverse  # the law's own F
+    return (J_force * t) @ decoupled_force_inverse(J_force, J_position)[0]
 
 
 def critical_damping_1d(stiffness, time_constant, velocity_feedback=0.0):
@@ -433,7 +442,8 @@ def design_force_damping(*, J: "ArrayLike", time_constants_s: "ArrayLike",
                          stiffness_N_per_m: "ArrayLike", damping_ratio: "ArrayLike",
                          velocity_feedback: "ArrayLike", force_directions: "Sequence[str]",
                          task_directions: "Sequence[str]",
-                         period_s: "Optional[float]" = None) -> "DesignResult":
+                         period_s: "Optional[float]" = None,
+                         force_map: "str" = "modified") -> "DesignResult":
     """D per force-controlled direction for a target damping ratio (generalized eigenvalues).
 
     Parameters
@@ -448,6 +458,9 @@ def design_force_damping(*, J: "ArrayLike", time_constants_s: "ArrayLike",
     velocity_feedback : scalar or (m_f,) P (>= 0).
     force_directions, task_directions : names from ("rx", "ry", "rz", "x", "y", "z").
     period_s : controller period Ts, s; None for the continuous design only.
+    force_map : "modified" (the force correction through J_f^+, also used for
+        the classical scheme) or "decoupled" (through (J_f N_p)^+): which map
+        the reduced model's A = J_f T F takes.
 
     Returns
     -------
@@ -455,8 +468,11 @@ def design_force_damping(*, J: "ArrayLike", time_constants_s: "ArrayLike",
         ``D_N_s_per_m`` (discrete design when ``period_s``), both designs,
         ``continuous_poles`` and ``discrete_poles`` of the recommended one.
     """
-    J, idx_f, _ = _task_rows(J, task_directions, force_directions)
+    J, idx_f, idx_p = _task_rows(J, task_directions, force_directions)
     m_f = len(idx_f)
+    if force_map not in ("modified", "decoupled"):
+        raise ConfigError("unknown force map", field="force_map", value=force_map,
+                          allowed=["modified", "decoupled"])
     t = np.asarray(time_constants_s, dtype=float)
     if t.shape != (J.shape[1],) or np.any(t <= 0):
         raise ConfigError(f"need {J.shape[1]} time constants > 0", field="time_constants_s",
@@ -466,7 +482,7 @@ def design_force_damping(*, J: "ArrayLike", time_constants_s: "ArrayLike",
     K = _stiffness_matrix(stiffness_N_per_m, m_f)
     if period_s is not None and not (np.isfinite(period_s) and period_s > 0):
         raise ConfigError("must be > 0 or None", field="period_s", value=period_s)
-    A = reduced_force_model(J[idx_f], t)
+    A = reduced_force_model(J[idx_f], t, J[idx_p] if force_map == "decoupled" else None)
     D_cont = _continuous_design(A, P, K, delta)
     designs = {"continuous": _evaluate(A, P, K, D_cont, period_s)}
     D_disc = None
@@ -488,7 +504,8 @@ def design_force_damping_at(plant: "MultibodyPlant", context: "Context", *,
                             damping_ratio: "ArrayLike", velocity_feedback: "ArrayLike" = 0.0,
                             force_directions: "Sequence[str]" = ("z", ),
                             task_directions: "Sequence[str]" = DIRECTION_NAMES,
-                            period_s: "Optional[float]" = None) -> "DesignResult":
+                            period_s: "Optional[float]" = None,
+                            force_map: "str" = "modified") -> "DesignResult":
     """:func:`design_force_damping` at the posture of a plant's context.
 
     The Jacobian is Drake's: the spatial velocity Jacobian of the origin of
@@ -514,7 +531,7 @@ def design_force_damping_at(plant: "MultibodyPlant", context: "Context", *,
         J=J_all[:, columns], time_constants_s=time_constants_s,
         stiffness_N_per_m=stiffness_N_per_m, damping_ratio=damping_ratio,
         velocity_feedback=velocity_feedback, force_directions=force_directions,
-        task_directions=task_directions, period_s=period_s)
+        task_directions=task_directions, period_s=period_s, force_map=force_map)
 
 
 def compare_designs(result, extra_damping=()):

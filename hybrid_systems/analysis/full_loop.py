@@ -18,6 +18,8 @@ docs/full_loop_design.md derives what follows; the model here is
                  back with -K_e times the displacement along the force rows)
     modified:    q'_r = -K_P J_p^+ J_p dq - J_f^+ (D^-1 K_e J_f dq + P J_f q')
     classical:   q'_r = -K_P J^+ S_perp J dq - J^+ S D^-1 K_e J_f dq
+    decoupled:   q'_r = -K_P J_p^+ J_p dq - (J_f N_p)^+ (D^-1 K_e J_f dq + P J_f q')
+                 (N_p = I - J_p^+ J_p; docs/decoupled_controller.md)
     i.e.         q'_r = -L [dq; q'],   L = [L_q, L_v]  (n x 2n)
 
 linearized at the contact posture (x_e = -J_p dq with a reference that holds,
@@ -64,7 +66,7 @@ __all__ = [
     "tool_down_postures",
 ]
 
-VARIANTS = ("classical", "modified")
+VARIANTS = ("classical", "modified", "decoupled")
 
 
 # --------------------------------------------------------------------------
@@ -231,8 +233,13 @@ def _feedback(J, idx_f, idx_p, t, k_p, d, K, P, variant):
     n = J.shape[-1]
     J_f, J_p = J[..., idx_f, :], J[..., idx_p, :]
     Kd = K / d[:, None]                       # D^-1 K_e (m_f x m_f)
-    if variant == "modified":
-        Jf_pinv = _pinv_rows(J_f)
+    if variant in ("modified", "decoupled"):
+        if variant == "modified" or not idx_p:
+            Jf_pinv = _pinv_rows(J_f)
+        else:
+            # (J_f N_p)^+ with N_p = I - J_p^+ J_p (exact, full row rank).
+            N_p = np.eye(n) - _pinv_rows(J_p) @ J_p
+            Jf_pinv = _pinv_rows(J_f @ N_p)
         G_p = _pinv_rows(J_p) @ J_p if idx_p else np.zeros(J.shape[:-2] + (n, n))
         L_q = k_p[:, None] * G_p + Jf_pinv @ (Kd @ J_f)
         L_v = Jf_pinv @ (P[:, None] * J_f)
@@ -300,7 +307,7 @@ def full_loop(J, *, time_constants_s, force_directions, task_directions, damping
     stiffness_N_per_m : scalar, (m_f,) or (m_f, m_f) SPD K_e on the force rows.
     position_gain_per_s : scalar or (n,) K_P, 1/s.
     velocity_feedback : scalar or (m_f,) P (modified scheme only), >= 0.
-    variant : "modified" (default) or "classical".
+    variant : "modified" (default), "classical" or "decoupled".
     period_s : Ts, s; None: continuous only.
 
     Returns

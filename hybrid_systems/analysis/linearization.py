@@ -56,12 +56,17 @@ __all__ = [
 ]
 
 VARIANTS = ("classical", "modified")
+#: Every law the free-motion analysis knows. The decoupled law's position part
+#: is the modified one's, so its G is eq. (13) (docs/decoupled_controller.md);
+#: it is not in the default scan set VARIANTS, whose results would only repeat
+#: the modified column.
+KNOWN_VARIANTS = VARIANTS + ("decoupled",)
 
 
 def _check_variant(variant):
-    if variant not in VARIANTS:
+    if variant not in KNOWN_VARIANTS:
         raise ConfigError("unknown controller variant", field="variant", value=variant,
-                          allowed=list(VARIANTS))
+                          allowed=list(KNOWN_VARIANTS))
 
 
 def selection_vector(force_directions, task_directions):
@@ -128,7 +133,7 @@ def joint_space_selection(J, selection, variant):
     J : array_like, shape (..., m, n)
     selection : array_like, shape (m,)
         Diagonal of S (1 = force-controlled row).
-    variant : {"classical", "modified"}
+    variant : {"classical", "modified", "decoupled"} (decoupled: as modified)
     """
     _check_variant(variant)
     J, m, n = _check_stack(J)

@@ -87,14 +87,17 @@ def _is_planar(scenario):
 
 
 def scenario_variant(scenario):
-    """"modified" or "classical", from the controller's config class."""
+    """"modified", "classical" or "decoupled", from the controller's config class."""
     if isinstance(scenario.controller, cfg.ModifiedHybridController):
         return "modified"
     if isinstance(scenario.controller, cfg.ClassicalHybridController):
         return "classical"
+    if isinstance(scenario.controller, cfg.DecoupledHybridController):
+        return "decoupled"
     raise ConfigError("unknown controller kind", field="controller",
                       value=type(scenario.controller).__name__,
-                      allowed=["ModifiedHybridController", "ClassicalHybridController"])
+                      allowed=["ModifiedHybridController", "ClassicalHybridController",
+                               "DecoupledHybridController"])
 
 
 def scenario_position_gain(scenario):

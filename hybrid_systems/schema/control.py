@@ -22,6 +22,7 @@ __all__ = [
     "ControllerBase",
     "ModifiedHybridController",
     "ClassicalHybridController",
+    "DecoupledHybridController",
     "CompliantControllerBase",
     "AdmittanceController",
     "ImpedanceController",
@@ -181,6 +182,28 @@ class ClassicalHybridController(ControllerBase):
     + (I - J^+ J) zeta, with J q_e taken as the Cartesian error x_e."""
 
 
+@dataclass
+class DecoupledHybridController(ControllerBase):
+    """The modified scheme's position part with the force correction confined to the
+    null space of the position rows (docs/decoupled_controller.md):
+    q'_r = K_P (S_perp J)^+ x_e + (S J N_p)^+ (D^-1 (f_d - f) - P J q') + (I - J^+ J) zeta,
+    N_p = I - (S_perp J)^+ (S_perp J). Law and system: control/decoupled.py."""
+
+    # P for x, y, z, dimensionless (>= 0): the extra Cartesian velocity
+    # feedback -P J q' (force rows only).
+    velocity_feedback_linear: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    # P for rx, ry, rz, dimensionless (>= 0).
+    velocity_feedback_angular: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    # Damped least squares of (S J N_p)^+ near a singularity of J_f N_p (the
+    # force rows becoming dependent on the position rows). Its manipulability
+    # is prod of the singular values of J_f N_p (for one translational row:
+    # |J_f| sin(angle to the position rows' row space), m), so the threshold is
+    # on that scale, not on the 6-row J's of ``pseudo_inverse``.
+    force_pseudo_inverse: PseudoInverseConfig = field(
+        default_factory=lambda: PseudoInverseConfig(damping=0.02,
+                                                    manipulability_threshold=0.02))
+
+
 
 
 # Admittance and impedance control at the velocity interface
@@ -268,7 +291,7 @@ class ImpedanceController(CompliantControllerBase):
 
 
 ControllerConfig = Union[ModifiedHybridController, ClassicalHybridController,
-                         AdmittanceController, ImpedanceController]
+                         DecoupledHybridController, AdmittanceController, ImpedanceController]
 
 
 @dataclass
