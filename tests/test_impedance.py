@@ -121,10 +121,29 @@ def test_sampled_critical_design_with_the_natural_mass_is_the_hybrid_design():
     assert B == pytest.approx(D, rel=1e-6)
 
 
-def test_a_heavy_target_mass_cannot_be_critically_damped_at_the_papers_period():
-    # M = 1 kg needs u = (1 - T B / M) x' ~ -4 x': the sampled velocity feedback caps zeta.
+def test_a_light_target_mass_cannot_be_critically_damped_at_the_papers_period():
+    # M = 0.5 kg: u = (1 - T B / M) x' feeds back ~ -1 .. -4 x' through a 40 ms sample.
+    # Proof by the closed form (tr and det of Phi linear in B): no B makes both poles real
+    # and positive (tr^2 - 4 det >= 0 and det > 0 and tr > 0 never hold together).
+    M = 0.5
+
+    def phi(B):
+        return cl.impedance_row_loop(mass_kg=M, damping_N_s_per_m=B, stiffness_N_per_m=0.0,
+                                     env_stiffness_N_per_m=K_E, time_constant_s=T_VR,
+                                     period_s=TS)[1]
+
+    tr = np.polyfit([10.0, 90.0], [np.trace(phi(10.0)), np.trace(phi(90.0))], 1)
+    det = np.polyfit([10.0, 90.0], [np.linalg.det(phi(10.0)), np.linalg.det(phi(90.0))], 1)
+    disc = np.polysub(np.polymul(tr, tr), 4.0 * np.asarray(det))
+    # The set {disc >= 0} ∩ {det > 0} ∩ {tr > 0} of B > 0, from the exact roots.
+    cuts = sorted({0.0} | {float(r.real) for p in (disc, det, tr) for r in np.roots(p)
+                           if abs(r.imag) < 1e-9 and r.real > 0} | {1e5})
+    mids = [0.5 * (a + b) for a, b in zip(cuts[:-1], cuts[1:])]
+    feasible = [B for B in mids if np.polyval(disc, B) >= 0 and np.polyval(det, B) > 0
+                and np.polyval(tr, B) > 0]
+    assert feasible == []
     with pytest.raises(ConfigError, match="largest reached"):
-        cl.design_impedance_damping(mass_kg=1.0, env_stiffness_N_per_m=K_E, time_constant_s=T_VR,
+        cl.design_impedance_damping(mass_kg=M, env_stiffness_N_per_m=K_E, time_constant_s=T_VR,
                                     damping_ratio=1.0, period_s=TS)
 
 
@@ -190,3 +209,40 @@ def test_the_sampled_design_model_predicts_the_arm():
     err = np.abs(sim - model)
     assert err.max() < 0.3 and np.sqrt(np.mean(err ** 2)) < 0.06
     assert sim.min() == pytest.approx(model.min(), abs=0.08)
+
+
+def test_sampled_design_finds_the_narrow_window_of_the_light_mass():
+    """M = 1 kg, K_e = 1000 N/m, T = 0.03 s, Ts = 0.04 s: both sampled poles are real and
+    positive only for B in [60.784, 60.947] N s/m, a window the 400-point grid steps over.
+
+    By hand: Phi(B) = Ad + Bd [-beta, alpha(B)] with alpha = 1 - T B / M linear in B, so
+    tr Phi and det Phi are linear in B; the poles are real where tr^2 - 4 det >= 0 (a
+    quadratic in B: its larger root is the window's lower edge) and both positive while
+    det > 0 (its root is the upper edge)."""
+    M, K_e, T, Ts = 1.0, 1000.0, 0.03, 0.04
+
+    def phi(B):
+        return cl.impedance_row_loop(mass_kg=M, damping_N_s_per_m=B, stiffness_N_per_m=0.0,
+                                     env_stiffness_N_per_m=K_e, time_constant_s=T,
+                                     period_s=Ts)[1]
+
+    tr = np.polyfit([50.0, 70.0], [np.trace(phi(50.0)), np.trace(phi(70.0))], 1)
+    det = np.polyfit([50.0, 70.0], [np.linalg.det(phi(50.0)), np.linalg.det(phi(70.0))], 1)
+    disc = np.polysub(np.polymul(tr, tr), 4.0 * np.asarray(det))
+    lower = max(np.roots(disc).real)
+    upper = float(np.roots(det)[0].real)
+    assert lower == pytest.approx(60.784, abs=1e-3) and upper == pytest.approx(60.947, abs=1e-3)
+    grid = np.geomspace(1e-2, 1e5, 400)
+    assert not np.any((grid >= lower) & (grid <= upper))          # the old search's blind spot
+    B = cl.design_impedance_damping(mass_kg=M, env_stiffness_N_per_m=K_e, time_constant_s=T,
+                                    damping_ratio=1.0, period_s=Ts)
+    assert B == pytest.approx(lower, rel=1e-9)
+    for inside in np.linspace(lower + 1e-6, upper - 1e-6, 7):
+        z = np.linalg.eigvals(phi(inside))
+        assert np.all(np.abs(z.imag) < 1e-12) and np.all(z.real > 0)
+        assert cl.least_damping_ratio(z, Ts) == pytest.approx(1.0)
+    assert cl.least_damping_ratio(np.linalg.eigvals(phi(lower * (1 - 1e-4))), Ts) < 1.0
+    # Below 1, the ratio 0.9 is reached just before the window (brentq in the refined bracket).
+    B9 = cl.design_impedance_damping(mass_kg=M, env_stiffness_N_per_m=K_e, time_constant_s=T,
+                                     damping_ratio=0.9, period_s=Ts)
+    assert cl.least_damping_ratio(np.linalg.eigvals(phi(B9)), Ts) == pytest.approx(0.9, abs=1e-9)

@@ -439,26 +439,66 @@ def _ratio_of(loop, period_s):
     return least_damping_ratio(np.linalg.eigvals(Phi), period_s)
 
 
+def _refine_peaks(ratio_of_B, grid, values, target):
+    """Smallest B at which a grid-local peak of the ratio, maximized between its
+    neighbours, reaches ``target``: (lower bracket, B) or None.
+
+    A window of B where the ratio reaches the target can be narrower than the
+    grid's step (impedance, M = 1 kg, K_e = 1000 N/m, Ts = 0.04 s: every pole
+    real and positive only for B in [60.784, 60.947] N s/m, 0.27 %, between
+    two grid points 2.4 % apart). Each local maximum of the sampled ratio is
+    therefore refined by a bounded scalar maximization (Brent) between its
+    neighbours before the ratio is declared out of reach.
+    """
+    from scipy.optimize import minimize_scalar  # only when the grid misses the target
+
+    peaks = [i for i in range(len(grid))
+             if (i == 0 or values[i] >= values[i - 1])
+             and (i == len(grid) - 1 or values[i] >= values[i + 1])]
+    for i in peaks:
+        lo_B, hi_B = float(grid[max(i - 1, 0)]), float(grid[min(i + 1, len(grid) - 1)])
+        if hi_B <= lo_B:
+            continue
+        best = minimize_scalar(lambda B: -ratio_of_B(B), bounds=(lo_B, hi_B), method="bounded",
+                               options={"xatol": 1e-10 * hi_B, "maxiter": 500})
+        if -best.fun >= target:
+            return lo_B, float(best.x)
+    return None
+
+
 def _solve_for_damping(ratio_of_B, target, lo, hi, what):
-    """Smallest B in [lo, hi] (log grid, then brentq) with ratio_of_B(B) = target."""
+    """Smallest B in [lo, hi] with ratio_of_B(B) = target: bracketed, then root-found.
+
+    A log grid of 400 values brackets the first B at which the ratio reaches
+    the target; when no grid point does, every local peak of the grid is
+    refined (:func:`_refine_peaks`) so that a narrow window is not stepped
+    over. Within the bracket: brentq on ratio - target (target < 1), or
+    bisection of the predicate "ratio >= 1" (target 1: the ratio reaches 1
+    with an infinite slope where the last complex pair becomes real).
+    """
     grid = np.geomspace(lo, hi, 400)
     values = np.array([ratio_of_B(B) for B in grid])
     above = np.flatnonzero(values >= target)
-    if above.size == 0:
-        raise ConfigError(f"{what}: damping ratio {target} is not reachable for B in "
-                          f"[{lo:.3g}, {hi:.3g}] N s/m; the largest reached is "
-                          f"{values.max():.4f} at B = {grid[values.argmax()]:.4g}",
-                          field="damping_ratio", value=target)
-    i = int(above[0])
-    if i == 0:
+    if above.size and int(above[0]) == 0:
         return float(grid[0])  # already reached at the bottom of the range
-    if values[i] == target and target < 1.0:
-        return float(grid[i])
-    lo_B, hi_B = float(grid[i - 1]), float(grid[i])
+    if above.size:
+        i = int(above[0])
+        if values[i] == target and target < 1.0:
+            return float(grid[i])
+        lo_B, hi_B = float(grid[i - 1]), float(grid[i])
+        # A narrower window below the first grid point that reaches the target?
+        earlier = _refine_peaks(ratio_of_B, grid[:i], values[:i], target)
+        if earlier is not None:
+            lo_B, hi_B = earlier
+    else:
+        bracket = _refine_peaks(ratio_of_B, grid, values, target)
+        if bracket is None:
+            raise ConfigError(f"{what}: damping ratio {target} is not reachable for B in "
+                              f"[{lo:.3g}, {hi:.3g}] N s/m; the largest reached is "
+                              f"{values.max():.4f} at B = {grid[values.argmax()]:.4g}",
+                              field="damping_ratio", value=target)
+        lo_B, hi_B = bracket
     if target >= 1.0:
-        # The boundary where the last complex pair becomes real (a double
-        # pole): the ratio reaches 1 with an infinite slope, so bisect the
-        # predicate "ratio >= 1" rather than root-find the difference.
         for _ in range(200):
             mid = 0.5 * (lo_B + hi_B)
             if ratio_of_B(mid) >= 1.0 - 1e-12:
