@@ -10,15 +10,17 @@ import math
 import numpy as np
 
 __all__ = ["compute_metrics", "count_contact_onsets", "settling_time", "METRIC_DOCS",
-           "NULL_REASONS"]
+           "NULL_REASONS", "contact_force_magnitude"]
 
 #: Definitions of the metrics in metrics.json.
 METRIC_DOCS = {
     "status": "'ok', or 'failed' with 'reason': why the run stopped early",
     "peak_force_N": "max |force_<axis>_N| (sensor, switched direction) over the run; with the "
                     "default logging.measured_force these are the controller's samples",
-    "peak_contact_force_N": "max |contact_force_<axis>_N| (simulator ground truth)",
-    "contact_onsets": "number of separate contact phases in the ground-truth contact force: "
+    "peak_contact_force_N": "max over the run of |contact force|, the norm of the ground-truth "
+                            "contact_force_{x,y,z}_N (contact_force_magnitude; the assembly "
+                            "block's peak_contact_force_N is the same figure)",
+    "contact_onsets": "number of separate contact phases in |contact force| (ground truth): "
                       "rising crossings of contact_threshold_N after at least "
                       "contact_separation_s without contact; 1 means no bounce",
     "contact_separation_s": "gap without contact that separates two contact phases (shorter "
@@ -43,7 +45,7 @@ METRIC_DOCS = {
     "max_position_deviation_m": "max |tcp - tcp_ref| over the run in the translational "
                                 "directions that stay position-controlled",
     "final_force_N": "mean sensor force in the switched direction over the last 5 % of the run",
-    "controlled_peak_force_N": "max |contact_force_<axis>_N| from the switch to force control "
+    "controlled_peak_force_N": "max |contact force| from the switch to force control "
                                "on (the controlled response; the impact transient before the "
                                "controller's first force-control sample is excluded)",
     "force_rebound_N": "largest rise of the ground-truth contact force magnitude after its "
@@ -54,6 +56,20 @@ METRIC_DOCS = {
     "wall_time_s": "wall-clock time of the simulation loop, s",
     "simulated_time_s": "time the simulation reached, s",
 }
+
+
+def contact_force_magnitude(signals):
+    """|contact force| per sample: the Euclidean norm of the ground-truth
+    contact_force_{x,y,z}_N columns present (absent ones count 0). The one
+    definition behind every contact figure (peak_contact_force_N, contact_onsets,
+    the rebound; the assembly block's figures too)."""
+    n = len(signals)
+    squares = np.zeros(n)
+    for axis in "xyz":
+        col = f"contact_force_{axis}_N"
+        if col in signals:
+            squares = squares + signals[col].to_numpy(dtype=float) ** 2
+    return np.sqrt(squares)
 
 
 def count_contact_onsets(force_magnitude, threshold, time=None, min_separation_s=0.0):
@@ -131,14 +147,12 @@ def compute_metrics(signals, *, switched_axis="z", position_axes=("x", "y"),
     out = {}
     reasons = {}
     force_col = f"force_{switched_axis}_N"
-    contact_col = f"contact_force_{switched_axis}_N"
     ref_col = f"force_ref_{switched_axis}_N"
     f = signals[force_col].to_numpy() if force_col in signals else np.zeros_like(t)
-    fc = signals[contact_col].to_numpy() if contact_col in signals else np.zeros_like(t)
     fd = signals[ref_col].to_numpy() if ref_col in signals else np.zeros_like(t)
-    fc_mag = np.abs(fc)
+    fc_mag = contact_force_magnitude(signals)
     out["peak_force_N"] = float(np.max(np.abs(f))) if f.size else 0.0
-    out["peak_contact_force_N"] = float(np.max(fc_mag)) if fc.size else 0.0
+    out["peak_contact_force_N"] = float(np.max(fc_mag)) if fc_mag.size else 0.0
     out["contact_threshold_N"] = contact_threshold_N
     out["contact_onsets"] = count_contact_onsets(fc_mag, contact_threshold_N, t,
                                                  contact_separation_s)

@@ -26,6 +26,7 @@ import pandas as pd
 
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
+from hybrid_systems.assembly_metrics import assembly_metrics, bore_geometry, hole_tip_columns
 from hybrid_systems.config import DIRECTION_NAMES
 from hybrid_systems.health import HealthCheckFailed, HealthMonitor
 from hybrid_systems.metrics import compute_metrics
@@ -141,11 +142,16 @@ def signals_frame(station, context):
 def _add_assembly_columns(out, raw, station, tip_positions):
     """Assembly scenarios only: the logged task phase, the peg tip's depth below
     the NOMINAL entrance (the task's own measure; ``tip_positions`` from the
-    table's forward-kinematics pass) and the peg's penetration into the fixture."""
+    table's forward-kinematics pass), the tip in the REAL hole frame H (what the
+    verdict is judged on: ``hole_tip_x_m``, ``hole_tip_y_m``, ``hole_tip_depth_m``)
+    and the peg's penetration into the fixture."""
     env = station.systems["environment"]
     z_entrance = float(env.X_WN.translation()[2])
     out["task_state"] = raw["task_state"].to_numpy() if "task_state" in raw else np.nan
     out["insertion_depth_m"] = z_entrance - tip_positions[:, 2]
+    tip_in_hole = env.X_WH.inverse().multiply(tip_positions.T).T if len(out) else np.zeros((0, 3))
+    for col, values in hole_tip_columns(tip_in_hole).items():
+        out[col] = values
     for col in ("peg_wall_penetration_m", "peg_max_penetration_m"):
         out[col] = raw[col].to_numpy() if col in raw else np.nan
 
@@ -153,7 +159,6 @@ def _add_assembly_columns(out, raw, station, tip_positions):
 def assembly_run_metrics(signals, station, context):
     """The assembly metrics of a run with a task (docs/assembly.md section 3),
     the task's own final phase and jam reason, and the contact model used."""
-    from hybrid_systems.assembly_metrics import assembly_metrics
     from hybrid_systems.config import AssemblyMetricsConfig
     from hybrid_systems.control.assembly_task import JAM_REASONS, PHASE_NAMES
 
@@ -162,7 +167,7 @@ def assembly_run_metrics(signals, station, context):
     config = scenario.assembly_metrics or AssemblyMetricsConfig(
         target_depth_m=task.target_depth_m, time_limit_s=task.time_limit_s,
         max_force_N=task.max_force_N)
-    result = assembly_metrics(signals, config)
+    result = assembly_metrics(signals, config, bore=bore_geometry(scenario.environment))
     state = station.systems["task"].task_state(context)
     result["task_phase"] = PHASE_NAMES[state.phase]
     result["task_jam_reason"] = JAM_REASONS[state.jam_reason] or None

@@ -403,6 +403,20 @@ def _check_peg_in_hole(c, scenario):
             c.add(exc.field or "environment", str(exc))
 
 
+def _check_target_below_funnel(c, env, target_depth_m, path):
+    """A target depth inside the entrance funnel is no insertion (the bore begins
+    under the chamfer): refused before the run, not judged a success after it."""
+    try:
+        h = cfg.chamfer_height_m(float(env.chamfer_width_m), float(env.chamfer_angle_deg))
+        target = float(target_depth_m)
+    except (TypeError, ValueError):
+        return   # the fields' own checks report the bad values
+    if math.isfinite(h) and math.isfinite(target) and h > 0.0 and target <= h:
+        c.add(path, f"must be deeper than the chamfer's height {1e3 * h:.4g} mm "
+              f"(environment.chamfer_width_m x tan(chamfer_angle_deg)): the bore begins "
+              f"below the funnel, a target inside it is no insertion (got {target!r})")
+
+
 def _check_task(c, scenario):
     """The assembly task and its metrics (both need the PegInHole environment)."""
     task, am = scenario.task, scenario.assembly_metrics
@@ -430,6 +444,10 @@ def _check_task(c, scenario):
     if isinstance(env, cfg.PegInHole) and task.target_depth_m > env.hole_depth_m:
         c.add("task.target_depth_m", f"must not exceed environment.hole_depth_m = "
               f"{env.hole_depth_m:g} m (got {task.target_depth_m!r})")
+    if isinstance(env, cfg.PegInHole):
+        _check_target_below_funnel(c, env, task.target_depth_m, "task.target_depth_m")
+        if am is not None:
+            _check_target_below_funnel(c, env, am.target_depth_m, "assembly_metrics.target_depth_m")
     allowed = [d for d in scenario.controller.task_directions if d != "z"]
     for i, d in enumerate(task.compliant_directions):
         c.choice(f"task.compliant_directions[{i}]", d, allowed)
@@ -441,6 +459,8 @@ def _check_task(c, scenario):
         for name in ("target_depth_m", "time_limit_s", "max_force_N", "contact_threshold_N",
                      "impact_window_s", "jam_window_s", "jam_progress_m", "jam_force_N"):
             c.number(f"assembly_metrics.{name}", getattr(am, name), low=0.0, low_open=True)
+        for name in ("lateral_tolerance_m", "depth_tolerance_m"):
+            c.number(f"assembly_metrics.{name}", getattr(am, name), low=0.0)
 
 
 class CouplingWarning(UserWarning):

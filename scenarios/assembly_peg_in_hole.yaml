@@ -86,7 +86,7 @@ assembly_hybrid_offset_1mm:
     time_limit_s: 6.0
   assembly_metrics: {target_depth_m: 0.006, time_limit_s: 6.0}
 assembly_admittance_hydroelastic_tilted:
-  description: "Hydroelastic contact (compliant peg, rigid fixture), fixture tilted 0.01 rad"
+  description: "Hydroelastic contact (compliant peg, rigid fixture), fixture 1 mm off and tilted 0.01 rad"
   duration_s: 6.0
   velocity_loop: !IdealVelocityLoop {}
   controller: !AdmittanceController
@@ -97,6 +97,11 @@ assembly_admittance_hydroelastic_tilted:
     clearance_m: 0.0003
     hole_depth_m: 0.010
     chamfer_width_m: 0.002
+    # 1 mm off as the other cells, so the peg lands on the chamfer: centred, the
+    # 0.01 rad tilt (0.06 mm over the 6 mm target) fits the 0.15 mm per side and
+    # the peg touched nothing (no contact history: not a success, docs/assembly.md 3).
+    lateral_offset_m: [0.001, 0.0]
+    gap_m: 0.004
     tilt_rad: [0.01, 0.0]
     contact_model: hydroelastic
     peg_hydroelastic_modulus_Pa: 5.0e6

@@ -227,9 +227,9 @@ def test_run_scenario_inserts_like_the_hand_wired_rig(tmp_path):
     import sys
     sys.path.insert(0, str(Path(__file__).parent))
     from test_assembly_task import run_assembly
-    from hybrid_systems.assembly_metrics import assembly_metrics
+    from hybrid_systems.assembly_metrics import assembly_metrics, bore_geometry
     frame, _ = run_assembly(s.environment, s.controller, s.task, duration_s=3.2)
-    hand = assembly_metrics(frame, s.assembly_metrics)
+    hand = assembly_metrics(frame, s.assembly_metrics, bore=bore_geometry(s.environment))
     assert a["insertion_time_s"] == pytest.approx(hand["insertion_time_s"], abs=0.0081)
     assert a["peak_contact_force_N"] == pytest.approx(hand["peak_contact_force_N"], rel=0.02)
 

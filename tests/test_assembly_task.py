@@ -223,15 +223,17 @@ def run_assembly(env_config, controller_config, task_config, *, duration_s, log_
     ctx = plant.CreateDefaultContext()
     tip = plant.GetFrameByName(PEG_TIP_FRAME_NAME)
     lateral = []
+    tip_in_hole = []
     for q in data["state"].data()[:7].T:
         plant.SetPositions(ctx, rig["instance"], q)
         p = tip.CalcPoseInWorld(ctx).translation()
         depth.append(env.X_WN.translation()[2] - p[2])
         lateral.append(p[:2] - env.X_WN.translation()[:2])
+        tip_in_hole.append(env.X_WH.inverse().multiply(p))
     frame = signals_frame(t=data["state"].sample_times(), depth_m=np.array(depth),
                           wrench_W=data["force"].data().T,
                           contact_force_W=data["contact"].data().T,
-                          task_state=data["task"].data()[0])
+                          task_state=data["task"].data()[0], tip_in_hole_m=np.array(tip_in_hole))
     return frame, dict(task=task, root=root, env=env, lateral=np.array(lateral))
 
 
@@ -260,15 +262,16 @@ def test_chamfer_guides_an_offset_peg_in_and_the_task_ends_done():
     # The peg followed the real hole: 1 mm off the nominal axis (within the clearance).
     assert out["lateral"][-1][0] == pytest.approx(0.001, abs=0.5 * env_cfg.clearance_m + 5e-5)
     # And the metrics agree: a success, reached after the contact on the chamfer.
-    from hybrid_systems.assembly_metrics import AssemblyMetricsConfig, assembly_metrics
-    m = assembly_metrics(frame, AssemblyMetricsConfig(target_depth_m=0.006, time_limit_s=6.0))
+    from hybrid_systems.assembly_metrics import AssemblyMetricsConfig, assembly_metrics, bore_geometry
+    m = assembly_metrics(frame, AssemblyMetricsConfig(target_depth_m=0.006, time_limit_s=6.0),
+                         bore=bore_geometry(env_cfg))
     assert m["success"], m["reason"]
     assert m["first_contact_time_s"] < m["depth_reached_time_s"] <= m["task_done_time_s"] + 0.008
     assert 0.5 < m["peak_contact_force_N"] < 10.0
 
 
 def test_a_peg_beyond_the_chamfer_misses_and_the_task_ends_jammed():
-    from hybrid_systems.assembly_metrics import AssemblyMetricsConfig, assembly_metrics
+    from hybrid_systems.assembly_metrics import AssemblyMetricsConfig, assembly_metrics, bore_geometry
     from hybrid_systems.environments.peg_in_hole import PegInHole
     env_cfg = PegInHole(clearance_m=3e-4, hole_depth_m=0.010, chamfer_width_m=0.002,
                         lateral_offset_m=[0.0, 0.0035], gap_m=0.002)
@@ -279,7 +282,8 @@ def test_a_peg_beyond_the_chamfer_misses_and_the_task_ends_jammed():
     final = out["task"].task_state(out["root"])
     assert at.PHASE_NAMES[final.phase] == "jammed"
     assert at.JAM_REASONS[final.jam_reason] == "missed the hole"
-    m = assembly_metrics(frame, AssemblyMetricsConfig(target_depth_m=0.006, time_limit_s=2.5))
+    m = assembly_metrics(frame, AssemblyMetricsConfig(target_depth_m=0.006, time_limit_s=2.5),
+                         bore=bore_geometry(env_cfg))
     assert not m["success"] and "task sequence ended jammed" in m["reason"]
     # It pressed on the top face with the insertion force, within 10 %.
     assert -frame["force_z_N"].iloc[-int(0.5 / 0.004)] == pytest.approx(5.0, rel=0.1)
@@ -313,7 +317,7 @@ def study_controllers():
 
 
 def study_run(controller, offset_m, *, clearance_m=3e-4, compliant=("x", "y")):
-    from hybrid_systems.assembly_metrics import AssemblyMetricsConfig, assembly_metrics
+    from hybrid_systems.assembly_metrics import AssemblyMetricsConfig, assembly_metrics, bore_geometry
     from hybrid_systems.environments.peg_in_hole import PegInHole
     env_cfg = PegInHole(clearance_m=clearance_m, hole_depth_m=0.010, chamfer_width_m=0.002,
                         lateral_offset_m=[offset_m, 0.0], gap_m=0.004)
@@ -321,7 +325,8 @@ def study_run(controller, offset_m, *, clearance_m=3e-4, compliant=("x", "y")):
                            entry_depth_m=0.0025, contact_timeout_s=2.0,
                            compliant_directions=list(compliant))
     frame, out = run_assembly(env_cfg, study_controllers()[controller], task, duration_s=5.0)
-    return assembly_metrics(frame, AssemblyMetricsConfig(target_depth_m=0.006, time_limit_s=6.0))
+    return assembly_metrics(frame, AssemblyMetricsConfig(target_depth_m=0.006, time_limit_s=6.0),
+                         bore=bore_geometry(env_cfg))
 
 
 @pytest.mark.slow
@@ -393,7 +398,7 @@ def test_sequencer_outputs_the_tcp_pose_of_the_tip_reference_and_latches_per_sam
 def test_spiral_search_finds_a_hole_beyond_the_chamfer():
     """2.5 mm off (beyond the chamfer's 2.15 mm reach, where direct insertion misses):
     the spiral (1 mm pitch, 5 mm/s) starts 0.3 s after contact and the peg drops in."""
-    from hybrid_systems.assembly_metrics import AssemblyMetricsConfig, assembly_metrics
+    from hybrid_systems.assembly_metrics import AssemblyMetricsConfig, assembly_metrics, bore_geometry
     from hybrid_systems.environments.peg_in_hole import PegInHole
     env_cfg = PegInHole(clearance_m=3e-4, hole_depth_m=0.010, chamfer_width_m=0.002,
                         lateral_offset_m=[0.0025, 0.0], gap_m=0.004)
@@ -403,5 +408,6 @@ def test_spiral_search_finds_a_hole_beyond_the_chamfer():
     frame, out = run_assembly(env_cfg, ctrl, task, duration_s=5.0)
     final = out["task"].task_state(out["root"])
     assert at.PHASE_NAMES[final.phase] == "done", final
-    m = assembly_metrics(frame, AssemblyMetricsConfig(target_depth_m=0.006, time_limit_s=8.0))
+    m = assembly_metrics(frame, AssemblyMetricsConfig(target_depth_m=0.006, time_limit_s=8.0),
+                         bore=bore_geometry(env_cfg))
     assert m["success"], m["reason"]

@@ -67,7 +67,7 @@ from pydrake.systems.framework import LeafSystem
 
 from hybrid_systems.environments.native import ContactForceMonitor
 from hybrid_systems.errors import ConfigError, DimensionError
-from hybrid_systems.config import PEG_CONTACT_MODELS, PegInHole  # noqa: F401  (re-exported: the schema owns it)
+from hybrid_systems.config import PEG_CONTACT_MODELS, PegInHole, chamfer_height_m  # noqa: F401  (re-exported: the schema owns it)
 
 __all__ = [
     "PegInHole",
@@ -254,7 +254,7 @@ def hole_box_layout(config):
         if w >= t:
             raise ConfigError("must be smaller than wall_thickness_m", field=f"{prefix}.chamfer_width_m",
                               value=w, allowed=f"< {t}")
-        h = w * np.tan(np.radians(angle_deg))
+        h = chamfer_height_m(w, angle_deg)
         if h >= depth:
             raise ConfigError("the chamfer is deeper than the hole", field=f"{prefix}.hole_depth_m",
                               value=depth, allowed=f"> {h:g} (chamfer height)")

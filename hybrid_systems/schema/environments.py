@@ -6,6 +6,7 @@ Every field carries its meaning, unit and default in the comment above it
 """
 
 from dataclasses import dataclass, field
+import math
 from typing import Optional, Union
 
 __all__ = [
@@ -16,6 +17,7 @@ __all__ = [
     "NoEnvironment",
     "PEG_CONTACT_MODELS",
     "PegInHole",
+    "chamfer_height_m",
     "EnvironmentConfig",
     "AssemblyTask",
     "AssemblyMetricsConfig",
@@ -229,6 +231,12 @@ class PegInHole:
     hunt_crossley_dissipation_s_per_m: float = 5.0
 
 
+def chamfer_height_m(width_m, angle_deg):
+    """Height of a PegInHole's entrance funnel, m: ``w tan(angle)`` (0 without a
+    chamfer). The bore's walls begin this far below the fixture's top face."""
+    return float(width_m * math.tan(math.radians(angle_deg))) if width_m > 0.0 else 0.0
+
+
 EnvironmentConfig = Union[GuidedSpring, Wall, FmuEnvironment, NoEnvironment, PegInHole]
 
 
@@ -309,3 +317,16 @@ class AssemblyMetricsConfig:
     # ... while the axial force at the window's end is at least this and not
     # lower than at its start ("rising with no progress"), N (> 0).
     jam_force_N: float = 2.0
+    # The tip counts as in the bore while its centre is within clearance_m / 2
+    # plus this of the REAL bore's axis, m (>= 0): the compliant contact lets
+    # the peg sink into a wall (10 N on the default 1e5 N/m: 0.1 mm).
+    lateral_tolerance_m: float = 1.0e-4
+    # The tip counts as at the target depth from target_depth_m minus this,
+    # m (>= 0): the task stops at its NOMINAL depth, which a tilted fixture
+    # puts up to (1 - cos tilt) depth + offset sin tilt away from the real one
+    # (12.5 um + 25 um at 0.05 rad over 10 mm, 0.5 mm across).
+    depth_tolerance_m: float = 5.0e-5
+    # A run that never touched the fixture (no contact force above
+    # contact_threshold_N) is not a success: nothing in its contact history
+    # shows an insertion. false: judge the geometry alone.
+    require_contact: bool = True
