@@ -316,3 +316,25 @@ def test_bad_config_names_the_field():
     with pytest.raises(ConfigError, match="controller"):
         DecoupledForceMotionController(plant, cfg.ModifiedHybridController(),
                                        model_instance=instance, time_constants_s=[0.03] * 7)
+
+
+def test_station_free_motion_map_of_the_decoupled_tag_is_eq_13_where_classical_is_unstable():
+    """Finite-difference Jacobian of the REAL station over one period (the Drake diagram:
+    SAP plant, velocity loop, the decoupled LeafSystem) at the posture and per-joint gains
+    where the classical scheme is unstable: it matches the modified scheme's eq. (13) model."""
+    from pathlib import Path
+    from hybrid_systems.analysis.crosscheck import finite_difference_sampled_map
+    from hybrid_systems.scenario import load_scenario
+
+    path = Path(__file__).resolve().parents[1] / "scenarios" / \
+        "instability_yumi_z_critical_per_joint.yaml"
+    s = load_scenario(path, "yumi_right_instability_z_critical_per_joint_modified")[0]
+    template = s.controller
+    s.controller = cfg.DecoupledHybridController(
+        period_s=template.period_s, task_directions=list(template.task_directions),
+        position_gain_per_s=list(template.position_gain_per_s))
+    check = finite_difference_sampled_map(s)
+    assert check.variant == "decoupled"
+    assert check.max_difference_to_implemented < 2e-3
+    assert check.max_difference_to_analysis < 1e-2
+    assert abs(check.finite_difference_leading_pole) < 0.7       # stable (classical: > 1.05)
