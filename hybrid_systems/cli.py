@@ -28,7 +28,7 @@ import traceback
 import warnings
 from pathlib import Path
 
-from hybrid_systems.errors import HybridSystemsError
+from hybrid_systems.errors import ConfigError, HybridSystemsError
 
 __all__ = ["main"]
 
@@ -91,6 +91,10 @@ def _parser():
     p = sub.add_parser("identify", help="identify T_VR of the realistic velocity loop")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.add_argument("--kind", choices=["pi", "ideal"], default="pi")
+    p.add_argument("--time-constants-s", default=None,
+                   help="design T_VR per joint, s: 7 comma-separated values, or 'unequal' "
+                        "for the studies' assumed spread (schema.common.UNEQUAL_T_VR_SPREAD_S); "
+                        "default: the schema's 0.03 s on every joint")
 
     p = sub.add_parser("sweep", help="run a sweep of scenario variations (docs/sweeps.md)")
     p.add_argument("file", help="sweep YAML file")
@@ -256,12 +260,32 @@ def _cmd_identify(args):
     from hybrid_systems.config import IdealVelocityLoop, PiVelocityLoop
     from hybrid_systems.velocity_loop import identify_velocity_loop
     config = PiVelocityLoop() if args.kind == "pi" else IdealVelocityLoop()
+    if args.time_constants_s is not None:
+        config.time_constants_s = _parse_time_constants(args.time_constants_s)
     result = identify_velocity_loop(config=config)
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
     else:
         print(result.to_table())
     return EXIT_OK
+
+
+def _parse_time_constants(text):
+    """``--time-constants-s``: 'unequal' or comma-separated seconds, all > 0."""
+    from hybrid_systems.schema.common import UNEQUAL_T_VR_SPREAD_S
+    if text.strip() == "unequal":
+        return list(UNEQUAL_T_VR_SPREAD_S)
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise ConfigError("expected comma-separated numbers or 'unequal'",
+                          field="--time-constants-s", value=text,
+                          allowed="7 values > 0 (s), or unequal") from None
+    if len(values) != 7 or not all(v > 0 and v < float("inf") for v in values):
+        raise ConfigError("expected 7 time constants > 0, one per joint",
+                          field="--time-constants-s", value=text,
+                          allowed="7 values > 0 (s), or unequal")
+    return values
 
 
 def _cmd_sweep(args):

@@ -20,11 +20,12 @@ the plots into docs/figures/controller_comparison/):
   settling, the slowest pole fitted to the simulated force (AR(2) on the
   controller samples of the decay) against the designed one.
 - ``peg``: peg-in-hole at 0.1 and 0.5 mm clearance, offsets 0-2 mm and tilts
-  0.01-0.05 rad (the scenarios and gains of docs/assembly.md, studies/assembly_study.py).
+  (the scenarios and gains of docs/assembly.md, studies/assembly_study.py; a
+  REDUCED grid, ``OFFSETS_MM`` and ``TILTS_RAD``).
 - ``robust``: a REDUCED robustness grid of docs/robustness.md on the Fig. 5
-  task: true K_e / K_est in {0.25, 0.5, 1, 2, 4} x true T_VR / T_est in
-  {0.5, 1, 2} (15 of its 63 points), gains designed from the estimates; the
-  fraction of runs with one contact phase.
+  task: true K_e / K_est in {0.25, 1, 4} x true T_VR / T_est in {0.5, 2}
+  (6 of its 63 points), gains designed from the estimates; the fraction of
+  runs with one contact phase.
 
     PYTHONPATH=$PWD python3 studies/controller_comparison.py free fig5 peg robust --out /tmp/cmp
     PYTHONPATH=$PWD python3 studies/controller_comparison.py report --out /tmp/cmp
@@ -32,6 +33,7 @@ the plots into docs/figures/controller_comparison/):
 
 import argparse
 import copy
+import json
 import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -55,10 +57,14 @@ COMPLIANT_FIG5 = {"admittance": "guided_spring_admittance_designed",
 HYBRID = {"modified": cfg.ModifiedHybridController, "classical": cfg.ClassicalHybridController,
           "decoupled": cfg.DecoupledHybridController}
 TS_FIG5 = 0.04
-OFFSETS_MM = (0.0, 0.5, 1.0, 1.5, 2.0)
-TILTS_RAD = assembly_study.TILTS_RAD
-K_SCALES = (0.25, 0.5, 1.0, 2.0, 4.0)
-T_SCALES = (0.5, 1.0, 2.0)
+#: Peg-in-hole grid (REDUCED for CPU, said in docs/controller_comparison.md): every offset
+#: 0-2 mm at 0.1 mm clearance (the goal of issue 20 needs them all), 0 / 1 / 2 mm at
+#: 0.5 mm; tilts 0.02 and 0.05 rad of docs/assembly.md's 0.01-0.05 at both clearances.
+OFFSETS_MM = {0.1: (0.0, 0.5, 1.0, 1.5, 2.0), 0.5: (0.0, 1.0, 2.0)}
+TILTS_RAD = (0.02, 0.05)
+#: Robustness grid (REDUCED): 6 of docs/robustness.md's 63 points.
+K_SCALES = (0.25, 1.0, 4.0)
+T_SCALES = (0.5, 2.0)
 FIGURES = ROOT / "docs" / "figures" / "controller_comparison"
 
 
@@ -343,9 +349,13 @@ def _run_peg(point, out):
     from hybrid_systems.runner import run_scenario
     s, name = peg_scenario(point["controller"], point["setting"], point["clearance_mm"],
                            point["offset_mm"], point["tilt_rad"], point["study"])
-    result = run_scenario(s, name=name, out_dir=Path(out) / name,
-                          scenario_dir=assembly_study.PEG.parent, progress=False)
-    m = result.metrics
+    done = Path(out) / name / "metrics.json"
+    if done.is_file():
+        # Resumed study: the run of this very point is on disk (its own metrics.json).
+        m = json.loads(done.read_text())
+    else:
+        m = run_scenario(s, name=name, out_dir=Path(out) / name,
+                         scenario_dir=assembly_study.PEG.parent, progress=False).metrics
     a = m.get("assembly", {})
     return dict(point, name=name, status=m["status"], success=bool(a.get("success")),
                 reason=a.get("reason"), task_phase=a.get("task_phase"),
@@ -376,7 +386,7 @@ def _points(part):
                         yield dict(base, k_scale=k, t_scale=t)
             elif part == "peg":
                 for c in assembly_study.CLEARANCES_MM:
-                    for dx in OFFSETS_MM:
+                    for dx in OFFSETS_MM[c]:
                         yield dict(base, study="offset", clearance_mm=c, offset_mm=dx,
                                    tilt_rad=0.0)
                     for tilt in TILTS_RAD:

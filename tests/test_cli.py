@@ -168,6 +168,21 @@ def test_identify_prints_the_fitted_time_constants():
     assert "yumi_joint_1_r" in text and "yumi_joint_6_r" in text
 
 
+def test_identify_per_joint_with_the_unequal_spread():
+    """hybrid-sim identify --time-constants-s unequal: each joint's fitted T_VR,i is its own
+    design value (chain order: joint 7 is the YuMi's third), bad input a clear error."""
+    from hybrid_systems.schema.common import UNEQUAL_T_VR_SPREAD_S
+    proc = _cli("identify", "--kind", "pi", "--json", "--time-constants-s", "unequal")
+    assert proc.returncode == 0, proc.stderr
+    joints = json.loads(proc.stdout)["joints"]
+    design = [j["design_time_constant_s"] for j in joints]
+    assert design == pytest.approx(list(UNEQUAL_T_VR_SPREAD_S), rel=1e-12)
+    for j in joints:
+        assert abs(j["relative_deviation"]) < 0.05, j
+    bad = _cli("identify", "--time-constants-s", "0.03,-1")
+    assert bad.returncode != 0 and "--time-constants-s" in bad.stderr
+
+
 def test_meshcat_binds_to_localhost(tmp_path):
     proc = _cli("run", TEST_FILE, "--scenario", "Defaults", "--scenario_text",
                 "{duration_s: 0.05}", "--out", tmp_path / "m", "--meshcat", "--no-progress")
