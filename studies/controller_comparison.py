@@ -23,9 +23,9 @@ the plots into docs/figures/controller_comparison/):
   (the scenarios and gains of docs/assembly.md, studies/assembly_study.py; a
   REDUCED grid, ``OFFSETS_MM`` and ``TILTS_RAD``).
 - ``robust``: a REDUCED robustness grid of docs/robustness.md on the Fig. 5
-  task: true K_e / K_est in {0.25, 1, 4} x true T_VR / T_est in {0.5, 2}
-  (6 of its 63 points), gains designed from the estimates; the fraction of
-  runs with one contact phase.
+  task: true K_e / K_est in {0.25, 4} x true T_VR / T_est in {0.5, 2} (its
+  four corners) plus the nominal ``fig5`` run, gains designed from the
+  estimates; the fraction of runs with one contact phase.
 
     PYTHONPATH=$PWD python3 studies/controller_comparison.py free fig5 peg robust --out /tmp/cmp
     PYTHONPATH=$PWD python3 studies/controller_comparison.py report --out /tmp/cmp
@@ -62,8 +62,10 @@ TS_FIG5 = 0.04
 #: 0.5 mm; tilts 0.02 and 0.05 rad of docs/assembly.md's 0.01-0.05 at both clearances.
 OFFSETS_MM = {0.1: (0.0, 0.5, 1.0, 1.5, 2.0), 0.5: (0.0, 1.0, 2.0)}
 TILTS_RAD = (0.02, 0.05)
-#: Robustness grid (REDUCED): 6 of docs/robustness.md's 63 points.
-K_SCALES = (0.25, 1.0, 4.0)
+#: Robustness grid (REDUCED): the four corners of docs/robustness.md's 63 points
+#: (K_e / K_est 0.25 and 4, T_VR / T_est 0.5 and 2); the report adds the nominal
+#: point, the ``fig5`` run.
+K_SCALES = (0.25, 4.0)
 T_SCALES = (0.5, 2.0)
 FIGURES = ROOT / "docs" / "figures" / "controller_comparison"
 
@@ -243,37 +245,43 @@ def free_motion(out, count=10000, seed=0):
 # Simulated points
 
 
-def fitted_slow_pole(signals, period_s, order=3):
-    """Slowest pole of the force decay after the peak: z of an AR(``order``) fit with a constant.
+def fitted_slow_pole(signals, period_s, *, relative_rank=1e-6, max_order=8, keep=1e-2):
+    """Slowest pole of the force decay after the peak, by the matrix-pencil method.
 
-    On the controller samples from the force peak until the deviation from
-    the last sample has fallen to 1e-3 of its peak value,
-    ``f(k+p) = a_1 f(k+p-1) + ... + a_p f(k) + c`` by least squares; the roots
-    of ``z^p - a_1 z^(p-1) - ... - a_p`` estimate the loop's dominant poles
-    (order 3: the force pair and one more mode). Checked against the full
-    sampled loop model: modified at home 1.38 vs 1.414 1/s, decoupled 13.51 vs
-    13.72 1/s (equal T_VR). Returns (|z| max, rate -ln|z| / Ts, samples), or NaNs.
+    After the force peak the contact loop is linear (one contact phase, the force
+    beyond the deadband), so its controller samples are ``const + sum_i a_i z_i^k``.
+    On the differences d_k = f(k+1) - f(k) (the constant gone) until they reach
+    round-off: the Hankel matrix's rank p (singular values above ``relative_rank``
+    of the largest, at most ``max_order``), the poles z_i from the shift
+    invariance of its right singular vectors, the amplitudes a_i by least squares;
+    the slowest pole is the largest |z_i| among the modes with |a_i| above ``keep``
+    of the largest. Checked (in-sample, docs/controller_comparison.md) against the
+    full sampled loop model: modified 1.414 vs 1.414 1/s (equal T_VR) and 1.632 vs
+    1.658 (unequal), decoupled 13.48 vs 13.72 (equal). Returns
+    (|z| max, rate -ln|z| / Ts, samples), or NaNs when there is no transient.
     """
     t = signals["time_s"].to_numpy()
     f = signals["contact_force_z_N"].to_numpy()
     on = np.abs(t / period_s - np.round(t / period_s)) < 1e-6
     f = f[on]
     k0 = int(np.argmax(np.abs(f)))
-    deviation = np.abs(f - f[-1])
-    if not deviation[k0] > 0.5:
-        return float("nan"), float("nan"), 0      # no contact transient to fit
-    tail = f[k0 + 1:]
-    done = np.flatnonzero(deviation[k0 + 1:] < 1e-3 * deviation[k0])
-    tail = tail[: done[0]] if done.size else tail
-    if tail.size < order + 4:
-        return float("nan"), float("nan"), int(tail.size)
-    rows = tail.size - order
-    X = np.column_stack([tail[order - 1 - i: order - 1 - i + rows] for i in range(order)]
-                        + [np.ones(rows)])
-    coefficients = np.linalg.lstsq(X, tail[order:], rcond=None)[0][:order]
-    z = np.roots(np.concatenate([[1.0], -coefficients]))
-    rho = float(np.abs(z).max())
-    return rho, float(-np.log(rho) / period_s), int(tail.size)
+    d = np.diff(f[k0:])
+    if d.size < 8 or not np.abs(f[k0] - f[-1]) > 0.5:
+        return float("nan"), float("nan"), int(d.size)   # no contact transient to fit
+    alive = np.flatnonzero(np.abs(d) > 1e-9 * np.abs(d).max())
+    d = d[: alive[-1] + 1]
+    count = d.size
+    width = count // 2
+    hankel = np.array([d[i:i + width + 1] for i in range(count - width)])
+    _, values, Vt = np.linalg.svd(hankel, full_matrices=False)
+    order = int(min(max_order, np.sum(values > relative_rank * values[0])))
+    V = Vt[:order].T
+    z = np.linalg.eigvals(np.linalg.pinv(V[:-1]) @ V[1:])
+    amplitudes = np.linalg.lstsq(np.power.outer(z, np.arange(count)).T, d.astype(complex),
+                                 rcond=None)[0]
+    significant = np.abs(amplitudes) > keep * np.abs(amplitudes).max()
+    rho = float(np.abs(z[significant]).max())
+    return rho, float(-np.log(rho) / period_s), int(count)
 
 
 def _designed_pole(controller, resolved):
@@ -412,6 +420,15 @@ def _read(out, part):
     return pd.read_csv(path) if path.is_file() else None
 
 
+def _fig5_row(out, fig5, setting, controller):
+    """The Fig. 5 row, its slowest pole fitted again from the run's signals on disk."""
+    r = fig5[(fig5.setting == setting) & (fig5.controller == controller)].iloc[0].copy()
+    signals = pd.read_csv(Path(out) / r["name"] / "signals.csv")
+    r["fitted_abs_z"], r["fitted_rate_per_s"], r["fitted_samples"] = fitted_slow_pole(
+        signals, TS_FIG5)
+    return r
+
+
 def _peg_summary(peg, controller, setting, clearance):
     sub = peg[(peg.controller == controller) & (peg.setting == setting)
               & (peg.clearance_mm == clearance)]
@@ -437,17 +454,22 @@ def table_rows(out):
             else:
                 cells += ["-", "-"]
             if fig5 is not None:
-                r = fig5[(fig5.setting == setting) & (fig5.controller == c)].iloc[0]
+                r = _fig5_row(out, fig5, setting, c)
                 cells += [f"{r.contact_onsets:.0f}", f"{r.force_rebound_N:.3f}",
                           f"{r.force_settling_time_s:.3f}",
                           f"{r.fitted_rate_per_s:.2f} / {r.designed_rate_per_s:.2f} "
-                          f"({100 * (r.fitted_rate_per_s / r.designed_rate_per_s - 1):+.1f} %)"]
+                          f"({100 * (r.fitted_rate_per_s / r.designed_rate_per_s - 1):+.1f} %)"
+                          + (f"; full loop {r.full_loop_rate_per_s:.2f}"
+                             if np.isfinite(r.get("full_loop_rate_per_s", np.nan)) else "")]
             else:
                 cells += ["-"] * 4
             cells += ([_peg_summary(peg, c, setting, cl) for cl in (0.1, 0.5)]
                       if peg is not None else ["-", "-"])
             if robust is not None:
                 sub = robust[(robust.setting == setting) & (robust.controller == c)]
+                if fig5 is not None:
+                    sub = pd.concat([sub, fig5[(fig5.setting == setting)
+                                               & (fig5.controller == c)]])
                 one = (sub.status.eq("ok") & sub.contact_onsets.eq(1)).sum()
                 cells.append(f"{int(one)}/{len(sub)}")
             else:
@@ -467,7 +489,7 @@ def goal_check(out):
             r = free[(free.setting == "unequal") & (free.controller == c)].iloc[0]
             verdicts.append(r.stable_sampled == 1.0 and r.stable_continuous == 1.0)
         if fig5 is not None:
-            r = fig5[(fig5.setting == "unequal") & (fig5.controller == c)].iloc[0]
+            r = _fig5_row(out, fig5, "unequal", c)
             verdicts.append(abs(r.fitted_rate_per_s / r.designed_rate_per_s - 1) <= 0.05)
         if peg is not None:
             sub = peg[(peg.controller == c) & (peg.setting == "unequal") & (peg.clearance_mm == 0.1)
