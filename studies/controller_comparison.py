@@ -429,10 +429,23 @@ def _fig5_row(out, fig5, setting, controller):
     return r
 
 
+NO_CONTACT = "never touched the fixture"
+
+
+def inserted(table):
+    """Runs that ended inserted: status ok (health passed) and the verdict from the real
+    geometry a success, or its ONLY reason that the peg never touched the fixture (a clean
+    insertion of a centred peg: the verdict's require_contact, which judges the geometry
+    alone when false, docs/assembly.md)."""
+    reason = table.reason.astype(str)
+    clean = reason.str.startswith(NO_CONTACT) & ~reason.str.contains(";")
+    return table.status.eq("ok") & (table.success.astype(str).eq("True") | clean)
+
+
 def _peg_summary(peg, controller, setting, clearance):
     sub = peg[(peg.controller == controller) & (peg.setting == setting)
               & (peg.clearance_mm == clearance)]
-    ok = sub.success.astype(str).eq("True") & sub.status.eq("ok")
+    ok = inserted(sub)
     off, tilt = sub.study == "offset", sub.study == "tilt"
     return f"{int(ok[off].sum())}/{int(off.sum())} + {int(ok[tilt].sum())}/{int(tilt.sum())}"
 
@@ -494,7 +507,7 @@ def goal_check(out):
         if peg is not None:
             sub = peg[(peg.controller == c) & (peg.setting == "unequal") & (peg.clearance_mm == 0.1)
                       & (peg.study == "offset")]
-            verdicts.append(bool((sub.success.astype(str).eq("True") & sub.status.eq("ok")).all()))
+            verdicts.append(bool(inserted(sub).all()))
         text = ["yes" if v else "**no**" for v in verdicts]
         lines.append(f"| {c} | " + " | ".join(text) + f" | {'yes' if all(verdicts) else '**no**'} |")
     return lines
@@ -526,7 +539,7 @@ def plots(out):
             for k, c in enumerate(CONTROLLERS):
                 sub = peg[(peg.controller == c) & (peg.setting == setting)
                           & (peg.clearance_mm == 0.1) & (peg.study == "offset")]
-                ok = (sub.success.astype(str).eq("True") & sub.status.eq("ok")).astype(float)
+                ok = inserted(sub).astype(float)
                 ax.plot(sub.offset_mm, ok + 0.04 * (k - 2), "o-", label=c)
             ax.set_title(f"peg-in-hole, 0.1 mm clearance, {setting} T_VR")
             ax.set_xlabel("lateral offset (mm)")

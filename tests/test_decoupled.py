@@ -338,3 +338,39 @@ def test_station_free_motion_map_of_the_decoupled_tag_is_eq_13_where_classical_i
     assert check.max_difference_to_implemented < 2e-3
     assert check.max_difference_to_analysis < 1e-2
     assert abs(check.finite_difference_leading_pole) < 0.7       # stable (classical: > 1.05)
+
+
+def test_scenario_validation_names_the_decoupled_fields():
+    from pathlib import Path
+    from hybrid_systems.errors import ScenarioError
+    from hybrid_systems.scenario import load_scenario
+
+    path = Path(__file__).resolve().parents[1] / "scenarios" / "fig5_designed.yaml"
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path, "fig5_designed", scenario_text=(
+            "{controller: !DecoupledHybridController {period_s: 0.04, "
+            "force_pseudo_inverse: {damping: -1.0}, velocity_feedback_linear: [0, 0, -2]}}"))
+    text = str(info.value)
+    assert "controller.force_pseudo_inverse.damping" in text
+    assert "controller.velocity_feedback_linear[2]" in text
+    s = load_scenario(path, "fig5_designed",
+                      scenario_text="{controller: !DecoupledHybridController {period_s: 0.04}}")[0]
+    assert isinstance(s.controller, cfg.DecoupledHybridController)
+
+
+def test_resolve_designs_the_decoupled_force_row_with_the_1d_rule():
+    """Equal T_VR: the designed D of a decoupled Fig. 5 scenario is the 1-D sampled design
+    (163.42 N s/m, as the modified scheme's: A = T in both)."""
+    from pathlib import Path
+    from hybrid_systems.resolve import resolve_scenario
+    from hybrid_systems.scenario import load_scenario
+
+    path = Path(__file__).resolve().parents[1] / "scenarios" / "fig5_designed.yaml"
+    s = load_scenario(path, "fig5_designed",
+                      scenario_text="{controller: !DecoupledHybridController {period_s: 0.04}}")[0]
+    r = resolve_scenario(s, path.parent)
+    assert r.variant == "decoupled"
+    D = r.scenario.controller.damping_N_s_per_m[2]
+    assert D == pytest.approx(discrete_damping_for_ratio_1d(K_E,
+                                                           T, 1.0, 0.0, TS), rel=1e-9)
+    assert D == pytest.approx(163.419, abs=1e-3)
