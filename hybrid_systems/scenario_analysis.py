@@ -51,6 +51,9 @@ def scenario_kinematics(scenario):
 
 
 def _variant(controller):
+    """The free-motion variant: the decoupled law's free motion is the modified one's
+    (eq. 13, docs/decoupled_controller.md section 4); its contact loop keeps
+    ``resolved.variant`` ("decoupled")."""
     return "classical" if isinstance(controller, cfg.ClassicalHybridController) else "modified"
 
 
