@@ -210,6 +210,22 @@ def _free_gains(controller, setting):
     return gains
 
 
+def _force_inverse_conditioning(J, out):
+    """sigma = |J_f N_p| (z force row) and the coupling c over the postures (docs section 5)."""
+    from hybrid_systems.analysis.full_loop import coupling
+    from hybrid_systems.control.decoupled import position_null_space_projector
+    sigma = np.array([np.linalg.norm(Ji[5] @ position_null_space_projector(Ji[:5])) for Ji in J])
+    c = coupling(J, force_directions=["z"], task_directions=list(cfg.DIRECTION_NAMES))[:, 0, 0]
+    stats = {"sigma_min_m": float(sigma.min()), "sigma_p1_m": float(np.percentile(sigma, 1)),
+             "sigma_median_m": float(np.median(sigma)),
+             "fraction_below_force_pinv_threshold": float(np.mean(
+                 sigma < cfg.DecoupledHybridController().force_pseudo_inverse
+                 .manipulability_threshold)),
+             "coupling_median": float(np.median(c)), "coupling_max": float(c.max())}
+    print(stats, flush=True)
+    (Path(out) / "free_conditioning.json").write_text(json.dumps(stats, indent=2))
+
+
 def free_motion(out, count=10000, seed=0):
     from hybrid_systems.analysis.linearization import max_real_part, sampled_spectral_radius
     from hybrid_systems.analysis.plant_kinematics import plant_kinematics
@@ -218,6 +234,7 @@ def free_motion(out, count=10000, seed=0):
     q = kin.random_postures(count, seed=seed)
     J = kin.tcp_jacobian(q)
     selection = np.array([0, 0, 0, 0, 0, 1.0])
+    _force_inverse_conditioning(J, out)
     rows = []
     for setting, T in SETTINGS.items():
         T = np.asarray(T)
