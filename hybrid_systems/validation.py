@@ -243,6 +243,9 @@ def validate_scenario(scenario: "Scenario", *,
                  low=0.0)
         c.number("controller.force_pseudo_inverse.manipulability_threshold",
                  ctl.force_pseudo_inverse.manipulability_threshold, low=0.0)
+        c.choice("controller.position_inverse", ctl.position_inverse, ["joint", "gain_weighted"])
+        c.number("controller.cartesian_position_gain_per_s", ctl.cartesian_position_gain_per_s,
+                 low=0.0, low_open=True, allow_none=True)
 
     sw = scenario.contact_switch
     for i, d in enumerate(sw.directions):

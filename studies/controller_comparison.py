@@ -48,7 +48,11 @@ import assembly_study  # noqa: E402  (the peg-in-hole scenarios and their gains)
 from hybrid_systems import config as cfg  # noqa: E402
 from hybrid_systems.schema.common import UNEQUAL_T_VR_SPREAD_S  # noqa: E402
 
-CONTROLLERS = ("modified", "classical", "decoupled", "admittance", "impedance")
+CONTROLLERS = ("modified", "classical", "decoupled", "admittance", "impedance",
+               "decoupled_weighted")
+#: The decoupled law with the gain-weighted position part (position_inverse: gain_weighted,
+#: k_bar the geometric mean of K_P; docs/decoupled_controller.md section 8).
+WEIGHTED = "decoupled_weighted"
 SETTINGS = {"equal": (0.03,) * 7, "unequal": tuple(UNEQUAL_T_VR_SPREAD_S)}
 FIG5 = ROOT / "scenarios" / "fig5_designed.yaml"
 SPRING = ROOT / "scenarios" / "assembly_guided_spring_compliance.yaml"
@@ -76,10 +80,13 @@ FIGURES = ROOT / "docs" / "figures" / "controller_comparison"
 
 def _hybrid_config(kind, template):
     """A hybrid config of ``kind`` with the fields of ``template`` (a hybrid config) copied."""
-    cls = HYBRID[kind]
+    cls = HYBRID["decoupled" if kind == WEIGHTED else kind]
     shared = {f: copy.deepcopy(getattr(template, f)) for f in cls.__dataclass_fields__
               if hasattr(template, f)}
-    return cls(**shared)
+    config = cls(**shared)
+    if kind == WEIGHTED:
+        config.position_inverse = "gain_weighted"
+    return config
 
 
 def _equivalent_time_constant(scenario, T):
@@ -103,7 +110,7 @@ def fig5_scenario(controller, setting, k_scale=1.0, t_scale=1.0):
     (K_e of the nominal spring, T_VR of ``setting``) and the truth scaled."""
     from hybrid_systems.scenario import load_scenario
     T_est = np.asarray(SETTINGS[setting])
-    if controller in HYBRID:
+    if controller in HYBRID or controller == WEIGHTED:
         s = load_scenario(FIG5, "fig5_designed")[0]
         s.controller = _hybrid_config(controller, s.controller)
         s.gain_design.time_constants_estimate_s = [float(v) for v in T_est]
@@ -123,11 +130,11 @@ def fig5_scenario(controller, setting, k_scale=1.0, t_scale=1.0):
 
 
 def peg_scenario(controller, setting, clearance_mm, offset_mm, tilt_rad, study):
-    base = "modified" if controller == "decoupled" else controller
+    base = "modified" if controller in ("decoupled", WEIGHTED) else controller
     s, name = assembly_study._scenario(dict(study=study, controller=base, clearance_mm=clearance_mm,
                                             offset_mm=offset_mm, tilt_rad=tilt_rad))
-    if controller == "decoupled":
-        s.controller = _hybrid_config("decoupled", s.controller)
+    if controller in ("decoupled", WEIGHTED):
+        s.controller = _hybrid_config(controller, s.controller)
     s.velocity_loop.time_constants_s = list(SETTINGS[setting])
     return s, f"{name.replace(base, controller, 1)}_{setting}"
 
@@ -152,6 +159,12 @@ def _law_feedback(controller, J, selection, T, gains):
             return law(jacobian=J, pose_error=x_e, force_measured=zeros_m, force_desired=zeros_m,
                        joint_velocity=v, selection=selection, position_gain=gains["kp"],
                        damping=gains["D"], validate=False)
+        if controller == WEIGHTED:
+            return decoupled_velocity_command(
+                jacobian=J, pose_error=x_e, force_measured=zeros_m, force_desired=zeros_m,
+                joint_velocity=v, selection=selection, position_gain=gains["kp"],
+                damping=gains["D"], cartesian_gain=float(np.exp(np.mean(np.log(gains["kp"])))),
+                validate=False)
         if controller == "classical":
             return laws.classical_velocity_command(
                 jacobian=J, pose_error=x_e, force_measured=zeros_m, force_desired=zeros_m,
@@ -201,7 +214,7 @@ def _free_gains(controller, setting):
     rows = [cfg.DIRECTION_NAMES.index(d) for d in ctl.task_directions]
     full = lambda ang, lin: np.concatenate([ang, lin])[rows]   # noqa: E731
     gains = {"kp": np.asarray(r.position_gain_per_s), "T_law": r.time_constants_assumed_s}
-    if controller in HYBRID:
+    if controller in HYBRID or controller == WEIGHTED:
         gains["D"] = full(ctl.damping_N_m_s_per_rad, ctl.damping_N_s_per_m)
     else:
         gains.update(M=full(ctl.inertia_kg_m2, ctl.mass_kg),
@@ -226,7 +239,7 @@ def _force_inverse_conditioning(J, out):
     (Path(out) / "free_conditioning.json").write_text(json.dumps(stats, indent=2))
 
 
-def free_motion(out, count=10000, seed=0):
+def free_motion(out, count=10000, seed=0, controllers=CONTROLLERS):
     from hybrid_systems.analysis.linearization import max_real_part, sampled_spectral_radius
     from hybrid_systems.analysis.plant_kinematics import plant_kinematics
     from hybrid_systems.serial_arm import yumi_right_arm_config
@@ -238,7 +251,7 @@ def free_motion(out, count=10000, seed=0):
     rows = []
     for setting, T in SETTINGS.items():
         T = np.asarray(T)
-        for controller in CONTROLLERS:
+        for controller in controllers:
             gains = _free_gains(controller, setting)
             L = np.stack([_law_feedback(controller, Ji, selection, T, gains) for Ji in J])
             re_s, abs_z = _spectra(L, T, TS_FIG5, structural=2)
@@ -255,7 +268,13 @@ def free_motion(out, count=10000, seed=0):
                     np.abs(analytic - re_s).max(), np.abs(analytic_z - abs_z).max()))
             print(row, flush=True)
             rows.append(row)
-    pd.DataFrame(rows).to_csv(Path(out) / "free.csv", index=False)
+    path = Path(out) / "free.csv"
+    table = pd.DataFrame(rows)
+    if path.is_file() and set(controllers) != set(CONTROLLERS):
+        # A partial run (--controllers) replaces only its own rows.
+        old = pd.read_csv(path)
+        table = pd.concat([old[~old.controller.isin(controllers)], table])
+    table.to_csv(path, index=False)
 
 
 # --------------------------------------------------------------------------
@@ -305,7 +324,7 @@ def _designed_pole(controller, resolved):
     """|z| max and rate of the loop the design promises (its 1-D model at its design)."""
     from hybrid_systems.control import compliance_laws as cl
     d = resolved.design
-    if controller in HYBRID:
+    if controller in HYBRID or controller == WEIGHTED:
         rho = float(np.abs(d.discrete_poles).max())
     else:
         M = float(d.mass_kg[0])
@@ -399,9 +418,9 @@ def run_point(args):
         return dict(point, status="error", reason=f"{type(exc).__name__}: {exc}")
 
 
-def _points(part):
+def _points(part, controllers=CONTROLLERS):
     for setting in SETTINGS:
-        for controller in CONTROLLERS:
+        for controller in controllers:
             base = dict(part=part, controller=controller, setting=setting)
             if part == "fig5":
                 yield base
@@ -419,12 +438,16 @@ def _points(part):
                                    tilt_rad=tilt)
 
 
-def simulate(part, out, workers):
-    points = list(_points(part))
+def simulate(part, out, workers, controllers=CONTROLLERS):
+    points = list(_points(part, controllers))
     with ProcessPoolExecutor(max_workers=workers) as pool:
         rows = list(pool.map(run_point, [(p, out) for p in points]))
     table = pd.DataFrame(rows)
-    table.to_csv(Path(out) / f"{part}.csv", index=False)
+    path = Path(out) / f"{part}.csv"
+    if path.is_file() and set(controllers) != set(CONTROLLERS):
+        old = pd.read_csv(path)
+        table = pd.concat([old[~old.controller.isin(controllers)], table])
+    table.to_csv(path, index=False)
     print(f"{part}: {len(rows)} points, {int((table.status == 'ok').sum())} ok", flush=True)
 
 
@@ -572,18 +595,20 @@ def main(argv=None):
     parser.add_argument("--out", required=True)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--postures", type=int, default=10000)
+    parser.add_argument("--controllers", nargs="+", choices=CONTROLLERS, default=list(CONTROLLERS),
+                        help="run only these controllers (their rows replace the old ones)")
     args = parser.parse_args(argv)
     Path(args.out).mkdir(parents=True, exist_ok=True)
     for part in args.parts:
         if part == "free":
-            free_motion(args.out, count=args.postures)
+            free_motion(args.out, count=args.postures, controllers=args.controllers)
         elif part == "report":
             print("\n".join(table_rows(args.out)))
             print()
             print("\n".join(goal_check(args.out)))
             plots(args.out)
         else:
-            simulate(part, args.out, args.workers)
+            simulate(part, args.out, args.workers, args.controllers)
 
 
 if __name__ == "__main__":

@@ -374,3 +374,60 @@ def test_resolve_designs_the_decoupled_force_row_with_the_1d_rule():
     assert D == pytest.approx(discrete_damping_for_ratio_1d(K_E,
                                                            T, 1.0, 0.0, TS), rel=1e-9)
     assert D == pytest.approx(163.419, abs=1e-3)
+
+
+# ------------------------------------------------------------------ gain-weighted position part
+
+
+def test_gain_weighted_position_part_is_isotropic_and_reduces_to_the_joint_one():
+    rng = np.random.default_rng(12)
+    case = _random_case(rng)
+    J = case["jacobian"]
+    x_e = case["pose_error"]
+    args = dict(case, force_measured=case["force_desired"], selection=SEL_Z)
+    u = decoupled_velocity_command(**args, cartesian_gain=7.0)
+    # S_perp J q'_r = k_bar x_e (by hand: W J_p^T (J_p W J_p^T)^-1 k_bar x_e).
+    np.testing.assert_allclose(J[:5] @ u, 7.0 * x_e[:5], rtol=1e-10, atol=1e-12)
+    W = case["position_gain"]
+    by_hand = (W[:, None] * J[:5].T) @ np.linalg.solve((J[:5] * W) @ J[:5].T, 7.0 * x_e[:5])
+    np.testing.assert_allclose(u, by_hand, rtol=1e-10, atol=1e-12)
+    # Equal K_P = k: k_bar = k gives the joint position part, i.e. the modified law.
+    equal = dict(args, position_gain=np.full(7, 7.0))
+    np.testing.assert_allclose(decoupled_velocity_command(**equal, cartesian_gain=7.0),
+                               decoupled_velocity_command(**equal), rtol=1e-10, atol=1e-13)
+    # The force correction still moves no position row.
+    full = dict(case, selection=SEL_Z)
+    du = decoupled_velocity_command(**full, cartesian_gain=7.0) - u
+    assert np.abs(J[:5] @ du).max() < 1e-12
+
+
+def test_gain_weighted_free_motion_is_a_mechanical_system(yumi):
+    """K_P^-1 G_w = k_bar J_p^T (J_p K_P J_p^T)^-1 J_p is symmetric PSD, so the free-motion
+    loop is stable at every posture; checked on 500 random YuMi postures, unequal spread."""
+    kin, _ = yumi
+    t = np.array(UNEQUAL_T_VR_SPREAD_S)
+    kp = 0.25 / t
+    k_bar = float(np.exp(np.mean(np.log(kp))))
+    assert k_bar == pytest.approx(0.25 / T, rel=1e-12)       # the spread is geometric about T
+    for J in kin.tcp_jacobian(kin.random_postures(500, seed=4)):
+        G = np.column_stack([decoupled_velocity_command(
+            jacobian=J, pose_error=-J @ e, force_measured=np.zeros(6), force_desired=np.zeros(6),
+            joint_velocity=np.zeros(7), selection=SEL_Z, position_gain=kp,
+            damping=np.full(6, 100.0), cartesian_gain=k_bar) for e in np.eye(7)]) * -1.0
+        S = G / kp[:, None]
+        assert np.allclose(S, S.T, atol=1e-9 * np.abs(S).max())
+        assert np.linalg.eigvalsh(0.5 * (S + S.T)).min() > -1e-9 * np.abs(S).max()
+        A = np.block([[np.zeros((7, 7)), np.eye(7)], [-G / t[:, None], -np.diag(1.0 / t)]])
+        s = np.sort_complex(np.linalg.eigvals(A))
+        assert s.real.max() < 1e-6                              # structural zeros only
+        assert np.sort(s.real)[-3] < -1.0                       # the rest strictly stable
+
+
+def test_gain_weighted_config_is_validated():
+    from pathlib import Path
+    from hybrid_systems.errors import ScenarioError
+    from hybrid_systems.scenario import load_scenario
+    path = Path(__file__).resolve().parents[1] / "scenarios" / "fig5_designed.yaml"
+    with pytest.raises(ScenarioError, match="controller.position_inverse"):
+        load_scenario(path, "fig5_designed", scenario_text=(
+            "{controller: !DecoupledHybridController {period_s: 0.04, position_inverse: cartesian}}"))

@@ -52,11 +52,13 @@ from hybrid_systems.control.pinv import (_EPS, _fast_factors, _pinv_apply, _spli
                                          damped_pinv_svd)
 from hybrid_systems.control.systems import TaskVelocityControllerBase, _spatial_values
 from hybrid_systems.control.switch_reference import _check_positive
+from hybrid_systems.errors import ConfigError
 
 __all__ = [
     "position_null_space_projector",
     "decoupled_force_inverse",
     "decoupled_velocity_command",
+    "gain_weighted_position_command",
     "DecoupledForceMotionController",
 ]
 
@@ -92,12 +94,29 @@ def decoupled_force_inverse(J_force, J_position, damping=0.0, manipulability_thr
     return result.pinv, result
 
 
+def gain_weighted_position_command(J_position, weights, cartesian_gain, pose_error,
+                                   reference_velocity=None, pinv_damping=0.0,
+                                   manipulability_threshold=0.0):
+    """k_bar W^(1/2) (J_p W^(1/2))^+ x_e,p  [+ W^(1/2) (J_p W^(1/2))^+ x'_d,p], W = diag(weights).
+
+    For J_p of full row rank and no damping it is ``W J_p^T (J_p W J_p^T)^-1`` applied to
+    k_bar x_e, so ``J_p q'_r = k_bar x_e`` (docs/decoupled_controller.md section 8).
+    """
+    root = np.sqrt(np.asarray(weights, dtype=float))
+    inverse = damped_pinv_svd(J_position * root, pinv_damping, manipulability_threshold).pinv
+    target = float(cartesian_gain) * np.asarray(pose_error, dtype=float)
+    if reference_velocity is not None:
+        target = target + np.asarray(reference_velocity, dtype=float)
+    return root * (inverse @ target)
+
+
 def decoupled_velocity_command(*, jacobian, pose_error, force_measured, force_desired,
                                joint_velocity, selection, position_gain, damping,
                                velocity_feedback=None, null_space_vector=None,
                                reference_velocity=None, deadband=None, pinv_damping=0.0,
                                manipulability_threshold=0.0, force_pinv_damping=0.0,
-                               force_manipulability_threshold=0.0, validate=True):
+                               force_manipulability_threshold=0.0, cartesian_gain=None,
+                               validate=True):
     """The decoupled hybrid law (module docstring):
 
         q'_r = K_P (S_perp J)^+ x_e + (S J N_p)^+ (D^-1 (f_d - f_ext) - P J q')
@@ -105,7 +124,10 @@ def decoupled_velocity_command(*, jacobian, pose_error, force_measured, force_de
 
     Arguments as :func:`laws.modified_velocity_command`, plus
     ``force_pinv_damping`` and ``force_manipulability_threshold`` of the
-    damped (J_f N_p)^+. Returns q'_r (n,).
+    damped (J_f N_p)^+, and ``cartesian_gain``: None (the position part above)
+    or k_bar of the gain-weighted position part
+    ``k_bar K_P^(1/2) (S_perp J K_P^(1/2))^+ x_e`` (:func:`gain_weighted_position_command`).
+    Returns q'_r (n,).
     """
     J = np.asarray(jacobian, dtype=float)
     if validate:
@@ -113,6 +135,12 @@ def decoupled_velocity_command(*, jacobian, pose_error, force_measured, force_de
                                   selection, position_gain, damping, velocity_feedback,
                                   null_space_vector, reference_velocity, deadband)
     split = _split_rows(selection)
+    if cartesian_gain is not None:
+        return _weighted_command(J, split, pose_error, force_measured, force_desired,
+                                 joint_velocity, position_gain, damping, velocity_feedback,
+                                 null_space_vector, reference_velocity, deadband, pinv_damping,
+                                 manipulability_threshold, force_pinv_damping,
+                                 force_manipulability_threshold, cartesian_gain)
     if not (split.force_count and split.position_count):
         # N_p = I (no position row) or no force term: the modified law itself.
         return laws.modified_velocity_command(
@@ -141,6 +169,48 @@ def decoupled_velocity_command(*, jacobian, pose_error, force_measured, force_de
     force_inverse, _ = decoupled_force_inverse(J_f, J_p, force_pinv_damping,
                                                force_manipulability_threshold)
     q_r = q_r + force_inverse @ cart_velocity[split.force_pick]
+    if null_space_vector is not None:
+        zeta = np.asarray(null_space_vector, dtype=float)
+        J_pinv = damped_pinv_svd(J, pinv_damping, manipulability_threshold).pinv
+        q_r = q_r + (zeta - J_pinv @ (J @ zeta))
+    return q_r
+
+
+def _force_correction(J, split, force_measured, force_desired, joint_velocity, damping,
+                      velocity_feedback, deadband, force_pinv_damping,
+                      force_manipulability_threshold):
+    """(J_f N_p)^+ (D^-1 (f_d - d(f)) - P J q')_f (n,)."""
+    f = np.asarray(force_measured, dtype=float)
+    if deadband is not None:
+        f = laws._deadband_rows(f, deadband, split.force)
+    cart_velocity = laws._solve_damping(damping, np.asarray(force_desired, dtype=float) - f)
+    if velocity_feedback is not None:
+        cart_velocity = cart_velocity - laws._apply_matrix(
+            velocity_feedback, J @ np.asarray(joint_velocity, dtype=float))
+    force_inverse, _ = decoupled_force_inverse(J[split.force_pick], J[split.position_pick],
+                                               force_pinv_damping,
+                                               force_manipulability_threshold)
+    return force_inverse @ cart_velocity[split.force_pick]
+
+
+def _weighted_command(J, split, pose_error, force_measured, force_desired, joint_velocity,
+                      position_gain, damping, velocity_feedback, null_space_vector,
+                      reference_velocity, deadband, pinv_damping, manipulability_threshold,
+                      force_pinv_damping, force_manipulability_threshold, cartesian_gain):
+    """The law with the gain-weighted position part (every selection, free motion too)."""
+    n = J.shape[1]
+    q_r = np.zeros(n)
+    if split.position_count:
+        pick = split.position_pick
+        q_r = gain_weighted_position_command(
+            J[pick], position_gain, cartesian_gain, np.asarray(pose_error, dtype=float)[pick],
+            None if reference_velocity is None
+            else np.asarray(reference_velocity, dtype=float)[pick],
+            pinv_damping, manipulability_threshold)
+    if split.force_count:
+        q_r = q_r + _force_correction(J, split, force_measured, force_desired, joint_velocity,
+                                      damping, velocity_feedback, deadband, force_pinv_damping,
+                                      force_manipulability_threshold)
     if null_space_vector is not None:
         zeta = np.asarray(null_space_vector, dtype=float)
         J_pinv = damped_pinv_svd(J, pinv_damping, manipulability_threshold).pinv
@@ -201,6 +271,16 @@ class DecoupledForceMotionController(TaskVelocityControllerBase):
                         allow_zero=True)
         self._force_pinv_damping = float(force_pinv.damping)
         self._force_pinv_threshold = float(force_pinv.manipulability_threshold)
+        self._cartesian_gain = None
+        if config.position_inverse == "gain_weighted":
+            k_bar = config.cartesian_position_gain_per_s
+            if k_bar is None:
+                k_bar = float(np.exp(np.mean(np.log(self._kp))))   # geometric mean of K_P
+            _check_positive(k_bar, "controller.cartesian_position_gain_per_s")
+            self._cartesian_gain = float(k_bar)
+        elif config.position_inverse != "joint":
+            raise ConfigError("unknown position inverse", field="controller.position_inverse",
+                              value=config.position_inverse, allowed=["joint", "gain_weighted"])
         self._init_common(config, q_rest)
         if not np.any(self._deadband > 0):
             self._deadband = None
@@ -223,7 +303,8 @@ class DecoupledForceMotionController(TaskVelocityControllerBase):
             reference_velocity=ff, deadband=self._deadband, pinv_damping=self._pinv_damping,
             manipulability_threshold=self._pinv_threshold,
             force_pinv_damping=self._force_pinv_damping,
-            force_manipulability_threshold=self._force_pinv_threshold, validate=False)
+            force_manipulability_threshold=self._force_pinv_threshold,
+            cartesian_gain=self._cartesian_gain, validate=False)
 
     def _update(self, context, discrete_state):
         command = self.compute_command(*self._inputs(context))

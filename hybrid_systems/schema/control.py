@@ -202,6 +202,14 @@ class DecoupledHybridController(ControllerBase):
     force_pseudo_inverse: PseudoInverseConfig = field(
         default_factory=lambda: PseudoInverseConfig(damping=0.02,
                                                     manipulability_threshold=0.02))
+    # The position part's inverse: "joint" (default, the modified scheme's
+    # K_P (S_perp J)^+) or "gain_weighted": k_bar W^(1/2) (S_perp J W^(1/2))^+ with
+    # W = K_P, so that S_perp J q'_r = k_bar x_e (an isotropic Cartesian position loop
+    # whatever the spread of K_P; still stable at every posture,
+    # docs/decoupled_controller.md section 8).
+    position_inverse: str = "joint"
+    # k_bar of "gain_weighted", 1/s (> 0). None: the geometric mean of K_P.
+    cartesian_position_gain_per_s: Optional[float] = None
 
 
 
