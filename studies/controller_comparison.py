@@ -520,6 +520,10 @@ def table_rows(out):
                       if peg is not None else ["-", "-"])
             if robust is not None:
                 sub = robust[(robust.setting == setting) & (robust.controller == c)]
+                if sub.empty:
+                    cells.append("not run")
+                    lines.append("| " + " | ".join(cells) + " |")
+                    continue
                 if fig5 is not None:
                     sub = pd.concat([sub, fig5[(fig5.setting == setting)
                                                & (fig5.controller == c)]])
