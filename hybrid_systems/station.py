@@ -219,6 +219,8 @@ def _AddController(b: _Build):
         from hybrid_systems.control.fmu_controller import MakeFmuController
         factory = MakeFmuController(switch_config=s.contact_switch,
                                     fmi_version=s.controller.implementation.fmi_version)
+    elif isinstance(s.controller, cfg.DecoupledHybridController):
+        from hybrid_systems.control.decoupled import DecoupledForceMotionController as factory
     parts = AddHybridController(
         builder=b.builder, plant=b.plant, model_instance=b.robot,
         controller_config=s.controller, switch_config=s.contact_switch,
@@ -252,6 +254,8 @@ def _AddTaskController(b: _Build):
         # The controller FMU; the task sets its selection and f_d (no switch of its own).
         from hybrid_systems.control.fmu_controller import MakeFmuController
         make = MakeFmuController(fmi_version=s.controller.implementation.fmi_version)
+    elif isinstance(s.controller, cfg.DecoupledHybridController):
+        from hybrid_systems.control.decoupled import DecoupledForceMotionController as make
     else:
         from hybrid_systems.control.systems import HybridForceMotionController as make
     controller = b.builder.AddNamedSystem("controller", make(
