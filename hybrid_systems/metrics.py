@@ -9,7 +9,8 @@ import math
 
 import numpy as np
 
-__all__ = ["compute_metrics", "count_contact_onsets", "settling_time", "METRIC_DOCS",
+__all__ = ["compute_metrics", "count_contact_onsets", "settling_time", "settling_time_where",
+           "METRIC_DOCS",
            "NULL_REASONS", "contact_force_magnitude"]
 
 #: Definitions of the metrics in metrics.json.
@@ -28,18 +29,23 @@ METRIC_DOCS = {
     "contact_dropouts": "every rising crossing of contact_threshold_N, however short the gap",
     "contact_threshold_N": "force above which the tool counts as in contact for contact_onsets",
     "switch_time_s": "first time the switched direction is in force control (NaN: never)",
-    "force_settling_time_s": "first time after which |f - f_d| <= force_deadband_N + "
-                             "settle_band_N holds to the end of the run: f the sensor force "
-                             "in the switched direction (on the controller's sample grid with "
-                             "the default logging.measured_force), f_d the force reference "
+    "force_settling_time_s": "first time after which, to the end of the run, the switched "
+                             "direction is in force control (mode), |f - f_d| <= "
+                             "force_deadband_N + settle_band_N, and the tool is in contact "
+                             "(|contact force| > contact_threshold_N) whenever |f_d| is outside "
+                             "that band (a force only contact can give): f the sensor force in "
+                             "the switched direction (on the controller's sample grid with the "
+                             "default logging.measured_force), f_d the force reference "
                              "(force_ref_z_N); the deadband is the controller's, within which "
                              "it does not act. Independent of the run's length once settled. "
-                             "null (see null_reasons) when the run failed, never touched, or "
-                             "is outside the band at its end",
+                             "null (see null_reasons) when the run failed, never touched, ends "
+                             "in position control (a fallback is not a settled force), ends "
+                             "out of contact with f_d != 0, or ends outside the band",
     "force_settling_band_N": "the band of force_settling_time_s: force_deadband_N + settle_band_N",
     "force_settling_to_final_time_s": "first time after which |f - final_force_N| <= "
-                                      "settle_band_N holds to the end: settling to the run's "
-                                      "own last value (the former force_settling_time_s); it "
+                                      "settle_band_N holds to the end, in force control and "
+                                      "(for a final force outside the band of 0) in contact "
+                                      "as above: settling to the run's own last value; it "
                                       "depends on the run's length. null as above",
     "null_reasons": "for every metric that is null: why it is not defined",
     "max_position_deviation_m": "max |tcp - tcp_ref| over the run in the translational "
@@ -94,6 +100,34 @@ def count_contact_onsets(force_magnitude, threshold, time=None, min_separation_s
     return count
 
 
+def settling_time_where(time, settled):
+    """First time after which ``settled`` (bool per sample) holds to the end (NaN if
+    it does not hold at the last sample)."""
+    time = np.asarray(time)
+    settled = np.asarray(settled, dtype=bool)
+    if not settled.size or not settled[-1]:
+        return math.nan
+    outside = np.nonzero(~settled)[0]
+    return float(time[outside[-1] + 1]) if outside.size else float(time[0])
+
+
+def _regulated(in_force, in_contact, target, band):
+    """Samples where a force can count as settled: in force control, and in contact
+    unless the target is within the band of 0 (a zero force needs no contact)."""
+    return in_force & (in_contact | (np.abs(target) <= band))
+
+
+def _end_reason(in_force, in_contact, target, band, in_band):
+    """Why a settling time is null at the run's end (None: it is not null for this)."""
+    if not in_force[-1]:
+        return NULL_REASONS["not_in_force_control"]
+    if not in_contact[-1] and abs(target[-1]) > band:
+        return NULL_REASONS["no_contact_at_end"]
+    if not in_band[-1]:
+        return NULL_REASONS["not_settled"]
+    return None
+
+
 def settling_time(time, signal, final, band):
     """First time after which |signal - final| <= band holds to the end (NaN if never)."""
     time = np.asarray(time)
@@ -110,6 +144,11 @@ NULL_REASONS = {
               "unphysical run",
     "no_contact": "the tool never touched the environment (contact_onsets = 0)",
     "not_settled": "the force is outside the band at the end of the run",
+    "not_in_force_control": "the switched direction is in position control at the end of the "
+                            "run (e.g. the contact switch fell back after losing contact): a "
+                            "force that is not regulated has not settled",
+    "no_contact_at_end": "the tool is out of contact at the end of the run while f_d is "
+                         "outside the band of 0: the force it asks for was not reached",
     "no_switch": "the switched direction never went to force control",
     "no_controlled_force": "no contact force after the switch to force control",
     "no_position_axes": "no translational direction stays position-controlled",
@@ -168,21 +207,27 @@ def compute_metrics(signals, *, switched_axis="z", position_axes=("x", "y"),
     out["final_force_N"] = final
     band = force_deadband_N + settle_band_N
     out["force_settling_band_N"] = band
-    settle = settling_time(t, f - fd, 0.0, band) if f.size else math.nan
-    settle_final = settling_time(t, f, final, settle_band_N) if f.size else math.nan
+    in_force = mode > 0.5
+    in_contact = fc_mag > contact_threshold_N
     if failed:
         why = NULL_REASONS["failed"]
     elif out["contact_onsets"] == 0:
         why = NULL_REASONS["no_contact"]
     else:
         why = None
-    for key, value in (("force_settling_time_s", settle),
-                       ("force_settling_to_final_time_s", settle_final)):
-        if why is None and not math.isfinite(value):
-            reasons[key] = NULL_REASONS["not_settled"]
+    for key, target, width in (("force_settling_time_s", fd, band),
+                               ("force_settling_to_final_time_s", np.full_like(f, final),
+                                settle_band_N)):
+        value = math.nan
+        if why is None and f.size:
+            in_band = np.abs(f - target) <= width
+            value = settling_time_where(
+                t, in_band & _regulated(in_force, in_contact, target, width))
+            if not math.isfinite(value):
+                reasons[key] = _end_reason(in_force, in_contact, target, width, in_band) or \
+                    NULL_REASONS["not_settled"]
         elif why is not None:
             reasons[key] = why
-            value = math.nan
         out[key] = value
     if failed:
         out["final_force_N"] = math.nan

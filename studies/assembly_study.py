@@ -121,7 +121,8 @@ def _run_point(point, out):
         for key in ("success", "reason", "task_phase", "task_jam_reason", "insertion_time_s",
                     "peak_contact_force_N", "rms_contact_force_N", "impact_force_N",
                     "peak_lateral_force_N", "peak_torque_N_m", "jam_time_s", "max_depth_m",
-                    "peak_wall_penetration_m", "contact_model"):
+                    "peak_wall_penetration_m", "contact_model", "final_lateral_error_m",
+                    "final_depth_m", "depth_reached_time_s", "first_contact_time_s"):
             row[key] = a.get(key)
     else:
         sig = result.signals
@@ -142,6 +143,9 @@ def _cell(row):
         text = f"ok {row['insertion_time_s']:.2f} s, {row['peak_contact_force_N']:.1f} N"
     else:
         why = row.get("task_jam_reason") if isinstance(row.get("task_jam_reason"), str) else None
+        if why is None and isinstance(row.get("reason"), str):
+            # The task ended done but the real geometry says otherwise: its first reason.
+            why = row["reason"].split(";")[0].split(":")[0].split(" (")[0]
         text = f"**fail** ({why or row['task_phase']}), {row['peak_contact_force_N']:.1f} N"
     if isinstance(row.get("health_failed"), str) and row["health_failed"]:
         text += f" [health: {row['health_failed']}]"

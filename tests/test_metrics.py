@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from hybrid_systems.metrics import (NULL_REASONS, compute_metrics, count_contact_onsets,
-                                    settling_time)
+                                    settling_time, settling_time_where)
 
 
 def _frame(t, force, contact=None, mode=None, dev=0.0):
@@ -106,3 +106,59 @@ def test_settling_is_null_without_contact_and_for_a_failed_run():
     assert m["null_reasons"]["force_settling_time_s"] == NULL_REASONS["failed"]
     # Every null metric has its reason.
     assert set(m["null_reasons"]) == {k for k, v in m.items() if v is None}
+
+
+# --------------------------------------------------------------------------
+# Settling only while the force is regulated (issue 19)
+
+def _pull_run():
+    """f_d = +5 N (a pull) on a push-only contact: each touch switches z to force
+    control, the controller backs off, contact is lost, the switch falls back to
+    position control after 0.2 s and the reference presses in again. Six touches;
+    the run ends in position control at 0 N."""
+    t = np.arange(0.0, 3.0 + 1e-9, 0.004)
+    phase = np.mod(t, 0.5)
+    touching = phase < 0.06
+    contact = np.where(touching, -2.0 * np.sin(np.pi * phase / 0.06), 0.0)
+    mode = ((phase >= 0.01) & (phase < 0.26)).astype(float)
+    frame = _frame(t, contact, mode=mode)
+    frame["force_ref_z_N"] = np.where(mode > 0.5, 5.0, 0.0)
+    return frame
+
+
+def test_a_pull_that_falls_back_to_position_control_has_not_settled():
+    m = compute_metrics(_pull_run())
+    assert m["contact_onsets"] == 6
+    assert m["final_force_N"] == pytest.approx(0.0)
+    # |f - force_ref| is 0 from the last fallback at 2.76 s (position control, force_ref
+    # 0): the former definition called that settled.
+    frame = _pull_run()
+    assert settling_time(frame["time_s"], frame["force_z_N"] - frame["force_ref_z_N"], 0.0,
+                         0.1) == pytest.approx(2.76, abs=1e-9)
+    for key in ("force_settling_time_s", "force_settling_to_final_time_s"):
+        assert m[key] is None
+        assert m["null_reasons"][key] == NULL_REASONS["not_in_force_control"]
+
+
+def test_a_push_that_loses_contact_in_force_control_has_not_settled():
+    # f_d = -1 N, in force control to the end, but the tool left the surface at 2 s:
+    # 0 N is not the force asked for.
+    t = np.arange(0.0, 3.0 + 1e-9, 0.004)
+    f = np.where((t >= 0.2) & (t < 2.0), -1.0, 0.0)
+    mode = (t >= 0.24).astype(float)
+    frame = _frame(t, f, mode=mode)
+    frame["force_ref_z_N"] = np.where(mode > 0.5, -1.0, 0.0)
+    m = compute_metrics(frame)
+    assert m["force_settling_time_s"] is None
+    assert m["null_reasons"]["force_settling_time_s"] == NULL_REASONS["no_contact_at_end"]
+    # Still in contact at the end: settled at the first force-control sample in band.
+    frame["force_z_N"] = frame["contact_force_z_N"] = np.where(t >= 0.2, -1.0, 0.0)
+    assert compute_metrics(frame)["force_settling_time_s"] == pytest.approx(0.24, abs=1e-9)
+
+
+def test_settling_time_where_needs_the_last_sample():
+    t = np.linspace(0, 1, 5)
+    assert settling_time_where(t, [False, True, False, True, True]) == pytest.approx(0.75)
+    assert settling_time_where(t, [True] * 5) == 0.0
+    assert math.isnan(settling_time_where(t, [True, True, True, True, False]))
+    assert math.isnan(settling_time_where([], []))
