@@ -359,9 +359,142 @@ def validate_scenario(scenario: "Scenario", *,
     from hybrid_systems.health import validate_health_config
     for path, message in validate_health_config(scenario.health):
         c.add(path, message)
+    _check_repeated_directions(c, scenario)
+    if not c.problems:
+        # Checks across fields, on fields that are valid by themselves.
+        _check_joint_limits(c, scenario)
+        _check_force_reachable(c, scenario)
+        _check_compliant_rows(c, scenario)
     if isinstance(env, cfg.FmuEnvironment) and not c.problems:
         _check_coupling(c, scenario, scenario_dir)
     return c.problems
+
+
+# --------------------------------------------------------------------------
+# Pre-run checks across fields (docs/health.md "Before the run"): each names
+# the cause, not the symptom the run would show.
+
+
+def _check_repeated_directions(c, scenario):
+    """A direction named twice in a list of directions."""
+    lists = [("contact_switch.directions", scenario.contact_switch.directions)]
+    if scenario.task is not None:
+        lists.append(("task.compliant_directions", scenario.task.compliant_directions))
+    if isinstance(scenario.controller, cfg.AdmittanceController):
+        lists.append(("controller.selected_axes", scenario.controller.selected_axes))
+    for path, values in lists:
+        seen = set()
+        for i, d in enumerate(values):
+            if d in seen:
+                c.add(f"{path}[{i}]", f"repeats {d!r} (each direction at most once; got "
+                      f"{list(values)!r})")
+            seen.add(d)
+
+
+def _scenario_postures(scenario):
+    """(dotted path, posture) of every joint posture the scenario gives."""
+    postures = []
+    if isinstance(scenario.robot, SerialArm):
+        postures.append(("robot.home_q", scenario.robot.home_q))
+    if scenario.initial_joint_positions_rad is not None:
+        postures.append(("initial_joint_positions_rad", scenario.initial_joint_positions_rad))
+    ns = scenario.controller.null_space
+    if isinstance(ns, cfg.PostureNullSpace) and ns.q_rest_rad is not None:
+        postures.append(("controller.null_space.q_rest_rad", ns.q_rest_rad))
+    return postures
+
+
+def _check_joint_limits(c, scenario):
+    """Every posture against the arm model's position limits (a start outside a limit
+    is pushed back by the joint-limit constraint at the first step)."""
+    if isinstance(scenario.robot, PlanarArm):
+        return          # the planar arm's revolute joints have no limits
+    from hybrid_systems.resolve import robot_kinematics
+    try:
+        kin = robot_kinematics(scenario.robot)
+    except (ConfigError, RuntimeError, ValueError):
+        return          # the model's own problems are reported at robot.*
+    lower, upper = kin.position_lower_rad, kin.position_upper_rad
+    for path, q in _scenario_postures(scenario):
+        if len(q) != len(lower):
+            continue    # the length is reported by its own check
+        for i, value in enumerate(q):
+            if not (lower[i] <= value <= upper[i]):
+                c.add(f"{path}[{i}]", f"{value!r} rad is outside the position limits of "
+                      f"joint {kin.joint_names[i]!r}, [{lower[i]:.6g}, {upper[i]:.6g}] rad "
+                      f"(the arm model's limits)")
+
+
+def _check_force_reachable(c, scenario):
+    """f_d against what a native environment can give: a contact pushes, never pulls,
+    and the guided spring gives at most K_e x travel before its plate is on the end
+    stop (beyond, the force is the stiff contact's and the loop designed for K_e is
+    not the loop that runs)."""
+    env, sw = scenario.environment, scenario.contact_switch
+    if scenario.task is not None or not isinstance(env, (cfg.GuidedSpring, cfg.Wall)):
+        return
+    normal = np.array([0.0, 0.0, 1.0]) if isinstance(env, cfg.GuidedSpring) else np.asarray(
+        env.normal, dtype=float) / np.linalg.norm(env.normal)
+    for i, (d, f_d) in enumerate(zip(sw.directions, sw.desired_force)):
+        if d not in ("x", "y", "z"):
+            continue
+        n_d = normal["xyz".index(d)]
+        if abs(n_d) < 1.0 - 1e-9 or f_d == 0.0:
+            continue    # only along an axis-aligned contact normal
+        path = f"contact_switch.desired_force[{i}]"
+        if f_d * n_d > 0.0:
+            c.add(path, f"{f_d!r} N pulls the tool away from the {type(env).__name__} "
+                  f"(f_d is the force of the tool ON the environment, and a contact can only "
+                  f"push: give a sign pressing into it, along {-n_d:+g} {d})")
+        elif isinstance(env, cfg.GuidedSpring) and abs(f_d) > env.stiffness_N_per_m * env.travel_m:
+            c.add(path, f"{f_d!r} N is more than the guided spring can give: environment."
+                  f"stiffness_N_per_m x travel_m = {env.stiffness_N_per_m:g} N/m x "
+                  f"{env.travel_m:g} m = {env.stiffness_N_per_m * env.travel_m:g} N before "
+                  f"the plate reaches its end stop")
+
+
+#: Controller kinds whose rows have virtual dynamics sampled at Ts, and the rows
+#: that are compliant outside force control (resolve.controller_variant's names).
+_COMPLIANT_ROWS = {
+    "admittance": lambda ctl: list(ctl.selected_axes),
+    "impedance": lambda ctl: list(ctl.task_directions),
+}
+
+
+def _check_compliant_rows(c, scenario):
+    """The sampled virtual dynamics of every admittance / impedance row in free space
+    (analysis.compliant_rows): unstable at Ts, the law diverges whatever it touches."""
+    from hybrid_systems.resolve import controller_variant
+    kind = controller_variant(scenario.controller)
+    if kind not in _COMPLIANT_ROWS:
+        return
+    # Lazy: the row loops need scipy (expm), only for these controllers.
+    from hybrid_systems.analysis.compliant_rows import controller_rows
+    from hybrid_systems.control.laws import default_position_gain_per_s
+    ctl = scenario.controller
+    T = scenario.velocity_loop.time_constants_s
+    gains = ctl.position_gain_per_s if getattr(ctl, "position_gain_per_s", None) else \
+        default_position_gain_per_s(np.asarray(T, dtype=float))
+    force = list(force_directions(scenario))
+    if scenario.task is not None:
+        force += [d for d in scenario.task.compliant_directions if d not in force]
+    reported = set()
+    for path, row in controller_rows(kind, ctl, force_directions=force,
+                                     compliant_directions=_COMPLIANT_ROWS[kind](ctl),
+                                     time_constants_s=T, position_gain_per_s=gains):
+        if row.stable or path in reported:
+            continue
+        reported.add(path)
+        linear = row.direction in ("x", "y", "z")
+        i = int(path.rsplit("[", 1)[1].rstrip("]"))
+        mass = (ctl.mass_kg if linear else ctl.inertia_kg_m2)[i]
+        damping = (ctl.damping_N_s_per_m if linear else ctl.damping_N_m_s_per_rad)[i]
+        hint = (f"; the natural mass T_VR B = {row.time_constant_s * damping:.4g} makes it the "
+                f"paper's force law" if kind == "impedance" else "")
+        c.add(path, f"{mass!r} makes the sampled {kind} row {row.direction} ({row.mode} row, "
+              f"free space) unstable at controller.period_s = {ctl.period_s:g} s with T_VR = "
+              f"{row.time_constant_s:g} s: largest |z| = {row.spectral_radius:.4g} > 1 "
+              f"with its damping {damping:g} (docs/compliance_controllers.md){hint}")
 
 
 def _check_peg_in_hole(c, scenario):
@@ -390,9 +523,9 @@ def _check_peg_in_hole(c, scenario):
              low=0.0, low_open=True)
     c.number("environment.hunt_crossley_dissipation_s_per_m",
              env.hunt_crossley_dissipation_s_per_m, low=0.0)
-    margin_limit = 0.25 * env.clearance_m if env.clearance_m and env.clearance_m > 0 else None
-    c.number("environment.hydroelastic_margin_m", env.hydroelastic_margin_m, low=0.0,
-             high=margin_limit, high_open=True)
+    c.number("environment.hydroelastic_margin_m", env.hydroelastic_margin_m, low=0.0)
+    if len(c.problems) == before:
+        _check_clearance(c, scenario)
     if len(c.problems) == before:
         # The fixture's sizes against each other (chamfer inside the wall, the
         # funnel shorter than the hole): the layout's own rules.
@@ -401,6 +534,37 @@ def _check_peg_in_hole(c, scenario):
             hole_box_layout(env)
         except ConfigError as exc:
             c.add(exc.field or "environment", str(exc))
+
+
+def _check_clearance(c, scenario):
+    """The clearance against what the contact model can resolve, naming the clearance.
+
+    Hydroelastic: the margin of both geometries must stay below a quarter of the
+    clearance (or the peg touches the walls early). Point contact: the smallest
+    force the task counts as contact sinks the peg ``F / k`` into a wall, which must
+    stay below the clearance_penetration health check's share of the clearance."""
+    env = scenario.environment
+    c_m = env.clearance_m
+    if env.contact_model == "hydroelastic":
+        if env.hydroelastic_margin_m >= 0.25 * c_m:
+            c.add("environment.clearance_m", f"{c_m!r} m is too small for the hydroelastic "
+                  f"margin environment.hydroelastic_margin_m = {env.hydroelastic_margin_m:g} m: "
+                  f"the margin must stay below a quarter of the clearance (else the peg "
+                  f"touches the walls early); give clearance_m > "
+                  f"{4.0 * env.hydroelastic_margin_m:g} m or a margin < {0.25 * c_m:g} m")
+        return
+    if scenario.task is None:
+        return
+    fraction = scenario.health.penetration_fraction_of_clearance
+    force = scenario.task.contact_threshold_N
+    k = env.contact_stiffness_N_per_m
+    if fraction and fraction > 0 and force / k >= fraction * c_m:
+        c.add("environment.clearance_m", f"{c_m!r} m is below what the point contact can "
+              f"resolve: at the task's contact threshold task.contact_threshold_N = "
+              f"{force:g} N the peg already sinks {force / k:g} m into a wall "
+              f"(environment.contact_stiffness_N_per_m = {k:g} N/m), more than "
+              f"health.penetration_fraction_of_clearance = {fraction:g} of the clearance; "
+              f"give clearance_m > {force / (k * fraction):g} m or a stiffer contact")
 
 
 def _check_target_below_funnel(c, env, target_depth_m, path):
