@@ -584,6 +584,10 @@ def resolve_scenario(scenario: cfg.Scenario, scenario_dir=None, *,
     if k is not None:
         resolved.stiffness_estimate_N_per_m = [float(k)] * len(force_directions(scenario))
     if gd is not None:
+        directions = force_directions(scenario)
+        if len(gd.damping_ratio) == 1 and len(directions) > 1:
+            # One damping ratio for every force direction (validation allows it).
+            gd.damping_ratio = list(gd.damping_ratio) * len(directions)
         resolved.design = _design(resolved)
     resolved.damping_per_direction = _per_direction(ctl.damping_N_m_s_per_rad,
                                                     ctl.damping_N_s_per_m)

@@ -225,6 +225,25 @@ def _keep_union_classes(schema, node, base):
     return node
 
 
+def _apply_overrides(scenario, scenario_text, filename, scenario_name):
+    """``scenario`` with the ``--scenario_text`` overrides applied.
+
+    An untagged mapping for a swappable part keeps the base scenario's class
+    (Drake's loader, and the raw check, would take the union's first
+    alternative): it is tagged with the base's class first, then checked
+    against that class and loaded over the base."""
+    tagged = _keep_union_classes(Scenario, _read_raw(data=scenario_text), scenario)
+    problems = []
+    _check_raw(Scenario, tagged, "", problems)
+    if problems:
+        raise ScenarioError(filename=filename, scenario_name=scenario_name, problems=problems)
+    try:
+        return yaml_load_typed(schema=Scenario, data=dump_tagged_yaml(tagged), defaults=scenario)
+    except (RuntimeError, ValueError) as exc:
+        raise ScenarioError(filename=filename, scenario_name=scenario_name,
+                            problems=[Problem("", str(exc))]) from exc
+
+
 def load_scenario(filename: "PathLike", scenario_name: "Optional[str]" = None, *,
                   scenario_text: "Optional[str]" = None, validate: "bool" = True,
                   allow_unstable_coupling: "bool" = False) -> "tuple[Scenario, str, Path]":
@@ -243,6 +262,14 @@ def load_scenario(filename: "PathLike", scenario_name: "Optional[str]" = None, *
         raise ScenarioError(filename=filename, problems=[Problem(
             "", "a scenario file is a mapping from scenario names to scenarios; found none")])
     names = [str(k) for k in raw]
+    sweeps = [n for n, v in raw.items() if isinstance(v, dict) and "base" in v
+              and ("factors" in v or "overrides" in v)]
+    if sweeps and (scenario_name is None or scenario_name in sweeps):
+        raise ScenarioError(filename=filename, scenario_name=scenario_name, problems=[Problem(
+            "", f"is a sweep file (its entries have 'base' and 'factors': {sweeps}), not a "
+                f"scenario file: run it with `hybrid-sim sweep {filename} --sweep NAME` "
+                f"(docs/sweeps.md), or one of its points with `hybrid-sim run` on its base "
+                f"scenario")])
     if scenario_name is None:
         if len(names) != 1:
             raise ScenarioError(filename=filename, problems=[Problem(
@@ -255,22 +282,15 @@ def load_scenario(filename: "PathLike", scenario_name: "Optional[str]" = None, *
             "", f"no scenario named '{scenario_name}'{extra}; the file holds: {names}")])
     problems = []
     _check_raw(Scenario, raw[scenario_name], "", problems)
-    if scenario_text:
-        override = _read_raw(data=scenario_text)
-        _check_raw(Scenario, override, "", problems)
     if problems:
         raise ScenarioError(filename=filename, scenario_name=scenario_name, problems=problems)
     try:
         scenario = yaml_load_typed(schema=Scenario, filename=str(path), child_name=scenario_name)
-        if scenario_text:
-            # An untagged mapping for a swappable part keeps the base
-            # scenario's class (Drake's loader would take the union's first).
-            tagged = _keep_union_classes(Scenario, _read_raw(data=scenario_text), scenario)
-            scenario = yaml_load_typed(schema=Scenario, data=dump_tagged_yaml(tagged),
-                                       defaults=scenario)
     except (RuntimeError, ValueError) as exc:
         raise ScenarioError(filename=filename, scenario_name=scenario_name,
                             problems=[Problem("", str(exc))]) from exc
+    if scenario_text:
+        scenario = _apply_overrides(scenario, scenario_text, filename, scenario_name)
     apply_robot_defaults(scenario)
     if allow_unstable_coupling and isinstance(scenario.environment, cfg.FmuEnvironment):
         scenario.environment.coupling_check = "warn"

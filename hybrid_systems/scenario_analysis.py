@@ -28,7 +28,9 @@ from hybrid_systems.analysis.kinematics import planar_jacobian, select_rows
 from hybrid_systems.analysis.plots import plot_stability_maps
 from hybrid_systems.analysis.report import analysis_report, analyze
 from hybrid_systems.control.laws import default_position_gain_per_s
-from hybrid_systems.resolve import robot_kinematics, robot_mass_matrices
+from hybrid_systems.errors import ConfigError
+from hybrid_systems.resolve import (controller_variant, force_directions, robot_kinematics,
+                                    robot_mass_matrices)
 from hybrid_systems.scenario import PlanarArm, dump_scenario
 
 __all__ = ["scenario_gains", "scenario_kinematics", "contact_loop_inputs", "analyze_scenario",
@@ -98,12 +100,17 @@ def contact_loop_inputs(scenario, scenario_dir=None):
     s = resolved.scenario
     ctl = s.controller
     task = [d for d in cfg.DIRECTION_NAMES if d in ctl.task_directions]
-    force = [d for d in cfg.DIRECTION_NAMES if d in s.contact_switch.directions]
+    if resolved.variant not in FULL_LOOP_KINDS:
+        return None, (f"the full-loop model is of the hybrid schemes {sorted(FULL_LOOP_KINDS)}; "
+                      f"the {resolved.variant} rows decouple exactly (J J^+ = I, "
+                      f"docs/compliance_controllers.md): see its per-row analysis")
+    switched = force_directions(s)
+    force = [d for d in cfg.DIRECTION_NAMES if d in switched]
     if not force or any(d not in task for d in force):
         return None, "no force-controlled direction among the task directions"
     if resolved.stiffness_estimate_N_per_m is None:
         return None, f"no stiffness estimate ({resolved.stiffness_source})"
-    order = [s.contact_switch.directions.index(d) for d in force]
+    order = [switched.index(d) for d in force]
     return {
         "resolved": resolved, "q0": resolved.q0,
         "J": scenario_kinematics(s).tcp_jacobian(resolved.q0),
@@ -191,8 +198,8 @@ def _contact_loop_report(scenario, postures, scenario_dir, *, samples=200, seed=
 
 def analyze_scenario(scenario, *, out_dir=None, samples=200, seed=0, points=61,
                      scenario_dir=None):
-    """The ``analyze`` report of a scenario: dict with ``json``, ``text``, ``plots``."""
-    from hybrid_systems.analysis.linearization import joint_grid_map, selection_vector
+    """The ``analyze`` report of a scenario: dict with ``json``, ``text``, ``plots``
+    (per controller kind: ANALYZE_BY_KIND)."""
     posture = None
     if scenario.initial_posture_optimization is not None:
         # Analyze the posture the run starts from (resolved once, as the run does).
@@ -205,10 +212,23 @@ def analyze_scenario(scenario, *, out_dir=None, samples=200, seed=0, points=61,
         scenario = copy.deepcopy(scenario)
         scenario.initial_joint_positions_rad = list(resolved.scenario.initial_joint_positions_rad)
         scenario.initial_posture_optimization = None
+    kind = controller_variant(scenario.controller)
+    if kind not in ANALYZE_BY_KIND:
+        raise ConfigError("`analyze` has no analysis for this controller kind",
+                          field="controller", value=type(scenario.controller).__name__,
+                          allowed=sorted(ANALYZE_BY_KIND))
+    return ANALYZE_BY_KIND[kind](scenario, out_dir=out_dir, samples=samples, seed=seed,
+                                 points=points, scenario_dir=scenario_dir, posture=posture)
+
+
+def _analyze_hybrid(scenario, *, out_dir, samples, seed, points, scenario_dir, posture):
+    """The paper's analysis (eq. (8)/(13), the alpha bounds, the stability map) and the
+    full contact loop, for the modified and the classical hybrid schemes."""
+    from hybrid_systems.analysis.linearization import joint_grid_map, selection_vector
     J, T, K, D, q0 = scenario_gains(scenario)
     ctl = scenario.controller
     task = [d for d in cfg.DIRECTION_NAMES if d in ctl.task_directions]
-    force = list(scenario.contact_switch.directions)
+    force = force_directions(scenario)
     kwargs = dict(J=J, force_directions=force, task_directions=task, position_gain_per_s=K,
                   time_constants_s=T, variant=_variant(ctl), period_s=ctl.period_s)
     plots = []
@@ -249,16 +269,70 @@ def analyze_scenario(scenario, *, out_dir=None, samples=200, seed=0, points=61,
     else:
         report = analyze(**kwargs)
     report["plots"] = plots
+    report["controller_kind"] = controller_variant(ctl)
     return {"json": report, "text": analysis_report(report), "plots": plots}
+
+
+def _analyze_compliant(scenario, *, out_dir, samples, seed, points, scenario_dir, posture):
+    """The admittance / impedance rows, each its own sampled loop (J J^+ = I): every
+    row the controller can put in force or compliant mode, in free space and against
+    the environment's stiffness estimate (analysis.compliant_rows). The paper's
+    eq. (8)/(13) describe the hybrid schemes' kinematic coupling, which these laws do
+    not have with equal joint time constants."""
+    from hybrid_systems.analysis.compliant_rows import scenario_rows
+    from hybrid_systems.resolve import resolve_scenario
+    resolved = resolve_scenario(scenario, scenario_dir)
+    s = resolved.scenario
+    stiffness = (resolved.stiffness_estimate_N_per_m[0]
+                 if resolved.stiffness_estimate_N_per_m else None)
+    rows = scenario_rows(s, time_constants_s=resolved.time_constants_assumed_s,
+                         position_gain_per_s=resolved.position_gain_per_s,
+                         env_stiffness=stiffness)
+    kind = resolved.variant
+    equal_T = _equal(resolved.time_constants_assumed_s)
+    report = {
+        "controller_kind": kind, "period_s": s.controller.period_s,
+        "time_constants_s": [float(v) for v in resolved.time_constants_assumed_s],
+        "rows_decouple": equal_T, "stiffness_N_per_m": stiffness,
+        "stiffness_source": resolved.stiffness_source,
+        "rows": [dict(row.to_dict(), field=path) for path, row in rows],
+        "stable": all(row.stable for _, row in rows), "plots": [],
+    }
+    lines = [f"controller kind               {kind} (each task row its own sampled loop: "
+             f"J J^+ = I{'' if equal_T else '; UNEQUAL time constants: the rows couple, bracketed by each T'})",
+             f"period Ts                     {s.controller.period_s:g} s",
+             f"environment stiffness         "
+             + (f"{stiffness:g} N/m ({resolved.stiffness_source})" if stiffness is not None
+                else f"none ({resolved.stiffness_source}): free space only"),
+             "row  mode       K_e (N/m)   T_VR (s)  max |z|   least damping ratio  stable"]
+    for _, row in rows:
+        lines.append(f"{row.direction:<4} {row.mode:<10} {row.env_stiffness:<11.4g} "
+                     f"{row.time_constant_s:<9.4g} {row.spectral_radius:<9.5f} "
+                     f"{row.least_damping_ratio:<20.4f} {row.stable}")
+    lines.append(f"all rows stable               {report['stable']}")
+    return {"json": report, "text": "\n".join(lines), "plots": []}
+
+
+#: Per controller kind (resolve.controller_variant): the ``analyze`` report. A new
+#: kind adds its entry (and one to DESIGN_LINES_BY_KIND).
+ANALYZE_BY_KIND = {"modified": _analyze_hybrid, "classical": _analyze_hybrid,
+                   "admittance": _analyze_compliant, "impedance": _analyze_compliant}
+#: The kinds the full contact-loop model (analysis.full_loop) describes.
+FULL_LOOP_KINDS = frozenset({"modified", "classical"})
 
 
 def design_scenario(scenario, *, name, out_dir, scenario_dir=None):
     """The ``design`` report: designs D, writes a resolved scenario that uses it."""
     from hybrid_systems.resolve import resolve_scenario
     designed = copy.deepcopy(scenario)
+    kind = controller_variant(designed.controller)
+    if kind not in DESIGN_LINES_BY_KIND:
+        raise ConfigError("`design` has no gain design for this controller kind",
+                          field="controller", value=type(designed.controller).__name__,
+                          allowed=sorted(DESIGN_LINES_BY_KIND))
     if designed.gain_design is None:
-        designed.gain_design = cfg.GainDesignConfig(
-            damping_ratio=[1.0] * len(designed.contact_switch.directions))
+        # Damping ratio 1 for every force direction (one value stands for all).
+        designed.gain_design = cfg.GainDesignConfig(damping_ratio=[1.0])
     resolution = resolve_scenario(designed, scenario_dir)
     result = resolution.design
     designed = resolution.scenario
@@ -273,18 +347,41 @@ def design_scenario(scenario, *, name, out_dir, scenario_dir=None):
                     f"{designed.gain_design.damping_ratio} ({designed.gain_design.domain} "
                     f"time)\n" + dump_scenario(resolved, name))
     data["resolved_scenario"] = str(path)
-    lines = [f"designed D (N s/m) per force direction "
-             f"{list(designed.contact_switch.directions)}: "
-             + ", ".join(f"{v:.6g}" for v in data["D_N_s_per_m"])]
-    for key in ("continuous_poles", "discrete_poles"):
-        if data.get(key):
-            lines.append(f"{key}: " + ", ".join(
-                f"{re:+.5g}{im:+.5g}j" for re, im in data[key]))
+    lines = DESIGN_LINES_BY_KIND[kind](data, force_directions(designed))
     if not isinstance(designed.robot, PlanarArm):
         full, text = _full_loop_designs(designed, scenario_dir)
         data.update(full)
         lines.extend(text)
     return {"json": data, "text": "\n".join(lines), "resolved_path": str(path)}
+
+
+def _hybrid_design_lines(data, directions):
+    lines = [f"designed D (N s/m) per force direction {list(data['force_directions'])}: "
+             + ", ".join(f"{v:.6g}" for v in data["D_N_s_per_m"])]
+    for key in ("continuous_poles", "discrete_poles"):
+        if data.get(key):
+            lines.append(f"{key}: " + ", ".join(
+                f"{re:+.5g}{im:+.5g}j" for re, im in data[key]))
+    return lines
+
+
+def _compliant_design_lines(data, directions):
+    """resolve.CompliantDesign's report: B per force row, each row's own 1-D rule."""
+    return [f"designed B (N s/m) of the {data['law']} per force direction "
+            f"{list(data['force_directions'])}: "
+            + ", ".join(f"{v:.6g}" for v in data["B_N_s_per_m"]),
+            f"  masses (kg) {', '.join(f'{v:g}' for v in data['mass_kg'])}; damping ratios "
+            f"{', '.join(f'{v:g}' for v in data['damping_ratio'])}; stiffness (N/m) "
+            f"{', '.join(f'{v:g}' for v in data['stiffness_N_per_m'])}; T_VR "
+            f"{data['time_constant_s']:g} s; "
+            + (f"sampled at Ts = {data['period_s']:g} s" if data["period_s"] else "continuous")
+            + " (docs/compliance_controllers.md 1.2 / 2.1)"]
+
+
+#: Per controller kind (resolve.controller_variant): the text of ``design``'s result.
+DESIGN_LINES_BY_KIND = {"modified": _hybrid_design_lines, "classical": _hybrid_design_lines,
+                        "admittance": _compliant_design_lines,
+                        "impedance": _compliant_design_lines}
 
 
 def _full_loop_designs(scenario, scenario_dir):
@@ -302,7 +399,8 @@ def _full_loop_designs(scenario, scenario_dir):
         return {"one_d_promise": None, "full_loop_design": None}, [
             f"full-loop design: not run ({reason})"]
     gd = scenario.gain_design
-    order = [scenario.contact_switch.directions.index(d) for d in inputs["force_directions"]]
+    switched = force_directions(scenario)
+    order = [switched.index(d) for d in inputs["force_directions"]]
     ratio = [gd.damping_ratio[i] for i in order]
     kw = _loop_kwargs(inputs)
     if gd.domain != "discrete":

@@ -321,9 +321,12 @@ def validate_scenario(scenario: "Scenario", *,
                        else "contact_switch.directions")
         for name, values in (("damping_ratio", gd.damping_ratio),
                              ("stiffness_estimate_N_per_m", gd.stiffness_estimate_N_per_m)):
-            if values is not None and len(values) != len(design_dirs):
-                c.add(f"gain_design.{name}", f"needs {len(design_dirs)} values, one per force "
-                      f"direction {design_dirs} ({length_note}); got {len(values)}")
+            # One damping ratio stands for every force direction.
+            if values is not None and len(values) != len(design_dirs) and not (
+                    name == "damping_ratio" and len(values) == 1):
+                alternative = " (or 1 for all of them)" if name == "damping_ratio" else ""
+                c.add(f"gain_design.{name}", f"needs {len(design_dirs)} values{alternative}, "
+                      f"one per force direction {design_dirs} ({length_note}); got {len(values)}")
         c.vector("gain_design.damping_ratio", gd.damping_ratio, low=0.0, low_open=True)
         c.vector("gain_design.stiffness_estimate_N_per_m", gd.stiffness_estimate_N_per_m,
                  low=0.0, low_open=True, allow_none=True)
@@ -453,35 +456,18 @@ def _check_force_reachable(c, scenario):
                   f"the plate reaches its end stop")
 
 
-#: Controller kinds whose rows have virtual dynamics sampled at Ts, and the rows
-#: that are compliant outside force control (resolve.controller_variant's names).
-_COMPLIANT_ROWS = {
-    "admittance": lambda ctl: list(ctl.selected_axes),
-    "impedance": lambda ctl: list(ctl.task_directions),
-}
-
-
 def _check_compliant_rows(c, scenario):
     """The sampled virtual dynamics of every admittance / impedance row in free space
     (analysis.compliant_rows): unstable at Ts, the law diverges whatever it touches."""
-    from hybrid_systems.resolve import controller_variant
-    kind = controller_variant(scenario.controller)
-    if kind not in _COMPLIANT_ROWS:
+    # Lazy: the row loops need scipy (expm); only compliant controllers get here.
+    from hybrid_systems.analysis.compliant_rows import scenario_rows
+    rows = scenario_rows(scenario)
+    if not rows:
         return
-    # Lazy: the row loops need scipy (expm), only for these controllers.
-    from hybrid_systems.analysis.compliant_rows import controller_rows
-    from hybrid_systems.control.laws import default_position_gain_per_s
-    ctl = scenario.controller
-    T = scenario.velocity_loop.time_constants_s
-    gains = ctl.position_gain_per_s if getattr(ctl, "position_gain_per_s", None) else \
-        default_position_gain_per_s(np.asarray(T, dtype=float))
-    force = list(force_directions(scenario))
-    if scenario.task is not None:
-        force += [d for d in scenario.task.compliant_directions if d not in force]
+    from hybrid_systems.resolve import controller_variant
+    kind, ctl = controller_variant(scenario.controller), scenario.controller
     reported = set()
-    for path, row in controller_rows(kind, ctl, force_directions=force,
-                                     compliant_directions=_COMPLIANT_ROWS[kind](ctl),
-                                     time_constants_s=T, position_gain_per_s=gains):
+    for path, row in rows:
         if row.stable or path in reported:
             continue
         reported.add(path)

@@ -5,7 +5,9 @@ so every touch ends with the controller backing off, the contact switch falls
 back to position control and the reference presses in again (6 contact
 phases), and the run ends at 0 N in position control. The former settling
 time (|f - force_ref_z_N| in band to the end, 2.924 s) counted the fallback as
-settled; it is null now, with its reason.
+settled; it is null now, with its reason. (Validation now refuses the pull
+itself, tests/test_prerun_checks.py; the metric must be honest without that
+check too, so this run bypasses it.)
 """
 
 from pathlib import Path
@@ -13,6 +15,7 @@ from pathlib import Path
 import pytest
 
 from hybrid_systems.metrics import NULL_REASONS
+from hybrid_systems.resolve import resolve_scenario
 from hybrid_systems.runner import run_scenario
 from hybrid_systems.scenario import load_scenario
 
@@ -21,10 +24,10 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @pytest.mark.slow
 def test_a_pull_against_the_guided_spring_reports_no_settling(tmp_path):
-    scenario, name, folder = load_scenario(
-        ROOT / "scenarios" / "fig5_designed.yaml",
-        scenario_text="{contact_switch: {desired_force: [5.0]}}")
-    result = run_scenario(scenario, name=name, out_dir=tmp_path, scenario_dir=folder,
+    scenario, name, folder = load_scenario(ROOT / "scenarios" / "fig5_designed.yaml")
+    scenario.contact_switch.desired_force = [5.0]
+    resolution = resolve_scenario(scenario, folder, validate=False)
+    result = run_scenario(resolution, name=name, out_dir=tmp_path, scenario_dir=folder,
                           progress=False, plot=False, write_signals=False)
     m = result.metrics
     assert m["status"] == "ok"

@@ -26,7 +26,16 @@ from hybrid_systems.control.compliance_laws import (admittance_compliant_row_loo
                                                     admittance_force_row_loop,
                                                     impedance_row_loop, least_damping_ratio)
 
-__all__ = ["RowStability", "row_stability", "controller_rows"]
+__all__ = ["RowStability", "row_stability", "controller_rows", "scenario_rows",
+           "COMPLIANT_ROWS_OUTSIDE_FORCE"]
+
+#: Per controller kind (resolve.controller_variant) with virtual dynamics sampled at
+#: Ts: the rows that are compliant outside force control. A new kind with its own
+#: mass filter adds an entry (and its loop to _loop).
+COMPLIANT_ROWS_OUTSIDE_FORCE = {
+    "admittance": lambda ctl: list(ctl.selected_axes),
+    "impedance": lambda ctl: list(ctl.task_directions),
+}
 
 #: Tolerance of the free-space integrator pole at z = 1.
 _INTEGRATOR_TOL = 1e-9
@@ -122,3 +131,29 @@ def controller_rows(kind, controller, *, force_directions, compliant_directions,
                 rows.append((f"controller.{mass_field}[{i}]",
                              row_stability(kind, mode, direction, env_stiffness=ke, **values)))
     return rows
+
+
+def scenario_rows(scenario, *, time_constants_s=None, position_gain_per_s=None,
+                  env_stiffness=None):
+    """:func:`controller_rows` for a scenario's admittance / impedance controller: the
+    force rows are the contact switch's (or the task's z, compliant x / y and its
+    other compliant directions); K_P the controller's or T_VR^-1 / 4. [] for a
+    controller kind without virtual dynamics."""
+    from hybrid_systems.control.laws import default_position_gain_per_s
+    from hybrid_systems.resolve import controller_variant, force_directions
+    kind = controller_variant(scenario.controller)
+    if kind not in COMPLIANT_ROWS_OUTSIDE_FORCE:
+        return []
+    ctl = scenario.controller
+    T = np.asarray(time_constants_s if time_constants_s is not None
+                   else scenario.velocity_loop.time_constants_s, dtype=float)
+    if position_gain_per_s is None:
+        position_gain_per_s = (ctl.position_gain_per_s if getattr(ctl, "position_gain_per_s", None)
+                               else default_position_gain_per_s(T))
+    force = list(force_directions(scenario))
+    if scenario.task is not None:
+        force += [d for d in scenario.task.compliant_directions if d not in force]
+    return controller_rows(kind, ctl, force_directions=force,
+                           compliant_directions=COMPLIANT_ROWS_OUTSIDE_FORCE[kind](ctl),
+                           time_constants_s=T, position_gain_per_s=position_gain_per_s,
+                           env_stiffness=env_stiffness)

@@ -173,14 +173,22 @@ def _continuous_design(A, P, K, delta, *, iterations=200, tol=1e-12):
     D = np.array([damping_for_ratio_1d(K[j, j], A[j, j], delta[j], P[j]) for j in range(m_f)])
     if m_f == 1:
         return D
+    uniform, scaled = bool(np.all(delta == delta[0])), False
     for _ in range(iterations):
         zeta, _, dominant = _modal_damping(A, C, K / D[:, None])
-        if len(set(dominant.tolist())) != m_f:
+        if len(set(dominant.tolist())) == m_f and not scaled:
+            target = np.empty(m_f)
+            target[dominant] = zeta
+            update = (delta / target) ** 2        # zeta grows like sqrt(D)
+        elif uniform:
+            # Modes that no direction dominates (a nearly isotropic A): with one ratio
+            # for all, scale every D so that the least-damped mode has it.
+            update = np.full(m_f, (delta[0] / zeta.min()) ** 2)
+            scaled = True
+        else:
             raise ConfigError("the modes of the force loop cannot be told apart by direction; "
-                              "give one damping ratio for all directions", field="damping_ratio")
-        target = np.empty(m_f)
-        target[dominant] = zeta
-        update = (delta / target) ** 2            # zeta grows like sqrt(D)
+                              "give one damping ratio for all directions", field="damping_ratio",
+                              value=list(delta))
         D = D * update
         if np.max(np.abs(update - 1.0)) < tol:
             break
