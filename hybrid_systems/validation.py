@@ -475,8 +475,11 @@ def _check_compliant_rows(c, scenario):
         i = int(path.rsplit("[", 1)[1].rstrip("]"))
         mass = (ctl.mass_kg if linear else ctl.inertia_kg_m2)[i]
         damping = (ctl.damping_N_s_per_m if linear else ctl.damping_N_m_s_per_rad)[i]
-        hint = (f"; the natural mass T_VR B = {row.time_constant_s * damping:.4g} makes it the "
-                f"paper's force law" if kind == "impedance" else "")
+        T, e = row.time_constant_s, math.exp(-ctl.period_s / row.time_constant_s)
+        hint = (f"; a force row in free space needs M > T_VR B (1 - exp(-Ts / T_VR)) / 2 = "
+                f"{T * damping * (1.0 - e) / 2.0:.4g} (section 2.3), and the natural mass "
+                f"T_VR B = {T * damping:.4g} makes it the paper's force law"
+                if kind == "impedance" else "")
         c.add(path, f"{mass!r} makes the sampled {kind} row {row.direction} ({row.mode} row, "
               f"free space) unstable at controller.period_s = {ctl.period_s:g} s with T_VR = "
               f"{row.time_constant_s:g} s: largest |z| = {row.spectral_radius:.4g} > 1 "

@@ -30,7 +30,7 @@ def test_impedance_mass_1e_6_is_refused_with_the_sampled_instability():
     assert list(problems) == ["controller.mass_kg[0]"]
     message = problems["controller.mass_kg[0]"]
     assert "unstable at controller.period_s = 0.004 s" in message and "|z|" in message
-    assert "natural mass T_VR B = 43.75" in message
+    assert "natural mass T_VR B = 43.75" in message and "M > " in message and "2.73" in message
 
 
 def test_the_row_check_by_hand():
@@ -45,6 +45,14 @@ def test_the_row_check_by_hand():
         expected = abs(e + (1.0 - e) * (1.0 - T * B / M))
         assert row.spectral_radius == pytest.approx(expected, rel=1e-9)
         assert row.stable == bool(expected < 1.0)
+    # The bound of docs/compliance_controllers.md 2.3: M > T B (1 - e) / 2 = 2.73 kg here.
+    bound = T * B * (1.0 - e) / 2.0
+    assert bound == pytest.approx(2.73, abs=0.005)
+    for M, stable in ((1.001 * bound, True), (0.999 * bound, False)):
+        row = row_stability("impedance", "force", "z", mass=M, damping=B, stiffness=0.0,
+                            env_stiffness=0.0, time_constant_s=T, position_gain_per_s=0.0,
+                            period_s=Ts)
+        assert row.stable is stable
     # The admittance's exact ZOH mass filter is stable for any M > 0 (a = exp(-B Ts / M)).
     row = row_stability("admittance", "force", "z", mass=1e-6, damping=B, stiffness=0.0,
                         env_stiffness=0.0, time_constant_s=T, position_gain_per_s=0.0,
