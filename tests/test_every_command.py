@@ -1,0 +1,180 @@
+"""Every command on every shipped scenario (issue 19): exit 0, or exit 2 with a
+documented reason, never 1 (an internal error).
+
+The commands run in-process through ``cli.main`` (no subprocess start-up per
+call). ``validate`` runs on every scenario of every file in scenarios/*.yaml by
+default; ``design``, ``analyze`` and ``diagram`` (which writes the .dot, i.e.
+builds the whole station) run on one scenario of each controller kind and
+task by default and on all of them under ``-m slow`` (a hybrid ``design`` or
+``analyze`` takes 10-20 s: the full-loop designs and the stability maps).
+"""
+
+import contextlib
+import io
+from pathlib import Path
+
+import pytest
+
+from hybrid_systems.cli import EXIT_BAD_INPUT, EXIT_OK, main
+from hybrid_systems.scenario import list_scenarios
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIO_FILES = sorted((ROOT / "scenarios").glob("*.yaml"))
+SHIPPED = [(path, name) for path in SCENARIO_FILES for name, _ in list_scenarios(path)]
+
+#: (command, reason in the message) of every documented exit 2 on a shipped
+#: scenario: a gain design needs a stiffness, and these scenarios run in free motion.
+FREE_MOTION = "a NoEnvironment environment has no stiffness"
+EXPECTED_EXIT_2 = {
+    "design": {name: FREE_MOTION for path, name in SHIPPED
+               if path.name.startswith(("free_motion", "instability_"))},
+}
+
+#: The default set: the compliant kinds with and without a task, a hybrid kind on the
+#: assembly task, and a free-motion scenario (the modified scheme's design and
+#: analyze on fig5_designed are tests/test_cli.py's; all kinds on all scenarios: slow).
+REPRESENTATIVE = {
+    "assembly_admittance_designed_offset_1mm", "assembly_impedance_offset_1mm",
+    "assembly_classical_offset_1mm", "guided_spring_admittance_designed",
+    "guided_spring_impedance_trial_and_error", "free_motion_tracking",
+}
+
+
+def _run(*argv):
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main([str(a) for a in argv])
+    return code, out.getvalue(), err.getvalue()
+
+
+def _args(command, path, name, tmp_path):
+    extra = {"design": ["--out", tmp_path], "analyze": ["--out", tmp_path],
+             "diagram": ["--out-dir", tmp_path], "validate": []}[command]
+    return [command, path, "--scenario", name, *extra]
+
+
+def _check(command, path, name, tmp_path):
+    code, _, err = _run(*_args(command, path, name, tmp_path))
+    expected = EXPECTED_EXIT_2.get(command, {}).get(name)
+    if expected is None:
+        assert code == EXIT_OK, f"{command} {path.name}:{name} exited {code}: {err}"
+    else:
+        assert code == EXIT_BAD_INPUT and expected in err, (command, name, code, err)
+
+
+def _ids(cases):
+    return [f"{p.stem}:{n}" for p, n in cases]
+
+
+@pytest.mark.parametrize("path, name", SHIPPED, ids=_ids(SHIPPED))
+def test_validate_every_shipped_scenario(path, name, tmp_path):
+    _check("validate", path, name, tmp_path)
+
+
+DEFAULT = [(p, n) for p, n in SHIPPED if n in REPRESENTATIVE]
+
+
+def test_the_default_set_covers_every_controller_kind():
+    from hybrid_systems.resolve import controller_variant
+    from hybrid_systems.scenario import load_scenario
+    kinds = {controller_variant(load_scenario(p, n)[0].controller) for p, n in DEFAULT}
+    assert {"classical", "admittance", "impedance"} <= kinds
+    assert len(DEFAULT) == len(REPRESENTATIVE)
+
+
+@pytest.mark.parametrize("command", ["design", "analyze", "diagram"])
+@pytest.mark.parametrize("path, name", DEFAULT, ids=_ids(DEFAULT))
+def test_every_command_on_one_scenario_of_each_kind(command, path, name, tmp_path):
+    _check(command, path, name, tmp_path)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("command", ["design", "analyze", "diagram"])
+@pytest.mark.parametrize("path, name", SHIPPED, ids=_ids(SHIPPED))
+def test_every_command_on_every_shipped_scenario(command, path, name, tmp_path):
+    _check(command, path, name, tmp_path)
+
+
+# --------------------------------------------------------------------------
+# The failures of issue 19, one by one
+
+PEG = ROOT / "scenarios" / "assembly_peg_in_hole.yaml"
+
+
+@pytest.mark.parametrize("ratio", ["[0.3]", pytest.param("[0.3, 0.3, 0.3]",
+                                                          marks=pytest.mark.slow)])
+def test_hybrid_gain_design_on_the_assembly_task(ratio, tmp_path):
+    # One ratio stands for the three force rows (x, y compliant, z); three equal ones
+    # used to fail in the multi-row continuous design ("give one damping ratio").
+    code, out, err = _run("design", PEG, "--scenario", "assembly_classical_offset_1mm",
+                          "--scenario_text", f"{{gain_design: {{damping_ratio: {ratio}, "
+                                             f"domain: discrete}}}}", "--out", tmp_path,
+                          "--json")
+    assert code == EXIT_OK, err
+    import json
+    data = json.loads(out)
+    assert data["force_directions"] == ["x", "y", "z"]
+    # The sampled 1-D rule at 1e5 N/m, Ts = 4 ms, ratio 0.3: the scenario's own D.
+    assert data["D_N_s_per_m"] == pytest.approx([1458.3] * 3, abs=0.05)
+
+
+def test_admittance_design_reports_b(tmp_path):
+    code, out, err = _run("design", PEG, "--scenario", "assembly_admittance_designed_offset_1mm",
+                          "--out", tmp_path)
+    assert code == EXIT_OK, err
+    assert "designed B (N s/m) of the admittance per force direction ['x', 'y', 'z']: " \
+           "1460.38, 1460.38, 1460.38" in out
+
+
+def test_analyze_of_a_compliant_controller_reports_its_rows(tmp_path):
+    import json
+    code, out, err = _run("analyze", PEG, "--scenario", "assembly_admittance_designed_offset_1mm",
+                          "--out", tmp_path, "--json")
+    assert code == EXIT_OK, err
+    data = json.loads(out)
+    assert data["controller_kind"] == "admittance" and data["stable"]
+    # Against the contact (1e5 N/m) the designed rows have the ratio they were
+    # designed for: a second computation of the design (eigenvalues of the row loop).
+    contact = [r for r in data["rows"] if r["env_stiffness"] == 1e5]
+    assert {r["direction"] for r in contact} == {"x", "y", "z"}
+    assert all(r["least_damping_ratio"] == pytest.approx(0.3, abs=1e-6) for r in contact)
+
+
+@pytest.mark.parametrize("path, name, text", [
+    (ROOT / "scenarios" / "fig5_designed_fmu.yaml", "fig5_designed_fmu",
+     "{environment: {communication_step_s: 0.002}}"),
+    (PEG, "assembly_admittance_offset_1mm", "{environment: {lateral_offset_m: [0.002, 0.0]}}"),
+    (PEG, "assembly_admittance_offset_1mm", "{controller: {mass_kg: [2.0, 2.0, 2.0]}}"),
+    (PEG, "assembly_impedance_offset_1mm", "{controller: {stiffness_N_per_m: [1.0, 1.0, 1.0]}}"),
+    (ROOT / "scenarios" / "test_scenarios.yaml", "OneOfEverythingSerialArm",
+     "{robot: {tcp_frame: tcp}}"),
+])
+def test_untagged_overrides_keep_the_base_class(path, name, text):
+    from hybrid_systems.scenario import load_scenario
+    base = load_scenario(path, name)[0]
+    code, _, err = _run("validate", path, "--scenario", name, "--scenario_text", text)
+    assert code == EXIT_OK, err
+    changed = load_scenario(path, name, scenario_text=text)[0]
+    assert type(changed.environment) is type(base.environment)
+    assert type(changed.controller) is type(base.controller)
+    assert type(changed.robot) is type(base.robot)
+
+
+def test_an_untagged_override_with_a_wrong_key_names_the_base_class():
+    code, _, err = _run("validate", PEG, "--scenario", "assembly_impedance_offset_1mm",
+                        "--scenario_text", "{environment: {nonsense_m: 1.0}}")
+    assert code == EXIT_BAD_INPUT
+    assert "environment.nonsense_m" in err and "PegInHole" in err
+
+
+@pytest.mark.parametrize("command", ["run", "validate"])
+def test_a_sweep_file_is_pointed_to_sweep(command, tmp_path):
+    sweep = ROOT / "scenarios" / "sweeps" / "sweep_fig5.yaml"
+    argv = [command, sweep, "--scenario", "fig5_tvr_mismatch"]
+    if command == "run":
+        argv += ["--out", tmp_path]
+    code, _, err = _run(*argv)
+    assert code == EXIT_BAD_INPUT
+    assert "is a sweep file" in err and "hybrid-sim sweep" in err
+    code, _, err = _run("validate", sweep)
+    assert code == EXIT_BAD_INPUT and "is a sweep file" in err
