@@ -433,6 +433,15 @@ def _design_compliant(resolved: ResolvedScenario):
                            B_N_s_per_m=values)
 
 
+def _broadcast_damping_ratio(scenario: cfg.Scenario):
+    """One damping ratio stands for every force direction (validation allows it):
+    written out, in place, one per direction."""
+    directions = force_directions(scenario)
+    gd = scenario.gain_design
+    if len(gd.damping_ratio) == 1 and len(directions) > 1:
+        gd.damping_ratio = list(gd.damping_ratio) * len(directions)
+
+
 def _design(resolved: ResolvedScenario):
     """The gain design on the robot's plant at the initial posture; writes D in."""
     scenario = resolved.scenario
@@ -584,10 +593,7 @@ def resolve_scenario(scenario: cfg.Scenario, scenario_dir=None, *,
     if k is not None:
         resolved.stiffness_estimate_N_per_m = [float(k)] * len(force_directions(scenario))
     if gd is not None:
-        directions = force_directions(scenario)
-        if len(gd.damping_ratio) == 1 and len(directions) > 1:
-            # One damping ratio for every force direction (validation allows it).
-            gd.damping_ratio = list(gd.damping_ratio) * len(directions)
+        _broadcast_damping_ratio(scenario)
         resolved.design = _design(resolved)
     resolved.damping_per_direction = _per_direction(ctl.damping_N_m_s_per_rad,
                                                     ctl.damping_N_s_per_m)

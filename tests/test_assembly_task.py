@@ -336,6 +336,12 @@ def study_run(controller, offset_m, *, clearance_m=3e-4, compliant=("x", "y")):
 def test_study_offset_sweep_compliance_controllers(controller, offset_mm, succeeds):
     # The chamfer (2 mm) plus half the clearance (0.15 mm) is the reach of the guidance.
     m = study_run(controller, 1e-3 * offset_mm)
+    if offset_mm == 0.0:
+        # Centred, the peg drops into the bore without touching it: in the bore at
+        # depth, but no contact history of an insertion (docs/assembly.md 3.1).
+        assert m["success"] is False and "never touched" in m["reason"], m["reason"]
+        assert m["depth_reached_time_s"] < 6.0
+        return
     assert m["success"] is succeeds, m["reason"]
     if succeeds and offset_mm > 0:
         assert 7.0 < m["peak_contact_force_N"] < 9.0

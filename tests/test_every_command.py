@@ -30,13 +30,15 @@ EXPECTED_EXIT_2 = {
                if path.name.startswith(("free_motion", "instability_"))},
 }
 
-#: The default set: the compliant kinds with and without a task, a hybrid kind on the
-#: assembly task, and a free-motion scenario (the modified scheme's design and
-#: analyze on fig5_designed are tests/test_cli.py's; all kinds on all scenarios: slow).
+#: The default set: the compliant kinds with and without a task, and a free-motion
+#: scenario (a hybrid design or analyze takes 10-20 s: the modified scheme's on
+#: fig5_designed are tests/test_cli.py's, the classical design on the assembly task is
+#: test_hybrid_gain_design_on_the_assembly_task below; every kind on every scenario:
+#: the slow test).
 REPRESENTATIVE = {
     "assembly_admittance_designed_offset_1mm", "assembly_impedance_offset_1mm",
-    "assembly_classical_offset_1mm", "guided_spring_admittance_designed",
-    "guided_spring_impedance_trial_and_error", "free_motion_tracking",
+    "guided_spring_admittance_designed", "guided_spring_impedance_trial_and_error",
+    "free_motion_tracking",
 }
 
 
@@ -74,11 +76,11 @@ def test_validate_every_shipped_scenario(path, name, tmp_path):
 DEFAULT = [(p, n) for p, n in SHIPPED if n in REPRESENTATIVE]
 
 
-def test_the_default_set_covers_every_controller_kind():
+def test_the_default_set_covers_both_compliant_kinds_and_free_motion():
     from hybrid_systems.resolve import controller_variant
     from hybrid_systems.scenario import load_scenario
     kinds = {controller_variant(load_scenario(p, n)[0].controller) for p, n in DEFAULT}
-    assert {"classical", "admittance", "impedance"} <= kinds
+    assert {"admittance", "impedance"} <= kinds
     assert len(DEFAULT) == len(REPRESENTATIVE)
 
 
