@@ -513,7 +513,9 @@ def _check_peg_in_hole(c, scenario):
     c.number("environment.hunt_crossley_dissipation_s_per_m",
              env.hunt_crossley_dissipation_s_per_m, low=0.0)
     c.number("environment.hydroelastic_margin_m", env.hydroelastic_margin_m, low=0.0)
-    if len(c.problems) == before:
+    if all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0 for v in (
+            env.clearance_m, env.contact_stiffness_N_per_m)) and isinstance(
+            env.hydroelastic_margin_m, (int, float)):
         _check_clearance(c, scenario)
     if len(c.problems) == before:
         # The fixture's sizes against each other (chamfer inside the wall, the
@@ -535,19 +537,30 @@ def _check_clearance(c, scenario):
     env = scenario.environment
     c_m = env.clearance_m
     if env.contact_model == "hydroelastic":
-        if env.hydroelastic_margin_m >= 0.25 * c_m:
-            c.add("environment.clearance_m", f"{c_m!r} m is too small for the hydroelastic "
-                  f"margin environment.hydroelastic_margin_m = {env.hydroelastic_margin_m:g} m: "
-                  f"the margin must stay below a quarter of the clearance (else the peg "
-                  f"touches the walls early); give clearance_m > "
-                  f"{4.0 * env.hydroelastic_margin_m:g} m or a margin < {0.25 * c_m:g} m")
+        margin = env.hydroelastic_margin_m
+        if margin >= 0.25 * c_m:
+            # Named: the field the scenario moved from its default (the margin if it
+            # did, else the clearance), both in the message.
+            if margin != cfg.PegInHole.hydroelastic_margin_m:
+                c.add("environment.hydroelastic_margin_m", f"{margin!r} m is too large for "
+                      f"environment.clearance_m = {c_m:g} m: the margin must stay below a "
+                      f"quarter of the clearance (else the peg touches the walls early); "
+                      f"give a margin < {0.25 * c_m:g} m")
+            else:
+                c.add("environment.clearance_m", f"{c_m!r} m is too small for the "
+                      f"hydroelastic margin environment.hydroelastic_margin_m = {margin:g} m: "
+                      f"the margin must stay below a quarter of the clearance (else the peg "
+                      f"touches the walls early); give clearance_m > {4.0 * margin:g} m or a "
+                      f"margin < {0.25 * c_m:g} m")
         return
     if scenario.task is None:
         return
     fraction = scenario.health.penetration_fraction_of_clearance
     force = scenario.task.contact_threshold_N
     k = env.contact_stiffness_N_per_m
-    if fraction and fraction > 0 and force / k >= fraction * c_m:
+    numbers = all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0
+                  for v in (fraction, force))
+    if numbers and force / k >= fraction * c_m:
         c.add("environment.clearance_m", f"{c_m!r} m is below what the point contact can "
               f"resolve: at the task's contact threshold task.contact_threshold_N = "
               f"{force:g} N the peg already sinks {force / k:g} m into a wall "

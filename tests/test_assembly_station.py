@@ -97,9 +97,12 @@ def test_the_fixture_layout_rules_are_validation_problems():
 def test_gain_design_lengths_follow_the_task_force_rows():
     s = _load("assembly_admittance_designed_offset_1mm")
     assert force_directions(s) == ["x", "y", "z"]
-    s.gain_design.damping_ratio = [0.3]
+    s.gain_design.damping_ratio = [0.3, 0.3]
     (problem,) = [p for p in validate_scenario(s) if p.path == "gain_design.damping_ratio"]
-    assert "['x', 'y', 'z']" in problem.message
+    assert "['x', 'y', 'z']" in problem.message and "(or 1 for all of them)" in problem.message
+    # One ratio stands for all three rows.
+    s.gain_design.damping_ratio = [0.3]
+    assert "gain_design.damping_ratio" not in _paths(validate_scenario(s))
 
 
 def test_compliant_design_refuses_unequal_time_constants():

@@ -105,7 +105,8 @@ def test_a_tiny_clearance_blames_the_clearance():
                          "{environment: !PegInHole {clearance_m: 1.0e-6}}")
     assert list(problems) == ["environment.clearance_m"]
     assert "hydroelastic_margin_m = 1e-05 m" in problems["environment.clearance_m"]
-    # The margin itself is still checked against the clearance it is given with.
+    # A margin moved from its default is the one named.
     problems = _problems(PEG, "assembly_admittance_hydroelastic_tilted",
                          "{environment: !PegInHole {hydroelastic_margin_m: 1.0e-4}}")
-    assert list(problems) == ["environment.clearance_m"]
+    assert list(problems) == ["environment.hydroelastic_margin_m"]
+    assert "environment.clearance_m = 0.0003 m" in problems["environment.hydroelastic_margin_m"]
