@@ -106,6 +106,10 @@ class BoreGeometry:
     chamfer_width_m: float
     #: Depth of the hole from the top face to the bottom, m.
     hole_depth_m: float
+    #: Side of the square peg, m (with the wall thickness: where the fixture ends).
+    peg_side_m: float = 0.010
+    #: Thickness of the walls around the bore, m.
+    wall_thickness_m: float = 0.010
 
 
 def bore_geometry(environment):
@@ -115,7 +119,8 @@ def bore_geometry(environment):
         chamfer_height_m=chamfer_height_m(environment.chamfer_width_m,
                                           environment.chamfer_angle_deg),
         chamfer_width_m=float(environment.chamfer_width_m),
-        hole_depth_m=float(environment.hole_depth_m))
+        hole_depth_m=float(environment.hole_depth_m), peg_side_m=float(environment.peg_side_m),
+        wall_thickness_m=float(environment.wall_thickness_m))
 
 
 def signals_frame(*, t, depth_m, wrench_W, contact_force_W, task_state=None,
@@ -306,7 +311,16 @@ def _geometry_reasons(out, config, bore, t_reached, at_depth_at_end):
                 f"({mm * depth:.4g} mm below the top face, {mm * out['final_lateral_error_m']:.3g}"
                 f" mm off the axis; the bore begins {mm * h:.4g} mm below the top face, "
                 f"under the chamfer)"]
-    if out["final_lateral_error_m"] > limit:
+    lateral = out["final_lateral_error_m"]
+    fixture_edge = 0.5 * (bore.peg_side_m + bore.clearance_m) + bore.wall_thickness_m
+    if limit < lateral <= fixture_edge and depth > h:
+        # The tip centre inside the wall's footprint below the entrance: only a peg
+        # that overlaps the wall gets there (a soft contact pressed sideways).
+        return [f"the peg sank into the bore wall: its tip ended {mm * lateral:.4g} mm from "
+                f"the real bore's axis, {mm * (lateral - 0.5 * bore.clearance_m):.3g} mm "
+                f"beyond the clearance per side (in the bore: <= {mm * limit:.4g} mm with "
+                f"lateral_tolerance_m), {mm * depth:.4g} mm below the top face"]
+    if lateral > limit:
         return [f"missed the hole: the peg tip ended {mm * out['final_lateral_error_m']:.4g} mm "
                 f"from the real bore's axis (in the bore: <= {mm * limit:.4g} mm), "
                 f"{mm * out['final_depth_m']:.4g} mm below its top face"]

@@ -217,6 +217,20 @@ def test_lateral_limit_is_half_the_clearance_plus_the_tolerance():
         assert m["in_bore_limit_m"] == pytest.approx(limit)
 
 
+def test_a_peg_pressed_into_the_wall_is_not_in_the_bore():
+    # 0.23 mm off the axis at depth (the hydroelastic peg under the modified scheme's
+    # 8 N sideways push, 0.1 mm clearance): inside the wall's footprint, below the
+    # entrance: sank into the wall, not a miss beside the fixture.
+    t, depth, force = _descent()
+    bore = BoreGeometry(clearance_m=1e-4, chamfer_height_m=0.0, chamfer_width_m=0.0,
+                        hole_depth_m=0.02)
+    tip = np.column_stack([np.full(t.size, 2.3e-4), np.zeros(t.size), -depth])
+    m = assembly_metrics(frame(depth, force, tip_in_hole=tip),
+                         AssemblyMetricsConfig(target_depth_m=0.015), bore=bore)
+    assert m["success"] is False and "sank into the bore wall" in m["reason"]
+    assert "0.18 mm beyond the clearance per side" in m["reason"]
+
+
 def test_a_peg_pulled_out_after_reaching_the_depth_fails():
     t, depth, force = _descent()
     depth = np.where(t > 2.8, 0.001, depth)     # back up to 1 mm at the end
