@@ -1,0 +1,112 @@
+"""The VelocityControlledArm FMU's parameters from a scenario: the chain read from Drake's plant.
+
+The arm FMU (fmus/src/models/velocity_controlled_arm.c, docs/fmus.md) takes
+the controller FMU's chain parameters (``chain_T<i>_*``, ``chain_axis<i>_*``:
+``X_WT(q) = A_0 Rz(q_1) A_1 ... Rz(q_n) A_n``), read from the robot's own
+finalized plant by :func:`hybrid_systems.control.fmu_controller.chain_parameters`,
+so the arm, the controller and the Drake model have one kinematic source.
+:func:`chain_parameters` adds the wrist sensor frame S, the F/T weld's child
+frame (where ``sensing.WristForceTorqueSensor`` reads the reaction), as its
+pose X_TS in the TCP frame (``sensor_frame_*``).
+
+:func:`arm_fmu_parameters` adds the scenario's velocity loop (T_VR, the
+ideal loop only), initial posture, the environment axis and offset (the same
+mapping as ``environments.fmu.FmuEnvironment``) and the plant step.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+
+from hybrid_systems import config as cfg
+from hybrid_systems.errors import ConfigError
+from hybrid_systems.fmu_build import transform_values
+
+__all__ = ["chain_parameters", "arm_fmu_parameters", "environment_axis_offset",
+           "robot_frame_names"]
+
+
+def chain_parameters(plant, instance, *, sensor_weld_name: str,
+                     tcp_frame_name: str) -> dict[str, float]:
+    """The arm FMU's chain parameters (``chain_T<i>_*``, ``chain_axis<i>_*``,
+    ``sensor_frame_*``) of a finalized plant's serial arm."""
+    from hybrid_systems.control import fmu_controller  # Drake: only where a plant is read
+
+    tcp = plant.GetFrameByName(tcp_frame_name, instance)
+    values = fmu_controller.chain_parameters(plant, instance, tcp)
+    sensor = plant.GetJointByName(sensor_weld_name, instance).frame_on_child()
+    X_TS = plant.CalcRelativeTransform(plant.CreateDefaultContext(), tcp, sensor)
+    values.update(transform_values("sensor_frame", X_TS.GetAsMatrix4()))
+    return values
+
+
+def robot_frame_names(robot) -> tuple[str, str]:
+    """(sensor weld, TCP frame) names of a YuMi or SerialArm robot config."""
+    if isinstance(robot, cfg.SerialArm):
+        return robot.sensor_weld, robot.tcp_frame
+    if isinstance(robot, cfg.YumiRightArm):
+        from hybrid_systems.arm import FT_SENSOR_JOINT_NAME, TCP_FRAME_NAME
+        return FT_SENSOR_JOINT_NAME, TCP_FRAME_NAME
+    raise ConfigError("the arm FMU is for spatial serial arms", field="robot",
+                      value=type(robot).__name__, allowed=["YumiRightArm", "SerialArm"])
+
+
+def environment_axis_offset(environment, p_WT0) -> tuple[np.ndarray, float]:
+    """(a, offset) of the arm FMU for a GuidedSpring, Wall or FmuEnvironment config, so
+    that its tool_position = a . p_WT - offset is the environment's tool coordinate.
+
+    FmuEnvironment: a = sign * axis (unit), offset = sign * o, o = offset_m or
+    axis . p_WT0 + gap_m (environments.fmu.FmuEnvironment's mapping). The
+    native GuidedSpring: a = -z, the plate surface gap_m below the TCP (its
+    default placement; a surface_position_m is honoured along z).
+    """
+    p_WT0 = np.asarray(p_WT0, float)
+    if isinstance(environment, cfg.FmuEnvironment):
+        axis = np.asarray(environment.axis, float)
+        axis = axis / np.linalg.norm(axis)
+        o = (environment.offset_m if environment.offset_m is not None
+             else float(axis @ p_WT0) + environment.gap_m)
+        return environment.sign * axis, environment.sign * float(o)
+    if isinstance(environment, cfg.GuidedSpring):
+        a = np.array([0.0, 0.0, -1.0])
+        if environment.surface_position_m is not None:
+            return a, float(a @ np.asarray(environment.surface_position_m, float))
+        return a, float(a @ p_WT0) + environment.gap_m
+    raise ConfigError("the SSP export maps a GuidedSpring or an FmuEnvironment",
+                      field="environment", value=type(environment).__name__,
+                      allowed=["GuidedSpring", "FmuEnvironment"])
+
+
+def arm_fmu_parameters(scenario: cfg.Scenario, *, drake_timing: bool = True) -> dict[str, float]:
+    """Every chain, loop and environment-axis parameter of the arm FMU for a scenario.
+
+    ``drake_timing``: output_lead = 1, the outputs one plant step ahead under the held
+    command, so that a Jacobi master's loop has the Drake loop's timing (False: the
+    outputs at the end of each step).
+    """
+    from hybrid_systems.resolve import apply_robot_defaults, robot_plant
+
+    scenario = apply_robot_defaults(copy.deepcopy(scenario))
+    loop = scenario.velocity_loop
+    if not isinstance(loop, cfg.IdealVelocityLoop):
+        raise ConfigError("the arm FMU is eq. (6) exactly: an IdealVelocityLoop",
+                          field="velocity_loop", value=type(loop).__name__,
+                          allowed=["IdealVelocityLoop"])
+    sensor_weld, tcp_frame = robot_frame_names(scenario.robot)
+    plant, instance, context = robot_plant(scenario)
+    values = chain_parameters(plant, instance, sensor_weld_name=sensor_weld,
+                              tcp_frame_name=tcp_frame)
+    q0 = np.asarray(scenario.initial_joint_positions_rad, float)
+    for i, (t, q) in enumerate(zip(loop.time_constants_s, q0), start=1):
+        values[f"time_constant_{i}"] = float(t)
+        values[f"q_initial_{i}"] = float(q)
+    p_WT0 = plant.GetFrameByName(tcp_frame).CalcPoseInWorld(context).translation()
+    axis, offset = environment_axis_offset(scenario.environment, p_WT0)
+    values.update({f"environment_axis_{c}": float(a) for c, a in zip("xyz", axis)})
+    values["environment_offset"] = offset
+    values["internal_step"] = float(scenario.plant.time_step)
+    # A one-step predictor cancels the Jacobi master's coupling step (docs/fmus.md).
+    values["output_lead"] = 1.0 if drake_timing else 0.0
+    return values
