@@ -526,7 +526,7 @@ SPATIAL_SUFFIXES = ("rx", "ry", "rz", "x", "y", "z")
 #: Largest joint count the C sources accept (dense_pinv.h, serial_chain.h).
 CONTROLLER_MAX_JOINTS = 16
 #: The scheme parameter's values.
-CONTROLLER_SCHEMES = {"modified": 1.0, "classical": 2.0}
+CONTROLLER_SCHEMES = {"modified": 1.0, "classical": 2.0, "decoupled": 3.0}
 #: The null_space parameter's values.
 CONTROLLER_NULL_SPACES = {"none": 0.0, "posture": 1.0, "joint_limit": 2.0}
 
@@ -538,15 +538,16 @@ def controller_model_name(num_joints: int) -> str:
 
 def _controller_parameter_specs(n: int) -> list:
     """(name, variability, unit, description, default, min, min_open) of every parameter."""
-    from hybrid_systems.config import ModifiedHybridController
+    from hybrid_systems.config import DecoupledHybridController, ModifiedHybridController
     from hybrid_systems.schema.common import DEFAULT_T_VR_S
 
     c = ModifiedHybridController()
+    force_pinv = DecoupledHybridController().force_pseudo_inverse
     d_ang, d_lin = c.damping_N_m_s_per_rad, c.damping_N_s_per_m
     F = "fixed"
     out = [
-        ("scheme", F, "1", "Control law: 1 = modified (eqs. 12a, 12b), 2 = classical (section 2.2)",
-         1.0, None, False),
+        ("scheme", F, "1", "Control law: 1 = modified (eqs. 12a, 12b), 2 = classical (section "
+         "2.2), 3 = decoupled (docs/decoupled_controller.md)", 1.0, None, False),
         ("sample_period", F, "s", "Controller sample period Ts; every communication step must "
          "equal it (one step = one sample)", c.period_s, 0.0, True),
     ]
@@ -559,7 +560,7 @@ def _controller_parameter_specs(n: int) -> list:
     out += [(f"damping_{a}", F, "N.s/m", f"D of direction {a} (force law v = D^-1 f_e)",
              d_lin[k], 0.0, True) for k, a in enumerate(SPATIAL_SUFFIXES[3:])]
     out += [(f"velocity_feedback_{a}", F, "1", f"P of direction {a}: the term -P J q' of the "
-             "modified scheme (>= 0)", 0.0, 0.0, False) for a in SPATIAL_SUFFIXES]
+             "modified and decoupled schemes (>= 0)", 0.0, 0.0, False) for a in SPATIAL_SUFFIXES]
     out += [
         ("force_deadband", F, "N", "Deadband on the measured force in force rows (>= 0)",
          c.force_deadband_N, 0.0, False),
@@ -571,6 +572,12 @@ def _controller_parameter_specs(n: int) -> list:
          "values), applied below manipulability_threshold", c.pseudo_inverse.damping, 0.0, False),
         ("manipulability_threshold", F, "1", "w_0: damping ramps in below w = prod(sigma) < w_0 "
          "(0: never damped)", c.pseudo_inverse.manipulability_threshold, 0.0, False),
+        ("force_pinv_damping", F, "1", "lambda of the damped (S J N_p)^+ of the decoupled scheme "
+         "(scheme = 3), applied below force_manipulability_threshold", force_pinv.damping, 0.0,
+         False),
+        ("force_manipulability_threshold", F, "1", "w_0 of (S J N_p)^+: damping ramps in below "
+         "w = prod(sigma(S J N_p)) < w_0 (0: never damped; scheme = 3 only)",
+         force_pinv.manipulability_threshold, 0.0, False),
         ("null_space", F, "1", "zeta of (I - J^+ J) zeta: 0 none, 1 posture k (q_rest - q), "
          "2 joint limits", 0.0, None, False),
         ("null_space_gain", F, "1/s", "k of the null-space vector", 1.0, 0.0, False),
@@ -694,7 +701,8 @@ def controller_model(num_joints: int, start_values: dict | None = None,
                switch_deps if name.startswith("selection_active") else ())
               for name, unit, desc in outputs]
     return Model(controller_model_name(n), CONTROLLER_C_FILE,
-                 f"Velocity-based hybrid force/motion controller (modified and classical schemes) "
+                 f"Velocity-based hybrid force/motion controller (modified, classical and decoupled "
+                 f"schemes) "
                  f"of a {n}-joint serial arm; one communication step = one sample",
                  _numbered(specs, test_hooks), test_hooks, extra_sources=CONTROLLER_SOURCES,
                  vars_header="HybridController_vars.h",

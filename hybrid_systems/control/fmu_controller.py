@@ -23,10 +23,12 @@ import math
 
 import numpy as np
 
-from hybrid_systems.config import ContactSwitchConfig
+from hybrid_systems.config import ContactSwitchConfig, DecoupledHybridController
 from hybrid_systems.control import laws
+from hybrid_systems.control.decoupled import DecoupledForceMotionController
 from hybrid_systems.control.systems import HybridForceMotionController
 from hybrid_systems.errors import ConfigError, SimulationError
+from hybrid_systems.fmu_build import CONTROLLER_SCHEMES, ensure_controller_fmu
 
 __all__ = [
     "SPATIAL_SUFFIXES",
@@ -36,6 +38,7 @@ __all__ = [
     "switch_parameters",
     "controller_fmu_io_names",
     "FmuController",
+    "DecoupledFmuController",
     "MakeFmuController",
 ]
 
@@ -130,16 +133,20 @@ def desired_wrench_of_switch(switch_config):
 def controller_parameters(controller, *, switch_config=None):
     """Every parameter of the controller FMU (dict name -> value) of a Python controller.
 
-    ``controller``: a :class:`HybridForceMotionController` (its gains, task
-    rows, deadbands, pseudo-inverse and null space, as it validated and
-    derived them from the scenario, and the chain of its plant).
+    ``controller``: a :class:`HybridForceMotionController` or a
+    :class:`~hybrid_systems.control.decoupled.DecoupledForceMotionController`
+    (its gains, task rows, deadbands, pseudo-inverses and null space, as it
+    validated and derived them from the scenario, and the chain of its plant).
     ``switch_config``: the scenario's contact switch (None: the selection
     inputs decide, as with a fixed selection or the assembly task).
     """
     c, config, rows = controller, controller._config, controller._rows
     n = c._n
-    out = {"scheme": 1.0 if c._variant == "modified" else 2.0,
-           "sample_period": float(c._period)}
+    decoupled = isinstance(config, DecoupledHybridController)
+    out = {"scheme": _scheme(c), "sample_period": float(c._period)}
+    if decoupled:
+        out.update({"force_pinv_damping": c._force_pinv_damping,
+                    "force_manipulability_threshold": c._force_pinv_threshold})
     out.update({f"task_row_{a}": float(i in rows.tolist()) for i, a in enumerate(SPATIAL_SUFFIXES)})
     out.update({f"position_gain_{i + 1}": float(k) for i, k in enumerate(c._kp.tolist())})
     damping = _spatial(c._damping, rows, 1.0)  # rows that are no task rows: never read
@@ -174,6 +181,13 @@ def controller_parameters(controller, *, switch_config=None):
     return out
 
 
+def _scheme(controller):
+    """The FMU's ``scheme`` value of a Python controller (fmu_build.CONTROLLER_SCHEMES)."""
+    if isinstance(controller._config, DecoupledHybridController):
+        return CONTROLLER_SCHEMES["decoupled"]
+    return CONTROLLER_SCHEMES[controller._variant]
+
+
 def controller_fmu_io_names(num_joints):
     """(inputs, outputs) of the controller FMU in the order :class:`FmuController` sets them."""
     n = int(num_joints)
@@ -189,56 +203,13 @@ def controller_fmu_io_names(num_joints):
     return inputs, outputs
 
 
-class FmuController(HybridForceMotionController):
-    """
-    .. pydrake_system::
+class _FmuStepping:
+    """The FMI half of :class:`FmuController` and :class:`DecoupledFmuController`: it
+    replaces the Python controller's ``_update`` by one FMU step per sample (the
+    Python controller it is mixed into supplies the ports, the configuration the
+    parameters come from, and ``compute_command``, the reference law)."""
 
-        name: FmuController
-        input_ports:
-        - estimated_state
-        - X_WT_desired
-        - V_WT_desired
-        - F_TCP_W_measured
-        - selection
-        - F_TCP_W_desired
-        output_ports:
-        - velocity_command
-        - selection_active
-
-    The hybrid controller of :class:`HybridForceMotionController` (the same
-    ports, the same law: modified eqs. 12a, 12b or classical section 2.2),
-    computed by the controller FMU through FMI instead of by ``laws``. Every
-    ``period_s`` from t = 0 it sets the FMU's inputs from its ports, steps
-    the FMU by one sample (doStep(t, Ts): the command of the inputs at t),
-    and holds the command in discrete state (zero-order hold, 0 before the
-    first sample).
-
-    The FMU's parameters are those :func:`controller_parameters` derives from
-    this very system's Python configuration (gains, rows, deadbands, null
-    space, pseudo-inverse, the plant's kinematic chain), so the Python law
-    (``compute_command``, inherited) and the FMU differ only in the code
-    that evaluates them.
-
-    With ``switch_config`` the FMU's own contact switch decides the
-    selection (the FMU's ``wrench_desired`` is the switch's f_d); the
-    ``selection`` input, which the station's Python ``ContactSwitch`` drives
-    for its logs, is then a check: a sample whose FMU selection differs from
-    it raises SimulationError. Without ``switch_config`` the ``selection``
-    and ``F_TCP_W_desired`` inputs go to the FMU (a fixed selection, the
-    assembly task). ``selection_active`` (6): the selection of the latest sample.
-
-    Preconditions: those of :class:`HybridForceMotionController`; the
-    switch's period is the controller's; the simulation runs forward from its
-    start (the FMU holds the switch state: a context that goes back in time
-    raises SimulationError).
-    """
-
-    def __init__(self, plant, config, *, model_instance=None, time_constants_s=None,
-                 q_rest=None, switch_config=None, fmi_version=2, fmu_path=None):
-        from hybrid_systems.fmu_build import ensure_controller_fmu
-
-        HybridForceMotionController.__init__(self, plant, config, model_instance=model_instance,
-                                             time_constants_s=time_constants_s, q_rest=q_rest)
+    def _init_fmu(self, switch_config, fmi_version, fmu_path):
         self._switch_config = switch_config
         self._parameters = controller_parameters(self, switch_config=switch_config)
         self._desired_of_switch = desired_wrench_of_switch(switch_config)
@@ -309,14 +280,104 @@ class FmuController(HybridForceMotionController):
             pass
 
 
+class FmuController(_FmuStepping, HybridForceMotionController):
+    """
+    .. pydrake_system::
+
+        name: FmuController
+        input_ports:
+        - estimated_state
+        - X_WT_desired
+        - V_WT_desired
+        - F_TCP_W_measured
+        - selection
+        - F_TCP_W_desired
+        output_ports:
+        - velocity_command
+        - selection_active
+
+    The hybrid controller of :class:`HybridForceMotionController` (the same
+    ports, the same law: modified eqs. 12a, 12b or classical section 2.2),
+    computed by the controller FMU through FMI instead of by ``laws``. Every
+    ``period_s`` from t = 0 it sets the FMU's inputs from its ports, steps
+    the FMU by one sample (doStep(t, Ts): the command of the inputs at t),
+    and holds the command in discrete state (zero-order hold, 0 before the
+    first sample).
+
+    The FMU's parameters are those :func:`controller_parameters` derives from
+    this very system's Python configuration (gains, rows, deadbands, null
+    space, pseudo-inverse, the plant's kinematic chain), so the Python law
+    (``compute_command``, inherited) and the FMU differ only in the code
+    that evaluates them.
+
+    With ``switch_config`` the FMU's own contact switch decides the
+    selection (the FMU's ``wrench_desired`` is the switch's f_d); the
+    ``selection`` input, which the station's Python ``ContactSwitch`` drives
+    for its logs, is then a check: a sample whose FMU selection differs from
+    it raises SimulationError. Without ``switch_config`` the ``selection``
+    and ``F_TCP_W_desired`` inputs go to the FMU (a fixed selection, the
+    assembly task). ``selection_active`` (6): the selection of the latest sample.
+
+    Preconditions: those of :class:`HybridForceMotionController`; the
+    switch's period is the controller's; the simulation runs forward from its
+    start (the FMU holds the switch state: a context that goes back in time
+    raises SimulationError).
+    """
+
+    def __init__(self, plant, config, *, model_instance=None, time_constants_s=None,
+                 q_rest=None, switch_config=None, fmi_version=2, fmu_path=None):
+        HybridForceMotionController.__init__(self, plant, config, model_instance=model_instance,
+                                             time_constants_s=time_constants_s, q_rest=q_rest)
+        self._init_fmu(switch_config, fmi_version, fmu_path)
+
+
+class DecoupledFmuController(_FmuStepping, DecoupledForceMotionController):
+    """
+    .. pydrake_system::
+
+        name: DecoupledFmuController
+        input_ports:
+        - estimated_state
+        - X_WT_desired
+        - V_WT_desired
+        - F_TCP_W_measured
+        - selection
+        - F_TCP_W_desired
+        output_ports:
+        - velocity_command
+        - selection_active
+
+    :class:`FmuController` for the decoupled scheme: the law of
+    :class:`~hybrid_systems.control.decoupled.DecoupledForceMotionController`
+    (docs/decoupled_controller.md, eq. D1; ``compute_command``, inherited, is
+    the reference) computed by the controller FMU with ``scheme = 3``, its
+    parameters (with ``force_pinv_damping`` and
+    ``force_manipulability_threshold`` of the damped (S J N_p)^+) derived from
+    this system's own configuration. Sampling, hold, the contact-switch check
+    and ``selection_active`` as :class:`FmuController`.
+
+    Preconditions: those of ``DecoupledForceMotionController`` and of
+    :class:`FmuController`.
+    """
+
+    def __init__(self, plant, config, *, model_instance=None, time_constants_s=None,
+                 q_rest=None, switch_config=None, fmi_version=2, fmu_path=None):
+        DecoupledForceMotionController.__init__(self, plant, config,
+                                                model_instance=model_instance,
+                                                time_constants_s=time_constants_s, q_rest=q_rest)
+        self._init_fmu(switch_config, fmi_version, fmu_path)
+
+
 def MakeFmuController(*, switch_config=None, fmi_version=2, fmu_path=None):
     """A ``controller_factory`` for :func:`~hybrid_systems.control.systems.AddHybridController`
-    that makes an :class:`FmuController`."""
+    that makes an :class:`FmuController` (a :class:`DecoupledFmuController` for a
+    ``DecoupledHybridController`` config)."""
 
     def make(plant, config, *, model_instance=None, time_constants_s=None, q_rest=None):
-        return FmuController(plant, config, model_instance=model_instance,
-                             time_constants_s=time_constants_s, q_rest=q_rest,
-                             switch_config=switch_config, fmi_version=fmi_version,
-                             fmu_path=fmu_path)
+        system = (DecoupledFmuController if isinstance(config, DecoupledHybridController)
+                  else FmuController)
+        return system(plant, config, model_instance=model_instance,
+                      time_constants_s=time_constants_s, q_rest=q_rest,
+                      switch_config=switch_config, fmi_version=fmi_version, fmu_path=fmu_path)
 
     return make

@@ -4,7 +4,8 @@
  *
  * The reference is the Python controller path of hybrid_systems
  * (control/laws.py: modified_velocity_command, classical_velocity_command,
- * contact_switch_transition; control/systems.py: HybridForceMotionController;
+ * contact_switch_transition; control/decoupled.py: decoupled_velocity_command;
+ * control/systems.py: HybridForceMotionController;
  * control/switch_reference.py: ContactSwitch).  This file computes the same
  * sample from the same inputs; tests/test_controller_fmu.py ties the two.
  *
@@ -22,6 +23,11 @@
  *     q'_r = K_P (S_perp J)^+ x_e + (S J)^+ (D^-1 (f_d - f) - P J q') + (I - J^+ J) zeta
  *   classical (scheme = 2, section 2.2):
  *     q'_r = K_P J^+ S_perp x_e + J^+ S D^-1 (f_d - f) + (I - J^+ J) zeta
+ *   decoupled (scheme = 3, docs/decoupled_controller.md section 7;
+ *   control/decoupled.py: decoupled_velocity_command):
+ *     q'_r = K_P (S_perp J)^+ x_e + (S J N_p)^+ (D^-1 (f_d - f) - P J q') + (I - J^+ J) zeta,
+ *     N_p = I - V_r V_r^T from the undamped SVD of S_perp J, (S J N_p)^+ damped with
+ *     force_pinv_damping / force_manipulability_threshold
  *
  * J: the task rows of the TCP's spatial Jacobian in W (serial_chain.c), x_e =
  * [rotation vector of R_d R^T; p_d - p], f the measured wrench (tool on
@@ -39,6 +45,7 @@
 #include "dense_pinv.h"
 #include "serial_chain.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 
@@ -73,8 +80,9 @@ int hs_model_check_parameters(const HsModelData *d, char *msg, size_t msg_len) {
                            "initial_force_controlled"};
     const double flag_values[] = {V(feedforward_reference_velocity), V(clamp_null_space),
                                   V(contact_switch), V(initial_force_controlled)};
-    if (!(V(scheme) == 1.0 || V(scheme) == 2.0)) {
-        snprintf(msg, msg_len, "scheme must be 1 (modified) or 2 (classical); got %g", V(scheme));
+    if (!(V(scheme) == 1.0 || V(scheme) == 2.0 || V(scheme) == 3.0)) {
+        snprintf(msg, msg_len, "scheme must be 1 (modified), 2 (classical) or 3 (decoupled); "
+                 "got %g", V(scheme));
         return 1;
     }
     for (i = 0; i < 4; i++) {
@@ -264,13 +272,18 @@ static void picked_rows(const Sample *S, const int which[], int count, double ou
     }
 }
 
-static int factor(const HsModelData *d, int k, const double A[], HsPinv *p, char *msg,
-                  size_t msg_len) {
-    if (hs_pinv_factor(k, NJ, A, V(pinv_damping), V(manipulability_threshold), p) != 0) {
+static int factor_with(int k, const double A[], double damping, double threshold, HsPinv *p,
+                       char *msg, size_t msg_len) {
+    if (hs_pinv_factor(k, NJ, A, damping, threshold, p) != 0) {
         snprintf(msg, msg_len, "the Jacobi SVD of a %d x %d block did not converge", k, NJ);
         return 1;
     }
     return 0;
+}
+
+static int factor(const HsModelData *d, int k, const double A[], HsPinv *p, char *msg,
+                  size_t msg_len) {
+    return factor_with(k, A, V(pinv_damping), V(manipulability_threshold), p, msg, msg_len);
 }
 
 /* D^-1 (f_d - f) per task row (f deadbanded in the force rows). */
@@ -368,6 +381,84 @@ static int classical_law(const HsModelData *d, const Sample *S, const double *ze
     return 0;
 }
 
+/* J^+ (J zeta) subtracted from zeta: q_r += (I - J^+ J) zeta, J^+ damped as pinv_damping. */
+static int add_null_space(const HsModelData *d, const Sample *S, const double zeta[],
+                          double q_r[], char *msg, size_t msg_len) {
+    HsPinv full;
+    double y[6], x[NJ];
+    int i, j;
+    if (factor(d, S->m, S->J, &full, msg, msg_len)) return 1;
+    for (i = 0; i < S->m; i++) {
+        y[i] = 0.0;
+        for (j = 0; j < NJ; j++) y[i] += S->J[i * NJ + j] * zeta[j];
+    }
+    hs_pinv_apply(&full, y, x);
+    for (j = 0; j < NJ; j++) q_r[j] += zeta[j] - x[j];
+    return 0;
+}
+
+/* A = J_f N_p = J_f - (J_f V_r) V_r^T (k_f x NJ, row-major): V_r the right
+ * singular vectors of J_p whose singular values exceed max(k_p, NJ) eps sigma_1
+ * (the undamped rank of J_p; damping changes the gains of a factorization,
+ * not its vectors, so the damped factor `pos` of J_p serves). */
+static void force_rows_in_position_null_space(const HsPinv *pos, const double J_f[], int k_f,
+                                              double A[]) {
+    double smax = 0.0, tol;
+    int i, j, t;
+    for (i = 0; i < pos->r; i++) smax = pos->sigma[i] > smax ? pos->sigma[i] : smax;
+    tol = (double)(pos->k > pos->n ? pos->k : pos->n) * DBL_EPSILON * smax;
+    for (i = 0; i < k_f * NJ; i++) A[i] = J_f[i];
+    if (smax == 0.0) return; /* J_p = 0: N_p = I */
+    for (t = 0; t < pos->r; t++) {
+        const double *v = pos->right[t];
+        if (!(pos->sigma[t] > tol)) continue;
+        for (i = 0; i < k_f; i++) {
+            double c = 0.0;
+            for (j = 0; j < NJ; j++) c += J_f[i * NJ + j] * v[j];
+            for (j = 0; j < NJ; j++) A[i * NJ + j] -= c * v[j];
+        }
+    }
+}
+
+/* The decoupled law (docs/decoupled_controller.md section 7); with no force row or
+ * no position row it is the modified law (N_p = I or no force term). */
+static int decoupled_law(const HsModelData *d, const Sample *S, const double qd[],
+                         const double *zeta, double q_r[], char *msg, size_t msg_len) {
+    HsPinv pos, frc;
+    double J_p[6 * NJ], J_f[6 * NJ], A[6 * NJ], y[6], x[NJ], cv[6];
+    int i, j;
+    if (!(S->n_force && S->n_position)) {
+        return modified_law(d, S, qd, zeta, q_r, msg, msg_len);
+    }
+    picked_rows(S, S->position, S->n_position, J_p);
+    if (factor(d, S->n_position, J_p, &pos, msg, msg_len)) return 1;
+    picked(S->position, S->n_position, S->x_e, y);
+    hs_pinv_apply(&pos, y, x);
+    for (j = 0; j < NJ; j++) q_r[j] = VEC(position_gain_1, j) * x[j];
+    if (V(feedforward_reference_velocity) == 1.0) {
+        picked(S->position, S->n_position, S->ff, y);
+        hs_pinv_apply(&pos, y, x);
+        for (j = 0; j < NJ; j++) q_r[j] += x[j];
+    }
+    force_velocity(d, S, cv);
+    for (i = 0; i < S->m; i++) {
+        const double p = VEC(velocity_feedback_rx, S->rows[i]);
+        if (p > 0.0) {
+            double v = 0.0;
+            for (j = 0; j < NJ; j++) v += S->J[i * NJ + j] * qd[j];
+            cv[i] -= p * v;
+        }
+    }
+    picked_rows(S, S->force, S->n_force, J_f);
+    force_rows_in_position_null_space(&pos, J_f, S->n_force, A);
+    if (factor_with(S->n_force, A, V(force_pinv_damping), V(force_manipulability_threshold),
+                    &frc, msg, msg_len)) return 1;
+    picked(S->force, S->n_force, cv, y);
+    hs_pinv_apply(&frc, y, x);
+    for (j = 0; j < NJ; j++) q_r[j] += x[j];
+    return zeta != NULL ? add_null_space(d, S, zeta, q_r, msg, msg_len) : 0;
+}
+
 /* The TCP pose, J and the task-row quantities of the current inputs. */
 static int make_sample(HsModelData *d, const double q[], const double selection6[6], Sample *S,
                        char *msg, size_t msg_len) {
@@ -456,9 +547,13 @@ int hs_model_step(HsModelData *d, double h, char *msg, size_t msg_len) {
         return 1;
     }
     has_zeta = null_space_vector(d, q, qd, zeta);
-    failed = V(scheme) == 1.0
-                 ? modified_law(d, &S, qd, has_zeta ? zeta : NULL, q_r, msg, msg_len)
-                 : classical_law(d, &S, has_zeta ? zeta : NULL, q_r, msg, msg_len);
+    if (V(scheme) == 1.0) {
+        failed = modified_law(d, &S, qd, has_zeta ? zeta : NULL, q_r, msg, msg_len);
+    } else if (V(scheme) == 2.0) {
+        failed = classical_law(d, &S, has_zeta ? zeta : NULL, q_r, msg, msg_len);
+    } else {
+        failed = decoupled_law(d, &S, qd, has_zeta ? zeta : NULL, q_r, msg, msg_len);
+    }
     if (failed) {
         return 1;
     }
