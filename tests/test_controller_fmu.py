@@ -2,7 +2,8 @@
 
 The Python path is the reference: ``HybridForceMotionController.compute_command``
 (laws.modified_velocity_command / classical_velocity_command with Drake's
-kinematics) and ``laws.contact_switch_transition``. The FMU gets the same
+kinematics), ``DecoupledForceMotionController.compute_command``
+(decoupled.decoupled_velocity_command) and ``laws.contact_switch_transition``. The FMU gets the same
 parameters (control/fmu_controller.controller_parameters) and the same inputs;
 its command must agree at every sample. The closed-loop runs in the Drake loop
 are further down (Fig. 3-5, peg-in-hole).
@@ -25,6 +26,8 @@ from fmpy.validation import validate_fmu  # noqa: E402
 from hybrid_systems import config as cfg  # noqa: E402
 from hybrid_systems import fmu_build  # noqa: E402
 from hybrid_systems.control import laws  # noqa: E402
+from hybrid_systems.control.decoupled import (  # noqa: E402
+    DecoupledForceMotionController, position_null_space_projector)
 from hybrid_systems.control.fmu_controller import (  # noqa: E402
     controller_fmu_io_names, controller_parameters, switch_parameters)
 from hybrid_systems.control.systems import HybridForceMotionController  # noqa: E402
@@ -44,8 +47,11 @@ def yumi():
 
 def _controller(yumi, config):
     plant, instance = yumi
-    return HybridForceMotionController(plant, config, model_instance=instance,
-                                       time_constants_s=[0.03] * N, q_rest=np.zeros(N))
+    system = (DecoupledForceMotionController
+              if isinstance(config, cfg.DecoupledHybridController)
+              else HybridForceMotionController)
+    return system(plant, config, model_instance=instance, time_constants_s=[0.03] * N,
+                  q_rest=np.zeros(N))
 
 
 def _fmu(parameters, version=2, path=None):
@@ -94,6 +100,19 @@ LAWS = {
     "classical_all_options": cfg.ClassicalHybridController(
         feedforward_reference_velocity=True, force_deadband_N=0.5, torque_deadband_N_m=0.1,
         null_space=cfg.JointLimitNullSpace()),
+    "decoupled": cfg.DecoupledHybridController(),
+    "decoupled_all_options": cfg.DecoupledHybridController(
+        velocity_feedback_linear=[0.1, 0.2, 0.3], velocity_feedback_angular=[0.05, 0.0, 0.1],
+        feedforward_reference_velocity=True, clamp_null_space_to_joint_speed=True,
+        force_deadband_N=0.5, torque_deadband_N_m=0.1,
+        null_space=cfg.PostureNullSpace(q_rest_rad=[0.1, -0.2, 0.3, -0.4, 0.5, -0.6, 0.7],
+                                        gain_per_s=2.0)),
+    "decoupled_translation_rows": cfg.DecoupledHybridController(
+        task_directions=["x", "y", "z"], null_space=cfg.JointLimitNullSpace(margin_rad=0.5)),
+    "decoupled_strongly_damped": cfg.DecoupledHybridController(
+        pseudo_inverse=cfg.PseudoInverseConfig(damping=0.05, manipulability_threshold=0.5),
+        force_pseudo_inverse=cfg.PseudoInverseConfig(damping=0.1, manipulability_threshold=0.5),
+        null_space=cfg.PostureNullSpace(q_rest_rad=[0.0] * N)),
 }
 
 
@@ -124,7 +143,8 @@ def _near_singular_postures(rng, count):
         yield rng.normal(size=N) * 10.0 ** exponent
 
 
-@pytest.mark.parametrize("law", ["modified", "classical", "modified_all_options"])
+@pytest.mark.parametrize("law", ["modified", "classical", "modified_all_options", "decoupled",
+                                 "decoupled_all_options"])
 def test_fmu_command_equals_python_law_near_a_singularity_with_damping(yumi, law):
     """With the default damping (lambda = 0.02 below w_0 = 1e-4) the inverse is
     bounded by 1 / (2 lambda) and the two agree to round-off, singular or not."""
@@ -158,6 +178,81 @@ def test_undamped_inverse_near_a_singularity_agrees_to_eps_times_condition(yumi)
             condition = s[0] / s[-1]
             bound = 10.0 * EPS * condition * max(1.0, float(np.max(np.abs(python))))
             assert np.max(np.abs(command - python)) <= bound
+
+
+def _mixed_selection(rng):
+    """A selection with at least one force and one position row (the decoupled law proper)."""
+    while True:
+        selection = rng.integers(0, 2, 6).astype(float)
+        if 0 < selection.sum() < 6:
+            return selection
+
+
+def _force_inverse_condition(controller, q, selection):
+    """(sigma_min(J_f N_p), sigma_max(J) / sigma_min(J_f N_p)) at q, from NumPy's SVD."""
+    J = controller.tcp_kinematics(q)[1]
+    A = J[selection > 0.5] @ position_null_space_projector(J[selection < 0.5])
+    sigma = float(np.linalg.svd(A, compute_uv=False).min())
+    return sigma, float(np.linalg.svd(J, compute_uv=False)[0]) / sigma
+
+
+@pytest.mark.parametrize("damped", [True, False])
+def test_decoupled_fmu_equals_python_law_near_singularities_of_J_f_N_p(yumi, damped):
+    """Near q = 0 the YuMi's J loses rank through every mixed selection's force
+    rows (J_p stays well conditioned, sigma_min(J_p) > 1e-2): sigma_min(J_f N_p)
+    goes from about 0.1 down to 1e-10 over these 120 postures.
+
+    Damped (the default force_pseudo_inverse, lambda_0 = w_0 = 0.02, and the
+    default pseudo_inverse): ||(J_f N_p)^+|| <= 1 / (2 lambda) and C and Python
+    agree to round-off (1e-10 relative; measured at most 1.1e-12).
+    Undamped (both inverses exact): (J_f N_p)^+ amplifies the round-off of J
+    (C's own chain vs Drake's) and of the projector by cond_A = sigma_max(J) /
+    sigma_min(J_f N_p), up to 3e10 here: the two agree to 20 eps cond_A plus the
+    1e-12 relative floor of well-conditioned samples (measured: at most 7.9 eps
+    cond_A over 3 x 300 postures, seeds 1-3; docs/fmus.md)."""
+    zero = cfg.PseudoInverseConfig(damping=0.0, manipulability_threshold=0.0)
+    config = (cfg.DecoupledHybridController(null_space=cfg.PostureNullSpace(gain_per_s=1.0))
+              if damped else
+              cfg.DecoupledHybridController(pseudo_inverse=zero, force_pseudo_inverse=zero,
+                                            null_space=cfg.PostureNullSpace(gain_per_s=1.0)))
+    controller = _controller(yumi, config)
+    rng = np.random.default_rng(12)
+    sigmas = []
+    with _fmu(controller_parameters(controller)) as fmu:
+        for q in _near_singular_postures(rng, 120):
+            inputs = list(_random_inputs(rng, q))
+            inputs[5] = _mixed_selection(rng)
+            python = controller.compute_command(*inputs)
+            command, _ = _step(fmu, inputs)
+            sigma, condition = _force_inverse_condition(controller, q, inputs[5])
+            sigmas.append(sigma)
+            scale = max(1.0, float(np.max(np.abs(python))))
+            bound = (1e-10 if damped else 1e-12 + 20.0 * EPS * condition) * scale
+            assert np.max(np.abs(command - python)) <= bound, (sigma, condition)
+    # The postures did reach the singularity, and the damped region w < w_0.
+    assert min(sigmas) < 1e-8 and np.mean(np.array(sigmas) < 0.02) > 0.5
+
+
+def test_decoupled_fmu_keeps_the_position_rows_still(yumi):
+    """The FMU's force correction lies in ker J_p (the decoupling, J_p (J_f N_p)^+ = 0):
+    with x_e = 0 and no null-space input the command moves no position row,
+    |J_p q'_r| <= 1e-12 |q'_r|, while the force rows move (checked with Drake's J)."""
+    controller = _controller(yumi, cfg.DecoupledHybridController())
+    plant, _ = yumi
+    from hybrid_systems.control.switch_reference import pose_vector_from_transform
+    rng = np.random.default_rng(13)
+    lower, upper = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
+    with _fmu(controller_parameters(controller)) as fmu:
+        for _ in range(50):
+            q = rng.uniform(lower, upper)
+            inputs = list(_random_inputs(rng, q))
+            X_WT, J = controller.tcp_kinematics(q)
+            inputs[2] = pose_vector_from_transform(X_WT)
+            inputs[5] = _mixed_selection(rng)
+            command, _ = _step(fmu, inputs)
+            position_rows = J[inputs[5] < 0.5] @ command
+            assert np.max(np.abs(position_rows)) <= 1e-12 * max(1.0, np.max(np.abs(command)))
+            assert np.max(np.abs(J[inputs[5] > 0.5] @ command)) > 1e-6
 
 
 def test_fmu_kinematics_equal_drake_through_the_position_law(yumi):
@@ -247,8 +342,8 @@ def test_fmu_stepped_finer_samples_on_multiples_of_the_period_and_holds(yumi):
 def test_fmu_rejects_bad_parameters_with_their_names(yumi):
     controller = _controller(yumi, cfg.ModifiedHybridController())
     parameters = controller_parameters(controller)
-    parameters["scheme"] = 3.0
-    with pytest.raises(Exception, match="scheme must be 1"):
+    parameters["scheme"] = 4.0
+    with pytest.raises(Exception, match=r"scheme must be 1 \(modified\), 2 \(classical\) or 3"):
         _fmu(parameters)
 
 
