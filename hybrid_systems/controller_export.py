@@ -17,7 +17,8 @@ from hybrid_systems.errors import ConfigError
 __all__ = ["ControllerExport", "controller_start_values", "export_controller",
            "vendor_readme"]
 
-HYBRID_CONTROLLERS = (cfg.ModifiedHybridController, cfg.ClassicalHybridController)
+HYBRID_CONTROLLERS = (cfg.ModifiedHybridController, cfg.ClassicalHybridController,
+                      cfg.DecoupledHybridController)
 
 
 @dataclass
@@ -32,11 +33,15 @@ class ControllerExport:
 
 def _python_controller(resolved):
     """The Python controller of the resolved scenario on the robot's own plant."""
+    from hybrid_systems.control.decoupled import DecoupledForceMotionController
     from hybrid_systems.control.systems import HybridForceMotionController
     from hybrid_systems.resolve import robot_plant
 
     plant, instance, _ = robot_plant(resolved.scenario, q=resolved.q0)
-    return HybridForceMotionController(
+    system = (DecoupledForceMotionController
+              if isinstance(resolved.scenario.controller, cfg.DecoupledHybridController)
+              else HybridForceMotionController)
+    return system(
         plant, resolved.scenario.controller, model_instance=instance,
         time_constants_s=resolved.time_constants_assumed_s, q_rest=resolved.q0)
 
@@ -103,7 +108,7 @@ def vendor_readme(resolved, *, name, values, num_joints, fmu_names):
     """The README.md of an export: what the FMU is, its ports, units, frames, timing."""
     s = resolved.scenario
     n = num_joints
-    scheme = "modified (eqs. 12a, 12b)" if values["scheme"] == 1.0 else "classical (section 2.2)"
+    scheme = _SCHEME_NAMES[values["scheme"]]
     rows = [a for a in ("rx", "ry", "rz", "x", "y", "z") if values[f"task_row_{a}"] == 1.0]
     switched = [a for a in ("rx", "ry", "rz", "x", "y", "z") if values.get(f"switch_{a}") == 1.0]
     switch_text = (
@@ -122,9 +127,27 @@ def vendor_readme(resolved, *, name, values, num_joints, fmu_names):
         scheme=scheme, n=n, rows=rows, gains=gains, damping=damping, switch_text=switch_text,
         tcp_frame=s.controller.tcp_frame,
         feedforward="on" if values["feedforward_reference_velocity"] == 1.0 else "off",
+        decoupled_singularity=(_DECOUPLED_SINGULARITY.format(**values)
+                               if values["scheme"] == 3.0 else ""),
         **{k: values[k] for k in ("pinv_damping", "manipulability_threshold", "force_deadband",
                                   "torque_deadband", "sample_period")})
     return _README.format(**fields)
+
+
+#: The README's name of each ``scheme`` value (fmu_build.CONTROLLER_SCHEMES).
+_SCHEME_NAMES = {1.0: "modified (eqs. 12a, 12b)", 2.0: "classical (section 2.2)",
+                 3.0: "decoupled (modified position part, force correction in the null "
+                      "space of the position rows)"}
+
+#: The decoupled scheme's paragraph of "Near singular postures".
+_DECOUPLED_SINGULARITY = """
+Decoupled scheme: the force correction goes through (S J N_p)^+, damped the
+same way with its own lambda = {force_pinv_damping:g} below the
+manipulability {force_manipulability_threshold:g} of S J N_p (its singular
+values measure how far the force rows are from the position rows' row space,
+m for a translational row). Damping changes its gains only, never its range:
+the force correction still moves no position-controlled direction.
+"""
 
 
 #: The vendor README (docs/vendors.md); fields filled by :func:`vendor_readme`.
@@ -146,6 +169,8 @@ interface (each joint follows T_VR q'' + q' = q'_r):
 
     modified:  q'_r = K_P (S_perp J)^+ x_e + (S J)^+ (D^-1 (f_d - f) - P J q') + (I - J^+ J) zeta
     classical: q'_r = K_P J^+ S_perp x_e + J^+ S D^-1 (f_d - f) + (I - J^+ J) zeta
+    decoupled: q'_r = K_P (S_perp J)^+ x_e + (S J N_p)^+ (D^-1 (f_d - f) - P J q')
+                      + (I - J^+ J) zeta,   N_p = I - (S_perp J)^+ (S_perp J)
 
 J: rows {rows} of the TCP's spatial Jacobian (computed inside the FMU from
 the chain parameters `chain_*`), x_e = [rotation vector of R_d R^T; p_d - p],
@@ -205,4 +230,4 @@ Below the manipulability threshold the damping bounds every gain of J^+ by
 1 / (2 lambda): the command stays finite through a singularity (it loses
 accuracy in the least-manipulable direction instead). With damping 0 the exact
 pseudo-inverse is used and the command grows like 1 / sigma_min.
-"""
+{decoupled_singularity}"""

@@ -178,11 +178,12 @@ def ssp_system(scenario: cfg.Scenario, scenario_dir=None, *, fmi_version: int = 
     from hybrid_systems.resolve import num_joints
     from hybrid_systems.station import MakeHybridStation
 
-    if not isinstance(scenario.controller, (cfg.ModifiedHybridController,
-                                            cfg.ClassicalHybridController)):
+    hybrid = (cfg.ModifiedHybridController, cfg.ClassicalHybridController,
+              cfg.DecoupledHybridController)
+    if not isinstance(scenario.controller, hybrid):
         raise ConfigError("the controller FMU is the hybrid controller", field="controller",
                           value=type(scenario.controller).__name__,
-                          allowed=["ModifiedHybridController", "ClassicalHybridController"])
+                          allowed=[c.__name__ for c in hybrid])
     with MakeHybridStation(scenario, scenario_dir=scenario_dir, add_loggers=False) as station:
         controller_params, reference_params = _controller_and_reference(station)
         resolved = station.resolved.scenario

@@ -401,11 +401,11 @@ def test_fmpy_simulate_fmu_runs_the_controller_like_the_python_law(yumi, version
 # In the Drake loop: the FmuController in place of the Python controller
 
 
-def _run_both(file, name, version, tmp_path):
+def _run_both(file, name, version, tmp_path, scenario_text=None):
     from hybrid_systems.runner import run_scenario
     from hybrid_systems.scenario import load_scenario
 
-    scenario, loaded, folder = load_scenario(file, name)
+    scenario, loaded, folder = load_scenario(file, name, scenario_text=scenario_text)
     out = {}
     for kind in ("python", "fmu"):
         s = copy.deepcopy(scenario)
@@ -446,6 +446,26 @@ def test_fig3_run_with_the_controller_fmu_equals_the_python_run(name, version, t
 @pytest.mark.parametrize("name,version", FIGURE_RUNS[1:])
 def test_fig4_fig5_runs_with_the_controller_fmu_equal_the_python_runs(name, version, tmp_path):
     _assert_runs_agree(*_run_both(ROOT / "scenarios" / f"{name}.yaml", name, version, tmp_path))
+
+
+#: The Fig. 5 experiment with the decoupled scheme (its D_z designed as the modified's).
+DECOUPLED = "{controller: !DecoupledHybridController {period_s: 0.04}}"
+
+
+@pytest.mark.parametrize("version", [2, pytest.param(3, marks=pytest.mark.slow)])
+def test_decoupled_fig5_run_with_the_controller_fmu_equals_the_python_run(version, tmp_path):
+    """The decoupled Fig. 5 run (3 s: approach, impact, switch, f_d = 0 regulation) with
+    the DecoupledFmuController in the loop: every logged command within 1e-9 rad/s of
+    the Python DecoupledForceMotionController's, every force within 1e-6 N."""
+    python, fmu = _run_both(ROOT / "scenarios" / "fig5_designed.yaml", "fig5_designed", version,
+                            tmp_path, scenario_text=DECOUPLED)
+    from hybrid_systems.control.decoupled import DecoupledForceMotionController
+    from hybrid_systems.control.fmu_controller import DecoupledFmuController
+    assert type(python.station.systems["controller"]) is DecoupledForceMotionController
+    assert type(fmu.station.systems["controller"]) is DecoupledFmuController
+    assert fmu.station.systems["controller"].fmu_parameters["scheme"] == 3.0
+    assert python.metrics.get("switch_time_s") is not None  # the run did reach the contact
+    _assert_runs_agree(python, fmu)
 
 
 @pytest.mark.slow
@@ -504,6 +524,43 @@ def test_export_controller_writes_fmus_whose_start_values_are_the_scenario(tmp_p
                 assert active.tolist() == state.force_mode.tolist()
                 python = controller.compute_command(*inputs)
                 assert np.max(np.abs(command - python)) < 1e-10 * max(1, np.max(np.abs(python)))
+
+
+def test_export_controller_writes_the_decoupled_scheme(tmp_path):
+    """A decoupled scenario exports with scheme = 3 and its force_pseudo_inverse; the FMU
+    run on its start values computes the Python decoupled law, and the README names it."""
+    from hybrid_systems.cli import main
+    from hybrid_systems.controller_export import controller_start_values
+    from hybrid_systems.resolve import resolve_scenario
+    from hybrid_systems.scenario import load_scenario
+
+    file = ROOT / "scenarios" / "fig5_designed.yaml"
+    text = ("{controller: !DecoupledHybridController {period_s: 0.04, "
+            "force_pseudo_inverse: {damping: 0.03, manipulability_threshold: 0.05}}}")
+    assert main(["export-controller", str(file), "--scenario", "fig5_designed",
+                 "--scenario_text", text, "--out", str(tmp_path)]) == 0
+    readme = (tmp_path / "README.md").read_text()
+    for needed in ("decoupled (modified position part", "(S J N_p)^+", "lambda = 0.03",
+                   "manipulability 0.05 of S J N_p", "damping_z = 163.4"):
+        assert needed in readme, needed
+    scenario, _, folder = load_scenario(file, "fig5_designed", scenario_text=text)
+    resolved = resolve_scenario(scenario, folder)
+    values, controller = controller_start_values(resolved)
+    assert isinstance(controller, DecoupledForceMotionController)
+    assert (values["scheme"], values["force_pinv_damping"],
+            values["force_manipulability_threshold"]) == (3.0, 0.03, 0.05)
+    inputs_names, outputs = controller_fmu_io_names(N)
+    rng = np.random.default_rng(23)
+    with FmuInstance(tmp_path / "HybridController7_fmi3.fmu", inputs=inputs_names,
+                     outputs=outputs) as fmu:
+        for k in range(20):
+            inputs = list(_random_inputs(rng, resolved.q0 + 0.05 * rng.normal(size=N)))
+            inputs[4] = np.zeros(6)  # below every switch threshold: the switch stays off
+            inputs[6] = np.zeros(6)
+            command, active = _step(fmu, inputs)
+            inputs[5] = active
+            python = controller.compute_command(*inputs)
+            assert np.max(np.abs(command - python)) < 1e-10 * max(1, np.max(np.abs(python)))
 
 
 def test_export_controller_refuses_a_compliant_controller(tmp_path, capsys):
