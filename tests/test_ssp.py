@@ -155,3 +155,32 @@ def test_the_benchmark_runs_and_reports_its_ratio(tmp_path):
     assert set(data["libcosim_over_drake"]) == {"libcosim", "libcosim_no_observer"}
     assert data["libcosim_over_drake"]["libcosim"] > 0
     assert data["agreement"]["samples"] >= 10
+
+
+def test_a_decoupled_scenario_runs_in_libcosim_like_its_drake_run(tmp_path):
+    """The SSP takes its controller from the station's Python controller, so a
+    decoupled scenario exports with scheme = 3 and its force_pseudo_inverse, and
+    libcosim gives its Drake run to the modified scheme's tolerances above."""
+    from hybrid_systems.runner import run_scenario
+    from hybrid_systems.scenario import load_scenario
+
+    text = "{duration_s: 0.6, controller: !DecoupledHybridController {period_s: 0.04}}"
+    archive = _export(tmp_path, text=text)
+    controller = _ssv(archive, "controller")
+    assert controller["scheme"] == 3.0
+    assert controller["force_pinv_damping"] == 0.02
+    assert controller["force_manipulability_threshold"] == 0.02
+    scenario, name, folder = load_scenario(FIG5_FMU, "fig5_designed_fmu", scenario_text=text)
+    drake = run_scenario(scenario, name=name, out_dir=tmp_path / "drake", scenario_dir=folder,
+                         progress=False, plot=False, write_signals=False)
+    assert drake.ok
+    assert controller["damping_z"] == pytest.approx(drake.station.resolved.damping_per_direction["z"])
+    result = run_ssp_libcosim(archive, observe=drake_comparison_observables())
+    diff = compare_with_drake(drake.signals, result)
+    assert diff["samples"] >= 140
+    assert diff["joint_position_max_rad"] < 1e-6
+    assert diff["tcp_z_max_m"] < 2e-7
+    assert diff["force_max_N[0,0.28)"] < 1e-9
+    assert diff["force_max_N[0.28,0.4)"] < 0.15
+    assert diff["force_max_N[0.4,1)"] < 0.01
+    assert result[("environment", "contact_force")].max() > 1.0
