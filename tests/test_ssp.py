@@ -184,3 +184,14 @@ def test_a_decoupled_scenario_runs_in_libcosim_like_its_drake_run(tmp_path):
     assert diff["force_max_N[0.28,0.4)"] < 0.15
     assert diff["force_max_N[0.4,1)"] < 0.01
     assert result[("environment", "contact_force")].max() > 1.0
+
+
+def test_an_fmi3_package_holds_fmi3_fmus(tmp_path):
+    """--fmi-version 3 (for importers with FMI 3.0; libcosimpy 0.0.6 cannot run it)."""
+    archive = _export(tmp_path, "--fmi-version", "3", text="{duration_s: 0.05}")
+    with zipfile.ZipFile(archive) as zf:
+        for component in ("arm", "controller", "reference", "environment"):
+            inner = zipfile.ZipFile(__import__("io").BytesIO(zf.read(f"resources/{component}.fmu")))
+            root = ET.fromstring(inner.read("modelDescription.xml"))
+            expected = "2.0" if component == "environment" else "3.0"  # the scenario's own FMU
+            assert root.get("fmiVersion") == expected, component
