@@ -127,8 +127,7 @@ def vendor_readme(resolved, *, name, values, num_joints, fmu_names):
         scheme=scheme, n=n, rows=rows, gains=gains, damping=damping, switch_text=switch_text,
         tcp_frame=s.controller.tcp_frame,
         feedforward="on" if values["feedforward_reference_velocity"] == 1.0 else "off",
-        decoupled_singularity=(_DECOUPLED_SINGULARITY.format(**values)
-                               if values["scheme"] == 3.0 else ""),
+        decoupled_singularity=(_decoupled_text(values) if values["scheme"] == 3.0 else ""),
         **{k: values[k] for k in ("pinv_damping", "manipulability_threshold", "force_deadband",
                                   "torque_deadband", "sample_period")})
     return _README.format(**fields)
@@ -139,6 +138,14 @@ _SCHEME_NAMES = {1.0: "modified (eqs. 12a, 12b)", 2.0: "classical (section 2.2)"
                  3.0: "decoupled (modified position part, force correction in the null "
                       "space of the position rows)"}
 
+def _decoupled_text(values):
+    """The decoupled scheme's paragraph of "Near singular postures" (and its position part)."""
+    text = _DECOUPLED_SINGULARITY.format(**values)
+    if values.get("position_inverse") == 1.0:
+        text += _GAIN_WEIGHTED.format(**values)
+    return text
+
+
 #: The decoupled scheme's paragraph of "Near singular postures".
 _DECOUPLED_SINGULARITY = """
 Decoupled scheme: the force correction goes through (S J N_p)^+, damped the
@@ -147,6 +154,14 @@ manipulability {force_manipulability_threshold:g} of S J N_p (its singular
 values measure how far the force rows are from the position rows' row space,
 m for a translational row). Damping changes its gains only, never its range:
 the force correction still moves no position-controlled direction.
+"""
+
+#: The decoupled scheme's gain-weighted position part (position_inverse = 1).
+_GAIN_WEIGHTED = """
+Position part: gain-weighted (position_inverse = 1), q'_r,p = k_bar K_P^(1/2)
+(S_perp J K_P^(1/2))^+ x_e with k_bar = {cartesian_position_gain:g} 1/s, so the
+position-controlled directions converge at the one rate k_bar whatever the
+spread of K_P (S_perp J q'_r,p = k_bar x_e); its inverse is damped as J^+.
 """
 
 

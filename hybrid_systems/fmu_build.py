@@ -578,6 +578,11 @@ def _controller_parameter_specs(n: int) -> list:
         ("force_manipulability_threshold", F, "1", "w_0 of (S J N_p)^+: damping ramps in below "
          "w = prod(sigma(S J N_p)) < w_0 (0: never damped; scheme = 3 only)",
          force_pinv.manipulability_threshold, 0.0, False),
+        ("position_inverse", F, "1", "Position part of the decoupled scheme (scheme = 3): 0 "
+         "joint K_P (S_perp J)^+, 1 gain-weighted k_bar K_P^(1/2) (S_perp J K_P^(1/2))^+",
+         0.0, None, False),
+        ("cartesian_position_gain", F, "1/s", "k_bar of the gain-weighted position part "
+         "(position_inverse = 1)", 0.25 / DEFAULT_T_VR_S, 0.0, True),
         ("null_space", F, "1", "zeta of (I - J^+ J) zeta: 0 none, 1 posture k (q_rest - q), "
          "2 joint limits", 0.0, None, False),
         ("null_space_gain", F, "1/s", "k of the null-space vector", 1.0, 0.0, False),

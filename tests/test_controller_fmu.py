@@ -109,6 +109,16 @@ LAWS = {
                                         gain_per_s=2.0)),
     "decoupled_translation_rows": cfg.DecoupledHybridController(
         task_directions=["x", "y", "z"], null_space=cfg.JointLimitNullSpace(margin_rad=0.5)),
+    # The gain-weighted position part (docs/decoupled_controller.md section 8): unequal
+    # K_P, k_bar their geometric mean; then an explicit k_bar with feed-forward, P, a null space.
+    "decoupled_gain_weighted": cfg.DecoupledHybridController(
+        position_inverse="gain_weighted",
+        position_gain_per_s=[5.0, 6.0, 7.0, 8.0, 10.0, 12.0, 14.0]),
+    "decoupled_gain_weighted_all_options": cfg.DecoupledHybridController(
+        position_inverse="gain_weighted", cartesian_position_gain_per_s=9.5,
+        position_gain_per_s=[5.0, 6.0, 7.0, 8.0, 10.0, 12.0, 14.0],
+        velocity_feedback_linear=[0.1, 0.2, 0.3], feedforward_reference_velocity=True,
+        force_deadband_N=0.5, null_space=cfg.PostureNullSpace(gain_per_s=1.5)),
     "decoupled_strongly_damped": cfg.DecoupledHybridController(
         pseudo_inverse=cfg.PseudoInverseConfig(damping=0.05, manipulability_threshold=0.5),
         force_pseudo_inverse=cfg.PseudoInverseConfig(damping=0.1, manipulability_threshold=0.5),
@@ -144,7 +154,7 @@ def _near_singular_postures(rng, count):
 
 
 @pytest.mark.parametrize("law", ["modified", "classical", "modified_all_options", "decoupled",
-                                 "decoupled_all_options"])
+                                 "decoupled_all_options", "decoupled_gain_weighted_all_options"])
 def test_fmu_command_equals_python_law_near_a_singularity_with_damping(yumi, law):
     """With the default damping (lambda = 0.02 below w_0 = 1e-4) the inverse is
     bounded by 1 / (2 lambda) and the two agree to round-off, singular or not."""
@@ -527,7 +537,8 @@ def test_export_controller_writes_fmus_whose_start_values_are_the_scenario(tmp_p
 
 
 def test_export_controller_writes_the_decoupled_scheme(tmp_path):
-    """A decoupled scenario exports with scheme = 3 and its force_pseudo_inverse; the FMU
+    """A decoupled scenario (gain-weighted position part) exports with scheme = 3, its
+    force_pseudo_inverse, position_inverse and k_bar; the FMU
     run on its start values computes the Python decoupled law, and the README names it."""
     from hybrid_systems.cli import main
     from hybrid_systems.controller_export import controller_start_values
@@ -536,19 +547,22 @@ def test_export_controller_writes_the_decoupled_scheme(tmp_path):
 
     file = ROOT / "scenarios" / "fig5_designed.yaml"
     text = ("{controller: !DecoupledHybridController {period_s: 0.04, "
-            "force_pseudo_inverse: {damping: 0.03, manipulability_threshold: 0.05}}}")
+            "force_pseudo_inverse: {damping: 0.03, manipulability_threshold: 0.05}, "
+            "position_inverse: gain_weighted, cartesian_position_gain_per_s: 7.5}}")
     assert main(["export-controller", str(file), "--scenario", "fig5_designed",
                  "--scenario_text", text, "--out", str(tmp_path)]) == 0
     readme = (tmp_path / "README.md").read_text()
     for needed in ("decoupled (modified position part", "(S J N_p)^+", "lambda = 0.03",
-                   "manipulability 0.05 of S J N_p", "damping_z = 163.4"):
+                   "manipulability 0.05 of S J N_p", "damping_z = 163.4",
+                   "gain-weighted (position_inverse = 1)", "k_bar = 7.5 1/s"):
         assert needed in readme, needed
     scenario, _, folder = load_scenario(file, "fig5_designed", scenario_text=text)
     resolved = resolve_scenario(scenario, folder)
     values, controller = controller_start_values(resolved)
     assert isinstance(controller, DecoupledForceMotionController)
     assert (values["scheme"], values["force_pinv_damping"],
-            values["force_manipulability_threshold"]) == (3.0, 0.03, 0.05)
+            values["force_manipulability_threshold"], values["position_inverse"],
+            values["cartesian_position_gain"]) == (3.0, 0.03, 0.05, 1.0, 7.5)
     inputs_names, outputs = controller_fmu_io_names(N)
     rng = np.random.default_rng(23)
     with FmuInstance(tmp_path / "HybridController7_fmi3.fmu", inputs=inputs_names,

@@ -146,7 +146,10 @@ def controller_parameters(controller, *, switch_config=None):
     out = {"scheme": _scheme(c), "sample_period": float(c._period)}
     if decoupled:
         out.update({"force_pinv_damping": c._force_pinv_damping,
-                    "force_manipulability_threshold": c._force_pinv_threshold})
+                    "force_manipulability_threshold": c._force_pinv_threshold,
+                    "position_inverse": float(c._cartesian_gain is not None)})
+        if c._cartesian_gain is not None:
+            out["cartesian_position_gain"] = c._cartesian_gain
     out.update({f"task_row_{a}": float(i in rows.tolist()) for i, a in enumerate(SPATIAL_SUFFIXES)})
     out.update({f"position_gain_{i + 1}": float(k) for i, k in enumerate(c._kp.tolist())})
     damping = _spatial(c._damping, rows, 1.0)  # rows that are no task rows: never read

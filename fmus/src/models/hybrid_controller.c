@@ -27,7 +27,8 @@
  *   control/decoupled.py: decoupled_velocity_command):
  *     q'_r = K_P (S_perp J)^+ x_e + (S J N_p)^+ (D^-1 (f_d - f) - P J q') + (I - J^+ J) zeta,
  *     N_p = I - V_r V_r^T from the undamped SVD of S_perp J, (S J N_p)^+ damped with
- *     force_pinv_damping / force_manipulability_threshold
+ *     force_pinv_damping / force_manipulability_threshold; with position_inverse = 1
+ *     the position part is k_bar K_P^(1/2) (S_perp J K_P^(1/2))^+ x_e (section 8)
  *
  * J: the task rows of the TCP's spatial Jacobian in W (serial_chain.c), x_e =
  * [rotation vector of R_d R^T; p_d - p], f the measured wrench (tool on
@@ -83,6 +84,16 @@ int hs_model_check_parameters(const HsModelData *d, char *msg, size_t msg_len) {
     if (!(V(scheme) == 1.0 || V(scheme) == 2.0 || V(scheme) == 3.0)) {
         snprintf(msg, msg_len, "scheme must be 1 (modified), 2 (classical) or 3 (decoupled); "
                  "got %g", V(scheme));
+        return 1;
+    }
+    if (!is_flag(V(position_inverse))) {
+        snprintf(msg, msg_len, "position_inverse must be 0 (joint) or 1 (gain_weighted); got %g",
+                 V(position_inverse));
+        return 1;
+    }
+    if (V(scheme) == 3.0 && V(position_inverse) == 1.0 && !(V(cartesian_position_gain) > 0.0)) {
+        snprintf(msg, msg_len, "cartesian_position_gain must be > 0; got %g",
+                 V(cartesian_position_gain));
         return 1;
     }
     for (i = 0; i < 4; i++) {
@@ -420,26 +431,13 @@ static void force_rows_in_position_null_space(const HsPinv *pos, const double J_
     }
 }
 
-/* The decoupled law (docs/decoupled_controller.md section 7); with no force row or
- * no position row it is the modified law (N_p = I or no force term). */
-static int decoupled_law(const HsModelData *d, const Sample *S, const double qd[],
-                         const double *zeta, double q_r[], char *msg, size_t msg_len) {
-    HsPinv pos, frc;
-    double J_p[6 * NJ], J_f[6 * NJ], A[6 * NJ], y[6], x[NJ], cv[6];
+/* q_r += (J_f N_p)^+ (D^-1 (f_d - f) - P J q')_f, the damped force correction of the
+ * decoupled scheme; `pos` the factor of J_p (NULL without position rows: N_p = I). */
+static int add_force_correction(const HsModelData *d, const Sample *S, const double qd[],
+                                const HsPinv *pos, double q_r[], char *msg, size_t msg_len) {
+    HsPinv frc;
+    double J_f[6 * NJ], A[6 * NJ], y[6], x[NJ], cv[6];
     int i, j;
-    if (!(S->n_force && S->n_position)) {
-        return modified_law(d, S, qd, zeta, q_r, msg, msg_len);
-    }
-    picked_rows(S, S->position, S->n_position, J_p);
-    if (factor(d, S->n_position, J_p, &pos, msg, msg_len)) return 1;
-    picked(S->position, S->n_position, S->x_e, y);
-    hs_pinv_apply(&pos, y, x);
-    for (j = 0; j < NJ; j++) q_r[j] = VEC(position_gain_1, j) * x[j];
-    if (V(feedforward_reference_velocity) == 1.0) {
-        picked(S->position, S->n_position, S->ff, y);
-        hs_pinv_apply(&pos, y, x);
-        for (j = 0; j < NJ; j++) q_r[j] += x[j];
-    }
     force_velocity(d, S, cv);
     for (i = 0; i < S->m; i++) {
         const double p = VEC(velocity_feedback_rx, S->rows[i]);
@@ -450,12 +448,78 @@ static int decoupled_law(const HsModelData *d, const Sample *S, const double qd[
         }
     }
     picked_rows(S, S->force, S->n_force, J_f);
-    force_rows_in_position_null_space(&pos, J_f, S->n_force, A);
+    if (pos != NULL) {
+        force_rows_in_position_null_space(pos, J_f, S->n_force, A);
+    } else {
+        for (i = 0; i < S->n_force * NJ; i++) A[i] = J_f[i];
+    }
     if (factor_with(S->n_force, A, V(force_pinv_damping), V(force_manipulability_threshold),
                     &frc, msg, msg_len)) return 1;
     picked(S->force, S->n_force, cv, y);
     hs_pinv_apply(&frc, y, x);
     for (j = 0; j < NJ; j++) q_r[j] += x[j];
+    return 0;
+}
+
+/* The gain-weighted position part (position_inverse = 1, docs/decoupled_controller.md
+ * section 8; decoupled.gain_weighted_position_command): q_r = k_bar W^(1/2)
+ * (J_p W^(1/2))^+ (k_bar x_e + x'_d) / k_bar with W = K_P, i.e. W^(1/2) (J_p W^(1/2))^+
+ * applied to k_bar x_e,p [+ x'_d,p], J_p W^(1/2) damped as pinv_damping. */
+static int weighted_position_part(const HsModelData *d, const Sample *S, double q_r[],
+                                  char *msg, size_t msg_len) {
+    HsPinv weighted;
+    double Jw[6 * NJ], root[NJ], y[6], x[NJ];
+    int i, j;
+    for (j = 0; j < NJ; j++) root[j] = sqrt(VEC(position_gain_1, j));
+    picked_rows(S, S->position, S->n_position, Jw);
+    for (i = 0; i < S->n_position; i++) {
+        for (j = 0; j < NJ; j++) Jw[i * NJ + j] *= root[j];
+    }
+    if (factor(d, S->n_position, Jw, &weighted, msg, msg_len)) return 1;
+    for (i = 0; i < S->n_position; i++) {
+        const int r = S->position[i];
+        y[i] = V(cartesian_position_gain) * S->x_e[r];
+        if (V(feedforward_reference_velocity) == 1.0) y[i] += S->ff[r];
+    }
+    hs_pinv_apply(&weighted, y, x);
+    for (j = 0; j < NJ; j++) q_r[j] = root[j] * x[j];
+    return 0;
+}
+
+/* The decoupled law (docs/decoupled_controller.md section 7); with the joint position
+ * part and no force row or no position row it is the modified law (N_p = I or no force
+ * term), as in decoupled_velocity_command.  With the gain-weighted position part every
+ * selection takes the path of decoupled._weighted_command. */
+static int decoupled_law(const HsModelData *d, const Sample *S, const double qd[],
+                         const double *zeta, double q_r[], char *msg, size_t msg_len) {
+    HsPinv pos;
+    double J_p[6 * NJ], y[6], x[NJ];
+    int j;
+    const int weighted = V(position_inverse) == 1.0;
+    if (!weighted && !(S->n_force && S->n_position)) {
+        return modified_law(d, S, qd, zeta, q_r, msg, msg_len);
+    }
+    for (j = 0; j < NJ; j++) q_r[j] = 0.0;
+    if (S->n_position) {
+        picked_rows(S, S->position, S->n_position, J_p);
+        if (factor(d, S->n_position, J_p, &pos, msg, msg_len)) return 1;
+    }
+    if (weighted) {
+        if (S->n_position && weighted_position_part(d, S, q_r, msg, msg_len)) return 1;
+    } else {
+        picked(S->position, S->n_position, S->x_e, y);
+        hs_pinv_apply(&pos, y, x);
+        for (j = 0; j < NJ; j++) q_r[j] = VEC(position_gain_1, j) * x[j];
+        if (V(feedforward_reference_velocity) == 1.0) {
+            picked(S->position, S->n_position, S->ff, y);
+            hs_pinv_apply(&pos, y, x);
+            for (j = 0; j < NJ; j++) q_r[j] += x[j];
+        }
+    }
+    if (S->n_force &&
+        add_force_correction(d, S, qd, S->n_position ? &pos : NULL, q_r, msg, msg_len)) {
+        return 1;
+    }
     return zeta != NULL ? add_null_space(d, S, zeta, q_r, msg, msg_len) : 0;
 }
 
