@@ -2,7 +2,8 @@
 
 The Python path is the reference: ``HybridForceMotionController.compute_command``
 (laws.modified_velocity_command / classical_velocity_command with Drake's
-kinematics) and ``laws.contact_switch_transition``. The FMU gets the same
+kinematics), ``DecoupledForceMotionController.compute_command``
+(decoupled.decoupled_velocity_command) and ``laws.contact_switch_transition``. The FMU gets the same
 parameters (control/fmu_controller.controller_parameters) and the same inputs;
 its command must agree at every sample. The closed-loop runs in the Drake loop
 are further down (Fig. 3-5, peg-in-hole).
@@ -25,6 +26,8 @@ from fmpy.validation import validate_fmu  # noqa: E402
 from hybrid_systems import config as cfg  # noqa: E402
 from hybrid_systems import fmu_build  # noqa: E402
 from hybrid_systems.control import laws  # noqa: E402
+from hybrid_systems.control.decoupled import (  # noqa: E402
+    DecoupledForceMotionController, position_null_space_projector)
 from hybrid_systems.control.fmu_controller import (  # noqa: E402
     controller_fmu_io_names, controller_parameters, switch_parameters)
 from hybrid_systems.control.systems import HybridForceMotionController  # noqa: E402
@@ -44,8 +47,11 @@ def yumi():
 
 def _controller(yumi, config):
     plant, instance = yumi
-    return HybridForceMotionController(plant, config, model_instance=instance,
-                                       time_constants_s=[0.03] * N, q_rest=np.zeros(N))
+    system = (DecoupledForceMotionController
+              if isinstance(config, cfg.DecoupledHybridController)
+              else HybridForceMotionController)
+    return system(plant, config, model_instance=instance, time_constants_s=[0.03] * N,
+                  q_rest=np.zeros(N))
 
 
 def _fmu(parameters, version=2, path=None):
@@ -94,6 +100,29 @@ LAWS = {
     "classical_all_options": cfg.ClassicalHybridController(
         feedforward_reference_velocity=True, force_deadband_N=0.5, torque_deadband_N_m=0.1,
         null_space=cfg.JointLimitNullSpace()),
+    "decoupled": cfg.DecoupledHybridController(),
+    "decoupled_all_options": cfg.DecoupledHybridController(
+        velocity_feedback_linear=[0.1, 0.2, 0.3], velocity_feedback_angular=[0.05, 0.0, 0.1],
+        feedforward_reference_velocity=True, clamp_null_space_to_joint_speed=True,
+        force_deadband_N=0.5, torque_deadband_N_m=0.1,
+        null_space=cfg.PostureNullSpace(q_rest_rad=[0.1, -0.2, 0.3, -0.4, 0.5, -0.6, 0.7],
+                                        gain_per_s=2.0)),
+    "decoupled_translation_rows": cfg.DecoupledHybridController(
+        task_directions=["x", "y", "z"], null_space=cfg.JointLimitNullSpace(margin_rad=0.5)),
+    # The gain-weighted position part (docs/decoupled_controller.md section 8): unequal
+    # K_P, k_bar their geometric mean; then an explicit k_bar with feed-forward, P, a null space.
+    "decoupled_gain_weighted": cfg.DecoupledHybridController(
+        position_inverse="gain_weighted",
+        position_gain_per_s=[5.0, 6.0, 7.0, 8.0, 10.0, 12.0, 14.0]),
+    "decoupled_gain_weighted_all_options": cfg.DecoupledHybridController(
+        position_inverse="gain_weighted", cartesian_position_gain_per_s=9.5,
+        position_gain_per_s=[5.0, 6.0, 7.0, 8.0, 10.0, 12.0, 14.0],
+        velocity_feedback_linear=[0.1, 0.2, 0.3], feedforward_reference_velocity=True,
+        force_deadband_N=0.5, null_space=cfg.PostureNullSpace(gain_per_s=1.5)),
+    "decoupled_strongly_damped": cfg.DecoupledHybridController(
+        pseudo_inverse=cfg.PseudoInverseConfig(damping=0.05, manipulability_threshold=0.5),
+        force_pseudo_inverse=cfg.PseudoInverseConfig(damping=0.1, manipulability_threshold=0.5),
+        null_space=cfg.PostureNullSpace(q_rest_rad=[0.0] * N)),
 }
 
 
@@ -124,7 +153,8 @@ def _near_singular_postures(rng, count):
         yield rng.normal(size=N) * 10.0 ** exponent
 
 
-@pytest.mark.parametrize("law", ["modified", "classical", "modified_all_options"])
+@pytest.mark.parametrize("law", ["modified", "classical", "modified_all_options", "decoupled",
+                                 "decoupled_all_options", "decoupled_gain_weighted_all_options"])
 def test_fmu_command_equals_python_law_near_a_singularity_with_damping(yumi, law):
     """With the default damping (lambda = 0.02 below w_0 = 1e-4) the inverse is
     bounded by 1 / (2 lambda) and the two agree to round-off, singular or not."""
@@ -158,6 +188,81 @@ def test_undamped_inverse_near_a_singularity_agrees_to_eps_times_condition(yumi)
             condition = s[0] / s[-1]
             bound = 10.0 * EPS * condition * max(1.0, float(np.max(np.abs(python))))
             assert np.max(np.abs(command - python)) <= bound
+
+
+def _mixed_selection(rng):
+    """A selection with at least one force and one position row (the decoupled law proper)."""
+    while True:
+        selection = rng.integers(0, 2, 6).astype(float)
+        if 0 < selection.sum() < 6:
+            return selection
+
+
+def _force_inverse_condition(controller, q, selection):
+    """(sigma_min(J_f N_p), sigma_max(J) / sigma_min(J_f N_p)) at q, from NumPy's SVD."""
+    J = controller.tcp_kinematics(q)[1]
+    A = J[selection > 0.5] @ position_null_space_projector(J[selection < 0.5])
+    sigma = float(np.linalg.svd(A, compute_uv=False).min())
+    return sigma, float(np.linalg.svd(J, compute_uv=False)[0]) / sigma
+
+
+@pytest.mark.parametrize("damped", [True, False])
+def test_decoupled_fmu_equals_python_law_near_singularities_of_J_f_N_p(yumi, damped):
+    """Near q = 0 the YuMi's J loses rank through every mixed selection's force
+    rows (J_p stays well conditioned, sigma_min(J_p) > 1e-2): sigma_min(J_f N_p)
+    goes from about 0.1 down to 1e-10 over these 120 postures.
+
+    Damped (the default force_pseudo_inverse, lambda_0 = w_0 = 0.02, and the
+    default pseudo_inverse): ||(J_f N_p)^+|| <= 1 / (2 lambda) and C and Python
+    agree to round-off (1e-10 relative; measured at most 1.1e-12).
+    Undamped (both inverses exact): (J_f N_p)^+ amplifies the round-off of J
+    (C's own chain vs Drake's) and of the projector by cond_A = sigma_max(J) /
+    sigma_min(J_f N_p), up to 3e10 here: the two agree to 20 eps cond_A plus the
+    1e-12 relative floor of well-conditioned samples (measured: at most 7.9 eps
+    cond_A over 3 x 300 postures, seeds 1-3; docs/fmus.md)."""
+    zero = cfg.PseudoInverseConfig(damping=0.0, manipulability_threshold=0.0)
+    config = (cfg.DecoupledHybridController(null_space=cfg.PostureNullSpace(gain_per_s=1.0))
+              if damped else
+              cfg.DecoupledHybridController(pseudo_inverse=zero, force_pseudo_inverse=zero,
+                                            null_space=cfg.PostureNullSpace(gain_per_s=1.0)))
+    controller = _controller(yumi, config)
+    rng = np.random.default_rng(12)
+    sigmas = []
+    with _fmu(controller_parameters(controller)) as fmu:
+        for q in _near_singular_postures(rng, 120):
+            inputs = list(_random_inputs(rng, q))
+            inputs[5] = _mixed_selection(rng)
+            python = controller.compute_command(*inputs)
+            command, _ = _step(fmu, inputs)
+            sigma, condition = _force_inverse_condition(controller, q, inputs[5])
+            sigmas.append(sigma)
+            scale = max(1.0, float(np.max(np.abs(python))))
+            bound = (1e-10 if damped else 1e-12 + 20.0 * EPS * condition) * scale
+            assert np.max(np.abs(command - python)) <= bound, (sigma, condition)
+    # The postures did reach the singularity, and the damped region w < w_0.
+    assert min(sigmas) < 1e-8 and np.mean(np.array(sigmas) < 0.02) > 0.5
+
+
+def test_decoupled_fmu_keeps_the_position_rows_still(yumi):
+    """The FMU's force correction lies in ker J_p (the decoupling, J_p (J_f N_p)^+ = 0):
+    with x_e = 0 and no null-space input the command moves no position row,
+    |J_p q'_r| <= 1e-12 |q'_r|, while the force rows move (checked with Drake's J)."""
+    controller = _controller(yumi, cfg.DecoupledHybridController())
+    plant, _ = yumi
+    from hybrid_systems.control.switch_reference import pose_vector_from_transform
+    rng = np.random.default_rng(13)
+    lower, upper = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
+    with _fmu(controller_parameters(controller)) as fmu:
+        for _ in range(50):
+            q = rng.uniform(lower, upper)
+            inputs = list(_random_inputs(rng, q))
+            X_WT, J = controller.tcp_kinematics(q)
+            inputs[2] = pose_vector_from_transform(X_WT)
+            inputs[5] = _mixed_selection(rng)
+            command, _ = _step(fmu, inputs)
+            position_rows = J[inputs[5] < 0.5] @ command
+            assert np.max(np.abs(position_rows)) <= 1e-12 * max(1.0, np.max(np.abs(command)))
+            assert np.max(np.abs(J[inputs[5] > 0.5] @ command)) > 1e-6
 
 
 def test_fmu_kinematics_equal_drake_through_the_position_law(yumi):
@@ -247,8 +352,8 @@ def test_fmu_stepped_finer_samples_on_multiples_of_the_period_and_holds(yumi):
 def test_fmu_rejects_bad_parameters_with_their_names(yumi):
     controller = _controller(yumi, cfg.ModifiedHybridController())
     parameters = controller_parameters(controller)
-    parameters["scheme"] = 3.0
-    with pytest.raises(Exception, match="scheme must be 1"):
+    parameters["scheme"] = 4.0
+    with pytest.raises(Exception, match=r"scheme must be 1 \(modified\), 2 \(classical\) or 3"):
         _fmu(parameters)
 
 
@@ -306,11 +411,11 @@ def test_fmpy_simulate_fmu_runs_the_controller_like_the_python_law(yumi, version
 # In the Drake loop: the FmuController in place of the Python controller
 
 
-def _run_both(file, name, version, tmp_path):
+def _run_both(file, name, version, tmp_path, scenario_text=None):
     from hybrid_systems.runner import run_scenario
     from hybrid_systems.scenario import load_scenario
 
-    scenario, loaded, folder = load_scenario(file, name)
+    scenario, loaded, folder = load_scenario(file, name, scenario_text=scenario_text)
     out = {}
     for kind in ("python", "fmu"):
         s = copy.deepcopy(scenario)
@@ -351,6 +456,26 @@ def test_fig3_run_with_the_controller_fmu_equals_the_python_run(name, version, t
 @pytest.mark.parametrize("name,version", FIGURE_RUNS[1:])
 def test_fig4_fig5_runs_with_the_controller_fmu_equal_the_python_runs(name, version, tmp_path):
     _assert_runs_agree(*_run_both(ROOT / "scenarios" / f"{name}.yaml", name, version, tmp_path))
+
+
+#: The Fig. 5 experiment with the decoupled scheme (its D_z designed as the modified's).
+DECOUPLED = "{controller: !DecoupledHybridController {period_s: 0.04}}"
+
+
+@pytest.mark.parametrize("version", [2, pytest.param(3, marks=pytest.mark.slow)])
+def test_decoupled_fig5_run_with_the_controller_fmu_equals_the_python_run(version, tmp_path):
+    """The decoupled Fig. 5 run (3 s: approach, impact, switch, f_d = 0 regulation) with
+    the DecoupledFmuController in the loop: every logged command within 1e-9 rad/s of
+    the Python DecoupledForceMotionController's, every force within 1e-6 N."""
+    python, fmu = _run_both(ROOT / "scenarios" / "fig5_designed.yaml", "fig5_designed", version,
+                            tmp_path, scenario_text=DECOUPLED)
+    from hybrid_systems.control.decoupled import DecoupledForceMotionController
+    from hybrid_systems.control.fmu_controller import DecoupledFmuController
+    assert type(python.station.systems["controller"]) is DecoupledForceMotionController
+    assert type(fmu.station.systems["controller"]) is DecoupledFmuController
+    assert fmu.station.systems["controller"].fmu_parameters["scheme"] == 3.0
+    assert python.metrics.get("switch_time_s") is not None  # the run did reach the contact
+    _assert_runs_agree(python, fmu)
 
 
 @pytest.mark.slow
@@ -409,6 +534,47 @@ def test_export_controller_writes_fmus_whose_start_values_are_the_scenario(tmp_p
                 assert active.tolist() == state.force_mode.tolist()
                 python = controller.compute_command(*inputs)
                 assert np.max(np.abs(command - python)) < 1e-10 * max(1, np.max(np.abs(python)))
+
+
+def test_export_controller_writes_the_decoupled_scheme(tmp_path):
+    """A decoupled scenario (gain-weighted position part) exports with scheme = 3, its
+    force_pseudo_inverse, position_inverse and k_bar; the FMU
+    run on its start values computes the Python decoupled law, and the README names it."""
+    from hybrid_systems.cli import main
+    from hybrid_systems.controller_export import controller_start_values
+    from hybrid_systems.resolve import resolve_scenario
+    from hybrid_systems.scenario import load_scenario
+
+    file = ROOT / "scenarios" / "fig5_designed.yaml"
+    text = ("{controller: !DecoupledHybridController {period_s: 0.04, "
+            "force_pseudo_inverse: {damping: 0.03, manipulability_threshold: 0.05}, "
+            "position_inverse: gain_weighted, cartesian_position_gain_per_s: 7.5}}")
+    assert main(["export-controller", str(file), "--scenario", "fig5_designed",
+                 "--scenario_text", text, "--out", str(tmp_path)]) == 0
+    readme = (tmp_path / "README.md").read_text()
+    for needed in ("decoupled (modified position part", "(S J N_p)^+", "lambda = 0.03",
+                   "manipulability 0.05 of S J N_p", "damping_z = 163.4",
+                   "gain-weighted (position_inverse = 1)", "k_bar = 7.5 1/s"):
+        assert needed in readme, needed
+    scenario, _, folder = load_scenario(file, "fig5_designed", scenario_text=text)
+    resolved = resolve_scenario(scenario, folder)
+    values, controller = controller_start_values(resolved)
+    assert isinstance(controller, DecoupledForceMotionController)
+    assert (values["scheme"], values["force_pinv_damping"],
+            values["force_manipulability_threshold"], values["position_inverse"],
+            values["cartesian_position_gain"]) == (3.0, 0.03, 0.05, 1.0, 7.5)
+    inputs_names, outputs = controller_fmu_io_names(N)
+    rng = np.random.default_rng(23)
+    with FmuInstance(tmp_path / "HybridController7_fmi3.fmu", inputs=inputs_names,
+                     outputs=outputs) as fmu:
+        for k in range(20):
+            inputs = list(_random_inputs(rng, resolved.q0 + 0.05 * rng.normal(size=N)))
+            inputs[4] = np.zeros(6)  # below every switch threshold: the switch stays off
+            inputs[6] = np.zeros(6)
+            command, active = _step(fmu, inputs)
+            inputs[5] = active
+            python = controller.compute_command(*inputs)
+            assert np.max(np.abs(command - python)) < 1e-10 * max(1, np.max(np.abs(python)))
 
 
 def test_export_controller_refuses_a_compliant_controller(tmp_path, capsys):
