@@ -304,9 +304,16 @@ def _cmd_robustness(args):
               f"{summary['simulated_bounce']}, predicted: {summary['predicted_bounce']}; "
               f"prediction (unstable sampled loop) and simulation agree at "
               f"{summary['agreement_fraction']:.1%}")
-        lift = summary["liftoff_criterion"]
-        print(f"  lift-off criterion (unstable, or least damping ratio < 0.25): predicted "
-              f"{lift['predicted_bounce']}, agreement {lift['agreement_fraction']:.1%}")
+        reduced = summary["reduced_model"]
+        bounce = reduced["bounce"]
+        settle = reduced["force_settling_time_s"]
+        print(f"  the a-priori prediction is the {summary['a_priori_model']}: out of sample")
+        print(f"  {reduced['model']} (nothing fitted: out of sample): predicted "
+              f"{bounce['predicted_bounce']} bounces, agreement {bounce['agreement_fraction']:.1%}; "
+              f"settling within 10 % at "
+              f"{(settle.get('within_10_percent') or 0.0):.0%} of the {settle['points']} points "
+              f"where both settle; failed runs predicted as health failures: "
+              f"{reduced['health']['failed_runs_predicted']} of {reduced['health']['failed_runs']}")
         print(f"maps and table in {out}/ (robustness_maps.png, robustness.csv, robustness.json)")
     return EXIT_OK
 

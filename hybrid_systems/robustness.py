@@ -9,13 +9,21 @@ simulated contact phases, force rebound, settling time against f_d and peak
 force, with the predicted stability boundary (spectral radius 1) and the
 points where prediction and simulation disagree on "bounces or not".
 
-Definitions (docs/robustness.md):
+Two predictors, both evaluated at the TRUE plant values (docs/robustness.md):
+
+- the a-priori criterion: the sampled linear loop is unstable (spectral
+  radius >= 1), ``predicted_predicted_bounce``;
+- the reduced hybrid model (``analysis.reduced_model``): the switched,
+  sampled, unilateral loop simulated, scored by ``metrics.compute_metrics``;
+  its columns are ``predicted_reduced_*`` (contact phases, rebound, peaks,
+  settling, health). It has no parameter read off any sweep, so every
+  figure it scores is out of sample.
+
+Definitions:
 - simulated bounce: more than one contact phase (``contact_onsets > 1``);
-- predicted bounce: the sampled loop is unstable (spectral radius >= 1);
-  a second criterion, lift-off, adds the stable loops whose least damping
-  ratio is below ``analysis.robustness.LIFTOFF_DAMPING_RATIO``;
 - a point whose run failed (health, error) counts as a bounce in neither
-  column and is listed apart: it is not a data point.
+  column and is listed apart: it is not a data point (the reduced model's
+  predicted health failure is scored against these separately).
 """
 
 import json
@@ -27,8 +35,12 @@ import pandas as pd
 
 from hybrid_systems.errors import ConfigError
 
-__all__ = ["prediction_table", "robustness_table", "agreement", "plot_maps",
-           "write_robustness_report"]
+__all__ = ["prediction_table", "robustness_table", "agreement", "reduced_model_validation",
+           "plot_maps", "write_robustness_report", "REDUCED_BOUNCE", "A_PRIORI_BOUNCE"]
+
+#: Prediction columns of the two predictors' "bounces" verdicts.
+A_PRIORI_BOUNCE = "predicted_predicted_bounce"
+REDUCED_BOUNCE = "predicted_reduced_bounce"
 
 #: Simulated-outcome columns drawn on the maps, with their labels.
 MAP_METRICS = (
@@ -39,40 +51,76 @@ MAP_METRICS = (
 )
 
 
-def prediction_table(resolved_sweep) -> pd.DataFrame:
-    """One row per point: its number (``point``) and the design models' predictions (``predicted_*``)."""
+def _resolved_points(resolved_sweep):
     from pydrake.common.yaml import yaml_load_typed
 
-    from hybrid_systems.analysis.robustness import predict_force_loop
     from hybrid_systems.config import Scenario
     from hybrid_systems.resolve import resolve_scenario
 
-    rows = []
     for point in resolved_sweep.points:
         scenario = yaml_load_typed(schema=Scenario, data=point.resolved_text,
                                    child_name=resolved_sweep.scenario_name)
-        resolved = resolve_scenario(scenario, resolved_sweep.scenario_dir, validate=False)
+        yield point.index, resolve_scenario(scenario, resolved_sweep.scenario_dir,
+                                            validate=False)
+
+
+def reduced_predictions(resolved_list):
+    """``predicted_reduced_*`` columns of the reduced hybrid model for ResolvedScenarios."""
+    from hybrid_systems.analysis import reduced_model
+
+    points = [reduced_model.point_from_resolved(r) for r in resolved_list]
+    rows = []
+    for result in reduced_model.predict(points):
+        row = {f"predicted_reduced_{k}": result[k] for k in reduced_model.PREDICTED_COLUMNS}
+        row["predicted_reduced_max_tcp_speed_m_per_s"] = result["predicted_max_tcp_speed_m_per_s"]
+        row["predicted_reduced_health_failure"] = result["predicted_health_failure"]
+        row[REDUCED_BOUNCE] = bool(result["contact_onsets"] > 1)
+        rows.append(row)
+    return rows
+
+
+def prediction_table(resolved_sweep) -> pd.DataFrame:
+    """One row per point: its number (``point``) and both predictors' ``predicted_*`` columns."""
+    from hybrid_systems.analysis.robustness import predict_force_loop
+
+    indices, resolved_list, rows = [], [], []
+    for index, resolved in _resolved_points(resolved_sweep):
         p = predict_force_loop(resolved).to_dict()
         p.pop("one_d_poles_z")
-        rows.append({"point": point.index, **{f"predicted_{k}": v for k, v in p.items()}})
+        indices.append(index)
+        resolved_list.append(resolved)
+        rows.append({"point": index, **{f"predicted_{k}": v for k, v in p.items()}})
+    for row, reduced in zip(rows, reduced_predictions(resolved_list)):
+        row.update(reduced)
     return pd.DataFrame(rows)
 
 
+def _stored_runs(results_dir):
+    """The runs of a sweep: ``runs.parquet``, or the run columns of a stored robustness.csv."""
+    results_dir = Path(results_dir)
+    parquet = results_dir / "runs.parquet"
+    if parquet.is_file():
+        return pd.read_parquet(parquet)
+    stored = results_dir / "robustness.csv"
+    if stored.is_file():
+        runs = pd.read_csv(stored)
+        return runs[[c for c in runs.columns if not c.startswith("predicted_")]]
+    raise ConfigError("no sweep results here (run the sweep first): neither runs.parquet nor "
+                      "a stored robustness.csv", field="results", value=str(results_dir))
+
+
 def robustness_table(resolved_sweep, results_dir) -> pd.DataFrame:
-    """The sweep's ``runs.parquet`` joined with :func:`prediction_table` on ``point``."""
-    path = Path(results_dir) / "runs.parquet"
-    if not path.is_file():
-        raise ConfigError("no sweep results here (run the sweep first)", field="results",
-                          value=str(path))
-    runs = pd.read_parquet(path)
+    """The sweep's runs (``runs.parquet`` or a stored robustness.csv) joined with
+    :func:`prediction_table` on ``point``."""
+    runs = _stored_runs(results_dir)
     return runs.merge(prediction_table(resolved_sweep), on="point", how="left")
 
 
-def agreement(table: pd.DataFrame, predicted: str = "predicted_predicted_bounce") -> dict:
+def agreement(table: pd.DataFrame, predicted: str = A_PRIORI_BOUNCE) -> dict:
     """Fraction of the points that ran where prediction and simulation agree on bouncing.
 
     ``predicted``: the prediction column (default: the sampled loop is
-    unstable; ``predicted_predicted_liftoff`` adds the lightly damped loops).
+    unstable; ``REDUCED_BOUNCE``: the reduced hybrid model's contact phases).
     """
     ok = table[table["status"] == "ok"]
     simulated = ok["contact_onsets"] > 1
@@ -90,6 +138,63 @@ def agreement(table: pd.DataFrame, predicted: str = "predicted_predicted_bounce"
         "bounce_not_predicted": disagree[simulated[~agree]]["point"].tolist(),
         "predicted_not_simulated": disagree[~simulated[~agree]]["point"].tolist(),
     }
+
+
+def _errors(simulated, predicted, *, relative):
+    both = np.isfinite(simulated) & np.isfinite(predicted)
+    if not both.any():
+        return {"points": 0}
+    error = predicted[both] - simulated[both]
+    if relative:
+        error = error / np.abs(simulated[both])
+    magnitude = np.abs(error)
+    return {"points": int(both.sum()), "median_abs": float(np.median(magnitude)),
+            "max_abs": float(np.max(magnitude)), "within_10_percent": float(np.mean(
+                magnitude <= 0.10)) if relative else None}
+
+
+def _column(frame, name):
+    return pd.to_numeric(frame[name], errors="coerce").to_numpy(dtype=float)
+
+
+def reduced_model_validation(table: pd.DataFrame) -> dict:
+    """The reduced hybrid model scored against a sweep's Drake runs (JSON-ready).
+
+    Bounce agreement (:func:`agreement`), the errors in rebound (absolute,
+    fraction of the peak), controlled and overall peak force and settling
+    time (relative, where both are defined; settling: where both settle),
+    the points where one settles and the other not, and the failed runs the
+    model predicts as health failures. Nothing of the model was read off
+    these runs: every figure is out of sample.
+    """
+    from hybrid_systems.analysis.reduced_model import MODEL_NAME
+
+    ok = table[table["status"] == "ok"]
+    failed = table[table["status"] != "ok"]
+    summary = {"model": MODEL_NAME, "in_sample": False,
+               "bounce": agreement(table, predicted=REDUCED_BOUNCE)}
+    for metric, relative in (("force_rebound_fraction", False),
+                             ("controlled_peak_force_N", True),
+                             ("peak_contact_force_N", True),
+                             ("force_settling_time_s", True)):
+        summary[metric] = _errors(_column(ok, metric), _column(ok, f"predicted_reduced_{metric}"),
+                                  relative=relative)
+    settled = np.isfinite(_column(ok, "force_settling_time_s"))
+    predicted_settled = np.isfinite(_column(ok, "predicted_reduced_force_settling_time_s"))
+    summary["settles_in_one_only"] = ok.loc[settled != predicted_settled, "point"].tolist()
+    health = ok["predicted_reduced_health_failure"].astype(bool)
+    summary["health"] = {
+        "failed_runs": int(len(failed)),
+        "failed_runs_predicted": int(failed["predicted_reduced_health_failure"].astype(bool).sum()),
+        "ok_runs_predicted_to_fail": ok.loc[health, "point"].tolist()}
+    disagree = ok[(ok["contact_onsets"] > 1) != ok[REDUCED_BOUNCE].astype(bool)]
+    summary["disagreements"] = [
+        {"point": int(r["point"]), "simulated_contact_onsets": int(r["contact_onsets"]),
+         "predicted_contact_onsets": int(r["predicted_reduced_contact_onsets"]),
+         "simulated_rebound": float(r["force_rebound_fraction"]),
+         "predicted_rebound": float(r["predicted_reduced_force_rebound_fraction"])}
+        for _, r in disagree.iterrows()]
+    return summary
 
 
 def _grid(table, x, y, column):
@@ -111,14 +216,13 @@ def plot_maps(table: pd.DataFrame, *, x: str, y: str, out_png, title: str,
     import matplotlib.pyplot as plt
 
     from matplotlib.ticker import NullFormatter
-    from hybrid_systems.analysis.robustness import LIFTOFF_DAMPING_RATIO
 
     fig, axes = plt.subplots(2, 2, figsize=(11, 8.5), constrained_layout=True)
     xs, ys, rho = _grid(table, x, y, "predicted_full_loop_spectral_radius")
-    _, _, zeta = _grid(table, x, y, "predicted_full_loop_min_damping_ratio")
+    _, _, reduced = _grid(table.assign(_b=table[REDUCED_BOUNCE].astype(float)), x, y, "_b")
     failed = table[table["status"] != "ok"]
     ok = table[table["status"] == "ok"]
-    wrong = ok[(ok["contact_onsets"] > 1) != ok["predicted_predicted_bounce"].astype(bool)]
+    wrong = ok[(ok["contact_onsets"] > 1) != ok[REDUCED_BOUNCE].astype(bool)]
     for ax, (column, label) in zip(axes.flat, MAP_METRICS):
         _, _, Z = _grid(table, x, y, column)
         mesh = ax.pcolormesh(xs, ys, Z, shading="nearest", cmap="viridis")
@@ -126,14 +230,14 @@ def plot_maps(table: pd.DataFrame, *, x: str, y: str, out_png, title: str,
         if np.isfinite(rho).any() and np.nanmin(rho) < 1.0 < np.nanmax(rho):
             ax.contour(xs, ys, rho, levels=[1.0], colors="red", linewidths=2)
         ax.plot([], [], color="red", lw=2, label="predicted |z|max = 1")
-        if np.isfinite(zeta).any() and np.nanmin(zeta) < LIFTOFF_DAMPING_RATIO < np.nanmax(zeta):
-            ax.contour(xs, ys, zeta, levels=[LIFTOFF_DAMPING_RATIO], colors="white",
-                       linestyles="--", linewidths=1.5)
+        if np.isfinite(reduced).any() and np.nanmin(reduced) < 0.5 < np.nanmax(reduced):
+            ax.contour(xs, ys, reduced, levels=[0.5], colors="white", linestyles="--",
+                       linewidths=1.5)
         ax.plot([], [], color="white", ls="--", lw=1.5,
-                label=f"predicted least damping ratio = {LIFTOFF_DAMPING_RATIO}")
+                label="reduced model: bounce boundary")
         if len(wrong):
             ax.scatter(wrong[x], wrong[y], marker="x", color="white", s=60,
-                       label="prediction disagrees")
+                       label="reduced model disagrees")
         if len(failed):
             ax.scatter(failed[x], failed[y], marker="s", facecolors="none", edgecolors="red",
                        s=70, label="run failed (health)")
@@ -196,7 +300,9 @@ def write_robustness_report(resolved_sweep, results_dir, out_dir=None) -> dict:
     out_dir.mkdir(parents=True, exist_ok=True)
     table.to_csv(out_dir / "robustness.csv", index=False)
     summary = agreement(table)
-    summary["liftoff_criterion"] = agreement(table, predicted="predicted_predicted_liftoff")
+    summary["a_priori_model"] = ("sampled linear loop at the contact posture "
+                                 "(analysis.full_loop), unstable = bounce; no fitted parameter")
+    summary["reduced_model"] = reduced_model_validation(table)
     x, y = _axes_of(table, resolved_sweep)
     summary["axes"] = [x, y]
     categories = _categories(table, resolved_sweep)
@@ -209,7 +315,7 @@ def write_robustness_report(resolved_sweep, results_dir, out_dir=None) -> dict:
         where = ", ".join(f"{c} = {v}" for c, v in zip(categories, key))
         plot_maps(part, x=x, y=y, out_png=png,
                   title=f"{resolved_sweep.spec.name}{': ' + where if where else ''}: simulated "
-                        f"outcome, predicted boundary (red)",
+                        f"outcome; |z|max = 1 (red), reduced model (white)",
                   x_label=AXIS_LABELS.get(x), y_label=AXIS_LABELS.get(y))
         summary["maps"].append(png.name)
     (out_dir / "robustness.json").write_text(json.dumps(summary, indent=2) + "\n")

@@ -15,6 +15,9 @@ The prediction "bounces" is "the sampled loop is unstable" (spectral radius
 surface, so the run has more than one contact phase. A stable but poorly
 damped loop rings without necessarily losing contact; it is reported as
 "oscillates" (the damping ratio below ``OSCILLATION_DAMPING_RATIO``).
+Whether such a loop lifts the tool off (a nonlinear event: the unilateral
+contact opens) is predicted by the reduced hybrid model
+(``analysis.reduced_model``), not by a threshold on the damping ratio.
 docs/robustness.md compares these predictions with simulated sweeps.
 """
 
@@ -28,22 +31,13 @@ from hybrid_systems.analysis.design import (discrete_pair_damping_ratio, reduced
 from hybrid_systems.analysis.full_loop import full_loop
 from hybrid_systems.errors import ConfigError
 
-__all__ = ["ForceLoopPrediction", "predict_force_loop", "OSCILLATION_DAMPING_RATIO",
-           "LIFTOFF_DAMPING_RATIO"]
+__all__ = ["ForceLoopPrediction", "predict_force_loop", "OSCILLATION_DAMPING_RATIO"]
 
 #: Below this equivalent damping ratio a stable sampled pair is called
 #: oscillating: its step response overshoots by more than 16 %
 #: (exp(-pi zeta / sqrt(1 - zeta^2)) at zeta = 0.5).
 OSCILLATION_DAMPING_RATIO = 0.5
 
-#: Below this least damping ratio of the full sampled loop a STABLE loop is
-#: predicted to lift the tool off (a second contact phase): its force
-#: undershoots past zero and the unilateral contact opens, which the linear
-#: model cannot show by itself. The value was read off the two designed-gain
-#: robustness sweeps (the lift-offs there have zeta <= 0.23, the points that
-#: stay in contact zeta >= 0.23) and is checked out of sample on the D = 5 /
-#: D = 40 and speed x Ts sweeps (docs/robustness.md).
-LIFTOFF_DAMPING_RATIO = 0.25
 
 
 @dataclass
@@ -72,8 +66,6 @@ class ForceLoopPrediction:
     # Unstable sampled loop (the a-priori criterion).
     predicted_bounce: bool
     predicted_oscillation: bool
-    # Unstable, or stable with the least damping ratio below LIFTOFF_DAMPING_RATIO.
-    predicted_liftoff: bool
 
     def to_dict(self):
         out = asdict(self)
@@ -127,5 +119,4 @@ def predict_force_loop(resolved, *, direction: str = "z") -> ForceLoopPrediction
         full_loop_min_damping_ratio=zeta_full,
         coupling=float(np.asarray(loop.coupling).reshape(-1)[0]),
         predicted_stable=bool(stable), predicted_bounce=bool(not stable),
-        predicted_oscillation=bool(stable and zeta_full < OSCILLATION_DAMPING_RATIO),
-        predicted_liftoff=bool(not stable or zeta_full < LIFTOFF_DAMPING_RATIO))
+        predicted_oscillation=bool(stable and zeta_full < OSCILLATION_DAMPING_RATIO))

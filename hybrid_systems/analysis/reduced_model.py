@@ -1,0 +1,539 @@
+"""A reduced hybrid model of the closed contact loop, vectorized over many points.
+
+What a Drake run of the guided-spring task reports (contact phases, rebound,
+peak force, force settling, lift-off) predicted from the physics at about a
+thousandth of the cost, with nothing fitted to the runs it is compared with
+(docs/reduced_model.md derives it and gives its validation).
+
+The model holds, per point:
+
+- the arm's kinematics linearized at the contact posture: J (6 x n) at the
+  posture the approach reaches at the surface, so TCP displacement = J dq and
+  the pose error x_e = x_d(t) - x_0 - J dq (the orientation error to first
+  order, ``laws.orientation_error``);
+- the velocity loop of the plant exactly as the station discretizes it
+  (``velocity_loop.design.ideal_lag_discretization``: per plant step h,
+  v <- a v + (1 - a) u, q <- q + h v, a = exp(-h / T_VR,i)), with the
+  command u reaching the lag one plant step after the controller's sample
+  (Drake evaluates every simultaneous discrete update on the state before
+  any of them, so the lag's step at t_k still sees u_{k-1});
+- the controller sampled at Ts with zero-order hold, its command from THE
+  pure-NumPy law the LeafSystem calls (``laws.modified_velocity_command`` or
+  ``laws.classical_velocity_command``): with J frozen the law is linear in
+  its inputs for a fixed selection, so its matrices are read off by calling
+  it on unit inputs (:func:`law_matrices`; exact by linearity, tested);
+- the deadband (``laws.apply_deadband``) and the contact switch with its
+  hysteresis and return to position control (``laws.contact_switch_transition``,
+  the real function, called wherever the state can change);
+- the guided spring: plate mass m, spring K_e, guide damping, the upper end
+  stop, and the unilateral compliant contact with SAP's own discrete law
+  (Drake's plant runs SAP at h = 1 ms): per step
+  ``gamma = k max(0, -(phi_0 + (h + tau) v_n+))``, tau = c / k, solved
+  implicitly with the plate's next velocity; the spring acts explicitly, the
+  guide damping implicitly (as SAP treats force elements and joint damping).
+
+The tool is moved by the arm's stiff servos (the ideal velocity loop holds
+"also in contact"), so the contact force acts on the plate only: the arm
+part is linear between samples and is advanced in closed form; only the
+plate and contact are stepped at h. The signals are then logged as the
+runner logs them and scored by ``metrics.compute_metrics`` itself.
+"""
+
+from dataclasses import dataclass, field
+import math
+
+import numpy as np
+
+from hybrid_systems import config as cfg
+from hybrid_systems.control import laws
+from hybrid_systems.control.switch_reference import straight_approach
+from hybrid_systems.errors import ConfigError
+from hybrid_systems.metrics import compute_metrics
+
+__all__ = ["MODEL_NAME", "ReducedPoint", "point_from_resolved", "law_matrices",
+           "simulate", "predict", "PREDICTED_COLUMNS"]
+
+#: How predictions of this model are labelled wherever they are printed.
+MODEL_NAME = "reduced hybrid model (analysis.reduced_model)"
+
+#: Metrics of ``compute_metrics`` the model predicts (its ``predicted_*`` columns).
+PREDICTED_COLUMNS = ("contact_onsets", "peak_contact_force_N", "controlled_peak_force_N",
+                     "force_rebound_fraction", "force_settling_time_s", "switch_time_s",
+                     "final_force_N")
+
+_Z = cfg.DIRECTION_NAMES.index("z")
+
+
+@dataclass
+class ReducedPoint:
+    """Everything the reduced model needs of one scenario (SI units, plain arrays)."""
+
+    # Spatial Jacobian of the TCP (6 x n, W, Drake order) at the contact posture.
+    jacobian: np.ndarray
+    # The plant's true T_VR per joint, s.
+    time_constants_s: np.ndarray
+    # "modified" or "classical".
+    variant: str
+    # Controller sample period Ts and plant step h, s.
+    period_s: float
+    plant_step_s: float
+    log_period_s: float
+    duration_s: float
+    # Law inputs (task rows = all six, Drake order).
+    position_gain_per_s: np.ndarray
+    damping: np.ndarray
+    velocity_feedback: np.ndarray
+    deadband: np.ndarray
+    pinv_damping: float
+    manipulability_threshold: float
+    feedforward: bool
+    # Null space: posture gain (0: none) and q_rest - q_contact, rad.
+    null_space_gain_per_s: float = 0.0
+    null_space_offset_rad: np.ndarray = None
+    # Contact switch (z only): thresholds, N; return time, s (None: never).
+    threshold_N: float = 0.3
+    release_N: float = 0.3
+    return_after_s: float = None
+    desired_force_N: float = 0.0
+    # Reference: a straight approach from the initial TCP position.
+    direction: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, -1.0]))
+    speed_m_per_s: float = 0.03
+    distance_m: float = 0.008
+    delay_s: float = 0.0
+    # Start of the approach relative to the initial TCP position, W, m.
+    start_offset_m: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    # Guided spring.
+    gap_m: float = 0.005
+    stiffness_N_per_m: float = 1000.0
+    plate_mass_kg: float = 0.1
+    guide_damping_N_s_per_m: float = 0.5
+    travel_m: float = 0.03
+    contact_stiffness_N_per_m: float = 1e5
+    contact_damping_N_s_per_m: float = 100.0
+    # Health limit the model checks (the one an unstable loop trips first).
+    max_tcp_speed_m_per_s: float = 1.5
+    # Metrics settings of the run (hybrid_systems.metrics).
+    metrics_kwargs: dict = field(default_factory=dict)
+
+    @property
+    def num_joints(self):
+        return int(self.jacobian.shape[1])
+
+
+def _unsupported(field_name, value, allowed):
+    raise ConfigError("not covered by the reduced model", field=field_name, value=value,
+                      allowed=allowed)
+
+
+def _check_supported(scenario):
+    if not isinstance(scenario.environment, cfg.GuidedSpring):
+        _unsupported("environment", type(scenario.environment).__name__, ["GuidedSpring"])
+    if not isinstance(scenario.velocity_loop, cfg.IdealVelocityLoop):
+        _unsupported("velocity_loop", type(scenario.velocity_loop).__name__,
+                     ["IdealVelocityLoop"])
+    if not isinstance(scenario.controller, (cfg.ModifiedHybridController,
+                                            cfg.ClassicalHybridController)):
+        _unsupported("controller", type(scenario.controller).__name__,
+                     ["ModifiedHybridController", "ClassicalHybridController"])
+    if list(scenario.contact_switch.directions) != ["z"]:
+        _unsupported("contact_switch.directions", list(scenario.contact_switch.directions),
+                     [["z"]])
+    if list(scenario.controller.task_directions) != list(cfg.DIRECTION_NAMES):
+        _unsupported("controller.task_directions", list(scenario.controller.task_directions),
+                     [list(cfg.DIRECTION_NAMES)])
+    if isinstance(scenario.controller.null_space, cfg.JointLimitNullSpace):
+        _unsupported("controller.null_space", "JointLimitNullSpace",
+                     ["NoNullSpace", "PostureNullSpace"])
+    s = scenario.sensor
+    if s.noise_std_N or s.filter_time_constant_s or any(s.bias_N) or scenario.task is not None:
+        _unsupported("sensor / task", "noise, filter, bias or an assembly task",
+                     "an ideal sensor and the contact-switch task")
+    if scenario.initial_joint_velocities_rad_per_s is not None:
+        _unsupported("initial_joint_velocities_rad_per_s", "set", [None])
+
+
+def _contact_posture(plant, instance, context, frame, q0, gap_m):
+    """The posture at which a pure -z TCP motion of ``gap_m`` touches the plate, and its J."""
+    from pydrake.multibody.tree import JacobianWrtVariable
+
+    def jacobian_at(q):
+        plant.SetPositions(context, instance, q)
+        return plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kV, frame,
+                                                 np.zeros(3), plant.world_frame(),
+                                                 plant.world_frame())
+
+    J0 = jacobian_at(q0)
+    step = np.zeros(6)
+    step[_Z] = -gap_m
+    q_contact = q0 + np.linalg.pinv(J0) @ step
+    return q_contact, jacobian_at(q_contact)
+
+
+def point_from_resolved(resolved) -> ReducedPoint:
+    """The ReducedPoint of a ResolvedScenario (its plant's TRUE values, the gains in use)."""
+    from hybrid_systems.resolve import robot_plant
+
+    scenario = resolved.scenario
+    _check_supported(scenario)
+    ctl, env, ref, sw = (scenario.controller, scenario.environment, scenario.reference,
+                         scenario.contact_switch)
+    plant, instance, context = robot_plant(scenario)
+    frame = plant.GetFrameByName(ctl.tcp_frame, instance)
+    q0 = np.asarray(resolved.q0, dtype=float)
+    q_contact, J = _contact_posture(plant, instance, context, frame, q0, env.gap_m)
+    n = J.shape[1]
+    damping = np.array([resolved.damping_per_direction[d] for d in cfg.DIRECTION_NAMES])
+    feedback = np.array([resolved.velocity_feedback_per_direction.get(d, 0.0)
+                         for d in cfg.DIRECTION_NAMES])
+    deadband = laws.deadband_per_direction(cfg.DIRECTION_NAMES, ctl.force_deadband_N,
+                                           ctl.torque_deadband_N_m)
+    null_gain, null_offset = 0.0, np.zeros(n)
+    if isinstance(ctl.null_space, cfg.PostureNullSpace):
+        rest = ctl.null_space.q_rest_rad if ctl.null_space.q_rest_rad is not None else q0
+        null_gain = float(ctl.null_space.gain_per_s)
+        null_offset = np.asarray(rest, dtype=float) - q_contact
+    release = sw.release_threshold_N if sw.release_threshold_N is not None else sw.threshold_N
+    direction = np.asarray(ref.direction, dtype=float)
+    metrics_kwargs = dict(switched_axis="z", position_axes=("x", "y"),
+                          force_deadband_N=float(ctl.force_deadband_N))
+    return ReducedPoint(
+        jacobian=J, time_constants_s=np.asarray(scenario.velocity_loop.time_constants_s, float),
+        variant=resolved.variant, period_s=float(ctl.period_s),
+        plant_step_s=float(scenario.plant.time_step),
+        log_period_s=float(scenario.logging.period_s), duration_s=float(scenario.duration_s),
+        position_gain_per_s=np.asarray(resolved.position_gain_per_s, dtype=float),
+        damping=damping, velocity_feedback=feedback, deadband=deadband,
+        pinv_damping=float(ctl.pseudo_inverse.damping),
+        manipulability_threshold=float(ctl.pseudo_inverse.manipulability_threshold),
+        feedforward=bool(ctl.feedforward_reference_velocity),
+        null_space_gain_per_s=null_gain, null_space_offset_rad=null_offset,
+        threshold_N=float(sw.threshold_N), release_N=float(release),
+        return_after_s=sw.return_to_position_after_s,
+        desired_force_N=float(sw.desired_force[0]),
+        direction=direction / np.linalg.norm(direction), speed_m_per_s=float(ref.speed_m_per_s),
+        distance_m=float(ref.distance_m), delay_s=float(ref.start_delay_s),
+        start_offset_m=np.asarray(ref.start_offset_m, dtype=float),
+        gap_m=float(env.gap_m), stiffness_N_per_m=float(env.stiffness_N_per_m),
+        plate_mass_kg=float(env.plate_mass_kg),
+        guide_damping_N_s_per_m=float(env.guide_damping_N_s_per_m), travel_m=float(env.travel_m),
+        contact_stiffness_N_per_m=float(env.contact_stiffness_N_per_m),
+        contact_damping_N_s_per_m=float(env.contact_damping_N_s_per_m),
+        max_tcp_speed_m_per_s=float(scenario.health.max_tcp_speed_m_per_s),
+        metrics_kwargs=metrics_kwargs)
+
+
+# --------------------------------------------------------------------------
+# The law's matrices
+
+
+def _law(point, selection, x_e, f, f_d, v, zeta, ff):
+    """The real law of the point's variant at J (deadband applied by the caller)."""
+    common = dict(jacobian=point.jacobian, pose_error=x_e, force_measured=f, force_desired=f_d,
+                  selection=selection, position_gain=point.position_gain_per_s,
+                  damping=point.damping, null_space_vector=zeta,
+                  reference_velocity=ff if point.feedforward else None, deadband=None,
+                  pinv_damping=point.pinv_damping,
+                  manipulability_threshold=point.manipulability_threshold, validate=False)
+    if point.variant == "modified":
+        feedback = point.velocity_feedback if np.any(point.velocity_feedback > 0) else None
+        return laws.modified_velocity_command(joint_velocity=v, velocity_feedback=feedback,
+                                              **common)
+    return laws.classical_velocity_command(**common)
+
+
+#: Blocks of the law's input, in the order of the columns of ``law_matrices``.
+LAW_INPUTS = ("pose_error", "force_measured", "force_desired", "joint_velocity",
+              "null_space_vector", "reference_velocity")
+
+
+def law_matrices(point, selection):
+    """The law at ``point`` for a fixed ``selection`` (6, 0/1) as one matrix G.
+
+    ``q'_r = G [x_e; f; f_d; q'; zeta; x'_d]`` (n x (4 * 6 + 2 n)), read off the
+    real law by calling it on unit inputs (column j = law(e_j)). Exact when
+    the law is linear in its inputs at fixed J and selection, which holds for
+    both hybrid laws (the deadband is applied to f before, by the caller);
+    tests/test_reduced_model.py checks it on random inputs.
+    """
+    n = point.num_joints
+    sizes = (6, 6, 6, n, n, 6)
+    blocks = [np.zeros(s) for s in sizes]
+    columns = []
+    for b, size in enumerate(sizes):
+        for j in range(size):
+            blocks[b][j] = 1.0
+            columns.append(_law(point, selection, *[
+                blk if not (k == 4 and point.null_space_gain_per_s == 0.0) else None
+                for k, blk in enumerate(blocks)]))
+            blocks[b][j] = 0.0
+    return np.column_stack(columns)
+
+
+# --------------------------------------------------------------------------
+# The switch
+
+
+def _switch_may_change(mode, lost, force_abs, threshold, release):
+    """False where ``laws.contact_switch_transition`` returns its state unchanged.
+
+    Position mode below the threshold, or force mode at or above the release
+    threshold with no loss timer running: the transition is the identity
+    there (tests check this shortcut against the real function).
+    """
+    idle_position = (mode < 0.5) & ~(force_abs > threshold)
+    idle_force = (mode > 0.5) & ~(force_abs < release) & np.isnan(lost)
+    return ~(idle_position | idle_force)
+
+
+def _switch_step(states, changed, force_abs, t, points):
+    switched = np.zeros(6)
+    switched[_Z] = 1.0
+    for i in np.flatnonzero(changed):
+        p = points[i]
+        threshold = np.array([np.inf] * 5 + [p.threshold_N])
+        release = np.array([0.0] * 5 + [p.release_N])
+        f6 = np.zeros(6)
+        f6[_Z] = force_abs[i]
+        states[i] = laws.contact_switch_transition(
+            states[i], f6, t, switched=switched, threshold=threshold, release=release,
+            return_after_s=p.return_after_s)
+
+
+# --------------------------------------------------------------------------
+# Simulation
+
+
+class _Columns(dict):
+    """A signals table as compute_metrics reads it (column -> .to_numpy()), without pandas."""
+
+    class _Column:
+        __slots__ = ("values",)
+
+        def __init__(self, values):
+            self.values = values
+
+        def to_numpy(self):
+            return self.values
+
+    def __init__(self, **columns):
+        super().__init__({k: self._Column(v) for k, v in columns.items()})
+
+
+def _arm_interval_matrices(points, ns):
+    """Closed form of the arm over one sample interval of ns plant steps, per point.
+
+    With v_k, dq_k at t_k, u_prev applied in the first plant step and u_k in
+    the others, the lag gives v_j = a^j v_k + a^(j-1) (1 - a) u_prev
+    + (1 - a^(j-1)) u_k (j = 1..ns) and dq_j = dq_k + h sum_{i<=j} v_i.
+    Returns per-joint coefficient arrays of shape (N, ns, n).
+    """
+    h = points[0].plant_step_s
+    T = np.stack([p.time_constants_s for p in points])           # (N, n)
+    a = np.exp(-h / T)
+    j = np.arange(1, ns + 1)[None, :, None]
+    aj = a[:, None, :] ** j
+    ajm1 = a[:, None, :] ** (j - 1)
+    cv, cp, cu = aj, ajm1 * (1.0 - a[:, None, :]), 1.0 - ajm1
+    return cv, cp, cu, h * np.cumsum(cv, axis=1), h * np.cumsum(cp, axis=1), \
+        h * np.cumsum(cu, axis=1)
+
+
+def _check_batch(points):
+    keys = {(p.period_s, p.plant_step_s, p.log_period_s, p.duration_s, p.num_joints)
+            for p in points}
+    if len(keys) != 1:
+        raise ConfigError("a batch needs one Ts, plant step, log period, duration and arm",
+                          field="points", value=sorted(keys))
+    p = points[0]
+    ns = p.period_s / p.plant_step_s
+    nl = p.log_period_s / p.plant_step_s
+    if abs(ns - round(ns)) > 1e-9 or abs(nl - round(nl)) > 1e-9:
+        raise ConfigError("Ts and the log period must be multiples of the plant step",
+                          field="controller.period_s / logging.period_s",
+                          value=(p.period_s, p.log_period_s, p.plant_step_s))
+    return int(round(ns)), int(round(nl))
+
+
+def _references(points, times):
+    """x_d - x_0 (N, K, 6) and x'_d (N, K, 6) of the straight approach at the sample times."""
+    N, K = len(points), len(times)
+    x_d = np.zeros((N, K, 6))
+    v_d = np.zeros((N, K, 6))
+    cache = {}
+    for i, p in enumerate(points):
+        key = (tuple(p.direction), p.speed_m_per_s, p.distance_m, p.delay_s,
+               tuple(p.start_offset_m))
+        if key not in cache:
+            pv = [straight_approach(t, p.start_offset_m, p.direction, p.speed_m_per_s,
+                                    p.distance_m, p.delay_s) for t in times]
+            cache[key] = (np.array([x for x, _ in pv]), np.array([v for _, v in pv]))
+        x_d[i, :, 3:], v_d[i, :, 3:] = cache[key]
+    return x_d, v_d
+
+
+def _plate_constants(points):
+    get = lambda name: np.array([getattr(p, name) for p in points], dtype=float)  # noqa: E731
+    h = points[0].plant_step_s
+    m, cg = get("plate_mass_kg"), get("guide_damping_N_s_per_m")
+    k = get("contact_stiffness_N_per_m")
+    tau = get("contact_damping_N_s_per_m") / k
+    beta = h / (m + h * cg)
+    return dict(m=m, Ke=get("stiffness_N_per_m"), k=k, h_tau=h + tau, beta=beta,
+                denominator=1.0 + k * (h + tau) * beta, gap=get("gap_m"),
+                travel=get("travel_m"), mass_over=m / (m + h * cg))
+
+
+def _plate_step(y, vp, s_tool, v_tool_next, c, h):
+    """One SAP step of plate and contact: returns (y+, vp+, gamma), gamma >= 0 the normal force.
+
+    phi_0 = s_tool + gap - y (tool tip above the plate top, m); the plate's
+    free next velocity v_free (spring explicit, guide damping implicit);
+    gamma = k max(0, -(phi_0 + (h + tau) v_n+)), v_n+ = v_tool+ - vp+,
+    vp+ = v_free - beta gamma, solved in closed form; then the upper end stop.
+    """
+    phi0 = s_tool + c["gap"] - y
+    v_free = c["mass_over"] * vp - c["beta"] * c["Ke"] * y
+    push = -phi0 - c["h_tau"] * (v_tool_next - v_free)
+    gamma = c["k"] * np.maximum(push, 0.0) / c["denominator"]
+    vp = v_free - c["beta"] * gamma
+    y = y + h * vp
+    above = y > 0.0
+    if above.any():
+        # The guide's upper end stop (SAP's joint limit): the plate stops there.
+        y = np.where(above, 0.0, y)
+        vp = np.where(above, np.minimum(vp, 0.0), vp)
+    return y, vp, gamma
+
+
+def simulate(points, *, keep_signals=False):
+    """Runs the reduced model for a batch of points (one Ts, duration and arm).
+
+    Returns one dict per point: the metrics of ``metrics.compute_metrics`` on
+    the model's signals, plus ``predicted_max_tcp_speed_m_per_s``,
+    ``predicted_health_failure`` (that speed above the health limit, or the
+    state diverged) and, with ``keep_signals``, the signals themselves.
+    """
+    points = list(points)
+    ns, nl = _check_batch(points)
+    p0 = points[0]
+    N, n, h = len(points), p0.num_joints, p0.plant_step_s
+    K = int(round(p0.duration_s / p0.period_s))
+    sample_times = np.arange(K) * p0.period_s
+    x_ref, v_ref = _references(points, sample_times)
+    J = np.stack([p.jacobian for p in points])                   # (N, 6, n)
+    Jz = J[:, _Z, :]
+    cv, cp, cu, sv, sp, su = _arm_interval_matrices(points, ns)
+    # Tool z velocity / displacement coefficients over the interval, (N, ns, n).
+    wv, wp, wu = (c * Jz[:, None, :] for c in (cv, cp, cu))
+    zv, zp, zu = (c * Jz[:, None, :] for c in (sv, sp, su))
+    position, force = np.zeros(6), np.zeros(6)
+    force[_Z] = 1.0
+    G = np.stack([np.stack([law_matrices(p, position), law_matrices(p, force)])
+                  for p in points])                               # (N, 2, n, 24 + 2n)
+    deadband_z = np.array([p.deadband[_Z] for p in points])
+    null_gain = np.array([p.null_space_gain_per_s for p in points])
+    null_offset = np.stack([p.null_space_offset_rad for p in points])
+    f_desired = np.array([p.desired_force_N for p in points])
+    threshold = np.array([p.threshold_N for p in points])
+    release = np.array([p.release_N for p in points])
+    plate = _plate_constants(points)
+
+    dq, v = np.zeros((N, n)), np.zeros((N, n))
+    u_prev = np.zeros((N, n))
+    y, vp = np.zeros(N), np.zeros(N)
+    gamma_last = np.zeros(N)
+    gamma = np.zeros((N, K * ns + 1))           # force of the step ending at each plant time
+    tool = np.zeros((N, K * ns + 1))            # TCP z displacement at each plant time, m
+    sensed = np.zeros((N, K))                   # f_z the controller sampled at t_k
+    mode_k = np.zeros((N, K))
+    max_speed = np.zeros(N)
+    states = [laws.SwitchState(np.zeros(6), np.full(6, np.nan), math.nan) for _ in points]
+    arange = np.arange(N)
+    for k in range(K):
+        t = sample_times[k]
+        f_z = -gamma_last
+        mode_now = np.array([s.force_mode[_Z] for s in states])
+        lost_now = np.array([s.lost_since[_Z] for s in states])
+        changed = _switch_may_change(mode_now, lost_now, gamma_last, threshold, release)
+        _switch_step(states, changed, gamma_last, t, points)
+        mode = np.array([s.force_mode[_Z] for s in states])
+        sel = (mode > 0.5).astype(int)
+        sensed[:, k], mode_k[:, k] = f_z, mode
+        f6 = np.zeros((N, 6))
+        # The deadband the LeafSystem passes to the law, applied before it (the
+        # z force enters the law only in force mode, where the law applies it).
+        f6[:, _Z] = laws.apply_deadband(f_z, deadband_z)
+        fd6 = np.zeros((N, 6))
+        fd6[:, _Z] = f_desired * sel
+        x_e = x_ref[:, k] - np.einsum("nij,nj->ni", J, dq)
+        zeta = null_gain[:, None] * (null_offset - dq)
+        inputs = np.concatenate([x_e, f6, fd6, v, zeta, v_ref[:, k]], axis=1)
+        u = np.einsum("nij,nj->ni", G[arange, sel], inputs)
+        # Tool over the interval (plant steps k ns + 1 .. (k+1) ns).
+        s0 = np.einsum("nj,nj->n", Jz, dq)
+        v_tool = (np.einsum("nsj,nj->ns", wv, v) + np.einsum("nsj,nj->ns", wp, u_prev)
+                  + np.einsum("nsj,nj->ns", wu, u))
+        s_tool = s0[:, None] + (np.einsum("nsj,nj->ns", zv, v) + np.einsum("nsj,nj->ns", zp, u_prev)
+                                + np.einsum("nsj,nj->ns", zu, u))
+        s_start = np.concatenate([s0[:, None], s_tool[:, :-1]], axis=1)
+        tool[:, k * ns + 1:(k + 1) * ns + 1] = s_tool
+        for j in range(ns):
+            y, vp, g = _plate_step(y, vp, s_start[:, j], v_tool[:, j], plate, h)
+            gamma[:, k * ns + j + 1] = g
+        gamma_last = g
+        dq = dq + sv[:, -1] * v + sp[:, -1] * u_prev + su[:, -1] * u
+        v = cv[:, -1] * v + cp[:, -1] * u_prev + cu[:, -1] * u
+        u_prev = u
+        speed = np.linalg.norm(np.einsum("nij,nj->ni", J[:, 3:], v), axis=1)
+        max_speed = np.maximum(max_speed, np.where(np.isfinite(speed), speed, np.inf))
+    return [_point_metrics(i, points[i], gamma[i], tool[i], sensed[i], mode_k[i], max_speed[i],
+                           ns, nl, keep_signals) for i in range(N)]
+
+
+def _point_metrics(i, p, gamma, tool, sensed, mode_k, max_speed, ns, nl, keep_signals):
+    """The run's logged signals rebuilt on the log grid, then ``compute_metrics``.
+
+    Logger publishes at t_j happen before the discrete updates at t_j, so a
+    controller sample taken at t_k shows in ``force_z_N`` from the first log
+    time after t_k; ``contact_force_z_N`` is the force of the plant step that
+    ended at t_j; ``mode`` is the switch's output, which turns to force
+    the switch's latched selection, which shows a switch at t_k from the
+    next log time on. ``switch_time_s`` is, as the runner reports it, the
+    sample time of the first switch (the switch's latched switch time).
+    """
+    steps = np.arange(0, gamma.size, nl)
+    t_log = steps * p.plant_step_s
+    contact = -gamma[steps]
+    held = np.searchsorted(np.arange(sensed.size) * ns, steps, side="left") - 1
+    force = np.where(held >= 0, sensed[np.clip(held, 0, None)], 0.0)
+    mode = np.where(held >= 0, mode_k[np.clip(held, 0, None)], 0.0)
+    ref = p.desired_force_N * (mode > 0.5)
+    diverged = not (np.all(np.isfinite(gamma)) and np.isfinite(max_speed))
+    signals = _Columns(time_s=t_log, force_z_N=np.nan_to_num(force),
+                       contact_force_z_N=np.nan_to_num(contact), force_ref_z_N=ref, mode=mode)
+    out = compute_metrics(signals, failed=False, **p.metrics_kwargs)
+    switched = np.flatnonzero(mode_k > 0.5)
+    if switched.size:
+        out["switch_time_s"] = float(switched[0] * p.period_s)
+    out["predicted_max_tcp_speed_m_per_s"] = float(max_speed)
+    out["predicted_health_failure"] = bool(diverged or max_speed > p.max_tcp_speed_m_per_s)
+    if keep_signals:
+        out["signals"] = {k: c.to_numpy() for k, c in signals.items()}
+        out["signals"]["tcp_z_displacement_m"] = tool[steps]
+    return out
+
+
+def predict(points, *, batch_size=512):
+    """:func:`simulate` over any list of points (grouped into compatible batches), in order."""
+    points = list(points)
+    groups = {}
+    for i, p in enumerate(points):
+        groups.setdefault((p.period_s, p.plant_step_s, p.log_period_s, p.duration_s,
+                           p.num_joints), []).append(i)
+    out = [None] * len(points)
+    for indices in groups.values():
+        for start in range(0, len(indices), batch_size):
+            chunk = indices[start:start + batch_size]
+            for i, result in zip(chunk, simulate([points[i] for i in chunk])):
+                out[i] = result
+    return out
