@@ -102,7 +102,8 @@ class ReducedPoint:
     delay_s: float = 0.0
     # Start of the approach relative to the initial TCP position, W, m.
     start_offset_m: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    # Guided spring.
+    # Guided spring. gap_m: the TCP's height above the plate at the
+    # linearization posture q_h, m.
     gap_m: float = 0.005
     stiffness_N_per_m: float = 1000.0
     plate_mass_kg: float = 0.1
@@ -110,6 +111,14 @@ class ReducedPoint:
     travel_m: float = 0.03
     contact_stiffness_N_per_m: float = 1e5
     contact_damping_N_s_per_m: float = 100.0
+    # The free approach, simulated with the arm's full kinematics up to the
+    # handover sample k_h (the last one before contact): per sample k < k_h
+    # the state dq_k = q_k - q_h, v_k and the command u_k (each (k_h, n)),
+    # and the TCP pose at q_h relative to the approach's origin (6, W).
+    approach_dq: np.ndarray = None
+    approach_v: np.ndarray = None
+    approach_u: np.ndarray = None
+    handover_pose_offset: np.ndarray = field(default_factory=lambda: np.zeros(6))
     # Health limit the model checks (the one an unstable loop trips first).
     max_tcp_speed_m_per_s: float = 1.5
     # Metrics settings of the run (hybrid_systems.metrics).
@@ -152,21 +161,88 @@ def _check_supported(scenario):
         _unsupported("initial_joint_velocities_rad_per_s", "set", [None])
 
 
-def _contact_posture(plant, instance, context, frame, q0, gap_m):
-    """The posture at which a pure -z TCP motion of ``gap_m`` touches the plate, and its J."""
+_APPROACHES = {}
+
+
+def _approach(scenario, resolved, plant, instance, context, frame, law_point):
+    """The free approach with the arm's full kinematics, to the sample before contact.
+
+    Until contact the loop is position control of every row: the real law
+    (selection 0) at J(q_k) with the pose error from the true forward
+    kinematics, the lag stepped as the station steps it (command one plant
+    step late). Returns (q_h, records, k_h): the posture at the handover
+    sample k_h, the start of the sample interval in which the TCP reaches
+    the plate's rest surface, and per sample k < k_h (q_k, v_k, u_k).
+    Depends on neither the plate nor the force gains: cached per approach.
+    """
     from pydrake.multibody.tree import JacobianWrtVariable
 
-    def jacobian_at(q):
-        plant.SetPositions(context, instance, q)
-        return plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kV, frame,
-                                                 np.zeros(3), plant.world_frame(),
-                                                 plant.world_frame())
+    ctl, ref, env = scenario.controller, scenario.reference, scenario.environment
+    q0 = np.asarray(resolved.q0, dtype=float)
+    key = (repr(scenario.robot), tuple(q0), tuple(law_point.time_constants_s),
+           tuple(law_point.position_gain_per_s), law_point.period_s, law_point.plant_step_s,
+           law_point.variant, law_point.feedforward, law_point.null_space_gain_per_s,
+           tuple(law_point.null_space_offset_rad), tuple(ref.direction), ref.speed_m_per_s,
+           ref.distance_m, ref.start_delay_s, tuple(ref.start_offset_m), env.gap_m,
+           law_point.pinv_damping, law_point.manipulability_threshold, law_point.duration_s)
+    if key in _APPROACHES:
+        return _APPROACHES[key]
+    world = plant.world_frame()
 
-    J0 = jacobian_at(q0)
-    step = np.zeros(6)
-    step[_Z] = -gap_m
-    q_contact = q0 + np.linalg.pinv(J0) @ step
-    return q_contact, jacobian_at(q_contact)
+    def pose(q):
+        plant.SetPositions(context, instance, q)
+        X = frame.CalcPoseInWorld(context)
+        J = plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kV, frame,
+                                              np.zeros(3), world, world)
+        return X, J
+
+    X0, _ = pose(q0)
+    R0, p0 = X0.rotation().matrix(), X0.translation()
+    surface = p0[2] - env.gap_m
+    h, Ts = law_point.plant_step_s, law_point.period_s
+    ns = int(round(Ts / h))
+    a = np.exp(-h / law_point.time_constants_s)
+    q, v, u_prev = q0.copy(), np.zeros(q0.size), np.zeros(q0.size)
+    position = np.zeros(6)
+    records = []
+    for k in range(int(round(law_point.duration_s / Ts))):
+        X, J = pose(q)
+        p_d, v_d = straight_approach(k * Ts, p0 + np.asarray(ref.start_offset_m, float),
+                                     law_point.direction, ref.speed_m_per_s, ref.distance_m,
+                                     ref.start_delay_s)
+        x_e = np.concatenate([laws.orientation_error(X.rotation().matrix(), R0),
+                              p_d - X.translation()])
+        zeta = law_point.null_space_gain_per_s * (law_point.null_space_offset_rad
+                                                  - (q - q0))
+        point = _replace_jacobian(law_point, J)
+        u = _law(point, position, x_e, np.zeros(6), np.zeros(6), v,
+                 zeta if law_point.null_space_gain_per_s else None, np.r_[np.zeros(3), v_d])
+        q_next, v_next = q.copy(), v.copy()
+        z = X.translation()[2]
+        touched = False
+        for j in range(ns):
+            command = u_prev if j == 0 else u
+            v_next = a * v_next + (1.0 - a) * command
+            q_next = q_next + h * v_next
+            # Within the interval the TCP height to first order from q_k.
+            if z + J[5] @ (q_next - q) <= surface:
+                touched = True
+                break
+        if touched:
+            break
+        records.append((q.copy(), v.copy(), u.copy()))
+        for j in range(ns):
+            v = a * v + (1.0 - a) * (u_prev if j == 0 else u)
+            q = q + h * v
+        u_prev = u
+    result = (q, v, records, X, J, R0, p0, surface)
+    _APPROACHES[key] = result
+    return result
+
+
+def _replace_jacobian(point, J):
+    import dataclasses
+    return dataclasses.replace(point, jacobian=J)
 
 
 def point_from_resolved(resolved) -> ReducedPoint:
@@ -180,24 +256,23 @@ def point_from_resolved(resolved) -> ReducedPoint:
     plant, instance, context = robot_plant(scenario)
     frame = plant.GetFrameByName(ctl.tcp_frame, instance)
     q0 = np.asarray(resolved.q0, dtype=float)
-    q_contact, J = _contact_posture(plant, instance, context, frame, q0, env.gap_m)
-    n = J.shape[1]
+    n = q0.size
     damping = np.array([resolved.damping_per_direction[d] for d in cfg.DIRECTION_NAMES])
     feedback = np.array([resolved.velocity_feedback_per_direction.get(d, 0.0)
                          for d in cfg.DIRECTION_NAMES])
     deadband = laws.deadband_per_direction(cfg.DIRECTION_NAMES, ctl.force_deadband_N,
                                            ctl.torque_deadband_N_m)
-    null_gain, null_offset = 0.0, np.zeros(n)
+    null_gain, q_rest = 0.0, q0
     if isinstance(ctl.null_space, cfg.PostureNullSpace):
         rest = ctl.null_space.q_rest_rad if ctl.null_space.q_rest_rad is not None else q0
-        null_gain = float(ctl.null_space.gain_per_s)
-        null_offset = np.asarray(rest, dtype=float) - q_contact
+        null_gain, q_rest = float(ctl.null_space.gain_per_s), np.asarray(rest, dtype=float)
     release = sw.release_threshold_N if sw.release_threshold_N is not None else sw.threshold_N
     direction = np.asarray(ref.direction, dtype=float)
     metrics_kwargs = dict(switched_axis="z", position_axes=("x", "y"),
                           force_deadband_N=float(ctl.force_deadband_N))
-    return ReducedPoint(
-        jacobian=J, time_constants_s=np.asarray(scenario.velocity_loop.time_constants_s, float),
+    point = ReducedPoint(
+        jacobian=np.zeros((6, n)),
+        time_constants_s=np.asarray(scenario.velocity_loop.time_constants_s, dtype=float),
         variant=resolved.variant, period_s=float(ctl.period_s),
         plant_step_s=float(scenario.plant.time_step),
         log_period_s=float(scenario.logging.period_s), duration_s=float(scenario.duration_s),
@@ -206,20 +281,31 @@ def point_from_resolved(resolved) -> ReducedPoint:
         pinv_damping=float(ctl.pseudo_inverse.damping),
         manipulability_threshold=float(ctl.pseudo_inverse.manipulability_threshold),
         feedforward=bool(ctl.feedforward_reference_velocity),
-        null_space_gain_per_s=null_gain, null_space_offset_rad=null_offset,
+        null_space_gain_per_s=null_gain, null_space_offset_rad=q_rest - q0,
         threshold_N=float(sw.threshold_N), release_N=float(release),
         return_after_s=sw.return_to_position_after_s,
         desired_force_N=float(sw.desired_force[0]),
         direction=direction / np.linalg.norm(direction), speed_m_per_s=float(ref.speed_m_per_s),
         distance_m=float(ref.distance_m), delay_s=float(ref.start_delay_s),
         start_offset_m=np.asarray(ref.start_offset_m, dtype=float),
-        gap_m=float(env.gap_m), stiffness_N_per_m=float(env.stiffness_N_per_m),
+        stiffness_N_per_m=float(env.stiffness_N_per_m),
         plate_mass_kg=float(env.plate_mass_kg),
         guide_damping_N_s_per_m=float(env.guide_damping_N_s_per_m), travel_m=float(env.travel_m),
         contact_stiffness_N_per_m=float(env.contact_stiffness_N_per_m),
         contact_damping_N_s_per_m=float(env.contact_damping_N_s_per_m),
         max_tcp_speed_m_per_s=float(scenario.health.max_tcp_speed_m_per_s),
         metrics_kwargs=metrics_kwargs)
+    q_h, v_h, records, X_h, J_h, R0, p0, surface = _approach(
+        scenario, resolved, plant, instance, context, frame, point)
+    import dataclasses
+    offset = np.concatenate([-laws.orientation_error(X_h.rotation().matrix(), R0),
+                             X_h.translation() - p0])
+    as_array = lambda i: np.array([r[i] for r in records]).reshape(len(records), n)  # noqa: E731
+    return dataclasses.replace(
+        point, jacobian=J_h, null_space_offset_rad=q_rest - q_h,
+        gap_m=float(X_h.translation()[2] - surface),
+        approach_dq=as_array(0) - q_h, approach_v=as_array(1), approach_u=as_array(2),
+        handover_pose_offset=offset)
 
 
 # --------------------------------------------------------------------------
@@ -437,6 +523,12 @@ def simulate(points, *, keep_signals=False):
     threshold = np.array([p.threshold_N for p in points])
     release = np.array([p.release_N for p in points])
     plate = _plate_constants(points)
+    offset = np.stack([p.handover_pose_offset for p in points])
+    handover = np.array([len(p.approach_u) for p in points])
+    recorded = [np.zeros((N, max(handover.max(), 1), n)) for _ in range(3)]
+    for i, p in enumerate(points):
+        for store, values in zip(recorded, (p.approach_dq, p.approach_v, p.approach_u)):
+            store[i, :len(values)] = values
 
     dq, v = np.zeros((N, n)), np.zeros((N, n))
     u_prev = np.zeros((N, n))
@@ -451,6 +543,11 @@ def simulate(points, *, keep_signals=False):
     arange = np.arange(N)
     for k in range(K):
         t = sample_times[k]
+        approaching = k < handover
+        if approaching.any():
+            # The approach as the full kinematics gave it (no contact before k_h).
+            dq[approaching] = recorded[0][approaching, k]
+            v[approaching] = recorded[1][approaching, k]
         f_z = -gamma_last
         mode_now = np.array([s.force_mode[_Z] for s in states])
         lost_now = np.array([s.lost_since[_Z] for s in states])
@@ -465,10 +562,12 @@ def simulate(points, *, keep_signals=False):
         f6[:, _Z] = laws.apply_deadband(f_z, deadband_z)
         fd6 = np.zeros((N, 6))
         fd6[:, _Z] = f_desired * sel
-        x_e = x_ref[:, k] - np.einsum("nij,nj->ni", J, dq)
+        x_e = x_ref[:, k] - offset - np.einsum("nij,nj->ni", J, dq)
         zeta = null_gain[:, None] * (null_offset - dq)
         inputs = np.concatenate([x_e, f6, fd6, v, zeta, v_ref[:, k]], axis=1)
         u = np.einsum("nij,nj->ni", G[arange, sel], inputs)
+        if approaching.any():
+            u[approaching] = recorded[2][approaching, k]
         # Tool over the interval (plant steps k ns + 1 .. (k+1) ns).
         s0 = np.einsum("nj,nj->n", Jz, dq)
         v_tool = (np.einsum("nsj,nj->ns", wv, v) + np.einsum("nsj,nj->ns", wp, u_prev)
