@@ -332,6 +332,9 @@ LAW_INPUTS = ("pose_error", "force_measured", "force_desired", "joint_velocity",
               "null_space_vector", "reference_velocity")
 
 
+_LAW_MATRICES = {}
+
+
 def law_matrices(point, selection):
     """The law at ``point`` for a fixed ``selection`` (6, 0/1) as one matrix G.
 
@@ -339,20 +342,37 @@ def law_matrices(point, selection):
     real law by calling it on unit inputs (column j = law(e_j)). Exact when
     the law is linear in its inputs at fixed J and selection, which holds for
     both hybrid laws (the deadband is applied to f before, by the caller);
-    tests/test_reduced_model.py checks it on random inputs.
+    tests/test_reduced_model.py checks it on random inputs. Blocks whose
+    input the law ignores or that is zero here are left zero: q' without
+    velocity feedback (the classical law has none), zeta without a null-space
+    task, x'_d without feed-forward. Cached per law, J and selection (points
+    of a sweep share them).
     """
     n = point.num_joints
+    uses = (True, True, True,
+            point.variant == "modified" and bool(np.any(point.velocity_feedback > 0)),
+            point.null_space_gain_per_s != 0.0, point.feedforward)
+    key = (point.variant, point.jacobian.tobytes(), point.position_gain_per_s.tobytes(),
+           point.damping.tobytes(), point.velocity_feedback.tobytes(), point.pinv_damping,
+           point.manipulability_threshold, uses, np.asarray(selection, float).tobytes())
+    if key in _LAW_MATRICES:
+        return _LAW_MATRICES[key]
     sizes = (6, 6, 6, n, n, 6)
     blocks = [np.zeros(s) for s in sizes]
     columns = []
     for b, size in enumerate(sizes):
         for j in range(size):
+            if not uses[b]:
+                columns.append(np.zeros(n))
+                continue
             blocks[b][j] = 1.0
             columns.append(_law(point, selection, *[
-                blk if not (k == 4 and point.null_space_gain_per_s == 0.0) else None
-                for k, blk in enumerate(blocks)]))
+                blk if uses[k] or k not in (4,) else None for k, blk in enumerate(blocks)]))
             blocks[b][j] = 0.0
-    return np.column_stack(columns)
+    if len(_LAW_MATRICES) > 4096:
+        _LAW_MATRICES.clear()
+    G = _LAW_MATRICES[key] = np.column_stack(columns)
+    return G
 
 
 # --------------------------------------------------------------------------

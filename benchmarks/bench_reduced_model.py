@@ -1,0 +1,86 @@
+"""Reduced hybrid model against Drake: time per point, measured in one run.
+
+Run::
+
+    PYTHONPATH=$PWD nice python3 benchmarks/bench_reduced_model.py [--drake-points 3]
+
+Drake: ``--drake-points`` points of ``robustness_discrete`` (3 s runs), each
+through ``runner.run_scenario`` (build, simulate, metrics, files), wall time
+per point. The reduced model: the whole 63-point sweep, (a) building the
+points (resolution, Jacobians, the cached free approach) and (b) simulating
+and scoring them in one vectorized batch. Prints the per-point times and the
+ratios Drake / model for (b) and for (a) + (b). Writes
+benchmarks/results/bench_reduced_model.json. Not part of the test run.
+"""
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+
+def _scenarios():
+    from pydrake.common.yaml import yaml_load_typed
+
+    from hybrid_systems.config import Scenario
+    from hybrid_systems.sweep import load_sweep, resolve_sweep
+
+    resolved = resolve_sweep(load_sweep(ROOT / "scenarios/sweeps/robustness.yaml",
+                                        "robustness_discrete"))
+    return resolved, [yaml_load_typed(schema=Scenario, data=p.resolved_text,
+                                      child_name=resolved.scenario_name)
+                      for p in resolved.points]
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--drake-points", type=int, default=3)
+    args = parser.parse_args(argv)
+
+    from hybrid_systems.analysis import reduced_model
+    from hybrid_systems.resolve import resolve_scenario
+    from hybrid_systems.runner import run_scenario
+
+    resolved_sweep, scenarios = _scenarios()
+    picks = [int(i * (len(scenarios) - 1) / max(args.drake_points - 1, 1))
+             for i in range(args.drake_points)]
+    drake = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in picks:
+            start = time.perf_counter()
+            run_scenario(scenarios[i], name=resolved_sweep.scenario_name,
+                         out_dir=Path(tmp) / f"p{i}", scenario_dir=resolved_sweep.scenario_dir,
+                         progress=False)
+            drake.append(time.perf_counter() - start)
+    drake_per_point = sum(drake) / len(drake)
+
+    start = time.perf_counter()
+    points = [reduced_model.point_from_resolved(
+        resolve_scenario(s, resolved_sweep.scenario_dir, validate=False)) for s in scenarios]
+    build = time.perf_counter() - start
+    start = time.perf_counter()
+    reduced_model.predict(points)
+    simulate = time.perf_counter() - start
+    n = len(points)
+    figures = {
+        "drake_points": picks, "drake_wall_s_per_point": drake_per_point,
+        "model_points": n, "model_build_s_per_point": build / n,
+        "model_simulate_s_per_point": simulate / n,
+        "ratio_simulate": drake_per_point / (simulate / n),
+        "ratio_build_and_simulate": drake_per_point / ((build + simulate) / n),
+    }
+    for key, value in figures.items():
+        print(f"{key}: {value:.4g}" if isinstance(value, float) else f"{key}: {value}")
+    out = ROOT / "benchmarks" / "results"
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "bench_reduced_model.json").write_text(json.dumps(figures, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()

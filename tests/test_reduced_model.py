@@ -1,0 +1,176 @@
+"""The reduced hybrid model: its law matrices, switch shortcut, SAP contact step,
+discretization convergence, and agreement with stored Drake runs."""
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from hybrid_systems.analysis import reduced_model as rm
+from hybrid_systems.control import laws
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def sweep_points():
+    """The 63 resolved points of robustness_discrete and their stored Drake runs."""
+    from pydrake.common.yaml import yaml_load_typed
+
+    from hybrid_systems.config import Scenario
+    from hybrid_systems.resolve import resolve_scenario
+    from hybrid_systems.sweep import load_sweep, resolve_sweep
+
+    resolved = resolve_sweep(load_sweep(REPO / "scenarios/sweeps/robustness.yaml",
+                                        "robustness_discrete"))
+    stored = pd.read_csv(REPO / "docs/figures/robustness/robustness_discrete/robustness.csv")
+
+    def point(index):
+        p = resolved.points[index]
+        scenario = yaml_load_typed(schema=Scenario, data=p.resolved_text,
+                                   child_name=resolved.scenario_name)
+        return rm.point_from_resolved(resolve_scenario(scenario, resolved.scenario_dir,
+                                                       validate=False))
+    return point, stored
+
+
+def _random_point(point, rng, variant):
+    return dataclasses.replace(point, variant=variant,
+                               velocity_feedback=np.r_[np.zeros(5), 0.3],
+                               null_space_gain_per_s=0.7, feedforward=True,
+                               jacobian=point.jacobian + 0.01 * rng.standard_normal((6, 7)))
+
+
+@pytest.mark.parametrize("variant", ["modified", "classical"])
+def test_the_law_matrices_reproduce_the_real_law_on_random_inputs(sweep_points, variant):
+    point, _ = sweep_points
+    rng = np.random.default_rng(0)
+    p = _random_point(point(24), rng, variant)
+    for selection in (np.zeros(6), np.r_[np.zeros(5), 1.0]):
+        G = rm.law_matrices(p, selection)
+        for _ in range(5):
+            x_e, f, f_d, ff = (rng.standard_normal(6) for _ in range(4))
+            v, zeta = rng.standard_normal(7), rng.standard_normal(7)
+            direct = rm._law(p, selection, x_e, f, f_d, v, zeta, ff)
+            assert np.allclose(G @ np.concatenate([x_e, f, f_d, v, zeta, ff]), direct,
+                               rtol=1e-10, atol=1e-12)
+        # The law is linear, not just affine: zero in, zero out.
+        assert np.allclose(rm._law(p, selection, *[np.zeros(s) for s in (6, 6, 6, 7, 7, 6)]), 0)
+
+
+def test_the_deadband_applied_before_the_law_is_the_laws_own(sweep_points):
+    point, _ = sweep_points
+    p = point(24)
+    selection = np.r_[np.zeros(5), 1.0]
+    width = laws.deadband_per_direction(("rx", "ry", "rz", "x", "y", "z"), 0.3, 0.03)
+    for f_z in (-2.0, -0.31, -0.2, 0.0, 0.25, 0.9):
+        f = np.r_[np.zeros(5), f_z]
+        kwargs = dict(jacobian=p.jacobian, pose_error=np.zeros(6), force_desired=np.zeros(6),
+                      joint_velocity=np.zeros(7), selection=selection,
+                      position_gain=p.position_gain_per_s, damping=p.damping)
+        inside = laws.modified_velocity_command(force_measured=f, deadband=width, **kwargs)
+        before = laws.modified_velocity_command(
+            force_measured=np.r_[np.zeros(5), laws.apply_deadband(f_z, width[5])], **kwargs)
+        assert np.allclose(inside, before, atol=1e-15)
+
+
+def test_the_switch_shortcut_skips_only_identity_transitions():
+    rng = np.random.default_rng(1)
+    switched = np.r_[np.zeros(5), 1.0]
+    threshold, release = np.r_[[np.inf] * 5, 0.3], np.r_[[0.0] * 5, 0.1]
+    state = laws.SwitchState(np.zeros(6), np.full(6, np.nan), math.nan)
+    skipped = 0
+    for step in range(3000):
+        force = abs(rng.normal(0.3, 0.3))
+        t = 0.04 * step
+        new = laws.contact_switch_transition(state, np.r_[np.zeros(5), force], t,
+                                             switched=switched, threshold=threshold,
+                                             release=release, return_after_s=0.2)
+        may_change = rm._switch_may_change(np.array([state.force_mode[5]]),
+                                           np.array([state.lost_since[5]]),
+                                           np.array([force]), 0.3, 0.1)[0]
+        if not may_change:
+            skipped += 1
+            assert np.array_equal(new.force_mode, state.force_mode)
+            assert np.array_equal(new.lost_since, state.lost_since, equal_nan=True)
+            assert new.switch_time == state.switch_time or (
+                math.isnan(new.switch_time) and math.isnan(state.switch_time))
+        state = new
+    assert skipped > 500
+
+
+def test_the_contact_step_solves_saps_implicit_law_and_holds_the_static_force(sweep_points):
+    point, _ = sweep_points
+    p = point(24)
+    c = rm._plate_constants([p])
+    h = p.plant_step_s
+    # One step of an impact: gamma = k max(0, -(phi0 + (h + tau) v_n+)), v_n+ = v_t - vp+.
+    y, vp = np.zeros(1), np.zeros(1)
+    s_tool, v_tool = np.array([-p.gap_m + 1e-5]), np.array([-0.03])
+    y1, vp1, gamma = rm._plate_step(y, vp, s_tool, v_tool, c, h)
+    phi0 = s_tool + p.gap_m - y
+    tau = p.contact_damping_N_s_per_m / p.contact_stiffness_N_per_m
+    assert gamma[0] > 0
+    assert gamma[0] == pytest.approx(p.contact_stiffness_N_per_m
+                                     * -(phi0[0] + (h + tau) * (v_tool[0] - vp1[0])), rel=1e-12)
+    # Away from the plate: no force, the plate rests on its end stop.
+    _, _, gamma = rm._plate_step(y, vp, np.array([0.0]), np.array([0.0]), c, h)
+    assert gamma[0] == 0.0
+    # The tool held 2 mm into the rest surface: the force settles at the spring
+    # in series with the contact, K_e k / (K_e + k) x 2 mm.
+    y, vp = np.zeros(1), np.zeros(1)
+    for _ in range(5000):
+        y, vp, gamma = rm._plate_step(y, vp, np.array([-p.gap_m - 0.002]), np.zeros(1), c, h)
+    k_series = 1.0 / (1.0 / p.stiffness_N_per_m + 1.0 / p.contact_stiffness_N_per_m)
+    assert gamma[0] == pytest.approx(k_series * 0.002, rel=1e-6)
+
+
+def test_halving_the_step_changes_no_outcome(sweep_points):
+    """Discretization convergence: the plant step h (the model's contact substep, Drake's
+    plant step) halved twice, on a point that bounces and one that does not."""
+    point, _ = sweep_points
+    results = {}
+    for index in (24, 62):
+        base = point(index)
+        # The linear model from the start (no recorded approach, which is at h = 1 ms).
+        base = dataclasses.replace(base, approach_dq=np.zeros((0, 7)), approach_v=np.zeros((0, 7)),
+                                   approach_u=np.zeros((0, 7)))
+        for h in (1e-3, 5e-4, 2.5e-4):
+            results[index, h] = rm.simulate([dataclasses.replace(base, plant_step_s=h)])[0]
+    for index in (24, 62):
+        fine, finer = results[index, 5e-4], results[index, 2.5e-4]
+        assert results[index, 1e-3]["contact_onsets"] == fine["contact_onsets"] == \
+            finer["contact_onsets"]
+        assert fine["force_settling_time_s"] == pytest.approx(finer["force_settling_time_s"],
+                                                              abs=0.041)
+        assert fine["controlled_peak_force_N"] == pytest.approx(
+            finer["controlled_peak_force_N"], rel=0.02)
+    assert results[24, 1e-3]["contact_onsets"] == 1 and results[62, 1e-3]["contact_onsets"] == 2
+
+
+def test_it_predicts_the_stored_drake_runs_it_was_not_fitted_to(sweep_points):
+    point, stored = sweep_points
+    # Soft, nominal, stiff ringing, lift-off at 4x (docs/robustness.md).
+    indices = [3, 24, 45, 55, 62]
+    predicted = rm.predict([point(i) for i in indices])
+    for i, p in zip(indices, predicted):
+        run = stored.loc[stored["point"] == i].iloc[0]
+        assert (p["contact_onsets"] > 1) == (run["contact_onsets"] > 1), i
+        assert p["force_settling_time_s"] == pytest.approx(run["force_settling_time_s"],
+                                                           rel=0.10), i
+        assert p["controlled_peak_force_N"] == pytest.approx(run["controlled_peak_force_N"],
+                                                             rel=0.10), i
+        assert abs(p["force_rebound_fraction"] - run["force_rebound_fraction"]) < 0.03, i
+        assert not p["predicted_health_failure"]
+
+
+def test_unsupported_scenarios_are_refused_by_field():
+    from hybrid_systems.config import Scenario, Wall
+    from hybrid_systems.errors import ConfigError
+
+    scenario = Scenario(environment=Wall())
+    with pytest.raises(ConfigError, match="environment"):
+        rm._check_supported(scenario)
