@@ -8,7 +8,8 @@ Drake: ``--drake-points`` points of ``robustness_discrete`` (3 s runs), each
 through ``runner.run_scenario`` (build, simulate, metrics, files), wall time
 per point. The reduced model: the whole 63-point sweep, (a) building the
 points (resolution, Jacobians, the cached free approach) and (b) simulating
-and scoring them in one vectorized batch. Prints the per-point times and the
+and scoring them in one vectorized batch, and (c) the same for a batch of
+504 points (the sweep 8 times over). Prints the per-point times and the
 ratios Drake / model for (b) and for (a) + (b). Writes
 benchmarks/results/bench_reduced_model.json. Not part of the test run.
 """
@@ -68,12 +69,19 @@ def main(argv=None):
     reduced_model.predict(points)
     simulate = time.perf_counter() - start
     n = len(points)
+    # A larger batch (the sweep 8 times over): the plate loop's cost per step
+    # is shared by the batch, so the cost per point falls with its size.
+    start = time.perf_counter()
+    reduced_model.predict(points * 8)
+    simulate_504 = time.perf_counter() - start
     figures = {
         "drake_points": picks, "drake_wall_s_per_point": drake_per_point,
         "model_points": n, "model_build_s_per_point": build / n,
         "model_simulate_s_per_point": simulate / n,
         "ratio_simulate": drake_per_point / (simulate / n),
         "ratio_build_and_simulate": drake_per_point / ((build + simulate) / n),
+        "model_simulate_s_per_point_batch_504": simulate_504 / (8 * n),
+        "ratio_simulate_batch_504": drake_per_point / (simulate_504 / (8 * n)),
     }
     for key, value in figures.items():
         print(f"{key}: {value:.4g}" if isinstance(value, float) else f"{key}: {value}")

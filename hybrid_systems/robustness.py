@@ -142,6 +142,8 @@ def agreement(table: pd.DataFrame, predicted: str = A_PRIORI_BOUNCE) -> dict:
 
 def _errors(simulated, predicted, *, relative):
     both = np.isfinite(simulated) & np.isfinite(predicted)
+    if relative:
+        both &= np.abs(simulated) > 0
     if not both.any():
         return {"points": 0}
     error = predicted[both] - simulated[both]
