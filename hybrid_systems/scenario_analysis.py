@@ -249,7 +249,51 @@ def analyze_scenario(scenario, *, out_dir=None, samples=200, seed=0, points=61,
     else:
         report = analyze(**kwargs)
     report["plots"] = plots
-    return {"json": report, "text": analysis_report(report), "plots": plots}
+    text = [analysis_report(report), LINEAR_MODELS_NOTE]
+    from hybrid_systems.resolve import resolve_scenario
+    report["reduced_model"], lines = reduced_model_prediction(
+        resolve_scenario(scenario, scenario_dir))
+    text.extend(lines)
+    return {"json": report, "text": "\n".join(text), "plots": plots}
+
+
+#: How the linear predictions of ``design`` and ``analyze`` are labelled.
+LINEAR_MODELS_NOTE = ("predictions above: linear models (1-D rule analysis.design, full sampled "
+                      "loop analysis.full_loop, continuous analysis.linearization); nothing "
+                      "fitted, checked out of sample against the robustness sweeps "
+                      "(docs/robustness.md)")
+
+
+def reduced_model_prediction(resolved):
+    """(JSON, text lines) of the reduced hybrid model's prediction for a ResolvedScenario.
+
+    A scenario the model does not cover gives its reason instead.
+    """
+    from hybrid_systems.analysis import reduced_model
+    from hybrid_systems.errors import ConfigError
+    try:
+        point = reduced_model.point_from_resolved(resolved)
+    except ConfigError as exc:
+        return ({"model": reduced_model.MODEL_NAME, "covered": False, "reason": str(exc)},
+                [f"{reduced_model.MODEL_NAME}: not covered ({exc})"])
+    result = reduced_model.simulate([point])[0]
+    data = {"model": reduced_model.MODEL_NAME, "covered": True,
+            "validation": "nothing fitted; checked out of sample against the stored Drake "
+                          "sweeps (docs/reduced_model.md)",
+            **{k: result[k] for k in reduced_model.PREDICTED_COLUMNS},
+            "health_failure": result["predicted_health_failure"]}
+
+    def show(value, unit):
+        return "never" if value is None else f"{value:.4g}{unit}"
+
+    lines = [f"{reduced_model.MODEL_NAME}, nothing fitted, checked out of sample "
+             f"(docs/reduced_model.md), predicts for this run:",
+             f"  contact phases {data['contact_onsets']}, rebound "
+             f"{show(data['force_rebound_fraction'], '')}, controlled peak "
+             f"{show(data['controlled_peak_force_N'], ' N')}, force settling "
+             f"{show(data['force_settling_time_s'], ' s')}, health failure "
+             f"{'yes' if data['health_failure'] else 'no'}"]
+    return data, lines
 
 
 def design_scenario(scenario, *, name, out_dir, scenario_dir=None):
@@ -284,6 +328,9 @@ def design_scenario(scenario, *, name, out_dir, scenario_dir=None):
         full, text = _full_loop_designs(designed, scenario_dir)
         data.update(full)
         lines.extend(text)
+    lines.append(LINEAR_MODELS_NOTE)
+    data["reduced_model"], text = reduced_model_prediction(resolution)
+    lines.extend(text)
     return {"json": data, "text": "\n".join(lines), "resolved_path": str(path)}
 
 

@@ -2,8 +2,9 @@
 
 The Defaults approach on the SpringDamperWall FMU (c = 20 N s/m, h = 1 ms)
 at the stiffnesses the earlier table ran for only 0.35 s of contact, now for
-``--contact`` seconds, pressing with f_d (default -5 N) so the contact lasts,
-health checks recording without stopping.
+``--contact`` seconds, the tool held in position control with its reference
+``--press`` inside the wall so the contact lasts, health checks recording
+without stopping.
 For each run it prints the predicted spectral radius of the coupling
 (``environments.coupling``), the health verdicts (environment passivity,
 TCP speed) and the growth of the contact-force oscillation: the RMS of the
@@ -23,20 +24,24 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _run(stiffness, out_dir, duration_s, desired_force_N):
+def _run(stiffness, out_dir, duration_s, press_m):
     from hybrid_systems.environments.coupling import fmu_coupling_verdict
     from hybrid_systems.health import HealthConfig
     from hybrid_systems.runner import run_scenario
     from hybrid_systems.scenario import load_scenario
 
-    # f_d presses the tool on the wall (tool-on-environment force along -z),
-    # so the contact lasts: with f_d = 0 the tool leaves the stiff wall after
-    # the impact and the coupling is not exercised.
-    text = ("{duration_s: %.3f, contact_switch: {directions: [z], desired_force: [%.6g]}, "
+    # The tool stays in position control (the switch never fires) and its
+    # reference ends ``press_m`` inside the wall's rest surface, so the contact
+    # lasts and only the explicit coupling acts on it. (With the switch, f_d = 0
+    # lets the tool leave the stiff wall after the impact; pressing with f_d in
+    # force control makes the sampled force loop itself unstable at these
+    # stiffnesses with the Defaults D, and the run then tests that loop.)
+    text = ("{duration_s: %.3f, contact_switch: {directions: [z], threshold_N: 1.0e+9}, "
+            "reference: {distance_m: %.6g}, "
             "environment: !FmuEnvironment {fmu_path: "
-            "fmus/SpringDamperWall_fmi2.fmu, parameters: [{name: stiffness, value: %.6e, "
-            "unit: N/m}, {name: damping, value: 20.0, unit: N.s/m}]}}"
-            % (duration_s, desired_force_N, stiffness))
+            "fmus/SpringDamperWall_fmi2.fmu, gap_m: 0.005, parameters: [{name: stiffness, "
+            "value: %.6e, unit: N/m}, {name: damping, value: 20.0, unit: N.s/m}]}}"
+            % (duration_s, 0.005 + press_m, stiffness))
     s, name, folder = load_scenario(ROOT / "scenarios" / "test_scenarios.yaml", "Defaults",
                                     scenario_text=text, allow_unstable_coupling=True)
     verdict = fmu_coupling_verdict(s, scenario_dir=folder)
@@ -75,14 +80,13 @@ def main(argv=None):
     parser.add_argument("--out", default="/tmp/coupling_long")
     parser.add_argument("--contact", type=float, default=4.0, help="seconds of contact")
     parser.add_argument("--stiffness", type=float, nargs="+", default=[2.5e4, 3e4])
-    parser.add_argument("--desired-force", type=float, default=-5.0,
-                        help="f_d in z, N (tool on environment; negative presses down)")
+    parser.add_argument("--press", type=float, default=5e-4,
+                        help="how far the position reference ends inside the wall, m")
     args = parser.parse_args(argv)
     out = Path(args.out)
     rows = []
     for k in args.stiffness:
-        verdict, result = _run(k, out, duration_s=args.contact + 0.45,
-                               desired_force_N=args.desired_force)
+        verdict, result = _run(k, out, duration_s=args.contact + 0.45, press_m=args.press)
         signals = pd.read_csv(out / f"k{k:g}" / "signals.csv")
         health = result.metrics["health"]
         row = {"stiffness_N_per_m": k, "predicted_radius": verdict.spectral_radius,
