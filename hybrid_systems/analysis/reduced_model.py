@@ -201,7 +201,8 @@ def _approach(scenario, resolved, plant, instance, context, frame, law_point):
     surface = p0[2] - env.gap_m
     h, Ts = law_point.plant_step_s, law_point.period_s
     ns = int(round(Ts / h))
-    a = np.exp(-h / law_point.time_constants_s)
+    coef_v, coef_p, coef_u, cum_v, cum_p, cum_u = (c[0] for c in _arm_interval_matrices(
+        [law_point], ns))
     q, v, u_prev = q0.copy(), np.zeros(q0.size), np.zeros(q0.size)
     position = np.zeros(6)
     records = []
@@ -217,23 +218,14 @@ def _approach(scenario, resolved, plant, instance, context, frame, law_point):
         point = _replace_jacobian(law_point, J)
         u = _law(point, position, x_e, np.zeros(6), np.zeros(6), v,
                  zeta if law_point.null_space_gain_per_s else None, np.r_[np.zeros(3), v_d])
-        q_next, v_next = q.copy(), v.copy()
-        z = X.translation()[2]
-        touched = False
-        for j in range(ns):
-            command = u_prev if j == 0 else u
-            v_next = a * v_next + (1.0 - a) * command
-            q_next = q_next + h * v_next
-            # Within the interval the TCP height to first order from q_k.
-            if z + J[5] @ (q_next - q) <= surface:
-                touched = True
-                break
-        if touched:
+        # The interval in closed form (the lag per plant step, as in simulate);
+        # the TCP height within it to first order from q_k.
+        dq_steps = cum_v * v + cum_p * u_prev + cum_u * u            # (ns, n)
+        if np.min(X.translation()[2] + dq_steps @ J[5]) <= surface:
             break
         records.append((q.copy(), v.copy(), u.copy()))
-        for j in range(ns):
-            v = a * v + (1.0 - a) * (u_prev if j == 0 else u)
-            q = q + h * v
+        q = q + dq_steps[-1]
+        v = coef_v[-1] * v + coef_p[-1] * u_prev + coef_u[-1] * u
         u_prev = u
     result = (q, v, records, X, J, R0, p0, surface)
     _APPROACHES[key] = result
