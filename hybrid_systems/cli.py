@@ -9,6 +9,7 @@
     hybrid-sim design FILE [--scenario NAME] [--json] [--out DIR]
     hybrid-sim identify [--json]
     hybrid-sim robustness FILE [--sweep NAME] [--results DIR] [--out DIR] [--json]
+    hybrid-sim tune FILE [--scenario NAME] [--stiffness LO HI] [--tvr-factor LO HI] [--verify ...]
     hybrid-sim build-fmus [--force] [--out-dir DIR]
     hybrid-sim sweep FILE [--sweep NAME] [--workers N] [--dask ADDRESS] [--out DIR]
                           [--resume] [--keep-signals] [--scenario_text YAML] [--dry-run]
@@ -22,6 +23,7 @@ report"). ``--debug`` shows tracebacks.
 """
 
 import argparse
+import dataclasses
 import json
 import sys
 import traceback
@@ -125,6 +127,30 @@ def _parser():
                    help="the sweep's results folder (default: results/<sweep>)")
     p.add_argument("--out", default=None, help="folder for the maps (default: the results folder)")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
+
+    p = sub.add_parser("tune", help="robust gains: the hybrid controller's D, K_P and P that "
+                                    "keep one contact phase over an uncertainty box with the "
+                                    "least worst-case settling (docs/tune.md)")
+    _add_scenario_args(p)
+    p.add_argument("--stiffness", type=float, nargs=2, default=(250.0, 4000.0),
+                   metavar=("LOW", "HIGH"), help="true environment stiffness range, N/m")
+    p.add_argument("--stiffness-samples", type=int, default=5)
+    p.add_argument("--tvr-factor", type=float, nargs=2, default=(0.5, 2.0),
+                   metavar=("LOW", "HIGH"), help="factor on every joint's T_VR")
+    p.add_argument("--tvr-samples", type=int, default=3)
+    p.add_argument("--speeds", type=float, nargs="+", default=None,
+                   help="approach speeds, m/s (default: the scenario's)")
+    p.add_argument("--duration", type=float, default=6.0,
+                   help="run length of every box sample, s (long enough to settle)")
+    p.add_argument("--maxiter", type=int, default=10, help="differential evolution generations")
+    p.add_argument("--popsize", type=int, default=8)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--verify", choices=["none", "tuned", "all"], default="tuned",
+                   help="Drake sweeps over the box: none, the tuned gains, or also the "
+                        "reference designs")
+    p.add_argument("--workers", type=int, default=1, help="worker processes of the sweeps")
+    p.add_argument("--out", default=None, help="folder (default: results/<scenario>_tune)")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
 
     p = sub.add_parser("build-fmus", help="build the project's FMUs (default: into the "
                        "per-user cache, where scenarios find them)")
@@ -318,6 +344,88 @@ def _cmd_robustness(args):
     return EXIT_OK
 
 
+def _cmd_tune(args):
+    from hybrid_systems import tune as tuning
+    from hybrid_systems.analysis.reduced_model import MODEL_NAME
+    scenario, name, scenario_dir = _load(args)
+    out = _writable_folder(Path(args.out) if args.out else Path("results") / f"{name}_tune")
+    box = tuning.TuneBox(stiffness_N_per_m=tuple(args.stiffness),
+                         stiffness_samples=args.stiffness_samples,
+                         time_constant_factor=tuple(args.tvr_factor),
+                         time_constant_samples=args.tvr_samples,
+                         speeds_m_per_s=tuple(args.speeds or [scenario.reference.speed_m_per_s]),
+                         duration_s=args.duration)
+    model = tuning.BoxModel.build(scenario, name, scenario_dir, box)
+    result = tuning.tune(model, maxiter=args.maxiter, popsize=args.popsize, seed=args.seed)
+    comparison = tuning.comparison_table(model, result)
+    report = {"model": MODEL_NAME, "box": dataclasses.asdict(box),
+              "tuned": {"damping_z_N_s_per_m": result.damping_z,
+                        "position_gain_factor": result.position_gain_factor,
+                        "position_gain_per_s": [float(v) for v in result.position_gain_per_s],
+                        "velocity_feedback_z": result.velocity_feedback_z,
+                        "feasible": result.feasible, "evaluations": result.evaluations,
+                        "optimizer": result.message},
+              "predicted_comparison": comparison, "verification": {}}
+    designs = {"tuned": (result.damping_z, result.position_gain_factor,
+                         result.velocity_feedback_z)}
+    if args.verify == "all":
+        designs.update({k.split(" ")[0].replace("-", "_"): v for k, v in
+                        tuning.reference_designs(model).items()})
+    if args.verify != "none":
+        for label, gains in designs.items():
+            table = tuning.verify(model, gains, out, label=label, workers=args.workers)
+            table.to_csv(out / f"verification_{label}.csv", index=False)
+            report["verification"][label] = {
+                "summary": tuning.verification_summary(table, box.duration_s),
+                "table": table.to_dict(orient="records")}
+    (out / "tune.json").write_text(json.dumps(report, indent=2, default=float) + "\n")
+    if args.json:
+        print(json.dumps(report, indent=2, default=float))
+        return EXIT_OK
+    print(_tune_text(report, box))
+    print(f"tuned scenario, sweeps and tables in {out}/")
+    return EXIT_OK
+
+
+def _tune_text(report, box):
+    t = report["tuned"]
+    grid = (f"{box.stiffness_samples} stiffnesses {box.stiffness_N_per_m[0]:g}-"
+            f"{box.stiffness_N_per_m[1]:g} N/m x {box.time_constant_samples} T_VR factors "
+            f"{box.time_constant_factor[0]:g}-{box.time_constant_factor[1]:g} x speeds "
+            f"{list(box.speeds_m_per_s)}, {box.duration_s:g} s runs")
+    lines = [f"box grid: {grid}",
+             f"tuned gains: D_z = {t['damping_z_N_s_per_m']:.4g} N s/m, K_P = "
+             f"{t['position_gain_factor']:.3g} x the scenario's "
+             f"({t['position_gain_per_s'][0]:.4g} 1/s), P_z = {t['velocity_feedback_z']:.3g} "
+             f"({'feasible' if t['feasible'] else 'NO feasible gains found'}; "
+             f"{t['evaluations']} evaluations)",
+             f"predicted by the {report['model']} (nothing fitted; out of sample), same grid:",
+             f"  {'design':28s} {'D_z':>8s} {'K_P x':>6s} {'P_z':>5s} {'bounces':>8s} "
+             f"{'health':>7s} {'unsettled':>9s} {'worst settling':>15s}"]
+    for label, row in report["predicted_comparison"].items():
+        lines.append(f"  {label:28s} {row['damping_z']:8.4g} {row['position_gain_factor']:6.3g} "
+                     f"{row['velocity_feedback_z']:5.2g} {row['not_one_contact_phase']:8d} "
+                     f"{row['health_failures']:7d} {row['not_settled']:9d} "
+                     f"{row['worst_settling_s']:14.3f}s")
+    for label, v in report["verification"].items():
+        s = v["summary"]
+        lines.append(f"Drake verification of {label} ({s['points']} points, {s['ran_ok']} ran ok): "
+                     f"one contact phase at {s['drake_one_contact_phase']} (model "
+                     f"{s['model_one_contact_phase']}), bounce agreement "
+                     f"{s['bounce_agreement']:.0%}, worst settling Drake "
+                     f"{s['drake_worst_settling_s']:.3f} s / model {s['model_worst_settling_s']:.3f} s "
+                     f"(not settled in Drake: {s['drake_not_settled']})")
+        lines.append(f"  {'K_e':>7s} {'T_VR':>6s} {'speed':>6s} {'phases D/m':>10s} "
+                     f"{'settling D/m (s)':>17s} {'rebound D/m':>12s}")
+        for row in v["table"]:
+            lines.append(f"  {row['stiffness_N_per_m']:7.0f} {row['T_VR_s']:6.3f} "
+                         f"{row['speed_m_per_s']:6.3f} {row['drake_contact_phases']:5d}/"
+                         f"{row['model_contact_phases']:<4d} {row['drake_settling_s']:8.3f}/"
+                         f"{row['model_settling_s']:<8.3f} {row['drake_rebound']:6.3f}/"
+                         f"{row['model_rebound']:<5.3f}")
+    return "\n".join(lines)
+
+
 def _cmd_build_fmus(args):
     from hybrid_systems.fmu_build import build_fmus
     for path in build_fmus(out_dir=args.out_dir, force=args.force):
@@ -329,6 +437,7 @@ _COMMANDS = {
     "run": _cmd_run, "validate": _cmd_validate, "list": _cmd_list, "diagram": _cmd_diagram,
     "analyze": _cmd_analyze, "design": _cmd_design, "identify": _cmd_identify,
     "build-fmus": _cmd_build_fmus, "sweep": _cmd_sweep, "robustness": _cmd_robustness,
+    "tune": _cmd_tune,
 }
 
 

@@ -237,8 +237,13 @@ def _replace_jacobian(point, J):
     return dataclasses.replace(point, jacobian=J)
 
 
-def point_from_resolved(resolved) -> ReducedPoint:
-    """The ReducedPoint of a ResolvedScenario (its plant's TRUE values, the gains in use)."""
+def point_from_resolved(resolved, *, gains=None) -> ReducedPoint:
+    """The ReducedPoint of a ResolvedScenario (its plant's TRUE values, the gains in use).
+
+    ``gains``: optional replacements of the gains in use, a mapping with any of
+    ``damping_z`` (N s/m), ``position_gain_per_s`` (n), ``velocity_feedback_z``
+    (what ``hybrid-sim tune`` varies; the approach is recomputed for them).
+    """
     from hybrid_systems.resolve import robot_plant
 
     scenario = resolved.scenario
@@ -252,6 +257,17 @@ def point_from_resolved(resolved) -> ReducedPoint:
     damping = np.array([resolved.damping_per_direction[d] for d in cfg.DIRECTION_NAMES])
     feedback = np.array([resolved.velocity_feedback_per_direction.get(d, 0.0)
                          for d in cfg.DIRECTION_NAMES])
+    position_gain = np.asarray(resolved.position_gain_per_s, dtype=float)
+    gains = dict(gains or {})
+    if "damping_z" in gains:
+        damping[_Z] = float(gains.pop("damping_z"))
+    if "velocity_feedback_z" in gains:
+        feedback[_Z] = float(gains.pop("velocity_feedback_z"))
+    if "position_gain_per_s" in gains:
+        position_gain = np.asarray(gains.pop("position_gain_per_s"), dtype=float)
+    if gains:
+        raise ConfigError("unknown gain", field="gains", value=sorted(gains),
+                          allowed=["damping_z", "position_gain_per_s", "velocity_feedback_z"])
     deadband = laws.deadband_per_direction(cfg.DIRECTION_NAMES, ctl.force_deadband_N,
                                            ctl.torque_deadband_N_m)
     null_gain, q_rest = 0.0, q0
@@ -268,7 +284,7 @@ def point_from_resolved(resolved) -> ReducedPoint:
         variant=resolved.variant, period_s=float(ctl.period_s),
         plant_step_s=float(scenario.plant.time_step),
         log_period_s=float(scenario.logging.period_s), duration_s=float(scenario.duration_s),
-        position_gain_per_s=np.asarray(resolved.position_gain_per_s, dtype=float),
+        position_gain_per_s=position_gain,
         damping=damping, velocity_feedback=feedback, deadband=deadband,
         pinv_damping=float(ctl.pseudo_inverse.damping),
         manipulability_threshold=float(ctl.pseudo_inverse.manipulability_threshold),

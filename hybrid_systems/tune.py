@@ -1,0 +1,404 @@
+"""Robust gain synthesis: gains that keep one contact phase over an uncertainty box.
+
+``hybrid-sim tune`` (docs/tune.md). Given a scenario (its gains are the
+starting point and its estimates what the controller knows) and a box of
+what is not known (the true environment stiffness, a common factor on every
+joint's T_VR, the approach speed), it chooses the hybrid controller's force
+damping D_z, a factor on K_P and (modified scheme) the velocity feedback
+P_z to
+
+    minimize    the worst force settling time over the box
+    subject to  one contact phase and no health failure at every box sample,
+
+predicted by the reduced hybrid model (``analysis.reduced_model``) on a grid
+over the box (its corners included), with scipy's differential evolution
+(constraints by its feasibility rules). A point that does not settle within
+the run counts as twice the run's duration. The chosen gains are then
+verified by a Drake sweep over the same grid (``sweep.run_sweep``).
+"""
+
+import copy
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from hybrid_systems import config as cfg
+from hybrid_systems.errors import ConfigError
+
+__all__ = ["TuneBox", "BoxModel", "TuneResult", "tune", "evaluate_design",
+           "verification_sweep_text", "pareto_front"]
+
+_Z = cfg.DIRECTION_NAMES.index("z")
+
+
+@dataclass
+class TuneBox:
+    """The uncertainty box (true plant values) and its sample grid."""
+
+    # True environment stiffness range, N/m (log grid, ends included).
+    stiffness_N_per_m: tuple = (250.0, 4000.0)
+    stiffness_samples: int = 5
+    # Factor on every joint's T_VR (of the scenario's velocity loop), log grid.
+    time_constant_factor: tuple = (0.5, 2.0)
+    time_constant_samples: int = 3
+    # Approach speeds, m/s (each one a layer of the grid).
+    speeds_m_per_s: tuple = (0.03,)
+    # Run length of every sample, s (None: the scenario's). Long enough for the
+    # slowest sample to settle, or "worst settling" is only "not within the run".
+    duration_s: float = None
+
+    def grid(self):
+        """(stiffness, T_VR factor, speed) of every sample, corners included."""
+        _check_range(self.stiffness_N_per_m, "box.stiffness_N_per_m")
+        _check_range(self.time_constant_factor, "box.time_constant_factor")
+        if not all(v > 0 for v in self.speeds_m_per_s):
+            raise ConfigError("speeds must be > 0", field="box.speeds_m_per_s",
+                              value=list(self.speeds_m_per_s), allowed="> 0")
+        ks = np.geomspace(*self.stiffness_N_per_m, max(int(self.stiffness_samples), 2))
+        ts = np.geomspace(*self.time_constant_factor, max(int(self.time_constant_samples), 2))
+        return [(float(k), float(t), float(v)) for v in self.speeds_m_per_s
+                for t in ts for k in ks]
+
+
+def _check_range(pair, name):
+    if len(pair) != 2 or not (0 < pair[0] <= pair[1]):
+        raise ConfigError("must be two values 0 < low <= high", field=name, value=list(pair),
+                          allowed="(low, high), 0 < low <= high")
+
+
+@dataclass
+class BoxModel:
+    """The box's samples resolved once: the reduced model is re-evaluated per gain set."""
+
+    scenario: cfg.Scenario
+    name: str
+    scenario_dir: object
+    box: TuneBox
+    samples: list
+    resolved: list
+    nominal_position_gain_per_s: np.ndarray
+    nominal_damping_z: float
+    variant: str
+
+    @classmethod
+    def build(cls, scenario, name, scenario_dir, box):
+        from hybrid_systems.resolve import resolve_scenario
+
+        if not isinstance(scenario.controller, (cfg.ModifiedHybridController,
+                                                cfg.ClassicalHybridController)):
+            raise ConfigError("tune covers the hybrid controllers", field="controller",
+                              value=type(scenario.controller).__name__,
+                              allowed=["ModifiedHybridController", "ClassicalHybridController"])
+        scenario = copy.deepcopy(scenario)
+        if box.duration_s is not None:
+            if not box.duration_s > 0:
+                raise ConfigError("must be > 0", field="box.duration_s", value=box.duration_s,
+                                  allowed="> 0")
+            scenario.duration_s = float(box.duration_s)
+        nominal = resolve_scenario(scenario, scenario_dir)
+        base_t = np.asarray(nominal.scenario.velocity_loop.time_constants_s, dtype=float)
+        samples, resolved = box.grid(), []
+        for k, factor, speed in samples:
+            s = copy.deepcopy(nominal.scenario)
+            # The controller keeps what it knows (K_P, D from the estimates); the
+            # plant gets the box's true values.
+            s.gain_design = None
+            s.controller.position_gain_per_s = [float(v) for v in nominal.position_gain_per_s]
+            s.environment.stiffness_N_per_m = k
+            s.velocity_loop.time_constants_s = [float(v) for v in base_t * factor]
+            s.reference.speed_m_per_s = speed
+            resolved.append(resolve_scenario(s, scenario_dir, validate=False))
+        return cls(scenario=nominal.scenario, name=name, scenario_dir=scenario_dir, box=box,
+                   samples=samples, resolved=resolved,
+                   nominal_position_gain_per_s=np.asarray(nominal.position_gain_per_s, float),
+                   nominal_damping_z=float(nominal.damping_per_direction["z"]),
+                   variant=nominal.variant)
+
+    def predict(self, damping_z, position_gain_factor=1.0, velocity_feedback_z=0.0):
+        """The reduced model's results at every sample for one gain set."""
+        from hybrid_systems.analysis import reduced_model
+
+        gains = {"damping_z": damping_z,
+                 "position_gain_per_s": self.nominal_position_gain_per_s * position_gain_factor}
+        if self.variant == "modified":
+            gains["velocity_feedback_z"] = velocity_feedback_z
+        points = [reduced_model.point_from_resolved(r, gains=gains) for r in self.resolved]
+        return reduced_model.predict(points)
+
+
+def _summary(results, duration_s):
+    bounces = sum(r["contact_onsets"] != 1 for r in results)
+    health = sum(bool(r["predicted_health_failure"]) for r in results)
+    settling = [r["force_settling_time_s"] for r in results]
+    unsettled = sum(s is None for s in settling)
+    worst = max((2.0 * duration_s if s is None else s) for s in settling)
+    return {"samples": len(results), "not_one_contact_phase": int(bounces),
+            "health_failures": int(health), "not_settled": int(unsettled),
+            "worst_settling_s": float(worst),
+            "median_settling_s": float(np.median([2.0 * duration_s if s is None else s
+                                                  for s in settling]))}
+
+
+def evaluate_design(box_model, damping_z, position_gain_factor=1.0, velocity_feedback_z=0.0):
+    """Summary (bounces, health failures, worst settling) of one gain set over the box."""
+    results = box_model.predict(damping_z, position_gain_factor, velocity_feedback_z)
+    out = _summary(results, box_model.scenario.duration_s)
+    out.update(damping_z=float(damping_z), position_gain_factor=float(position_gain_factor),
+               velocity_feedback_z=float(velocity_feedback_z))
+    out["results"] = results
+    return out
+
+
+@dataclass
+class TuneResult:
+    """The tuned gains, their predicted box summary and the optimizer's record."""
+
+    damping_z: float
+    position_gain_factor: float
+    velocity_feedback_z: float
+    position_gain_per_s: list
+    predicted: dict
+    feasible: bool
+    evaluations: int
+    message: str
+    comparison: dict = field(default_factory=dict)
+
+
+#: Search bounds: D_z (N s/m, log), K_P factor (log), P_z (modified only).
+DEFAULT_BOUNDS = {"damping_z": (10.0, 3000.0), "position_gain_factor": (0.25, 2.0),
+                  "velocity_feedback_z": (0.0, 2.0)}
+
+
+def tune(box_model, *, maxiter=12, popsize=8, seed=0, bounds=None):
+    """Differential evolution over the gains (module docstring); returns a TuneResult."""
+    from scipy.optimize import NonlinearConstraint, differential_evolution
+
+    b = dict(DEFAULT_BOUNDS, **(bounds or {}))
+    modified = box_model.variant == "modified"
+    limits = [tuple(np.log10(b["damping_z"])), tuple(np.log10(b["position_gain_factor"]))]
+    if modified:
+        limits.append(b["velocity_feedback_z"])
+    memo = {}
+
+    def summary(x):
+        key = tuple(np.round(x, 12))
+        if key not in memo:
+            memo[key] = _summary(box_model.predict(*_gains(x, modified)),
+                                 box_model.scenario.duration_s)
+        return memo[key]
+
+    def objective(x):
+        return summary(x)["worst_settling_s"]
+
+    def violations(x):
+        s = summary(x)
+        return float(s["not_one_contact_phase"] + s["health_failures"])
+
+    start = [math.log10(box_model.nominal_damping_z), 0.0] + ([0.0] if modified else [])
+    start = np.clip(start, [lo for lo, _ in limits], [hi for _, hi in limits])
+    result = differential_evolution(
+        objective, limits, constraints=[NonlinearConstraint(violations, -np.inf, 0.0)],
+        maxiter=maxiter, popsize=popsize, seed=seed, polish=False, tol=1e-3, x0=start,
+        updating="immediate")
+    D, factor, P = _gains(result.x, modified)
+    predicted = summary(result.x)
+    return TuneResult(damping_z=D, position_gain_factor=factor, velocity_feedback_z=P,
+                      position_gain_per_s=list(box_model.nominal_position_gain_per_s * factor),
+                      predicted=predicted, feasible=violations(result.x) == 0.0,
+                      evaluations=len(memo), message=str(result.message))
+
+
+def _gains(x, modified):
+    return (float(10.0 ** x[0]), float(10.0 ** x[1]), float(x[2]) if modified else 0.0)
+
+
+def pareto_front(box_model, *, damping_values, stiffness_values=None):
+    """Range against settling over D_z (K_P, P as the scenario's): one row per D.
+
+    For each D: the largest stiffness of the box up to which every sample
+    keeps one contact phase without health failure (the range), and the
+    worst settling over the samples within that range.
+    """
+    rows = []
+    stiffness = sorted({k for k, _, _ in box_model.samples})
+    for D in damping_values:
+        results = box_model.predict(D)
+        held = stiffness[0] * 0.0
+        worst = 0.0
+        for k in stiffness:
+            at = [r for (kk, _, _), r in zip(box_model.samples, results) if kk == k]
+            if any(r["contact_onsets"] != 1 or r["predicted_health_failure"] for r in at):
+                break
+            held = k
+            worst = max([worst] + [2.0 * box_model.scenario.duration_s
+                                   if r["force_settling_time_s"] is None
+                                   else r["force_settling_time_s"] for r in at])
+        rows.append({"damping_z": float(D), "max_stiffness_held_N_per_m": float(held),
+                     "worst_settling_within_s": float(worst) if held else math.nan})
+    return rows
+
+
+def tuned_scenario(box_model, result):
+    """The scenario with the tuned gains written in (gain design off)."""
+    s = copy.deepcopy(box_model.scenario)
+    s.gain_design = None
+    damping = list(s.controller.damping_N_s_per_m)
+    damping[2] = result.damping_z
+    s.controller.damping_N_s_per_m = damping
+    s.controller.position_gain_per_s = [float(v) for v in result.position_gain_per_s]
+    if isinstance(s.controller, cfg.ModifiedHybridController):
+        feedback = list(s.controller.velocity_feedback_linear)
+        feedback[2] = result.velocity_feedback_z
+        s.controller.velocity_feedback_linear = feedback
+    return s
+
+
+def verification_sweep_text(box_model, scenario_file, scenario_name, sweep_name="tune_verify"):
+    """Sweep YAML over the box grid for ``scenario_file`` (the tuned scenario)."""
+    base_t = np.asarray(box_model.scenario.velocity_loop.time_constants_s, dtype=float)
+    if not np.allclose(base_t, base_t[0]):
+        raise ConfigError("the verification sweep scales one T_VR for all joints; the "
+                          "scenario's differ", field="velocity_loop.time_constants_s",
+                          value=base_t.tolist(), allowed="equal time constants")
+    ks = sorted({k for k, _, _ in box_model.samples})
+    ts = sorted({t for _, t, _ in box_model.samples})
+    vs = sorted({v for _, _, v in box_model.samples})
+    return (f"{sweep_name}:\n"
+            f"  description: \"hybrid-sim tune: the tuned gains over the uncertainty box\"\n"
+            f"  base: {{file: {Path(scenario_file).resolve()}, scenario: {scenario_name}}}\n"
+            f"  factors:\n"
+            f"  - path: reference.speed_m_per_s\n    values: {vs}\n"
+            f"  - path: velocity_loop.time_constants_s\n"
+            f"    values: {[float(base_t[0] * t) for t in ts]}\n"
+            f"  - path: environment.stiffness_N_per_m\n    values: {ks}\n")
+
+
+def box_predictions_for_points(box_model, resolved_sweep, result):
+    """Reduced-model predictions at the verification sweep's points (by point index)."""
+    from pydrake.common.yaml import yaml_load_typed
+
+    from hybrid_systems.analysis import reduced_model
+    from hybrid_systems.resolve import resolve_scenario
+
+    points = []
+    for p in resolved_sweep.points:
+        s = yaml_load_typed(schema=cfg.Scenario, data=p.resolved_text,
+                            child_name=resolved_sweep.scenario_name)
+        points.append(reduced_model.point_from_resolved(
+            resolve_scenario(s, resolved_sweep.scenario_dir, validate=False)))
+    return dict(zip([p.index for p in resolved_sweep.points], reduced_model.predict(points)))
+
+
+def replace_result(result, **changes):
+    return dataclasses.replace(result, **changes)
+
+
+# --------------------------------------------------------------------------
+# The command: compare, verify, report
+
+
+def reference_designs(box_model):
+    """The scenario's own D (its gain design, if any) and the paper's continuous design.
+
+    Both with the scenario's K_P and P. Returns {label: (D_z, K_P factor, P_z)}.
+    """
+    from hybrid_systems.resolve import resolve_scenario
+
+    designs = {"scenario": (box_model.nominal_damping_z, 1.0, 0.0)}
+    base = box_model.scenario
+    if base.gain_design is not None:
+        for domain, label in (("discrete", "1-D sampled design"),
+                              ("continuous", "continuous design (paper)")):
+            s = copy.deepcopy(base)
+            s.gain_design.domain = domain
+            r = resolve_scenario(s, box_model.scenario_dir)
+            designs[label] = (float(r.damping_per_direction["z"]), 1.0, 0.0)
+        designs.pop("scenario")
+    return designs
+
+
+def comparison_table(box_model, result):
+    """Predicted box summaries of the reference designs and the tuned gains."""
+    rows = {}
+    for label, gains in reference_designs(box_model).items():
+        e = evaluate_design(box_model, *gains)
+        e.pop("results")
+        rows[label] = e
+    tuned = evaluate_design(box_model, result.damping_z, result.position_gain_factor,
+                            result.velocity_feedback_z)
+    tuned.pop("results")
+    rows["tuned"] = tuned
+    return rows
+
+
+def verify(box_model, gains, out_dir, *, label, workers=1, progress=False):
+    """A Drake sweep over the box grid with ``gains`` = (D_z, K_P factor, P_z).
+
+    Writes the scenario with those gains and the sweep file into ``out_dir``,
+    runs the sweep (``sweep.run_sweep``), and returns one row per point: the
+    box values, Drake's outcome and the reduced model's prediction.
+    """
+    import pandas as pd
+
+    from hybrid_systems.scenario import dump_scenario
+    from hybrid_systems.sweep import load_sweep, resolve_sweep, run_sweep
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    D, factor, P = gains
+    result = TuneResult(damping_z=D, position_gain_factor=factor, velocity_feedback_z=P,
+                        position_gain_per_s=list(box_model.nominal_position_gain_per_s * factor),
+                        predicted={}, feasible=True, evaluations=0, message="")
+    name = f"tune_{label}"
+    scenario_file = out_dir / f"{name}.yaml"
+    scenario_file.write_text(dump_scenario(tuned_scenario(box_model, result), name))
+    sweep_file = out_dir / f"{name}_verify.yaml"
+    sweep_file.write_text(verification_sweep_text(box_model, scenario_file, name,
+                                                  sweep_name=f"{name}_verify"))
+    resolved = resolve_sweep(load_sweep(sweep_file))
+    results_dir = out_dir / f"{name}_verify"
+    run_sweep(resolved, results_dir, workers=workers, progress=progress,
+              resume=(results_dir / "journal.jsonl").exists())
+    runs = pd.read_parquet(results_dir / "runs.parquet")
+    predicted = box_predictions_for_points(box_model, resolved, result)
+    rows = []
+    for _, run in runs.iterrows():
+        p = predicted[int(run["point"])]
+        rows.append({
+            "point": int(run["point"]),
+            "stiffness_N_per_m": float(run["environment.stiffness_N_per_m"]),
+            "T_VR_s": float(run["velocity_loop.time_constants_s"]),
+            "speed_m_per_s": float(run["reference.speed_m_per_s"]),
+            "drake_status": run["status"],
+            "drake_contact_phases": int(run["contact_onsets"]),
+            "model_contact_phases": int(p["contact_onsets"]),
+            "drake_settling_s": _float(run["force_settling_time_s"]),
+            "model_settling_s": _float(p["force_settling_time_s"]),
+            "drake_rebound": _float(run["force_rebound_fraction"]),
+            "model_rebound": _float(p["force_rebound_fraction"])})
+    return pd.DataFrame(rows)
+
+
+def _float(value):
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        return math.nan
+    return value
+
+
+def verification_summary(table, duration_s):
+    ok = table[table["drake_status"] == "ok"]
+    settle = ok["drake_settling_s"].fillna(2.0 * duration_s)
+    return {"points": int(len(table)), "ran_ok": int(len(ok)),
+            "drake_one_contact_phase": int((ok["drake_contact_phases"] == 1).sum()),
+            "model_one_contact_phase": int((table["model_contact_phases"] == 1).sum()),
+            "bounce_agreement": float(((ok["drake_contact_phases"] > 1)
+                                       == (ok["model_contact_phases"] > 1)).mean()),
+            "drake_worst_settling_s": float(settle.max()) if len(ok) else math.nan,
+            "model_worst_settling_s": float(table["model_settling_s"].fillna(
+                2.0 * duration_s).max()),
+            "drake_not_settled": int(ok["drake_settling_s"].isna().sum())}

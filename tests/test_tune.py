@@ -1,0 +1,66 @@
+"""hybrid-sim tune: the box grid, the optimizer's constraint and the verification sweep."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hybrid_systems import tune as tuning
+from hybrid_systems.errors import ConfigError
+from hybrid_systems.scenario import load_scenario
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def box_model():
+    scenario, name, folder = load_scenario(REPO / "scenarios" / "fig5_designed.yaml")
+    box = tuning.TuneBox(stiffness_N_per_m=(250.0, 4000.0), stiffness_samples=3,
+                         time_constant_factor=(0.5, 2.0), time_constant_samples=2,
+                         duration_s=3.0)
+    return tuning.BoxModel.build(scenario, name, folder, box)
+
+
+def test_the_grid_holds_the_corners_and_bad_ranges_name_their_field():
+    grid = tuning.TuneBox(stiffness_samples=3, time_constant_samples=2).grid()
+    corners = {(250.0, 0.5), (4000.0, 0.5), (250.0, 2.0), (4000.0, 2.0)}
+    assert corners <= {(round(k, 6), round(t, 6)) for k, t, _ in grid}
+    with pytest.raises(ConfigError, match="box.stiffness_N_per_m"):
+        tuning.TuneBox(stiffness_N_per_m=(4000.0, 250.0)).grid()
+
+
+def test_the_box_keeps_the_controllers_knowledge_and_varies_the_truth(box_model):
+    kp = box_model.nominal_position_gain_per_s
+    for (k, factor, _), r in zip(box_model.samples, box_model.resolved):
+        assert r.scenario.environment.stiffness_N_per_m == pytest.approx(k)
+        assert np.allclose(r.scenario.velocity_loop.time_constants_s, 0.03 * factor)
+        assert np.allclose(r.position_gain_per_s, kp)          # K_P from the estimate
+
+
+def test_the_designed_gains_lift_off_at_4x_and_the_tuned_ones_do_not(box_model):
+    designs = tuning.reference_designs(box_model)
+    one_d = tuning.evaluate_design(box_model, *designs["1-D sampled design"])
+    assert one_d["not_one_contact_phase"] >= 1      # docs/robustness.md: lift-off at 4x
+    result = tuning.tune(box_model, maxiter=3, popsize=4, seed=1)
+    check = tuning.evaluate_design(box_model, result.damping_z, result.position_gain_factor,
+                                   result.velocity_feedback_z)
+    # The result's own summary is the model's at its gains (no stale memo).
+    assert check["worst_settling_s"] == pytest.approx(result.predicted["worst_settling_s"])
+    assert result.feasible == (check["not_one_contact_phase"] + check["health_failures"] == 0)
+    assert result.feasible
+
+
+def test_the_verification_sweep_covers_the_grid(box_model, tmp_path):
+    from hybrid_systems.sweep import load_sweep, resolve_sweep
+    from hybrid_systems.scenario import dump_scenario
+
+    result = tuning.TuneResult(damping_z=200.0, position_gain_factor=1.0, velocity_feedback_z=0.1,
+                               position_gain_per_s=list(box_model.nominal_position_gain_per_s),
+                               predicted={}, feasible=True, evaluations=0, message="")
+    scenario_file = tmp_path / "tuned.yaml"
+    scenario_file.write_text(dump_scenario(tuning.tuned_scenario(box_model, result), "tuned"))
+    sweep_file = tmp_path / "verify.yaml"
+    sweep_file.write_text(tuning.verification_sweep_text(box_model, scenario_file, "tuned"))
+    resolved = resolve_sweep(load_sweep(sweep_file))
+    assert len(resolved.points) == len(box_model.samples)
+    assert "damping_N_s_per_m: [40.0, 40.0, 200.0]" in resolved.points[0].resolved_text
