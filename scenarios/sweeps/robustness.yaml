@@ -77,3 +77,33 @@ robustness_speed_period:
     values: [0.01, 0.02, 0.04, 0.08]
   - path: reference.speed_m_per_s
     values: [0.01, 0.02, 0.03, 0.05, 0.08]
+
+robustness_panda:
+  description: "Franka Panda: D designed at Ts for damping ratio 1 from the estimates, true K_e and T_VR varied (5 x 5)"
+  base: {file: ../panda_fig5_designed.yaml, scenario: panda_fig5_designed}
+  overrides: {duration_s: 3.0}
+  factors:
+  - pair:
+      paths: [gain_design.stiffness_estimate_N_per_m, environment.stiffness_N_per_m]
+      value: {values: [1000.0]}
+      ratio: {log_range: {start: 0.25, stop: 4.0, num: 5}}
+  - pair:
+      paths: [gain_design.time_constants_estimate_s, velocity_loop.time_constants_s]
+      value: {values: [0.03]}
+      ratio: {log_range: {start: 0.5, stop: 2.0, num: 5}}
+
+# Unequal joint dynamics (schema.common.UNEQUAL_T_VR_SPREAD_S: 2x at the base to 0.5x
+# at the wrist of 0.03 s), scaled by 0.5x-2x; the controller assumes 0.03 s on every
+# joint (K_P and D from that estimate and K_e = 1000 N/m).
+robustness_unequal:
+  description: "YuMi, unequal true T_VR (the studies' spread x 0.5-2) against an equal estimate, true K_e varied (5 x 5)"
+  base: {file: ../fig5_designed.yaml, scenario: fig5_designed}
+  overrides:
+    gain_design: {damping_ratio: [1.0], domain: discrete, time_constants_estimate_s: [0.03, 0.03, 0.03, 0.03, 0.03, 0.03, 0.03]}
+  factors:
+  - pair:
+      paths: [gain_design.stiffness_estimate_N_per_m, environment.stiffness_N_per_m]
+      value: {values: [1000.0]}
+      ratio: {log_range: {start: 0.25, stop: 4.0, num: 5}}
+  - path: velocity_loop.time_constants_s
+    values: [[0.03, 0.023811, 0.0188988, 0.015, 0.0119055, 0.00944941, 0.0075], [0.0424264, 0.0336739, 0.026727, 0.0212132, 0.0168369, 0.0133635, 0.0106066], [0.06, 0.047622, 0.0377976, 0.03, 0.023811, 0.0188988, 0.015], [0.0848528, 0.0673477, 0.0534539, 0.0424264, 0.0336739, 0.026727, 0.0212132], [0.12, 0.0952441, 0.0755953, 0.06, 0.047622, 0.0377976, 0.03]]
