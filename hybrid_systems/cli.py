@@ -142,6 +142,9 @@ def _parser():
                    help="approach speeds, m/s (default: the scenario's)")
     p.add_argument("--duration", type=float, default=6.0,
                    help="run length of every box sample, s (long enough to settle)")
+    p.add_argument("--timing-margin", type=float, default=1e-3,
+                   help="contact-timing margin of the model, s (each sample also evaluated "
+                        "with the contact this much earlier and later; 0: off)")
     p.add_argument("--maxiter", type=int, default=10, help="differential evolution generations")
     p.add_argument("--popsize", type=int, default=8)
     p.add_argument("--seed", type=int, default=0)
@@ -354,7 +357,7 @@ def _cmd_tune(args):
                          time_constant_factor=tuple(args.tvr_factor),
                          time_constant_samples=args.tvr_samples,
                          speeds_m_per_s=tuple(args.speeds or [scenario.reference.speed_m_per_s]),
-                         duration_s=args.duration)
+                         duration_s=args.duration, timing_margin_s=args.timing_margin)
     model = tuning.BoxModel.build(scenario, name, scenario_dir, box)
     result = tuning.tune(model, maxiter=args.maxiter, popsize=args.popsize, seed=args.seed)
     comparison = tuning.comparison_table(model, result)
@@ -392,7 +395,8 @@ def _tune_text(report, box):
     grid = (f"{box.stiffness_samples} stiffnesses {box.stiffness_N_per_m[0]:g}-"
             f"{box.stiffness_N_per_m[1]:g} N/m x {box.time_constant_samples} T_VR factors "
             f"{box.time_constant_factor[0]:g}-{box.time_constant_factor[1]:g} x speeds "
-            f"{list(box.speeds_m_per_s)}, {box.duration_s:g} s runs")
+            f"{list(box.speeds_m_per_s)}, {box.duration_s:g} s runs, contact-timing margin "
+            f"+-{box.timing_margin_s * 1e3:g} ms")
     lines = [f"box grid: {grid}",
              f"tuned gains: D_z = {t['damping_z_N_s_per_m']:.4g} N s/m, K_P = "
              f"{t['position_gain_factor']:.3g} x the scenario's "

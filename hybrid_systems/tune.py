@@ -49,6 +49,12 @@ class TuneBox:
     # Run length of every sample, s (None: the scenario's). Long enough for the
     # slowest sample to settle, or "worst settling" is only "not within the run".
     duration_s: float = None
+    # Contact-timing margin, s: every sample is also evaluated with the contact
+    # this much earlier and later (the plate's rest surface moved by speed x
+    # margin). The reduced model's contact instant is off by about 0.7 ms
+    # against Drake (docs/reduced_model.md), and at the boundary of the safe
+    # gains that decides which controller sample sees the impact spike.
+    timing_margin_s: float = 1e-3
 
     def grid(self):
         """(stiffness, T_VR factor, speed) of every sample, corners included."""
@@ -126,7 +132,27 @@ class BoxModel:
         if self.variant == "modified":
             gains["velocity_feedback_z"] = velocity_feedback_z
         points = [reduced_model.point_from_resolved(r, gains=gains) for r in self.resolved]
-        return reduced_model.predict(points)
+        margin = self.box.timing_margin_s or 0.0
+        shifted = [dataclasses.replace(p, gap_m=p.gap_m + sign * margin * speed)
+                   for p, (_, _, speed) in zip(points, self.samples) for sign in (-1.0, 1.0)
+                   if margin > 0]
+        results = reduced_model.predict(points + shifted)
+        if not shifted:
+            return results
+        # Per sample the worst of its three contact instants: a bounce or a
+        # health failure in any, and the longest settling.
+        out = []
+        for i, nominal in enumerate(results[:len(points)]):
+            variants = [nominal] + results[len(points) + 2 * i:len(points) + 2 * i + 2]
+            worst = dict(nominal)
+            worst["contact_onsets"] = max(v["contact_onsets"] for v in variants)
+            worst["predicted_health_failure"] = any(v["predicted_health_failure"]
+                                                    for v in variants)
+            settling = [v["force_settling_time_s"] for v in variants]
+            worst["force_settling_time_s"] = (None if any(s is None for s in settling)
+                                              else max(settling))
+            out.append(worst)
+        return out
 
 
 def _summary(results, duration_s):
