@@ -370,7 +370,7 @@ def verify(box_model, gains, out_dir, *, label, workers=1, progress=False):
     import pandas as pd
 
     from hybrid_systems.scenario import dump_scenario
-    from hybrid_systems.sweep import load_sweep, resolve_sweep, run_sweep
+    from hybrid_systems.sweep import JOURNAL, load_sweep, resolve_sweep, run_sweep
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -387,7 +387,7 @@ def verify(box_model, gains, out_dir, *, label, workers=1, progress=False):
     resolved = resolve_sweep(load_sweep(sweep_file))
     results_dir = out_dir / f"{name}_verify"
     run_sweep(resolved, results_dir, workers=workers, progress=progress,
-              resume=(results_dir / "journal.jsonl").exists())
+              resume=(results_dir / JOURNAL).exists())
     runs = pd.read_parquet(results_dir / "runs.parquet")
     predicted = box_predictions_for_points(box_model, resolved, result)
     rows = []
