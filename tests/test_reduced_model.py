@@ -128,6 +128,23 @@ def test_the_contact_step_solves_saps_implicit_law_and_holds_the_static_force(sw
     assert gamma[0] == pytest.approx(k_series * 0.002, rel=1e-6)
 
 
+def test_the_interval_step_is_the_single_step_repeated(sweep_points):
+    point, _ = sweep_points
+    points = [point(i) for i in (3, 24, 62)]
+    c = rm._plate_constants(points)
+    rng = np.random.default_rng(2)
+    gap = np.array([p.gap_m for p in points])
+    # A tool that dips 1 mm into the plate and leaves again within the interval.
+    s_start = -gap[:, None] + 1e-3 * np.sin(np.linspace(0, np.pi, 40))[None, :] * -1.0
+    v_tool = rng.normal(0.0, 0.02, size=(3, 40))
+    y, vp = np.zeros(3), np.zeros(3)
+    y1, vp1, block = rm._plate_interval(y, vp, s_start, v_tool, c, 1e-3)
+    for j in range(40):
+        y, vp, g = rm._plate_step(y, vp, s_start[:, j], v_tool[:, j], c, 1e-3)
+        assert np.allclose(block[:, j], g, rtol=1e-12, atol=1e-12)
+    assert np.allclose(y1, y) and np.allclose(vp1, vp) and block.max() > 0
+
+
 def test_halving_the_step_changes_no_outcome(sweep_points):
     """Discretization convergence: the plant step h (the model's contact substep, Drake's
     plant step) halved twice, on a point that bounces and one that does not."""

@@ -519,6 +519,35 @@ def _plate_step(y, vp, s_tool, v_tool_next, c, h):
     return y, vp, gamma
 
 
+def _plate_interval(y, vp, s_start, v_tool_next, c, h):
+    """:func:`_plate_step` over one sample interval (ns plant steps), (y, vp, gamma (N, ns)).
+
+    The same arithmetic with the tool's terms of every step computed at once
+    (``push = a_j + y + (h + tau) v_free``, a_j = -(s_j + gap) - (h + tau) v_tool_j);
+    an interval in which every plate rests and no tool reaches its plate is
+    skipped (gamma = 0). Tested equal to repeated :func:`_plate_step`.
+    """
+    a = -(s_start + c["gap"][:, None]) - c["h_tau"][:, None] * v_tool_next
+    ns = a.shape[1]
+    gammas = np.zeros_like(a)
+    if not (y.any() or vp.any()) and a.max() <= 0.0:
+        return y, vp, gammas
+    mass_over, beta_Ke, h_tau = c["mass_over"], c["beta"] * c["Ke"], c["h_tau"]
+    k_over, beta = c["k"] / c["denominator"], c["beta"]
+    for j in range(ns):
+        v_free = mass_over * vp - beta_Ke * y
+        gamma = k_over * np.maximum(a[:, j] + y + h_tau * v_free, 0.0)
+        vp = v_free - beta * gamma
+        y = y + h * vp
+        if (y > 0.0).any():
+            # The guide's upper end stop (SAP's joint limit): the plate stops there.
+            above = y > 0.0
+            y = np.where(above, 0.0, y)
+            vp = np.where(above, np.minimum(vp, 0.0), vp)
+        gammas[:, j] = gamma
+    return y, vp, gammas
+
+
 def simulate(points, *, keep_signals=False):
     """Runs the reduced model for a batch of points (one Ts, duration and arm).
 
@@ -604,10 +633,9 @@ def simulate(points, *, keep_signals=False):
                                 + np.einsum("nsj,nj->ns", zu, u))
         s_start = np.concatenate([s0[:, None], s_tool[:, :-1]], axis=1)
         tool[:, k * ns + 1:(k + 1) * ns + 1] = s_tool
-        for j in range(ns):
-            y, vp, g = _plate_step(y, vp, s_start[:, j], v_tool[:, j], plate, h)
-            gamma[:, k * ns + j + 1] = g
-        gamma_last = g
+        y, vp, block = _plate_interval(y, vp, s_start, v_tool, plate, h)
+        gamma[:, k * ns + 1:(k + 1) * ns + 1] = block
+        gamma_last = block[:, -1]
         dq = dq + sv[:, -1] * v + sp[:, -1] * u_prev + su[:, -1] * u
         v = cv[:, -1] * v + cp[:, -1] * u_prev + cu[:, -1] * u
         u_prev = u
