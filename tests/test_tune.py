@@ -64,3 +64,20 @@ def test_the_verification_sweep_covers_the_grid(box_model, tmp_path):
     resolved = resolve_sweep(load_sweep(sweep_file))
     assert len(resolved.points) == len(box_model.samples)
     assert "damping_N_s_per_m: [40.0, 40.0, 200.0]" in resolved.points[0].resolved_text
+
+
+def test_the_command_writes_its_report(tmp_path, capsys):
+    import json
+
+    from hybrid_systems.cli import main
+
+    code = main(["tune", str(REPO / "scenarios" / "fig5_designed.yaml"), "--stiffness-samples",
+                 "2", "--tvr-samples", "2", "--maxiter", "1", "--popsize", "2", "--verify",
+                 "none", "--duration", "2.0", "--out", str(tmp_path)])
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "reduced hybrid model" in text and "out of sample" in text and "tuned gains" in text
+    report = json.loads((tmp_path / "tune.json").read_text())
+    assert set(report["predicted_comparison"]) == {"1-D sampled design",
+                                                   "continuous design (paper)", "tuned"}
+    assert report["box"]["stiffness_N_per_m"] == [250.0, 4000.0]
