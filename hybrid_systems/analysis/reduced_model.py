@@ -548,6 +548,67 @@ def _plate_interval(y, vp, s_start, v_tool_next, c, h):
     return y, vp, gammas
 
 
+def _batch(points, ns):
+    """The batch's constant arrays: references, Jacobians, interval and law matrices, ..."""
+    from types import SimpleNamespace
+
+    p0, N, n = points[0], len(points), points[0].num_joints
+    K = int(round(p0.duration_s / p0.period_s))
+    b = SimpleNamespace(N=N, n=n, K=K, ns=ns, h=p0.plant_step_s,
+                        sample_times=np.arange(K) * p0.period_s)
+    b.x_ref, b.v_ref = _references(points, b.sample_times)
+    b.J = np.stack([p.jacobian for p in points])                  # (N, 6, n)
+    Jz = b.J[:, _Z, :]
+    b.Jz = Jz
+    b.cv, b.cp, b.cu, b.sv, b.sp, b.su = _arm_interval_matrices(points, ns)
+    # Tool z velocity / displacement coefficients over the interval, (N, ns, n).
+    b.wv, b.wp, b.wu = (c * Jz[:, None, :] for c in (b.cv, b.cp, b.cu))
+    b.zv, b.zp, b.zu = (c * Jz[:, None, :] for c in (b.sv, b.sp, b.su))
+    position, force = np.zeros(6), np.zeros(6)
+    force[_Z] = 1.0
+    b.G = np.stack([np.stack([law_matrices(p, position), law_matrices(p, force)])
+                    for p in points])                             # (N, 2, n, 24 + 2n)
+    get = lambda name: np.array([getattr(p, name) for p in points])  # noqa: E731
+    b.deadband_z = np.array([p.deadband[_Z] for p in points])
+    b.null_gain, b.f_desired = get("null_space_gain_per_s"), get("desired_force_N")
+    b.threshold, b.release = get("threshold_N"), get("release_N")
+    b.null_offset = np.stack([p.null_space_offset_rad for p in points])
+    b.offset = np.stack([p.handover_pose_offset for p in points])
+    b.plate = _plate_constants(points)
+    b.handover = np.array([len(p.approach_u) for p in points])
+    b.recorded = [np.zeros((N, max(b.handover.max(), 1), n)) for _ in range(3)]
+    for i, p in enumerate(points):
+        for store, values in zip(b.recorded, (p.approach_dq, p.approach_v, p.approach_u)):
+            store[i, :len(values)] = values
+    return b
+
+
+def _command(b, k, dq, v, f_z, mode):
+    """The controller's command at sample k for every point: the law's matrix times its inputs."""
+    sel = (mode > 0.5).astype(int)
+    f6 = np.zeros((b.N, 6))
+    # The deadband the LeafSystem passes to the law, applied before it (the
+    # z force enters the law only in force mode, where the law applies it).
+    f6[:, _Z] = laws.apply_deadband(f_z, b.deadband_z)
+    fd6 = np.zeros((b.N, 6))
+    fd6[:, _Z] = b.f_desired * sel
+    x_e = b.x_ref[:, k] - b.offset - np.einsum("nij,nj->ni", b.J, dq)
+    zeta = b.null_gain[:, None] * (b.null_offset - dq)
+    inputs = np.concatenate([x_e, f6, fd6, v, zeta, b.v_ref[:, k]], axis=1)
+    return np.einsum("nij,nj->ni", b.G[np.arange(b.N), sel], inputs)
+
+
+def _tool_over_interval(b, dq, v, u_prev, u):
+    """TCP z at the start of each plant step of the interval and its velocity at the end."""
+    s0 = np.einsum("nj,nj->n", b.Jz, dq)
+    v_tool = (np.einsum("nsj,nj->ns", b.wv, v) + np.einsum("nsj,nj->ns", b.wp, u_prev)
+              + np.einsum("nsj,nj->ns", b.wu, u))
+    s_tool = s0[:, None] + (np.einsum("nsj,nj->ns", b.zv, v)
+                            + np.einsum("nsj,nj->ns", b.zp, u_prev)
+                            + np.einsum("nsj,nj->ns", b.zu, u))
+    return np.concatenate([s0[:, None], s_tool[:, :-1]], axis=1), s_tool, v_tool
+
+
 def simulate(points, *, keep_signals=False):
     """Runs the reduced model for a batch of points (one Ts, duration and arm).
 
@@ -558,88 +619,39 @@ def simulate(points, *, keep_signals=False):
     """
     points = list(points)
     ns, nl = _check_batch(points)
-    p0 = points[0]
-    N, n, h = len(points), p0.num_joints, p0.plant_step_s
-    K = int(round(p0.duration_s / p0.period_s))
-    sample_times = np.arange(K) * p0.period_s
-    x_ref, v_ref = _references(points, sample_times)
-    J = np.stack([p.jacobian for p in points])                   # (N, 6, n)
-    Jz = J[:, _Z, :]
-    cv, cp, cu, sv, sp, su = _arm_interval_matrices(points, ns)
-    # Tool z velocity / displacement coefficients over the interval, (N, ns, n).
-    wv, wp, wu = (c * Jz[:, None, :] for c in (cv, cp, cu))
-    zv, zp, zu = (c * Jz[:, None, :] for c in (sv, sp, su))
-    position, force = np.zeros(6), np.zeros(6)
-    force[_Z] = 1.0
-    G = np.stack([np.stack([law_matrices(p, position), law_matrices(p, force)])
-                  for p in points])                               # (N, 2, n, 24 + 2n)
-    deadband_z = np.array([p.deadband[_Z] for p in points])
-    null_gain = np.array([p.null_space_gain_per_s for p in points])
-    null_offset = np.stack([p.null_space_offset_rad for p in points])
-    f_desired = np.array([p.desired_force_N for p in points])
-    threshold = np.array([p.threshold_N for p in points])
-    release = np.array([p.release_N for p in points])
-    plate = _plate_constants(points)
-    offset = np.stack([p.handover_pose_offset for p in points])
-    handover = np.array([len(p.approach_u) for p in points])
-    recorded = [np.zeros((N, max(handover.max(), 1), n)) for _ in range(3)]
-    for i, p in enumerate(points):
-        for store, values in zip(recorded, (p.approach_dq, p.approach_v, p.approach_u)):
-            store[i, :len(values)] = values
-
-    dq, v = np.zeros((N, n)), np.zeros((N, n))
-    u_prev = np.zeros((N, n))
-    y, vp = np.zeros(N), np.zeros(N)
-    gamma_last = np.zeros(N)
+    b = _batch(points, ns)
+    N, n, K = b.N, b.n, b.K
+    dq, v, u_prev = np.zeros((N, n)), np.zeros((N, n)), np.zeros((N, n))
+    y, vp, gamma_last = np.zeros(N), np.zeros(N), np.zeros(N)
     gamma = np.zeros((N, K * ns + 1))           # force of the step ending at each plant time
     tool = np.zeros((N, K * ns + 1))            # TCP z displacement at each plant time, m
-    sensed = np.zeros((N, K))                   # f_z the controller sampled at t_k
-    mode_k = np.zeros((N, K))
+    sensed, mode_k = np.zeros((N, K)), np.zeros((N, K))   # f_z and mode at the samples
     max_speed = np.zeros(N)
     states = [laws.SwitchState(np.zeros(6), np.full(6, np.nan), math.nan) for _ in points]
-    arange = np.arange(N)
     for k in range(K):
-        t = sample_times[k]
-        approaching = k < handover
+        approaching = k < b.handover
         if approaching.any():
             # The approach as the full kinematics gave it (no contact before k_h).
-            dq[approaching] = recorded[0][approaching, k]
-            v[approaching] = recorded[1][approaching, k]
-        f_z = -gamma_last
+            dq[approaching] = b.recorded[0][approaching, k]
+            v[approaching] = b.recorded[1][approaching, k]
         mode_now = np.array([s.force_mode[_Z] for s in states])
         lost_now = np.array([s.lost_since[_Z] for s in states])
-        changed = _switch_may_change(mode_now, lost_now, gamma_last, threshold, release)
-        _switch_step(states, changed, gamma_last, t, points)
+        changed = _switch_may_change(mode_now, lost_now, gamma_last, b.threshold, b.release)
+        _switch_step(states, changed, gamma_last, b.sample_times[k], points)
         mode = np.array([s.force_mode[_Z] for s in states])
-        sel = (mode > 0.5).astype(int)
-        sensed[:, k], mode_k[:, k] = f_z, mode
-        f6 = np.zeros((N, 6))
-        # The deadband the LeafSystem passes to the law, applied before it (the
-        # z force enters the law only in force mode, where the law applies it).
-        f6[:, _Z] = laws.apply_deadband(f_z, deadband_z)
-        fd6 = np.zeros((N, 6))
-        fd6[:, _Z] = f_desired * sel
-        x_e = x_ref[:, k] - offset - np.einsum("nij,nj->ni", J, dq)
-        zeta = null_gain[:, None] * (null_offset - dq)
-        inputs = np.concatenate([x_e, f6, fd6, v, zeta, v_ref[:, k]], axis=1)
-        u = np.einsum("nij,nj->ni", G[arange, sel], inputs)
+        sensed[:, k], mode_k[:, k] = -gamma_last, mode
+        u = _command(b, k, dq, v, -gamma_last, mode)
         if approaching.any():
-            u[approaching] = recorded[2][approaching, k]
-        # Tool over the interval (plant steps k ns + 1 .. (k+1) ns).
-        s0 = np.einsum("nj,nj->n", Jz, dq)
-        v_tool = (np.einsum("nsj,nj->ns", wv, v) + np.einsum("nsj,nj->ns", wp, u_prev)
-                  + np.einsum("nsj,nj->ns", wu, u))
-        s_tool = s0[:, None] + (np.einsum("nsj,nj->ns", zv, v) + np.einsum("nsj,nj->ns", zp, u_prev)
-                                + np.einsum("nsj,nj->ns", zu, u))
-        s_start = np.concatenate([s0[:, None], s_tool[:, :-1]], axis=1)
+            u[approaching] = b.recorded[2][approaching, k]
+        s_start, s_tool, v_tool = _tool_over_interval(b, dq, v, u_prev, u)
         tool[:, k * ns + 1:(k + 1) * ns + 1] = s_tool
-        y, vp, block = _plate_interval(y, vp, s_start, v_tool, plate, h)
+        y, vp, block = _plate_interval(y, vp, s_start, v_tool, b.plate, b.h)
         gamma[:, k * ns + 1:(k + 1) * ns + 1] = block
         gamma_last = block[:, -1]
-        dq = dq + sv[:, -1] * v + sp[:, -1] * u_prev + su[:, -1] * u
-        v = cv[:, -1] * v + cp[:, -1] * u_prev + cu[:, -1] * u
+        dq = dq + b.sv[:, -1] * v + b.sp[:, -1] * u_prev + b.su[:, -1] * u
+        v = b.cv[:, -1] * v + b.cp[:, -1] * u_prev + b.cu[:, -1] * u
         u_prev = u
-        speed = np.linalg.norm(np.einsum("nij,nj->ni", J[:, 3:], v), axis=1)
+        speed = np.linalg.norm(np.einsum("nij,nj->ni", b.J[:, 3:], v), axis=1)
         max_speed = np.maximum(max_speed, np.where(np.isfinite(speed), speed, np.inf))
     return [_point_metrics(i, points[i], gamma[i], tool[i], sensed[i], mode_k[i], max_speed[i],
                            ns, nl, keep_signals) for i in range(N)]
