@@ -69,12 +69,13 @@ def contact_force_magnitude(signals):
     contact_force_{x,y,z}_N columns present (absent ones count 0). The one
     definition behind every contact figure (peak_contact_force_N, contact_onsets,
     the rebound; the assembly block's figures too)."""
-    n = len(signals)
-    squares = np.zeros(n)
+    # Sized by the time column, not len(signals): a column mapping (the reduced
+    # model's table) has no row count of its own.
+    squares = np.zeros(len(signals["time_s"].to_numpy()))
     for axis in "xyz":
         col = f"contact_force_{axis}_N"
         if col in signals:
-            squares = squares + signals[col].to_numpy(dtype=float) ** 2
+            squares = squares + np.asarray(signals[col].to_numpy(), dtype=float) ** 2
     return np.sqrt(squares)
 
 
