@@ -476,6 +476,8 @@ def _check_force_reachable(c, scenario):
 def _check_compliant_rows(c, scenario):
     """The sampled virtual dynamics of every admittance / impedance row in free space
     (analysis.compliant_rows): unstable at Ts, the law diverges whatever it touches."""
+    if not isinstance(scenario.controller, (cfg.AdmittanceController, cfg.ImpedanceController)):
+        return          # only these kinds have virtual dynamics of their own
     # Lazy: the row loops need scipy (expm); only compliant controllers get here.
     from hybrid_systems.analysis.compliant_rows import scenario_rows
     rows = scenario_rows(scenario)
