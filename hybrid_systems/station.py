@@ -273,18 +273,21 @@ def _AddContactMonitor(b: _Build):
     env = b.scenario.environment
     if b.native_env is None:
         return
+    # Point contact only: hydroelastic contacts have a pressure field, no depth
+    # (the clearance check then does not run; docs/health.md).
+    penetration = isinstance(env, cfg.PegInHole) and env.contact_model == "point"
     if isinstance(env, cfg.GuidedSpring) and env.friction_coefficient == 0.0:
         monitor = AddGuideAxisContactForce(builder=b.builder, plant=b.plant,
                                            environment=b.native_env)
+    elif penetration:
+        # The contact force and the penetration from one Python system: every
+        # Python system costs a call per plant step (docs/benchmarks.md).
+        monitor = b.native_env.AddContactAndPenetrationMonitor(builder=b.builder, plant=b.plant)
+        b.systems["penetration_monitor"] = monitor
     else:
         monitor = b.native_env.AddContactForceMonitor(builder=b.builder, plant=b.plant)
     b.systems["contact_monitor"] = monitor
     b.contact_port = monitor.GetOutputPort("F_contact_W")
-    if isinstance(env, cfg.PegInHole) and env.contact_model == "point":
-        # Point contact only: hydroelastic contacts have a pressure field, no
-        # depth (the clearance check then does not run; docs/health.md).
-        b.systems["penetration_monitor"] = b.native_env.AddPenetrationMonitor(
-            builder=b.builder, plant=b.plant)
 
 
 def _ExportPorts(b: _Build, include_controller: bool):

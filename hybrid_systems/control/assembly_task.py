@@ -60,7 +60,8 @@ from typing import Optional
 
 import numpy as np
 
-from pydrake.systems.framework import LeafSystem
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from hybrid_systems.config import DIRECTION_NAMES
 from hybrid_systems.control import laws
@@ -335,8 +336,22 @@ class AssemblyTaskSequencer(LeafSystem):
         self._state_port = self.DeclareVectorInputPort("estimated_state", 2 * n)
         self._force_port = self.DeclareVectorInputPort("F_TCP_W_measured", 6)
         self._index = self.DeclareDiscreteState(initial_task_state().to_vector())
+        # The latched state decoded once per state value, and the reference once
+        # per (state, time): the latch, the controller's three or four inputs and
+        # the logged outputs of one sample all read these two cache entries.
+        latched = {self.discrete_state_ticket(self._index)}
+        self._decoded = self.DeclareCacheEntry(
+            description="latched TaskState",
+            value_producer=ValueProducer(allocate=lambda: AbstractValue.Make(None),
+                                         calc=self._calc_decoded),
+            prerequisites_of_calc=latched)
+        xd = latched | {self.time_ticket()}
+        self._reference_cache = self.DeclareCacheEntry(
+            description="assembly reference",
+            value_producer=ValueProducer(allocate=lambda: AbstractValue.Make(None),
+                                         calc=self._calc_reference),
+            prerequisites_of_calc=xd)
         self.DeclarePeriodicDiscreteUpdateEvent(config.period_s, 0.0, self._latch)
-        xd = {self.discrete_state_ticket(self._index), self.time_ticket()}
         self.DeclareVectorOutputPort("X_WT_desired", 7, self._calc_pose, prerequisites_of_calc=xd)
         self.DeclareVectorOutputPort("V_WT_desired", 6, self._calc_twist, prerequisites_of_calc=xd)
         self.DeclareVectorOutputPort("selection", 6, self._calc_selection,
@@ -344,7 +359,7 @@ class AssemblyTaskSequencer(LeafSystem):
         self.DeclareVectorOutputPort("F_TCP_W_desired", 6, self._calc_wrench,
                                      prerequisites_of_calc=xd)
         self.DeclareVectorOutputPort("task_state", 1, self._calc_phase,
-                                     prerequisites_of_calc={self.discrete_state_ticket(self._index)})
+                                     prerequisites_of_calc=latched)
 
     def _set_q(self, q):
         if self._instance is None:
@@ -357,7 +372,10 @@ class AssemblyTaskSequencer(LeafSystem):
         return self._tip.CalcPoseInWorld(self._ctx).translation()
 
     def _state(self, context):
-        return TaskState.from_vector(context.get_discrete_state(self._index).get_value())
+        return self._decoded.Eval(context)
+
+    def _calc_decoded(self, context, value):
+        value.set_value(TaskState.from_vector(context.get_discrete_state(self._index).get_value()))
 
     def _latch(self, context, discrete_state):
         x = self._state_port.Eval(context)
@@ -368,9 +386,12 @@ class AssemblyTaskSequencer(LeafSystem):
         discrete_state.get_mutable_vector(self._index).SetFromVector(new.to_vector())
 
     def _reference(self, context):
-        return assembly_reference(self._state(context), context.get_time(), start_W=self._start,
-                                  entrance_W=self._entrance, config=self._config,
-                                  compliant_rows=self._compliant)
+        return self._reference_cache.Eval(context)
+
+    def _calc_reference(self, context, value):
+        value.set_value(assembly_reference(
+            self._state(context), context.get_time(), start_W=self._start,
+            entrance_W=self._entrance, config=self._config, compliant_rows=self._compliant))
 
     def _calc_pose(self, context, output):
         p_tip = self._reference(context)[0]

@@ -76,6 +76,7 @@ __all__ = [
     "hole_box_layout",
     "peg_penetration_m",
     "PegPenetrationMonitor",
+    "PegContactMonitor",
     "PEG_BODY_NAME",
     "PEG_TIP_FRAME_NAME",
     "FIXTURE_BODY_NAME",
@@ -143,6 +144,19 @@ class PegInHoleEnvironment:
                         monitor.GetInputPort("contact_results"))
         return monitor
 
+    def AddContactAndPenetrationMonitor(self, *, builder, plant):
+        """A PegContactMonitor (outputs ``F_contact_W`` and ``penetration_m``): the
+        two monitors above in one system. Precondition: plant finalized, in builder."""
+        walls = {gid for name, gid in self.fixture_geometry_ids.items()
+                 if name.startswith("wall_")}
+        monitor = builder.AddNamedSystem(
+            f"{self.name}_contact_monitor",
+            PegContactMonitor(plant=plant, peg_geometry_id=self.peg_geometry_id,
+                              wall_geometry_ids=walls))
+        builder.Connect(plant.GetOutputPort("contact_results"),
+                        monitor.GetInputPort("contact_results"))
+        return monitor
+
     def insertion_depth_m(self, plant, plant_context):
         """Depth of the peg tip below the REAL entrance along the hole axis, m
         (< 0 above it)."""
@@ -195,15 +209,54 @@ class PegPenetrationMonitor(LeafSystem):
                                      prerequisites_of_calc={self.all_input_ports_ticket()})
 
     def _calc(self, context, output):
-        results = self.get_input_port(0).Eval(context)
-        if results.num_hydroelastic_contacts() > 0:
-            output.SetFromVector(np.full(2, np.nan))
-            return
-        pairs = []
-        for i in range(results.num_point_pair_contacts()):
-            pp = results.point_pair_contact_info(i).point_pair()
-            pairs.append((pp.id_A, pp.id_B, pp.depth))
-        output.SetFromVector(peg_penetration_m(pairs, self._peg, self._walls))
+        output.SetFromVector(_results_penetration_m(self.get_input_port(0).Eval(context),
+                                                    self._peg, self._walls))
+
+
+def _results_penetration_m(results, peg_geometry_id, wall_geometry_ids):
+    """:func:`peg_penetration_m` of a ContactResults; NaN (2) with a hydroelastic contact."""
+    if results.num_hydroelastic_contacts() > 0:
+        return np.full(2, np.nan)
+    pairs = []
+    for i in range(results.num_point_pair_contacts()):
+        pp = results.point_pair_contact_info(i).point_pair()
+        pairs.append((pp.id_A, pp.id_B, pp.depth))
+    return peg_penetration_m(pairs, peg_geometry_id, wall_geometry_ids)
+
+
+class PegContactMonitor(ContactForceMonitor):
+    """The peg's contact force and its penetration into the fixture, in one system.
+
+    .. pydrake_system::
+
+        name: PegContactMonitor
+        input_ports:
+        - contact_results
+        output_ports:
+        - F_contact_W
+        - penetration_m
+
+    ``F_contact_W`` (3) as :class:`ContactForceMonitor` of the peg body;
+    ``penetration_m`` (2) as :class:`PegPenetrationMonitor`: the same
+    functions of the same input, so the same values. One Python system where
+    the two were two, because pydrake calls into every Python system at every
+    plant step whether it is evaluated or not (docs/benchmarks.md). No state:
+    both outputs are computed only when evaluated (by the logger).
+
+    Preconditions: ``plant`` finalized; point contact (with hydroelastic
+    contact the station uses a ContactForceMonitor alone).
+    """
+
+    def __init__(self, *, plant, peg_geometry_id, wall_geometry_ids):
+        super().__init__(plant=plant, tool_body_name=PEG_BODY_NAME)
+        self._peg = peg_geometry_id
+        self._walls = set(wall_geometry_ids)
+        self.DeclareVectorOutputPort("penetration_m", 2, self._calc_penetration,
+                                     prerequisites_of_calc={self.all_input_ports_ticket()})
+
+    def _calc_penetration(self, context, output):
+        output.SetFromVector(_results_penetration_m(self.get_input_port(0).Eval(context),
+                                                    self._peg, self._walls))
 
 
 def _positive(value, name, *, allow_zero=False):

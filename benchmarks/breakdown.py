@@ -1,0 +1,206 @@
+"""Per-period cost breakdown: what each Python system costs inside the simulation loop.
+
+:func:`timed_python_callbacks` wraps, while it is active, every callback a
+Python ``LeafSystem`` declares (output-port calcs and events: the
+``LeafSystem.Declare*`` methods of :data:`_CALLBACK_ARGUMENT`) in a timer, so
+a diagram BUILT inside it reports, per system, how often Drake called into it
+and how long it spent there. Times are exclusive: when a callback evaluates
+an input port that calls another Python system, that time is the other
+system's (a stack of running timers subtracts it). A cache entry's calc
+(``DeclareCacheEntry``) is timed as part of the callback that evaluates it,
+which is always one of the same system's.
+
+:func:`breakdown_run` times one run of such a diagram between two runs of its
+floor (bracketed as every other figure here) and returns per system: calls
+per simulated second, share of the run's wall time, microseconds per call;
+and beside them the floor's share (the plant and everything C++, measured in
+the same run) and the rest: pydrake's per-step dispatch into every Python
+system, the framework's event handling and the closed loop's own physics
+beyond the floor's. The timers cost about 1 us per call (``timer_overhead_us``
+measures it in the same run); at the 250-1000 calls per simulated second
+here that is well under 1 % of the wall time.
+"""
+
+import contextlib
+import functools
+import time
+
+from pydrake.systems.framework import LeafSystem
+
+__all__ = ["timed_python_callbacks", "CallbackTimes", "breakdown_run", "format_breakdown"]
+
+#: LeafSystem.Declare* methods whose callback is timed: (positional index of the
+#: callback after self, its keyword name).
+_CALLBACK_ARGUMENT = {
+    "DeclareVectorOutputPort": (2, "calc"),
+    "DeclareAbstractOutputPort": (2, "calc"),
+    "DeclarePeriodicDiscreteUpdateEvent": (2, "update"),
+    "DeclarePeriodicUnrestrictedUpdateEvent": (2, "update"),
+    "DeclarePeriodicPublishEvent": (2, "publish"),
+    "DeclarePerStepDiscreteUpdateEvent": (0, "update"),
+    "DeclarePerStepUnrestrictedUpdateEvent": (0, "update"),
+    "DeclarePerStepPublishEvent": (0, "publish"),
+    "DeclareForcedPublishEvent": (0, "publish"),
+}
+
+
+class CallbackTimes:
+    """Calls and exclusive seconds per (system, callback) of the systems built while
+    :func:`timed_python_callbacks` was active."""
+
+    def __init__(self):
+        self.systems = {}   # id(system) -> system
+        self.calls = {}     # (id(system), callback name) -> count
+        self.seconds = {}   # (id(system), callback name) -> exclusive seconds
+        self._stack = []    # child time accumulated under each running timer
+
+    def reset(self):
+        for key in self.calls:
+            self.calls[key] = 0
+            self.seconds[key] = 0.0
+
+    def wrap(self, system, name, callback):
+        key = (id(system), name)
+        self.systems[id(system)] = system
+        self.calls.setdefault(key, 0)
+        self.seconds.setdefault(key, 0.0)
+        stack, calls, seconds, clock = self._stack, self.calls, self.seconds, time.perf_counter
+
+        @functools.wraps(callback)
+        def timed(*args):
+            stack.append(0.0)
+            start = clock()
+            try:
+                return callback(*args)
+            finally:
+                elapsed = clock() - start
+                children = stack.pop()
+                calls[key] += 1
+                seconds[key] += elapsed - children
+                if stack:
+                    stack[-1] += elapsed
+        return timed
+
+    def per_system(self):
+        """{system name: {calls, seconds, callbacks: {name: (calls, seconds)}}}."""
+        out = {}
+        for (system_id, name), count in self.calls.items():
+            system = self.systems[system_id]
+            row = out.setdefault(system.get_name(), {"class": type(system).__name__,
+                                                     "calls": 0, "seconds": 0.0,
+                                                     "callbacks": {}})
+            row["calls"] += count
+            row["seconds"] += self.seconds[(system_id, name)]
+            row["callbacks"][name] = (count, self.seconds[(system_id, name)])
+        return out
+
+
+def _callback_name(callback, method):
+    name = getattr(callback, "__name__", None) or type(callback).__name__
+    return f"{method.replace('Declare', '')}:{name}"
+
+
+@contextlib.contextmanager
+def timed_python_callbacks():
+    """Context manager: systems built inside it have their callbacks timed; yields
+    the :class:`CallbackTimes`. The patch of ``LeafSystem`` is undone on exit (the
+    systems built keep their timers)."""
+    times = CallbackTimes()
+    originals = {}
+    for method, (index, keyword) in _CALLBACK_ARGUMENT.items():
+        original = getattr(LeafSystem, method)
+        originals[method] = original
+
+        def patched(self, *args, __original=original, __method=method, __index=index,
+                    __keyword=keyword, **kwargs):
+            if __keyword in kwargs:
+                kwargs[__keyword] = times.wrap(
+                    self, _callback_name(kwargs[__keyword], __method), kwargs[__keyword])
+            elif len(args) > __index and callable(args[__index]):
+                args = list(args)
+                args[__index] = times.wrap(self, _callback_name(args[__index], __method),
+                                           args[__index])
+            return __original(self, *args, **kwargs)
+
+        setattr(LeafSystem, method, patched)
+    try:
+        yield times
+    finally:
+        for method, original in originals.items():
+            setattr(LeafSystem, method, original)
+
+
+def _timer_overhead_us(calls=20000):
+    """What one timer costs around an empty callback, us (measured, not assumed)."""
+    times = CallbackTimes()
+    marker = LeafSystem()
+    plain = lambda *args: None  # noqa: E731
+    timed = times.wrap(marker, "overhead", plain)
+    start = time.perf_counter()
+    for _ in range(calls):
+        plain(None, None)
+    bare = time.perf_counter() - start
+    start = time.perf_counter()
+    for _ in range(calls):
+        timed(None, None)
+    return max(0.0, (time.perf_counter() - start - bare) / calls * 1e6)
+
+
+def breakdown_run(*, timed_case, times, floor_case, time_advance_wall_cpu):
+    """One bracketed, instrumented run: floor, ``timed_case`` (built inside
+    :func:`timed_python_callbacks`, which yielded ``times``), floor.
+
+    Returns {wall_s_per_simulated_s, floor_wall_s_per_simulated_s, ratio_to_floor,
+    floor_share, python_share, rest_share, systems: {name: {class, calls_per_simulated_s,
+    share_of_wall, us_per_call, callbacks}}, timer_overhead_us}. Shares are of the
+    timed run's wall time; ``floor_share`` is the floor's wall time (the mean of the
+    two runs) for the same simulated time over the case's.
+    """
+    before = time_advance_wall_cpu(floor_case)
+    times.reset()
+    rate, _, simulator = time_advance_wall_cpu(timed_case)
+    after = time_advance_wall_cpu(floor_case)
+    simulated = simulator.get_context().get_time()
+    wall = simulated / rate
+    floor_rate = 0.5 * (before[0] + after[0])
+    systems = {}
+    for name, row in sorted(times.per_system().items(), key=lambda kv: -kv[1]["seconds"]):
+        systems[name] = {
+            "class": row["class"],
+            "calls_per_simulated_s": row["calls"] / simulated,
+            "share_of_wall": row["seconds"] / wall,
+            "us_per_call": row["seconds"] / row["calls"] * 1e6 if row["calls"] else 0.0,
+            "callbacks": {cb: {"calls_per_simulated_s": c / simulated,
+                               "share_of_wall": s / wall}
+                          for cb, (c, s) in row["callbacks"].items() if c},
+        }
+    python_share = sum(row["share_of_wall"] for row in systems.values())
+    floor_share = rate / floor_rate
+    return {
+        "wall_s_per_simulated_s": 1.0 / rate,
+        "floor_wall_s_per_simulated_s": 1.0 / floor_rate,
+        "ratio_to_floor": floor_share,
+        "floor_share": floor_share,
+        "python_share": python_share,
+        "rest_share": 1.0 - floor_share - python_share,
+        "systems": systems,
+        "timer_overhead_us": _timer_overhead_us(),
+    }
+
+
+def format_breakdown(title, report):
+    """The breakdown as text lines."""
+    lines = [f"Per-period cost breakdown: {title} (one instrumented run between two floor "
+             f"runs; {1e3 * report['wall_s_per_simulated_s']:.0f} ms wall per simulated s, "
+             f"ratio to floor {report['ratio_to_floor']:.3f})",
+             f"  {'system':38s} {'calls/sim s':>11s} {'share of wall':>13s} {'us/call':>8s}"]
+    lines.append(f"  {'floor: plant + C++ systems (same run)':38s} {'':>11s} "
+                 f"{100 * report['floor_share']:12.1f}% {'':>8s}")
+    for name, row in report["systems"].items():
+        label = f"{name} ({row['class']})"
+        lines.append(f"  {label[:38]:38s} {row['calls_per_simulated_s']:11.0f} "
+                     f"{100 * row['share_of_wall']:12.1f}% {row['us_per_call']:8.1f}")
+    lines.append(f"  {'rest: dispatch, events, physics > floor':38s} {'':>11s} "
+                 f"{100 * report['rest_share']:12.1f}% {'':>8s}")
+    lines.append(f"  (timer overhead {report['timer_overhead_us']:.2f} us per call)")
+    return lines
