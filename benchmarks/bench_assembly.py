@@ -36,6 +36,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_realtime import Case, floor_self_ratios, time_advance, time_advance_wall_cpu  # noqa: E402
+from breakdown import breakdown_run, format_breakdown, timed_python_callbacks  # noqa: E402
 from common import (ROOT, BenchmarkError, median, python_systems,  # noqa: E402
                     require_no_python_systems, write_json)
 
@@ -59,6 +60,15 @@ def _scenario(contact_model, duration_s):
     if duration_s is not None:
         scenario.duration_s = duration_s
     return scenario, scenario_dir
+
+
+def build_closed_loop(contact_model, *, duration_s=None):
+    """The closed-loop Case of the scenario with ``contact_model``, as the runner builds it."""
+    scenario, scenario_dir = _scenario(contact_model, duration_s)
+    closed = MakeHybridStation(scenario, scenario_dir=scenario_dir)
+    return Case(name=f"closed_loop_{contact_model}", diagram=closed.diagram, station=closed,
+                simulator_config=closed.scenario.simulator, duration_s=scenario.duration_s,
+                python_systems=python_systems(closed.diagram))
 
 
 def build_pair(contact_model, *, duration_s=None):
@@ -86,11 +96,7 @@ def build_pair(contact_model, *, duration_s=None):
     task = recorder.systems["task"].task_state(simulator.get_context())
     record.close()
 
-    closed = MakeHybridStation(copy.deepcopy(scenario), scenario_dir=scenario_dir)
-    closed_case = Case(name=f"closed_loop_{contact_model}", diagram=closed.diagram,
-                       station=closed, simulator_config=closed.scenario.simulator,
-                       duration_s=scenario.duration_s,
-                       python_systems=python_systems(closed.diagram))
+    closed_case = build_closed_loop(contact_model, duration_s=duration_s)
 
     station = MakeHybridStation(copy.deepcopy(scenario), scenario_dir=scenario_dir,
                                 include_controller=False, add_loggers=False)
@@ -114,9 +120,11 @@ def build_pair(contact_model, *, duration_s=None):
 
 
 def run_assembly_realtime(*, repeats=3, duration_s=None, contact_models=CONTACT_MODELS,
-                          progress=None):
+                          progress=None, breakdown=True):
     """The interleaved measurement; returns the report dict (per contact model:
-    closed-loop and floor rates, the bracketed ratios, the floor's self-ratios)."""
+    closed-loop and floor rates, the bracketed ratios, the floor's self-ratios, and
+    with ``breakdown`` the per-period cost breakdown of one more, instrumented,
+    bracketed run: benchmarks/breakdown.py)."""
     from hybrid_systems.control.assembly_task import PHASE_NAMES
 
     if repeats < 1:
@@ -143,6 +151,8 @@ def run_assembly_realtime(*, repeats=3, duration_s=None, contact_models=CONTACT_
             plant = floor.station.plant
             x = plant.GetPositionsAndVelocities(plant.GetMyContextFromRoot(simulator.get_context()))
             replay_error = float(np.max(np.abs(x - floor.extra["closed_loop_final_state"])))
+            if breakdown:
+                cost = _breakdown(model, floor, duration_s)
         finally:
             closed.close()
             floor.close()
@@ -159,7 +169,20 @@ def run_assembly_realtime(*, repeats=3, duration_s=None, contact_models=CONTACT_
             "replay_final_state_error": replay_error,
             "recorded_task_phase": PHASE_NAMES[floor.extra["recorded_task_phase"]],
         }
+        if breakdown:
+            report["contact_models"][model]["breakdown"] = cost
     return report
+
+
+def _breakdown(contact_model, floor, duration_s):
+    """The per-period cost breakdown of an instrumented closed loop against ``floor``."""
+    with timed_python_callbacks() as times:
+        instrumented = build_closed_loop(contact_model, duration_s=duration_s)
+    try:
+        return breakdown_run(timed_case=instrumented, times=times, floor_case=floor,
+                             time_advance_wall_cpu=time_advance_wall_cpu)
+    finally:
+        instrumented.close()
 
 
 def main(argv=None):
@@ -168,9 +191,11 @@ def main(argv=None):
                         help="simulated time per run, s (default: the scenario's 6 s)")
     parser.add_argument("--repeats", type=int, default=3, help="interleaved rounds (median)")
     parser.add_argument("--out", type=Path, default=None, help="also write the report as JSON")
+    parser.add_argument("--no-breakdown", action="store_true",
+                        help="skip the per-period cost breakdown (one instrumented run)")
     args = parser.parse_args(argv)
     report = run_assembly_realtime(repeats=args.repeats, duration_s=args.duration,
-                                   progress=print)
+                                   progress=print, breakdown=not args.no_breakdown)
     for model, row in report["contact_models"].items():
         print(f"{model:13s} closed loop {row['closed_loop_realtime_rate']:6.3f}x realtime, "
               f"floor {row['floor_realtime_rate']:6.3f}x, ratio to floor "
@@ -178,6 +203,9 @@ def main(argv=None):
               f"self-ratios {', '.join(f'{r:.3f}' for r in row['floor_self_ratios'])}; "
               f"replay error {row['replay_final_state_error']:.2e}; task "
               f"{row['recorded_task_phase']})")
+    for model, row in report["contact_models"].items():
+        if "breakdown" in row:
+            print("\n".join(format_breakdown(f"peg-in-hole, {model} contact", row["breakdown"])))
     if args.out is not None:
         print(f"wrote {write_json(args.out, report)}")
     return 0

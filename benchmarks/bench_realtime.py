@@ -98,6 +98,8 @@ __all__ = [
     "time_advance",
     "run_realtime",
     "profile_case",
+    "run_breakdown",
+    "BREAKDOWN_CASES",
 ]
 
 NATIVE_SCENARIO = ROOT / "scenarios" / "fig5_designed.yaml"
@@ -488,6 +490,31 @@ def run_realtime(*, repeats=3, duration_s=None, cases=CASES, progress=None):
         **extra.get("floor_contact", {}),
     }
     return report
+
+
+#: The cases the per-period cost breakdown instruments (run_all.py).
+BREAKDOWN_CASES = ("native", "fmu")
+
+
+def run_breakdown(*, cases=BREAKDOWN_CASES, duration_s=None):
+    """{case: per-period cost breakdown} (benchmarks/breakdown.py): each case built with
+    its Python systems' callbacks timed, run once between two runs of the floor."""
+    from breakdown import breakdown_run, timed_python_callbacks
+
+    floor = build_floor(duration_s=duration_s)
+    out = {}
+    try:
+        for name in cases:
+            with timed_python_callbacks() as times:
+                case = build_cases([name], duration_s=duration_s)[name]
+            try:
+                out[name] = breakdown_run(timed_case=case, times=times, floor_case=floor,
+                                          time_advance_wall_cpu=time_advance_wall_cpu)
+            finally:
+                case.close()
+    finally:
+        floor.close()
+    return out
 
 
 def profile_case(name, *, duration_s=None, top=15):

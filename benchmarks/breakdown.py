@@ -48,7 +48,8 @@ class CallbackTimes:
     """Calls and exclusive seconds per (system, callback) of the systems built while
     :func:`timed_python_callbacks` was active."""
 
-    def __init__(self):
+    def __init__(self, clock=time.perf_counter):
+        self.clock = clock  # seconds; injectable for the tests
         self.systems = {}   # id(system) -> system
         self.calls = {}     # (id(system), callback name) -> count
         self.seconds = {}   # (id(system), callback name) -> exclusive seconds
@@ -64,7 +65,7 @@ class CallbackTimes:
         self.systems[id(system)] = system
         self.calls.setdefault(key, 0)
         self.seconds.setdefault(key, 0.0)
-        stack, calls, seconds, clock = self._stack, self.calls, self.seconds, time.perf_counter
+        stack, calls, seconds, clock = self._stack, self.calls, self.seconds, self.clock
 
         @functools.wraps(callback)
         def timed(*args):
@@ -101,11 +102,11 @@ def _callback_name(callback, method):
 
 
 @contextlib.contextmanager
-def timed_python_callbacks():
+def timed_python_callbacks(clock=time.perf_counter):
     """Context manager: systems built inside it have their callbacks timed; yields
     the :class:`CallbackTimes`. The patch of ``LeafSystem`` is undone on exit (the
     systems built keep their timers)."""
-    times = CallbackTimes()
+    times = CallbackTimes(clock)
     originals = {}
     for method, (index, keyword) in _CALLBACK_ARGUMENT.items():
         original = getattr(LeafSystem, method)

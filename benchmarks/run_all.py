@@ -18,6 +18,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from breakdown import format_breakdown  # noqa: E402
 from common import RESULTS_DIR, BenchmarkError, machine_info, write_json  # noqa: E402
 
 import bench_per_call  # noqa: E402
@@ -25,10 +26,14 @@ import bench_realtime  # noqa: E402
 
 __all__ = ["TARGETS", "PROFILES", "run", "check_targets", "format_table", "main"]
 
-#: Targets of issue 7: (figure path in the report, comparison, threshold).
+#: Targets of issues 7 and 23: (figure path in the report, comparison, threshold).
 TARGETS = {
     "native_ratio_to_floor": (("realtime", "cases", "native", "ratio_to_floor"), ">=", 0.75),
     "fmu_ratio_to_floor": (("realtime", "cases", "fmu", "ratio_to_floor"), ">=", 0.6),
+    # Issue 23: native at 0.85 of the floor; the FMU case no lower than before (0.558).
+    "native_ratio_to_floor_issue_23": (
+        ("realtime", "cases", "native", "ratio_to_floor"), ">=", 0.85),
+    "fmu_ratio_to_floor_issue_23": (("realtime", "cases", "fmu", "ratio_to_floor"), ">=", 0.558),
     "controller_update_position_us": (
         ("per_call", "figures", "controller_update_position_us"), "<=", 100.0),
     "controller_update_mixed_us": (
@@ -68,7 +73,8 @@ def check_targets(report):
     return out
 
 
-def run(*, quick=False, cases=bench_realtime.CASES, profile=True, progress=None, **overrides):
+def run(*, quick=False, cases=bench_realtime.CASES, profile=True, breakdown=True, progress=None,
+        **overrides):
     """Runs everything; returns the report dict (see docs/benchmarks.md for the keys).
 
     ``overrides``: any of the PROFILES keys (duration_s, repeats, calls,
@@ -93,6 +99,8 @@ def run(*, quick=False, cases=bench_realtime.CASES, profile=True, progress=None,
     report["per_call"] = bench_per_call.run_per_call(
         calls=sizes["calls"], batches=sizes["batches"], fmu_steps=sizes["fmu_steps"],
         fmu_repeats=sizes["fmu_repeats"])
+    if breakdown:
+        report["breakdown"] = bench_realtime.run_breakdown(duration_s=sizes["duration_s"])
     if profile:
         report["profile"] = bench_realtime.profile_case("native", duration_s=sizes["duration_s"])
         report["profile_fmu"] = bench_realtime.profile_case("fmu", duration_s=sizes["duration_s"])
@@ -161,6 +169,9 @@ def format_table(report):
         for row in figures["fmu_step_price_list"]:
             lines.append(f"    {row['piece']:72s} {row['increment_us']:6.1f} "
                          f"{row['cumulative_us']:6.1f}")
+    for name, cost in report.get("breakdown", {}).items():
+        lines.append("")
+        lines.extend(format_breakdown(f"Fig. 5 {name}", cost))
     for key, label in (("profile", "native"), ("profile_fmu", "fmu")):
         if key not in report:
             continue
@@ -187,6 +198,8 @@ def main(argv=None):
     parser.add_argument("--cases", nargs="+", default=list(bench_realtime.CASES),
                         choices=list(bench_realtime.CASES), help="realtime cases (floor first)")
     parser.add_argument("--no-profile", action="store_true", help="skip the cProfile run")
+    parser.add_argument("--no-breakdown", action="store_true",
+                        help="skip the per-period cost breakdown (instrumented runs)")
     parser.add_argument("--quiet", action="store_true", help="no per-repetition progress")
     for key in PROFILES["full"]:
         parser.add_argument(f"--{key.replace('_', '-')}", type=float if key == "duration_s" else int,
@@ -195,6 +208,7 @@ def main(argv=None):
     overrides = {key: getattr(args, key) for key in PROFILES["full"]
                  if getattr(args, key) is not None}
     report = run(quick=args.quick, cases=args.cases, profile=not args.no_profile,
+                 breakdown=not args.no_breakdown,
                  progress=None if args.quiet else (lambda text: print(text, flush=True)),
                  **overrides)
     print(format_table(report))

@@ -6,6 +6,8 @@ import math
 import sys
 from pathlib import Path
 
+import pytest
+
 BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
 sys.path.insert(0, str(BENCHMARKS))
 
@@ -21,3 +23,28 @@ def test_assembly_benchmark_reports_ratios_for_point_and_hydroelastic():
         # The replay reproduces the closed loop's trajectory (same physics).
         assert row["replay_final_state_error"] < 1e-9
         assert row["replayed_samples"] >= 200
+
+
+def test_assembly_breakdown_prices_each_python_system_once_per_sample():
+    report = bench_assembly.run_assembly_realtime(repeats=1, duration_s=0.04,
+                                                  contact_models=("point",))
+    cost = report["contact_models"]["point"]["breakdown"]
+    systems = cost["systems"]
+    # Samples at 0, 4, ..., 36 ms: 10 in 0.04 s, i.e. 250 per simulated second.
+    assert systems["controller"]["calls_per_simulated_s"] == pytest.approx(250)
+    assert systems["wrist_ft_sensor"]["calls_per_simulated_s"] == pytest.approx(250)
+    # The task: its latch and each output once per sample (the controller and
+    # the logger read the same cached value at a sample); the logged outputs
+    # once more, at 40 ms (the logger publishes at both ends: 11 samples).
+    task = {name: row["calls_per_simulated_s"] * 0.04
+            for name, row in systems["task"]["callbacks"].items()}
+    assert task == pytest.approx({
+        "PeriodicDiscreteUpdateEvent:_latch": 10, "VectorOutputPort:_calc_wrench": 10,
+        "VectorOutputPort:_calc_pose": 11, "VectorOutputPort:_calc_selection": 11,
+        "VectorOutputPort:_calc_phase": 11})
+    # One monitor system gives the contact force and the penetration (point contact).
+    monitor = {name: row["calls_per_simulated_s"] * 0.04
+               for name, row in systems["peg_in_hole_contact_monitor"]["callbacks"].items()}
+    assert monitor == pytest.approx({"VectorOutputPort:_calc_force": 11,
+                                     "VectorOutputPort:_calc_penetration": 11})
+    assert cost["floor_share"] + cost["python_share"] + cost["rest_share"] == pytest.approx(1.0)

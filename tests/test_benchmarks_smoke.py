@@ -202,3 +202,24 @@ def test_targets_are_checked_against_their_thresholds():
     assert targets["fmu_ratio_to_floor"]["met"] is False
     assert targets["controller_update_mixed_us"]["met"] is False
     assert "controller_update_position_us" not in targets  # absent figures are not judged
+
+
+def test_breakdown_reports_every_python_system_beside_the_floor(written):
+    breakdown = written["breakdown"]
+    assert set(breakdown) == {"native", "fmu"}
+    for name, report in breakdown.items():
+        systems = report["systems"]
+        # Every Python system of the diagram that Drake called, named as in the diagram.
+        assert {"controller", "contact_switch", "wrist_ft_sensor"} <= set(systems), name
+        for row in systems.values():
+            assert row["calls_per_simulated_s"] > 0 and row["share_of_wall"] >= 0
+        assert report["python_share"] == pytest.approx(
+            sum(row["share_of_wall"] for row in systems.values()))
+        assert report["floor_share"] + report["python_share"] + report["rest_share"] == (
+            pytest.approx(1.0))
+        assert report["floor_share"] == pytest.approx(
+            report["wall_s_per_simulated_s"] ** -1 * report["floor_wall_s_per_simulated_s"])
+        # The controller samples at t = 0 and 0.04 s in 0.05 s.
+        assert systems["controller"]["calls_per_simulated_s"] == pytest.approx(2 / 0.05)
+    # The FMU coupling steps at the 1 ms plant step.
+    assert 900 < breakdown["fmu"]["systems"]["fmu_environment"]["calls_per_simulated_s"] < 1100
