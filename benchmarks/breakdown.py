@@ -27,6 +27,8 @@ import time
 
 from pydrake.systems.framework import LeafSystem
 
+from common import walk_systems
+
 __all__ = ["timed_python_callbacks", "CallbackTimes", "breakdown_run", "format_breakdown"]
 
 #: LeafSystem.Declare* methods whose callback is timed: (positional index of the
@@ -82,12 +84,16 @@ class CallbackTimes:
                     stack[-1] += elapsed
         return timed
 
-    def per_system(self):
-        """{system name: {calls, seconds, callbacks: {name: (calls, seconds)}}}."""
+    def per_system(self, names=None):
+        """{system name: {calls, seconds, callbacks: {name: (calls, seconds)}}}.
+
+        ``names``: {id(system): name} to use (e.g. the path in a diagram); default
+        the system's own name."""
         out = {}
         for (system_id, name), count in self.calls.items():
             system = self.systems[system_id]
-            row = out.setdefault(system.get_name(), {"class": type(system).__name__,
+            label = (names or {}).get(system_id) or system.get_name()
+            row = out.setdefault(label, {"class": type(system).__name__,
                                                      "calls": 0, "seconds": 0.0,
                                                      "callbacks": {}})
             row["calls"] += count
@@ -164,8 +170,11 @@ def breakdown_run(*, timed_case, times, floor_case, time_advance_wall_cpu):
     simulated = simulator.get_context().get_time()
     wall = simulated / rate
     floor_rate = 0.5 * (before[0] + after[0])
+    # Systems by their path below the root diagram ("controller", "task/latch").
+    paths = {id(system): path.split("/", 1)[-1]
+             for path, system in walk_systems(timed_case.diagram)}
     systems = {}
-    for name, row in sorted(times.per_system().items(), key=lambda kv: -kv[1]["seconds"]):
+    for name, row in sorted(times.per_system(paths).items(), key=lambda kv: -kv[1]["seconds"]):
         systems[name] = {
             "class": row["class"],
             "calls_per_simulated_s": row["calls"] / simulated,

@@ -33,15 +33,14 @@ def test_assembly_breakdown_prices_each_python_system_once_per_sample():
     # Samples at 0, 4, ..., 36 ms: 10 in 0.04 s, i.e. 250 per simulated second.
     assert systems["controller"]["calls_per_simulated_s"] == pytest.approx(250)
     assert systems["wrist_ft_sensor"]["calls_per_simulated_s"] == pytest.approx(250)
-    # The task: its latch and each output once per sample (the controller and
-    # the logger read the same cached value at a sample); the logged outputs
-    # once more, at 40 ms (the logger publishes at both ends: 11 samples).
+    # The task: its latch and one output evaluation (the five ports, split in
+    # C++) once per sample (the controller and the logger read the same cached
+    # value at a sample), and once more at 40 ms for the logger, which
+    # publishes at both ends (11 samples).
     task = {name: row["calls_per_simulated_s"] * 0.04
-            for name, row in systems["task"]["callbacks"].items()}
-    assert task == pytest.approx({
-        "PeriodicDiscreteUpdateEvent:_latch": 10, "VectorOutputPort:_calc_wrench": 10,
-        "VectorOutputPort:_calc_pose": 11, "VectorOutputPort:_calc_selection": 11,
-        "VectorOutputPort:_calc_phase": 11})
+            for name, row in systems["task/latch"]["callbacks"].items()}
+    assert task == pytest.approx({"PeriodicDiscreteUpdateEvent:_latch": 10,
+                                  "VectorOutputPort:_calc_outputs": 11})
     # One monitor system gives the contact force and the penetration (point contact).
     monitor = {name: row["calls_per_simulated_s"] * 0.04
                for name, row in systems["peg_in_hole_contact_monitor"]["callbacks"].items()}

@@ -1,8 +1,8 @@
 """The peg-in-hole task as a reference sequence: approach, contact, insert, done / jammed.
 
 A pure transition function (:func:`assembly_transition`) and a pure reference
-(:func:`assembly_reference`) wrapped by the LeafSystem
-:class:`AssemblyTaskSequencer`, which replaces the experiment's
+(:func:`assembly_reference`) wrapped by the LeafSystem :class:`AssemblyTaskLatch`
+inside the Diagram :class:`AssemblyTaskSequencer`, which replaces the experiment's
 ``CartesianApproachReference`` + ``ContactSwitch`` pair: it outputs the
 controller's ``X_WT_desired``, ``V_WT_desired``, ``selection`` and
 ``F_TCP_W_desired`` and the task phase ``task_state`` (logged, not inferred
@@ -61,7 +61,8 @@ from typing import Optional
 import numpy as np
 
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import LeafSystem, ValueProducer
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, ValueProducer
+from pydrake.systems.primitives import Demultiplexer
 
 from hybrid_systems.config import DIRECTION_NAMES
 from hybrid_systems.control import laws
@@ -84,9 +85,14 @@ __all__ = [
     "spiral_offset",
     "assembly_reference",
     "AssemblyTaskSequencer",
+    "AssemblyTaskLatch",
+    "TASK_OUTPUT_SIZES",
 ]
 
 APPROACH, CONTACT, INSERT, DONE, JAMMED = 0, 1, 2, 3, 4
+#: The sequencer's output ports and their sizes, in port order.
+TASK_OUTPUT_SIZES = {"X_WT_desired": 7, "V_WT_desired": 6, "selection": 6,
+                     "F_TCP_W_desired": 6, "task_state": 1}
 PHASE_NAMES = ("approach", "contact", "insert", "done", "jammed")
 JAM_REASONS = {0: "", 1: "timeout", 2: "no progress", 3: "force limit", 4: "missed the hole"}
 
@@ -271,11 +277,11 @@ def assembly_reference(state, time_s, *, start_W, entrance_W, config, compliant_
     return p, v, selection, wrench
 
 
-class AssemblyTaskSequencer(LeafSystem):
+class AssemblyTaskLatch(LeafSystem):
     """
     .. pydrake_system::
 
-        name: AssemblyTaskSequencer
+        name: AssemblyTaskLatch
         input_ports:
         - estimated_state
         - F_TCP_W_measured
@@ -285,8 +291,10 @@ class AssemblyTaskSequencer(LeafSystem):
         - selection
         - F_TCP_W_desired
         - task_state
+        - task_outputs
 
-    The peg-in-hole sequence of the module docstring. Every ``period_s`` (from
+    The Python part of :class:`AssemblyTaskSequencer` (use that): the
+    peg-in-hole sequence of the module docstring. Every ``period_s`` (from
     t = 0) it computes the peg tip's position from ``estimated_state`` (2n:
     q, v of the arm; the kinematics use the plant's own context) and, with the
     measured wrench ``F_TCP_W_measured`` (6), latches
@@ -295,7 +303,8 @@ class AssemblyTaskSequencer(LeafSystem):
     ``X_WT_desired`` (7, [qw qx qy qz x y z]: the TCP pose whose tip is at the
     reference, orientation of the initial pose), ``V_WT_desired`` (6),
     ``selection`` (6), ``F_TCP_W_desired`` (6) and ``task_state`` (1: the
-    phase 0..4).
+    phase 0..4); ``task_outputs`` (26) is the five in this order, one Python
+    call for all of them.
 
     Preconditions: ``plant`` finalized; ``tip_frame`` fixed to the TCP's body
     (its offset from the TCP is constant); the nominal hole is vertical (axis
@@ -360,6 +369,8 @@ class AssemblyTaskSequencer(LeafSystem):
                                      prerequisites_of_calc=xd)
         self.DeclareVectorOutputPort("task_state", 1, self._calc_phase,
                                      prerequisites_of_calc=latched)
+        self.DeclareVectorOutputPort("task_outputs", sum(TASK_OUTPUT_SIZES.values()),
+                                     self._calc_outputs, prerequisites_of_calc=xd)
 
     def _set_q(self, q):
         if self._instance is None:
@@ -410,6 +421,13 @@ class AssemblyTaskSequencer(LeafSystem):
     def _calc_phase(self, context, output):
         output.SetAtIndex(0, float(self._state(context).phase))
 
+    def _calc_outputs(self, context, output):
+        # The values of the five ports above, concatenated in TASK_OUTPUT_SIZES' order.
+        p_tip, v, selection, wrench = self._reference(context)
+        p_tcp = p_tip - self._R_WT0.multiply(self._p_TP)
+        output.SetFromVector(np.concatenate([self._quaternion, p_tcp, np.zeros(3), v, selection,
+                                             wrench, [float(self._state(context).phase)]]))
+
     def task_state(self, context):
         """The latched TaskState, from the root or this system's context."""
         try:
@@ -417,3 +435,65 @@ class AssemblyTaskSequencer(LeafSystem):
         except RuntimeError:
             pass
         return self._state(context)
+
+
+class AssemblyTaskSequencer(Diagram):
+    """
+    .. pydrake_system::
+
+        name: AssemblyTaskSequencer
+        input_ports:
+        - estimated_state
+        - F_TCP_W_measured
+        output_ports:
+        - X_WT_desired
+        - V_WT_desired
+        - selection
+        - F_TCP_W_desired
+        - task_state
+
+    The peg-in-hole sequence of the module docstring: an
+    :class:`AssemblyTaskLatch` (the state, its periodic latch and the
+    reference, in Python) whose ``task_outputs`` a C++ ``Demultiplexer``
+    splits into the five output ports (sizes 7, 6, 6, 6, 1; meanings as the
+    latch's ports of the same names). Per sample, Drake calls into Python for
+    the latch and for one output evaluation, instead of once per port read
+    (the controller reads three or four, the logger three more; pydrake's
+    call into a Python system costs more than the work: docs/benchmarks.md).
+    The values are the latch's own ports', copied.
+
+    Arguments and preconditions as :class:`AssemblyTaskLatch`.
+    """
+
+    def __init__(self, plant, config, *, entrance_W, q0, model_instance=None,
+                 tcp_frame="tcp", tip_frame="tcp"):
+        Diagram.__init__(self)
+        builder = DiagramBuilder()
+        latch = builder.AddNamedSystem("latch", AssemblyTaskLatch(
+            plant, config, entrance_W=entrance_W, q0=q0, model_instance=model_instance,
+            tcp_frame=tcp_frame, tip_frame=tip_frame))
+        split = builder.AddNamedSystem("outputs",
+                                       Demultiplexer(list(TASK_OUTPUT_SIZES.values())))
+        builder.Connect(latch.GetOutputPort("task_outputs"), split.get_input_port())
+        for name in ("estimated_state", "F_TCP_W_measured"):
+            builder.ExportInput(latch.GetInputPort(name), name)
+        for index, name in enumerate(TASK_OUTPUT_SIZES):
+            builder.ExportOutput(split.get_output_port(index), name)
+        builder.BuildInto(self)
+        self._latch = latch
+
+    @property
+    def latch(self):
+        """The AssemblyTaskLatch inside."""
+        return self._latch
+
+    def tip_position(self, q):
+        return self._latch.tip_position(q)
+
+    def task_state(self, context):
+        """The latched TaskState, from the root context or this diagram's own."""
+        try:
+            context = self._latch.GetMyContextFromRoot(context)
+        except RuntimeError:
+            context = self.GetSubsystemContext(self._latch, context)
+        return self._latch.task_state(context)
