@@ -41,9 +41,10 @@ def test_assembly_breakdown_prices_each_python_system_once_per_sample():
             for name, row in systems["task/latch"]["callbacks"].items()}
     assert task == pytest.approx({"PeriodicDiscreteUpdateEvent:_latch": 10,
                                   "VectorOutputPort:_calc_outputs": 11})
-    # One monitor system gives the contact force and the penetration (point contact).
-    monitor = {name: row["calls_per_simulated_s"] * 0.04
-               for name, row in systems["peg_in_hole_contact_monitor"]["callbacks"].items()}
-    assert monitor == pytest.approx({"VectorOutputPort:_calc_force": 11,
-                                     "VectorOutputPort:_calc_penetration": 11})
+    # One Python call per logging sample gives the contact force and the
+    # penetration (point contact), split in C++.
+    monitor = {name: row["calls_per_simulated_s"] * 0.04 for name, row in
+               systems["peg_in_hole_contact_monitor/force_and_penetration"]["callbacks"].items()}
+    assert monitor == pytest.approx({"VectorOutputPort:_calc": 11})
+    assert len(systems) == 4  # controller, sensor, task latch, monitor
     assert cost["floor_share"] + cost["python_share"] + cost["rest_share"] == pytest.approx(1.0)

@@ -63,9 +63,10 @@ from pydrake.multibody.tree import FixedOffsetFrame, SpatialInertia, WeldJoint
 from hybrid_systems.arm import GRIPPER_BODY_NAME, TCP_FRAME_NAME, TOOL_TIP_GEOMETRY_NAME
 from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import ContactResults
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import Demultiplexer
 
-from hybrid_systems.environments.native import ContactForceMonitor
+from hybrid_systems.environments.native import ContactForceMonitor, total_tool_contact_force
 from hybrid_systems.errors import ConfigError, DimensionError
 from hybrid_systems.config import PEG_CONTACT_MODELS, PegInHole  # noqa: F401  (re-exported: the schema owns it)
 
@@ -224,8 +225,8 @@ def _results_penetration_m(results, peg_geometry_id, wall_geometry_ids):
     return peg_penetration_m(pairs, peg_geometry_id, wall_geometry_ids)
 
 
-class PegContactMonitor(ContactForceMonitor):
-    """The peg's contact force and its penetration into the fixture, in one system.
+class PegContactMonitor(Diagram):
+    """The peg's contact force and its penetration into the fixture, one Python call.
 
     .. pydrake_system::
 
@@ -238,25 +239,59 @@ class PegContactMonitor(ContactForceMonitor):
 
     ``F_contact_W`` (3) as :class:`ContactForceMonitor` of the peg body;
     ``penetration_m`` (2) as :class:`PegPenetrationMonitor`: the same
-    functions of the same input, so the same values. One Python system where
-    the two were two, because pydrake calls into every Python system at every
-    plant step whether it is evaluated or not (docs/benchmarks.md). No state:
-    both outputs are computed only when evaluated (by the logger).
+    functions of the same input, so the same values. A Python LeafSystem
+    computes both into one vector and a C++ ``Demultiplexer`` splits it: one
+    Python system where there were two (pydrake calls into every Python
+    system at every plant step, evaluated or not) and one call per logging
+    sample where there were two (docs/benchmarks.md). No state: computed only
+    when evaluated (by the logger).
 
     Preconditions: ``plant`` finalized; point contact (with hydroelastic
     contact the station uses a ContactForceMonitor alone).
     """
 
     def __init__(self, *, plant, peg_geometry_id, wall_geometry_ids):
-        super().__init__(plant=plant, tool_body_name=PEG_BODY_NAME)
+        Diagram.__init__(self)
+        builder = DiagramBuilder()
+        both = builder.AddNamedSystem("force_and_penetration", _PegForceAndPenetration(
+            plant=plant, peg_geometry_id=peg_geometry_id, wall_geometry_ids=wall_geometry_ids))
+        split = builder.AddNamedSystem("split", Demultiplexer([3, 2]))
+        builder.Connect(both.get_output_port(), split.get_input_port())
+        builder.ExportInput(both.get_input_port(), "contact_results")
+        builder.ExportOutput(split.get_output_port(0), "F_contact_W")
+        builder.ExportOutput(split.get_output_port(1), "penetration_m")
+        builder.BuildInto(self)
+
+
+class _PegForceAndPenetration(LeafSystem):
+    """
+    .. pydrake_system::
+
+        name: _PegForceAndPenetration
+        input_ports:
+        - contact_results
+        output_ports:
+        - force_and_penetration
+
+    [F_contact_W (3); penetration_m (2)] of :class:`PegContactMonitor`.
+    """
+
+    def __init__(self, *, plant, peg_geometry_id, wall_geometry_ids):
+        super().__init__()
+        body = plant.GetBodyByName(PEG_BODY_NAME)
+        self._peg_body = body.index()
+        self._peg_collision_ids = set(plant.GetCollisionGeometriesForBody(body))
         self._peg = peg_geometry_id
         self._walls = set(wall_geometry_ids)
-        self.DeclareVectorOutputPort("penetration_m", 2, self._calc_penetration,
+        self.DeclareAbstractInputPort("contact_results", AbstractValue.Make(ContactResults()))
+        self.DeclareVectorOutputPort("force_and_penetration", 5, self._calc,
                                      prerequisites_of_calc={self.all_input_ports_ticket()})
 
-    def _calc_penetration(self, context, output):
-        output.SetFromVector(_results_penetration_m(self.get_input_port(0).Eval(context),
-                                                    self._peg, self._walls))
+    def _calc(self, context, output):
+        results = self.get_input_port(0).Eval(context)
+        output.SetFromVector(np.concatenate([
+            total_tool_contact_force(results, self._peg_body, self._peg_collision_ids),
+            _results_penetration_m(results, self._peg, self._walls)]))
 
 
 def _positive(value, name, *, allow_zero=False):
