@@ -50,42 +50,51 @@ class CallbackTimes:
     """Calls and exclusive seconds per (system, callback) of the systems built while
     :func:`timed_python_callbacks` was active."""
 
-    def __init__(self, clock=time.perf_counter):
-        self.clock = clock  # seconds; injectable for the tests
+    def __init__(self, clock=time.perf_counter, cpu_clock=time.process_time):
+        self.clock = clock          # wall seconds; injectable for the tests
+        self.cpu_clock = cpu_clock  # the process's CPU seconds (not counting waits for a core)
         self.systems = {}   # id(system) -> system
         self.calls = {}     # (id(system), callback name) -> count
-        self.seconds = {}   # (id(system), callback name) -> exclusive seconds
-        self._stack = []    # child time accumulated under each running timer
+        self.seconds = {}   # (id(system), callback name) -> exclusive wall seconds
+        self.cpu_seconds = {}  # (id(system), callback name) -> exclusive CPU seconds
+        self._stack = []    # [wall, cpu] time of the children of each running timer
 
     def reset(self):
         for key in self.calls:
             self.calls[key] = 0
             self.seconds[key] = 0.0
+            self.cpu_seconds[key] = 0.0
 
     def wrap(self, system, name, callback):
         key = (id(system), name)
         self.systems[id(system)] = system
         self.calls.setdefault(key, 0)
         self.seconds.setdefault(key, 0.0)
+        self.cpu_seconds.setdefault(key, 0.0)
         stack, calls, seconds, clock = self._stack, self.calls, self.seconds, self.clock
+        cpu_seconds, cpu_clock = self.cpu_seconds, self.cpu_clock
 
         @functools.wraps(callback)
         def timed(*args):
-            stack.append(0.0)
-            start = clock()
+            children = [0.0, 0.0]
+            stack.append(children)
+            start, cpu_start = clock(), cpu_clock()
             try:
                 return callback(*args)
             finally:
-                elapsed = clock() - start
-                children = stack.pop()
+                elapsed, cpu_elapsed = clock() - start, cpu_clock() - cpu_start
+                stack.pop()
                 calls[key] += 1
-                seconds[key] += elapsed - children
+                seconds[key] += elapsed - children[0]
+                cpu_seconds[key] += cpu_elapsed - children[1]
                 if stack:
-                    stack[-1] += elapsed
+                    stack[-1][0] += elapsed
+                    stack[-1][1] += cpu_elapsed
         return timed
 
     def per_system(self, names=None):
-        """{system name: {calls, seconds, callbacks: {name: (calls, seconds)}}}.
+        """{system name: {class, calls, seconds, cpu_seconds, callbacks: {name: (calls,
+        seconds, cpu_seconds)}}}.
 
         ``names``: {id(system): name} to use (e.g. the path in a diagram); default
         the system's own name."""
@@ -94,11 +103,13 @@ class CallbackTimes:
             system = self.systems[system_id]
             label = (names or {}).get(system_id) or system.get_name()
             row = out.setdefault(label, {"class": type(system).__name__,
-                                                     "calls": 0, "seconds": 0.0,
-                                                     "callbacks": {}})
+                                         "calls": 0, "seconds": 0.0, "cpu_seconds": 0.0,
+                                         "callbacks": {}})
             row["calls"] += count
             row["seconds"] += self.seconds[(system_id, name)]
-            row["callbacks"][name] = (count, self.seconds[(system_id, name)])
+            row["cpu_seconds"] += self.cpu_seconds[(system_id, name)]
+            row["callbacks"][name] = (count, self.seconds[(system_id, name)],
+                                      self.cpu_seconds[(system_id, name)])
         return out
 
 
@@ -108,11 +119,11 @@ def _callback_name(callback, method):
 
 
 @contextlib.contextmanager
-def timed_python_callbacks(clock=time.perf_counter):
+def timed_python_callbacks(clock=time.perf_counter, cpu_clock=time.process_time):
     """Context manager: systems built inside it have their callbacks timed; yields
     the :class:`CallbackTimes`. The patch of ``LeafSystem`` is undone on exit (the
     systems built keep their timers)."""
-    times = CallbackTimes(clock)
+    times = CallbackTimes(clock, cpu_clock)
     originals = {}
     for method, (index, keyword) in _CALLBACK_ARGUMENT.items():
         original = getattr(LeafSystem, method)
@@ -165,11 +176,12 @@ def breakdown_run(*, timed_case, times, floor_case, time_advance_wall_cpu):
     """
     before = time_advance_wall_cpu(floor_case)
     times.reset()
-    rate, _, simulator = time_advance_wall_cpu(timed_case)
+    rate, cpu_rate, simulator = time_advance_wall_cpu(timed_case)
     after = time_advance_wall_cpu(floor_case)
     simulated = simulator.get_context().get_time()
-    wall = simulated / rate
+    wall, cpu = simulated / rate, simulated / cpu_rate
     floor_rate = 0.5 * (before[0] + after[0])
+    floor_cpu_rate = 0.5 * (before[1] + after[1])
     # Systems by their path below the root diagram ("controller", "task/latch").
     paths = {id(system): path.split("/", 1)[-1]
              for path, system in walk_systems(timed_case.diagram)}
@@ -179,13 +191,18 @@ def breakdown_run(*, timed_case, times, floor_case, time_advance_wall_cpu):
             "class": row["class"],
             "calls_per_simulated_s": row["calls"] / simulated,
             "share_of_wall": row["seconds"] / wall,
+            "share_of_cpu": row["cpu_seconds"] / cpu,
             "us_per_call": row["seconds"] / row["calls"] * 1e6 if row["calls"] else 0.0,
+            "cpu_us_per_call": (row["cpu_seconds"] / row["calls"] * 1e6 if row["calls"]
+                                else 0.0),
             "callbacks": {cb: {"calls_per_simulated_s": c / simulated,
-                               "share_of_wall": s / wall}
-                          for cb, (c, s) in row["callbacks"].items() if c},
+                               "share_of_wall": s / wall, "share_of_cpu": s_cpu / cpu}
+                          for cb, (c, s, s_cpu) in row["callbacks"].items() if c},
         }
     python_share = sum(row["share_of_wall"] for row in systems.values())
+    python_cpu_share = sum(row["share_of_cpu"] for row in systems.values())
     floor_share = rate / floor_rate
+    floor_cpu_share = cpu_rate / floor_cpu_rate
     return {
         "wall_s_per_simulated_s": 1.0 / rate,
         "floor_wall_s_per_simulated_s": 1.0 / floor_rate,
@@ -193,6 +210,12 @@ def breakdown_run(*, timed_case, times, floor_case, time_advance_wall_cpu):
         "floor_share": floor_share,
         "python_share": python_share,
         "rest_share": 1.0 - floor_share - python_share,
+        # The same from the process's CPU time (what a busy machine disturbs least).
+        "cpu_s_per_simulated_s": 1.0 / cpu_rate,
+        "cpu_ratio_to_floor": floor_cpu_share,
+        "floor_cpu_share": floor_cpu_share,
+        "python_cpu_share": python_cpu_share,
+        "rest_cpu_share": 1.0 - floor_cpu_share - python_cpu_share,
         "systems": systems,
         "timer_overhead_us": _timer_overhead_us(),
     }
@@ -202,15 +225,17 @@ def format_breakdown(title, report):
     """The breakdown as text lines."""
     lines = [f"Per-period cost breakdown: {title} (one instrumented run between two floor "
              f"runs; {1e3 * report['wall_s_per_simulated_s']:.0f} ms wall per simulated s, "
-             f"ratio to floor {report['ratio_to_floor']:.3f})",
-             f"  {'system':38s} {'calls/sim s':>11s} {'share of wall':>13s} {'us/call':>8s}"]
-    lines.append(f"  {'floor: plant + C++ systems (same run)':38s} {'':>11s} "
-                 f"{100 * report['floor_share']:12.1f}% {'':>8s}")
+             f"ratio to floor {report['ratio_to_floor']:.3f}, CPU {report['cpu_ratio_to_floor']:.3f})",
+             f"  {'system':44s} {'calls/sim s':>11s} {'wall share':>10s} {'CPU share':>9s} "
+             f"{'us/call':>8s}"]
+    lines.append(f"  {'floor: plant + C++ systems (same run)':44s} {'':>11s} "
+                 f"{100 * report['floor_share']:9.1f}% {100 * report['floor_cpu_share']:8.1f}%")
     for name, row in report["systems"].items():
         label = f"{name} ({row['class']})"
-        lines.append(f"  {label[:38]:38s} {row['calls_per_simulated_s']:11.0f} "
-                     f"{100 * row['share_of_wall']:12.1f}% {row['us_per_call']:8.1f}")
-    lines.append(f"  {'rest: dispatch, events, physics > floor':38s} {'':>11s} "
-                 f"{100 * report['rest_share']:12.1f}% {'':>8s}")
+        lines.append(f"  {label[:44]:44s} {row['calls_per_simulated_s']:11.0f} "
+                     f"{100 * row['share_of_wall']:9.1f}% {100 * row['share_of_cpu']:8.1f}% "
+                     f"{row['us_per_call']:8.1f}")
+    lines.append(f"  {'rest: dispatch, events, physics > floor':44s} {'':>11s} "
+                 f"{100 * report['rest_share']:9.1f}% {100 * report['rest_cpu_share']:8.1f}%")
     lines.append(f"  (timer overhead {report['timer_overhead_us']:.2f} us per call)")
     return lines

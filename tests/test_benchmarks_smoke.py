@@ -217,6 +217,8 @@ def test_breakdown_reports_every_python_system_beside_the_floor(written):
             sum(row["share_of_wall"] for row in systems.values()))
         assert report["floor_share"] + report["python_share"] + report["rest_share"] == (
             pytest.approx(1.0))
+        assert (report["floor_cpu_share"] + report["python_cpu_share"]
+                + report["rest_cpu_share"]) == pytest.approx(1.0)
         assert report["floor_share"] == pytest.approx(
             report["wall_s_per_simulated_s"] ** -1 * report["floor_wall_s_per_simulated_s"])
         # The controller samples at t = 0 and 0.04 s in 0.05 s.

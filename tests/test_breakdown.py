@@ -86,7 +86,7 @@ def _diagram(clock):
 
 def test_callbacks_are_counted_and_nested_time_is_exclusive():
     clock = _FakeClock()
-    with timed_python_callbacks(clock) as times:
+    with timed_python_callbacks(clock, cpu_clock=clock) as times:
         diagram = _diagram(clock)
     simulator = Simulator(diagram)
     simulator.Initialize()
@@ -101,6 +101,9 @@ def test_callbacks_are_counted_and_nested_time_is_exclusive():
     assert set(rows["sampler"]["callbacks"]) == {"PeriodicDiscreteUpdateEvent:_update"}
     # Everything the clock moved is attributed once.
     assert rows["sampler"]["seconds"] + rows["source"]["seconds"] == pytest.approx(clock.now)
+    # The CPU clock is accounted the same way (here the same fake clock).
+    for row in rows.values():
+        assert row["cpu_seconds"] == pytest.approx(row["seconds"])
 
 
 def test_the_patch_is_undone_and_systems_built_outside_are_not_timed():
