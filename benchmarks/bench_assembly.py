@@ -37,8 +37,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_realtime import Case, floor_self_ratios, time_advance, time_advance_wall_cpu  # noqa: E402
 from breakdown import breakdown_run, format_breakdown, timed_python_callbacks  # noqa: E402
-from common import (ROOT, BenchmarkError, median, python_systems,  # noqa: E402
-                    require_no_python_systems, write_json)
+from common import (ROOT, BenchmarkError, median, python_leaf_systems,  # noqa: E402
+                    python_systems, require_no_python_systems, write_json)
 
 from pydrake.systems.framework import DiagramBuilder  # noqa: E402
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource  # noqa: E402
@@ -165,6 +165,7 @@ def run_assembly_realtime(*, repeats=3, duration_s=None, contact_models=CONTACT_
             "ratio_samples": ratios,
             "duration_s": closed.duration_s,
             "python_systems": closed.python_systems,
+            "python_leaf_systems": python_leaf_systems(closed.diagram),
             "replayed_samples": floor.extra["replayed_samples"],
             "replay_final_state_error": replay_error,
             "recorded_task_phase": PHASE_NAMES[floor.extra["recorded_task_phase"]],
@@ -202,7 +203,8 @@ def main(argv=None):
               f"{row['ratio_to_floor']:5.3f} (cpu {row['cpu_ratio_to_floor']:5.3f}; floor "
               f"self-ratios {', '.join(f'{r:.3f}' for r in row['floor_self_ratios'])}; "
               f"replay error {row['replay_final_state_error']:.2e}; task "
-              f"{row['recorded_task_phase']})")
+              f"{row['recorded_task_phase']}; {len(row['python_leaf_systems'])} Python leaf "
+              f"systems)")
     for model, row in report["contact_models"].items():
         if "breakdown" in row:
             print("\n".join(format_breakdown(f"peg-in-hole, {model} contact", row["breakdown"])))

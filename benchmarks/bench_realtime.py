@@ -69,6 +69,7 @@ from common import (  # noqa: E402
     ROOT,
     BenchmarkError,
     median,
+    python_leaf_systems,
     python_systems,
     require_no_python_systems,
     write_json,
@@ -472,6 +473,7 @@ def run_realtime(*, repeats=3, duration_s=None, cases=CASES, progress=None):
             "ratio_samples": ratios[name],
             "duration_s": case.duration_s,
             "python_systems": case.python_systems,
+            "python_leaf_systems": python_leaf_systems(case.diagram),
             **{k: v for k, v in case.extra.items() if k in (
                 "replayed_samples", "python_noop_systems", "replay_final_state_error")},
         }

@@ -44,6 +44,7 @@ __all__ = [
     "walk_systems",
     "is_python_system",
     "python_systems",
+    "python_leaf_systems",
     "require_no_python_systems",
     "median",
     "machine_info",
@@ -89,6 +90,15 @@ def python_systems(diagram):
     """Paths and class names of the Python-defined systems in ``diagram``."""
     return [f"{path} ({type(system).__module__}.{type(system).__qualname__})"
             for path, system in walk_systems(diagram) if is_python_system(system)]
+
+
+def python_leaf_systems(diagram):
+    """The Python-defined LeafSystems among :func:`python_systems` (a Python Diagram
+    subclass of C++ parts, such as the reference, is no call into Python itself; a
+    Python leaf is, at every plant step: docs/benchmarks.md)."""
+    return [f"{path} ({type(system).__module__}.{type(system).__qualname__})"
+            for path, system in walk_systems(diagram)
+            if is_python_system(system) and not isinstance(system, Diagram)]
 
 
 def require_no_python_systems(diagram, what):

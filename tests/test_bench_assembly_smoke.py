@@ -47,4 +47,6 @@ def test_assembly_breakdown_prices_each_python_system_once_per_sample():
                systems["peg_in_hole_contact_monitor/force_and_penetration"]["callbacks"].items()}
     assert monitor == pytest.approx({"VectorOutputPort:_calc": 11})
     assert len(systems) == 4  # controller, sensor, task latch, monitor
+    leaves = report["contact_models"]["point"]["python_leaf_systems"]
+    assert len(leaves) == 4 and any("task/latch" in leaf for leaf in leaves)
     assert cost["floor_share"] + cost["python_share"] + cost["rest_share"] == pytest.approx(1.0)
