@@ -119,9 +119,11 @@ class TaskState:
 
     @staticmethod
     def from_vector(x):
-        x = np.asarray(x, dtype=float)
-        return TaskState(int(round(x[0])), float(x[1]), tuple(float(v) for v in x[2:5]),
-                         float(x[5]), float(x[6]), float(x[7]), float(x[8]), int(round(x[9])))
+        # One conversion to Python floats (the same values as float(x[i]); element-wise
+        # NumPy indexing cost more than the rest of the decoding).
+        v = np.asarray(x, dtype=float).tolist()
+        return TaskState(int(round(v[0])), v[1], tuple(v[2:5]), v[5], v[6], v[7], v[8],
+                         int(round(v[9])))
 
 
 def initial_task_state():
