@@ -7,8 +7,8 @@ a diagram BUILT inside it reports, per system, how often Drake called into it
 and how long it spent there. Times are exclusive: when a callback evaluates
 an input port that calls another Python system, that time is the other
 system's (a stack of running timers subtracts it). A cache entry's calc
-(``DeclareCacheEntry``) is timed as part of the callback that evaluates it,
-which is always one of the same system's.
+(``DeclareCacheEntry``) is a call into Python of its own and is timed as one
+(``CacheEntry:<calc>``).
 
 :func:`breakdown_run` times one run of such a diagram between two runs of its
 floor (bracketed as every other figure here) and returns per system: calls
@@ -25,7 +25,7 @@ import contextlib
 import functools
 import time
 
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from common import walk_systems
 
@@ -141,11 +141,45 @@ def timed_python_callbacks(clock=time.perf_counter, cpu_clock=time.process_time)
             return __original(self, *args, **kwargs)
 
         setattr(LeafSystem, method, patched)
+    # Cache entries: the calc is given to a ValueProducer before DeclareCacheEntry
+    # names its system, so it is wrapped in a forwarder that gets its timer then.
+    pending = {}
+    original_producer_init = ValueProducer.__init__
+    original_declare_cache_entry = LeafSystem.DeclareCacheEntry
+
+    def producer_init(self, allocate, calc):
+        forward = _CacheCalc(calc)
+        pending[id(self)] = (self, forward)
+        original_producer_init(self, allocate=allocate, calc=forward)
+
+    def declare_cache_entry(self, *args, **kwargs):
+        producer = kwargs.get("value_producer", args[1] if len(args) > 1 else None)
+        _, forward = pending.pop(id(producer), (None, None))
+        if forward is not None:
+            forward.timed = times.wrap(self, _callback_name(forward.calc, "CacheEntry"),
+                                       forward.calc)
+        return original_declare_cache_entry(self, *args, **kwargs)
+
+    ValueProducer.__init__ = producer_init
+    LeafSystem.DeclareCacheEntry = declare_cache_entry
     try:
         yield times
     finally:
         for method, original in originals.items():
             setattr(LeafSystem, method, original)
+        ValueProducer.__init__ = original_producer_init
+        LeafSystem.DeclareCacheEntry = original_declare_cache_entry
+
+
+class _CacheCalc:
+    """A cache entry's calc, timed once its system is known."""
+
+    def __init__(self, calc):
+        self.calc = calc
+        self.timed = calc
+
+    def __call__(self, context, value):
+        return self.timed(context, value)
 
 
 def _timer_overhead_us(calls=20000):

@@ -13,7 +13,8 @@ sys.path.insert(0, str(BENCHMARKS))
 from breakdown import timed_python_callbacks  # noqa: E402
 
 from pydrake.systems.analysis import Simulator  # noqa: E402
-from pydrake.systems.framework import DiagramBuilder, LeafSystem  # noqa: E402
+from pydrake.common.value import AbstractValue  # noqa: E402
+from pydrake.systems.framework import DiagramBuilder, LeafSystem, ValueProducer  # noqa: E402
 
 
 class _FakeClock:
@@ -108,10 +109,12 @@ def test_callbacks_are_counted_and_nested_time_is_exclusive():
 
 def test_the_patch_is_undone_and_systems_built_outside_are_not_timed():
     original = LeafSystem.DeclareVectorOutputPort
+    original_producer = ValueProducer.__init__
     clock = _FakeClock()
     with timed_python_callbacks(clock) as times:
         assert LeafSystem.DeclareVectorOutputPort is not original
     assert LeafSystem.DeclareVectorOutputPort is original
+    assert ValueProducer.__init__ is original_producer
     diagram = _diagram(clock)
     simulator = Simulator(diagram)
     simulator.AdvanceTo(0.01)
@@ -130,3 +133,53 @@ def test_reset_clears_counts_but_keeps_the_timers():
     assert times.per_system()["sampler"]["calls"] == 0
     simulator.AdvanceTo(0.02)   # 12, 16 ms (20 ms is the next step's)
     assert times.per_system()["sampler"]["calls"] == 2
+
+
+class _Cached(LeafSystem):
+    """
+    .. pydrake_system::
+
+        name: _Cached
+        input_ports: []
+        output_ports:
+        - a
+        - b
+
+    Two outputs of one cache entry (5 fake seconds per time value); each output
+    adds 1.
+    """
+
+    def __init__(self, clock):
+        LeafSystem.__init__(self)
+        self._clock = clock
+        self._entry = self.DeclareCacheEntry(
+            description="shared", value_producer=ValueProducer(
+                allocate=lambda: AbstractValue.Make(0.0), calc=self._calc_shared),
+            prerequisites_of_calc={self.time_ticket()})
+        for name in ("a", "b"):
+            self.DeclareVectorOutputPort(name, 1, self._calc_output,
+                                         prerequisites_of_calc={self.time_ticket()})
+
+    def _calc_shared(self, context, value):
+        self._clock.now += 5.0
+        value.set_value(context.get_time())
+
+    def _calc_output(self, context, output):
+        self._clock.now += 1.0
+        output.SetAtIndex(0, self._entry.Eval(context))
+
+
+def test_a_cache_entry_is_a_call_of_its_own():
+    clock = _FakeClock()
+    with timed_python_callbacks(clock, cpu_clock=clock) as times:
+        system = _Cached(clock)
+    context = system.CreateDefaultContext()
+    for t in (0.0, 0.5):
+        context.SetTime(t)
+        assert system.get_output_port(0).Eval(context)[0] == t
+        assert system.get_output_port(1).Eval(context)[0] == t
+    callbacks = times.per_system()[system.get_name()]["callbacks"]
+    # Two time values: the entry computed twice, each output twice.
+    assert callbacks["CacheEntry:_calc_shared"] == (2, 10.0, 10.0)
+    assert callbacks["VectorOutputPort:_calc_output"] == (4, 4.0, 4.0)
+    assert times.per_system()[system.get_name()]["calls"] == 6

@@ -347,9 +347,9 @@ class AssemblyTaskLatch(LeafSystem):
         self._state_port = self.DeclareVectorInputPort("estimated_state", 2 * n)
         self._force_port = self.DeclareVectorInputPort("F_TCP_W_measured", 6)
         self._index = self.DeclareDiscreteState(initial_task_state().to_vector())
-        # The latched state decoded once per state value, and the reference once
-        # per (state, time): the latch, the controller's three or four inputs and
-        # the logged outputs of one sample all read these two cache entries.
+        # The latched state decoded once per state value: the latch and the
+        # outputs of one sample read this cache entry. (The reference has one
+        # reader, task_outputs; a cache entry would be one more call into Python.)
         latched = {self.discrete_state_ticket(self._index)}
         self._decoded = self.DeclareCacheEntry(
             description="latched TaskState",
@@ -357,11 +357,6 @@ class AssemblyTaskLatch(LeafSystem):
                                          calc=self._calc_decoded),
             prerequisites_of_calc=latched)
         xd = latched | {self.time_ticket()}
-        self._reference_cache = self.DeclareCacheEntry(
-            description="assembly reference",
-            value_producer=ValueProducer(allocate=lambda: AbstractValue.Make(None),
-                                         calc=self._calc_reference),
-            prerequisites_of_calc=xd)
         self.DeclarePeriodicDiscreteUpdateEvent(config.period_s, 0.0, self._latch)
         self.DeclareVectorOutputPort("X_WT_desired", 7, self._calc_pose, prerequisites_of_calc=xd)
         self.DeclareVectorOutputPort("V_WT_desired", 6, self._calc_twist, prerequisites_of_calc=xd)
@@ -399,12 +394,9 @@ class AssemblyTaskLatch(LeafSystem):
         discrete_state.get_mutable_vector(self._index).SetFromVector(new.to_vector())
 
     def _reference(self, context):
-        return self._reference_cache.Eval(context)
-
-    def _calc_reference(self, context, value):
-        value.set_value(assembly_reference(
-            self._state(context), context.get_time(), start_W=self._start,
-            entrance_W=self._entrance, config=self._config, compliant_rows=self._compliant))
+        return assembly_reference(self._state(context), context.get_time(), start_W=self._start,
+                                  entrance_W=self._entrance, config=self._config,
+                                  compliant_rows=self._compliant)
 
     def _calc_pose(self, context, output):
         p_tip = self._reference(context)[0]
