@@ -451,9 +451,9 @@ class AssemblyTaskSequencer(Diagram):
     reference, in Python) whose ``task_outputs`` a C++ ``Demultiplexer``
     splits into the five output ports (sizes 7, 6, 6, 6, 1; meanings as the
     latch's ports of the same names). Per sample, Drake calls into Python for
-    the latch and for one output evaluation, instead of once per port read
-    (the controller reads three or four, the logger three more; pydrake's
-    call into a Python system costs more than the work: docs/benchmarks.md).
+    the latch, one decoding of the state and one output evaluation, instead
+    of once per port read (the controller reads three or four, the logger
+    three; a call into Python costs more than the work: docs/benchmarks.md).
     The values are the latch's own ports', copied.
 
     Arguments and preconditions as :class:`AssemblyTaskLatch`.
