@@ -63,9 +63,10 @@ from pydrake.multibody.tree import FixedOffsetFrame, SpatialInertia, WeldJoint
 from hybrid_systems.arm import GRIPPER_BODY_NAME, TCP_FRAME_NAME, TOOL_TIP_GEOMETRY_NAME
 from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import ContactResults
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import Demultiplexer
 
-from hybrid_systems.environments.native import ContactForceMonitor
+from hybrid_systems.environments.native import ContactForceMonitor, total_tool_contact_force
 from hybrid_systems.errors import ConfigError, DimensionError
 from hybrid_systems.config import PEG_CONTACT_MODELS, PegInHole, chamfer_height_m  # noqa: F401  (re-exported: the schema owns it)
 
@@ -76,6 +77,7 @@ __all__ = [
     "hole_box_layout",
     "peg_penetration_m",
     "PegPenetrationMonitor",
+    "PegContactMonitor",
     "PEG_BODY_NAME",
     "PEG_TIP_FRAME_NAME",
     "FIXTURE_BODY_NAME",
@@ -143,6 +145,19 @@ class PegInHoleEnvironment:
                         monitor.GetInputPort("contact_results"))
         return monitor
 
+    def AddContactAndPenetrationMonitor(self, *, builder, plant):
+        """A PegContactMonitor (outputs ``F_contact_W`` and ``penetration_m``): the
+        two monitors above in one system. Precondition: plant finalized, in builder."""
+        walls = {gid for name, gid in self.fixture_geometry_ids.items()
+                 if name.startswith("wall_")}
+        monitor = builder.AddNamedSystem(
+            f"{self.name}_contact_monitor",
+            PegContactMonitor(plant=plant, peg_geometry_id=self.peg_geometry_id,
+                              wall_geometry_ids=walls))
+        builder.Connect(plant.GetOutputPort("contact_results"),
+                        monitor.GetInputPort("contact_results"))
+        return monitor
+
     def insertion_depth_m(self, plant, plant_context):
         """Depth of the peg tip below the REAL entrance along the hole axis, m
         (< 0 above it)."""
@@ -195,15 +210,88 @@ class PegPenetrationMonitor(LeafSystem):
                                      prerequisites_of_calc={self.all_input_ports_ticket()})
 
     def _calc(self, context, output):
+        output.SetFromVector(_results_penetration_m(self.get_input_port(0).Eval(context),
+                                                    self._peg, self._walls))
+
+
+def _results_penetration_m(results, peg_geometry_id, wall_geometry_ids):
+    """:func:`peg_penetration_m` of a ContactResults; NaN (2) with a hydroelastic contact."""
+    if results.num_hydroelastic_contacts() > 0:
+        return np.full(2, np.nan)
+    pairs = []
+    for i in range(results.num_point_pair_contacts()):
+        pp = results.point_pair_contact_info(i).point_pair()
+        pairs.append((pp.id_A, pp.id_B, pp.depth))
+    return peg_penetration_m(pairs, peg_geometry_id, wall_geometry_ids)
+
+
+class PegContactMonitor(Diagram):
+    """The peg's contact force and its penetration into the fixture, one Python call.
+
+    .. pydrake_system::
+
+        name: PegContactMonitor
+        input_ports:
+        - contact_results
+        output_ports:
+        - F_contact_W
+        - penetration_m
+
+    ``F_contact_W`` (3) as :class:`ContactForceMonitor` of the peg body;
+    ``penetration_m`` (2) as :class:`PegPenetrationMonitor`: the same
+    functions of the same input, so the same values. A Python LeafSystem
+    computes both into one vector and a C++ ``Demultiplexer`` splits it: one
+    Python system where there were two (pydrake calls into every Python
+    system at every plant step, evaluated or not) and one call per logging
+    sample where there were two (docs/benchmarks.md). No state: computed only
+    when evaluated (by the logger).
+
+    Preconditions: ``plant`` finalized; point contact (with hydroelastic
+    contact the station uses a ContactForceMonitor alone).
+    """
+
+    def __init__(self, *, plant, peg_geometry_id, wall_geometry_ids):
+        Diagram.__init__(self)
+        builder = DiagramBuilder()
+        both = builder.AddNamedSystem("force_and_penetration", _PegForceAndPenetration(
+            plant=plant, peg_geometry_id=peg_geometry_id, wall_geometry_ids=wall_geometry_ids))
+        split = builder.AddNamedSystem("split", Demultiplexer([3, 2]))
+        builder.Connect(both.get_output_port(), split.get_input_port())
+        builder.ExportInput(both.get_input_port(), "contact_results")
+        builder.ExportOutput(split.get_output_port(0), "F_contact_W")
+        builder.ExportOutput(split.get_output_port(1), "penetration_m")
+        builder.BuildInto(self)
+
+
+class _PegForceAndPenetration(LeafSystem):
+    """
+    .. pydrake_system::
+
+        name: _PegForceAndPenetration
+        input_ports:
+        - contact_results
+        output_ports:
+        - force_and_penetration
+
+    [F_contact_W (3); penetration_m (2)] of :class:`PegContactMonitor`.
+    """
+
+    def __init__(self, *, plant, peg_geometry_id, wall_geometry_ids):
+        super().__init__()
+        body = plant.GetBodyByName(PEG_BODY_NAME)
+        self._peg_body = body.index()
+        self._peg_collision_ids = set(plant.GetCollisionGeometriesForBody(body))
+        self._peg = peg_geometry_id
+        self._walls = set(wall_geometry_ids)
+        self.DeclareAbstractInputPort("contact_results", AbstractValue.Make(ContactResults()))
+        self.DeclareVectorOutputPort("force_and_penetration", 5, self._calc,
+                                     prerequisites_of_calc={self.all_input_ports_ticket()})
+
+    def _calc(self, context, output):
         results = self.get_input_port(0).Eval(context)
-        if results.num_hydroelastic_contacts() > 0:
-            output.SetFromVector(np.full(2, np.nan))
-            return
-        pairs = []
-        for i in range(results.num_point_pair_contacts()):
-            pp = results.point_pair_contact_info(i).point_pair()
-            pairs.append((pp.id_A, pp.id_B, pp.depth))
-        output.SetFromVector(peg_penetration_m(pairs, self._peg, self._walls))
+        output.SetFromVector(np.concatenate([
+            total_tool_contact_force(results, self._peg_body, self._peg_collision_ids),
+            _results_penetration_m(results, self._peg, self._walls)]))
 
 
 def _positive(value, name, *, allow_zero=False):
