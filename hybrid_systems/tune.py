@@ -32,6 +32,11 @@ __all__ = ["TuneBox", "BoxModel", "TuneResult", "tune", "evaluate_design",
            "verification_sweep_text", "pareto_front"]
 
 _Z = cfg.DIRECTION_NAMES.index("z")
+#: The controller kinds the reduced model and the tuning cover.
+_TUNED_CONTROLLERS = (cfg.ModifiedHybridController, cfg.ClassicalHybridController,
+                      cfg.DecoupledHybridController)
+#: The variants whose extra feedback P (velocity_feedback_linear) is tuned too.
+_WITH_VELOCITY_FEEDBACK = ("modified", "decoupled")
 
 
 @dataclass
@@ -93,11 +98,10 @@ class BoxModel:
     def build(cls, scenario, name, scenario_dir, box):
         from hybrid_systems.resolve import resolve_scenario
 
-        if not isinstance(scenario.controller, (cfg.ModifiedHybridController,
-                                                cfg.ClassicalHybridController)):
+        if not isinstance(scenario.controller, _TUNED_CONTROLLERS):
             raise ConfigError("tune covers the hybrid controllers", field="controller",
                               value=type(scenario.controller).__name__,
-                              allowed=["ModifiedHybridController", "ClassicalHybridController"])
+                              allowed=[c.__name__ for c in _TUNED_CONTROLLERS])
         scenario = copy.deepcopy(scenario)
         if box.duration_s is not None:
             if not box.duration_s > 0:
@@ -129,7 +133,7 @@ class BoxModel:
 
         gains = {"damping_z": damping_z,
                  "position_gain_per_s": self.nominal_position_gain_per_s * position_gain_factor}
-        if self.variant == "modified":
+        if self.variant in _WITH_VELOCITY_FEEDBACK:
             gains["velocity_feedback_z"] = velocity_feedback_z
         points = [reduced_model.point_from_resolved(r, gains=gains) for r in self.resolved]
         margin = self.box.timing_margin_s or 0.0
@@ -203,7 +207,7 @@ def tune(box_model, *, maxiter=12, popsize=8, seed=0, bounds=None):
     from scipy.optimize import NonlinearConstraint, differential_evolution
 
     b = dict(DEFAULT_BOUNDS, **(bounds or {}))
-    modified = box_model.variant == "modified"
+    modified = box_model.variant in _WITH_VELOCITY_FEEDBACK     # P_z is a gain too
     limits = [tuple(np.log10(b["damping_z"])), tuple(np.log10(b["position_gain_factor"]))]
     if modified:
         limits.append(b["velocity_feedback_z"])
@@ -275,7 +279,7 @@ def tuned_scenario(box_model, result):
     damping[2] = result.damping_z
     s.controller.damping_N_s_per_m = damping
     s.controller.position_gain_per_s = [float(v) for v in result.position_gain_per_s]
-    if isinstance(s.controller, cfg.ModifiedHybridController):
+    if box_model.variant in _WITH_VELOCITY_FEEDBACK:
         feedback = list(s.controller.velocity_feedback_linear)
         feedback[2] = result.velocity_feedback_z
         s.controller.velocity_feedback_linear = feedback

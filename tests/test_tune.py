@@ -81,3 +81,22 @@ def test_the_command_writes_its_report(tmp_path, capsys):
     assert set(report["predicted_comparison"]) == {"1-D sampled design",
                                                    "continuous design (paper)", "tuned"}
     assert report["box"]["stiffness_N_per_m"] == [250.0, 4000.0]
+
+
+def test_the_decoupled_law_is_tuned_with_its_extra_feedback():
+    scenario, name, folder = load_scenario(
+        REPO / "scenarios" / "fig5_designed.yaml",
+        scenario_text="{controller: !DecoupledHybridController {period_s: 0.04}}")
+    box = tuning.TuneBox(stiffness_N_per_m=(250.0, 4000.0), stiffness_samples=3,
+                         time_constant_factor=(0.5, 2.0), time_constant_samples=2,
+                         duration_s=3.0)
+    model = tuning.BoxModel.build(scenario, name, folder, box)
+    assert model.variant == "decoupled"
+    designs = tuning.reference_designs(model)
+    one_d = tuning.evaluate_design(model, *designs["1-D sampled design"])
+    assert one_d["not_one_contact_phase"] >= 1       # its designed D lifts off at 4x too
+    result = tuning.tune(model, maxiter=3, popsize=4, seed=1)
+    assert result.feasible
+    tuned = tuning.tuned_scenario(model, result)
+    assert tuned.controller.velocity_feedback_linear[2] == pytest.approx(
+        result.velocity_feedback_z)
