@@ -71,6 +71,10 @@ TILTS_RAD = (0.02, 0.05)
 #: point, the ``fig5`` run.
 K_SCALES = (0.25, 4.0)
 T_SCALES = (0.5, 2.0)
+#: ``--robust-grid full``: docs/robustness.md's whole grid, K_e / K_est 0.25-4 (9, log)
+#: x T_VR / T_est 0.5-2 (7, log), as scenarios/sweeps/robustness.yaml robustness_discrete.
+FULL_K_SCALES = tuple(float(v) for v in np.logspace(np.log10(0.25), np.log10(4.0), 9))
+FULL_T_SCALES = tuple(float(v) for v in np.logspace(np.log10(0.5), np.log10(2.0), 7))
 FIGURES = ROOT / "docs" / "figures" / "controller_comparison"
 
 
@@ -601,7 +605,12 @@ def main(argv=None):
     parser.add_argument("--postures", type=int, default=10000)
     parser.add_argument("--controllers", nargs="+", choices=CONTROLLERS, default=list(CONTROLLERS),
                         help="run only these controllers (their rows replace the old ones)")
+    parser.add_argument("--robust-grid", choices=["corners", "full"], default="corners",
+                        help="robust: the 4 corners (default) or the whole 9 x 7 grid")
     args = parser.parse_args(argv)
+    if args.robust_grid == "full":
+        global K_SCALES, T_SCALES
+        K_SCALES, T_SCALES = FULL_K_SCALES, FULL_T_SCALES
     Path(args.out).mkdir(parents=True, exist_ok=True)
     for part in args.parts:
         if part == "free":
