@@ -33,7 +33,6 @@ __all__ = [
     "OWN_FMU_MODELS",
     "OWN_FMI_VERSIONS",
     "FmuPathError",
-    "package_dir",
     "repository_root",
     "fmu_sources_dir",
     "scenarios_dir",
@@ -69,11 +68,6 @@ class FmuPathError(ConfigError):
         self.searched = [Path(p) for p in searched]
         self.is_directory = is_directory
         super().__init__(message, field="environment.fmu_path")
-
-
-def package_dir() -> Path:
-    """The folder of the ``hybrid_systems`` package (site-packages or the checkout)."""
-    return _PACKAGE_DIR
 
 
 def repository_root() -> Path | None:

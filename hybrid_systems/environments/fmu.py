@@ -50,7 +50,7 @@ from hybrid_systems.environments.fmi_description import (  # noqa: F401 (re-expo
     fmu_parameters,
     fmu_stiffness,
 )
-from hybrid_systems.environments.fmi_instance import _FMI_WARNING, FmuInstance  # noqa: F401
+from hybrid_systems.environments.fmi_instance import _FMI_WARNING, FmuInstance
 from hybrid_systems.errors import ConfigError, DimensionError
 from hybrid_systems.paths import FmuPathError, resolve_fmu_path
 

@@ -356,10 +356,7 @@ def _fixed_tree(spec, extra_text):
 
 def _fmu_file(fmu_path, scenario_dir):
     """The FMU file a valid scenario runs (for its digest); None if not found."""
-    try:
-        from hybrid_systems.paths import resolve_fmu_path
-    except ImportError:  # before hybrid_systems.paths existed
-        from hybrid_systems.scenario import resolve_fmu_path
+    from hybrid_systems.paths import resolve_fmu_path
     try:
         return resolve_fmu_path(fmu_path, scenario_dir)
     except (OSError, ValueError):  # the validation reports a missing FMU
