@@ -250,8 +250,8 @@ class SerialArm:
     tcp_frame: str = "tcp"
     # Home posture, rad, one value per chain joint (base to flange); the
     # initial posture when initial_joint_positions_rad is None. Default: the
-    # Panda home (tool straight down, docs/arms.md). (Named as in the issue
-    # and serial_arm.SerialArmConfig; the unit is rad.)
+    # Panda home (tool straight down, docs/arms.md). (Named as in the issue;
+    # the unit is rad.) hybrid_systems.serial_arm loads this same class.
     home_q: list[float] = field(default_factory=lambda: [
         0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.7853981633974483])
     # Optional check: the chain's joint names, base to flange. None: take the

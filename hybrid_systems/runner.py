@@ -34,7 +34,7 @@ from hybrid_systems.config import PlanarArm
 from hybrid_systems.errors import ConfigError, HybridSystemsError
 from hybrid_systems.resolve import resolve_scenario
 from hybrid_systems.scenario import dump_scenario
-from hybrid_systems.station import MakeHybridStation, set_consistent_arm_state
+from hybrid_systems.station import MakeHybridStation, set_station_arm_state
 
 __all__ = ["RunResult", "run_scenario", "signals_frame", "assembly_run_metrics"]
 
@@ -256,7 +256,7 @@ def run_scenario(scenario, *, name: str, out_dir, scenario_dir=None, meshcat=Non
     if resolved.initial_joint_velocities_rad_per_s is not None:
         # In the plant and in the velocity loop's state, or the stiff servo
         # would remove the perturbation within milliseconds.
-        set_consistent_arm_state(station, context, resolved.initial_joint_positions_rad,
+        set_station_arm_state(station, context, resolved.initial_joint_positions_rad,
                                  resolved.initial_joint_velocities_rad_per_s)
     status, reason = "ok", None
     # Health checks after every chunk (docs/health.md); a violation stops the run.

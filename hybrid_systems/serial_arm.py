@@ -3,7 +3,7 @@
 A serial arm here is a model file (URDF or SDF) that holds a chain of
 revolute joints from a base frame to a flange frame, a wrist force/torque
 sensor as a weld joint downstream of the flange, the tool bodies beyond that
-weld, and a TCP frame on the tool. :class:`SerialArmConfig` names those parts;
+weld, and a TCP frame on the tool. :class:`hybrid_systems.config.SerialArm` names those parts;
 :func:`add_serial_arm` parses the file with Drake's ``Parser``, welds the base
 to the world, walks the joint tree and checks it, and returns an
 :class:`ArmInfo` with the chain in order and the limits read from the plant.
@@ -31,16 +31,16 @@ A model file that does not exist or that Drake cannot parse raises
 and a ``SerialArmError``).
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
 import numpy as np
 
+from hybrid_systems.config import SerialArm
 from hybrid_systems.errors import HybridSystemsError, ModelFileError
 
 __all__ = [
-    "SerialArmConfig",
     "ArmInfo",
     "SerialArmError",
     "SerialArmFileError",
@@ -126,29 +126,6 @@ class JointOrderError(SerialArmError):
 # Configuration and result
 
 
-@dataclass
-class SerialArmConfig:
-    """A serial arm: its model file and the names of its parts (the future
-    ``robot: !SerialArm {...}`` of the scenario schema)."""
-
-    # URDF or SDF file; a relative path is taken relative to hybrid_systems/models/.
-    model_file: str = "yumi_right_arm.urdf"
-    # Frame welded to the world (a body frame or a named frame of the model).
-    base_frame: str = "yumi_body"
-    # Frame of the last link of the revolute chain (the flange).
-    flange_frame: str = "yumi_link_7_r"
-    # Name of the weld joint that is the wrist force/torque sensor (between
-    # flange and tool); its reaction wrench is the reading.
-    sensor_weld: str = "ft_sensor_weld"
-    # Frame whose origin is the tool centre point; the controlled frame.
-    tcp_frame: str = "tcp"
-    # Home posture, rad, one value per chain joint (chain order).
-    home_q: list[float] = field(default_factory=lambda: [
-        0.3269, -0.5762, -0.9205, 0.7825, -1.7087, 0.552, 1.0802])
-    # Optional: the joint names in chain order, as a check (None: take the chain's order).
-    joint_order: Optional[list[str]] = None
-
-
 @dataclass(frozen=True)
 class ArmInfo:
     """What :func:`add_serial_arm` found. Frames and joints are the plant's objects."""
@@ -188,18 +165,18 @@ class ArmInfo:
 def yumi_right_arm_config():
     """The YuMi right arm of the package (models/yumi_right_arm.urdf, hybrid_systems/arm.py)."""
     from hybrid_systems.arm import YUMI_HOME_Q, YUMI_JOINT_NAMES
-    return SerialArmConfig(model_file="yumi_right_arm.urdf", base_frame="yumi_body",
-                           flange_frame="yumi_link_7_r", sensor_weld="ft_sensor_weld",
-                           tcp_frame="tcp", home_q=[float(v) for v in YUMI_HOME_Q],
-                           joint_order=list(YUMI_JOINT_NAMES))
+    return SerialArm(model_file="yumi_right_arm.urdf", base_frame="yumi_body",
+                     flange_frame="yumi_link_7_r", sensor_weld="ft_sensor_weld",
+                     tcp_frame="tcp", home_q=[float(v) for v in YUMI_HOME_Q],
+                     joint_order=list(YUMI_JOINT_NAMES))
 
 
 def franka_panda_config():
     """The Franka Panda of the package (models/franka_panda.urdf, docs/arms.md)."""
-    return SerialArmConfig(model_file="franka_panda.urdf", base_frame="panda_link0",
-                           flange_frame="panda_link8", sensor_weld="ft_sensor_weld",
-                           tcp_frame="tcp", home_q=[float(v) for v in PANDA_HOME_Q],
-                           joint_order=[f"panda_joint{i}" for i in range(1, 8)])
+    return SerialArm(model_file="franka_panda.urdf", base_frame="panda_link0",
+                     flange_frame="panda_link8", sensor_weld="ft_sensor_weld",
+                     tcp_frame="tcp", home_q=[float(v) for v in PANDA_HOME_Q],
+                     joint_order=[f"panda_joint{i}" for i in range(1, 8)])
 
 
 # --------------------------------------------------------------------------
@@ -261,14 +238,14 @@ def _downstream_bodies(plant, joints, root_body):
     return out
 
 
-def add_serial_arm(plant: "MultibodyPlant", config: "SerialArmConfig", *,
+def add_serial_arm(plant: "MultibodyPlant", config: "SerialArm", *,
                    X_WB: "Optional[RigidTransform]" = None, model_name: "Optional[str]" = None):
     """Parses the arm of ``config`` into ``plant`` (not yet finalized) and checks its chain.
 
     Parameters
     ----------
     plant : MultibodyPlant, not finalized.
-    config : SerialArmConfig
+    config : hybrid_systems.config.SerialArm
     X_WB : RigidTransform, optional. Pose of the base frame in the world (identity).
     model_name : str, optional. Renames the model instance (auto-renaming on).
 

@@ -36,7 +36,7 @@ from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.resolve import ResolvedScenario, add_robot_arm, resolve_scenario, robot_plant
 
-__all__ = ["Station", "MakeHybridStation", "exported_port_names", "set_consistent_arm_state",
+__all__ = ["Station", "MakeHybridStation", "exported_port_names", "set_station_arm_state",
            "log_period_s"]
 
 
@@ -491,11 +491,12 @@ def exported_port_names(diagram) -> tuple:
     return inputs, outputs
 
 
-def set_consistent_arm_state(station: Station, root_context, q, v) -> None:
-    """Puts the arm at (q, v) in the plant AND in the velocity loop's state.
+def set_station_arm_state(station: Station, root_context, q, v) -> None:
+    """Puts the station's arm at (q, v) in the plant AND in the velocity loop's state.
 
-    See ``velocity_loop.set_consistent_arm_state``; q0 is the scenario's
-    initial posture (the lag's origin).
+    ``velocity_loop.set_consistent_arm_state`` with the plant, arm instance,
+    velocity loop and q0 (the scenario's initial posture, the lag's origin)
+    taken from ``station``.
     """
     from hybrid_systems.velocity_loop import set_consistent_arm_state as _set
 

@@ -11,8 +11,10 @@ from pydrake.multibody.plant import MultibodyPlant
 from hybrid_systems.arm import (FT_SENSOR_JOINT_NAME, GRIPPER_BODY_NAME, YUMI_HOME_Q,
                                 YUMI_JOINT_NAMES, YUMI_RIGHT_ARM_TABLE, add_yumi_right_arm)
 from hybrid_systems.errors import ModelFileError
+# SerialArmConfig() was the YuMi right arm's parts; the schema's SerialArm is the one class now.
+from hybrid_systems.serial_arm import yumi_right_arm_config as SerialArmConfig
 from hybrid_systems.serial_arm import (ChainBranchError, JointOrderError, MissingFrameError,
-                                       MissingWeldJointError, SerialArmConfig, SerialArmError,
+                                       MissingWeldJointError, SerialArmError,
                                        SerialArmFileError, UnsupportedJointError, add_serial_arm,
                                        mass_matrices,
                                        franka_panda_config, load_serial_arm, MODELS_DIR,

@@ -51,7 +51,7 @@ from hybrid_systems.analysis.simulated import (
 from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError, DimensionError
 from hybrid_systems.resolve import add_robot
-from hybrid_systems.station import MakeHybridStation, set_consistent_arm_state
+from hybrid_systems.station import MakeHybridStation, set_station_arm_state
 
 __all__ = [
     "spectrum_distance",
@@ -303,7 +303,7 @@ def finite_difference_sampled_map(scenario, *, position_step_rad=1e-5,
     ``!NoEnvironment``, ``contact_switch.initial_force_controlled``, a
     reference that holds the start pose, the ideal velocity loop) is started
     at t = 0 from q = q_d + e, q' = e' (plant and lag consistent,
-    ``station.set_consistent_arm_state``) with the controller's held command
+    ``station.set_station_arm_state``) with the controller's held command
     u_prev, simulated to t = Ts (the controller's update at 0 is applied, the
     one at Ts not yet), and (q - q_d, q', command) read back. Column j is
     (X(+step_j) - X(-step_j)) / (2 step_j).
@@ -327,7 +327,7 @@ def finite_difference_sampled_map(scenario, *, position_step_rad=1e-5,
 
     def run(x):
         context = diagram.CreateDefaultContext()
-        set_consistent_arm_state(station, context, q_d + x[:n], x[n:2 * n])
+        set_station_arm_state(station, context, q_d + x[:n], x[n:2 * n])
         controller_context = controller.GetMyMutableContextFromRoot(context)
         if controller_context.num_discrete_state_groups() != 1:
             raise DimensionError("expected the controller to hold one discrete state (command)")

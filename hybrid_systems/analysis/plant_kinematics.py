@@ -164,7 +164,7 @@ class PlantKinematics:
 
 
 def plant_kinematics(config):
-    """PlantKinematics of a ``SerialArmConfig`` (its own finalized plant); returns (kin, ArmInfo)."""
+    """PlantKinematics of a ``config.SerialArm`` (its own finalized plant); returns (kin, ArmInfo)."""
     from hybrid_systems.serial_arm import load_serial_arm
     plant, info = load_serial_arm(config)
     return PlantKinematics(plant, info.joints, info.tcp_frame), info

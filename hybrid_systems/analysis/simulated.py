@@ -45,7 +45,7 @@ from hybrid_systems.control.laws import default_position_gain_per_s
 from hybrid_systems.errors import ConfigError, DimensionError, SimulationError
 from hybrid_systems.resolve import robot_kinematics, robot_mass_matrices
 from hybrid_systems.runner import signals_frame
-from hybrid_systems.station import MakeHybridStation, set_consistent_arm_state
+from hybrid_systems.station import MakeHybridStation, set_station_arm_state
 
 __all__ = [
     "scenario_variant",
@@ -191,7 +191,7 @@ def simulate_scenario(scenario, *, duration_s=None, scenario_dir=None, initial_p
     simulator = Simulator(station.diagram)
     ApplySimulatorConfig(resolved.simulator, simulator)
     context = simulator.get_mutable_context()
-    set_consistent_arm_state(station, context, q, v)
+    set_station_arm_state(station, context, q, v)
     duration = resolved.duration_s if duration_s is None else float(duration_s)
     try:
         initialize_and_advance(simulator, duration, what="simulation of the scenario")

@@ -231,9 +231,11 @@ def _vector3(value, name):
     return array
 
 
-def _positive(value, name, *, allow_zero=False):
-    ok = value >= 0.0 if allow_zero else value > 0.0
-    if not (np.isfinite(value) and ok):
+def checked_positive(value, name, *, allow_zero=False):
+    """``float(value)`` if it is finite and > 0 (>= 0 with ``allow_zero``);
+    else a ConfigError at the field ``name`` (None included)."""
+    ok = value is not None and np.isfinite(value) and (value >= 0 if allow_zero else value > 0)
+    if not ok:
         raise ConfigError(f"must be {'>= 0' if allow_zero else '> 0'}", field=name, value=value)
     return float(value)
 
@@ -250,7 +252,7 @@ def environment_surface_position(surface_position_m, gap_m, normal_W, X_WT0, *, 
     if X_WT0 is None:
         raise ConfigError("surface_position_m is None, so X_WT0 (the initial TCP pose) is needed",
                           field=f"{field_prefix}.surface_position_m")
-    _positive(gap_m, f"{field_prefix}.gap_m")
+    checked_positive(gap_m, f"{field_prefix}.gap_m")
     return np.asarray(X_WT0.translation(), float) - gap_m * normal_W
 
 
@@ -328,10 +330,10 @@ def tool_tip_contact_properties(*, stiffness_N_per_m: "ArrayLike", damping_N_s_p
     ``reference_force_N`` is the normal force at which the Hunt-Crossley
     equivalent (lagged and similar approximations) equals that damping.
     """
-    k = _positive(stiffness_N_per_m, "stiffness_N_per_m")
-    c = _positive(damping_N_s_per_m, "damping_N_s_per_m", allow_zero=True)
-    mu = _positive(friction_coefficient, "friction_coefficient", allow_zero=True)
-    f_ref = _positive(reference_force_N, "reference_force_N")
+    k = checked_positive(stiffness_N_per_m, "stiffness_N_per_m")
+    c = checked_positive(damping_N_s_per_m, "damping_N_s_per_m", allow_zero=True)
+    mu = checked_positive(friction_coefficient, "friction_coefficient", allow_zero=True)
+    f_ref = checked_positive(reference_force_N, "reference_force_N")
     return _linear_contact_properties(stiffness_N_per_m=k, damping_N_s_per_m=c,
                                       friction_coefficient=mu, reference_force_N=f_ref)
 
@@ -452,15 +454,15 @@ def AddGuidedSpring(*, plant: "MultibodyPlant", config: "GuidedSpring",
         raise ConfigError("expected a GuidedSpring config", field="environment",
                           value=type(config).__name__)
     prefix = "environment"
-    k_e = _positive(config.stiffness_N_per_m, f"{prefix}.stiffness_N_per_m")
-    mass = _positive(config.plate_mass_kg, f"{prefix}.plate_mass_kg")
-    damping = _positive(config.guide_damping_N_s_per_m, f"{prefix}.guide_damping_N_s_per_m",
+    k_e = checked_positive(config.stiffness_N_per_m, f"{prefix}.stiffness_N_per_m")
+    mass = checked_positive(config.plate_mass_kg, f"{prefix}.plate_mass_kg")
+    damping = checked_positive(config.guide_damping_N_s_per_m, f"{prefix}.guide_damping_N_s_per_m",
                         allow_zero=True)
-    travel = _positive(config.travel_m, f"{prefix}.travel_m")
-    k_c = _positive(config.contact_stiffness_N_per_m, f"{prefix}.contact_stiffness_N_per_m")
-    c_c = _positive(config.contact_damping_N_s_per_m, f"{prefix}.contact_damping_N_s_per_m",
+    travel = checked_positive(config.travel_m, f"{prefix}.travel_m")
+    k_c = checked_positive(config.contact_stiffness_N_per_m, f"{prefix}.contact_stiffness_N_per_m")
+    c_c = checked_positive(config.contact_damping_N_s_per_m, f"{prefix}.contact_damping_N_s_per_m",
                     allow_zero=True)
-    mu = _positive(config.friction_coefficient, f"{prefix}.friction_coefficient",
+    mu = checked_positive(config.friction_coefficient, f"{prefix}.friction_coefficient",
                    allow_zero=True)
     size = _vector3(config.plate_size_m, f"{prefix}.plate_size_m")
     if np.any(size <= 0):
@@ -526,10 +528,10 @@ def AddWall(*, plant: "MultibodyPlant", config: "Wall", X_WT0: "Optional[RigidTr
     size = _vector3(config.size_m, f"{prefix}.size_m")
     if np.any(size <= 0):
         raise ConfigError("all sizes must be > 0", field=f"{prefix}.size_m", value=list(size))
-    k_c = _positive(config.contact_stiffness_N_per_m, f"{prefix}.contact_stiffness_N_per_m")
-    c_c = _positive(config.contact_damping_N_s_per_m, f"{prefix}.contact_damping_N_s_per_m",
+    k_c = checked_positive(config.contact_stiffness_N_per_m, f"{prefix}.contact_stiffness_N_per_m")
+    c_c = checked_positive(config.contact_damping_N_s_per_m, f"{prefix}.contact_damping_N_s_per_m",
                     allow_zero=True)
-    mu = _positive(config.friction_coefficient, f"{prefix}.friction_coefficient",
+    mu = checked_positive(config.friction_coefficient, f"{prefix}.friction_coefficient",
                    allow_zero=True)
     p_WS = environment_surface_position(config.surface_position_m, config.gap_m, normal, X_WT0,
                                         field_prefix=prefix)

@@ -65,7 +65,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import LeafSystem
 
-from hybrid_systems.environments.native import ContactForceMonitor
+from hybrid_systems.environments.native import ContactForceMonitor, checked_positive
 from hybrid_systems.errors import ConfigError, DimensionError
 from hybrid_systems.config import PEG_CONTACT_MODELS, PegInHole, chamfer_height_m  # noqa: F401  (re-exported: the schema owns it)
 
@@ -206,13 +206,6 @@ class PegPenetrationMonitor(LeafSystem):
         output.SetFromVector(peg_penetration_m(pairs, self._peg, self._walls))
 
 
-def _positive(value, name, *, allow_zero=False):
-    ok = value is not None and np.isfinite(value) and (value >= 0 if allow_zero else value > 0)
-    if not ok:
-        raise ConfigError(f"must be {'>= 0' if allow_zero else '> 0'}", field=name, value=value)
-    return float(value)
-
-
 def _vector(value, n, name):
     arr = np.asarray(value, dtype=float)
     if arr.shape != (n,):
@@ -238,12 +231,12 @@ def hole_box_layout(config):
     covers the whole footprint. Needs t > w and depth > h.
     """
     prefix = "environment"
-    a = _positive(config.peg_side_m, f"{prefix}.peg_side_m")
-    c = _positive(config.clearance_m, f"{prefix}.clearance_m")
-    depth = _positive(config.hole_depth_m, f"{prefix}.hole_depth_m")
-    t = _positive(config.wall_thickness_m, f"{prefix}.wall_thickness_m")
-    b = _positive(config.bottom_thickness_m, f"{prefix}.bottom_thickness_m")
-    w = _positive(config.chamfer_width_m, f"{prefix}.chamfer_width_m", allow_zero=True)
+    a = checked_positive(config.peg_side_m, f"{prefix}.peg_side_m")
+    c = checked_positive(config.clearance_m, f"{prefix}.clearance_m")
+    depth = checked_positive(config.hole_depth_m, f"{prefix}.hole_depth_m")
+    t = checked_positive(config.wall_thickness_m, f"{prefix}.wall_thickness_m")
+    b = checked_positive(config.bottom_thickness_m, f"{prefix}.bottom_thickness_m")
+    w = checked_positive(config.chamfer_width_m, f"{prefix}.chamfer_width_m", allow_zero=True)
     s = a + c
     h = 0.0
     if w > 0.0:
@@ -346,33 +339,33 @@ def AddPegInHole(*, plant: "MultibodyPlant", scene_graph: "SceneGraph", config: 
     if config.contact_model not in CONTACT_MODELS:
         raise ConfigError("unknown contact model", field=f"{prefix}.contact_model",
                           value=config.contact_model, allowed=list(CONTACT_MODELS))
-    a = _positive(config.peg_side_m, f"{prefix}.peg_side_m")
-    length = _positive(config.peg_length_m, f"{prefix}.peg_length_m")
-    mass = _positive(config.peg_mass_kg, f"{prefix}.peg_mass_kg")
+    a = checked_positive(config.peg_side_m, f"{prefix}.peg_side_m")
+    length = checked_positive(config.peg_length_m, f"{prefix}.peg_length_m")
+    mass = checked_positive(config.peg_mass_kg, f"{prefix}.peg_mass_kg")
     tip_offset = float(config.peg_tip_offset_m)
     if not np.isfinite(tip_offset):
         raise ConfigError("must be finite", field=f"{prefix}.peg_tip_offset_m", value=tip_offset)
-    mu = _positive(config.friction_coefficient, f"{prefix}.friction_coefficient", allow_zero=True)
+    mu = checked_positive(config.friction_coefficient, f"{prefix}.friction_coefficient", allow_zero=True)
     offset = _vector(config.lateral_offset_m, 2, f"{prefix}.lateral_offset_m")
     tilt = _vector(config.tilt_rad, 2, f"{prefix}.tilt_rad")
     boxes = hole_box_layout(config)   # validates the fixture's sizes
     if config.contact_model == "point":
-        k = _positive(config.contact_stiffness_N_per_m, f"{prefix}.contact_stiffness_N_per_m")
-        c = _positive(config.contact_damping_N_s_per_m, f"{prefix}.contact_damping_N_s_per_m",
+        k = checked_positive(config.contact_stiffness_N_per_m, f"{prefix}.contact_stiffness_N_per_m")
+        c = checked_positive(config.contact_damping_N_s_per_m, f"{prefix}.contact_damping_N_s_per_m",
                       allow_zero=True)
         peg_props = _point_properties(k, c, mu)
         fixture_props = _point_properties(k, c, mu)
     else:
-        modulus = _positive(config.peg_hydroelastic_modulus_Pa,
+        modulus = checked_positive(config.peg_hydroelastic_modulus_Pa,
                             f"{prefix}.peg_hydroelastic_modulus_Pa")
-        margin = _positive(config.hydroelastic_margin_m, f"{prefix}.hydroelastic_margin_m",
+        margin = checked_positive(config.hydroelastic_margin_m, f"{prefix}.hydroelastic_margin_m",
                            allow_zero=True)
         if margin >= 0.25 * config.clearance_m:
             raise ConfigError("the hydroelastic margin must stay below a quarter of the "
                               "clearance (it would make the peg touch the walls early)",
                               field=f"{prefix}.hydroelastic_margin_m", value=margin,
                               allowed=f"< {0.25 * config.clearance_m:g}")
-        d = _positive(config.hunt_crossley_dissipation_s_per_m,
+        d = checked_positive(config.hunt_crossley_dissipation_s_per_m,
                       f"{prefix}.hunt_crossley_dissipation_s_per_m", allow_zero=True)
         peg_props = ProximityProperties()
         AddCompliantHydroelasticProperties(resolution_hint=0.5 * a, hydroelastic_modulus=modulus,
@@ -419,7 +412,7 @@ def AddPegInHole(*, plant: "MultibodyPlant", scene_graph: "SceneGraph", config: 
         if X_WT0 is None:
             raise ConfigError("hole_position_m is None, so X_WT0 (the initial TCP pose) is needed",
                               field=f"{prefix}.hole_position_m")
-        gap = _positive(config.gap_m, f"{prefix}.gap_m")
+        gap = checked_positive(config.gap_m, f"{prefix}.gap_m")
         p_tip = X_WT0.multiply(np.array([0.0, 0.0, tip_offset]))
         X_WN = RigidTransform(p_tip - np.array([0.0, 0.0, gap]))
     X_NH = RigidTransform([offset[0], offset[1], 0.0]).multiply(

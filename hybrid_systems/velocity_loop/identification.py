@@ -101,7 +101,7 @@ def identify_velocity_loop(*, config=None, q0=None, step_rad_per_s=0.2, duration
     step over ``duration_s`` (default 10 T_VR,i), and fits
     q'_i(t) = step (1 - exp(-t / T)) by least squares.
 
-    ``arm``: a ``serial_arm.SerialArmConfig`` (or a scenario's ``!SerialArm``)
+    ``arm``: a ``config.SerialArm`` (a scenario's ``!SerialArm``)
     of any serial arm, q0 default its ``home_q``; None: the YuMi at
     YUMI_HOME_Q (``make_arm_rig``).
 

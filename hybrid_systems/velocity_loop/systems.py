@@ -191,7 +191,7 @@ def arm_joint_inertia(q0=None, *, model_path=None, arm=None):
 
     Built on a scratch plant, because the integrator's plant is not finalized
     yet when the servo gains must be set. The arm: ``arm``, a
-    ``serial_arm.SerialArmConfig`` (or the scenario's ``!SerialArm``) of any
+    ``config.SerialArm`` (the scenario's ``!SerialArm``) of any
     serial arm; else the YuMi parsed from ``model_path`` (the project's YuMi
     model by default). q0 None: the joints' default angles.
     """
@@ -430,7 +430,7 @@ def make_arm_rig(*, config, q0=None, plant_config=None, log_state=True, model_pa
     (``log_state``) a VectorLogSink of the arm state at every plant step. Call
     ``rig.build()`` to get the Diagram.
 
-    The arm: ``arm``, a ``serial_arm.SerialArmConfig`` (or a scenario's
+    The arm: ``arm``, a ``config.SerialArm`` (a scenario's
     ``!SerialArm``) of any serial arm, q0 default its ``home_q``; else the
     YuMi from ``model_path``, q0 default YUMI_HOME_Q. ``ArmRig.joint_names``
     are the chain's joints in the plant's order."""
