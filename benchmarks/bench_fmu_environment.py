@@ -39,8 +39,8 @@ from pydrake.systems.framework import LeafSystem  # noqa: E402
 
 from hybrid_systems.config import FmuEnvironment as FmuConfig  # noqa: E402
 from hybrid_systems.config import FmuParameter  # noqa: E402
-from hybrid_systems.environments.fmu import (  # noqa: E402
-    AddFmuEnvironment, FmuInstance, TcpPointKinematics)
+from hybrid_systems.environments.fmi_instance import FmuInstance  # noqa: E402
+from hybrid_systems.environments.fmu import AddFmuEnvironment, TcpPointKinematics  # noqa: E402
 from hybrid_systems.fmu_build import ensure_fmus, fmu_path  # noqa: E402
 
 from test_environments import build_tool_rig  # noqa: E402

@@ -36,14 +36,12 @@ import pandas as pd
 
 from hybrid_systems.errors import ConfigError, DimensionError
 from hybrid_systems.metrics import contact_force_magnitude
-from hybrid_systems.config import AssemblyMetricsConfig  # noqa: F401  (re-exported)
-from hybrid_systems.config import chamfer_height_m  # noqa: F401  (re-exported)
+from hybrid_systems.config import AssemblyMetricsConfig
+from hybrid_systems.config import chamfer_height_m
 
 __all__ = [
-    "AssemblyMetricsConfig",
     "BoreGeometry",
     "bore_geometry",
-    "chamfer_height_m",
     "ASSEMBLY_METRIC_DOCS",
     "signals_frame",
     "first_contact_time",

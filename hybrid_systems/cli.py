@@ -171,7 +171,8 @@ def _parser():
 
 
 def _load(args):
-    from hybrid_systems.scenario import CouplingWarning, load_scenario
+    from hybrid_systems.validation import CouplingWarning
+    from hybrid_systems.scenario import load_scenario
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", CouplingWarning)
         scenario, name, scenario_dir = load_scenario(
@@ -250,7 +251,8 @@ def _cmd_list(args):
 
 def _cmd_diagram(args):
     from hybrid_systems.diagrams import write_diagram
-    from hybrid_systems.scenario import list_scenarios, load_scenario
+    from hybrid_systems.scenario_file import list_scenarios
+    from hybrid_systems.scenario import load_scenario
     names = [n for n, _ in list_scenarios(args.file)] if args.all else [args.scenario]
     for requested in names:
         scenario, name, scenario_dir = load_scenario(args.file, requested,

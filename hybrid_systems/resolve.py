@@ -7,7 +7,7 @@ modified) and, in this order:
 1. fills the defaults that depend on the robot (initial posture: the YuMi's
    or a SerialArm's ``home_q``; a planar or non-7-joint arm's loop sizes and
    a planar arm's task directions);
-2. validates the whole scenario once (``scenario.validate_scenario``: one rule
+2. validates the whole scenario once (``validation.validate_scenario``: one rule
    per field, every problem at once, dotted paths) and raises ScenarioError;
 3. makes the FMU path absolute (``environment.fmu_path``), and a SerialArm's
    ``model_file`` when it was found relative to the scenario's folder;
@@ -529,7 +529,8 @@ def resolve_scenario(scenario: cfg.Scenario, scenario_dir=None, *,
     unchanged. Raises ScenarioError (every validation problem at once) or
     ConfigError (the gain design cannot run); never modifies ``scenario``.
     """
-    from hybrid_systems.scenario import ScenarioError, validate_scenario
+    from hybrid_systems.errors import ScenarioError
+    from hybrid_systems.validation import validate_scenario
 
     if isinstance(scenario, ResolvedScenario):
         return scenario

@@ -5,8 +5,8 @@ filename=..., child_name=name)``, then ``--scenario_text`` overrides applied on
 top (``defaults=result``). Before that, the raw YAML is checked against the
 schema so that an unknown key, a bad scalar or an unknown tag is reported with
 its dotted path (``controller.damping_N_s_per_m[2]``) and every problem at
-once; after it, the semantic pass (``hybrid_systems.validation``, re-exported
-here) checks ranges and lengths, again with dotted paths. The raw YAML is read
+once; after it, the semantic pass (``hybrid_systems.validation``) checks
+ranges and lengths, again with dotted paths. The raw YAML is read
 with ``hybrid_systems.tagged_yaml`` (tags kept, YAML 1.2 numbers), the same
 reader the sweep files use. Errors are ``ScenarioError`` (a ``ConfigError``,
 so a ``ValueError``) naming the file and the scenario.
@@ -21,36 +21,15 @@ from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
 from hybrid_systems import config as cfg
 from hybrid_systems.errors import Problem, ScenarioError
-from hybrid_systems.resolve import apply_robot_defaults, num_joints, task_direction_names
-from hybrid_systems.scenario_file import MAX_SCENARIO_BYTES, list_scenarios  # noqa: F401 (re-exported)
+from hybrid_systems.resolve import apply_robot_defaults
 from hybrid_systems.scenario_file import read_raw as _read_raw
 from hybrid_systems.tagged_yaml import Tagged, dump_tagged_yaml, schema_fields, type_name
-from hybrid_systems.validation import CouplingWarning, validate_scenario
+from hybrid_systems.validation import validate_scenario
 
 __all__ = [
-    "YumiRightArm",
-    "PlanarArm",
-    "RobotConfig",
-    "Scenario",
-    "ScenarioError",
-    "Problem",
     "load_scenario",
-    "list_scenarios",
-    "validate_scenario",
     "dump_scenario",
-    "num_joints",
-    "task_direction_names",
-    "CouplingWarning",
 ]
-
-# The schema lives in config.py; these names are re-exported for callers that
-# import them from here.
-YumiRightArm = cfg.YumiRightArm
-PlanarArm = cfg.PlanarArm
-SerialArm = cfg.SerialArm
-RobotConfig = cfg.RobotConfig
-Scenario = cfg.Scenario
-
 
 # ---------------------------------------------------------------------------
 # Raw-YAML check against the schema (dotted paths for what yaml_load_typed
@@ -182,13 +161,14 @@ def _apply_overrides(scenario, scenario_text, filename, scenario_name):
     (Drake's loader, and the raw check, would take the union's first
     alternative): it is tagged with the base's class first, then checked
     against that class and loaded over the base."""
-    tagged = _keep_union_classes(Scenario, _read_raw(data=scenario_text), scenario)
+    tagged = _keep_union_classes(cfg.Scenario, _read_raw(data=scenario_text), scenario)
     problems = []
-    _check_raw(Scenario, tagged, "", problems)
+    _check_raw(cfg.Scenario, tagged, "", problems)
     if problems:
         raise ScenarioError(filename=filename, scenario_name=scenario_name, problems=problems)
     try:
-        return yaml_load_typed(schema=Scenario, data=dump_tagged_yaml(tagged), defaults=scenario)
+        return yaml_load_typed(schema=cfg.Scenario, data=dump_tagged_yaml(tagged),
+                               defaults=scenario)
     except (RuntimeError, ValueError) as exc:
         raise ScenarioError(filename=filename, scenario_name=scenario_name,
                             problems=[Problem("", str(exc))]) from exc
@@ -196,7 +176,7 @@ def _apply_overrides(scenario, scenario_text, filename, scenario_name):
 
 def load_scenario(filename: "PathLike", scenario_name: "Optional[str]" = None, *,
                   scenario_text: "Optional[str]" = None, validate: "bool" = True,
-                  allow_unstable_coupling: "bool" = False) -> "tuple[Scenario, str, Path]":
+                  allow_unstable_coupling: "bool" = False) -> "tuple[cfg.Scenario, str, Path]":
     """Loads one scenario of a YAML file (and applies ``scenario_text`` overrides).
 
     ``scenario_name`` may be omitted when the file holds exactly one scenario.
@@ -231,11 +211,12 @@ def load_scenario(filename: "PathLike", scenario_name: "Optional[str]" = None, *
         raise ScenarioError(filename=filename, problems=[Problem(
             "", f"no scenario named '{scenario_name}'{extra}; the file holds: {names}")])
     problems = []
-    _check_raw(Scenario, raw[scenario_name], "", problems)
+    _check_raw(cfg.Scenario, raw[scenario_name], "", problems)
     if problems:
         raise ScenarioError(filename=filename, scenario_name=scenario_name, problems=problems)
     try:
-        scenario = yaml_load_typed(schema=Scenario, filename=str(path), child_name=scenario_name)
+        scenario = yaml_load_typed(schema=cfg.Scenario, filename=str(path),
+                                   child_name=scenario_name)
     except (RuntimeError, ValueError) as exc:
         raise ScenarioError(filename=filename, scenario_name=scenario_name,
                             problems=[Problem("", str(exc))]) from exc
@@ -253,6 +234,6 @@ def load_scenario(filename: "PathLike", scenario_name: "Optional[str]" = None, *
     return scenario, scenario_name, scenario_dir
 
 
-def dump_scenario(scenario: "Scenario", name: "str") -> "str":
+def dump_scenario(scenario: "cfg.Scenario", name: "str") -> "str":
     """YAML text of a whole scenario (defaults filled in) under ``name``; loadable again."""
     return yaml_dump_typed(data=scenario, child_name=name)

@@ -27,11 +27,12 @@ from hybrid_systems import config as cfg
 from hybrid_systems.analysis.kinematics import planar_jacobian, select_rows
 from hybrid_systems.analysis.plots import plot_stability_maps
 from hybrid_systems.analysis.report import analysis_report, analyze
-from hybrid_systems.control.laws import default_position_gain_per_s
+from hybrid_systems.control.defaults import default_position_gain_per_s
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.resolve import (controller_variant, force_directions, robot_kinematics,
                                     robot_mass_matrices)
-from hybrid_systems.scenario import PlanarArm, dump_scenario
+from hybrid_systems.config import PlanarArm
+from hybrid_systems.scenario import dump_scenario
 
 __all__ = ["scenario_gains", "scenario_kinematics", "contact_loop_inputs", "analyze_scenario",
            "design_scenario", "map_joints"]

@@ -104,8 +104,8 @@ from hybrid_systems.analysis import design as hybrid_design
 from hybrid_systems.config import CartesianApproach, ContactSwitchConfig
 from hybrid_systems.control import compliance_laws as cl
 from hybrid_systems.control import laws
-from hybrid_systems.control.compliance_systems import (AdmittanceController,
-                                                       AdmittanceVelocityController)
+from hybrid_systems.config import AdmittanceController
+from hybrid_systems.control.compliance_systems import AdmittanceVelocityController
 from hybrid_systems.errors import ConfigError, DimensionError
 
 T_VR, TS, K_E = 0.03, 0.04, 1000.0

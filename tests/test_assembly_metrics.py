@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from hybrid_systems.assembly_metrics import (AssemblyMetricsConfig, BoreGeometry,
-                                             assembly_metrics, jam_time, signals_frame)
+from hybrid_systems.config import AssemblyMetricsConfig
+from hybrid_systems.assembly_metrics import BoreGeometry, assembly_metrics, jam_time, signals_frame
 from hybrid_systems.errors import ConfigError, DimensionError
 
 DT = 0.01

@@ -20,7 +20,9 @@ from hybrid_systems.errors import ConfigError
 from hybrid_systems.health import check_clearance_penetration
 from hybrid_systems.resolve import force_directions, resolve_scenario, stiffness_estimate
 from hybrid_systems.runner import run_scenario
-from hybrid_systems.scenario import ScenarioError, load_scenario, validate_scenario
+from hybrid_systems.errors import ScenarioError
+from hybrid_systems.scenario import load_scenario
+from hybrid_systems.validation import validate_scenario
 from hybrid_systems.station import MakeHybridStation, exported_port_names
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -46,10 +48,6 @@ def test_the_new_parts_are_chosen_by_tag_and_fields():
     assert isinstance(s.environment, cfg.PegInHole)
     assert isinstance(s.task, cfg.AssemblyTask) and s.task.entry_depth_m == 0.0025
     assert isinstance(s.assembly_metrics, cfg.AssemblyMetricsConfig)
-    # The modules that use the classes re-export the schema's own.
-    from hybrid_systems.control.compliance_systems import AdmittanceController
-    from hybrid_systems.environments.peg_in_hole import PegInHole
-    assert AdmittanceController is cfg.AdmittanceController and PegInHole is cfg.PegInHole
 
 
 def test_every_problem_of_an_assembly_scenario_at_once_with_dotted_paths():

@@ -14,11 +14,12 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.primitives import LogVectorOutput
 
 from hybrid_systems.arm import YUMI_HOME_Q
+from hybrid_systems.config import AssemblyTask
 from hybrid_systems.control import assembly_task as at
 from hybrid_systems.errors import ConfigError
 
 ENTRANCE = np.array([0.4, -0.2, 0.1])
-CFG = at.AssemblyTask()
+CFG = AssemblyTask()
 
 
 def step(state, t, tip, force_z=0.0, lateral=0.0):
@@ -115,7 +116,7 @@ def test_reference_per_phase():
 
 
 def test_spiral_by_hand():
-    cfg = at.AssemblyTask(spiral_after_s=0.5, spiral_pitch_m=0.001, spiral_speed_m_per_s=0.005)
+    cfg = AssemblyTask(spiral_after_s=0.5, spiral_pitch_m=0.001, spiral_speed_m_per_s=0.005)
     assert at.spiral_offset(0.4, cfg) is None
     off, vel = at.spiral_offset(0.5, cfg)
     np.testing.assert_array_equal(off, [0.0, 0.0])
@@ -132,7 +133,7 @@ def test_spiral_by_hand():
 
 
 def test_spiral_search_in_the_contact_phase():
-    cfg = at.AssemblyTask(spiral_after_s=0.5, spiral_max_radius_m=0.002, contact_timeout_s=30.0)
+    cfg = AssemblyTask(spiral_after_s=0.5, spiral_max_radius_m=0.002, contact_timeout_s=30.0)
     rows = at.validate_task(cfg)
     s = at.assembly_transition(at.initial_task_state(), time_s=1.0, tip_position_W=above(0.0),
                                force_W=[0, 0, 0, 0, 0, -2.0], entrance_W=ENTRANCE, config=cfg)
@@ -162,7 +163,7 @@ def test_spiral_search_in_the_contact_phase():
                                           ("compliant_directions", ["w"]),
                                           ("spiral_after_s", -1.0), ("spiral_pitch_m", 0.0)])
 def test_bad_task_config(field, value):
-    cfg = at.AssemblyTask()
+    cfg = AssemblyTask()
     setattr(cfg, field, value)
     with pytest.raises(ConfigError, match=f"task.{field}"):
         at.validate_task(cfg)
@@ -239,7 +240,7 @@ def run_assembly(env_config, controller_config, task_config, *, duration_s, log_
 
 def _designed_admittance(k_contact, period_s, ratio=0.3):
     from hybrid_systems.control.compliance_laws import design_admittance_damping
-    from hybrid_systems.control.compliance_systems import AdmittanceController
+    from hybrid_systems.config import AdmittanceController
     B = design_admittance_damping(mass_kg=1.0, env_stiffness_N_per_m=k_contact,
                                   time_constant_s=0.03, damping_ratio=ratio, period_s=period_s)
     return AdmittanceController(period_s=period_s, damping_N_s_per_m=[B, B, B],
@@ -247,11 +248,11 @@ def _designed_admittance(k_contact, period_s, ratio=0.3):
 
 
 def test_chamfer_guides_an_offset_peg_in_and_the_task_ends_done():
-    from hybrid_systems.environments.peg_in_hole import PegInHole
+    from hybrid_systems.config import PegInHole
     env_cfg = PegInHole(clearance_m=3e-4, hole_depth_m=0.010, chamfer_width_m=0.002,
                         lateral_offset_m=[0.001, 0.0], gap_m=0.004)
     ctrl, B = _designed_admittance(env_cfg.contact_stiffness_N_per_m, 0.004)
-    task = at.AssemblyTask(period_s=0.004, target_depth_m=0.006, insertion_force_N=5.0,
+    task = AssemblyTask(period_s=0.004, target_depth_m=0.006, insertion_force_N=5.0,
                            entry_depth_m=0.0025, time_limit_s=6.0)
     frame, out = run_assembly(env_cfg, ctrl, task, duration_s=4.0)
     final = out["task"].task_state(out["root"])
@@ -262,7 +263,8 @@ def test_chamfer_guides_an_offset_peg_in_and_the_task_ends_done():
     # The peg followed the real hole: 1 mm off the nominal axis (within the clearance).
     assert out["lateral"][-1][0] == pytest.approx(0.001, abs=0.5 * env_cfg.clearance_m + 5e-5)
     # And the metrics agree: a success, reached after the contact on the chamfer.
-    from hybrid_systems.assembly_metrics import AssemblyMetricsConfig, assembly_metrics, bore_geometry
+    from hybrid_systems.config import AssemblyMetricsConfig
+    from hybrid_systems.assembly_metrics import assembly_metrics, bore_geometry
     m = assembly_metrics(frame, AssemblyMetricsConfig(target_depth_m=0.006, time_limit_s=6.0),
                          bore=bore_geometry(env_cfg))
     assert m["success"], m["reason"]
@@ -271,12 +273,13 @@ def test_chamfer_guides_an_offset_peg_in_and_the_task_ends_done():
 
 
 def test_a_peg_beyond_the_chamfer_misses_and_the_task_ends_jammed():
-    from hybrid_systems.assembly_metrics import AssemblyMetricsConfig, assembly_metrics, bore_geometry
-    from hybrid_systems.environments.peg_in_hole import PegInHole
+    from hybrid_systems.config import AssemblyMetricsConfig
+    from hybrid_systems.assembly_metrics import assembly_metrics, bore_geometry
+    from hybrid_systems.config import PegInHole
     env_cfg = PegInHole(clearance_m=3e-4, hole_depth_m=0.010, chamfer_width_m=0.002,
                         lateral_offset_m=[0.0, 0.0035], gap_m=0.002)
     ctrl, _ = _designed_admittance(env_cfg.contact_stiffness_N_per_m, 0.004)
-    task = at.AssemblyTask(period_s=0.004, target_depth_m=0.006, contact_timeout_s=1.0,
+    task = AssemblyTask(period_s=0.004, target_depth_m=0.006, contact_timeout_s=1.0,
                            time_limit_s=6.0)
     frame, out = run_assembly(env_cfg, ctrl, task, duration_s=2.5)
     final = out["task"].task_state(out["root"])
@@ -299,7 +302,7 @@ def study_controllers():
     """The three controllers with gains designed for 1e5 N/m at Ts = 4 ms, ratio 0.3."""
     from hybrid_systems.analysis.design import discrete_damping_for_ratio_1d
     from hybrid_systems.config import ModifiedHybridController
-    from hybrid_systems.control.compliance_systems import ImpedanceController
+    from hybrid_systems.config import ImpedanceController
     admittance, _ = _designed_admittance(1e5, STUDY_PERIOD_S)
     D = discrete_damping_for_ratio_1d(1e5, 0.03, 0.3, 0.0, STUDY_PERIOD_S)
     return {
@@ -317,11 +320,12 @@ def study_controllers():
 
 
 def study_run(controller, offset_m, *, clearance_m=3e-4, compliant=("x", "y")):
-    from hybrid_systems.assembly_metrics import AssemblyMetricsConfig, assembly_metrics, bore_geometry
-    from hybrid_systems.environments.peg_in_hole import PegInHole
+    from hybrid_systems.config import AssemblyMetricsConfig
+    from hybrid_systems.assembly_metrics import assembly_metrics, bore_geometry
+    from hybrid_systems.config import PegInHole
     env_cfg = PegInHole(clearance_m=clearance_m, hole_depth_m=0.010, chamfer_width_m=0.002,
                         lateral_offset_m=[offset_m, 0.0], gap_m=0.004)
-    task = at.AssemblyTask(period_s=STUDY_PERIOD_S, target_depth_m=0.006, time_limit_s=6.0,
+    task = AssemblyTask(period_s=STUDY_PERIOD_S, target_depth_m=0.006, time_limit_s=6.0,
                            entry_depth_m=0.0025, contact_timeout_s=2.0,
                            compliant_directions=list(compliant))
     frame, out = run_assembly(env_cfg, study_controllers()[controller], task, duration_s=5.0)
@@ -363,10 +367,11 @@ def test_study_modified_scheme_pushes_the_peg_into_the_wall_unless_all_rows_are_
 
 def test_sequencer_outputs_the_tcp_pose_of_the_tip_reference_and_latches_per_sample():
     from test_peg_in_hole import build
-    from hybrid_systems.environments.peg_in_hole import PEG_TIP_FRAME_NAME, PegInHole
+    from hybrid_systems.environments.peg_in_hole import PEG_TIP_FRAME_NAME
+    from hybrid_systems.config import PegInHole
     rig = build(PegInHole(peg_tip_offset_m=0.012, gap_m=0.005))
     plant, env = rig["plant"], rig["env"]
-    cfg = at.AssemblyTask()
+    cfg = AssemblyTask()
     seq = at.AssemblyTaskSequencer(plant, cfg, entrance_W=env.X_WN.translation(), q0=YUMI_HOME_Q,
                                    model_instance=rig["instance"], tip_frame=PEG_TIP_FRAME_NAME)
     ports = ([seq.get_input_port(i).get_name() for i in range(seq.num_input_ports())],
@@ -404,12 +409,13 @@ def test_sequencer_outputs_the_tcp_pose_of_the_tip_reference_and_latches_per_sam
 def test_spiral_search_finds_a_hole_beyond_the_chamfer():
     """2.5 mm off (beyond the chamfer's 2.15 mm reach, where direct insertion misses):
     the spiral (1 mm pitch, 5 mm/s) starts 0.3 s after contact and the peg drops in."""
-    from hybrid_systems.assembly_metrics import AssemblyMetricsConfig, assembly_metrics, bore_geometry
-    from hybrid_systems.environments.peg_in_hole import PegInHole
+    from hybrid_systems.config import AssemblyMetricsConfig
+    from hybrid_systems.assembly_metrics import assembly_metrics, bore_geometry
+    from hybrid_systems.config import PegInHole
     env_cfg = PegInHole(clearance_m=3e-4, hole_depth_m=0.010, chamfer_width_m=0.002,
                         lateral_offset_m=[0.0025, 0.0], gap_m=0.004)
     ctrl, _ = _designed_admittance(env_cfg.contact_stiffness_N_per_m, 0.004)
-    task = at.AssemblyTask(period_s=0.004, target_depth_m=0.006, spiral_after_s=0.3,
+    task = AssemblyTask(period_s=0.004, target_depth_m=0.006, spiral_after_s=0.3,
                            contact_timeout_s=4.0, time_limit_s=8.0)
     frame, out = run_assembly(env_cfg, ctrl, task, duration_s=5.0)
     final = out["task"].task_state(out["root"])

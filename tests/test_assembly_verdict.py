@@ -15,7 +15,9 @@ import pytest
 
 from hybrid_systems.resolve import resolve_scenario
 from hybrid_systems.runner import run_scenario
-from hybrid_systems.scenario import ScenarioError, load_scenario, validate_scenario
+from hybrid_systems.errors import ScenarioError
+from hybrid_systems.scenario import load_scenario
+from hybrid_systems.validation import validate_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 PEG = ROOT / "scenarios" / "assembly_peg_in_hole.yaml"

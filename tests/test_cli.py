@@ -95,7 +95,7 @@ def test_bad_scenario_gives_a_short_message_and_no_traceback(tmp_path):
 
 
 def _shipped_scenarios():
-    from hybrid_systems.scenario import list_scenarios
+    from hybrid_systems.scenario_file import list_scenarios
     for path in sorted(SCENARIOS.glob("*.yaml")):
         for name, _ in list_scenarios(path):
             yield path, name

@@ -28,21 +28,21 @@ J_HAND_PINV = np.array([[2.0, -1.0], [1.0, 1.0], [-1.0, 2.0]]) / 3.0
 
 
 def test_pinv_of_hand_matrix():
-    np.testing.assert_allclose(laws.damped_pinv(J_HAND), J_HAND_PINV, atol=1e-15)
+    np.testing.assert_allclose(pinv.damped_pinv(J_HAND), J_HAND_PINV, atol=1e-15)
     # Second method: numpy's pinv (only in the test).
-    np.testing.assert_allclose(laws.damped_pinv(J_HAND), np.linalg.pinv(J_HAND), atol=1e-14)
+    np.testing.assert_allclose(pinv.damped_pinv(J_HAND), np.linalg.pinv(J_HAND), atol=1e-14)
 
 
 def test_selected_pinv_by_hand():
     # S = diag(1, 0): S J = [[1, 1, 0], [0, 0, 0]]; (S J)^+ = [[1/2, 0], [1/2, 0], [0, 0]]
     # (the row's pinv is r^T / |r|^2), while the classical J^+ S = [[2/3, 0], [1/3, 0], [-1/3, 0]].
-    SJ_pinv = laws.selected_pinv(J_HAND, [1.0, 0.0])
+    SJ_pinv = pinv.selected_pinv(J_HAND, [1.0, 0.0])
     np.testing.assert_allclose(SJ_pinv, [[0.5, 0.0], [0.5, 0.0], [0.0, 0.0]], atol=1e-15)
     np.testing.assert_allclose(laws.classical_force_projection(J_HAND, [1.0, 0.0]),
                                [[2 / 3, 0.0], [1 / 3, 0.0], [-1 / 3, 0.0]], atol=1e-15)
     # S is given by its diagonal only (there is no rotated task frame).
     with pytest.raises(DimensionError, match=r"\(2,\)"):
-        laws.selected_pinv(J_HAND, np.diag([1.0, 0.0]))
+        pinv.selected_pinv(J_HAND, np.diag([1.0, 0.0]))
 
 
 def test_modified_law_by_hand():
@@ -141,7 +141,7 @@ def test_selected_pinv_identity_after_eq_23():
     rng = np.random.default_rng(RNG_SEED + 2)
     for _ in range(200):
         J, s = _random_case(rng)
-        SJp = laws.selected_pinv(J, s)
+        SJp = pinv.selected_pinv(J, s)
         np.testing.assert_allclose(SJp @ J, SJp @ (np.diag(s) @ J), atol=1e-12)
 
 
@@ -151,7 +151,7 @@ def test_projection_properties():
     for _ in range(200):
         J, s = _random_case(rng)
         sp = 1.0 - s
-        Pm = laws.selected_pinv(J, sp) @ (np.diag(sp) @ J)
+        Pm = pinv.selected_pinv(J, sp) @ (np.diag(sp) @ J)
         np.testing.assert_allclose(Pm @ Pm, Pm, atol=1e-11)
         np.testing.assert_allclose(Pm, Pm.T, atol=1e-12)
         N = laws.null_space_projector(J)
@@ -229,7 +229,7 @@ def test_damped_pinv_ramp_and_bound():
     for smallest in (1.0, 1e-2, 1e-4, 0.0):
         sigma = np.array([1.0, 0.5, smallest])
         A = U @ np.diag(sigma) @ V[:3]
-        result = laws.damped_pinv_svd(A, lam0, w0)
+        result = pinv.damped_pinv_svd(A, lam0, w0)
         w = float(np.prod(sigma))
         lam = lam0 * (1 - w / w0) if w < w0 else 0.0
         assert result.manipulability == pytest.approx(w, abs=1e-15)
@@ -240,7 +240,7 @@ def test_damped_pinv_ramp_and_bound():
         if lam > 0:
             assert np.linalg.norm(result.pinv, 2) <= 1 / (2 * lam) + 1e-12
     # Continuity at the threshold: lambda -> 0 as w -> w0.
-    assert laws.nakamura_hanafusa_damping(w0 * (1 - 1e-9), lam0, w0) < 1e-9 * lam0 * 1.01
+    assert pinv.nakamura_hanafusa_damping(w0 * (1 - 1e-9), lam0, w0) < 1e-9 * lam0 * 1.01
 
 
 # --------------------------------------------------------------------------
@@ -450,7 +450,7 @@ def test_damped_pinv_bounded_near_real_yumi_singularity():
     for _ in range(20):
         dq = rng.standard_normal(7)
         J = jacobian(YUMI_ELBOW_SINGULAR_Q + 1e-3 * dq / np.linalg.norm(dq))
-        result = laws.damped_pinv_svd(J, cfg.damping, cfg.manipulability_threshold)
+        result = pinv.damped_pinv_svd(J, cfg.damping, cfg.manipulability_threshold)
         assert np.all(np.isfinite(result.pinv))
         assert result.damping > 0.5 * cfg.damping  # deep inside the ramp
         assert np.linalg.norm(result.pinv, 2) <= 1.0 / (2.0 * result.damping) + 1e-9
@@ -523,9 +523,3 @@ def test_cholesky_route_falls_back_to_the_svd_when_damped_or_ill_conditioned():
                                rtol=1e-9)
     # One row: the closed form, never Cholesky.
     assert isinstance(pinv._fast_factors(J_all[0][:1], 0.0, 0.0), tuple)
-
-
-def test_laws_re_export_the_pinv_numerics():
-    for name in pinv.__all__:
-        assert getattr(laws, name) is getattr(pinv, name), name
-        assert name in laws.__all__, name

@@ -30,10 +30,12 @@ from hybrid_systems.config import (CartesianApproach, ClassicalHybridController,
                                    JointLimitNullSpace, ModifiedHybridController,
                                    PostureNullSpace, default_plant_config)
 from hybrid_systems.control import laws
-from hybrid_systems.control.systems import (AddHybridController, CartesianApproachReference,
-                                            ConnectHybridController, ContactSwitch,
-                                            HybridForceMotionController,
-                                            pose_vector_from_transform)
+from hybrid_systems.control.systems import (
+    AddHybridController, ConnectHybridController, HybridForceMotionController,
+)
+from hybrid_systems.control.switch_reference import (
+    CartesianApproachReference, ContactSwitch, pose_vector_from_transform,
+)
 from hybrid_systems.errors import ConfigError, DimensionError
 from hybrid_systems.sensing import AddWristForceTorqueSensor
 from hybrid_systems.velocity_loop import AddVelocityControlledArm, ConfigureArmServos

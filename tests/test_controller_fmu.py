@@ -326,7 +326,7 @@ def test_fmu_contact_switch_equals_python_transition():
 
 def test_fmu_refuses_a_step_that_neither_is_nor_divides_one_sample(yumi):
     controller = _controller(yumi, cfg.ModifiedHybridController())
-    from hybrid_systems.environments.fmi_instance import FmuStepError
+    from hybrid_systems.environments.fmi_description import FmuStepError
     with _fmu(controller_parameters(controller)) as fmu:
         with pytest.raises(FmuStepError, match="sample_period"):
             fmu.step(0.03)

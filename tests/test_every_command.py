@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from hybrid_systems.cli import EXIT_BAD_INPUT, EXIT_OK, main
-from hybrid_systems.scenario import list_scenarios
+from hybrid_systems.scenario_file import list_scenarios
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO_FILES = sorted((ROOT / "scenarios").glob("*.yaml"))

@@ -13,17 +13,9 @@ import pytest
 from hybrid_systems.config import FmuEnvironment as FmuConfig
 from hybrid_systems.config import FmuParameter, GuidedSpring, Wall
 from hybrid_systems.environments import fmi_instance
-from hybrid_systems.environments.fmi_instance import (
-    FmuDescription,
-    FmuError,
-    FmuLoadError,
-    FmuParameterInfo,
-    FmuUnitError,
-    FmuVariableError,
-    check_fmu_environment,
-    default_stiffness_parameters,
-    fmu_parameters,
-    fmu_stiffness,
+from hybrid_systems.environments.fmi_description import (
+    FmuDescription, FmuError, FmuLoadError, FmuParameterInfo, FmuUnitError, FmuVariableError,
+    check_fmu_environment, default_stiffness_parameters, fmu_parameters, fmu_stiffness,
 )
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.fmu_build import ensure_fmus, fmu_path
@@ -64,7 +56,7 @@ def _vendor_wall(tmp_path, version=2):
 
 
 @pytest.mark.parametrize("module, names", [
-    ("fmi_instance", "m.FmuInstance and m.check_fmu_environment"),
+    ("fmi_instance", "m.FmuInstance"),
     ("fmi_description", "m.FmuDescription and m.check_fmu_environment and "
                         "'hybrid_systems.environments.fmi_instance' not in sys.modules"),
 ], ids=["fmi_instance", "fmi_description"])
@@ -76,23 +68,6 @@ def test_the_module_does_not_import_pydrake(module, names):
                          env={"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"})
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "False"
-
-
-def test_fmi_instance_re_exports_the_description_names():
-    from hybrid_systems.environments import fmi_description
-    for name in fmi_description.__all__:
-        assert name in fmi_instance.__all__, name
-        assert getattr(fmi_instance, name) is getattr(fmi_description, name), name
-
-
-def test_fmu_module_re_exports_the_moved_names():
-    from hybrid_systems.environments import fmu
-    for name in ("FmuError", "FmuLoadError", "FmuVariableError", "FmuUnitError",
-                 "FmuStepError", "FmuStateError", "FmuInstance", "fmu_parameters",
-                 "fmu_stiffness", "check_fmu_environment"):
-        assert getattr(fmu, name) is getattr(fmi_instance, name)
-    from hybrid_systems.paths import resolve_fmu_path
-    assert fmu.resolve_fmu_path is resolve_fmu_path
 
 
 @pytest.mark.parametrize("version", (2, 3))

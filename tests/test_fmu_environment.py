@@ -22,18 +22,12 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from hybrid_systems.config import FmuEnvironment as FmuConfig
 from hybrid_systems.config import FmuParameter, GuidedSpring
-from hybrid_systems.environments.fmu import (
-    AddFmuEnvironment,
-    FmuEnvironment,
-    FmuInstance,
-    FmuLoadError,
-    FmuStateError,
-    FmuStepError,
-    FmuUnitError,
-    FmuVariableError,
-    TcpPointKinematics,
-    resolve_fmu_path,
+from hybrid_systems.environments.fmu import AddFmuEnvironment, FmuEnvironment, TcpPointKinematics
+from hybrid_systems.environments.fmi_instance import FmuInstance
+from hybrid_systems.environments.fmi_description import (
+    FmuLoadError, FmuStateError, FmuStepError, FmuUnitError, FmuVariableError,
 )
+from hybrid_systems.paths import resolve_fmu_path
 from hybrid_systems.environments.native import AddGuidedSpring
 from hybrid_systems.errors import ConfigError, SimulationError
 from hybrid_systems.fmu_build import build_fmu, ensure_fmus, fmu_path

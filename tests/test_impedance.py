@@ -17,8 +17,8 @@ from test_admittance import _finalized_yumi, contact_experiment, run_yumi
 from hybrid_systems.analysis import design as hybrid_design
 from hybrid_systems.control import compliance_laws as cl
 from hybrid_systems.control import laws
-from hybrid_systems.control.compliance_systems import (ImpedanceController,
-                                                       ImpedanceVelocityController)
+from hybrid_systems.config import ImpedanceController
+from hybrid_systems.control.compliance_systems import ImpedanceVelocityController
 from hybrid_systems.errors import ConfigError
 
 T_VR, TS, K_E = 0.03, 0.04, 1000.0

@@ -17,7 +17,9 @@ import pytest
 
 from hybrid_systems.analysis.instability import instability_cases
 from hybrid_systems.analysis.simulated import free_motion_growth, predicted_free_motion
-from hybrid_systems.scenario import PlanarArm, list_scenarios, load_scenario
+from hybrid_systems.config import PlanarArm
+from hybrid_systems.scenario_file import list_scenarios
+from hybrid_systems.scenario import load_scenario
 from hybrid_systems.resolve import robot_plant
 from hybrid_systems.velocity_loop import joint_inertia_diagonal
 

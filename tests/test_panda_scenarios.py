@@ -15,7 +15,9 @@ from hybrid_systems.analysis import kinematics as hand
 from hybrid_systems.analysis.full_loop import design_full_loop_damping, full_loop
 from hybrid_systems.resolve import (num_joints, resolve_scenario, robot_kinematics,
                                     robot_mass_matrices)
-from hybrid_systems.scenario import ScenarioError, dump_scenario, load_scenario, validate_scenario
+from hybrid_systems.errors import ScenarioError
+from hybrid_systems.scenario import dump_scenario, load_scenario
+from hybrid_systems.validation import validate_scenario
 from hybrid_systems.serial_arm import PANDA_HOME_Q, PANDA_MODEL_PATH, SerialArmError
 
 ROOT = Path(__file__).resolve().parents[1]

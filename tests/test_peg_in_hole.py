@@ -20,10 +20,13 @@ from pydrake.systems.primitives import LogVectorOutput
 from hybrid_systems.arm import TCP_FRAME_NAME, YUMI_HOME_Q, add_yumi_right_arm
 from hybrid_systems.config import (CartesianApproach, FtSensorConfig, IdealVelocityLoop,
                                    default_plant_config)
-from hybrid_systems.control.compliance_systems import AddCompliantController, AdmittanceController
+from hybrid_systems.control.compliance_systems import AddCompliantController
+from hybrid_systems.config import AdmittanceController
 from hybrid_systems.control.systems import ConnectHybridController
-from hybrid_systems.environments.peg_in_hole import (PegInHole, AddPegInHole, hole_box_layout,
-                                                     PEG_TIP_FRAME_NAME)
+from hybrid_systems.config import PegInHole
+from hybrid_systems.environments.peg_in_hole import (
+    AddPegInHole, hole_box_layout, PEG_TIP_FRAME_NAME,
+)
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.sensing import AddWristForceTorqueSensor
 from hybrid_systems.velocity_loop import AddVelocityControlledArm, ConfigureArmServos

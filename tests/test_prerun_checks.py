@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from hybrid_systems.analysis.compliant_rows import row_stability
-from hybrid_systems.scenario import ScenarioError, load_scenario
+from hybrid_systems.errors import ScenarioError
+from hybrid_systems.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 PEG = ROOT / "scenarios" / "assembly_peg_in_hole.yaml"

@@ -12,7 +12,8 @@ from hybrid_systems.analysis.design import design_force_damping
 from hybrid_systems.analysis.kinematics import tcp_jacobian
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.resolve import ResolvedScenario, resolve_scenario
-from hybrid_systems.scenario import ScenarioError, dump_scenario, load_scenario
+from hybrid_systems.errors import ScenarioError
+from hybrid_systems.scenario import dump_scenario, load_scenario
 from hybrid_systems.station import MakeHybridStation
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"

@@ -7,8 +7,10 @@ from pathlib import Path
 import pytest
 
 from hybrid_systems import config as cfg
-from hybrid_systems.scenario import (Scenario, ScenarioError, dump_scenario, list_scenarios,
-                                     load_scenario)
+from hybrid_systems.config import Scenario
+from hybrid_systems.errors import ScenarioError
+from hybrid_systems.scenario import dump_scenario, load_scenario
+from hybrid_systems.scenario_file import list_scenarios
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = REPO / "scenarios"

@@ -10,7 +10,8 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from hybrid_systems import config as cfg
-from hybrid_systems.scenario import Scenario, load_scenario
+from hybrid_systems.config import Scenario
+from hybrid_systems.scenario import load_scenario
 from hybrid_systems.station import MakeHybridStation, exported_port_names
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
@@ -78,7 +79,7 @@ def test_open_loop_station_takes_an_integrators_command():
 
 
 def test_a_scenario_built_in_code_is_validated():
-    from hybrid_systems.scenario import ScenarioError
+    from hybrid_systems.errors import ScenarioError
     bad = Scenario(controller=cfg.ModifiedHybridController(damping_N_s_per_m=[40.0, 40.0, 0.0]))
     with pytest.raises(ScenarioError, match=r"controller.damping_N_s_per_m\[2\]: must be > 0"):
         MakeHybridStation(bad)

@@ -139,7 +139,7 @@ def scenario_rows(scenario, *, time_constants_s=None, position_gain_per_s=None,
     force rows are the contact switch's (or the task's z, compliant x / y and its
     other compliant directions); K_P the controller's or T_VR^-1 / 4. [] for a
     controller kind without virtual dynamics."""
-    from hybrid_systems.control.laws import default_position_gain_per_s
+    from hybrid_systems.control.defaults import default_position_gain_per_s
     from hybrid_systems.resolve import controller_variant, force_directions
     kind = controller_variant(scenario.controller)
     if kind not in COMPLIANT_ROWS_OUTSIDE_FORCE:

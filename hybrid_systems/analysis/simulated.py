@@ -41,7 +41,7 @@ from hybrid_systems.analysis.linearization import (
     sampled_free_motion_matrix,
     selection_vector,
 )
-from hybrid_systems.control.laws import default_position_gain_per_s
+from hybrid_systems.control.defaults import default_position_gain_per_s
 from hybrid_systems.errors import ConfigError, DimensionError, SimulationError
 from hybrid_systems.resolve import robot_kinematics, robot_mass_matrices
 from hybrid_systems.runner import signals_frame
@@ -82,7 +82,7 @@ def require_fixed_selection_free_motion(scenario, purpose):
 
 
 def _is_planar(scenario):
-    from hybrid_systems.scenario import PlanarArm
+    from hybrid_systems.config import PlanarArm
     return isinstance(scenario.robot, PlanarArm)
 
 

@@ -55,8 +55,7 @@ and time only (no direct feedthrough), so a transition detected at sample k
 reaches the controller at sample k + 1.
 """
 
-from dataclasses import dataclass, field, replace
-from typing import Optional
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -65,10 +64,9 @@ from pydrake.systems.framework import LeafSystem
 from hybrid_systems.config import DIRECTION_NAMES
 from hybrid_systems.control import laws
 from hybrid_systems.errors import ConfigError, DimensionError
-from hybrid_systems.config import AssemblyTask  # noqa: F401  (re-exported: the schema owns it)
+from hybrid_systems.config import AssemblyTask
 
 __all__ = [
-    "AssemblyTask",
     "APPROACH",
     "CONTACT",
     "INSERT",

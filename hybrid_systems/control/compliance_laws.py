@@ -49,7 +49,8 @@ import numpy as np
 from scipy.linalg import expm
 from scipy.optimize import brentq
 
-from hybrid_systems.control import laws
+from hybrid_systems.control import pinv
+from hybrid_systems.control.defaults import default_position_gain_per_s
 from hybrid_systems.errors import ConfigError, DimensionError
 
 __all__ = [
@@ -188,14 +189,14 @@ def admittance_update(offset, rate, pose_error, force_error, modes, discretizati
 
 def _pinv_factors(J, pinv_damping, manipulability_threshold):
     # The hot-path factorization of the hybrid laws (Cholesky when exact and safe, else SVD).
-    return laws._fast_factors(J, pinv_damping, manipulability_threshold)
+    return pinv._fast_factors(J, pinv_damping, manipulability_threshold)
 
 
 def _null_space_term(J, factors, zeta):
     zeta = np.asarray(zeta, float)
     if zeta.shape != (J.shape[1],):
         raise DimensionError(f"null_space_vector must have shape ({J.shape[1]},); got {zeta.shape}")
-    return zeta - laws._pinv_apply(factors, J @ zeta)
+    return zeta - pinv._pinv_apply(factors, J @ zeta)
 
 
 def admittance_velocity_command(*, jacobian, pose_error, offset, rate, modes, position_gain,
@@ -230,7 +231,7 @@ def admittance_velocity_command(*, jacobian, pose_error, offset, rate, modes, po
     if reference_velocity is not None:
         v = v + np.where(modes == ROW_FORCE, 0.0, np.asarray(reference_velocity, float))
     factors = _pinv_factors(J, pinv_damping, manipulability_threshold)
-    q_r = kp * laws._pinv_apply(factors, c) + laws._pinv_apply(factors, v)
+    q_r = kp * pinv._pinv_apply(factors, c) + pinv._pinv_apply(factors, v)
     if null_space_vector is not None:
         q_r = q_r + _null_space_term(J, factors, null_space_vector)
     return q_r
@@ -287,7 +288,7 @@ def impedance_velocity_command(*, jacobian, pose_error, force_measured, force_de
         u = xdot + T[0] * accel
     else:
         u = xdot + np.linalg.solve(cartesian_lag_matrix(J, T), accel)
-    q_r = laws._pinv_apply(factors, u)
+    q_r = pinv._pinv_apply(factors, u)
     if null_space_vector is not None:
         q_r = q_r + _null_space_term(J, factors, null_space_vector)
     return q_r
@@ -530,7 +531,7 @@ def design_admittance_damping(*, mass_kg, env_stiffness_N_per_m, time_constant_s
                           allowed=["force", "compliant"])
     if not damping_ratio > 0:
         raise ConfigError("must be > 0", field="damping_ratio", value=damping_ratio)
-    k = (float(laws.default_position_gain_per_s(time_constant_s)) if position_gain_per_s is None
+    k = (float(default_position_gain_per_s(time_constant_s)) if position_gain_per_s is None
          else position_gain_per_s)
 
     def ratio_of_B(B):

@@ -26,16 +26,11 @@ from hybrid_systems.control import compliance_laws as cl
 from hybrid_systems.control import laws
 from hybrid_systems.control.systems import TaskVelocityControllerBase, _spatial_values
 from hybrid_systems.errors import ConfigError
-from hybrid_systems.config import (  # noqa: F401  (re-exported: the schema owns them)
-    AdmittanceController,
-    CompliantControllerBase,
-    ImpedanceController,
+from hybrid_systems.config import (
+    AdmittanceController, CompliantControllerBase, ImpedanceController,
 )
 
 __all__ = [
-    "CompliantControllerBase",
-    "AdmittanceController",
-    "ImpedanceController",
     "AdmittanceVelocityController",
     "ImpedanceVelocityController",
     "MakeCompliantController",

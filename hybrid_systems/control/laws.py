@@ -27,19 +27,9 @@ import math
 import numpy as np
 
 from hybrid_systems.config import DIRECTION_NAMES
-from hybrid_systems.control.defaults import default_position_gain_per_s  # noqa: F401 (re-exported)
 from hybrid_systems.control.pinv import (
-    PseudoInverse,
-    _as_matrix,
-    _CholeskyFactors,
-    _fast_factors,
-    _pinv_apply,
-    _row_space_projection_from_split,
-    _split_rows,
-    damped_pinv,
-    damped_pinv_svd,
-    nakamura_hanafusa_damping,
-    selected_pinv,
+    _as_matrix, _CholeskyFactors, _fast_factors, _pinv_apply, _row_space_projection_from_split,
+    _split_rows, damped_pinv,
 )
 from hybrid_systems.errors import ConfigError, DimensionError
 
@@ -49,11 +39,6 @@ __all__ = [
     "direction_indices",
     "selection_matrix",
     "selection_complement",
-    "PseudoInverse",
-    "damped_pinv",
-    "damped_pinv_svd",
-    "nakamura_hanafusa_damping",
-    "selected_pinv",
     "null_space_projector",
     "classical_position_projection",
     "classical_force_projection",

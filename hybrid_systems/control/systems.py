@@ -32,18 +32,17 @@ from hybrid_systems.config import (
     PostureNullSpace,
 )
 from hybrid_systems.control import laws
-from hybrid_systems.control.switch_reference import (  # noqa: F401 (re-exported)
-    CartesianApproachReference, ContactSwitch, _check_positive, pose_vector_from_transform)
+from hybrid_systems.control.defaults import default_position_gain_per_s
+from hybrid_systems.control.switch_reference import (
+    CartesianApproachReference, ContactSwitch, _check_positive,
+)
 from hybrid_systems.errors import ConfigError, DimensionError
 
 __all__ = [
     "HybridForceMotionController",
-    "ContactSwitch",
-    "CartesianApproachReference",
     "HybridControllerSystems",
     "AddHybridController",
     "ConnectHybridController",
-    "pose_vector_from_transform",
 ]
 
 
@@ -175,7 +174,7 @@ class TaskVelocityControllerBase(LeafSystem):
                 raise ConfigError("position_gain_per_s is None (K_P = T_VR^-1/4) but no "
                                   "time_constants_s were given", field="controller.position_gain_per_s",
                                   value=None, allowed=f"{n} gains > 0, or pass time_constants_s")
-            self._kp = laws.default_position_gain_per_s(time_constants_s)
+            self._kp = default_position_gain_per_s(time_constants_s)
         else:
             self._kp = laws.validate_gain_vector(config.position_gain_per_s,
                                                  name="controller.position_gain_per_s", size=n)

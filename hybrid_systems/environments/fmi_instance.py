@@ -21,42 +21,14 @@ import tempfile
 from collections import deque
 from pathlib import Path
 
-from hybrid_systems.environments.fmi_description import (  # noqa: F401 (re-exported)
-    _INTEGER_TYPES,
-    _REAL_TYPES,
-    DEFAULT_STIFFNESS_PARAMETERS,
-    PARAMETER_CAUSALITIES,
-    FmuDescription,
-    FmuError,
-    FmuLoadError,
-    FmuParameterInfo,
-    FmuStateError,
-    FmuStepError,
-    FmuUnitError,
-    FmuVariableError,
-    check_fmu_environment,
-    default_stiffness_parameters,
-    fmu_parameters,
-    fmu_stiffness,
+from hybrid_systems.environments.fmi_description import (
+    _INTEGER_TYPES, _REAL_TYPES, FmuDescription, FmuError, FmuLoadError, FmuStateError,
+    FmuStepError, FmuVariableError,
 )
 from hybrid_systems.errors import DimensionError
 
 __all__ = [
-    "FmuError",
-    "FmuLoadError",
-    "FmuVariableError",
-    "FmuUnitError",
-    "FmuStepError",
-    "FmuStateError",
-    "FmuParameterInfo",
-    "FmuDescription",
     "FmuInstance",
-    "PARAMETER_CAUSALITIES",
-    "DEFAULT_STIFFNESS_PARAMETERS",
-    "default_stiffness_parameters",
-    "fmu_parameters",
-    "fmu_stiffness",
-    "check_fmu_environment",
 ]
 
 _FMI_OK, _FMI_WARNING, _FMI_DISCARD, _FMI_ERROR, _FMI_FATAL = range(5)

@@ -35,45 +35,15 @@ from pydrake.systems.framework import LeafSystem
 
 from hybrid_systems.arm import TCP_FRAME_NAME
 from hybrid_systems.config import FmuEnvironment as FmuEnvironmentConfig
-from hybrid_systems.environments.fmi_description import (  # noqa: F401 (re-exported)
-    DEFAULT_STIFFNESS_PARAMETERS,
-    FmuDescription,
-    FmuError,
-    FmuLoadError,
-    FmuParameterInfo,
-    FmuStateError,
-    FmuStepError,
-    FmuUnitError,
-    FmuVariableError,
-    check_fmu_environment,
-    default_stiffness_parameters,
-    fmu_parameters,
-    fmu_stiffness,
-)
+from hybrid_systems.environments.fmi_description import FmuStateError
 from hybrid_systems.environments.fmi_instance import _FMI_WARNING, FmuInstance
 from hybrid_systems.errors import ConfigError, DimensionError
-from hybrid_systems.paths import FmuPathError, resolve_fmu_path
+from hybrid_systems.paths import resolve_fmu_path
 
 __all__ = [
-    "FmuError",
-    "FmuLoadError",
-    "FmuVariableError",
-    "FmuUnitError",
-    "FmuStepError",
-    "FmuStateError",
-    "FmuPathError",
-    "FmuParameterInfo",
-    "FmuDescription",
-    "FmuInstance",
-    "fmu_parameters",
-    "fmu_stiffness",
-    "DEFAULT_STIFFNESS_PARAMETERS",
-    "default_stiffness_parameters",
-    "check_fmu_environment",
     "FmuEnvironment",
     "TcpPointKinematics",
     "AddFmuEnvironment",
-    "resolve_fmu_path",
 ]
 
 

@@ -43,7 +43,7 @@ Contact (``contact_model``):
   The plant's contact model is set to ``hydroelastic_with_fallback``.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
@@ -56,7 +56,7 @@ from pydrake.geometry import (
     ProximityProperties,
     Role,
 )
-from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import ContactModel, CoulombFriction
 from pydrake.multibody.tree import FixedOffsetFrame, SpatialInertia, WeldJoint
 
@@ -67,10 +67,9 @@ from pydrake.systems.framework import LeafSystem
 
 from hybrid_systems.environments.native import ContactForceMonitor, checked_positive
 from hybrid_systems.errors import ConfigError, DimensionError
-from hybrid_systems.config import PEG_CONTACT_MODELS, PegInHole, chamfer_height_m  # noqa: F401  (re-exported: the schema owns it)
+from hybrid_systems.config import PEG_CONTACT_MODELS, PegInHole, chamfer_height_m
 
 __all__ = [
-    "PegInHole",
     "PegInHoleEnvironment",
     "AddPegInHole",
     "hole_box_layout",

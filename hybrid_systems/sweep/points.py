@@ -38,7 +38,9 @@ from typing import Optional, Union
 import numpy as np
 from tqdm import tqdm
 
-from hybrid_systems.scenario import Scenario, ScenarioError, dump_scenario, load_scenario
+from hybrid_systems.config import Scenario
+from hybrid_systems.errors import ScenarioError
+from hybrid_systems.scenario import dump_scenario, load_scenario
 from hybrid_systems.sweep.results import code_version, content_hash, file_digest
 from hybrid_systems.sweep.spec import (Axis, Pair, RandomDesign, SweepPointError,
                                        SweepSpecError, Tagged, Zip, dump_tagged_yaml,
