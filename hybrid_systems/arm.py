@@ -13,7 +13,7 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from hybrid_systems.errors import ModelFileError, ModelFileNotFoundError
+from hybrid_systems.errors import ModelFileError, ModelFileNotFoundError, DimensionError
 
 __all__ = [
     "JointRow",
@@ -108,8 +108,11 @@ def add_yumi_right_arm(plant: "MultibodyPlant", *, model_path: "Optional[PathLik
     malformed file, or one that does not have the 7 revolute joints of the
     table in chain order.
     """
+    # lazy: pydrake.math is heavy; loaded only when this runs
     from pydrake.math import RigidTransform
+    # lazy: pydrake.multibody is heavy; loaded only when this runs
     from pydrake.multibody.parsing import Parser
+    # lazy: pydrake.multibody is heavy; loaded only when this runs
     from pydrake.multibody.tree import RevoluteJoint
 
     path = Path(model_path) if model_path is not None else YUMI_MODEL_PATH
@@ -156,13 +159,13 @@ def yumi_tcp_pose(q: "ArrayLike", *, X_WB: "Optional[RigidTransform]" = None,
     default), so the result equals the pose in your plant for the same base
     weld. ``frame_name``: any frame of the arm's model ("tcp" by default).
     """
-    import numpy as np
+    # lazy: pydrake.math is heavy; loaded only when this runs
     from pydrake.math import RigidTransform
+    # lazy: pydrake.multibody is heavy; loaded only when this runs
     from pydrake.multibody.plant import MultibodyPlant
 
     q = np.asarray(q, dtype=float)
     if q.shape != (len(YUMI_JOINT_NAMES),):
-        from hybrid_systems.errors import DimensionError
         raise DimensionError(f"q must have shape ({len(YUMI_JOINT_NAMES)},); got {q.shape}")
     plant = MultibodyPlant(0.0)
     instance = add_yumi_right_arm(plant, model_path=model_path,

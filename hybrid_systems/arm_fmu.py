@@ -23,6 +23,8 @@ import numpy as np
 from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.fmu_build import transform_values
+from hybrid_systems.arm import FT_SENSOR_JOINT_NAME, TCP_FRAME_NAME
+from hybrid_systems.resolve import apply_robot_defaults, robot_plant
 
 __all__ = ["chain_parameters", "arm_fmu_parameters", "environment_axis_offset",
            "robot_frame_names"]
@@ -32,6 +34,7 @@ def chain_parameters(plant, instance, *, sensor_weld_name: str,
                      tcp_frame_name: str) -> dict[str, float]:
     """The arm FMU's chain parameters (``chain_T<i>_*``, ``chain_axis<i>_*``,
     ``sensor_frame_*``) of a finalized plant's serial arm."""
+    # lazy: control loads pydrake, scipy.linalg; keeps it out of importing arm_fmu
     from hybrid_systems.control import fmu_controller  # Drake: only where a plant is read
 
     tcp = plant.GetFrameByName(tcp_frame_name, instance)
@@ -47,7 +50,6 @@ def robot_frame_names(robot) -> tuple[str, str]:
     if isinstance(robot, cfg.SerialArm):
         return robot.sensor_weld, robot.tcp_frame
     if isinstance(robot, cfg.YumiRightArm):
-        from hybrid_systems.arm import FT_SENSOR_JOINT_NAME, TCP_FRAME_NAME
         return FT_SENSOR_JOINT_NAME, TCP_FRAME_NAME
     raise ConfigError("the arm FMU is for spatial serial arms", field="robot",
                       value=type(robot).__name__, allowed=["YumiRightArm", "SerialArm"])
@@ -86,7 +88,6 @@ def arm_fmu_parameters(scenario: cfg.Scenario, *, drake_timing: bool = True) -> 
     command, so that a Jacobi master's loop has the Drake loop's timing (False: the
     outputs at the end of each step).
     """
-    from hybrid_systems.resolve import apply_robot_defaults, robot_plant
 
     scenario = apply_robot_defaults(copy.deepcopy(scenario))
     loop = scenario.velocity_loop

@@ -32,6 +32,8 @@ import warnings
 from pathlib import Path
 
 from hybrid_systems.errors import ConfigError, HybridSystemsError
+from hybrid_systems.scenario_file import list_scenarios
+from hybrid_systems.schema.common import UNEQUAL_T_VR_SPREAD_S
 
 __all__ = ["main"]
 
@@ -171,7 +173,9 @@ def _parser():
 
 
 def _load(args):
+    # lazy: validation loads pydrake; keeps it out of importing cli
     from hybrid_systems.validation import CouplingWarning
+    # lazy: scenario loads pydrake; keeps it out of importing cli
     from hybrid_systems.scenario import load_scenario
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", CouplingWarning)
@@ -202,7 +206,9 @@ def _writable_folder(path):
 
 
 def _cmd_run(args):
+    # lazy: resolve loads pydrake; keeps it out of importing cli
     from hybrid_systems.resolve import resolve_scenario
+    # lazy: runner loads pandas, pydrake; keeps it out of importing cli
     from hybrid_systems.runner import run_scenario
     scenario, name, scenario_dir = _load(args)
     # load_scenario validated it: resolve without validating a second time.
@@ -210,6 +216,7 @@ def _cmd_run(args):
     out = _writable_folder(Path(args.out) if args.out else Path("results") / name)
     meshcat = None
     if args.meshcat:
+        # lazy: pydrake.geometry is heavy; loaded only when this runs
         from pydrake.geometry import Meshcat, MeshcatParams
         meshcat = Meshcat(MeshcatParams(host="localhost"))
         print(f"Meshcat: {meshcat.web_url()}", flush=True)
@@ -243,15 +250,15 @@ def _cmd_validate(args):
 
 
 def _cmd_list(args):
-    from hybrid_systems.scenario_file import list_scenarios
     for name, desc in list_scenarios(args.file):
         print(f"{name}\t{desc}")
     return EXIT_OK
 
 
 def _cmd_diagram(args):
+    # lazy: diagrams loads pydrake; keeps it out of importing cli
     from hybrid_systems.diagrams import write_diagram
-    from hybrid_systems.scenario_file import list_scenarios
+    # lazy: scenario loads pydrake; keeps it out of importing cli
     from hybrid_systems.scenario import load_scenario
     names = [n for n, _ in list_scenarios(args.file)] if args.all else [args.scenario]
     for requested in names:
@@ -264,6 +271,7 @@ def _cmd_diagram(args):
 
 
 def _cmd_analyze(args):
+    # lazy: scenario_analysis loads pydrake, scipy.linalg; keeps it out of importing cli
     from hybrid_systems.scenario_analysis import analyze_scenario
     scenario, name, scenario_dir = _load(args)
     out = Path(args.out) if args.out else Path("results") / f"{name}_analysis"
@@ -277,6 +285,7 @@ def _cmd_analyze(args):
 
 
 def _cmd_design(args):
+    # lazy: scenario_analysis loads pydrake, scipy.linalg; keeps it out of importing cli
     from hybrid_systems.scenario_analysis import design_scenario
     scenario, name, scenario_dir = _load(args)
     out = Path(args.out) if args.out else Path("results") / f"{name}_design"
@@ -290,7 +299,9 @@ def _cmd_design(args):
 
 
 def _cmd_identify(args):
+    # lazy: config loads pydrake; keeps it out of importing cli
     from hybrid_systems.config import IdealVelocityLoop, PiVelocityLoop
+    # lazy: velocity_loop loads pydrake; keeps it out of importing cli
     from hybrid_systems.velocity_loop import identify_velocity_loop
     config = PiVelocityLoop() if args.kind == "pi" else IdealVelocityLoop()
     if args.time_constants_s is not None:
@@ -305,7 +316,6 @@ def _cmd_identify(args):
 
 def _parse_time_constants(text):
     """``--time-constants-s``: 'unequal' or comma-separated seconds, all > 0."""
-    from hybrid_systems.schema.common import UNEQUAL_T_VR_SPREAD_S
     if text.strip() == "unequal":
         return list(UNEQUAL_T_VR_SPREAD_S)
     try:
@@ -322,6 +332,7 @@ def _parse_time_constants(text):
 
 
 def _cmd_sweep(args):
+    # lazy: sweep loads pandas, pydrake, tqdm; keeps it out of importing cli
     from hybrid_systems.sweep import POINTS_PER_WORKER, load_sweep, resolve_sweep, run_sweep
     spec = load_sweep(args.file, args.sweep)
     resolved = resolve_sweep(spec, scenario_text=args.scenario_text,
@@ -353,6 +364,7 @@ def _cmd_sweep(args):
 
 
 def _remove_empty_sweep_folder(out):
+    # lazy: sweep loads pandas, pydrake, tqdm; keeps it out of importing cli
     from hybrid_systems.sweep import LOCK
     if {p.name for p in out.iterdir()} <= {LOCK}:
         (out / LOCK).unlink(missing_ok=True)
@@ -360,6 +372,7 @@ def _remove_empty_sweep_folder(out):
 
 
 def _dry_run(args, resolved, out):
+    # lazy: sweep loads pandas, pydrake, tqdm; keeps it out of importing cli
     from hybrid_systems.sweep import (MAX_POINTS, default_workers, estimate_point_time,
                                       folder_lock, write_resolved)
     count = len(resolved.points)
@@ -387,7 +400,9 @@ def _dry_run(args, resolved, out):
 
 
 def _cmd_robustness(args):
+    # lazy: robustness loads pandas; keeps it out of importing cli
     from hybrid_systems.robustness import write_robustness_report
+    # lazy: sweep loads pandas, pydrake, tqdm; keeps it out of importing cli
     from hybrid_systems.sweep import load_sweep, resolve_sweep
     spec = load_sweep(args.file, args.sweep)
     resolved = resolve_sweep(spec)
@@ -410,6 +425,7 @@ def _cmd_robustness(args):
 
 
 def _cmd_build_fmus(args):
+    # lazy: fmu_build loads pydrake; keeps it out of importing cli
     from hybrid_systems.fmu_build import build_fmus
     for path in build_fmus(out_dir=args.out_dir, force=args.force):
         print(path)
@@ -417,6 +433,7 @@ def _cmd_build_fmus(args):
 
 
 def _cmd_export_ssp(args):
+    # lazy: ssp loads pydrake; keeps it out of importing cli
     from hybrid_systems.ssp import ssp_system, write_ssp
     scenario, name, scenario_dir = _load(args)
     system = ssp_system(scenario, scenario_dir, fmi_version=args.fmi_version, name=name,
@@ -430,7 +447,9 @@ def _cmd_export_ssp(args):
 
 
 def _cmd_export_controller(args):
+    # lazy: controller_export loads pydrake; keeps it out of importing cli
     from hybrid_systems.controller_export import export_controller
+    # lazy: resolve loads pydrake; keeps it out of importing cli
     from hybrid_systems.resolve import resolve_scenario
     scenario, name, scenario_dir = _load(args)
     resolved = resolve_scenario(scenario, scenario_dir, validate=False)

@@ -48,7 +48,9 @@ import numpy as np
 from hybrid_systems import paths
 from hybrid_systems.arm import (FLANGE_TO_SENSOR, GRIPPER_TO_TCP, SENSOR_TO_GRIPPER,
                                 YUMI_HOME_Q, YUMI_RIGHT_ARM_TABLE)
-from hybrid_systems.config import DEFAULT_T_VR_S
+from hybrid_systems.config import (
+    DEFAULT_T_VR_S, DecoupledHybridController, ModifiedHybridController, ContactSwitchConfig,
+)
 from hybrid_systems.config import CartesianApproach as _CartesianApproachDefaults
 from hybrid_systems.config import GuidedSpring as _GuidedSpringDefaults
 from hybrid_systems.config import Wall as _WallDefaults
@@ -538,9 +540,6 @@ def controller_model_name(num_joints: int) -> str:
 
 def _controller_parameter_specs(n: int) -> list:
     """(name, variability, unit, description, default, min, min_open) of every parameter."""
-    from hybrid_systems.config import DecoupledHybridController, ModifiedHybridController
-    from hybrid_systems.schema.common import DEFAULT_T_VR_S
-
     c = ModifiedHybridController()
     force_pinv = DecoupledHybridController().force_pseudo_inverse
     d_ang, d_lin = c.damping_N_m_s_per_rad, c.damping_N_s_per_m
@@ -602,7 +601,6 @@ def _controller_parameter_specs(n: int) -> list:
 
 def _controller_switch_and_chain_specs(n: int) -> list:
     """The contact switch's and the kinematic chain's rows of :func:`_controller_parameter_specs`."""
-    from hybrid_systems.config import ContactSwitchConfig
 
     sw = ContactSwitchConfig()
     F = "fixed"
@@ -777,6 +775,7 @@ def fmu_path(model: str, fmi_version: int) -> Path:
 
 def fmi_include_dir() -> Path:
     """Folder with the standard FMI headers shipped in the fmpy wheel."""
+    # lazy: fmpy is heavy; loaded only when this runs
     import fmpy
 
     path = Path(fmpy.__file__).resolve().parent / "c-code"

@@ -40,8 +40,12 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from hybrid_systems.config import HealthConfig
+from hybrid_systems.config import FmuEnvironment, GuidedSpring, HealthConfig, PiVelocityLoop, Wall
 from hybrid_systems.errors import SimulationError
+from hybrid_systems.velocity_loop import pi_pole_time_constant_factor, pi_step_response
+from hybrid_systems.environments.coupling import fmu_parameter_values, servo_gains
+from hybrid_systems.resolve import robot_joint_inertia
+from pydrake.multibody.tree import JacobianWrtVariable
 
 __all__ = [
     "HealthConfig",
@@ -199,7 +203,6 @@ def mismatch_envelope_pi(time_constants_s, integral_ratio, setpoint_weight=0.0):
     tau' >= tau of |delta(tau')|. It depends on tau / T only; for the default
     (r, beta) = (0.1, 0) its peak is 7.0 % of the step at 0.2 T.
     """
-    from hybrid_systems.velocity_loop import pi_pole_time_constant_factor, pi_step_response
 
     kappa = pi_pole_time_constant_factor(integral_ratio, setpoint_weight)
     u = np.linspace(0.0, 60.0, 12001)
@@ -449,24 +452,21 @@ class EnvironmentGeometry:
     @classmethod
     def from_station(cls, station, *, scenario_dir=None, default_travel_m=0.03):
         """The geometry of the station's environment; None for free motion."""
-        from hybrid_systems import config as cfg
-
         env = station.scenario.environment
         system = station.systems.get("environment")
-        if isinstance(env, cfg.GuidedSpring):
+        if isinstance(env, GuidedSpring):
             return cls(into_W=-np.asarray(system.surface_normal_W, float),
                        surface_W=np.asarray(system.surface_position_W, float),
                        contact_stiffness_N_per_m=env.contact_stiffness_N_per_m,
                        contact_damping_N_s_per_m=env.contact_damping_N_s_per_m,
                        spring_stiffness_N_per_m=env.stiffness_N_per_m, travel_m=env.travel_m)
-        if isinstance(env, cfg.Wall):
+        if isinstance(env, Wall):
             return cls(into_W=-np.asarray(system.surface_normal_W, float),
                        surface_W=np.asarray(system.surface_position_W, float),
                        contact_stiffness_N_per_m=env.contact_stiffness_N_per_m,
                        contact_damping_N_s_per_m=env.contact_damping_N_s_per_m,
                        travel_m=float(env.size_m[2]))
-        if isinstance(env, cfg.FmuEnvironment):
-            from hybrid_systems.environments.coupling import fmu_parameter_values
+        if isinstance(env, FmuEnvironment):
             values = fmu_parameter_values(env, scenario_dir)
             axis = np.asarray(system.axis_W, float)
             p0 = np.asarray(station.X_WT0.translation(), float)
@@ -523,10 +523,6 @@ class HealthMonitor:
     """
 
     def __init__(self, station, *, config=None, scenario_dir=None):
-        from hybrid_systems import config as cfg
-        from hybrid_systems.environments.coupling import servo_gains
-        from hybrid_systems.resolve import robot_joint_inertia
-
         self.config = config or health_config_for(station.scenario)
         self.station = station
         scenario = station.scenario
@@ -542,7 +538,7 @@ class HealthMonitor:
         self._h = float(scenario.plant.time_step)
         loop = scenario.velocity_loop
         self._T = np.asarray(loop.time_constants_s, float)
-        if isinstance(loop, cfg.PiVelocityLoop):
+        if isinstance(loop, PiVelocityLoop):
             self._envelope = mismatch_envelope_pi(self._T, loop.integral_ratio,
                                                   loop.setpoint_weight)
         else:
@@ -562,7 +558,7 @@ class HealthMonitor:
         # an energy "returned" can only be the 4 ms log's quadrature error, so
         # the check allows its bound. An FMU's explicit coupling can inject
         # energy: there the check stays strict (its reason to exist).
-        self._allow_quadrature_error = not isinstance(scenario.environment, cfg.FmuEnvironment)
+        self._allow_quadrature_error = not isinstance(scenario.environment, FmuEnvironment)
         self.geometry = EnvironmentGeometry.from_station(
             station, scenario_dir=scenario_dir, default_travel_m=self.config.default_travel_m)
         plant.SetPositions(self._plant_context, instance,
@@ -614,7 +610,6 @@ class HealthMonitor:
     def _kinematics(self, q, *, jacobian):
         """TCP positions (samples, 3) and, with ``jacobian``, the arm's
         translational TCP Jacobians (samples, 3, n), one posture update each."""
-        from pydrake.multibody.tree import JacobianWrtVariable
         plant, ctx, world = self._plant, self._plant_context, self._plant.world_frame()
         p = np.empty((q.shape[0], 3))
         J = np.empty((q.shape[0], 3, self._n)) if jacobian else None

@@ -114,6 +114,7 @@ def cache_dir() -> Path:
     override = os.environ.get(CACHE_DIR_ENV, "")
     if override:
         return Path(override).expanduser().resolve()
+    # lazy: platformdirs is heavy; loaded only when this runs
     import platformdirs
 
     return Path(platformdirs.user_cache_dir("hybrid-systems", appauthor=False))
@@ -210,6 +211,7 @@ def resolve_fmu_path(fmu_path, scenario_dir=None) -> Path:
             directories.append(candidate)
 
     if own_spelling:
+        # lazy: the submodule loads pydrake; keeps it out of importing paths
         from hybrid_systems import fmu_build
 
         model, version = own

@@ -36,7 +36,17 @@ import numpy as np
 
 from hybrid_systems import config as cfg
 from hybrid_systems.control.defaults import default_position_gain_per_s
-from hybrid_systems.errors import ConfigError
+from hybrid_systems.errors import ConfigError, ScenarioError
+from hybrid_systems.arm import YUMI_HOME_Q, add_yumi_right_arm
+from hybrid_systems.planar_arm import add_planar_arm
+from hybrid_systems.serial_arm import (
+    add_serial_arm, MODELS_DIR, yumi_right_arm_config, mass_matrices,
+)
+from hybrid_systems.analysis.bounds import yumi_mass_matrix
+from pydrake.multibody.plant import MultibodyPlant
+from hybrid_systems.velocity_loop import joint_inertia_diagonal
+from hybrid_systems.environments.fmi_description import default_stiffness_parameters, fmu_stiffness
+from hybrid_systems.paths import resolve_fmu_path
 
 __all__ = [
     "ResolvedScenario",
@@ -109,7 +119,6 @@ def apply_robot_defaults(scenario: cfg.Scenario) -> cfg.Scenario:
     constants trimmed or extended to its joints) and a planar arm's task
     directions (x, y). Idempotent.
     """
-    from hybrid_systems.arm import YUMI_HOME_Q
 
     planar = isinstance(scenario.robot, cfg.PlanarArm)
     if scenario.initial_joint_positions_rad is None:
@@ -188,14 +197,11 @@ def add_robot_arm(plant: "MultibodyPlant", scenario: cfg.Scenario):
     """
     robot = scenario.robot
     if isinstance(robot, cfg.PlanarArm):
-        from hybrid_systems.planar_arm import add_planar_arm
         return add_planar_arm(plant, link_lengths_m=robot.link_lengths_m,
                               link_masses_kg=robot.link_masses_kg), None
     if isinstance(robot, cfg.SerialArm):
-        from hybrid_systems.serial_arm import add_serial_arm
         info = add_serial_arm(plant, robot)
         return info.model_instance, info
-    from hybrid_systems.arm import add_yumi_right_arm
     return add_yumi_right_arm(plant), None
 
 
@@ -207,7 +213,6 @@ def add_robot(plant: "MultibodyPlant", scenario: cfg.Scenario):
 def resolve_model_file(model_file: str, scenario_dir=None) -> Optional[Path]:
     """The SerialArm model file: absolute, else relative to ``scenario_dir``, else to
     ``hybrid_systems/models/``; None when none of those is a file."""
-    from hybrid_systems.serial_arm import MODELS_DIR
     path = Path(model_file)
     candidates = [path] if path.is_absolute() else (
         ([Path(scenario_dir) / path] if scenario_dir is not None else []) + [MODELS_DIR / path])
@@ -224,8 +229,8 @@ def robot_kinematics(robot: cfg.RobotConfig):
     configuration (the kinematics are constant). A planar arm has its own
     closed form (``analysis.kinematics.planar_jacobian``): ConfigError.
     """
+    # lazy: analysis.plant_kinematics loads scipy.linalg; keeps it out of importing resolve
     from hybrid_systems.analysis.plant_kinematics import plant_kinematics
-    from hybrid_systems.serial_arm import yumi_right_arm_config
 
     if isinstance(robot, cfg.YumiRightArm):
         config, key = yumi_right_arm_config(), ("YumiRightArm",)
@@ -250,10 +255,8 @@ def robot_mass_matrices(robot: cfg.RobotConfig, q):
     SerialArm: ``serial_arm.mass_matrices`` on its own plant.
     """
     if isinstance(robot, cfg.YumiRightArm):
-        from hybrid_systems.analysis.bounds import yumi_mass_matrix
         return yumi_mass_matrix(q)
     if isinstance(robot, cfg.SerialArm):
-        from hybrid_systems.serial_arm import mass_matrices
         return mass_matrices(robot, q)
     raise ConfigError("mass matrices from the plant are for spatial serial arms", field="robot",
                       value=type(robot).__name__, allowed=["YumiRightArm", "SerialArm"])
@@ -267,7 +270,6 @@ _ROBOT_PLANTS = {}
 
 
 def _robot_model(scenario: cfg.Scenario):
-    from pydrake.multibody.plant import MultibodyPlant
 
     key = (repr(scenario.robot), str(Path.cwd()))
     if key not in _ROBOT_PLANTS:
@@ -296,7 +298,6 @@ def robot_plant(scenario: cfg.Scenario, q=None):
 def robot_joint_inertia(scenario: cfg.Scenario, q=None) -> np.ndarray:
     """Diagonal of the robot's mass matrix at ``q`` (default: the initial posture),
     reflected rotor inertia included, kg m^2 (the servo and health models use it)."""
-    from hybrid_systems.velocity_loop import joint_inertia_diagonal
 
     plant, instance, context = robot_plant(scenario, q)
     return joint_inertia_diagonal(plant, context, instance)
@@ -334,8 +335,6 @@ def stiffness_estimate(scenario: cfg.Scenario, fmu_path: Optional[Path] = None):
         return (2.0 * env.peg_hydroelastic_modulus_Pa * env.peg_side_m,
                 "environment (hydroelastic peg tip face, 2 E a)")
     if isinstance(env, cfg.FmuEnvironment):
-        from hybrid_systems.environments.fmi_description import (default_stiffness_parameters,
-                                                                 fmu_stiffness)
         names = env.stiffness_parameters
         source = "environment.stiffness_parameters"
         if names is None:
@@ -403,6 +402,7 @@ def _design_stiffness(resolved: ResolvedScenario, directions):
 
 def _design_compliant(resolved: ResolvedScenario):
     """B of every force row of the admittance / impedance controller; writes B in."""
+    # lazy: control.compliance_laws loads scipy; not at import of resolve
     from hybrid_systems.control.compliance_laws import (design_admittance_damping,
                                                         design_impedance_damping)
 
@@ -456,8 +456,7 @@ def _design(resolved: ResolvedScenario):
     # (rx ry rz x y z); the scenario gives them in contact_switch order.
     order = sorted(range(len(directions)), key=lambda i: cfg.DIRECTION_NAMES.index(directions[i]))
     plant, instance, context = robot_plant(scenario)
-    # Lazy: the design pulls scipy.optimize (~1 s of import) that scenarios without
-    # gain_design, `validate` and `list` do not need.
+    # lazy: the design pulls scipy.optimize (~1 s of import) that validate and list do not need
     from hybrid_systems.analysis.design import design_force_damping_at
     result = design_force_damping_at(
         plant, context, model_instance=instance, tcp_frame=ctl.tcp_frame,
@@ -493,6 +492,7 @@ def optimize_initial_posture(scenario: cfg.Scenario, *, stiffness_N_per_m=None):
     K_P (T_VR^-1 / 4 when None), the controller's D and P, and the
     stiffness; returns the RedundancyResult (``q_best`` is the posture).
     """
+    # lazy: analysis.redundancy loads scipy; not at import of resolve
     from hybrid_systems.analysis.redundancy import optimize_self_motion
 
     opt = scenario.initial_posture_optimization
@@ -529,7 +529,7 @@ def resolve_scenario(scenario: cfg.Scenario, scenario_dir=None, *,
     unchanged. Raises ScenarioError (every validation problem at once) or
     ConfigError (the gain design cannot run); never modifies ``scenario``.
     """
-    from hybrid_systems.errors import ScenarioError
+    # lazy: validation imports resolve (import cycle)
     from hybrid_systems.validation import validate_scenario
 
     if isinstance(scenario, ResolvedScenario):
@@ -547,7 +547,6 @@ def resolve_scenario(scenario: cfg.Scenario, scenario_dir=None, *,
     fmu_path = None
     env = scenario.environment
     if isinstance(env, cfg.FmuEnvironment):
-        from hybrid_systems.paths import resolve_fmu_path
         fmu_path = resolve_fmu_path(env.fmu_path, scenario_dir)
         env.fmu_path = str(fmu_path)
     robot = scenario.robot

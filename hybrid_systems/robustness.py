@@ -41,10 +41,14 @@ MAP_METRICS = (
 
 def prediction_table(resolved_sweep) -> pd.DataFrame:
     """One row per point: its number (``point``) and the design models' predictions (``predicted_*``)."""
+    # lazy: pydrake.common is heavy; loaded only when this runs
     from pydrake.common.yaml import yaml_load_typed
 
+    # lazy: analysis.robustness loads pydrake, scipy; not at import of robustness
     from hybrid_systems.analysis.robustness import predict_force_loop
+    # lazy: config loads pydrake; keeps it out of importing robustness
     from hybrid_systems.config import Scenario
+    # lazy: resolve loads pydrake; keeps it out of importing robustness
     from hybrid_systems.resolve import resolve_scenario
 
     rows = []
@@ -106,11 +110,15 @@ def _grid(table, x, y, column):
 def plot_maps(table: pd.DataFrame, *, x: str, y: str, out_png, title: str,
               x_label=None, y_label=None):
     """Four maps over (x, y): the MAP_METRICS, with the predicted boundary and disagreements."""
+    # lazy: matplotlib is heavy; loaded only when this runs
     import matplotlib
     matplotlib.use("Agg")
+    # lazy: matplotlib.pyplot is heavy; loaded only when this runs
     import matplotlib.pyplot as plt
 
+    # lazy: matplotlib.ticker is heavy; loaded only when this runs
     from matplotlib.ticker import NullFormatter
+    # lazy: analysis.robustness loads pydrake, scipy; not at import of robustness
     from hybrid_systems.analysis.robustness import LIFTOFF_DAMPING_RATIO
 
     fig, axes = plt.subplots(2, 2, figsize=(11, 8.5), constrained_layout=True)

@@ -27,7 +27,7 @@ import pandas as pd
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from hybrid_systems.assembly_metrics import assembly_metrics, bore_geometry, hole_tip_columns
-from hybrid_systems.config import DIRECTION_NAMES
+from hybrid_systems.config import DIRECTION_NAMES, AssemblyMetricsConfig
 from hybrid_systems.health import HealthCheckFailed, HealthMonitor
 from hybrid_systems.metrics import compute_metrics
 from hybrid_systems.config import PlanarArm
@@ -35,6 +35,7 @@ from hybrid_systems.errors import ConfigError, HybridSystemsError
 from hybrid_systems.resolve import resolve_scenario
 from hybrid_systems.scenario import dump_scenario
 from hybrid_systems.station import MakeHybridStation, set_station_arm_state
+from hybrid_systems.replay_html import station_environment_boxes, write_replay_html
 
 __all__ = ["RunResult", "run_scenario", "signals_frame", "assembly_run_metrics"]
 
@@ -82,6 +83,7 @@ def signals_frame(station, context):
     n = plant.num_positions(instance)
     frames = [plant.GetFrameByName(station.scenario.controller.tcp_frame, instance)]
     if station.scenario.task is not None:
+        # lazy: environments.peg_in_hole loads pydrake; keeps it out of importing runner
         from hybrid_systems.environments.peg_in_hole import PEG_TIP_FRAME_NAME
         frames.append(plant.GetFrameByName(PEG_TIP_FRAME_NAME))
     q_cols = [f"q_{i}" for i in range(n)]
@@ -158,7 +160,7 @@ def _add_assembly_columns(out, raw, station, tip_positions):
 def assembly_run_metrics(signals, station, context):
     """The assembly metrics of a run with a task (docs/assembly.md section 3),
     the task's own final phase and jam reason, and the contact model used."""
-    from hybrid_systems.config import AssemblyMetricsConfig
+    # lazy: control.assembly_task loads scipy.linalg; keeps it out of importing runner
     from hybrid_systems.control.assembly_task import JAM_REASONS, PHASE_NAMES
 
     scenario = station.scenario
@@ -203,7 +205,7 @@ def _write_json(path, data):
 
 def plot_run(*args, **kwargs):
     """:func:`hybrid_systems.plotting.plot_run`, imported when a run draws its plot."""
-    # Lazy: matplotlib costs ~0.3-1 s of import that sweep points (no plot) skip.
+    # lazy: matplotlib costs ~0.3-1 s of import that sweep points (no plot) skip.
     from hybrid_systems import plotting
     return plotting.plot_run(*args, **kwargs)
 
@@ -283,7 +285,6 @@ def run_scenario(scenario, *, name: str, out_dir, scenario_dir=None, meshcat=Non
         signals.to_csv(out_dir / "signals.csv", index=False, float_format="%.9g")
     if html:
         # Our own self-contained replay: no Meshcat server (docs/replay.md).
-        from hybrid_systems.replay_html import station_environment_boxes, write_replay_html
         boxes, replay_signals = station_environment_boxes(station, signals)
         write_replay_html(out_dir / "replay.html", signals=replay_signals, plant=station.plant,
                           model_instance=station.robot_instance, environment_boxes=boxes,
@@ -334,6 +335,7 @@ def run_scenario(scenario, *, name: str, out_dir, scenario_dir=None, meshcat=Non
 
 
 def _advance(simulator, duration, progress, monitor=None):
+    # lazy: tqdm is heavy; loaded only when this runs
     from tqdm import tqdm
     chunk = 0.05
     t0 = simulator.get_context().get_time()

@@ -29,10 +29,15 @@ from hybrid_systems.analysis.plots import plot_stability_maps
 from hybrid_systems.analysis.report import analysis_report, analyze
 from hybrid_systems.control.defaults import default_position_gain_per_s
 from hybrid_systems.errors import ConfigError
-from hybrid_systems.resolve import (controller_variant, force_directions, robot_kinematics,
-                                    robot_mass_matrices)
+from hybrid_systems.resolve import (
+    controller_variant, force_directions, robot_kinematics, robot_mass_matrices, resolve_scenario,
+    posture_search_damping,
+)
 from hybrid_systems.config import PlanarArm
 from hybrid_systems.scenario import dump_scenario
+from hybrid_systems.arm import YUMI_HOME_Q
+from hybrid_systems.serial_arm import PANDA_HOME_Q
+from hybrid_systems.analysis.linearization import joint_grid_map, selection_vector
 
 __all__ = ["scenario_gains", "scenario_kinematics", "contact_loop_inputs", "analyze_scenario",
            "design_scenario", "map_joints"]
@@ -99,7 +104,6 @@ def contact_loop_inputs(scenario, scenario_dir=None):
     the scenario has no contact loop to analyze (no stiffness, no force
     direction).
     """
-    from hybrid_systems.resolve import resolve_scenario
     resolved = resolve_scenario(scenario, scenario_dir)
     s = resolved.scenario
     ctl = s.controller
@@ -140,8 +144,6 @@ def _equal(values):
 
 def _package_arms():
     """The two arms the package ships, as robot configs: (name, config, home posture)."""
-    from hybrid_systems.arm import YUMI_HOME_Q
-    from hybrid_systems.serial_arm import PANDA_HOME_Q
     return [("YumiRightArm", cfg.YumiRightArm(), np.array(YUMI_HOME_Q, float)),
             ("SerialArm franka_panda.urdf", cfg.SerialArm(), np.array(PANDA_HOME_Q, float))]
 
@@ -162,6 +164,7 @@ def _contact_loop_report(scenario, postures, scenario_dir, *, samples=200, seed=
     analysis' postures; beside it, each other arm the package ships (YuMi,
     Panda) with the same gains, over the same sampling of its own limits
     around its home posture, so that both arms' maps are in one report."""
+    # lazy: analysis.full_loop loads scipy.optimize; keeps it out of importing scenario_analysis
     from hybrid_systems.analysis.full_loop import coupling_map, full_loop, slow_pole_bound
     inputs, reason = contact_loop_inputs(scenario, scenario_dir)
     if inputs is None:
@@ -186,6 +189,7 @@ def _contact_loop_report(scenario, postures, scenario_dir, *, samples=200, seed=
     cm = coupling_map(scenario_kinematics(resolved.scenario).tcp_jacobian, sample,
                       arm=_robot_name(scenario), damping=inputs["damping"], **kw)
     maps, others = [cm], {}
+    # lazy: analysis.full_loop loads scipy.optimize; keeps it out of importing scenario_analysis
     from hybrid_systems.analysis.full_loop import analyze_sampling
     for name, robot, home in _package_arms():
         kin = robot_kinematics(robot)
@@ -207,9 +211,7 @@ def analyze_scenario(scenario, *, out_dir=None, samples=200, seed=0, points=61,
     posture = None
     if scenario.initial_posture_optimization is not None:
         # Analyze the posture the run starts from (resolved once, as the run does).
-        from hybrid_systems.resolve import resolve_scenario
         resolved = resolve_scenario(scenario, scenario_dir)
-        from hybrid_systems.resolve import posture_search_damping
         posture = dict(resolved.posture_optimization.to_dict(),
                        q_requested_rad=[float(v) for v in resolved.q0_requested],
                        damping_used=posture_search_damping(scenario))
@@ -228,7 +230,6 @@ def analyze_scenario(scenario, *, out_dir=None, samples=200, seed=0, points=61,
 def _analyze_hybrid(scenario, *, out_dir, samples, seed, points, scenario_dir, posture):
     """The paper's analysis (eq. (8)/(13), the alpha bounds, the stability map) and the
     full contact loop, for the modified and the classical hybrid schemes."""
-    from hybrid_systems.analysis.linearization import joint_grid_map, selection_vector
     J, T, K, D, q0 = scenario_gains(scenario)
     ctl = scenario.controller
     task = [d for d in cfg.DIRECTION_NAMES if d in ctl.task_directions]
@@ -237,6 +238,7 @@ def _analyze_hybrid(scenario, *, out_dir, samples, seed, points, scenario_dir, p
                   time_constants_s=T, variant=_variant(ctl), period_s=ctl.period_s)
     plots = []
     if not isinstance(scenario.robot, PlanarArm):
+        # lazy: analysis.full_loop loads scipy.optimize; keeps it out of importing scenario_analysis
         from hybrid_systems.analysis.full_loop import analyze_sampling
         kin = scenario_kinematics(scenario)
         # q0, then uniform samples inside the limits less 0.3 rad (seed ``seed``).
@@ -265,6 +267,7 @@ def _analyze_hybrid(scenario, *, out_dir, samples, seed, points, scenario_dir, p
             plot_stability_maps(grid, path, joint_names=list(kin.joint_names))
             plots.append(str(path))
             if coupling is not None:
+                # lazy: analysis.full_loop loads scipy.optimize; not at import of scenario_analysis
                 from hybrid_systems.analysis.full_loop import plot_coupling_map
                 path = Path(out_dir) / "coupling_map.png"
                 plot_coupling_map(coupling, path, title="coupling c and the slow pole over sampled "
@@ -283,8 +286,8 @@ def _analyze_compliant(scenario, *, out_dir, samples, seed, points, scenario_dir
     the environment's stiffness estimate (analysis.compliant_rows). The paper's
     eq. (8)/(13) describe the hybrid schemes' kinematic coupling, which these laws do
     not have with equal joint time constants."""
+    # lazy: analysis.compliant_rows loads scipy.optimize; not at import of scenario_analysis
     from hybrid_systems.analysis.compliant_rows import scenario_rows
-    from hybrid_systems.resolve import resolve_scenario
     resolved = resolve_scenario(scenario, scenario_dir)
     s = resolved.scenario
     stiffness = (resolved.stiffness_estimate_N_per_m[0]
@@ -327,7 +330,6 @@ FULL_LOOP_KINDS = frozenset({"modified", "classical"})
 
 def design_scenario(scenario, *, name, out_dir, scenario_dir=None):
     """The ``design`` report: designs D, writes a resolved scenario that uses it."""
-    from hybrid_systems.resolve import resolve_scenario
     designed = copy.deepcopy(scenario)
     kind = controller_variant(designed.controller)
     if kind not in DESIGN_LINES_BY_KIND:
@@ -397,6 +399,7 @@ def _full_loop_designs(scenario, scenario_dir):
     same damping), and ``full_loop_design_target`` the ratio the 1-D rule
     was asked for (often out of reach on a coupled loop: it says so).
     """
+    # lazy: analysis.full_loop loads scipy.optimize; keeps it out of importing scenario_analysis
     from hybrid_systems.analysis.full_loop import design_full_loop_damping, one_d_promise
     inputs, reason = contact_loop_inputs(scenario, scenario_dir)
     if inputs is None:

@@ -6,7 +6,7 @@ EXERTS ON THE ENVIRONMENT, [torque; force] about the TCP, expressed in W.
 
 import numpy as np
 
-from pydrake.multibody.tree import WeldJoint
+from pydrake.multibody.tree import WeldJoint, BodyIndex
 from pydrake.systems.framework import LeafSystem
 
 from hybrid_systems.config import FtSensorConfig
@@ -321,7 +321,6 @@ def _matvec(A, v):
 
 
 def _body_index(i):
-    from pydrake.multibody.tree import BodyIndex
     return BodyIndex(i)
 
 

@@ -39,6 +39,10 @@ import numpy as np
 
 from hybrid_systems.config import SerialArm
 from hybrid_systems.errors import HybridSystemsError, ModelFileError
+from hybrid_systems.arm import YUMI_HOME_Q, YUMI_JOINT_NAMES
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.tree import RevoluteJoint, WeldJoint, JointActuatorIndex
+from pydrake.multibody.plant import MultibodyPlant
 
 __all__ = [
     "ArmInfo",
@@ -164,7 +168,6 @@ class ArmInfo:
 
 def yumi_right_arm_config():
     """The YuMi right arm of the package (models/yumi_right_arm.urdf, hybrid_systems/arm.py)."""
-    from hybrid_systems.arm import YUMI_HOME_Q, YUMI_JOINT_NAMES
     return SerialArm(model_file="yumi_right_arm.urdf", base_frame="yumi_body",
                      flange_frame="yumi_link_7_r", sensor_weld="ft_sensor_weld",
                      tcp_frame="tcp", home_q=[float(v) for v in YUMI_HOME_Q],
@@ -258,9 +261,8 @@ def add_serial_arm(plant: "MultibodyPlant", config: "SerialArm", *,
     SerialArmFileError, MissingFrameError, MissingWeldJointError,
     ChainBranchError, UnsupportedJointError, JointOrderError (module docstring).
     """
+    # lazy: pydrake.math is heavy; loaded only when this runs
     from pydrake.math import RigidTransform
-    from pydrake.multibody.parsing import Parser
-    from pydrake.multibody.tree import RevoluteJoint, WeldJoint
 
     path = _resolve_path(config.model_file)
     if not path.is_file():
@@ -336,7 +338,6 @@ def add_serial_arm(plant: "MultibodyPlant", config: "SerialArm", *,
         raise JointOrderError(f"arm model {path}: home_q has {home.size} values; the chain has "
                               f"{len(names)} joints {list(names)}", field="home_q")
 
-    from pydrake.multibody.tree import JointActuatorIndex
     actuator_limit = {}
     # (GetJointActuatorIndices(instance) is empty before Finalize; walk them all.)
     for a in range(plant.num_actuators()):
@@ -358,7 +359,6 @@ def add_serial_arm(plant: "MultibodyPlant", config: "SerialArm", *,
 
 def load_serial_arm(config, *, time_step=0.0):
     """A finalized MultibodyPlant holding only the arm: returns (plant, ArmInfo)."""
-    from pydrake.multibody.plant import MultibodyPlant
     plant = MultibodyPlant(time_step)
     info = add_serial_arm(plant, config)
     plant.Finalize()

@@ -52,6 +52,10 @@ import numpy as np
 
 from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError, HybridSystemsError
+from hybrid_systems.fmu_build import ensure_fmu, ensure_controller_fmu
+from hybrid_systems.paths import resolve_fmu_path
+from hybrid_systems.arm_fmu import arm_fmu_parameters
+from hybrid_systems.resolve import num_joints
 
 __all__ = ["SspComponent", "SspSystem", "SspError", "ssp_system", "write_ssp", "export_ssp",
            "run_ssp_libcosim", "drake_comparison_observables", "compare_with_drake",
@@ -116,8 +120,6 @@ def _environment_component(scenario: cfg.Scenario, scenario_dir, fmi_version: in
                            plant_step_s: float) -> tuple[SspComponent, cfg.FmuEnvironment | None]:
     """The environment as an FMU component: the scenario's FMU, or our GuidedSpring FMU with the
     native guided spring's physics."""
-    from hybrid_systems.fmu_build import ensure_fmu
-    from hybrid_systems.paths import resolve_fmu_path
 
     env = scenario.environment
     if isinstance(env, cfg.FmuEnvironment):
@@ -143,8 +145,10 @@ def _environment_component(scenario: cfg.Scenario, scenario_dir, fmi_version: in
 def _controller_and_reference(station) -> tuple[dict, dict]:
     """The controller FMU's parameters (and its constant wrench_desired inputs) and the
     reference FMU's, from the station the Drake run would build."""
+    # lazy: control.fmu_controller loads pydrake, scipy.linalg; keeps it out of importing ssp
     from hybrid_systems.control.fmu_controller import (controller_parameters,
                                                        desired_wrench_of_switch)
+    # lazy: control.switch_reference loads pydrake, scipy.linalg; keeps it out of importing ssp
     from hybrid_systems.control.switch_reference import pose_vector_from_transform
 
     scenario = station.resolved.scenario
@@ -173,9 +177,7 @@ def ssp_system(scenario: cfg.Scenario, scenario_dir=None, *, fmi_version: int = 
     ``output_lead``: the arm FMU's one-step predictor, which gives libcosim's Jacobi
     coupling the Drake loop's timing (module docstring; docs/fmus.md).
     """
-    from hybrid_systems.arm_fmu import arm_fmu_parameters
-    from hybrid_systems.fmu_build import ensure_controller_fmu, ensure_fmu
-    from hybrid_systems.resolve import num_joints
+    # lazy: station loads pydrake; keeps it out of importing ssp
     from hybrid_systems.station import MakeHybridStation
 
     hybrid = (cfg.ModifiedHybridController, cfg.ClassicalHybridController,
@@ -210,6 +212,7 @@ def ssp_system(scenario: cfg.Scenario, scenario_dir=None, *, fmi_version: int = 
 
 def _fmu_connectors(fmu: Path) -> dict:
     """{variable name: causality} of an FMU's inputs and outputs."""
+    # lazy: fmpy is heavy; loaded only when this runs
     from fmpy import read_model_description
 
     md = read_model_description(str(fmu))
@@ -283,6 +286,7 @@ def write_ssp(system: SspSystem, out) -> Path:
 def export_ssp(filename, scenario_name=None, out=None, *, scenario_text=None,
                fmi_version: int = 2, output_lead: bool = True) -> Path:
     """Loads a scenario and writes its SSP package (``out`` default: ``<scenario>.ssp``)."""
+    # lazy: scenario loads pydrake; keeps it out of importing ssp
     from hybrid_systems.scenario import load_scenario
 
     scenario, name, scenario_dir = load_scenario(filename, scenario_name,
@@ -306,8 +310,11 @@ def run_ssp_libcosim(path, *, observe: dict, duration_s: float | None = None,
     SspError when libcosim cannot load or finishes early.
     """
     from libcosimpy.CosimEnums import CosimVariableType  # lazy: a test dependency only
+    # lazy: libcosimpy is heavy; loaded only when this runs
     from libcosimpy.CosimExecution import CosimExecution
+    # lazy: libcosimpy is heavy; loaded only when this runs
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    # lazy: libcosimpy is heavy; loaded only when this runs
     from libcosimpy.CosimObserver import CosimObserver
 
     log_output_level(CosimLogLevel.WARNING)  # its debug log names every FMI call

@@ -35,6 +35,10 @@ from pydrake.systems.primitives import (ConstantVectorSource, LogVectorOutput, M
 from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.resolve import ResolvedScenario, add_robot_arm, resolve_scenario, robot_plant
+from hybrid_systems.velocity_loop import (
+    ConfigureArmServos, joint_inertia_diagonal, AddVelocityControlledArm, set_consistent_arm_state,
+)
+from hybrid_systems.sensing import AddWristForceTorqueSensor
 
 __all__ = ["Station", "MakeHybridStation", "exported_port_names", "set_station_arm_state",
            "log_period_s"]
@@ -147,16 +151,19 @@ def _tool_names(b: _Build) -> dict:
 def _AddNativeEnvironment(b: _Build):
     env = b.scenario.environment
     if isinstance(env, cfg.GuidedSpring):
+        # lazy: environments.native loads pydrake; keeps it out of importing station
         from hybrid_systems.environments.native import AddGuidedSpring
         b.native_env = AddGuidedSpring(plant=b.plant, scene_graph=b.scene_graph, config=env,
                                        X_WT0=b.X_WT0, **_tool_names(b))
     elif isinstance(env, cfg.Wall):
+        # lazy: environments.native loads pydrake; keeps it out of importing station
         from hybrid_systems.environments.native import AddWall
         b.native_env = AddWall(plant=b.plant, scene_graph=b.scene_graph, config=env,
                                X_WT0=b.X_WT0, **_tool_names(b))
     elif isinstance(env, cfg.PegInHole):
         # Welds the peg below the F/T weld (the sensor counts it as tool) and,
         # with hydroelastic contact, sets the plant's contact model itself.
+        # lazy: environments.peg_in_hole loads pydrake; keeps it out of importing station
         from hybrid_systems.environments.peg_in_hole import AddPegInHole
         b.native_env = AddPegInHole(plant=b.plant, scene_graph=b.scene_graph, config=env,
                                     X_WT0=b.X_WT0)
@@ -165,7 +172,6 @@ def _AddNativeEnvironment(b: _Build):
 
 
 def _ConfigureServos(b: _Build):
-    from hybrid_systems.velocity_loop import ConfigureArmServos, joint_inertia_diagonal
 
     plant, instance, context = robot_plant(b.scenario)
     ConfigureArmServos(plant=b.plant, model_instance=b.robot, config=b.scenario.velocity_loop,
@@ -174,7 +180,6 @@ def _ConfigureServos(b: _Build):
 
 
 def _AddVelocityLoop(b: _Build):
-    from hybrid_systems.velocity_loop import AddVelocityControlledArm
 
     b.arm = AddVelocityControlledArm(builder=b.builder, plant=b.plant, model_instance=b.robot,
                                      config=b.scenario.velocity_loop, q0=b.resolved.q0)
@@ -187,7 +192,6 @@ def _AddSensor(b: _Build):
         sensor = b.builder.AddNamedSystem("sensor", ConstantVectorSource(np.zeros(6)))
         b.force_port = sensor.get_output_port()
     else:
-        from hybrid_systems.sensing import AddWristForceTorqueSensor
         names = {} if b.arm_info is None else {
             "weld_joint_name": b.arm_info.sensor_weld.name(),
             "tcp_frame_name": b.arm_info.tcp_frame.name()}
@@ -201,6 +205,7 @@ def _AddSensor(b: _Build):
 def _AddController(b: _Build):
     """The controller chosen by the config's tag; the reference and contact switch,
     or, with a task, the assembly sequencer in their place. Same ports either way."""
+    # lazy: control.systems loads pydrake, scipy.linalg; keeps it out of importing station
     from hybrid_systems.control.systems import AddHybridController, ConnectHybridController
 
     s = b.scenario
@@ -211,15 +216,18 @@ def _AddController(b: _Build):
     if isinstance(s.controller, (cfg.AdmittanceController, cfg.ImpedanceController)):
         # The same Add step with the admittance or impedance law; its reference
         # starts from its own TCP kinematics (its tcp_frame).
+        # lazy: control.compliance_systems loads pydrake, scipy; not at import of station
         from hybrid_systems.control.compliance_systems import MakeCompliantController
         factory, X_WT0 = MakeCompliantController, None
     elif _runs_fmu(s.controller):
         # The controller FMU in place of the Python law, with its own contact
         # switch (the Python switch stays for the logs and checks it each sample).
+        # lazy: control.fmu_controller loads pydrake, scipy; not at import of station
         from hybrid_systems.control.fmu_controller import MakeFmuController
         factory = MakeFmuController(switch_config=s.contact_switch,
                                     fmi_version=s.controller.implementation.fmi_version)
     elif isinstance(s.controller, cfg.DecoupledHybridController):
+        # lazy: control.decoupled loads pydrake, scipy.linalg; keeps it out of importing station
         from hybrid_systems.control.decoupled import DecoupledForceMotionController as factory
     parts = AddHybridController(
         builder=b.builder, plant=b.plant, model_instance=b.robot,
@@ -244,19 +252,25 @@ def _AddTaskController(b: _Build):
     """Controller + AssemblyTaskSequencer: the sequencer's four reference outputs
     feed the controller's ports of the same names (validation guarantees a
     PegInHole environment and task.period_s == controller.period_s)."""
+    # lazy: control.assembly_task loads scipy.linalg; keeps it out of importing station
     from hybrid_systems.control.assembly_task import AssemblyTaskSequencer
+    # lazy: environments.peg_in_hole loads pydrake; keeps it out of importing station
     from hybrid_systems.environments.peg_in_hole import PEG_TIP_FRAME_NAME
 
     s = b.scenario
     if isinstance(s.controller, (cfg.AdmittanceController, cfg.ImpedanceController)):
+        # lazy: control.compliance_systems loads pydrake, scipy; not at import of station
         from hybrid_systems.control.compliance_systems import MakeCompliantController as make
     elif _runs_fmu(s.controller):
         # The controller FMU; the task sets its selection and f_d (no switch of its own).
+        # lazy: control.fmu_controller loads pydrake, scipy; not at import of station
         from hybrid_systems.control.fmu_controller import MakeFmuController
         make = MakeFmuController(fmi_version=s.controller.implementation.fmi_version)
     elif isinstance(s.controller, cfg.DecoupledHybridController):
+        # lazy: control.decoupled loads pydrake, scipy.linalg; keeps it out of importing station
         from hybrid_systems.control.decoupled import DecoupledForceMotionController as make
     else:
+        # lazy: control.systems loads pydrake, scipy.linalg; keeps it out of importing station
         from hybrid_systems.control.systems import HybridForceMotionController as make
     controller = b.builder.AddNamedSystem("controller", make(
         b.plant, s.controller, model_instance=b.robot,
@@ -281,6 +295,7 @@ def _AddFmuEnvironment(b: _Build):
     env = b.scenario.environment
     if not isinstance(env, cfg.FmuEnvironment):
         return
+    # lazy: environments.fmu loads pydrake; keeps it out of importing station
     from hybrid_systems.environments.fmu import AddFmuEnvironment
     fmu_env = AddFmuEnvironment(builder=b.builder, plant=b.plant, config=env, X_WT0=b.X_WT0,
                                 scenario_dir=b.resolved.scenario_dir)
@@ -291,6 +306,7 @@ def _AddFmuEnvironment(b: _Build):
 
 def _AddContactMonitor(b: _Build):
     """The ground-truth contact force of a native environment (for the logs)."""
+    # lazy: environments.native loads pydrake; keeps it out of importing station
     from hybrid_systems.environments.native import AddGuideAxisContactForce
 
     env = b.scenario.environment
@@ -397,6 +413,7 @@ def _AddLogging(b: _Build):
 def _AddVisualization(b: _Build, meshcat):
     if meshcat is None:
         return
+    # lazy: pydrake.visualization is heavy; loaded only when this runs
     from pydrake.visualization import AddDefaultVisualization
     AddDefaultVisualization(builder=b.builder, meshcat=meshcat)
 
@@ -498,10 +515,9 @@ def set_station_arm_state(station: Station, root_context, q, v) -> None:
     velocity loop and q0 (the scenario's initial posture, the lag's origin)
     taken from ``station``.
     """
-    from hybrid_systems.velocity_loop import set_consistent_arm_state as _set
-
     loop = station.systems.get("velocity_loop")
     if loop is None:
         raise ConfigError("the station has no velocity loop", field="velocity_loop")
-    _set(plant=station.plant, model_instance=station.robot_instance, velocity_loop=loop,
-         root_context=root_context, q=q, v=v, q0=station.resolved.q0)
+    set_consistent_arm_state(plant=station.plant, model_instance=station.robot_instance,
+                             velocity_loop=loop, root_context=root_context, q=q, v=v,
+                             q0=station.resolved.q0)

@@ -15,9 +15,22 @@ from pathlib import Path
 import numpy as np
 
 from hybrid_systems import config as cfg
+from hybrid_systems.arm import TOOL_TIP_GEOMETRY_NAME
 from hybrid_systems.config import PlanarArm, SerialArm
 from hybrid_systems.errors import ConfigError, Problem
-from hybrid_systems.resolve import force_directions, num_joints, task_direction_names
+from hybrid_systems.resolve import (
+    force_directions, num_joints, task_direction_names, resolve_model_file, robot_kinematics,
+    controller_variant,
+)
+import warnings
+from hybrid_systems.environments.fmi_description import (
+    FmuError, default_stiffness_parameters, check_fmu_environment,
+)
+from hybrid_systems.paths import resolve_fmu_path
+from hybrid_systems.serial_arm import MODELS_DIR, SerialArmError, add_serial_arm
+from pydrake.multibody.plant import MultibodyPlant
+from hybrid_systems.health import validate_health_config
+from hybrid_systems.environments.coupling import coupling_problem, fmu_coupling_verdict
 
 __all__ = ["validate_scenario", "CouplingWarning"]
 
@@ -79,8 +92,6 @@ def _fmu_declares_stiffness(env, scenario_dir):
         return True
     if env.stiffness_parameters is not None:
         return False
-    from hybrid_systems.environments.fmi_description import FmuError, default_stiffness_parameters
-    from hybrid_systems.paths import resolve_fmu_path
     try:
         return bool(default_stiffness_parameters(resolve_fmu_path(env.fmu_path, scenario_dir)))
     except (ConfigError, FmuError):
@@ -89,8 +100,6 @@ def _fmu_declares_stiffness(env, scenario_dir):
 
 def _check_serial_arm(c, scenario, scenario_dir):
     """The SerialArm robot: model file, frames, weld, chain, home_q (``robot.<field>``)."""
-    from hybrid_systems.resolve import resolve_model_file
-    from hybrid_systems.serial_arm import MODELS_DIR, SerialArmError, add_serial_arm
 
     robot = scenario.robot
     c.vector("robot.home_q", robot.home_q)
@@ -108,8 +117,8 @@ def _check_serial_arm(c, scenario, scenario_dir):
               f"{robot.tcp_frame!r} (got {scenario.controller.tcp_frame!r})")
     if path is None or not robot.home_q:
         return
+    # lazy: pydrake.geometry is heavy; loaded only when this runs
     from pydrake.geometry import SceneGraph
-    from pydrake.multibody.plant import MultibodyPlant
     plant, scene_graph = MultibodyPlant(0.0), SceneGraph()
     plant.RegisterAsSourceForSceneGraph(scene_graph)
     try:
@@ -119,10 +128,10 @@ def _check_serial_arm(c, scenario, scenario_dir):
         return
     if isinstance(scenario.environment, (cfg.GuidedSpring, cfg.Wall)):
         # The native environments touch the TCP body's collision geometry "tool_tip".
-        from hybrid_systems.arm import TOOL_TIP_GEOMETRY_NAME as tip
         inspector = scene_graph.model_inspector()
         body = plant.GetBodyByName(info.tool_body_name, info.model_instance)
         names = [inspector.GetName(g) for g in plant.GetCollisionGeometriesForBody(body)]
+        tip = TOOL_TIP_GEOMETRY_NAME
         if not any(n == tip or n.endswith("::" + tip) for n in names):
             c.add("robot.model_file", f"arm model {path}: the TCP body {info.tool_body_name!r} "
                   f"has no collision geometry named {tip!r}, which the "
@@ -304,7 +313,6 @@ def validate_scenario(scenario: "Scenario", *,
     elif isinstance(env, cfg.FmuEnvironment):
         # The same checks as a run (file, archive, model description,
         # platform binary, variables, parameters, units), nothing instantiated.
-        from hybrid_systems.environments.fmi_description import check_fmu_environment
         for path, message in check_fmu_environment(env, scenario_dir):
             c.add(path, message)
         c.unit_vector("environment.axis", env.axis)
@@ -376,7 +384,6 @@ def validate_scenario(scenario: "Scenario", *,
                       f"gain design supports translational directions only (got {d!r})")
     c.number("logging.period_s", scenario.logging.period_s, low=0.0, low_open=True)
     c.choice("logging.measured_force", scenario.logging.measured_force, cfg.MEASURED_FORCE_LOGGING)
-    from hybrid_systems.health import validate_health_config
     for path, message in validate_health_config(scenario.health):
         c.add(path, message)
     _check_repeated_directions(c, scenario)
@@ -429,7 +436,6 @@ def _check_joint_limits(c, scenario):
     is pushed back by the joint-limit constraint at the first step)."""
     if isinstance(scenario.robot, PlanarArm):
         return          # the planar arm's revolute joints have no limits
-    from hybrid_systems.resolve import robot_kinematics
     try:
         kin = robot_kinematics(scenario.robot)
     except (ConfigError, RuntimeError, ValueError):
@@ -476,12 +482,11 @@ def _check_force_reachable(c, scenario):
 def _check_compliant_rows(c, scenario):
     """The sampled virtual dynamics of every admittance / impedance row in free space
     (analysis.compliant_rows): unstable at Ts, the law diverges whatever it touches."""
-    # Lazy: the row loops need scipy (expm); only compliant controllers get here.
+    # lazy: the row loops need scipy (expm); only compliant controllers get here.
     from hybrid_systems.analysis.compliant_rows import scenario_rows
     rows = scenario_rows(scenario)
     if not rows:
         return
-    from hybrid_systems.resolve import controller_variant
     kind, ctl = controller_variant(scenario.controller), scenario.controller
     reported = set()
     for path, row in rows:
@@ -537,6 +542,7 @@ def _check_peg_in_hole(c, scenario):
     if len(c.problems) == before:
         # The fixture's sizes against each other (chamfer inside the wall, the
         # funnel shorter than the hole): the layout's own rules.
+        # lazy: environments.peg_in_hole loads pydrake; keeps it out of importing validation
         from hybrid_systems.environments.peg_in_hole import hole_box_layout
         try:
             hole_box_layout(env)
@@ -652,8 +658,6 @@ class CouplingWarning(UserWarning):
 
 def _check_coupling(c, scenario, scenario_dir):
     """The explicit FMU coupling's stability (docs/environments.md), before any run."""
-    import warnings
-    from hybrid_systems.environments.coupling import coupling_problem, fmu_coupling_verdict
 
     if fmu_coupling_verdict(scenario, scenario_dir=scenario_dir) is None:
         warnings.warn(CouplingWarning(

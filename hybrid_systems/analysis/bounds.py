@@ -31,6 +31,7 @@ import numpy as np
 
 from hybrid_systems.analysis.linearization import _check_stack, _diag_vector, joint_space_selection
 from hybrid_systems.errors import DimensionError
+from hybrid_systems.arm import add_yumi_right_arm
 
 __all__ = [
     "Alpha1Range",
@@ -148,8 +149,8 @@ def lyapunov_check(J, selection, position_gain_per_s, time_constants_s, alpha_1,
 
 @functools.lru_cache(maxsize=1)
 def _yumi_plant():
+    # lazy: pydrake.multibody is heavy; loaded only when this runs
     from pydrake.multibody.plant import MultibodyPlant
-    from hybrid_systems.arm import add_yumi_right_arm
 
     plant = MultibodyPlant(0.0)
     add_yumi_right_arm(plant)

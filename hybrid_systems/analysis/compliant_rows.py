@@ -25,6 +25,7 @@ import numpy as np
 from hybrid_systems.control.compliance_laws import (admittance_compliant_row_loop,
                                                     admittance_force_row_loop,
                                                     impedance_row_loop, least_damping_ratio)
+from hybrid_systems.control.defaults import default_position_gain_per_s
 
 __all__ = ["RowStability", "row_stability", "controller_rows", "scenario_rows",
            "COMPLIANT_ROWS_OUTSIDE_FORCE"]
@@ -139,7 +140,7 @@ def scenario_rows(scenario, *, time_constants_s=None, position_gain_per_s=None,
     force rows are the contact switch's (or the task's z, compliant x / y and its
     other compliant directions); K_P the controller's or T_VR^-1 / 4. [] for a
     controller kind without virtual dynamics."""
-    from hybrid_systems.control.defaults import default_position_gain_per_s
+    # lazy: resolve loads pydrake; keeps it out of importing analysis.compliant_rows
     from hybrid_systems.resolve import controller_variant, force_directions
     kind = controller_variant(scenario.controller)
     if kind not in COMPLIANT_ROWS_OUTSIDE_FORCE:

@@ -52,6 +52,13 @@ from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError, DimensionError
 from hybrid_systems.resolve import add_robot
 from hybrid_systems.station import MakeHybridStation, set_station_arm_state
+from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.controllers import InverseDynamics
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Adder, ConstantVectorSource, Linearize, MatrixGain
+from hybrid_systems.velocity_loop import ideal_lag_discretization
+from pydrake.systems.analysis import Simulator
 
 __all__ = [
     "spectrum_distance",
@@ -91,7 +98,6 @@ def spectrum_distance(reference, other):
 
 def drake_task_jacobian(plant, context, instance, scenario):
     """Drake's spatial Jacobian of the TCP (kV, W, W) at the context, rows = task directions."""
-    from pydrake.multibody.tree import JacobianWrtVariable
 
     frame = plant.GetFrameByName(scenario.controller.tcp_frame, instance)
     J6 = plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kV, frame,
@@ -144,11 +150,6 @@ def drake_continuous_linearization(scenario):
     K_P and T_VR from the scenario. The analytic reference is
     ``linearization.free_motion_matrix`` with the analysis' own Jacobian.
     """
-    from pydrake.multibody.plant import MultibodyPlant
-    from pydrake.systems.controllers import InverseDynamics
-    from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import (Adder, ConstantVectorSource, Linearize,
-                                            MatrixGain)
 
     variant = scenario_variant(scenario)
     q_d = np.asarray(scenario.initial_joint_positions_rad, dtype=float)
@@ -221,7 +222,6 @@ def implemented_sampled_map(J, selection, position_gain_per_s, time_constants_s,
     lag's position discretization). Returns the 3n x 3n matrix of
     (e, e', u_prev) -> (e(Ts), e'(Ts), u).
     """
-    from hybrid_systems.velocity_loop import ideal_lag_discretization
 
     J = np.asarray(J, dtype=float)
     n = J.shape[1]
@@ -308,7 +308,6 @@ def finite_difference_sampled_map(scenario, *, position_step_rad=1e-5,
     one at Ts not yet), and (q - q_d, q', command) read back. Column j is
     (X(+step_j) - X(-step_j)) / (2 step_j).
     """
-    from pydrake.systems.analysis import Simulator
 
 
     require_fixed_selection_free_motion(scenario, "the sampled-map cross-check")

@@ -47,6 +47,7 @@ from hybrid_systems.config import DIRECTION_NAMES
 from hybrid_systems.control.laws import direction_indices
 from hybrid_systems.analysis.linearization import _right_pinv, lag_zoh_matrices
 from hybrid_systems.errors import ConfigError, DimensionError
+from pydrake.multibody.tree import JacobianWrtVariable
 
 __all__ = [
     "DesignResult",
@@ -138,6 +139,7 @@ def reduced_force_model(J_force, time_constants_s, J_position=None):
         raise DimensionError(f"J_force must have shape (m_f, {t.size}); got {J_force.shape}")
     if J_position is None:
         return (J_force * t) @ _right_pinv(J_force)
+    # lazy: control.decoupled loads pydrake; keeps it out of importing analysis.design
     from hybrid_systems.control.decoupled import decoupled_force_inverse  # the law's own F
     return (J_force * t) @ decoupled_force_inverse(J_force, J_position)[0]
 
@@ -522,7 +524,6 @@ def design_force_damping_at(plant: "MultibodyPlant", context: "Context", *,
     order, columns in the instance's joint order. Works for any arm in any
     plant (finalized), before or after the station is built.
     """
-    from pydrake.multibody.tree import JacobianWrtVariable
 
     if not plant.is_finalized():
         raise ConfigError("the plant must be finalized before a gain design",

@@ -44,8 +44,9 @@ from scipy.optimize import minimize_scalar
 
 from hybrid_systems.config import DIRECTION_NAMES
 from hybrid_systems.control.laws import direction_indices
-from hybrid_systems.analysis.design import (_force_and_position_rows, _per_direction,
-                                            _stiffness_matrix)
+from hybrid_systems.analysis.design import (
+    _force_and_position_rows, _per_direction, _stiffness_matrix, design_force_damping,
+)
 from hybrid_systems.analysis.linearization import lag_zoh_matrices
 from hybrid_systems.errors import ConfigError, DimensionError
 
@@ -587,7 +588,6 @@ def one_d_promise(J, *, time_constants_s, force_directions, task_directions, sti
     (sampled: of ln z / Ts; the position loop's own modes are not the
     rule's business). Returns a dict with both, ``promise_kept`` and a sentence.
     """
-    from hybrid_systems.analysis.design import design_force_damping
 
     m_f = len(force_directions)
     result = design_force_damping(J=J, time_constants_s=time_constants_s,
@@ -733,9 +733,11 @@ def plot_coupling_map(maps, path, *, title=None):
 
     ``maps``: a CouplingMap or a list of them. Returns the path (Agg backend).
     """
+    # lazy: matplotlib is heavy; loaded only when this runs
     import matplotlib
 
     matplotlib.use("Agg")
+    # lazy: matplotlib.pyplot is heavy; loaded only when this runs
     import matplotlib.pyplot as plt
 
     maps = [maps] if isinstance(maps, CouplingMap) else list(maps)

@@ -39,6 +39,7 @@ Every function works on stacks of Jacobians of shape (..., m, n).
 import numpy as np
 
 from hybrid_systems.errors import ConfigError, DimensionError
+import time
 
 __all__ = [
     "VARIANTS",
@@ -216,7 +217,6 @@ def scan_postures(jacobian, postures, selection, position_gain_per_s, time_const
     dict with one array of shape (N,) per variant, plus ``"elapsed_s"``, the
     wall time of the whole scan (kinematics included).
     """
-    import time
 
     start = time.perf_counter()
     J = jacobian(np.asarray(postures, dtype=float))

@@ -21,7 +21,9 @@ about the TCP origin, expressed in W; column i is
 
 import numpy as np
 
-from hybrid_systems.analysis.kinematics import _as_postures, _rot_z
+from hybrid_systems.analysis.kinematics import _as_postures, _rot_z, select_rows
+from pydrake.multibody.tree import JointIndex, RevoluteJoint, WeldJoint
+from hybrid_systems.serial_arm import ChainBranchError, UnsupportedJointError, load_serial_arm
 
 __all__ = ["PlantKinematics", "plant_kinematics", "rotation_taking_z_to"]
 
@@ -62,9 +64,7 @@ class PlantKinematics:
     """
 
     def __init__(self, plant, joints, tcp_frame, *, model_instance=None):
-        from pydrake.multibody.tree import JointIndex, RevoluteJoint, WeldJoint
 
-        from hybrid_systems.serial_arm import ChainBranchError, UnsupportedJointError
 
         if not plant.is_finalized():
             raise ValueError("PlantKinematics needs a finalized plant")
@@ -153,7 +153,6 @@ class PlantKinematics:
 
     def task_jacobian(self, q, task_directions):
         """Rows ``task_directions`` (Drake order kept) of :meth:`tcp_jacobian`."""
-        from hybrid_systems.analysis.kinematics import select_rows
         return select_rows(self.tcp_jacobian(q), task_directions)
 
     def random_postures(self, count, *, margin_rad=0.3, seed=0):
@@ -165,6 +164,5 @@ class PlantKinematics:
 
 def plant_kinematics(config):
     """PlantKinematics of a ``config.SerialArm`` (its own finalized plant); returns (kin, ArmInfo)."""
-    from hybrid_systems.serial_arm import load_serial_arm
     plant, info = load_serial_arm(config)
     return PlantKinematics(plant, info.joints, info.tcp_frame), info

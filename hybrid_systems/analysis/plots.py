@@ -12,10 +12,13 @@ def plot_stability_maps(grid_map, path, *, joint_names=None, title=None):
     The colour scale is shared and symmetric about 0 (clipped at the 2nd/98th
     percentiles so a singular posture does not wash it out). Returns the path.
     """
+    # lazy: matplotlib is heavy; loaded only when this runs
     import matplotlib
 
     matplotlib.use("Agg")
+    # lazy: matplotlib.pyplot is heavy; loaded only when this runs
     import matplotlib.pyplot as plt
+    # lazy: matplotlib.colors is heavy; loaded only when this runs
     from matplotlib.colors import TwoSlopeNorm
 
     variants = [v for v in ("classical", "modified") if v in grid_map]

@@ -23,6 +23,7 @@ import numpy as np
 
 from hybrid_systems.analysis.full_loop import coupling_map
 from hybrid_systems.errors import ConfigError
+from hybrid_systems.control.laws import pose_error
 
 __all__ = ["SelfMotion", "trace_self_motion", "RedundancyResult", "optimize_self_motion"]
 
@@ -40,7 +41,6 @@ class SelfMotion:
 
 
 def _pose_error(X, X_d):
-    from hybrid_systems.control.laws import pose_error
     return pose_error(X[:3, :3], X[:3, 3], X_d[:3, :3], X_d[:3, 3])
 
 

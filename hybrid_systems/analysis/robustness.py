@@ -27,6 +27,8 @@ from hybrid_systems.analysis.design import (discrete_pair_damping_ratio, reduced
                                             sampled_force_poles_1d)
 from hybrid_systems.analysis.full_loop import full_loop
 from hybrid_systems.errors import ConfigError
+from hybrid_systems.resolve import robot_plant, stiffness_estimate
+from pydrake.multibody.tree import JacobianWrtVariable
 
 __all__ = ["ForceLoopPrediction", "predict_force_loop", "OSCILLATION_DAMPING_RATIO",
            "LIFTOFF_DAMPING_RATIO"]
@@ -86,8 +88,6 @@ def predict_force_loop(resolved, *, direction: str = "z") -> ForceLoopPrediction
 
     ``direction``: the force-controlled translational direction studied.
     """
-    from hybrid_systems.resolve import robot_plant, stiffness_estimate
-    from pydrake.multibody.tree import JacobianWrtVariable
 
     scenario = resolved.scenario
     if direction not in scenario.contact_switch.directions or direction not in "xyz":

@@ -46,6 +46,10 @@ from hybrid_systems.errors import ConfigError, DimensionError, SimulationError
 from hybrid_systems.resolve import robot_kinematics, robot_mass_matrices
 from hybrid_systems.runner import signals_frame
 from hybrid_systems.station import MakeHybridStation, set_station_arm_state
+from hybrid_systems.config import PlanarArm
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from hybrid_systems.control.laws import pose_error
+from hybrid_systems.analysis.bounds import alpha_2_bound
 
 __all__ = [
     "scenario_variant",
@@ -82,7 +86,6 @@ def require_fixed_selection_free_motion(scenario, purpose):
 
 
 def _is_planar(scenario):
-    from hybrid_systems.config import PlanarArm
     return isinstance(scenario.robot, PlanarArm)
 
 
@@ -177,7 +180,6 @@ def simulate_scenario(scenario, *, duration_s=None, scenario_dir=None, initial_p
     runner's table (``runner.signals_frame``). Raises SimulationError when the
     simulation stops early.
     """
-    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 
     station = MakeHybridStation(scenario, scenario_dir=scenario_dir)
@@ -224,7 +226,6 @@ def position_error(station, signals):
     have ``reference.distance_m = 0``), evaluated with Drake's kinematics of
     ``station.plant``. Returns (time_s (N,), errors (N, m_p), row names).
     """
-    from hybrid_systems.control.laws import pose_error
 
     scenario = station.scenario
     ref = scenario.reference
@@ -403,7 +404,7 @@ def energy_audit_of_run(signals, scenario, *, alpha_2=None, posture_stride=25,
     Returns (EnergyAudit, info dict with alpha_2, alpha_2_selected, the
     postures used and the force source).
     """
-    from hybrid_systems.analysis.bounds import alpha_2_bound
+    # lazy: analysis.energy loads scipy.integrate; keeps it out of importing analysis.simulated
     from hybrid_systems.analysis.energy import energy_audit, external_joint_torques
 
     if _is_planar(scenario):

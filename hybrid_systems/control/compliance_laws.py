@@ -47,7 +47,7 @@ import math
 
 import numpy as np
 from scipy.linalg import expm
-from scipy.optimize import brentq
+from scipy.optimize import brentq, minimize_scalar
 
 from hybrid_systems.control import pinv
 from hybrid_systems.control.defaults import default_position_gain_per_s
@@ -451,7 +451,6 @@ def _refine_peaks(ratio_of_B, grid, values, target):
     therefore refined by a bounded scalar maximization (Brent) between its
     neighbours before the ratio is declared out of reach.
     """
-    from scipy.optimize import minimize_scalar  # only when the grid misses the target
 
     peaks = [i for i in range(len(grid))
              if (i == 0 or values[i] >= values[i - 1])

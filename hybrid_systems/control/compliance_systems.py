@@ -24,7 +24,9 @@ from pydrake.systems.framework import LeafSystem
 
 from hybrid_systems.control import compliance_laws as cl
 from hybrid_systems.control import laws
-from hybrid_systems.control.systems import TaskVelocityControllerBase, _spatial_values
+from hybrid_systems.control.systems import (
+    TaskVelocityControllerBase, _spatial_values, AddHybridController,
+)
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.config import (
     AdmittanceController, CompliantControllerBase, ImpedanceController,
@@ -265,7 +267,6 @@ def AddCompliantController(*, builder: "DiagramBuilder", plant: "MultibodyPlant"
     place of the hybrid one: the same reference, contact switch (or constant
     selection and wrench), ports and wiring (``ConnectHybridController``).
     """
-    from hybrid_systems.control.systems import AddHybridController
 
     return AddHybridController(
         builder=builder, plant=plant, model_instance=model_instance,

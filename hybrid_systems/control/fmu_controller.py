@@ -23,12 +23,14 @@ import math
 
 import numpy as np
 
-from hybrid_systems.config import ContactSwitchConfig, DecoupledHybridController
+from hybrid_systems.config import ContactSwitchConfig, DecoupledHybridController, FmuParameter
 from hybrid_systems.control import laws
 from hybrid_systems.control.decoupled import DecoupledForceMotionController
 from hybrid_systems.control.systems import HybridForceMotionController
 from hybrid_systems.errors import ConfigError, SimulationError
 from hybrid_systems.fmu_build import CONTROLLER_SCHEMES, ensure_controller_fmu
+from hybrid_systems.analysis.plant_kinematics import PlantKinematics
+from hybrid_systems.environments.fmi_instance import FmuInstance
 
 __all__ = [
     "SPATIAL_SUFFIXES",
@@ -63,7 +65,6 @@ def chain_parameters(plant, model_instance, tcp_frame):
     joint axis z in its frame); the joints are those of ``model_instance`` in
     the order of its positions (the order of the controller's q).
     """
-    from hybrid_systems.analysis.plant_kinematics import PlantKinematics
 
     kin = PlantKinematics(plant, arm_joints(plant, model_instance), tcp_frame)
     out = {}
@@ -229,8 +230,6 @@ class _FmuStepping:
         return dict(self._parameters)
 
     def _open(self):
-        from hybrid_systems.config import FmuParameter
-        from hybrid_systems.environments.fmi_instance import FmuInstance
 
         inputs, outputs = controller_fmu_io_names(self._n)
         self._fmu = FmuInstance(self._fmu_path, inputs=inputs, outputs=outputs,

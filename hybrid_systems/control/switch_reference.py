@@ -12,6 +12,9 @@ from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, Value
 from hybrid_systems.config import DIRECTION_NAMES, CartesianApproach, ContactSwitchConfig
 from hybrid_systems.control import laws
 from hybrid_systems.errors import ConfigError, DimensionError
+from pydrake.systems.primitives import (
+    ConstantVectorSource, Demultiplexer, Multiplexer, TrajectorySource,
+)
 
 __all__ = ["ContactSwitch", "CartesianApproachReference", "straight_approach",
            "pose_vector_from_transform"]
@@ -288,8 +291,7 @@ class CartesianApproachReference(Diagram):
         self._build()
 
     def _build(self):
-        from pydrake.systems.primitives import (ConstantVectorSource, Demultiplexer,
-                                                Multiplexer, TrajectorySource)
+        # lazy: pydrake.trajectories is heavy; loaded only when this runs
         from pydrake.trajectories import PiecewisePolynomial
         p0 = self._p_start
         if self._speed > 0.0 and self._distance > 0.0:

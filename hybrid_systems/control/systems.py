@@ -17,7 +17,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from pydrake.math import RigidTransform
-from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.multibody.tree import JacobianWrtVariable, ModelInstanceIndex
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource
 
@@ -54,7 +54,6 @@ def _frame_names(plant, model_instance):
 
 
 def _model_instance(i):
-    from pydrake.multibody.tree import ModelInstanceIndex
     return ModelInstanceIndex(i)
 
 

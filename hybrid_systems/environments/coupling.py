@@ -42,6 +42,9 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from hybrid_systems.errors import ConfigError
+import copy
+from hybrid_systems.environments.fmi_description import fmu_parameters, FmuDescription
+from hybrid_systems.paths import resolve_fmu_path
 
 __all__ = [
     "CouplingVerdict",
@@ -264,6 +267,7 @@ def tcp_coupling_model(plant, context, *, tcp_frame, axis_W, model_instance,
     ``K_s`` proportional to M's diagonal, ``K / m`` is about the servo's
     bandwidth squared.
     """
+    # lazy: pydrake.multibody is heavy; loaded only when this runs
     from pydrake.multibody.tree import JacobianWrtVariable
 
     n = np.asarray(axis_W, float)
@@ -297,8 +301,6 @@ def tcp_coupling_model(plant, context, *, tcp_frame, axis_W, model_instance,
 def fmu_parameter_values(config, scenario_dir=None):
     """The FMU's Real parameters: start values of its model description, then
     the config's ``parameters`` on top. Returns {name: float}."""
-    from hybrid_systems.environments.fmi_description import fmu_parameters
-    from hybrid_systems.paths import resolve_fmu_path
 
     path = resolve_fmu_path(config.fmu_path, scenario_dir)
     values = {}
@@ -328,8 +330,6 @@ def facing_stiffness_and_damping(env, scenario_dir=None):
     which the criterion rejects for any k > 0), no extrapolation assumed.
     Else None: the stiffness is never guessed from parameter names.
     """
-    from hybrid_systems.environments.fmi_description import FmuDescription
-    from hybrid_systems.paths import resolve_fmu_path
 
     values = fmu_parameter_values(env, scenario_dir)
     model = FmuDescription(resolve_fmu_path(env.fmu_path, scenario_dir)).model_name
@@ -356,10 +356,11 @@ def fmu_coupling_verdict(scenario, *, scenario_dir=None, servo=False):
     runs confirm (docs/environments.md); ``servo=True`` adds the velocity
     loop's servo at the TCP, which the runs show to be optimistic.
     """
+    # lazy: the submodule loads pydrake; keeps it out of importing environments.coupling
     from hybrid_systems import config as cfg
+    # lazy: resolve loads pydrake; keeps it out of importing environments.coupling
     from hybrid_systems.resolve import apply_robot_defaults
 
-    import copy
 
     env = scenario.environment
     if not isinstance(env, cfg.FmuEnvironment):
@@ -386,6 +387,7 @@ def fmu_coupling_verdict(scenario, *, scenario_dir=None, servo=False):
 
 
 def _arm_plant(scenario):
+    # lazy: resolve loads pydrake; keeps it out of importing environments.coupling
     from hybrid_systems.resolve import robot_plant
 
     plant, instance, context = robot_plant(scenario)
@@ -400,8 +402,11 @@ def servo_gains(scenario):
     the joint inertia at the initial posture; PI kind: the PD that realises
     it (Kp = Ki, Kd = Kv, ``design_pi_gains``).
     """
+    # lazy: the submodule loads pydrake; keeps it out of importing environments.coupling
     from hybrid_systems import config as cfg
+    # lazy: resolve loads pydrake; keeps it out of importing environments.coupling
     from hybrid_systems.resolve import robot_joint_inertia
+    # lazy: velocity_loop loads pydrake; keeps it out of importing environments.coupling
     from hybrid_systems.velocity_loop import design_ideal_servo_gains, design_pi_gains
 
     loop = scenario.velocity_loop

@@ -23,6 +23,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from hybrid_systems.errors import ConfigError, HybridSystemsError, SimulationError
+from xml.etree import ElementTree
+from hybrid_systems.paths import FmuPathError, resolve_fmu_path
 
 __all__ = [
     "FmuError",
@@ -100,6 +102,7 @@ class FmuStateError(FmuError):
 
 
 def _binary_folder(fmi_major):
+    # lazy: fmpy is heavy; loaded only when this runs
     import fmpy
     return fmpy.platform if fmi_major == 2 else fmpy.platform_tuple
 
@@ -173,7 +176,6 @@ class FmuDescription:
             raise FmuLoadError(f"file not found: {self.path}", fmu=self.name)
         if not self.path.is_file() or not zipfile.is_zipfile(self.path):
             raise FmuLoadError(f"{self.path} is not an FMU (not a zip archive)", fmu=self.name)
-        from xml.etree import ElementTree
 
         try:
             with zipfile.ZipFile(self.path) as archive:
@@ -186,6 +188,7 @@ class FmuDescription:
         if not declared.startswith(("2.", "3.")):
             raise FmuLoadError(f"FMI version {declared!r} is not supported; expected 2.0 or 3.0",
                                fmu=self.name)
+        # lazy: fmpy is heavy; loaded only when this runs
         from fmpy import read_model_description
         try:
             md = read_model_description(str(self.path), validate=False)
@@ -217,6 +220,7 @@ class FmuDescription:
                      if v is not None]
             raise FmuLoadError(f"has no CoSimulation interface (it provides {kinds or 'none'}); "
                                "only Co-Simulation FMUs can be used", fmu=self.name)
+        # lazy: fmpy is heavy; loaded only when this runs
         import fmpy
         folder = _binary_folder(self.fmi_major)
         binary = f"binaries/{folder}/{self.model_identifier}{fmpy.sharedLibraryExtension}"
@@ -503,7 +507,6 @@ def check_fmu_environment(config, scenario_dir=None):
         ``("environment.parameters[1].unit", "'spring_stiffness' given in 'N/mm' ...")``;
         empty if the FMU fits the config.
     """
-    from hybrid_systems.paths import FmuPathError, resolve_fmu_path
 
     prefix = "environment"
     problems = []

@@ -139,7 +139,9 @@ class FmuInstance:
         self.log_messages.append(f"[{label}] {text}")
 
     def _instantiate(self, instance_name):
+        # lazy: fmpy is heavy; loaded only when this runs
         import fmpy
+        # lazy: fmpy is heavy; loaded only when this runs
         from fmpy import fmi2, fmi3
         self._tmpdir = Path(tempfile.mkdtemp(prefix="hs_fmu_"))
         try:

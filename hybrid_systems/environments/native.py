@@ -44,11 +44,12 @@ from pydrake.multibody.tree import (
     SpatialInertia,
     WeldJoint,
 )
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import LeafSystem, DiagramBuilder
 
 from hybrid_systems.arm import GRIPPER_BODY_NAME, TOOL_TIP_GEOMETRY_NAME
 from hybrid_systems.config import GuidedSpring, Wall
 from hybrid_systems.errors import ConfigError, DimensionError
+from pydrake.systems.primitives import MatrixGain
 
 __all__ = [
     "FRICTION_COEFFICIENT",
@@ -369,8 +370,6 @@ def AddGuideAxisContactForce(*, builder: "DiagramBuilder", plant: "MultibodyPlan
     Preconditions: ``plant`` finalized and in ``builder``; ``environment``
     from :func:`AddGuidedSpring`.
     """
-    from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import MatrixGain
 
     joint = environment.joint
     if not isinstance(joint, PrismaticJoint):

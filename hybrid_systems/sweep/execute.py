@@ -57,6 +57,8 @@ from hybrid_systems.sweep.results import (JOURNAL, RESOLVED, Journal, SweepSumma
                                           failure_kind, folder_lock, read_journal,
                                           results_frame, write_table)
 from hybrid_systems.sweep.spec import SweepError, Tagged
+from hybrid_systems.runner import run_scenario
+from hybrid_systems.scenario import load_scenario
 
 __all__ = [
     "PointTask",
@@ -125,6 +127,7 @@ def _run_folder(task):
 def _worker_id():
     if "distributed" in sys.modules:
         try:
+            # lazy: distributed is optional (a dask worker only); heavy
             from distributed import get_worker
             return str(get_worker().name)
         except (ImportError, ValueError):
@@ -134,7 +137,6 @@ def _worker_id():
 
 def _load_resolved(task):
     """The task's scenario, through load_scenario (validated before the sweep ran)."""
-    from hybrid_systems.scenario import load_scenario
     with tempfile.TemporaryDirectory(prefix="hybrid-sweep-scenario-") as tmp:
         path = Path(tmp) / "scenario.yaml"
         path.write_text(task.resolved_text)
@@ -154,7 +156,6 @@ def run_point(task):
     start, cpu_start = time.perf_counter(), time.process_time()
     metrics, failure = {}, None
     try:
-        from hybrid_systems.runner import run_scenario
         scenario = _load_resolved(task)
         keep = task.out_dir is not None
         with _run_folder(task) as folder:
@@ -188,6 +189,7 @@ def _init_worker():
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     tqdm.set_lock(threading.RLock())
+    # lazy: runner loads pydrake; keeps it out of importing sweep.execute
     import hybrid_systems.runner  # noqa: F401
 
 
@@ -279,6 +281,7 @@ class _DaskBackend:
     recoverable = False
 
     def __init__(self, address):
+        # lazy: distributed is heavy; loaded only when this runs
         from distributed import Client, LocalCluster
         self.cluster = None
         if address.startswith("local:"):
@@ -506,6 +509,7 @@ def estimate_point_time(resolved, index=None, *, probe_s=0.2):
     see a point whose run is slower than the probe's (stiffer contact later
     on), nor other jobs that take the cores later.
     """
+    # lazy: runner loads pydrake; keeps it out of importing sweep.execute
     from hybrid_systems.runner import run_scenario  # lazy, as in run_point: Drake
     if index is None:
         index = resolved.sample[0] if resolved.sample else 0

@@ -46,6 +46,7 @@ from hybrid_systems.sweep.spec import (Axis, Pair, RandomDesign, SweepPointError
                                        SweepSpecError, Tagged, Zip, dump_tagged_yaml,
                                        factor_paths, parse_path, read_tagged_yaml)
 from hybrid_systems.tagged_yaml import schema_fields
+from hybrid_systems.paths import resolve_fmu_path
 
 __all__ = [
     "FieldRef",
@@ -165,6 +166,7 @@ def resolve_field(base, path):
 def _unit_samples(design):
     d = len(design.axes)
     if design.method == "latin_hypercube":
+        # lazy: scipy.stats is heavy; loaded only when this runs
         from scipy.stats import qmc
         return qmc.LatinHypercube(d=d, rng=design.seed).random(design.samples)
     u = np.random.default_rng(design.seed).random((design.samples, d))
@@ -173,6 +175,7 @@ def _unit_samples(design):
 
 
 def _random_rows(design):
+    # lazy: scipy.stats is heavy; loaded only when this runs
     from scipy.stats import norm
     u = _unit_samples(design)
     columns = []
@@ -358,7 +361,6 @@ def _fixed_tree(spec, extra_text):
 
 def _fmu_file(fmu_path, scenario_dir):
     """The FMU file a valid scenario runs (for its digest); None if not found."""
-    from hybrid_systems.paths import resolve_fmu_path
     try:
         return resolve_fmu_path(fmu_path, scenario_dir)
     except (OSError, ValueError):  # the validation reports a missing FMU

@@ -29,6 +29,7 @@ from pathlib import Path
 import pandas as pd
 
 from hybrid_systems.sweep.spec import SweepError
+import hybrid_systems
 
 __all__ = [
     "JOURNAL",
@@ -88,7 +89,6 @@ def _package_digest(root):
 
 def code_version():
     """``<package version>+<hash of the package's source files>`` (16 hex digits)."""
-    import hybrid_systems
     root = Path(hybrid_systems.__file__).resolve().parent
     return f"{hybrid_systems.__version__}+{_package_digest(str(root))[:16]}"
 

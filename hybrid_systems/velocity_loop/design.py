@@ -218,6 +218,7 @@ def pi_pole_time_constant_factor(integral_ratio, setpoint_weight=0.0, *,
     kappa(0.1, 0) = 0.0994 (I-P: the slow pole ~ r / T' dominates),
     kappa(0.1, 1) = 1.172 (P on the error: the zero makes the loop overshoot).
     """
+    # lazy: scipy.optimize is heavy; loaded only when this runs
     from scipy.optimize import brentq
 
     u = np.linspace(window / 4000.0, window, 4000)
@@ -265,6 +266,7 @@ def fit_first_order_time_constant(t_s, velocity, step, *, initial_guess_s):
 
     Returns (T in s, RMS of the residual in the units of ``velocity``).
     """
+    # lazy: scipy.optimize is heavy; loaded only when this runs
     from scipy.optimize import least_squares
 
     t = np.asarray(t_s, dtype=float)

@@ -19,6 +19,7 @@ from hybrid_systems.velocity_loop.design import (
     fit_first_order_time_constant,
 )
 from hybrid_systems.velocity_loop.systems import make_arm_rig
+from pydrake.systems.analysis import Simulator
 
 __all__ = [
     "JointIdentification",
@@ -109,7 +110,6 @@ def identify_velocity_loop(*, config=None, q0=None, step_rad_per_s=0.2, duration
     -------
     IdentificationResult
     """
-    from pydrake.systems.analysis import Simulator
 
     config = PiVelocityLoop() if config is None else config
     if not math.isfinite(step_rad_per_s) or step_rad_per_s == 0.0:

@@ -36,6 +36,14 @@ from hybrid_systems.velocity_loop.design import (
     pi_reference_discretization,
     validate_velocity_loop_config,
 )
+from pydrake.multibody.plant import MultibodyPlant, AddMultibodyPlant
+from hybrid_systems.serial_arm import add_serial_arm
+from pydrake.multibody.tree import PdControllerGains
+from pydrake.systems.controllers import InverseDynamics
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import (
+    Adder, ConstantVectorSource, LinearSystem, MatrixGain, LogVectorOutput,
+)
 
 __all__ = [
     "ServoDesign",
@@ -195,14 +203,12 @@ def arm_joint_inertia(q0=None, *, model_path=None, arm=None):
     serial arm; else the YuMi parsed from ``model_path`` (the project's YuMi
     model by default). q0 None: the joints' default angles.
     """
-    from pydrake.multibody.plant import MultibodyPlant
 
     scratch = MultibodyPlant(time_step=0.0)
     if arm is not None:
         if model_path is not None:
             raise ConfigError("give either arm (any serial arm) or model_path (a YuMi model)",
                               field="model_path", value=str(model_path))
-        from hybrid_systems.serial_arm import add_serial_arm
         instance = add_serial_arm(scratch, arm).model_instance
     else:
         instance = add_yumi_right_arm(scratch, model_path=model_path)
@@ -273,7 +279,6 @@ def ConfigureArmServos(*, plant: "MultibodyPlant", model_instance: "ModelInstanc
                                                       config.setpoint_weight)
         lift_limits = not config.torque_limits
 
-    from pydrake.multibody.tree import PdControllerGains
 
     for actuator, p, d in zip(actuators, kp, kd):
         actuator.set_controller_gains(PdControllerGains(p=float(p), d=float(d)))
@@ -317,9 +322,6 @@ def AddVelocityControlledArm(*, builder: "DiagramBuilder", plant: "MultibodyPlan
     -------
     VelocityControlledArm
     """
-    from pydrake.systems.controllers import InverseDynamics
-    from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import Adder, ConstantVectorSource, LinearSystem, MatrixGain
 
     if not plant.is_finalized():
         raise BuildOrderError("AddVelocityControlledArm needs a finalized plant: call "
@@ -434,9 +436,6 @@ def make_arm_rig(*, config, q0=None, plant_config=None, log_state=True, model_pa
     ``!SerialArm``) of any serial arm, q0 default its ``home_q``; else the
     YuMi from ``model_path``, q0 default YUMI_HOME_Q. ``ArmRig.joint_names``
     are the chain's joints in the plant's order."""
-    from pydrake.multibody.plant import AddMultibodyPlant
-    from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import LogVectorOutput
 
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(plant_config or default_plant_config(), builder)
@@ -444,7 +443,6 @@ def make_arm_rig(*, config, q0=None, plant_config=None, log_state=True, model_pa
         if model_path is not None:
             raise ConfigError("give either arm (any serial arm) or model_path (a YuMi model)",
                               field="model_path", value=str(model_path))
-        from hybrid_systems.serial_arm import add_serial_arm
         info = add_serial_arm(plant, arm)
         instance, names = info.model_instance, tuple(info.joint_names)
         q0 = _as_vector(info.home_q if q0 is None else q0, name="q0", n=len(names))
