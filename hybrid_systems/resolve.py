@@ -270,7 +270,6 @@ _ROBOT_PLANTS = {}
 
 
 def _robot_model(scenario: cfg.Scenario):
-
     key = (repr(scenario.robot), str(Path.cwd()))
     if key not in _ROBOT_PLANTS:
         plant = MultibodyPlant(0.0)

@@ -36,6 +36,7 @@ from hybrid_systems.resolve import resolve_scenario
 from hybrid_systems.scenario import dump_scenario
 from hybrid_systems.station import MakeHybridStation, set_station_arm_state
 from hybrid_systems.replay_html import station_environment_boxes, write_replay_html
+from hybrid_systems.environments.peg_in_hole import PEG_TIP_FRAME_NAME
 
 __all__ = ["RunResult", "run_scenario", "signals_frame", "assembly_run_metrics"]
 
@@ -83,8 +84,6 @@ def signals_frame(station, context):
     n = plant.num_positions(instance)
     frames = [plant.GetFrameByName(station.scenario.controller.tcp_frame, instance)]
     if station.scenario.task is not None:
-        # lazy: environments.peg_in_hole loads pydrake; keeps it out of importing runner
-        from hybrid_systems.environments.peg_in_hole import PEG_TIP_FRAME_NAME
         frames.append(plant.GetFrameByName(PEG_TIP_FRAME_NAME))
     q_cols = [f"q_{i}" for i in range(n)]
     # One forward-kinematics pass over the logged postures for every frame

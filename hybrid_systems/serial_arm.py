@@ -43,6 +43,7 @@ from hybrid_systems.arm import YUMI_HOME_Q, YUMI_JOINT_NAMES
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.tree import RevoluteJoint, WeldJoint, JointActuatorIndex
 from pydrake.multibody.plant import MultibodyPlant
+from pydrake.math import RigidTransform
 
 __all__ = [
     "ArmInfo",
@@ -261,8 +262,6 @@ def add_serial_arm(plant: "MultibodyPlant", config: "SerialArm", *,
     SerialArmFileError, MissingFrameError, MissingWeldJointError,
     ChainBranchError, UnsupportedJointError, JointOrderError (module docstring).
     """
-    # lazy: pydrake.math is heavy; loaded only when this runs
-    from pydrake.math import RigidTransform
 
     path = _resolve_path(config.model_file)
     if not path.is_file():

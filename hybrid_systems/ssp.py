@@ -56,6 +56,7 @@ from hybrid_systems.fmu_build import ensure_fmu, ensure_controller_fmu
 from hybrid_systems.paths import resolve_fmu_path
 from hybrid_systems.arm_fmu import arm_fmu_parameters
 from hybrid_systems.resolve import num_joints
+from hybrid_systems.station import MakeHybridStation
 
 __all__ = ["SspComponent", "SspSystem", "SspError", "ssp_system", "write_ssp", "export_ssp",
            "run_ssp_libcosim", "drake_comparison_observables", "compare_with_drake",
@@ -177,8 +178,6 @@ def ssp_system(scenario: cfg.Scenario, scenario_dir=None, *, fmi_version: int = 
     ``output_lead``: the arm FMU's one-step predictor, which gives libcosim's Jacobi
     coupling the Drake loop's timing (module docstring; docs/fmus.md).
     """
-    # lazy: station loads pydrake; keeps it out of importing ssp
-    from hybrid_systems.station import MakeHybridStation
 
     hybrid = (cfg.ModifiedHybridController, cfg.ClassicalHybridController,
               cfg.DecoupledHybridController)

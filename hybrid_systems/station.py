@@ -39,6 +39,9 @@ from hybrid_systems.velocity_loop import (
     ConfigureArmServos, joint_inertia_diagonal, AddVelocityControlledArm, set_consistent_arm_state,
 )
 from hybrid_systems.sensing import AddWristForceTorqueSensor
+from hybrid_systems.environments.native import AddGuidedSpring, AddWall, AddGuideAxisContactForce
+from hybrid_systems.environments.peg_in_hole import AddPegInHole, PEG_TIP_FRAME_NAME
+from hybrid_systems.environments.fmu import AddFmuEnvironment
 
 __all__ = ["Station", "MakeHybridStation", "exported_port_names", "set_station_arm_state",
            "log_period_s"]
@@ -151,20 +154,14 @@ def _tool_names(b: _Build) -> dict:
 def _AddNativeEnvironment(b: _Build):
     env = b.scenario.environment
     if isinstance(env, cfg.GuidedSpring):
-        # lazy: environments.native loads pydrake; keeps it out of importing station
-        from hybrid_systems.environments.native import AddGuidedSpring
         b.native_env = AddGuidedSpring(plant=b.plant, scene_graph=b.scene_graph, config=env,
                                        X_WT0=b.X_WT0, **_tool_names(b))
     elif isinstance(env, cfg.Wall):
-        # lazy: environments.native loads pydrake; keeps it out of importing station
-        from hybrid_systems.environments.native import AddWall
         b.native_env = AddWall(plant=b.plant, scene_graph=b.scene_graph, config=env,
                                X_WT0=b.X_WT0, **_tool_names(b))
     elif isinstance(env, cfg.PegInHole):
         # Welds the peg below the F/T weld (the sensor counts it as tool) and,
         # with hydroelastic contact, sets the plant's contact model itself.
-        # lazy: environments.peg_in_hole loads pydrake; keeps it out of importing station
-        from hybrid_systems.environments.peg_in_hole import AddPegInHole
         b.native_env = AddPegInHole(plant=b.plant, scene_graph=b.scene_graph, config=env,
                                     X_WT0=b.X_WT0)
     if b.native_env is not None:
@@ -172,7 +169,6 @@ def _AddNativeEnvironment(b: _Build):
 
 
 def _ConfigureServos(b: _Build):
-
     plant, instance, context = robot_plant(b.scenario)
     ConfigureArmServos(plant=b.plant, model_instance=b.robot, config=b.scenario.velocity_loop,
                        q0=b.resolved.q0,
@@ -180,7 +176,6 @@ def _ConfigureServos(b: _Build):
 
 
 def _AddVelocityLoop(b: _Build):
-
     b.arm = AddVelocityControlledArm(builder=b.builder, plant=b.plant, model_instance=b.robot,
                                      config=b.scenario.velocity_loop, q0=b.resolved.q0)
     b.systems["velocity_loop"] = b.arm.system
@@ -254,8 +249,6 @@ def _AddTaskController(b: _Build):
     PegInHole environment and task.period_s == controller.period_s)."""
     # lazy: control.assembly_task loads scipy.linalg; keeps it out of importing station
     from hybrid_systems.control.assembly_task import AssemblyTaskSequencer
-    # lazy: environments.peg_in_hole loads pydrake; keeps it out of importing station
-    from hybrid_systems.environments.peg_in_hole import PEG_TIP_FRAME_NAME
 
     s = b.scenario
     if isinstance(s.controller, (cfg.AdmittanceController, cfg.ImpedanceController)):
@@ -295,8 +288,6 @@ def _AddFmuEnvironment(b: _Build):
     env = b.scenario.environment
     if not isinstance(env, cfg.FmuEnvironment):
         return
-    # lazy: environments.fmu loads pydrake; keeps it out of importing station
-    from hybrid_systems.environments.fmu import AddFmuEnvironment
     fmu_env = AddFmuEnvironment(builder=b.builder, plant=b.plant, config=env, X_WT0=b.X_WT0,
                                 scenario_dir=b.resolved.scenario_dir)
     b.systems["environment"] = fmu_env
@@ -306,8 +297,6 @@ def _AddFmuEnvironment(b: _Build):
 
 def _AddContactMonitor(b: _Build):
     """The ground-truth contact force of a native environment (for the logs)."""
-    # lazy: environments.native loads pydrake; keeps it out of importing station
-    from hybrid_systems.environments.native import AddGuideAxisContactForce
 
     env = b.scenario.environment
     if b.native_env is None:

@@ -31,6 +31,8 @@ from hybrid_systems.serial_arm import MODELS_DIR, SerialArmError, add_serial_arm
 from pydrake.multibody.plant import MultibodyPlant
 from hybrid_systems.health import validate_health_config
 from hybrid_systems.environments.coupling import coupling_problem, fmu_coupling_verdict
+from pydrake.geometry import SceneGraph
+from hybrid_systems.environments.peg_in_hole import hole_box_layout
 
 __all__ = ["validate_scenario", "CouplingWarning"]
 
@@ -117,8 +119,6 @@ def _check_serial_arm(c, scenario, scenario_dir):
               f"{robot.tcp_frame!r} (got {scenario.controller.tcp_frame!r})")
     if path is None or not robot.home_q:
         return
-    # lazy: pydrake.geometry is heavy; loaded only when this runs
-    from pydrake.geometry import SceneGraph
     plant, scene_graph = MultibodyPlant(0.0), SceneGraph()
     plant.RegisterAsSourceForSceneGraph(scene_graph)
     try:
@@ -542,8 +542,6 @@ def _check_peg_in_hole(c, scenario):
     if len(c.problems) == before:
         # The fixture's sizes against each other (chamfer inside the wall, the
         # funnel shorter than the hole): the layout's own rules.
-        # lazy: environments.peg_in_hole loads pydrake; keeps it out of importing validation
-        from hybrid_systems.environments.peg_in_hole import hole_box_layout
         try:
             hole_box_layout(env)
         except ConfigError as exc:

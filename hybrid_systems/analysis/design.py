@@ -48,6 +48,7 @@ from hybrid_systems.control.laws import direction_indices
 from hybrid_systems.analysis.linearization import _right_pinv, lag_zoh_matrices
 from hybrid_systems.errors import ConfigError, DimensionError
 from pydrake.multibody.tree import JacobianWrtVariable
+from hybrid_systems.control.decoupled import decoupled_force_inverse
 
 __all__ = [
     "DesignResult",
@@ -139,8 +140,6 @@ def reduced_force_model(J_force, time_constants_s, J_position=None):
         raise DimensionError(f"J_force must have shape (m_f, {t.size}); got {J_force.shape}")
     if J_position is None:
         return (J_force * t) @ _right_pinv(J_force)
-    # lazy: control.decoupled loads pydrake; keeps it out of importing analysis.design
-    from hybrid_systems.control.decoupled import decoupled_force_inverse  # the law's own F
     return (J_force * t) @ decoupled_force_inverse(J_force, J_position)[0]
 
 

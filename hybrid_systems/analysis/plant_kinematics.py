@@ -64,8 +64,6 @@ class PlantKinematics:
     """
 
     def __init__(self, plant, joints, tcp_frame, *, model_instance=None):
-
-
         if not plant.is_finalized():
             raise ValueError("PlantKinematics needs a finalized plant")
         if isinstance(tcp_frame, str):

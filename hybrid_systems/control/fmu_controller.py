@@ -230,7 +230,6 @@ class _FmuStepping:
         return dict(self._parameters)
 
     def _open(self):
-
         inputs, outputs = controller_fmu_io_names(self._n)
         self._fmu = FmuInstance(self._fmu_path, inputs=inputs, outputs=outputs,
                                 parameters=[FmuParameter(name=k, value=v)

@@ -15,6 +15,7 @@ from hybrid_systems.errors import ConfigError, DimensionError
 from pydrake.systems.primitives import (
     ConstantVectorSource, Demultiplexer, Multiplexer, TrajectorySource,
 )
+from pydrake.trajectories import PiecewisePolynomial
 
 __all__ = ["ContactSwitch", "CartesianApproachReference", "straight_approach",
            "pose_vector_from_transform"]
@@ -291,8 +292,6 @@ class CartesianApproachReference(Diagram):
         self._build()
 
     def _build(self):
-        # lazy: pydrake.trajectories is heavy; loaded only when this runs
-        from pydrake.trajectories import PiecewisePolynomial
         p0 = self._p_start
         if self._speed > 0.0 and self._distance > 0.0:
             duration = self._distance / self._speed

@@ -59,6 +59,7 @@ from hybrid_systems.sweep.results import (JOURNAL, RESOLVED, Journal, SweepSumma
 from hybrid_systems.sweep.spec import SweepError, Tagged
 from hybrid_systems.runner import run_scenario
 from hybrid_systems.scenario import load_scenario
+import hybrid_systems.runner
 
 __all__ = [
     "PointTask",
@@ -189,8 +190,6 @@ def _init_worker():
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     tqdm.set_lock(threading.RLock())
-    # lazy: runner loads pydrake; keeps it out of importing sweep.execute
-    import hybrid_systems.runner  # noqa: F401
 
 
 def _failed(task, reason, failure):
@@ -509,8 +508,6 @@ def estimate_point_time(resolved, index=None, *, probe_s=0.2):
     see a point whose run is slower than the probe's (stiffer contact later
     on), nor other jobs that take the cores later.
     """
-    # lazy: runner loads pydrake; keeps it out of importing sweep.execute
-    from hybrid_systems.runner import run_scenario  # lazy, as in run_point: Drake
     if index is None:
         index = resolved.sample[0] if resolved.sample else 0
     point = resolved.points[index]
