@@ -34,6 +34,8 @@ import warnings
 from pathlib import Path
 
 from hybrid_systems.errors import ConfigError, HybridSystemsError
+from hybrid_systems.scenario_file import list_scenarios
+from hybrid_systems.schema.common import UNEQUAL_T_VR_SPREAD_S
 
 __all__ = ["main"]
 
@@ -200,7 +202,10 @@ def _parser():
 
 
 def _load(args):
-    from hybrid_systems.scenario import CouplingWarning, load_scenario
+    # lazy: validation loads pydrake; keeps it out of importing cli
+    from hybrid_systems.validation import CouplingWarning
+    # lazy: scenario loads pydrake; keeps it out of importing cli
+    from hybrid_systems.scenario import load_scenario
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", CouplingWarning)
         scenario, name, scenario_dir = load_scenario(
@@ -230,7 +235,9 @@ def _writable_folder(path):
 
 
 def _cmd_run(args):
+    # lazy: resolve loads pydrake; keeps it out of importing cli
     from hybrid_systems.resolve import resolve_scenario
+    # lazy: runner loads pandas, pydrake; keeps it out of importing cli
     from hybrid_systems.runner import run_scenario
     scenario, name, scenario_dir = _load(args)
     # load_scenario validated it: resolve without validating a second time.
@@ -238,6 +245,7 @@ def _cmd_run(args):
     out = _writable_folder(Path(args.out) if args.out else Path("results") / name)
     meshcat = None
     if args.meshcat:
+        # lazy: pydrake.geometry is heavy; loaded only when this runs
         from pydrake.geometry import Meshcat, MeshcatParams
         meshcat = Meshcat(MeshcatParams(host="localhost"))
         print(f"Meshcat: {meshcat.web_url()}", flush=True)
@@ -271,15 +279,16 @@ def _cmd_validate(args):
 
 
 def _cmd_list(args):
-    from hybrid_systems.scenario_file import list_scenarios
     for name, desc in list_scenarios(args.file):
         print(f"{name}\t{desc}")
     return EXIT_OK
 
 
 def _cmd_diagram(args):
+    # lazy: diagrams loads pydrake; keeps it out of importing cli
     from hybrid_systems.diagrams import write_diagram
-    from hybrid_systems.scenario import list_scenarios, load_scenario
+    # lazy: scenario loads pydrake; keeps it out of importing cli
+    from hybrid_systems.scenario import load_scenario
     names = [n for n, _ in list_scenarios(args.file)] if args.all else [args.scenario]
     for requested in names:
         scenario, name, scenario_dir = load_scenario(args.file, requested,
@@ -291,6 +300,7 @@ def _cmd_diagram(args):
 
 
 def _cmd_analyze(args):
+    # lazy: scenario_analysis loads pydrake, scipy.linalg; keeps it out of importing cli
     from hybrid_systems.scenario_analysis import analyze_scenario
     scenario, name, scenario_dir = _load(args)
     out = Path(args.out) if args.out else Path("results") / f"{name}_analysis"
@@ -304,6 +314,7 @@ def _cmd_analyze(args):
 
 
 def _cmd_design(args):
+    # lazy: scenario_analysis loads pydrake, scipy.linalg; keeps it out of importing cli
     from hybrid_systems.scenario_analysis import design_scenario
     scenario, name, scenario_dir = _load(args)
     out = Path(args.out) if args.out else Path("results") / f"{name}_design"
@@ -317,7 +328,9 @@ def _cmd_design(args):
 
 
 def _cmd_identify(args):
+    # lazy: config loads pydrake; keeps it out of importing cli
     from hybrid_systems.config import IdealVelocityLoop, PiVelocityLoop
+    # lazy: velocity_loop loads pydrake; keeps it out of importing cli
     from hybrid_systems.velocity_loop import identify_velocity_loop
     config = PiVelocityLoop() if args.kind == "pi" else IdealVelocityLoop()
     if args.time_constants_s is not None:
@@ -332,7 +345,6 @@ def _cmd_identify(args):
 
 def _parse_time_constants(text):
     """``--time-constants-s``: 'unequal' or comma-separated seconds, all > 0."""
-    from hybrid_systems.schema.common import UNEQUAL_T_VR_SPREAD_S
     if text.strip() == "unequal":
         return list(UNEQUAL_T_VR_SPREAD_S)
     try:
@@ -349,6 +361,7 @@ def _parse_time_constants(text):
 
 
 def _cmd_sweep(args):
+    # lazy: sweep loads pandas, pydrake, tqdm; keeps it out of importing cli
     from hybrid_systems.sweep import POINTS_PER_WORKER, load_sweep, resolve_sweep, run_sweep
     spec = load_sweep(args.file, args.sweep)
     resolved = resolve_sweep(spec, scenario_text=args.scenario_text,
@@ -380,6 +393,7 @@ def _cmd_sweep(args):
 
 
 def _remove_empty_sweep_folder(out):
+    # lazy: sweep loads pandas, pydrake, tqdm; keeps it out of importing cli
     from hybrid_systems.sweep import LOCK
     if {p.name for p in out.iterdir()} <= {LOCK}:
         (out / LOCK).unlink(missing_ok=True)
@@ -387,6 +401,7 @@ def _remove_empty_sweep_folder(out):
 
 
 def _dry_run(args, resolved, out):
+    # lazy: sweep loads pandas, pydrake, tqdm; keeps it out of importing cli
     from hybrid_systems.sweep import (MAX_POINTS, default_workers, estimate_point_time,
                                       folder_lock, write_resolved)
     count = len(resolved.points)
@@ -414,7 +429,9 @@ def _dry_run(args, resolved, out):
 
 
 def _cmd_robustness(args):
+    # lazy: robustness loads pandas; keeps it out of importing cli
     from hybrid_systems.robustness import write_robustness_report
+    # lazy: sweep loads pandas, pydrake, tqdm; keeps it out of importing cli
     from hybrid_systems.sweep import load_sweep, resolve_sweep
     spec = load_sweep(args.file, args.sweep)
     resolved = resolve_sweep(spec)
@@ -527,6 +544,7 @@ def _tune_text(report, box):
 
 
 def _cmd_build_fmus(args):
+    # lazy: fmu_build loads pydrake; keeps it out of importing cli
     from hybrid_systems.fmu_build import build_fmus
     for path in build_fmus(out_dir=args.out_dir, force=args.force):
         print(path)
@@ -534,6 +552,7 @@ def _cmd_build_fmus(args):
 
 
 def _cmd_export_ssp(args):
+    # lazy: ssp loads pydrake; keeps it out of importing cli
     from hybrid_systems.ssp import ssp_system, write_ssp
     scenario, name, scenario_dir = _load(args)
     system = ssp_system(scenario, scenario_dir, fmi_version=args.fmi_version, name=name,
@@ -547,7 +566,9 @@ def _cmd_export_ssp(args):
 
 
 def _cmd_export_controller(args):
+    # lazy: controller_export loads pydrake; keeps it out of importing cli
     from hybrid_systems.controller_export import export_controller
+    # lazy: resolve loads pydrake; keeps it out of importing cli
     from hybrid_systems.resolve import resolve_scenario
     scenario, name, scenario_dir = _load(args)
     resolved = resolve_scenario(scenario, scenario_dir, validate=False)

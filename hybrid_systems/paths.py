@@ -33,7 +33,6 @@ __all__ = [
     "OWN_FMU_MODELS",
     "OWN_FMI_VERSIONS",
     "FmuPathError",
-    "package_dir",
     "repository_root",
     "fmu_sources_dir",
     "scenarios_dir",
@@ -69,11 +68,6 @@ class FmuPathError(ConfigError):
         self.searched = [Path(p) for p in searched]
         self.is_directory = is_directory
         super().__init__(message, field="environment.fmu_path")
-
-
-def package_dir() -> Path:
-    """The folder of the ``hybrid_systems`` package (site-packages or the checkout)."""
-    return _PACKAGE_DIR
 
 
 def repository_root() -> Path | None:
@@ -120,6 +114,7 @@ def cache_dir() -> Path:
     override = os.environ.get(CACHE_DIR_ENV, "")
     if override:
         return Path(override).expanduser().resolve()
+    # lazy: platformdirs is heavy; loaded only when this runs
     import platformdirs
 
     return Path(platformdirs.user_cache_dir("hybrid-systems", appauthor=False))
@@ -216,6 +211,7 @@ def resolve_fmu_path(fmu_path, scenario_dir=None) -> Path:
             directories.append(candidate)
 
     if own_spelling:
+        # lazy: the submodule loads pydrake; keeps it out of importing paths
         from hybrid_systems import fmu_build
 
         model, version = own

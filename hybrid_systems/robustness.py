@@ -55,6 +55,7 @@ def _resolved_points(resolved_sweep):
     from pydrake.common.yaml import yaml_load_typed
 
     from hybrid_systems.config import Scenario
+    # lazy: resolve loads pydrake; keeps it out of importing robustness
     from hybrid_systems.resolve import resolve_scenario
 
     for point in resolved_sweep.points:
@@ -213,10 +214,13 @@ def _grid(table, x, y, column):
 def plot_maps(table: pd.DataFrame, *, x: str, y: str, out_png, title: str,
               x_label=None, y_label=None):
     """Four maps over (x, y): the MAP_METRICS, with the predicted boundary and disagreements."""
+    # lazy: matplotlib is heavy; loaded only when this runs
     import matplotlib
     matplotlib.use("Agg")
+    # lazy: matplotlib.pyplot is heavy; loaded only when this runs
     import matplotlib.pyplot as plt
 
+    # lazy: matplotlib.ticker is heavy; loaded only when this runs
     from matplotlib.ticker import NullFormatter
 
     fig, axes = plt.subplots(2, 2, figsize=(11, 8.5), constrained_layout=True)

@@ -27,14 +27,16 @@ import pandas as pd
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from hybrid_systems.assembly_metrics import assembly_metrics, bore_geometry, hole_tip_columns
-from hybrid_systems.config import DIRECTION_NAMES
+from hybrid_systems.config import DIRECTION_NAMES, AssemblyMetricsConfig
 from hybrid_systems.health import HealthCheckFailed, HealthMonitor
 from hybrid_systems.metrics import compute_metrics
 from hybrid_systems.config import PlanarArm
 from hybrid_systems.errors import ConfigError, HybridSystemsError
 from hybrid_systems.resolve import resolve_scenario
 from hybrid_systems.scenario import dump_scenario
-from hybrid_systems.station import MakeHybridStation, set_consistent_arm_state
+from hybrid_systems.station import MakeHybridStation, set_station_arm_state
+from hybrid_systems.replay_html import station_environment_boxes, write_replay_html
+from hybrid_systems.environments.peg_in_hole import PEG_TIP_FRAME_NAME
 
 __all__ = ["RunResult", "run_scenario", "signals_frame", "assembly_run_metrics"]
 
@@ -82,7 +84,6 @@ def signals_frame(station, context):
     n = plant.num_positions(instance)
     frames = [plant.GetFrameByName(station.scenario.controller.tcp_frame, instance)]
     if station.scenario.task is not None:
-        from hybrid_systems.environments.peg_in_hole import PEG_TIP_FRAME_NAME
         frames.append(plant.GetFrameByName(PEG_TIP_FRAME_NAME))
     q_cols = [f"q_{i}" for i in range(n)]
     # One forward-kinematics pass over the logged postures for every frame
@@ -158,7 +159,7 @@ def _add_assembly_columns(out, raw, station, tip_positions):
 def assembly_run_metrics(signals, station, context):
     """The assembly metrics of a run with a task (docs/assembly.md section 3),
     the task's own final phase and jam reason, and the contact model used."""
-    from hybrid_systems.config import AssemblyMetricsConfig
+    # lazy: control.assembly_task loads scipy.linalg; keeps it out of importing runner
     from hybrid_systems.control.assembly_task import JAM_REASONS, PHASE_NAMES
 
     scenario = station.scenario
@@ -203,7 +204,7 @@ def _write_json(path, data):
 
 def plot_run(*args, **kwargs):
     """:func:`hybrid_systems.plotting.plot_run`, imported when a run draws its plot."""
-    # Lazy: matplotlib costs ~0.3-1 s of import that sweep points (no plot) skip.
+    # lazy: matplotlib costs ~0.3-1 s of import that sweep points (no plot) skip.
     from hybrid_systems import plotting
     return plotting.plot_run(*args, **kwargs)
 
@@ -256,7 +257,7 @@ def run_scenario(scenario, *, name: str, out_dir, scenario_dir=None, meshcat=Non
     if resolved.initial_joint_velocities_rad_per_s is not None:
         # In the plant and in the velocity loop's state, or the stiff servo
         # would remove the perturbation within milliseconds.
-        set_consistent_arm_state(station, context, resolved.initial_joint_positions_rad,
+        set_station_arm_state(station, context, resolved.initial_joint_positions_rad,
                                  resolved.initial_joint_velocities_rad_per_s)
     status, reason = "ok", None
     # Health checks after every chunk (docs/health.md); a violation stops the run.
@@ -283,7 +284,6 @@ def run_scenario(scenario, *, name: str, out_dir, scenario_dir=None, meshcat=Non
         signals.to_csv(out_dir / "signals.csv", index=False, float_format="%.9g")
     if html:
         # Our own self-contained replay: no Meshcat server (docs/replay.md).
-        from hybrid_systems.replay_html import station_environment_boxes, write_replay_html
         boxes, replay_signals = station_environment_boxes(station, signals)
         write_replay_html(out_dir / "replay.html", signals=replay_signals, plant=station.plant,
                           model_instance=station.robot_instance, environment_boxes=boxes,
@@ -334,6 +334,7 @@ def run_scenario(scenario, *, name: str, out_dir, scenario_dir=None, meshcat=Non
 
 
 def _advance(simulator, duration, progress, monitor=None):
+    # lazy: tqdm is heavy; loaded only when this runs
     from tqdm import tqdm
     chunk = 0.05
     t0 = simulator.get_context().get_time()

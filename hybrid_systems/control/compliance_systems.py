@@ -24,18 +24,15 @@ from pydrake.systems.framework import LeafSystem
 
 from hybrid_systems.control import compliance_laws as cl
 from hybrid_systems.control import laws
-from hybrid_systems.control.systems import TaskVelocityControllerBase, _spatial_values
+from hybrid_systems.control.systems import (
+    TaskVelocityControllerBase, _spatial_values, AddHybridController,
+)
 from hybrid_systems.errors import ConfigError
-from hybrid_systems.config import (  # noqa: F401  (re-exported: the schema owns them)
-    AdmittanceController,
-    CompliantControllerBase,
-    ImpedanceController,
+from hybrid_systems.config import (
+    AdmittanceController, CompliantControllerBase, ImpedanceController,
 )
 
 __all__ = [
-    "CompliantControllerBase",
-    "AdmittanceController",
-    "ImpedanceController",
     "AdmittanceVelocityController",
     "ImpedanceVelocityController",
     "MakeCompliantController",
@@ -270,7 +267,6 @@ def AddCompliantController(*, builder: "DiagramBuilder", plant: "MultibodyPlant"
     place of the hybrid one: the same reference, contact switch (or constant
     selection and wrench), ports and wiring (``ConnectHybridController``).
     """
-    from hybrid_systems.control.systems import AddHybridController
 
     return AddHybridController(
         builder=builder, plant=plant, model_instance=model_instance,

@@ -38,12 +38,15 @@ from typing import Optional, Union
 import numpy as np
 from tqdm import tqdm
 
-from hybrid_systems.scenario import Scenario, ScenarioError, dump_scenario, load_scenario
+from hybrid_systems.config import Scenario
+from hybrid_systems.errors import ScenarioError
+from hybrid_systems.scenario import dump_scenario, load_scenario
 from hybrid_systems.sweep.results import code_version, content_hash, file_digest
 from hybrid_systems.sweep.spec import (Axis, Pair, RandomDesign, SweepPointError,
                                        SweepSpecError, Tagged, Zip, dump_tagged_yaml,
                                        factor_paths, parse_path, read_tagged_yaml)
 from hybrid_systems.tagged_yaml import schema_fields
+from hybrid_systems.paths import resolve_fmu_path
 
 __all__ = [
     "FieldRef",
@@ -163,6 +166,7 @@ def resolve_field(base, path):
 def _unit_samples(design):
     d = len(design.axes)
     if design.method == "latin_hypercube":
+        # lazy: scipy.stats is heavy; loaded only when this runs
         from scipy.stats import qmc
         return qmc.LatinHypercube(d=d, rng=design.seed).random(design.samples)
     u = np.random.default_rng(design.seed).random((design.samples, d))
@@ -171,6 +175,7 @@ def _unit_samples(design):
 
 
 def _random_rows(design):
+    # lazy: scipy.stats is heavy; loaded only when this runs
     from scipy.stats import norm
     u = _unit_samples(design)
     columns = []
@@ -356,10 +361,6 @@ def _fixed_tree(spec, extra_text):
 
 def _fmu_file(fmu_path, scenario_dir):
     """The FMU file a valid scenario runs (for its digest); None if not found."""
-    try:
-        from hybrid_systems.paths import resolve_fmu_path
-    except ImportError:  # before hybrid_systems.paths existed
-        from hybrid_systems.scenario import resolve_fmu_path
     try:
         return resolve_fmu_path(fmu_path, scenario_dir)
     except (OSError, ValueError):  # the validation reports a missing FMU

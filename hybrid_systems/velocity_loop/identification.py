@@ -19,6 +19,7 @@ from hybrid_systems.velocity_loop.design import (
     fit_first_order_time_constant,
 )
 from hybrid_systems.velocity_loop.systems import make_arm_rig
+from pydrake.systems.analysis import Simulator
 
 __all__ = [
     "JointIdentification",
@@ -101,7 +102,7 @@ def identify_velocity_loop(*, config=None, q0=None, step_rad_per_s=0.2, duration
     step over ``duration_s`` (default 10 T_VR,i), and fits
     q'_i(t) = step (1 - exp(-t / T)) by least squares.
 
-    ``arm``: a ``serial_arm.SerialArmConfig`` (or a scenario's ``!SerialArm``)
+    ``arm``: a ``config.SerialArm`` (a scenario's ``!SerialArm``)
     of any serial arm, q0 default its ``home_q``; None: the YuMi at
     YUMI_HOME_Q (``make_arm_rig``).
 
@@ -109,7 +110,6 @@ def identify_velocity_loop(*, config=None, q0=None, step_rad_per_s=0.2, duration
     -------
     IdentificationResult
     """
-    from pydrake.systems.analysis import Simulator
 
     config = PiVelocityLoop() if config is None else config
     if not math.isfinite(step_rad_per_s) or step_rad_per_s == 0.0:
