@@ -22,7 +22,7 @@ import numpy as np
 
 from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError
-from hybrid_systems.fmu_build import transform_values
+from hybrid_systems.fmu_models import transform_values
 from hybrid_systems.arm import FT_SENSOR_JOINT_NAME, TCP_FRAME_NAME
 from hybrid_systems.resolve import apply_robot_defaults, robot_plant
 

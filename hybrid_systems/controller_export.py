@@ -136,7 +136,7 @@ def vendor_readme(resolved, *, name, values, num_joints, fmu_names):
     return _README.format(**fields)
 
 
-#: The README's name of each ``scheme`` value (fmu_build.CONTROLLER_SCHEMES).
+#: The README's name of each ``scheme`` value (fmu_models.CONTROLLER_SCHEMES).
 _SCHEME_NAMES = {1.0: "modified (eqs. 12a, 12b)", 2.0: "classical (section 2.2)",
                  3.0: "decoupled (modified position part, force correction in the null "
                       "space of the position rows)"}

@@ -45,7 +45,7 @@ __all__ = [
 #: Environment variable that overrides the per-user cache folder (tests, CI).
 CACHE_DIR_ENV = "HYBRID_SIM_CACHE_DIR"
 
-#: The project's own FMU models and FMI versions (``fmu_build.MODELS`` checks
+#: The project's own FMU models and FMI versions (``fmu_models.MODELS`` checks
 #: that it builds exactly these).
 OWN_FMU_MODELS = ("GuidedSpring", "SpringDamperWall", "VelocityControlledArm",
                   "CartesianApproach")

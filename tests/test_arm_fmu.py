@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 
 from hybrid_systems.arm_fmu import arm_fmu_parameters, chain_parameters, environment_axis_offset
-from hybrid_systems.fmu_build import MODELS, ensure_fmu
+from hybrid_systems.fmu_build import ensure_fmu
+from hybrid_systems.fmu_models import MODELS
 from hybrid_systems.scenario import load_scenario
 
 fmpy = pytest.importorskip("fmpy")

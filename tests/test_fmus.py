@@ -677,13 +677,13 @@ def test_build_fmus_skips_up_to_date_and_force_rebuilds(tmp_path):
 def test_a_source_change_gives_a_new_cache_folder_and_token(tmp_path, monkeypatch):
     models = tmp_path / "models"
     shutil.copytree(fmu_build.MODELS_DIR, models)
-    key, token = fmu_build.source_key(), fmu_build.MODELS["GuidedSpring"].token
+    key, token = fmu_build.source_key(), fmu_build.model_token(fmu_build.MODELS["GuidedSpring"])
     monkeypatch.setattr(fmu_build, "MODELS_DIR", models)
     assert fmu_build.source_key() == key  # same content, same key
     with open(models / "guided_spring.c", "a") as fh:
         fh.write("\n/* an edit */\n")
     assert fmu_build.source_key() != key
-    assert fmu_build.MODELS["GuidedSpring"].token != token
+    assert fmu_build.model_token(fmu_build.MODELS["GuidedSpring"]) != token
     assert fmu_build.default_out_dir().name == fmu_build.source_key()
 
 

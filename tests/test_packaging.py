@@ -44,11 +44,11 @@ def test_the_data_packages_map_to_the_top_level_folders():
     on_disk = {p.relative_to(REPO / "fmus/src").as_posix()
                for p in (REPO / "fmus/src").rglob("*") if p.is_file()}
     assert sources == on_disk  # every C source and header is shipped
-    from hybrid_systems import fmu_build
+    from hybrid_systems import fmu_build, fmu_models
     needed = {f"common/{f}" for f in (*fmu_build.COMMON_SOURCES, *fmu_build.GLUE.values())}
-    needed |= {f"models/{m.c_file}" for m in fmu_build.MODELS.values()}
-    needed |= {f"models/{fmu_build.CONTROLLER_C_FILE}"}
-    needed |= {f"common/{f}" for f in fmu_build.CONTROLLER_SOURCES}
+    needed |= {f"models/{m.c_file}" for m in fmu_models.MODELS.values()}
+    needed |= {f"models/{fmu_models.CONTROLLER_C_FILE}"}
+    needed |= {f"common/{f}" for f in fmu_models.CONTROLLER_SOURCES}
     assert needed <= sources
     assert data["hybrid_systems._scenarios"] == ["*.yaml", "sweeps/*.yaml"]
 

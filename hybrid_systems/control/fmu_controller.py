@@ -1,7 +1,7 @@
 """The hybrid controller as an FMU: its parameters from a scenario, and the Drake system.
 
 The controller FMU (``fmus/src/models/hybrid_controller.c``, built by
-:func:`hybrid_systems.fmu_build.controller_model`) computes what the Python
+:func:`hybrid_systems.fmu_models.controller_model`) computes what the Python
 controller path computes (:class:`~hybrid_systems.control.systems.HybridForceMotionController`
 with the :class:`~hybrid_systems.control.switch_reference.ContactSwitch`),
 with its own kinematics from the chain given as parameters.
@@ -28,7 +28,8 @@ from hybrid_systems.control import laws
 from hybrid_systems.control.decoupled import DecoupledForceMotionController
 from hybrid_systems.control.systems import HybridForceMotionController
 from hybrid_systems.errors import ConfigError, SimulationError
-from hybrid_systems.fmu_build import CONTROLLER_SCHEMES, ensure_controller_fmu
+from hybrid_systems.fmu_build import ensure_controller_fmu
+from hybrid_systems.fmu_models import CONTROLLER_SCHEMES
 from hybrid_systems.analysis.plant_kinematics import PlantKinematics
 from hybrid_systems.environments.fmi_instance import FmuInstance
 
@@ -186,7 +187,7 @@ def controller_parameters(controller, *, switch_config=None):
 
 
 def _scheme(controller):
-    """The FMU's ``scheme`` value of a Python controller (fmu_build.CONTROLLER_SCHEMES)."""
+    """The FMU's ``scheme`` value of a Python controller (fmu_models.CONTROLLER_SCHEMES)."""
     if isinstance(controller._config, DecoupledHybridController):
         return CONTROLLER_SCHEMES["decoupled"]
     return CONTROLLER_SCHEMES[controller._variant]
