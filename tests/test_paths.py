@@ -51,7 +51,7 @@ def test_our_fmus_resolve_to_the_cache_build(spelling, tmp_path, monkeypatch):
 def test_a_file_next_to_the_scenario_wins_and_absolute_paths_are_taken_as_is(tmp_path):
     local = tmp_path / "fmus" / "GuidedSpring_fmi3.fmu"
     local.parent.mkdir()
-    local.write_bytes(fmu_build.fmu_path("GuidedSpring", 3).read_bytes())
+    local.write_bytes(fmu_build.ensure_fmu("GuidedSpring", 3).read_bytes())
     assert resolve_fmu_path("fmus/GuidedSpring_fmi3.fmu", tmp_path) == local
     vendor = tmp_path / "vendor.fmu"
     vendor.write_bytes(b"whatever")  # existence is all the resolver checks
