@@ -109,5 +109,5 @@ def test_pip_install_into_a_venv_runs_the_fmu_scenario_from_an_empty_folder(tmp_
     out = tmp_path / "out"
     listed = _run([str(venv / "bin" / "hybrid-sim"), "build-fmus", "--out-dir", str(out)],
                   cwd=empty, env=env).stdout.split()
-    assert sorted(Path(p).name for p in listed) == paths.own_fmu_names()
+    assert sorted(Path(p).name for p in listed) == sorted(paths.own_fmu_names())
     assert all((out / name).is_file() for name in paths.own_fmu_names())
