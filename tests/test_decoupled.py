@@ -431,3 +431,29 @@ def test_gain_weighted_config_is_validated():
     with pytest.raises(ScenarioError, match="controller.position_inverse"):
         load_scenario(path, "fig5_designed", scenario_text=(
             "{controller: !DecoupledHybridController {period_s: 0.04, position_inverse: cartesian}}"))
+
+
+def test_the_shipped_decoupled_fig5_scenarios_settle_as_designed_and_hold_x_y(tmp_path):
+    """scenarios/fig5_decoupled.yaml: one contact phase, the force settles with the designed
+    pole at equal joints (0.684 s, as classical/admittance/impedance in
+    docs/controller_comparison.md, against the modified scheme's 1.924 s), and the force
+    correction leaves the position rows alone: x/y stay within 0.1 mm (the modified
+    scheme's (SJ)^+ pushes them 1.1 mm, README)."""
+    import json
+    from pathlib import Path
+
+    from hybrid_systems.runner import run_scenario
+    from hybrid_systems.scenario import load_scenario
+
+    path = Path(__file__).resolve().parents[1] / "scenarios" / "fig5_decoupled.yaml"
+    scenario, name, folder = load_scenario(path, "fig5_decoupled")
+    assert list(scenario.velocity_loop.time_constants_s) == [0.03] * 7
+    unequal, _, _ = load_scenario(path, "fig5_decoupled_unequal")
+    assert tuple(unequal.velocity_loop.time_constants_s) == UNEQUAL_T_VR_SPREAD_S
+    run_scenario(scenario, name=name, out_dir=tmp_path, scenario_dir=folder, progress=False,
+                 plot=False)
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    assert m["status"] == "ok"
+    assert m["contact_onsets"] == 1
+    assert m["force_settling_time_s"] == pytest.approx(0.684, abs=0.021)
+    assert m["max_position_deviation_m"] < 1e-4
