@@ -141,10 +141,6 @@ class AdmittanceVelocityController(_CompliantVelocityController):
         self._zoh = cl.admittance_discretization(self._mass, self._damping, self._stiffness,
                                                  self._period)
 
-    @property
-    def position_gain(self):
-        return self._kp.copy()
-
     def compute_update(self, q, v, X_WT_desired, V_WT_desired, F_measured, selection6, F_desired,
                        offset, rate):
         """(q'_r, e_new, w_new) from one sample and the previous virtual state."""

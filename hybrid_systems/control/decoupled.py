@@ -50,7 +50,7 @@ from hybrid_systems.config import DecoupledHybridController
 from hybrid_systems.control import laws
 from hybrid_systems.control.pinv import (_EPS, _fast_factors, _pinv_apply, _split_rows,
                                          damped_pinv_svd)
-from hybrid_systems.control.systems import TaskVelocityControllerBase, _spatial_values
+from hybrid_systems.control.systems import TaskVelocityControllerBase
 from hybrid_systems.control.switch_reference import _check_positive
 from hybrid_systems.errors import ConfigError
 
@@ -252,17 +252,7 @@ class DecoupledForceMotionController(TaskVelocityControllerBase):
                  q_rest=None):
         LeafSystem.__init__(self)
         self._init_task(plant, config, model_instance, (DecoupledHybridController,))
-        T = None
-        if config.position_gain_per_s is None and time_constants_s is not None:
-            T = laws.validate_gain_vector(time_constants_s, name="time_constants_s", size=self._n)
-        self._init_position_gain(config, T)
-        self._damping = _spatial_values(config.damping_N_m_s_per_rad, config.damping_N_s_per_m,
-                                        self._rows, "controller.damping_N_m_s_per_rad",
-                                        "controller.damping_N_s_per_m", strictly_positive=True)
-        P = _spatial_values(config.velocity_feedback_angular, config.velocity_feedback_linear,
-                            self._rows, "controller.velocity_feedback_angular",
-                            "controller.velocity_feedback_linear", strictly_positive=False)
-        self._velocity_feedback = P if np.any(P > 0) else None
+        self._init_hybrid_gains(config, time_constants_s, velocity_feedback=True)
         force_pinv = config.force_pseudo_inverse
         _check_positive(force_pinv.damping, "controller.force_pseudo_inverse.damping",
                         allow_zero=True)
@@ -285,11 +275,6 @@ class DecoupledForceMotionController(TaskVelocityControllerBase):
         if not np.any(self._deadband > 0):
             self._deadband = None
         self._declare_ports()
-
-    @property
-    def position_gain(self):
-        """K_P in use (n,), 1/s."""
-        return self._kp.copy()
 
     def compute_command(self, q, v, X_WT_desired, V_WT_desired, F_measured, selection6,
                         F_desired):

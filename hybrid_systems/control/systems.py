@@ -95,6 +95,29 @@ class TaskVelocityControllerBase(LeafSystem):
     laws stay in ``laws`` / ``compliance_laws`` (pure NumPy).
     """
 
+    @property
+    def position_gain(self):
+        """K_P in use (n,), 1/s."""
+        return self._kp.copy()
+
+    def _init_hybrid_gains(self, config, time_constants_s, *, velocity_feedback):
+        """K_P (T_VR^-1 / 4 of ``time_constants_s`` when the config has none), D per task
+        row and, with ``velocity_feedback``, the extra feedback P (None when all zero):
+        the gains every hybrid law reads the same way."""
+        T = None
+        if config.position_gain_per_s is None and time_constants_s is not None:
+            T = laws.validate_gain_vector(time_constants_s, name="time_constants_s", size=self._n)
+        self._init_position_gain(config, T)
+        self._damping = _spatial_values(config.damping_N_m_s_per_rad, config.damping_N_s_per_m,
+                                        self._rows, "controller.damping_N_m_s_per_rad",
+                                        "controller.damping_N_s_per_m", strictly_positive=True)
+        self._velocity_feedback = None
+        if velocity_feedback:
+            P = _spatial_values(config.velocity_feedback_angular, config.velocity_feedback_linear,
+                                self._rows, "controller.velocity_feedback_angular",
+                                "controller.velocity_feedback_linear", strictly_positive=False)
+            self._velocity_feedback = P if np.any(P > 0) else None
+
     def _init_task(self, plant, config, model_instance, config_types):
         """Config type, plant, joints, period, task rows, TCP and task frame."""
         names = [t.__name__ for t in config_types]
@@ -360,31 +383,13 @@ class HybridForceMotionController(TaskVelocityControllerBase):
         self._init_task(plant, config, model_instance,
                         (ModifiedHybridController, ClassicalHybridController))
         self._variant = "modified" if isinstance(config, ModifiedHybridController) else "classical"
-        n = self._n
-
         # Gains (the time constants are read only for the default K_P).
-        T = None
-        if config.position_gain_per_s is None and time_constants_s is not None:
-            T = laws.validate_gain_vector(time_constants_s, name="time_constants_s", size=n)
-        self._init_position_gain(config, T)
-        self._damping = _spatial_values(config.damping_N_m_s_per_rad, config.damping_N_s_per_m,
-                                        self._rows, "controller.damping_N_m_s_per_rad",
-                                        "controller.damping_N_s_per_m", strictly_positive=True)
-        self._velocity_feedback = None
-        if self._variant == "modified":
-            P = _spatial_values(config.velocity_feedback_angular, config.velocity_feedback_linear,
-                                self._rows, "controller.velocity_feedback_angular",
-                                "controller.velocity_feedback_linear", strictly_positive=False)
-            self._velocity_feedback = P if np.any(P > 0) else None
+        self._init_hybrid_gains(config, time_constants_s,
+                                velocity_feedback=self._variant == "modified")
         self._init_common(config, q_rest)
         if not np.any(self._deadband > 0):
             self._deadband = None
         self._declare_ports()
-
-    @property
-    def position_gain(self):
-        """K_P in use (n,), 1/s."""
-        return self._kp.copy()
 
     # ---- the law
 
