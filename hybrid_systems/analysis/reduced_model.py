@@ -125,6 +125,10 @@ class ReducedPoint:
     approach_v: np.ndarray = None
     approach_u: np.ndarray = None
     handover_pose_offset: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    # Hessian of the TCP height z(q) at q_h (n x n, m/rad^2; None: zero): the
+    # tool's height in contact is z_h + J_z dq + dq^T H dq / 2, the term that
+    # decides in which plant step the tool first penetrates the plate.
+    tcp_z_hessian: np.ndarray = None
     # Health limit the model checks (the one an unstable loop trips first).
     max_tcp_speed_m_per_s: float = 1.5
     # Metrics settings of the run (hybrid_systems.metrics).
@@ -216,15 +220,20 @@ def _approach(scenario, resolved, plant, instance, context, frame, law_point):
     records = []
     for k in range(int(round(law_point.duration_s / Ts))):
         X, J = pose(q)
+        # The controller samples the state after the plant's first step of the
+        # interval (t_k + h, still under u_{k-1}), the reference at t_k.
+        q1 = q + cum_v[0] * v + cum_p[0] * u_prev
+        v1 = coef_v[0] * v + coef_p[0] * u_prev
+        X1, J1 = pose(q1)
         p_d, v_d = straight_approach(k * Ts, p0 + np.asarray(ref.start_offset_m, float),
                                      law_point.direction, ref.speed_m_per_s, ref.distance_m,
                                      ref.start_delay_s)
-        x_e = np.concatenate([laws.orientation_error(X.rotation().matrix(), R0),
-                              p_d - X.translation()])
+        x_e = np.concatenate([laws.orientation_error(X1.rotation().matrix(), R0),
+                              p_d - X1.translation()])
         zeta = law_point.null_space_gain_per_s * (law_point.null_space_offset_rad
-                                                  - (q - q0))
-        point = _replace_jacobian(law_point, J)
-        u = _law(point, position, x_e, np.zeros(6), np.zeros(6), v,
+                                                  - (q1 - q0))
+        point = _replace_jacobian(law_point, J1)
+        u = _law(point, position, x_e, np.zeros(6), np.zeros(6), v1,
                  zeta if law_point.null_space_gain_per_s else None, np.r_[np.zeros(3), v_d])
         # The interval in closed form (the lag per plant step, as in simulate);
         # the TCP height within it to first order from q_k.
@@ -319,9 +328,39 @@ def point_from_resolved(resolved, *, gains=None) -> ReducedPoint:
     as_array = lambda i: np.array([r[i] for r in records]).reshape(len(records), n)  # noqa: E731
     return dataclasses.replace(
         point, jacobian=J_h, null_space_offset_rad=q_rest - q_h,
+        tcp_z_hessian=_tcp_z_hessian(plant, instance, context, frame, q_h),
         gap_m=float(X_h.translation()[2] - surface),
         approach_dq=as_array(0) - q_h, approach_v=as_array(1), approach_u=as_array(2),
         handover_pose_offset=offset)
+
+
+def _tcp_z_hessian(plant, instance, context, frame, q, step_rad=1e-5):
+    """d^2 z_TCP / dq^2 at q (n x n), by central differences of the Jacobian's z row.
+
+    The linear model x = x(q_h) + J dq is exact at the handover and off by
+    dq^T H dq / 2 after it: about 2 um of TCP height 0.8 mm into the contact
+    interval on the YuMi, which moves the first penetrating plant step by one
+    (the impact's timing at 0.03 m/s is 33 um per step). The central
+    difference of J's z row is exact to O(step^2) (tested against the forward
+    kinematics).
+    """
+    from pydrake.multibody.tree import JacobianWrtVariable
+
+    world = plant.world_frame()
+
+    def jz(qq):
+        plant.SetPositions(context, instance, qq)
+        return plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kV, frame,
+                                                 np.zeros(3), world, world)[5]
+
+    n = q.size
+    H = np.zeros((n, n))
+    for i in range(n):
+        e = np.zeros(n)
+        e[i] = step_rad
+        H[:, i] = (jz(q + e) - jz(q - e)) / (2.0 * step_rad)
+    plant.SetPositions(context, instance, q)
+    return 0.5 * (H + H.T)
 
 
 def _decoupled_options(ctl, position_gain):
@@ -537,11 +576,15 @@ def _plate_step(y, vp, s_tool, v_tool_next, c, h):
     free next velocity v_free (spring explicit, guide damping implicit);
     gamma = k max(0, -(phi_0 + (h + tau) v_n+)), v_n+ = v_tool+ - vp+,
     vp+ = v_free - beta gamma, solved in closed form; then the upper end stop.
+    The contact constraint exists only where phi_0 < 0: Drake's point contact
+    comes from the penetration query at the start of the step, so a tool
+    still above the plate gets no force in that step, however fast it closes
+    (docs/reduced_model.md, "contact onset").
     """
     phi0 = s_tool + c["gap"] - y
     v_free = c["mass_over"] * vp - c["beta"] * c["Ke"] * y
     push = -phi0 - c["h_tau"] * (v_tool_next - v_free)
-    gamma = c["k"] * np.maximum(push, 0.0) / c["denominator"]
+    gamma = np.where(phi0 < 0.0, c["k"] * np.maximum(push, 0.0) / c["denominator"], 0.0)
     vp = v_free - c["beta"] * gamma
     y = y + h * vp
     above = y > 0.0
@@ -560,16 +603,19 @@ def _plate_interval(y, vp, s_start, v_tool_next, c, h):
     an interval in which every plate rests and no tool reaches its plate is
     skipped (gamma = 0). Tested equal to repeated :func:`_plate_step`.
     """
-    a = -(s_start + c["gap"][:, None]) - c["h_tau"][:, None] * v_tool_next
+    depth = -(s_start + c["gap"][:, None])          # -phi_0 of a plate at rest, m
+    a = depth - c["h_tau"][:, None] * v_tool_next
     ns = a.shape[1]
     gammas = np.zeros_like(a)
-    if not (y.any() or vp.any()) and a.max() <= 0.0:
+    if not (y.any() or vp.any()) and depth.max() <= 0.0:
         return y, vp, gammas
     mass_over, beta_Ke, h_tau = c["mass_over"], c["beta"] * c["Ke"], c["h_tau"]
     k_over, beta = c["k"] / c["denominator"], c["beta"]
     for j in range(ns):
         v_free = mass_over * vp - beta_Ke * y
-        gamma = k_over * np.maximum(a[:, j] + y + h_tau * v_free, 0.0)
+        # A contact only where the tool penetrates at the step's start (-phi_0 > 0).
+        gamma = np.where(depth[:, j] + y > 0.0,
+                         k_over * np.maximum(a[:, j] + y + h_tau * v_free, 0.0), 0.0)
         vp = v_free - beta * gamma
         y = y + h * vp
         if (y > 0.0).any():
@@ -595,8 +641,9 @@ def _batch(points, ns):
     b.Jz = Jz
     b.cv, b.cp, b.cu, b.sv, b.sp, b.su = _arm_interval_matrices(points, ns)
     # Tool z velocity / displacement coefficients over the interval, (N, ns, n).
-    b.wv, b.wp, b.wu = (c * Jz[:, None, :] for c in (b.cv, b.cp, b.cu))
-    b.zv, b.zp, b.zu = (c * Jz[:, None, :] for c in (b.sv, b.sp, b.su))
+    b.Hz = np.stack([p.tcp_z_hessian if p.tcp_z_hessian is not None
+                     else np.zeros((n, n)) for p in points])      # (N, n, n)
+    b.curved = bool(np.any(b.Hz))
     position, force = np.zeros(6), np.zeros(6)
     force[_Z] = 1.0
     b.G = np.stack([np.stack([law_matrices(p, position), law_matrices(p, force)])
@@ -631,14 +678,31 @@ def _command(b, k, dq, v, f_z, mode):
     return np.einsum("nij,nj->ni", b.G[np.arange(b.N), sel], inputs)
 
 
+def _tool_height(b, dq):
+    """TCP height above its handover value, z_h + J_z dq + dq^T H dq / 2 - z_h, m (dq (N, ..., n))."""
+    s = np.einsum("nj,n...j->n...", b.Jz, dq)
+    if b.curved:
+        s = s + 0.5 * np.einsum("n...i,nij,n...j->n...", dq, b.Hz, dq)
+    return s
+
+
+def _tool_velocity(b, dq, v):
+    """TCP z velocity (J_z + H dq) v, m/s (dq, v (N, ..., n))."""
+    w = np.einsum("nj,n...j->n...", b.Jz, v)
+    if b.curved:
+        w = w + np.einsum("n...i,nij,n...j->n...", dq, b.Hz, v)
+    return w
+
+
 def _tool_over_interval(b, dq, v, u_prev, u):
-    """TCP z at the start of each plant step of the interval and its velocity at the end."""
-    s0 = np.einsum("nj,nj->n", b.Jz, dq)
-    v_tool = (np.einsum("nsj,nj->ns", b.wv, v) + np.einsum("nsj,nj->ns", b.wp, u_prev)
-              + np.einsum("nsj,nj->ns", b.wu, u))
-    s_tool = s0[:, None] + (np.einsum("nsj,nj->ns", b.zv, v)
-                            + np.einsum("nsj,nj->ns", b.zp, u_prev)
-                            + np.einsum("nsj,nj->ns", b.zu, u))
+    """TCP z at the start of each plant step of the interval, at each step's end, and its
+    velocity at each step's end (the lag per plant step in closed form, _arm_interval_matrices)."""
+    dq_steps = (dq[:, None, :] + b.sv * v[:, None, :] + b.sp * u_prev[:, None, :]
+                + b.su * u[:, None, :])
+    v_steps = b.cv * v[:, None, :] + b.cp * u_prev[:, None, :] + b.cu * u[:, None, :]
+    s_tool = _tool_height(b, dq_steps)
+    v_tool = _tool_velocity(b, dq_steps, v_steps)
+    s0 = _tool_height(b, dq)
     return np.concatenate([s0[:, None], s_tool[:, :-1]], axis=1), s_tool, v_tool
 
 
@@ -655,7 +719,7 @@ def simulate(points, *, keep_signals=False):
     b = _batch(points, ns)
     N, n, K = b.N, b.n, b.K
     dq, v, u_prev = np.zeros((N, n)), np.zeros((N, n)), np.zeros((N, n))
-    y, vp, gamma_last = np.zeros(N), np.zeros(N), np.zeros(N)
+    y, vp = np.zeros(N), np.zeros(N)
     gamma = np.zeros((N, K * ns + 1))           # force of the step ending at each plant time
     tool = np.zeros((N, K * ns + 1))            # TCP z displacement at each plant time, m
     sensed, mode_k = np.zeros((N, K)), np.zeros((N, K))   # f_z and mode at the samples
@@ -667,20 +731,29 @@ def simulate(points, *, keep_signals=False):
             # The approach as the full kinematics gave it (no contact before k_h).
             dq[approaching] = b.recorded[0][approaching, k]
             v[approaching] = b.recorded[1][approaching, k]
+        # The plant's first step of the interval, still under u_{k-1}: Drake
+        # steps the plant at t_k before the controller, the switch and the
+        # sensor hold sample it, so they see the state and the contact force
+        # at t_k + h (docs/reduced_model.md, "sample timing").
+        dq1 = dq + b.sv[:, 0] * v + b.sp[:, 0] * u_prev
+        v1 = b.cv[:, 0] * v + b.cp[:, 0] * u_prev
+        y, vp, first = _plate_interval(y, vp, _tool_height(b, dq)[:, None],
+                                       _tool_velocity(b, dq1, v1)[:, None], b.plate, b.h)
+        sample = first[:, 0]
         mode_now = np.array([s.force_mode[_Z] for s in states])
         lost_now = np.array([s.lost_since[_Z] for s in states])
-        changed = _switch_may_change(mode_now, lost_now, gamma_last, b.threshold, b.release)
-        _switch_step(states, changed, gamma_last, b.sample_times[k], points)
+        changed = _switch_may_change(mode_now, lost_now, sample, b.threshold, b.release)
+        _switch_step(states, changed, sample, b.sample_times[k], points)
         mode = np.array([s.force_mode[_Z] for s in states])
-        sensed[:, k], mode_k[:, k] = -gamma_last, mode
-        u = _command(b, k, dq, v, -gamma_last, mode)
+        sensed[:, k], mode_k[:, k] = -sample, mode
+        u = _command(b, k, dq1, v1, -sample, mode)
         if approaching.any():
             u[approaching] = b.recorded[2][approaching, k]
         s_start, s_tool, v_tool = _tool_over_interval(b, dq, v, u_prev, u)
         tool[:, k * ns + 1:(k + 1) * ns + 1] = s_tool
-        y, vp, block = _plate_interval(y, vp, s_start, v_tool, b.plate, b.h)
-        gamma[:, k * ns + 1:(k + 1) * ns + 1] = block
-        gamma_last = block[:, -1]
+        y, vp, block = _plate_interval(y, vp, s_start[:, 1:], v_tool[:, 1:], b.plate, b.h)
+        gamma[:, k * ns + 1] = sample
+        gamma[:, k * ns + 2:(k + 1) * ns + 1] = block
         dq = dq + b.sv[:, -1] * v + b.sp[:, -1] * u_prev + b.su[:, -1] * u
         v = b.cv[:, -1] * v + b.cp[:, -1] * u_prev + b.cu[:, -1] * u
         u_prev = u
