@@ -109,13 +109,21 @@ def test_the_contact_step_solves_saps_implicit_law_and_holds_the_static_force(sw
     p = point(24)
     c = rm._plate_constants([p])
     h = p.plant_step_s
-    # One step of an impact: gamma = k max(0, -(phi0 + (h + tau) v_n+)), v_n+ = v_t - vp+.
+    # One step of an impact: gamma = k max(0, -(phi0 + (h + tau) v_n+)), v_n+ = v_t - vp+,
+    # the tool 10 um into the plate at the step's start.
     y, vp = np.zeros(1), np.zeros(1)
-    s_tool, v_tool = np.array([-p.gap_m + 1e-5]), np.array([-0.03])
+    s_tool, v_tool = np.array([-p.gap_m - 1e-5]), np.array([-0.03])
     y1, vp1, gamma = rm._plate_step(y, vp, s_tool, v_tool, c, h)
     phi0 = s_tool + p.gap_m - y
     tau = p.contact_damping_N_s_per_m / p.contact_stiffness_N_per_m
     assert gamma[0] > 0
+    # 10 um above the plate at the step's start, closing at 0.03 m/s: SAP's law alone
+    # would push (phi0 + (h + tau) v_n < 0), but Drake's point contact has no pair
+    # until the geometries penetrate, so the step has no force.
+    above = np.array([-p.gap_m + 1e-5])
+    assert above + p.gap_m + (h + tau) * v_tool < 0
+    _, _, gamma_above = rm._plate_step(y, vp, above, v_tool, c, h)
+    assert gamma_above[0] == 0.0
     assert gamma[0] == pytest.approx(p.contact_stiffness_N_per_m
                                      * -(phi0[0] + (h + tau) * (v_tool[0] - vp1[0])), rel=1e-12)
     # Away from the plate: no force, the plate rests on its end stop.
@@ -222,3 +230,100 @@ def test_it_predicts_the_decoupled_fig5_run_of_drake(tmp_path, unequal):
                                                                rel=0.10)
     assert predicted["controlled_peak_force_N"] == pytest.approx(
         run["controlled_peak_force_N"], rel=0.10)
+
+
+def _unequal_scenario(duration_s, log_period_s):
+    """robustness_unequal's point 3: the unequal T_VR spread at 1.41x, K_e 250 N/m against an
+    estimate of 1000 N/m, where Drake's impact is a plate micro-bounce (two contact phases)."""
+    from hybrid_systems.scenario import load_scenario
+    from hybrid_systems.schema.common import UNEQUAL_T_VR_SPREAD_S
+
+    spread = [math.sqrt(2.0) * t for t in UNEQUAL_T_VR_SPREAD_S]
+    text = ("{gain_design: {damping_ratio: [1.0], domain: discrete, stiffness_estimate_N_per_m: "
+            "[1000.0], time_constants_estimate_s: [0.03, 0.03, 0.03, 0.03, 0.03, 0.03, 0.03]}, "
+            f"environment: !GuidedSpring {{stiffness_N_per_m: 250.0}}, duration_s: {duration_s}, "
+            f"logging: {{period_s: {log_period_s}}}, "
+            f"velocity_loop: !IdealVelocityLoop {{time_constants_s: {spread}}}}}")
+    return load_scenario(REPO / "scenarios/fig5_designed.yaml", scenario_text=text)
+
+
+def test_the_controller_samples_the_plant_after_its_first_step():
+    """Drake steps the plant at t_k before the controller samples it: the command at
+    t_k is the law at q(t_k + h), not at q(t_k). The model's approach commands equal
+    Drake's to the servo's tracking error; the law at q(t_k) misses them 20x further."""
+    from pydrake.systems.analysis import Simulator
+
+    from hybrid_systems.resolve import resolve_scenario
+    from hybrid_systems.runner import build_station
+
+    scenario, _, folder = _unequal_scenario(0.3, 0.004)
+    resolved = resolve_scenario(scenario, folder)
+    p = rm.point_from_resolved(resolved)
+    station = build_station(resolved)
+    simulator = Simulator(station.diagram)
+    controller = station.systems["controller"]
+    context = controller.GetMyContextFromRoot(simulator.get_mutable_context())
+    simulator.Initialize()
+    worst_model, worst_at_t_k = 0.0, 0.0
+    for k in range(2, len(p.approach_u)):
+        simulator.AdvanceTo(k * p.period_s)
+        at_t_k = controller.compute_command(*controller._inputs(context))
+        simulator.AdvanceTo(k * p.period_s + p.plant_step_s)
+        drake = context.get_discrete_state(0).CopyToVector()
+        scale = np.linalg.norm(drake)
+        worst_model = max(worst_model, np.linalg.norm(p.approach_u[k] - drake) / scale)
+        worst_at_t_k = max(worst_at_t_k, np.linalg.norm(at_t_k - drake) / scale)
+    # The plant follows the lag's reference to its stiff servo's tracking error (1e-7 rad).
+    assert worst_model < 1e-4
+    assert worst_at_t_k > 20 * worst_model
+
+
+def test_the_tcp_height_is_second_order_accurate():
+    """z(q + dq) = z(q) + J_z dq + dq^T H dq / 2 + O(dq^3), H from rm._tcp_z_hessian."""
+    from pydrake.multibody.tree import JacobianWrtVariable
+
+    from hybrid_systems.resolve import resolve_scenario, robot_plant
+
+    scenario, _, folder = _unequal_scenario(0.3, 0.004)
+    q = np.asarray(resolve_scenario(scenario, folder).q0, dtype=float)
+    plant, instance, context = robot_plant(scenario)
+    frame = plant.GetFrameByName(scenario.controller.tcp_frame, instance)
+    H = rm._tcp_z_hessian(plant, instance, context, frame, q)
+    world = plant.world_frame()
+    plant.SetPositions(context, instance, q)
+    Jz = plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kV, frame, np.zeros(3),
+                                           world, world)[5]
+
+    def z(qq):
+        plant.SetPositions(context, instance, qq)
+        return frame.CalcPoseInWorld(context).translation()[2]
+
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        dq = 2e-3 * rng.standard_normal(q.size)
+        exact = z(q + dq) - z(q)
+        assert abs(exact - Jz @ dq - 0.5 * dq @ H @ dq) < 0.02 * abs(exact - Jz @ dq)
+    assert np.allclose(H, H.T)
+
+
+def test_the_impact_is_drakes_step_by_step(tmp_path):
+    """The impact at 1 ms against a Drake run logged at 1 ms: the plate is struck in the
+    step in which Drake strikes it, leaves the tool for the same steps and is struck
+    again in the same step (the micro-bounce Drake counts as a second contact phase)."""
+    from hybrid_systems.resolve import resolve_scenario
+    from hybrid_systems.runner import run_scenario
+
+    scenario, name, folder = _unequal_scenario(0.42, 0.001)
+    model = rm.simulate([rm.point_from_resolved(resolve_scenario(scenario, folder))],
+                        keep_signals=True)[0]["signals"]
+    run_scenario(scenario, name=name, out_dir=tmp_path, scenario_dir=folder, progress=False,
+                 plot=False)
+    drake = pd.read_csv(tmp_path / "signals.csv")
+    n = min(len(drake), len(model["time_s"]))
+    f_drake = drake["contact_force_z_N"].to_numpy()[:n]
+    f_model = model["contact_force_z_N"][:n]
+    window = (drake["time_s"].to_numpy()[:n] > 0.25)
+    assert np.array_equal(f_drake[window] < 0, f_model[window] < 0)
+    assert np.max(np.abs(f_drake - f_model)[window]) < 0.05 * np.max(np.abs(f_drake))
+    onsets = np.flatnonzero((f_drake[1:] < 0) & (f_drake[:-1] == 0))
+    assert len(onsets) == 2
