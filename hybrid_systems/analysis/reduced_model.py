@@ -596,22 +596,56 @@ def _plate_step(y, vp, s_tool, v_tool_next, c, h):
 
 
 def _plate_interval(y, vp, s_start, v_tool_next, c, h):
-    """:func:`_plate_step` over one sample interval (ns plant steps), (y, vp, gamma (N, ns)).
+    """:func:`_plate_step` over L plant steps, (y, vp, gamma (N, L)).
 
     The same arithmetic with the tool's terms of every step computed at once
-    (``push = a_j + y + (h + tau) v_free``, a_j = -(s_j + gap) - (h + tau) v_tool_j);
-    an interval in which every plate rests and no tool reaches its plate is
-    skipped (gamma = 0). Tested equal to repeated :func:`_plate_step`.
+    (``push = a_j + y + (h + tau) v_free``, a_j = -(s_j + gap) - (h + tau) v_tool_j).
+    Where the contact holds in every step (a penetrating tool pushing the
+    plate, no end stop) or is open in every step, the plate is linear, x+ =
+    M x + m a_j with x = (y, vp), and the interval is solved in closed form
+    (:func:`_linear_plan`); the result is checked against those conditions,
+    step by step, and the points where neither holds are stepped one by one.
+    Tested equal to repeated :func:`_plate_step`.
     """
     depth = -(s_start + c["gap"][:, None])          # -phi_0 of a plate at rest, m
     a = depth - c["h_tau"][:, None] * v_tool_next
-    ns = a.shape[1]
+    N, L = a.shape
     gammas = np.zeros_like(a)
     if not (y.any() or vp.any()) and depth.max() <= 0.0:
         return y, vp, gammas
+    plan = _linear_plan(c, L, h)
+    rest = np.ones(N, dtype=bool)
+    y_out, vp_out = y.copy(), vp.copy()
+    for contact in (True, False):
+        P, T = plan[contact]
+        X = P[..., 0] * y[:, None, None] + P[..., 1] * vp[:, None, None]   # (N, L + 1, 2)
+        if contact:
+            X = X + (T @ a[:, :, None]).reshape(N, L + 1, 2)
+        ys, vps = X[:, :, 0], X[:, :, 1]
+        push = a + plan["c1"][:, None] * ys[:, :-1] + plan["c2"][:, None] * vps[:, :-1]
+        touching = (depth + ys[:, :-1] > 0.0) & (push > 0.0)
+        valid = (touching.all(axis=1) if contact else ~touching.any(axis=1))
+        valid &= (ys[:, 1:] <= 0.0).all(axis=1) & rest
+        if valid.any():
+            y_out[valid], vp_out[valid] = ys[valid, -1], vps[valid, -1]
+            if contact:
+                gammas[valid] = plan["k_over"][valid, None] * push[valid]
+            rest &= ~valid
+        if not rest.any():
+            break
+    if rest.any():
+        sub = {key: value[rest] for key, value in c.items() if isinstance(value, np.ndarray)}
+        y_out[rest], vp_out[rest], gammas[rest] = _plate_steps(
+            y[rest], vp[rest], depth[rest], a[rest], sub, h)
+    return y_out, vp_out, gammas
+
+
+def _plate_steps(y, vp, depth, a, c, h):
+    """The plate stepped one plant step at a time (the general case of :func:`_plate_interval`)."""
+    gammas = np.zeros_like(a)
     mass_over, beta_Ke, h_tau = c["mass_over"], c["beta"] * c["Ke"], c["h_tau"]
     k_over, beta = c["k"] / c["denominator"], c["beta"]
-    for j in range(ns):
+    for j in range(a.shape[1]):
         v_free = mass_over * vp - beta_Ke * y
         # A contact only where the tool penetrates at the step's start (-phi_0 > 0).
         gamma = np.where(depth[:, j] + y > 0.0,
@@ -625,6 +659,48 @@ def _plate_interval(y, vp, s_start, v_tool_next, c, h):
             vp = np.where(above, np.minimum(vp, 0.0), vp)
         gammas[:, j] = gamma
     return y, vp, gammas
+
+
+def _linear_plan(c, L, h):
+    """Closed form of the plate over L steps, in contact throughout and free throughout.
+
+    In contact gamma_j = k' (a_j + c1 y_j + c2 vp_j), k' = k / (1 + k (h + tau) beta),
+    c1 = 1 - (h + tau) beta K_e, c2 = (h + tau) m / (m + h c_g); with
+    v_free = mo vp - beta K_e y the step vp+ = v_free - beta gamma, y+ = y + h vp+ is
+    x+ = M x + m a_j. Free: the same with k' = 0. Returns per case (P, T): P_j = M^j
+    (N, L + 1, 2, 2), T[:, j, i] = M^(j-1-i) m for i < j (stored as (N, 2 (L + 1), L)):
+    the states at the L + 1 step boundaries are P x_0 + T a. Cached per L in ``c``.
+    """
+    cache = c.setdefault("_plans", {})
+    if L in cache:
+        return cache[L]
+    mo, bK, beta, h_tau = c["mass_over"], c["beta"] * c["Ke"], c["beta"], c["h_tau"]
+    k_over = c["k"] / c["denominator"]
+    c1, c2 = 1.0 - h_tau * bK, h_tau * mo
+    plan = {"c1": c1, "c2": c2, "k_over": k_over}
+    N = mo.size
+    for contact in (True, False):
+        k_eff = k_over if contact else np.zeros(N)
+        a11 = mo - beta * k_eff * c2
+        a10 = -bK - beta * k_eff * c1
+        b = -beta * k_eff
+        M = np.zeros((N, 2, 2))
+        M[:, 0, 0], M[:, 0, 1] = 1.0 + h * a10, h * a11
+        M[:, 1, 0], M[:, 1, 1] = a10, a11
+        m = np.stack([h * b, b], axis=1)                               # (N, 2)
+        P = np.zeros((N, L + 1, 2, 2))
+        P[:, 0] = np.eye(2)
+        for j in range(1, L + 1):
+            P[:, j] = M @ P[:, j - 1]
+        R = (P[:, :L] @ m[:, None, :, None])[..., 0]                   # M^j m, (N, L, 2)
+        T = np.zeros((N, L + 1, L, 2))
+        for j in range(1, L + 1):
+            T[:, j, :j] = R[:, j - 1::-1]
+        # Laid out for one batched matrix product: (N, 2 (L + 1), L) @ a (N, L, 1).
+        T = np.ascontiguousarray(T.transpose(0, 1, 3, 2)).reshape(N, 2 * (L + 1), L)
+        plan[contact] = (P, T)
+    cache[L] = plan
+    return plan
 
 
 def _batch(points, ns):
@@ -678,20 +754,24 @@ def _command(b, k, dq, v, f_z, mode):
     return np.einsum("nij,nj->ni", b.G[np.arange(b.N), sel], inputs)
 
 
-def _tool_height(b, dq):
-    """TCP height above its handover value, z_h + J_z dq + dq^T H dq / 2 - z_h, m (dq (N, ..., n))."""
-    s = np.einsum("nj,n...j->n...", b.Jz, dq)
-    if b.curved:
-        s = s + 0.5 * np.einsum("n...i,nij,n...j->n...", dq, b.Hz, dq)
-    return s
+def _tool_height(b, dq, Hdq=None):
+    """TCP height above its handover value, J_z dq + dq^T H dq / 2, m; dq (N, S, n) -> (N, S).
+
+    ``Hdq``: H dq if the caller has it (it also gives the velocity)."""
+    if not b.curved:
+        return (dq @ b.Jz[:, :, None])[..., 0]
+    Hdq = dq @ b.Hz if Hdq is None else Hdq
+    # (Products over the 7 joints as matmul / two-operand einsum: np.sum over a short
+    # last axis is several times slower.)
+    return (dq @ b.Jz[:, :, None])[..., 0] + 0.5 * np.einsum("nsj,nsj->ns", dq, Hdq)
 
 
-def _tool_velocity(b, dq, v):
-    """TCP z velocity (J_z + H dq) v, m/s (dq, v (N, ..., n))."""
-    w = np.einsum("nj,n...j->n...", b.Jz, v)
-    if b.curved:
-        w = w + np.einsum("n...i,nij,n...j->n...", dq, b.Hz, v)
-    return w
+def _tool_velocity(b, dq, v, Hdq=None):
+    """TCP z velocity (J_z + H dq) v, m/s; dq, v (N, S, n) -> (N, S)."""
+    if not b.curved:
+        return (v @ b.Jz[:, :, None])[..., 0]
+    Hdq = dq @ b.Hz if Hdq is None else Hdq
+    return (v @ b.Jz[:, :, None])[..., 0] + np.einsum("nsj,nsj->ns", v, Hdq)
 
 
 def _tool_over_interval(b, dq, v, u_prev, u):
@@ -700,10 +780,11 @@ def _tool_over_interval(b, dq, v, u_prev, u):
     dq_steps = (dq[:, None, :] + b.sv * v[:, None, :] + b.sp * u_prev[:, None, :]
                 + b.su * u[:, None, :])
     v_steps = b.cv * v[:, None, :] + b.cp * u_prev[:, None, :] + b.cu * u[:, None, :]
-    s_tool = _tool_height(b, dq_steps)
-    v_tool = _tool_velocity(b, dq_steps, v_steps)
-    s0 = _tool_height(b, dq)
-    return np.concatenate([s0[:, None], s_tool[:, :-1]], axis=1), s_tool, v_tool
+    Hdq = dq_steps @ b.Hz if b.curved else None
+    s_tool = _tool_height(b, dq_steps, Hdq)
+    v_tool = _tool_velocity(b, dq_steps, v_steps, Hdq)
+    s0 = _tool_height(b, dq[:, None, :])
+    return np.concatenate([s0, s_tool[:, :-1]], axis=1), s_tool, v_tool
 
 
 def simulate(points, *, keep_signals=False):
@@ -737,8 +818,9 @@ def simulate(points, *, keep_signals=False):
         # at t_k + h (docs/reduced_model.md, "sample timing").
         dq1 = dq + b.sv[:, 0] * v + b.sp[:, 0] * u_prev
         v1 = b.cv[:, 0] * v + b.cp[:, 0] * u_prev
-        y, vp, first = _plate_interval(y, vp, _tool_height(b, dq)[:, None],
-                                       _tool_velocity(b, dq1, v1)[:, None], b.plate, b.h)
+        y, vp, first = _plate_interval(y, vp, _tool_height(b, dq[:, None, :]),
+                                       _tool_velocity(b, dq1[:, None, :], v1[:, None, :]),
+                                       b.plate, b.h)
         sample = first[:, 0]
         mode_now = np.array([s.force_mode[_Z] for s in states])
         lost_now = np.array([s.lost_since[_Z] for s in states])
