@@ -107,3 +107,38 @@ robustness_unequal:
       ratio: {log_range: {start: 0.25, stop: 4.0, num: 5}}
   - path: velocity_loop.time_constants_s
     values: [[0.03, 0.023811, 0.0188988, 0.015, 0.0119055, 0.00944941, 0.0075], [0.0424264, 0.0336739, 0.026727, 0.0212132, 0.0168369, 0.0133635, 0.0106066], [0.06, 0.047622, 0.0377976, 0.03, 0.023811, 0.0188988, 0.015], [0.0848528, 0.0673477, 0.0534539, 0.0424264, 0.0336739, 0.026727, 0.0212132], [0.12, 0.0952441, 0.0755953, 0.06, 0.047622, 0.0377976, 0.03]]
+
+# Out-of-sample checks of the reduced model (defined after its contact / sample-timing
+# fixes of this session, which were found on the sweeps above; predictions committed
+# before these Drake runs: docs/figures/robustness/<sweep>_predicted_before_drake.csv).
+# The impact itself: plate mass x contact stiffness, with the designed gains on a
+# spring 4x softer than the estimate, where whether the plate leaves the tool after the
+# impact for longer than contact_separation_s (a second contact phase) hinges on the
+# impact's physics.
+robustness_plate:
+  description: "Out of sample: plate mass x contact stiffness, designed gains, true K_e 0.25x the estimate (5 x 5)"
+  base: {file: ../fig5_designed.yaml, scenario: fig5_designed}
+  overrides:
+    environment: !GuidedSpring {stiffness_N_per_m: 250.0}
+    gain_design: {stiffness_estimate_N_per_m: [1000.0]}
+  factors:
+  - path: environment.plate_mass_kg
+    log_range: {start: 0.05, stop: 0.4, num: 5}
+  - path: environment.contact_stiffness_N_per_m
+    log_range: {start: 3.0e4, stop: 3.0e5, num: 5}
+
+# A bouncing law on new axes: D = 20 N s/m (between Fig. 3's 40 and Fig. 4's 5), true
+# K_e x approach speed.
+robustness_d20_speed:
+  description: "Out of sample: D = 20 N s/m, true K_e x approach speed (5 x 5)"
+  base: {file: ../fig3_damping_40.yaml, scenario: fig3_damping_40}
+  overrides:
+    controller: !ModifiedHybridController
+      period_s: 0.04
+      damping_N_s_per_m: [40.0, 40.0, 20.0]
+      position_gain_per_s: [8.333333333333334, 8.333333333333334, 8.333333333333334, 8.333333333333334, 8.333333333333334, 8.333333333333334, 8.333333333333334]
+  factors:
+  - path: environment.stiffness_N_per_m
+    log_range: {start: 250.0, stop: 4000.0, num: 5}
+  - path: reference.speed_m_per_s
+    values: [0.01, 0.02, 0.03, 0.045, 0.06]
