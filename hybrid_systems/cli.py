@@ -153,7 +153,15 @@ def _parser():
     p.add_argument("--stiffness-samples", type=int, default=5)
     p.add_argument("--tvr-factor", type=float, nargs=2, default=(0.5, 2.0),
                    metavar=("LOW", "HIGH"), help="factor on every joint's T_VR")
-    p.add_argument("--tvr-samples", type=int, default=3)
+    p.add_argument("--tvr-samples", type=int, default=3,
+                   help="T_VR factors of the common range (ends included), or with "
+                        "--tvr-ranges the Sobol points inside the per-joint box")
+    p.add_argument("--tvr-ranges", nargs="+", default=None, metavar="LOW,HIGH",
+                   help="a true T_VR range per joint, s (one LOW,HIGH pair per joint, in "
+                        "joint order): replaces --tvr-factor")
+    p.add_argument("--tvr-corners", choices=["diagonal", "all"], default="diagonal",
+                   help="per-joint box corners sampled: every joint low / every joint high, "
+                        "or all 2^n")
     p.add_argument("--speeds", type=float, nargs="+", default=None,
                    help="approach speeds, m/s (default: the scenario's)")
     p.add_argument("--duration", type=float, default=6.0,
@@ -469,6 +477,8 @@ def _cmd_tune(args):
                          stiffness_samples=args.stiffness_samples,
                          time_constant_factor=tuple(args.tvr_factor),
                          time_constant_samples=args.tvr_samples,
+                         time_constant_ranges_s=_tvr_ranges(args.tvr_ranges),
+                         time_constant_corners=args.tvr_corners,
                          speeds_m_per_s=tuple(args.speeds or [scenario.reference.speed_m_per_s]),
                          duration_s=args.duration, timing_margin_s=args.timing_margin)
     model = tuning.BoxModel.build(scenario, name, scenario_dir, box)
@@ -503,11 +513,33 @@ def _cmd_tune(args):
     return EXIT_OK
 
 
+def _tvr_ranges(pairs):
+    """--tvr-ranges LOW,HIGH ... as ((low, high), ...), or None."""
+    if pairs is None:
+        return None
+    ranges = []
+    for i, pair in enumerate(pairs):
+        try:
+            low, high = (float(v) for v in pair.split(","))
+        except ValueError:
+            raise ConfigError("expected LOW,HIGH (two numbers, s)", field=f"--tvr-ranges[{i}]",
+                              value=pair, allowed="LOW,HIGH with 0 < LOW <= HIGH") from None
+        ranges.append((low, high))
+    return tuple(ranges)
+
+
 def _tune_text(report, box):
     t = report["tuned"]
+    if box.time_constant_ranges_s is None:
+        tvr = (f"{box.time_constant_samples} T_VR factors {box.time_constant_factor[0]:g}-"
+               f"{box.time_constant_factor[1]:g}")
+    else:
+        tvr = ("T_VR per joint in " + ", ".join(f"[{lo:g}, {hi:g}]"
+                                                for lo, hi in box.time_constant_ranges_s)
+               + f" s ({box.time_constant_corners} corners + {box.time_constant_samples} "
+               "Sobol points)")
     grid = (f"{box.stiffness_samples} stiffnesses {box.stiffness_N_per_m[0]:g}-"
-            f"{box.stiffness_N_per_m[1]:g} N/m x {box.time_constant_samples} T_VR factors "
-            f"{box.time_constant_factor[0]:g}-{box.time_constant_factor[1]:g} x speeds "
+            f"{box.stiffness_N_per_m[1]:g} N/m x {tvr} x speeds "
             f"{list(box.speeds_m_per_s)}, {box.duration_s:g} s runs, contact-timing margin "
             f"+-{box.timing_margin_s * 1e3:g} ms")
     lines = [f"box grid: {grid}",

@@ -3,7 +3,7 @@
 ``hybrid-sim tune`` (docs/tune.md). Given a scenario (its gains are the
 starting point and its estimates what the controller knows) and a box of
 what is not known (the true environment stiffness, a common factor on every
-joint's T_VR, the approach speed), it chooses the hybrid controller's force
+joint's T_VR or a range per joint, the approach speed), it chooses the hybrid controller's force
 damping D_z, a factor on K_P and (modified scheme) the velocity feedback
 P_z to
 
@@ -46,9 +46,20 @@ class TuneBox:
     # True environment stiffness range, N/m (log grid, ends included).
     stiffness_N_per_m: tuple = (250.0, 4000.0)
     stiffness_samples: int = 5
-    # Factor on every joint's T_VR (of the scenario's velocity loop), log grid.
+    # Factor on every joint's T_VR (of the scenario's velocity loop), log grid:
+    # the box's T_VR axis unless time_constant_ranges_s is given.
     time_constant_factor: tuple = (0.5, 2.0)
+    # Per joint: the true T_VR range (low, high), s, one pair per joint. Each
+    # joint's T_VR is then unknown on its own: the samples are the box's
+    # corners (time_constant_corners) and time_constant_samples points of a
+    # scrambled Sobol sequence in log T (seeded: the same grid every run).
+    time_constant_ranges_s: tuple = None
+    # Common factor: number of log-spaced factors (ends included). Per-joint
+    # ranges: number of Sobol points inside the box, besides the corners.
     time_constant_samples: int = 3
+    # Per-joint ranges: "diagonal" (every joint at its low end, every joint at
+    # its high end) or "all" (the 2^n corners).
+    time_constant_corners: str = "diagonal"
     # Approach speeds, m/s (each one a layer of the grid).
     speeds_m_per_s: tuple = (0.03,)
     # Run length of every sample, s (None: the scenario's). Long enough for the
@@ -56,22 +67,63 @@ class TuneBox:
     duration_s: float = None
     # Contact-timing margin, s: every sample is also evaluated with the contact
     # this much earlier and later (the plate's rest surface moved by speed x
-    # margin). The reduced model's contact instant is off by about 0.7 ms
-    # against Drake (docs/reduced_model.md), and at the boundary of the safe
-    # gains that decides which controller sample sees the impact spike.
+    # margin). The reduced model's contact instant was off by about 0.7 ms
+    # against Drake before its sample-timing and contact-onset fixes
+    # (docs/reduced_model.md); at the boundary of the safe gains that decides
+    # which controller sample sees the impact.
     timing_margin_s: float = 1e-3
 
-    def grid(self):
-        """(stiffness, T_VR factor, speed) of every sample, corners included."""
+    def time_constant_factors(self, base_time_constants_s=None):
+        """The T_VR samples as per-joint factors on ``base_time_constants_s`` (tuples).
+
+        A common factor gives 1-tuples (they scale every joint); per-joint
+        ranges give n-tuples and need the scenario's T_VR (n values)."""
+        if self.time_constant_ranges_s is None:
+            _check_range(self.time_constant_factor, "box.time_constant_factor")
+            ts = np.geomspace(*self.time_constant_factor,
+                              max(int(self.time_constant_samples), 2))
+            return [(float(t),) for t in ts]
+        ranges = [tuple(float(v) for v in pair) for pair in self.time_constant_ranges_s]
+        for i, pair in enumerate(ranges):
+            _check_range(pair, f"box.time_constant_ranges_s[{i}]")
+        base = None if base_time_constants_s is None else np.asarray(base_time_constants_s,
+                                                                     dtype=float)
+        if base is None or base.size != len(ranges):
+            raise ConfigError("one T_VR range per joint of the scenario",
+                              field="box.time_constant_ranges_s", value=len(ranges),
+                              allowed=f"{None if base is None else base.size} (low, high) pairs")
+        low, high = np.log([r[0] for r in ranges]), np.log([r[1] for r in ranges])
+        n = len(ranges)
+        if self.time_constant_corners == "all":
+            corners = [np.where(np.array(bits, bool), high, low)
+                       for bits in np.ndindex(*(2,) * n)]
+        elif self.time_constant_corners == "diagonal":
+            corners = [low, high]
+        else:
+            raise ConfigError("unknown corner set", field="box.time_constant_corners",
+                              value=self.time_constant_corners, allowed=["diagonal", "all"])
+        inside = []
+        count = max(int(self.time_constant_samples), 0)
+        if count:
+            from scipy.stats import qmc  # lazy: SciPy only for per-joint boxes
+            unit = qmc.Sobol(d=n, scramble=True, seed=0).random(count)
+            inside = [low + u * (high - low) for u in unit]
+        unique = []
+        for logs in corners + inside:
+            factors = tuple(float(v) for v in np.exp(logs) / base)
+            if factors not in unique:
+                unique.append(factors)
+        return unique
+
+    def grid(self, base_time_constants_s=None):
+        """(stiffness, T_VR factors per joint, speed) of every sample, corners included."""
         _check_range(self.stiffness_N_per_m, "box.stiffness_N_per_m")
-        _check_range(self.time_constant_factor, "box.time_constant_factor")
         if not all(v > 0 for v in self.speeds_m_per_s):
             raise ConfigError("speeds must be > 0", field="box.speeds_m_per_s",
                               value=list(self.speeds_m_per_s), allowed="> 0")
         ks = np.geomspace(*self.stiffness_N_per_m, max(int(self.stiffness_samples), 2))
-        ts = np.geomspace(*self.time_constant_factor, max(int(self.time_constant_samples), 2))
-        return [(float(k), float(t), float(v)) for v in self.speeds_m_per_s
-                for t in ts for k in ks]
+        ts = self.time_constant_factors(base_time_constants_s)
+        return [(float(k), t, float(v)) for v in self.speeds_m_per_s for t in ts for k in ks]
 
 
 def _check_range(pair, name):
@@ -110,7 +162,7 @@ class BoxModel:
             scenario.duration_s = float(box.duration_s)
         nominal = resolve_scenario(scenario, scenario_dir)
         base_t = np.asarray(nominal.scenario.velocity_loop.time_constants_s, dtype=float)
-        samples, resolved = box.grid(), []
+        samples, resolved = box.grid(base_t), []
         for k, factor, speed in samples:
             s = copy.deepcopy(nominal.scenario)
             # The controller keeps what it knows (K_P, D from the estimates); the
@@ -118,7 +170,7 @@ class BoxModel:
             s.gain_design = None
             s.controller.position_gain_per_s = [float(v) for v in nominal.position_gain_per_s]
             s.environment.stiffness_N_per_m = k
-            s.velocity_loop.time_constants_s = [float(v) for v in base_t * factor]
+            s.velocity_loop.time_constants_s = [float(v) for v in base_t * np.asarray(factor)]
             s.reference.speed_m_per_s = speed
             resolved.append(resolve_scenario(s, scenario_dir, validate=False))
         return cls(scenario=nominal.scenario, name=name, scenario_dir=scenario_dir, box=box,
@@ -287,22 +339,23 @@ def tuned_scenario(box_model, result):
 
 
 def verification_sweep_text(box_model, scenario_file, scenario_name, sweep_name="tune_verify"):
-    """Sweep YAML over the box grid for ``scenario_file`` (the tuned scenario)."""
+    """Sweep YAML over the box grid for ``scenario_file`` (the tuned scenario).
+
+    The T_VR axis holds every sample's whole vector (one value per joint), so
+    a scenario with unequal T_VR and a box of per-joint ranges are verified
+    as the model sampled them."""
     base_t = np.asarray(box_model.scenario.velocity_loop.time_constants_s, dtype=float)
-    if not np.allclose(base_t, base_t[0]):
-        raise ConfigError("the verification sweep scales one T_VR for all joints; the "
-                          "scenario's differ", field="velocity_loop.time_constants_s",
-                          value=base_t.tolist(), allowed="equal time constants")
     ks = sorted({k for k, _, _ in box_model.samples})
-    ts = sorted({t for _, t, _ in box_model.samples})
+    ts = list(dict.fromkeys(t for _, t, _ in box_model.samples))
     vs = sorted({v for _, _, v in box_model.samples})
+    vectors = [[float(v) for v in base_t * np.asarray(t)] for t in ts]
     return (f"{sweep_name}:\n"
             f"  description: \"hybrid-sim tune: the tuned gains over the uncertainty box\"\n"
             f"  base: {{file: {Path(scenario_file).resolve()}, scenario: {scenario_name}}}\n"
             f"  factors:\n"
             f"  - path: reference.speed_m_per_s\n    values: {vs}\n"
             f"  - path: velocity_loop.time_constants_s\n"
-            f"    values: {[float(base_t[0] * t) for t in ts]}\n"
+            f"    values: {vectors}\n"
             f"  - path: environment.stiffness_N_per_m\n    values: {ks}\n")
 
 
@@ -400,7 +453,10 @@ def verify(box_model, gains, out_dir, *, label, workers=1, progress=False):
         rows.append({
             "point": int(run["point"]),
             "stiffness_N_per_m": float(run["environment.stiffness_N_per_m"]),
-            "T_VR_s": float(run["velocity_loop.time_constants_s"]),
+            # The geometric mean of the joints' T_VR (one number per row of the
+            # table); the vector itself in T_VR_per_joint_s.
+            "T_VR_s": float(np.exp(np.mean(np.log(_vector(run["velocity_loop.time_constants_s"]))))),
+            "T_VR_per_joint_s": str(list(_vector(run["velocity_loop.time_constants_s"]))),
             "speed_m_per_s": float(run["reference.speed_m_per_s"]),
             "drake_status": run["status"],
             "drake_contact_phases": int(run["contact_onsets"]),
@@ -410,6 +466,14 @@ def verify(box_model, gains, out_dir, *, label, workers=1, progress=False):
             "drake_rebound": _float(run["force_rebound_fraction"]),
             "model_rebound": _float(p["force_rebound_fraction"])})
     return pd.DataFrame(rows)
+
+
+def _vector(value):
+    """A sweep table's T_VR cell (a number, a list or its text) as an array."""
+    import ast
+    if isinstance(value, str):
+        value = ast.literal_eval(value)
+    return np.atleast_1d(np.asarray(value, dtype=float))
 
 
 def _float(value):

@@ -24,7 +24,7 @@ def box_model():
 def test_the_grid_holds_the_corners_and_bad_ranges_name_their_field():
     grid = tuning.TuneBox(stiffness_samples=3, time_constant_samples=2).grid()
     corners = {(250.0, 0.5), (4000.0, 0.5), (250.0, 2.0), (4000.0, 2.0)}
-    assert corners <= {(round(k, 6), round(t, 6)) for k, t, _ in grid}
+    assert corners <= {(round(k, 6), round(t[0], 6)) for k, t, _ in grid}
     with pytest.raises(ConfigError, match="box.stiffness_N_per_m"):
         tuning.TuneBox(stiffness_N_per_m=(4000.0, 250.0)).grid()
 
@@ -33,7 +33,7 @@ def test_the_box_keeps_the_controllers_knowledge_and_varies_the_truth(box_model)
     kp = box_model.nominal_position_gain_per_s
     for (k, factor, _), r in zip(box_model.samples, box_model.resolved):
         assert r.scenario.environment.stiffness_N_per_m == pytest.approx(k)
-        assert np.allclose(r.scenario.velocity_loop.time_constants_s, 0.03 * factor)
+        assert np.allclose(r.scenario.velocity_loop.time_constants_s, 0.03 * np.asarray(factor))
         assert np.allclose(r.position_gain_per_s, kp)          # K_P from the estimate
 
 
@@ -100,3 +100,68 @@ def test_the_decoupled_law_is_tuned_with_its_extra_feedback():
     tuned = tuning.tuned_scenario(model, result)
     assert tuned.controller.velocity_feedback_linear[2] == pytest.approx(
         result.velocity_feedback_z)
+
+
+def test_a_box_of_per_joint_ranges_samples_its_corners_and_inside():
+    from hybrid_systems.schema.common import UNEQUAL_T_VR_SPREAD_S
+
+    base = np.asarray(UNEQUAL_T_VR_SPREAD_S)
+    ranges = tuple((0.5 * t, 2.0 * t) for t in base)
+    box = tuning.TuneBox(time_constant_ranges_s=ranges, time_constant_samples=4)
+    factors = box.time_constant_factors(base)
+    assert len(factors) == 6 and all(len(f) == 7 for f in factors)
+    assert np.allclose(factors[0], 0.5) and np.allclose(factors[1], 2.0)     # the diagonal
+    inside = np.array(factors[2:])
+    assert np.all((inside > 0.5) & (inside < 2.0))
+    assert np.std(inside, axis=1).min() > 0.05        # joints vary independently
+    assert factors == box.time_constant_factors(base)  # seeded: the same grid every run
+    corners = tuning.TuneBox(time_constant_ranges_s=ranges, time_constant_samples=0,
+                             time_constant_corners="all").time_constant_factors(base)
+    assert len(corners) == 2 ** 7
+    with pytest.raises(ConfigError, match="box.time_constant_ranges_s"):
+        box.time_constant_factors(base[:3])
+    with pytest.raises(ConfigError, match=r"box.time_constant_ranges_s\[2\]"):
+        tuning.TuneBox(time_constant_ranges_s=ranges[:2] + ((0.1, 0.01),) + ranges[3:]
+                       ).time_constant_factors(base)
+
+
+def test_an_unequal_base_is_verified_with_its_own_per_joint_vectors(tmp_path):
+    """The verification sweep of a scenario with unequal T_VR and a per-joint box holds
+    each sample's whole T_VR vector (it was refused by name before)."""
+    from hybrid_systems.scenario import dump_scenario
+    from hybrid_systems.schema.common import UNEQUAL_T_VR_SPREAD_S
+    from hybrid_systems.sweep import load_sweep, resolve_sweep
+
+    spread = list(UNEQUAL_T_VR_SPREAD_S)
+    scenario, name, folder = load_scenario(
+        REPO / "scenarios" / "fig5_designed.yaml",
+        scenario_text=f"{{velocity_loop: !IdealVelocityLoop {{time_constants_s: {spread}}}}}")
+    box = tuning.TuneBox(stiffness_N_per_m=(250.0, 4000.0), stiffness_samples=2,
+                         time_constant_ranges_s=tuple((0.5 * t, 2.0 * t) for t in spread),
+                         time_constant_samples=1, duration_s=2.0)
+    model = tuning.BoxModel.build(scenario, name, folder, box)
+    assert len(model.samples) == 2 * 3
+    for (_, factor, _), r in zip(model.samples, model.resolved):
+        assert np.allclose(r.scenario.velocity_loop.time_constants_s,
+                           np.asarray(spread) * np.asarray(factor))
+    result = tuning.TuneResult(damping_z=200.0, position_gain_factor=1.0, velocity_feedback_z=0.0,
+                               position_gain_per_s=list(model.nominal_position_gain_per_s),
+                               predicted={}, feasible=True, evaluations=0, message="")
+    scenario_file = tmp_path / "tuned.yaml"
+    scenario_file.write_text(dump_scenario(tuning.tuned_scenario(model, result), "tuned"))
+    sweep_file = tmp_path / "verify.yaml"
+    sweep_file.write_text(tuning.verification_sweep_text(model, scenario_file, "tuned"))
+    resolved = resolve_sweep(load_sweep(sweep_file))
+    assert len(resolved.points) == len(model.samples)
+    swept = set()
+    for p in resolved.points:
+        from pydrake.common.yaml import yaml_load_typed
+
+        from hybrid_systems.config import Scenario
+        s = yaml_load_typed(schema=Scenario, data=p.resolved_text,
+                            child_name=resolved.scenario_name)
+        swept.add((s.environment.stiffness_N_per_m,
+                   tuple(np.round(s.velocity_loop.time_constants_s, 9))))
+    expected = {(k, tuple(np.round(np.asarray(spread) * np.asarray(f), 9)))
+                for k, f, _ in model.samples}
+    assert swept == expected
