@@ -458,7 +458,10 @@ def _cmd_robustness(args):
         bounce = reduced["bounce"]
         settle = reduced["force_settling_time_s"]
         print(f"  the a-priori prediction is the {summary['a_priori_model']}: out of sample")
-        print(f"  {reduced['model']} (nothing fitted: out of sample): predicted "
+        provenance = ("nothing fitted; in-sample: its contact and sample-timing fixes were "
+                      "found on this sweep" if reduced.get("in_sample")
+                      else "nothing fitted: out of sample")
+        print(f"  {reduced['model']} ({provenance}): predicted "
               f"{bounce['predicted_bounce']} bounces, agreement {bounce['agreement_fraction']:.1%}; "
               f"settling within 10 % at "
               f"{(settle.get('within_10_percent') or 0.0):.0%} of the {settle['points']} points "

@@ -16,8 +16,10 @@ Two predictors, both evaluated at the TRUE plant values (docs/robustness.md):
 - the reduced hybrid model (``analysis.reduced_model``): the switched,
   sampled, unilateral loop simulated, scored by ``metrics.compute_metrics``;
   its columns are ``predicted_reduced_*`` (contact phases, rebound, peaks,
-  settling, health). It has no parameter read off any sweep, so every
-  figure it scores is out of sample.
+  settling, health). It has no parameter read off any sweep; its form
+  (contact onset, sample timing, second-order kinematics) was found on the
+  sweeps of ``reduced_model.DEVELOPED_ON_SWEEPS``, so its figures are
+  in-sample there and out of sample on every other sweep.
 
 Definitions:
 - simulated bounce: more than one contact phase (``contact_onsets > 1``);
@@ -168,7 +170,8 @@ def reduced_model_validation(table: pd.DataFrame) -> dict:
     time (relative, where both are defined; settling: where both settle),
     the points where one settles and the other not, and the failed runs the
     model predicts as health failures. Nothing of the model was read off
-    these runs: every figure is out of sample.
+    these runs; ``in_sample`` is set by :func:`write_robustness_report` from the
+    sweep's name (``reduced_model.DEVELOPED_ON_SWEEPS``).
     """
     from hybrid_systems.analysis.reduced_model import MODEL_NAME
 
@@ -309,6 +312,9 @@ def write_robustness_report(resolved_sweep, results_dir, out_dir=None) -> dict:
     summary["a_priori_model"] = ("sampled linear loop at the contact posture "
                                  "(analysis.full_loop), unstable = bounce; no fitted parameter")
     summary["reduced_model"] = reduced_model_validation(table)
+    # lazy: as reduced_model_validation, the model's module only when a report is written
+    from hybrid_systems.analysis.reduced_model import DEVELOPED_ON_SWEEPS
+    summary["reduced_model"]["in_sample"] = resolved_sweep.spec.name in DEVELOPED_ON_SWEEPS
     x, y = _axes_of(table, resolved_sweep)
     summary["axes"] = [x, y]
     categories = _categories(table, resolved_sweep)

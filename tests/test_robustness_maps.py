@@ -52,3 +52,22 @@ tiny:
     assert by_damping.all()[5.0] and not by_damping.any()[160.0]
     assert 0.0 <= summary["agreement_fraction"] <= 1.0
     assert summary["points"] == 4
+    # A sweep the reduced model was not developed on is scored out of sample.
+    assert summary["reduced_model"]["in_sample"] is False
+
+
+def test_the_sweeps_the_model_was_developed_on_exist_and_are_scored_in_sample():
+    import json
+
+    from hybrid_systems.analysis.reduced_model import DEVELOPED_ON_SWEEPS
+    from hybrid_systems.sweep.spec import load_sweep as load
+
+    for name in DEVELOPED_ON_SWEEPS:
+        load(REPO / "scenarios" / "sweeps" / "robustness.yaml", name)      # exists
+        stored = json.loads((REPO / "docs/figures/robustness" / name / "robustness.json")
+                            .read_text())
+        assert stored["reduced_model"]["in_sample"] is True, name
+    for name in ("robustness_plate", "robustness_d20_speed"):
+        stored = json.loads((REPO / "docs/figures/robustness" / name / "robustness.json")
+                            .read_text())
+        assert stored["reduced_model"]["in_sample"] is False, name

@@ -51,11 +51,20 @@ from hybrid_systems.control.switch_reference import straight_approach
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.metrics import compute_metrics
 
-__all__ = ["MODEL_NAME", "ReducedPoint", "point_from_resolved", "law_matrices",
+__all__ = ["MODEL_NAME", "DEVELOPED_ON_SWEEPS", "ReducedPoint", "point_from_resolved", "law_matrices",
            "simulate", "predict", "PREDICTED_COLUMNS"]
 
 #: How predictions of this model are labelled wherever they are printed.
 MODEL_NAME = "reduced hybrid model (analysis.reduced_model)"
+
+#: The sweeps (scenarios/sweeps/robustness.yaml) whose Drake signals were compared
+#: with the model's to find its contact-onset, sample-timing and second-order
+#: kinematics fixes (docs/reduced_model.md): nothing was fitted to them, but the
+#: model's form was chosen looking at them, so its figures there are in-sample.
+#: Every other sweep is out of sample.
+DEVELOPED_ON_SWEEPS = ("robustness_discrete", "robustness_continuous", "robustness_d40",
+                       "robustness_d5", "robustness_speed_period", "robustness_panda",
+                       "robustness_unequal")
 
 #: Metrics of ``compute_metrics`` the model predicts (its ``predicted_*`` columns).
 PREDICTED_COLUMNS = ("contact_onsets", "peak_contact_force_N", "controlled_peak_force_N",
