@@ -20,6 +20,7 @@ verified by a Drake sweep over the same grid (``sweep.run_sweep``).
 import copy
 import dataclasses
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -106,7 +107,11 @@ class TuneBox:
         count = max(int(self.time_constant_samples), 0)
         if count:
             from scipy.stats import qmc  # lazy: SciPy only for per-joint boxes
-            unit = qmc.Sobol(d=n, scramble=True, seed=0).random(count)
+            with warnings.catch_warnings():
+                # The first `count` points of the sequence: still low-discrepancy, only
+                # not the balanced set a power of 2 would give (SciPy warns about that).
+                warnings.simplefilter("ignore", UserWarning)
+                unit = qmc.Sobol(d=n, scramble=True, seed=0).random(count)
             inside = [low + u * (high - low) for u in unit]
         unique = []
         for logs in corners + inside:
