@@ -608,49 +608,14 @@ def _plate_interval(y, vp, s_start, v_tool_next, c, h):
     """:func:`_plate_step` over L plant steps, (y, vp, gamma (N, L)).
 
     The same arithmetic with the tool's terms of every step computed at once
-    (``push = a_j + y + (h + tau) v_free``, a_j = -(s_j + gap) - (h + tau) v_tool_j).
-    Where the contact holds in every step (a penetrating tool pushing the
-    plate, no end stop) or is open in every step, the plate is linear, x+ =
-    M x + m a_j with x = (y, vp), and the interval is solved in closed form
-    (:func:`_linear_plan`); the result is checked against those conditions,
-    step by step, and the points where neither holds are stepped one by one.
-    Tested equal to repeated :func:`_plate_step`.
+    (``push = a_j + y + (h + tau) v_free``, a_j = -(s_j + gap) - (h + tau) v_tool_j);
+    an interval in which every plate rests and no tool penetrates its plate
+    is skipped (gamma = 0). Tested equal to repeated :func:`_plate_step`.
     """
     depth = -(s_start + c["gap"][:, None])          # -phi_0 of a plate at rest, m
     a = depth - c["h_tau"][:, None] * v_tool_next
-    N, L = a.shape
-    gammas = np.zeros_like(a)
     if not (y.any() or vp.any()) and depth.max() <= 0.0:
-        return y, vp, gammas
-    plan = _linear_plan(c, L, h)
-    rest = np.ones(N, dtype=bool)
-    y_out, vp_out = y.copy(), vp.copy()
-    for contact in (True, False):
-        P, T = plan[contact]
-        X = P[..., 0] * y[:, None, None] + P[..., 1] * vp[:, None, None]   # (N, L + 1, 2)
-        if contact:
-            X = X + (T @ a[:, :, None]).reshape(N, L + 1, 2)
-        ys, vps = X[:, :, 0], X[:, :, 1]
-        push = a + plan["c1"][:, None] * ys[:, :-1] + plan["c2"][:, None] * vps[:, :-1]
-        touching = (depth + ys[:, :-1] > 0.0) & (push > 0.0)
-        valid = (touching.all(axis=1) if contact else ~touching.any(axis=1))
-        valid &= (ys[:, 1:] <= 0.0).all(axis=1) & rest
-        if valid.any():
-            y_out[valid], vp_out[valid] = ys[valid, -1], vps[valid, -1]
-            if contact:
-                gammas[valid] = plan["k_over"][valid, None] * push[valid]
-            rest &= ~valid
-        if not rest.any():
-            break
-    if rest.any():
-        sub = {key: value[rest] for key, value in c.items() if isinstance(value, np.ndarray)}
-        y_out[rest], vp_out[rest], gammas[rest] = _plate_steps(
-            y[rest], vp[rest], depth[rest], a[rest], sub, h)
-    return y_out, vp_out, gammas
-
-
-def _plate_steps(y, vp, depth, a, c, h):
-    """The plate stepped one plant step at a time (the general case of :func:`_plate_interval`)."""
+        return y, vp, np.zeros_like(a)
     gammas = np.zeros_like(a)
     mass_over, beta_Ke, h_tau = c["mass_over"], c["beta"] * c["Ke"], c["h_tau"]
     k_over, beta = c["k"] / c["denominator"], c["beta"]
@@ -668,48 +633,6 @@ def _plate_steps(y, vp, depth, a, c, h):
             vp = np.where(above, np.minimum(vp, 0.0), vp)
         gammas[:, j] = gamma
     return y, vp, gammas
-
-
-def _linear_plan(c, L, h):
-    """Closed form of the plate over L steps, in contact throughout and free throughout.
-
-    In contact gamma_j = k' (a_j + c1 y_j + c2 vp_j), k' = k / (1 + k (h + tau) beta),
-    c1 = 1 - (h + tau) beta K_e, c2 = (h + tau) m / (m + h c_g); with
-    v_free = mo vp - beta K_e y the step vp+ = v_free - beta gamma, y+ = y + h vp+ is
-    x+ = M x + m a_j. Free: the same with k' = 0. Returns per case (P, T): P_j = M^j
-    (N, L + 1, 2, 2), T[:, j, i] = M^(j-1-i) m for i < j (stored as (N, 2 (L + 1), L)):
-    the states at the L + 1 step boundaries are P x_0 + T a. Cached per L in ``c``.
-    """
-    cache = c.setdefault("_plans", {})
-    if L in cache:
-        return cache[L]
-    mo, bK, beta, h_tau = c["mass_over"], c["beta"] * c["Ke"], c["beta"], c["h_tau"]
-    k_over = c["k"] / c["denominator"]
-    c1, c2 = 1.0 - h_tau * bK, h_tau * mo
-    plan = {"c1": c1, "c2": c2, "k_over": k_over}
-    N = mo.size
-    for contact in (True, False):
-        k_eff = k_over if contact else np.zeros(N)
-        a11 = mo - beta * k_eff * c2
-        a10 = -bK - beta * k_eff * c1
-        b = -beta * k_eff
-        M = np.zeros((N, 2, 2))
-        M[:, 0, 0], M[:, 0, 1] = 1.0 + h * a10, h * a11
-        M[:, 1, 0], M[:, 1, 1] = a10, a11
-        m = np.stack([h * b, b], axis=1)                               # (N, 2)
-        P = np.zeros((N, L + 1, 2, 2))
-        P[:, 0] = np.eye(2)
-        for j in range(1, L + 1):
-            P[:, j] = M @ P[:, j - 1]
-        R = (P[:, :L] @ m[:, None, :, None])[..., 0]                   # M^j m, (N, L, 2)
-        T = np.zeros((N, L + 1, L, 2))
-        for j in range(1, L + 1):
-            T[:, j, :j] = R[:, j - 1::-1]
-        # Laid out for one batched matrix product: (N, 2 (L + 1), L) @ a (N, L, 1).
-        T = np.ascontiguousarray(T.transpose(0, 1, 3, 2)).reshape(N, 2 * (L + 1), L)
-        plan[contact] = (P, T)
-    cache[L] = plan
-    return plan
 
 
 def _batch(points, ns):
