@@ -5,108 +5,27 @@ against the hybrid design of docs/gain_design.md, and closed loops on the
 YuMi arm (ideal velocity loop, wrist sensor, a frictionless spring plate as
 an ExternallyAppliedSpatialForce: F_z = K_e max(z_s - z_T, 0) on the tool).
 
-``run_yumi`` is also used by test_impedance.py.
+The rig (``run_yumi``, ``contact_experiment``) is shared: tests/rigs.py.
 """
 
+import math
+
 import numpy as np
+import pytest
 
-from pydrake.common.value import AbstractValue
-from pydrake.multibody.math import SpatialForce
-from pydrake.multibody.plant import AddMultibodyPlant, ExternallyAppliedSpatialForce
-from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import LogVectorOutput
+from hybrid_systems.analysis import design as hybrid_design
+from hybrid_systems.config import AdmittanceController
+from hybrid_systems.control import compliance_laws as cl
+from hybrid_systems.control import laws
+from hybrid_systems.control.compliance_systems import AdmittanceVelocityController
+from hybrid_systems.errors import ConfigError, DimensionError
 
-from hybrid_systems.arm import GRIPPER_BODY_NAME, TCP_FRAME_NAME, YUMI_HOME_Q, add_yumi_right_arm
-from hybrid_systems.config import FtSensorConfig, IdealVelocityLoop, default_plant_config
-from hybrid_systems.control.compliance_systems import AddCompliantController
-from hybrid_systems.control.systems import ConnectHybridController
-from hybrid_systems.sensing import AddWristForceTorqueSensor
-from hybrid_systems.velocity_loop import AddVelocityControlledArm, ConfigureArmServos
-
-
-class PlateSpring(LeafSystem):
-    """Frictionless plate at height z_s under the TCP, stiffness K_e (N/m)."""
-
-    def __init__(self, plant, stiffness_N_per_m, z_surface):
-        LeafSystem.__init__(self)
-        self._k, self._z = stiffness_N_per_m, z_surface
-        self._gripper = plant.GetBodyByName(GRIPPER_BODY_NAME)
-        self._p_GT = plant.GetFrameByName(TCP_FRAME_NAME).GetFixedPoseInBodyFrame().translation()
-        self.DeclareAbstractInputPort("body_poses", plant.get_body_poses_output_port().Allocate())
-        self.DeclareAbstractOutputPort(
-            "spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
-            self._calc)
-
-    def _calc(self, context, output):
-        X_WG = self.get_input_port(0).Eval(context)[int(self._gripper.index())]
-        z = X_WG.multiply(self._p_GT)[2]
-        force = ExternallyAppliedSpatialForce()
-        force.body_index = self._gripper.index()
-        force.p_BoBq_B = self._p_GT
-        force.F_Bq_W = SpatialForce(np.zeros(3), [0.0, 0.0, self._k * max(self._z - z, 0.0)])
-        output.set_value([force])
-
-
-def run_yumi(controller_config, *, duration_s, reference=None, selection=None,
-             desired_wrench=None, switch_config=None, spring_gap_m=None,
-             stiffness_N_per_m=1000.0, log_period_s=0.01, q0=YUMI_HOME_Q):
-    loop = IdealVelocityLoop()
-    builder = DiagramBuilder()
-    plant, _ = AddMultibodyPlant(default_plant_config(), builder)
-    instance = add_yumi_right_arm(plant)
-    ConfigureArmServos(plant=plant, model_instance=instance, config=loop, q0=q0)
-    plant.Finalize()
-    plant.SetDefaultPositions(instance, q0)
-    arm = AddVelocityControlledArm(builder=builder, plant=plant, model_instance=instance,
-                                   config=loop)
-    sensor = AddWristForceTorqueSensor(builder=builder, plant=plant, config=FtSensorConfig())
-    systems = AddCompliantController(
-        builder=builder, plant=plant, model_instance=instance, controller_config=controller_config,
-        switch_config=switch_config, reference_config=reference,
-        time_constants_s=loop.time_constants_s, q0=q0, fixed_selection=selection,
-        fixed_desired_wrench_W=desired_wrench)
-    ConnectHybridController(builder=builder, systems=systems, estimated_state=arm.state,
-                            F_TCP_W_measured=sensor.GetOutputPort("F_TCP_W_measured"),
-                            velocity_command=arm.velocity_command)
-    if spring_gap_m is not None:
-        z_surface = systems.X_WT0.translation()[2] - spring_gap_m
-        spring = builder.AddSystem(PlateSpring(plant, stiffness_N_per_m, z_surface))
-        builder.Connect(plant.get_body_poses_output_port(), spring.get_input_port(0))
-        builder.Connect(spring.get_output_port(0), plant.get_applied_spatial_force_input_port())
-    state_log = LogVectorOutput(arm.state, builder, publish_period=log_period_s)
-    force_log = LogVectorOutput(sensor.GetOutputPort("F_TCP_W_measured"), builder,
-                                publish_period=log_period_s)
-    diagram = builder.Build()
-    simulator = Simulator(diagram)
-    simulator.AdvanceTo(duration_s)
-    root = simulator.get_context()
-    states = state_log.FindLog(root)
-    tcp = plant.GetFrameByName(TCP_FRAME_NAME)
-    ctx = plant.CreateDefaultContext()
-    positions = []
-    for q in states.data()[:7].T:
-        plant.SetPositions(ctx, instance, q)
-        positions.append(tcp.CalcPoseInWorld(ctx).translation())
-    return dict(t=states.sample_times(), q=states.data()[:7].T, p=np.array(positions),
-                f=force_log.FindLog(root).data().T, p0=systems.X_WT0.translation(),
-                systems=systems, root=root, plant=plant)
+from rigs import contact_experiment, finalized_yumi_plant
+from rigs import run_yumi_compliant as run_yumi
 
 
 # --------------------------------------------------------------------------
 # Laws against hand derivations
-
-import math
-
-import pytest
-
-from hybrid_systems.analysis import design as hybrid_design
-from hybrid_systems.config import CartesianApproach, ContactSwitchConfig
-from hybrid_systems.control import compliance_laws as cl
-from hybrid_systems.control import laws
-from hybrid_systems.config import AdmittanceController
-from hybrid_systems.control.compliance_systems import AdmittanceVelocityController
-from hybrid_systems.errors import ConfigError, DimensionError
 
 T_VR, TS, K_E = 0.03, 0.04, 1000.0
 
@@ -339,7 +258,7 @@ def test_default_damping_is_the_documented_design():
 def test_admittance_system_ports_match_the_hybrid_controller():
     from hybrid_systems.config import ModifiedHybridController
     from hybrid_systems.control.systems import HybridForceMotionController
-    plant = _finalized_yumi()
+    plant = finalized_yumi_plant(0.001)[0]
     ours = AdmittanceVelocityController(plant, AdmittanceController(), time_constants_s=[T_VR] * 7)
     theirs = HybridForceMotionController(plant, ModifiedHybridController(),
                                          time_constants_s=[T_VR] * 7)
@@ -352,14 +271,6 @@ def test_admittance_system_ports_match_the_hybrid_controller():
             assert (a.get_name(), a.size()) == (b.get_name(), b.size())
 
 
-def _finalized_yumi():
-    from pydrake.multibody.plant import MultibodyPlant
-    plant = MultibodyPlant(0.001)
-    add_yumi_right_arm(plant)
-    plant.Finalize()
-    return plant
-
-
 @pytest.mark.parametrize("make, fragment", [
     (lambda: AdmittanceController(mass_kg=[0.0, 1.0, 1.0]), "controller.mass_kg"),
     (lambda: AdmittanceController(damping_N_s_per_m=[1.0, 1.0]), "damping_N_s_per_m"),
@@ -368,14 +279,14 @@ def _finalized_yumi():
      "controller.stiffness_N_m_per_rad"),
 ])
 def test_bad_admittance_config(make, fragment):
-    plant = _finalized_yumi()
+    plant = finalized_yumi_plant(0.001)[0]
     with pytest.raises((ConfigError, DimensionError), match=fragment):
         AdmittanceVelocityController(plant, make(), time_constants_s=[T_VR] * 7)
 
 
 def test_admittance_needs_time_constants_for_the_default_gain():
     with pytest.raises(ConfigError, match="time_constants_s"):
-        AdmittanceVelocityController(_finalized_yumi(), AdmittanceController())
+        AdmittanceVelocityController(finalized_yumi_plant(0.001)[0], AdmittanceController())
 
 
 def test_closed_loop_force_row_reaches_the_desired_force_and_lateral_rows_hold():
@@ -403,25 +314,6 @@ def test_closed_loop_compliant_row_yields_to_a_push_by_K():
     dx = run["p"][-1] - run["p0"]
     assert dx[0] == pytest.approx(2.0 / 500.0, rel=0.01)
     assert abs(dx[1]) < 1e-5 and abs(dx[2]) < 1e-5
-
-
-def contact_experiment(controller_config):
-    """The paper's experiment in this rig: approach at 30 mm/s onto K_e = 1000 N/m 5 mm
-    below, switch z to force control at |f_z| > 0.3 N with f_d = 0, back to position
-    control after 0.2 s below 0.1 N; Ts = 0.04 s. Returns the run and summary figures."""
-    from hybrid_systems.metrics import count_contact_onsets
-    reference = CartesianApproach(speed_m_per_s=0.03, distance_m=0.008)
-    switch = ContactSwitchConfig(threshold_N=0.3, release_threshold_N=0.1,
-                                 return_to_position_after_s=0.2)
-    run = run_yumi(controller_config, duration_s=3.0, reference=reference, switch_config=switch,
-                   spring_gap_m=0.005, log_period_s=0.004)
-    f = np.abs(run["f"][:, 5])
-    k = int(np.argmax(f))
-    after = f[k:]
-    rebound = max(after[i] - after[:i + 1].min() for i in range(after.size))
-    return run, dict(peak=float(f.max()), onsets=count_contact_onsets(f, 0.3, run["t"], 0.05),
-                     rebound_fraction=float(rebound / f.max()),
-                     xy=float(np.linalg.norm(run["p"][:, :2] - run["p0"][:2], axis=1).max()))
 
 
 def test_guided_spring_experiment_with_the_designed_admittance():

@@ -16,12 +16,9 @@ from hybrid_systems.errors import ConfigError, DimensionError
 
 @pytest.fixture(scope="module")
 def drake_arm():
-    from pydrake.multibody.plant import MultibodyPlant
-    from hybrid_systems.arm import add_yumi_right_arm
+    from rigs import finalized_yumi_plant
 
-    plant = MultibodyPlant(0.0)
-    add_yumi_right_arm(plant)
-    plant.Finalize()
+    plant, _ = finalized_yumi_plant(0.0)
     return plant, plant.CreateDefaultContext()
 
 

@@ -272,14 +272,12 @@ def test_orientation_error_is_rotation_vector(angle):
 
 def test_orientation_error_first_order_matches_drake_jacobian():
     """e_R(q, q + eps dq) = J_w eps dq + O(eps^2), with Drake's spatial Jacobian of the TCP."""
-    from pydrake.multibody.plant import MultibodyPlant
     from pydrake.multibody.tree import JacobianWrtVariable
 
-    from hybrid_systems.arm import TCP_FRAME_NAME, YUMI_HOME_Q, add_yumi_right_arm
+    from hybrid_systems.arm import TCP_FRAME_NAME, YUMI_HOME_Q
+    from rigs import finalized_yumi_plant
 
-    plant = MultibodyPlant(0.001)
-    add_yumi_right_arm(plant)
-    plant.Finalize()
+    plant, _ = finalized_yumi_plant(0.001)
     ctx = plant.CreateDefaultContext()
     tcp = plant.GetFrameByName(TCP_FRAME_NAME)
     plant.SetPositions(ctx, YUMI_HOME_Q)
@@ -423,15 +421,12 @@ YUMI_ELBOW_SINGULAR_Q = np.array(
 
 
 def test_damped_pinv_bounded_near_real_yumi_singularity():
-    from pydrake.multibody.plant import MultibodyPlant
     from pydrake.multibody.tree import JacobianWrtVariable
 
-    from hybrid_systems.arm import add_yumi_right_arm
     from hybrid_systems.config import PseudoInverseConfig
+    from rigs import finalized_yumi_plant
 
-    plant = MultibodyPlant(0.001)
-    add_yumi_right_arm(plant)
-    plant.Finalize()
+    plant, _ = finalized_yumi_plant(0.001)
     ctx = plant.CreateDefaultContext()
     tcp = plant.GetFrameByName("tcp")
 

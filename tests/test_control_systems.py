@@ -1,8 +1,8 @@
 """Tests of the Drake systems of the hybrid controller (hybrid_systems.control.systems).
 
 Closed-loop runs use the project's velocity loop (hybrid_systems.velocity_loop,
-ideal kind: T_VR q'' + q' = q'_r) on the YuMi arm, and a planar 3-link arm
-built here with its own PD servo loop. The environment spring is an
+ideal kind: T_VR q'' + q' = q'_r) on the YuMi arm (the shared rig of tests/rigs.py),
+and a planar 3-link arm built here with its own PD servo loop. The environment spring is an
 ExternallyAppliedSpatialForce computed from the TCP's penetration.
 """
 
@@ -12,23 +12,19 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from pydrake.multibody.math import SpatialForce
-from pydrake.multibody.plant import AddMultibodyPlant, ExternallyAppliedSpatialForce, MultibodyPlant
+from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import (PdControllerGains, RevoluteJoint, SpatialInertia,
                                     UnitInertia, FixedOffsetFrame)
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import (ConstantVectorSource, LinearSystem, LogVectorOutput,
-                                        TrajectorySource)
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, LinearSystem, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from hybrid_systems.arm import GRIPPER_BODY_NAME, TCP_FRAME_NAME, YUMI_HOME_Q, add_yumi_right_arm
+from hybrid_systems.arm import TCP_FRAME_NAME, YUMI_HOME_Q
 from hybrid_systems.config import (CartesianApproach, ClassicalHybridController,
-                                   ContactSwitchConfig, FtSensorConfig, IdealVelocityLoop,
-                                   JointLimitNullSpace, ModifiedHybridController,
-                                   PostureNullSpace, default_plant_config)
+                                   ContactSwitchConfig, JointLimitNullSpace,
+                                   ModifiedHybridController, PostureNullSpace)
 from hybrid_systems.control import laws
 from hybrid_systems.control.systems import (
     AddHybridController, ConnectHybridController, HybridForceMotionController,
@@ -37,79 +33,11 @@ from hybrid_systems.control.switch_reference import (
     CartesianApproachReference, ContactSwitch, pose_vector_from_transform,
 )
 from hybrid_systems.errors import ConfigError, DimensionError
-from hybrid_systems.sensing import AddWristForceTorqueSensor
-from hybrid_systems.velocity_loop import AddVelocityControlledArm, ConfigureArmServos
+
+from rigs import finalized_yumi_plant
+from rigs import run_yumi_hybrid as yumi_run
 
 Z_ONLY = np.array([0, 0, 0, 0, 0, 1.0])
-
-
-class TcpSpring(LeafSystem):
-    """A frictionless plate at height z_surface under the TCP: F_z = k max(z_s - z_T, 0) on the tool."""
-
-    def __init__(self, plant, stiffness_N_per_m, z_surface):
-        LeafSystem.__init__(self)
-        self._k, self._z = stiffness_N_per_m, z_surface
-        self._gripper = plant.GetBodyByName(GRIPPER_BODY_NAME)
-        self._p_GT = plant.GetFrameByName(TCP_FRAME_NAME).GetFixedPoseInBodyFrame().translation()
-        self.DeclareAbstractInputPort("body_poses", plant.get_body_poses_output_port().Allocate())
-        self.DeclareAbstractOutputPort(
-            "spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
-            self._calc)
-
-    def _calc(self, context, output):
-        X_WG = self.get_input_port(0).Eval(context)[int(self._gripper.index())]
-        z = X_WG.multiply(self._p_GT)[2]
-        force = ExternallyAppliedSpatialForce()
-        force.body_index = self._gripper.index()
-        force.p_BoBq_B = self._p_GT
-        force.F_Bq_W = SpatialForce(np.zeros(3), [0.0, 0.0, self._k * max(self._z - z, 0.0)])
-        output.set_value([force])
-
-
-def yumi_run(controller_config, *, duration_s, reference=None, selection=None,
-             desired_wrench=None, switch_config=None, spring_gap_m=None,
-             stiffness_N_per_m=1000.0, log_period_s=0.01, q0=YUMI_HOME_Q):
-    """Builds and runs YuMi + ideal velocity loop + sensor + hybrid controller (+ spring)."""
-    loop = IdealVelocityLoop()
-    builder = DiagramBuilder()
-    plant, _ = AddMultibodyPlant(default_plant_config(), builder)
-    arm_instance = add_yumi_right_arm(plant)
-    ConfigureArmServos(plant=plant, model_instance=arm_instance, config=loop, q0=q0)
-    plant.Finalize()
-    plant.SetDefaultPositions(arm_instance, q0)
-    arm = AddVelocityControlledArm(builder=builder, plant=plant, model_instance=arm_instance,
-                                   config=loop)
-    sensor = AddWristForceTorqueSensor(builder=builder, plant=plant, config=FtSensorConfig())
-    systems = AddHybridController(
-        builder=builder, plant=plant, model_instance=arm_instance,
-        controller_config=controller_config, switch_config=switch_config,
-        reference_config=reference, time_constants_s=loop.time_constants_s, q0=q0,
-        fixed_selection=selection, fixed_desired_wrench_W=desired_wrench)
-    ConnectHybridController(builder=builder, systems=systems, estimated_state=arm.state,
-                            F_TCP_W_measured=sensor.GetOutputPort("F_TCP_W_measured"),
-                            velocity_command=arm.velocity_command)
-    if spring_gap_m is not None:
-        z_surface = systems.X_WT0.translation()[2] - spring_gap_m
-        spring = builder.AddSystem(TcpSpring(plant, stiffness_N_per_m, z_surface))
-        builder.Connect(plant.get_body_poses_output_port(), spring.get_input_port(0))
-        builder.Connect(spring.get_output_port(0), plant.get_applied_spatial_force_input_port())
-    state_log = LogVectorOutput(arm.state, builder, publish_period=log_period_s)
-    force_log = LogVectorOutput(sensor.GetOutputPort("F_TCP_W_measured"), builder,
-                                publish_period=log_period_s)
-    diagram = builder.Build()
-    simulator = Simulator(diagram)
-    simulator.AdvanceTo(duration_s)
-    root = simulator.get_context()
-    states = state_log.FindLog(root)
-    tcp = plant.GetFrameByName(TCP_FRAME_NAME)
-    ctx = plant.CreateDefaultContext()
-    positions = []
-    for q in states.data()[:7].T:
-        plant.SetPositions(ctx, arm_instance, q)
-        positions.append(tcp.CalcPoseInWorld(ctx).translation())
-    return dict(t=states.sample_times(), q=states.data()[:7].T, p=np.array(positions),
-                f=force_log.FindLog(root).data().T, p0=systems.X_WT0.translation(),
-                systems=systems, root=root, plant=plant)
 
 
 def sampled_lag_step(T, Ts, K, t_end, h=0.001, delay_steps=1):
@@ -440,9 +368,7 @@ def pose_rotation(angle):
 def test_update_cost():
     """Times the controller's discrete update (ports, kinematics, law) outside a simulator.
     Measured ~80-170 us on the 2-core test machine; the bound only catches regressions."""
-    plant = MultibodyPlant(0.001)
-    instance = add_yumi_right_arm(plant)
-    plant.Finalize()
+    plant, instance = finalized_yumi_plant(0.001)
     controller = HybridForceMotionController(
         plant, ModifiedHybridController(null_space=PostureNullSpace()), model_instance=instance,
         time_constants_s=[0.03] * 7, q_rest=YUMI_HOME_Q)
@@ -473,10 +399,7 @@ def test_update_cost():
 
 
 def _yumi_plant():
-    plant = MultibodyPlant(0.001)
-    instance = add_yumi_right_arm(plant)
-    plant.Finalize()
-    return plant, instance
+    return finalized_yumi_plant(0.001)
 
 
 @pytest.mark.parametrize("make, error, fragments", [

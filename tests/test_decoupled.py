@@ -240,13 +240,10 @@ def test_unequal_joints_design_uses_the_decoupled_force_map(yumi):
 
 
 def _controller(force_pinv_threshold=0.0):
-    from pydrake.multibody.plant import MultibodyPlant
-    from hybrid_systems.arm import add_yumi_right_arm
     from hybrid_systems.control.decoupled import DecoupledForceMotionController
+    from rigs import finalized_yumi_plant
 
-    plant = MultibodyPlant(0.0)
-    instance = add_yumi_right_arm(plant)
-    plant.Finalize()
+    plant, instance = finalized_yumi_plant(0.0)
     config = cfg.DecoupledHybridController(
         damping_N_s_per_m=[40.0, 40.0, 163.4], force_deadband_N=0.0, torque_deadband_N_m=0.0,
         pseudo_inverse=cfg.PseudoInverseConfig(damping=0.0, manipulability_threshold=0.0),
@@ -301,13 +298,10 @@ def test_leaf_system_linearization_equals_the_analysis_feedback(yumi):
 
 
 def test_bad_config_names_the_field():
-    from pydrake.multibody.plant import MultibodyPlant
-    from hybrid_systems.arm import add_yumi_right_arm
     from hybrid_systems.control.decoupled import DecoupledForceMotionController
+    from rigs import finalized_yumi_plant
 
-    plant = MultibodyPlant(0.0)
-    instance = add_yumi_right_arm(plant)
-    plant.Finalize()
+    plant, instance = finalized_yumi_plant(0.0)
     bad = cfg.DecoupledHybridController(
         force_pseudo_inverse=cfg.PseudoInverseConfig(damping=-1.0))
     with pytest.raises(ConfigError, match="controller.force_pseudo_inverse.damping"):

@@ -3,26 +3,20 @@
 The test rig is a tool body named like the arm's gripper (``gripper_r``) with
 the 5 mm ``tool_tip`` sphere and a ``tcp`` frame at its lowest point, on a
 prismatic joint whose position is prescribed by a stiff implicit PD servo
-(SAP) with gravity feed-forward. ``build_tool_rig`` is also used by
-test_fmu_environment.py.
+(SAP) with gravity feed-forward. ``build_tool_rig`` (tests/rigs.py) is
+shared with test_fmu_environment.py.
 """
 
 import numpy as np
 import pytest
 
-from pydrake.geometry import AddContactMaterial, ProximityProperties, Sphere
+from pydrake.geometry import ProximityProperties, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import AddMultibodyPlant
-from pydrake.multibody.tree import (
-    FixedOffsetFrame,
-    PdControllerGains,
-    PrismaticJoint,
-    SpatialInertia,
-)
+from pydrake.multibody.tree import SpatialInertia
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, TrajectorySource
-from pydrake.trajectories import PiecewisePolynomial
+from pydrake.systems.primitives import LogVectorOutput
 
 from hybrid_systems.config import GuidedSpring, Wall, default_plant_config
 from hybrid_systems.environments.native import (
@@ -33,55 +27,7 @@ from hybrid_systems.environments.native import (
 )
 from hybrid_systems.errors import ConfigError, DimensionError
 
-TIP_RADIUS_M = 0.005
-TOOL_MASS_KG = 1.0
-SERVO_STIFFNESS_N_PER_M = 1.0e6
-
-
-def build_tool_rig(times_s, tcp_positions_m, *, add_environment=None, axis=(0.0, 0.0, 1.0),
-                   approximation=None, start_W=(0.0, 0.0, 0.0)):
-    """A tool on a prismatic joint along ``axis`` whose TCP follows a
-    piecewise-linear coordinate ``tcp_positions_m`` (along ``axis``, from
-    ``start_W``) at ``times_s``.
-
-    The tool tip sphere's centre is the body origin; the TCP is ``r`` below
-    it along -axis (the tool points along -axis). ``add_environment(plant,
-    scene_graph)`` is called before Finalize. Returns a dict with builder,
-    plant, scene_graph, environment, joint.
-    """
-    builder = DiagramBuilder()
-    config = default_plant_config()
-    if approximation is not None:
-        config.discrete_contact_approximation = approximation
-    plant, scene_graph = AddMultibodyPlant(config, builder)
-    instance = plant.AddModelInstance("tool_rig")
-    body = plant.AddRigidBody("gripper_r", instance,
-                              SpatialInertia.SolidSphereWithMass(TOOL_MASS_KG, TIP_RADIUS_M))
-    axis = np.asarray(axis, float)
-    start = plant.AddFrame(FixedOffsetFrame("rig_start", plant.world_frame(),
-                                            RigidTransform(np.asarray(start_W, float))))
-    joint = plant.AddJoint(PrismaticJoint("tool_slide", start, body.body_frame(), axis))
-    joint.set_default_translation(tcp_positions_m[0] + TIP_RADIUS_M)
-    actuator = plant.AddJointActuator("tool_slide_motor", joint)
-    actuator.set_controller_gains(PdControllerGains(
-        p=SERVO_STIFFNESS_N_PER_M, d=2.0 * np.sqrt(SERVO_STIFFNESS_N_PER_M * TOOL_MASS_KG)))
-    props = ProximityProperties()
-    AddContactMaterial(point_stiffness=1.0e9, properties=props)
-    plant.RegisterCollisionGeometry(body, RigidTransform(), Sphere(TIP_RADIUS_M), "tool_tip",
-                                    props)
-    plant.AddFrame(FixedOffsetFrame("tcp", body.body_frame(),
-                                    RigidTransform(-TIP_RADIUS_M * axis)))
-    environment = add_environment(plant, scene_graph) if add_environment else None
-    plant.Finalize()
-    joint_path = PiecewisePolynomial.FirstOrderHold(
-        list(times_s), (np.asarray(tcp_positions_m, float) + TIP_RADIUS_M).reshape(1, -1))
-    source = builder.AddSystem(TrajectorySource(joint_path, output_derivative_order=1))
-    builder.Connect(source.get_output_port(), plant.get_desired_state_input_port(instance))
-    weight_along_axis = -TOOL_MASS_KG * float(plant.gravity_field().gravity_vector() @ axis)
-    feedforward = builder.AddSystem(ConstantVectorSource([weight_along_axis]))
-    builder.Connect(feedforward.get_output_port(), plant.get_actuation_input_port(instance))
-    return dict(builder=builder, plant=plant, scene_graph=scene_graph, environment=environment,
-                joint=joint)
+from rigs import SERVO_STIFFNESS_N_PER_M, TIP_RADIUS_M, build_tool_rig
 
 
 def _run(rig, duration_s, *, log_period_s=1e-3):

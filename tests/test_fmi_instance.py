@@ -5,7 +5,6 @@ import dataclasses
 import re
 import subprocess
 import sys
-import zipfile
 from pathlib import Path
 
 import pytest
@@ -18,26 +17,14 @@ from hybrid_systems.environments.fmi_description import (
     check_fmu_environment, default_stiffness_parameters, fmu_parameters, fmu_stiffness,
 )
 from hybrid_systems.errors import ConfigError
-from hybrid_systems.fmu_build import ensure_fmus, fmu_path
+from hybrid_systems.fmu_build import fmu_path
+
+from rigs import edited_fmu_copy
 
 REPO = Path(__file__).resolve().parents[1]
 
 
-@pytest.fixture(scope="module", autouse=True)
-def _fmus():
-    ensure_fmus()
-
-
-def _edited_copy(target, source, edit_description=None, drop_binaries=False):
-    with zipfile.ZipFile(source) as src, zipfile.ZipFile(target, "w") as dst:
-        for item in src.infolist():
-            if drop_binaries and item.filename.startswith("binaries/"):
-                continue
-            data = src.read(item.filename)
-            if item.filename == "modelDescription.xml" and edit_description is not None:
-                data = edit_description(data.decode()).encode()
-            dst.writestr(item, data)
-    return target
+pytestmark = pytest.mark.usefixtures("built_fmus")
 
 
 def _vendor_wall(tmp_path, version=2):
@@ -51,7 +38,7 @@ def _vendor_wall(tmp_path, version=2):
                      count=1, flags=re.S)
         return xml.replace("<UnitDefinitions>", '<UnitDefinitions>\n    <Unit name="N/mm">'
                            '<BaseUnit kg="1" s="-2" factor="1000"/></Unit>')
-    return _edited_copy(tmp_path / f"VendorWall_fmi{version}.fmu",
+    return edited_fmu_copy(tmp_path / f"VendorWall_fmi{version}.fmu",
                         fmu_path("SpringDamperWall", version), edit)
 
 
@@ -218,16 +205,16 @@ def test_file_problems_are_reported_on_fmu_path(tmp_path, no_instantiation):
     (tmp_path / "text.fmu").write_text("hello")
     assert "not a zip" in only(FmuConfig(fmu_path="text.fmu"))
     source = fmu_path("GuidedSpring", 2)
-    _edited_copy(tmp_path / "nobin.fmu", source, drop_binaries=True)
+    edited_fmu_copy(tmp_path / "nobin.fmu", source, drop_binaries=True)
     assert "no binary for this platform" in only(FmuConfig(fmu_path="nobin.fmu"))
-    _edited_copy(tmp_path / "me.fmu", source, lambda xml: re.sub(
+    edited_fmu_copy(tmp_path / "me.fmu", source, lambda xml: re.sub(
         r"<CoSimulation.*?</CoSimulation>", '<ModelExchange modelIdentifier="GuidedSpring"/>',
         xml, flags=re.S))
     assert "no CoSimulation interface" in only(FmuConfig(fmu_path="me.fmu"))
-    _edited_copy(tmp_path / "v1.fmu", source, lambda xml: xml.replace('fmiVersion="2.0"',
+    edited_fmu_copy(tmp_path / "v1.fmu", source, lambda xml: xml.replace('fmiVersion="2.0"',
                                                                       'fmiVersion="1.0"'))
     assert "FMI version '1.0' is not supported" in only(FmuConfig(fmu_path="v1.fmu"))
-    _edited_copy(tmp_path / "bad.fmu", source, lambda xml: xml[:200])
+    edited_fmu_copy(tmp_path / "bad.fmu", source, lambda xml: xml[:200])
     assert "cannot read modelDescription.xml" in only(FmuConfig(fmu_path="bad.fmu"))
 
 

@@ -2,12 +2,11 @@
 and the cross-validation of the guided-spring FMU against the native model.
 
 Uses the project's own FMUs (built on demand by ``ensure_fmus``) and the tool
-rig of test_environments.py.
+rig of tests/rigs.py.
 """
 
 import re
 import shutil
-import zipfile
 
 import numpy as np
 import pytest
@@ -30,33 +29,18 @@ from hybrid_systems.environments.fmi_description import (
 from hybrid_systems.paths import resolve_fmu_path
 from hybrid_systems.environments.native import AddGuidedSpring
 from hybrid_systems.errors import ConfigError, SimulationError
-from hybrid_systems.fmu_build import build_fmu, ensure_fmus, fmu_path
+from hybrid_systems.fmu_build import build_fmu, fmu_path
 
-from test_environments import TIP_RADIUS_M, build_tool_rig
+from rigs import TIP_RADIUS_M, build_tool_rig, edited_fmu_copy
 
 VERSIONS = (2, 3)
 
 
-@pytest.fixture(scope="module", autouse=True)
-def _fmus():
-    ensure_fmus()
+pytestmark = pytest.mark.usefixtures("built_fmus")
 
 
 def _guided_fmu(version):
     return fmu_path("GuidedSpring", version)
-
-
-def _edited_copy(tmp_path, source, edit_description=None, drop_binaries=False):
-    target = tmp_path / source.name
-    with zipfile.ZipFile(source) as src, zipfile.ZipFile(target, "w") as dst:
-        for item in src.infolist():
-            if drop_binaries and item.filename.startswith("binaries/"):
-                continue
-            data = src.read(item.filename)
-            if item.filename == "modelDescription.xml" and edit_description is not None:
-                data = edit_description(data.decode()).encode()
-            dst.writestr(item, data)
-    return target
 
 
 # --------------------------------------------------------------------------
@@ -118,11 +102,11 @@ def test_load_errors_name_the_problem(tmp_path):
         return xml
 
     (tmp_path / "me").mkdir()
-    me = _edited_copy(tmp_path / "me", source, model_exchange_only)
+    me = edited_fmu_copy(tmp_path / "me" / source.name, source, model_exchange_only)
     with pytest.raises(FmuLoadError, match="no CoSimulation.*ModelExchange"):
         FmuInstance(me)
     (tmp_path / "nobin").mkdir()
-    no_binary = _edited_copy(tmp_path / "nobin", source, drop_binaries=True)
+    no_binary = edited_fmu_copy(tmp_path / "nobin" / source.name, source, drop_binaries=True)
     with pytest.raises(FmuLoadError, match="no binary for this platform.*linux64"):
         FmuInstance(no_binary)
 

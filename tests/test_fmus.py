@@ -25,7 +25,7 @@ except ImportError:  # not installed: fall back to the source tree
 from hybrid_systems.config import GuidedSpring as GuidedSpringConfig
 from hybrid_systems.config import Wall as WallConfig
 from hybrid_systems.errors import HybridSystemsError
-from hybrid_systems.fmu_build import FmuBuildError, build_fmu, build_fmus, ensure_fmus, fmu_path
+from hybrid_systems.fmu_build import FmuBuildError, build_fmu, build_fmus, fmu_path
 
 fmpy = pytest.importorskip("fmpy")
 from fmpy import extract, read_model_description  # noqa: E402
@@ -33,6 +33,8 @@ from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE  # noqa: E402
 from fmpy.fmi3 import FMU3Slave  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
+
+from rigs import edited_fmu_copy  # noqa: E402
 
 HOST_DIR = Path(__file__).resolve().parent / "fmu_host"
 ALL = [(m, v) for m in ("GuidedSpring", "SpringDamperWall") for v in (2, 3)]
@@ -66,9 +68,7 @@ def static_force(model: str, x: float, p: dict | None = None) -> float:
     return q["stiffness"] * max(0.0, x - q["wall_position"])
 
 
-@pytest.fixture(scope="session", autouse=True)
-def fmus():
-    return ensure_fmus()
+pytestmark = pytest.mark.usefixtures("built_fmus")
 
 
 @pytest.fixture(scope="session")
@@ -229,12 +229,8 @@ def test_fmutool_check_finds_a_broken_model_description(tmp_path):
     """The second checker can fail: outputs declared initial="exact" without a start value."""
     source = fmu_path("GuidedSpring", 2)
     broken = tmp_path / "broken.fmu"
-    with zipfile.ZipFile(source) as src, zipfile.ZipFile(broken, "w") as dst:
-        for item in src.infolist():
-            data = src.read(item.filename)
-            if item.filename == "modelDescription.xml":
-                data = data.replace(b'initial="calculated"', b'initial="exact"')
-            dst.writestr(item, data)
+    edited_fmu_copy(broken, source,
+                    lambda xml: xml.replace('initial="calculated"', 'initial="exact"'))
     status, problems = _fmutool_problems(broken)
     assert status > 0
     assert any("contact_force" in line and "start value" in line for line in problems), problems

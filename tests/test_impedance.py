@@ -4,7 +4,7 @@ The law against hand derivations (identity Jacobian; the Cartesian lag for
 unequal time constants; the paper's force law as the special case
 M = T B / (1 + P)), the design rule against the closed loop's poles
 (continuous: exact; sampled: the hybrid's discrete design as the special
-case), and closed loops on the YuMi arm (rig of test_admittance.py).
+case), and closed loops on the YuMi arm (the shared rig of tests/rigs.py).
 """
 
 import math
@@ -12,7 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from test_admittance import _finalized_yumi, contact_experiment, run_yumi
+from rigs import contact_experiment, finalized_yumi_plant
+from rigs import run_yumi_compliant as run_yumi
 
 from hybrid_systems.analysis import design as hybrid_design
 from hybrid_systems.control import compliance_laws as cl
@@ -149,7 +150,7 @@ def test_a_light_target_mass_cannot_be_critically_damped_at_the_papers_period():
 
 def test_impedance_needs_time_constants():
     with pytest.raises(ConfigError, match="time constants"):
-        ImpedanceVelocityController(_finalized_yumi(), ImpedanceController())
+        ImpedanceVelocityController(finalized_yumi_plant(0.001)[0], ImpedanceController())
 
 
 def test_closed_loop_force_row_reaches_the_desired_force():

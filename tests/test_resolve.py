@@ -16,6 +16,8 @@ from hybrid_systems.errors import ScenarioError
 from hybrid_systems.scenario import dump_scenario, load_scenario
 from hybrid_systems.station import MakeHybridStation
 
+from rigs import edited_fmu_copy
+
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 
@@ -127,15 +129,8 @@ def test_an_fmu_stiffness_not_set_in_the_mapping_comes_from_its_model_descriptio
 
 def _vendor_copy(tmp_path, resolved_fmu):
     """Our wall FMU under another model name: to the project, a vendor's FMU."""
-    import zipfile
-    out = tmp_path / "VendorWall.fmu"
-    with zipfile.ZipFile(resolved_fmu) as src, zipfile.ZipFile(out, "w") as dst:
-        for item in src.infolist():
-            data = src.read(item.filename)
-            if item.filename == "modelDescription.xml":
-                data = data.replace(b'modelName="SpringDamperWall"', b'modelName="VendorWall"')
-            dst.writestr(item, data)
-    return out
+    return edited_fmu_copy(tmp_path / "VendorWall.fmu", resolved_fmu, lambda xml: xml.replace(
+        'modelName="SpringDamperWall"', 'modelName="VendorWall"'))
 
 
 def test_a_vendor_fmu_without_declared_stiffness_is_refused_for_a_design(tmp_path):
