@@ -62,7 +62,16 @@ def _parser():
         description="Velocity-based hybrid force/motion control of redundant arms in Drake.")
     parser.add_argument("--debug", action="store_true", help="show tracebacks")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    _add_scenario_commands(sub)
+    _add_analysis_commands(sub)
+    _add_sweep_commands(sub)
+    _add_tune_command(sub)
+    _add_fmu_commands(sub)
+    return parser
 
+
+def _add_scenario_commands(sub):
+    """run, validate, list, diagram: the commands over a scenario file's runs."""
     p = sub.add_parser("run", help="simulate a scenario and write its results")
     _add_scenario_args(p)
     p.add_argument("--out", default=None, help="output folder (default: results/<scenario>)")
@@ -84,6 +93,9 @@ def _parser():
     p.add_argument("--out-dir", default=None, help="folder (default: the current folder)")
     p.add_argument("--all", action="store_true", help="every scenario of the file")
 
+
+def _add_analysis_commands(sub):
+    """analyze, design, identify: the design models, no simulation."""
     p = sub.add_parser("analyze", help="eigenvalues of eq. (8)/(13) and the alpha bounds")
     _add_scenario_args(p)
     p.add_argument("--json", action="store_true", help="machine-readable output")
@@ -103,6 +115,9 @@ def _parser():
                         "for the studies' assumed spread (schema.common.UNEQUAL_T_VR_SPREAD_S); "
                         "default: the schema's 0.03 s on every joint")
 
+
+def _add_sweep_commands(sub):
+    """sweep and robustness: many runs, and their outcomes beside the predictions."""
     p = sub.add_parser("sweep", help="run a sweep of scenario variations (docs/sweeps.md)")
     p.add_argument("file", help="sweep YAML file")
     p.add_argument("--sweep", default=None,
@@ -144,6 +159,9 @@ def _parser():
     p.add_argument("--out", default=None, help="folder for the maps (default: the results folder)")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
 
+
+def _add_tune_command(sub):
+    """tune: robust gains over an uncertainty box."""
     p = sub.add_parser("tune", help="robust gains: the hybrid controller's D, K_P and P that "
                                     "keep one contact phase over an uncertainty box with the "
                                     "least worst-case settling (docs/tune.md)")
@@ -171,6 +189,9 @@ def _parser():
     p.add_argument("--out", default=None, help="folder (default: results/<scenario>_tune)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
 
+
+def _add_fmu_commands(sub):
+    """build-fmus, export-ssp, export-controller: the FMUs and what is built from them."""
     p = sub.add_parser("build-fmus", help="build the project's FMUs (default: into the "
                        "per-user cache, where scenarios find them)")
     p.add_argument("--force", action="store_true", help="rebuild even when up to date")
@@ -198,7 +219,6 @@ def _parser():
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--fmi-version", type=int, choices=(2, 3), action="append", default=None,
                    help="FMI version to write (repeatable; default: both)")
-    return parser
 
 
 def _load(args):

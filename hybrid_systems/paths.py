@@ -187,6 +187,17 @@ def resolve_fmu_path(fmu_path, scenario_dir=None) -> Path:
     own = parse_own_fmu_name(path.name) if not path.is_absolute() else None
     own_spelling = own is not None and path.parent in (Path("."), Path("fmus"))
 
+    found, searched, directories = _look_up(_candidates(path, scenario_dir, own_spelling),
+                                            skip_legacy_builds=own_spelling)
+    if found is not None:
+        return found
+    if own_spelling:
+        return _own_fmu_build(own, text, fmu_path, searched)
+    raise _not_found(text, fmu_path, path, own, searched, directories)
+
+
+def _candidates(path: Path, scenario_dir, own_spelling: bool) -> list[Path]:
+    """Where a written FMU path may be, in the order of the rules 1, 2 and 4."""
     candidates: list[Path] = []
     if path.is_absolute():
         candidates.append(path)
@@ -197,40 +208,52 @@ def resolve_fmu_path(fmu_path, scenario_dir=None) -> Path:
         root = repository_root()
         if root is not None and not own_spelling:
             candidates += [root / path, root / "fmus" / path]
+    return candidates
+
+
+def _look_up(candidates, *, skip_legacy_builds: bool):
+    """(the first candidate that is a file or None, every place looked in, the
+    candidates that are folders)."""
     searched, directories = [], []
     for candidate in candidates:
         candidate = Path(os.path.abspath(candidate))
         if candidate in searched:
             continue
         searched.append(candidate)
-        if own_spelling and _is_legacy_build(candidate):
+        if skip_legacy_builds and _is_legacy_build(candidate):
             continue
         if candidate.is_file():
-            return candidate
+            return candidate, searched, directories
         if candidate.is_dir():
             directories.append(candidate)
+    return None, searched, directories
 
-    if own_spelling:
-        # lazy: the submodule loads pydrake; keeps it out of importing paths
-        from hybrid_systems import fmu_build
 
-        model, version = own
-        try:
-            built = fmu_build.ensure_fmu(model, version)
-        except fmu_build.FmuBuildError as exc:
-            raise FmuPathError(
-                f"{text!r} is the project's own FMU, but building it into "
-                f"{fmu_build.default_out_dir()} failed: {str(exc).splitlines()[0]} (looked "
-                f"first in: {', '.join(map(str, searched))}); see the full compiler "
-                f"output with `hybrid-sim build-fmus`", path=fmu_path,
-                searched=searched + [fmu_build.fmu_path(model, version)]) from exc
-        return Path(built).resolve()
+def _own_fmu_build(own, text, fmu_path, searched) -> Path:
+    """Rule 3: the build of one of our own FMUs in the per-user cache, built on demand."""
+    # lazy: the submodule loads pydrake; keeps it out of importing paths
+    from hybrid_systems import fmu_build
 
+    model, version = own
+    try:
+        built = fmu_build.ensure_fmu(model, version)
+    except fmu_build.FmuBuildError as exc:
+        raise FmuPathError(
+            f"{text!r} is the project's own FMU, but building it into "
+            f"{fmu_build.default_out_dir()} failed: {str(exc).splitlines()[0]} (looked "
+            f"first in: {', '.join(map(str, searched))}); see the full compiler "
+            f"output with `hybrid-sim build-fmus`", path=fmu_path,
+            searched=searched + [fmu_build.fmu_path(model, version)]) from exc
+    return Path(built).resolve()
+
+
+def _not_found(text, fmu_path, path: Path, own, searched, directories) -> FmuPathError:
+    """The error for a path that names no file: every place looked in, and a hint."""
     where = ", ".join(str(p) for p in searched)
     if directories:
-        raise FmuPathError(f"{text!r} is a directory, not an FMU file: {directories[0]} "
-                           f"(looked in: {where})", path=fmu_path, searched=searched,
-                           is_directory=True)
+        return FmuPathError(f"{text!r} is a directory, not an FMU file: {directories[0]} "
+                            f"(looked in: {where})", path=fmu_path, searched=searched,
+                            is_directory=True)
     message = f"FMU file not found: {text!r} (looked in: {where})"
     if own is not None:
         message += (f"; {path.name} is one of the project's own FMUs: write "
@@ -244,4 +267,4 @@ def resolve_fmu_path(fmu_path, scenario_dir=None) -> Path:
     else:
         message += (f"; the project's own FMUs are {own_fmu_names()} (write them as "
                     f"fmus/<name>; `hybrid-sim build-fmus` builds them)")
-    raise FmuPathError(message, path=fmu_path, searched=searched)
+    return FmuPathError(message, path=fmu_path, searched=searched)

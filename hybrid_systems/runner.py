@@ -251,6 +251,31 @@ def run_scenario(scenario, *, name: str, out_dir, scenario_dir=None, meshcat=Non
     (out_dir / "scenario_resolved.yaml").write_text(dump_scenario(resolution.scenario, name))
     station = build_station(resolution, meshcat=meshcat)
     resolved = resolution.scenario
+    context, status, reason, wall, monitor = _simulate(station, resolved, scenario_dir,
+                                                       progress=progress, debug=debug)
+    sim_time = context.get_time()
+    station.close()
+    signals = signals_frame(station, context)
+    if write_signals:
+        signals.to_csv(out_dir / "signals.csv", index=False, float_format="%.9g")
+    if html:
+        # Our own self-contained replay: no Meshcat server (docs/replay.md).
+        boxes, replay_signals = station_environment_boxes(station, signals)
+        write_replay_html(out_dir / "replay.html", signals=replay_signals, plant=station.plant,
+                          model_instance=station.robot_instance, environment_boxes=boxes,
+                          title=f"{name}: {resolved.description}"[:110])
+    metrics = _run_metrics(station, context, signals, resolved, status=status, reason=reason,
+                           monitor=monitor, sim_time=sim_time, wall=wall)
+    _write_json(out_dir / "metrics.json", metrics)
+    if plot and len(signals) > 1:
+        _plot(signals, resolved, out_dir / "plot.png", name)
+    return RunResult(out_dir=out_dir, signals=signals, metrics=metrics, station=station)
+
+
+def _simulate(station, resolved, scenario_dir, *, progress, debug):
+    """Runs the station for the scenario's duration under its health monitor. Returns
+    (root context, status "ok"/"failed", reason or None, wall time s, monitor or None);
+    a failure of the simulation is recorded, not raised."""
     simulator = Simulator(station.diagram)
     ApplySimulatorConfig(resolved.simulator, simulator)
     context = simulator.get_mutable_context()
@@ -277,17 +302,13 @@ def run_scenario(scenario, *, name: str, out_dir, scenario_dir=None, meshcat=Non
         # Checks that recorded without stopping (health.stop_on_violation: false).
         exc = HealthCheckFailed(monitor.failed(), time_s=context.get_time())
         status, reason = "failed", f"{type(exc).__name__}: {exc}"
-    sim_time = context.get_time()
-    station.close()
-    signals = signals_frame(station, context)
-    if write_signals:
-        signals.to_csv(out_dir / "signals.csv", index=False, float_format="%.9g")
-    if html:
-        # Our own self-contained replay: no Meshcat server (docs/replay.md).
-        boxes, replay_signals = station_environment_boxes(station, signals)
-        write_replay_html(out_dir / "replay.html", signals=replay_signals, plant=station.plant,
-                          model_instance=station.robot_instance, environment_boxes=boxes,
-                          title=f"{name}: {resolved.description}"[:110])
+    return context, status, reason, wall, monitor
+
+
+def _run_metrics(station, context, signals, resolved, *, status, reason, monitor, sim_time,
+                 wall):
+    """metrics.json of a run: status, the signals' metrics, the exact switch time, health,
+    timing, the designed gains and the assembly verdict."""
     position_axes = [a for a in ("x", "y", "z")
                      if a in resolved.controller.task_directions
                      and a not in resolved.contact_switch.directions]
@@ -321,16 +342,18 @@ def run_scenario(scenario, *, name: str, out_dir, scenario_dir=None, meshcat=Non
     if resolved.task is not None and len(signals):
         # A failed insertion is a result: success false with its reason.
         metrics["assembly"] = assembly_run_metrics(signals, station, context)
-    _write_json(out_dir / "metrics.json", metrics)
-    if plot and len(signals) > 1:
-        # A planar arm moves in x-y: show x, the first of its task directions.
-        axis = "x" if isinstance(resolved.robot, PlanarArm) else _switched_axis(resolved)
-        measured = ("measured force (controller's samples)"
-                    if resolved.logging.measured_force == "controller_samples"
-                    else "measured force")
-        plot_run(signals, out_dir / "plot.png", title=f"{name}: {resolved.description}"[:110],
-                 axis=axis, measured_label=measured)
-    return RunResult(out_dir=out_dir, signals=signals, metrics=metrics, station=station)
+    return metrics
+
+
+def _plot(signals, resolved, path, name):
+    """plot.png of a run."""
+    # A planar arm moves in x-y: show x, the first of its task directions.
+    axis = "x" if isinstance(resolved.robot, PlanarArm) else _switched_axis(resolved)
+    measured = ("measured force (controller's samples)"
+                if resolved.logging.measured_force == "controller_samples"
+                else "measured force")
+    plot_run(signals, path, title=f"{name}: {resolved.description}"[:110],
+             axis=axis, measured_label=measured)
 
 
 def _advance(simulator, duration, progress, monitor=None):

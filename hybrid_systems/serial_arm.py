@@ -262,70 +262,15 @@ def add_serial_arm(plant: "MultibodyPlant", config: "SerialArm", *,
     SerialArmFileError, MissingFrameError, MissingWeldJointError,
     ChainBranchError, UnsupportedJointError, JointOrderError (module docstring).
     """
-
-    path = _resolve_path(config.model_file)
-    if not path.is_file():
-        raise SerialArmFileError(f"arm model file not found: {path} (model_file="
-                                 f"{config.model_file!r}; relative names are looked up in "
-                                 f"{MODELS_DIR})")
-    parser = Parser(plant)
-    if model_name is not None:
-        parser.SetAutoRenaming(True)
-    try:
-        instances = parser.AddModels(str(path))
-    except (RuntimeError, ValueError) as exc:
-        raise SerialArmFileError(f"Drake could not parse the arm model {path}: {exc}") from exc
-    if len(instances) != 1:
-        raise SerialArmFileError(f"arm model {path} holds {len(instances)} models; expected one")
-    (instance,) = instances
-    if model_name is not None:
-        plant.RenameModelInstance(instance, model_name)
-
+    path, instance = _parse_one_model(plant, config, model_name)
     base = _frame(plant, instance, config.base_frame, "base", path)
     flange = _frame(plant, instance, config.flange_frame, "flange", path)
     tcp = _frame(plant, instance, config.tcp_frame, "TCP", path)
     joints = _joints_of(plant, instance)
     inboard = _inboard_map(plant, joints)
-
-    chain = _path_joints(plant, inboard, base.body(), flange.body())
-    if chain is None:
-        raise ChainBranchError(
-            f"arm model {path}: the flange frame {config.flange_frame!r} (body "
-            f"{flange.body().name()!r}) is not downstream of the base frame "
-            f"{config.base_frame!r} (body {base.body().name()!r})")
-    movable_chain = []
-    for j in chain:
-        if j.num_velocities() == 0:
-            continue
-        if not isinstance(j, RevoluteJoint):
-            raise UnsupportedJointError(
-                f"arm model {path}: joint {j.name()!r} on the base-flange chain is a "
-                f"{j.type_name()} joint; only revolute joints are supported (movable chain "
-                f"joints: {[k.name() for k in chain if k.num_velocities()]})")
-        movable_chain.append(j)
-    on_chain = {j.index() for j in movable_chain}
-    off_chain = [j for j in joints if j.num_velocities() > 0 and j.index() not in on_chain]
-    if off_chain:
-        where = [f"{j.name()!r} (on body {j.parent_body().name()!r})" for j in off_chain]
-        raise ChainBranchError(
-            f"arm model {path}: movable joint(s) {', '.join(where)} are not on the chain from "
-            f"{config.base_frame!r} to {config.flange_frame!r}; a serial arm has no branches "
-            f"(chain joints: {[j.name() for j in movable_chain]})")
-
-    welds = [j for j in joints if isinstance(j, WeldJoint)]
-    sensor = next((j for j in welds if j.name() == config.sensor_weld), None)
-    if sensor is None:
-        raise MissingWeldJointError(
-            f"arm model {path}: no weld joint {config.sensor_weld!r} for the F/T sensor; weld "
-            f"joints in the model: {sorted(j.name() for j in welds)}")
-    tool_path = _path_joints(plant, inboard, flange.body(), tcp.body())
-    if tool_path is None or sensor.index() not in {j.index() for j in tool_path}:
-        raise MissingWeldJointError(
-            f"arm model {path}: the sensor weld {config.sensor_weld!r} is not between the "
-            f"flange {config.flange_frame!r} and the TCP frame {config.tcp_frame!r}; weld "
-            f"joints from flange to TCP: "
-            f"{[] if tool_path is None else [j.name() for j in tool_path]}")
-    tool_bodies = [sensor.child_body()] + _downstream_bodies(plant, joints, sensor.child_body())
+    movable_chain = _movable_chain(plant, config, path, joints, inboard, base, flange)
+    sensor, tool_bodies = _sensor_weld_and_tool(plant, config, path, joints, inboard, flange,
+                                                tcp)
 
     names = tuple(j.name() for j in movable_chain)
     if config.joint_order is not None and tuple(config.joint_order) != names:
@@ -354,6 +299,78 @@ def add_serial_arm(plant: "MultibodyPlant", config: "SerialArm", *,
         base_frame=base, flange_frame=flange, tcp_frame=tcp, sensor_weld=sensor,
         tool_bodies=tuple(b.name() for b in tool_bodies), tool_body_name=tcp.body().name(),
         home_q=home)
+
+
+def _parse_one_model(plant, config, model_name):
+    """The arm's model file parsed into ``plant``: (its path, its one model instance)."""
+    path = _resolve_path(config.model_file)
+    if not path.is_file():
+        raise SerialArmFileError(f"arm model file not found: {path} (model_file="
+                                 f"{config.model_file!r}; relative names are looked up in "
+                                 f"{MODELS_DIR})")
+    parser = Parser(plant)
+    if model_name is not None:
+        parser.SetAutoRenaming(True)
+    try:
+        instances = parser.AddModels(str(path))
+    except (RuntimeError, ValueError) as exc:
+        raise SerialArmFileError(f"Drake could not parse the arm model {path}: {exc}") from exc
+    if len(instances) != 1:
+        raise SerialArmFileError(f"arm model {path} holds {len(instances)} models; expected one")
+    (instance,) = instances
+    if model_name is not None:
+        plant.RenameModelInstance(instance, model_name)
+    return path, instance
+
+
+def _movable_chain(plant, config, path, joints, inboard, base, flange):
+    """The revolute joints from the base to the flange; every other movable joint of the
+    model is a branch, refused."""
+    chain = _path_joints(plant, inboard, base.body(), flange.body())
+    if chain is None:
+        raise ChainBranchError(
+            f"arm model {path}: the flange frame {config.flange_frame!r} (body "
+            f"{flange.body().name()!r}) is not downstream of the base frame "
+            f"{config.base_frame!r} (body {base.body().name()!r})")
+    movable_chain = []
+    for j in chain:
+        if j.num_velocities() == 0:
+            continue
+        if not isinstance(j, RevoluteJoint):
+            raise UnsupportedJointError(
+                f"arm model {path}: joint {j.name()!r} on the base-flange chain is a "
+                f"{j.type_name()} joint; only revolute joints are supported (movable chain "
+                f"joints: {[k.name() for k in chain if k.num_velocities()]})")
+        movable_chain.append(j)
+    on_chain = {j.index() for j in movable_chain}
+    off_chain = [j for j in joints if j.num_velocities() > 0 and j.index() not in on_chain]
+    if off_chain:
+        where = [f"{j.name()!r} (on body {j.parent_body().name()!r})" for j in off_chain]
+        raise ChainBranchError(
+            f"arm model {path}: movable joint(s) {', '.join(where)} are not on the chain from "
+            f"{config.base_frame!r} to {config.flange_frame!r}; a serial arm has no branches "
+            f"(chain joints: {[j.name() for j in movable_chain]})")
+    return movable_chain
+
+
+def _sensor_weld_and_tool(plant, config, path, joints, inboard, flange, tcp):
+    """The F/T sensor's weld joint between the flange and the TCP, and the bodies outboard
+    of it (the tool the sensor carries)."""
+    welds = [j for j in joints if isinstance(j, WeldJoint)]
+    sensor = next((j for j in welds if j.name() == config.sensor_weld), None)
+    if sensor is None:
+        raise MissingWeldJointError(
+            f"arm model {path}: no weld joint {config.sensor_weld!r} for the F/T sensor; weld "
+            f"joints in the model: {sorted(j.name() for j in welds)}")
+    tool_path = _path_joints(plant, inboard, flange.body(), tcp.body())
+    if tool_path is None or sensor.index() not in {j.index() for j in tool_path}:
+        raise MissingWeldJointError(
+            f"arm model {path}: the sensor weld {config.sensor_weld!r} is not between the "
+            f"flange {config.flange_frame!r} and the TCP frame {config.tcp_frame!r}; weld "
+            f"joints from flange to TCP: "
+            f"{[] if tool_path is None else [j.name() for j in tool_path]}")
+    tool_bodies = [sensor.child_body()] + _downstream_bodies(plant, joints, sensor.child_body())
+    return sensor, tool_bodies
 
 
 def load_serial_arm(config, *, time_step=0.0):

@@ -308,8 +308,6 @@ def finite_difference_sampled_map(scenario, *, position_step_rad=1e-5,
     one at Ts not yet), and (q - q_d, q', command) read back. Column j is
     (X(+step_j) - X(-step_j)) / (2 step_j).
     """
-
-
     require_fixed_selection_free_motion(scenario, "the sampled-map cross-check")
     if not isinstance(scenario.velocity_loop, cfg.IdealVelocityLoop):
         raise ConfigError("the sampled-map cross-check models the ideal velocity loop",
@@ -317,11 +315,25 @@ def finite_difference_sampled_map(scenario, *, position_step_rad=1e-5,
                           allowed=["IdealVelocityLoop"])
     station = MakeHybridStation(scenario, scenario_dir=scenario_dir, add_loggers=False)
     resolved = station.scenario
+    ts = float(resolved.controller.period_s)
+    M = _one_period_jacobian(station, ts, position_step_rad, velocity_step_rad_per_s,
+                             command_step_rad_per_s)
+    station.close()
+    return _compared_with_the_models(
+        resolved, M, ts,
+        perturbations={"position_step_rad": position_step_rad,
+                       "velocity_step_rad_per_s": velocity_step_rad_per_s,
+                       "command_step_rad_per_s": command_step_rad_per_s})
+
+
+def _one_period_jacobian(station, ts, position_step_rad, velocity_step_rad_per_s,
+                         command_step_rad_per_s):
+    """The central-difference Jacobian of the station's map over one period Ts of the
+    state (q - q_d, q', held command), q_d the scenario's start posture."""
     plant, instance = station.plant, station.robot_instance
     controller = station.systems["controller"]
     n = plant.num_positions(instance)
-    q_d = np.asarray(resolved.initial_joint_positions_rad, dtype=float)
-    ts = float(resolved.controller.period_s)
+    q_d = np.asarray(station.scenario.initial_joint_positions_rad, dtype=float)
     diagram = station.diagram
 
     def run(x):
@@ -346,8 +358,12 @@ def finite_difference_sampled_map(scenario, *, position_step_rad=1e-5,
         dx = np.zeros(3 * n)
         dx[j] = steps[j]
         M[:, j] = (run(dx) - run(-dx)) / (2.0 * steps[j])
-    station.close()
+    return M
 
+
+def _compared_with_the_models(resolved, M, ts, *, perturbations):
+    """The finite-difference map ``M`` beside the analysis' sampled map and the
+    implemented-model map of the resolved scenario: their spectra and distances."""
     variant = scenario_variant(resolved)
     J = scenario_jacobian(resolved)
     s = scenario_selection(resolved)
@@ -373,6 +389,4 @@ def finite_difference_sampled_map(scenario, *, position_step_rad=1e-5,
         implemented_spectral_radius=float(np.abs(eig_i).max()),
         analysis_leading_pole=complex(eig_red[lead]),
         finite_difference_leading_pole=complex(matched[lead]),
-        perturbations={"position_step_rad": position_step_rad,
-                       "velocity_step_rad_per_s": velocity_step_rad_per_s,
-                       "command_step_rad_per_s": command_step_rad_per_s})
+        perturbations=perturbations)

@@ -411,6 +411,27 @@ def energy_audit_of_run(signals, scenario, *, alpha_2=None, posture_stride=25,
         raise ConfigError("the energy audit of a run needs a contact run of a spatial arm",
                           field="robot", value="PlanarArm", allowed=["YumiRightArm", "SerialArm"])
     n = len(scenario.initial_joint_positions_rad)
+    signals = _audit_window(signals, start_s, end_s)
+    t = signals["time_s"].to_numpy()
+    q = signals[[f"q_{i}" for i in range(n)]].to_numpy()
+    qd = signals[[f"qdot_{i}" for i in range(n)]].to_numpy()
+    rows = [DIRECTION_NAMES.index(d) for d in scenario.controller.task_directions]
+    J6 = robot_kinematics(scenario.robot).tcp_jacobian(q)
+    J = J6[:, rows]
+    wrench, desired = _audit_wrenches(signals, scenario, force_source)
+    tau_e = external_joint_torques(J, wrench[:, rows], desired[:, rows])
+    info = {"force_source": force_source, "window_s": [float(t[0]), float(t[-1])]}
+    if alpha_2 is None:
+        alpha_2 = _alpha_2_over_the_run(scenario, J, q, rows, posture_stride, info)
+    info["alpha_2"] = float(alpha_2)
+    audit = energy_audit(time_s=t, joint_velocities=qd, tau_e=tau_e,
+                         time_constants_s=scenario.velocity_loop.time_constants_s,
+                         alpha_2=float(alpha_2))
+    return audit, info
+
+
+def _audit_window(signals, start_s, end_s):
+    """The rows of ``signals`` inside [start_s, end_s] (either end optional)."""
     time_all = signals["time_s"].to_numpy()
     keep = np.ones(time_all.size, dtype=bool)
     if start_s is not None:
@@ -421,14 +442,14 @@ def energy_audit_of_run(signals, scenario, *, alpha_2=None, posture_stride=25,
         raise ConfigError("the audit window holds fewer than 2 samples", field="start_s",
                           value=(start_s, end_s),
                           allowed=f"inside [{time_all[0]}, {time_all[-1]}]")
-    signals = signals[keep]
-    t = signals["time_s"].to_numpy()
-    q = signals[[f"q_{i}" for i in range(n)]].to_numpy()
-    qd = signals[[f"qdot_{i}" for i in range(n)]].to_numpy()
-    rows = [DIRECTION_NAMES.index(d) for d in scenario.controller.task_directions]
-    J6 = robot_kinematics(scenario.robot).tcp_jacobian(q)
-    J = J6[:, rows]
-    wrench = np.zeros((t.size, 6))
+    return signals[keep]
+
+
+def _audit_wrenches(signals, scenario, force_source):
+    """The wrench f_ext ([torque; force], per sample) from ``force_source``, and the
+    desired wrench f_d (``force_ref_z_N`` in z, else 0)."""
+    size = len(signals["time_s"])
+    wrench = np.zeros((size, 6))
     if force_source == "sensor":
         if scenario.logging.measured_force != "every_sample":
             raise ConfigError(
@@ -446,27 +467,25 @@ def energy_audit_of_run(signals, scenario, *, alpha_2=None, posture_stride=25,
     else:
         raise ConfigError("unknown force source", field="force_source", value=force_source,
                           allowed=["sensor", "contact"])
-    desired = np.zeros((t.size, 6))
+    desired = np.zeros((size, 6))
     if "force_ref_z_N" in signals:
         desired[:, 5] = signals["force_ref_z_N"].to_numpy()
-    tau_e = external_joint_torques(J, wrench[:, rows], desired[:, rows])
-    info = {"force_source": force_source, "window_s": [float(t[0]), float(t[-1])]}
-    if alpha_2 is None:
-        stride = max(1, int(posture_stride))
-        postures = q[::stride]
-        d = _damping_vector(scenario)
-        switched = [rows.index(DIRECTION_NAMES.index(s)) for s in scenario.contact_switch.directions
-                    if s in scenario.controller.task_directions]
-        selection = np.zeros(len(rows))
-        selection[switched] = 1.0
-        bound = alpha_2_bound(J[::stride], robot_mass_matrices(scenario.robot, postures), d,
-                              postures,
-                              selection=selection)
-        alpha_2 = bound.alpha_2
-        info.update(alpha_2_selected=bound.alpha_2_selected, postures=int(postures.shape[0]),
-                    damping=d.tolist())
-    info["alpha_2"] = float(alpha_2)
-    audit = energy_audit(time_s=t, joint_velocities=qd, tau_e=tau_e,
-                         time_constants_s=scenario.velocity_loop.time_constants_s,
-                         alpha_2=float(alpha_2))
-    return audit, info
+    return wrench, desired
+
+
+def _alpha_2_over_the_run(scenario, J, q, rows, posture_stride, info):
+    """alpha_2 of eq. (25) over every ``posture_stride``-th posture of the run, D the
+    controller's damping on the task rows; records what it used in ``info``."""
+    stride = max(1, int(posture_stride))
+    postures = q[::stride]
+    d = _damping_vector(scenario)
+    switched = [rows.index(DIRECTION_NAMES.index(s)) for s in scenario.contact_switch.directions
+                if s in scenario.controller.task_directions]
+    selection = np.zeros(len(rows))
+    selection[switched] = 1.0
+    bound = alpha_2_bound(J[::stride], robot_mass_matrices(scenario.robot, postures), d,
+                          postures,
+                          selection=selection)
+    info.update(alpha_2_selected=bound.alpha_2_selected, postures=int(postures.shape[0]),
+                damping=d.tolist())
+    return bound.alpha_2

@@ -399,22 +399,31 @@ def modified_velocity_command(*, jacobian, pose_error, force_measured, force_des
         q_r = term if q_r is None else q_r + term
     if null_space_vector is not None:
         zeta = np.asarray(null_space_vector, dtype=float)
-        if full_factors is None:
-            # A mixed selection: J^+ J zeta from a factorization of the whole J
-            # (Cholesky when it is exact and safe), else from the position
-            # rows' SVD and the force rows, else from J's SVD.
-            full_factors = _fast_factors(J, pinv_damping, manipulability_threshold)
-            projected = None
-            if type(full_factors) is not _CholeskyFactors and \
-                    type(position_factors) is not _CholeskyFactors:
-                projected = _row_space_projection_from_split(
-                    J, split, position_factors, zeta, pinv_damping, manipulability_threshold)
-            if projected is None:
-                projected = _pinv_apply(full_factors, J @ zeta)
-        else:
-            projected = _pinv_apply(full_factors, J @ zeta)
-        q_r += zeta - projected
+        q_r += zeta - _row_space_part(J, split, zeta, full_factors, position_factors,
+                                      pinv_damping, manipulability_threshold)
     return q_r
+
+
+def _row_space_part(J, split, zeta, full_factors, position_factors, pinv_damping,
+                    manipulability_threshold):
+    """J^+ J zeta, the part of zeta that the null-space term (I - J^+ J) zeta removes.
+
+    ``full_factors`` are J's own when one kind of row fills J (they are then reused);
+    None for a mixed selection: then from a factorization of the whole J (Cholesky when
+    it is exact and safe), else from the position rows' SVD and the force rows, else
+    from J's SVD.
+    """
+    if full_factors is not None:
+        return _pinv_apply(full_factors, J @ zeta)
+    full_factors = _fast_factors(J, pinv_damping, manipulability_threshold)
+    projected = None
+    if type(full_factors) is not _CholeskyFactors and \
+            type(position_factors) is not _CholeskyFactors:
+        projected = _row_space_projection_from_split(
+            J, split, position_factors, zeta, pinv_damping, manipulability_threshold)
+    if projected is None:
+        projected = _pinv_apply(full_factors, J @ zeta)
+    return projected
 
 
 

@@ -507,9 +507,7 @@ def check_fmu_environment(config, scenario_dir=None):
         ``("environment.parameters[1].unit", "'spring_stiffness' given in 'N/mm' ...")``;
         empty if the FMU fits the config.
     """
-
     prefix = "environment"
-    problems = []
     try:
         path = resolve_fmu_path(config.fmu_path, scenario_dir)
     except FmuPathError as exc:
@@ -522,6 +520,23 @@ def check_fmu_environment(config, scenario_dir=None):
     except FmuLoadError as exc:
         return [(f"{prefix}.fmu_path", str(exc))]
 
+    problems = _variable_problems(description, config, prefix)
+    parameters = list(config.parameters or ())
+    field_of_kind = {"type": "", "unknown": ".name", "unit": ".unit", "value": ".value"}
+    for i, kind, message in description.parameter_problems(parameters):
+        problems.append((f"{prefix}.parameters[{i}]{field_of_kind[kind]}",
+                         f"FMU {description.name}: {message}"))
+    stiffness = getattr(config, "stiffness_parameters", None)
+    if stiffness is not None:
+        problems.extend(_stiffness_parameter_problems(
+            description, path, stiffness, parameters, f"{prefix}.stiffness_parameters"))
+    return problems
+
+
+def _variable_problems(description, config, prefix):
+    """The config's position, velocity (unless "") and force variables that the FMU
+    lacks with that causality as a scalar Real/Float64."""
+    problems = []
     variables = [("position_input", config.position_input, "input")]
     if config.velocity_input:
         variables.append(("velocity_input", config.velocity_input, "input"))
@@ -531,38 +546,31 @@ def check_fmu_environment(config, scenario_dir=None):
             description.real_variable(name, causality)
         except FmuVariableError as exc:
             problems.append((f"{prefix}.{field}", str(exc)))
+    return problems
 
-    parameters = list(config.parameters or ())
-    field_of_kind = {"type": "", "unknown": ".name", "unit": ".unit", "value": ".value"}
-    for i, kind, message in description.parameter_problems(parameters):
-        problems.append((f"{prefix}.parameters[{i}]{field_of_kind[kind]}",
-                         f"FMU {description.name}: {message}"))
 
-    stiffness = getattr(config, "stiffness_parameters", None)
-    if stiffness is not None:
-        field = f"{prefix}.stiffness_parameters"
-        infos = description.parameters()
-        if isinstance(stiffness, str) or not list(stiffness):
-            problems.append((field, f"must list at least one parameter name (got {stiffness!r})"))
-        else:
-            found = True
-            for i, name in enumerate(stiffness):
-                info = infos.get(name)
-                if info is None:
-                    found = False
-                    problems.append((f"{field}[{i}]", f"FMU {description.name}: '{name}' is not "
-                                                      f"a parameter; its parameters are "
-                                                      f"{list(infos)}"))
-                    continue
-                try:
-                    _stiffness_in_N_per_m(description, info, 1.0)
-                except FmuUnitError as exc:
-                    found = False
-                    problems.append((f"{field}[{i}]", str(exc)))
-            if found:
-                overrides = {p.name: p.value for p in parameters if hasattr(p, "name")}
-                try:
-                    fmu_stiffness(path, list(stiffness), overrides)
-                except (FmuError, ConfigError) as exc:
-                    problems.append((field, str(exc)))
+def _stiffness_parameter_problems(description, path, stiffness, parameters, field):
+    """The ``stiffness_parameters`` that are no parameters of the FMU or have no stiffness
+    unit; when all are, whether the FMU's stiffness can be read with the overrides."""
+    infos = description.parameters()
+    if isinstance(stiffness, str) or not list(stiffness):
+        return [(field, f"must list at least one parameter name (got {stiffness!r})")]
+    problems = []
+    for i, name in enumerate(stiffness):
+        info = infos.get(name)
+        if info is None:
+            problems.append((f"{field}[{i}]", f"FMU {description.name}: '{name}' is not "
+                                              f"a parameter; its parameters are "
+                                              f"{list(infos)}"))
+            continue
+        try:
+            _stiffness_in_N_per_m(description, info, 1.0)
+        except FmuUnitError as exc:
+            problems.append((f"{field}[{i}]", str(exc)))
+    if not problems:
+        overrides = {p.name: p.value for p in parameters if hasattr(p, "name")}
+        try:
+            fmu_stiffness(path, list(stiffness), overrides)
+        except (FmuError, ConfigError) as exc:
+            problems.append((field, str(exc)))
     return problems

@@ -159,6 +159,18 @@ class FmuEnvironment(LeafSystem):
                               value=type(config).__name__)
         if not plant.is_finalized():
             raise ConfigError("the plant must be finalized", field="plant")
+        self.communication_step_s = self._communication_step(plant, config)
+        self._set_axis_sign_and_offset(config, X_WT0)
+        tcp = self._bind_tcp(plant, tcp_frame_name)
+        if snapshot_history < 0 or int(snapshot_history) != snapshot_history:
+            raise ConfigError("must be an integer >= 0", field="snapshot_history",
+                              value=snapshot_history)
+        initial_outputs = self._open_fmu(config, fmu_path, X_WT0, snapshot_history)
+        self._declare_state_and_ports(plant, tcp, initial_outputs)
+
+    @staticmethod
+    def _communication_step(plant, config):
+        """The FMU's communication step: an integer multiple (>= 1) of the plant's step."""
         plant_step = plant.time_step()
         if not plant_step > 0:
             raise ConfigError("the plant must be discrete (time_step > 0)",
@@ -169,7 +181,10 @@ class FmuEnvironment(LeafSystem):
             raise ConfigError(f"must be an integer multiple (>= 1) of the plant step "
                               f"{plant_step:g} s", field="environment.communication_step_s",
                               value=h)
-        self.communication_step_s = round(ratio) * plant_step
+        return round(ratio) * plant_step
+
+    def _set_axis_sign_and_offset(self, config, X_WT0):
+        """The contact axis a (unit), the sign sigma and the offset o of the FMU coordinate."""
         axis = np.asarray(config.axis, float)
         if axis.shape != (3,):
             raise DimensionError(f"environment.axis must have shape (3,); got {axis.shape}")
@@ -187,6 +202,9 @@ class FmuEnvironment(LeafSystem):
                 raise ConfigError("offset_m is None, so X_WT0 (the initial TCP pose) is needed",
                                   field="environment.offset_m")
             self.offset_m = float(self.axis_W @ X_WT0.translation()) + float(config.gap_m)
+
+    def _bind_tcp(self, plant, tcp_frame_name):
+        """The TCP frame's body and point, and the force applied there; returns the frame."""
         if not plant.HasFrameNamed(tcp_frame_name):
             raise ConfigError(f"the plant has no frame '{tcp_frame_name}'",
                               field="tcp_frame_name", value=tcp_frame_name)
@@ -199,10 +217,11 @@ class FmuEnvironment(LeafSystem):
         self._applied = ExternallyAppliedSpatialForce()
         self._applied.body_index = self._body_index
         self._applied.p_BoBq_B = self.p_BT
-        if snapshot_history < 0 or int(snapshot_history) != snapshot_history:
-            raise ConfigError("must be an integer >= 0", field="snapshot_history",
-                              value=snapshot_history)
+        return tcp
 
+    def _open_fmu(self, config, fmu_path, X_WT0, snapshot_history):
+        """Instantiates the FMU at the TCP's start coordinate and keeps its initialized state
+        (snapshot serial 0); returns its initial outputs."""
         inputs = [config.position_input] + ([config.velocity_input] if config.velocity_input else [])
         x0, v0 = 0.0, 0.0
         if X_WT0 is not None:
@@ -230,7 +249,11 @@ class FmuEnvironment(LeafSystem):
         # A numpy view of the ctypes output buffer (no copy per step).
         self._output_view = np.ctypeslib.as_array(fmu.output_values)
         self._initial_outputs = initial_outputs
+        return initial_outputs
 
+    def _declare_state_and_ports(self, plant, tcp, initial_outputs):
+        """The plant-state input, the FMU outputs, contact force, applied force and snapshot
+        serial as state, their output ports and the periodic update."""
         self._kinematics = TcpPointKinematics(plant, tcp)
         self._state_port = self.DeclareVectorInputPort("plant_state",
                                                        plant.num_multibody_states())

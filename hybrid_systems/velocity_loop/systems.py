@@ -322,7 +322,34 @@ def AddVelocityControlledArm(*, builder: "DiagramBuilder", plant: "MultibodyPlan
     -------
     VelocityControlledArm
     """
+    actuators, time_constants = _checked_arm(plant, model_instance, config, field_prefix)
+    n = len(actuators)
+    q0 = plant.GetDefaultPositions(model_instance) if q0 is None else q0
+    q0 = _as_vector(q0, name="q0", n=n)
+    h = plant.time_step()
+    P = actuator_permutation(plant, model_instance)
+    diagram, kind = _velocity_loop_diagram(plant, actuators, config, time_constants, P, q0, h)
+    # Unique name in the builder when several arms get a loop.
+    name = "velocity_loop"
+    if _has_system_named(builder, name):
+        name = f"{plant.GetModelInstanceName(model_instance)}_velocity_loop"
+    diagram.set_name(name)
+    builder.AddSystem(diagram)
+    builder.Connect(diagram.GetOutputPort("desired_state"),
+                    plant.get_desired_state_input_port(model_instance))
+    builder.Connect(diagram.GetOutputPort("gravity_feedforward"),
+                    plant.get_actuation_input_port(model_instance))
+    builder.Connect(plant.get_state_output_port(), diagram.GetInputPort("plant_state"))
+    return VelocityControlledArm(system=diagram, velocity_command=diagram.GetInputPort("velocity_command"),
+                                 state=plant.get_state_output_port(model_instance), q0=q0.copy(),
+                                 kind=kind)
 
+
+
+
+def _checked_arm(plant, model_instance, config, field_prefix):
+    """The arm's actuators in joint order and the loop's time constants, after checking
+    the build order (finalized plant, servo gains set) and that every joint is actuated."""
     if not plant.is_finalized():
         raise BuildOrderError("AddVelocityControlledArm needs a finalized plant: call "
                               "plant.Finalize() before AddVelocityControlledArm",
@@ -339,11 +366,12 @@ def AddVelocityControlledArm(*, builder: "DiagramBuilder", plant: "MultibodyPlan
         raise DimensionError(
             f"the arm instance has {plant.num_positions(model_instance)} positions and "
             f"{n} actuators; every joint must be a 1-DoF actuated joint")
-    q0 = plant.GetDefaultPositions(model_instance) if q0 is None else q0
-    q0 = _as_vector(q0, name="q0", n=n)
-    h = plant.time_step()
-    P = actuator_permutation(plant, model_instance)
+    return actuators, time_constants
 
+
+def _velocity_loop_diagram(plant, actuators, config, time_constants, P, q0, h):
+    """The loop's Diagram (reference, offset, gravity feed-forward) and its kind."""
+    n = len(actuators)
     if isinstance(config, IdealVelocityLoop):
         A, B = ideal_lag_discretization(P @ time_constants, h)
         C, D = A, B  # output the next state x[k+1] = A x[k] + B u[k]
@@ -372,21 +400,7 @@ def AddVelocityControlledArm(*, builder: "DiagramBuilder", plant: "MultibodyPlan
     loop.ExportInput(gravity.get_input_port_estimated_state(), "plant_state")
     loop.ExportOutput(rows.get_output_port(), "gravity_feedforward")
 
-    diagram = loop.Build()
-    # Unique name in the builder when several arms get a loop.
-    name = "velocity_loop"
-    if _has_system_named(builder, name):
-        name = f"{plant.GetModelInstanceName(model_instance)}_velocity_loop"
-    diagram.set_name(name)
-    builder.AddSystem(diagram)
-    builder.Connect(diagram.GetOutputPort("desired_state"),
-                    plant.get_desired_state_input_port(model_instance))
-    builder.Connect(diagram.GetOutputPort("gravity_feedforward"),
-                    plant.get_actuation_input_port(model_instance))
-    builder.Connect(plant.get_state_output_port(), diagram.GetInputPort("plant_state"))
-    return VelocityControlledArm(system=diagram, velocity_command=diagram.GetInputPort("velocity_command"),
-                                 state=plant.get_state_output_port(model_instance), q0=q0.copy(),
-                                 kind=kind)
+    return loop.Build(), kind
 
 
 def _has_system_named(builder, name):
