@@ -481,7 +481,9 @@ def _cmd_robustness(args):
 
 
 def _cmd_tune(args):
+    # lazy: tune loads pydrake; keeps it out of importing cli
     from hybrid_systems import tune as tuning
+    # lazy: analysis.reduced_model loads pydrake; keeps it out of importing cli
     from hybrid_systems.analysis.reduced_model import MODEL_NAME
     scenario, name, scenario_dir = _load(args)
     out = _writable_folder(Path(args.out) if args.out else Path("results") / f"{name}_tune")

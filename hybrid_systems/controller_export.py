@@ -12,6 +12,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from hybrid_systems import config as cfg
+from hybrid_systems.control.decoupled import DecoupledForceMotionController
+from hybrid_systems.control.fmu_controller import controller_parameters, desired_wrench_of_switch
+from hybrid_systems.control.switch_reference import pose_vector_from_transform
+from hybrid_systems.control.systems import HybridForceMotionController
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.resolve import robot_plant, ResolvedScenario, resolve_scenario
 from hybrid_systems.fmu_build import build_controller_fmu
@@ -35,11 +39,6 @@ class ControllerExport:
 
 def _python_controller(resolved):
     """The Python controller of the resolved scenario on the robot's own plant."""
-    # lazy: control.decoupled loads pydrake, scipy; not at import of controller_export
-    from hybrid_systems.control.decoupled import DecoupledForceMotionController
-    # lazy: control.systems loads pydrake, scipy.linalg; keeps it out of importing controller_export
-    from hybrid_systems.control.systems import HybridForceMotionController
-
     plant, instance, _ = robot_plant(resolved.scenario, q=resolved.q0)
     system = (DecoupledForceMotionController
               if isinstance(resolved.scenario.controller, cfg.DecoupledHybridController)
@@ -57,12 +56,6 @@ def controller_start_values(resolved):
     task, whose sequencer then drives the selection inputs); inputs: q = q0,
     q' = 0, the reference pose X_WT(q0), f_d of the switch.
     """
-    # lazy: control.fmu_controller loads pydrake, scipy; not at import of controller_export
-    from hybrid_systems.control.fmu_controller import (
-        controller_parameters, desired_wrench_of_switch)
-    # lazy: control.switch_reference loads pydrake, scipy; not at import of controller_export
-    from hybrid_systems.control.switch_reference import pose_vector_from_transform
-
     s = resolved.scenario
     if not isinstance(s.controller, HYBRID_CONTROLLERS):
         raise ConfigError("only the hybrid schemes exist as an FMU", field="controller",

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from tqdm import tqdm
 
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
@@ -31,6 +32,7 @@ from hybrid_systems.config import DIRECTION_NAMES, AssemblyMetricsConfig
 from hybrid_systems.health import HealthCheckFailed, HealthMonitor
 from hybrid_systems.metrics import compute_metrics
 from hybrid_systems.config import PlanarArm
+from hybrid_systems.control.assembly_task import JAM_REASONS, PHASE_NAMES
 from hybrid_systems.errors import ConfigError, HybridSystemsError
 from hybrid_systems.resolve import resolve_scenario
 from hybrid_systems.scenario import dump_scenario
@@ -159,9 +161,6 @@ def _add_assembly_columns(out, raw, station, tip_positions):
 def assembly_run_metrics(signals, station, context):
     """The assembly metrics of a run with a task (docs/assembly.md section 3),
     the task's own final phase and jam reason, and the contact model used."""
-    # lazy: control.assembly_task loads scipy.linalg; keeps it out of importing runner
-    from hybrid_systems.control.assembly_task import JAM_REASONS, PHASE_NAMES
-
     scenario = station.scenario
     task = scenario.task
     config = scenario.assembly_metrics or AssemblyMetricsConfig(
@@ -357,8 +356,6 @@ def _plot(signals, resolved, path, name):
 
 
 def _advance(simulator, duration, progress, monitor=None):
-    # lazy: tqdm is heavy; loaded only when this runs
-    from tqdm import tqdm
     chunk = 0.05
     t0 = simulator.get_context().get_time()
     # tqdm's delay shows the bar only for runs longer than a few seconds.

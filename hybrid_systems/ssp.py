@@ -49,13 +49,17 @@ from pathlib import Path
 from xml.etree import ElementTree as ET
 
 import numpy as np
+from fmpy import read_model_description
 
 from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError, HybridSystemsError
 from hybrid_systems.fmu_build import ensure_fmu, ensure_controller_fmu
 from hybrid_systems.paths import resolve_fmu_path
 from hybrid_systems.arm_fmu import arm_fmu_parameters
+from hybrid_systems.control.fmu_controller import controller_parameters, desired_wrench_of_switch
+from hybrid_systems.control.switch_reference import pose_vector_from_transform
 from hybrid_systems.resolve import num_joints
+from hybrid_systems.scenario import load_scenario
 from hybrid_systems.station import MakeHybridStation
 
 __all__ = ["SspComponent", "SspSystem", "SspError", "ssp_system", "write_ssp", "export_ssp",
@@ -146,12 +150,6 @@ def _environment_component(scenario: cfg.Scenario, scenario_dir, fmi_version: in
 def _controller_and_reference(station) -> tuple[dict, dict]:
     """The controller FMU's parameters (and its constant wrench_desired inputs) and the
     reference FMU's, from the station the Drake run would build."""
-    # lazy: control.fmu_controller loads pydrake, scipy.linalg; keeps it out of importing ssp
-    from hybrid_systems.control.fmu_controller import (controller_parameters,
-                                                       desired_wrench_of_switch)
-    # lazy: control.switch_reference loads pydrake, scipy.linalg; keeps it out of importing ssp
-    from hybrid_systems.control.switch_reference import pose_vector_from_transform
-
     scenario = station.resolved.scenario
     if scenario.task is not None:
         raise ConfigError("the SSP export has the reference approach, not an assembly task",
@@ -211,9 +209,6 @@ def ssp_system(scenario: cfg.Scenario, scenario_dir=None, *, fmi_version: int = 
 
 def _fmu_connectors(fmu: Path) -> dict:
     """{variable name: causality} of an FMU's inputs and outputs."""
-    # lazy: fmpy is heavy; loaded only when this runs
-    from fmpy import read_model_description
-
     md = read_model_description(str(fmu))
     return {v.name: v.causality for v in md.modelVariables if v.causality in ("input", "output")}
 
@@ -285,9 +280,6 @@ def write_ssp(system: SspSystem, out) -> Path:
 def export_ssp(filename, scenario_name=None, out=None, *, scenario_text=None,
                fmi_version: int = 2, output_lead: bool = True) -> Path:
     """Loads a scenario and writes its SSP package (``out`` default: ``<scenario>.ssp``)."""
-    # lazy: scenario loads pydrake; keeps it out of importing ssp
-    from hybrid_systems.scenario import load_scenario
-
     scenario, name, scenario_dir = load_scenario(filename, scenario_name,
                                                  scenario_text=scenario_text)
     system = ssp_system(scenario, scenario_dir, fmi_version=fmi_version, name=name,
