@@ -15,7 +15,7 @@ Usage::
 
 By default archives go to the per-user cache,
 ``<cache>/fmus/<source key>/<Model>_fmi<2|3>.fmu`` (:func:`default_out_dir`;
-``<cache>`` is :func:`hybrid_systems.paths.cache_dir`), never into the package
+``<cache>`` is :func:`hybrid_systems.locations.cache_dir`), never into the package
 folder. The source key is a digest of everything an archive is built from, so
 builds of different sources never overwrite each other. Test builds
 (``test_hooks=True``) add the ``fail_at_time`` and ``abort_at_time``
@@ -42,7 +42,7 @@ from xml.etree import ElementTree as ET
 
 import numpy as np
 
-from hybrid_systems import fmu_models, paths
+from hybrid_systems import fmu_models, locations
 from hybrid_systems.errors import HybridSystemsError
 from hybrid_systems.fmu_models import (_C_KIND, CONTROLLER_C_FILE, CONTROLLER_SOURCES, MODELS,
                                        UNITS, Model, Variable, controller_model,
@@ -66,11 +66,11 @@ __all__ = [
     "main",
 ]
 
-SRC_DIR = paths.fmu_sources_dir()
+SRC_DIR = locations.fmu_sources_dir()
 COMMON_DIR = SRC_DIR / "common"
 MODELS_DIR = SRC_DIR / "models"
 
-FMI_VERSIONS = paths.OWN_FMI_VERSIONS
+FMI_VERSIONS = locations.OWN_FMI_VERSIONS
 
 #: Parameters only a test build (``test_hooks=True``, ``-DHS_TEST_HOOKS``) has.
 TEST_HOOK_PARAMETERS = ("fail_at_time", "abort_at_time")
@@ -151,7 +151,7 @@ def model_token(model: Model) -> str:
 
 def default_out_dir() -> Path:
     """Where builds go by default: ``<cache>/fmus/<source key>`` (not created here)."""
-    return paths.cache_dir() / "fmus" / source_key()
+    return locations.cache_dir() / "fmus" / source_key()
 
 
 def fmu_path(model: str, fmi_version: int) -> Path:

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hybrid_systems import paths
+from hybrid_systems import locations
 from hybrid_systems.arm import (FLANGE_TO_SENSOR, GRIPPER_TO_TCP, SENSOR_TO_GRIPPER,
                                 YUMI_HOME_Q, YUMI_RIGHT_ARM_TABLE)
 from hybrid_systems.config import (
@@ -638,5 +638,5 @@ def model_with_test_hooks(name: str) -> Model:
 
 #: The shipped models (without test hooks), by name.
 MODELS: dict[str, Model] = {name: make() for name, make in _FACTORIES.items()}
-if tuple(MODELS) != paths.OWN_FMU_MODELS:  # paths resolves our names without importing this
-    raise AssertionError(f"paths.OWN_FMU_MODELS {paths.OWN_FMU_MODELS} != {tuple(MODELS)}")
+if tuple(MODELS) != locations.OWN_FMU_MODELS:  # locations names them without importing this
+    raise AssertionError(f"locations.OWN_FMU_MODELS {locations.OWN_FMU_MODELS} != {tuple(MODELS)}")

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from hybrid_systems import paths
+from hybrid_systems import locations
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -79,10 +79,10 @@ def test_pip_install_into_a_venv_runs_the_fmu_scenario_from_an_empty_folder(tmp_
     anywhere.mkdir()
     shutil.copy(REPO / "scenarios" / "fig5_designed_fmu.yaml", anywhere)
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
-    env[paths.CACHE_DIR_ENV] = str(tmp_path / "cache")
+    env[locations.CACHE_DIR_ENV] = str(tmp_path / "cache")
     env["PATH"] = f"{venv / 'bin'}{os.pathsep}{env.get('PATH', '')}"
 
-    where = _run([str(python), "-c", "import hybrid_systems, hybrid_systems.paths as p; "
+    where = _run([str(python), "-c", "import hybrid_systems, hybrid_systems.locations as p; "
                   "print(hybrid_systems.__file__); print(p.repository_root()); "
                   "print(p.fmu_sources_dir()); print(p.scenarios_dir())"],
                  cwd=empty, env=env).stdout.split("\n")
@@ -109,5 +109,5 @@ def test_pip_install_into_a_venv_runs_the_fmu_scenario_from_an_empty_folder(tmp_
     out = tmp_path / "out"
     listed = _run([str(venv / "bin" / "hybrid-sim"), "build-fmus", "--out-dir", str(out)],
                   cwd=empty, env=env).stdout.split()
-    assert sorted(Path(p).name for p in listed) == sorted(paths.own_fmu_names())
-    assert all((out / name).is_file() for name in paths.own_fmu_names())
+    assert sorted(Path(p).name for p in listed) == sorted(locations.own_fmu_names())
+    assert all((out / name).is_file() for name in locations.own_fmu_names())

@@ -1,4 +1,5 @@
-"""hybrid_systems.paths: the data root, the cache folder and the one FMU path resolver."""
+"""hybrid_systems.locations (the data root, the cache folder, our FMUs' names) and
+hybrid_systems.paths (the one FMU path resolver)."""
 
 import subprocess
 import sys
@@ -6,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from hybrid_systems import fmu_build, paths
+from hybrid_systems import fmu_build, locations, paths
 from hybrid_systems.errors import ConfigError, HybridSystemsError
 from hybrid_systems.paths import FmuPathError, resolve_fmu_path
 
@@ -14,21 +15,21 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def test_data_folders_of_a_checkout():
-    assert paths.repository_root() == REPO
-    assert paths.fmu_sources_dir() == REPO / "fmus" / "src"
-    assert (paths.fmu_sources_dir() / "common" / "fmu_core.c").is_file()
-    assert paths.scenarios_dir() == REPO / "scenarios"
-    assert (paths.scenarios_dir() / "fig5_designed_fmu.yaml").is_file()
-    assert fmu_build.SRC_DIR == paths.fmu_sources_dir()
+    assert locations.repository_root() == REPO
+    assert locations.fmu_sources_dir() == REPO / "fmus" / "src"
+    assert (locations.fmu_sources_dir() / "common" / "fmu_core.c").is_file()
+    assert locations.scenarios_dir() == REPO / "scenarios"
+    assert (locations.scenarios_dir() / "fig5_designed_fmu.yaml").is_file()
+    assert fmu_build.SRC_DIR == locations.fmu_sources_dir()
 
 
 def test_cache_dir_follows_the_environment_variable(tmp_path, monkeypatch):
-    monkeypatch.setenv(paths.CACHE_DIR_ENV, str(tmp_path / "c"))
-    assert paths.cache_dir() == tmp_path / "c"
+    monkeypatch.setenv(locations.CACHE_DIR_ENV, str(tmp_path / "c"))
+    assert locations.cache_dir() == tmp_path / "c"
     assert fmu_build.default_out_dir().parent == tmp_path / "c" / "fmus"
-    monkeypatch.setenv(paths.CACHE_DIR_ENV, "")
+    monkeypatch.setenv(locations.CACHE_DIR_ENV, "")
     import platformdirs
-    assert paths.cache_dir() == Path(platformdirs.user_cache_dir("hybrid-systems", appauthor=False))
+    assert locations.cache_dir() == Path(platformdirs.user_cache_dir("hybrid-systems", appauthor=False))
 
 
 def test_paths_imports_neither_pydrake_nor_fmpy():
@@ -90,8 +91,8 @@ def test_not_found_lists_every_place_looked_in(tmp_path, monkeypatch):
     assert err.field == "environment.fmu_path" and str(err).startswith("environment.fmu_path: ")
     assert "not found: 'vendor/Missing.fmu'" in str(err)
     expected = [tmp_path / "scen" / "vendor/Missing.fmu", tmp_path / "vendor/Missing.fmu",
-                paths.repository_root() / "vendor/Missing.fmu",
-                paths.repository_root() / "fmus" / "vendor/Missing.fmu"]
+                locations.repository_root() / "vendor/Missing.fmu",
+                locations.repository_root() / "fmus" / "vendor/Missing.fmu"]
     assert err.searched == expected
     for place in expected:
         assert str(place) in str(err)
@@ -138,12 +139,12 @@ def test_a_failed_build_of_our_fmu_is_a_path_error_with_the_cause(tmp_path, monk
 
 
 def test_own_fmu_names():
-    assert paths.own_fmu_names() == ["GuidedSpring_fmi2.fmu", "GuidedSpring_fmi3.fmu",
+    assert locations.own_fmu_names() == ["GuidedSpring_fmi2.fmu", "GuidedSpring_fmi3.fmu",
                                      "SpringDamperWall_fmi2.fmu", "SpringDamperWall_fmi3.fmu",
                                      "VelocityControlledArm_fmi2.fmu",
                                      "VelocityControlledArm_fmi3.fmu",
                                      "CartesianApproach_fmi2.fmu", "CartesianApproach_fmi3.fmu"]
-    assert paths.parse_own_fmu_name("SpringDamperWall_fmi3.fmu") == ("SpringDamperWall", 3)
-    assert paths.parse_own_fmu_name("GuidedSpring_fmi4.fmu") is None
-    assert paths.parse_own_fmu_name("Other_fmi2.fmu") is None
-    assert tuple(fmu_build.MODELS) == paths.OWN_FMU_MODELS
+    assert locations.parse_own_fmu_name("SpringDamperWall_fmi3.fmu") == ("SpringDamperWall", 3)
+    assert locations.parse_own_fmu_name("GuidedSpring_fmi4.fmu") is None
+    assert locations.parse_own_fmu_name("Other_fmi2.fmu") is None
+    assert tuple(fmu_build.MODELS) == locations.OWN_FMU_MODELS
