@@ -43,7 +43,7 @@ from hybrid_systems.environments.fmi_instance import FmuInstance  # noqa: E402
 from hybrid_systems.environments.fmu import AddFmuEnvironment, TcpPointKinematics  # noqa: E402
 from hybrid_systems.fmu_build import ensure_fmus, fmu_path  # noqa: E402
 
-from test_environments import build_tool_rig  # noqa: E402
+from rigs import build_tool_rig  # noqa: E402  (tests/rigs.py)
 
 # The wall the FMU and the Python stand-in both model (set explicitly on the
 # FMU: its defaults follow config.Wall, which may change).

@@ -13,9 +13,14 @@ conftest without a package); the fixtures over these rigs are in conftest.py.
 - ``build_tool_rig``: a tool body on a prescribed prismatic joint with the arm's gripper
   and TCP names, for the environments (native and FMU).
 - ``edited_fmu_copy``: a copy of an FMU archive with its model description edited or its
-  binaries dropped.
+  binaries dropped;
+- ``simulate_force_row_1d``: the 1-D design model of a z force row at the plant step;
+- ``yumi_tcp_pose``, ``build_peg_in_hole_rig``: YuMi with the peg-in-hole environment (and
+  optionally a compliant controller); ``run_assembly``: that rig with a controller and the
+  assembly task sequencer, run, as the assembly metrics' signals frame.
 """
 
+import math
 import zipfile
 
 import numpy as np
@@ -34,10 +39,16 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, Tr
 from pydrake.trajectories import PiecewisePolynomial
 
 from hybrid_systems.arm import GRIPPER_BODY_NAME, TCP_FRAME_NAME, YUMI_HOME_Q, add_yumi_right_arm
-from hybrid_systems.config import (CartesianApproach, ContactSwitchConfig, FtSensorConfig,
-                                   IdealVelocityLoop, default_plant_config)
-from hybrid_systems.control.compliance_systems import AddCompliantController
-from hybrid_systems.control.systems import AddHybridController, ConnectHybridController
+from hybrid_systems.assembly_metrics import signals_frame
+from hybrid_systems.config import (CartesianApproach, ClassicalHybridController,
+                                   ContactSwitchConfig, FtSensorConfig, IdealVelocityLoop,
+                                   ModifiedHybridController, default_plant_config)
+from hybrid_systems.control import assembly_task as at
+from hybrid_systems.control.compliance_systems import (AddCompliantController,
+                                                       MakeCompliantController)
+from hybrid_systems.control.systems import (AddHybridController, ConnectHybridController,
+                                            HybridForceMotionController)
+from hybrid_systems.environments.peg_in_hole import PEG_TIP_FRAME_NAME, AddPegInHole
 from hybrid_systems.metrics import count_contact_onsets
 from hybrid_systems.sensing import AddWristForceTorqueSensor
 from hybrid_systems.velocity_loop import AddVelocityControlledArm, ConfigureArmServos
@@ -228,3 +239,126 @@ def edited_fmu_copy(target, source, edit_description=None, drop_binaries=False):
                 data = edit_description(data.decode()).encode()
             dst.writestr(item, data)
     return target
+
+
+# --------------------------------------------------------------------------
+# The 1-D design model of a force row
+
+
+def simulate_force_row_1d(*, law, duration_s, gap_m=0.002, f_d=-5.0, K_e=1000.0, T=0.03, Ts=0.04,
+                          h=0.001, log_every=10):
+    """The 1-D design model of a z force row, simulated at the plant step: the lag integrated
+    exactly per step h, the controller ``law(f_e, z_velocity) -> z velocity command`` every
+    Ts with the command held; a frictionless plate ``gap_m`` below. Returns f_ext,z at
+    every ``log_every`` steps (tool on environment, W)."""
+    e = math.exp(-h / T)
+    y, v, u = -gap_m, 0.0, 0.0          # penetration (down +) and its rate
+    out = []
+    every = int(round(Ts / h))
+    for k in range(int(round(duration_s / h)) + 1):
+        f_ext = -K_e * max(y, 0.0)
+        if k % every == 0:
+            u = -law(f_d - f_ext, -v)
+        if k % log_every == 0:
+            out.append(f_ext)
+        y, v = y + T * (1 - e) * v + (h - T * (1 - e)) * u, e * v + (1 - e) * u
+    return np.array(out)
+
+
+# --------------------------------------------------------------------------
+# Peg-in-hole and the assembly task on the YuMi arm
+
+
+def yumi_tcp_pose(q):
+    """X_WT of the YuMi arm at q (Drake's forward kinematics)."""
+    plant, instance = finalized_yumi_plant(0.001)
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, instance, q)
+    return plant.GetFrameByName(TCP_FRAME_NAME).CalcPoseInWorld(ctx)
+
+
+def build_peg_in_hole_rig(config, *, controller_config=None, reference=None, selection=None,
+          desired_wrench=None, q0=YUMI_HOME_Q, plant_config=None):
+    """YuMi + peg-in-hole (+ velocity loop, sensor and a compliant controller): a dict of
+    builder, plant, scene_graph, env, instance, X_WT0 (and arm, sensor, systems)."""
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(plant_config or default_plant_config(), builder)
+    instance = add_yumi_right_arm(plant)
+    loop = IdealVelocityLoop()
+    ConfigureArmServos(plant=plant, model_instance=instance, config=loop, q0=q0)
+    X_WT0 = yumi_tcp_pose(q0)
+    env = AddPegInHole(plant=plant, scene_graph=scene_graph, config=config, X_WT0=X_WT0)
+    plant.Finalize()
+    plant.SetDefaultPositions(instance, q0)
+    out = dict(builder=builder, plant=plant, scene_graph=scene_graph, env=env, instance=instance,
+               X_WT0=X_WT0)
+    if controller_config is None:
+        return out
+    arm = AddVelocityControlledArm(builder=builder, plant=plant, model_instance=instance,
+                                   config=loop)
+    sensor = AddWristForceTorqueSensor(builder=builder, plant=plant, config=FtSensorConfig())
+    systems = AddCompliantController(
+        builder=builder, plant=plant, model_instance=instance, controller_config=controller_config,
+        switch_config=None, reference_config=reference, time_constants_s=loop.time_constants_s,
+        q0=q0, fixed_selection=selection, fixed_desired_wrench_W=desired_wrench)
+    ConnectHybridController(builder=builder, systems=systems, estimated_state=arm.state,
+                            F_TCP_W_measured=sensor.GetOutputPort("F_TCP_W_measured"),
+                            velocity_command=arm.velocity_command)
+    out.update(arm=arm, sensor=sensor, systems=systems)
+    return out
+
+
+def run_assembly(env_config, controller_config, task_config, *, duration_s, log_period_s=0.004):
+    """YuMi + peg-in-hole + sensor + velocity loop + controller + task sequencer.
+    Returns the signals frame of hybrid_systems.assembly_metrics and the run's systems."""
+    rig = build_peg_in_hole_rig(env_config)
+    builder, plant, env = rig["builder"], rig["plant"], rig["env"]
+    loop = IdealVelocityLoop()
+    arm = AddVelocityControlledArm(builder=builder, plant=plant, model_instance=rig["instance"],
+                                   config=loop)
+    sensor = AddWristForceTorqueSensor(builder=builder, plant=plant, config=FtSensorConfig())
+    if isinstance(controller_config, (ModifiedHybridController, ClassicalHybridController)):
+        make = HybridForceMotionController
+    else:
+        make = MakeCompliantController
+    controller = builder.AddSystem(make(
+        plant, controller_config, model_instance=rig["instance"],
+        time_constants_s=loop.time_constants_s, q_rest=YUMI_HOME_Q))
+    task = builder.AddSystem(at.AssemblyTaskSequencer(
+        plant, task_config, entrance_W=env.X_WN.translation(), q0=YUMI_HOME_Q,
+        model_instance=rig["instance"], tip_frame=PEG_TIP_FRAME_NAME))
+    F = sensor.GetOutputPort("F_TCP_W_measured")
+    builder.Connect(arm.state, controller.GetInputPort("estimated_state"))
+    builder.Connect(arm.state, task.GetInputPort("estimated_state"))
+    builder.Connect(F, controller.GetInputPort("F_TCP_W_measured"))
+    builder.Connect(F, task.GetInputPort("F_TCP_W_measured"))
+    for name in ("X_WT_desired", "V_WT_desired", "selection", "F_TCP_W_desired"):
+        builder.Connect(task.GetOutputPort(name), controller.GetInputPort(name))
+    builder.Connect(controller.GetOutputPort("velocity_command"), arm.velocity_command)
+    monitor = env.AddContactForceMonitor(builder=builder, plant=plant)
+    logs = dict(
+        state=LogVectorOutput(arm.state, builder, log_period_s),
+        force=LogVectorOutput(F, builder, log_period_s),
+        contact=LogVectorOutput(monitor.GetOutputPort("F_contact_W"), builder, log_period_s),
+        task=LogVectorOutput(task.GetOutputPort("task_state"), builder, log_period_s))
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    simulator.AdvanceTo(duration_s)
+    root = simulator.get_context()
+    data = {k: v.FindLog(root) for k, v in logs.items()}
+    depth = []
+    ctx = plant.CreateDefaultContext()
+    tip = plant.GetFrameByName(PEG_TIP_FRAME_NAME)
+    lateral = []
+    tip_in_hole = []
+    for q in data["state"].data()[:7].T:
+        plant.SetPositions(ctx, rig["instance"], q)
+        p = tip.CalcPoseInWorld(ctx).translation()
+        depth.append(env.X_WN.translation()[2] - p[2])
+        lateral.append(p[:2] - env.X_WN.translation()[:2])
+        tip_in_hole.append(env.X_WH.inverse().multiply(p))
+    frame = signals_frame(t=data["state"].sample_times(), depth_m=np.array(depth),
+                          wrench_W=data["force"].data().T,
+                          contact_force_W=data["contact"].data().T,
+                          task_state=data["task"].data()[0], tip_in_hole_m=np.array(tip_in_hole))
+    return frame, dict(task=task, root=root, env=env, lateral=np.array(lateral))

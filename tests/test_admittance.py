@@ -20,7 +20,7 @@ from hybrid_systems.control import laws
 from hybrid_systems.control.compliance_systems import AdmittanceVelocityController
 from hybrid_systems.errors import ConfigError, DimensionError
 
-from rigs import contact_experiment, finalized_yumi_plant
+from rigs import contact_experiment, finalized_yumi_plant, simulate_force_row_1d
 from rigs import run_yumi_compliant as run_yumi
 
 
@@ -325,26 +325,6 @@ def test_guided_spring_experiment_with_the_designed_admittance():
     assert s["rebound_fraction"] < 1e-3
     assert 1.2 < s["peak"] < 1.7
     assert s["xy"] < 5e-5
-
-
-def simulate_force_row_1d(*, law, duration_s, gap_m=0.002, f_d=-5.0, K_e=1000.0, T=0.03, Ts=0.04,
-                          h=0.001, log_every=10):
-    """The 1-D design model of a z force row, simulated at the plant step: the lag integrated
-    exactly per step h, the controller ``law(f_e, z_velocity) -> z velocity command`` every
-    Ts with the command held; a frictionless plate ``gap_m`` below. Returns f_ext,z at
-    every ``log_every`` steps (tool on environment, W)."""
-    e = math.exp(-h / T)
-    y, v, u = -gap_m, 0.0, 0.0          # penetration (down +) and its rate
-    out = []
-    every = int(round(Ts / h))
-    for k in range(int(round(duration_s / h)) + 1):
-        f_ext = -K_e * max(y, 0.0)
-        if k % every == 0:
-            u = -law(f_d - f_ext, -v)
-        if k % log_every == 0:
-            out.append(f_ext)
-        y, v = y + T * (1 - e) * v + (h - T * (1 - e)) * u, e * v + (1 - e) * u
-    return np.array(out)
 
 
 def test_the_sampled_design_model_predicts_the_arm():

@@ -210,7 +210,7 @@ def test_compliant_controller_with_the_contact_switch_builds():
 
 def test_run_scenario_inserts_like_the_hand_wired_rig(tmp_path):
     """The same cell two ways: the station from YAML and tests' hand-wired
-    rig (run_assembly): the same insertion time and peak force."""
+    rig (rigs.run_assembly): the same insertion time and peak force."""
     s = _load("assembly_admittance_offset_1mm")
     s.duration_s = 3.2
     result = run_scenario(s, name="adm", out_dir=tmp_path, scenario_dir=PEG.parent,
@@ -227,7 +227,7 @@ def test_run_scenario_inserts_like_the_hand_wired_rig(tmp_path):
 
     import sys
     sys.path.insert(0, str(Path(__file__).parent))
-    from test_assembly_task import run_assembly
+    from rigs import run_assembly
     from hybrid_systems.assembly_metrics import assembly_metrics, bore_geometry
     frame, _ = run_assembly(s.environment, s.controller, s.task, duration_s=3.2)
     hand = assembly_metrics(frame, s.assembly_metrics, bore=bore_geometry(s.environment))

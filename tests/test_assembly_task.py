@@ -11,12 +11,13 @@ import numpy as np
 import pytest
 
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.primitives import LogVectorOutput
 
 from hybrid_systems.arm import YUMI_HOME_Q
 from hybrid_systems.config import AssemblyTask
 from hybrid_systems.control import assembly_task as at
 from hybrid_systems.errors import ConfigError
+
+from rigs import run_assembly
 
 ENTRANCE = np.array([0.4, -0.2, 0.1])
 CFG = AssemblyTask()
@@ -173,71 +174,6 @@ def test_bad_task_config(field, value):
 # Closed loop
 
 
-def run_assembly(env_config, controller_config, task_config, *, duration_s, log_period_s=0.004):
-    """YuMi + peg-in-hole + sensor + velocity loop + controller + task sequencer.
-    Returns the signals frame of hybrid_systems.assembly_metrics and the run's systems."""
-    from test_peg_in_hole import _tcp_pose, build
-    from hybrid_systems.assembly_metrics import signals_frame
-    from hybrid_systems.control.compliance_systems import MakeCompliantController
-    from hybrid_systems.environments.peg_in_hole import PEG_TIP_FRAME_NAME
-
-    rig = build(env_config)
-    builder, plant, env = rig["builder"], rig["plant"], rig["env"]
-    from hybrid_systems.config import FtSensorConfig, IdealVelocityLoop
-    from hybrid_systems.sensing import AddWristForceTorqueSensor
-    from hybrid_systems.velocity_loop import AddVelocityControlledArm
-    loop = IdealVelocityLoop()
-    arm = AddVelocityControlledArm(builder=builder, plant=plant, model_instance=rig["instance"],
-                                   config=loop)
-    sensor = AddWristForceTorqueSensor(builder=builder, plant=plant, config=FtSensorConfig())
-    from hybrid_systems.config import ClassicalHybridController, ModifiedHybridController
-    if isinstance(controller_config, (ModifiedHybridController, ClassicalHybridController)):
-        from hybrid_systems.control.systems import HybridForceMotionController as make
-    else:
-        make = MakeCompliantController
-    controller = builder.AddSystem(make(
-        plant, controller_config, model_instance=rig["instance"],
-        time_constants_s=loop.time_constants_s, q_rest=YUMI_HOME_Q))
-    task = builder.AddSystem(at.AssemblyTaskSequencer(
-        plant, task_config, entrance_W=env.X_WN.translation(), q0=YUMI_HOME_Q,
-        model_instance=rig["instance"], tip_frame=PEG_TIP_FRAME_NAME))
-    F = sensor.GetOutputPort("F_TCP_W_measured")
-    builder.Connect(arm.state, controller.GetInputPort("estimated_state"))
-    builder.Connect(arm.state, task.GetInputPort("estimated_state"))
-    builder.Connect(F, controller.GetInputPort("F_TCP_W_measured"))
-    builder.Connect(F, task.GetInputPort("F_TCP_W_measured"))
-    for name in ("X_WT_desired", "V_WT_desired", "selection", "F_TCP_W_desired"):
-        builder.Connect(task.GetOutputPort(name), controller.GetInputPort(name))
-    builder.Connect(controller.GetOutputPort("velocity_command"), arm.velocity_command)
-    monitor = env.AddContactForceMonitor(builder=builder, plant=plant)
-    logs = dict(
-        state=LogVectorOutput(arm.state, builder, log_period_s),
-        force=LogVectorOutput(F, builder, log_period_s),
-        contact=LogVectorOutput(monitor.GetOutputPort("F_contact_W"), builder, log_period_s),
-        task=LogVectorOutput(task.GetOutputPort("task_state"), builder, log_period_s))
-    diagram = builder.Build()
-    simulator = Simulator(diagram)
-    simulator.AdvanceTo(duration_s)
-    root = simulator.get_context()
-    data = {k: v.FindLog(root) for k, v in logs.items()}
-    depth = []
-    ctx = plant.CreateDefaultContext()
-    tip = plant.GetFrameByName(PEG_TIP_FRAME_NAME)
-    lateral = []
-    tip_in_hole = []
-    for q in data["state"].data()[:7].T:
-        plant.SetPositions(ctx, rig["instance"], q)
-        p = tip.CalcPoseInWorld(ctx).translation()
-        depth.append(env.X_WN.translation()[2] - p[2])
-        lateral.append(p[:2] - env.X_WN.translation()[:2])
-        tip_in_hole.append(env.X_WH.inverse().multiply(p))
-    frame = signals_frame(t=data["state"].sample_times(), depth_m=np.array(depth),
-                          wrench_W=data["force"].data().T,
-                          contact_force_W=data["contact"].data().T,
-                          task_state=data["task"].data()[0], tip_in_hole_m=np.array(tip_in_hole))
-    return frame, dict(task=task, root=root, env=env, lateral=np.array(lateral))
-
-
 def _designed_admittance(k_contact, period_s, ratio=0.3):
     from hybrid_systems.control.compliance_laws import design_admittance_damping
     from hybrid_systems.config import AdmittanceController
@@ -366,7 +302,7 @@ def test_study_modified_scheme_pushes_the_peg_into_the_wall_unless_all_rows_are_
 
 
 def test_sequencer_outputs_the_tcp_pose_of_the_tip_reference_and_latches_per_sample():
-    from test_peg_in_hole import build
+    from rigs import build_peg_in_hole_rig as build
     from hybrid_systems.environments.peg_in_hole import PEG_TIP_FRAME_NAME
     from hybrid_systems.config import PegInHole
     rig = build(PegInHole(peg_tip_offset_m=0.012, gap_m=0.005))

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from rigs import contact_experiment, finalized_yumi_plant
+from rigs import contact_experiment, finalized_yumi_plant, simulate_force_row_1d
 from rigs import run_yumi_compliant as run_yumi
 
 from hybrid_systems.analysis import design as hybrid_design
@@ -196,7 +196,6 @@ def test_guided_spring_experiment_bounces_with_the_papers_trial_and_error_dampin
 def test_the_sampled_design_model_predicts_the_arm():
     """Impedance force row with M = 2 kg, B designed for ratio 0.5 at Ts: the YuMi closed
     loop's force equals the 1-D sampled model's (u = x' + T/M (f_e - B x'))."""
-    from test_admittance import simulate_force_row_1d
     M = 2.0
     B = cl.design_impedance_damping(mass_kg=M, env_stiffness_N_per_m=K_E, time_constant_s=T_VR,
                                     damping_ratio=0.5, period_s=TS)

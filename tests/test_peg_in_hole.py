@@ -4,72 +4,25 @@ Geometry through Drake's own queries (the clearance is what was configured,
 the peg tip is at the TCP or at the stated offset, the sensor sees the peg's
 mass), and closed-loop insertions on the YuMi arm with the project's velocity
 loop: straight down into a centred hole with a position-controlled reference
-(no wall contact, depth reached), and onto the bottom with a force row.
+(no wall contact, depth reached), and onto the bottom with a force row. The rig
+(``build``) is tests/rigs.py's ``build_peg_in_hole_rig``.
 """
 
 import numpy as np
 import pytest
 
-from pydrake.geometry import QueryObject
-from pydrake.math import RigidTransform
-from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from hybrid_systems.arm import TCP_FRAME_NAME, YUMI_HOME_Q, add_yumi_right_arm
-from hybrid_systems.config import (CartesianApproach, FtSensorConfig, IdealVelocityLoop,
-                                   default_plant_config)
-from hybrid_systems.control.compliance_systems import AddCompliantController
+from hybrid_systems.arm import YUMI_HOME_Q
+from hybrid_systems.config import CartesianApproach, FtSensorConfig
 from hybrid_systems.config import AdmittanceController
-from hybrid_systems.control.systems import ConnectHybridController
 from hybrid_systems.config import PegInHole
-from hybrid_systems.environments.peg_in_hole import (
-    AddPegInHole, hole_box_layout, PEG_TIP_FRAME_NAME,
-)
+from hybrid_systems.environments.peg_in_hole import hole_box_layout, PEG_TIP_FRAME_NAME
 from hybrid_systems.errors import ConfigError
-from hybrid_systems.sensing import AddWristForceTorqueSensor
-from hybrid_systems.velocity_loop import AddVelocityControlledArm, ConfigureArmServos
 
-
-def _tcp_pose(q):
-    from pydrake.multibody.plant import MultibodyPlant
-    plant = MultibodyPlant(0.001)
-    instance = add_yumi_right_arm(plant)
-    plant.Finalize()
-    ctx = plant.CreateDefaultContext()
-    plant.SetPositions(ctx, instance, q)
-    return plant.GetFrameByName(TCP_FRAME_NAME).CalcPoseInWorld(ctx)
-
-
-def build(config, *, controller_config=None, reference=None, selection=None,
-          desired_wrench=None, q0=YUMI_HOME_Q, plant_config=None):
-    """YuMi + peg-in-hole (+ velocity loop, sensor and a compliant controller)."""
-    builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlant(plant_config or default_plant_config(), builder)
-    instance = add_yumi_right_arm(plant)
-    loop = IdealVelocityLoop()
-    ConfigureArmServos(plant=plant, model_instance=instance, config=loop, q0=q0)
-    X_WT0 = _tcp_pose(q0)
-    env = AddPegInHole(plant=plant, scene_graph=scene_graph, config=config, X_WT0=X_WT0)
-    plant.Finalize()
-    plant.SetDefaultPositions(instance, q0)
-    out = dict(builder=builder, plant=plant, scene_graph=scene_graph, env=env, instance=instance,
-               X_WT0=X_WT0)
-    if controller_config is None:
-        return out
-    arm = AddVelocityControlledArm(builder=builder, plant=plant, model_instance=instance,
-                                   config=loop)
-    sensor = AddWristForceTorqueSensor(builder=builder, plant=plant, config=FtSensorConfig())
-    systems = AddCompliantController(
-        builder=builder, plant=plant, model_instance=instance, controller_config=controller_config,
-        switch_config=None, reference_config=reference, time_constants_s=loop.time_constants_s,
-        q0=q0, fixed_selection=selection, fixed_desired_wrench_W=desired_wrench)
-    ConnectHybridController(builder=builder, systems=systems, estimated_state=arm.state,
-                            F_TCP_W_measured=sensor.GetOutputPort("F_TCP_W_measured"),
-                            velocity_command=arm.velocity_command)
-    out.update(arm=arm, sensor=sensor, systems=systems)
-    return out
+from rigs import build_peg_in_hole_rig as build
+from rigs import yumi_tcp_pose as _tcp_pose
 
 
 def _query(rig):
