@@ -45,6 +45,7 @@ import math
 import numpy as np
 
 from hybrid_systems import config as cfg
+from hybrid_systems.control import compliance_laws as cl
 from hybrid_systems.control import laws
 from hybrid_systems.control.decoupled import decoupled_velocity_command
 from hybrid_systems.control.switch_reference import straight_approach
@@ -73,7 +74,7 @@ class ReducedPoint:
     jacobian: np.ndarray
     # The plant's true T_VR per joint, s.
     time_constants_s: np.ndarray
-    # "modified", "classical" or "decoupled".
+    # "modified", "classical", "decoupled", "admittance" or "impedance".
     variant: str
     # Controller sample period Ts and plant step h, s.
     period_s: float
@@ -93,6 +94,14 @@ class ReducedPoint:
     force_pinv_damping: float = 0.0
     force_manipulability_threshold: float = 0.0
     cartesian_gain_per_s: float = None
+    # Admittance / impedance only: virtual (target) mass M, damping is
+    # ``damping`` (B) and stiffness K per task row (Drake order; kg / kg m^2,
+    # N/m / N m/rad); the admittance's compliant rows (its selected_axes);
+    # the T_VR the impedance law assumes (its Lambda), s.
+    mass: np.ndarray = None
+    stiffness: np.ndarray = None
+    compliant_mask: np.ndarray = None
+    assumed_time_constants_s: np.ndarray = None
     # Null space: posture gain (0: none) and q_rest - q_contact, rad.
     null_space_gain_per_s: float = 0.0
     null_space_offset_rad: np.ndarray = None
@@ -135,6 +144,14 @@ class ReducedPoint:
         return int(self.jacobian.shape[1])
 
 
+#: The controller kinds the model holds (their laws read by :func:`law_matrices`).
+_CONTROLLERS = (cfg.ModifiedHybridController, cfg.ClassicalHybridController,
+                cfg.DecoupledHybridController, cfg.AdmittanceController,
+                cfg.ImpedanceController)
+#: The kinds whose law carries a virtual state of its own, stepped at Ts.
+_STATEFUL = ("admittance",)
+
+
 def _unsupported(field_name, value, allowed):
     raise ConfigError("not covered by the reduced model", field=field_name, value=value,
                       allowed=allowed)
@@ -146,12 +163,9 @@ def _check_supported(scenario):
     if not isinstance(scenario.velocity_loop, cfg.IdealVelocityLoop):
         _unsupported("velocity_loop", type(scenario.velocity_loop).__name__,
                      ["IdealVelocityLoop"])
-    if not isinstance(scenario.controller, (cfg.ModifiedHybridController,
-                                            cfg.ClassicalHybridController,
-                                            cfg.DecoupledHybridController)):
+    if not isinstance(scenario.controller, _CONTROLLERS):
         _unsupported("controller", type(scenario.controller).__name__,
-                     ["ModifiedHybridController", "ClassicalHybridController",
-                      "DecoupledHybridController"])
+                     [c.__name__ for c in _CONTROLLERS])
     if list(scenario.contact_switch.directions) != ["z"]:
         _unsupported("contact_switch.directions", list(scenario.contact_switch.directions),
                      [["z"]])
@@ -161,6 +175,10 @@ def _check_supported(scenario):
     if isinstance(scenario.controller.null_space, cfg.JointLimitNullSpace):
         _unsupported("controller.null_space", "JointLimitNullSpace",
                      ["NoNullSpace", "PostureNullSpace"])
+    if (not isinstance(scenario.controller.null_space, cfg.NoNullSpace)
+            and scenario.controller.clamp_null_space_to_joint_speed):
+        # The clamp ||zeta|| <= ||q'|| makes the law nonlinear in its inputs.
+        _unsupported("controller.clamp_null_space_to_joint_speed", True, [False])
     s = scenario.sensor
     if s.noise_std_N or s.filter_time_constant_s or any(s.bias_N) or scenario.task is not None:
         _unsupported("sensor / task", "noise, filter, bias or an assembly task",
@@ -192,7 +210,8 @@ def _approach(scenario, resolved, plant, instance, context, frame, law_point):
            law_point.variant, law_point.feedforward, law_point.null_space_gain_per_s,
            tuple(law_point.null_space_offset_rad), tuple(ref.direction), ref.speed_m_per_s,
            ref.distance_m, ref.start_delay_s, tuple(ref.start_offset_m), env.gap_m,
-           law_point.pinv_damping, law_point.manipulability_threshold, law_point.duration_s)
+           law_point.pinv_damping, law_point.manipulability_threshold, law_point.duration_s,
+           _approach_law_key(law_point))
     if key in _APPROACHES:
         return _APPROACHES[key]
     world = plant.world_frame()
@@ -240,6 +259,17 @@ def _approach(scenario, resolved, plant, instance, context, frame, law_point):
     return result
 
 
+def _approach_law_key(point):
+    """The gains besides K_P that shape the free approach: the impedance law's M, B,
+    K and assumed T_VR (its position rows are the target impedance). The hybrid laws'
+    D and P act only in force rows, and the admittance's virtual state stays 0
+    without a force, so none of theirs."""
+    if point.variant != "impedance":
+        return None
+    return (point.mass.tobytes(), point.damping.tobytes(), point.stiffness.tobytes(),
+            point.assumed_time_constants_s.tobytes())
+
+
 def _replace_jacobian(point, J):
     import dataclasses
     return dataclasses.replace(point, jacobian=J)
@@ -249,8 +279,11 @@ def point_from_resolved(resolved, *, gains=None) -> ReducedPoint:
     """The ReducedPoint of a ResolvedScenario (its plant's TRUE values, the gains in use).
 
     ``gains``: optional replacements of the gains in use, a mapping with any of
-    ``damping_z`` (N s/m), ``position_gain_per_s`` (n), ``velocity_feedback_z``
-    (what ``hybrid-sim tune`` varies; the approach is recomputed for them).
+    ``damping_z`` (D_z, or B_z of the admittance / impedance, N s/m),
+    ``position_gain_per_s`` (n), ``velocity_feedback_z``, ``mass_z`` (M_z of the
+    admittance / impedance, kg) and ``null_space_gain_per_s`` (the posture gain,
+    1/s; needs a PostureNullSpace) (what ``hybrid-sim tune`` varies; the approach
+    is recomputed for them).
     """
     from hybrid_systems.resolve import robot_plant
 
@@ -266,6 +299,11 @@ def point_from_resolved(resolved, *, gains=None) -> ReducedPoint:
     feedback = np.array([resolved.velocity_feedback_per_direction.get(d, 0.0)
                          for d in cfg.DIRECTION_NAMES])
     position_gain = np.asarray(resolved.position_gain_per_s, dtype=float)
+    compliant = _compliant_fields(ctl, resolved)
+    null_gain, q_rest = 0.0, q0
+    if isinstance(ctl.null_space, cfg.PostureNullSpace):
+        rest = ctl.null_space.q_rest_rad if ctl.null_space.q_rest_rad is not None else q0
+        null_gain, q_rest = float(ctl.null_space.gain_per_s), np.asarray(rest, dtype=float)
     gains = dict(gains or {})
     if "damping_z" in gains:
         damping[_Z] = float(gains.pop("damping_z"))
@@ -273,15 +311,22 @@ def point_from_resolved(resolved, *, gains=None) -> ReducedPoint:
         feedback[_Z] = float(gains.pop("velocity_feedback_z"))
     if "position_gain_per_s" in gains:
         position_gain = np.asarray(gains.pop("position_gain_per_s"), dtype=float)
+    if "mass_z" in gains:
+        if "mass" not in compliant:
+            _unsupported("gains.mass_z", type(ctl).__name__,
+                         ["AdmittanceController", "ImpedanceController"])
+        compliant["mass"][_Z] = float(gains.pop("mass_z"))
+    if "null_space_gain_per_s" in gains:
+        if not isinstance(ctl.null_space, cfg.PostureNullSpace):
+            _unsupported("gains.null_space_gain_per_s", type(ctl.null_space).__name__,
+                         ["PostureNullSpace"])
+        null_gain = float(gains.pop("null_space_gain_per_s"))
     if gains:
         raise ConfigError("unknown gain", field="gains", value=sorted(gains),
-                          allowed=["damping_z", "position_gain_per_s", "velocity_feedback_z"])
+                          allowed=["damping_z", "position_gain_per_s", "velocity_feedback_z",
+                                   "mass_z", "null_space_gain_per_s"])
     deadband = laws.deadband_per_direction(cfg.DIRECTION_NAMES, ctl.force_deadband_N,
                                            ctl.torque_deadband_N_m)
-    null_gain, q_rest = 0.0, q0
-    if isinstance(ctl.null_space, cfg.PostureNullSpace):
-        rest = ctl.null_space.q_rest_rad if ctl.null_space.q_rest_rad is not None else q0
-        null_gain, q_rest = float(ctl.null_space.gain_per_s), np.asarray(rest, dtype=float)
     release = sw.release_threshold_N if sw.release_threshold_N is not None else sw.threshold_N
     direction = np.asarray(ref.direction, dtype=float)
     metrics_kwargs = dict(switched_axis="z", position_axes=("x", "y"),
@@ -310,7 +355,7 @@ def point_from_resolved(resolved, *, gains=None) -> ReducedPoint:
         contact_stiffness_N_per_m=float(env.contact_stiffness_N_per_m),
         contact_damping_N_s_per_m=float(env.contact_damping_N_s_per_m),
         max_tcp_speed_m_per_s=float(scenario.health.max_tcp_speed_m_per_s),
-        metrics_kwargs=metrics_kwargs, **_decoupled_options(ctl, position_gain))
+        metrics_kwargs=metrics_kwargs, **_decoupled_options(ctl, position_gain), **compliant)
     q_h, v_h, records, X_h, J_h, R0, p0, surface = _approach(
         scenario, resolved, plant, instance, context, frame, point)
     import dataclasses
@@ -322,6 +367,28 @@ def point_from_resolved(resolved, *, gains=None) -> ReducedPoint:
         gap_m=float(X_h.translation()[2] - surface),
         approach_dq=as_array(0) - q_h, approach_v=as_array(1), approach_u=as_array(2),
         handover_pose_offset=offset)
+
+
+def _compliant_fields(ctl, resolved):
+    """The admittance / impedance law's own settings as ReducedPoint fields (none for
+    the hybrid laws), per task row in Drake order, as their LeafSystems read them
+    (control.compliance_systems: ``_spatial_values`` of the angular and linear fields;
+    the impedance law's T_VR is the resolved ``time_constants_assumed_s`` the station
+    hands it)."""
+    if not isinstance(ctl, (cfg.AdmittanceController, cfg.ImpedanceController)):
+        return {}
+    rows = lambda angular, linear: np.concatenate(  # noqa: E731
+        [np.asarray(angular, dtype=float), np.asarray(linear, dtype=float)])
+    out = dict(mass=rows(ctl.inertia_kg_m2, ctl.mass_kg),
+               stiffness=rows(ctl.stiffness_N_m_per_rad, ctl.stiffness_N_per_m))
+    if isinstance(ctl, cfg.AdmittanceController):
+        selected = laws.direction_indices(ctl.selected_axes,
+                                          parameter="controller.selected_axes")
+        out["compliant_mask"] = np.isin(np.arange(6), selected)
+    else:
+        out["assumed_time_constants_s"] = np.asarray(resolved.time_constants_assumed_s,
+                                                     dtype=float)
+    return out
 
 
 def _decoupled_options(ctl, position_gain):
@@ -345,7 +412,28 @@ def _decoupled_options(ctl, position_gain):
 
 
 def _law(point, selection, x_e, f, f_d, v, zeta, ff):
-    """The real law of the point's variant at J (deadband applied by the caller)."""
+    """The real law of the point's variant at J (deadband applied by the caller).
+
+    The admittance law reads its second and third input blocks as its UPDATED
+    virtual state, the offset e and the rate w (:data:`ADMITTANCE_LAW_INPUTS`; the
+    update itself is :func:`admittance_state_update`), and ignores q'.
+    """
+    if point.variant == "admittance":
+        modes = cl.row_modes(point.compliant_mask, selection)
+        return cl.admittance_velocity_command(
+            jacobian=point.jacobian, pose_error=x_e, offset=f, rate=f_d, modes=modes,
+            position_gain=point.position_gain_per_s, null_space_vector=zeta,
+            reference_velocity=ff if point.feedforward else None,
+            pinv_damping=point.pinv_damping,
+            manipulability_threshold=point.manipulability_threshold)
+    if point.variant == "impedance":
+        return cl.impedance_velocity_command(
+            jacobian=point.jacobian, pose_error=x_e, force_measured=f, force_desired=f_d,
+            joint_velocity=v, selection=selection, mass=point.mass, damping=point.damping,
+            stiffness=point.stiffness, time_constants_s=point.assumed_time_constants_s,
+            null_space_vector=zeta, reference_velocity=ff if point.feedforward else None,
+            pinv_damping=point.pinv_damping,
+            manipulability_threshold=point.manipulability_threshold)
     common = dict(jacobian=point.jacobian, pose_error=x_e, force_measured=f, force_desired=f_d,
                   selection=selection, position_gain=point.position_gain_per_s,
                   damping=point.damping, null_space_vector=zeta,
@@ -365,9 +453,28 @@ def _law(point, selection, x_e, f, f_d, v, zeta, ff):
     return laws.classical_velocity_command(**common)
 
 
-#: Blocks of the law's input, in the order of the columns of ``law_matrices``.
+#: Blocks of the law's input, in the order of the columns of ``law_matrices``
+#: (the admittance law: its updated virtual offset e and rate w in the second
+#: and third blocks, q' unused).
 LAW_INPUTS = ("pose_error", "force_measured", "force_desired", "joint_velocity",
               "null_space_vector", "reference_velocity")
+ADMITTANCE_LAW_INPUTS = ("pose_error", "virtual_offset", "virtual_rate", "joint_velocity",
+                         "null_space_vector", "reference_velocity")
+
+
+def _law_uses_joint_velocity(point):
+    if point.variant == "impedance":
+        return True          # its command starts from x' = J q'
+    return (point.variant in ("modified", "decoupled")
+            and bool(np.any(point.velocity_feedback > 0)))
+
+
+def _law_key(point):
+    """What a law's matrix depends on besides J, K_P, D, P and the pseudo-inverse."""
+    if point.variant not in ("admittance", "impedance"):
+        return None
+    return tuple(None if a is None else np.asarray(a).tobytes() for a in (
+        point.mass, point.stiffness, point.compliant_mask, point.assumed_time_constants_s))
 
 
 _LAW_MATRICES = {}
@@ -385,17 +492,21 @@ def law_matrices(point, selection):
     velocity feedback (the classical law has none), zeta without a null-space
     task, x'_d without feed-forward. Cached per law, J and selection (points
     of a sweep share them).
+
+    The admittance and impedance laws are linear too at fixed J and selection
+    (fixed row kinds): the impedance law in the same inputs, the admittance law's
+    command in [x_e; e; w; zeta; x'_d] with (e, w) its updated virtual state
+    (:data:`ADMITTANCE_LAW_INPUTS`; the state update is
+    :func:`admittance_state_update`, the law's own function, not a matrix).
     """
     n = point.num_joints
-    uses = (True, True, True,
-            point.variant in ("modified", "decoupled")
-            and bool(np.any(point.velocity_feedback > 0)),
+    uses = (True, True, True, _law_uses_joint_velocity(point),
             point.null_space_gain_per_s != 0.0, point.feedforward)
     key = (point.variant, point.jacobian.tobytes(), point.position_gain_per_s.tobytes(),
            point.damping.tobytes(), point.velocity_feedback.tobytes(), point.pinv_damping,
            point.manipulability_threshold, point.force_pinv_damping,
            point.force_manipulability_threshold, point.cartesian_gain_per_s, uses,
-           np.asarray(selection, float).tobytes())
+           np.asarray(selection, float).tobytes(), _law_key(point))
     if key in _LAW_MATRICES:
         return _LAW_MATRICES[key]
     sizes = (6, 6, 6, n, n, 6)
@@ -608,6 +719,7 @@ def _batch(points, ns):
     b.null_offset = np.stack([p.null_space_offset_rad for p in points])
     b.offset = np.stack([p.handover_pose_offset for p in points])
     b.plate = _plate_constants(points)
+    b.virtual = _virtual_dynamics(points)
     b.handover = np.array([len(p.approach_u) for p in points])
     b.recorded = [np.zeros((N, max(b.handover.max(), 1), n)) for _ in range(3)]
     for i, p in enumerate(points):
@@ -616,8 +728,59 @@ def _batch(points, ns):
     return b
 
 
-def _command(b, k, dq, v, f_z, mode):
-    """The controller's command at sample k for every point: the law's matrix times its inputs."""
+_ZOH = {}
+
+
+def _virtual_dynamics(points):
+    """The admittance points of a batch and their virtual dynamics, or None.
+
+    Per admittance point its row kinds' mask and the law's own ZOH matrices
+    (``compliance_laws.admittance_discretization`` of M, B, K at Ts, as the
+    LeafSystem builds them), stacked (Na, 6, ...) for one batched
+    ``admittance_update``.
+    """
+    from types import SimpleNamespace
+
+    index = np.array([i for i, p in enumerate(points) if p.variant in _STATEFUL], dtype=int)
+    if index.size == 0:
+        return None
+    parts = []
+    for i in index:
+        p = points[i]
+        key = (p.mass.tobytes(), p.damping.tobytes(), p.stiffness.tobytes(), p.period_s)
+        if key not in _ZOH:
+            if len(_ZOH) > 4096:
+                _ZOH.clear()
+            _ZOH[key] = cl.admittance_discretization(p.mass, p.damping, p.stiffness,
+                                                     p.period_s)
+        parts.append(_ZOH[key])
+    stacked = cl.AdmittanceDiscretization(*(np.stack([getattr(d, name) for d in parts])
+                                            for name in ("Phi", "Gamma", "a", "g")))
+    return SimpleNamespace(index=index, discretization=stacked,
+                           compliant_mask=np.stack([points[i].compliant_mask for i in index]))
+
+
+def admittance_state_update(virtual, offset, rate, pose_error, force_error, selection):
+    """One sample of the admittance's virtual state for a batch of points.
+
+    The LeafSystem's own two calls (``AdmittanceVelocityController.compute_update``):
+    ``compliance_laws.row_modes`` of the compliant mask and the selection, then
+    ``compliance_laws.admittance_update`` with the law's ZOH matrices, here on
+    (Na, 6) arrays at once (docs/reduced_model.md, "The compliant laws").
+    """
+    modes = cl.row_modes(virtual.compliant_mask,
+                         np.broadcast_to(selection, virtual.compliant_mask.shape))
+    return cl.admittance_update(offset, rate, pose_error, force_error, modes,
+                                virtual.discretization)
+
+
+def _command(b, k, dq, v, f_z, mode, state=None):
+    """The controller's command at sample k for every point: the law's matrix times its inputs.
+
+    ``state``: the admittance points' virtual (e, w), each (Na, 6), before the
+    sample; returns (command, the state after it). The force and pose error
+    the admittance's state update reads are those the law gets.
+    """
     sel = (mode > 0.5).astype(int)
     f6 = np.zeros((b.N, 6))
     # The deadband the LeafSystem passes to the law, applied before it (the
@@ -628,7 +791,16 @@ def _command(b, k, dq, v, f_z, mode):
     x_e = b.x_ref[:, k] - b.offset - np.einsum("nij,nj->ni", b.J, dq)
     zeta = b.null_gain[:, None] * (b.null_offset - dq)
     inputs = np.concatenate([x_e, f6, fd6, v, zeta, b.v_ref[:, k]], axis=1)
-    return np.einsum("nij,nj->ni", b.G[np.arange(b.N), sel], inputs)
+    if b.virtual is not None:
+        i = b.virtual.index
+        selection6 = np.zeros((i.size, 6))
+        selection6[:, _Z] = sel[i]
+        e, w = admittance_state_update(b.virtual, state[0], state[1], x_e[i],
+                                       fd6[i] - f6[i], selection6)
+        state = (e, w)
+        # The admittance law's inputs: [x_e; e; w; (q' unused); zeta; x'_d].
+        inputs[i, 6:12], inputs[i, 12:18], inputs[i, 18:18 + b.n] = e, w, 0.0
+    return np.einsum("nij,nj->ni", b.G[np.arange(b.N), sel], inputs), state
 
 
 def _tool_over_interval(b, dq, v, u_prev, u):
@@ -661,6 +833,9 @@ def simulate(points, *, keep_signals=False):
     sensed, mode_k = np.zeros((N, K)), np.zeros((N, K))   # f_z and mode at the samples
     max_speed = np.zeros(N)
     states = [laws.SwitchState(np.zeros(6), np.full(6, np.nan), math.nan) for _ in points]
+    virtual = None
+    if b.virtual is not None:
+        virtual = (np.zeros((b.virtual.index.size, 6)), np.zeros((b.virtual.index.size, 6)))
     for k in range(K):
         approaching = k < b.handover
         if approaching.any():
@@ -673,9 +848,14 @@ def simulate(points, *, keep_signals=False):
         _switch_step(states, changed, gamma_last, b.sample_times[k], points)
         mode = np.array([s.force_mode[_Z] for s in states])
         sensed[:, k], mode_k[:, k] = -gamma_last, mode
-        u = _command(b, k, dq, v, -gamma_last, mode)
+        u, virtual = _command(b, k, dq, v, -gamma_last, mode, virtual)
         if approaching.any():
             u[approaching] = b.recorded[2][approaching, k]
+            if virtual is not None:
+                # The recorded approach ran with the virtual state at 0, exactly
+                # what the law keeps without a force (no contact before k_h).
+                held = approaching[b.virtual.index]
+                virtual[0][held], virtual[1][held] = 0.0, 0.0
         s_start, s_tool, v_tool = _tool_over_interval(b, dq, v, u_prev, u)
         tool[:, k * ns + 1:(k + 1) * ns + 1] = s_tool
         y, vp, block = _plate_interval(y, vp, s_start, v_tool, b.plate, b.h)

@@ -168,6 +168,11 @@ def admittance_update(offset, rate, pose_error, force_error, modes, discretizati
     force rows: ``w <- a w + g f_e`` and ``e <- -x_e = x - x_d`` (so a return to
     compliance starts at the current pose: bumpless);
     position rows: ``e = w = 0``.
+
+    Elementwise over rows, so it also steps a batch: arrays of shape (N, m)
+    with a discretization whose ``Phi`` is (N, m, 2, 2) and ``Gamma``, ``a``,
+    ``g`` (N, m) (the reduced model, analysis.reduced_model, steps every point
+    of a sweep with this one function).
     """
     e = np.asarray(offset, float)
     w = np.asarray(rate, float)
@@ -177,8 +182,8 @@ def admittance_update(offset, rate, pose_error, force_error, modes, discretizati
     # Every row's compliant and force update (a few 6-vector operations), then the
     # one its kind asks for: cheaper than masking the (m, 2, 2) matrices.
     Phi, Gamma = d.Phi, d.Gamma
-    e_comp = Phi[:, 0, 0] * e + Phi[:, 0, 1] * w + Gamma[:, 0] * f_e
-    w_comp = Phi[:, 1, 0] * e + Phi[:, 1, 1] * w + Gamma[:, 1] * f_e
+    e_comp = Phi[..., 0, 0] * e + Phi[..., 0, 1] * w + Gamma[..., 0] * f_e
+    w_comp = Phi[..., 1, 0] * e + Phi[..., 1, 1] * w + Gamma[..., 1] * f_e
     w_force = d.a * w + d.g * f_e
     comp = modes == ROW_COMPLIANT
     force = modes == ROW_FORCE
