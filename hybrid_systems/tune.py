@@ -3,9 +3,11 @@
 ``hybrid-sim tune`` (docs/tune.md). Given a scenario (its gains are the
 starting point and its estimates what the controller knows) and a box of
 what is not known (the true environment stiffness, a common factor on every
-joint's T_VR, the approach speed), it chooses the hybrid controller's force
-damping D_z, a factor on K_P and (modified scheme) the velocity feedback
-P_z to
+joint's T_VR, the approach speed), it chooses the controller's gains (the
+kind's gain vector, :func:`gain_space`): the hybrid laws' force damping D_z, a
+factor on K_P and (modified, decoupled) the velocity feedback P_z; the
+admittance's B_z and M_z of its force row and the K_P factor; the impedance's
+B_z and M_z; and, where the scenario has a posture null space, its gain; to
 
     minimize    the worst force settling time over the box
     subject to  one contact phase and no health failure at every box sample,
@@ -14,7 +16,10 @@ predicted by the reduced hybrid model (``analysis.reduced_model``) on a grid
 over the box (its corners included), with scipy's differential evolution
 (constraints by its feasibility rules). A point that does not settle within
 the run counts as twice the run's duration. The chosen gains are then
-verified by a Drake sweep over the same grid (``sweep.run_sweep``).
+verified by a Drake sweep over the same grid (``sweep.run_sweep``). Where no
+gain set covers the box, :func:`pareto_from_evaluations` gives the trade-off
+between the stiffness range covered and the worst settling within it, from
+every gain set the optimizer evaluated.
 """
 
 import copy
@@ -29,14 +34,39 @@ from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError
 
 __all__ = ["TuneBox", "BoxModel", "TuneResult", "tune", "evaluate_design",
-           "verification_sweep_text", "pareto_front"]
+           "verification_sweep_text", "pareto_front", "pareto_from_evaluations", "gain_space"]
 
 _Z = cfg.DIRECTION_NAMES.index("z")
 #: The controller kinds the reduced model and the tuning cover.
 _TUNED_CONTROLLERS = (cfg.ModifiedHybridController, cfg.ClassicalHybridController,
-                      cfg.DecoupledHybridController)
+                      cfg.DecoupledHybridController, cfg.AdmittanceController,
+                      cfg.ImpedanceController)
 #: The variants whose extra feedback P (velocity_feedback_linear) is tuned too.
 _WITH_VELOCITY_FEEDBACK = ("modified", "decoupled")
+#: The variants with a K_P (the impedance law closes its position loop with K).
+_WITH_POSITION_GAIN = ("modified", "classical", "decoupled", "admittance")
+#: The variants with a virtual / target mass M of their force row.
+_WITH_MASS = ("admittance", "impedance")
+
+
+def gain_space(variant, has_posture):
+    """The names of the gains ``tune`` chooses for a controller kind, in vector order.
+
+    ``damping_z``: D_z of the hybrid laws, B_z of the admittance / impedance force
+    row (the same schema field, ``controller.damping_N_s_per_m[2]``);
+    ``position_gain_factor``: a factor on every joint's K_P; ``velocity_feedback_z``:
+    P_z; ``mass_z``: M_z; ``null_space_gain_per_s``: the posture gain.
+    """
+    names = ["damping_z"]
+    if variant in _WITH_POSITION_GAIN:
+        names.append("position_gain_factor")
+    if variant in _WITH_VELOCITY_FEEDBACK:
+        names.append("velocity_feedback_z")
+    if variant in _WITH_MASS:
+        names.append("mass_z")
+    if has_posture:
+        names.append("null_space_gain_per_s")
+    return names
 
 
 @dataclass
@@ -74,6 +104,31 @@ class TuneBox:
                 for t in ts for k in ks]
 
 
+def _complete(box_model, gains):
+    """A full gains mapping: ``gains`` over the scenario's own values (K_P factor 1,
+    P_z 0 as the reference designs use it, M_z and the posture gain as configured)."""
+    out = {"damping_z": box_model.nominal_damping_z, "position_gain_factor": 1.0,
+           "velocity_feedback_z": 0.0, "mass_z": box_model.nominal_mass_z,
+           "null_space_gain_per_s": box_model.nominal_null_space_gain_per_s}
+    unknown = set(gains) - set(out)
+    if unknown:
+        raise ConfigError("unknown gain", field="gains", value=sorted(unknown),
+                          allowed=sorted(out))
+    for name, value in gains.items():
+        if value is not None:
+            out[name] = float(value)
+    return out
+
+
+def _as_gains(box_model, damping_z, position_gain_factor=1.0, velocity_feedback_z=0.0, **more):
+    """Gains from a mapping, or from the positional (D_z, K_P factor, P_z) of before."""
+    if isinstance(damping_z, dict):
+        return _complete(box_model, dict(damping_z, **more))
+    return _complete(box_model, dict(damping_z=damping_z,
+                                     position_gain_factor=position_gain_factor,
+                                     velocity_feedback_z=velocity_feedback_z, **more))
+
+
 def _check_range(pair, name):
     if len(pair) != 2 or not (0 < pair[0] <= pair[1]):
         raise ConfigError("must be two values 0 < low <= high", field=name, value=list(pair),
@@ -93,7 +148,18 @@ class BoxModel:
     nominal_position_gain_per_s: np.ndarray
     nominal_damping_z: float
     variant: str
+    # The scenario's M_z (admittance / impedance) and posture gain (None: not the kind's).
+    nominal_mass_z: float = None
+    nominal_null_space_gain_per_s: float = None
 
+    @property
+    def gain_names(self):
+        """The gains tuned for this box's controller (:func:`gain_space`)."""
+        return gain_space(self.variant, self.nominal_null_space_gain_per_s is not None)
+
+    def nominal_gains(self):
+        """The scenario's own gains as a gains mapping (factor 1, P_z as resolved)."""
+        return _complete(self, {})
     @classmethod
     def build(cls, scenario, name, scenario_dir, box):
         from hybrid_systems.resolve import resolve_scenario
@@ -121,20 +187,37 @@ class BoxModel:
             s.velocity_loop.time_constants_s = [float(v) for v in base_t * factor]
             s.reference.speed_m_per_s = speed
             resolved.append(resolve_scenario(s, scenario_dir, validate=False))
+        ctl = nominal.scenario.controller
+        posture = isinstance(ctl.null_space, cfg.PostureNullSpace)
         return cls(scenario=nominal.scenario, name=name, scenario_dir=scenario_dir, box=box,
                    samples=samples, resolved=resolved,
                    nominal_position_gain_per_s=np.asarray(nominal.position_gain_per_s, float),
                    nominal_damping_z=float(nominal.damping_per_direction["z"]),
-                   variant=nominal.variant)
+                   variant=nominal.variant,
+                   nominal_mass_z=(float(ctl.mass_kg[2]) if nominal.variant in _WITH_MASS
+                                   else None),
+                   nominal_null_space_gain_per_s=(float(ctl.null_space.gain_per_s)
+                                                  if posture else None))
 
-    def predict(self, damping_z, position_gain_factor=1.0, velocity_feedback_z=0.0):
-        """The reduced model's results at every sample for one gain set."""
+    def predict(self, damping_z, position_gain_factor=1.0, velocity_feedback_z=0.0, **more):
+        """The reduced model's results at every sample for one gain set.
+
+        ``damping_z`` may also be a gains mapping (:func:`gain_space` names; the
+        missing ones at the scenario's values); ``more``: ``mass_z``,
+        ``null_space_gain_per_s``.
+        """
         from hybrid_systems.analysis import reduced_model
 
-        gains = {"damping_z": damping_z,
-                 "position_gain_per_s": self.nominal_position_gain_per_s * position_gain_factor}
+        g = _as_gains(self, damping_z, position_gain_factor, velocity_feedback_z, **more)
+        gains = {"damping_z": g["damping_z"]}
+        if self.variant in _WITH_POSITION_GAIN:
+            gains["position_gain_per_s"] = (self.nominal_position_gain_per_s
+                                            * g["position_gain_factor"])
         if self.variant in _WITH_VELOCITY_FEEDBACK:
-            gains["velocity_feedback_z"] = velocity_feedback_z
+            gains["velocity_feedback_z"] = g["velocity_feedback_z"]
+        for name in ("mass_z", "null_space_gain_per_s"):
+            if g.get(name) is not None:
+                gains[name] = g[name]
         points = [reduced_model.point_from_resolved(r, gains=gains) for r in self.resolved]
         margin = self.box.timing_margin_s or 0.0
         shifted = [dataclasses.replace(p, gap_m=p.gap_m + sign * margin * speed)
@@ -172,12 +255,17 @@ def _summary(results, duration_s):
                                                   for s in settling]))}
 
 
-def evaluate_design(box_model, damping_z, position_gain_factor=1.0, velocity_feedback_z=0.0):
-    """Summary (bounces, health failures, worst settling) of one gain set over the box."""
-    results = box_model.predict(damping_z, position_gain_factor, velocity_feedback_z)
+def evaluate_design(box_model, damping_z, position_gain_factor=1.0, velocity_feedback_z=0.0,
+                    **more):
+    """Summary (bounces, health failures, worst settling) of one gain set over the box.
+
+    ``damping_z`` may be a gains mapping (:func:`gain_space` names), else the
+    positional (D_z, K_P factor, P_z) and ``more`` (``mass_z``, ``null_space_gain_per_s``).
+    """
+    gains = _as_gains(box_model, damping_z, position_gain_factor, velocity_feedback_z, **more)
+    results = box_model.predict(gains)
     out = _summary(results, box_model.scenario.duration_s)
-    out.update(damping_z=float(damping_z), position_gain_factor=float(position_gain_factor),
-               velocity_feedback_z=float(velocity_feedback_z))
+    out.update(gains)
     out["results"] = results
     return out
 
@@ -195,67 +283,158 @@ class TuneResult:
     evaluations: int
     message: str
     comparison: dict = field(default_factory=dict)
+    # M_z (admittance / impedance) and the posture gain, where the kind has them.
+    mass_z: float = None
+    null_space_gain_per_s: float = None
+    # Every gain set the optimizer evaluated: (gains, per-sample results), for
+    # the Pareto front (:func:`pareto_from_evaluations`).
+    evaluated: list = field(default_factory=list, repr=False)
+
+    @property
+    def gains(self):
+        return {"damping_z": self.damping_z, "position_gain_factor": self.position_gain_factor,
+                "velocity_feedback_z": self.velocity_feedback_z, "mass_z": self.mass_z,
+                "null_space_gain_per_s": self.null_space_gain_per_s}
 
 
-#: Search bounds: D_z (N s/m, log), K_P factor (log), P_z (modified only).
+#: Search bounds: D_z or B_z (N s/m, log), K_P factor (log), P_z (linear), M_z (kg,
+#: log; the admittance's virtual mass, the impedance's target mass), the posture
+#: gain (1/s, log).
 DEFAULT_BOUNDS = {"damping_z": (10.0, 3000.0), "position_gain_factor": (0.25, 2.0),
-                  "velocity_feedback_z": (0.0, 2.0)}
+                  "velocity_feedback_z": (0.0, 2.0), "mass_kg": None,
+                  "null_space_gain_per_s": (0.05, 5.0)}
+#: M_z bounds per kind: the admittance's force-row filter M / B, the impedance's
+#: target mass about T_VR B / (1 + P) (4.95 kg for B = 165 N s/m at 30 ms).
+_MASS_BOUNDS = {"admittance": (0.05, 10.0), "impedance": (0.3, 30.0)}
+#: Gains searched on a log scale (the others, P_z, linearly).
+_LOG_GAINS = ("damping_z", "position_gain_factor", "mass_z", "null_space_gain_per_s")
+
+
+def _limits(box_model, bounds):
+    b = dict(DEFAULT_BOUNDS, **(bounds or {}))
+    limits = []
+    for name in box_model.gain_names:
+        pair = (b["mass_kg"] or _MASS_BOUNDS[box_model.variant]) if name == "mass_z" else b[name]
+        limits.append(tuple(np.log10(pair)) if name in _LOG_GAINS else tuple(pair))
+    return limits
+
+
+def _vector_to_gains(box_model, x):
+    gains = {name: float(10.0 ** v) if name in _LOG_GAINS else float(v)
+             for name, v in zip(box_model.gain_names, x)}
+    return _complete(box_model, gains)
+
+
+def _gains_to_vector(box_model, gains):
+    return [math.log10(gains[name]) if name in _LOG_GAINS else gains[name]
+            for name in box_model.gain_names]
 
 
 def tune(box_model, *, maxiter=12, popsize=8, seed=0, bounds=None):
-    """Differential evolution over the gains (module docstring); returns a TuneResult."""
+    """Differential evolution over the kind's gains (module docstring); a TuneResult."""
     from scipy.optimize import NonlinearConstraint, differential_evolution
 
-    b = dict(DEFAULT_BOUNDS, **(bounds or {}))
-    modified = box_model.variant in _WITH_VELOCITY_FEEDBACK     # P_z is a gain too
-    limits = [tuple(np.log10(b["damping_z"])), tuple(np.log10(b["position_gain_factor"]))]
-    if modified:
-        limits.append(b["velocity_feedback_z"])
+    limits = _limits(box_model, bounds)
     memo = {}
 
-    def summary(x):
+    def evaluate(x):
         key = tuple(np.round(x, 12))
         if key not in memo:
-            memo[key] = _summary(box_model.predict(*_gains(x, modified)),
-                                 box_model.scenario.duration_s)
-        return memo[key]
+            gains = _vector_to_gains(box_model, x)
+            results = box_model.predict(gains)
+            memo[key] = (gains, results, _summary(results, box_model.scenario.duration_s))
+        return memo[key][2]
 
     def objective(x):
-        return summary(x)["worst_settling_s"]
+        return evaluate(x)["worst_settling_s"]
 
     def violations(x):
-        s = summary(x)
+        s = evaluate(x)
         return float(s["not_one_contact_phase"] + s["health_failures"])
 
-    start = [math.log10(box_model.nominal_damping_z), 0.0] + ([0.0] if modified else [])
-    start = np.clip(start, [lo for lo, _ in limits], [hi for _, hi in limits])
+    start = np.clip(_gains_to_vector(box_model, box_model.nominal_gains()),
+                    [lo for lo, _ in limits], [hi for _, hi in limits])
     result = differential_evolution(
         objective, limits, constraints=[NonlinearConstraint(violations, -np.inf, 0.0)],
         maxiter=maxiter, popsize=popsize, seed=seed, polish=False, tol=1e-3, x0=start,
         updating="immediate")
-    D, factor, P = _gains(result.x, modified)
-    predicted = summary(result.x)
-    return TuneResult(damping_z=D, position_gain_factor=factor, velocity_feedback_z=P,
+    gains = _vector_to_gains(box_model, result.x)
+    predicted = evaluate(result.x)
+    factor = gains["position_gain_factor"]
+    return TuneResult(damping_z=gains["damping_z"], position_gain_factor=factor,
+                      velocity_feedback_z=gains["velocity_feedback_z"],
+                      mass_z=gains["mass_z"], null_space_gain_per_s=gains["null_space_gain_per_s"],
                       position_gain_per_s=list(box_model.nominal_position_gain_per_s * factor),
                       predicted=predicted, feasible=violations(result.x) == 0.0,
-                      evaluations=len(memo), message=str(result.message))
+                      evaluations=len(memo), message=str(result.message),
+                      evaluated=[(g, r) for g, r, _ in memo.values()])
 
 
-def _gains(x, modified):
-    return (float(10.0 ** x[0]), float(10.0 ** x[1]), float(x[2]) if modified else 0.0)
+def _covered_range(box_model, results):
+    """The widest run of adjacent box stiffnesses at which every sample (all T_VR
+    factors and speeds) keeps one contact phase without a health failure, and the
+    worst settling over its samples: (low, high, worst) or None."""
+    duration = box_model.scenario.duration_s
+    stiffness = sorted({k for k, _, _ in box_model.samples})
+    per_k = {k: [] for k in stiffness}
+    for (k, _, _), r in zip(box_model.samples, results):
+        per_k[k].append(r)
+    best, run = None, []
+    for k in stiffness + [None]:
+        ok = k is not None and all(r["contact_onsets"] == 1
+                                   and not r["predicted_health_failure"] for r in per_k[k])
+        if ok:
+            run.append(k)
+            continue
+        if run and (best is None or run[-1] / run[0] > best[1] / best[0]
+                    or (run[-1] / run[0] == best[1] / best[0] and run[0] > best[0])):
+            worst = max(2.0 * duration if r["force_settling_time_s"] is None
+                        else r["force_settling_time_s"] for kk in run for r in per_k[kk])
+            best = (run[0], run[-1], worst)
+        run = []
+    return best
+
+
+def pareto_from_evaluations(box_model, evaluated):
+    """The Pareto front of stiffness range covered against worst settling.
+
+    Over every evaluated gain set (``TuneResult.evaluated``: the optimizer's whole
+    population history, plus any others given): its covered range (the widest run
+    of adjacent box stiffnesses where every sample keeps one contact phase without
+    health failure, as the factor high / low) and the worst settling within that
+    range; the non-dominated sets (no other covers at least as wide a range with a
+    lower worst settling), widest range first. Rows: the range, its ends, the
+    worst settling, the gains.
+    """
+    rows = []
+    for gains, results in evaluated:
+        covered = _covered_range(box_model, results)
+        if covered is None:
+            continue
+        low, high, worst = covered
+        rows.append({"range_factor": high / low, "low_N_per_m": low, "high_N_per_m": high,
+                     "worst_settling_within_s": worst, "gains": dict(gains)})
+    rows.sort(key=lambda r: (-r["range_factor"], r["worst_settling_within_s"]))
+    front, best = [], math.inf
+    for row in rows:
+        if row["worst_settling_within_s"] < best:
+            front.append(row)
+            best = row["worst_settling_within_s"]
+    return front
 
 
 def pareto_front(box_model, *, damping_values, stiffness_values=None):
-    """Range against settling over D_z (K_P, P as the scenario's): one row per D.
+    """Range against settling over D_z (or B_z), the other gains as the scenario's.
 
-    For each D: the largest stiffness of the box up to which every sample
-    keeps one contact phase without health failure (the range), and the
-    worst settling over the samples within that range.
+    For each value: the largest stiffness of the box up to which every sample
+    keeps one contact phase without health failure (the range), and the worst
+    settling over the samples within that range. (A 1-D scan; the front over all
+    the gains is :func:`pareto_from_evaluations`.)
     """
     rows = []
     stiffness = sorted({k for k, _, _ in box_model.samples})
     for D in damping_values:
-        results = box_model.predict(D)
+        results = box_model.predict({"damping_z": D})
         held = stiffness[0] * 0.0
         worst = 0.0
         for k in stiffness:
@@ -275,14 +454,25 @@ def tuned_scenario(box_model, result):
     """The scenario with the tuned gains written in (gain design off)."""
     s = copy.deepcopy(box_model.scenario)
     s.gain_design = None
-    damping = list(s.controller.damping_N_s_per_m)
-    damping[2] = result.damping_z
-    s.controller.damping_N_s_per_m = damping
-    s.controller.position_gain_per_s = [float(v) for v in result.position_gain_per_s]
+    g = result.gains if isinstance(result, TuneResult) else _complete(box_model, result)
+    ctl = s.controller
+    damping = list(ctl.damping_N_s_per_m)
+    damping[2] = g["damping_z"]
+    ctl.damping_N_s_per_m = damping
+    if box_model.variant in _WITH_POSITION_GAIN:
+        ctl.position_gain_per_s = [float(v) for v in
+                                   box_model.nominal_position_gain_per_s
+                                   * g["position_gain_factor"]]
     if box_model.variant in _WITH_VELOCITY_FEEDBACK:
-        feedback = list(s.controller.velocity_feedback_linear)
-        feedback[2] = result.velocity_feedback_z
-        s.controller.velocity_feedback_linear = feedback
+        feedback = list(ctl.velocity_feedback_linear)
+        feedback[2] = g["velocity_feedback_z"]
+        ctl.velocity_feedback_linear = feedback
+    if box_model.variant in _WITH_MASS and g["mass_z"] is not None:
+        mass = list(ctl.mass_kg)
+        mass[2] = g["mass_z"]
+        ctl.mass_kg = mass
+    if g["null_space_gain_per_s"] is not None:
+        ctl.null_space.gain_per_s = g["null_space_gain_per_s"]
     return s
 
 
@@ -333,11 +523,13 @@ def replace_result(result, **changes):
 def reference_designs(box_model):
     """The scenario's own D (its gain design, if any) and the paper's continuous design.
 
-    Both with the scenario's K_P and P. Returns {label: (D_z, K_P factor, P_z)}.
+    For the admittance / impedance: their own 1-D B designs (``resolve.CompliantDesign``,
+    sampled and continuous). All with the scenario's other gains (K_P, M_z, the posture
+    gain; P = 0). Returns {label: gains mapping}.
     """
     from hybrid_systems.resolve import resolve_scenario
 
-    designs = {"scenario": (box_model.nominal_damping_z, 1.0, 0.0)}
+    designs = {"scenario": box_model.nominal_gains()}
     base = box_model.scenario
     if base.gain_design is not None:
         for domain, label in (("discrete", "1-D sampled design"),
@@ -345,7 +537,8 @@ def reference_designs(box_model):
             s = copy.deepcopy(base)
             s.gain_design.domain = domain
             r = resolve_scenario(s, box_model.scenario_dir)
-            designs[label] = (float(r.damping_per_direction["z"]), 1.0, 0.0)
+            designs[label] = _complete(box_model,
+                                       {"damping_z": float(r.damping_per_direction["z"])})
         designs.pop("scenario")
     return designs
 
@@ -354,18 +547,18 @@ def comparison_table(box_model, result):
     """Predicted box summaries of the reference designs and the tuned gains."""
     rows = {}
     for label, gains in reference_designs(box_model).items():
-        e = evaluate_design(box_model, *gains)
+        e = evaluate_design(box_model, gains)
         e.pop("results")
         rows[label] = e
-    tuned = evaluate_design(box_model, result.damping_z, result.position_gain_factor,
-                            result.velocity_feedback_z)
+    tuned = evaluate_design(box_model, result.gains)
     tuned.pop("results")
     rows["tuned"] = tuned
     return rows
 
 
 def verify(box_model, gains, out_dir, *, label, workers=1, progress=False):
-    """A Drake sweep over the box grid with ``gains`` = (D_z, K_P factor, P_z).
+    """A Drake sweep over the box grid with ``gains`` (a gains mapping, or (D_z, K_P
+    factor, P_z)).
 
     Writes the scenario with those gains and the sweep file into ``out_dir``,
     runs the sweep (``sweep.run_sweep``), and returns one row per point: the
@@ -378,13 +571,11 @@ def verify(box_model, gains, out_dir, *, label, workers=1, progress=False):
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    D, factor, P = gains
-    result = TuneResult(damping_z=D, position_gain_factor=factor, velocity_feedback_z=P,
-                        position_gain_per_s=list(box_model.nominal_position_gain_per_s * factor),
-                        predicted={}, feasible=True, evaluations=0, message="")
+    gains = gains if isinstance(gains, dict) else _as_gains(box_model, *gains)
+    gains = _complete(box_model, gains)
     name = f"tune_{label}"
     scenario_file = out_dir / f"{name}.yaml"
-    scenario_file.write_text(dump_scenario(tuned_scenario(box_model, result), name))
+    scenario_file.write_text(dump_scenario(tuned_scenario(box_model, gains), name))
     sweep_file = out_dir / f"{name}_verify.yaml"
     sweep_file.write_text(verification_sweep_text(box_model, scenario_file, name,
                                                   sweep_name=f"{name}_verify"))
@@ -393,7 +584,7 @@ def verify(box_model, gains, out_dir, *, label, workers=1, progress=False):
     run_sweep(resolved, results_dir, workers=workers, progress=progress,
               resume=(results_dir / JOURNAL).exists())
     runs = pd.read_parquet(results_dir / "runs.parquet")
-    predicted = box_predictions_for_points(box_model, resolved, result)
+    predicted = box_predictions_for_points(box_model, resolved, gains)
     rows = []
     for _, run in runs.iterrows():
         p = predicted[int(run["point"])]
