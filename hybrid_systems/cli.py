@@ -9,7 +9,7 @@
     hybrid-sim design FILE [--scenario NAME] [--json] [--out DIR]
     hybrid-sim identify [--json]
     hybrid-sim robustness FILE [--sweep NAME] [--results DIR] [--out DIR] [--json]
-    hybrid-sim tune FILE [--scenario NAME] [--stiffness LO HI] [--tvr-factor LO HI] [--verify ...]
+    hybrid-sim tune FILE [--scenario NAME] [--stiffness LO HI] [--tvr-factor LO HI] [--verify ...] [--pareto]
     hybrid-sim build-fmus [--force] [--out-dir DIR]
     hybrid-sim export-ssp FILE [--scenario NAME] [--scenario_text YAML] [--out X.ssp]
                           [--fmi-version 2|3] [--no-output-lead]
@@ -144,9 +144,10 @@ def _parser():
     p.add_argument("--out", default=None, help="folder for the maps (default: the results folder)")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
 
-    p = sub.add_parser("tune", help="robust gains: the hybrid controller's D, K_P and P that "
-                                    "keep one contact phase over an uncertainty box with the "
-                                    "least worst-case settling (docs/tune.md)")
+    p = sub.add_parser("tune", help="robust gains: the controller's D (or B and M), K_P, P "
+                                    "and posture gain that keep one contact phase over an "
+                                    "uncertainty box with the least worst-case settling "
+                                    "(docs/tune.md)")
     _add_scenario_args(p)
     p.add_argument("--stiffness", type=float, nargs=2, default=(250.0, 4000.0),
                    metavar=("LOW", "HIGH"), help="true environment stiffness range, N/m")
@@ -168,6 +169,12 @@ def _parser():
                    help="Drake sweeps over the box: none, the tuned gains, or also the "
                         "reference designs")
     p.add_argument("--workers", type=int, default=1, help="worker processes of the sweeps")
+    p.add_argument("--damping-range", type=float, nargs=2, default=None, metavar=("LOW", "HIGH"),
+                   help="search range of D_z (or B_z), N s/m (default 10 3000)")
+    p.add_argument("--pareto", action="store_true",
+                   help="print the Pareto front (stiffness range covered against worst "
+                        "settling) even when the tuned gains cover the box (it is printed "
+                        "whenever they do not)")
     p.add_argument("--out", default=None, help="folder (default: results/<scenario>_tune)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
 
@@ -472,18 +479,31 @@ def _cmd_tune(args):
                          speeds_m_per_s=tuple(args.speeds or [scenario.reference.speed_m_per_s]),
                          duration_s=args.duration, timing_margin_s=args.timing_margin)
     model = tuning.BoxModel.build(scenario, name, scenario_dir, box)
-    result = tuning.tune(model, maxiter=args.maxiter, popsize=args.popsize, seed=args.seed)
+    bounds = None
+    if args.damping_range is not None:
+        low, high = args.damping_range
+        if not 0 < low < high:
+            raise ConfigError("must be two values 0 < low < high", field="--damping-range",
+                              value=list(args.damping_range), allowed="0 < LOW < HIGH, N s/m")
+        bounds = {"damping_z": (low, high)}
+    result = tuning.tune(model, maxiter=args.maxiter, popsize=args.popsize, seed=args.seed,
+                         bounds=bounds)
     comparison = tuning.comparison_table(model, result)
     report = {"model": MODEL_NAME, "box": dataclasses.asdict(box),
+              "controller": type(model.scenario.controller).__name__,
+              "tuned_gain_names": model.gain_names,
               "tuned": {"damping_z_N_s_per_m": result.damping_z,
                         "position_gain_factor": result.position_gain_factor,
                         "position_gain_per_s": [float(v) for v in result.position_gain_per_s],
                         "velocity_feedback_z": result.velocity_feedback_z,
+                        "mass_z_kg": result.mass_z,
+                        "null_space_gain_per_s": result.null_space_gain_per_s,
                         "feasible": result.feasible, "evaluations": result.evaluations,
                         "optimizer": result.message},
               "predicted_comparison": comparison, "verification": {}}
-    designs = {"tuned": (result.damping_z, result.position_gain_factor,
-                         result.velocity_feedback_z)}
+    if args.pareto or not result.feasible:
+        report["pareto_front"] = tuning.pareto_from_evaluations(model, result.evaluated)
+    designs = {"tuned": result.gains}
     if args.verify == "all":
         designs.update({k.split(" ")[0].replace("-", "_"): v for k, v in
                         tuning.reference_designs(model).items()})
@@ -503,27 +523,56 @@ def _cmd_tune(args):
     return EXIT_OK
 
 
+def _gains_text(names, gains):
+    """One gain set as text, the kind's gains only (``tune.gain_space`` names)."""
+    formats = {"damping_z": ("D_z" if "mass_z" not in names else "B_z", "{:.4g} N s/m"),
+               "position_gain_factor": ("K_P", "{:.3g} x the scenario's"),
+               "velocity_feedback_z": ("P_z", "{:.3g}"), "mass_z": ("M_z", "{:.4g} kg"),
+               "null_space_gain_per_s": ("posture gain", "{:.3g} 1/s")}
+    return ", ".join(f"{formats[n][0]} = {formats[n][1].format(gains[n])}" for n in names)
+
+
+def _pareto_text(front, names):
+    lines = [f"Pareto front (from every gain set evaluated; stiffness range covered with one "
+             f"contact phase and no health failure, against the worst settling within it):",
+             f"  {'range':>7s} {'stiffness (N/m)':>17s} {'worst settling':>15s}  gains"]
+    for row in front:
+        gains = _gains_text(names, row["gains"])
+        lines.append(f"  {row['range_factor']:6.3g}x {row['low_N_per_m']:7.0f}-"
+                     f"{row['high_N_per_m']:<7.0f}   {row['worst_settling_within_s']:12.3f} s  "
+                     f"{gains}")
+    if not front:
+        lines.append("  (no evaluated gain set keeps one contact phase at any box stiffness)")
+    return lines
+
+
 def _tune_text(report, box):
     t = report["tuned"]
+    names = report["tuned_gain_names"]
+    tuned = {"damping_z": t["damping_z_N_s_per_m"], "mass_z": t["mass_z_kg"],
+             "position_gain_factor": t["position_gain_factor"],
+             "velocity_feedback_z": t["velocity_feedback_z"],
+             "null_space_gain_per_s": t["null_space_gain_per_s"]}
     grid = (f"{box.stiffness_samples} stiffnesses {box.stiffness_N_per_m[0]:g}-"
             f"{box.stiffness_N_per_m[1]:g} N/m x {box.time_constant_samples} T_VR factors "
             f"{box.time_constant_factor[0]:g}-{box.time_constant_factor[1]:g} x speeds "
             f"{list(box.speeds_m_per_s)}, {box.duration_s:g} s runs, contact-timing margin "
             f"+-{box.timing_margin_s * 1e3:g} ms")
     lines = [f"box grid: {grid}",
-             f"tuned gains: D_z = {t['damping_z_N_s_per_m']:.4g} N s/m, K_P = "
-             f"{t['position_gain_factor']:.3g} x the scenario's "
-             f"({t['position_gain_per_s'][0]:.4g} 1/s), P_z = {t['velocity_feedback_z']:.3g} "
-             f"({'feasible' if t['feasible'] else 'NO feasible gains found'}; "
+             f"controller: {report['controller']}; tuned gains: {_gains_text(names, tuned)}"
+             + (f" (K_P = {t['position_gain_per_s'][0]:.4g} 1/s)"
+               if "position_gain_factor" in names else "")
+             + f" ({'feasible' if t['feasible'] else 'NO feasible gains found'}; "
              f"{t['evaluations']} evaluations)",
              f"predicted by the {report['model']} (nothing fitted; out of sample), same grid:",
-             f"  {'design':28s} {'D_z':>8s} {'K_P x':>6s} {'P_z':>5s} {'bounces':>8s} "
-             f"{'health':>7s} {'unsettled':>9s} {'worst settling':>15s}"]
+             f"  {'design':28s} {'bounces':>8s} {'health':>7s} {'unsettled':>9s} "
+             f"{'worst settling':>15s}  gains"]
     for label, row in report["predicted_comparison"].items():
-        lines.append(f"  {label:28s} {row['damping_z']:8.4g} {row['position_gain_factor']:6.3g} "
-                     f"{row['velocity_feedback_z']:5.2g} {row['not_one_contact_phase']:8d} "
+        lines.append(f"  {label:28s} {row['not_one_contact_phase']:8d} "
                      f"{row['health_failures']:7d} {row['not_settled']:9d} "
-                     f"{row['worst_settling_s']:14.3f}s")
+                     f"{row['worst_settling_s']:14.3f}s  {_gains_text(names, row)}")
+    if "pareto_front" in report:
+        lines += _pareto_text(report["pareto_front"], names)
     for label, v in report["verification"].items():
         s = v["summary"]
         lines.append(f"Drake verification of {label} ({s['points']} points, {s['ran_ok']} ran ok): "

@@ -352,8 +352,12 @@ def tune(box_model, *, maxiter=12, popsize=8, seed=0, bounds=None):
         s = evaluate(x)
         return float(s["not_one_contact_phase"] + s["health_failures"])
 
-    start = np.clip(_gains_to_vector(box_model, box_model.nominal_gains()),
-                    [lo for lo, _ in limits], [hi for _, hi in limits])
+    # The scenario's gains, clipped just inside the bounds (scipy rescales x0 to
+    # [0, 1] and refuses 1 + 1e-16).
+    low, high = np.array(limits, dtype=float).T
+    inset = 1e-9 * (high - low)
+    start = np.clip(_gains_to_vector(box_model, box_model.nominal_gains()), low + inset,
+                    high - inset)
     result = differential_evolution(
         objective, limits, constraints=[NonlinearConstraint(violations, -np.inf, 0.0)],
         maxiter=maxiter, popsize=popsize, seed=seed, polish=False, tol=1e-3, x0=start,

@@ -39,7 +39,7 @@ def test_the_box_keeps_the_controllers_knowledge_and_varies_the_truth(box_model)
 
 def test_the_designed_gains_lift_off_at_4x_and_the_tuned_ones_do_not(box_model):
     designs = tuning.reference_designs(box_model)
-    one_d = tuning.evaluate_design(box_model, *designs["1-D sampled design"])
+    one_d = tuning.evaluate_design(box_model, designs["1-D sampled design"])
     assert one_d["not_one_contact_phase"] >= 1      # docs/robustness.md: lift-off at 4x
     result = tuning.tune(box_model, maxiter=3, popsize=4, seed=1)
     check = tuning.evaluate_design(box_model, result.damping_z, result.position_gain_factor,
@@ -93,10 +93,98 @@ def test_the_decoupled_law_is_tuned_with_its_extra_feedback():
     model = tuning.BoxModel.build(scenario, name, folder, box)
     assert model.variant == "decoupled"
     designs = tuning.reference_designs(model)
-    one_d = tuning.evaluate_design(model, *designs["1-D sampled design"])
+    one_d = tuning.evaluate_design(model, designs["1-D sampled design"])
     assert one_d["not_one_contact_phase"] >= 1       # its designed D lifts off at 4x too
     result = tuning.tune(model, maxiter=3, popsize=4, seed=1)
     assert result.feasible
     tuned = tuning.tuned_scenario(model, result)
     assert tuned.controller.velocity_feedback_linear[2] == pytest.approx(
         result.velocity_feedback_z)
+
+
+def _compliant_box_model(kind, **box):
+    scenario, name, folder = load_scenario(
+        REPO / "scenarios" / "assembly_guided_spring_compliance.yaml",
+        f"guided_spring_{kind}_designed")
+    settings = dict(stiffness_N_per_m=(250.0, 4000.0), stiffness_samples=3,
+                    time_constant_factor=(0.5, 2.0), time_constant_samples=2, duration_s=3.0)
+    settings.update(box)
+    return tuning.BoxModel.build(scenario, name, folder, tuning.TuneBox(**settings))
+
+
+@pytest.mark.parametrize("kind, names", [
+    ("admittance", ["damping_z", "position_gain_factor", "mass_z"]),
+    ("impedance", ["damping_z", "mass_z"])])
+def test_the_compliant_laws_are_tuned_in_b_and_m(kind, names):
+    model = _compliant_box_model(kind)
+    assert model.variant == kind and model.gain_names == names
+    designs = tuning.reference_designs(model)
+    # Their 1-D B design is the resolved one; it lifts off at 4x (as the hybrid laws').
+    one_d = tuning.evaluate_design(model, designs["1-D sampled design"])
+    assert one_d["not_one_contact_phase"] >= 1
+    result = tuning.tune(model, maxiter=3, popsize=4, seed=1)
+    check = tuning.evaluate_design(model, result.gains)
+    assert check["worst_settling_s"] == pytest.approx(result.predicted["worst_settling_s"])
+    assert result.feasible == (check["not_one_contact_phase"] + check["health_failures"] == 0)
+    tuned = tuning.tuned_scenario(model, result)
+    assert tuned.controller.damping_N_s_per_m[2] == pytest.approx(result.damping_z)
+    assert tuned.controller.mass_kg[2] == pytest.approx(result.mass_z)
+    assert tuned.gain_design is None
+
+
+def test_the_posture_gain_is_tuned_where_the_scenario_has_one():
+    scenario, name, folder = load_scenario(
+        REPO / "scenarios" / "fig5_designed.yaml",
+        scenario_text="{controller: {null_space: !PostureNullSpace {gain_per_s: 1.0}}}")
+    box = tuning.TuneBox(stiffness_samples=2, time_constant_samples=2, duration_s=2.0)
+    model = tuning.BoxModel.build(scenario, name, folder, box)
+    assert model.gain_names[-1] == "null_space_gain_per_s"
+    assert model.nominal_null_space_gain_per_s == 1.0
+    tuned = tuning.tuned_scenario(model, dict(model.nominal_gains(), null_space_gain_per_s=0.3))
+    assert tuned.controller.null_space.gain_per_s == pytest.approx(0.3)
+    # The gain reaches the model: a different posture gain, a different prediction.
+    a = tuning.evaluate_design(model, model.nominal_gains())["results"]
+    b = tuning.evaluate_design(model, dict(model.nominal_gains(),
+                                           null_space_gain_per_s=4.0))["results"]
+    assert any(x["controlled_peak_force_N"] != y["controlled_peak_force_N"]
+               for x, y in zip(a, b))
+
+
+def test_the_pareto_front_is_non_dominated_and_ranges_are_the_models():
+    model = _compliant_box_model("admittance")
+    evaluated = [(model.nominal_gains() | {"damping_z": D}, model.predict({"damping_z": D}))
+                 for D in (15.0, 60.0, 165.0, 600.0, 2000.0)]
+    front = tuning.pareto_from_evaluations(model, evaluated)
+    assert front
+    for a, b in zip(front, front[1:]):
+        assert a["range_factor"] > b["range_factor"]
+        assert a["worst_settling_within_s"] > b["worst_settling_within_s"]
+    # Each row's range is what the model says at its gains: one contact phase and no
+    # health failure at every sample of every stiffness in it.
+    for row in front:
+        results = model.predict(row["gains"])
+        inside = [r for (k, _, _), r in zip(model.samples, results)
+                  if row["low_N_per_m"] <= k <= row["high_N_per_m"]]
+        assert all(r["contact_onsets"] == 1 and not r["predicted_health_failure"]
+                   for r in inside)
+
+
+def test_the_command_prints_the_pareto_front_when_no_gain_covers_the_box(tmp_path, capsys):
+    """A box no gain set of the search can cover (D_z searched only in 4-6 N s/m, the
+    Fig. 4 regime that rings and lifts off at the stiff end, as the model predicts):
+    the command says so and prints the front with its verdict."""
+    import json
+
+    from hybrid_systems.cli import main
+
+    code = main(["tune", str(REPO / "scenarios" / "fig5_designed.yaml"), "--stiffness-samples",
+                 "3", "--tvr-samples", "2", "--damping-range", "4", "6", "--maxiter", "1",
+                 "--popsize", "3", "--verify", "none", "--duration", "2.0",
+                 "--out", str(tmp_path)])
+    assert code == 0
+    text = capsys.readouterr().out
+    report = json.loads((tmp_path / "tune.json").read_text())
+    assert not report["tuned"]["feasible"]
+    assert "NO feasible gains found" in text and "Pareto front" in text
+    assert report["pareto_front"]
+    assert all(row["range_factor"] < 16.0 for row in report["pareto_front"])
