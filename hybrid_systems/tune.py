@@ -223,7 +223,10 @@ class BoxModel:
         shifted = [dataclasses.replace(p, gap_m=p.gap_m + sign * margin * speed)
                    for p, (_, _, speed) in zip(points, self.samples) for sign in (-1.0, 1.0)
                    if margin > 0]
-        results = reduced_model.predict(points + shifted)
+        with np.errstate(over="ignore", invalid="ignore"):
+            # Gains that make the loop diverge overflow; the model marks them as
+            # predicted health failures (which is what the constraint needs).
+            results = reduced_model.predict(points + shifted)
         if not shifted:
             return results
         # Per sample the worst of its three contact instants: a bounce or a

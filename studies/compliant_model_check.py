@@ -3,7 +3,7 @@
 Reads a finished sweep of scenarios/sweeps/compliant_model_check.yaml and the model's
 predictions written BEFORE the Drake runs
 (docs/figures/reduced_model_compliant/<sweep>_predicted_before_drake.csv; they are
-recomputed here and must equal the stored ones), and prints per point Drake / model:
+recomputed here and compared with the stored ones; ``--predict-only`` writes them), and prints per point Drake / model:
 contact phases, rebound, controlled and impact peak, settling; then the agreement.
 
     hybrid-sim sweep scenarios/sweeps/compliant_model_check.yaml --sweep compliant_admittance \\
@@ -18,7 +18,9 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-SWEEPS = ROOT / "scenarios" / "sweeps" / "compliant_model_check.yaml"
+SWEEPS = {"compliant_admittance": ROOT / "scenarios" / "sweeps" / "compliant_model_check.yaml",
+          "compliant_impedance": ROOT / "scenarios" / "sweeps" / "compliant_model_check.yaml",
+          "null_space_posture": ROOT / "scenarios" / "sweeps" / "null_space_model_check.yaml"}
 STORED = ROOT / "docs" / "figures" / "reduced_model_compliant"
 
 
@@ -32,13 +34,13 @@ def predictions(sweep):
     from hybrid_systems.resolve import resolve_scenario
     from hybrid_systems.sweep import load_sweep, resolve_sweep
 
-    resolved = resolve_sweep(load_sweep(SWEEPS, sweep))
+    resolved = resolve_sweep(load_sweep(SWEEPS[sweep], sweep))
     points = [rm.point_from_resolved(resolve_scenario(
         yaml_load_typed(schema=Scenario, data=p.resolved_text,
                         child_name=resolved.scenario_name), resolved.scenario_dir,
         validate=False)) for p in resolved.points]
     rows = [dict(point=p.index, stiffness_N_per_m=q.stiffness_N_per_m,
-                 T_VR_s=float(q.time_constants_s[0]),
+                 T_VR_s=float(q.time_constants_s[0]), null_space_gain_per_s=q.null_space_gain_per_s,
                  **{f"predicted_{c}": x[c] for c in rm.PREDICTED_COLUMNS})
             for p, q, x in zip(resolved.points, points, rm.predict(points))]
     return pd.DataFrame(rows)
@@ -74,10 +76,18 @@ def main(argv=None):
     import pandas as pd
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("sweep", choices=["compliant_admittance", "compliant_impedance"])
-    parser.add_argument("--results", required=True, help="the sweep's results folder")
+    parser.add_argument("sweep", choices=["compliant_admittance", "compliant_impedance",
+                                          "null_space_posture"])
+    parser.add_argument("--results", help="the sweep's results folder")
+    parser.add_argument("--predict-only", action="store_true",
+                        help="write the predictions (before the Drake runs) and stop")
     args = parser.parse_args(argv)
     predicted = predictions(args.sweep)
+    if args.predict_only:
+        STORED.mkdir(parents=True, exist_ok=True)
+        predicted.to_csv(STORED / f"{args.sweep}_predicted_before_drake.csv", index=False)
+        print(predicted.to_string())
+        return
     stored = pd.read_csv(STORED / f"{args.sweep}_predicted_before_drake.csv")
     same = np.allclose(stored.select_dtypes("number").to_numpy(dtype=float),
                        predicted[stored.columns].select_dtypes("number").to_numpy(dtype=float),
@@ -85,7 +95,7 @@ def main(argv=None):
     print(f"predictions equal the ones stored before the Drake runs: {same}")
     runs = pd.read_parquet(Path(args.results) / "runs.parquet")
     table, summary = compare(runs, predicted)
-    columns = ["point", "stiffness_N_per_m", "T_VR_s", "status", "contact_onsets",
+    columns = ["point", "stiffness_N_per_m", "T_VR_s", "null_space_gain_per_s", "status", "contact_onsets",
                "predicted_contact_onsets", "force_rebound_fraction",
                "predicted_force_rebound_fraction", "controlled_peak_force_N",
                "predicted_controlled_peak_force_N", "peak_contact_force_N",
