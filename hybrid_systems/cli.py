@@ -9,7 +9,8 @@
     hybrid-sim design FILE [--scenario NAME] [--json] [--out DIR]
     hybrid-sim identify [--json]
     hybrid-sim robustness FILE [--sweep NAME] [--results DIR] [--out DIR] [--json]
-    hybrid-sim tune FILE [--scenario NAME] [--stiffness LO HI] [--tvr-factor LO HI] [--verify ...] [--pareto]
+    hybrid-sim tune FILE [--scenario NAME] [--stiffness LO HI] [--tvr-factor LO HI] [--verify ...]
+                    [--damping-range LO HI] [--pareto]
     hybrid-sim build-fmus [--force] [--out-dir DIR]
     hybrid-sim export-ssp FILE [--scenario NAME] [--scenario_text YAML] [--out X.ssp]
                           [--fmi-version 2|3] [--no-output-lead]
@@ -533,8 +534,8 @@ def _gains_text(names, gains):
 
 
 def _pareto_text(front, names):
-    lines = [f"Pareto front (from every gain set evaluated; stiffness range covered with one "
-             f"contact phase and no health failure, against the worst settling within it):",
+    lines = ["Pareto front (from every gain set evaluated; stiffness range covered with one "
+             "contact phase and no health failure, against the worst settling within it):",
              f"  {'range':>7s} {'stiffness (N/m)':>17s} {'worst settling':>15s}  gains"]
     for row in front:
         gains = _gains_text(names, row["gains"])

@@ -3,7 +3,8 @@
 Reads a finished sweep of scenarios/sweeps/compliant_model_check.yaml and the model's
 predictions written BEFORE the Drake runs
 (docs/figures/reduced_model_compliant/<sweep>_predicted_before_drake.csv; they are
-recomputed here and compared with the stored ones; ``--predict-only`` writes them), and prints per point Drake / model:
+recomputed here and compared with the stored ones; ``--predict-only`` writes them), and
+prints per point Drake / model:
 contact phases, rebound, controlled and impact peak, settling; then the agreement.
 
     hybrid-sim sweep scenarios/sweeps/compliant_model_check.yaml --sweep compliant_admittance \\
@@ -40,7 +41,8 @@ def predictions(sweep):
                         child_name=resolved.scenario_name), resolved.scenario_dir,
         validate=False)) for p in resolved.points]
     rows = [dict(point=p.index, stiffness_N_per_m=q.stiffness_N_per_m,
-                 T_VR_s=float(q.time_constants_s[0]), null_space_gain_per_s=q.null_space_gain_per_s,
+                 T_VR_s=float(q.time_constants_s[0]),
+                 null_space_gain_per_s=q.null_space_gain_per_s,
                  **{f"predicted_{c}": x[c] for c in rm.PREDICTED_COLUMNS})
             for p, q, x in zip(resolved.points, points, rm.predict(points))]
     return pd.DataFrame(rows)
@@ -95,7 +97,8 @@ def main(argv=None):
     print(f"predictions equal the ones stored before the Drake runs: {same}")
     runs = pd.read_parquet(Path(args.results) / "runs.parquet")
     table, summary = compare(runs, predicted)
-    columns = ["point", "stiffness_N_per_m", "T_VR_s", "null_space_gain_per_s", "status", "contact_onsets",
+    columns = ["point", "stiffness_N_per_m", "T_VR_s", "null_space_gain_per_s", "status",
+               "contact_onsets",
                "predicted_contact_onsets", "force_rebound_fraction",
                "predicted_force_rebound_fraction", "controlled_peak_force_N",
                "predicted_controlled_peak_force_N", "peak_contact_force_N",

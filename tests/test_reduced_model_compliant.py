@@ -21,8 +21,9 @@ COMPLIANT = REPO / "scenarios" / "assembly_guided_spring_compliance.yaml"
 #: feed-forward and (admittance) a position row, so every block of the law is used.
 _OVERRIDES = {
     "admittance": "{controller: !AdmittanceController {period_s: 0.04, mass_kg: [1.0, 2.0, 1.5], "
-                  "damping_N_s_per_m: [60.0, 90.0, 165.2], stiffness_N_per_m: [500.0, 300.0, 200.0],"
-                  " force_deadband_N: 0.3, feedforward_reference_velocity: true, "
+                  "damping_N_s_per_m: [60.0, 90.0, 165.2], "
+                  "stiffness_N_per_m: [500.0, 300.0, 200.0], "
+                  "force_deadband_N: 0.3, feedforward_reference_velocity: true, "
                   "selected_axes: [rx, ry, x, y, z], "
                   "null_space: !PostureNullSpace {gain_per_s: 0.7}}}",
     "impedance": "{controller: !ImpedanceController {period_s: 0.04, mass_kg: [4.95, 3.0, 4.95], "

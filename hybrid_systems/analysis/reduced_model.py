@@ -304,27 +304,8 @@ def point_from_resolved(resolved, *, gains=None) -> ReducedPoint:
     if isinstance(ctl.null_space, cfg.PostureNullSpace):
         rest = ctl.null_space.q_rest_rad if ctl.null_space.q_rest_rad is not None else q0
         null_gain, q_rest = float(ctl.null_space.gain_per_s), np.asarray(rest, dtype=float)
-    gains = dict(gains or {})
-    if "damping_z" in gains:
-        damping[_Z] = float(gains.pop("damping_z"))
-    if "velocity_feedback_z" in gains:
-        feedback[_Z] = float(gains.pop("velocity_feedback_z"))
-    if "position_gain_per_s" in gains:
-        position_gain = np.asarray(gains.pop("position_gain_per_s"), dtype=float)
-    if "mass_z" in gains:
-        if "mass" not in compliant:
-            _unsupported("gains.mass_z", type(ctl).__name__,
-                         ["AdmittanceController", "ImpedanceController"])
-        compliant["mass"][_Z] = float(gains.pop("mass_z"))
-    if "null_space_gain_per_s" in gains:
-        if not isinstance(ctl.null_space, cfg.PostureNullSpace):
-            _unsupported("gains.null_space_gain_per_s", type(ctl.null_space).__name__,
-                         ["PostureNullSpace"])
-        null_gain = float(gains.pop("null_space_gain_per_s"))
-    if gains:
-        raise ConfigError("unknown gain", field="gains", value=sorted(gains),
-                          allowed=["damping_z", "position_gain_per_s", "velocity_feedback_z",
-                                   "mass_z", "null_space_gain_per_s"])
+    position_gain, null_gain = _replace_gains(ctl, gains, damping, feedback, position_gain,
+                                              compliant, null_gain)
     deadband = laws.deadband_per_direction(cfg.DIRECTION_NAMES, ctl.force_deadband_N,
                                            ctl.torque_deadband_N_m)
     release = sw.release_threshold_N if sw.release_threshold_N is not None else sw.threshold_N
@@ -367,6 +348,33 @@ def point_from_resolved(resolved, *, gains=None) -> ReducedPoint:
         gap_m=float(X_h.translation()[2] - surface),
         approach_dq=as_array(0) - q_h, approach_v=as_array(1), approach_u=as_array(2),
         handover_pose_offset=offset)
+
+
+def _replace_gains(ctl, gains, damping, feedback, position_gain, compliant, null_gain):
+    """``point_from_resolved``'s gain replacements: D_z / B_z and P_z in place (in
+    ``damping``, ``feedback``), M_z in ``compliant``; returns (K_P, posture gain)."""
+    gains = dict(gains or {})
+    if "damping_z" in gains:
+        damping[_Z] = float(gains.pop("damping_z"))
+    if "velocity_feedback_z" in gains:
+        feedback[_Z] = float(gains.pop("velocity_feedback_z"))
+    if "position_gain_per_s" in gains:
+        position_gain = np.asarray(gains.pop("position_gain_per_s"), dtype=float)
+    if "mass_z" in gains:
+        if "mass" not in compliant:
+            _unsupported("gains.mass_z", type(ctl).__name__,
+                         ["AdmittanceController", "ImpedanceController"])
+        compliant["mass"][_Z] = float(gains.pop("mass_z"))
+    if "null_space_gain_per_s" in gains:
+        if not isinstance(ctl.null_space, cfg.PostureNullSpace):
+            _unsupported("gains.null_space_gain_per_s", type(ctl.null_space).__name__,
+                         ["PostureNullSpace"])
+        null_gain = float(gains.pop("null_space_gain_per_s"))
+    if gains:
+        raise ConfigError("unknown gain", field="gains", value=sorted(gains),
+                          allowed=["damping_z", "position_gain_per_s", "velocity_feedback_z",
+                                   "mass_z", "null_space_gain_per_s"])
+    return position_gain, null_gain
 
 
 def _compliant_fields(ctl, resolved):
