@@ -40,6 +40,13 @@ def sweep_text(box_model, scenario_file, name):
             f"  - path: environment.stiffness_N_per_m\n    values: {ks}\n")
 
 
+def _first(value):
+    """The first joint's T_VR of a point (the table stores the vector as text)."""
+    if isinstance(value, str):
+        value = json.loads(value)
+    return float(value[0])
+
+
 def check(box_model, gains, out_dir, label, workers):
     """Drake and model over the box for one gain set: rows (K_e, factor, phases, settling)."""
     import pandas as pd
@@ -63,7 +70,7 @@ def check(box_model, gains, out_dir, label, workers):
     for _, run in runs.iterrows():
         p = predicted[int(run["point"])]
         rows.append({"stiffness_N_per_m": float(run["environment.stiffness_N_per_m"]),
-                     "T_VR_joint1_s": float(run["velocity_loop.time_constants_s"][0]),
+                     "T_VR_joint1_s": _first(run["velocity_loop.time_constants_s"]),
                      "status": run["status"], "drake_phases": int(run["contact_onsets"]),
                      "model_phases": int(p["contact_onsets"]),
                      "drake_settling_s": run["force_settling_time_s"],

@@ -21,7 +21,11 @@ The model holds, per point:
   pure-NumPy law the LeafSystem calls (``laws.modified_velocity_command`` or
   ``laws.classical_velocity_command``): with J frozen the law is linear in
   its inputs for a fixed selection, so its matrices are read off by calling
-  it on unit inputs (:func:`law_matrices`; exact by linearity, tested);
+  it on unit inputs (:func:`law_matrices`; exact by linearity, tested); the
+  same for the decoupled, admittance and impedance laws, and the admittance's
+  virtual state (e, w) stepped at every sample by
+  ``compliance_laws.admittance_update`` itself, batched over the points
+  (:func:`admittance_state_update`);
 - the deadband (``laws.apply_deadband``) and the contact switch with its
   hysteresis and return to position control (``laws.contact_switch_transition``,
   the real function, called wherever the state can change);
