@@ -524,6 +524,11 @@ def _cmd_tune(args):
     return EXIT_OK
 
 
+_INFEASIBLE = ("NO feasible gains found: no gain set in the search range keeps one contact "
+               "phase without health failure at every sample; shown, the one with the "
+               "fewest violations; the trade-off is the Pareto front below")
+
+
 def _gains_text(names, gains):
     """One gain set as text, the kind's gains only (``tune.gain_space`` names)."""
     formats = {"damping_z": ("D_z" if "mass_z" not in names else "B_z", "{:.4g} N s/m"),
@@ -563,7 +568,7 @@ def _tune_text(report, box):
              f"controller: {report['controller']}; tuned gains: {_gains_text(names, tuned)}"
              + (f" (K_P = {t['position_gain_per_s'][0]:.4g} 1/s)"
                if "position_gain_factor" in names else "")
-             + f" ({'feasible' if t['feasible'] else 'NO feasible gains found'}; "
+             + f" ({'feasible' if t['feasible'] else _INFEASIBLE}; "
              f"{t['evaluations']} evaluations)",
              f"predicted by the {report['model']} (nothing fitted; out of sample), same grid:",
              f"  {'design':28s} {'bounces':>8s} {'health':>7s} {'unsettled':>9s} "
