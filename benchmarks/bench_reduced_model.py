@@ -2,16 +2,18 @@
 
 Run::
 
-    PYTHONPATH=$PWD nice python3 benchmarks/bench_reduced_model.py [--drake-points 3]
+    PYTHONPATH=$PWD nice python3 benchmarks/bench_reduced_model.py [--drake-points 3] \
+        [--sweep-file scenarios/sweeps/compliant_model_check.yaml --sweep compliant_admittance]
 
 Drake: ``--drake-points`` points of ``robustness_discrete`` (3 s runs), each
 through ``runner.run_scenario`` (build, simulate, metrics, files), wall time
 per point. The reduced model: the whole 63-point sweep, (a) building the
 points (resolution, Jacobians, the cached free approach) and (b) simulating
 and scoring them in one vectorized batch, and (c) the same for a batch of
-504 points (the sweep 8 times over). Prints the per-point times and the
-ratios Drake / model for (b) and for (a) + (b). Writes
-benchmarks/results/bench_reduced_model.json. Not part of the test run.
+8 x as many points (the sweep 8 times over; 504 for the default). Prints the
+per-point times and the ratios Drake / model for (b) and for (a) + (b). Writes
+benchmarks/results/bench_reduced_model.json (another sweep than the default:
+bench_reduced_model_<sweep>.json). Not part of the test run.
 """
 
 import argparse
@@ -26,14 +28,13 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 
-def _scenarios():
+def _scenarios(sweep_file, sweep):
     from pydrake.common.yaml import yaml_load_typed
 
     from hybrid_systems.config import Scenario
     from hybrid_systems.sweep import load_sweep, resolve_sweep
 
-    resolved = resolve_sweep(load_sweep(ROOT / "scenarios/sweeps/robustness.yaml",
-                                        "robustness_discrete"))
+    resolved = resolve_sweep(load_sweep(sweep_file, sweep))
     return resolved, [yaml_load_typed(schema=Scenario, data=p.resolved_text,
                                       child_name=resolved.scenario_name)
                       for p in resolved.points]
@@ -42,13 +43,15 @@ def _scenarios():
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--drake-points", type=int, default=3)
+    parser.add_argument("--sweep-file", default=str(ROOT / "scenarios/sweeps/robustness.yaml"))
+    parser.add_argument("--sweep", default="robustness_discrete")
     args = parser.parse_args(argv)
 
     from hybrid_systems.analysis import reduced_model
     from hybrid_systems.resolve import resolve_scenario
     from hybrid_systems.runner import run_scenario
 
-    resolved_sweep, scenarios = _scenarios()
+    resolved_sweep, scenarios = _scenarios(args.sweep_file, args.sweep)
     picks = [int(i * (len(scenarios) - 1) / max(args.drake_points - 1, 1))
              for i in range(args.drake_points)]
     drake = []
@@ -75,19 +78,22 @@ def main(argv=None):
     reduced_model.predict(points * 8)
     simulate_504 = time.perf_counter() - start
     figures = {
-        "drake_points": picks, "drake_wall_s_per_point": drake_per_point,
+        "sweep": args.sweep, "drake_points": picks, "drake_wall_s_per_point": drake_per_point,
         "model_points": n, "model_build_s_per_point": build / n,
         "model_simulate_s_per_point": simulate / n,
         "ratio_simulate": drake_per_point / (simulate / n),
         "ratio_build_and_simulate": drake_per_point / ((build + simulate) / n),
-        "model_simulate_s_per_point_batch_504": simulate_504 / (8 * n),
-        "ratio_simulate_batch_504": drake_per_point / (simulate_504 / (8 * n)),
+        "large_batch_points": 8 * n,
+        "model_simulate_s_per_point_large_batch": simulate_504 / (8 * n),
+        "ratio_simulate_large_batch": drake_per_point / (simulate_504 / (8 * n)),
     }
     for key, value in figures.items():
         print(f"{key}: {value:.4g}" if isinstance(value, float) else f"{key}: {value}")
     out = ROOT / "benchmarks" / "results"
     out.mkdir(parents=True, exist_ok=True)
-    (out / "bench_reduced_model.json").write_text(json.dumps(figures, indent=2) + "\n")
+    name = ("bench_reduced_model.json" if args.sweep == "robustness_discrete"
+            else f"bench_reduced_model_{args.sweep}.json")
+    (out / name).write_text(json.dumps(figures, indent=2) + "\n")
 
 
 if __name__ == "__main__":
