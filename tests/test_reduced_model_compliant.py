@@ -194,3 +194,35 @@ def test_it_predicts_the_shipped_compliant_runs_of_drake(tmp_path, name):
         assert predicted["contact_onsets"] == run["contact_onsets"] == 1
         assert predicted["controlled_peak_force_N"] == pytest.approx(
             run["controlled_peak_force_N"], rel=0.10)
+
+
+@pytest.mark.parametrize("unequal", [False, True])
+def test_the_null_space_input_leaks_into_the_task_space_only_through_unequal_lags(unequal):
+    """The model's path of zeta: its column block of the law matrix, then the joint lags
+    over one sample. Equal T_VR: the tool does not move (J (I - J^+ J) = 0 and every joint
+    lags alike); unequal: the lags reshape the null-space command and the tool moves."""
+    from hybrid_systems.resolve import resolve_scenario
+    from hybrid_systems.scenario import load_scenario
+    from hybrid_systems.schema.common import UNEQUAL_T_VR_SPREAD_S
+
+    text = "{controller: {null_space: !PostureNullSpace {gain_per_s: 1.0}}"
+    if unequal:
+        text += (", velocity_loop: !IdealVelocityLoop {time_constants_s: "
+                 f"{list(UNEQUAL_T_VR_SPREAD_S)}}}, gain_design: {{damping_ratio: [1.0], "
+                 "domain: discrete, time_constants_estimate_s: [0.03, 0.03, 0.03, 0.03, "
+                 "0.03, 0.03, 0.03]}")
+    scenario, _, folder = load_scenario(REPO / "scenarios" / "fig5_designed.yaml",
+                                        scenario_text=text + "}")
+    p = rm.point_from_resolved(resolve_scenario(scenario, folder))
+    G = rm.law_matrices(p, np.zeros(6))
+    zeta = np.random.default_rng(11).standard_normal(7) * 0.1
+    u = G[:, 18 + 7:18 + 14] @ zeta                 # the command of zeta alone (its block)
+    assert np.linalg.norm(u) > 0.05
+    ns = int(round(p.period_s / p.plant_step_s))
+    cv, cp, cu, sv, sp, su = (c[0] for c in rm._arm_interval_matrices([p], ns))
+    dq = sp[-1] * u + su[-1] * u                    # held from the previous sample on
+    tool = p.jacobian @ dq
+    if unequal:
+        assert np.linalg.norm(tool) > 1e-2 * np.linalg.norm(dq)
+    else:
+        assert np.linalg.norm(tool) < 1e-12 * max(np.linalg.norm(dq), 1.0)
