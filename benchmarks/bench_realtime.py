@@ -34,9 +34,14 @@ Diagnostic cases (C++ physics, to explain the gap to the floor):
   means the gap is the Python systems, not a costlier trajectory.
 - ``floor_python_noops``: the floor plus as many do-nothing Python
   LeafSystems (no ports, no events) as the native diagram has Python
-  systems. pydrake calls into every Python LeafSystem once per simulator
-  step (``DoGetWitnessFunctions``, with a GIL acquisition), so this is the
-  fixed per-step price of having those systems at all.
+  LeafSystems (3; before 2026-12-18 part 2: 4, its Python systems with the
+  reference, a Diagram of C++ parts), decorated like the project's systems
+  (``per_step_dispatch.no_python_witness_functions``): the fixed per-step
+  price of having those systems at all.
+- ``floor_python_noops_uncached``: the same without the decorator. pydrake
+  asks every Python LeafSystem for its witness functions after every plant
+  step, and without the decorator each ask is a failed Python attribute
+  lookup (``hybrid_systems/per_step_dispatch.py``): what the decorator saves.
 
 Realtime rate = simulated time / wall time of ``Simulator.AdvanceTo(duration)``
 (a new Simulator per repetition, configured by the scenario's
@@ -82,6 +87,7 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, Tr
 from pydrake.trajectories import PiecewisePolynomial  # noqa: E402
 
 from hybrid_systems.scenario import load_scenario  # noqa: E402
+from hybrid_systems.per_step_dispatch import no_python_witness_functions  # noqa: E402
 from hybrid_systems.station import MakeHybridStation  # noqa: E402
 
 __all__ = [
@@ -109,7 +115,7 @@ FMU_SCENARIO = ROOT / "scenarios" / "fig5_designed_fmu.yaml"
 FLOOR_TCP_VELOCITY_W = np.array([0.0, 0.0, 0.0, 0.0, 0.0, -0.005])
 #: Case names in the order of one round (the first three are the headline).
 CASES = ("floor", "native", "fmu", "native_no_loggers", "fmu_no_loggers", "floor_replay",
-         "floor_python_noops", "fmu_communication_2ms")
+         "floor_python_noops", "floor_python_noops_uncached", "fmu_communication_2ms")
 
 
 def _communication_step(seconds):
@@ -261,7 +267,25 @@ def build_floor_replay(*, duration_s=None):
     return case
 
 
-class _NoOpPythonSystem(LeafSystem):
+class _UncachedNoOpPythonSystem(LeafSystem):
+    """
+    .. pydrake_system::
+
+        name: _UncachedNoOpPythonSystem
+        input_ports: []
+        output_ports: []
+
+    A Python LeafSystem that declares nothing: what remains is pydrake's
+    per-step call into every Python system, here with the failed attribute
+    lookup of ``DoGetWitnessFunctions`` (``floor_python_noops_uncached``).
+    """
+
+    def __init__(self):
+        LeafSystem.__init__(self)
+
+
+@no_python_witness_functions
+class _NoOpPythonSystem(_UncachedNoOpPythonSystem):
     """
     .. pydrake_system::
 
@@ -269,21 +293,18 @@ class _NoOpPythonSystem(LeafSystem):
         input_ports: []
         output_ports: []
 
-    A Python LeafSystem that declares nothing: what remains is pydrake's
-    per-step call into every Python system (the benchmark's
-    ``floor_python_noops`` case).
+    The same, decorated like the project's systems (``floor_python_noops``).
     """
 
-    def __init__(self):
-        LeafSystem.__init__(self)
 
-
-def build_floor_python_noops(count, *, duration_s=None):
-    """The ``floor_python_noops`` Case: the floor plus ``count`` do-nothing Python systems."""
+def build_floor_python_noops(count, *, duration_s=None, cached=True):
+    """The ``floor_python_noops`` Case (``cached=False``:
+    ``floor_python_noops_uncached``): the floor plus ``count`` do-nothing Python systems."""
+    name = "floor_python_noops" if cached else "floor_python_noops_uncached"
+    system = _NoOpPythonSystem if cached else _UncachedNoOpPythonSystem
     case = _open_loop_with_source(
         lambda station: ConstantVectorSource(floor_joint_velocity(station)[0]),
-        "floor_python_noops", duration_s=duration_s,
-        extra_systems=[_NoOpPythonSystem() for _ in range(count)])
+        name, duration_s=duration_s, extra_systems=[system() for _ in range(count)])
     case.extra["python_noop_systems"] = count
     return case
 
@@ -309,7 +330,9 @@ def build_cases(names=CASES, *, duration_s=None):
         "floor": lambda: build_floor(duration_s=duration_s),
         "floor_replay": lambda: build_floor_replay(duration_s=duration_s),
         "floor_python_noops": lambda: build_floor_python_noops(
-            len(built["native"].python_systems), duration_s=duration_s),
+            len(python_leaf_systems(built["native"].diagram)), duration_s=duration_s),
+        "floor_python_noops_uncached": lambda: build_floor_python_noops(
+            len(python_leaf_systems(built["native"].diagram)), duration_s=duration_s, cached=False),
         "native": lambda: build_scenario_case("native", NATIVE_SCENARIO, duration_s=duration_s),
         "fmu": lambda: build_scenario_case("fmu", FMU_SCENARIO, duration_s=duration_s),
         "native_no_loggers": lambda: build_scenario_case(
@@ -324,10 +347,10 @@ def build_cases(names=CASES, *, duration_s=None):
     if unknown:
         raise BenchmarkError(f"unknown cases {unknown}; known: {list(builders)}")
     names = list(names)
-    if "floor_python_noops" in names and (
-            "native" not in names or names.index("native") > names.index("floor_python_noops")):
-        raise BenchmarkError("floor_python_noops takes its system count from the native case: "
-                             f"list 'native' before it; got {names}")
+    for noops in ("floor_python_noops", "floor_python_noops_uncached"):
+        if noops in names and ("native" not in names or names.index("native") > names.index(noops)):
+            raise BenchmarkError(f"{noops} takes its system count from the native case: "
+                                 f"list 'native' before it; got {names}")
     built = {}
     for name in names:
         built[name] = builders[name]()

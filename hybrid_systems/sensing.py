@@ -11,6 +11,7 @@ from pydrake.systems.framework import LeafSystem
 
 from hybrid_systems.config import FtSensorConfig
 from hybrid_systems.errors import ConfigError, DimensionError
+from hybrid_systems.per_step_dispatch import no_python_witness_functions
 
 __all__ = ["WristForceTorqueSensor", "AddWristForceTorqueSensor", "noise_sample"]
 
@@ -27,6 +28,7 @@ def noise_sample(seed, index, std6):
     return rng.standard_normal(6) * std6
 
 
+@no_python_witness_functions
 class WristForceTorqueSensor(LeafSystem):
     """
     .. pydrake_system::

@@ -67,6 +67,7 @@ from hybrid_systems.config import DIRECTION_NAMES
 from hybrid_systems.control import laws
 from hybrid_systems.errors import ConfigError, DimensionError
 from hybrid_systems.config import AssemblyTask
+from hybrid_systems.per_step_dispatch import no_python_witness_functions
 
 __all__ = [
     "APPROACH",
@@ -277,6 +278,7 @@ def assembly_reference(state, time_s, *, start_W, entrance_W, config, compliant_
     return p, v, selection, wrench
 
 
+@no_python_witness_functions
 class AssemblyTaskLatch(LeafSystem):
     """
     .. pydrake_system::

@@ -12,6 +12,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, Value
 from hybrid_systems.config import DIRECTION_NAMES, CartesianApproach, ContactSwitchConfig
 from hybrid_systems.control import laws
 from hybrid_systems.errors import ConfigError, DimensionError
+from hybrid_systems.per_step_dispatch import no_python_witness_functions
 from pydrake.systems.primitives import (
     ConstantVectorSource, Demultiplexer, Multiplexer, TrajectorySource,
 )
@@ -39,6 +40,7 @@ def _check_positive(value, field, *, allow_zero=False, allow_none=False):
                           allowed=">= 0" if allow_zero else "> 0")
 
 
+@no_python_witness_functions
 class ContactSwitch(LeafSystem):
     """
     .. pydrake_system::

@@ -37,6 +37,7 @@ from hybrid_systems.control.switch_reference import (
     CartesianApproachReference, ContactSwitch, _check_positive,
 )
 from hybrid_systems.errors import ConfigError, DimensionError
+from hybrid_systems.per_step_dispatch import no_python_witness_functions
 
 __all__ = [
     "HybridForceMotionController",
@@ -83,6 +84,7 @@ def _spatial_values(angular, linear, rows, field_angular, field_linear, *, stric
     return full[rows]
 
 
+@no_python_witness_functions
 class TaskVelocityControllerBase(LeafSystem):
     """Plumbing of the controllers at the velocity interface (not a system by itself).
 

@@ -39,6 +39,7 @@ from hybrid_systems.environments.fmi_description import FmuStateError
 from hybrid_systems.environments.fmi_instance import _FMI_WARNING, FmuInstance
 from hybrid_systems.errors import ConfigError, DimensionError
 from hybrid_systems.paths import resolve_fmu_path
+from hybrid_systems.per_step_dispatch import no_python_witness_functions
 
 __all__ = [
     "FmuEnvironment",
@@ -88,6 +89,7 @@ class TcpPointKinematics:
         return p_WT, J_v @ x[nq:]
 
 
+@no_python_witness_functions
 class FmuEnvironment(LeafSystem):
     """An environment FMU (FMI 2.0/3.0 Co-Simulation) acting on the tool at the TCP.
 

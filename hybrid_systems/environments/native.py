@@ -49,6 +49,7 @@ from pydrake.systems.framework import LeafSystem, DiagramBuilder
 from hybrid_systems.arm import GRIPPER_BODY_NAME, TOOL_TIP_GEOMETRY_NAME
 from hybrid_systems.config import GuidedSpring, Wall
 from hybrid_systems.errors import ConfigError, DimensionError
+from hybrid_systems.per_step_dispatch import no_python_witness_functions
 from pydrake.systems.primitives import MatrixGain
 
 __all__ = [
@@ -178,6 +179,7 @@ def total_tool_contact_force(contact_results, tool_body_index, tool_geometry_ids
     return total
 
 
+@no_python_witness_functions
 class ContactForceMonitor(LeafSystem):
     """Ground-truth contact force of the tool on the environment.
 

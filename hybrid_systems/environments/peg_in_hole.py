@@ -70,6 +70,7 @@ from hybrid_systems.environments.native import (ContactForceMonitor, checked_pos
                                                 total_tool_contact_force)
 from hybrid_systems.errors import ConfigError, DimensionError
 from hybrid_systems.config import PEG_CONTACT_MODELS, PegInHole, chamfer_height_m
+from hybrid_systems.per_step_dispatch import no_python_witness_functions
 
 __all__ = [
     "PegInHoleEnvironment",
@@ -180,6 +181,7 @@ def peg_penetration_m(pairs, peg_geometry_id, wall_geometry_ids):
     return np.array([wall, anything])
 
 
+@no_python_witness_functions
 class PegPenetrationMonitor(LeafSystem):
     """Penetration of the peg into the fixture (a health check's input).
 
@@ -263,6 +265,7 @@ class PegContactMonitor(Diagram):
         builder.BuildInto(self)
 
 
+@no_python_witness_functions
 class _PegForceAndPenetration(LeafSystem):
     """
     .. pydrake_system::
