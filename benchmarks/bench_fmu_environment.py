@@ -42,6 +42,7 @@ from hybrid_systems.config import FmuParameter  # noqa: E402
 from hybrid_systems.environments.fmi_instance import FmuInstance  # noqa: E402
 from hybrid_systems.environments.fmu import AddFmuEnvironment, TcpPointKinematics  # noqa: E402
 from hybrid_systems.fmu_build import ensure_fmus, fmu_path  # noqa: E402
+from hybrid_systems.per_step_dispatch import no_python_witness_functions  # noqa: E402
 
 from test_environments import build_tool_rig  # noqa: E402
 
@@ -51,6 +52,8 @@ STIFFNESS, DAMPING = 1.0e4, 20.0
 DEPTH_M = 0.2e-3
 
 
+# Decorated as FmuEnvironment is, so the rig prices what it pays.
+@no_python_witness_functions
 class _CouplingStructure(LeafSystem):
     """
     .. pydrake_system::

@@ -225,3 +225,24 @@ def test_breakdown_reports_every_python_system_beside_the_floor(written):
         assert systems["controller"]["calls_per_simulated_s"] == pytest.approx(2 / 0.05)
     # The FMU coupling steps at the 1 ms plant step.
     assert 900 < breakdown["fmu"]["systems"]["fmu_environment"]["calls_per_simulated_s"] < 1100
+
+
+def test_noop_cases_hold_the_native_leaf_count_decorated_and_not():
+    # floor_python_noops prices the project's (decorated) systems, the
+    # uncached case pydrake's failed per-step lookup (per_step_dispatch).
+    from bench_realtime import build_cases
+    from common import python_leaf_systems
+    from hybrid_systems.per_step_dispatch import has_cached_witness_dispatch
+
+    built = build_cases(("native", "floor_python_noops", "floor_python_noops_uncached"),
+                        duration_s=0.01)
+    try:
+        native_leaves = len(python_leaf_systems(built["native"].diagram))
+        for name, cached in (("floor_python_noops", True), ("floor_python_noops_uncached", False)):
+            diagram = built[name].diagram
+            extras = [diagram.GetSubsystemByName(f"extra_{i}") for i in range(native_leaves)]
+            assert len(python_leaf_systems(diagram)) == native_leaves == 3
+            assert [has_cached_witness_dispatch(s) for s in extras] == [cached] * native_leaves
+    finally:
+        for case in built.values():
+            case.close()
