@@ -246,3 +246,16 @@ def test_noop_cases_hold_the_native_leaf_count_decorated_and_not():
     finally:
         for case in built.values():
             case.close()
+
+
+@pytest.mark.slow
+def test_witness_dispatch_ab_runs_and_undoes_the_decorator_in_one_worker():
+    import bench_witness_dispatch
+
+    report = bench_witness_dispatch.run_ab(repeats=1, duration_s=0.01, progress=None)
+    assert {"TaskVelocityControllerBase", "WristForceTorqueSensor", "ContactSwitch",
+            "AssemblyTaskLatch"} <= set(report["undone"])
+    for name, row in report["cases"].items():
+        assert row["speedup_wall"] > 0 and row["speedup_cpu"] > 0, name
+        assert row["python_leaf_systems"] == (3 if name == "fig5_native" else 4)
+    assert "fig5_native" in bench_witness_dispatch.format_report(report)
