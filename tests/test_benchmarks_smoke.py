@@ -230,6 +230,7 @@ def test_breakdown_reports_every_python_system_beside_the_floor(written):
 def test_noop_cases_hold_the_native_leaf_count_decorated_and_not():
     # floor_python_noops prices the project's (decorated) systems, the
     # uncached case pydrake's failed per-step lookup (per_step_dispatch).
+    # lazy: only these two tests need the case builders and the decorator's check
     from bench_realtime import build_cases
     from common import python_leaf_systems
     from hybrid_systems.per_step_dispatch import has_cached_witness_dispatch
@@ -250,6 +251,7 @@ def test_noop_cases_hold_the_native_leaf_count_decorated_and_not():
 
 @pytest.mark.slow
 def test_witness_dispatch_ab_runs_and_undoes_the_decorator_in_one_worker():
+    # lazy: a slow test's module, not loaded by the default run
     import bench_witness_dispatch
 
     report = bench_witness_dispatch.run_ab(repeats=1, duration_s=0.01, progress=None)
