@@ -36,14 +36,15 @@ environment_passivity
 
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from hybrid_systems.config import FmuEnvironment, GuidedSpring, HealthConfig, PiVelocityLoop, Wall
+from hybrid_systems.config import HealthConfig, PiVelocityLoop
 from hybrid_systems.errors import SimulationError
 from hybrid_systems.velocity_loop import pi_pole_time_constant_factor, pi_step_response
-from hybrid_systems.environments.coupling import fmu_parameter_values, servo_gains
+from hybrid_systems.environments.coupling import servo_gains
+from hybrid_systems.parts import kind_of
 from hybrid_systems.resolve import robot_joint_inertia
 from pydrake.multibody.tree import JacobianWrtVariable
 
@@ -52,7 +53,7 @@ __all__ = [
     "validate_health_config",
     "CheckResult",
     "HealthCheckFailed",
-    "EnvironmentGeometry",
+    "environment_geometry",
     "HealthMonitor",
     "health_config_for",
     "check_finite",
@@ -433,59 +434,12 @@ def check_passivity(time_s, work_J, *, tolerance_J, relative_tolerance, prior_ma
 # The environment as the checks see it
 
 
-@dataclass
-class EnvironmentGeometry:
-    """What the checks need to know about the environment (W frame)."""
-
-    # Unit direction into the environment (the tool pushes along it).
-    into_W: np.ndarray
-    # A point of the contact surface at rest.
-    surface_W: np.ndarray
-    # Stiffness and damping facing the tool (contact), N/m, N s/m.
-    contact_stiffness_N_per_m: float
-    contact_damping_N_s_per_m: float
-    # Spring in series behind the contact (guided spring), N/m; None: a wall.
-    spring_stiffness_N_per_m: float = None
-    # Travel of the environment (plate travel, wall thickness), m.
-    travel_m: float = 0.03
-
-    @classmethod
-    def from_station(cls, station, *, scenario_dir=None, default_travel_m=0.03):
-        """The geometry of the station's environment; None for free motion."""
-        env = station.scenario.environment
-        system = station.systems.get("environment")
-        if isinstance(env, GuidedSpring):
-            return cls(into_W=-np.asarray(system.surface_normal_W, float),
-                       surface_W=np.asarray(system.surface_position_W, float),
-                       contact_stiffness_N_per_m=env.contact_stiffness_N_per_m,
-                       contact_damping_N_s_per_m=env.contact_damping_N_s_per_m,
-                       spring_stiffness_N_per_m=env.stiffness_N_per_m, travel_m=env.travel_m)
-        if isinstance(env, Wall):
-            return cls(into_W=-np.asarray(system.surface_normal_W, float),
-                       surface_W=np.asarray(system.surface_position_W, float),
-                       contact_stiffness_N_per_m=env.contact_stiffness_N_per_m,
-                       contact_damping_N_s_per_m=env.contact_damping_N_s_per_m,
-                       travel_m=float(env.size_m[2]))
-        if isinstance(env, FmuEnvironment):
-            values = fmu_parameter_values(env, scenario_dir)
-            axis = np.asarray(system.axis_W, float)
-            p0 = np.asarray(station.X_WT0.translation(), float)
-            # The environment lies where its surface is, seen from the
-            # tool's start: the default offset puts it gap_m along +axis,
-            # whatever ``sign`` says about the FMU's coordinate.
-            side = np.sign(system.offset_m - axis @ p0) or system.sign
-            into = side * axis
-            surface = p0 + (system.offset_m - axis @ p0) * axis
-            if "contact_stiffness" in values:
-                k, c = values["contact_stiffness"], values.get("contact_damping", 0.0)
-                spring = values.get("spring_stiffness")
-            else:
-                k, c = values.get("stiffness", math.inf), values.get("damping", 0.0)
-                spring = None
-            return cls(into_W=into, surface_W=surface, contact_stiffness_N_per_m=k,
-                       contact_damping_N_s_per_m=c, spring_stiffness_N_per_m=spring,
-                       travel_m=values.get("travel", default_travel_m))
-        return None
+def environment_geometry(station, *, scenario_dir=None, default_travel_m=0.03):
+    """The geometry of the station's environment (its kind's ``health_geometry``);
+    None when the contact checks do not apply (free motion, the peg-in-hole)."""
+    env = station.scenario.environment
+    return kind_of(env).health_geometry(env, station, scenario_dir=scenario_dir,
+                                        default_travel_m=default_travel_m)
 
 
 def arm_reach_m(plant, context, model_instance, tcp_frame):
@@ -558,8 +512,8 @@ class HealthMonitor:
         # an energy "returned" can only be the 4 ms log's quadrature error, so
         # the check allows its bound. An FMU's explicit coupling can inject
         # energy: there the check stays strict (its reason to exist).
-        self._allow_quadrature_error = not isinstance(scenario.environment, FmuEnvironment)
-        self.geometry = EnvironmentGeometry.from_station(
+        self._allow_quadrature_error = kind_of(scenario.environment).passive_by_construction
+        self.geometry = environment_geometry(
             station, scenario_dir=scenario_dir, default_travel_m=self.config.default_travel_m)
         plant.SetPositions(self._plant_context, instance,
                            np.asarray(scenario.initial_joint_positions_rad, float))

@@ -27,7 +27,6 @@ consumes a ResolvedScenario and validates nothing again.
 """
 
 import copy
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
@@ -45,8 +44,7 @@ from hybrid_systems.serial_arm import (
 from hybrid_systems.analysis.bounds import yumi_mass_matrix
 from pydrake.multibody.plant import MultibodyPlant
 from hybrid_systems.velocity_loop import joint_inertia_diagonal
-from hybrid_systems.environments.fmi_description import default_stiffness_parameters, fmu_stiffness
-from hybrid_systems.paths import resolve_fmu_path
+from hybrid_systems.parts import kind_of
 
 __all__ = [
     "ResolvedScenario",
@@ -302,48 +300,17 @@ def robot_joint_inertia(scenario: cfg.Scenario, q=None) -> np.ndarray:
     return joint_inertia_diagonal(plant, context, instance)
 
 
-def _series(values):
-    """Springs in series: k1 k2 / (k1 + k2), folded over the list."""
-    total = float(values[0])
-    for value in values[1:]:
-        total = total * value / (total + value)
-    return total
-
-
 def stiffness_estimate(scenario: cfg.Scenario, fmu_path: Optional[Path] = None):
     """(stiffness along the contact normal in N/m, where it came from), or (None, reason).
 
-    Native guided spring: the spring in series with the (much stiffer)
-    contact; wall: its contact stiffness; FMU: its declared
-    ``stiffness_parameters`` in series, each from the mapping's
-    ``parameters`` when set there, else the FMU's model description start
-    value. Never a guess: an FMU that declares none gives None.
+    The environment kind's own estimate (``kind.stiffness_estimate``): the
+    guided spring in series with its (much stiffer) contact; a wall's contact
+    stiffness; an FMU's declared ``stiffness_parameters`` in series (each
+    from the mapping's ``parameters`` when set there, else the FMU's model
+    description start value). Never a guess: an FMU that declares none gives None.
     """
     env = scenario.environment
-    if isinstance(env, cfg.GuidedSpring):
-        return (_series([env.stiffness_N_per_m, env.contact_stiffness_N_per_m]),
-                "environment (guided spring in series with the contact)")
-    if isinstance(env, cfg.Wall):
-        return env.contact_stiffness_N_per_m, "environment.contact_stiffness_N_per_m"
-    if isinstance(env, cfg.PegInHole):
-        if env.contact_model == "point":
-            return env.contact_stiffness_N_per_m, "environment.contact_stiffness_N_per_m"
-        # A compliant box pressed face-on: the pressure field rises from 0 at the
-        # surface to E at the centre, a / 2 inside, so k ~ E a^2 / (a / 2) = 2 E a
-        # (measured 50 um at 5 N for the default, docs/assembly.md).
-        return (2.0 * env.peg_hydroelastic_modulus_Pa * env.peg_side_m,
-                "environment (hydroelastic peg tip face, 2 E a)")
-    if isinstance(env, cfg.FmuEnvironment):
-        names = env.stiffness_parameters
-        source = "environment.stiffness_parameters"
-        if names is None:
-            names = default_stiffness_parameters(fmu_path)
-            source = "the project's own FMU's stiffness parameters"
-        if not names:
-            return None, "the FMU environment declares no stiffness_parameters"
-        k = fmu_stiffness(fmu_path, names, {p.name: float(p.value) for p in env.parameters})
-        return k, f"{source} ({' in series with '.join(names)})"
-    return None, f"a {type(env).__name__} environment has no stiffness"
+    return kind_of(env).stiffness_estimate(env, fmu_path=fmu_path)
 
 
 def _per_direction(values_angular, values_linear):
@@ -543,11 +510,9 @@ def resolve_scenario(scenario: cfg.Scenario, scenario_dir=None, *,
         if problems:
             raise ScenarioError(filename=None, problems=problems)
 
-    fmu_path = None
-    env = scenario.environment
-    if isinstance(env, cfg.FmuEnvironment):
-        fmu_path = resolve_fmu_path(env.fmu_path, scenario_dir)
-        env.fmu_path = str(fmu_path)
+    # What the environment derives from its own config (an FMU: its absolute path).
+    # (ResolvedScenario fields by name, filled in below.)
+    derived = kind_of(scenario.environment).resolve(scenario.environment, scenario_dir)
     robot = scenario.robot
     if isinstance(robot, cfg.SerialArm) and scenario_dir is not None \
             and not Path(robot.model_file).is_absolute() \
@@ -556,7 +521,7 @@ def resolve_scenario(scenario: cfg.Scenario, scenario_dir=None, *,
         # (Names of the package's models stay relative: they resolve everywhere.)
         robot.model_file = str((scenario_dir / robot.model_file).resolve())
 
-    k, source = stiffness_estimate(scenario, fmu_path)
+    k, source = stiffness_estimate(scenario)
     posture_result, q_requested = None, None
     if scenario.initial_posture_optimization is not None:
         q_requested = np.asarray(scenario.initial_joint_positions_rad, dtype=float)
@@ -590,8 +555,8 @@ def resolve_scenario(scenario: cfg.Scenario, scenario_dir=None, *,
         variant=controller_variant(ctl),
         position_gain_per_s=np.asarray(kp, dtype=float),
         time_constants_assumed_s=assumed,
-        velocity_feedback_per_direction=_per_direction(*feedback), fmu_path=fmu_path,
-        posture_optimization=posture_result, q0_requested=q_requested)
+        velocity_feedback_per_direction=_per_direction(*feedback),
+        posture_optimization=posture_result, q0_requested=q_requested, **derived)
     resolved.stiffness_source = source
     if k is not None:
         resolved.stiffness_estimate_N_per_m = [float(k)] * len(force_directions(scenario))

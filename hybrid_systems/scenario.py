@@ -21,6 +21,7 @@ from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
 from hybrid_systems import config as cfg
 from hybrid_systems.errors import Problem, ScenarioError
+from hybrid_systems.parts import kind_of
 from hybrid_systems.resolve import apply_robot_defaults
 from hybrid_systems.scenario_file import read_raw as _read_raw
 from hybrid_systems.tagged_yaml import Tagged, dump_tagged_yaml, schema_fields, type_name
@@ -223,8 +224,8 @@ def load_scenario(filename: "PathLike", scenario_name: "Optional[str]" = None, *
     if scenario_text:
         scenario = _apply_overrides(scenario, scenario_text, filename, scenario_name)
     apply_robot_defaults(scenario)
-    if allow_unstable_coupling and isinstance(scenario.environment, cfg.FmuEnvironment):
-        scenario.environment.coupling_check = "warn"
+    if allow_unstable_coupling:
+        kind_of(scenario.environment).relax_coupling_check(scenario.environment)
     if validate:
         problems = validate_scenario(scenario, scenario_dir=path.parent)
         if problems:

@@ -15,7 +15,7 @@ short and each reading one section of the resolved scenario:
 
     _AddPlant -> parser_preload_callback -> _AddArm -> _AddNativeEnvironment
     -> _ConfigureServos -> parser_prefinalize_callback -> Finalize()
-    -> _AddVelocityLoop -> _AddSensor -> _AddController -> _AddFmuEnvironment
+    -> _AddVelocityLoop -> _AddSensor -> _AddController -> _AddEnvironmentSystem
     -> _AddContactMonitor -> _ExportPorts -> _AddLogging -> _AddVisualization
     -> prebuild_callback -> Build()
 """
@@ -39,9 +39,8 @@ from hybrid_systems.velocity_loop import (
     ConfigureArmServos, joint_inertia_diagonal, AddVelocityControlledArm, set_consistent_arm_state,
 )
 from hybrid_systems.sensing import AddWristForceTorqueSensor
-from hybrid_systems.environments.native import AddGuidedSpring, AddWall, AddGuideAxisContactForce
-from hybrid_systems.environments.peg_in_hole import AddPegInHole, PEG_TIP_FRAME_NAME
-from hybrid_systems.environments.fmu import AddFmuEnvironment
+from hybrid_systems.environments.peg_in_hole import PEG_TIP_FRAME_NAME
+from hybrid_systems.parts import kind_of
 
 __all__ = ["Station", "MakeHybridStation", "exported_port_names", "set_station_arm_state",
            "log_period_s"]
@@ -146,24 +145,11 @@ def _AddArm(b: _Build):
         plant.GetFrameByName(b.scenario.controller.tcp_frame, instance))
 
 
-def _tool_names(b: _Build) -> dict:
-    """The tool body the environments touch: a SerialArm's TCP body; the YuMi's default."""
-    return {} if b.arm_info is None else {"tool_body_name": b.arm_info.tool_body_name}
-
-
 def _AddNativeEnvironment(b: _Build):
+    """The environment kind's native model, added to the unfinalized plant (or none)."""
     env = b.scenario.environment
-    if isinstance(env, cfg.GuidedSpring):
-        b.native_env = AddGuidedSpring(plant=b.plant, scene_graph=b.scene_graph, config=env,
-                                       X_WT0=b.X_WT0, **_tool_names(b))
-    elif isinstance(env, cfg.Wall):
-        b.native_env = AddWall(plant=b.plant, scene_graph=b.scene_graph, config=env,
-                               X_WT0=b.X_WT0, **_tool_names(b))
-    elif isinstance(env, cfg.PegInHole):
-        # Welds the peg below the F/T weld (the sensor counts it as tool) and,
-        # with hydroelastic contact, sets the plant's contact model itself.
-        b.native_env = AddPegInHole(plant=b.plant, scene_graph=b.scene_graph, config=env,
-                                    X_WT0=b.X_WT0)
+    b.native_env = kind_of(env).add_to_plant(env, plant=b.plant, scene_graph=b.scene_graph,
+                                             X_WT0=b.X_WT0, arm_info=b.arm_info)
     if b.native_env is not None:
         b.systems["environment"] = b.native_env
 
@@ -284,38 +270,33 @@ def _AddTaskController(b: _Build):
         b.closables.append(controller)
 
 
-def _AddFmuEnvironment(b: _Build):
+def _AddEnvironmentSystem(b: _Build):
+    """The environment kind's system beside the finalized plant (an FMU), or none."""
     env = b.scenario.environment
-    if not isinstance(env, cfg.FmuEnvironment):
+    added = kind_of(env).add_to_diagram(env, builder=b.builder, plant=b.plant, X_WT0=b.X_WT0,
+                                        resolved=b.resolved)
+    if added is None:
         return
-    fmu_env = AddFmuEnvironment(builder=b.builder, plant=b.plant, config=env, X_WT0=b.X_WT0,
-                                scenario_dir=b.resolved.scenario_dir)
-    b.systems["environment"] = fmu_env
-    b.closables.append(fmu_env)
-    b.contact_port = fmu_env.GetOutputPort("F_contact_W")
+    b.systems["environment"] = added.system
+    if added.closable:
+        b.closables.append(added.system)
+    if added.contact_port is not None:
+        b.contact_port = added.contact_port
 
 
 def _AddContactMonitor(b: _Build):
     """The ground-truth contact force of a native environment (for the logs)."""
-
     env = b.scenario.environment
     if b.native_env is None:
         return
-    # Point contact only: hydroelastic contacts have a pressure field, no depth
-    # (the clearance check then does not run; docs/health.md).
-    penetration = isinstance(env, cfg.PegInHole) and env.contact_model == "point"
-    if isinstance(env, cfg.GuidedSpring) and env.friction_coefficient == 0.0:
-        monitor = AddGuideAxisContactForce(builder=b.builder, plant=b.plant,
-                                           environment=b.native_env)
-    elif penetration:
-        # The contact force and the penetration from one Python system: every
-        # Python system costs a call per plant step (docs/benchmarks.md).
-        monitor = b.native_env.AddContactAndPenetrationMonitor(builder=b.builder, plant=b.plant)
-        b.systems["penetration_monitor"] = monitor
-    else:
-        monitor = b.native_env.AddContactForceMonitor(builder=b.builder, plant=b.plant)
-    b.systems["contact_monitor"] = monitor
-    b.contact_port = monitor.GetOutputPort("F_contact_W")
+    added = kind_of(env).add_contact_monitor(env, builder=b.builder, plant=b.plant,
+                                             environment=b.native_env)
+    if added is None:
+        return
+    if added.penetration is not None:
+        b.systems["penetration_monitor"] = added.penetration
+    b.systems["contact_monitor"] = added.system
+    b.contact_port = added.system.GetOutputPort("F_contact_W")
 
 
 def _ExportPorts(b: _Build, include_controller: bool):
@@ -474,7 +455,7 @@ def MakeHybridStation(scenario: "Scenario | ResolvedScenario", *,
         _AddController(b)
     else:
         b.builder.ExportInput(b.arm.velocity_command, "robot.velocity_command")
-    _AddFmuEnvironment(b)
+    _AddEnvironmentSystem(b)
     if add_loggers:
         _AddContactMonitor(b)
     _ExportPorts(b, include_controller)

@@ -8,11 +8,9 @@ explicit coupling's stability (``environments.coupling``).
 """
 
 import dataclasses
-import difflib
 import math
 from pathlib import Path
 
-import numpy as np
 
 from hybrid_systems import config as cfg
 from hybrid_systems.arm import TOOL_TIP_GEOMETRY_NAME
@@ -22,82 +20,14 @@ from hybrid_systems.resolve import (
     force_directions, num_joints, task_direction_names, resolve_model_file, robot_kinematics,
     controller_variant,
 )
-import warnings
-from hybrid_systems.environments.fmi_description import (
-    FmuError, default_stiffness_parameters, check_fmu_environment,
-)
-from hybrid_systems.paths import resolve_fmu_path
 from hybrid_systems.serial_arm import MODELS_DIR, SerialArmError, add_serial_arm
 from pydrake.multibody.plant import MultibodyPlant
 from hybrid_systems.health import validate_health_config
-from hybrid_systems.environments.coupling import coupling_problem, fmu_coupling_verdict
 from pydrake.geometry import SceneGraph
-from hybrid_systems.environments.peg_in_hole import hole_box_layout
+from hybrid_systems.parts import FieldChecker, kind_of
+from hybrid_systems.parts.environments.fmu_environment import CouplingWarning
 
 __all__ = ["validate_scenario", "CouplingWarning"]
-
-
-class _Checker:
-    def __init__(self):
-        self.problems = []
-
-    def add(self, path, message):
-        self.problems.append(Problem(path, message))
-
-    def number(self, path, value, *, low=None, high=None, low_open=False, high_open=False,
-               allow_none=False):
-        if value is None:
-            if not allow_none:
-                self.add(path, "must be given")
-            return
-        if not math.isfinite(value):
-            self.add(path, f"must be finite (got {value!r})")
-            return
-        if low is not None and (value < low or (low_open and value == low)):
-            self.add(path, f"must be {'>' if low_open else '>='} {low:g} (got {value!r})")
-        if high is not None and (value > high or (high_open and value == high)):
-            self.add(path, f"must be {'<' if high_open else '<='} {high:g} (got {value!r})")
-
-    def vector(self, path, values, *, length=None, allow_none=False, **kw):
-        if values is None:
-            if not allow_none:
-                self.add(path, "must be given")
-            return
-        if length is not None and len(values) != length:
-            self.add(path, f"must have {length} entries (got {len(values)}: {list(values)!r})")
-        for i, v in enumerate(values):
-            self.number(f"{path}[{i}]", v, **kw)
-
-    def choice(self, path, value, allowed):
-        if value not in allowed:
-            hint = difflib.get_close_matches(str(value), list(allowed), n=1)
-            extra = f" (did you mean '{hint[0]}'?)" if hint else ""
-            self.add(path, f"unknown value {value!r}{extra}; allowed: {list(allowed)}")
-
-    def unit_vector(self, path, values):
-        self.vector(path, values, length=3)
-        if len(values) == 3 and all(math.isfinite(v) for v in values):
-            if np.linalg.norm(values) < 1e-9:
-                self.add(path, f"must be a non-zero direction (got {list(values)!r})")
-
-
-def _check_contact(c, env):
-    """The contact fields shared by the native environments."""
-    c.number("environment.contact_stiffness_N_per_m", env.contact_stiffness_N_per_m,
-             low=0.0, low_open=True)
-    c.number("environment.contact_damping_N_s_per_m", env.contact_damping_N_s_per_m, low=0.0)
-    c.number("environment.friction_coefficient", env.friction_coefficient, low=0.0)
-
-
-def _fmu_declares_stiffness(env, scenario_dir):
-    if env.stiffness_parameters:
-        return True
-    if env.stiffness_parameters is not None:
-        return False
-    try:
-        return bool(default_stiffness_parameters(resolve_fmu_path(env.fmu_path, scenario_dir)))
-    except (ConfigError, FmuError):
-        return True  # the file itself is reported at environment.fmu_path
 
 
 def _check_serial_arm(c, scenario, scenario_dir):
@@ -126,7 +56,7 @@ def _check_serial_arm(c, scenario, scenario_dir):
     except SerialArmError as exc:
         c.add(f"robot.{exc.field}", str(exc))
         return
-    if isinstance(scenario.environment, (cfg.GuidedSpring, cfg.Wall)):
+    if kind_of(scenario.environment).touches_tool_tip:
         # The native environments touch the TCP body's collision geometry "tool_tip".
         inspector = scene_graph.model_inspector()
         body = plant.GetBodyByName(info.tool_body_name, info.model_instance)
@@ -160,7 +90,7 @@ def _check_posture_optimization(c, scenario):
 def validate_scenario(scenario: "Scenario", *,
                       scenario_dir: "Optional[PathLike]" = None) -> "list[Problem]":
     """Returns every semantic problem of a loaded scenario (empty list: valid)."""
-    c = _Checker()
+    c = FieldChecker()
     n = num_joints(scenario)
     c.number("duration_s", scenario.duration_s, low=0.0, low_open=True)
     if isinstance(scenario.robot, PlanarArm):
@@ -293,48 +223,10 @@ def validate_scenario(scenario: "Scenario", *,
     c.vector("reference.start_offset_m", r.start_offset_m, length=3)
 
     env = scenario.environment
-    if isinstance(env, cfg.GuidedSpring):
-        c.number("environment.stiffness_N_per_m", env.stiffness_N_per_m, low=0.0, low_open=True)
-        c.number("environment.plate_mass_kg", env.plate_mass_kg, low=0.0, low_open=True)
-        c.number("environment.guide_damping_N_s_per_m", env.guide_damping_N_s_per_m, low=0.0)
-        c.number("environment.travel_m", env.travel_m, low=0.0, low_open=True)
-        c.vector("environment.surface_position_m", env.surface_position_m, length=3,
-                 allow_none=True)
-        c.number("environment.gap_m", env.gap_m, low=0.0, low_open=True)
-        c.vector("environment.plate_size_m", env.plate_size_m, length=3, low=0.0, low_open=True)
-        _check_contact(c, env)
-    elif isinstance(env, cfg.Wall):
-        c.vector("environment.surface_position_m", env.surface_position_m, length=3,
-                 allow_none=True)
-        c.number("environment.gap_m", env.gap_m, low=0.0, low_open=True)
-        c.unit_vector("environment.normal", env.normal)
-        c.vector("environment.size_m", env.size_m, length=3, low=0.0, low_open=True)
-        _check_contact(c, env)
-    elif isinstance(env, cfg.FmuEnvironment):
-        # The same checks as a run (file, archive, model description,
-        # platform binary, variables, parameters, units), nothing instantiated.
-        for path, message in check_fmu_environment(env, scenario_dir):
-            c.add(path, message)
-        c.unit_vector("environment.axis", env.axis)
-        if env.sign not in (1.0, -1.0):
-            c.add("environment.sign", f"must be +1 or -1 (got {env.sign!r})")
-        c.number("environment.offset_m", env.offset_m, allow_none=True)
-        c.number("environment.gap_m", env.gap_m, low=0.0, low_open=True)
-        if not env.position_input:
-            c.add("environment.position_input", "must name an FMU input")
-        if not env.force_output:
-            c.add("environment.force_output", "must name an FMU output")
-        for i, p in enumerate(env.parameters):
-            if not p.name:
-                c.add(f"environment.parameters[{i}].name", "must name an FMU parameter")
-            c.number(f"environment.parameters[{i}].value", p.value)
-        c.choice("environment.coupling_check", env.coupling_check, cfg.COUPLING_CHECKS)
-        c.number("environment.communication_step_s", env.communication_step_s,
-                 low=0.0, low_open=True, allow_none=True)
-    elif isinstance(env, cfg.PegInHole):
-        _check_peg_in_hole(c, scenario)
+    env_kind = kind_of(env)
+    env_kind.validate(env, scenario, c.at("environment"), scenario_dir)
     _check_task(c, scenario)
-    if isinstance(scenario.robot, PlanarArm) and not isinstance(env, cfg.NoEnvironment):
+    if isinstance(scenario.robot, PlanarArm) and not env_kind.free_motion:
         c.add("environment", "a planar arm runs in free motion only: use !NoEnvironment "
               f"(got !{type(env).__name__})")
 
@@ -367,17 +259,9 @@ def validate_scenario(scenario: "Scenario", *,
         c.vector("gain_design.time_constants_estimate_s", gd.time_constants_estimate_s,
                  length=n, low=0.0, low_open=True, allow_none=True)
         if gd.stiffness_estimate_N_per_m is None:
-            if isinstance(env, cfg.FmuEnvironment) and not _fmu_declares_stiffness(env,
-                                                                                    scenario_dir):
-                c.add("gain_design.stiffness_estimate_N_per_m",
-                      "must be given: the FMU environment declares no stiffness "
-                      "(set environment.stiffness_parameters to the FMU parameter(s) that "
-                      "make up its stiffness, or give the estimate here, N/m); the design "
-                      "never assumes one")
-            elif not isinstance(env, (cfg.GuidedSpring, cfg.Wall, cfg.FmuEnvironment,
-                                      cfg.PegInHole)):
-                c.add("gain_design.stiffness_estimate_N_per_m",
-                      f"must be given: a {type(env).__name__} environment has no stiffness")
+            problem = env_kind.stiffness_problem(env, scenario_dir)
+            if problem is not None:
+                c.add("gain_design.stiffness_estimate_N_per_m", problem)
         for i, d in enumerate(sw.directions if scenario.task is None else []):
             if d not in ("x", "y", "z"):
                 c.add(f"contact_switch.directions[{i}]",
@@ -392,8 +276,9 @@ def validate_scenario(scenario: "Scenario", *,
         _check_joint_limits(c, scenario)
         _check_force_reachable(c, scenario)
         _check_compliant_rows(c, scenario)
-    if isinstance(env, cfg.FmuEnvironment) and not c.problems:
-        _check_coupling(c, scenario, scenario_dir)
+    if not c.problems:
+        # The checks that need a whole valid scenario (an FMU's coupling).
+        env_kind.check_before_run(env, scenario, c, scenario_dir)
     return c.problems
 
 
@@ -457,10 +342,10 @@ def _check_force_reachable(c, scenario):
     stop (beyond, the force is the stiff contact's and the loop designed for K_e is
     not the loop that runs)."""
     env, sw = scenario.environment, scenario.contact_switch
-    if scenario.task is not None or not isinstance(env, (cfg.GuidedSpring, cfg.Wall)):
+    kind = kind_of(env)
+    normal = kind.contact_normal_W(env)
+    if scenario.task is not None or normal is None:
         return
-    normal = np.array([0.0, 0.0, 1.0]) if isinstance(env, cfg.GuidedSpring) else np.asarray(
-        env.normal, dtype=float) / np.linalg.norm(env.normal)
     for i, (d, f_d) in enumerate(zip(sw.directions, sw.desired_force)):
         if d not in ("x", "y", "z"):
             continue
@@ -472,11 +357,10 @@ def _check_force_reachable(c, scenario):
             c.add(path, f"{f_d!r} N pulls the tool away from the {type(env).__name__} "
                   f"(f_d is the force of the tool ON the environment, and a contact can only "
                   f"push: give a sign pressing into it, along {-n_d:+g} {d})")
-        elif isinstance(env, cfg.GuidedSpring) and abs(f_d) > env.stiffness_N_per_m * env.travel_m:
-            c.add(path, f"{f_d!r} N is more than the guided spring can give: environment."
-                  f"stiffness_N_per_m x travel_m = {env.stiffness_N_per_m:g} N/m x "
-                  f"{env.travel_m:g} m = {env.stiffness_N_per_m * env.travel_m:g} N before "
-                  f"the plate reaches its end stop")
+            continue
+        problem = kind.desired_force_problem(env, f_d)
+        if problem is not None:
+            c.add(path, problem)
 
 
 def _check_compliant_rows(c, scenario):
@@ -510,102 +394,6 @@ def _check_compliant_rows(c, scenario):
               f"with its damping {damping:g} (docs/compliance_controllers.md){hint}")
 
 
-def _check_peg_in_hole(c, scenario):
-    """The PegInHole fields (the rules AddPegInHole enforces, with dotted paths)."""
-    env = scenario.environment
-    before = len(c.problems)
-    if not isinstance(scenario.robot, cfg.YumiRightArm):
-        c.add("environment", "a !PegInHole environment welds its peg to the YuMi gripper "
-              f"body (gripper_r); got robot !{type(scenario.robot).__name__}")
-    c.choice("environment.contact_model", env.contact_model, list(cfg.PEG_CONTACT_MODELS))
-    for name in ("peg_side_m", "peg_length_m", "peg_mass_kg", "clearance_m", "hole_depth_m",
-                 "wall_thickness_m", "bottom_thickness_m", "gap_m"):
-        c.number(f"environment.{name}", getattr(env, name), low=0.0, low_open=True)
-    c.number("environment.peg_tip_offset_m", env.peg_tip_offset_m)
-    c.number("environment.chamfer_width_m", env.chamfer_width_m, low=0.0)
-    c.number("environment.chamfer_angle_deg", env.chamfer_angle_deg, low=0.0, high=90.0,
-             low_open=True, high_open=True)
-    c.number("environment.friction_coefficient", env.friction_coefficient, low=0.0)
-    c.vector("environment.hole_position_m", env.hole_position_m, length=3, allow_none=True)
-    c.vector("environment.lateral_offset_m", env.lateral_offset_m, length=2)
-    c.vector("environment.tilt_rad", env.tilt_rad, length=2, low=-0.5, high=0.5)
-    c.number("environment.contact_stiffness_N_per_m", env.contact_stiffness_N_per_m, low=0.0,
-             low_open=True)
-    c.number("environment.contact_damping_N_s_per_m", env.contact_damping_N_s_per_m, low=0.0)
-    c.number("environment.peg_hydroelastic_modulus_Pa", env.peg_hydroelastic_modulus_Pa,
-             low=0.0, low_open=True)
-    c.number("environment.hunt_crossley_dissipation_s_per_m",
-             env.hunt_crossley_dissipation_s_per_m, low=0.0)
-    c.number("environment.hydroelastic_margin_m", env.hydroelastic_margin_m, low=0.0)
-    if all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0 for v in (
-            env.clearance_m, env.contact_stiffness_N_per_m)) and isinstance(
-            env.hydroelastic_margin_m, (int, float)):
-        _check_clearance(c, scenario)
-    if len(c.problems) == before:
-        # The fixture's sizes against each other (chamfer inside the wall, the
-        # funnel shorter than the hole): the layout's own rules.
-        try:
-            hole_box_layout(env)
-        except ConfigError as exc:
-            c.add(exc.field or "environment", str(exc))
-
-
-def _check_clearance(c, scenario):
-    """The clearance against what the contact model can resolve, naming the clearance.
-
-    Hydroelastic: the margin of both geometries must stay below a quarter of the
-    clearance (or the peg touches the walls early). Point contact: the smallest
-    force the task counts as contact sinks the peg ``F / k`` into a wall, which must
-    stay below the clearance_penetration health check's share of the clearance."""
-    env = scenario.environment
-    c_m = env.clearance_m
-    if env.contact_model == "hydroelastic":
-        margin = env.hydroelastic_margin_m
-        if margin >= 0.25 * c_m:
-            # Named: the field the scenario moved from its default (the margin if it
-            # did, else the clearance), both in the message.
-            if margin != cfg.PegInHole.hydroelastic_margin_m:
-                c.add("environment.hydroelastic_margin_m", f"{margin!r} m is too large for "
-                      f"environment.clearance_m = {c_m:g} m: the margin must stay below a "
-                      f"quarter of the clearance (else the peg touches the walls early); "
-                      f"give a margin < {0.25 * c_m:g} m")
-            else:
-                c.add("environment.clearance_m", f"{c_m!r} m is too small for the "
-                      f"hydroelastic margin environment.hydroelastic_margin_m = {margin:g} m: "
-                      f"the margin must stay below a quarter of the clearance (else the peg "
-                      f"touches the walls early); give clearance_m > {4.0 * margin:g} m or a "
-                      f"margin < {0.25 * c_m:g} m")
-        return
-    if scenario.task is None:
-        return
-    fraction = scenario.health.penetration_fraction_of_clearance
-    force = scenario.task.contact_threshold_N
-    k = env.contact_stiffness_N_per_m
-    numbers = all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0
-                  for v in (fraction, force))
-    if numbers and force / k >= fraction * c_m:
-        c.add("environment.clearance_m", f"{c_m!r} m is below what the point contact can "
-              f"resolve: at the task's contact threshold task.contact_threshold_N = "
-              f"{force:g} N the peg already sinks {force / k:g} m into a wall "
-              f"(environment.contact_stiffness_N_per_m = {k:g} N/m), more than "
-              f"health.penetration_fraction_of_clearance = {fraction:g} of the clearance; "
-              f"give clearance_m > {force / (k * fraction):g} m or a stiffer contact")
-
-
-def _check_target_below_funnel(c, env, target_depth_m, path):
-    """A target depth inside the entrance funnel is no insertion (the bore begins
-    under the chamfer): refused before the run, not judged a success after it."""
-    try:
-        h = cfg.chamfer_height_m(float(env.chamfer_width_m), float(env.chamfer_angle_deg))
-        target = float(target_depth_m)
-    except (TypeError, ValueError):
-        return   # the fields' own checks report the bad values
-    if math.isfinite(h) and math.isfinite(target) and h > 0.0 and target <= h:
-        c.add(path, f"must be deeper than the chamfer's height {1e3 * h:.4g} mm "
-              f"(environment.chamfer_width_m x tan(chamfer_angle_deg)): the bore begins "
-              f"below the funnel, a target inside it is no insertion (got {target!r})")
-
-
 def _check_task(c, scenario):
     """The assembly task and its metrics (both need the PegInHole environment)."""
     task, am = scenario.task, scenario.assembly_metrics
@@ -614,7 +402,8 @@ def _check_task(c, scenario):
             c.add("assembly_metrics", "needs a task (the depth is measured by the "
                   "AssemblyTask below the PegInHole's nominal entrance)")
         return
-    if not isinstance(scenario.environment, cfg.PegInHole):
+    env_kind = kind_of(scenario.environment)
+    if not env_kind.assembly_fixture:
         c.add("task", "an assembly task needs a !PegInHole environment (got "
               f"!{type(scenario.environment).__name__})")
     for name in ("period_s", "approach_height_m", "approach_speed_m_per_s",
@@ -629,14 +418,8 @@ def _check_task(c, scenario):
             and task.target_depth_m <= task.entry_depth_m):
         c.add("task.target_depth_m", f"must exceed task.entry_depth_m = {task.entry_depth_m:g} m "
               f"(got {task.target_depth_m!r})")
-    env = scenario.environment
-    if isinstance(env, cfg.PegInHole) and task.target_depth_m > env.hole_depth_m:
-        c.add("task.target_depth_m", f"must not exceed environment.hole_depth_m = "
-              f"{env.hole_depth_m:g} m (got {task.target_depth_m!r})")
-    if isinstance(env, cfg.PegInHole):
-        _check_target_below_funnel(c, env, task.target_depth_m, "task.target_depth_m")
-        if am is not None:
-            _check_target_below_funnel(c, env, am.target_depth_m, "assembly_metrics.target_depth_m")
+    if env_kind.assembly_fixture:
+        env_kind.validate_task(scenario.environment, task, am, c)
     allowed = [d for d in scenario.controller.task_directions if d != "z"]
     for i, d in enumerate(task.compliant_directions):
         c.choice(f"task.compliant_directions[{i}]", d, allowed)
@@ -650,28 +433,3 @@ def _check_task(c, scenario):
             c.number(f"assembly_metrics.{name}", getattr(am, name), low=0.0, low_open=True)
         for name in ("lateral_tolerance_m", "depth_tolerance_m"):
             c.number(f"assembly_metrics.{name}", getattr(am, name), low=0.0)
-
-
-class CouplingWarning(UserWarning):
-    """An FMU coupling predicted unstable, run anyway (``coupling_check: warn``)."""
-
-
-def _check_coupling(c, scenario, scenario_dir):
-    """The explicit FMU coupling's stability (docs/environments.md), before any run."""
-
-    if fmu_coupling_verdict(scenario, scenario_dir=scenario_dir) is None:
-        warnings.warn(CouplingWarning(
-            "the explicit FMU coupling was not checked: the FMU is not one of ours and "
-            "declares no environment.stiffness_parameters / damping_parameters"))
-        return
-    message = coupling_problem(scenario, scenario_dir=scenario_dir)
-    if message is None:
-        return
-    if scenario.environment.coupling_check == "warn":
-        warnings.warn(CouplingWarning(message + " (running anyway: coupling_check is 'warn'; "
-                                                "the health checks judge the run)"))
-        return
-    c.add("environment", message + "; to run it anyway set environment.coupling_check: warn "
-                                   "or pass --allow-unstable-coupling")
-
-

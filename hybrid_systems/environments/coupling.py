@@ -346,7 +346,8 @@ def facing_stiffness_and_damping(env, scenario_dir=None):
 
 
 def fmu_coupling_verdict(scenario, *, scenario_dir=None, servo=False):
-    """The coupling verdict of a scenario with an FmuEnvironment (else None).
+    """The coupling verdict of a scenario with an FmuEnvironment (its kind's
+    ``check_before_run`` asks; precondition: ``scenario.environment`` is one).
 
     The FMU's stiffness and damping facing the tool come from
     :func:`facing_stiffness_and_damping` (None when the FMU declares none:
@@ -356,15 +357,10 @@ def fmu_coupling_verdict(scenario, *, scenario_dir=None, servo=False):
     runs confirm (docs/environments.md); ``servo=True`` adds the velocity
     loop's servo at the TCP, which the runs show to be optimistic.
     """
-    # lazy: the submodule loads pydrake; keeps it out of importing environments.coupling
-    from hybrid_systems import config as cfg
     # lazy: resolve loads pydrake; keeps it out of importing environments.coupling
     from hybrid_systems.resolve import apply_robot_defaults
 
-
     env = scenario.environment
-    if not isinstance(env, cfg.FmuEnvironment):
-        return None
     facing = facing_stiffness_and_damping(env, scenario_dir)
     if facing is None:
         return None
@@ -425,7 +421,7 @@ def servo_gains(scenario):
 
 def coupling_problem(scenario, *, scenario_dir=None):
     """A message for scenario validation when the FMU coupling is predicted
-    unstable (None when it is stable or there is no FMU environment).
+    unstable (None when it is stable); precondition: an FmuEnvironment.
 
     The lead's validation pass reports it at ``environment`` (exit 2) unless
     the user allows it explicitly.

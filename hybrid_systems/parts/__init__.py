@@ -1,0 +1,18 @@
+"""Swappable parts: one module per kind, one registry (docs/architecture.md).
+
+Every robot, velocity loop, controller, environment and task kind is one
+module holding what the package asks of it (field rules, what it derives, its
+Add step, its health and analysis hooks); ``kind_of(config)`` is the one
+lookup from a config object to its kind. Importing this package registers
+the built-in kinds; ``register(kind)`` adds one of your own.
+"""
+
+from hybrid_systems.parts.checks import FieldChecker
+from hybrid_systems.parts.kinds import (ContactMonitor, DiagramPart, EnvironmentGeometry,
+                                        EnvironmentKind, PartKind)
+from hybrid_systems.parts.registry import SLOTS, kind_of, register, registered_kinds
+from hybrid_systems.parts import environments  # noqa: F401 (registers the built-in kinds)
+
+__all__ = ["FieldChecker", "PartKind", "EnvironmentKind", "EnvironmentGeometry",
+           "DiagramPart", "ContactMonitor", "SLOTS", "kind_of", "register",
+           "registered_kinds"]

@@ -1,0 +1,153 @@
+"""The ``!FmuEnvironment`` kind: an environment FMU (FMI 2.0 / 3.0 Co-Simulation).
+
+The system is ``environments.fmu.AddFmuEnvironment``; checking the archive
+without running it is ``environments.fmi_description``; the explicit
+coupling's stability is ``environments.coupling``. This module holds what the
+rest of the package asks of the kind: the field rules (and the FMU's own),
+its path made absolute once on resolution, its declared stiffness, the
+coupling check before a run and its geometry for the health checks.
+"""
+
+import math
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from hybrid_systems.config import COUPLING_CHECKS, FmuEnvironment
+from hybrid_systems.environments.coupling import (coupling_problem, fmu_coupling_verdict,
+                                                  fmu_parameter_values)
+from hybrid_systems.environments.fmi_description import (FmuError, check_fmu_environment,
+                                                         default_stiffness_parameters,
+                                                         fmu_stiffness)
+from hybrid_systems.environments.fmu import AddFmuEnvironment
+from hybrid_systems.errors import ConfigError
+from hybrid_systems.parts.kinds import DiagramPart, EnvironmentGeometry, EnvironmentKind
+from hybrid_systems.parts.registry import register
+from hybrid_systems.paths import resolve_fmu_path
+
+__all__ = ["FmuEnvironmentKind", "KIND", "CouplingWarning"]
+
+
+class CouplingWarning(UserWarning):
+    """An FMU coupling predicted unstable, run anyway (``coupling_check: warn``)."""
+
+
+class FmuEnvironmentKind(EnvironmentKind):
+    config = FmuEnvironment
+    passive_by_construction = False
+
+    def validate(self, env, scenario, c, scenario_dir):
+        # The same checks as a run (file, archive, model description,
+        # platform binary, variables, parameters, units), nothing instantiated.
+        # Their paths are the scenario's (environment.<field>).
+        root = c.root()
+        for path, message in check_fmu_environment(env, scenario_dir):
+            root.add(path, message)
+        c.unit_vector("axis", env.axis)
+        if env.sign not in (1.0, -1.0):
+            c.add("sign", f"must be +1 or -1 (got {env.sign!r})")
+        c.number("offset_m", env.offset_m, allow_none=True)
+        c.number("gap_m", env.gap_m, low=0.0, low_open=True)
+        if not env.position_input:
+            c.add("position_input", "must name an FMU input")
+        if not env.force_output:
+            c.add("force_output", "must name an FMU output")
+        for i, p in enumerate(env.parameters):
+            if not p.name:
+                c.add(f"parameters[{i}].name", "must name an FMU parameter")
+            c.number(f"parameters[{i}].value", p.value)
+        c.choice("coupling_check", env.coupling_check, COUPLING_CHECKS)
+        c.number("communication_step_s", env.communication_step_s, low=0.0, low_open=True,
+                 allow_none=True)
+
+    def stiffness_problem(self, env, scenario_dir):
+        if self._declares_stiffness(env, scenario_dir):
+            return None
+        return ("must be given: the FMU environment declares no stiffness (set "
+                "environment.stiffness_parameters to the FMU parameter(s) that make up its "
+                "stiffness, or give the estimate here, N/m); the design never assumes one")
+
+    @staticmethod
+    def _declares_stiffness(env, scenario_dir):
+        if env.stiffness_parameters:
+            return True
+        if env.stiffness_parameters is not None:
+            return False
+        try:
+            return bool(default_stiffness_parameters(resolve_fmu_path(env.fmu_path,
+                                                                      scenario_dir)))
+        except (ConfigError, FmuError):
+            return True  # the file itself is reported at environment.fmu_path
+
+    def check_before_run(self, env, scenario, c, scenario_dir):
+        """The explicit FMU coupling's stability (docs/environments.md)."""
+        if fmu_coupling_verdict(scenario, scenario_dir=scenario_dir) is None:
+            warnings.warn(CouplingWarning(
+                "the explicit FMU coupling was not checked: the FMU is not one of ours and "
+                "declares no environment.stiffness_parameters / damping_parameters"))
+            return
+        message = coupling_problem(scenario, scenario_dir=scenario_dir)
+        if message is None:
+            return
+        if env.coupling_check == "warn":
+            warnings.warn(CouplingWarning(message + " (running anyway: coupling_check is "
+                                                    "'warn'; the health checks judge the run)"))
+            return
+        c.add("environment", message + "; to run it anyway set environment.coupling_check: "
+                                       "warn or pass --allow-unstable-coupling")
+
+    def relax_coupling_check(self, env):
+        env.coupling_check = "warn"
+
+    def resolve(self, env, scenario_dir):
+        """The FMU path, absolute (the one resolution of it; every consumer reads
+        ``ResolvedScenario.fmu_path`` or the resolved config's ``fmu_path``)."""
+        fmu_path = resolve_fmu_path(env.fmu_path, scenario_dir)
+        env.fmu_path = str(fmu_path)
+        return {"fmu_path": fmu_path}
+
+    def stiffness_estimate(self, env, fmu_path=None):
+        """The declared ``stiffness_parameters`` in series, each from the mapping's
+        ``parameters`` when set there, else the model description's start value."""
+        if fmu_path is None:
+            fmu_path = Path(env.fmu_path)   # absolute once resolved
+        names = env.stiffness_parameters
+        source = "environment.stiffness_parameters"
+        if names is None:
+            names = default_stiffness_parameters(fmu_path)
+            source = "the project's own FMU's stiffness parameters"
+        if not names:
+            return None, "the FMU environment declares no stiffness_parameters"
+        k = fmu_stiffness(fmu_path, names, {p.name: float(p.value) for p in env.parameters})
+        return k, f"{source} ({' in series with '.join(names)})"
+
+    def add_to_diagram(self, env, *, builder, plant, X_WT0, resolved):
+        system = AddFmuEnvironment(builder=builder, plant=plant, config=env, X_WT0=X_WT0,
+                                   scenario_dir=resolved.scenario_dir)
+        return DiagramPart(system=system, contact_port=system.GetOutputPort("F_contact_W"),
+                           closable=True)
+
+    def health_geometry(self, env, station, *, scenario_dir=None, default_travel_m=0.03):
+        system = station.systems.get("environment")
+        values = fmu_parameter_values(env, scenario_dir)
+        axis = np.asarray(system.axis_W, float)
+        p0 = np.asarray(station.X_WT0.translation(), float)
+        # The environment lies where its surface is, seen from the tool's
+        # start: the default offset puts it gap_m along +axis, whatever
+        # ``sign`` says about the FMU's coordinate.
+        side = np.sign(system.offset_m - axis @ p0) or system.sign
+        surface = p0 + (system.offset_m - axis @ p0) * axis
+        if "contact_stiffness" in values:
+            k, c = values["contact_stiffness"], values.get("contact_damping", 0.0)
+            spring = values.get("spring_stiffness")
+        else:
+            k, c = values.get("stiffness", math.inf), values.get("damping", 0.0)
+            spring = None
+        return EnvironmentGeometry(into_W=side * axis, surface_W=surface,
+                                   contact_stiffness_N_per_m=k, contact_damping_N_s_per_m=c,
+                                   spring_stiffness_N_per_m=spring,
+                                   travel_m=values.get("travel", default_travel_m))
+
+
+KIND = register(FmuEnvironmentKind())

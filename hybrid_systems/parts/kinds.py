@@ -1,0 +1,154 @@
+"""What a part kind is: the hooks validation, resolution, the station and health call.
+
+A kind is an object (usually a module-level instance of a subclass below)
+carrying its config dataclass as ``config``; the dataclass's class name is
+its YAML tag (``environment: !GuidedSpring {...}``). Every hook has a default
+that does nothing, so a kind implements only what it has. The callers iterate
+over the scenario's parts and ask each part's kind
+(``hybrid_systems.parts.kind_of(config)``); none of them switches on a config
+class. docs/architecture.md ("Adding a part kind") shows a whole kind.
+"""
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+__all__ = ["PartKind", "EnvironmentKind", "EnvironmentGeometry", "DiagramPart",
+           "ContactMonitor"]
+
+
+class PartKind:
+    """A swappable part of a scenario: one config class in one slot."""
+
+    #: The Scenario field the kind fills: "robot", "velocity_loop",
+    #: "controller", "environment" or "task".
+    slot: str = ""
+    #: The config dataclass (its class name is the YAML tag).
+    config: type = None
+
+    @property
+    def name(self) -> str:
+        """The YAML tag (without the "!")."""
+        return self.config.__name__
+
+    def validate(self, config, scenario, checker, scenario_dir) -> None:
+        """The field rules: add a problem per violated rule to ``checker``, whose
+        paths are already prefixed with the slot (``environment.``)."""
+
+    def check_before_run(self, config, scenario, checker, scenario_dir) -> None:
+        """Checks across fields that need every field valid (called only when
+        the scenario has no problem so far); ``checker`` is unprefixed."""
+
+    def resolve(self, config, scenario_dir) -> dict:
+        """Fills in what the kind derives from its own config (in place, on the
+        resolution's copy); returns the ResolvedScenario fields it sets
+        (by name, e.g. ``{"fmu_path": path}``)."""
+        return {}
+
+
+@dataclass
+class EnvironmentGeometry:
+    """What the health checks need to know about the environment (W frame)."""
+
+    # Unit direction into the environment (the tool pushes along it).
+    into_W: np.ndarray
+    # A point of the contact surface at rest.
+    surface_W: np.ndarray
+    # Stiffness and damping facing the tool (contact), N/m, N s/m.
+    contact_stiffness_N_per_m: float
+    contact_damping_N_s_per_m: float
+    # Spring in series behind the contact (guided spring), N/m; None: a wall.
+    spring_stiffness_N_per_m: float = None
+    # Travel of the environment (plate travel, wall thickness), m.
+    travel_m: float = 0.03
+
+
+@dataclass
+class DiagramPart:
+    """What an environment's ``add_to_diagram`` added: its system, the port of
+    the contact force it applies (3, W; or None) and whether the station must
+    close it after the run (an FMU)."""
+
+    system: object
+    contact_port: object = None
+    closable: bool = False
+
+
+@dataclass
+class ContactMonitor:
+    """What an environment's ``add_contact_monitor`` added: the system whose
+    ``F_contact_W`` output is logged, and (optionally) the one whose
+    ``penetration_m`` output the clearance check reads."""
+
+    system: object
+    penetration: object = None
+
+
+class EnvironmentKind(PartKind):
+    """What the tool touches. The station calls ``add_to_plant`` before the
+    plant is finalized (a native Drake model), ``add_to_diagram`` after it (a
+    system of its own beside the plant), then ``add_contact_monitor``."""
+
+    slot = "environment"
+    #: The environment touches the TCP body's collision geometry "tool_tip"
+    #: (a SerialArm model must then have it).
+    touches_tool_tip: bool = False
+    #: Nothing to touch (the only environment a planar arm may run with).
+    free_motion: bool = False
+    #: Holds the assembly fixture an ``AssemblyTask`` needs (its
+    #: ``task_entrance`` and ``tip_frame``).
+    assembly_fixture: bool = False
+    #: Drake's own implicit contact: passive by construction, so the
+    #: passivity check allows the log's quadrature error. An explicit coupling
+    #: (an FMU, a Python force law) can inject energy: checked strictly.
+    passive_by_construction: bool = True
+
+    def stiffness_problem(self, config, scenario_dir) -> Optional[str]:
+        """None when the environment states its stiffness; else why a gain design
+        needs ``gain_design.stiffness_estimate_N_per_m`` (the message at that path)."""
+        return f"must be given: a {type(config).__name__} environment has no stiffness"
+
+    def stiffness_estimate(self, config, fmu_path=None):
+        """(stiffness along the contact normal N/m, where it came from), or
+        (None, why there is none). Never a guess."""
+        return None, f"a {type(config).__name__} environment has no stiffness"
+
+    def contact_normal_W(self, config) -> Optional[np.ndarray]:
+        """The outward unit normal of a fixed contact surface (for the check that
+        f_d presses into it), or None."""
+        return None
+
+    def desired_force_problem(self, config, f_d) -> Optional[str]:
+        """Why |f_d| pressing into the environment cannot be reached, or None."""
+        return None
+
+    def relax_coupling_check(self, config) -> None:
+        """``--allow-unstable-coupling``: a predicted-unstable coupling warns
+        instead of refusing (environments with an explicit coupling)."""
+
+    def add_to_plant(self, config, *, plant, scene_graph, X_WT0, arm_info):
+        """Adds a native model to the unfinalized plant; returns its handle
+        (kept as the station's ``systems["environment"]``) or None."""
+        return None
+
+    def add_to_diagram(self, config, *, builder, plant, X_WT0, resolved) -> Optional[DiagramPart]:
+        """Adds a system beside the finalized plant (connected to it); or None."""
+        return None
+
+    def add_contact_monitor(self, config, *, builder, plant, environment) -> Optional[ContactMonitor]:
+        """Adds the ground-truth contact force monitor of a native environment
+        (``environment``: what ``add_to_plant`` returned); or None."""
+        return None
+
+    def health_geometry(self, config, station, *, scenario_dir=None,
+                        default_travel_m=0.03) -> Optional[EnvironmentGeometry]:
+        """The geometry the contact checks use; None: they do not run."""
+        return None
+
+    def task_entrance_W(self, environment) -> Optional[np.ndarray]:
+        """Assembly fixtures: the nominal entrance (W) from ``add_to_plant``'s handle."""
+        return None
+
+    def validate_task(self, config, task, assembly_metrics, checker) -> None:
+        """Assembly fixtures: the task's fields against the fixture (unprefixed paths)."""

@@ -1,0 +1,89 @@
+"""The one registry of part kinds, and the one lookup by config class.
+
+``register(kind)`` records a kind under its config class and, for a class the
+schema does not know yet, adds it to the slot's ``Union`` on the
+:class:`~hybrid_systems.config.Scenario` dataclass, so that Drake's
+``yaml_load_typed`` / ``yaml_dump_typed`` and the raw pre-check (which read
+the field's type) accept its YAML tag. ``kind_of(config)`` is the one place
+that maps a config object to what knows about it (by ``type(config)``: the
+one type switch of the package).
+"""
+
+import dataclasses
+import typing
+from typing import Optional, Union
+
+from hybrid_systems import config as cfg
+from hybrid_systems.errors import ConfigError
+from hybrid_systems.tagged_yaml import type_name
+
+__all__ = ["SLOTS", "register", "kind_of", "registered_kinds"]
+
+#: The Scenario fields that hold swappable parts.
+SLOTS = ("robot", "velocity_loop", "controller", "environment", "task")
+
+_KINDS = {}
+
+
+def _scenario_field(slot):
+    return next(f for f in dataclasses.fields(cfg.Scenario) if f.name == slot)
+
+
+def _alternatives(schema):
+    """(the Union's classes without None, whether None is allowed)."""
+    if typing.get_origin(schema) is Union:
+        args = typing.get_args(schema)
+        return [a for a in args if a is not type(None)], type(None) in args
+    return [schema], False
+
+
+def _add_to_union(slot, config_class):
+    """Puts ``config_class`` into the slot's Union (field type and annotation)."""
+    field = _scenario_field(slot)
+    alternatives, optional = _alternatives(field.type)
+    if config_class in alternatives:
+        return
+    clash = [a for a in alternatives if type_name(a) == type_name(config_class)]
+    if clash:
+        raise ConfigError(f"a {slot} kind with the YAML tag !{type_name(config_class)} is "
+                          f"already registered ({clash[0].__module__})", field=slot,
+                          value=type_name(config_class))
+    members = tuple(alternatives) + (config_class,)
+    schema = Union[members + ((type(None),) if optional else ())]
+    field.type = schema
+    cfg.Scenario.__annotations__[slot] = schema
+
+
+def register(kind):
+    """Registers ``kind`` (a PartKind) for its ``config`` class; returns it.
+
+    A config class outside the schema joins its slot's Union: the YAML tag
+    ``!<class name>`` then loads, validates and dumps like a built-in one."""
+    if kind.slot not in SLOTS:
+        raise ConfigError(f"unknown part slot {kind.slot!r}", field="slot", value=kind.slot,
+                          allowed=list(SLOTS))
+    if not dataclasses.is_dataclass(kind.config):
+        raise ConfigError(f"a part kind's config must be a dataclass (got {kind.config!r})",
+                          field="config", value=repr(kind.config))
+    known = _KINDS.get(kind.config)
+    if known is not None and known is not kind:
+        raise ConfigError(f"{kind.config.__name__} is already registered", field=kind.slot,
+                          value=kind.config.__name__)
+    _add_to_union(kind.slot, kind.config)
+    _KINDS[kind.config] = kind
+    return kind
+
+
+def kind_of(config):
+    """The registered kind of a part's config object."""
+    kind = _KINDS.get(type(config))
+    if kind is None:
+        raise ConfigError(f"no part kind is registered for {type(config).__name__}",
+                          field="config", value=type(config).__name__,
+                          allowed=sorted(k.name for k in _KINDS.values()))
+    return kind
+
+
+def registered_kinds(slot: Optional[str] = None) -> list:
+    """The registered kinds, of one slot or of all, in registration order."""
+    return [k for k in _KINDS.values() if slot is None or k.slot == slot]
