@@ -10,9 +10,10 @@ the built-in kinds; ``register(kind)`` adds one of your own.
 from hybrid_systems.parts.checks import FieldChecker
 from hybrid_systems.parts.kinds import (ContactMonitor, DiagramPart, EnvironmentGeometry,
                                         EnvironmentKind, PartKind)
-from hybrid_systems.parts.registry import SLOTS, kind_of, register, registered_kinds
+from hybrid_systems.parts.registry import (SLOTS, kind_of, register, registered_kinds,
+                                           unregister)
 from hybrid_systems.parts import environments  # noqa: F401 (registers the built-in kinds)
 
 __all__ = ["FieldChecker", "PartKind", "EnvironmentKind", "EnvironmentGeometry",
            "DiagramPart", "ContactMonitor", "SLOTS", "kind_of", "register",
-           "registered_kinds"]
+           "unregister", "registered_kinds"]

@@ -17,12 +17,14 @@ from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.tagged_yaml import type_name
 
-__all__ = ["SLOTS", "register", "kind_of", "registered_kinds"]
+__all__ = ["SLOTS", "register", "unregister", "kind_of", "registered_kinds"]
 
 #: The Scenario fields that hold swappable parts.
 SLOTS = ("robot", "velocity_loop", "controller", "environment", "task")
 
 _KINDS = {}
+#: Config classes ``register`` added to a slot's Union (the schema's own stay).
+_ADDED = {}
 
 
 def _scenario_field(slot):
@@ -48,10 +50,14 @@ def _add_to_union(slot, config_class):
         raise ConfigError(f"a {slot} kind with the YAML tag !{type_name(config_class)} is "
                           f"already registered ({clash[0].__module__})", field=slot,
                           value=type_name(config_class))
-    members = tuple(alternatives) + (config_class,)
+    _set_union(field, tuple(alternatives) + (config_class,), optional)
+    _ADDED[config_class] = slot
+
+
+def _set_union(field, members, optional):
     schema = Union[members + ((type(None),) if optional else ())]
     field.type = schema
-    cfg.Scenario.__annotations__[slot] = schema
+    cfg.Scenario.__annotations__[field.name] = schema
 
 
 def register(kind):
@@ -72,6 +78,20 @@ def register(kind):
     _add_to_union(kind.slot, kind.config)
     _KINDS[kind.config] = kind
     return kind
+
+
+def unregister(kind) -> None:
+    """Removes a kind ``register`` added (and its class from the slot's Union);
+    for tests and interactive sessions that register a kind for a while."""
+    if _KINDS.get(kind.config) is not kind:
+        raise ConfigError(f"{kind.config.__name__} is not registered as this kind",
+                          field=kind.slot, value=kind.config.__name__)
+    del _KINDS[kind.config]
+    slot = _ADDED.pop(kind.config, None)
+    if slot is not None:
+        field = _scenario_field(slot)
+        alternatives, optional = _alternatives(field.type)
+        _set_union(field, tuple(a for a in alternatives if a is not kind.config), optional)
 
 
 def kind_of(config):
