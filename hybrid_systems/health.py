@@ -40,12 +40,10 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from hybrid_systems.config import HealthConfig, PiVelocityLoop
+from hybrid_systems.config import HealthConfig
 from hybrid_systems.errors import SimulationError
-from hybrid_systems.velocity_loop import pi_pole_time_constant_factor, pi_step_response
-from hybrid_systems.environments.coupling import servo_gains
 from hybrid_systems.parts import kind_of
-from hybrid_systems.resolve import robot_joint_inertia
+from hybrid_systems.robots import robot_joint_inertia
 from pydrake.multibody.tree import JacobianWrtVariable
 
 __all__ = [
@@ -58,8 +56,6 @@ __all__ = [
     "health_config_for",
     "check_finite",
     "predict_lag_velocity",
-    "mismatch_envelope_ideal",
-    "mismatch_envelope_pi",
     "velocity_tracking_bound",
     "unresolved_command_bound",
     "check_velocity_tracking",
@@ -171,50 +167,6 @@ def predict_lag_velocity(time_s, command, initial_velocity, time_constants_s, pl
         a = np.exp(-rest / T)
         v[j + 1] = a * x + (1.0 - a) * u[j + 1]
     return v
-
-
-def mismatch_envelope_ideal(joint_inertia, servo_stiffness, servo_damping, time_constants_s,
-                            plant_step_s):
-    """Envelope of the ideal loop's velocity error after a unit command step.
-
-    The plant's implicit PD follows the lag's state; while it accelerates the
-    joint at a = du / T it lags by ``J a / (Kp h + Kd)`` (docs/velocity_loop.md),
-    i.e. ``delta_s = (J / T) / (Kp h + Kd)`` per unit step (0.19 % for the
-    default bandwidth 100 / T, 1.1 % for the instability demos' 30 / T),
-    decaying with the lag: ``delta(tau) = delta_s exp(-tau / T)``.
-    Returns a function of (tau (s), joint index) -> envelope.
-    """
-    J = np.asarray(joint_inertia, float)
-    T = np.asarray(time_constants_s, float)
-    delta = (J / T) / (np.asarray(servo_stiffness, float) * plant_step_s
-                       + np.asarray(servo_damping, float))
-
-    def envelope(tau):
-        tau = np.asarray(tau, float)
-        return delta * np.exp(-np.maximum(tau, 0.0)[..., None] / T)
-    return envelope
-
-
-def mismatch_envelope_pi(time_constants_s, integral_ratio, setpoint_weight=0.0):
-    """Envelope of the PI loop's deviation from eq. (6) after a unit command step.
-
-    delta(tau) = y_PI(tau) - (1 - exp(-tau / T)), y_PI the PI loop's step
-    response (``velocity_loop.pi_step_response`` with T' = kappa T, the design
-    that makes its equivalent lag T), made monotone: env(tau) = sup over
-    tau' >= tau of |delta(tau')|. It depends on tau / T only; for the default
-    (r, beta) = (0.1, 0) its peak is 7.0 % of the step at 0.2 T.
-    """
-
-    kappa = pi_pole_time_constant_factor(integral_ratio, setpoint_weight)
-    u = np.linspace(0.0, 60.0, 12001)
-    delta = np.abs(pi_step_response(u, kappa, integral_ratio, setpoint_weight) - (1 - np.exp(-u)))
-    env = np.maximum.accumulate(delta[::-1])[::-1]
-    T = np.asarray(time_constants_s, float)
-
-    def envelope(tau):
-        tau = np.asarray(tau, float)
-        return np.interp(np.maximum(tau, 0.0)[..., None] / T, u, env, right=0.0)
-    return envelope
 
 
 def load_envelope(joint_inertia, servo_stiffness, servo_damping):
@@ -492,17 +444,12 @@ class HealthMonitor:
         self._h = float(scenario.plant.time_step)
         loop = scenario.velocity_loop
         self._T = np.asarray(loop.time_constants_s, float)
-        if isinstance(loop, PiVelocityLoop):
-            self._envelope = mismatch_envelope_pi(self._T, loop.integral_ratio,
-                                                  loop.setpoint_weight)
-        else:
-            q0 = np.asarray(scenario.initial_joint_positions_rad, float)
-            k, b = servo_gains(scenario)
-            self._envelope = mismatch_envelope_ideal(robot_joint_inertia(scenario, q0), k, b,
-                                                     self._T, self._h)
         q0 = np.asarray(scenario.initial_joint_positions_rad, float)
-        k_servo, b_servo = servo_gains(scenario)
-        self._load_envelope = load_envelope(robot_joint_inertia(scenario, q0), k_servo, b_servo)
+        inertia = robot_joint_inertia(scenario, q0)
+        loop_kind = kind_of(loop)
+        self._envelope = loop_kind.tracking_envelope(loop, joint_inertia=inertia,
+                                                     plant_step_s=self._h)
+        self._load_envelope = load_envelope(inertia, *loop_kind.servo_gains(loop, inertia))
         self._arm_velocities = sorted(
             plant.get_joint(j).velocity_start() for j in plant.GetJointIndices(instance)
             if plant.get_joint(j).num_velocities() == 1)

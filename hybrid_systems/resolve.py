@@ -36,53 +36,27 @@ import numpy as np
 from hybrid_systems import config as cfg
 from hybrid_systems.control.defaults import default_position_gain_per_s
 from hybrid_systems.errors import ConfigError, ScenarioError
-from hybrid_systems.arm import YUMI_HOME_Q, add_yumi_right_arm
-from hybrid_systems.planar_arm import add_planar_arm
-from hybrid_systems.serial_arm import (
-    add_serial_arm, MODELS_DIR, yumi_right_arm_config, mass_matrices,
-)
-from hybrid_systems.analysis.bounds import yumi_mass_matrix
-from pydrake.multibody.plant import MultibodyPlant
-from hybrid_systems.velocity_loop import joint_inertia_diagonal
 from hybrid_systems.parts import kind_of
+from hybrid_systems.robots import apply_robot_defaults, num_joints, robot_kinematics, robot_plant
+# Transitional, for the merge: analysis/crosscheck.py, analysis/simulated.py,
+# analysis/reduced_model.py, analysis/robustness.py, arm_fmu.py, controller_export.py
+# and ssp.py (other branches' files) still import these from here; their home is
+# hybrid_systems.robots. Remove once those imports point there.
+from hybrid_systems.robots import (  # noqa: F401
+    add_robot, robot_mass_matrices,
+)
 
 __all__ = [
     "ResolvedScenario",
     "resolve_scenario",
-    "apply_robot_defaults",
-    "num_joints",
-    "task_direction_names",
     "controller_variant",
     "is_compliant",
     "force_directions",
     "CompliantDesign",
     "stiffness_estimate",
-    "add_robot",
-    "add_robot_arm",
-    "robot_plant",
-    "robot_joint_inertia",
-    "robot_kinematics",
-    "robot_mass_matrices",
-    "resolve_model_file",
     "optimize_initial_posture",
     "posture_search_damping",
 ]
-
-
-def num_joints(scenario: cfg.Scenario) -> int:
-    """Number of joints of the scenario's robot."""
-    if isinstance(scenario.robot, cfg.PlanarArm):
-        return len(scenario.robot.link_lengths_m)
-    if isinstance(scenario.robot, cfg.SerialArm):
-        return len(scenario.robot.home_q)
-    return 7
-
-
-def task_direction_names(scenario: cfg.Scenario) -> tuple:
-    """The task directions the robot can have (planar arms: x and y)."""
-    if isinstance(scenario.robot, cfg.PlanarArm):
-        return ("x", "y")
-    return cfg.DIRECTION_NAMES
 
 
 _VARIANTS = {cfg.ModifiedHybridController: "modified", cfg.ClassicalHybridController: "classical",
@@ -106,36 +80,6 @@ def force_directions(scenario: cfg.Scenario) -> list:
     if scenario.task is None:
         return list(scenario.contact_switch.directions)
     return [d for d in ("x", "y") if d in scenario.task.compliant_directions] + ["z"]
-
-
-def apply_robot_defaults(scenario: cfg.Scenario) -> cfg.Scenario:
-    """Fills, in place, the defaults that depend on the robot; returns the scenario.
-
-    The initial posture (YuMi: its home posture, tool down; SerialArm: its
-    ``home_q``; planar arm: 0 at the base, 0.5 rad bends), the loop sizes of
-    an arm that does not have 7 joints (the schema's 7 default time
-    constants trimmed or extended to its joints) and a planar arm's task
-    directions (x, y). Idempotent.
-    """
-
-    planar = isinstance(scenario.robot, cfg.PlanarArm)
-    if scenario.initial_joint_positions_rad is None:
-        if planar:
-            n = len(scenario.robot.link_lengths_m)
-            scenario.initial_joint_positions_rad = [0.0] + [0.5] * (n - 1)
-        elif isinstance(scenario.robot, cfg.SerialArm):
-            scenario.initial_joint_positions_rad = [float(v) for v in scenario.robot.home_q]
-        else:
-            scenario.initial_joint_positions_rad = [float(v) for v in YUMI_HOME_Q]
-    n = num_joints(scenario)
-    vl = scenario.velocity_loop
-    if (len(vl.time_constants_s) == 7 and n != 7 and n > 0
-            and (planar or len(set(vl.time_constants_s)) == 1)):
-        # The schema's default (7 equal values) sized to the robot.
-        vl.time_constants_s = vl.time_constants_s[:1] * n
-    if planar and list(scenario.controller.task_directions) == list(cfg.DIRECTION_NAMES):
-        scenario.controller.task_directions = ["x", "y"]
-    return scenario
 
 
 @dataclass
@@ -183,121 +127,6 @@ class ResolvedScenario:
     # The initial posture as given, before ``initial_posture_optimization``
     # replaced it, rad (n,); None without the option.
     q0_requested: Optional[np.ndarray] = None
-
-
-def add_robot_arm(plant: "MultibodyPlant", scenario: cfg.Scenario):
-    """Adds the scenario's robot to an unfinalized plant: (model instance, ArmInfo or None).
-
-    A SerialArm gives its ``serial_arm.ArmInfo`` (chain, limits, sensor weld,
-    tool body, home posture, all read from the plant); the YuMi and the
-    planar arm are added by their own builders (unchanged) and give None.
-    Raises ``serial_arm.SerialArmError`` when the model lacks what is needed.
-    """
-    robot = scenario.robot
-    if isinstance(robot, cfg.PlanarArm):
-        return add_planar_arm(plant, link_lengths_m=robot.link_lengths_m,
-                              link_masses_kg=robot.link_masses_kg), None
-    if isinstance(robot, cfg.SerialArm):
-        info = add_serial_arm(plant, robot)
-        return info.model_instance, info
-    return add_yumi_right_arm(plant), None
-
-
-def add_robot(plant: "MultibodyPlant", scenario: cfg.Scenario):
-    """Adds the scenario's robot to an unfinalized plant; returns its model instance."""
-    return add_robot_arm(plant, scenario)[0]
-
-
-def resolve_model_file(model_file: str, scenario_dir=None) -> Optional[Path]:
-    """The SerialArm model file: absolute, else relative to ``scenario_dir``, else to
-    ``hybrid_systems/models/``; None when none of those is a file."""
-    path = Path(model_file)
-    candidates = [path] if path.is_absolute() else (
-        ([Path(scenario_dir) / path] if scenario_dir is not None else []) + [MODELS_DIR / path])
-    return next((c.resolve() for c in candidates if c.is_file()), None)
-
-
-_KINEMATICS_CACHE = {}
-
-
-def robot_kinematics(robot: cfg.RobotConfig):
-    """``analysis.plant_kinematics.PlantKinematics`` of a YuMi or SerialArm robot config.
-
-    Read once from the robot's own finalized plant and cached per
-    configuration (the kinematics are constant). A planar arm has its own
-    closed form (``analysis.kinematics.planar_jacobian``): ConfigError.
-    """
-    # lazy: analysis.plant_kinematics loads scipy.linalg; keeps it out of importing resolve
-    from hybrid_systems.analysis.plant_kinematics import plant_kinematics
-
-    if isinstance(robot, cfg.YumiRightArm):
-        config, key = yumi_right_arm_config(), ("YumiRightArm",)
-    elif isinstance(robot, cfg.SerialArm):
-        config = robot
-        key = ("SerialArm", str(robot.model_file), robot.base_frame, robot.flange_frame,
-               robot.sensor_weld, robot.tcp_frame, tuple(float(v) for v in robot.home_q),
-               None if robot.joint_order is None else tuple(robot.joint_order))
-    else:
-        raise ConfigError("plant kinematics are for spatial serial arms",
-                          field="robot", value=type(robot).__name__,
-                          allowed=["YumiRightArm", "SerialArm"])
-    if key not in _KINEMATICS_CACHE:
-        _KINEMATICS_CACHE[key] = plant_kinematics(config)[0]
-    return _KINEMATICS_CACHE[key]
-
-
-def robot_mass_matrices(robot: cfg.RobotConfig, q):
-    """M(q) (reflected rotor inertia included), (..., n, n), of a YuMi or SerialArm config.
-
-    The YuMi: ``analysis.bounds.yumi_mass_matrix`` (its cached plant); a
-    SerialArm: ``serial_arm.mass_matrices`` on its own plant.
-    """
-    if isinstance(robot, cfg.YumiRightArm):
-        return yumi_mass_matrix(q)
-    if isinstance(robot, cfg.SerialArm):
-        return mass_matrices(robot, q)
-    raise ConfigError("mass matrices from the plant are for spatial serial arms", field="robot",
-                      value=type(robot).__name__, allowed=["YumiRightArm", "SerialArm"])
-
-
-#: Finalized scratch plants of the robots, by robot config (and folder, for a
-#: relative model file): one resolution, station build and health set-up ask
-#: for the robot's kinematics and mass matrix several times; the model is
-#: parsed once. Read-only: every caller gets a context of its own.
-_ROBOT_PLANTS = {}
-
-
-def _robot_model(scenario: cfg.Scenario):
-    key = (repr(scenario.robot), str(Path.cwd()))
-    if key not in _ROBOT_PLANTS:
-        plant = MultibodyPlant(0.0)
-        instance, _ = add_robot_arm(plant, scenario)
-        plant.Finalize()
-        _ROBOT_PLANTS[key] = (plant, instance)
-    return _ROBOT_PLANTS[key]
-
-
-def robot_plant(scenario: cfg.Scenario, q=None):
-    """A finalized continuous plant of the robot alone, and a context at ``q``.
-
-    Returns (plant, instance, context); ``q`` defaults to the initial posture.
-    For kinematics before the station's plant exists (or before it is
-    finalized): the TCP pose, the Jacobian, the mass matrix.
-    """
-    plant, instance = _robot_model(scenario)
-    context = plant.CreateDefaultContext()
-    if q is None:
-        q = apply_robot_defaults(copy.deepcopy(scenario)).initial_joint_positions_rad
-    plant.SetPositions(context, instance, np.asarray(q, dtype=float))
-    return plant, instance, context
-
-
-def robot_joint_inertia(scenario: cfg.Scenario, q=None) -> np.ndarray:
-    """Diagonal of the robot's mass matrix at ``q`` (default: the initial posture),
-    reflected rotor inertia included, kg m^2 (the servo and health models use it)."""
-
-    plant, instance, context = robot_plant(scenario, q)
-    return joint_inertia_diagonal(plant, context, instance)
 
 
 def stiffness_estimate(scenario: cfg.Scenario, fmu_path: Optional[Path] = None):
@@ -513,13 +342,8 @@ def resolve_scenario(scenario: cfg.Scenario, scenario_dir=None, *,
     # What the environment derives from its own config (an FMU: its absolute path).
     # (ResolvedScenario fields by name, filled in below.)
     derived = kind_of(scenario.environment).resolve(scenario.environment, scenario_dir)
-    robot = scenario.robot
-    if isinstance(robot, cfg.SerialArm) and scenario_dir is not None \
-            and not Path(robot.model_file).is_absolute() \
-            and (scenario_dir / robot.model_file).is_file():
-        # Found beside the scenario: absolute, so the resolved scenario loads anywhere.
-        # (Names of the package's models stay relative: they resolve everywhere.)
-        robot.model_file = str((scenario_dir / robot.model_file).resolve())
+    # The robot's own (a SerialArm's model file found beside the scenario, absolute).
+    derived.update(kind_of(scenario.robot).resolve(scenario.robot, scenario_dir))
 
     k, source = stiffness_estimate(scenario)
     posture_result, q_requested = None, None

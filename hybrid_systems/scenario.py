@@ -22,7 +22,7 @@ from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 from hybrid_systems import config as cfg
 from hybrid_systems.errors import Problem, ScenarioError
 from hybrid_systems.parts import kind_of
-from hybrid_systems.resolve import apply_robot_defaults
+from hybrid_systems.robots import apply_robot_defaults
 from hybrid_systems.scenario_file import read_raw as _read_raw
 from hybrid_systems.tagged_yaml import Tagged, dump_tagged_yaml, schema_fields, type_name
 from hybrid_systems.validation import validate_scenario

@@ -29,11 +29,11 @@ from hybrid_systems.analysis.plots import plot_stability_maps
 from hybrid_systems.analysis.report import analysis_report, analyze
 from hybrid_systems.control.defaults import default_position_gain_per_s
 from hybrid_systems.errors import ConfigError
+from hybrid_systems.parts import kind_of
 from hybrid_systems.resolve import (
-    controller_variant, force_directions, robot_kinematics, robot_mass_matrices, resolve_scenario,
-    posture_search_damping,
+    controller_variant, force_directions, resolve_scenario, posture_search_damping,
 )
-from hybrid_systems.config import PlanarArm
+from hybrid_systems.robots import robot_kinematics, robot_mass_matrices
 from hybrid_systems.scenario import dump_scenario
 from hybrid_systems.arm import YUMI_HOME_Q
 from hybrid_systems.serial_arm import PANDA_HOME_Q
@@ -75,7 +75,7 @@ def scenario_gains(scenario):
     # The report works in spatial order (analyze_scenario's ``task``): J's rows
     # and D in that order, whatever the order of controller.task_directions.
     task = [d for d in cfg.DIRECTION_NAMES if d in ctl.task_directions]
-    if isinstance(scenario.robot, PlanarArm):
+    if not kind_of(scenario.robot).spatial:
         J = select_rows(planar_jacobian(q0, scenario.robot.link_lengths_m), task, ("x", "y"))
     else:
         J = select_rows(scenario_kinematics(scenario).tcp_jacobian(q0), task)
@@ -86,10 +86,7 @@ def scenario_gains(scenario):
 
 
 def _robot_name(scenario):
-    robot = scenario.robot
-    if isinstance(robot, cfg.SerialArm):
-        return f"SerialArm {Path(robot.model_file).name}"
-    return type(robot).__name__
+    return kind_of(scenario.robot).report_name(scenario.robot)
 
 
 def contact_loop_inputs(scenario, scenario_dir=None):
@@ -149,11 +146,7 @@ def _package_arms():
 
 
 def _same_arm(a, b):
-    if type(a) is not type(b):
-        return False
-    if isinstance(a, cfg.SerialArm):
-        return Path(a.model_file).name == Path(b.model_file).name and a.tcp_frame == b.tcp_frame
-    return True
+    return type(a) is type(b) and kind_of(a).same_model(a, b)
 
 
 def _contact_loop_report(scenario, postures, scenario_dir, *, samples=200, seed=0):
@@ -237,7 +230,7 @@ def _analyze_hybrid(scenario, *, out_dir, samples, seed, points, scenario_dir, p
     kwargs = dict(J=J, force_directions=force, task_directions=task, position_gain_per_s=K,
                   time_constants_s=T, variant=_variant(ctl), period_s=ctl.period_s)
     plots = []
-    if not isinstance(scenario.robot, PlanarArm):
+    if kind_of(scenario.robot).spatial:
         # lazy: analysis.full_loop loads scipy.optimize; keeps it out of importing scenario_analysis
         from hybrid_systems.analysis.full_loop import analyze_sampling
         kin = scenario_kinematics(scenario)
@@ -278,7 +271,6 @@ def _analyze_hybrid(scenario, *, out_dir, samples, seed, points, scenario_dir, p
     report["plots"] = plots
     report["controller_kind"] = controller_variant(ctl)
     text = [analysis_report(report), LINEAR_MODELS_NOTE]
-    from hybrid_systems.resolve import resolve_scenario
     report["reduced_model"], lines = reduced_model_prediction(
         resolve_scenario(scenario, scenario_dir))
     text.extend(lines)
@@ -399,7 +391,7 @@ def design_scenario(scenario, *, name, out_dir, scenario_dir=None):
                     f"time)\n" + dump_scenario(resolved, name))
     data["resolved_scenario"] = str(path)
     lines = DESIGN_LINES_BY_KIND[kind](data, force_directions(designed))
-    if not isinstance(designed.robot, PlanarArm):
+    if kind_of(designed.robot).spatial:
         full, text = _full_loop_designs(designed, scenario_dir)
         data.update(full)
         lines.extend(text)

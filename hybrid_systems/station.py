@@ -34,7 +34,8 @@ from pydrake.systems.primitives import (ConstantVectorSource, LogVectorOutput, M
 
 from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError
-from hybrid_systems.resolve import ResolvedScenario, add_robot_arm, resolve_scenario, robot_plant
+from hybrid_systems.resolve import ResolvedScenario, resolve_scenario
+from hybrid_systems.robots import add_robot_arm, robot_plant
 from hybrid_systems.velocity_loop import (
     ConfigureArmServos, joint_inertia_diagonal, AddVelocityControlledArm, set_consistent_arm_state,
 )
@@ -168,7 +169,7 @@ def _AddVelocityLoop(b: _Build):
 
 
 def _AddSensor(b: _Build):
-    if isinstance(b.scenario.robot, cfg.PlanarArm):
+    if not kind_of(b.scenario.robot).spatial:
         # A planar arm runs in free motion: no wrist sensor, a zero reading.
         sensor = b.builder.AddNamedSystem("sensor", ConstantVectorSource(np.zeros(6)))
         b.force_port = sensor.get_output_port()

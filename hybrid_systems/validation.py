@@ -7,66 +7,17 @@ environment against its FMU (``fmi_description.check_fmu_environment``) and the
 explicit coupling's stability (``environments.coupling``).
 """
 
-import dataclasses
 import math
-from pathlib import Path
-
 
 from hybrid_systems import config as cfg
-from hybrid_systems.arm import TOOL_TIP_GEOMETRY_NAME
-from hybrid_systems.config import PlanarArm, SerialArm
 from hybrid_systems.errors import ConfigError, Problem
-from hybrid_systems.resolve import (
-    force_directions, num_joints, task_direction_names, resolve_model_file, robot_kinematics,
-    controller_variant,
-)
-from hybrid_systems.serial_arm import MODELS_DIR, SerialArmError, add_serial_arm
-from pydrake.multibody.plant import MultibodyPlant
+from hybrid_systems.resolve import force_directions, controller_variant
+from hybrid_systems.robots import num_joints, task_direction_names, robot_kinematics
 from hybrid_systems.health import validate_health_config
-from pydrake.geometry import SceneGraph
 from hybrid_systems.parts import FieldChecker, kind_of
 from hybrid_systems.parts.environments.fmu_environment import CouplingWarning
 
 __all__ = ["validate_scenario", "CouplingWarning"]
-
-
-def _check_serial_arm(c, scenario, scenario_dir):
-    """The SerialArm robot: model file, frames, weld, chain, home_q (``robot.<field>``)."""
-
-    robot = scenario.robot
-    c.vector("robot.home_q", robot.home_q)
-    if not robot.home_q:
-        c.add("robot.home_q", "must give one angle (rad) per chain joint (got none)")
-    path = resolve_model_file(robot.model_file, scenario_dir)
-    if path is None:
-        where = ([str(Path(scenario_dir) / robot.model_file)] if scenario_dir is not None
-                 else []) + [str(MODELS_DIR / robot.model_file)]
-        c.add("robot.model_file", f"model file {robot.model_file!r} not found (looked for "
-              f"{', '.join(where)}); the package's models: "
-              f"{sorted(p.name for p in MODELS_DIR.glob('*.urdf'))}")
-    if scenario.controller.tcp_frame != robot.tcp_frame:
-        c.add("controller.tcp_frame", f"must be the robot's TCP frame robot.tcp_frame = "
-              f"{robot.tcp_frame!r} (got {scenario.controller.tcp_frame!r})")
-    if path is None or not robot.home_q:
-        return
-    plant, scene_graph = MultibodyPlant(0.0), SceneGraph()
-    plant.RegisterAsSourceForSceneGraph(scene_graph)
-    try:
-        info = add_serial_arm(plant, dataclasses.replace(robot, model_file=str(path)))
-    except SerialArmError as exc:
-        c.add(f"robot.{exc.field}", str(exc))
-        return
-    if kind_of(scenario.environment).touches_tool_tip:
-        # The native environments touch the TCP body's collision geometry "tool_tip".
-        inspector = scene_graph.model_inspector()
-        body = plant.GetBodyByName(info.tool_body_name, info.model_instance)
-        names = [inspector.GetName(g) for g in plant.GetCollisionGeometriesForBody(body)]
-        tip = TOOL_TIP_GEOMETRY_NAME
-        if not any(n == tip or n.endswith("::" + tip) for n in names):
-            c.add("robot.model_file", f"arm model {path}: the TCP body {info.tool_body_name!r} "
-                  f"has no collision geometry named {tip!r}, which the "
-                  f"{type(scenario.environment).__name__} environment touches; its collision "
-                  f"geometries: {names}")
 
 
 def _check_posture_optimization(c, scenario):
@@ -78,8 +29,9 @@ def _check_posture_optimization(c, scenario):
     c.choice(f"{path}.objective", opt.objective, cfg.SELF_MOTION_OBJECTIVES)
     c.number(f"{path}.margin_rad", opt.margin_rad, low=0.0)
     c.number(f"{path}.step_rad", opt.step_rad, low=0.0, low_open=True)
-    if isinstance(scenario.robot, PlanarArm):
-        c.add(path, "needs a spatial arm (YumiRightArm or SerialArm), not a PlanarArm")
+    if not kind_of(scenario.robot).spatial:
+        c.add(path, "needs a spatial arm (YumiRightArm or SerialArm), not a "
+              f"{type(scenario.robot).__name__}")
     elif num_joints(scenario) != 7 or sorted(scenario.controller.task_directions) != sorted(
             cfg.DIRECTION_NAMES):
         c.add(path, "needs one redundant degree of freedom: 7 joints and all six task "
@@ -93,15 +45,8 @@ def validate_scenario(scenario: "Scenario", *,
     c = FieldChecker()
     n = num_joints(scenario)
     c.number("duration_s", scenario.duration_s, low=0.0, low_open=True)
-    if isinstance(scenario.robot, PlanarArm):
-        c.vector("robot.link_lengths_m", scenario.robot.link_lengths_m, low=0.0, low_open=True)
-        c.vector("robot.link_masses_kg", scenario.robot.link_masses_kg,
-                 length=len(scenario.robot.link_lengths_m), low=0.0, low_open=True)
-        if len(scenario.robot.link_lengths_m) < 2:
-            c.add("robot.link_lengths_m", "a planar arm needs at least 2 links "
-                  f"(got {len(scenario.robot.link_lengths_m)})")
-    if isinstance(scenario.robot, SerialArm):
-        _check_serial_arm(c, scenario, scenario_dir)
+    robot_kind = kind_of(scenario.robot)
+    robot_kind.validate(scenario.robot, scenario, c.at("robot"), scenario_dir)
     _check_posture_optimization(c, scenario)
     c.vector("initial_joint_positions_rad", scenario.initial_joint_positions_rad,
              length=n, allow_none=True)
@@ -116,15 +61,7 @@ def validate_scenario(scenario: "Scenario", *,
     vl = scenario.velocity_loop
     c.vector("velocity_loop.time_constants_s", vl.time_constants_s, length=n,
              low=0.0, low_open=True)
-    if isinstance(vl, cfg.IdealVelocityLoop):
-        c.vector("velocity_loop.servo_stiffness_N_m_per_rad", vl.servo_stiffness_N_m_per_rad,
-                 length=n, low=0.0, low_open=True, allow_none=True)
-        c.vector("velocity_loop.servo_damping_N_m_s_per_rad", vl.servo_damping_N_m_s_per_rad,
-                 length=n, low=0.0, low_open=True, allow_none=True)
-    else:
-        c.number("velocity_loop.integral_ratio", vl.integral_ratio, low=0.0, high=0.25,
-                 low_open=True)
-        c.number("velocity_loop.setpoint_weight", vl.setpoint_weight, low=0.0, high=1.0)
+    kind_of(vl).validate(vl, scenario, c.at("velocity_loop"), scenario_dir)
 
     ctl = scenario.controller
     valid_dirs = task_direction_names(scenario)
@@ -226,7 +163,7 @@ def validate_scenario(scenario: "Scenario", *,
     env_kind = kind_of(env)
     env_kind.validate(env, scenario, c.at("environment"), scenario_dir)
     _check_task(c, scenario)
-    if isinstance(scenario.robot, PlanarArm) and not env_kind.free_motion:
+    if not robot_kind.spatial and not env_kind.free_motion:
         c.add("environment", "a planar arm runs in free motion only: use !NoEnvironment "
               f"(got !{type(env).__name__})")
 
@@ -305,9 +242,8 @@ def _check_repeated_directions(c, scenario):
 
 def _scenario_postures(scenario):
     """(dotted path, posture) of every joint posture the scenario gives."""
-    postures = []
-    if isinstance(scenario.robot, SerialArm):
-        postures.append(("robot.home_q", scenario.robot.home_q))
+    postures = [(f"robot.{name}", q)
+                for name, q in kind_of(scenario.robot).postures(scenario.robot)]
     if scenario.initial_joint_positions_rad is not None:
         postures.append(("initial_joint_positions_rad", scenario.initial_joint_positions_rad))
     ns = scenario.controller.null_space
@@ -319,7 +255,7 @@ def _scenario_postures(scenario):
 def _check_joint_limits(c, scenario):
     """Every posture against the arm model's position limits (a start outside a limit
     is pushed back by the joint-limit constraint at the first step)."""
-    if isinstance(scenario.robot, PlanarArm):
+    if not kind_of(scenario.robot).spatial:
         return          # the planar arm's revolute joints have no limits
     try:
         kin = robot_kinematics(scenario.robot)

@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _run(stiffness, out_dir, duration_s, press_m):
-    from hybrid_systems.environments.coupling import fmu_coupling_verdict
+    from hybrid_systems.parts.environments.fmu_environment import fmu_coupling_verdict
     from hybrid_systems.health import HealthConfig
     from hybrid_systems.runner import run_scenario
     from hybrid_systems.scenario import load_scenario

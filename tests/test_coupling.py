@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hybrid_systems.environments.coupling import (coupling_map, explicit_coupling_stability,
-                                                  fmu_coupling_verdict)
+from hybrid_systems.environments.coupling import coupling_map, explicit_coupling_stability
+from hybrid_systems.parts.environments.fmu_environment import fmu_coupling_verdict
 from hybrid_systems.errors import ConfigError
 
 REPO = Path(__file__).resolve().parents[1]

@@ -11,6 +11,8 @@ import numpy as np
 import pytest
 
 from hybrid_systems import health as hl
+from hybrid_systems.parts.velocity_loops.ideal import mismatch_envelope_ideal
+from hybrid_systems.parts.velocity_loops.pi import mismatch_envelope_pi
 
 REPO = Path(__file__).resolve().parents[1]
 TEST_FILE = REPO / "scenarios" / "test_scenarios.yaml"
@@ -50,7 +52,7 @@ def test_lag_prediction_is_exact_for_the_held_command_read_one_step_late():
 def test_velocity_tracking_passes_within_and_fails_beyond_the_bound():
     t = np.linspace(0, 1, 251)
     T = np.array([0.03])
-    env = hl.mismatch_envelope_pi(T, 0.1, 0.0)
+    env = mismatch_envelope_pi(T, 0.1, 0.0)
     bound = hl.velocity_tracking_bound(t, [0.1], [np.array([0.2])], env, margin=3.0,
                                        floor=2e-3)
     # At the step the PI loop may deviate by up to 3 x 7 % x 0.2 rad/s + floor.
@@ -67,7 +69,7 @@ def test_ideal_envelope_is_the_servo_lag_of_the_docs():
     # J a / (Kp h + Kd) per unit step with bandwidth 100 / T: about 0.19 %.
     J, T, h = np.array([0.1]), np.array([0.03]), 0.001
     w = 100 / T
-    env = hl.mismatch_envelope_ideal(J, J * w ** 2, 2 * J * w, T, h)
+    env = mismatch_envelope_ideal(J, J * w ** 2, 2 * J * w, T, h)
     assert env(np.array([0.0]))[0, 0] == pytest.approx(1 / (1e4 * h / 0.03 + 200), rel=1e-9)
 
 

@@ -42,7 +42,6 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from hybrid_systems.errors import ConfigError
-import copy
 from hybrid_systems.environments.fmi_description import fmu_parameters, FmuDescription
 from hybrid_systems.paths import resolve_fmu_path
 
@@ -54,9 +53,6 @@ __all__ = [
     "explicit_coupling_stability",
     "tcp_coupling_model",
     "fmu_parameter_values",
-    "fmu_coupling_verdict",
-    "coupling_problem",
-    "servo_gains",
 ]
 
 
@@ -343,96 +339,3 @@ def facing_stiffness_and_damping(env, scenario_dir=None):
         c = sum(values[name] for name in (env.damping_parameters or ()))
         return k, c, "none", "environment.stiffness_parameters / damping_parameters"
     return None
-
-
-def fmu_coupling_verdict(scenario, *, scenario_dir=None, servo=False):
-    """The coupling verdict of a scenario with an FmuEnvironment (its kind's
-    ``check_before_run`` asks; precondition: ``scenario.environment`` is one).
-
-    The FMU's stiffness and damping facing the tool come from
-    :func:`facing_stiffness_and_damping` (None when the FMU declares none:
-    the check cannot run, and validation says so). The arm's effective mass and servo at
-    the TCP are taken at the initial posture along ``environment.axis``.
-    ``servo=False`` (default) ignores the servo: a free mass, the model the
-    runs confirm (docs/environments.md); ``servo=True`` adds the velocity
-    loop's servo at the TCP, which the runs show to be optimistic.
-    """
-    # lazy: resolve loads pydrake; keeps it out of importing environments.coupling
-    from hybrid_systems.resolve import apply_robot_defaults
-
-    env = scenario.environment
-    facing = facing_stiffness_and_damping(env, scenario_dir)
-    if facing is None:
-        return None
-    k, c, extrapolation, _ = facing
-    scenario = apply_robot_defaults(copy.deepcopy(scenario))
-    plant_step = scenario.plant.time_step
-    H = env.communication_step_s or plant_step
-    steps = max(1, int(round(H / plant_step)))
-    plant, context, instance, frame = _arm_plant(scenario)
-    ks_joint = bs_joint = None
-    if servo:
-        ks_joint, bs_joint = servo_gains(scenario)
-    model = tcp_coupling_model(plant, context, tcp_frame=frame, axis_W=env.axis,
-                               model_instance=instance, servo_stiffness_N_m_per_rad=ks_joint,
-                               servo_damping_N_m_s_per_rad=bs_joint)
-    return explicit_coupling_stability(
-        k, c, model.effective_mass_kg, H, plant_steps=steps,
-        servo_stiffness_N_per_m=model.servo_stiffness_N_per_m,
-        servo_damping_N_s_per_m=model.servo_damping_N_s_per_m, extrapolation=extrapolation)
-
-
-def _arm_plant(scenario):
-    # lazy: resolve loads pydrake; keeps it out of importing environments.coupling
-    from hybrid_systems.resolve import robot_plant
-
-    plant, instance, context = robot_plant(scenario)
-    frame = plant.GetFrameByName(scenario.controller.tcp_frame, instance)
-    return plant, context, instance, frame
-
-
-def servo_gains(scenario):
-    """(K_s, B_s) of the velocity loop's joint servo per joint, chain order.
-
-    Ideal kind: the config's gains, else ``design_ideal_servo_gains`` from
-    the joint inertia at the initial posture; PI kind: the PD that realises
-    it (Kp = Ki, Kd = Kv, ``design_pi_gains``).
-    """
-    # lazy: the submodule loads pydrake; keeps it out of importing environments.coupling
-    from hybrid_systems import config as cfg
-    # lazy: resolve loads pydrake; keeps it out of importing environments.coupling
-    from hybrid_systems.resolve import robot_joint_inertia
-    # lazy: velocity_loop loads pydrake; keeps it out of importing environments.coupling
-    from hybrid_systems.velocity_loop import design_ideal_servo_gains, design_pi_gains
-
-    loop = scenario.velocity_loop
-    inertia = robot_joint_inertia(scenario)
-    if isinstance(loop, cfg.PiVelocityLoop):
-        ki, kv, _ = design_pi_gains(inertia, loop.time_constants_s, loop.integral_ratio,
-                                    loop.setpoint_weight)
-        return np.asarray(ki, float), np.asarray(kv, float)
-    k, b = design_ideal_servo_gains(inertia, loop.time_constants_s)
-    if loop.servo_stiffness_N_m_per_rad is not None:
-        k = np.asarray(loop.servo_stiffness_N_m_per_rad, float)
-    if loop.servo_damping_N_m_s_per_rad is not None:
-        b = np.asarray(loop.servo_damping_N_m_s_per_rad, float)
-    return np.asarray(k, float), np.asarray(b, float)
-
-
-def coupling_problem(scenario, *, scenario_dir=None):
-    """A message for scenario validation when the FMU coupling is predicted
-    unstable (None when it is stable); precondition: an FmuEnvironment.
-
-    The lead's validation pass reports it at ``environment`` (exit 2) unless
-    the user allows it explicitly.
-    """
-    verdict = fmu_coupling_verdict(scenario, scenario_dir=scenario_dir)
-    if verdict is None or verdict.stable:
-        return None
-    return (f"the explicit FMU coupling is predicted unstable: spectral radius "
-            f"{verdict.spectral_radius:.6g} > 1 for stiffness {verdict.stiffness_N_per_m:.4g} "
-            f"N/m, damping {verdict.damping_N_s_per_m:.4g} N s/m, tool mass "
-            f"{verdict.effective_mass_kg:.4g} kg at the TCP, communication step "
-            f"{verdict.step_s:.4g} s; stable up to {verdict.stiffness_limit_N_per_m:.4g} N/m "
-            f"(k < (c / h)(1 - c h / m) for the free mass, docs/environments.md): lower the "
-            f"stiffness, raise the damping or shorten environment.communication_step_s")

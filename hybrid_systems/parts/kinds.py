@@ -10,12 +10,16 @@ class. docs/architecture.md ("Adding a part kind") shows a whole kind.
 """
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Optional
 
 import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+
+from hybrid_systems.schema.common import DIRECTION_NAMES
 
 __all__ = ["PartKind", "EnvironmentKind", "EnvironmentGeometry", "DiagramPart",
-           "ContactMonitor"]
+           "ContactMonitor", "RobotKind", "VelocityLoopKind"]
 
 
 class PartKind:
@@ -152,3 +156,91 @@ class EnvironmentKind(PartKind):
 
     def validate_task(self, config, task, assembly_metrics, checker) -> None:
         """Assembly fixtures: the task's fields against the fixture (unprefixed paths)."""
+
+
+#: The robots' scratch plants (``RobotKind.scratch_plant``), by config and folder.
+_SCRATCH_PLANTS = {}
+
+
+class RobotKind(PartKind):
+    """The arm. ``spatial``: a spatial serial arm (6-D task, kinematics read from
+    its plant, a wrist F/T sensor, joint limits, any environment); a planar arm
+    is not one (task (x, y), free motion only, closed-form kinematics)."""
+
+    slot = "robot"
+    spatial: bool = True
+    #: Carries the YuMi gripper body the PegInHole fixture welds its peg to.
+    carries_yumi_gripper: bool = False
+
+    def num_joints(self, config) -> int:
+        raise NotImplementedError
+
+    def default_posture(self, config) -> list:
+        """The initial posture when the scenario gives none, rad."""
+        raise NotImplementedError
+
+    def task_direction_names(self, config) -> tuple:
+        """The task directions the robot can have."""
+        return DIRECTION_NAMES
+
+    def add_to_plant(self, config, plant):
+        """Adds the arm to an unfinalized plant: (model instance, serial_arm.ArmInfo or None)."""
+        raise NotImplementedError
+
+    def kinematics_model(self, config):
+        """(SerialArm config of the model, hashable cache key) for the plant kinematics;
+        ConfigError for a robot without them."""
+        raise NotImplementedError
+
+    def mass_matrices(self, config, q):
+        """M(q) (reflected rotor inertia included), (..., n, n)."""
+        raise NotImplementedError
+
+    def postures(self, config) -> list:
+        """(field, posture) of the joint postures the config itself gives (checked
+        against the joint limits at ``robot.<field>``)."""
+        return []
+
+    def scratch_plant(self, config):
+        """(finalized continuous plant of the robot alone, its model instance).
+
+        Built once per config (and folder, for a relative model file) and
+        shared read-only: resolution, the station build and the health set-up
+        ask for the kinematics and the mass matrix several times; the model is
+        parsed once. Every caller makes a context of its own."""
+        key = (repr(config), str(Path.cwd()))
+        if key not in _SCRATCH_PLANTS:
+            plant = MultibodyPlant(0.0)
+            instance, _ = self.add_to_plant(config, plant)
+            plant.Finalize()
+            _SCRATCH_PLANTS[key] = (plant, instance)
+        return _SCRATCH_PLANTS[key]
+
+    def plant_at(self, config, q):
+        """(plant, instance, context): the scratch plant and a new context at ``q``."""
+        plant, instance = self.scratch_plant(config)
+        context = plant.CreateDefaultContext()
+        plant.SetPositions(context, instance, np.asarray(q, dtype=float))
+        return plant, instance, context
+
+    def report_name(self, config) -> str:
+        return type(config).__name__
+
+    def same_model(self, a, b) -> bool:
+        """Whether two configs of this kind are the same arm model."""
+        return True
+
+
+class VelocityLoopKind(PartKind):
+    """The inner joint velocity loop of eq. (6)."""
+
+    slot = "velocity_loop"
+
+    def servo_gains(self, config, joint_inertia):
+        """(K_s, B_s) per joint, chain order: the PD the plant's joint servo runs."""
+        raise NotImplementedError
+
+    def tracking_envelope(self, config, *, joint_inertia, plant_step_s):
+        """The loop's own deviation from eq. (6) after a unit command step: a
+        function of (tau (s)) -> (..., n) envelope (the velocity_tracking check)."""
+        raise NotImplementedError

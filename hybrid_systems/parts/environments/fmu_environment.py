@@ -15,18 +15,81 @@ from pathlib import Path
 import numpy as np
 
 from hybrid_systems.config import COUPLING_CHECKS, FmuEnvironment
-from hybrid_systems.environments.coupling import (coupling_problem, fmu_coupling_verdict,
-                                                  fmu_parameter_values)
+from hybrid_systems.environments.coupling import (explicit_coupling_stability,
+                                                  facing_stiffness_and_damping,
+                                                  fmu_parameter_values, tcp_coupling_model)
 from hybrid_systems.environments.fmi_description import (FmuError, check_fmu_environment,
                                                          default_stiffness_parameters,
                                                          fmu_stiffness)
 from hybrid_systems.environments.fmu import AddFmuEnvironment
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.parts.kinds import DiagramPart, EnvironmentGeometry, EnvironmentKind
-from hybrid_systems.parts.registry import register
+from hybrid_systems.parts.registry import kind_of, register
 from hybrid_systems.paths import resolve_fmu_path
+from hybrid_systems.velocity_loop import joint_inertia_diagonal
 
-__all__ = ["FmuEnvironmentKind", "KIND", "CouplingWarning"]
+__all__ = ["FmuEnvironmentKind", "KIND", "CouplingWarning", "fmu_coupling_verdict",
+           "coupling_problem"]
+
+
+def fmu_coupling_verdict(scenario, *, scenario_dir=None, servo=False):
+    """The coupling verdict of a scenario with an FmuEnvironment (its kind's
+    ``check_before_run`` asks; precondition: ``scenario.environment`` is one).
+
+    The FMU's stiffness and damping facing the tool come from
+    :func:`facing_stiffness_and_damping` (None when the FMU declares none:
+    the check cannot run, and validation says so). The arm's effective mass and servo at
+    the TCP are taken at the initial posture along ``environment.axis``.
+    ``servo=False`` (default) ignores the servo: a free mass, the model the
+    runs confirm (docs/environments.md); ``servo=True`` adds the velocity
+    loop's servo at the TCP, which the runs show to be optimistic.
+    """
+    env = scenario.environment
+    facing = facing_stiffness_and_damping(env, scenario_dir)
+    if facing is None:
+        return None
+    k, c, extrapolation, _ = facing
+    robot_kind = kind_of(scenario.robot)
+    q0 = scenario.initial_joint_positions_rad
+    if q0 is None:
+        q0 = robot_kind.default_posture(scenario.robot)
+    plant_step = scenario.plant.time_step
+    H = env.communication_step_s or plant_step
+    steps = max(1, int(round(H / plant_step)))
+    plant, instance, context = robot_kind.plant_at(scenario.robot, q0)
+    frame = plant.GetFrameByName(scenario.controller.tcp_frame, instance)
+    ks_joint = bs_joint = None
+    if servo:
+        loop = scenario.velocity_loop
+        inertia = joint_inertia_diagonal(plant, context, instance)
+        ks_joint, bs_joint = kind_of(loop).servo_gains(loop, inertia)
+    model = tcp_coupling_model(plant, context, tcp_frame=frame, axis_W=env.axis,
+                               model_instance=instance, servo_stiffness_N_m_per_rad=ks_joint,
+                               servo_damping_N_m_s_per_rad=bs_joint)
+    return explicit_coupling_stability(
+        k, c, model.effective_mass_kg, H, plant_steps=steps,
+        servo_stiffness_N_per_m=model.servo_stiffness_N_per_m,
+        servo_damping_N_s_per_m=model.servo_damping_N_s_per_m, extrapolation=extrapolation)
+
+
+
+def coupling_problem(scenario, *, scenario_dir=None):
+    """A message for scenario validation when the FMU coupling is predicted
+    unstable (None when it is stable); precondition: an FmuEnvironment.
+
+    The lead's validation pass reports it at ``environment`` (exit 2) unless
+    the user allows it explicitly.
+    """
+    verdict = fmu_coupling_verdict(scenario, scenario_dir=scenario_dir)
+    if verdict is None or verdict.stable:
+        return None
+    return (f"the explicit FMU coupling is predicted unstable: spectral radius "
+            f"{verdict.spectral_radius:.6g} > 1 for stiffness {verdict.stiffness_N_per_m:.4g} "
+            f"N/m, damping {verdict.damping_N_s_per_m:.4g} N s/m, tool mass "
+            f"{verdict.effective_mass_kg:.4g} kg at the TCP, communication step "
+            f"{verdict.step_s:.4g} s; stable up to {verdict.stiffness_limit_N_per_m:.4g} N/m "
+            f"(k < (c / h)(1 - c h / m) for the free mass, docs/environments.md): lower the "
+            f"stiffness, raise the damping or shorten environment.communication_step_s")
 
 
 class CouplingWarning(UserWarning):
