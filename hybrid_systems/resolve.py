@@ -37,13 +37,13 @@ from hybrid_systems import config as cfg
 from hybrid_systems.control.defaults import default_position_gain_per_s
 from hybrid_systems.errors import ConfigError, ScenarioError
 from hybrid_systems.parts import kind_of
-from hybrid_systems.robots import apply_robot_defaults, num_joints, robot_kinematics, robot_plant
+from hybrid_systems.robots import apply_robot_defaults, num_joints, robot_kinematics
 # Transitional, for the merge: analysis/crosscheck.py, analysis/simulated.py,
 # analysis/reduced_model.py, analysis/robustness.py, arm_fmu.py, controller_export.py
 # and ssp.py (other branches' files) still import these from here; their home is
 # hybrid_systems.robots. Remove once those imports point there.
 from hybrid_systems.robots import (  # noqa: F401
-    add_robot, robot_mass_matrices,
+    add_robot, robot_mass_matrices, robot_plant,
 )
 
 __all__ = [
@@ -52,26 +52,20 @@ __all__ = [
     "controller_variant",
     "is_compliant",
     "force_directions",
-    "CompliantDesign",
     "stiffness_estimate",
     "optimize_initial_posture",
     "posture_search_damping",
 ]
 
 
-_VARIANTS = {cfg.ModifiedHybridController: "modified", cfg.ClassicalHybridController: "classical",
-             cfg.DecoupledHybridController: "decoupled",
-             cfg.AdmittanceController: "admittance", cfg.ImpedanceController: "impedance"}
-
-
 def controller_variant(controller: cfg.ControllerConfig) -> str:
     """'modified' (the paper's scheme), 'classical', 'decoupled', 'admittance' or 'impedance'."""
-    return _VARIANTS[type(controller)]
+    return kind_of(controller).variant
 
 
 def is_compliant(controller: cfg.ControllerConfig) -> bool:
     """True for the admittance and impedance controllers (docs/compliance_controllers.md)."""
-    return isinstance(controller, (cfg.AdmittanceController, cfg.ImpedanceController))
+    return kind_of(controller).compliant
 
 
 def force_directions(scenario: cfg.Scenario) -> list:
@@ -117,7 +111,8 @@ class ResolvedScenario:
     # Where the stiffness estimate came from (for reports).
     stiffness_source: Optional[str] = None
     # Result of the gain design (analysis.design.DesignResult for the hybrid
-    # schemes, CompliantDesign for admittance / impedance), or None.
+    # schemes, parts.controllers._compliant.CompliantDesign for admittance /
+    # impedance), or None.
     design: object = None
     # Absolute path of the environment FMU, or None.
     fmu_path: Optional[Path] = None
@@ -147,40 +142,6 @@ def _per_direction(values_angular, values_linear):
                     + [float(v) for v in values_linear]))
 
 
-@dataclass
-class CompliantDesign:
-    """The designed B of the admittance / impedance force rows (one per direction).
-
-    Each row is designed on its own 1-D closed loop, exact for these laws since
-    J J^+ = I decouples the Cartesian rows when the joints' T_VR are equal
-    (docs/compliance_controllers.md sections 1.2 and 2.1).
-    """
-
-    # "admittance" or "impedance".
-    law: str
-    # Force-controlled directions designed, x / y / z.
-    force_directions: list
-    # Virtual (admittance) or target (impedance) mass of each row, kg.
-    mass_kg: list
-    # Target damping ratio of each row's least-damped pole.
-    damping_ratio: list
-    # Environment stiffness of each row, N/m.
-    stiffness_N_per_m: list
-    # T_VR the design assumed, s.
-    time_constant_s: float
-    # Sample period of the sampled design, s (None: continuous).
-    period_s: Optional[float]
-    # The designed B, N s/m.
-    B_N_s_per_m: list
-
-    def to_dict(self):
-        return {"law": self.law, "force_directions": list(self.force_directions),
-                "mass_kg": list(self.mass_kg), "damping_ratio": list(self.damping_ratio),
-                "stiffness_N_per_m": list(self.stiffness_N_per_m),
-                "time_constant_s": self.time_constant_s, "period_s": self.period_s,
-                "B_N_s_per_m": list(self.B_N_s_per_m)}
-
-
 def _design_stiffness(resolved: ResolvedScenario, directions):
     gd = resolved.scenario.gain_design
     if gd.stiffness_estimate_N_per_m:
@@ -195,39 +156,6 @@ def _design_stiffness(resolved: ResolvedScenario, directions):
     return list(resolved.stiffness_estimate_N_per_m)
 
 
-def _design_compliant(resolved: ResolvedScenario):
-    """B of every force row of the admittance / impedance controller; writes B in."""
-    # lazy: control.compliance_laws loads scipy; not at import of resolve
-    from hybrid_systems.control.compliance_laws import (design_admittance_damping,
-                                                        design_impedance_damping)
-
-    scenario = resolved.scenario
-    gd, ctl = scenario.gain_design, scenario.controller
-    directions = force_directions(scenario)
-    stiffness = _design_stiffness(resolved, directions)
-    resolved.stiffness_estimate_N_per_m = stiffness
-    # Validation requires equal time constants for this design (the rows decouple).
-    T = float(resolved.time_constants_assumed_s[0])
-    period = ctl.period_s if gd.domain == "discrete" else None
-    law = controller_variant(ctl)
-    damping = list(ctl.damping_N_s_per_m)
-    masses, values = [], []
-    for i, d in enumerate(directions):
-        k = "xyz".index(d)
-        mass = float(ctl.mass_kg[k])
-        rule = design_admittance_damping if law == "admittance" else design_impedance_damping
-        B = float(rule(mass_kg=mass, env_stiffness_N_per_m=stiffness[i], time_constant_s=T,
-                       damping_ratio=float(gd.damping_ratio[i]), period_s=period))
-        damping[k] = B
-        masses.append(mass)
-        values.append(B)
-    ctl.damping_N_s_per_m = damping
-    return CompliantDesign(law=law, force_directions=directions, mass_kg=masses,
-                           damping_ratio=[float(v) for v in gd.damping_ratio],
-                           stiffness_N_per_m=stiffness, time_constant_s=T, period_s=period,
-                           B_N_s_per_m=values)
-
-
 def _broadcast_damping_ratio(scenario: cfg.Scenario):
     """One damping ratio stands for every force direction (validation allows it):
     written out, in place, one per direction."""
@@ -238,36 +166,14 @@ def _broadcast_damping_ratio(scenario: cfg.Scenario):
 
 
 def _design(resolved: ResolvedScenario):
-    """The gain design on the robot's plant at the initial posture; writes D in."""
+    """The controller kind's gain design against the stiffness estimate; writes the
+    designed damping into the resolved scenario's controller."""
     scenario = resolved.scenario
-    gd = scenario.gain_design
-    if is_compliant(scenario.controller):
-        return _design_compliant(resolved)
     directions = force_directions(scenario)
     stiffness = _design_stiffness(resolved, directions)
     resolved.stiffness_estimate_N_per_m = stiffness
-    ctl = scenario.controller
-    # The design's per-direction inputs are positional in spatial order
-    # (rx ry rz x y z); the scenario gives them in contact_switch order.
-    order = sorted(range(len(directions)), key=lambda i: cfg.DIRECTION_NAMES.index(directions[i]))
-    plant, instance, context = robot_plant(scenario)
-    # lazy: the design pulls scipy.optimize (~1 s of import) that validate and list do not need
-    from hybrid_systems.analysis.design import design_force_damping_at
-    result = design_force_damping_at(
-        plant, context, model_instance=instance, tcp_frame=ctl.tcp_frame,
-        time_constants_s=resolved.time_constants_assumed_s,
-        stiffness_N_per_m=[stiffness[i] for i in order],
-        damping_ratio=[gd.damping_ratio[i] for i in order],
-        velocity_feedback=[resolved.velocity_feedback_per_direction[directions[i]]
-                           for i in order],
-        force_directions=[directions[i] for i in order], task_directions=ctl.task_directions,
-        period_s=ctl.period_s if gd.domain == "discrete" else None,
-        force_map="decoupled" if resolved.variant == "decoupled" else "modified")
-    damping = list(ctl.damping_N_s_per_m)
-    for direction, value in zip(result.force_directions, result.D_N_s_per_m):
-        damping["xyz".index(direction)] = float(value)
-    ctl.damping_N_s_per_m = damping
-    return result
+    return kind_of(scenario.controller).design(resolved, directions=directions,
+                                               stiffness=stiffness)
 
 
 def posture_search_damping(scenario: cfg.Scenario) -> list:
@@ -300,9 +206,7 @@ def optimize_initial_posture(scenario: cfg.Scenario, *, stiffness_N_per_m=None):
          if ctl.position_gain_per_s is not None else default_position_gain_per_s(T))
     force = [d for d in cfg.DIRECTION_NAMES if d in scenario.contact_switch.directions]
     damping = posture_search_damping(scenario)
-    feedback = (_per_direction(ctl.velocity_feedback_angular, ctl.velocity_feedback_linear)
-                if isinstance(ctl, (cfg.ModifiedHybridController, cfg.DecoupledHybridController))
-                else dict.fromkeys(cfg.DIRECTION_NAMES, 0.0))
+    feedback = _per_direction(*kind_of(ctl).velocity_feedback(ctl))
     if stiffness_N_per_m is None:
         stiffness_N_per_m = 1000.0  # only the "slow_pole" objective depends on it
     task = [d for d in cfg.DIRECTION_NAMES if d in ctl.task_directions]
@@ -369,9 +273,7 @@ def resolve_scenario(scenario: cfg.Scenario, scenario_dir=None, *,
         kp = [float(v) for v in default_position_gain_per_s(assumed)]
         if hasattr(ctl, "position_gain_per_s"):
             ctl.position_gain_per_s = kp
-    feedback = ([0.0] * 3, [0.0] * 3)
-    if isinstance(ctl, (cfg.ModifiedHybridController, cfg.DecoupledHybridController)):
-        feedback = (ctl.velocity_feedback_angular, ctl.velocity_feedback_linear)
+    feedback = kind_of(ctl).velocity_feedback(ctl)
 
     resolved = ResolvedScenario(
         scenario=scenario, scenario_dir=scenario_dir, num_joints=n,

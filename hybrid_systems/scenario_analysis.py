@@ -62,7 +62,7 @@ def _variant(controller):
     """The free-motion variant: the decoupled law's free motion is the modified one's
     (eq. 13, docs/decoupled_controller.md section 4); its contact loop keeps
     ``resolved.variant`` ("decoupled")."""
-    return "classical" if isinstance(controller, cfg.ClassicalHybridController) else "modified"
+    return kind_of(controller).free_motion_variant
 
 
 def scenario_gains(scenario):

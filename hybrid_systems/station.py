@@ -194,23 +194,11 @@ def _AddController(b: _Build):
     if s.task is not None:
         _AddTaskController(b)
         return
-    factory, X_WT0 = None, b.X_WT0
-    if isinstance(s.controller, (cfg.AdmittanceController, cfg.ImpedanceController)):
-        # The same Add step with the admittance or impedance law; its reference
-        # starts from its own TCP kinematics (its tcp_frame).
-        # lazy: control.compliance_systems loads pydrake, scipy; not at import of station
-        from hybrid_systems.control.compliance_systems import MakeCompliantController
-        factory, X_WT0 = MakeCompliantController, None
-    elif _runs_fmu(s.controller):
-        # The controller FMU in place of the Python law, with its own contact
-        # switch (the Python switch stays for the logs and checks it each sample).
-        # lazy: control.fmu_controller loads pydrake, scipy; not at import of station
-        from hybrid_systems.control.fmu_controller import MakeFmuController
-        factory = MakeFmuController(switch_config=s.contact_switch,
-                                    fmi_version=s.controller.implementation.fmi_version)
-    elif isinstance(s.controller, cfg.DecoupledHybridController):
-        # lazy: control.decoupled loads pydrake, scipy.linalg; keeps it out of importing station
-        from hybrid_systems.control.decoupled import DecoupledForceMotionController as factory
+    kind = kind_of(s.controller)
+    # The kind's system (None: AddHybridController's default); the compliant laws'
+    # reference starts from their own TCP kinematics (their tcp_frame).
+    factory = kind.controller_factory(s.controller, s.contact_switch)
+    X_WT0 = b.X_WT0 if kind.reference_from_station_pose else None
     parts = AddHybridController(
         builder=b.builder, plant=b.plant, model_instance=b.robot,
         controller_config=s.controller, switch_config=s.contact_switch,
@@ -221,13 +209,8 @@ def _AddController(b: _Build):
                             velocity_command=b.arm.velocity_command)
     b.systems.update(reference=parts.reference, contact_switch=parts.switch,
                      controller=parts.controller)
-    if _runs_fmu(s.controller):
+    if kind.runs_fmu(s.controller):
         b.closables.append(parts.controller)
-
-
-def _runs_fmu(controller) -> bool:
-    """True when the scenario asks for the controller FMU (``!FmuImplementation``)."""
-    return isinstance(getattr(controller, "implementation", None), cfg.FmuImplementation)
 
 
 def _AddTaskController(b: _Build):
@@ -238,25 +221,13 @@ def _AddTaskController(b: _Build):
     from hybrid_systems.control.assembly_task import AssemblyTaskSequencer
 
     s = b.scenario
-    if isinstance(s.controller, (cfg.AdmittanceController, cfg.ImpedanceController)):
-        # lazy: control.compliance_systems loads pydrake, scipy; not at import of station
-        from hybrid_systems.control.compliance_systems import MakeCompliantController as make
-    elif _runs_fmu(s.controller):
-        # The controller FMU; the task sets its selection and f_d (no switch of its own).
-        # lazy: control.fmu_controller loads pydrake, scipy; not at import of station
-        from hybrid_systems.control.fmu_controller import MakeFmuController
-        make = MakeFmuController(fmi_version=s.controller.implementation.fmi_version)
-    elif isinstance(s.controller, cfg.DecoupledHybridController):
-        # lazy: control.decoupled loads pydrake, scipy.linalg; keeps it out of importing station
-        from hybrid_systems.control.decoupled import DecoupledForceMotionController as make
-    else:
-        # lazy: control.systems loads pydrake, scipy.linalg; keeps it out of importing station
-        from hybrid_systems.control.systems import HybridForceMotionController as make
+    kind = kind_of(s.controller)
+    make = kind.task_controller_factory(s.controller)
     controller = b.builder.AddNamedSystem("controller", make(
         b.plant, s.controller, model_instance=b.robot,
         time_constants_s=b.resolved.time_constants_assumed_s, q_rest=b.resolved.q0))
     task = b.builder.AddNamedSystem("task", AssemblyTaskSequencer(
-        b.plant, s.task, entrance_W=b.native_env.X_WN.translation(), q0=b.resolved.q0,
+        b.plant, s.task, entrance_W=kind_of(s.environment).task_entrance_W(b.native_env), q0=b.resolved.q0,
         model_instance=b.robot, tcp_frame=s.controller.tcp_frame, tip_frame=PEG_TIP_FRAME_NAME))
     connect = b.builder.Connect
     connect(b.arm.state, controller.GetInputPort("estimated_state"))
@@ -267,7 +238,7 @@ def _AddTaskController(b: _Build):
         connect(task.GetOutputPort(name), controller.GetInputPort(name))
     connect(controller.GetOutputPort("velocity_command"), b.arm.velocity_command)
     b.systems.update(controller=controller, task=task)
-    if _runs_fmu(s.controller):
+    if kind.runs_fmu(s.controller):
         b.closables.append(controller)
 
 

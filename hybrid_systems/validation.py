@@ -7,11 +7,9 @@ environment against its FMU (``fmi_description.check_fmu_environment``) and the
 explicit coupling's stability (``environments.coupling``).
 """
 
-import math
-
 from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError, Problem
-from hybrid_systems.resolve import force_directions, controller_variant
+from hybrid_systems.resolve import force_directions
 from hybrid_systems.robots import num_joints, task_direction_names, robot_kinematics
 from hybrid_systems.health import validate_health_config
 from hybrid_systems.parts import FieldChecker, kind_of
@@ -83,54 +81,20 @@ def validate_scenario(scenario: "Scenario", *,
              length=n, low=0.0, low_open=True, allow_none=True)
     # The admittance's virtual damping may be 0 (an undamped compliant row);
     # the hybrid D and the impedance's target B divide or must damp: > 0.
-    b_open = not isinstance(ctl, cfg.AdmittanceController)
+    ctl_kind = kind_of(ctl)
+    b_open = not ctl_kind.zero_damping_allowed
     c.vector("controller.damping_N_s_per_m", ctl.damping_N_s_per_m, length=3,
              low=0.0, low_open=b_open)
     c.vector("controller.damping_N_m_s_per_rad", ctl.damping_N_m_s_per_rad, length=3,
              low=0.0, low_open=b_open)
-    if isinstance(ctl, (cfg.AdmittanceController, cfg.ImpedanceController)):
-        c.vector("controller.mass_kg", ctl.mass_kg, length=3, low=0.0, low_open=True)
-        c.vector("controller.inertia_kg_m2", ctl.inertia_kg_m2, length=3, low=0.0, low_open=True)
-        c.vector("controller.stiffness_N_per_m", ctl.stiffness_N_per_m, length=3, low=0.0)
-        c.vector("controller.stiffness_N_m_per_rad", ctl.stiffness_N_m_per_rad, length=3,
-                 low=0.0)
-    if isinstance(ctl, cfg.AdmittanceController):
-        for i, d in enumerate(ctl.selected_axes):
-            c.choice(f"controller.selected_axes[{i}]", d, list(ctl.task_directions))
     c.number("controller.force_deadband_N", ctl.force_deadband_N, low=0.0)
     c.number("controller.torque_deadband_N_m", ctl.torque_deadband_N_m, low=0.0)
     c.number("controller.pseudo_inverse.damping", ctl.pseudo_inverse.damping, low=0.0)
     c.number("controller.pseudo_inverse.manipulability_threshold",
              ctl.pseudo_inverse.manipulability_threshold, low=0.0)
-    ns = ctl.null_space
-    if isinstance(ns, cfg.PostureNullSpace):
-        c.vector("controller.null_space.q_rest_rad", ns.q_rest_rad, length=n, allow_none=True)
-        c.number("controller.null_space.gain_per_s", ns.gain_per_s, low=0.0, low_open=True)
-    elif isinstance(ns, cfg.JointLimitNullSpace):
-        c.number("controller.null_space.margin_rad", ns.margin_rad, low=0.0, low_open=True)
-        c.number("controller.null_space.gain_per_s", ns.gain_per_s, low=0.0, low_open=True)
-    impl = getattr(ctl, "implementation", None)
-    if isinstance(impl, cfg.FmuImplementation):
-        c.choice("controller.implementation.fmi_version", impl.fmi_version, [2, 3])
-        if scenario.contact_switch is not None and scenario.task is None and \
-                scenario.contact_switch.period_s not in (None, ctl.period_s):
-            c.add("contact_switch.period_s",
-                  f"must be None or controller.period_s = {ctl.period_s} with the controller "
-                  f"FMU (it runs its switch at every sample); got "
-                  f"{scenario.contact_switch.period_s}")
-    if isinstance(ctl, (cfg.ModifiedHybridController, cfg.DecoupledHybridController)):
-        c.vector("controller.velocity_feedback_linear", ctl.velocity_feedback_linear,
-                 length=3, low=0.0)
-        c.vector("controller.velocity_feedback_angular", ctl.velocity_feedback_angular,
-                 length=3, low=0.0)
-    if isinstance(ctl, cfg.DecoupledHybridController):
-        c.number("controller.force_pseudo_inverse.damping", ctl.force_pseudo_inverse.damping,
-                 low=0.0)
-        c.number("controller.force_pseudo_inverse.manipulability_threshold",
-                 ctl.force_pseudo_inverse.manipulability_threshold, low=0.0)
-        c.choice("controller.position_inverse", ctl.position_inverse, ["joint", "gain_weighted"])
-        c.number("controller.cartesian_position_gain_per_s", ctl.cartesian_position_gain_per_s,
-                 low=0.0, low_open=True, allow_none=True)
+    kind_of(ctl.null_space).validate(ctl.null_space, scenario, c.at("controller.null_space"),
+                                     scenario_dir)
+    ctl_kind.validate(ctl, scenario, c.at("controller"), scenario_dir)
 
     sw = scenario.contact_switch
     for i, d in enumerate(sw.directions):
@@ -184,14 +148,7 @@ def validate_scenario(scenario: "Scenario", *,
         c.vector("gain_design.damping_ratio", gd.damping_ratio, low=0.0, low_open=True)
         c.vector("gain_design.stiffness_estimate_N_per_m", gd.stiffness_estimate_N_per_m,
                  low=0.0, low_open=True, allow_none=True)
-        if isinstance(ctl, (cfg.AdmittanceController, cfg.ImpedanceController)):
-            assumed = gd.time_constants_estimate_s or vl.time_constants_s
-            if len(set(float(v) for v in assumed)) > 1:
-                c.add("gain_design.time_constants_estimate_s" if gd.time_constants_estimate_s
-                      else "velocity_loop.time_constants_s",
-                      "the admittance / impedance design needs equal time constants on all "
-                      "joints (then J J^+ = I decouples the rows and the 1-D design is exact, "
-                      f"docs/compliance_controllers.md); got {list(assumed)!r}")
+        ctl_kind.validate_gain_design(ctl, scenario, c)
         c.choice("gain_design.domain", gd.domain, ["continuous", "discrete"])
         c.vector("gain_design.time_constants_estimate_s", gd.time_constants_estimate_s,
                  length=n, low=0.0, low_open=True, allow_none=True)
@@ -212,7 +169,8 @@ def validate_scenario(scenario: "Scenario", *,
         # Checks across fields, on fields that are valid by themselves.
         _check_joint_limits(c, scenario)
         _check_force_reachable(c, scenario)
-        _check_compliant_rows(c, scenario)
+        # The controller's own (a compliant law's rows, stable in free space).
+        ctl_kind.check_before_run(ctl, scenario, c, scenario_dir)
     if not c.problems:
         # The checks that need a whole valid scenario (an FMU's coupling).
         env_kind.check_before_run(env, scenario, c, scenario_dir)
@@ -229,8 +187,9 @@ def _check_repeated_directions(c, scenario):
     lists = [("contact_switch.directions", scenario.contact_switch.directions)]
     if scenario.task is not None:
         lists.append(("task.compliant_directions", scenario.task.compliant_directions))
-    if isinstance(scenario.controller, cfg.AdmittanceController):
-        lists.append(("controller.selected_axes", scenario.controller.selected_axes))
+    ctl = scenario.controller
+    lists += [(f"controller.{name}", values)
+              for name, values in kind_of(ctl).direction_lists(ctl)]
     for path, values in lists:
         seen = set()
         for i, d in enumerate(values):
@@ -247,8 +206,7 @@ def _scenario_postures(scenario):
     if scenario.initial_joint_positions_rad is not None:
         postures.append(("initial_joint_positions_rad", scenario.initial_joint_positions_rad))
     ns = scenario.controller.null_space
-    if isinstance(ns, cfg.PostureNullSpace) and ns.q_rest_rad is not None:
-        postures.append(("controller.null_space.q_rest_rad", ns.q_rest_rad))
+    postures += [(f"controller.null_space.{name}", q) for name, q in kind_of(ns).postures(ns)]
     return postures
 
 
@@ -297,37 +255,6 @@ def _check_force_reachable(c, scenario):
         problem = kind.desired_force_problem(env, f_d)
         if problem is not None:
             c.add(path, problem)
-
-
-def _check_compliant_rows(c, scenario):
-    """The sampled virtual dynamics of every admittance / impedance row in free space
-    (analysis.compliant_rows): unstable at Ts, the law diverges whatever it touches."""
-    if not isinstance(scenario.controller, (cfg.AdmittanceController, cfg.ImpedanceController)):
-        return          # only these kinds have virtual dynamics of their own
-    # lazy: the row loops need scipy (expm); only compliant controllers get here.
-    from hybrid_systems.analysis.compliant_rows import scenario_rows
-    rows = scenario_rows(scenario)
-    if not rows:
-        return
-    kind, ctl = controller_variant(scenario.controller), scenario.controller
-    reported = set()
-    for path, row in rows:
-        if row.stable or path in reported:
-            continue
-        reported.add(path)
-        linear = row.direction in ("x", "y", "z")
-        i = int(path.rsplit("[", 1)[1].rstrip("]"))
-        mass = (ctl.mass_kg if linear else ctl.inertia_kg_m2)[i]
-        damping = (ctl.damping_N_s_per_m if linear else ctl.damping_N_m_s_per_rad)[i]
-        T, e = row.time_constant_s, math.exp(-ctl.period_s / row.time_constant_s)
-        hint = (f"; a force row in free space needs M > T_VR B (1 - exp(-Ts / T_VR)) / 2 = "
-                f"{T * damping * (1.0 - e) / 2.0:.4g} (section 2.3), and the natural mass "
-                f"T_VR B = {T * damping:.4g} makes it the paper's force law"
-                if kind == "impedance" else "")
-        c.add(path, f"{mass!r} makes the sampled {kind} row {row.direction} ({row.mode} row, "
-              f"free space) unstable at controller.period_s = {ctl.period_s:g} s with T_VR = "
-              f"{row.time_constant_s:g} s: largest |z| = {row.spectral_radius:.4g} > 1 "
-              f"with its damping {damping:g} (docs/compliance_controllers.md){hint}")
 
 
 def _check_task(c, scenario):

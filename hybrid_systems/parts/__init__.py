@@ -9,14 +9,16 @@ the built-in kinds; ``register(kind)`` adds one of your own.
 
 from hybrid_systems.parts.checks import FieldChecker
 from hybrid_systems.parts.kinds import (ContactMonitor, DiagramPart, EnvironmentGeometry,
-                                        EnvironmentKind, PartKind, RobotKind,
+                                        ControllerKind,
+                                        EnvironmentKind, NullSpaceKind, PartKind, RobotKind,
                                         VelocityLoopKind)
 from hybrid_systems.parts.registry import (SLOTS, kind_of, register, registered_kinds,
                                            unregister)
 from hybrid_systems.parts import (  # noqa: F401 (registers the built-in kinds)
-    robots, velocity_loops, environments,
+    robots, velocity_loops, controllers, environments,
 )
 
 __all__ = ["FieldChecker", "PartKind", "EnvironmentKind", "EnvironmentGeometry",
-           "DiagramPart", "ContactMonitor", "RobotKind", "VelocityLoopKind", "SLOTS", "kind_of", "register",
+           "DiagramPart", "ContactMonitor", "RobotKind", "VelocityLoopKind", "ControllerKind",
+           "NullSpaceKind", "SLOTS", "kind_of", "register",
            "unregister", "registered_kinds"]

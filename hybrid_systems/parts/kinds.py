@@ -19,7 +19,8 @@ from pydrake.multibody.plant import MultibodyPlant
 from hybrid_systems.schema.common import DIRECTION_NAMES
 
 __all__ = ["PartKind", "EnvironmentKind", "EnvironmentGeometry", "DiagramPart",
-           "ContactMonitor", "RobotKind", "VelocityLoopKind"]
+           "ContactMonitor", "RobotKind", "VelocityLoopKind", "ControllerKind",
+           "NullSpaceKind"]
 
 
 class PartKind:
@@ -244,3 +245,63 @@ class VelocityLoopKind(PartKind):
         """The loop's own deviation from eq. (6) after a unit command step: a
         function of (tau (s)) -> (..., n) envelope (the velocity_tracking check)."""
         raise NotImplementedError
+
+
+class ControllerKind(PartKind):
+    """The task-space controller. ``variant`` names its law in reports and in the
+    analysis models; the station builds it through ``AddHybridController`` with
+    the kind's ``controller_factory`` (None: the modified / classical system)."""
+
+    slot = "controller"
+    #: "modified", "classical", "decoupled", "admittance", "impedance".
+    variant: str = ""
+    #: Virtual dynamics of its own in every row (admittance, impedance): each
+    #: force row is designed on its own 1-D loop, and there is no full-loop model.
+    compliant: bool = False
+    #: The free-motion model of eqs. (8)/(13) its position part follows.
+    free_motion_variant: str = "modified"
+    #: The (virtual) damping may be 0 (an undamped compliant row); else D > 0.
+    zero_damping_allowed: bool = False
+    #: The reference starts at the station's TCP pose (else at the controller's own).
+    reference_from_station_pose: bool = True
+
+    def velocity_feedback(self, config):
+        """(P of rx, ry, rz; P of x, y, z), dimensionless: the -P J q' feedback."""
+        return [0.0] * 3, [0.0] * 3
+
+    def direction_lists(self, config) -> list:
+        """(field, directions) of the config's own lists of direction names (each
+        direction at most once)."""
+        return []
+
+    def validate_gain_design(self, config, scenario, c) -> None:
+        """Rules the kind's gain design adds (``c`` unprefixed)."""
+
+    def design(self, resolved, *, directions, stiffness):
+        """Runs the gain design of ``directions`` against ``stiffness`` (one per
+        direction), writes the designed damping into the resolved scenario's
+        controller and returns the design's result."""
+        raise NotImplementedError
+
+    def runs_fmu(self, config) -> bool:
+        """The law runs in the controller FMU (the station closes it after the run)."""
+        return False
+
+    def controller_factory(self, config, switch_config):
+        """``AddHybridController``'s ``controller_factory`` (None: its default)."""
+        return None
+
+    def task_controller_factory(self, config):
+        """The controller system's factory ``make(plant, config, model_instance=,
+        time_constants_s=, q_rest=)`` beside an assembly task (no contact switch)."""
+        raise NotImplementedError
+
+
+class NullSpaceKind(PartKind):
+    """The null-space input zeta of (I - J^+ J) zeta (``controller.null_space``)."""
+
+    slot = "controller.null_space"
+
+    def postures(self, config) -> list:
+        """(field, posture) of the joint postures the config gives (limits check)."""
+        return []

@@ -19,8 +19,11 @@ from hybrid_systems.tagged_yaml import type_name
 
 __all__ = ["SLOTS", "register", "unregister", "kind_of", "registered_kinds"]
 
-#: The Scenario fields that hold swappable parts.
-SLOTS = ("robot", "velocity_loop", "controller", "environment", "task")
+#: The Scenario fields that hold swappable parts, and the nested one.
+SLOTS = ("robot", "velocity_loop", "controller", "environment", "task", "controller.null_space")
+#: Nested slots: their Union is declared on each controller class, so only the
+#: schema's own classes may be registered there.
+_NESTED = {"controller.null_space": (cfg.ControllerBase, "null_space")}
 
 _KINDS = {}
 #: Config classes ``register`` added to a slot's Union (the schema's own stay).
@@ -41,6 +44,13 @@ def _alternatives(schema):
 
 def _add_to_union(slot, config_class):
     """Puts ``config_class`` into the slot's Union (field type and annotation)."""
+    if slot in _NESTED:
+        owner, name = _NESTED[slot]
+        if config_class not in _alternatives(typing.get_type_hints(owner)[name])[0]:
+            raise ConfigError(f"{slot} kinds are the schema's own (got "
+                              f"{config_class.__name__})", field=slot,
+                              value=config_class.__name__)
+        return
     field = _scenario_field(slot)
     alternatives, optional = _alternatives(field.type)
     if config_class in alternatives:
