@@ -73,7 +73,7 @@ def force_directions(scenario: cfg.Scenario) -> list:
     its translational force rows (the compliant x / y it names, then z), x, y, z order."""
     if scenario.task is None:
         return list(scenario.contact_switch.directions)
-    return [d for d in ("x", "y") if d in scenario.task.compliant_directions] + ["z"]
+    return kind_of(scenario.task).force_directions(scenario.task)
 
 
 @dataclass

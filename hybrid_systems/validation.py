@@ -186,7 +186,8 @@ def _check_repeated_directions(c, scenario):
     """A direction named twice in a list of directions."""
     lists = [("contact_switch.directions", scenario.contact_switch.directions)]
     if scenario.task is not None:
-        lists.append(("task.compliant_directions", scenario.task.compliant_directions))
+        lists += [(f"task.{name}", values)
+                  for name, values in kind_of(scenario.task).direction_lists(scenario.task)]
     ctl = scenario.controller
     lists += [(f"controller.{name}", values)
               for name, values in kind_of(ctl).direction_lists(ctl)]
@@ -258,41 +259,11 @@ def _check_force_reachable(c, scenario):
 
 
 def _check_task(c, scenario):
-    """The assembly task and its metrics (both need the PegInHole environment)."""
-    task, am = scenario.task, scenario.assembly_metrics
+    """The task (its kind's rules), or without one: no assembly metrics."""
+    task = scenario.task
     if task is None:
-        if am is not None:
+        if scenario.assembly_metrics is not None:
             c.add("assembly_metrics", "needs a task (the depth is measured by the "
                   "AssemblyTask below the PegInHole's nominal entrance)")
         return
-    env_kind = kind_of(scenario.environment)
-    if not env_kind.assembly_fixture:
-        c.add("task", "an assembly task needs a !PegInHole environment (got "
-              f"!{type(scenario.environment).__name__})")
-    for name in ("period_s", "approach_height_m", "approach_speed_m_per_s",
-                 "descent_speed_m_per_s", "contact_threshold_N", "insertion_force_N",
-                 "entry_depth_m", "target_depth_m", "jam_progress_m", "jam_window_s",
-                 "contact_timeout_s", "max_force_N", "time_limit_s", "spiral_pitch_m",
-                 "spiral_speed_m_per_s", "spiral_max_radius_m", "spiral_drop_m"):
-        c.number(f"task.{name}", getattr(task, name), low=0.0, low_open=True)
-    c.number("task.spiral_after_s", task.spiral_after_s, low=0.0, low_open=True,
-             allow_none=True)
-    if (isinstance(task.target_depth_m, (int, float)) and isinstance(task.entry_depth_m, (int, float))
-            and task.target_depth_m <= task.entry_depth_m):
-        c.add("task.target_depth_m", f"must exceed task.entry_depth_m = {task.entry_depth_m:g} m "
-              f"(got {task.target_depth_m!r})")
-    if env_kind.assembly_fixture:
-        env_kind.validate_task(scenario.environment, task, am, c)
-    allowed = [d for d in scenario.controller.task_directions if d != "z"]
-    for i, d in enumerate(task.compliant_directions):
-        c.choice(f"task.compliant_directions[{i}]", d, allowed)
-    if task.period_s != scenario.controller.period_s:
-        c.add("task.period_s", "must equal controller.period_s = "
-              f"{scenario.controller.period_s!r} s (the sequencer latches at the controller's "
-              f"samples); got {task.period_s!r}")
-    if am is not None:
-        for name in ("target_depth_m", "time_limit_s", "max_force_N", "contact_threshold_N",
-                     "impact_window_s", "jam_window_s", "jam_progress_m", "jam_force_N"):
-            c.number(f"assembly_metrics.{name}", getattr(am, name), low=0.0, low_open=True)
-        for name in ("lateral_tolerance_m", "depth_tolerance_m"):
-            c.number(f"assembly_metrics.{name}", getattr(am, name), low=0.0)
+    kind_of(task).validate(task, scenario, c.at("task"), None)

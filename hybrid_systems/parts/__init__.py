@@ -11,14 +11,14 @@ from hybrid_systems.parts.checks import FieldChecker
 from hybrid_systems.parts.kinds import (ContactMonitor, DiagramPart, EnvironmentGeometry,
                                         ControllerKind,
                                         EnvironmentKind, NullSpaceKind, PartKind, RobotKind,
-                                        VelocityLoopKind)
+                                        TaskKind, VelocityLoopKind)
 from hybrid_systems.parts.registry import (SLOTS, kind_of, register, registered_kinds,
                                            unregister)
 from hybrid_systems.parts import (  # noqa: F401 (registers the built-in kinds)
-    robots, velocity_loops, controllers, environments,
+    robots, velocity_loops, controllers, environments, tasks,
 )
 
 __all__ = ["FieldChecker", "PartKind", "EnvironmentKind", "EnvironmentGeometry",
            "DiagramPart", "ContactMonitor", "RobotKind", "VelocityLoopKind", "ControllerKind",
-           "NullSpaceKind", "SLOTS", "kind_of", "register",
+           "NullSpaceKind", "TaskKind", "SLOTS", "kind_of", "register",
            "unregister", "registered_kinds"]

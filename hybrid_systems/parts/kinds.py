@@ -20,7 +20,7 @@ from hybrid_systems.schema.common import DIRECTION_NAMES
 
 __all__ = ["PartKind", "EnvironmentKind", "EnvironmentGeometry", "DiagramPart",
            "ContactMonitor", "RobotKind", "VelocityLoopKind", "ControllerKind",
-           "NullSpaceKind"]
+           "NullSpaceKind", "TaskKind"]
 
 
 class PartKind:
@@ -304,4 +304,19 @@ class NullSpaceKind(PartKind):
 
     def postures(self, config) -> list:
         """(field, posture) of the joint postures the config gives (limits check)."""
+        return []
+
+
+class TaskKind(PartKind):
+    """A reference sequence in place of the contact switch and the Cartesian
+    reference (``task:``; None: the switch and the approach)."""
+
+    slot = "task"
+
+    def force_directions(self, config) -> list:
+        """The translational force rows the task drives (x, y, z order)."""
+        raise NotImplementedError
+
+    def direction_lists(self, config) -> list:
+        """(field, directions) of the config's lists of direction names."""
         return []
