@@ -50,6 +50,8 @@ __all__ = [
     "ResolvedScenario",
     "resolve_scenario",
     "controller_variant",
+    "time_constants_assumed_s",
+    "position_gain_per_s",
     "is_compliant",
     "force_directions",
     "stiffness_estimate",
@@ -66,6 +68,30 @@ def controller_variant(controller: cfg.ControllerConfig) -> str:
 def is_compliant(controller: cfg.ControllerConfig) -> bool:
     """True for the admittance and impedance controllers (docs/compliance_controllers.md)."""
     return kind_of(controller).compliant
+
+
+def time_constants_assumed_s(scenario: cfg.Scenario) -> np.ndarray:
+    """T_VR per joint the controller and the design assume, s: the gain design's
+    ``time_constants_estimate_s`` when set, else the velocity loop's own."""
+    gd = scenario.gain_design
+    return np.asarray(gd.time_constants_estimate_s if gd is not None and
+                      gd.time_constants_estimate_s else scenario.velocity_loop.time_constants_s,
+                      dtype=float)
+
+
+def position_gain_per_s(scenario: cfg.Scenario) -> Optional[np.ndarray]:
+    """K_P per joint, 1/s: the controller's, else T_VR^-1 / 4 of the assumed time
+    constants (critically damped joint loops, the paper's 4.2). None for a
+    controller without K_P (the impedance law: its target stiffness closes the
+    position loop). The one derivation of K_P: resolution writes it into the
+    resolved scenario, which every later reader reads."""
+    ctl = scenario.controller
+    if not hasattr(ctl, "position_gain_per_s"):
+        return None
+    if ctl.position_gain_per_s is not None:
+        return np.asarray(ctl.position_gain_per_s, dtype=float)
+    return np.asarray(default_position_gain_per_s(time_constants_assumed_s(scenario)),
+                      dtype=float)
 
 
 def force_directions(scenario: cfg.Scenario) -> list:
@@ -198,12 +224,8 @@ def optimize_initial_posture(scenario: cfg.Scenario, *, stiffness_N_per_m=None):
 
     opt = scenario.initial_posture_optimization
     ctl = scenario.controller
-    gd = scenario.gain_design
-    T = np.asarray(gd.time_constants_estimate_s if gd is not None and
-                   gd.time_constants_estimate_s else scenario.velocity_loop.time_constants_s,
-                   dtype=float)
-    K = (np.asarray(ctl.position_gain_per_s, dtype=float)
-         if ctl.position_gain_per_s is not None else default_position_gain_per_s(T))
+    T = time_constants_assumed_s(scenario)
+    K = position_gain_per_s(scenario)
     force = [d for d in cfg.DIRECTION_NAMES if d in scenario.contact_switch.directions]
     damping = posture_search_damping(scenario)
     feedback = _per_direction(*kind_of(ctl).velocity_feedback(ctl))
@@ -263,16 +285,14 @@ def resolve_scenario(scenario: cfg.Scenario, scenario_dir=None, *,
     n = num_joints(scenario)
     ctl = scenario.controller
     gd = scenario.gain_design
-    assumed = (gd.time_constants_estimate_s if gd is not None and gd.time_constants_estimate_s
-               else scenario.velocity_loop.time_constants_s)
-    assumed = np.asarray(assumed, dtype=float)
-    # K_P = T_VR^-1 / 4: critically damped joint loops (the paper's 4.2). The
-    # impedance law has no K_P (its target stiffness K closes the position loop).
-    kp = getattr(ctl, "position_gain_per_s", None)
+    assumed = time_constants_assumed_s(scenario)
+    # K_P written in (None: the impedance law has none; its array is then the
+    # default of the assumed T_VR, as before, for the readers that size by it).
+    kp = position_gain_per_s(scenario)
     if kp is None:
-        kp = [float(v) for v in default_position_gain_per_s(assumed)]
-        if hasattr(ctl, "position_gain_per_s"):
-            ctl.position_gain_per_s = kp
+        kp = default_position_gain_per_s(assumed)
+    else:
+        ctl.position_gain_per_s = [float(v) for v in kp]
     feedback = kind_of(ctl).velocity_feedback(ctl)
 
     resolved = ResolvedScenario(

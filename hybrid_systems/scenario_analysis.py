@@ -27,11 +27,11 @@ from hybrid_systems import config as cfg
 from hybrid_systems.analysis.kinematics import planar_jacobian, select_rows
 from hybrid_systems.analysis.plots import plot_stability_maps
 from hybrid_systems.analysis.report import analysis_report, analyze
-from hybrid_systems.control.defaults import default_position_gain_per_s
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.parts import kind_of
 from hybrid_systems.resolve import (
-    controller_variant, force_directions, resolve_scenario, posture_search_damping,
+    controller_variant, force_directions, position_gain_per_s, resolve_scenario,
+    posture_search_damping,
 )
 from hybrid_systems.robots import robot_kinematics, robot_mass_matrices
 from hybrid_systems.scenario import dump_scenario
@@ -70,8 +70,8 @@ def scenario_gains(scenario):
     q0 = np.asarray(scenario.initial_joint_positions_rad, float)
     ctl = scenario.controller
     T = np.asarray(scenario.velocity_loop.time_constants_s, float)
-    K = (np.asarray(ctl.position_gain_per_s, float) if ctl.position_gain_per_s is not None
-         else default_position_gain_per_s(T))
+    # The run's K_P (written in by resolution; the same derivation when not yet).
+    K = position_gain_per_s(scenario)
     # The report works in spatial order (analyze_scenario's ``task``): J's rows
     # and D in that order, whatever the order of controller.task_directions.
     task = [d for d in cfg.DIRECTION_NAMES if d in ctl.task_directions]

@@ -41,9 +41,9 @@ from hybrid_systems.analysis.linearization import (
     sampled_free_motion_matrix,
     selection_vector,
 )
-from hybrid_systems.control.defaults import default_position_gain_per_s
 from hybrid_systems.errors import ConfigError, DimensionError, SimulationError
-from hybrid_systems.resolve import robot_kinematics, robot_mass_matrices
+from hybrid_systems.resolve import (controller_variant, position_gain_per_s, robot_kinematics,
+                                    robot_mass_matrices)
 from hybrid_systems.runner import signals_frame
 from hybrid_systems.station import MakeHybridStation, set_station_arm_state
 from hybrid_systems.config import PlanarArm
@@ -90,24 +90,22 @@ def _is_planar(scenario):
 
 
 def scenario_variant(scenario):
-    """"modified", "classical" or "decoupled", from the controller's config class."""
-    if isinstance(scenario.controller, cfg.ModifiedHybridController):
-        return "modified"
-    if isinstance(scenario.controller, cfg.ClassicalHybridController):
-        return "classical"
-    if isinstance(scenario.controller, cfg.DecoupledHybridController):
-        return "decoupled"
-    raise ConfigError("unknown controller kind", field="controller",
-                      value=type(scenario.controller).__name__,
-                      allowed=["ModifiedHybridController", "ClassicalHybridController",
-                               "DecoupledHybridController"])
+    """"modified", "classical" or "decoupled": the controller kind's variant
+    (``resolve.controller_variant``), of the hybrid schemes only."""
+    variant = controller_variant(scenario.controller)
+    if variant not in ("modified", "classical", "decoupled"):
+        raise ConfigError("unknown controller kind", field="controller",
+                          value=type(scenario.controller).__name__,
+                          allowed=["ModifiedHybridController", "ClassicalHybridController",
+                                   "DecoupledHybridController"])
+    return variant
 
 
 def scenario_position_gain(scenario):
-    """K_P in use (n,), 1/s: the configured gains or the default T_VR^-1 / 4."""
-    t = np.asarray(scenario.velocity_loop.time_constants_s, dtype=float)
-    k = scenario.controller.position_gain_per_s
-    return default_position_gain_per_s(t) if k is None else np.asarray(k, dtype=float)
+    """K_P in use (n,), 1/s: ``resolve.position_gain_per_s``, the one derivation
+    (the configured gains or T_VR^-1 / 4 of the time constants the controller
+    assumes; a resolved scenario holds it written in)."""
+    return position_gain_per_s(scenario)
 
 
 def scenario_selection(scenario):

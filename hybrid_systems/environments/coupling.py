@@ -294,11 +294,13 @@ def tcp_coupling_model(plant, context, *, tcp_frame, axis_W, model_instance,
 # FMU parameters and a scenario-level verdict
 
 
-def fmu_parameter_values(config, scenario_dir=None):
+def fmu_parameter_values(config, scenario_dir=None, *, fmu_path=None):
     """The FMU's Real parameters: start values of its model description, then
-    the config's ``parameters`` on top. Returns {name: float}."""
+    the config's ``parameters`` on top. Returns {name: float}. ``fmu_path``:
+    the FMU already resolved (``ResolvedScenario.fmu_path``), else
+    ``config.fmu_path`` is resolved from ``scenario_dir``."""
 
-    path = resolve_fmu_path(config.fmu_path, scenario_dir)
+    path = fmu_path if fmu_path is not None else resolve_fmu_path(config.fmu_path, scenario_dir)
     values = {}
     for name, info in fmu_parameters(path).items():
         if isinstance(info.start, (int, float)) and not isinstance(info.start, bool):
@@ -327,8 +329,9 @@ def facing_stiffness_and_damping(env, scenario_dir=None):
     Else None: the stiffness is never guessed from parameter names.
     """
 
-    values = fmu_parameter_values(env, scenario_dir)
-    model = FmuDescription(resolve_fmu_path(env.fmu_path, scenario_dir)).model_name
+    path = resolve_fmu_path(env.fmu_path, scenario_dir)
+    values = fmu_parameter_values(env, fmu_path=path)
+    model = FmuDescription(path).model_name
     if model in _OWN_FMU_FACING:
         # Ours: we know which element faces the tool and how the FMU steps.
         k_name, c_name, extrapolation = _OWN_FMU_FACING[model]

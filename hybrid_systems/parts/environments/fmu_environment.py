@@ -73,14 +73,16 @@ def fmu_coupling_verdict(scenario, *, scenario_dir=None, servo=False):
 
 
 
-def coupling_problem(scenario, *, scenario_dir=None):
+def coupling_problem(scenario, *, scenario_dir=None, verdict=None):
     """A message for scenario validation when the FMU coupling is predicted
-    unstable (None when it is stable); precondition: an FmuEnvironment.
+    unstable (None when it is stable, or not checked); precondition: an
+    FmuEnvironment. ``verdict``: :func:`fmu_coupling_verdict`'s, when computed.
 
-    The lead's validation pass reports it at ``environment`` (exit 2) unless
-    the user allows it explicitly.
+    Validation reports it at ``environment`` (exit 2) unless the user allows
+    it explicitly.
     """
-    verdict = fmu_coupling_verdict(scenario, scenario_dir=scenario_dir)
+    if verdict is None:
+        verdict = fmu_coupling_verdict(scenario, scenario_dir=scenario_dir)
     if verdict is None or verdict.stable:
         return None
     return (f"the explicit FMU coupling is predicted unstable: spectral radius "
@@ -145,12 +147,13 @@ class FmuEnvironmentKind(EnvironmentKind):
 
     def check_before_run(self, env, scenario, c, scenario_dir):
         """The explicit FMU coupling's stability (docs/environments.md)."""
-        if fmu_coupling_verdict(scenario, scenario_dir=scenario_dir) is None:
+        verdict = fmu_coupling_verdict(scenario, scenario_dir=scenario_dir)
+        if verdict is None:
             warnings.warn(CouplingWarning(
                 "the explicit FMU coupling was not checked: the FMU is not one of ours and "
                 "declares no environment.stiffness_parameters / damping_parameters"))
             return
-        message = coupling_problem(scenario, scenario_dir=scenario_dir)
+        message = coupling_problem(scenario, verdict=verdict)
         if message is None:
             return
         if env.coupling_check == "warn":
@@ -193,7 +196,8 @@ class FmuEnvironmentKind(EnvironmentKind):
 
     def health_geometry(self, env, station, *, scenario_dir=None, default_travel_m=0.03):
         system = station.systems.get("environment")
-        values = fmu_parameter_values(env, scenario_dir)
+        # The path resolution found (one hop: the resolved scenario's).
+        values = fmu_parameter_values(env, fmu_path=station.resolved.fmu_path)
         axis = np.asarray(system.axis_W, float)
         p0 = np.asarray(station.X_WT0.translation(), float)
         # The environment lies where its surface is, seen from the tool's
