@@ -617,29 +617,8 @@ class HealthMonitor:
         p = p_all if first else np.vstack([self._p_last[None, :], p_all[1:]])
         out.append(check_tcp_speed(t, p, cfg.max_tcp_speed_m_per_s))
         self._p_last = p[-1].copy()
-        g = self.geometry
-        if g is not None and self._has_contact:
-            F = data[self._contact_cols].T
-            F_sel = F
-            depth = (p - g.surface_W) @ g.into_W
-            pushing = F_sel @ g.into_W
-            explained = static_depth_m(pushing, contact_stiffness_N_per_m=g.contact_stiffness_N_per_m,
-                                       spring_stiffness_N_per_m=g.spring_stiffness_N_per_m,
-                                       travel_m=g.travel_m)
-            out.append(check_penetration(t, depth, explained,
-                                         cfg.penetration_fraction_of_travel * g.travel_m))
-            out.append(check_contact_force_limit(t, F_sel, self.contact_force_limit_N()))
-            out.append(check_adhesion(t, F_sel, g.into_W, cfg.adhesion_tolerance_N))
-            W = environment_work_J(F_sel, p, self._W_last)
-            W_err = work_quadrature_error_J(F_sel, p, self._W_err)
-            out.append(check_passivity(t, W, tolerance_J=cfg.passivity_tolerance_J,
-                                       relative_tolerance=cfg.passivity_relative_tolerance,
-                                       prior_max_J=self._W_max,
-                                       quadrature_error_J=W_err
-                                       if self._allow_quadrature_error else None))
-            self._W_last = float(W[-1])
-            self._W_err = float(W_err[-1])
-            self._W_max = max(self._W_max, float(np.max(W)))
+        if self.geometry is not None and self._has_contact:
+            out.extend(self._contact_checks(t, p, data[self._contact_cols].T))
         wall = self._index.get("peg_wall_penetration_m")
         if wall is not None:
             env = self.station.scenario.environment
@@ -647,6 +626,31 @@ class HealthMonitor:
             out.append(check_clearance_penetration(t[new], data[wall, new], limit))
         for r in out:
             self._keep(r)
+        return out
+
+    def _contact_checks(self, t, p, F):
+        """Penetration, contact force limit, adhesion and passivity of one chunk
+        (TCP positions ``p``, contact forces ``F``, both (samples, 3) in W)."""
+        cfg, g = self.config, self.geometry
+        depth = (p - g.surface_W) @ g.into_W
+        pushing = F @ g.into_W
+        explained = static_depth_m(pushing, contact_stiffness_N_per_m=g.contact_stiffness_N_per_m,
+                                   spring_stiffness_N_per_m=g.spring_stiffness_N_per_m,
+                                   travel_m=g.travel_m)
+        out = [check_penetration(t, depth, explained,
+                                 cfg.penetration_fraction_of_travel * g.travel_m),
+               check_contact_force_limit(t, F, self.contact_force_limit_N()),
+               check_adhesion(t, F, g.into_W, cfg.adhesion_tolerance_N)]
+        W = environment_work_J(F, p, self._W_last)
+        W_err = work_quadrature_error_J(F, p, self._W_err)
+        out.append(check_passivity(t, W, tolerance_J=cfg.passivity_tolerance_J,
+                                   relative_tolerance=cfg.passivity_relative_tolerance,
+                                   prior_max_J=self._W_max,
+                                   quadrature_error_J=W_err
+                                   if self._allow_quadrature_error else None))
+        self._W_last = float(W[-1])
+        self._W_err = float(W_err[-1])
+        self._W_max = max(self._W_max, float(np.max(W)))
         return out
 
     def results(self):

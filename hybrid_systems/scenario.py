@@ -37,33 +37,39 @@ __all__ = [
 # reports without them)
 
 
+def _check_union(args, node, path, problems):
+    """A ``Union`` (or ``Optional``) field: None where allowed, the tag among the
+    alternatives (with a hint), then the chosen alternative's fields."""
+    non_none = [a for a in args if a is not type(None)]
+    if node is None:
+        if len(non_none) < len(args):
+            return
+        problems.append(Problem(path, "must not be empty (null)"))
+        return
+    if len(non_none) == 1:
+        _check_raw(non_none[0], node, path, problems)
+        return
+    names = [type_name(a) for a in non_none]
+    if isinstance(node, Tagged):
+        matches = [a for a in non_none if type_name(a) == node.tag]
+        if not matches:
+            hint = difflib.get_close_matches(node.tag, names, n=1)
+            extra = f" (did you mean !{hint[0]}?)" if hint else ""
+            problems.append(Problem(
+                path, f"unknown tag !{node.tag}{extra}; allowed: "
+                + ", ".join(f"!{n}" for n in names)))
+            return
+        _check_raw(matches[0], dict(node), path, problems)
+        return
+    # Untagged: yaml_load_typed takes the first alternative.
+    _check_raw(non_none[0], node, path, problems)
+
+
 def _check_raw(schema, node, path, problems):
     origin = typing.get_origin(schema)
     args = typing.get_args(schema)
     if origin is Union:
-        non_none = [a for a in args if a is not type(None)]
-        if node is None:
-            if len(non_none) < len(args):
-                return
-            problems.append(Problem(path, "must not be empty (null)"))
-            return
-        if len(non_none) == 1:
-            _check_raw(non_none[0], node, path, problems)
-            return
-        names = [type_name(a) for a in non_none]
-        if isinstance(node, Tagged):
-            matches = [a for a in non_none if type_name(a) == node.tag]
-            if not matches:
-                hint = difflib.get_close_matches(node.tag, names, n=1)
-                extra = f" (did you mean !{hint[0]}?)" if hint else ""
-                problems.append(Problem(
-                    path, f"unknown tag !{node.tag}{extra}; allowed: "
-                    + ", ".join(f"!{n}" for n in names)))
-                return
-            _check_raw(matches[0], dict(node), path, problems)
-            return
-        # Untagged: yaml_load_typed takes the first alternative.
-        _check_raw(non_none[0], node, path, problems)
+        _check_union(args, node, path, problems)
         return
     if isinstance(node, Tagged):
         if schema_fields(schema) is None or type_name(schema) != node.tag:

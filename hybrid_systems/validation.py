@@ -39,12 +39,44 @@ def _check_posture_optimization(c, scenario):
 
 def validate_scenario(scenario: "Scenario", *,
                       scenario_dir: "Optional[PathLike]" = None) -> "list[Problem]":
-    """Returns every semantic problem of a loaded scenario (empty list: valid)."""
+    """Returns every semantic problem of a loaded scenario (empty list: valid).
+
+    The scenario-wide rules are here, each part's own are its kind's
+    ``validate``; the checks across fields run once every field is valid
+    (the parts' ``check_before_run`` last: an FMU's coupling needs them all).
+    """
     c = FieldChecker()
     n = num_joints(scenario)
     c.number("duration_s", scenario.duration_s, low=0.0, low_open=True)
-    robot_kind = kind_of(scenario.robot)
-    robot_kind.validate(scenario.robot, scenario, c.at("robot"), scenario_dir)
+    _check_robot_and_plant(c, scenario, n, scenario_dir)
+    _check_controller(c, scenario, n, scenario_dir)
+    _check_contact_switch(c, scenario)
+    _check_sensor_and_reference(c, scenario)
+    _check_environment(c, scenario, scenario_dir)
+    if scenario.gain_design is not None:
+        _check_gain_design(c, scenario, n, scenario_dir)
+    c.number("logging.period_s", scenario.logging.period_s, low=0.0, low_open=True)
+    c.choice("logging.measured_force", scenario.logging.measured_force, cfg.MEASURED_FORCE_LOGGING)
+    for path, message in validate_health_config(scenario.health):
+        c.add(path, message)
+    _check_repeated_directions(c, scenario)
+    if not c.problems:
+        # Checks across fields, on fields that are valid by themselves.
+        _check_joint_limits(c, scenario)
+        _check_force_reachable(c, scenario)
+        # The controller's own (a compliant law's rows, stable in free space).
+        kind_of(scenario.controller).check_before_run(scenario.controller, scenario, c,
+                                                      scenario_dir)
+    if not c.problems:
+        # The checks that need a whole valid scenario (an FMU's coupling).
+        kind_of(scenario.environment).check_before_run(scenario.environment, scenario, c,
+                                                       scenario_dir)
+    return c.problems
+
+
+def _check_robot_and_plant(c, scenario, n, scenario_dir):
+    """The robot (its kind's rules), the initial state, the plant, the velocity loop."""
+    kind_of(scenario.robot).validate(scenario.robot, scenario, c.at("robot"), scenario_dir)
     _check_posture_optimization(c, scenario)
     c.vector("initial_joint_positions_rad", scenario.initial_joint_positions_rad,
              length=n, allow_none=True)
@@ -55,23 +87,25 @@ def validate_scenario(scenario: "Scenario", *,
              scenario.plant.discrete_contact_approximation, ["sap", "lagged", "similar"])
     c.choice("plant.contact_model", scenario.plant.contact_model,
              ["point", "hydroelastic", "hydroelastic_with_fallback"])
-
     vl = scenario.velocity_loop
     c.vector("velocity_loop.time_constants_s", vl.time_constants_s, length=n,
              low=0.0, low_open=True)
     kind_of(vl).validate(vl, scenario, c.at("velocity_loop"), scenario_dir)
 
+
+def _check_controller(c, scenario, n, scenario_dir):
+    """The fields every controller kind has, its null-space input, then the kind's own."""
     ctl = scenario.controller
-    valid_dirs = task_direction_names(scenario)
     c.number("controller.period_s", ctl.period_s, low=0.0, low_open=True)
-    if (ctl.period_s and scenario.plant.time_step and ctl.period_s > 0
-            and scenario.plant.time_step > 0):
-        ratio = ctl.period_s / scenario.plant.time_step
+    h = scenario.plant.time_step
+    if ctl.period_s and h and ctl.period_s > 0 and h > 0:
+        ratio = ctl.period_s / h
         if abs(ratio - round(ratio)) > 1e-6:
             c.add("controller.period_s", f"must be a whole multiple of plant.time_step "
-                  f"= {scenario.plant.time_step:g} s (got {ctl.period_s!r})")
+                  f"= {h:g} s (got {ctl.period_s!r})")
     if not ctl.task_directions:
         c.add("controller.task_directions", "must name at least one direction")
+    valid_dirs = task_direction_names(scenario)
     for i, d in enumerate(ctl.task_directions):
         c.choice(f"controller.task_directions[{i}]", d, valid_dirs)
     if len(set(ctl.task_directions)) != len(ctl.task_directions):
@@ -96,9 +130,12 @@ def validate_scenario(scenario: "Scenario", *,
                                      scenario_dir)
     ctl_kind.validate(ctl, scenario, c.at("controller"), scenario_dir)
 
-    sw = scenario.contact_switch
+
+def _check_contact_switch(c, scenario):
+    sw, ctl = scenario.contact_switch, scenario.controller
+    valid_dirs = list(ctl.task_directions) or task_direction_names(scenario)
     for i, d in enumerate(sw.directions):
-        c.choice(f"contact_switch.directions[{i}]", d, list(ctl.task_directions) or valid_dirs)
+        c.choice(f"contact_switch.directions[{i}]", d, valid_dirs)
     c.number("contact_switch.threshold_N", sw.threshold_N, low=0.0, low_open=True)
     c.number("contact_switch.threshold_N_m", sw.threshold_N_m, low=0.0, low_open=True)
     c.number("contact_switch.release_threshold_N", sw.release_threshold_N, low=0.0,
@@ -108,6 +145,8 @@ def validate_scenario(scenario: "Scenario", *,
     c.vector("contact_switch.desired_force", sw.desired_force, length=len(sw.directions))
     c.number("contact_switch.period_s", sw.period_s, low=0.0, low_open=True, allow_none=True)
 
+
+def _check_sensor_and_reference(c, scenario):
     s = scenario.sensor
     c.vector("sensor.bias_N", s.bias_N, length=3)
     c.vector("sensor.bias_N_m", s.bias_N_m, length=3)
@@ -115,7 +154,6 @@ def validate_scenario(scenario: "Scenario", *,
     c.number("sensor.noise_std_N_m", s.noise_std_N_m, low=0.0)
     c.number("sensor.filter_time_constant_s", s.filter_time_constant_s, low=0.0)
     c.number("sensor.sample_period_s", s.sample_period_s, low=0.0, low_open=True)
-
     r = scenario.reference
     c.unit_vector("reference.direction", r.direction)
     c.number("reference.speed_m_per_s", r.speed_m_per_s, low=0.0)
@@ -123,58 +161,49 @@ def validate_scenario(scenario: "Scenario", *,
     c.number("reference.start_delay_s", r.start_delay_s, low=0.0)
     c.vector("reference.start_offset_m", r.start_offset_m, length=3)
 
+
+def _check_environment(c, scenario, scenario_dir):
+    """The environment (its kind's rules), the task, and what a planar arm may touch."""
     env = scenario.environment
     env_kind = kind_of(env)
     env_kind.validate(env, scenario, c.at("environment"), scenario_dir)
     _check_task(c, scenario)
-    if not robot_kind.spatial and not env_kind.free_motion:
+    if not kind_of(scenario.robot).spatial and not env_kind.free_motion:
         c.add("environment", "a planar arm runs in free motion only: use !NoEnvironment "
               f"(got !{type(env).__name__})")
 
+
+def _check_gain_design(c, scenario, n, scenario_dir):
+    """``gain_design``: one value per force row, the controller kind's rules, a stiffness."""
     gd = scenario.gain_design
-    if gd is not None:
-        # With a task the design sizes its force rows (compliant x / y, then z).
-        design_dirs = force_directions(scenario)
-        length_note = ("task.compliant_directions' x / y plus z" if scenario.task is not None
-                       else "contact_switch.directions")
-        for name, values in (("damping_ratio", gd.damping_ratio),
-                             ("stiffness_estimate_N_per_m", gd.stiffness_estimate_N_per_m)):
-            # One damping ratio stands for every force direction.
-            if values is not None and len(values) != len(design_dirs) and not (
-                    name == "damping_ratio" and len(values) == 1):
-                alternative = " (or 1 for all of them)" if name == "damping_ratio" else ""
-                c.add(f"gain_design.{name}", f"needs {len(design_dirs)} values{alternative}, "
-                      f"one per force direction {design_dirs} ({length_note}); got {len(values)}")
-        c.vector("gain_design.damping_ratio", gd.damping_ratio, low=0.0, low_open=True)
-        c.vector("gain_design.stiffness_estimate_N_per_m", gd.stiffness_estimate_N_per_m,
-                 low=0.0, low_open=True, allow_none=True)
-        ctl_kind.validate_gain_design(ctl, scenario, c)
-        c.choice("gain_design.domain", gd.domain, ["continuous", "discrete"])
-        c.vector("gain_design.time_constants_estimate_s", gd.time_constants_estimate_s,
-                 length=n, low=0.0, low_open=True, allow_none=True)
-        if gd.stiffness_estimate_N_per_m is None:
-            problem = env_kind.stiffness_problem(env, scenario_dir)
-            if problem is not None:
-                c.add("gain_design.stiffness_estimate_N_per_m", problem)
-        for i, d in enumerate(sw.directions if scenario.task is None else []):
-            if d not in ("x", "y", "z"):
-                c.add(f"contact_switch.directions[{i}]",
-                      f"gain design supports translational directions only (got {d!r})")
-    c.number("logging.period_s", scenario.logging.period_s, low=0.0, low_open=True)
-    c.choice("logging.measured_force", scenario.logging.measured_force, cfg.MEASURED_FORCE_LOGGING)
-    for path, message in validate_health_config(scenario.health):
-        c.add(path, message)
-    _check_repeated_directions(c, scenario)
-    if not c.problems:
-        # Checks across fields, on fields that are valid by themselves.
-        _check_joint_limits(c, scenario)
-        _check_force_reachable(c, scenario)
-        # The controller's own (a compliant law's rows, stable in free space).
-        ctl_kind.check_before_run(ctl, scenario, c, scenario_dir)
-    if not c.problems:
-        # The checks that need a whole valid scenario (an FMU's coupling).
-        env_kind.check_before_run(env, scenario, c, scenario_dir)
-    return c.problems
+    # With a task the design sizes its force rows (compliant x / y, then z).
+    design_dirs = force_directions(scenario)
+    length_note = ("task.compliant_directions' x / y plus z" if scenario.task is not None
+                   else "contact_switch.directions")
+    for name, values in (("damping_ratio", gd.damping_ratio),
+                         ("stiffness_estimate_N_per_m", gd.stiffness_estimate_N_per_m)):
+        # One damping ratio stands for every force direction.
+        if values is not None and len(values) != len(design_dirs) and not (
+                name == "damping_ratio" and len(values) == 1):
+            alternative = " (or 1 for all of them)" if name == "damping_ratio" else ""
+            c.add(f"gain_design.{name}", f"needs {len(design_dirs)} values{alternative}, "
+                  f"one per force direction {design_dirs} ({length_note}); got {len(values)}")
+    c.vector("gain_design.damping_ratio", gd.damping_ratio, low=0.0, low_open=True)
+    c.vector("gain_design.stiffness_estimate_N_per_m", gd.stiffness_estimate_N_per_m,
+             low=0.0, low_open=True, allow_none=True)
+    kind_of(scenario.controller).validate_gain_design(scenario.controller, scenario, c)
+    c.choice("gain_design.domain", gd.domain, ["continuous", "discrete"])
+    c.vector("gain_design.time_constants_estimate_s", gd.time_constants_estimate_s,
+             length=n, low=0.0, low_open=True, allow_none=True)
+    if gd.stiffness_estimate_N_per_m is None:
+        env = scenario.environment
+        problem = kind_of(env).stiffness_problem(env, scenario_dir)
+        if problem is not None:
+            c.add("gain_design.stiffness_estimate_N_per_m", problem)
+    for i, d in enumerate(scenario.contact_switch.directions if scenario.task is None else []):
+        if d not in ("x", "y", "z"):
+            c.add(f"contact_switch.directions[{i}]",
+                  f"gain design supports translational directions only (got {d!r})")
 
 
 # --------------------------------------------------------------------------
