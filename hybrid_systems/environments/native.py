@@ -409,6 +409,31 @@ def _frame_with_z_along(normal_W):
 # entry points
 
 
+def _add_guided_plate(plant, p_WS, *, mass, size, travel, damping, k_e, props):
+    """The plate (body origin at the centre of its top face, at ``p_WS`` at rest) on a
+    prismatic guide along W z with its spring, preloaded against gravity.
+    Returns (instance, plate, joint, spring nominal position, collision geometry id)."""
+    instance = plant.AddModelInstance("guided_spring")
+    thickness = size[2]
+    # Inertia about the plate's centre, shifted to the body origin (top face).
+    M_PPo = SpatialInertia.SolidBoxWithMass(mass, *size).Shift([0.0, 0.0, 0.5 * thickness])
+    plate = plant.AddRigidBody("plate", instance, M_PPo)
+    rest_frame = plant.AddFrame(FixedOffsetFrame(
+        "guided_spring_rest", plant.world_frame(), RigidTransform(p_WS), instance))
+    joint = plant.AddJoint(PrismaticJoint(
+        "guided_spring_guide", rest_frame, plate.body_frame(), [0.0, 0.0, 1.0],
+        pos_lower_limit=-travel, pos_upper_limit=0.0, damping=damping))
+    g_z = float(plant.gravity_field().gravity_vector()[2])
+    nominal = -mass * g_z / k_e
+    plant.AddForceElement(PrismaticSpring(joint, nominal, k_e))
+    geometry_id = plant.RegisterCollisionGeometry(
+        plate, RigidTransform([0.0, 0.0, -0.5 * thickness]), Box(*size), "plate_collision",
+        props)
+    plant.RegisterVisualGeometry(plate, RigidTransform([0.0, 0.0, -0.5 * thickness]),
+                                 Box(*size), "plate_visual", [0.6, 0.6, 0.7, 1.0])
+    return instance, plate, joint, nominal, geometry_id
+
+
 def AddGuidedSpring(*, plant: "MultibodyPlant", config: "GuidedSpring",
                     X_WT0: "Optional[RigidTransform]" = None, scene_graph: "SceneGraph" = None,
                     tool_body_name: "str" = GRIPPER_BODY_NAME,
@@ -476,24 +501,8 @@ def AddGuidedSpring(*, plant: "MultibodyPlant", config: "GuidedSpring",
                                        reference_force_N=0.5 * k_e * travel)
     _assign_tool_tip_properties(plant, scene_graph, tool_body_name, tool_geometry_name, props)
 
-    instance = plant.AddModelInstance("guided_spring")
-    thickness = size[2]
-    # Inertia about the plate's centre, shifted to the body origin (top face).
-    M_PPo = SpatialInertia.SolidBoxWithMass(mass, *size).Shift([0.0, 0.0, 0.5 * thickness])
-    plate = plant.AddRigidBody("plate", instance, M_PPo)
-    rest_frame = plant.AddFrame(FixedOffsetFrame(
-        "guided_spring_rest", plant.world_frame(), RigidTransform(p_WS), instance))
-    joint = plant.AddJoint(PrismaticJoint(
-        "guided_spring_guide", rest_frame, plate.body_frame(), [0.0, 0.0, 1.0],
-        pos_lower_limit=-travel, pos_upper_limit=0.0, damping=damping))
-    g_z = float(plant.gravity_field().gravity_vector()[2])
-    nominal = -mass * g_z / k_e
-    plant.AddForceElement(PrismaticSpring(joint, nominal, k_e))
-    geometry_id = plant.RegisterCollisionGeometry(
-        plate, RigidTransform([0.0, 0.0, -0.5 * thickness]), Box(*size), "plate_collision",
-        props)
-    plant.RegisterVisualGeometry(plate, RigidTransform([0.0, 0.0, -0.5 * thickness]),
-                                 Box(*size), "plate_visual", [0.6, 0.6, 0.7, 1.0])
+    instance, plate, joint, nominal, geometry_id = _add_guided_plate(
+        plant, p_WS, mass=mass, size=size, travel=travel, damping=damping, k_e=k_e, props=props)
     return NativeEnvironment(
         name="guided_spring", model_instance=instance, body=plate, joint=joint,
         geometry_id=geometry_id, surface_position_W=p_WS, surface_normal_W=normal,

@@ -395,6 +395,58 @@ def _point_properties(stiffness, damping, mu):
     return props
 
 
+def _peg_contact_properties(plant, config, a, mu, prefix):
+    """(peg, fixture) proximity properties of the contact model; hydroelastic also
+    switches the plant to hydroelastic contact (with point fallback)."""
+    if config.contact_model == "point":
+        k = checked_positive(config.contact_stiffness_N_per_m, f"{prefix}.contact_stiffness_N_per_m")
+        c = checked_positive(config.contact_damping_N_s_per_m, f"{prefix}.contact_damping_N_s_per_m",
+                      allow_zero=True)
+        peg_props = _point_properties(k, c, mu)
+        fixture_props = _point_properties(k, c, mu)
+    else:
+        modulus = checked_positive(config.peg_hydroelastic_modulus_Pa,
+                            f"{prefix}.peg_hydroelastic_modulus_Pa")
+        margin = checked_positive(config.hydroelastic_margin_m, f"{prefix}.hydroelastic_margin_m",
+                           allow_zero=True)
+        if margin >= 0.25 * config.clearance_m:
+            raise ConfigError("the hydroelastic margin must stay below a quarter of the "
+                              "clearance (it would make the peg touch the walls early)",
+                              field=f"{prefix}.hydroelastic_margin_m", value=margin,
+                              allowed=f"< {0.25 * config.clearance_m:g}")
+        d = checked_positive(config.hunt_crossley_dissipation_s_per_m,
+                      f"{prefix}.hunt_crossley_dissipation_s_per_m", allow_zero=True)
+        peg_props = ProximityProperties()
+        AddCompliantHydroelasticProperties(resolution_hint=0.5 * a, hydroelastic_modulus=modulus,
+                                           properties=peg_props)
+        fixture_props = ProximityProperties()
+        AddRigidHydroelasticProperties(resolution_hint=0.5 * a, properties=fixture_props)
+        for props in (peg_props, fixture_props):
+            AddContactMaterial(dissipation=d, friction=CoulombFriction(mu, mu), properties=props)
+            props.AddProperty("hydroelastic", "margin", margin)
+        plant.set_contact_model(ContactModel.kHydroelasticWithFallback)
+    return peg_props, fixture_props
+
+
+def _hole_frames(config, X_WT0, tip_offset, offset, tilt, prefix):
+    """(X_WN, X_WH): the nominal entrance frame (``hole_position_m``, or ``gap_m``
+    below the peg tip of the initial pose) and the real one (offset, tilted)."""
+    if config.hole_position_m is not None:
+        X_WN = RigidTransform(_vector(config.hole_position_m, 3, f"{prefix}.hole_position_m"))
+    else:
+        if X_WT0 is None:
+            raise ConfigError("hole_position_m is None, so X_WT0 (the initial TCP pose) is needed",
+                              field=f"{prefix}.hole_position_m")
+        gap = checked_positive(config.gap_m, f"{prefix}.gap_m")
+        p_tip = X_WT0.multiply(np.array([0.0, 0.0, tip_offset]))
+        X_WN = RigidTransform(p_tip - np.array([0.0, 0.0, gap]))
+    X_NH = RigidTransform([offset[0], offset[1], 0.0]).multiply(
+        RigidTransform(RotationMatrix.MakeXRotation(tilt[0]).multiply(
+            RotationMatrix.MakeYRotation(tilt[1]))))
+    X_WH = X_WN.multiply(X_NH)
+    return X_WN, X_WH
+
+
 def AddPegInHole(*, plant: "MultibodyPlant", scene_graph: "SceneGraph", config: "PegInHole",
                  X_WT0: "Optional[RigidTransform]" = None,
                  tool_body_name: "str" = GRIPPER_BODY_NAME,
@@ -437,33 +489,7 @@ def AddPegInHole(*, plant: "MultibodyPlant", scene_graph: "SceneGraph", config: 
     offset = _vector(config.lateral_offset_m, 2, f"{prefix}.lateral_offset_m")
     tilt = _vector(config.tilt_rad, 2, f"{prefix}.tilt_rad")
     boxes = hole_box_layout(config)   # validates the fixture's sizes
-    if config.contact_model == "point":
-        k = checked_positive(config.contact_stiffness_N_per_m, f"{prefix}.contact_stiffness_N_per_m")
-        c = checked_positive(config.contact_damping_N_s_per_m, f"{prefix}.contact_damping_N_s_per_m",
-                      allow_zero=True)
-        peg_props = _point_properties(k, c, mu)
-        fixture_props = _point_properties(k, c, mu)
-    else:
-        modulus = checked_positive(config.peg_hydroelastic_modulus_Pa,
-                            f"{prefix}.peg_hydroelastic_modulus_Pa")
-        margin = checked_positive(config.hydroelastic_margin_m, f"{prefix}.hydroelastic_margin_m",
-                           allow_zero=True)
-        if margin >= 0.25 * config.clearance_m:
-            raise ConfigError("the hydroelastic margin must stay below a quarter of the "
-                              "clearance (it would make the peg touch the walls early)",
-                              field=f"{prefix}.hydroelastic_margin_m", value=margin,
-                              allowed=f"< {0.25 * config.clearance_m:g}")
-        d = checked_positive(config.hunt_crossley_dissipation_s_per_m,
-                      f"{prefix}.hunt_crossley_dissipation_s_per_m", allow_zero=True)
-        peg_props = ProximityProperties()
-        AddCompliantHydroelasticProperties(resolution_hint=0.5 * a, hydroelastic_modulus=modulus,
-                                           properties=peg_props)
-        fixture_props = ProximityProperties()
-        AddRigidHydroelasticProperties(resolution_hint=0.5 * a, properties=fixture_props)
-        for props in (peg_props, fixture_props):
-            AddContactMaterial(dissipation=d, friction=CoulombFriction(mu, mu), properties=props)
-            props.AddProperty("hydroelastic", "margin", margin)
-        plant.set_contact_model(ContactModel.kHydroelasticWithFallback)
+    peg_props, fixture_props = _peg_contact_properties(plant, config, a, mu, prefix)
 
     if not plant.HasBodyNamed(tool_body_name):
         raise ConfigError(f"the plant has no tool body named '{tool_body_name}'",
@@ -494,19 +520,7 @@ def AddPegInHole(*, plant: "MultibodyPlant", scene_graph: "SceneGraph", config: 
                                                 RigidTransform(), peg_instance))
 
     # Nominal hole frame N and the real one H.
-    if config.hole_position_m is not None:
-        X_WN = RigidTransform(_vector(config.hole_position_m, 3, f"{prefix}.hole_position_m"))
-    else:
-        if X_WT0 is None:
-            raise ConfigError("hole_position_m is None, so X_WT0 (the initial TCP pose) is needed",
-                              field=f"{prefix}.hole_position_m")
-        gap = checked_positive(config.gap_m, f"{prefix}.gap_m")
-        p_tip = X_WT0.multiply(np.array([0.0, 0.0, tip_offset]))
-        X_WN = RigidTransform(p_tip - np.array([0.0, 0.0, gap]))
-    X_NH = RigidTransform([offset[0], offset[1], 0.0]).multiply(
-        RigidTransform(RotationMatrix.MakeXRotation(tilt[0]).multiply(
-            RotationMatrix.MakeYRotation(tilt[1]))))
-    X_WH = X_WN.multiply(X_NH)
+    X_WN, X_WH = _hole_frames(config, X_WT0, tip_offset, offset, tilt, prefix)
 
     fixture_instance = plant.AddModelInstance("hole_fixture")
     fixture = plant.AddRigidBody(FIXTURE_BODY_NAME, fixture_instance,
