@@ -9,8 +9,9 @@ modified) and, in this order:
    a planar arm's task directions);
 2. validates the whole scenario once (``validation.validate_scenario``: one rule
    per field, every problem at once, dotted paths) and raises ScenarioError;
-3. makes the FMU path absolute (``environment.fmu_path``), and a SerialArm's
-   ``model_file`` when it was found relative to the scenario's folder;
+3. asks the environment and the robot kinds what they derive from their own
+   config (``kind.resolve``: the FMU path made absolute, a SerialArm's
+   ``model_file`` when it was found relative to the scenario's folder);
 3a. with ``initial_posture_optimization`` set, replaces the initial posture by
    the best one on the self-motion through its TCP pose (and clears the
    option: the resolved scenario holds the posture itself);
@@ -18,9 +19,11 @@ modified) and, in this order:
    constants the controller assumes when the scenario leaves it None);
 5. takes the environment's stiffness estimate (the native model's config, the
    FMU's declared ``stiffness_parameters``, or ``gain_design``'s estimate);
-6. runs the gain design (when ``gain_design`` is set) on the robot's own
-   plant at the initial posture and writes the designed D into
-   ``controller.damping_N_s_per_m``.
+6. runs the controller kind's gain design (when ``gain_design`` is set; the
+   hybrid kinds on the robot's own plant at the initial posture) and writes
+   the designed D into ``controller.damping_N_s_per_m``.
+
+Every part-specific answer comes from the part's kind (``parts.kind_of``).
 
 The result's ``scenario`` is what ``scenario_resolved.yaml`` holds; the station
 consumes a ResolvedScenario and validates nothing again.
@@ -36,12 +39,16 @@ import numpy as np
 from hybrid_systems import config as cfg
 from hybrid_systems.control.defaults import default_position_gain_per_s
 from hybrid_systems.errors import ConfigError, ScenarioError
+from hybrid_systems.force_rows import force_directions
 from hybrid_systems.parts import kind_of
+from hybrid_systems.validation import validate_scenario
 from hybrid_systems.robots import apply_robot_defaults, num_joints, robot_kinematics
 # Transitional, for the merge: analysis/crosscheck.py, analysis/simulated.py,
 # analysis/reduced_model.py, analysis/robustness.py, arm_fmu.py, controller_export.py
 # and ssp.py (other branches' files) still import these from here; their home is
-# hybrid_systems.robots. Remove once those imports point there.
+# hybrid_systems.robots (and analysis/compliant_rows.py imports force_directions,
+# imported above for resolution's own use, whose home is hybrid_systems.force_rows).
+# Remove once those imports point there.
 from hybrid_systems.robots import (  # noqa: F401
     add_robot, robot_mass_matrices, robot_plant,
 )
@@ -53,7 +60,6 @@ __all__ = [
     "time_constants_assumed_s",
     "position_gain_per_s",
     "is_compliant",
-    "force_directions",
     "stiffness_estimate",
     "optimize_initial_posture",
     "posture_search_damping",
@@ -92,14 +98,6 @@ def position_gain_per_s(scenario: cfg.Scenario) -> Optional[np.ndarray]:
         return np.asarray(ctl.position_gain_per_s, dtype=float)
     return np.asarray(default_position_gain_per_s(time_constants_assumed_s(scenario)),
                       dtype=float)
-
-
-def force_directions(scenario: cfg.Scenario) -> list:
-    """The directions a gain design sizes: the contact switch's, or with a task
-    its translational force rows (the compliant x / y it names, then z), x, y, z order."""
-    if scenario.task is None:
-        return list(scenario.contact_switch.directions)
-    return kind_of(scenario.task).force_directions(scenario.task)
 
 
 @dataclass
@@ -250,9 +248,6 @@ def resolve_scenario(scenario: cfg.Scenario, scenario_dir=None, *,
     unchanged. Raises ScenarioError (every validation problem at once) or
     ConfigError (the gain design cannot run); never modifies ``scenario``.
     """
-    # lazy: validation imports resolve (import cycle)
-    from hybrid_systems.validation import validate_scenario
-
     if isinstance(scenario, ResolvedScenario):
         return scenario
     if not isinstance(scenario, cfg.Scenario):

@@ -24,15 +24,16 @@ from pathlib import Path
 import numpy as np
 
 from hybrid_systems import config as cfg
+from hybrid_systems.analysis import reduced_model
 from hybrid_systems.analysis.kinematics import planar_jacobian, select_rows
 from hybrid_systems.analysis.plots import plot_stability_maps
 from hybrid_systems.analysis.report import analysis_report, analyze
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.parts import kind_of
 from hybrid_systems.resolve import (
-    controller_variant, force_directions, position_gain_per_s, resolve_scenario,
-    posture_search_damping,
+    controller_variant, position_gain_per_s, resolve_scenario, posture_search_damping,
 )
+from hybrid_systems.force_rows import force_directions
 from hybrid_systems.robots import robot_kinematics, robot_mass_matrices
 from hybrid_systems.scenario import dump_scenario
 from hybrid_systems.arm import YUMI_HOME_Q
@@ -89,7 +90,7 @@ def _robot_name(scenario):
     return kind_of(scenario.robot).report_name(scenario.robot)
 
 
-def contact_loop_inputs(scenario, scenario_dir=None):
+def contact_loop_inputs(scenario, scenario_dir=None, *, resolved=None):
     """Everything the full contact loop needs, from the resolved scenario.
 
     Resolves ``scenario`` (the posture the run starts from, the designed D,
@@ -99,9 +100,11 @@ def contact_loop_inputs(scenario, scenario_dir=None):
     and ``velocity_feedback`` of the force rows, ``stiffness_N_per_m`` (one
     per force row), ``variant``, ``period_s``; or None with ``reason`` when
     the scenario has no contact loop to analyze (no stiffness, no force
-    direction).
+    direction). ``resolved``: the scenario's resolution when the caller has it
+    (resolved once per command), else it is resolved here.
     """
-    resolved = resolve_scenario(scenario, scenario_dir)
+    if resolved is None:
+        resolved = resolve_scenario(scenario, scenario_dir)
     s = resolved.scenario
     ctl = s.controller
     task = [d for d in cfg.DIRECTION_NAMES if d in ctl.task_directions]
@@ -149,7 +152,8 @@ def _same_arm(a, b):
     return type(a) is type(b) and kind_of(a).same_model(a, b)
 
 
-def _contact_loop_report(scenario, postures, scenario_dir, *, samples=200, seed=0):
+def _contact_loop_report(scenario, postures, scenario_dir, *, samples=200, seed=0,
+                         resolved=None):
     """The ``full_loop``, ``slow_pole_bound``, ``coupling_map`` and
     ``coupling_map_other_arms`` keys of ``analyze`` (and the maps to plot).
 
@@ -159,7 +163,7 @@ def _contact_loop_report(scenario, postures, scenario_dir, *, samples=200, seed=
     around its home posture, so that both arms' maps are in one report."""
     # lazy: analysis.full_loop loads scipy.optimize; keeps it out of importing scenario_analysis
     from hybrid_systems.analysis.full_loop import coupling_map, full_loop, slow_pole_bound
-    inputs, reason = contact_loop_inputs(scenario, scenario_dir)
+    inputs, reason = contact_loop_inputs(scenario, scenario_dir, resolved=resolved)
     if inputs is None:
         return {"full_loop": None, "full_loop_reason": reason, "slow_pole_bound": None,
                 "coupling_map": None, "coupling_map_other_arms": {}}, None
@@ -202,9 +206,10 @@ def analyze_scenario(scenario, *, out_dir=None, samples=200, seed=0, points=61,
     """The ``analyze`` report of a scenario: dict with ``json``, ``text``, ``plots``
     (per controller kind: ANALYZE_BY_KIND)."""
     posture = None
+    # Resolved once, as the run does: the full loop and the reduced model read it.
+    resolved = resolve_scenario(scenario, scenario_dir)
     if scenario.initial_posture_optimization is not None:
-        # Analyze the posture the run starts from (resolved once, as the run does).
-        resolved = resolve_scenario(scenario, scenario_dir)
+        # Analyze the posture the run starts from.
         posture = dict(resolved.posture_optimization.to_dict(),
                        q_requested_rad=[float(v) for v in resolved.q0_requested],
                        damping_used=posture_search_damping(scenario))
@@ -217,10 +222,12 @@ def analyze_scenario(scenario, *, out_dir=None, samples=200, seed=0, points=61,
                           field="controller", value=type(scenario.controller).__name__,
                           allowed=sorted(ANALYZE_BY_KIND))
     return ANALYZE_BY_KIND[kind](scenario, out_dir=out_dir, samples=samples, seed=seed,
-                                 points=points, scenario_dir=scenario_dir, posture=posture)
+                                 points=points, scenario_dir=scenario_dir, posture=posture,
+                                 resolved=resolved)
 
 
-def _analyze_hybrid(scenario, *, out_dir, samples, seed, points, scenario_dir, posture):
+def _analyze_hybrid(scenario, *, out_dir, samples, seed, points, scenario_dir, posture,
+                    resolved):
     """The paper's analysis (eq. (8)/(13), the alpha bounds, the stability map) and the
     full contact loop, for the modified and the classical hybrid schemes."""
     J, T, K, D, q0 = scenario_gains(scenario)
@@ -246,7 +253,8 @@ def _analyze_hybrid(scenario, *, out_dir, samples, seed, points, scenario_dir, p
         report["robot"] = _robot_name(scenario)
         report["joint_names"] = list(kin.joint_names)
         loop_report, coupling = _contact_loop_report(scenario, postures, scenario_dir,
-                                                     samples=samples, seed=seed)
+                                                     samples=samples, seed=seed,
+                                                     resolved=resolved)
         if posture is not None and loop_report["full_loop"] is not None:
             loop_report["full_loop"]["posture_optimization"] = posture
         report.update(loop_report)
@@ -271,8 +279,7 @@ def _analyze_hybrid(scenario, *, out_dir, samples, seed, points, scenario_dir, p
     report["plots"] = plots
     report["controller_kind"] = controller_variant(ctl)
     text = [analysis_report(report), LINEAR_MODELS_NOTE]
-    report["reduced_model"], lines = reduced_model_prediction(
-        resolve_scenario(scenario, scenario_dir))
+    report["reduced_model"], lines = reduced_model_prediction(resolved)
     text.extend(lines)
     return {"json": report, "text": "\n".join(text), "plots": plots}
 
@@ -289,8 +296,6 @@ def reduced_model_prediction(resolved):
 
     A scenario the model does not cover gives its reason instead.
     """
-    from hybrid_systems.analysis import reduced_model
-    from hybrid_systems.errors import ConfigError
     try:
         point = reduced_model.point_from_resolved(resolved)
     except ConfigError as exc:
@@ -316,7 +321,8 @@ def reduced_model_prediction(resolved):
     return data, lines
 
 
-def _analyze_compliant(scenario, *, out_dir, samples, seed, points, scenario_dir, posture):
+def _analyze_compliant(scenario, *, out_dir, samples, seed, points, scenario_dir, posture,
+                       resolved):
     """The admittance / impedance rows, each its own sampled loop (J J^+ = I): every
     row the controller can put in force or compliant mode, in free space and against
     the environment's stiffness estimate (analysis.compliant_rows). The paper's
@@ -324,7 +330,6 @@ def _analyze_compliant(scenario, *, out_dir, samples, seed, points, scenario_dir
     not have with equal joint time constants."""
     # lazy: analysis.compliant_rows loads scipy.optimize; not at import of scenario_analysis
     from hybrid_systems.analysis.compliant_rows import scenario_rows
-    resolved = resolve_scenario(scenario, scenario_dir)
     s = resolved.scenario
     stiffness = (resolved.stiffness_estimate_N_per_m[0]
                  if resolved.stiffness_estimate_N_per_m else None)
@@ -392,7 +397,7 @@ def design_scenario(scenario, *, name, out_dir, scenario_dir=None):
     data["resolved_scenario"] = str(path)
     lines = DESIGN_LINES_BY_KIND[kind](data, force_directions(designed))
     if kind_of(designed.robot).spatial:
-        full, text = _full_loop_designs(designed, scenario_dir)
+        full, text = _full_loop_designs(designed, scenario_dir, resolution)
         data.update(full)
         lines.extend(text)
     lines.append(LINEAR_MODELS_NOTE)
@@ -431,7 +436,7 @@ DESIGN_LINES_BY_KIND = {"modified": _hybrid_design_lines, "classical": _hybrid_d
                         "impedance": _compliant_design_lines}
 
 
-def _full_loop_designs(scenario, scenario_dir):
+def _full_loop_designs(scenario, scenario_dir, resolved):
     """The 1-D rule's promise against the full loop, and the full-loop design of D.
 
     Returns (JSON keys ``one_d_promise`` and ``full_loop_design``, text lines).
@@ -442,7 +447,7 @@ def _full_loop_designs(scenario, scenario_dir):
     """
     # lazy: analysis.full_loop loads scipy.optimize; keeps it out of importing scenario_analysis
     from hybrid_systems.analysis.full_loop import design_full_loop_damping, one_d_promise
-    inputs, reason = contact_loop_inputs(scenario, scenario_dir)
+    inputs, reason = contact_loop_inputs(scenario, scenario_dir, resolved=resolved)
     if inputs is None:
         return {"one_d_promise": None, "full_loop_design": None}, [
             f"full-loop design: not run ({reason})"]

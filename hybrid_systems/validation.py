@@ -9,7 +9,7 @@ explicit coupling's stability (``environments.coupling``).
 
 from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError, Problem
-from hybrid_systems.resolve import force_directions
+from hybrid_systems.force_rows import force_directions
 from hybrid_systems.robots import num_joints, task_direction_names, robot_kinematics
 from hybrid_systems.health import validate_health_config
 from hybrid_systems.parts import FieldChecker, kind_of

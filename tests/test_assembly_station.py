@@ -18,7 +18,8 @@ import pytest
 from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.health import check_clearance_penetration
-from hybrid_systems.resolve import force_directions, resolve_scenario, stiffness_estimate
+from hybrid_systems.force_rows import force_directions
+from hybrid_systems.resolve import resolve_scenario, stiffness_estimate
 from hybrid_systems.runner import run_scenario
 from hybrid_systems.errors import ScenarioError
 from hybrid_systems.scenario import load_scenario
