@@ -9,12 +9,11 @@ task needs of it (the nominal entrance, the task's depths against the hole).
 
 import math
 
-from hybrid_systems import config as cfg
 from hybrid_systems.config import PEG_CONTACT_MODELS, PegInHole, chamfer_height_m
 from hybrid_systems.environments.peg_in_hole import AddPegInHole, hole_box_layout
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.parts.kinds import ContactMonitor, EnvironmentKind
-from hybrid_systems.parts.registry import register
+from hybrid_systems.parts.registry import kind_of, register
 
 __all__ = ["PegInHoleKind", "KIND"]
 
@@ -30,7 +29,7 @@ class PegInHoleKind(EnvironmentKind):
     def validate(self, env, scenario, c, scenario_dir):
         """The fields (the rules AddPegInHole enforces, with dotted paths)."""
         before = len(c.problems)
-        if not isinstance(scenario.robot, cfg.YumiRightArm):
+        if not kind_of(scenario.robot).carries_yumi_gripper:
             c.add("", "a !PegInHole environment welds its peg to the YuMi gripper "
                   f"body (gripper_r); got robot !{type(scenario.robot).__name__}")
         c.choice("contact_model", env.contact_model, list(PEG_CONTACT_MODELS))
