@@ -1,0 +1,133 @@
+"""The part registry (hybrid_systems.parts): one kind per config class, one lookup.
+
+The proof that a kind from outside the package runs end to end is
+tests/test_external_environment_kind.py; these are the registry's own rules.
+"""
+
+import dataclasses
+import typing
+
+import pytest
+
+from hybrid_systems import config as cfg
+from hybrid_systems.errors import ConfigError
+from hybrid_systems.parts import (EnvironmentKind, SLOTS, kind_of, register, registered_kinds,
+                                  unregister)
+from hybrid_systems.parts.checks import FieldChecker
+
+
+def _union_members(slot):
+    field = next(f for f in dataclasses.fields(cfg.Scenario) if f.name == slot)
+    return [a for a in typing.get_args(field.type) if a is not type(None)]
+
+
+def test_every_schema_class_of_every_slot_has_exactly_one_kind():
+    """The schema's Unions and the registry agree: nothing is switched on outside it."""
+    for slot in ("robot", "velocity_loop", "controller", "environment"):
+        members = _union_members(slot)
+        kinds = registered_kinds(slot)
+        assert sorted(k.config.__name__ for k in kinds) == sorted(m.__name__ for m in members)
+        for member in members:
+            assert kind_of(member()).config is member
+    assert [k.config for k in registered_kinds("task")] == [cfg.AssemblyTask]
+    assert {k.config for k in registered_kinds("controller.null_space")} == {
+        cfg.NoNullSpace, cfg.PostureNullSpace, cfg.JointLimitNullSpace}
+
+
+def test_the_variants_and_compliance_come_from_the_kinds():
+    variants = {type(c()).__name__: kind_of(c()).variant for c in _union_members("controller")}
+    assert variants == {"ModifiedHybridController": "modified",
+                        "ClassicalHybridController": "classical",
+                        "DecoupledHybridController": "decoupled",
+                        "AdmittanceController": "admittance",
+                        "ImpedanceController": "impedance"}
+    assert [k.config.__name__ for k in registered_kinds("controller") if k.compliant] == [
+        "AdmittanceController", "ImpedanceController"]
+
+
+def test_an_unregistered_config_is_a_config_error_naming_the_kinds():
+    @dataclasses.dataclass
+    class Stranger:
+        pass
+
+    with pytest.raises(ConfigError) as info:
+        kind_of(Stranger())
+    assert "no part kind is registered for Stranger" in str(info.value)
+    assert "GuidedSpring" in str(info.value)
+
+
+def test_registering_twice_or_a_clashing_tag_is_refused_and_leaves_the_schema_alone():
+    before = _union_members("environment")
+
+    class AnotherGuidedSpring(EnvironmentKind):
+        config = cfg.GuidedSpring
+
+    with pytest.raises(ConfigError, match="already registered"):
+        register(AnotherGuidedSpring())
+
+    @dataclasses.dataclass
+    class Wall:          # the same YAML tag as the schema's !Wall
+        gap_m: float = 0.005
+
+    class ClashingWall(EnvironmentKind):
+        config = Wall
+
+    with pytest.raises(ConfigError, match="YAML tag !Wall is already registered"):
+        register(ClashingWall())
+    assert _union_members("environment") == before
+    with pytest.raises(ConfigError, match="unknown part slot"):
+        register(type("Nowhere", (EnvironmentKind,), {"slot": "gripper",
+                                                      "config": cfg.NoEnvironment})())
+    with pytest.raises(ConfigError, match="must be a dataclass"):
+        register(type("NotAData", (EnvironmentKind,), {"config": int})())
+    assert "controller.null_space" in SLOTS
+
+
+def test_a_null_space_kind_must_be_the_schemas_own():
+    @dataclasses.dataclass
+    class SpringNullSpace:
+        gain_per_s: float = 1.0
+
+    kind = type("SpringNullSpaceKind", (EnvironmentKind,), {
+        "slot": "controller.null_space", "config": SpringNullSpace})()
+    with pytest.raises(ConfigError, match="kinds are the schema's own"):
+        register(kind)
+
+
+def test_register_and_unregister_rebuild_the_union_and_its_annotation():
+    @dataclasses.dataclass
+    class Foam:
+        stiffness_N_per_m: float = 300.0
+
+    class FoamKind(EnvironmentKind):
+        config = Foam
+
+    kind = register(FoamKind())
+    try:
+        assert _union_members("environment")[-1] is Foam
+        assert Foam in typing.get_args(typing.get_type_hints(cfg.Scenario)["environment"])
+        assert kind_of(Foam()) is kind
+        # What the kind does not implement is its defaults: no stiffness, no system.
+        assert kind.stiffness_estimate(Foam()) == (
+            None, "a Foam environment has no stiffness")
+        assert kind.add_to_diagram(Foam(), builder=None, plant=None, X_WT0=None,
+                                   resolved=None) is None
+    finally:
+        unregister(kind)
+    assert Foam not in _union_members("environment")
+    assert Foam not in typing.get_args(typing.get_type_hints(cfg.Scenario)["environment"])
+    with pytest.raises(ConfigError, match="is not registered"):
+        unregister(kind)
+
+
+def test_the_checker_prefixes_paths_and_shares_its_problems():
+    c = FieldChecker()
+    env = c.at("environment")
+    env.number("gap_m", -1.0, low=0.0, low_open=True)
+    env.at("parameters").add("[0].name", "must name an FMU parameter")
+    env.add("", "whole part")
+    env.root().add("controller.period_s", "root path")
+    assert [p.path for p in c.problems] == ["environment.gap_m",
+                                            "environment.parameters[0].name",
+                                            "environment", "controller.period_s"]
+    assert c.problems[0].message == "must be > 0 (got -1.0)"
