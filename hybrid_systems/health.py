@@ -177,7 +177,7 @@ def load_envelope(joint_inertia, servo_stiffness, servo_damping):
     v(t) = g(t), g the impulse response of 1 / (J s^2 + B s + K):
     (exp(p1 t) - exp(p2 t)) / (J (p1 - p2)) for distinct roots p1,2 of
     J s^2 + B s + K, t exp(p t) / J for a double root (and the damped sine
-    for complex roots). Made monotone as in ``mismatch_envelope_pi``. The
+    for complex roots). Made monotone (as ``parts.velocity_loops.pi``'s envelope). The
     ideal loop's stiff servo gives about 1 / (J omega_s e), the PI loop's
     about T' / J: a contact load is rejected there only by the integral action.
     Returns a function of tau (s) -> envelope, shape tau.shape + (n,).

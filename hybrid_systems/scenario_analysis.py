@@ -5,7 +5,7 @@ velocity loop), K_P and D (the controller), S (``contact_switch.directions``)
 and K_e (the environment); ``hybrid_systems.analysis`` does the maths.
 
 The kinematics of a spatial arm (the YuMi or any ``!SerialArm``) are read
-from its plant (``resolve.robot_kinematics``, a cached
+from its plant (``robots.robot_kinematics``, a cached
 ``analysis.plant_kinematics.PlantKinematics``), the mass matrix of (25) from
 the same model; the hand-written YuMi kinematics of ``analysis.kinematics``
 remain the independent cross-check in the tests (equal to 1e-12).
@@ -55,7 +55,7 @@ def map_joints(num_joints):
 
 
 def scenario_kinematics(scenario):
-    """The plant kinematics of the scenario's spatial arm (``resolve.robot_kinematics``)."""
+    """The plant kinematics of the scenario's spatial arm (``robots.robot_kinematics``)."""
     return robot_kinematics(scenario.robot)
 
 
@@ -417,7 +417,8 @@ def _hybrid_design_lines(data, directions):
 
 
 def _compliant_design_lines(data, directions):
-    """resolve.CompliantDesign's report: B per force row, each row's own 1-D rule."""
+    """The compliant kinds' design report (``parts.controllers._compliant.CompliantDesign``):
+    B per force row, each row's own 1-D rule."""
     return [f"designed B (N s/m) of the {data['law']} per force direction "
             f"{list(data['force_directions'])}: "
             + ", ".join(f"{v:.6g}" for v in data["B_N_s_per_m"]),
