@@ -36,15 +36,14 @@ environment_passivity
 
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from hybrid_systems.config import FmuEnvironment, GuidedSpring, HealthConfig, PiVelocityLoop, Wall
+from hybrid_systems.config import HealthConfig
 from hybrid_systems.errors import SimulationError
-from hybrid_systems.velocity_loop import pi_pole_time_constant_factor, pi_step_response
-from hybrid_systems.environments.coupling import fmu_parameter_values, servo_gains
-from hybrid_systems.resolve import robot_joint_inertia
+from hybrid_systems.parts import kind_of
+from hybrid_systems.robots import robot_joint_inertia
 from pydrake.multibody.tree import JacobianWrtVariable
 
 __all__ = [
@@ -52,13 +51,11 @@ __all__ = [
     "validate_health_config",
     "CheckResult",
     "HealthCheckFailed",
-    "EnvironmentGeometry",
+    "environment_geometry",
     "HealthMonitor",
     "health_config_for",
     "check_finite",
     "predict_lag_velocity",
-    "mismatch_envelope_ideal",
-    "mismatch_envelope_pi",
     "velocity_tracking_bound",
     "unresolved_command_bound",
     "check_velocity_tracking",
@@ -172,50 +169,6 @@ def predict_lag_velocity(time_s, command, initial_velocity, time_constants_s, pl
     return v
 
 
-def mismatch_envelope_ideal(joint_inertia, servo_stiffness, servo_damping, time_constants_s,
-                            plant_step_s):
-    """Envelope of the ideal loop's velocity error after a unit command step.
-
-    The plant's implicit PD follows the lag's state; while it accelerates the
-    joint at a = du / T it lags by ``J a / (Kp h + Kd)`` (docs/velocity_loop.md),
-    i.e. ``delta_s = (J / T) / (Kp h + Kd)`` per unit step (0.19 % for the
-    default bandwidth 100 / T, 1.1 % for the instability demos' 30 / T),
-    decaying with the lag: ``delta(tau) = delta_s exp(-tau / T)``.
-    Returns a function of (tau (s), joint index) -> envelope.
-    """
-    J = np.asarray(joint_inertia, float)
-    T = np.asarray(time_constants_s, float)
-    delta = (J / T) / (np.asarray(servo_stiffness, float) * plant_step_s
-                       + np.asarray(servo_damping, float))
-
-    def envelope(tau):
-        tau = np.asarray(tau, float)
-        return delta * np.exp(-np.maximum(tau, 0.0)[..., None] / T)
-    return envelope
-
-
-def mismatch_envelope_pi(time_constants_s, integral_ratio, setpoint_weight=0.0):
-    """Envelope of the PI loop's deviation from eq. (6) after a unit command step.
-
-    delta(tau) = y_PI(tau) - (1 - exp(-tau / T)), y_PI the PI loop's step
-    response (``velocity_loop.pi_step_response`` with T' = kappa T, the design
-    that makes its equivalent lag T), made monotone: env(tau) = sup over
-    tau' >= tau of |delta(tau')|. It depends on tau / T only; for the default
-    (r, beta) = (0.1, 0) its peak is 7.0 % of the step at 0.2 T.
-    """
-
-    kappa = pi_pole_time_constant_factor(integral_ratio, setpoint_weight)
-    u = np.linspace(0.0, 60.0, 12001)
-    delta = np.abs(pi_step_response(u, kappa, integral_ratio, setpoint_weight) - (1 - np.exp(-u)))
-    env = np.maximum.accumulate(delta[::-1])[::-1]
-    T = np.asarray(time_constants_s, float)
-
-    def envelope(tau):
-        tau = np.asarray(tau, float)
-        return np.interp(np.maximum(tau, 0.0)[..., None] / T, u, env, right=0.0)
-    return envelope
-
-
 def load_envelope(joint_inertia, servo_stiffness, servo_damping):
     """Envelope of a joint's velocity response to a unit load-torque step, (rad/s)/(N m).
 
@@ -224,7 +177,7 @@ def load_envelope(joint_inertia, servo_stiffness, servo_damping):
     v(t) = g(t), g the impulse response of 1 / (J s^2 + B s + K):
     (exp(p1 t) - exp(p2 t)) / (J (p1 - p2)) for distinct roots p1,2 of
     J s^2 + B s + K, t exp(p t) / J for a double root (and the damped sine
-    for complex roots). Made monotone as in ``mismatch_envelope_pi``. The
+    for complex roots). Made monotone (as ``parts.velocity_loops.pi``'s envelope). The
     ideal loop's stiff servo gives about 1 / (J omega_s e), the PI loop's
     about T' / J: a contact load is rejected there only by the integral action.
     Returns a function of tau (s) -> envelope, shape tau.shape + (n,).
@@ -433,59 +386,12 @@ def check_passivity(time_s, work_J, *, tolerance_J, relative_tolerance, prior_ma
 # The environment as the checks see it
 
 
-@dataclass
-class EnvironmentGeometry:
-    """What the checks need to know about the environment (W frame)."""
-
-    # Unit direction into the environment (the tool pushes along it).
-    into_W: np.ndarray
-    # A point of the contact surface at rest.
-    surface_W: np.ndarray
-    # Stiffness and damping facing the tool (contact), N/m, N s/m.
-    contact_stiffness_N_per_m: float
-    contact_damping_N_s_per_m: float
-    # Spring in series behind the contact (guided spring), N/m; None: a wall.
-    spring_stiffness_N_per_m: float = None
-    # Travel of the environment (plate travel, wall thickness), m.
-    travel_m: float = 0.03
-
-    @classmethod
-    def from_station(cls, station, *, scenario_dir=None, default_travel_m=0.03):
-        """The geometry of the station's environment; None for free motion."""
-        env = station.scenario.environment
-        system = station.systems.get("environment")
-        if isinstance(env, GuidedSpring):
-            return cls(into_W=-np.asarray(system.surface_normal_W, float),
-                       surface_W=np.asarray(system.surface_position_W, float),
-                       contact_stiffness_N_per_m=env.contact_stiffness_N_per_m,
-                       contact_damping_N_s_per_m=env.contact_damping_N_s_per_m,
-                       spring_stiffness_N_per_m=env.stiffness_N_per_m, travel_m=env.travel_m)
-        if isinstance(env, Wall):
-            return cls(into_W=-np.asarray(system.surface_normal_W, float),
-                       surface_W=np.asarray(system.surface_position_W, float),
-                       contact_stiffness_N_per_m=env.contact_stiffness_N_per_m,
-                       contact_damping_N_s_per_m=env.contact_damping_N_s_per_m,
-                       travel_m=float(env.size_m[2]))
-        if isinstance(env, FmuEnvironment):
-            values = fmu_parameter_values(env, scenario_dir)
-            axis = np.asarray(system.axis_W, float)
-            p0 = np.asarray(station.X_WT0.translation(), float)
-            # The environment lies where its surface is, seen from the
-            # tool's start: the default offset puts it gap_m along +axis,
-            # whatever ``sign`` says about the FMU's coordinate.
-            side = np.sign(system.offset_m - axis @ p0) or system.sign
-            into = side * axis
-            surface = p0 + (system.offset_m - axis @ p0) * axis
-            if "contact_stiffness" in values:
-                k, c = values["contact_stiffness"], values.get("contact_damping", 0.0)
-                spring = values.get("spring_stiffness")
-            else:
-                k, c = values.get("stiffness", math.inf), values.get("damping", 0.0)
-                spring = None
-            return cls(into_W=into, surface_W=surface, contact_stiffness_N_per_m=k,
-                       contact_damping_N_s_per_m=c, spring_stiffness_N_per_m=spring,
-                       travel_m=values.get("travel", default_travel_m))
-        return None
+def environment_geometry(station, *, scenario_dir=None, default_travel_m=0.03):
+    """The geometry of the station's environment (its kind's ``health_geometry``);
+    None when the contact checks do not apply (free motion, the peg-in-hole)."""
+    env = station.scenario.environment
+    return kind_of(env).health_geometry(env, station, scenario_dir=scenario_dir,
+                                        default_travel_m=default_travel_m)
 
 
 def arm_reach_m(plant, context, model_instance, tcp_frame):
@@ -538,17 +444,12 @@ class HealthMonitor:
         self._h = float(scenario.plant.time_step)
         loop = scenario.velocity_loop
         self._T = np.asarray(loop.time_constants_s, float)
-        if isinstance(loop, PiVelocityLoop):
-            self._envelope = mismatch_envelope_pi(self._T, loop.integral_ratio,
-                                                  loop.setpoint_weight)
-        else:
-            q0 = np.asarray(scenario.initial_joint_positions_rad, float)
-            k, b = servo_gains(scenario)
-            self._envelope = mismatch_envelope_ideal(robot_joint_inertia(scenario, q0), k, b,
-                                                     self._T, self._h)
         q0 = np.asarray(scenario.initial_joint_positions_rad, float)
-        k_servo, b_servo = servo_gains(scenario)
-        self._load_envelope = load_envelope(robot_joint_inertia(scenario, q0), k_servo, b_servo)
+        inertia = robot_joint_inertia(scenario, q0)
+        loop_kind = kind_of(loop)
+        self._envelope = loop_kind.tracking_envelope(loop, joint_inertia=inertia,
+                                                     plant_step_s=self._h)
+        self._load_envelope = load_envelope(inertia, *loop_kind.servo_gains(loop, inertia))
         self._arm_velocities = sorted(
             plant.get_joint(j).velocity_start() for j in plant.GetJointIndices(instance)
             if plant.get_joint(j).num_velocities() == 1)
@@ -558,8 +459,8 @@ class HealthMonitor:
         # an energy "returned" can only be the 4 ms log's quadrature error, so
         # the check allows its bound. An FMU's explicit coupling can inject
         # energy: there the check stays strict (its reason to exist).
-        self._allow_quadrature_error = not isinstance(scenario.environment, FmuEnvironment)
-        self.geometry = EnvironmentGeometry.from_station(
+        self._allow_quadrature_error = kind_of(scenario.environment).passive_by_construction
+        self.geometry = environment_geometry(
             station, scenario_dir=scenario_dir, default_travel_m=self.config.default_travel_m)
         plant.SetPositions(self._plant_context, instance,
                            np.asarray(scenario.initial_joint_positions_rad, float))
@@ -716,29 +617,8 @@ class HealthMonitor:
         p = p_all if first else np.vstack([self._p_last[None, :], p_all[1:]])
         out.append(check_tcp_speed(t, p, cfg.max_tcp_speed_m_per_s))
         self._p_last = p[-1].copy()
-        g = self.geometry
-        if g is not None and self._has_contact:
-            F = data[self._contact_cols].T
-            F_sel = F
-            depth = (p - g.surface_W) @ g.into_W
-            pushing = F_sel @ g.into_W
-            explained = static_depth_m(pushing, contact_stiffness_N_per_m=g.contact_stiffness_N_per_m,
-                                       spring_stiffness_N_per_m=g.spring_stiffness_N_per_m,
-                                       travel_m=g.travel_m)
-            out.append(check_penetration(t, depth, explained,
-                                         cfg.penetration_fraction_of_travel * g.travel_m))
-            out.append(check_contact_force_limit(t, F_sel, self.contact_force_limit_N()))
-            out.append(check_adhesion(t, F_sel, g.into_W, cfg.adhesion_tolerance_N))
-            W = environment_work_J(F_sel, p, self._W_last)
-            W_err = work_quadrature_error_J(F_sel, p, self._W_err)
-            out.append(check_passivity(t, W, tolerance_J=cfg.passivity_tolerance_J,
-                                       relative_tolerance=cfg.passivity_relative_tolerance,
-                                       prior_max_J=self._W_max,
-                                       quadrature_error_J=W_err
-                                       if self._allow_quadrature_error else None))
-            self._W_last = float(W[-1])
-            self._W_err = float(W_err[-1])
-            self._W_max = max(self._W_max, float(np.max(W)))
+        if self.geometry is not None and self._has_contact:
+            out.extend(self._contact_checks(t, p, data[self._contact_cols].T))
         wall = self._index.get("peg_wall_penetration_m")
         if wall is not None:
             env = self.station.scenario.environment
@@ -746,6 +626,31 @@ class HealthMonitor:
             out.append(check_clearance_penetration(t[new], data[wall, new], limit))
         for r in out:
             self._keep(r)
+        return out
+
+    def _contact_checks(self, t, p, F):
+        """Penetration, contact force limit, adhesion and passivity of one chunk
+        (TCP positions ``p``, contact forces ``F``, both (samples, 3) in W)."""
+        cfg, g = self.config, self.geometry
+        depth = (p - g.surface_W) @ g.into_W
+        pushing = F @ g.into_W
+        explained = static_depth_m(pushing, contact_stiffness_N_per_m=g.contact_stiffness_N_per_m,
+                                   spring_stiffness_N_per_m=g.spring_stiffness_N_per_m,
+                                   travel_m=g.travel_m)
+        out = [check_penetration(t, depth, explained,
+                                 cfg.penetration_fraction_of_travel * g.travel_m),
+               check_contact_force_limit(t, F, self.contact_force_limit_N()),
+               check_adhesion(t, F, g.into_W, cfg.adhesion_tolerance_N)]
+        W = environment_work_J(F, p, self._W_last)
+        W_err = work_quadrature_error_J(F, p, self._W_err)
+        out.append(check_passivity(t, W, tolerance_J=cfg.passivity_tolerance_J,
+                                   relative_tolerance=cfg.passivity_relative_tolerance,
+                                   prior_max_J=self._W_max,
+                                   quadrature_error_J=W_err
+                                   if self._allow_quadrature_error else None))
+        self._W_last = float(W[-1])
+        self._W_err = float(W_err[-1])
+        self._W_max = max(self._W_max, float(np.max(W)))
         return out
 
     def results(self):

@@ -9,8 +9,9 @@ modified) and, in this order:
    a planar arm's task directions);
 2. validates the whole scenario once (``validation.validate_scenario``: one rule
    per field, every problem at once, dotted paths) and raises ScenarioError;
-3. makes the FMU path absolute (``environment.fmu_path``), and a SerialArm's
-   ``model_file`` when it was found relative to the scenario's folder;
+3. asks the environment and the robot kinds what they derive from their own
+   config (``kind.resolve``: the FMU path made absolute, a SerialArm's
+   ``model_file`` when it was found relative to the scenario's folder);
 3a. with ``initial_posture_optimization`` set, replaces the initial posture by
    the best one on the self-motion through its TCP pose (and clears the
    option: the resolved scenario holds the posture itself);
@@ -18,16 +19,17 @@ modified) and, in this order:
    constants the controller assumes when the scenario leaves it None);
 5. takes the environment's stiffness estimate (the native model's config, the
    FMU's declared ``stiffness_parameters``, or ``gain_design``'s estimate);
-6. runs the gain design (when ``gain_design`` is set) on the robot's own
-   plant at the initial posture and writes the designed D into
-   ``controller.damping_N_s_per_m``.
+6. runs the controller kind's gain design (when ``gain_design`` is set; the
+   hybrid kinds on the robot's own plant at the initial posture) and writes
+   the designed D into ``controller.damping_N_s_per_m``.
+
+Every part-specific answer comes from the part's kind (``parts.kind_of``).
 
 The result's ``scenario`` is what ``scenario_resolved.yaml`` holds; the station
 consumes a ResolvedScenario and validates nothing again.
 """
 
 import copy
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
@@ -37,107 +39,65 @@ import numpy as np
 from hybrid_systems import config as cfg
 from hybrid_systems.control.defaults import default_position_gain_per_s
 from hybrid_systems.errors import ConfigError, ScenarioError
-from hybrid_systems.arm import YUMI_HOME_Q, add_yumi_right_arm
-from hybrid_systems.planar_arm import add_planar_arm
-from hybrid_systems.serial_arm import (
-    add_serial_arm, MODELS_DIR, yumi_right_arm_config, mass_matrices,
+from hybrid_systems.force_rows import force_directions
+from hybrid_systems.parts import kind_of
+from hybrid_systems.validation import validate_scenario
+from hybrid_systems.robots import apply_robot_defaults, num_joints, robot_kinematics
+# Transitional, for the merge: analysis/crosscheck.py, analysis/simulated.py,
+# analysis/reduced_model.py, analysis/robustness.py, arm_fmu.py, controller_export.py
+# and ssp.py (other branches' files) still import these from here; their home is
+# hybrid_systems.robots (and analysis/compliant_rows.py imports force_directions,
+# imported above for resolution's own use, whose home is hybrid_systems.force_rows).
+# Remove once those imports point there.
+from hybrid_systems.robots import (  # noqa: F401
+    add_robot, robot_mass_matrices, robot_plant,
 )
-from hybrid_systems.analysis.bounds import yumi_mass_matrix
-from pydrake.multibody.plant import MultibodyPlant
-from hybrid_systems.velocity_loop import joint_inertia_diagonal
-from hybrid_systems.environments.fmi_description import default_stiffness_parameters, fmu_stiffness
-from hybrid_systems.paths import resolve_fmu_path
 
 __all__ = [
     "ResolvedScenario",
     "resolve_scenario",
-    "apply_robot_defaults",
-    "num_joints",
-    "task_direction_names",
     "controller_variant",
+    "time_constants_assumed_s",
+    "position_gain_per_s",
     "is_compliant",
-    "force_directions",
-    "CompliantDesign",
     "stiffness_estimate",
-    "add_robot",
-    "add_robot_arm",
-    "robot_plant",
-    "robot_joint_inertia",
-    "robot_kinematics",
-    "robot_mass_matrices",
-    "resolve_model_file",
     "optimize_initial_posture",
     "posture_search_damping",
 ]
 
 
-def num_joints(scenario: cfg.Scenario) -> int:
-    """Number of joints of the scenario's robot."""
-    if isinstance(scenario.robot, cfg.PlanarArm):
-        return len(scenario.robot.link_lengths_m)
-    if isinstance(scenario.robot, cfg.SerialArm):
-        return len(scenario.robot.home_q)
-    return 7
-
-
-def task_direction_names(scenario: cfg.Scenario) -> tuple:
-    """The task directions the robot can have (planar arms: x and y)."""
-    if isinstance(scenario.robot, cfg.PlanarArm):
-        return ("x", "y")
-    return cfg.DIRECTION_NAMES
-
-
-_VARIANTS = {cfg.ModifiedHybridController: "modified", cfg.ClassicalHybridController: "classical",
-             cfg.DecoupledHybridController: "decoupled",
-             cfg.AdmittanceController: "admittance", cfg.ImpedanceController: "impedance"}
-
-
 def controller_variant(controller: cfg.ControllerConfig) -> str:
     """'modified' (the paper's scheme), 'classical', 'decoupled', 'admittance' or 'impedance'."""
-    return _VARIANTS[type(controller)]
+    return kind_of(controller).variant
 
 
 def is_compliant(controller: cfg.ControllerConfig) -> bool:
     """True for the admittance and impedance controllers (docs/compliance_controllers.md)."""
-    return isinstance(controller, (cfg.AdmittanceController, cfg.ImpedanceController))
+    return kind_of(controller).compliant
 
 
-def force_directions(scenario: cfg.Scenario) -> list:
-    """The directions a gain design sizes: the contact switch's, or with a task
-    its translational force rows (the compliant x / y it names, then z), x, y, z order."""
-    if scenario.task is None:
-        return list(scenario.contact_switch.directions)
-    return [d for d in ("x", "y") if d in scenario.task.compliant_directions] + ["z"]
+def time_constants_assumed_s(scenario: cfg.Scenario) -> np.ndarray:
+    """T_VR per joint the controller and the design assume, s: the gain design's
+    ``time_constants_estimate_s`` when set, else the velocity loop's own."""
+    gd = scenario.gain_design
+    return np.asarray(gd.time_constants_estimate_s if gd is not None and
+                      gd.time_constants_estimate_s else scenario.velocity_loop.time_constants_s,
+                      dtype=float)
 
 
-def apply_robot_defaults(scenario: cfg.Scenario) -> cfg.Scenario:
-    """Fills, in place, the defaults that depend on the robot; returns the scenario.
-
-    The initial posture (YuMi: its home posture, tool down; SerialArm: its
-    ``home_q``; planar arm: 0 at the base, 0.5 rad bends), the loop sizes of
-    an arm that does not have 7 joints (the schema's 7 default time
-    constants trimmed or extended to its joints) and a planar arm's task
-    directions (x, y). Idempotent.
-    """
-
-    planar = isinstance(scenario.robot, cfg.PlanarArm)
-    if scenario.initial_joint_positions_rad is None:
-        if planar:
-            n = len(scenario.robot.link_lengths_m)
-            scenario.initial_joint_positions_rad = [0.0] + [0.5] * (n - 1)
-        elif isinstance(scenario.robot, cfg.SerialArm):
-            scenario.initial_joint_positions_rad = [float(v) for v in scenario.robot.home_q]
-        else:
-            scenario.initial_joint_positions_rad = [float(v) for v in YUMI_HOME_Q]
-    n = num_joints(scenario)
-    vl = scenario.velocity_loop
-    if (len(vl.time_constants_s) == 7 and n != 7 and n > 0
-            and (planar or len(set(vl.time_constants_s)) == 1)):
-        # The schema's default (7 equal values) sized to the robot.
-        vl.time_constants_s = vl.time_constants_s[:1] * n
-    if planar and list(scenario.controller.task_directions) == list(cfg.DIRECTION_NAMES):
-        scenario.controller.task_directions = ["x", "y"]
-    return scenario
+def position_gain_per_s(scenario: cfg.Scenario) -> Optional[np.ndarray]:
+    """K_P per joint, 1/s: the controller's, else T_VR^-1 / 4 of the assumed time
+    constants (critically damped joint loops, the paper's 4.2). None for a
+    controller without K_P (the impedance law: its target stiffness closes the
+    position loop). The one derivation of K_P: resolution writes it into the
+    resolved scenario, which every later reader reads."""
+    ctl = scenario.controller
+    if not hasattr(ctl, "position_gain_per_s"):
+        return None
+    if ctl.position_gain_per_s is not None:
+        return np.asarray(ctl.position_gain_per_s, dtype=float)
+    return np.asarray(default_position_gain_per_s(time_constants_assumed_s(scenario)),
+                      dtype=float)
 
 
 @dataclass
@@ -175,7 +135,8 @@ class ResolvedScenario:
     # Where the stiffness estimate came from (for reports).
     stiffness_source: Optional[str] = None
     # Result of the gain design (analysis.design.DesignResult for the hybrid
-    # schemes, CompliantDesign for admittance / impedance), or None.
+    # schemes, parts.controllers._compliant.CompliantDesign for admittance /
+    # impedance), or None.
     design: object = None
     # Absolute path of the environment FMU, or None.
     fmu_path: Optional[Path] = None
@@ -187,202 +148,22 @@ class ResolvedScenario:
     q0_requested: Optional[np.ndarray] = None
 
 
-def add_robot_arm(plant: "MultibodyPlant", scenario: cfg.Scenario):
-    """Adds the scenario's robot to an unfinalized plant: (model instance, ArmInfo or None).
-
-    A SerialArm gives its ``serial_arm.ArmInfo`` (chain, limits, sensor weld,
-    tool body, home posture, all read from the plant); the YuMi and the
-    planar arm are added by their own builders (unchanged) and give None.
-    Raises ``serial_arm.SerialArmError`` when the model lacks what is needed.
-    """
-    robot = scenario.robot
-    if isinstance(robot, cfg.PlanarArm):
-        return add_planar_arm(plant, link_lengths_m=robot.link_lengths_m,
-                              link_masses_kg=robot.link_masses_kg), None
-    if isinstance(robot, cfg.SerialArm):
-        info = add_serial_arm(plant, robot)
-        return info.model_instance, info
-    return add_yumi_right_arm(plant), None
-
-
-def add_robot(plant: "MultibodyPlant", scenario: cfg.Scenario):
-    """Adds the scenario's robot to an unfinalized plant; returns its model instance."""
-    return add_robot_arm(plant, scenario)[0]
-
-
-def resolve_model_file(model_file: str, scenario_dir=None) -> Optional[Path]:
-    """The SerialArm model file: absolute, else relative to ``scenario_dir``, else to
-    ``hybrid_systems/models/``; None when none of those is a file."""
-    path = Path(model_file)
-    candidates = [path] if path.is_absolute() else (
-        ([Path(scenario_dir) / path] if scenario_dir is not None else []) + [MODELS_DIR / path])
-    return next((c.resolve() for c in candidates if c.is_file()), None)
-
-
-_KINEMATICS_CACHE = {}
-
-
-def robot_kinematics(robot: cfg.RobotConfig):
-    """``analysis.plant_kinematics.PlantKinematics`` of a YuMi or SerialArm robot config.
-
-    Read once from the robot's own finalized plant and cached per
-    configuration (the kinematics are constant). A planar arm has its own
-    closed form (``analysis.kinematics.planar_jacobian``): ConfigError.
-    """
-    # lazy: analysis.plant_kinematics loads scipy.linalg; keeps it out of importing resolve
-    from hybrid_systems.analysis.plant_kinematics import plant_kinematics
-
-    if isinstance(robot, cfg.YumiRightArm):
-        config, key = yumi_right_arm_config(), ("YumiRightArm",)
-    elif isinstance(robot, cfg.SerialArm):
-        config = robot
-        key = ("SerialArm", str(robot.model_file), robot.base_frame, robot.flange_frame,
-               robot.sensor_weld, robot.tcp_frame, tuple(float(v) for v in robot.home_q),
-               None if robot.joint_order is None else tuple(robot.joint_order))
-    else:
-        raise ConfigError("plant kinematics are for spatial serial arms",
-                          field="robot", value=type(robot).__name__,
-                          allowed=["YumiRightArm", "SerialArm"])
-    if key not in _KINEMATICS_CACHE:
-        _KINEMATICS_CACHE[key] = plant_kinematics(config)[0]
-    return _KINEMATICS_CACHE[key]
-
-
-def robot_mass_matrices(robot: cfg.RobotConfig, q):
-    """M(q) (reflected rotor inertia included), (..., n, n), of a YuMi or SerialArm config.
-
-    The YuMi: ``analysis.bounds.yumi_mass_matrix`` (its cached plant); a
-    SerialArm: ``serial_arm.mass_matrices`` on its own plant.
-    """
-    if isinstance(robot, cfg.YumiRightArm):
-        return yumi_mass_matrix(q)
-    if isinstance(robot, cfg.SerialArm):
-        return mass_matrices(robot, q)
-    raise ConfigError("mass matrices from the plant are for spatial serial arms", field="robot",
-                      value=type(robot).__name__, allowed=["YumiRightArm", "SerialArm"])
-
-
-#: Finalized scratch plants of the robots, by robot config (and folder, for a
-#: relative model file): one resolution, station build and health set-up ask
-#: for the robot's kinematics and mass matrix several times; the model is
-#: parsed once. Read-only: every caller gets a context of its own.
-_ROBOT_PLANTS = {}
-
-
-def _robot_model(scenario: cfg.Scenario):
-    key = (repr(scenario.robot), str(Path.cwd()))
-    if key not in _ROBOT_PLANTS:
-        plant = MultibodyPlant(0.0)
-        instance, _ = add_robot_arm(plant, scenario)
-        plant.Finalize()
-        _ROBOT_PLANTS[key] = (plant, instance)
-    return _ROBOT_PLANTS[key]
-
-
-def robot_plant(scenario: cfg.Scenario, q=None):
-    """A finalized continuous plant of the robot alone, and a context at ``q``.
-
-    Returns (plant, instance, context); ``q`` defaults to the initial posture.
-    For kinematics before the station's plant exists (or before it is
-    finalized): the TCP pose, the Jacobian, the mass matrix.
-    """
-    plant, instance = _robot_model(scenario)
-    context = plant.CreateDefaultContext()
-    if q is None:
-        q = apply_robot_defaults(copy.deepcopy(scenario)).initial_joint_positions_rad
-    plant.SetPositions(context, instance, np.asarray(q, dtype=float))
-    return plant, instance, context
-
-
-def robot_joint_inertia(scenario: cfg.Scenario, q=None) -> np.ndarray:
-    """Diagonal of the robot's mass matrix at ``q`` (default: the initial posture),
-    reflected rotor inertia included, kg m^2 (the servo and health models use it)."""
-
-    plant, instance, context = robot_plant(scenario, q)
-    return joint_inertia_diagonal(plant, context, instance)
-
-
-def _series(values):
-    """Springs in series: k1 k2 / (k1 + k2), folded over the list."""
-    total = float(values[0])
-    for value in values[1:]:
-        total = total * value / (total + value)
-    return total
-
-
 def stiffness_estimate(scenario: cfg.Scenario, fmu_path: Optional[Path] = None):
     """(stiffness along the contact normal in N/m, where it came from), or (None, reason).
 
-    Native guided spring: the spring in series with the (much stiffer)
-    contact; wall: its contact stiffness; FMU: its declared
-    ``stiffness_parameters`` in series, each from the mapping's
-    ``parameters`` when set there, else the FMU's model description start
-    value. Never a guess: an FMU that declares none gives None.
+    The environment kind's own estimate (``kind.stiffness_estimate``): the
+    guided spring in series with its (much stiffer) contact; a wall's contact
+    stiffness; an FMU's declared ``stiffness_parameters`` in series (each
+    from the mapping's ``parameters`` when set there, else the FMU's model
+    description start value). Never a guess: an FMU that declares none gives None.
     """
     env = scenario.environment
-    if isinstance(env, cfg.GuidedSpring):
-        return (_series([env.stiffness_N_per_m, env.contact_stiffness_N_per_m]),
-                "environment (guided spring in series with the contact)")
-    if isinstance(env, cfg.Wall):
-        return env.contact_stiffness_N_per_m, "environment.contact_stiffness_N_per_m"
-    if isinstance(env, cfg.PegInHole):
-        if env.contact_model == "point":
-            return env.contact_stiffness_N_per_m, "environment.contact_stiffness_N_per_m"
-        # A compliant box pressed face-on: the pressure field rises from 0 at the
-        # surface to E at the centre, a / 2 inside, so k ~ E a^2 / (a / 2) = 2 E a
-        # (measured 50 um at 5 N for the default, docs/assembly.md).
-        return (2.0 * env.peg_hydroelastic_modulus_Pa * env.peg_side_m,
-                "environment (hydroelastic peg tip face, 2 E a)")
-    if isinstance(env, cfg.FmuEnvironment):
-        names = env.stiffness_parameters
-        source = "environment.stiffness_parameters"
-        if names is None:
-            names = default_stiffness_parameters(fmu_path)
-            source = "the project's own FMU's stiffness parameters"
-        if not names:
-            return None, "the FMU environment declares no stiffness_parameters"
-        k = fmu_stiffness(fmu_path, names, {p.name: float(p.value) for p in env.parameters})
-        return k, f"{source} ({' in series with '.join(names)})"
-    return None, f"a {type(env).__name__} environment has no stiffness"
+    return kind_of(env).stiffness_estimate(env, fmu_path=fmu_path)
 
 
 def _per_direction(values_angular, values_linear):
     return dict(zip(cfg.DIRECTION_NAMES, [float(v) for v in values_angular]
                     + [float(v) for v in values_linear]))
-
-
-@dataclass
-class CompliantDesign:
-    """The designed B of the admittance / impedance force rows (one per direction).
-
-    Each row is designed on its own 1-D closed loop, exact for these laws since
-    J J^+ = I decouples the Cartesian rows when the joints' T_VR are equal
-    (docs/compliance_controllers.md sections 1.2 and 2.1).
-    """
-
-    # "admittance" or "impedance".
-    law: str
-    # Force-controlled directions designed, x / y / z.
-    force_directions: list
-    # Virtual (admittance) or target (impedance) mass of each row, kg.
-    mass_kg: list
-    # Target damping ratio of each row's least-damped pole.
-    damping_ratio: list
-    # Environment stiffness of each row, N/m.
-    stiffness_N_per_m: list
-    # T_VR the design assumed, s.
-    time_constant_s: float
-    # Sample period of the sampled design, s (None: continuous).
-    period_s: Optional[float]
-    # The designed B, N s/m.
-    B_N_s_per_m: list
-
-    def to_dict(self):
-        return {"law": self.law, "force_directions": list(self.force_directions),
-                "mass_kg": list(self.mass_kg), "damping_ratio": list(self.damping_ratio),
-                "stiffness_N_per_m": list(self.stiffness_N_per_m),
-                "time_constant_s": self.time_constant_s, "period_s": self.period_s,
-                "B_N_s_per_m": list(self.B_N_s_per_m)}
 
 
 def _design_stiffness(resolved: ResolvedScenario, directions):
@@ -399,39 +180,6 @@ def _design_stiffness(resolved: ResolvedScenario, directions):
     return list(resolved.stiffness_estimate_N_per_m)
 
 
-def _design_compliant(resolved: ResolvedScenario):
-    """B of every force row of the admittance / impedance controller; writes B in."""
-    # lazy: control.compliance_laws loads scipy; not at import of resolve
-    from hybrid_systems.control.compliance_laws import (design_admittance_damping,
-                                                        design_impedance_damping)
-
-    scenario = resolved.scenario
-    gd, ctl = scenario.gain_design, scenario.controller
-    directions = force_directions(scenario)
-    stiffness = _design_stiffness(resolved, directions)
-    resolved.stiffness_estimate_N_per_m = stiffness
-    # Validation requires equal time constants for this design (the rows decouple).
-    T = float(resolved.time_constants_assumed_s[0])
-    period = ctl.period_s if gd.domain == "discrete" else None
-    law = controller_variant(ctl)
-    damping = list(ctl.damping_N_s_per_m)
-    masses, values = [], []
-    for i, d in enumerate(directions):
-        k = "xyz".index(d)
-        mass = float(ctl.mass_kg[k])
-        rule = design_admittance_damping if law == "admittance" else design_impedance_damping
-        B = float(rule(mass_kg=mass, env_stiffness_N_per_m=stiffness[i], time_constant_s=T,
-                       damping_ratio=float(gd.damping_ratio[i]), period_s=period))
-        damping[k] = B
-        masses.append(mass)
-        values.append(B)
-    ctl.damping_N_s_per_m = damping
-    return CompliantDesign(law=law, force_directions=directions, mass_kg=masses,
-                           damping_ratio=[float(v) for v in gd.damping_ratio],
-                           stiffness_N_per_m=stiffness, time_constant_s=T, period_s=period,
-                           B_N_s_per_m=values)
-
-
 def _broadcast_damping_ratio(scenario: cfg.Scenario):
     """One damping ratio stands for every force direction (validation allows it):
     written out, in place, one per direction."""
@@ -442,36 +190,14 @@ def _broadcast_damping_ratio(scenario: cfg.Scenario):
 
 
 def _design(resolved: ResolvedScenario):
-    """The gain design on the robot's plant at the initial posture; writes D in."""
+    """The controller kind's gain design against the stiffness estimate; writes the
+    designed damping into the resolved scenario's controller."""
     scenario = resolved.scenario
-    gd = scenario.gain_design
-    if is_compliant(scenario.controller):
-        return _design_compliant(resolved)
     directions = force_directions(scenario)
     stiffness = _design_stiffness(resolved, directions)
     resolved.stiffness_estimate_N_per_m = stiffness
-    ctl = scenario.controller
-    # The design's per-direction inputs are positional in spatial order
-    # (rx ry rz x y z); the scenario gives them in contact_switch order.
-    order = sorted(range(len(directions)), key=lambda i: cfg.DIRECTION_NAMES.index(directions[i]))
-    plant, instance, context = robot_plant(scenario)
-    # lazy: the design pulls scipy.optimize (~1 s of import) that validate and list do not need
-    from hybrid_systems.analysis.design import design_force_damping_at
-    result = design_force_damping_at(
-        plant, context, model_instance=instance, tcp_frame=ctl.tcp_frame,
-        time_constants_s=resolved.time_constants_assumed_s,
-        stiffness_N_per_m=[stiffness[i] for i in order],
-        damping_ratio=[gd.damping_ratio[i] for i in order],
-        velocity_feedback=[resolved.velocity_feedback_per_direction[directions[i]]
-                           for i in order],
-        force_directions=[directions[i] for i in order], task_directions=ctl.task_directions,
-        period_s=ctl.period_s if gd.domain == "discrete" else None,
-        force_map="decoupled" if resolved.variant == "decoupled" else "modified")
-    damping = list(ctl.damping_N_s_per_m)
-    for direction, value in zip(result.force_directions, result.D_N_s_per_m):
-        damping["xyz".index(direction)] = float(value)
-    ctl.damping_N_s_per_m = damping
-    return result
+    return kind_of(scenario.controller).design(resolved, directions=directions,
+                                               stiffness=stiffness)
 
 
 def posture_search_damping(scenario: cfg.Scenario) -> list:
@@ -496,17 +222,11 @@ def optimize_initial_posture(scenario: cfg.Scenario, *, stiffness_N_per_m=None):
 
     opt = scenario.initial_posture_optimization
     ctl = scenario.controller
-    gd = scenario.gain_design
-    T = np.asarray(gd.time_constants_estimate_s if gd is not None and
-                   gd.time_constants_estimate_s else scenario.velocity_loop.time_constants_s,
-                   dtype=float)
-    K = (np.asarray(ctl.position_gain_per_s, dtype=float)
-         if ctl.position_gain_per_s is not None else default_position_gain_per_s(T))
+    T = time_constants_assumed_s(scenario)
+    K = position_gain_per_s(scenario)
     force = [d for d in cfg.DIRECTION_NAMES if d in scenario.contact_switch.directions]
     damping = posture_search_damping(scenario)
-    feedback = (_per_direction(ctl.velocity_feedback_angular, ctl.velocity_feedback_linear)
-                if isinstance(ctl, (cfg.ModifiedHybridController, cfg.DecoupledHybridController))
-                else dict.fromkeys(cfg.DIRECTION_NAMES, 0.0))
+    feedback = _per_direction(*kind_of(ctl).velocity_feedback(ctl))
     if stiffness_N_per_m is None:
         stiffness_N_per_m = 1000.0  # only the "slow_pole" objective depends on it
     task = [d for d in cfg.DIRECTION_NAMES if d in ctl.task_directions]
@@ -528,9 +248,6 @@ def resolve_scenario(scenario: cfg.Scenario, scenario_dir=None, *,
     unchanged. Raises ScenarioError (every validation problem at once) or
     ConfigError (the gain design cannot run); never modifies ``scenario``.
     """
-    # lazy: validation imports resolve (import cycle)
-    from hybrid_systems.validation import validate_scenario
-
     if isinstance(scenario, ResolvedScenario):
         return scenario
     if not isinstance(scenario, cfg.Scenario):
@@ -543,20 +260,13 @@ def resolve_scenario(scenario: cfg.Scenario, scenario_dir=None, *,
         if problems:
             raise ScenarioError(filename=None, problems=problems)
 
-    fmu_path = None
-    env = scenario.environment
-    if isinstance(env, cfg.FmuEnvironment):
-        fmu_path = resolve_fmu_path(env.fmu_path, scenario_dir)
-        env.fmu_path = str(fmu_path)
-    robot = scenario.robot
-    if isinstance(robot, cfg.SerialArm) and scenario_dir is not None \
-            and not Path(robot.model_file).is_absolute() \
-            and (scenario_dir / robot.model_file).is_file():
-        # Found beside the scenario: absolute, so the resolved scenario loads anywhere.
-        # (Names of the package's models stay relative: they resolve everywhere.)
-        robot.model_file = str((scenario_dir / robot.model_file).resolve())
+    # What the environment derives from its own config (an FMU: its absolute path).
+    # (ResolvedScenario fields by name, filled in below.)
+    derived = kind_of(scenario.environment).resolve(scenario.environment, scenario_dir)
+    # The robot's own (a SerialArm's model file found beside the scenario, absolute).
+    derived.update(kind_of(scenario.robot).resolve(scenario.robot, scenario_dir))
 
-    k, source = stiffness_estimate(scenario, fmu_path)
+    k, source = stiffness_estimate(scenario)
     posture_result, q_requested = None, None
     if scenario.initial_posture_optimization is not None:
         q_requested = np.asarray(scenario.initial_joint_positions_rad, dtype=float)
@@ -570,19 +280,15 @@ def resolve_scenario(scenario: cfg.Scenario, scenario_dir=None, *,
     n = num_joints(scenario)
     ctl = scenario.controller
     gd = scenario.gain_design
-    assumed = (gd.time_constants_estimate_s if gd is not None and gd.time_constants_estimate_s
-               else scenario.velocity_loop.time_constants_s)
-    assumed = np.asarray(assumed, dtype=float)
-    # K_P = T_VR^-1 / 4: critically damped joint loops (the paper's 4.2). The
-    # impedance law has no K_P (its target stiffness K closes the position loop).
-    kp = getattr(ctl, "position_gain_per_s", None)
+    assumed = time_constants_assumed_s(scenario)
+    # K_P written in (None: the impedance law has none; its array is then the
+    # default of the assumed T_VR, as before, for the readers that size by it).
+    kp = position_gain_per_s(scenario)
     if kp is None:
-        kp = [float(v) for v in default_position_gain_per_s(assumed)]
-        if hasattr(ctl, "position_gain_per_s"):
-            ctl.position_gain_per_s = kp
-    feedback = ([0.0] * 3, [0.0] * 3)
-    if isinstance(ctl, (cfg.ModifiedHybridController, cfg.DecoupledHybridController)):
-        feedback = (ctl.velocity_feedback_angular, ctl.velocity_feedback_linear)
+        kp = default_position_gain_per_s(assumed)
+    else:
+        ctl.position_gain_per_s = [float(v) for v in kp]
+    feedback = kind_of(ctl).velocity_feedback(ctl)
 
     resolved = ResolvedScenario(
         scenario=scenario, scenario_dir=scenario_dir, num_joints=n,
@@ -590,8 +296,8 @@ def resolve_scenario(scenario: cfg.Scenario, scenario_dir=None, *,
         variant=controller_variant(ctl),
         position_gain_per_s=np.asarray(kp, dtype=float),
         time_constants_assumed_s=assumed,
-        velocity_feedback_per_direction=_per_direction(*feedback), fmu_path=fmu_path,
-        posture_optimization=posture_result, q0_requested=q_requested)
+        velocity_feedback_per_direction=_per_direction(*feedback),
+        posture_optimization=posture_result, q0_requested=q_requested, **derived)
     resolved.stiffness_source = source
     if k is not None:
         resolved.stiffness_estimate_N_per_m = [float(k)] * len(force_directions(scenario))

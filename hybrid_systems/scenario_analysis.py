@@ -5,7 +5,7 @@ velocity loop), K_P and D (the controller), S (``contact_switch.directions``)
 and K_e (the environment); ``hybrid_systems.analysis`` does the maths.
 
 The kinematics of a spatial arm (the YuMi or any ``!SerialArm``) are read
-from its plant (``resolve.robot_kinematics``, a cached
+from its plant (``robots.robot_kinematics``, a cached
 ``analysis.plant_kinematics.PlantKinematics``), the mass matrix of (25) from
 the same model; the hand-written YuMi kinematics of ``analysis.kinematics``
 remain the independent cross-check in the tests (equal to 1e-12).
@@ -24,16 +24,17 @@ from pathlib import Path
 import numpy as np
 
 from hybrid_systems import config as cfg
+from hybrid_systems.analysis import reduced_model
 from hybrid_systems.analysis.kinematics import planar_jacobian, select_rows
 from hybrid_systems.analysis.plots import plot_stability_maps
 from hybrid_systems.analysis.report import analysis_report, analyze
-from hybrid_systems.control.defaults import default_position_gain_per_s
 from hybrid_systems.errors import ConfigError
+from hybrid_systems.parts import kind_of
 from hybrid_systems.resolve import (
-    controller_variant, force_directions, robot_kinematics, robot_mass_matrices, resolve_scenario,
-    posture_search_damping,
+    controller_variant, position_gain_per_s, resolve_scenario, posture_search_damping,
 )
-from hybrid_systems.config import PlanarArm
+from hybrid_systems.force_rows import force_directions
+from hybrid_systems.robots import robot_kinematics, robot_mass_matrices
 from hybrid_systems.scenario import dump_scenario
 from hybrid_systems.arm import YUMI_HOME_Q
 from hybrid_systems.serial_arm import PANDA_HOME_Q
@@ -54,7 +55,7 @@ def map_joints(num_joints):
 
 
 def scenario_kinematics(scenario):
-    """The plant kinematics of the scenario's spatial arm (``resolve.robot_kinematics``)."""
+    """The plant kinematics of the scenario's spatial arm (``robots.robot_kinematics``)."""
     return robot_kinematics(scenario.robot)
 
 
@@ -62,7 +63,7 @@ def _variant(controller):
     """The free-motion variant: the decoupled law's free motion is the modified one's
     (eq. 13, docs/decoupled_controller.md section 4); its contact loop keeps
     ``resolved.variant`` ("decoupled")."""
-    return "classical" if isinstance(controller, cfg.ClassicalHybridController) else "modified"
+    return kind_of(controller).free_motion_variant
 
 
 def scenario_gains(scenario):
@@ -70,12 +71,12 @@ def scenario_gains(scenario):
     q0 = np.asarray(scenario.initial_joint_positions_rad, float)
     ctl = scenario.controller
     T = np.asarray(scenario.velocity_loop.time_constants_s, float)
-    K = (np.asarray(ctl.position_gain_per_s, float) if ctl.position_gain_per_s is not None
-         else default_position_gain_per_s(T))
+    # The run's K_P (written in by resolution; the same derivation when not yet).
+    K = position_gain_per_s(scenario)
     # The report works in spatial order (analyze_scenario's ``task``): J's rows
     # and D in that order, whatever the order of controller.task_directions.
     task = [d for d in cfg.DIRECTION_NAMES if d in ctl.task_directions]
-    if isinstance(scenario.robot, PlanarArm):
+    if not kind_of(scenario.robot).spatial:
         J = select_rows(planar_jacobian(q0, scenario.robot.link_lengths_m), task, ("x", "y"))
     else:
         J = select_rows(scenario_kinematics(scenario).tcp_jacobian(q0), task)
@@ -86,13 +87,10 @@ def scenario_gains(scenario):
 
 
 def _robot_name(scenario):
-    robot = scenario.robot
-    if isinstance(robot, cfg.SerialArm):
-        return f"SerialArm {Path(robot.model_file).name}"
-    return type(robot).__name__
+    return kind_of(scenario.robot).report_name(scenario.robot)
 
 
-def contact_loop_inputs(scenario, scenario_dir=None):
+def contact_loop_inputs(scenario, scenario_dir=None, *, resolved=None):
     """Everything the full contact loop needs, from the resolved scenario.
 
     Resolves ``scenario`` (the posture the run starts from, the designed D,
@@ -102,9 +100,11 @@ def contact_loop_inputs(scenario, scenario_dir=None):
     and ``velocity_feedback`` of the force rows, ``stiffness_N_per_m`` (one
     per force row), ``variant``, ``period_s``; or None with ``reason`` when
     the scenario has no contact loop to analyze (no stiffness, no force
-    direction).
+    direction). ``resolved``: the scenario's resolution when the caller has it
+    (resolved once per command), else it is resolved here.
     """
-    resolved = resolve_scenario(scenario, scenario_dir)
+    if resolved is None:
+        resolved = resolve_scenario(scenario, scenario_dir)
     s = resolved.scenario
     ctl = s.controller
     task = [d for d in cfg.DIRECTION_NAMES if d in ctl.task_directions]
@@ -149,14 +149,11 @@ def _package_arms():
 
 
 def _same_arm(a, b):
-    if type(a) is not type(b):
-        return False
-    if isinstance(a, cfg.SerialArm):
-        return Path(a.model_file).name == Path(b.model_file).name and a.tcp_frame == b.tcp_frame
-    return True
+    return type(a) is type(b) and kind_of(a).same_model(a, b)
 
 
-def _contact_loop_report(scenario, postures, scenario_dir, *, samples=200, seed=0):
+def _contact_loop_report(scenario, postures, scenario_dir, *, samples=200, seed=0,
+                         resolved=None):
     """The ``full_loop``, ``slow_pole_bound``, ``coupling_map`` and
     ``coupling_map_other_arms`` keys of ``analyze`` (and the maps to plot).
 
@@ -166,7 +163,7 @@ def _contact_loop_report(scenario, postures, scenario_dir, *, samples=200, seed=
     around its home posture, so that both arms' maps are in one report."""
     # lazy: analysis.full_loop loads scipy.optimize; keeps it out of importing scenario_analysis
     from hybrid_systems.analysis.full_loop import coupling_map, full_loop, slow_pole_bound
-    inputs, reason = contact_loop_inputs(scenario, scenario_dir)
+    inputs, reason = contact_loop_inputs(scenario, scenario_dir, resolved=resolved)
     if inputs is None:
         return {"full_loop": None, "full_loop_reason": reason, "slow_pole_bound": None,
                 "coupling_map": None, "coupling_map_other_arms": {}}, None
@@ -209,9 +206,10 @@ def analyze_scenario(scenario, *, out_dir=None, samples=200, seed=0, points=61,
     """The ``analyze`` report of a scenario: dict with ``json``, ``text``, ``plots``
     (per controller kind: ANALYZE_BY_KIND)."""
     posture = None
+    # Resolved once, as the run does: the full loop and the reduced model read it.
+    resolved = resolve_scenario(scenario, scenario_dir)
     if scenario.initial_posture_optimization is not None:
-        # Analyze the posture the run starts from (resolved once, as the run does).
-        resolved = resolve_scenario(scenario, scenario_dir)
+        # Analyze the posture the run starts from.
         posture = dict(resolved.posture_optimization.to_dict(),
                        q_requested_rad=[float(v) for v in resolved.q0_requested],
                        damping_used=posture_search_damping(scenario))
@@ -224,10 +222,12 @@ def analyze_scenario(scenario, *, out_dir=None, samples=200, seed=0, points=61,
                           field="controller", value=type(scenario.controller).__name__,
                           allowed=sorted(ANALYZE_BY_KIND))
     return ANALYZE_BY_KIND[kind](scenario, out_dir=out_dir, samples=samples, seed=seed,
-                                 points=points, scenario_dir=scenario_dir, posture=posture)
+                                 points=points, scenario_dir=scenario_dir, posture=posture,
+                                 resolved=resolved)
 
 
-def _analyze_hybrid(scenario, *, out_dir, samples, seed, points, scenario_dir, posture):
+def _analyze_hybrid(scenario, *, out_dir, samples, seed, points, scenario_dir, posture,
+                    resolved):
     """The paper's analysis (eq. (8)/(13), the alpha bounds, the stability map) and the
     full contact loop, for the modified and the classical hybrid schemes."""
     J, T, K, D, q0 = scenario_gains(scenario)
@@ -237,7 +237,7 @@ def _analyze_hybrid(scenario, *, out_dir, samples, seed, points, scenario_dir, p
     kwargs = dict(J=J, force_directions=force, task_directions=task, position_gain_per_s=K,
                   time_constants_s=T, variant=_variant(ctl), period_s=ctl.period_s)
     plots = []
-    if not isinstance(scenario.robot, PlanarArm):
+    if kind_of(scenario.robot).spatial:
         # lazy: analysis.full_loop loads scipy.optimize; keeps it out of importing scenario_analysis
         from hybrid_systems.analysis.full_loop import analyze_sampling
         kin = scenario_kinematics(scenario)
@@ -253,7 +253,8 @@ def _analyze_hybrid(scenario, *, out_dir, samples, seed, points, scenario_dir, p
         report["robot"] = _robot_name(scenario)
         report["joint_names"] = list(kin.joint_names)
         loop_report, coupling = _contact_loop_report(scenario, postures, scenario_dir,
-                                                     samples=samples, seed=seed)
+                                                     samples=samples, seed=seed,
+                                                     resolved=resolved)
         if posture is not None and loop_report["full_loop"] is not None:
             loop_report["full_loop"]["posture_optimization"] = posture
         report.update(loop_report)
@@ -278,9 +279,7 @@ def _analyze_hybrid(scenario, *, out_dir, samples, seed, points, scenario_dir, p
     report["plots"] = plots
     report["controller_kind"] = controller_variant(ctl)
     text = [analysis_report(report), LINEAR_MODELS_NOTE]
-    from hybrid_systems.resolve import resolve_scenario
-    report["reduced_model"], lines = reduced_model_prediction(
-        resolve_scenario(scenario, scenario_dir))
+    report["reduced_model"], lines = reduced_model_prediction(resolved)
     text.extend(lines)
     return {"json": report, "text": "\n".join(text), "plots": plots}
 
@@ -297,8 +296,6 @@ def reduced_model_prediction(resolved):
 
     A scenario the model does not cover gives its reason instead.
     """
-    from hybrid_systems.analysis import reduced_model
-    from hybrid_systems.errors import ConfigError
     try:
         point = reduced_model.point_from_resolved(resolved)
     except ConfigError as exc:
@@ -324,7 +321,8 @@ def reduced_model_prediction(resolved):
     return data, lines
 
 
-def _analyze_compliant(scenario, *, out_dir, samples, seed, points, scenario_dir, posture):
+def _analyze_compliant(scenario, *, out_dir, samples, seed, points, scenario_dir, posture,
+                       resolved):
     """The admittance / impedance rows, each its own sampled loop (J J^+ = I): every
     row the controller can put in force or compliant mode, in free space and against
     the environment's stiffness estimate (analysis.compliant_rows). The paper's
@@ -332,7 +330,6 @@ def _analyze_compliant(scenario, *, out_dir, samples, seed, points, scenario_dir
     not have with equal joint time constants."""
     # lazy: analysis.compliant_rows loads scipy.optimize; not at import of scenario_analysis
     from hybrid_systems.analysis.compliant_rows import scenario_rows
-    resolved = resolve_scenario(scenario, scenario_dir)
     s = resolved.scenario
     stiffness = (resolved.stiffness_estimate_N_per_m[0]
                  if resolved.stiffness_estimate_N_per_m else None)
@@ -399,8 +396,8 @@ def design_scenario(scenario, *, name, out_dir, scenario_dir=None):
                     f"time)\n" + dump_scenario(resolved, name))
     data["resolved_scenario"] = str(path)
     lines = DESIGN_LINES_BY_KIND[kind](data, force_directions(designed))
-    if not isinstance(designed.robot, PlanarArm):
-        full, text = _full_loop_designs(designed, scenario_dir)
+    if kind_of(designed.robot).spatial:
+        full, text = _full_loop_designs(designed, scenario_dir, resolution)
         data.update(full)
         lines.extend(text)
     lines.append(LINEAR_MODELS_NOTE)
@@ -420,7 +417,8 @@ def _hybrid_design_lines(data, directions):
 
 
 def _compliant_design_lines(data, directions):
-    """resolve.CompliantDesign's report: B per force row, each row's own 1-D rule."""
+    """The compliant kinds' design report (``parts.controllers._compliant.CompliantDesign``):
+    B per force row, each row's own 1-D rule."""
     return [f"designed B (N s/m) of the {data['law']} per force direction "
             f"{list(data['force_directions'])}: "
             + ", ".join(f"{v:.6g}" for v in data["B_N_s_per_m"]),
@@ -439,7 +437,7 @@ DESIGN_LINES_BY_KIND = {"modified": _hybrid_design_lines, "classical": _hybrid_d
                         "impedance": _compliant_design_lines}
 
 
-def _full_loop_designs(scenario, scenario_dir):
+def _full_loop_designs(scenario, scenario_dir, resolved):
     """The 1-D rule's promise against the full loop, and the full-loop design of D.
 
     Returns (JSON keys ``one_d_promise`` and ``full_loop_design``, text lines).
@@ -450,7 +448,7 @@ def _full_loop_designs(scenario, scenario_dir):
     """
     # lazy: analysis.full_loop loads scipy.optimize; keeps it out of importing scenario_analysis
     from hybrid_systems.analysis.full_loop import design_full_loop_damping, one_d_promise
-    inputs, reason = contact_loop_inputs(scenario, scenario_dir)
+    inputs, reason = contact_loop_inputs(scenario, scenario_dir, resolved=resolved)
     if inputs is None:
         return {"one_d_promise": None, "full_loop_design": None}, [
             f"full-loop design: not run ({reason})"]

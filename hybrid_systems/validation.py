@@ -7,136 +7,15 @@ environment against its FMU (``fmi_description.check_fmu_environment``) and the
 explicit coupling's stability (``environments.coupling``).
 """
 
-import dataclasses
-import difflib
-import math
-from pathlib import Path
-
-import numpy as np
-
 from hybrid_systems import config as cfg
-from hybrid_systems.arm import TOOL_TIP_GEOMETRY_NAME
-from hybrid_systems.config import PlanarArm, SerialArm
 from hybrid_systems.errors import ConfigError, Problem
-from hybrid_systems.resolve import (
-    force_directions, num_joints, task_direction_names, resolve_model_file, robot_kinematics,
-    controller_variant,
-)
-import warnings
-from hybrid_systems.environments.fmi_description import (
-    FmuError, default_stiffness_parameters, check_fmu_environment,
-)
-from hybrid_systems.paths import resolve_fmu_path
-from hybrid_systems.serial_arm import MODELS_DIR, SerialArmError, add_serial_arm
-from pydrake.multibody.plant import MultibodyPlant
+from hybrid_systems.force_rows import force_directions
+from hybrid_systems.robots import num_joints, task_direction_names, robot_kinematics
 from hybrid_systems.health import validate_health_config
-from hybrid_systems.environments.coupling import coupling_problem, fmu_coupling_verdict
-from pydrake.geometry import SceneGraph
-from hybrid_systems.environments.peg_in_hole import hole_box_layout
+from hybrid_systems.parts import FieldChecker, kind_of
+from hybrid_systems.parts.environments.fmu_environment import CouplingWarning
 
 __all__ = ["validate_scenario", "CouplingWarning"]
-
-
-class _Checker:
-    def __init__(self):
-        self.problems = []
-
-    def add(self, path, message):
-        self.problems.append(Problem(path, message))
-
-    def number(self, path, value, *, low=None, high=None, low_open=False, high_open=False,
-               allow_none=False):
-        if value is None:
-            if not allow_none:
-                self.add(path, "must be given")
-            return
-        if not math.isfinite(value):
-            self.add(path, f"must be finite (got {value!r})")
-            return
-        if low is not None and (value < low or (low_open and value == low)):
-            self.add(path, f"must be {'>' if low_open else '>='} {low:g} (got {value!r})")
-        if high is not None and (value > high or (high_open and value == high)):
-            self.add(path, f"must be {'<' if high_open else '<='} {high:g} (got {value!r})")
-
-    def vector(self, path, values, *, length=None, allow_none=False, **kw):
-        if values is None:
-            if not allow_none:
-                self.add(path, "must be given")
-            return
-        if length is not None and len(values) != length:
-            self.add(path, f"must have {length} entries (got {len(values)}: {list(values)!r})")
-        for i, v in enumerate(values):
-            self.number(f"{path}[{i}]", v, **kw)
-
-    def choice(self, path, value, allowed):
-        if value not in allowed:
-            hint = difflib.get_close_matches(str(value), list(allowed), n=1)
-            extra = f" (did you mean '{hint[0]}'?)" if hint else ""
-            self.add(path, f"unknown value {value!r}{extra}; allowed: {list(allowed)}")
-
-    def unit_vector(self, path, values):
-        self.vector(path, values, length=3)
-        if len(values) == 3 and all(math.isfinite(v) for v in values):
-            if np.linalg.norm(values) < 1e-9:
-                self.add(path, f"must be a non-zero direction (got {list(values)!r})")
-
-
-def _check_contact(c, env):
-    """The contact fields shared by the native environments."""
-    c.number("environment.contact_stiffness_N_per_m", env.contact_stiffness_N_per_m,
-             low=0.0, low_open=True)
-    c.number("environment.contact_damping_N_s_per_m", env.contact_damping_N_s_per_m, low=0.0)
-    c.number("environment.friction_coefficient", env.friction_coefficient, low=0.0)
-
-
-def _fmu_declares_stiffness(env, scenario_dir):
-    if env.stiffness_parameters:
-        return True
-    if env.stiffness_parameters is not None:
-        return False
-    try:
-        return bool(default_stiffness_parameters(resolve_fmu_path(env.fmu_path, scenario_dir)))
-    except (ConfigError, FmuError):
-        return True  # the file itself is reported at environment.fmu_path
-
-
-def _check_serial_arm(c, scenario, scenario_dir):
-    """The SerialArm robot: model file, frames, weld, chain, home_q (``robot.<field>``)."""
-
-    robot = scenario.robot
-    c.vector("robot.home_q", robot.home_q)
-    if not robot.home_q:
-        c.add("robot.home_q", "must give one angle (rad) per chain joint (got none)")
-    path = resolve_model_file(robot.model_file, scenario_dir)
-    if path is None:
-        where = ([str(Path(scenario_dir) / robot.model_file)] if scenario_dir is not None
-                 else []) + [str(MODELS_DIR / robot.model_file)]
-        c.add("robot.model_file", f"model file {robot.model_file!r} not found (looked for "
-              f"{', '.join(where)}); the package's models: "
-              f"{sorted(p.name for p in MODELS_DIR.glob('*.urdf'))}")
-    if scenario.controller.tcp_frame != robot.tcp_frame:
-        c.add("controller.tcp_frame", f"must be the robot's TCP frame robot.tcp_frame = "
-              f"{robot.tcp_frame!r} (got {scenario.controller.tcp_frame!r})")
-    if path is None or not robot.home_q:
-        return
-    plant, scene_graph = MultibodyPlant(0.0), SceneGraph()
-    plant.RegisterAsSourceForSceneGraph(scene_graph)
-    try:
-        info = add_serial_arm(plant, dataclasses.replace(robot, model_file=str(path)))
-    except SerialArmError as exc:
-        c.add(f"robot.{exc.field}", str(exc))
-        return
-    if isinstance(scenario.environment, (cfg.GuidedSpring, cfg.Wall)):
-        # The native environments touch the TCP body's collision geometry "tool_tip".
-        inspector = scene_graph.model_inspector()
-        body = plant.GetBodyByName(info.tool_body_name, info.model_instance)
-        names = [inspector.GetName(g) for g in plant.GetCollisionGeometriesForBody(body)]
-        tip = TOOL_TIP_GEOMETRY_NAME
-        if not any(n == tip or n.endswith("::" + tip) for n in names):
-            c.add("robot.model_file", f"arm model {path}: the TCP body {info.tool_body_name!r} "
-                  f"has no collision geometry named {tip!r}, which the "
-                  f"{type(scenario.environment).__name__} environment touches; its collision "
-                  f"geometries: {names}")
 
 
 def _check_posture_optimization(c, scenario):
@@ -148,8 +27,9 @@ def _check_posture_optimization(c, scenario):
     c.choice(f"{path}.objective", opt.objective, cfg.SELF_MOTION_OBJECTIVES)
     c.number(f"{path}.margin_rad", opt.margin_rad, low=0.0)
     c.number(f"{path}.step_rad", opt.step_rad, low=0.0, low_open=True)
-    if isinstance(scenario.robot, PlanarArm):
-        c.add(path, "needs a spatial arm (YumiRightArm or SerialArm), not a PlanarArm")
+    if not kind_of(scenario.robot).spatial:
+        c.add(path, "needs a spatial arm (YumiRightArm or SerialArm), not a "
+              f"{type(scenario.robot).__name__}")
     elif num_joints(scenario) != 7 or sorted(scenario.controller.task_directions) != sorted(
             cfg.DIRECTION_NAMES):
         c.add(path, "needs one redundant degree of freedom: 7 joints and all six task "
@@ -159,19 +39,44 @@ def _check_posture_optimization(c, scenario):
 
 def validate_scenario(scenario: "Scenario", *,
                       scenario_dir: "Optional[PathLike]" = None) -> "list[Problem]":
-    """Returns every semantic problem of a loaded scenario (empty list: valid)."""
-    c = _Checker()
+    """Returns every semantic problem of a loaded scenario (empty list: valid).
+
+    The scenario-wide rules are here, each part's own are its kind's
+    ``validate``; the checks across fields run once every field is valid
+    (the parts' ``check_before_run`` last: an FMU's coupling needs them all).
+    """
+    c = FieldChecker()
     n = num_joints(scenario)
     c.number("duration_s", scenario.duration_s, low=0.0, low_open=True)
-    if isinstance(scenario.robot, PlanarArm):
-        c.vector("robot.link_lengths_m", scenario.robot.link_lengths_m, low=0.0, low_open=True)
-        c.vector("robot.link_masses_kg", scenario.robot.link_masses_kg,
-                 length=len(scenario.robot.link_lengths_m), low=0.0, low_open=True)
-        if len(scenario.robot.link_lengths_m) < 2:
-            c.add("robot.link_lengths_m", "a planar arm needs at least 2 links "
-                  f"(got {len(scenario.robot.link_lengths_m)})")
-    if isinstance(scenario.robot, SerialArm):
-        _check_serial_arm(c, scenario, scenario_dir)
+    _check_robot_and_plant(c, scenario, n, scenario_dir)
+    _check_controller(c, scenario, n, scenario_dir)
+    _check_contact_switch(c, scenario)
+    _check_sensor_and_reference(c, scenario)
+    _check_environment(c, scenario, scenario_dir)
+    if scenario.gain_design is not None:
+        _check_gain_design(c, scenario, n, scenario_dir)
+    c.number("logging.period_s", scenario.logging.period_s, low=0.0, low_open=True)
+    c.choice("logging.measured_force", scenario.logging.measured_force, cfg.MEASURED_FORCE_LOGGING)
+    for path, message in validate_health_config(scenario.health):
+        c.add(path, message)
+    _check_repeated_directions(c, scenario)
+    if not c.problems:
+        # Checks across fields, on fields that are valid by themselves.
+        _check_joint_limits(c, scenario)
+        _check_force_reachable(c, scenario)
+        # The controller's own (a compliant law's rows, stable in free space).
+        kind_of(scenario.controller).check_before_run(scenario.controller, scenario, c,
+                                                      scenario_dir)
+    if not c.problems:
+        # The checks that need a whole valid scenario (an FMU's coupling).
+        kind_of(scenario.environment).check_before_run(scenario.environment, scenario, c,
+                                                       scenario_dir)
+    return c.problems
+
+
+def _check_robot_and_plant(c, scenario, n, scenario_dir):
+    """The robot (its kind's rules), the initial state, the plant, the velocity loop."""
+    kind_of(scenario.robot).validate(scenario.robot, scenario, c.at("robot"), scenario_dir)
     _check_posture_optimization(c, scenario)
     c.vector("initial_joint_positions_rad", scenario.initial_joint_positions_rad,
              length=n, allow_none=True)
@@ -182,31 +87,25 @@ def validate_scenario(scenario: "Scenario", *,
              scenario.plant.discrete_contact_approximation, ["sap", "lagged", "similar"])
     c.choice("plant.contact_model", scenario.plant.contact_model,
              ["point", "hydroelastic", "hydroelastic_with_fallback"])
-
     vl = scenario.velocity_loop
     c.vector("velocity_loop.time_constants_s", vl.time_constants_s, length=n,
              low=0.0, low_open=True)
-    if isinstance(vl, cfg.IdealVelocityLoop):
-        c.vector("velocity_loop.servo_stiffness_N_m_per_rad", vl.servo_stiffness_N_m_per_rad,
-                 length=n, low=0.0, low_open=True, allow_none=True)
-        c.vector("velocity_loop.servo_damping_N_m_s_per_rad", vl.servo_damping_N_m_s_per_rad,
-                 length=n, low=0.0, low_open=True, allow_none=True)
-    else:
-        c.number("velocity_loop.integral_ratio", vl.integral_ratio, low=0.0, high=0.25,
-                 low_open=True)
-        c.number("velocity_loop.setpoint_weight", vl.setpoint_weight, low=0.0, high=1.0)
+    kind_of(vl).validate(vl, scenario, c.at("velocity_loop"), scenario_dir)
 
+
+def _check_controller(c, scenario, n, scenario_dir):
+    """The fields every controller kind has, its null-space input, then the kind's own."""
     ctl = scenario.controller
-    valid_dirs = task_direction_names(scenario)
     c.number("controller.period_s", ctl.period_s, low=0.0, low_open=True)
-    if (ctl.period_s and scenario.plant.time_step and ctl.period_s > 0
-            and scenario.plant.time_step > 0):
-        ratio = ctl.period_s / scenario.plant.time_step
+    h = scenario.plant.time_step
+    if ctl.period_s and h and ctl.period_s > 0 and h > 0:
+        ratio = ctl.period_s / h
         if abs(ratio - round(ratio)) > 1e-6:
             c.add("controller.period_s", f"must be a whole multiple of plant.time_step "
-                  f"= {scenario.plant.time_step:g} s (got {ctl.period_s!r})")
+                  f"= {h:g} s (got {ctl.period_s!r})")
     if not ctl.task_directions:
         c.add("controller.task_directions", "must name at least one direction")
+    valid_dirs = task_direction_names(scenario)
     for i, d in enumerate(ctl.task_directions):
         c.choice(f"controller.task_directions[{i}]", d, valid_dirs)
     if len(set(ctl.task_directions)) != len(ctl.task_directions):
@@ -216,58 +115,27 @@ def validate_scenario(scenario: "Scenario", *,
              length=n, low=0.0, low_open=True, allow_none=True)
     # The admittance's virtual damping may be 0 (an undamped compliant row);
     # the hybrid D and the impedance's target B divide or must damp: > 0.
-    b_open = not isinstance(ctl, cfg.AdmittanceController)
+    ctl_kind = kind_of(ctl)
+    b_open = not ctl_kind.zero_damping_allowed
     c.vector("controller.damping_N_s_per_m", ctl.damping_N_s_per_m, length=3,
              low=0.0, low_open=b_open)
     c.vector("controller.damping_N_m_s_per_rad", ctl.damping_N_m_s_per_rad, length=3,
              low=0.0, low_open=b_open)
-    if isinstance(ctl, (cfg.AdmittanceController, cfg.ImpedanceController)):
-        c.vector("controller.mass_kg", ctl.mass_kg, length=3, low=0.0, low_open=True)
-        c.vector("controller.inertia_kg_m2", ctl.inertia_kg_m2, length=3, low=0.0, low_open=True)
-        c.vector("controller.stiffness_N_per_m", ctl.stiffness_N_per_m, length=3, low=0.0)
-        c.vector("controller.stiffness_N_m_per_rad", ctl.stiffness_N_m_per_rad, length=3,
-                 low=0.0)
-    if isinstance(ctl, cfg.AdmittanceController):
-        for i, d in enumerate(ctl.selected_axes):
-            c.choice(f"controller.selected_axes[{i}]", d, list(ctl.task_directions))
     c.number("controller.force_deadband_N", ctl.force_deadband_N, low=0.0)
     c.number("controller.torque_deadband_N_m", ctl.torque_deadband_N_m, low=0.0)
     c.number("controller.pseudo_inverse.damping", ctl.pseudo_inverse.damping, low=0.0)
     c.number("controller.pseudo_inverse.manipulability_threshold",
              ctl.pseudo_inverse.manipulability_threshold, low=0.0)
-    ns = ctl.null_space
-    if isinstance(ns, cfg.PostureNullSpace):
-        c.vector("controller.null_space.q_rest_rad", ns.q_rest_rad, length=n, allow_none=True)
-        c.number("controller.null_space.gain_per_s", ns.gain_per_s, low=0.0, low_open=True)
-    elif isinstance(ns, cfg.JointLimitNullSpace):
-        c.number("controller.null_space.margin_rad", ns.margin_rad, low=0.0, low_open=True)
-        c.number("controller.null_space.gain_per_s", ns.gain_per_s, low=0.0, low_open=True)
-    impl = getattr(ctl, "implementation", None)
-    if isinstance(impl, cfg.FmuImplementation):
-        c.choice("controller.implementation.fmi_version", impl.fmi_version, [2, 3])
-        if scenario.contact_switch is not None and scenario.task is None and \
-                scenario.contact_switch.period_s not in (None, ctl.period_s):
-            c.add("contact_switch.period_s",
-                  f"must be None or controller.period_s = {ctl.period_s} with the controller "
-                  f"FMU (it runs its switch at every sample); got "
-                  f"{scenario.contact_switch.period_s}")
-    if isinstance(ctl, (cfg.ModifiedHybridController, cfg.DecoupledHybridController)):
-        c.vector("controller.velocity_feedback_linear", ctl.velocity_feedback_linear,
-                 length=3, low=0.0)
-        c.vector("controller.velocity_feedback_angular", ctl.velocity_feedback_angular,
-                 length=3, low=0.0)
-    if isinstance(ctl, cfg.DecoupledHybridController):
-        c.number("controller.force_pseudo_inverse.damping", ctl.force_pseudo_inverse.damping,
-                 low=0.0)
-        c.number("controller.force_pseudo_inverse.manipulability_threshold",
-                 ctl.force_pseudo_inverse.manipulability_threshold, low=0.0)
-        c.choice("controller.position_inverse", ctl.position_inverse, ["joint", "gain_weighted"])
-        c.number("controller.cartesian_position_gain_per_s", ctl.cartesian_position_gain_per_s,
-                 low=0.0, low_open=True, allow_none=True)
+    kind_of(ctl.null_space).validate(ctl.null_space, scenario, c.at("controller.null_space"),
+                                     scenario_dir)
+    ctl_kind.validate(ctl, scenario, c.at("controller"), scenario_dir)
 
-    sw = scenario.contact_switch
+
+def _check_contact_switch(c, scenario):
+    sw, ctl = scenario.contact_switch, scenario.controller
+    valid_dirs = list(ctl.task_directions) or task_direction_names(scenario)
     for i, d in enumerate(sw.directions):
-        c.choice(f"contact_switch.directions[{i}]", d, list(ctl.task_directions) or valid_dirs)
+        c.choice(f"contact_switch.directions[{i}]", d, valid_dirs)
     c.number("contact_switch.threshold_N", sw.threshold_N, low=0.0, low_open=True)
     c.number("contact_switch.threshold_N_m", sw.threshold_N_m, low=0.0, low_open=True)
     c.number("contact_switch.release_threshold_N", sw.release_threshold_N, low=0.0,
@@ -277,6 +145,8 @@ def validate_scenario(scenario: "Scenario", *,
     c.vector("contact_switch.desired_force", sw.desired_force, length=len(sw.directions))
     c.number("contact_switch.period_s", sw.period_s, low=0.0, low_open=True, allow_none=True)
 
+
+def _check_sensor_and_reference(c, scenario):
     s = scenario.sensor
     c.vector("sensor.bias_N", s.bias_N, length=3)
     c.vector("sensor.bias_N_m", s.bias_N_m, length=3)
@@ -284,7 +154,6 @@ def validate_scenario(scenario: "Scenario", *,
     c.number("sensor.noise_std_N_m", s.noise_std_N_m, low=0.0)
     c.number("sensor.filter_time_constant_s", s.filter_time_constant_s, low=0.0)
     c.number("sensor.sample_period_s", s.sample_period_s, low=0.0, low_open=True)
-
     r = scenario.reference
     c.unit_vector("reference.direction", r.direction)
     c.number("reference.speed_m_per_s", r.speed_m_per_s, low=0.0)
@@ -292,109 +161,49 @@ def validate_scenario(scenario: "Scenario", *,
     c.number("reference.start_delay_s", r.start_delay_s, low=0.0)
     c.vector("reference.start_offset_m", r.start_offset_m, length=3)
 
+
+def _check_environment(c, scenario, scenario_dir):
+    """The environment (its kind's rules), the task, and what a planar arm may touch."""
     env = scenario.environment
-    if isinstance(env, cfg.GuidedSpring):
-        c.number("environment.stiffness_N_per_m", env.stiffness_N_per_m, low=0.0, low_open=True)
-        c.number("environment.plate_mass_kg", env.plate_mass_kg, low=0.0, low_open=True)
-        c.number("environment.guide_damping_N_s_per_m", env.guide_damping_N_s_per_m, low=0.0)
-        c.number("environment.travel_m", env.travel_m, low=0.0, low_open=True)
-        c.vector("environment.surface_position_m", env.surface_position_m, length=3,
-                 allow_none=True)
-        c.number("environment.gap_m", env.gap_m, low=0.0, low_open=True)
-        c.vector("environment.plate_size_m", env.plate_size_m, length=3, low=0.0, low_open=True)
-        _check_contact(c, env)
-    elif isinstance(env, cfg.Wall):
-        c.vector("environment.surface_position_m", env.surface_position_m, length=3,
-                 allow_none=True)
-        c.number("environment.gap_m", env.gap_m, low=0.0, low_open=True)
-        c.unit_vector("environment.normal", env.normal)
-        c.vector("environment.size_m", env.size_m, length=3, low=0.0, low_open=True)
-        _check_contact(c, env)
-    elif isinstance(env, cfg.FmuEnvironment):
-        # The same checks as a run (file, archive, model description,
-        # platform binary, variables, parameters, units), nothing instantiated.
-        for path, message in check_fmu_environment(env, scenario_dir):
-            c.add(path, message)
-        c.unit_vector("environment.axis", env.axis)
-        if env.sign not in (1.0, -1.0):
-            c.add("environment.sign", f"must be +1 or -1 (got {env.sign!r})")
-        c.number("environment.offset_m", env.offset_m, allow_none=True)
-        c.number("environment.gap_m", env.gap_m, low=0.0, low_open=True)
-        if not env.position_input:
-            c.add("environment.position_input", "must name an FMU input")
-        if not env.force_output:
-            c.add("environment.force_output", "must name an FMU output")
-        for i, p in enumerate(env.parameters):
-            if not p.name:
-                c.add(f"environment.parameters[{i}].name", "must name an FMU parameter")
-            c.number(f"environment.parameters[{i}].value", p.value)
-        c.choice("environment.coupling_check", env.coupling_check, cfg.COUPLING_CHECKS)
-        c.number("environment.communication_step_s", env.communication_step_s,
-                 low=0.0, low_open=True, allow_none=True)
-    elif isinstance(env, cfg.PegInHole):
-        _check_peg_in_hole(c, scenario)
+    env_kind = kind_of(env)
+    env_kind.validate(env, scenario, c.at("environment"), scenario_dir)
     _check_task(c, scenario)
-    if isinstance(scenario.robot, PlanarArm) and not isinstance(env, cfg.NoEnvironment):
+    if not kind_of(scenario.robot).spatial and not env_kind.free_motion:
         c.add("environment", "a planar arm runs in free motion only: use !NoEnvironment "
               f"(got !{type(env).__name__})")
 
+
+def _check_gain_design(c, scenario, n, scenario_dir):
+    """``gain_design``: one value per force row, the controller kind's rules, a stiffness."""
     gd = scenario.gain_design
-    if gd is not None:
-        # With a task the design sizes its force rows (compliant x / y, then z).
-        design_dirs = force_directions(scenario)
-        length_note = ("task.compliant_directions' x / y plus z" if scenario.task is not None
-                       else "contact_switch.directions")
-        for name, values in (("damping_ratio", gd.damping_ratio),
-                             ("stiffness_estimate_N_per_m", gd.stiffness_estimate_N_per_m)):
-            # One damping ratio stands for every force direction.
-            if values is not None and len(values) != len(design_dirs) and not (
-                    name == "damping_ratio" and len(values) == 1):
-                alternative = " (or 1 for all of them)" if name == "damping_ratio" else ""
-                c.add(f"gain_design.{name}", f"needs {len(design_dirs)} values{alternative}, "
-                      f"one per force direction {design_dirs} ({length_note}); got {len(values)}")
-        c.vector("gain_design.damping_ratio", gd.damping_ratio, low=0.0, low_open=True)
-        c.vector("gain_design.stiffness_estimate_N_per_m", gd.stiffness_estimate_N_per_m,
-                 low=0.0, low_open=True, allow_none=True)
-        if isinstance(ctl, (cfg.AdmittanceController, cfg.ImpedanceController)):
-            assumed = gd.time_constants_estimate_s or vl.time_constants_s
-            if len(set(float(v) for v in assumed)) > 1:
-                c.add("gain_design.time_constants_estimate_s" if gd.time_constants_estimate_s
-                      else "velocity_loop.time_constants_s",
-                      "the admittance / impedance design needs equal time constants on all "
-                      "joints (then J J^+ = I decouples the rows and the 1-D design is exact, "
-                      f"docs/compliance_controllers.md); got {list(assumed)!r}")
-        c.choice("gain_design.domain", gd.domain, ["continuous", "discrete"])
-        c.vector("gain_design.time_constants_estimate_s", gd.time_constants_estimate_s,
-                 length=n, low=0.0, low_open=True, allow_none=True)
-        if gd.stiffness_estimate_N_per_m is None:
-            if isinstance(env, cfg.FmuEnvironment) and not _fmu_declares_stiffness(env,
-                                                                                    scenario_dir):
-                c.add("gain_design.stiffness_estimate_N_per_m",
-                      "must be given: the FMU environment declares no stiffness "
-                      "(set environment.stiffness_parameters to the FMU parameter(s) that "
-                      "make up its stiffness, or give the estimate here, N/m); the design "
-                      "never assumes one")
-            elif not isinstance(env, (cfg.GuidedSpring, cfg.Wall, cfg.FmuEnvironment,
-                                      cfg.PegInHole)):
-                c.add("gain_design.stiffness_estimate_N_per_m",
-                      f"must be given: a {type(env).__name__} environment has no stiffness")
-        for i, d in enumerate(sw.directions if scenario.task is None else []):
-            if d not in ("x", "y", "z"):
-                c.add(f"contact_switch.directions[{i}]",
-                      f"gain design supports translational directions only (got {d!r})")
-    c.number("logging.period_s", scenario.logging.period_s, low=0.0, low_open=True)
-    c.choice("logging.measured_force", scenario.logging.measured_force, cfg.MEASURED_FORCE_LOGGING)
-    for path, message in validate_health_config(scenario.health):
-        c.add(path, message)
-    _check_repeated_directions(c, scenario)
-    if not c.problems:
-        # Checks across fields, on fields that are valid by themselves.
-        _check_joint_limits(c, scenario)
-        _check_force_reachable(c, scenario)
-        _check_compliant_rows(c, scenario)
-    if isinstance(env, cfg.FmuEnvironment) and not c.problems:
-        _check_coupling(c, scenario, scenario_dir)
-    return c.problems
+    # With a task the design sizes its force rows (compliant x / y, then z).
+    design_dirs = force_directions(scenario)
+    length_note = ("task.compliant_directions' x / y plus z" if scenario.task is not None
+                   else "contact_switch.directions")
+    for name, values in (("damping_ratio", gd.damping_ratio),
+                         ("stiffness_estimate_N_per_m", gd.stiffness_estimate_N_per_m)):
+        # One damping ratio stands for every force direction.
+        if values is not None and len(values) != len(design_dirs) and not (
+                name == "damping_ratio" and len(values) == 1):
+            alternative = " (or 1 for all of them)" if name == "damping_ratio" else ""
+            c.add(f"gain_design.{name}", f"needs {len(design_dirs)} values{alternative}, "
+                  f"one per force direction {design_dirs} ({length_note}); got {len(values)}")
+    c.vector("gain_design.damping_ratio", gd.damping_ratio, low=0.0, low_open=True)
+    c.vector("gain_design.stiffness_estimate_N_per_m", gd.stiffness_estimate_N_per_m,
+             low=0.0, low_open=True, allow_none=True)
+    kind_of(scenario.controller).validate_gain_design(scenario.controller, scenario, c)
+    c.choice("gain_design.domain", gd.domain, ["continuous", "discrete"])
+    c.vector("gain_design.time_constants_estimate_s", gd.time_constants_estimate_s,
+             length=n, low=0.0, low_open=True, allow_none=True)
+    if gd.stiffness_estimate_N_per_m is None:
+        env = scenario.environment
+        problem = kind_of(env).stiffness_problem(env, scenario_dir)
+        if problem is not None:
+            c.add("gain_design.stiffness_estimate_N_per_m", problem)
+    for i, d in enumerate(scenario.contact_switch.directions if scenario.task is None else []):
+        if d not in ("x", "y", "z"):
+            c.add(f"contact_switch.directions[{i}]",
+                  f"gain design supports translational directions only (got {d!r})")
 
 
 # --------------------------------------------------------------------------
@@ -406,9 +215,11 @@ def _check_repeated_directions(c, scenario):
     """A direction named twice in a list of directions."""
     lists = [("contact_switch.directions", scenario.contact_switch.directions)]
     if scenario.task is not None:
-        lists.append(("task.compliant_directions", scenario.task.compliant_directions))
-    if isinstance(scenario.controller, cfg.AdmittanceController):
-        lists.append(("controller.selected_axes", scenario.controller.selected_axes))
+        lists += [(f"task.{name}", values)
+                  for name, values in kind_of(scenario.task).direction_lists(scenario.task)]
+    ctl = scenario.controller
+    lists += [(f"controller.{name}", values)
+              for name, values in kind_of(ctl).direction_lists(ctl)]
     for path, values in lists:
         seen = set()
         for i, d in enumerate(values):
@@ -420,21 +231,19 @@ def _check_repeated_directions(c, scenario):
 
 def _scenario_postures(scenario):
     """(dotted path, posture) of every joint posture the scenario gives."""
-    postures = []
-    if isinstance(scenario.robot, SerialArm):
-        postures.append(("robot.home_q", scenario.robot.home_q))
+    postures = [(f"robot.{name}", q)
+                for name, q in kind_of(scenario.robot).postures(scenario.robot)]
     if scenario.initial_joint_positions_rad is not None:
         postures.append(("initial_joint_positions_rad", scenario.initial_joint_positions_rad))
     ns = scenario.controller.null_space
-    if isinstance(ns, cfg.PostureNullSpace) and ns.q_rest_rad is not None:
-        postures.append(("controller.null_space.q_rest_rad", ns.q_rest_rad))
+    postures += [(f"controller.null_space.{name}", q) for name, q in kind_of(ns).postures(ns)]
     return postures
 
 
 def _check_joint_limits(c, scenario):
     """Every posture against the arm model's position limits (a start outside a limit
     is pushed back by the joint-limit constraint at the first step)."""
-    if isinstance(scenario.robot, PlanarArm):
+    if not kind_of(scenario.robot).spatial:
         return          # the planar arm's revolute joints have no limits
     try:
         kin = robot_kinematics(scenario.robot)
@@ -457,10 +266,10 @@ def _check_force_reachable(c, scenario):
     stop (beyond, the force is the stiff contact's and the loop designed for K_e is
     not the loop that runs)."""
     env, sw = scenario.environment, scenario.contact_switch
-    if scenario.task is not None or not isinstance(env, (cfg.GuidedSpring, cfg.Wall)):
+    kind = kind_of(env)
+    normal = kind.contact_normal_W(env)
+    if scenario.task is not None or normal is None:
         return
-    normal = np.array([0.0, 0.0, 1.0]) if isinstance(env, cfg.GuidedSpring) else np.asarray(
-        env.normal, dtype=float) / np.linalg.norm(env.normal)
     for i, (d, f_d) in enumerate(zip(sw.directions, sw.desired_force)):
         if d not in ("x", "y", "z"):
             continue
@@ -472,206 +281,18 @@ def _check_force_reachable(c, scenario):
             c.add(path, f"{f_d!r} N pulls the tool away from the {type(env).__name__} "
                   f"(f_d is the force of the tool ON the environment, and a contact can only "
                   f"push: give a sign pressing into it, along {-n_d:+g} {d})")
-        elif isinstance(env, cfg.GuidedSpring) and abs(f_d) > env.stiffness_N_per_m * env.travel_m:
-            c.add(path, f"{f_d!r} N is more than the guided spring can give: environment."
-                  f"stiffness_N_per_m x travel_m = {env.stiffness_N_per_m:g} N/m x "
-                  f"{env.travel_m:g} m = {env.stiffness_N_per_m * env.travel_m:g} N before "
-                  f"the plate reaches its end stop")
-
-
-def _check_compliant_rows(c, scenario):
-    """The sampled virtual dynamics of every admittance / impedance row in free space
-    (analysis.compliant_rows): unstable at Ts, the law diverges whatever it touches."""
-    if not isinstance(scenario.controller, (cfg.AdmittanceController, cfg.ImpedanceController)):
-        return          # only these kinds have virtual dynamics of their own
-    # lazy: the row loops need scipy (expm); only compliant controllers get here.
-    from hybrid_systems.analysis.compliant_rows import scenario_rows
-    rows = scenario_rows(scenario)
-    if not rows:
-        return
-    kind, ctl = controller_variant(scenario.controller), scenario.controller
-    reported = set()
-    for path, row in rows:
-        if row.stable or path in reported:
             continue
-        reported.add(path)
-        linear = row.direction in ("x", "y", "z")
-        i = int(path.rsplit("[", 1)[1].rstrip("]"))
-        mass = (ctl.mass_kg if linear else ctl.inertia_kg_m2)[i]
-        damping = (ctl.damping_N_s_per_m if linear else ctl.damping_N_m_s_per_rad)[i]
-        T, e = row.time_constant_s, math.exp(-ctl.period_s / row.time_constant_s)
-        hint = (f"; a force row in free space needs M > T_VR B (1 - exp(-Ts / T_VR)) / 2 = "
-                f"{T * damping * (1.0 - e) / 2.0:.4g} (section 2.3), and the natural mass "
-                f"T_VR B = {T * damping:.4g} makes it the paper's force law"
-                if kind == "impedance" else "")
-        c.add(path, f"{mass!r} makes the sampled {kind} row {row.direction} ({row.mode} row, "
-              f"free space) unstable at controller.period_s = {ctl.period_s:g} s with T_VR = "
-              f"{row.time_constant_s:g} s: largest |z| = {row.spectral_radius:.4g} > 1 "
-              f"with its damping {damping:g} (docs/compliance_controllers.md){hint}")
-
-
-def _check_peg_in_hole(c, scenario):
-    """The PegInHole fields (the rules AddPegInHole enforces, with dotted paths)."""
-    env = scenario.environment
-    before = len(c.problems)
-    if not isinstance(scenario.robot, cfg.YumiRightArm):
-        c.add("environment", "a !PegInHole environment welds its peg to the YuMi gripper "
-              f"body (gripper_r); got robot !{type(scenario.robot).__name__}")
-    c.choice("environment.contact_model", env.contact_model, list(cfg.PEG_CONTACT_MODELS))
-    for name in ("peg_side_m", "peg_length_m", "peg_mass_kg", "clearance_m", "hole_depth_m",
-                 "wall_thickness_m", "bottom_thickness_m", "gap_m"):
-        c.number(f"environment.{name}", getattr(env, name), low=0.0, low_open=True)
-    c.number("environment.peg_tip_offset_m", env.peg_tip_offset_m)
-    c.number("environment.chamfer_width_m", env.chamfer_width_m, low=0.0)
-    c.number("environment.chamfer_angle_deg", env.chamfer_angle_deg, low=0.0, high=90.0,
-             low_open=True, high_open=True)
-    c.number("environment.friction_coefficient", env.friction_coefficient, low=0.0)
-    c.vector("environment.hole_position_m", env.hole_position_m, length=3, allow_none=True)
-    c.vector("environment.lateral_offset_m", env.lateral_offset_m, length=2)
-    c.vector("environment.tilt_rad", env.tilt_rad, length=2, low=-0.5, high=0.5)
-    c.number("environment.contact_stiffness_N_per_m", env.contact_stiffness_N_per_m, low=0.0,
-             low_open=True)
-    c.number("environment.contact_damping_N_s_per_m", env.contact_damping_N_s_per_m, low=0.0)
-    c.number("environment.peg_hydroelastic_modulus_Pa", env.peg_hydroelastic_modulus_Pa,
-             low=0.0, low_open=True)
-    c.number("environment.hunt_crossley_dissipation_s_per_m",
-             env.hunt_crossley_dissipation_s_per_m, low=0.0)
-    c.number("environment.hydroelastic_margin_m", env.hydroelastic_margin_m, low=0.0)
-    if all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0 for v in (
-            env.clearance_m, env.contact_stiffness_N_per_m)) and isinstance(
-            env.hydroelastic_margin_m, (int, float)):
-        _check_clearance(c, scenario)
-    if len(c.problems) == before:
-        # The fixture's sizes against each other (chamfer inside the wall, the
-        # funnel shorter than the hole): the layout's own rules.
-        try:
-            hole_box_layout(env)
-        except ConfigError as exc:
-            c.add(exc.field or "environment", str(exc))
-
-
-def _check_clearance(c, scenario):
-    """The clearance against what the contact model can resolve, naming the clearance.
-
-    Hydroelastic: the margin of both geometries must stay below a quarter of the
-    clearance (or the peg touches the walls early). Point contact: the smallest
-    force the task counts as contact sinks the peg ``F / k`` into a wall, which must
-    stay below the clearance_penetration health check's share of the clearance."""
-    env = scenario.environment
-    c_m = env.clearance_m
-    if env.contact_model == "hydroelastic":
-        margin = env.hydroelastic_margin_m
-        if margin >= 0.25 * c_m:
-            # Named: the field the scenario moved from its default (the margin if it
-            # did, else the clearance), both in the message.
-            if margin != cfg.PegInHole.hydroelastic_margin_m:
-                c.add("environment.hydroelastic_margin_m", f"{margin!r} m is too large for "
-                      f"environment.clearance_m = {c_m:g} m: the margin must stay below a "
-                      f"quarter of the clearance (else the peg touches the walls early); "
-                      f"give a margin < {0.25 * c_m:g} m")
-            else:
-                c.add("environment.clearance_m", f"{c_m!r} m is too small for the "
-                      f"hydroelastic margin environment.hydroelastic_margin_m = {margin:g} m: "
-                      f"the margin must stay below a quarter of the clearance (else the peg "
-                      f"touches the walls early); give clearance_m > {4.0 * margin:g} m or a "
-                      f"margin < {0.25 * c_m:g} m")
-        return
-    if scenario.task is None:
-        return
-    fraction = scenario.health.penetration_fraction_of_clearance
-    force = scenario.task.contact_threshold_N
-    k = env.contact_stiffness_N_per_m
-    numbers = all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0
-                  for v in (fraction, force))
-    if numbers and force / k >= fraction * c_m:
-        c.add("environment.clearance_m", f"{c_m!r} m is below what the point contact can "
-              f"resolve: at the task's contact threshold task.contact_threshold_N = "
-              f"{force:g} N the peg already sinks {force / k:g} m into a wall "
-              f"(environment.contact_stiffness_N_per_m = {k:g} N/m), more than "
-              f"health.penetration_fraction_of_clearance = {fraction:g} of the clearance; "
-              f"give clearance_m > {force / (k * fraction):g} m or a stiffer contact")
-
-
-def _check_target_below_funnel(c, env, target_depth_m, path):
-    """A target depth inside the entrance funnel is no insertion (the bore begins
-    under the chamfer): refused before the run, not judged a success after it."""
-    try:
-        h = cfg.chamfer_height_m(float(env.chamfer_width_m), float(env.chamfer_angle_deg))
-        target = float(target_depth_m)
-    except (TypeError, ValueError):
-        return   # the fields' own checks report the bad values
-    if math.isfinite(h) and math.isfinite(target) and h > 0.0 and target <= h:
-        c.add(path, f"must be deeper than the chamfer's height {1e3 * h:.4g} mm "
-              f"(environment.chamfer_width_m x tan(chamfer_angle_deg)): the bore begins "
-              f"below the funnel, a target inside it is no insertion (got {target!r})")
+        problem = kind.desired_force_problem(env, f_d)
+        if problem is not None:
+            c.add(path, problem)
 
 
 def _check_task(c, scenario):
-    """The assembly task and its metrics (both need the PegInHole environment)."""
-    task, am = scenario.task, scenario.assembly_metrics
+    """The task (its kind's rules), or without one: no assembly metrics."""
+    task = scenario.task
     if task is None:
-        if am is not None:
+        if scenario.assembly_metrics is not None:
             c.add("assembly_metrics", "needs a task (the depth is measured by the "
                   "AssemblyTask below the PegInHole's nominal entrance)")
         return
-    if not isinstance(scenario.environment, cfg.PegInHole):
-        c.add("task", "an assembly task needs a !PegInHole environment (got "
-              f"!{type(scenario.environment).__name__})")
-    for name in ("period_s", "approach_height_m", "approach_speed_m_per_s",
-                 "descent_speed_m_per_s", "contact_threshold_N", "insertion_force_N",
-                 "entry_depth_m", "target_depth_m", "jam_progress_m", "jam_window_s",
-                 "contact_timeout_s", "max_force_N", "time_limit_s", "spiral_pitch_m",
-                 "spiral_speed_m_per_s", "spiral_max_radius_m", "spiral_drop_m"):
-        c.number(f"task.{name}", getattr(task, name), low=0.0, low_open=True)
-    c.number("task.spiral_after_s", task.spiral_after_s, low=0.0, low_open=True,
-             allow_none=True)
-    if (isinstance(task.target_depth_m, (int, float)) and isinstance(task.entry_depth_m, (int, float))
-            and task.target_depth_m <= task.entry_depth_m):
-        c.add("task.target_depth_m", f"must exceed task.entry_depth_m = {task.entry_depth_m:g} m "
-              f"(got {task.target_depth_m!r})")
-    env = scenario.environment
-    if isinstance(env, cfg.PegInHole) and task.target_depth_m > env.hole_depth_m:
-        c.add("task.target_depth_m", f"must not exceed environment.hole_depth_m = "
-              f"{env.hole_depth_m:g} m (got {task.target_depth_m!r})")
-    if isinstance(env, cfg.PegInHole):
-        _check_target_below_funnel(c, env, task.target_depth_m, "task.target_depth_m")
-        if am is not None:
-            _check_target_below_funnel(c, env, am.target_depth_m, "assembly_metrics.target_depth_m")
-    allowed = [d for d in scenario.controller.task_directions if d != "z"]
-    for i, d in enumerate(task.compliant_directions):
-        c.choice(f"task.compliant_directions[{i}]", d, allowed)
-    if task.period_s != scenario.controller.period_s:
-        c.add("task.period_s", "must equal controller.period_s = "
-              f"{scenario.controller.period_s!r} s (the sequencer latches at the controller's "
-              f"samples); got {task.period_s!r}")
-    if am is not None:
-        for name in ("target_depth_m", "time_limit_s", "max_force_N", "contact_threshold_N",
-                     "impact_window_s", "jam_window_s", "jam_progress_m", "jam_force_N"):
-            c.number(f"assembly_metrics.{name}", getattr(am, name), low=0.0, low_open=True)
-        for name in ("lateral_tolerance_m", "depth_tolerance_m"):
-            c.number(f"assembly_metrics.{name}", getattr(am, name), low=0.0)
-
-
-class CouplingWarning(UserWarning):
-    """An FMU coupling predicted unstable, run anyway (``coupling_check: warn``)."""
-
-
-def _check_coupling(c, scenario, scenario_dir):
-    """The explicit FMU coupling's stability (docs/environments.md), before any run."""
-
-    if fmu_coupling_verdict(scenario, scenario_dir=scenario_dir) is None:
-        warnings.warn(CouplingWarning(
-            "the explicit FMU coupling was not checked: the FMU is not one of ours and "
-            "declares no environment.stiffness_parameters / damping_parameters"))
-        return
-    message = coupling_problem(scenario, scenario_dir=scenario_dir)
-    if message is None:
-        return
-    if scenario.environment.coupling_check == "warn":
-        warnings.warn(CouplingWarning(message + " (running anyway: coupling_check is 'warn'; "
-                                                "the health checks judge the run)"))
-        return
-    c.add("environment", message + "; to run it anyway set environment.coupling_check: warn "
-                                   "or pass --allow-unstable-coupling")
-
-
+    kind_of(task).validate(task, scenario, c.at("task"), None)
