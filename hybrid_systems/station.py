@@ -15,7 +15,7 @@ short and each reading one section of the resolved scenario:
 
     _AddPlant -> parser_preload_callback -> _AddArm -> _AddNativeEnvironment
     -> _ConfigureServos -> parser_prefinalize_callback -> Finalize()
-    -> _AddVelocityLoop -> _AddSensor -> _AddController -> _AddFmuEnvironment
+    -> _AddVelocityLoop -> _AddSensor -> _AddController -> _AddEnvironmentSystem
     -> _AddContactMonitor -> _ExportPorts -> _AddLogging -> _AddVisualization
     -> prebuild_callback -> Build()
 """
@@ -34,14 +34,14 @@ from pydrake.systems.primitives import (ConstantVectorSource, LogVectorOutput, M
 
 from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError
-from hybrid_systems.resolve import ResolvedScenario, add_robot_arm, resolve_scenario, robot_plant
+from hybrid_systems.resolve import ResolvedScenario, resolve_scenario
+from hybrid_systems.robots import add_robot_arm, robot_plant
 from hybrid_systems.velocity_loop import (
     ConfigureArmServos, joint_inertia_diagonal, AddVelocityControlledArm, set_consistent_arm_state,
 )
 from hybrid_systems.sensing import AddWristForceTorqueSensor
-from hybrid_systems.environments.native import AddGuidedSpring, AddWall, AddGuideAxisContactForce
-from hybrid_systems.environments.peg_in_hole import AddPegInHole, PEG_TIP_FRAME_NAME
-from hybrid_systems.environments.fmu import AddFmuEnvironment
+from hybrid_systems.environments.peg_in_hole import PEG_TIP_FRAME_NAME
+from hybrid_systems.parts import kind_of
 
 __all__ = ["Station", "MakeHybridStation", "exported_port_names", "set_station_arm_state",
            "log_period_s"]
@@ -146,24 +146,11 @@ def _AddArm(b: _Build):
         plant.GetFrameByName(b.scenario.controller.tcp_frame, instance))
 
 
-def _tool_names(b: _Build) -> dict:
-    """The tool body the environments touch: a SerialArm's TCP body; the YuMi's default."""
-    return {} if b.arm_info is None else {"tool_body_name": b.arm_info.tool_body_name}
-
-
 def _AddNativeEnvironment(b: _Build):
+    """The environment kind's native model, added to the unfinalized plant (or none)."""
     env = b.scenario.environment
-    if isinstance(env, cfg.GuidedSpring):
-        b.native_env = AddGuidedSpring(plant=b.plant, scene_graph=b.scene_graph, config=env,
-                                       X_WT0=b.X_WT0, **_tool_names(b))
-    elif isinstance(env, cfg.Wall):
-        b.native_env = AddWall(plant=b.plant, scene_graph=b.scene_graph, config=env,
-                               X_WT0=b.X_WT0, **_tool_names(b))
-    elif isinstance(env, cfg.PegInHole):
-        # Welds the peg below the F/T weld (the sensor counts it as tool) and,
-        # with hydroelastic contact, sets the plant's contact model itself.
-        b.native_env = AddPegInHole(plant=b.plant, scene_graph=b.scene_graph, config=env,
-                                    X_WT0=b.X_WT0)
+    b.native_env = kind_of(env).add_to_plant(env, plant=b.plant, scene_graph=b.scene_graph,
+                                             X_WT0=b.X_WT0, arm_info=b.arm_info)
     if b.native_env is not None:
         b.systems["environment"] = b.native_env
 
@@ -182,7 +169,7 @@ def _AddVelocityLoop(b: _Build):
 
 
 def _AddSensor(b: _Build):
-    if isinstance(b.scenario.robot, cfg.PlanarArm):
+    if not kind_of(b.scenario.robot).spatial:
         # A planar arm runs in free motion: no wrist sensor, a zero reading.
         sensor = b.builder.AddNamedSystem("sensor", ConstantVectorSource(np.zeros(6)))
         b.force_port = sensor.get_output_port()
@@ -207,23 +194,11 @@ def _AddController(b: _Build):
     if s.task is not None:
         _AddTaskController(b)
         return
-    factory, X_WT0 = None, b.X_WT0
-    if isinstance(s.controller, (cfg.AdmittanceController, cfg.ImpedanceController)):
-        # The same Add step with the admittance or impedance law; its reference
-        # starts from its own TCP kinematics (its tcp_frame).
-        # lazy: control.compliance_systems loads pydrake, scipy; not at import of station
-        from hybrid_systems.control.compliance_systems import MakeCompliantController
-        factory, X_WT0 = MakeCompliantController, None
-    elif _runs_fmu(s.controller):
-        # The controller FMU in place of the Python law, with its own contact
-        # switch (the Python switch stays for the logs and checks it each sample).
-        # lazy: control.fmu_controller loads pydrake, scipy; not at import of station
-        from hybrid_systems.control.fmu_controller import MakeFmuController
-        factory = MakeFmuController(switch_config=s.contact_switch,
-                                    fmi_version=s.controller.implementation.fmi_version)
-    elif isinstance(s.controller, cfg.DecoupledHybridController):
-        # lazy: control.decoupled loads pydrake, scipy.linalg; keeps it out of importing station
-        from hybrid_systems.control.decoupled import DecoupledForceMotionController as factory
+    kind = kind_of(s.controller)
+    # The kind's system (None: AddHybridController's default); the compliant laws'
+    # reference starts from their own TCP kinematics (their tcp_frame).
+    factory = kind.controller_factory(s.controller, s.contact_switch)
+    X_WT0 = b.X_WT0 if kind.reference_from_station_pose else None
     parts = AddHybridController(
         builder=b.builder, plant=b.plant, model_instance=b.robot,
         controller_config=s.controller, switch_config=s.contact_switch,
@@ -234,13 +209,8 @@ def _AddController(b: _Build):
                             velocity_command=b.arm.velocity_command)
     b.systems.update(reference=parts.reference, contact_switch=parts.switch,
                      controller=parts.controller)
-    if _runs_fmu(s.controller):
+    if kind.runs_fmu(s.controller):
         b.closables.append(parts.controller)
-
-
-def _runs_fmu(controller) -> bool:
-    """True when the scenario asks for the controller FMU (``!FmuImplementation``)."""
-    return isinstance(getattr(controller, "implementation", None), cfg.FmuImplementation)
 
 
 def _AddTaskController(b: _Build):
@@ -251,25 +221,13 @@ def _AddTaskController(b: _Build):
     from hybrid_systems.control.assembly_task import AssemblyTaskSequencer
 
     s = b.scenario
-    if isinstance(s.controller, (cfg.AdmittanceController, cfg.ImpedanceController)):
-        # lazy: control.compliance_systems loads pydrake, scipy; not at import of station
-        from hybrid_systems.control.compliance_systems import MakeCompliantController as make
-    elif _runs_fmu(s.controller):
-        # The controller FMU; the task sets its selection and f_d (no switch of its own).
-        # lazy: control.fmu_controller loads pydrake, scipy; not at import of station
-        from hybrid_systems.control.fmu_controller import MakeFmuController
-        make = MakeFmuController(fmi_version=s.controller.implementation.fmi_version)
-    elif isinstance(s.controller, cfg.DecoupledHybridController):
-        # lazy: control.decoupled loads pydrake, scipy.linalg; keeps it out of importing station
-        from hybrid_systems.control.decoupled import DecoupledForceMotionController as make
-    else:
-        # lazy: control.systems loads pydrake, scipy.linalg; keeps it out of importing station
-        from hybrid_systems.control.systems import HybridForceMotionController as make
+    kind = kind_of(s.controller)
+    make = kind.task_controller_factory(s.controller)
     controller = b.builder.AddNamedSystem("controller", make(
         b.plant, s.controller, model_instance=b.robot,
         time_constants_s=b.resolved.time_constants_assumed_s, q_rest=b.resolved.q0))
     task = b.builder.AddNamedSystem("task", AssemblyTaskSequencer(
-        b.plant, s.task, entrance_W=b.native_env.X_WN.translation(), q0=b.resolved.q0,
+        b.plant, s.task, entrance_W=kind_of(s.environment).task_entrance_W(b.native_env), q0=b.resolved.q0,
         model_instance=b.robot, tcp_frame=s.controller.tcp_frame, tip_frame=PEG_TIP_FRAME_NAME))
     connect = b.builder.Connect
     connect(b.arm.state, controller.GetInputPort("estimated_state"))
@@ -280,42 +238,37 @@ def _AddTaskController(b: _Build):
         connect(task.GetOutputPort(name), controller.GetInputPort(name))
     connect(controller.GetOutputPort("velocity_command"), b.arm.velocity_command)
     b.systems.update(controller=controller, task=task)
-    if _runs_fmu(s.controller):
+    if kind.runs_fmu(s.controller):
         b.closables.append(controller)
 
 
-def _AddFmuEnvironment(b: _Build):
+def _AddEnvironmentSystem(b: _Build):
+    """The environment kind's system beside the finalized plant (an FMU), or none."""
     env = b.scenario.environment
-    if not isinstance(env, cfg.FmuEnvironment):
+    added = kind_of(env).add_to_diagram(env, builder=b.builder, plant=b.plant, X_WT0=b.X_WT0,
+                                        resolved=b.resolved)
+    if added is None:
         return
-    fmu_env = AddFmuEnvironment(builder=b.builder, plant=b.plant, config=env, X_WT0=b.X_WT0,
-                                scenario_dir=b.resolved.scenario_dir)
-    b.systems["environment"] = fmu_env
-    b.closables.append(fmu_env)
-    b.contact_port = fmu_env.GetOutputPort("F_contact_W")
+    b.systems["environment"] = added.system
+    if added.closable:
+        b.closables.append(added.system)
+    if added.contact_port is not None:
+        b.contact_port = added.contact_port
 
 
 def _AddContactMonitor(b: _Build):
     """The ground-truth contact force of a native environment (for the logs)."""
-
     env = b.scenario.environment
     if b.native_env is None:
         return
-    # Point contact only: hydroelastic contacts have a pressure field, no depth
-    # (the clearance check then does not run; docs/health.md).
-    penetration = isinstance(env, cfg.PegInHole) and env.contact_model == "point"
-    if isinstance(env, cfg.GuidedSpring) and env.friction_coefficient == 0.0:
-        monitor = AddGuideAxisContactForce(builder=b.builder, plant=b.plant,
-                                           environment=b.native_env)
-    elif penetration:
-        # The contact force and the penetration from one Python system: every
-        # Python system costs a call per plant step (docs/benchmarks.md).
-        monitor = b.native_env.AddContactAndPenetrationMonitor(builder=b.builder, plant=b.plant)
-        b.systems["penetration_monitor"] = monitor
-    else:
-        monitor = b.native_env.AddContactForceMonitor(builder=b.builder, plant=b.plant)
-    b.systems["contact_monitor"] = monitor
-    b.contact_port = monitor.GetOutputPort("F_contact_W")
+    added = kind_of(env).add_contact_monitor(env, builder=b.builder, plant=b.plant,
+                                             environment=b.native_env)
+    if added is None:
+        return
+    if added.penetration is not None:
+        b.systems["penetration_monitor"] = added.penetration
+    b.systems["contact_monitor"] = added.system
+    b.contact_port = added.system.GetOutputPort("F_contact_W")
 
 
 def _ExportPorts(b: _Build, include_controller: bool):
@@ -474,7 +427,7 @@ def MakeHybridStation(scenario: "Scenario | ResolvedScenario", *,
         _AddController(b)
     else:
         b.builder.ExportInput(b.arm.velocity_command, "robot.velocity_command")
-    _AddFmuEnvironment(b)
+    _AddEnvironmentSystem(b)
     if add_loggers:
         _AddContactMonitor(b)
     _ExportPorts(b, include_controller)

@@ -41,9 +41,9 @@ from hybrid_systems.analysis.linearization import (
     sampled_free_motion_matrix,
     selection_vector,
 )
-from hybrid_systems.control.defaults import default_position_gain_per_s
 from hybrid_systems.errors import ConfigError, DimensionError, SimulationError
-from hybrid_systems.resolve import robot_kinematics, robot_mass_matrices
+from hybrid_systems.resolve import (controller_variant, position_gain_per_s, robot_kinematics,
+                                    robot_mass_matrices)
 from hybrid_systems.runner import signals_frame
 from hybrid_systems.station import MakeHybridStation, set_station_arm_state
 from hybrid_systems.config import PlanarArm
@@ -90,24 +90,22 @@ def _is_planar(scenario):
 
 
 def scenario_variant(scenario):
-    """"modified", "classical" or "decoupled", from the controller's config class."""
-    if isinstance(scenario.controller, cfg.ModifiedHybridController):
-        return "modified"
-    if isinstance(scenario.controller, cfg.ClassicalHybridController):
-        return "classical"
-    if isinstance(scenario.controller, cfg.DecoupledHybridController):
-        return "decoupled"
-    raise ConfigError("unknown controller kind", field="controller",
-                      value=type(scenario.controller).__name__,
-                      allowed=["ModifiedHybridController", "ClassicalHybridController",
-                               "DecoupledHybridController"])
+    """"modified", "classical" or "decoupled": the controller kind's variant
+    (``resolve.controller_variant``), of the hybrid schemes only."""
+    variant = controller_variant(scenario.controller)
+    if variant not in ("modified", "classical", "decoupled"):
+        raise ConfigError("unknown controller kind", field="controller",
+                          value=type(scenario.controller).__name__,
+                          allowed=["ModifiedHybridController", "ClassicalHybridController",
+                                   "DecoupledHybridController"])
+    return variant
 
 
 def scenario_position_gain(scenario):
-    """K_P in use (n,), 1/s: the configured gains or the default T_VR^-1 / 4."""
-    t = np.asarray(scenario.velocity_loop.time_constants_s, dtype=float)
-    k = scenario.controller.position_gain_per_s
-    return default_position_gain_per_s(t) if k is None else np.asarray(k, dtype=float)
+    """K_P in use (n,), 1/s: ``resolve.position_gain_per_s``, the one derivation
+    (the configured gains or T_VR^-1 / 4 of the time constants the controller
+    assumes; a resolved scenario holds it written in)."""
+    return position_gain_per_s(scenario)
 
 
 def scenario_selection(scenario):
@@ -411,6 +409,27 @@ def energy_audit_of_run(signals, scenario, *, alpha_2=None, posture_stride=25,
         raise ConfigError("the energy audit of a run needs a contact run of a spatial arm",
                           field="robot", value="PlanarArm", allowed=["YumiRightArm", "SerialArm"])
     n = len(scenario.initial_joint_positions_rad)
+    signals = _audit_window(signals, start_s, end_s)
+    t = signals["time_s"].to_numpy()
+    q = signals[[f"q_{i}" for i in range(n)]].to_numpy()
+    qd = signals[[f"qdot_{i}" for i in range(n)]].to_numpy()
+    rows = [DIRECTION_NAMES.index(d) for d in scenario.controller.task_directions]
+    J6 = robot_kinematics(scenario.robot).tcp_jacobian(q)
+    J = J6[:, rows]
+    wrench, desired = _audit_wrenches(signals, scenario, force_source)
+    tau_e = external_joint_torques(J, wrench[:, rows], desired[:, rows])
+    info = {"force_source": force_source, "window_s": [float(t[0]), float(t[-1])]}
+    if alpha_2 is None:
+        alpha_2 = _alpha_2_over_the_run(scenario, J, q, rows, posture_stride, info)
+    info["alpha_2"] = float(alpha_2)
+    audit = energy_audit(time_s=t, joint_velocities=qd, tau_e=tau_e,
+                         time_constants_s=scenario.velocity_loop.time_constants_s,
+                         alpha_2=float(alpha_2))
+    return audit, info
+
+
+def _audit_window(signals, start_s, end_s):
+    """The rows of ``signals`` inside [start_s, end_s] (either end optional)."""
     time_all = signals["time_s"].to_numpy()
     keep = np.ones(time_all.size, dtype=bool)
     if start_s is not None:
@@ -421,14 +440,14 @@ def energy_audit_of_run(signals, scenario, *, alpha_2=None, posture_stride=25,
         raise ConfigError("the audit window holds fewer than 2 samples", field="start_s",
                           value=(start_s, end_s),
                           allowed=f"inside [{time_all[0]}, {time_all[-1]}]")
-    signals = signals[keep]
-    t = signals["time_s"].to_numpy()
-    q = signals[[f"q_{i}" for i in range(n)]].to_numpy()
-    qd = signals[[f"qdot_{i}" for i in range(n)]].to_numpy()
-    rows = [DIRECTION_NAMES.index(d) for d in scenario.controller.task_directions]
-    J6 = robot_kinematics(scenario.robot).tcp_jacobian(q)
-    J = J6[:, rows]
-    wrench = np.zeros((t.size, 6))
+    return signals[keep]
+
+
+def _audit_wrenches(signals, scenario, force_source):
+    """The wrench f_ext ([torque; force], per sample) from ``force_source``, and the
+    desired wrench f_d (``force_ref_z_N`` in z, else 0)."""
+    size = len(signals["time_s"])
+    wrench = np.zeros((size, 6))
     if force_source == "sensor":
         if scenario.logging.measured_force != "every_sample":
             raise ConfigError(
@@ -446,27 +465,25 @@ def energy_audit_of_run(signals, scenario, *, alpha_2=None, posture_stride=25,
     else:
         raise ConfigError("unknown force source", field="force_source", value=force_source,
                           allowed=["sensor", "contact"])
-    desired = np.zeros((t.size, 6))
+    desired = np.zeros((size, 6))
     if "force_ref_z_N" in signals:
         desired[:, 5] = signals["force_ref_z_N"].to_numpy()
-    tau_e = external_joint_torques(J, wrench[:, rows], desired[:, rows])
-    info = {"force_source": force_source, "window_s": [float(t[0]), float(t[-1])]}
-    if alpha_2 is None:
-        stride = max(1, int(posture_stride))
-        postures = q[::stride]
-        d = _damping_vector(scenario)
-        switched = [rows.index(DIRECTION_NAMES.index(s)) for s in scenario.contact_switch.directions
-                    if s in scenario.controller.task_directions]
-        selection = np.zeros(len(rows))
-        selection[switched] = 1.0
-        bound = alpha_2_bound(J[::stride], robot_mass_matrices(scenario.robot, postures), d,
-                              postures,
-                              selection=selection)
-        alpha_2 = bound.alpha_2
-        info.update(alpha_2_selected=bound.alpha_2_selected, postures=int(postures.shape[0]),
-                    damping=d.tolist())
-    info["alpha_2"] = float(alpha_2)
-    audit = energy_audit(time_s=t, joint_velocities=qd, tau_e=tau_e,
-                         time_constants_s=scenario.velocity_loop.time_constants_s,
-                         alpha_2=float(alpha_2))
-    return audit, info
+    return wrench, desired
+
+
+def _alpha_2_over_the_run(scenario, J, q, rows, posture_stride, info):
+    """alpha_2 of eq. (25) over every ``posture_stride``-th posture of the run, D the
+    controller's damping on the task rows; records what it used in ``info``."""
+    stride = max(1, int(posture_stride))
+    postures = q[::stride]
+    d = _damping_vector(scenario)
+    switched = [rows.index(DIRECTION_NAMES.index(s)) for s in scenario.contact_switch.directions
+                if s in scenario.controller.task_directions]
+    selection = np.zeros(len(rows))
+    selection[switched] = 1.0
+    bound = alpha_2_bound(J[::stride], robot_mass_matrices(scenario.robot, postures), d,
+                          postures,
+                          selection=selection)
+    info.update(alpha_2_selected=bound.alpha_2_selected, postures=int(postures.shape[0]),
+                damping=d.tolist())
+    return bound.alpha_2
