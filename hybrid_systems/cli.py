@@ -173,7 +173,15 @@ def _add_tune_command(sub):
     p.add_argument("--stiffness-samples", type=int, default=5)
     p.add_argument("--tvr-factor", type=float, nargs=2, default=(0.5, 2.0),
                    metavar=("LOW", "HIGH"), help="factor on every joint's T_VR")
-    p.add_argument("--tvr-samples", type=int, default=3)
+    p.add_argument("--tvr-samples", type=int, default=3,
+                   help="T_VR factors of the common range (ends included), or with "
+                        "--tvr-ranges the Sobol points inside the per-joint box")
+    p.add_argument("--tvr-ranges", nargs="+", default=None, metavar="LOW,HIGH",
+                   help="a true T_VR range per joint, s (one LOW,HIGH pair per joint, in "
+                        "joint order): replaces --tvr-factor")
+    p.add_argument("--tvr-corners", choices=["diagonal", "all"], default="diagonal",
+                   help="per-joint box corners sampled: every joint low / every joint high, "
+                        "or all 2^n")
     p.add_argument("--speeds", type=float, nargs="+", default=None,
                    help="approach speeds, m/s (default: the scenario's)")
     p.add_argument("--duration", type=float, default=6.0,
@@ -478,7 +486,10 @@ def _cmd_robustness(args):
         bounce = reduced["bounce"]
         settle = reduced["force_settling_time_s"]
         print(f"  the a-priori prediction is the {summary['a_priori_model']}: out of sample")
-        print(f"  {reduced['model']} (nothing fitted: out of sample): predicted "
+        provenance = ("nothing fitted; in-sample: its contact and sample-timing fixes were "
+                      "found on this sweep" if reduced.get("in_sample")
+                      else "nothing fitted: out of sample")
+        print(f"  {reduced['model']} ({provenance}): predicted "
               f"{bounce['predicted_bounce']} bounces, agreement {bounce['agreement_fraction']:.1%}; "
               f"settling within 10 % at "
               f"{(settle.get('within_10_percent') or 0.0):.0%} of the {settle['points']} points "
@@ -499,6 +510,8 @@ def _cmd_tune(args):
                          stiffness_samples=args.stiffness_samples,
                          time_constant_factor=tuple(args.tvr_factor),
                          time_constant_samples=args.tvr_samples,
+                         time_constant_ranges_s=_tvr_ranges(args.tvr_ranges),
+                         time_constant_corners=args.tvr_corners,
                          speeds_m_per_s=tuple(args.speeds or [scenario.reference.speed_m_per_s]),
                          duration_s=args.duration, timing_margin_s=args.timing_margin)
     model = tuning.BoxModel.build(scenario, name, scenario_dir, box)
@@ -546,6 +559,21 @@ def _cmd_tune(args):
     return EXIT_OK
 
 
+def _tvr_ranges(pairs):
+    """--tvr-ranges LOW,HIGH ... as ((low, high), ...), or None."""
+    if pairs is None:
+        return None
+    ranges = []
+    for i, pair in enumerate(pairs):
+        try:
+            low, high = (float(v) for v in pair.split(","))
+        except ValueError:
+            raise ConfigError("expected LOW,HIGH (two numbers, s)", field=f"--tvr-ranges[{i}]",
+                              value=pair, allowed="LOW,HIGH with 0 < LOW <= HIGH") from None
+        ranges.append((low, high))
+    return tuple(ranges)
+
+
 _INFEASIBLE = ("NO feasible gains found: no gain set in the search range keeps one contact "
                "phase without health failure at every sample; shown, the one with the "
                "fewest violations; the trade-off is the Pareto front below")
@@ -576,14 +604,21 @@ def _pareto_text(front, names):
 
 def _tune_text(report, box):
     t = report["tuned"]
+    if box.time_constant_ranges_s is None:
+        tvr = (f"{box.time_constant_samples} T_VR factors {box.time_constant_factor[0]:g}-"
+               f"{box.time_constant_factor[1]:g}")
+    else:
+        tvr = ("T_VR per joint in " + ", ".join(f"[{lo:g}, {hi:g}]"
+                                                for lo, hi in box.time_constant_ranges_s)
+               + f" s ({box.time_constant_corners} corners + {box.time_constant_samples} "
+               "Sobol points)")
     names = report["tuned_gain_names"]
     tuned = {"damping_z": t["damping_z_N_s_per_m"], "mass_z": t["mass_z_kg"],
              "position_gain_factor": t["position_gain_factor"],
              "velocity_feedback_z": t["velocity_feedback_z"],
              "null_space_gain_per_s": t["null_space_gain_per_s"]}
     grid = (f"{box.stiffness_samples} stiffnesses {box.stiffness_N_per_m[0]:g}-"
-            f"{box.stiffness_N_per_m[1]:g} N/m x {box.time_constant_samples} T_VR factors "
-            f"{box.time_constant_factor[0]:g}-{box.time_constant_factor[1]:g} x speeds "
+            f"{box.stiffness_N_per_m[1]:g} N/m x {tvr} x speeds "
             f"{list(box.speeds_m_per_s)}, {box.duration_s:g} s runs, contact-timing margin "
             f"+-{box.timing_margin_s * 1e3:g} ms")
     lines = [f"box grid: {grid}",
