@@ -291,6 +291,14 @@ LINEAR_MODELS_NOTE = ("predictions above: linear models (1-D rule analysis.desig
                       "(docs/robustness.md)")
 
 
+#: How the reduced model's prediction is labelled: its form was fixed while
+#: comparing it with the sweeps of ``reduced_model.DEVELOPED_ON_SWEEPS``.
+_REDUCED_MODEL_PROVENANCE = (
+    "nothing fitted; in-sample on the seven shipped robustness sweeps its contact and "
+    "sample-timing fixes were found on, out of sample on the two sweeps defined after them "
+    "(docs/reduced_model.md)")
+
+
 def reduced_model_prediction(resolved):
     """(JSON, text lines) of the reduced hybrid model's prediction for a ResolvedScenario.
 
@@ -303,16 +311,14 @@ def reduced_model_prediction(resolved):
                 [f"{reduced_model.MODEL_NAME}: not covered ({exc})"])
     result = reduced_model.simulate([point])[0]
     data = {"model": reduced_model.MODEL_NAME, "covered": True,
-            "validation": "nothing fitted; checked out of sample against the stored Drake "
-                          "sweeps (docs/reduced_model.md)",
+            "validation": _REDUCED_MODEL_PROVENANCE,
             **{k: result[k] for k in reduced_model.PREDICTED_COLUMNS},
             "health_failure": result["predicted_health_failure"]}
 
     def show(value, unit):
         return "never" if value is None else f"{value:.4g}{unit}"
 
-    lines = [f"{reduced_model.MODEL_NAME}, nothing fitted, checked out of sample "
-             f"(docs/reduced_model.md), predicts for this run:",
+    lines = [f"{reduced_model.MODEL_NAME} ({_REDUCED_MODEL_PROVENANCE}) predicts for this run:",
              f"  contact phases {data['contact_onsets']}, rebound "
              f"{show(data['force_rebound_fraction'], '')}, controlled peak "
              f"{show(data['controlled_peak_force_N'], ' N')}, force settling "
