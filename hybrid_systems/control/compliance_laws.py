@@ -136,10 +136,15 @@ class AdmittanceDiscretization:
     mass-damper-spring; ``a``, ``g`` (m,) of the force rows' mass-damper.
     """
 
-    __slots__ = ("Phi", "Gamma", "a", "g")
+    __slots__ = ("Phi", "Gamma", "a", "g", "entries")
 
     def __init__(self, Phi, Gamma, a, g):
         self.Phi, self.Gamma, self.a, self.g = Phi, Gamma, a, g
+        # The per-row entries the update multiplies (views, taken once, not per sample):
+        # Phi[..., 0, 0], Phi[..., 0, 1], Gamma[..., 0], Phi[..., 1, 0], Phi[..., 1, 1],
+        # Gamma[..., 1].
+        self.entries = (Phi[..., 0, 0], Phi[..., 0, 1], Gamma[..., 0],
+                        Phi[..., 1, 0], Phi[..., 1, 1], Gamma[..., 1])
 
 
 def admittance_discretization(mass, damping, stiffness, period_s):
@@ -179,16 +184,68 @@ def admittance_update(offset, rate, pose_error, force_error, modes, discretizati
     x_e = np.asarray(pose_error, float)
     f_e = np.asarray(force_error, float)
     d = discretization
+    if e.ndim == 1 and np.ndim(modes) == 1 and d.a.ndim == 1:
+        return _admittance_update_rows(e, w, x_e, f_e, _row_kinds(modes), d)
     # Every row's compliant and force update (a few 6-vector operations), then the
     # one its kind asks for: cheaper than masking the (m, 2, 2) matrices.
-    Phi, Gamma = d.Phi, d.Gamma
-    e_comp = Phi[..., 0, 0] * e + Phi[..., 0, 1] * w + Gamma[..., 0] * f_e
-    w_comp = Phi[..., 1, 0] * e + Phi[..., 1, 1] * w + Gamma[..., 1] * f_e
+    p00, p01, g0, p10, p11, g1 = d.entries
+    e_comp = p00 * e + p01 * w + g0 * f_e
+    w_comp = p10 * e + p11 * w + g1 * f_e
     w_force = d.a * w + d.g * f_e
     comp = modes == ROW_COMPLIANT
     force = modes == ROW_FORCE
     e_new = np.where(comp, e_comp, np.where(force, -x_e, 0.0))
     w_new = np.where(comp, w_comp, np.where(force, w_force, 0.0))
+    return e_new, w_new
+
+
+class _RowKinds:
+    """The rows of each kind of one :func:`row_modes` pattern (m,), as pickers (a
+    slice when contiguous, else a read-only index array) and counts; built once
+    per pattern (:func:`_row_kinds`)."""
+
+    __slots__ = ("compliant", "force", "position", "compliant_count", "force_count",
+                 "position_count")
+
+    def __init__(self, modes):
+        for name, kind in (("compliant", ROW_COMPLIANT), ("force", ROW_FORCE),
+                           ("position", ROW_POSITION)):
+            rows = pinv._index_array([i for i, mode in enumerate(modes) if mode == kind])
+            setattr(self, name, pinv._picker(rows))
+            setattr(self, f"{name}_count", int(rows.size))
+
+
+_ROW_KINDS = {}
+
+
+def _row_kinds(modes):
+    """The :class:`_RowKinds` of a 1-D modes array (cached by its values)."""
+    key = tuple(np.asarray(modes).tolist())
+    kinds = _ROW_KINDS.get(key)
+    if kinds is None:
+        kinds = _RowKinds(key)
+        if len(_ROW_KINDS) < 256:
+            _ROW_KINDS[key] = kinds
+    return kinds
+
+
+def _admittance_update_rows(e, w, x_e, f_e, kinds, d):
+    """:func:`admittance_update` of one sample (1-D rows): each row's update of its
+    own kind only, on the rows of that kind (the same operations on the same
+    values as the element-wise form, without computing and discarding the others)."""
+    m = e.shape[0]
+    e_new = np.zeros(m)
+    w_new = np.zeros(m)
+    if kinds.compliant_count:
+        rows = kinds.compliant
+        p00, p01, g0, p10, p11, g1 = d.entries
+        e_c, w_c, f_c = e[rows], w[rows], f_e[rows]
+        e_new[rows] = p00[rows] * e_c + p01[rows] * w_c + g0[rows] * f_c
+        w_new[rows] = p10[rows] * e_c + p11[rows] * w_c + g1[rows] * f_c
+    if kinds.force_count:
+        rows = kinds.force
+        e_new[rows] = -x_e[rows]
+        w_new[rows] = d.a[rows] * w[rows] + d.g[rows] * f_e[rows]
     return e_new, w_new
 
 
@@ -206,7 +263,8 @@ def _null_space_term(J, factors, zeta):
 
 def admittance_velocity_command(*, jacobian, pose_error, offset, rate, modes, position_gain,
                                 null_space_vector=None, reference_velocity=None,
-                                pinv_damping=0.0, manipulability_threshold=0.0):
+                                pinv_damping=0.0, manipulability_threshold=0.0,
+                                validate=True):
     """q'_r of the admittance law (module docstring), from the UPDATED virtual state.
 
     Parameters
@@ -218,28 +276,49 @@ def admittance_velocity_command(*, jacobian, pose_error, offset, rate, modes, po
     position_gain : (n,) K_P, 1/s.
     null_space_vector : (n,) zeta or None.
     reference_velocity : (m,) x'_d fed forward in the non-force rows, or None.
+    validate : check the shapes (the controller system passes False: its
+        arrays have them by construction).
 
     Returns q'_r (n,).
     """
     J = np.asarray(jacobian, float)
     m, n = J.shape
     x_e = np.asarray(pose_error, float)
-    for name, arr in (("pose_error", x_e), ("offset", offset), ("rate", rate), ("modes", modes)):
-        if np.shape(arr) != (m,):
-            raise DimensionError(f"{name} must have shape ({m},); got {np.shape(arr)}")
+    if validate:
+        for name, arr in (("pose_error", x_e), ("offset", offset), ("rate", rate),
+                          ("modes", modes)):
+            if np.shape(arr) != (m,):
+                raise DimensionError(f"{name} must have shape ({m},); got {np.shape(arr)}")
     kp = np.asarray(position_gain, float)
-    if kp.shape != (n,):
+    if validate and kp.shape != (n,):
         raise DimensionError(f"position_gain must have shape ({n},); got {kp.shape}")
-    c = np.where(modes == ROW_FORCE, 0.0,
-                 np.where(modes == ROW_COMPLIANT, x_e + offset, x_e))
-    v = np.where(modes == ROW_POSITION, 0.0, np.asarray(rate, float))
+    c, v = _admittance_targets(x_e, np.asarray(offset, float), np.asarray(rate, float),
+                               _row_kinds(modes))
     if reference_velocity is not None:
-        v = v + np.where(modes == ROW_FORCE, 0.0, np.asarray(reference_velocity, float))
+        ff = np.array(reference_velocity, dtype=float)
+        ff[_row_kinds(modes).force] = 0.0
+        v = v + ff
     factors = _pinv_factors(J, pinv_damping, manipulability_threshold)
     q_r = kp * pinv._pinv_apply(factors, c) + pinv._pinv_apply(factors, v)
     if null_space_vector is not None:
         q_r = q_r + _null_space_term(J, factors, null_space_vector)
     return q_r
+
+
+def _admittance_targets(x_e, offset, rate, kinds):
+    """(c, v) of :func:`admittance_velocity_command`: c = x_e + e (compliant rows),
+    0 (force rows), x_e (position rows); v = w, 0 in the position rows. Each row
+    takes the value of its kind (what selecting among all three would give)."""
+    c = x_e.copy()
+    if kinds.force_count:
+        c[kinds.force] = 0.0
+    if kinds.compliant_count:
+        rows = kinds.compliant
+        c[rows] = x_e[rows] + offset[rows]
+    v = rate.copy()
+    if kinds.position_count:
+        v[kinds.position] = 0.0
+    return c, v
 
 
 def cartesian_lag_matrix(J, time_constants_s):

@@ -56,6 +56,9 @@ class _CompliantVelocityController(TaskVelocityControllerBase):
                                                 size=self._n)
         self._init_common(config, q_rest)
         self._declare_ports(virtual_states)
+        # Zero widths everywhere: apply_deadband is then f + 0.0 (the same values:
+        # f, with -0.0 as +0.0), one operation instead of five.
+        self._deadband_active = bool(np.any(self._deadband > 0))
 
     def _mass_damping_stiffness(self, config, *, damping_strictly_positive):
         """M, B, K per task row (M > 0, K >= 0; B > 0 or >= 0)."""
@@ -75,8 +78,8 @@ class _CompliantVelocityController(TaskVelocityControllerBase):
         """Task-space quantities of one sample (dict; f deadbanded)."""
         J, x_e, selection, f, f_d, ff, zeta = self._task_sample(
             q, v, X_WT_desired, V_WT_desired, F_measured, selection6, F_desired)
-        return dict(J=J, x_e=x_e, selection=selection, f=laws.apply_deadband(f, self._deadband),
-                    f_d=f_d, zeta=zeta, ff=ff)
+        f = laws.apply_deadband(f, self._deadband) if self._deadband_active else f + 0.0
+        return dict(J=J, x_e=x_e, selection=selection, f=f, f_d=f_d, zeta=zeta, ff=ff)
 
 
 class AdmittanceVelocityController(_CompliantVelocityController):
@@ -140,17 +143,31 @@ class AdmittanceVelocityController(_CompliantVelocityController):
         self._compliant = np.array([r in selected for r in self._rows])
         self._zoh = cl.admittance_discretization(self._mass, self._damping, self._stiffness,
                                                  self._period)
+        self._modes_by_selection = {}
+
+    def _row_modes(self, selection):
+        """cl.row_modes of the compliant mask and ``selection`` (m,), cached per
+        selection (a sample sees one of a few); read-only."""
+        key = selection.tobytes()
+        modes = self._modes_by_selection.get(key)
+        if modes is None:
+            modes = cl.row_modes(self._compliant, selection)
+            modes.flags.writeable = False
+            if len(self._modes_by_selection) < 256:
+                self._modes_by_selection[key] = modes
+        return modes
 
     def compute_update(self, q, v, X_WT_desired, V_WT_desired, F_measured, selection6, F_desired,
                        offset, rate):
         """(q'_r, e_new, w_new) from one sample and the previous virtual state."""
         s = self._sample(q, v, X_WT_desired, V_WT_desired, F_measured, selection6, F_desired)
-        modes = cl.row_modes(self._compliant, s["selection"])
+        modes = self._row_modes(s["selection"])
         e, w = cl.admittance_update(offset, rate, s["x_e"], s["f_d"] - s["f"], modes, self._zoh)
         command = cl.admittance_velocity_command(
             jacobian=s["J"], pose_error=s["x_e"], offset=e, rate=w, modes=modes,
             position_gain=self._kp, null_space_vector=s["zeta"], reference_velocity=s["ff"],
-            pinv_damping=self._pinv_damping, manipulability_threshold=self._pinv_threshold)
+            pinv_damping=self._pinv_damping, manipulability_threshold=self._pinv_threshold,
+            validate=False)
         return command, e, w
 
     def _update(self, context, discrete_state):
