@@ -218,13 +218,24 @@ class WristForceTorqueSensor(LeafSystem):
         dominated the reading), and ``I_cm alpha`` is evaluated as
         ``R (I_B (R^T alpha))`` without forming ``R I_B R^T``.
         """
-        coeffs = self._reaction_port.Eval(context)[self._joint_index].get_coeffs()
-        if self._sampled_plant and not coeffs.any():
+        wrench = self._reaction_port.Eval(context)[self._joint_index].get_coeffs().tolist()
+        if self._sampled_plant and not any(wrench):
             # No plant step taken yet: sampled outputs are still at their zero initial value.
+            # (any() of the floats is ndarray.any(): only +-0.0 are false.)
             return np.zeros(6)
-        t0, t1, t2, f0, f1, f2 = coeffs.tolist()
+        t0, t1, t2, f0, f1, f2 = wrench
         poses = self._poses_port.Eval(context)
-        p_WT = _transform_point(poses[self._tcp_body_index].GetAsMatrix34().tolist(), self._p_BT)
+        # Each body's pose matrix converted once per reading (the TCP's body is
+        # usually one of the tool's).
+        matrices = {}
+
+        def pose_matrix(b):
+            M = matrices.get(b)
+            if M is None:
+                M = matrices[b] = poses[b].GetAsMatrix34().tolist()
+            return M
+
+        p_WT = _transform_point(pose_matrix(self._tcp_body_index), self._p_BT)
         M_WJc = poses[self._child_index].multiply(self._X_CJc).GetAsMatrix34().tolist()
         force = _rotate(M_WJc, (f0, f1, f2))
         lever_J = (M_WJc[0][3] - p_WT[0], M_WJc[1][3] - p_WT[1], M_WJc[2][3] - p_WT[2])
@@ -236,7 +247,7 @@ class WristForceTorqueSensor(LeafSystem):
                 velocities = self._velocities_port.Eval(context)
                 accelerations = self._accelerations_port.Eval(context)
             for b, mass, com_B, I_cm_B, weight in self._tool_terms:
-                M_WB = poses[b].GetAsMatrix34().tolist()
+                M_WB = pose_matrix(b)
                 r = _rotate(M_WB, com_B)
                 lever = (M_WB[0][3] + r[0] - p_WT[0], M_WB[1][3] + r[1] - p_WT[1],
                          M_WB[2][3] + r[2] - p_WT[2])
@@ -318,8 +329,10 @@ def _transform_point(M, p):
 
 def _matvec(A, v):
     """A v for a 3 x 3 matrix given as a tuple of row tuples."""
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = A
     x, y, z = v
-    return tuple(a0 * x + a1 * y + a2 * z for a0, a1, a2 in A)
+    return (a00 * x + a01 * y + a02 * z, a10 * x + a11 * y + a12 * z,
+            a20 * x + a21 * y + a22 * z)
 
 
 def _body_index(i):

@@ -6,7 +6,6 @@ and a planar 3-link arm built here with its own PD servo loop. The environment s
 ExternallyAppliedSpatialForce computed from the TCP's penetration.
 """
 
-import time
 
 import numpy as np
 import pytest
@@ -365,33 +364,69 @@ def pose_rotation(angle):
 # Cost of the update
 
 
-def test_update_cost():
-    """Times the controller's discrete update (ports, kinematics, law) outside a simulator.
-    Measured ~80-170 us on the 2-core test machine; the bound only catches regressions."""
+class _CountingPort:
+    """Stands in for an input port of the controller and counts its evaluations."""
+
+    def __init__(self, port):
+        self.port = port
+        self.evaluations = 0
+
+    def Eval(self, context):
+        self.evaluations += 1
+        return self.port.Eval(context)
+
+
+@pytest.mark.parametrize("feedforward", [False, True])
+def test_update_reads_each_input_once_and_recomputes_per_sample(feedforward):
+    """What the update's cost rests on, without timing (benchmarks/bench_per_call.py
+    prices it: ``controller_update_mixed_posture_null_space``): every nudged
+    evaluation runs the update body once (the cache is not what is measured), reads
+    each input port once (V_WT_desired only with feed-forward), computes the
+    kinematics once, and gives compute_command's value on the same inputs."""
     plant, instance = finalized_yumi_plant(0.001)
     controller = HybridForceMotionController(
-        plant, ModifiedHybridController(null_space=PostureNullSpace()), model_instance=instance,
-        time_constants_s=[0.03] * 7, q_rest=YUMI_HOME_Q)
+        plant, ModifiedHybridController(null_space=PostureNullSpace(),
+                                        feedforward_reference_velocity=feedforward),
+        model_instance=instance, time_constants_s=[0.03] * 7, q_rest=YUMI_HOME_Q)
     ctx = controller.CreateDefaultContext()
     X0, _ = controller.tcp_kinematics(YUMI_HOME_Q)
-    controller.GetInputPort("estimated_state").FixValue(
-        ctx, np.concatenate([YUMI_HOME_Q + 0.01, np.full(7, 0.1)]))
-    controller.GetInputPort("X_WT_desired").FixValue(ctx, pose_vector_from_transform(X0))
-    controller.GetInputPort("V_WT_desired").FixValue(ctx, np.zeros(6))
-    controller.GetInputPort("F_TCP_W_measured").FixValue(ctx, -2.0 * Z_ONLY)
-    controller.GetInputPort("selection").FixValue(ctx, Z_ONLY)
-    controller.GetInputPort("F_TCP_W_desired").FixValue(ctx, np.zeros(6))
-    controller.EvalUniquePeriodicDiscreteUpdate(ctx)
-    calls = 2000
-    start = time.perf_counter()
-    for k in range(calls):
+    inputs = {"estimated_state": np.concatenate([YUMI_HOME_Q + 0.01, np.full(7, 0.1)]),
+              "X_WT_desired": pose_vector_from_transform(X0),
+              "V_WT_desired": np.array([0.0, 0.0, 0.0, 0.01, 0.0, -0.02]),
+              "F_TCP_W_measured": -2.0 * Z_ONLY, "selection": Z_ONLY,
+              "F_TCP_W_desired": np.zeros(6)}
+    for name, value in inputs.items():
+        controller.GetInputPort(name).FixValue(ctx, value)
+    attributes = {"estimated_state": "_state_port", "X_WT_desired": "_X_desired_port",
+                  "V_WT_desired": "_V_desired_port", "F_TCP_W_measured": "_F_measured_port",
+                  "selection": "_selection_port", "F_TCP_W_desired": "_F_desired_port"}
+    counters = {}
+    for name, attribute in attributes.items():
+        counters[name] = _CountingPort(getattr(controller, attribute))
+        setattr(controller, attribute, counters[name])
+    kinematics_calls = [0]
+    original_kinematics = controller.tcp_kinematics
+
+    def counted_kinematics(q):
+        kinematics_calls[0] += 1
+        return original_kinematics(q)
+
+    controller.tcp_kinematics = counted_kinematics
+    samples = 5
+    for k in range(1, samples + 1):
         ctx.SetTime(k * 1e-6)  # invalidates the cached update, so each call recomputes it
-        controller.EvalUniquePeriodicDiscreteUpdate(ctx)
-    per_call = (time.perf_counter() - start) / calls
-    print(f"controller update: {per_call * 1e6:.1f} us per call")
-    # docs/benchmarks.md measures 48-91 us on this machine (twice that in its
-    # slow state); 1 ms only catches a gross regression on a loaded machine.
-    assert per_call < 1e-3
+        command = np.asarray(controller.EvalUniquePeriodicDiscreteUpdate(ctx).get_vector(0)
+                             .get_value()).copy()
+    assert kinematics_calls[0] == samples
+    for name, counter in counters.items():
+        expected = samples if (name != "V_WT_desired" or feedforward) else 0
+        assert counter.evaluations == expected, name
+    x = inputs["estimated_state"]
+    direct = controller.compute_command(
+        x[:7], x[7:], inputs["X_WT_desired"], inputs["V_WT_desired"],
+        inputs["F_TCP_W_measured"], inputs["selection"], inputs["F_TCP_W_desired"])
+    np.testing.assert_array_equal(command, direct)
+    assert np.all(np.isfinite(command)) and np.any(command != 0.0)
 
 
 # --------------------------------------------------------------------------

@@ -55,6 +55,7 @@ and time only (no direct feedthrough), so a transition detected at sample k
 reaches the controller at sample k + 1.
 """
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -164,11 +165,12 @@ def assembly_transition(state, *, time_s, tip_position_W, force_W, entrance_W, c
     [torque; force] (tool on environment, W); ``entrance_W`` (3): nominal
     entrance centre. Pure: no state outside the arguments.
     """
-    p = np.asarray(tip_position_W, dtype=float)
-    f = np.asarray(force_W, dtype=float)
-    depth = float(entrance_W[2] - p[2])
-    axial = -float(f[5])
-    hold = tuple(float(v) for v in p)
+    # Python floats (the same values; NumPy's per-call cost on 3- and 6-vectors
+    # exceeded the arithmetic).
+    hold = tuple(np.asarray(tip_position_W, dtype=float).tolist())
+    f = np.asarray(force_W, dtype=float).tolist()
+    depth = float(entrance_W[2]) - hold[2]
+    axial = -f[5]
     t = float(time_s)
     phase = state.phase
 
@@ -187,7 +189,7 @@ def assembly_transition(state, *, time_s, tip_position_W, force_W, entrance_W, c
             return go(INSERT, hold_position_W=hold, window_depth_m=depth, window_since_s=t)
         return state
     # CONTACT or INSERT
-    if float(np.max(np.abs(f[3:]))) > config.max_force_N:
+    if _largest_magnitude(f[3], f[4], f[5]) > config.max_force_N:
         return go(JAMMED, hold_position_W=hold, end_time_s=t, jam_reason=3)
     if phase == CONTACT:
         if depth > config.entry_depth_m:
@@ -212,6 +214,14 @@ def assembly_transition(state, *, time_s, tip_position_W, force_W, entrance_W, c
     return state
 
 
+def _largest_magnitude(*values):
+    """max |v| as np.max(np.abs(values)) gives it: NaN when any value is NaN."""
+    magnitudes = [abs(v) for v in values]
+    if any(m != m for m in magnitudes):
+        return math.nan
+    return max(magnitudes)
+
+
 def approach_path(t, *, start_W, entrance_W, config):
     """Tip position and velocity of the APPROACH reference at time t (from t = 0).
 
@@ -219,13 +229,25 @@ def approach_path(t, *, start_W, entrance_W, config):
     approach point ``entrance + [0, 0, approach_height]``, then down along -z
     at ``descent_speed_m_per_s`` without end (contact or entry ends it).
     """
+    return _approach_at(t, approach_geometry(start_W=start_W, entrance_W=entrance_W,
+                                            config=config), config)
+
+
+def approach_geometry(*, start_W, entrance_W, config):
+    """The constants of :func:`approach_path`: (start, approach point, leg, its
+    length, the leg's duration, its unit vector or None for a zero leg)."""
     p0 = np.asarray(start_W, dtype=float)
     p_a = np.asarray(entrance_W, dtype=float) + np.array([0.0, 0.0, config.approach_height_m])
     leg = p_a - p0
     length = float(np.linalg.norm(leg))
     duration = length / config.approach_speed_m_per_s
+    u = leg / length if duration > 0.0 else None
+    return p0, p_a, leg, length, duration, u
+
+
+def _approach_at(t, geometry, config):
+    p0, p_a, _, _, duration, u = geometry
     if t < duration:
-        u = leg / length
         return p0 + config.approach_speed_m_per_s * t * u, config.approach_speed_m_per_s * u
     v = np.array([0.0, 0.0, -config.descent_speed_m_per_s])
     return p_a + (t - duration) * v, v
@@ -255,12 +277,19 @@ def spiral_offset(time_in_contact_s, config):
     return offset, velocity
 
 
-def assembly_reference(state, time_s, *, start_W, entrance_W, config, compliant_rows):
-    """(tip position (3), tip velocity (3), selection (6), F_desired (6)) for the controller."""
+def assembly_reference(state, time_s, *, start_W, entrance_W, config, compliant_rows,
+                       approach=None):
+    """(tip position (3), tip velocity (3), selection (6), F_desired (6)) for the controller.
+
+    ``approach``: :func:`approach_geometry` of the same arguments, when the
+    caller keeps it (it is constant); None: computed here.
+    """
     selection = np.zeros(6)
     wrench = np.zeros(6)
     if state.phase == APPROACH:
-        p, v = approach_path(time_s, start_W=start_W, entrance_W=entrance_W, config=config)
+        if approach is None:
+            approach = approach_geometry(start_W=start_W, entrance_W=entrance_W, config=config)
+        p, v = _approach_at(time_s, approach, config)
         return p, v, selection, wrench
     p = np.asarray(state.hold_position_W, dtype=float)
     v = np.zeros(3)
@@ -343,6 +372,11 @@ class AssemblyTaskLatch(LeafSystem):
         q = self._R_WT0.ToQuaternion()
         self._quaternion = np.array([q.w(), q.x(), q.y(), q.z()])
         self._start = X_WP0.translation().copy()
+        # Constants of every output evaluation, computed once: the TCP's offset from
+        # the tip in W (held orientation) and the approach leg.
+        self._tip_to_tcp_W = self._R_WT0.multiply(self._p_TP)
+        self._approach = approach_geometry(start_W=self._start, entrance_W=self._entrance,
+                                           config=config)
 
         self._state_port = self.DeclareVectorInputPort("estimated_state", 2 * n)
         self._force_port = self.DeclareVectorInputPort("F_TCP_W_measured", 6)
@@ -396,11 +430,11 @@ class AssemblyTaskLatch(LeafSystem):
     def _reference(self, context):
         return assembly_reference(self._state(context), context.get_time(), start_W=self._start,
                                   entrance_W=self._entrance, config=self._config,
-                                  compliant_rows=self._compliant)
+                                  compliant_rows=self._compliant, approach=self._approach)
 
     def _calc_pose(self, context, output):
         p_tip = self._reference(context)[0]
-        p_tcp = p_tip - self._R_WT0.multiply(self._p_TP)
+        p_tcp = p_tip - self._tip_to_tcp_W
         output.SetFromVector(np.concatenate([self._quaternion, p_tcp]))
 
     def _calc_twist(self, context, output):
@@ -418,7 +452,7 @@ class AssemblyTaskLatch(LeafSystem):
     def _calc_outputs(self, context, output):
         # The values of the five ports above, concatenated in TASK_OUTPUT_SIZES' order.
         p_tip, v, selection, wrench = self._reference(context)
-        p_tcp = p_tip - self._R_WT0.multiply(self._p_TP)
+        p_tcp = p_tip - self._tip_to_tcp_W
         output.SetFromVector(np.concatenate([self._quaternion, p_tcp, np.zeros(3), v, selection,
                                              wrench, [float(self._state(context).phase)]]))
 
