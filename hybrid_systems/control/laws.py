@@ -504,16 +504,19 @@ def contact_switch_transition(state, force_abs, time_s, *, switched, threshold, 
       continuous loss (None: never) the direction returns to position control.
 
     ``switch_time`` is set at the first position -> force transition.
+    ``force_abs``, ``threshold``, ``release`` and ``switched`` may be tuples of
+    Python floats / bools (used as they are, not converted).
 
     Scalar arithmetic over the directions (6 entries: NumPy's per-call
     overhead would dominate); returns new arrays, the inputs are not modified.
     """
     mode = _float_list(state.force_mode)
     lost = _float_list(state.lost_since)
-    force_abs = _float_list(force_abs)
-    threshold = _float_list(threshold)
-    release = _float_list(release)
-    switched = [bool(s) for s in np.asarray(switched).tolist()]
+    force_abs = _read_floats(force_abs)
+    threshold = _read_floats(threshold)
+    release = _read_floats(release)
+    switched = (switched if type(switched) is tuple
+                else [bool(s) for s in np.asarray(switched).tolist()])
     switch_time = state.switch_time
     time_s = float(time_s)
     for i, value in enumerate(force_abs):
@@ -537,6 +540,12 @@ def contact_switch_transition(state, force_abs, time_s, *, switched, threshold, 
 
 def _float_list(values):
     return values.tolist() if isinstance(values, np.ndarray) else [float(v) for v in values]
+
+
+def _read_floats(values):
+    # Values only read: a tuple (of Python floats, as the contact switch keeps its
+    # constants) is used as it is.
+    return values if type(values) is tuple else _float_list(values)
 
 
 # --------------------------------------------------------------------------
@@ -620,12 +629,14 @@ def _apply_matrix(value, vector):
 
 def _deadband_rows(f, width, rows):
     """f with the continuous deadband of :func:`apply_deadband` applied to ``rows``."""
-    out = f.copy()
-    widths = np.asarray(width, dtype=float)
-    for i in rows:
-        value, w = float(out[i]), float(widths[i])
+    # On Python floats (the same values; NumPy's element access cost more than the
+    # arithmetic).
+    out = f.tolist()
+    widths = np.asarray(width, dtype=float).tolist()
+    for i in (rows.tolist() if isinstance(rows, np.ndarray) else rows):
+        value, w = out[i], widths[i]
         out[i] = value - w if value > w else (value + w if value < -w else 0.0)
-    return out
+    return np.array(out)
 
 
 def _validate_law_inputs(J, pose_error, force_measured, force_desired, joint_velocity,

@@ -125,6 +125,11 @@ class ContactSwitch(LeafSystem):
         # Rotational directions use the same release ratio as the translational ones.
         self._release = self._threshold * ratio
         self._return_after = config.return_to_position_after_s
+        # The same constants as tuples of Python floats / bools, the form the
+        # transition reads without converting.
+        self._switched_tuple = tuple(bool(s) for s in self._switched.tolist())
+        self._threshold_tuple = tuple(self._threshold.tolist())
+        self._release_tuple = tuple(self._release.tolist())
 
         self._force_port = self.DeclareVectorInputPort("F_TCP_W_measured", 6)
         initial_mode = (self._switched.astype(float) if config.initial_force_controlled
@@ -169,9 +174,11 @@ class ContactSwitch(LeafSystem):
         f = self._force_port.Eval(context)
         # The transition reads its inputs into new arrays: no copies needed here.
         state = laws.SwitchState(mode, x[self._LOST], float(x[self._TIME]))
+        # |f| on Python floats: the same values as np.abs(f).
         return laws.contact_switch_transition(
-            state, np.abs(f), context.get_time(), switched=self._switched,
-            threshold=self._threshold, release=self._release, return_after_s=self._return_after)
+            state, tuple([abs(v) for v in f.tolist()]), context.get_time(),
+            switched=self._switched_tuple, threshold=self._threshold_tuple,
+            release=self._release_tuple, return_after_s=self._return_after)
 
     def _latch(self, context, discrete_state):
         new = self._next(context)
