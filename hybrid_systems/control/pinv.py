@@ -121,7 +121,7 @@ def _svd_factors(A, damping, manipulability_threshold):
         lam = nakamura_hanafusa_damping(sigma, damping, manipulability_threshold)
         gain = sigma / (sigma * sigma + lam * lam) if lam > 0.0 else 1.0 / sigma
         return _ONE_BY_ONE, np.array([gain]), A / sigma, np.array([sigma]), sigma, lam
-    U, s, Vt, info = _lapack().dgesvd(A, compute_uv=1, full_matrices=0)
+    U, s, Vt, info = _lapack().dgesvd(A, 1, 0)  # compute_uv = 1, full_matrices = 0
     if info != 0:
         raise np.linalg.LinAlgError(f"SVD did not converge (LAPACK dgesvd info = {info})")
     values = s.tolist()
@@ -176,12 +176,15 @@ def _fast_factors(A, damping, manipulability_threshold):
     if k <= 1 or k > A.shape[1]:
         return _svd_factors(A, damping, manipulability_threshold)
     G = A @ A.T
-    L, info = _lapack().dpotrf(G, lower=1, clean=1)
+    # LAPACK wrappers called with positional arguments (lower = 1, clean = 1; uplo
+    # "L"): the keyword parsing of the f2py wrappers cost more than the 5 x 5 work.
+    lapack = _lapack()
+    L, info = lapack.dpotrf(G, 1, 1)
     if info == 0:
-        w = math.prod(L.ravel()[:: k + 1].tolist())
+        w = math.prod(L.diagonal().tolist())
         if nakamura_hanafusa_damping(w, damping, manipulability_threshold) == 0.0:
             # ||G||_1 <= sqrt(k) ||G||_2 <= sqrt(k) tr(G): a conservative 1-norm.
-            rcond, info = _lapack().dpocon(L, math.sqrt(k) * float(G.trace()), uplo="L")
+            rcond, info = lapack.dpocon(L, math.sqrt(k) * float(G.trace()), "L")
             if info == 0 and rcond >= _CHOLESKY_MIN_RCOND:
                 return _CholeskyFactors(A, L)
     return _svd_factors(A, damping, manipulability_threshold)
@@ -190,7 +193,7 @@ def _fast_factors(A, damping, manipulability_threshold):
 def _pinv_apply(factors, y):
     """A^+ y from the factors of :func:`_svd_factors` or :func:`_fast_factors`."""
     if type(factors) is _CholeskyFactors:
-        x, _ = _lapack().dpotrs(factors.L, y, lower=1)
+        x, _ = _lapack().dpotrs(factors.L, y, 1)
         return factors.A.T @ x
     U, gains, Vt = factors[0], factors[1], factors[2]
     if U is _ONE_BY_ONE:

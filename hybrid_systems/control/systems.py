@@ -295,12 +295,10 @@ class TaskVelocityControllerBase(LeafSystem):
         null space.
         """
         X_WT, J = self.tcp_kinematics(q)
-        # The desired pose as Python floats, converted once (the same values).
-        X_d = X_WT_desired.tolist() if isinstance(X_WT_desired, np.ndarray) else [
-            float(value) for value in X_WT_desired]
         e_R = laws.orientation_error_quaternion_scalars(X_WT.rotation().ToQuaternion().wxyz(),
-                                                         X_d[:4])
-        p_d = X_d[4:]
+                                                         X_WT_desired[:4])
+        p_d = X_WT_desired[4:].tolist() if isinstance(X_WT_desired, np.ndarray) else [
+            float(value) for value in X_WT_desired[4:]]
         px, py, pz = X_WT.translation().tolist()
         x_e6 = np.array([e_R[0], e_R[1], e_R[2], p_d[0] - px, p_d[1] - py, p_d[2] - pz])
         x_e = self._to_task(x_e6)
