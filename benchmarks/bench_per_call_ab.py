@@ -23,6 +23,9 @@ and each side's median batch mean, us. Before timing, the values the timers
 produce at their operating points (commands, virtual states, readings,
 outputs) are compared between the two trees bit for bit; a difference is an
 error (the trees must compute the same thing for the figures to compare).
+``--whole-runs`` compares whole peg-in-hole runs too (point and hydroelastic,
+the scenario's 6 s: every logged sample and the final discrete state; the
+regression digests of tests/test_regression_digest.py cover Fig. 3-5 only).
 """
 
 import argparse
@@ -105,10 +108,44 @@ def _worker_timers(peg_time_s):
     return timers, values, (mid, case)
 
 
-def _worker(peg_time_s):
+def _whole_run_digests():
+    """{contact model: sha256 of the peg-in-hole closed loop's logs and final discrete state}."""
+    import hashlib
+
+    import numpy as np
+
+    from bench_assembly import CONTACT_MODELS, build_closed_loop
+    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+    from pydrake.systems.primitives import VectorLogSink
+
+    digests = {}
+    for model in CONTACT_MODELS:
+        case = build_closed_loop(model)
+        simulator = Simulator(case.diagram)
+        ApplySimulatorConfig(case.simulator_config, simulator)
+        simulator.Initialize()
+        simulator.AdvanceTo(case.duration_s)
+        root = simulator.get_context()
+        digest = hashlib.sha256()
+        for system in case.diagram.GetSystems():
+            if isinstance(system, VectorLogSink):
+                log = system.FindLog(root)
+                digest.update(log.sample_times().tobytes())
+                digest.update(log.data().tobytes())
+        discrete = root.get_discrete_state()
+        for group in range(discrete.num_groups()):
+            digest.update(np.asarray(discrete.get_vector(group).CopyToVector()).tobytes())
+        digests[model] = digest.hexdigest()
+        case.close()
+    return digests
+
+
+def _worker(peg_time_s, whole_runs):
     import time
 
     timers, values, keep = _worker_timers(peg_time_s)
+    if whole_runs:
+        values["peg_whole_run_sha256"] = _whole_run_digests()
     for fn in timers.values():
         fn(0)
     print(json.dumps({"values": values}, allow_nan=True), flush=True)
@@ -140,11 +177,11 @@ def _median(values):
     return ordered[mid] if len(ordered) % 2 else 0.5 * (ordered[mid - 1] + ordered[mid])
 
 
-def _start(tree, peg_time_s):
+def _start(tree, peg_time_s, whole_runs):
     env = dict(os.environ, PYTHONPATH=str(tree))
     process = subprocess.Popen(
         [sys.executable, str(HERE / "bench_per_call_ab.py"), "--worker", "--tree", str(tree),
-         "--peg-time", str(peg_time_s)],
+         "--peg-time", str(peg_time_s)] + (["--whole-runs"] if whole_runs else []),
         stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env, cwd=str(tree))
     return process
 
@@ -156,10 +193,15 @@ def _read(process, tree):
     return json.loads(line)
 
 
-def run_ab(before, after, *, rounds=9, calls=300, peg_time_s=PEG_TIME_S):
-    """{timer: {before_us, after_us, ratio_after_to_before, speedup}} and the check."""
+def run_ab(before, after, *, rounds=9, calls=300, peg_time_s=PEG_TIME_S, whole_runs=False):
+    """{timer: {before_us, after_us, ratio_after_to_before, speedup}} and the check.
+
+    ``whole_runs``: also compare the hashes of whole peg-in-hole runs (both
+    contact models, the scenario's duration: every logged sample and the final
+    discrete state) between the trees.
+    """
     trees = {"before": Path(before).resolve(), "after": Path(after).resolve()}
-    workers = {side: _start(tree, peg_time_s) for side, tree in trees.items()}
+    workers = {side: _start(tree, peg_time_s, whole_runs) for side, tree in trees.items()}
     try:
         values = {side: _read(workers[side], trees[side])["values"] for side in workers}
         differing = sorted(name for name in values["before"]
@@ -188,7 +230,8 @@ def run_ab(before, after, *, rounds=9, calls=300, peg_time_s=PEG_TIME_S):
                          "ratio_after_to_before": ratio, "speedup": 1.0 / ratio,
                          "ratios": ratios}
     return {"trees": {k: str(v) for k, v in trees.items()}, "rounds": rounds, "calls": calls,
-            "peg_time_s": peg_time_s, "values_identical": True, "figures": figures}
+            "peg_time_s": peg_time_s, "values_identical": True,
+            "whole_run_sha256": values["after"].get("peg_whole_run_sha256"), "figures": figures}
 
 
 def main(argv=None):
@@ -199,20 +242,24 @@ def main(argv=None):
     parser.add_argument("--calls", type=int, default=300, help="calls per batch")
     parser.add_argument("--peg-time", type=float, default=PEG_TIME_S,
                         help="simulated time of the peg-in-hole operating point, s")
+    parser.add_argument("--whole-runs", action="store_true",
+                        help="also compare whole peg-in-hole runs (both contact models) bit for bit")
     parser.add_argument("--out", type=Path, default=None, help="also write the report as JSON")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--tree", type=Path, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.worker:
         sys.path.insert(0, str(args.tree / "benchmarks"))
-        return _worker(args.peg_time)
+        return _worker(args.peg_time, args.whole_runs)
     if args.before is None:
         parser.error("--before is required")
     if args.rounds < 1 or args.calls < 1:
         parser.error("--rounds and --calls must be >= 1")
     report = run_ab(args.before, args.after, rounds=args.rounds, calls=args.calls,
-                    peg_time_s=args.peg_time)
-    print(f"values at the operating points: identical in both trees")
+                    peg_time_s=args.peg_time, whole_runs=args.whole_runs)
+    print("values at the operating points: identical in both trees")
+    for model, digest in (report["whole_run_sha256"] or {}).items():
+        print(f"whole peg-in-hole run, {model}: identical in both trees (sha256 {digest[:16]})")
     print(f"{'timer':52s} {'before us':>10s} {'after us':>10s} {'after/before':>13s}")
     for name, row in report["figures"].items():
         print(f"{name:52s} {row['before_us']:10.2f} {row['after_us']:10.2f} "
