@@ -333,7 +333,8 @@ def _analyze_compliant(scenario, *, out_dir, samples, seed, points, scenario_dir
     s = resolved.scenario
     stiffness = (resolved.stiffness_estimate_N_per_m[0]
                  if resolved.stiffness_estimate_N_per_m else None)
-    rows = scenario_rows(s, time_constants_s=resolved.time_constants_assumed_s,
+    rows = scenario_rows(s, variant=resolved.variant, force_directions=force_directions(s),
+                         time_constants_s=resolved.time_constants_assumed_s,
                          position_gain_per_s=resolved.position_gain_per_s,
                          env_stiffness=stiffness)
     kind = resolved.variant

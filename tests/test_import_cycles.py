@@ -11,14 +11,12 @@ modules, or a module that imports itself.
 
 ``function_level=True`` adds the imports inside functions: those run only when called,
 after every module involved is fully imported, so they cannot fail on a half-initialised
-module; the second test lists what such circles remain (the issue asks for none at
-either level).
+module, but they still tie the modules into one; the issue asks for none at either
+level, and the last test holds that.
 """
 
 import ast
 from pathlib import Path
-
-import pytest
 
 PACKAGE_DIR = Path(__file__).resolve().parents[1] / "hybrid_systems"
 
@@ -178,23 +176,5 @@ def test_no_import_circle_at_module_level():
     assert import_circles(import_graph()) == []
 
 
-# The circles that remain through function-level imports, all through helper A's files
-# (resolve, validation, health, environments.coupling; issue 18 item 4 "no import circle,
-# at module or function level"): validation -> resolve at module level, resolve ->
-# validation inside a function; health -> resolve and -> coupling, coupling -> resolve
-# inside a function; validation -> analysis.compliant_rows -> resolve inside functions.
-KNOWN_FUNCTION_LEVEL_CIRCLES = [
-    ["hybrid_systems.analysis.compliant_rows", "hybrid_systems.environments.coupling",
-     "hybrid_systems.health", "hybrid_systems.resolve", "hybrid_systems.validation"],
-]
-
-
-def test_no_new_import_circle_through_function_level_imports():
-    circles = import_circles(import_graph(function_level=True))
-    assert all(circle in KNOWN_FUNCTION_LEVEL_CIRCLES for circle in circles), circles
-
-
-@pytest.mark.xfail(strict=True, reason=f"function-level circles remain: "
-                                       f"{KNOWN_FUNCTION_LEVEL_CIRCLES}")
 def test_no_import_circle_through_function_level_imports():
     assert import_circles(import_graph(function_level=True)) == []

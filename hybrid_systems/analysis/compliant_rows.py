@@ -134,16 +134,18 @@ def controller_rows(kind, controller, *, force_directions, compliant_directions,
     return rows
 
 
-def scenario_rows(scenario, *, time_constants_s=None, position_gain_per_s=None,
-                  env_stiffness=None):
-    """:func:`controller_rows` for a scenario's admittance / impedance controller: the
-    force rows are the contact switch's (or the task's z, compliant x / y and its
-    other compliant directions); K_P the controller's or T_VR^-1 / 4. [] for a
-    controller kind without virtual dynamics."""
-    # lazy: resolve loads pydrake; keeps it out of importing analysis.compliant_rows
-    from hybrid_systems.resolve import controller_variant, force_directions
-    kind = controller_variant(scenario.controller)
-    if kind not in COMPLIANT_ROWS_OUTSIDE_FORCE:
+def scenario_rows(scenario, *, variant, force_directions, time_constants_s=None,
+                  position_gain_per_s=None, env_stiffness=None):
+    """:func:`controller_rows` for a scenario's admittance / impedance controller.
+
+    ``variant`` is the controller kind's (``resolve.controller_variant``, or the kind's
+    own ``variant``) and ``force_directions`` the scenario's force rows
+    (``force_rows.force_directions``: the contact switch's, or the task's z and
+    compliant x / y); the task's other compliant directions are added here. K_P is
+    the controller's or T_VR^-1 / 4. [] for a controller kind without virtual
+    dynamics. Both are arguments (not looked up here) so this module stays pure
+    NumPy and imports nothing that imports the part kinds, which call it."""
+    if variant not in COMPLIANT_ROWS_OUTSIDE_FORCE:
         return []
     ctl = scenario.controller
     T = np.asarray(time_constants_s if time_constants_s is not None
@@ -151,10 +153,10 @@ def scenario_rows(scenario, *, time_constants_s=None, position_gain_per_s=None,
     if position_gain_per_s is None:
         position_gain_per_s = (ctl.position_gain_per_s if getattr(ctl, "position_gain_per_s", None)
                                else default_position_gain_per_s(T))
-    force = list(force_directions(scenario))
+    force = list(force_directions)
     if scenario.task is not None:
         force += [d for d in scenario.task.compliant_directions if d not in force]
-    return controller_rows(kind, ctl, force_directions=force,
-                           compliant_directions=COMPLIANT_ROWS_OUTSIDE_FORCE[kind](ctl),
+    return controller_rows(variant, ctl, force_directions=force,
+                           compliant_directions=COMPLIANT_ROWS_OUTSIDE_FORCE[variant](ctl),
                            time_constants_s=T, position_gain_per_s=position_gain_per_s,
                            env_stiffness=env_stiffness)

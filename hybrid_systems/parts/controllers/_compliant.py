@@ -75,10 +75,13 @@ class CompliantControllerKind(ControllerKind):
     def check_before_run(self, ctl, scenario, c, scenario_dir):
         """The sampled virtual dynamics of every row in free space
         (analysis.compliant_rows): unstable at Ts, the law diverges whatever it touches."""
-        # lazy: the row loops need scipy (expm); only compliant controllers get here.
+        # lazy: the row loops need scipy (expm); only compliant controllers get here
+        # (and force_rows imports the registry, which imports this module's package).
         from hybrid_systems.analysis.compliant_rows import scenario_rows
+        from hybrid_systems.force_rows import force_directions
         reported = set()
-        for path, row in scenario_rows(scenario):
+        for path, row in scenario_rows(scenario, variant=self.variant,
+                                       force_directions=force_directions(scenario)):
             if row.stable or path in reported:
                 continue
             reported.add(path)
