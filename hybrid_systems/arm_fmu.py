@@ -24,7 +24,9 @@ from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.fmu_models import transform_values
 from hybrid_systems.arm import FT_SENSOR_JOINT_NAME, TCP_FRAME_NAME
-from hybrid_systems.resolve import apply_robot_defaults, robot_plant
+from hybrid_systems.parts.kinds import EnvironmentKind, RobotKind
+from hybrid_systems.parts.registry import kind_of, registered_kinds
+from hybrid_systems.robots import apply_robot_defaults, robot_plant
 
 __all__ = ["chain_parameters", "arm_fmu_parameters", "environment_axis_offset",
            "robot_frame_names"]
@@ -46,39 +48,32 @@ def chain_parameters(plant, instance, *, sensor_weld_name: str,
 
 
 def robot_frame_names(robot) -> tuple[str, str]:
-    """(sensor weld, TCP frame) names of a YuMi or SerialArm robot config."""
-    if isinstance(robot, cfg.SerialArm):
-        return robot.sensor_weld, robot.tcp_frame
-    if isinstance(robot, cfg.YumiRightArm):
-        return FT_SENSOR_JOINT_NAME, TCP_FRAME_NAME
-    raise ConfigError("the arm FMU is for spatial serial arms", field="robot",
-                      value=type(robot).__name__, allowed=["YumiRightArm", "SerialArm"])
+    """(sensor weld, TCP frame) names of a spatial serial arm's config (its kind's)."""
+    names = kind_of(robot).sensor_and_tcp_frames(robot)
+    if names is None:
+        raise ConfigError("the arm FMU is for spatial serial arms", field="robot",
+                          value=type(robot).__name__, allowed=_kinds_with(
+                              "robot", lambda k: type(k).sensor_and_tcp_frames
+                              is not RobotKind.sensor_and_tcp_frames))
+    return names
 
 
 def environment_axis_offset(environment, p_WT0) -> tuple[np.ndarray, float]:
-    """(a, offset) of the arm FMU for a GuidedSpring, Wall or FmuEnvironment config, so
-    that its tool_position = a . p_WT - offset is the environment's tool coordinate.
+    """(a, offset) of the arm FMU for a one-dimensional environment (a GuidedSpring
+    or an FmuEnvironment: its kind's ``tool_coordinate``), so that its tool_position =
+    a . p_WT - offset is the environment's tool coordinate."""
+    mapping = kind_of(environment).tool_coordinate(environment, p_WT0)
+    if mapping is None:
+        raise ConfigError("the SSP export maps a one-dimensional environment",
+                          field="environment", value=type(environment).__name__,
+                          allowed=_kinds_with("environment", lambda k: type(k).tool_coordinate
+                                              is not EnvironmentKind.tool_coordinate))
+    return mapping
 
-    FmuEnvironment: a = sign * axis (unit), offset = sign * o, o = offset_m or
-    axis . p_WT0 + gap_m (environments.fmu.FmuEnvironment's mapping). The
-    native GuidedSpring: a = -z, the plate surface gap_m below the TCP (its
-    default placement; a surface_position_m is honoured along z).
-    """
-    p_WT0 = np.asarray(p_WT0, float)
-    if isinstance(environment, cfg.FmuEnvironment):
-        axis = np.asarray(environment.axis, float)
-        axis = axis / np.linalg.norm(axis)
-        o = (environment.offset_m if environment.offset_m is not None
-             else float(axis @ p_WT0) + environment.gap_m)
-        return environment.sign * axis, environment.sign * float(o)
-    if isinstance(environment, cfg.GuidedSpring):
-        a = np.array([0.0, 0.0, -1.0])
-        if environment.surface_position_m is not None:
-            return a, float(a @ np.asarray(environment.surface_position_m, float))
-        return a, float(a @ p_WT0) + environment.gap_m
-    raise ConfigError("the SSP export maps a GuidedSpring or an FmuEnvironment",
-                      field="environment", value=type(environment).__name__,
-                      allowed=["GuidedSpring", "FmuEnvironment"])
+
+def _kinds_with(slot, has_it) -> list:
+    """The names of the registered kinds of ``slot`` that implement a hook."""
+    return [k.name for k in registered_kinds(slot) if has_it(k)]
 
 
 def arm_fmu_parameters(scenario: cfg.Scenario, *, drake_timing: bool = True) -> dict[str, float]:
@@ -91,10 +86,11 @@ def arm_fmu_parameters(scenario: cfg.Scenario, *, drake_timing: bool = True) -> 
 
     scenario = apply_robot_defaults(copy.deepcopy(scenario))
     loop = scenario.velocity_loop
-    if not isinstance(loop, cfg.IdealVelocityLoop):
-        raise ConfigError("the arm FMU is eq. (6) exactly: an IdealVelocityLoop",
+    if not kind_of(loop).exact_lag:
+        raise ConfigError("the arm FMU is eq. (6) exactly: a loop whose kind is the exact lag",
                           field="velocity_loop", value=type(loop).__name__,
-                          allowed=["IdealVelocityLoop"])
+                          allowed=[k.name for k in registered_kinds("velocity_loop")
+                                   if k.exact_lag])
     sensor_weld, tcp_frame = robot_frame_names(scenario.robot)
     plant, instance, context = robot_plant(scenario)
     values = chain_parameters(plant, instance, sensor_weld_name=sensor_weld,

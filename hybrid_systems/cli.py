@@ -332,7 +332,8 @@ def _cmd_analyze(args):
     from hybrid_systems.scenario_analysis import analyze_scenario
     scenario, name, scenario_dir = _load(args)
     out = Path(args.out) if args.out else Path("results") / f"{name}_analysis"
-    report = analyze_scenario(scenario, out_dir=out, scenario_dir=scenario_dir)
+    # _load validated it: analyzed without validating a second time (as `run`).
+    report = analyze_scenario(scenario, out_dir=out, scenario_dir=scenario_dir, validate=False)
     if args.json:
         print(json.dumps(report["json"], indent=2))
     else:
@@ -346,7 +347,9 @@ def _cmd_design(args):
     from hybrid_systems.scenario_analysis import design_scenario
     scenario, name, scenario_dir = _load(args)
     out = Path(args.out) if args.out else Path("results") / f"{name}_design"
-    report = design_scenario(scenario, name=name, out_dir=out, scenario_dir=scenario_dir)
+    # _load validated it: designed without validating a second time (as `run`).
+    report = design_scenario(scenario, name=name, out_dir=out, scenario_dir=scenario_dir,
+                             validate=False)
     if args.json:
         print(json.dumps(report["json"], indent=2))
     else:

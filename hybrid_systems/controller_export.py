@@ -11,20 +11,18 @@ docs/vendors.md, "What a vendor receives", describes the package.
 from dataclasses import dataclass
 from pathlib import Path
 
-from hybrid_systems import config as cfg
-from hybrid_systems.control.decoupled import DecoupledForceMotionController
-from hybrid_systems.control.fmu_controller import controller_parameters, desired_wrench_of_switch
+from hybrid_systems.control.fmu_controller import (controller_parameters, desired_wrench_of_switch,
+                                                   require_fmu_controller)
 from hybrid_systems.control.switch_reference import pose_vector_from_transform
-from hybrid_systems.control.systems import HybridForceMotionController
 from hybrid_systems.errors import ConfigError
-from hybrid_systems.resolve import robot_plant, ResolvedScenario, resolve_scenario
+from hybrid_systems.parts.registry import kind_of
+from hybrid_systems.resolve import ResolvedScenario, resolve_scenario
+from hybrid_systems.robots import robot_plant
 from hybrid_systems.fmu_build import build_controller_fmu
 
 __all__ = ["ControllerExport", "controller_start_values", "export_controller",
            "vendor_readme"]
 
-HYBRID_CONTROLLERS = (cfg.ModifiedHybridController, cfg.ClassicalHybridController,
-                      cfg.DecoupledHybridController)
 
 
 @dataclass
@@ -40,9 +38,8 @@ class ControllerExport:
 def _python_controller(resolved):
     """The Python controller of the resolved scenario on the robot's own plant."""
     plant, instance, _ = robot_plant(resolved.scenario, q=resolved.q0)
-    system = (DecoupledForceMotionController
-              if isinstance(resolved.scenario.controller, cfg.DecoupledHybridController)
-              else HybridForceMotionController)
+    # The kind's Python law (a kind with a controller FMU has one; require_fmu_controller).
+    system = kind_of(resolved.scenario.controller).python_task_factory()
     return system(
         plant, resolved.scenario.controller, model_instance=instance,
         time_constants_s=resolved.time_constants_assumed_s, q_rest=resolved.q0)
@@ -57,10 +54,7 @@ def controller_start_values(resolved):
     q' = 0, the reference pose X_WT(q0), f_d of the switch.
     """
     s = resolved.scenario
-    if not isinstance(s.controller, HYBRID_CONTROLLERS):
-        raise ConfigError("only the hybrid schemes exist as an FMU", field="controller",
-                          value=type(s.controller).__name__,
-                          allowed=[c.__name__ for c in HYBRID_CONTROLLERS])
+    require_fmu_controller(s.controller)
     controller = _python_controller(resolved)
     switch = s.contact_switch if s.task is None else None
     values = controller_parameters(controller, switch_config=switch)

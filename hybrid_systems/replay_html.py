@@ -238,7 +238,7 @@ def write_replay_html(path, *, signals, plant, model_instance, environment_boxes
     """Writes the self-contained replay of a run to ``path``; returns the Path.
 
     ``plant``: a finalized MultibodyPlant holding the arm (the station's
-    plant or ``resolve.robot_plant``'s); ``model_instance``: the arm's model
+    plant or ``robots.robot_plant``'s); ``model_instance``: the arm's model
     instance; ``signals``: the run's signals DataFrame; ``environment_boxes``:
     ReplayBox items; ``max_frames``: frames kept at most (even decimation).
     Raises ValueError for missing columns or malformed boxes.

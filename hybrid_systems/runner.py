@@ -31,7 +31,7 @@ from hybrid_systems.assembly_metrics import assembly_metrics, bore_geometry, hol
 from hybrid_systems.config import DIRECTION_NAMES, AssemblyMetricsConfig
 from hybrid_systems.health import HealthCheckFailed, HealthMonitor
 from hybrid_systems.metrics import compute_metrics
-from hybrid_systems.config import PlanarArm
+from hybrid_systems.parts.registry import kind_of
 from hybrid_systems.control.assembly_task import JAM_REASONS, PHASE_NAMES
 from hybrid_systems.errors import ConfigError, HybridSystemsError
 from hybrid_systems.resolve import resolve_scenario
@@ -347,7 +347,7 @@ def _run_metrics(station, context, signals, resolved, *, status, reason, monitor
 def _plot(signals, resolved, path, name):
     """plot.png of a run."""
     # A planar arm moves in x-y: show x, the first of its task directions.
-    axis = "x" if isinstance(resolved.robot, PlanarArm) else _switched_axis(resolved)
+    axis = "x" if not kind_of(resolved.robot).spatial else _switched_axis(resolved)
     measured = ("measured force (controller's samples)"
                 if resolved.logging.measured_force == "controller_samples"
                 else "measured force")

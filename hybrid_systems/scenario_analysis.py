@@ -28,7 +28,7 @@ from hybrid_systems.analysis import reduced_model
 from hybrid_systems.analysis.kinematics import planar_jacobian, select_rows
 from hybrid_systems.analysis.plots import plot_stability_maps
 from hybrid_systems.analysis.report import analysis_report, analyze
-from hybrid_systems.errors import ConfigError
+from hybrid_systems.errors import ConfigError, ScenarioError
 from hybrid_systems.parts import kind_of
 from hybrid_systems.resolve import (
     controller_variant, position_gain_per_s, resolve_scenario, posture_search_damping,
@@ -36,6 +36,7 @@ from hybrid_systems.resolve import (
 from hybrid_systems.force_rows import force_directions
 from hybrid_systems.robots import robot_kinematics, robot_mass_matrices
 from hybrid_systems.scenario import dump_scenario
+from hybrid_systems.validation import validate_gain_design
 from hybrid_systems.arm import YUMI_HOME_Q
 from hybrid_systems.serial_arm import PANDA_HOME_Q
 from hybrid_systems.analysis.linearization import joint_grid_map, selection_vector
@@ -202,12 +203,13 @@ def _contact_loop_report(scenario, postures, scenario_dir, *, samples=200, seed=
 
 
 def analyze_scenario(scenario, *, out_dir=None, samples=200, seed=0, points=61,
-                     scenario_dir=None):
+                     scenario_dir=None, validate=True):
     """The ``analyze`` report of a scenario: dict with ``json``, ``text``, ``plots``
-    (per controller kind: ANALYZE_BY_KIND)."""
+    (per controller kind: ANALYZE_BY_KIND). ``validate=False``: the caller has
+    validated ``scenario`` (the CLI, at load), it is not validated again."""
     posture = None
     # Resolved once, as the run does: the full loop and the reduced model read it.
-    resolved = resolve_scenario(scenario, scenario_dir)
+    resolved = resolve_scenario(scenario, scenario_dir, validate=validate)
     if scenario.initial_posture_optimization is not None:
         # Analyze the posture the run starts from.
         posture = dict(resolved.posture_optimization.to_dict(),
@@ -371,8 +373,11 @@ ANALYZE_BY_KIND = {"modified": _analyze_hybrid, "classical": _analyze_hybrid,
 FULL_LOOP_KINDS = frozenset({"modified", "classical", "decoupled"})
 
 
-def design_scenario(scenario, *, name, out_dir, scenario_dir=None):
-    """The ``design`` report: designs D, writes a resolved scenario that uses it."""
+def design_scenario(scenario, *, name, out_dir, scenario_dir=None, validate=True):
+    """The ``design`` report: designs D, writes a resolved scenario that uses it.
+
+    ``validate=False``: the caller has validated ``scenario`` (the CLI, at load);
+    only the gain design this adds when the scenario has none is checked here."""
     designed = copy.deepcopy(scenario)
     kind = controller_variant(designed.controller)
     if kind not in DESIGN_LINES_BY_KIND:
@@ -382,7 +387,13 @@ def design_scenario(scenario, *, name, out_dir, scenario_dir=None):
     if designed.gain_design is None:
         # Damping ratio 1 for every force direction (one value stands for all).
         designed.gain_design = cfg.GainDesignConfig(damping_ratio=[1.0])
-    resolution = resolve_scenario(designed, scenario_dir)
+        if not validate:
+            # The scenario was validated without it: its own rules (a stiffness to design
+            # against, one value per force row), the only ones it adds.
+            problems = validate_gain_design(designed, scenario_dir=scenario_dir)
+            if problems:
+                raise ScenarioError(filename=None, problems=problems)
+    resolution = resolve_scenario(designed, scenario_dir, validate=validate)
     result = resolution.design
     designed = resolution.scenario
     data = result.to_dict()

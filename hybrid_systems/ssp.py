@@ -54,11 +54,13 @@ from fmpy import read_model_description
 from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError, HybridSystemsError
 from hybrid_systems.fmu_build import ensure_fmu, ensure_controller_fmu
-from hybrid_systems.paths import resolve_fmu_path
 from hybrid_systems.arm_fmu import arm_fmu_parameters
-from hybrid_systems.control.fmu_controller import controller_parameters, desired_wrench_of_switch
+from hybrid_systems.control.fmu_controller import (controller_parameters, desired_wrench_of_switch,
+                                                   require_fmu_controller)
+from hybrid_systems.parts.kinds import EnvironmentKind
+from hybrid_systems.parts.registry import kind_of, registered_kinds
 from hybrid_systems.control.switch_reference import pose_vector_from_transform
-from hybrid_systems.resolve import num_joints
+from hybrid_systems.robots import num_joints
 from hybrid_systems.scenario import load_scenario
 from hybrid_systems.station import MakeHybridStation
 
@@ -123,28 +125,20 @@ def _connections(n: int, environment: cfg.FmuEnvironment | None) -> list:
 
 def _environment_component(scenario: cfg.Scenario, scenario_dir, fmi_version: int,
                            plant_step_s: float) -> tuple[SspComponent, cfg.FmuEnvironment | None]:
-    """The environment as an FMU component: the scenario's FMU, or our GuidedSpring FMU with the
+    """The environment as an FMU component, its kind's ``cosimulation_fmu`` of the resolved
+    scenario: the scenario's FMU (its absolute path), or our GuidedSpring FMU with the
     native guided spring's physics."""
 
     env = scenario.environment
-    if isinstance(env, cfg.FmuEnvironment):
-        path = resolve_fmu_path(env.fmu_path, scenario_dir)
-        step = env.communication_step_s or plant_step_s
-        return SspComponent("environment", Path(path),
-                            {p.name: float(p.value) for p in env.parameters}, step), env
-    if isinstance(env, cfg.GuidedSpring):
-        if env.friction_coefficient != 0.0:
-            raise ConfigError("the GuidedSpring FMU is one-dimensional: no friction",
-                              field="environment.friction_coefficient",
-                              value=env.friction_coefficient, allowed=[0.0])
-        return SspComponent("environment", ensure_fmu("GuidedSpring", fmi_version), {
-            "spring_stiffness": env.stiffness_N_per_m, "plate_mass": env.plate_mass_kg,
-            "guide_damping": env.guide_damping_N_s_per_m, "travel": env.travel_m,
-            "contact_stiffness": env.contact_stiffness_N_per_m,
-            "contact_damping": env.contact_damping_N_s_per_m}, plant_step_s), None
-    raise ConfigError("the SSP export maps a GuidedSpring or an FmuEnvironment",
-                      field="environment", value=type(env).__name__,
-                      allowed=["GuidedSpring", "FmuEnvironment"])
+    fmu = kind_of(env).cosimulation_fmu(env, fmi_version=fmi_version, plant_step_s=plant_step_s)
+    if fmu is None:
+        raise ConfigError("the SSP export maps an environment that is a co-simulation FMU",
+                          field="environment", value=type(env).__name__,
+                          allowed=[k.name for k in registered_kinds("environment")
+                                   if type(k).cosimulation_fmu
+                                   is not EnvironmentKind.cosimulation_fmu])
+    path, parameters, step, mapped = fmu
+    return SspComponent("environment", Path(path), parameters, step), mapped
 
 
 def _controller_and_reference(station) -> tuple[dict, dict]:
@@ -177,12 +171,7 @@ def ssp_system(scenario: cfg.Scenario, scenario_dir=None, *, fmi_version: int = 
     coupling the Drake loop's timing (module docstring; docs/fmus.md).
     """
 
-    hybrid = (cfg.ModifiedHybridController, cfg.ClassicalHybridController,
-              cfg.DecoupledHybridController)
-    if not isinstance(scenario.controller, hybrid):
-        raise ConfigError("the controller FMU is the hybrid controller", field="controller",
-                          value=type(scenario.controller).__name__,
-                          allowed=[c.__name__ for c in hybrid])
+    require_fmu_controller(scenario.controller, "the controller FMU is the hybrid controller")
     with MakeHybridStation(scenario, scenario_dir=scenario_dir, add_loggers=False) as station:
         controller_params, reference_params = _controller_and_reference(station)
         resolved = station.resolved.scenario

@@ -15,7 +15,7 @@ from hybrid_systems.health import validate_health_config
 from hybrid_systems.parts import FieldChecker, kind_of
 from hybrid_systems.parts.environments.fmu_environment import CouplingWarning
 
-__all__ = ["validate_scenario", "CouplingWarning"]
+__all__ = ["validate_scenario", "validate_gain_design", "CouplingWarning"]
 
 
 def _check_posture_optimization(c, scenario):
@@ -171,6 +171,16 @@ def _check_environment(c, scenario, scenario_dir):
     if not kind_of(scenario.robot).spatial and not env_kind.free_motion:
         c.add("environment", "a planar arm runs in free motion only: use !NoEnvironment "
               f"(got !{type(env).__name__})")
+
+
+def validate_gain_design(scenario: "Scenario", *,
+                         scenario_dir: "Optional[PathLike]" = None) -> "list[Problem]":
+    """The ``gain_design`` rules alone (empty list: valid), for a caller that adds a
+    gain design to a scenario it has validated without one (``hybrid-sim design``)."""
+    c = FieldChecker()
+    if scenario.gain_design is not None:
+        _check_gain_design(c, scenario, num_joints(scenario), scenario_dir)
+    return c.problems
 
 
 def _check_gain_design(c, scenario, n, scenario_dir):

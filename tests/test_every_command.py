@@ -180,3 +180,50 @@ def test_a_sweep_file_is_pointed_to_sweep(command, tmp_path):
     assert "is a sweep file" in err and "hybrid-sim sweep" in err
     code, _, err = _run("validate", sweep)
     assert code == EXIT_BAD_INPUT and "is a sweep file" in err
+
+
+# --------------------------------------------------------------------------
+# Validation once per command (issue 18 item 3): `analyze` and `design` validate
+# at load, as `run` does, and resolve without validating again.
+
+COMPLIANCE = ROOT / "scenarios" / "assembly_guided_spring_compliance.yaml"
+FREE = ROOT / "scenarios" / "free_motion_tracking.yaml"
+
+
+def _count_validations(monkeypatch):
+    """Counts the whole-scenario validations and the gain-design-only ones."""
+    from hybrid_systems import resolve, scenario, scenario_analysis, validation
+    calls = {"scenario": 0, "gain_design": 0}
+
+    def whole(*args, **kwargs):
+        calls["scenario"] += 1
+        return validation.validate_scenario(*args, **kwargs)
+
+    def gain_design(*args, **kwargs):
+        calls["gain_design"] += 1
+        return validation.validate_gain_design(*args, **kwargs)
+
+    monkeypatch.setattr(scenario, "validate_scenario", whole)
+    monkeypatch.setattr(resolve, "validate_scenario", whole)
+    monkeypatch.setattr(scenario_analysis, "validate_gain_design", gain_design)
+    return calls
+
+
+@pytest.mark.parametrize("command", ["analyze", "design"])
+def test_analyze_and_design_validate_the_scenario_once(command, tmp_path, monkeypatch):
+    calls = _count_validations(monkeypatch)
+    code, _, err = _run(command, COMPLIANCE, "--scenario", "guided_spring_admittance_designed",
+                        "--out", tmp_path)
+    assert code == EXIT_OK, err
+    # The scenario has its gain design: nothing is added, nothing checked twice.
+    assert calls == {"scenario": 1, "gain_design": 0}
+
+
+def test_design_checks_the_gain_design_it_adds_once(tmp_path, monkeypatch):
+    """A scenario without a gain design: `design` adds one and checks its rules alone
+    (here: free motion has no stiffness to design against)."""
+    calls = _count_validations(monkeypatch)
+    code, _, err = _run("design", FREE, "--scenario", "free_motion_tracking", "--out", tmp_path)
+    assert code == EXIT_BAD_INPUT and FREE_MOTION in err, (code, err)
+    assert "gain_design.stiffness_estimate_N_per_m" in err
+    assert calls == {"scenario": 1, "gain_design": 1}

@@ -50,7 +50,8 @@ from hybrid_systems.analysis.simulated import (
 )
 from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError, DimensionError
-from hybrid_systems.resolve import add_robot
+from hybrid_systems.parts.registry import kind_of, registered_kinds
+from hybrid_systems.robots import add_robot
 from hybrid_systems.station import MakeHybridStation, set_station_arm_state
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.multibody.plant import MultibodyPlant
@@ -309,10 +310,11 @@ def finite_difference_sampled_map(scenario, *, position_step_rad=1e-5,
     (X(+step_j) - X(-step_j)) / (2 step_j).
     """
     require_fixed_selection_free_motion(scenario, "the sampled-map cross-check")
-    if not isinstance(scenario.velocity_loop, cfg.IdealVelocityLoop):
+    if not kind_of(scenario.velocity_loop).exact_lag:
         raise ConfigError("the sampled-map cross-check models the ideal velocity loop",
                           field="velocity_loop", value=type(scenario.velocity_loop).__name__,
-                          allowed=["IdealVelocityLoop"])
+                          allowed=[k.name for k in registered_kinds("velocity_loop")
+                                   if k.exact_lag])
     station = MakeHybridStation(scenario, scenario_dir=scenario_dir, add_loggers=False)
     resolved = station.scenario
     ts = float(resolved.controller.period_s)

@@ -180,7 +180,7 @@ def search_instability(*, arm, gain_sets, postures, task_directions, selections=
     ----------
     arm : "planar3", "yumi_right" (the hand-written kinematics), or the
         plant kinematics of any serial arm (an ``analysis.plant_kinematics.
-        PlantKinematics``, e.g. ``resolve.robot_kinematics(robot)``; the cases
+        PlantKinematics``, e.g. ``robots.robot_kinematics(robot)``; the cases
         are then named after ``arm_name``)
     gain_sets : dict name -> (position_gain_per_s (n,), time_constants_s (n,))
         Each must satisfy Sigma = I - K_P T_VR >= 0 (eq. 19), else ConfigError.

@@ -29,7 +29,6 @@ import math
 
 import numpy as np
 
-from hybrid_systems import config as cfg
 from hybrid_systems.analysis.kinematics import (
     DIRECTION_NAMES,
     PLANAR_DIRECTION_NAMES,
@@ -42,11 +41,11 @@ from hybrid_systems.analysis.linearization import (
     selection_vector,
 )
 from hybrid_systems.errors import ConfigError, DimensionError, SimulationError
-from hybrid_systems.resolve import (controller_variant, position_gain_per_s, robot_kinematics,
-                                    robot_mass_matrices)
+from hybrid_systems.resolve import controller_variant, position_gain_per_s
+from hybrid_systems.robots import robot_kinematics, robot_mass_matrices
 from hybrid_systems.runner import signals_frame
 from hybrid_systems.station import MakeHybridStation, set_station_arm_state
-from hybrid_systems.config import PlanarArm
+from hybrid_systems.parts.registry import kind_of, registered_kinds
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from hybrid_systems.control.laws import pose_error
 from hybrid_systems.analysis.bounds import alpha_2_bound
@@ -76,9 +75,11 @@ __all__ = [
 def require_fixed_selection_free_motion(scenario, purpose):
     """Raises ConfigError unless the scenario is free motion with S fixed from t = 0
     (the setting of eqs. (8)/(13))."""
-    if not isinstance(scenario.environment, cfg.NoEnvironment):
+    if not kind_of(scenario.environment).free_motion:
         raise ConfigError(f"{purpose} needs free motion (!NoEnvironment)", field="environment",
-                          value=type(scenario.environment).__name__, allowed=["NoEnvironment"])
+                          value=type(scenario.environment).__name__,
+                          allowed=[k.name for k in registered_kinds("environment")
+                                   if k.free_motion])
     if not scenario.contact_switch.initial_force_controlled:
         raise ConfigError("the selection must be fixed from the start",
                           field="contact_switch.initial_force_controlled", value=False,
@@ -86,7 +87,7 @@ def require_fixed_selection_free_motion(scenario, purpose):
 
 
 def _is_planar(scenario):
-    return isinstance(scenario.robot, PlanarArm)
+    return not kind_of(scenario.robot).spatial
 
 
 def scenario_variant(scenario):
@@ -118,7 +119,7 @@ def scenario_jacobian(scenario, q=None):
     """Task Jacobian (rows ``controller.task_directions``) at q (default: initial posture).
 
     A spatial arm's kinematics are read from its plant once
-    (``resolve.robot_kinematics``, vectorized NumPy; for the YuMi equal to the
+    (``robots.robot_kinematics``, vectorized NumPy; for the YuMi equal to the
     hand-written ``analysis.kinematics`` to 1e-12); a planar arm's closed form.
     q may be a stack (..., n).
     """

@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from hybrid_systems.config import ContactSwitchConfig, DecoupledHybridController, FmuParameter
+from hybrid_systems.config import ContactSwitchConfig, FmuParameter
 from hybrid_systems.control import laws
 from hybrid_systems.control.decoupled import DecoupledForceMotionController
 from hybrid_systems.control.systems import HybridForceMotionController
@@ -32,6 +32,7 @@ from hybrid_systems.fmu_build import ensure_controller_fmu
 from hybrid_systems.fmu_models import CONTROLLER_SCHEMES
 from hybrid_systems.analysis.plant_kinematics import PlantKinematics
 from hybrid_systems.environments.fmi_instance import FmuInstance
+from hybrid_systems.parts.registry import kind_of, registered_kinds
 
 __all__ = [
     "SPATIAL_SUFFIXES",
@@ -39,6 +40,8 @@ __all__ = [
     "chain_parameters",
     "controller_parameters",
     "switch_parameters",
+    "fmu_controller_kinds",
+    "require_fmu_controller",
     "controller_fmu_io_names",
     "FmuController",
     "DecoupledFmuController",
@@ -85,6 +88,18 @@ def _spatial(values_per_row, rows, fill):
     for value, r in zip(np.asarray(values_per_row, dtype=float).tolist(), rows.tolist()):
         full[r] = value
     return full
+
+
+def fmu_controller_kinds() -> list:
+    """The names of the controller kinds the controller FMU runs (their ``fmu_scheme``)."""
+    return [k.name for k in registered_kinds("controller") if k.fmu_scheme is not None]
+
+
+def require_fmu_controller(controller, message="only the hybrid schemes exist as an FMU"):
+    """ConfigError at ``controller`` unless its kind runs in the controller FMU."""
+    if kind_of(controller).fmu_scheme is None:
+        raise ConfigError(message, field="controller", value=type(controller).__name__,
+                          allowed=fmu_controller_kinds())
 
 
 def switch_parameters(switch_config, controller_period_s):
@@ -144,7 +159,7 @@ def controller_parameters(controller, *, switch_config=None):
     """
     c, config, rows = controller, controller._config, controller._rows
     n = c._n
-    decoupled = isinstance(config, DecoupledHybridController)
+    decoupled = kind_of(config).fmu_scheme == "decoupled"
     out = {"scheme": _scheme(c), "sample_period": float(c._period)}
     if decoupled:
         out.update({"force_pinv_damping": c._force_pinv_damping,
@@ -188,9 +203,7 @@ def controller_parameters(controller, *, switch_config=None):
 
 def _scheme(controller):
     """The FMU's ``scheme`` value of a Python controller (fmu_models.CONTROLLER_SCHEMES)."""
-    if isinstance(controller._config, DecoupledHybridController):
-        return CONTROLLER_SCHEMES["decoupled"]
-    return CONTROLLER_SCHEMES[controller._variant]
+    return CONTROLLER_SCHEMES[kind_of(controller._config).fmu_scheme]
 
 
 def controller_fmu_io_names(num_joints):
@@ -376,7 +389,7 @@ def MakeFmuController(*, switch_config=None, fmi_version=2, fmu_path=None):
     ``DecoupledHybridController`` config)."""
 
     def make(plant, config, *, model_instance=None, time_constants_s=None, q_rest=None):
-        system = (DecoupledFmuController if isinstance(config, DecoupledHybridController)
+        system = (DecoupledFmuController if kind_of(config).fmu_scheme == "decoupled"
                   else FmuController)
         return system(plant, config, model_instance=model_instance,
                       time_constants_s=time_constants_s, q_rest=q_rest,

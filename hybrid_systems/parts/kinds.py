@@ -158,6 +158,20 @@ class EnvironmentKind(PartKind):
     def validate_task(self, config, task, assembly_metrics, checker) -> None:
         """Assembly fixtures: the task's fields against the fixture (unprefixed paths)."""
 
+    def tool_coordinate(self, config, p_WT0) -> Optional[tuple]:
+        """(a, offset) of a one-dimensional environment: ``a . p_WT - offset`` is
+        its tool coordinate (the arm FMU's ``environment_axis_*`` and
+        ``environment_offset``), with the TCP at ``p_WT0`` at the start; None:
+        the environment has no such coordinate."""
+        return None
+
+    def cosimulation_fmu(self, config, *, fmi_version, plant_step_s) -> Optional[tuple]:
+        """The environment as a co-simulation FMU (the SSP export): (FMU file,
+        {parameter: value}, communication step s, the FmuEnvironment config whose
+        port mapping the connections follow, or None for ours); None: it has none.
+        ``config`` is the resolved one (an FMU's path is absolute there)."""
+        return None
+
 
 #: The robots' scratch plants (``RobotKind.scratch_plant``), by config and folder.
 _SCRATCH_PLANTS = {}
@@ -227,6 +241,11 @@ class RobotKind(PartKind):
     def report_name(self, config) -> str:
         return type(config).__name__
 
+    def sensor_and_tcp_frames(self, config) -> Optional[tuple]:
+        """(F/T sensor weld joint, TCP frame) names of the model, for the arm FMU's
+        chain; None: the robot has no arm FMU."""
+        return None
+
     def same_model(self, a, b) -> bool:
         """Whether two configs of this kind are the same arm model."""
         return True
@@ -236,6 +255,9 @@ class VelocityLoopKind(PartKind):
     """The inner joint velocity loop of eq. (6)."""
 
     slot = "velocity_loop"
+    #: The loop is eq. (6) exactly, T_VR q'' + q' = q'_r (the arm FMU and the
+    #: sampled-map cross-check model only this loop).
+    exact_lag: bool = False
 
     def servo_gains(self, config, joint_inertia):
         """(K_s, B_s) per joint, chain order: the PD the plant's joint servo runs."""
@@ -264,6 +286,9 @@ class ControllerKind(PartKind):
     zero_damping_allowed: bool = False
     #: The reference starts at the station's TCP pose (else at the controller's own).
     reference_from_station_pose: bool = True
+    #: The controller FMU's ``scheme`` that runs the law
+    #: (``fmu_models.CONTROLLER_SCHEMES``); None: the law has no controller FMU.
+    fmu_scheme: Optional[str] = None
 
     def velocity_feedback(self, config):
         """(P of rx, ry, rz; P of x, y, z), dimensionless: the -P J q' feedback."""

@@ -14,6 +14,11 @@ class HybridControllerKind(ControllerKind):
     #: The force map the gain design models ("modified" or "decoupled").
     force_map = "modified"
 
+    @property
+    def fmu_scheme(self):
+        """The controller FMU runs each hybrid law under its own variant's name."""
+        return self.variant
+
     def validate(self, ctl, scenario, c, scenario_dir):
         impl = ctl.implementation
         if self.runs_fmu(ctl):
@@ -34,6 +39,8 @@ class HybridControllerKind(ControllerKind):
         return None
 
     def python_task_factory(self):
+        """The Python system of the law, ``make(plant, config, model_instance=,
+        time_constants_s=, q_rest=)`` (beside a task, and what the FMU export reads)."""
         # lazy: control.systems loads pydrake, scipy.linalg; not at import of the kinds
         from hybrid_systems.control.systems import HybridForceMotionController
         return HybridForceMotionController

@@ -216,5 +216,19 @@ class FmuEnvironmentKind(EnvironmentKind):
                                    spring_stiffness_N_per_m=spring,
                                    travel_m=values.get("travel", default_travel_m))
 
+    def tool_coordinate(self, env, p_WT0):
+        """a = sign * axis (unit), offset = sign * o, o = offset_m or axis . p_WT0 + gap_m
+        (``environments.fmu.FmuEnvironment``'s mapping)."""
+        axis = np.asarray(env.axis, float)
+        axis = axis / np.linalg.norm(axis)
+        o = (env.offset_m if env.offset_m is not None
+             else float(axis @ np.asarray(p_WT0, float)) + env.gap_m)
+        return env.sign * axis, env.sign * float(o)
+
+    def cosimulation_fmu(self, env, *, fmi_version, plant_step_s):
+        """The scenario's own FMU (the resolved, absolute path), its parameters and step."""
+        return (Path(env.fmu_path), {p.name: float(p.value) for p in env.parameters},
+                env.communication_step_s or plant_step_s, env)
+
 
 KIND = register(FmuEnvironmentKind())

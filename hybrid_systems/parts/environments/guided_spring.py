@@ -11,6 +11,8 @@ import numpy as np
 
 from hybrid_systems.config import GuidedSpring
 from hybrid_systems.environments.native import AddGuideAxisContactForce, AddGuidedSpring
+from hybrid_systems.errors import ConfigError
+from hybrid_systems.fmu_build import ensure_fmu
 from hybrid_systems.parts.environments._native import check_contact_fields, tool_names
 from hybrid_systems.parts.kinds import ContactMonitor, EnvironmentGeometry, EnvironmentKind
 from hybrid_systems.parts.registry import register
@@ -77,6 +79,26 @@ class GuidedSpringKind(EnvironmentKind):
             contact_stiffness_N_per_m=env.contact_stiffness_N_per_m,
             contact_damping_N_s_per_m=env.contact_damping_N_s_per_m,
             spring_stiffness_N_per_m=env.stiffness_N_per_m, travel_m=env.travel_m)
+
+    def tool_coordinate(self, env, p_WT0):
+        """a = -z, the plate surface gap_m below the TCP (its default placement; a
+        surface_position_m is honoured along z)."""
+        a = np.array([0.0, 0.0, -1.0])
+        if env.surface_position_m is not None:
+            return a, float(a @ np.asarray(env.surface_position_m, float))
+        return a, float(a @ np.asarray(p_WT0, float)) + env.gap_m
+
+    def cosimulation_fmu(self, env, *, fmi_version, plant_step_s):
+        """Our GuidedSpring FMU, with the native guided spring's physics (1-D: no friction)."""
+        if env.friction_coefficient != 0.0:
+            raise ConfigError("the GuidedSpring FMU is one-dimensional: no friction",
+                              field="environment.friction_coefficient",
+                              value=env.friction_coefficient, allowed=[0.0])
+        return ensure_fmu("GuidedSpring", fmi_version), {
+            "spring_stiffness": env.stiffness_N_per_m, "plate_mass": env.plate_mass_kg,
+            "guide_damping": env.guide_damping_N_s_per_m, "travel": env.travel_m,
+            "contact_stiffness": env.contact_stiffness_N_per_m,
+            "contact_damping": env.contact_damping_N_s_per_m}, plant_step_s, None
 
 
 KIND = register(GuidedSpringKind())

@@ -105,6 +105,9 @@ class SerialArmKind(RobotKind):
     def report_name(self, robot):
         return f"SerialArm {Path(robot.model_file).name}"
 
+    def sensor_and_tcp_frames(self, robot):
+        return robot.sensor_weld, robot.tcp_frame
+
     def same_model(self, a, b):
         return Path(a.model_file).name == Path(b.model_file).name and a.tcp_frame == b.tcp_frame
 

@@ -6,7 +6,8 @@ matrix from ``analysis.bounds.yumi_mass_matrix`` (cached plant).
 """
 
 from hybrid_systems.analysis.bounds import yumi_mass_matrix
-from hybrid_systems.arm import YUMI_HOME_Q, add_yumi_right_arm
+from hybrid_systems.arm import (FT_SENSOR_JOINT_NAME, TCP_FRAME_NAME, YUMI_HOME_Q,
+                                 add_yumi_right_arm)
 from hybrid_systems.config import YumiRightArm
 from hybrid_systems.parts.kinds import RobotKind
 from hybrid_systems.parts.registry import register
@@ -33,6 +34,9 @@ class YumiRightArmKind(RobotKind):
 
     def mass_matrices(self, config, q):
         return yumi_mass_matrix(q)
+
+    def sensor_and_tcp_frames(self, config):
+        return FT_SENSOR_JOINT_NAME, TCP_FRAME_NAME
 
 
 KIND = register(YumiRightArmKind())

@@ -40,6 +40,7 @@ def mismatch_envelope_ideal(joint_inertia, servo_stiffness, servo_damping, time_
 
 class IdealVelocityLoopKind(VelocityLoopKind):
     config = IdealVelocityLoop
+    exact_lag = True
 
     def validate(self, loop, scenario, c, scenario_dir):
         n = kind_of(scenario.robot).num_joints(scenario.robot)
