@@ -43,15 +43,10 @@ from hybrid_systems.force_rows import force_directions
 from hybrid_systems.parts import kind_of
 from hybrid_systems.validation import validate_scenario
 from hybrid_systems.robots import apply_robot_defaults, num_joints, robot_kinematics
-# Transitional, for the merge: analysis/crosscheck.py, analysis/simulated.py,
-# analysis/reduced_model.py, analysis/robustness.py, arm_fmu.py, controller_export.py
-# and ssp.py (other branches' files) still import these from here; their home is
-# hybrid_systems.robots (and analysis/compliant_rows.py imports force_directions,
-# imported above for resolution's own use, whose home is hybrid_systems.force_rows).
-# Remove once those imports point there.
-from hybrid_systems.robots import (  # noqa: F401
-    add_robot, robot_mass_matrices, robot_plant,
-)
+# Transitional, for the merge: analysis/robustness.py and analysis/reduced_model.py
+# (another branch's files, being edited) still import robot_plant from here; its home
+# is hybrid_systems.robots. Remove once those two imports point there.
+from hybrid_systems.robots import robot_plant  # noqa: F401
 
 __all__ = [
     "ResolvedScenario",

@@ -106,7 +106,7 @@ def scenario():
 
 @pytest.fixture(scope="module")
 def drake_arm(scenario):
-    from hybrid_systems.resolve import robot_plant
+    from hybrid_systems.robots import robot_plant
     plant, instance, context = robot_plant(scenario)
     return plant, instance
 

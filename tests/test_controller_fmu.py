@@ -32,7 +32,7 @@ from hybrid_systems.control.fmu_controller import (  # noqa: E402
     controller_fmu_io_names, controller_parameters, switch_parameters)
 from hybrid_systems.control.systems import HybridForceMotionController  # noqa: E402
 from hybrid_systems.environments.fmi_instance import FmuInstance  # noqa: E402
-from hybrid_systems.resolve import robot_plant  # noqa: E402
+from hybrid_systems.robots import robot_plant  # noqa: E402
 
 N = 7
 TS = 0.04  # the controllers' default period_s, the FMU's sample_period here

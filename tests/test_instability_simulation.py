@@ -20,7 +20,7 @@ from hybrid_systems.analysis.simulated import free_motion_growth, predicted_free
 from hybrid_systems.config import PlanarArm
 from hybrid_systems.scenario_file import list_scenarios
 from hybrid_systems.scenario import load_scenario
-from hybrid_systems.resolve import robot_plant
+from hybrid_systems.robots import robot_plant
 from hybrid_systems.velocity_loop import joint_inertia_diagonal
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"

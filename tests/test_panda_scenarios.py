@@ -13,8 +13,8 @@ import pytest
 from hybrid_systems import config as cfg
 from hybrid_systems.analysis import kinematics as hand
 from hybrid_systems.analysis.full_loop import design_full_loop_damping, full_loop
-from hybrid_systems.resolve import (num_joints, resolve_scenario, robot_kinematics,
-                                    robot_mass_matrices)
+from hybrid_systems.resolve import resolve_scenario
+from hybrid_systems.robots import num_joints, robot_kinematics, robot_mass_matrices
 from hybrid_systems.errors import ScenarioError
 from hybrid_systems.scenario import dump_scenario, load_scenario
 from hybrid_systems.validation import validate_scenario
@@ -56,7 +56,7 @@ def test_a_six_joint_default_loop_is_sized_to_the_arm(tmp_path):
     assert len(s.velocity_loop.time_constants_s) == 7
     three = cfg.Scenario(robot=cfg.SerialArm(home_q=[0.0, 0.1, 0.2]),
                          initial_joint_positions_rad=None)
-    from hybrid_systems.resolve import apply_robot_defaults
+    from hybrid_systems.robots import apply_robot_defaults
     apply_robot_defaults(three)
     assert three.velocity_loop.time_constants_s == [cfg.DEFAULT_T_VR_S] * 3
     assert three.initial_joint_positions_rad == [0.0, 0.1, 0.2]

@@ -59,7 +59,7 @@ def test_one_model_sample_is_the_leafsystems_own_discrete_update(kind):
     from pydrake.math import RotationMatrix
 
     from hybrid_systems.control.compliance_systems import MakeCompliantController
-    from hybrid_systems.resolve import robot_plant
+    from hybrid_systems.robots import robot_plant
 
     resolved = _resolved(kind)
     scenario = resolved.scenario

@@ -17,7 +17,7 @@ from hybrid_systems.replay_html import (
     FORCE_UNIT_N, POSITION_UNIT_M, TIME_UNIT_S, ReplayBox, arm_chain, box_from_geometry,
     decimation_indices, plate_offset_from_tcp, station_environment_boxes,
     write_replay_html)
-from hybrid_systems.resolve import robot_plant
+from hybrid_systems.robots import robot_plant
 from hybrid_systems.scenario import load_scenario
 
 REPO = Path(__file__).resolve().parents[1]

@@ -51,7 +51,7 @@ def make_controller_case():
     """The Fig. 5 controller's parameters (its switch on); inputs that touch and release."""
     from hybrid_systems.control.fmu_controller import controller_parameters
     from hybrid_systems.control.systems import HybridForceMotionController
-    from hybrid_systems.resolve import robot_plant
+    from hybrid_systems.robots import robot_plant
 
     plant, instance, _ = robot_plant(cfg.Scenario())
     controller = HybridForceMotionController(plant, cfg.ModifiedHybridController(),

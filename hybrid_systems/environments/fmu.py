@@ -45,6 +45,7 @@ __all__ = [
     "FmuEnvironment",
     "TcpPointKinematics",
     "AddFmuEnvironment",
+    "AddResolvedFmuEnvironment",
 ]
 
 
@@ -445,20 +446,33 @@ def AddFmuEnvironment(*, builder: "DiagramBuilder", plant: "MultibodyPlant",
     plant's [q; v]); ``applied_spatial_force`` drives the plant's
     input of that name (which must not be connected yet; to combine several
     external forces use an ``ExternallyAppliedSpatialForceMultiplexer``).
-    ``config.fmu_path`` is resolved with :func:`resolve_fmu_path`.
+    ``config.fmu_path`` is resolved with :func:`resolve_fmu_path` (the station,
+    which has resolved it already, calls :func:`AddResolvedFmuEnvironment`).
 
     Returns the system (call its ``close()`` after the simulation).
     """
-    if not isinstance(config, FmuEnvironmentConfig):
-        raise ConfigError("expected an FmuEnvironment config", field="environment",
-                          value=type(config).__name__)
+    _require_fmu_config(config)
+    return AddResolvedFmuEnvironment(
+        builder=builder, plant=plant, config=config,
+        fmu_path=resolve_fmu_path(config.fmu_path, scenario_dir), X_WT0=X_WT0,
+        tcp_frame_name=tcp_frame_name, name=name)
+
+
+def AddResolvedFmuEnvironment(*, builder: "DiagramBuilder", plant: "MultibodyPlant",
+                              config: "FmuEnvironmentConfig", fmu_path: "PathLike",
+                              X_WT0: "Optional[RigidTransform]",
+                              tcp_frame_name: "str" = TCP_FRAME_NAME,
+                              name: "str" = "fmu_environment") -> "FmuEnvironment":
+    """:func:`AddFmuEnvironment` of an FMU file found already: ``fmu_path`` is the
+    existing absolute file (``ResolvedScenario.fmu_path``, what
+    :func:`resolve_fmu_path` returned), read as it is."""
+    _require_fmu_config(config)
     applied_input = plant.GetInputPort("applied_spatial_force")
     if builder.IsConnectedOrExported(applied_input):
         raise ConfigError("the plant's applied_spatial_force input is already connected; "
                           "combine the forces with an ExternallyAppliedSpatialForceMultiplexer",
                           field="environment")
-    path = resolve_fmu_path(config.fmu_path, scenario_dir)
-    env = FmuEnvironment(plant=plant, config=config, fmu_path=path, X_WT0=X_WT0,
+    env = FmuEnvironment(plant=plant, config=config, fmu_path=fmu_path, X_WT0=X_WT0,
                          tcp_frame_name=tcp_frame_name)
     try:
         builder.AddNamedSystem(name, env)
@@ -468,3 +482,9 @@ def AddFmuEnvironment(*, builder: "DiagramBuilder", plant: "MultibodyPlant",
         env.close()
         raise
     return env
+
+
+def _require_fmu_config(config):
+    if not isinstance(config, FmuEnvironmentConfig):
+        raise ConfigError("expected an FmuEnvironment config", field="environment",
+                          value=type(config).__name__)

@@ -1,7 +1,8 @@
 """The ``!FmuEnvironment`` kind: an environment FMU (FMI 2.0 / 3.0 Co-Simulation).
 
-The system is ``environments.fmu.AddFmuEnvironment``; checking the archive
-without running it is ``environments.fmi_description``; the explicit
+The system is ``environments.fmu.AddResolvedFmuEnvironment`` (``AddFmuEnvironment``
+of the resolved path); checking the archive without running it is
+``environments.fmi_description``; the explicit
 coupling's stability is ``environments.coupling``. This module holds what the
 rest of the package asks of the kind: the field rules (and the FMU's own),
 its path made absolute once on resolution, its declared stiffness, the
@@ -21,7 +22,7 @@ from hybrid_systems.environments.coupling import (explicit_coupling_stability,
 from hybrid_systems.environments.fmi_description import (FmuError, check_fmu_environment,
                                                          default_stiffness_parameters,
                                                          fmu_stiffness)
-from hybrid_systems.environments.fmu import AddFmuEnvironment
+from hybrid_systems.environments.fmu import AddResolvedFmuEnvironment
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.parts.kinds import DiagramPart, EnvironmentGeometry, EnvironmentKind
 from hybrid_systems.parts.registry import kind_of, register
@@ -189,8 +190,9 @@ class FmuEnvironmentKind(EnvironmentKind):
         return k, f"{source} ({' in series with '.join(names)})"
 
     def add_to_diagram(self, env, *, builder, plant, X_WT0, resolved):
-        system = AddFmuEnvironment(builder=builder, plant=plant, config=env, X_WT0=X_WT0,
-                                   scenario_dir=resolved.scenario_dir)
+        # The path resolution found (one hop: the resolved scenario's).
+        system = AddResolvedFmuEnvironment(builder=builder, plant=plant, config=env,
+                                           fmu_path=resolved.fmu_path, X_WT0=X_WT0)
         return DiagramPart(system=system, contact_port=system.GetOutputPort("F_contact_W"),
                            closable=True)
 
