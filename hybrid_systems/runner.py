@@ -333,7 +333,7 @@ def _run_metrics(station, context, signals, resolved, *, status, reason, monitor
     metrics["realtime_rate"] = sim_time / wall if wall > 0 else None
     if station.design is not None:
         design = station.design.to_dict()
-        if "B_N_s_per_m" in design:       # admittance / impedance (resolve.CompliantDesign)
+        if "B_N_s_per_m" in design:       # admittance / impedance (_compliant.CompliantDesign)
             metrics["designed_B_N_s_per_m"] = dict(zip(design["force_directions"],
                                                        design["B_N_s_per_m"]))
         else:
