@@ -503,3 +503,31 @@ def test_the_plant_applies_the_force_of_the_previous_communication_step():
     changing = sum(returned[k] != returned[k + 1] for k in returned if k + 1 in returned
                    and returned[k] > 0.0)
     assert changing > 50
+
+
+def test_the_station_reads_the_resolved_fmu_path(monkeypatch):
+    """One hop (issue 18): the station's FMU environment opens the file resolution
+    found (ResolvedScenario.fmu_path) and looks for it nowhere again."""
+    from pathlib import Path
+
+    from hybrid_systems import paths
+    from hybrid_systems.environments import fmu as fmu_module
+    from hybrid_systems.resolve import resolve_scenario
+    from hybrid_systems.scenario import load_scenario
+    from hybrid_systems.station import MakeHybridStation
+
+    scenario_file = Path(__file__).resolve().parents[1] / "scenarios" / "fig5_designed_fmu.yaml"
+    scenario, _, folder = load_scenario(scenario_file)
+    resolved = resolve_scenario(scenario, folder, validate=False)
+    assert resolved.fmu_path.is_absolute() and resolved.fmu_path.is_file()
+    calls = []
+
+    def counting(*args, **kwargs):
+        calls.append(args)
+        return paths.resolve_fmu_path(*args, **kwargs)
+
+    monkeypatch.setattr(paths, "resolve_fmu_path", counting)
+    monkeypatch.setattr(fmu_module, "resolve_fmu_path", counting)
+    with MakeHybridStation(resolved, add_loggers=False) as station:
+        assert station.systems["environment"]._fmu.path == resolved.fmu_path
+    assert calls == []

@@ -45,6 +45,50 @@ def test_the_variants_and_compliance_come_from_the_kinds():
         "AdmittanceController", "ImpedanceController"]
 
 
+def test_the_fmu_hooks_come_from_the_kinds():
+    """What the FMU exports ask (issue 18): the controller FMU's scheme of each law
+    (a value of the FMU's own enumeration), the arm FMU's frames, the exact lag."""
+    from hybrid_systems.control.fmu_controller import fmu_controller_kinds, require_fmu_controller
+    from hybrid_systems.fmu_models import CONTROLLER_SCHEMES
+
+    schemes = {k.name: k.fmu_scheme for k in registered_kinds("controller")}
+    assert schemes == {"ModifiedHybridController": "modified",
+                       "ClassicalHybridController": "classical",
+                       "DecoupledHybridController": "decoupled",
+                       "AdmittanceController": None, "ImpedanceController": None}
+    assert {v for v in schemes.values() if v} == set(CONTROLLER_SCHEMES)
+    assert fmu_controller_kinds() == ["ModifiedHybridController", "ClassicalHybridController",
+                                      "DecoupledHybridController"]
+    with pytest.raises(ConfigError) as info:
+        require_fmu_controller(cfg.AdmittanceController())
+    assert info.value.field == "controller" and "DecoupledHybridController" in str(info.value)
+    assert [k.name for k in registered_kinds("velocity_loop") if k.exact_lag] == [
+        "IdealVelocityLoop"]
+    from hybrid_systems.arm import FT_SENSOR_JOINT_NAME, TCP_FRAME_NAME
+    yumi = cfg.YumiRightArm()
+    assert kind_of(yumi).sensor_and_tcp_frames(yumi) == (FT_SENSOR_JOINT_NAME, TCP_FRAME_NAME)
+    serial = cfg.SerialArm()
+    assert kind_of(serial).sensor_and_tcp_frames(serial) == (serial.sensor_weld, serial.tcp_frame)
+    assert kind_of(cfg.PlanarArm()).sensor_and_tcp_frames(cfg.PlanarArm()) is None
+
+
+def test_the_one_dimensional_environments_give_their_tool_coordinate():
+    """(a, offset): a . p_WT - offset is the environment's tool coordinate, by hand."""
+    import numpy as np
+    p_WT0 = np.array([0.3, -0.1, 0.25])
+    spring = cfg.GuidedSpring(gap_m=0.01)
+    a, offset = kind_of(spring).tool_coordinate(spring, p_WT0)
+    # The plate surface gap_m below the TCP: the coordinate starts at -gap_m.
+    assert np.allclose(a, [0, 0, -1]) and a @ p_WT0 - offset == pytest.approx(-0.01)
+    fmu = cfg.FmuEnvironment(fmu_path="x.fmu", axis=[0.0, 0.0, 2.0], sign=-1.0, gap_m=0.02)
+    a, offset = kind_of(fmu).tool_coordinate(fmu, p_WT0)
+    # sign * (axis . p - o) with the unit axis, o = axis . p_WT0 + gap_m: -sign * gap_m.
+    assert np.allclose(a, [0, 0, -1]) and a @ p_WT0 - offset == pytest.approx(0.02)
+    for env in (cfg.Wall(), cfg.NoEnvironment()):
+        assert kind_of(env).tool_coordinate(env, p_WT0) is None
+        assert kind_of(env).cosimulation_fmu(env, fmi_version=2, plant_step_s=1e-3) is None
+
+
 def test_an_unregistered_config_is_a_config_error_naming_the_kinds():
     @dataclasses.dataclass
     class Stranger:
