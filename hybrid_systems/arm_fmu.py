@@ -23,7 +23,6 @@ import numpy as np
 from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.fmu_models import transform_values
-from hybrid_systems.arm import FT_SENSOR_JOINT_NAME, TCP_FRAME_NAME
 from hybrid_systems.parts.kinds import EnvironmentKind, RobotKind
 from hybrid_systems.parts.registry import kind_of, registered_kinds
 from hybrid_systems.robots import apply_robot_defaults, robot_plant
