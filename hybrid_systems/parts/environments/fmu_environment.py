@@ -1,7 +1,8 @@
 """The ``!FmuEnvironment`` kind: an environment FMU (FMI 2.0 / 3.0 Co-Simulation).
 
-The system is ``environments.fmu.AddFmuEnvironment``; checking the archive
-without running it is ``environments.fmi_description``; the explicit
+The system is ``environments.fmu.AddResolvedFmuEnvironment`` (``AddFmuEnvironment``
+of the resolved path); checking the archive without running it is
+``environments.fmi_description``; the explicit
 coupling's stability is ``environments.coupling``. This module holds what the
 rest of the package asks of the kind: the field rules (and the FMU's own),
 its path made absolute once on resolution, its declared stiffness, the
@@ -21,7 +22,7 @@ from hybrid_systems.environments.coupling import (explicit_coupling_stability,
 from hybrid_systems.environments.fmi_description import (FmuError, check_fmu_environment,
                                                          default_stiffness_parameters,
                                                          fmu_stiffness)
-from hybrid_systems.environments.fmu import AddFmuEnvironment
+from hybrid_systems.environments.fmu import AddResolvedFmuEnvironment
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.parts.kinds import DiagramPart, EnvironmentGeometry, EnvironmentKind
 from hybrid_systems.parts.registry import kind_of, register
@@ -189,8 +190,9 @@ class FmuEnvironmentKind(EnvironmentKind):
         return k, f"{source} ({' in series with '.join(names)})"
 
     def add_to_diagram(self, env, *, builder, plant, X_WT0, resolved):
-        system = AddFmuEnvironment(builder=builder, plant=plant, config=env, X_WT0=X_WT0,
-                                   scenario_dir=resolved.scenario_dir)
+        # The path resolution found (one hop: the resolved scenario's).
+        system = AddResolvedFmuEnvironment(builder=builder, plant=plant, config=env,
+                                           fmu_path=resolved.fmu_path, X_WT0=X_WT0)
         return DiagramPart(system=system, contact_port=system.GetOutputPort("F_contact_W"),
                            closable=True)
 
@@ -215,6 +217,20 @@ class FmuEnvironmentKind(EnvironmentKind):
                                    contact_stiffness_N_per_m=k, contact_damping_N_s_per_m=c,
                                    spring_stiffness_N_per_m=spring,
                                    travel_m=values.get("travel", default_travel_m))
+
+    def tool_coordinate(self, env, p_WT0):
+        """a = sign * axis (unit), offset = sign * o, o = offset_m or axis . p_WT0 + gap_m
+        (``environments.fmu.FmuEnvironment``'s mapping)."""
+        axis = np.asarray(env.axis, float)
+        axis = axis / np.linalg.norm(axis)
+        o = (env.offset_m if env.offset_m is not None
+             else float(axis @ np.asarray(p_WT0, float)) + env.gap_m)
+        return env.sign * axis, env.sign * float(o)
+
+    def cosimulation_fmu(self, env, *, fmi_version, plant_step_s):
+        """The scenario's own FMU (the resolved, absolute path), its parameters and step."""
+        return (Path(env.fmu_path), {p.name: float(p.value) for p in env.parameters},
+                env.communication_step_s or plant_step_s, env)
 
 
 KIND = register(FmuEnvironmentKind())
