@@ -129,6 +129,13 @@ class ResolvedScenario:
     stiffness_estimate_N_per_m: Optional[list] = None
     # Where the stiffness estimate came from (for reports).
     stiffness_source: Optional[str] = None
+    # The environment's own stiffness along its contact normal, N/m, and where it
+    # came from (the kind's ``stiffness_estimate``; None and why when it has
+    # none). Unlike the two fields above, a gain design's
+    # ``gain_design.stiffness_estimate_N_per_m`` does not replace it: it is the
+    # plant's true value the robustness predictions use.
+    environment_stiffness_N_per_m: Optional[float] = None
+    environment_stiffness_source: Optional[str] = None
     # Result of the gain design (analysis.design.DesignResult for the hybrid
     # schemes, parts.controllers._compliant.CompliantDesign for admittance /
     # impedance), or None.
@@ -294,6 +301,8 @@ def resolve_scenario(scenario: cfg.Scenario, scenario_dir=None, *,
         velocity_feedback_per_direction=_per_direction(*feedback),
         posture_optimization=posture_result, q0_requested=q_requested, **derived)
     resolved.stiffness_source = source
+    resolved.environment_stiffness_N_per_m = None if k is None else float(k)
+    resolved.environment_stiffness_source = source
     if k is not None:
         resolved.stiffness_estimate_N_per_m = [float(k)] * len(force_directions(scenario))
     if gd is not None:

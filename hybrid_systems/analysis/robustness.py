@@ -30,7 +30,7 @@ from hybrid_systems.analysis.design import (discrete_pair_damping_ratio, reduced
                                             sampled_force_poles_1d)
 from hybrid_systems.analysis.full_loop import full_loop
 from hybrid_systems.errors import ConfigError
-from hybrid_systems.resolve import robot_plant, stiffness_estimate
+from hybrid_systems.robots import robot_plant
 from pydrake.multibody.tree import JacobianWrtVariable
 
 __all__ = ["ForceLoopPrediction", "predict_force_loop", "OSCILLATION_DAMPING_RATIO"]
@@ -86,7 +86,8 @@ def predict_force_loop(resolved, *, direction: str = "z") -> ForceLoopPrediction
         raise ConfigError("must be a translational force-controlled direction",
                           field="direction", value=direction,
                           allowed=[d for d in scenario.contact_switch.directions if d in "xyz"])
-    k_true, source = stiffness_estimate(scenario, resolved.fmu_path)
+    k_true, source = (resolved.environment_stiffness_N_per_m,
+                      resolved.environment_stiffness_source)
     if k_true is None:
         raise ConfigError(f"the true stiffness is unknown: {source}", field="environment")
     ctl = scenario.controller

@@ -28,6 +28,7 @@ from hybrid_systems.control.systems import (
     TaskVelocityControllerBase, _spatial_values, AddHybridController,
 )
 from hybrid_systems.errors import ConfigError
+from hybrid_systems.parts.registry import kind_of, registered_kinds
 from hybrid_systems.config import (
     AdmittanceController, CompliantControllerBase, ImpedanceController,
 )
@@ -258,14 +259,15 @@ def MakeCompliantController(plant: "MultibodyPlant", config: "ControllerConfig",
                             model_instance: "ModelInstanceIndex" = None,
                             time_constants_s: "ArrayLike" = None, q_rest=None):
     """The controller system for ``config`` (AdmittanceController or ImpedanceController)."""
-    if isinstance(config, AdmittanceController):
-        cls = AdmittanceVelocityController
-    elif isinstance(config, ImpedanceController):
-        cls = ImpedanceVelocityController
-    else:
+    try:
+        kind = kind_of(config)
+    except ConfigError:
+        kind = None
+    if kind is None or not kind.compliant:
         raise ConfigError("not a compliant controller config", field="controller",
                           value=type(config).__name__,
-                          allowed=["AdmittanceController", "ImpedanceController"])
+                          allowed=[k.name for k in registered_kinds("controller") if k.compliant])
+    cls = kind.velocity_controller_class()
     return cls(plant, config, model_instance=model_instance, time_constants_s=time_constants_s,
                q_rest=q_rest)
 

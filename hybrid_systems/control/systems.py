@@ -26,10 +26,7 @@ from hybrid_systems.config import (
     CartesianApproach,
     ClassicalHybridController,
     ContactSwitchConfig,
-    JointLimitNullSpace,
     ModifiedHybridController,
-    NoNullSpace,
-    PostureNullSpace,
 )
 from hybrid_systems.control import laws
 from hybrid_systems.control.defaults import default_position_gain_per_s
@@ -37,6 +34,7 @@ from hybrid_systems.control.switch_reference import (
     CartesianApproachReference, ContactSwitch, _check_positive,
 )
 from hybrid_systems.errors import ConfigError, DimensionError
+from hybrid_systems.parts.registry import kind_of, registered_kinds
 from hybrid_systems.per_step_dispatch import no_python_witness_functions
 
 __all__ = [
@@ -82,6 +80,19 @@ def _spatial_values(angular, linear, rows, field_angular, field_linear, *, stric
                               allowed="> 0" if strictly_positive else ">= 0")
     full = np.concatenate([ang, lin])
     return full[rows]
+
+
+def _null_space_mode(null_space):
+    """The registered null-space kind's ``mode`` ("none", "posture", "joint_limit")."""
+    try:
+        kind = kind_of(null_space)
+    except ConfigError:
+        kind = None
+    if kind is None or kind.slot != "controller.null_space":
+        raise ConfigError("unknown null-space config", field="controller.null_space",
+                          value=type(null_space).__name__,
+                          allowed=[k.name for k in registered_kinds("controller.null_space")])
+    return kind.mode
 
 
 @no_python_witness_functions
@@ -224,9 +235,10 @@ class TaskVelocityControllerBase(LeafSystem):
     def _setup_null_space(self, null_space, q_rest):
         n = self._n
         self._null_kind = "none"
-        if isinstance(null_space, NoNullSpace):
+        mode = _null_space_mode(null_space)
+        if mode == "none":
             return
-        if isinstance(null_space, PostureNullSpace):
+        if mode == "posture":
             _check_positive(null_space.gain_per_s, "controller.null_space.gain_per_s")
             rest = null_space.q_rest_rad if null_space.q_rest_rad is not None else q_rest
             if rest is None:
@@ -241,7 +253,7 @@ class TaskVelocityControllerBase(LeafSystem):
             self._null_gain = float(null_space.gain_per_s)
             self._null_kind = "posture"
             return
-        if isinstance(null_space, JointLimitNullSpace):
+        if mode == "joint_limit":
             _check_positive(null_space.gain_per_s, "controller.null_space.gain_per_s")
             _check_positive(null_space.margin_rad, "controller.null_space.margin_rad")
             lower = self._plant.GetPositionLowerLimits()
@@ -254,9 +266,9 @@ class TaskVelocityControllerBase(LeafSystem):
             self._null_gain = float(null_space.gain_per_s)
             self._null_kind = "joint_limit"
             return
-        raise ConfigError("unknown null-space config", field="controller.null_space",
-                          value=type(null_space).__name__,
-                          allowed=["NoNullSpace", "PostureNullSpace", "JointLimitNullSpace"])
+        raise ConfigError(f"null-space mode {mode!r} has no law here",
+                          field="controller.null_space", value=type(null_space).__name__,
+                          allowed=["none", "posture", "joint_limit"])
 
     @property
     def period_s(self):
@@ -384,7 +396,7 @@ class HybridForceMotionController(TaskVelocityControllerBase):
         LeafSystem.__init__(self)
         self._init_task(plant, config, model_instance,
                         (ModifiedHybridController, ClassicalHybridController))
-        self._variant = "modified" if isinstance(config, ModifiedHybridController) else "classical"
+        self._variant = kind_of(config).variant
         # Gains (the time constants are read only for the default K_P).
         self._init_hybrid_gains(config, time_constants_s,
                                 velocity_feedback=self._variant == "modified")

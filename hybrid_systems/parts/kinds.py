@@ -326,6 +326,12 @@ class NullSpaceKind(PartKind):
     """The null-space input zeta of (I - J^+ J) zeta (``controller.null_space``)."""
 
     slot = "controller.null_space"
+    #: The law's name: ``control.systems`` sets up and evaluates zeta by it, the
+    #: controller FMU reads it as its ``null_space`` parameter (a key of
+    #: ``fmu_models.CONTROLLER_NULL_SPACES``), the reduced model follows it.
+    #: "none": zeta = 0; "posture": zeta = gain (q_rest - q); "joint_limit":
+    #: zeta pushes joints away from their limits inside a margin.
+    mode: str = ""
 
     def postures(self, config) -> list:
         """(field, posture) of the joint postures the config gives (limits check)."""

@@ -51,6 +51,12 @@ class CompliantControllerKind(ControllerKind):
     # Its reference starts from its own TCP kinematics (its tcp_frame).
     reference_from_station_pose = False
 
+    def velocity_controller_class(self):
+        """The LeafSystem of the law (``control.compliance_systems``), built by
+        ``MakeCompliantController`` as ``cls(plant, config, model_instance=,
+        time_constants_s=, q_rest=)``."""
+        raise NotImplementedError
+
     def damping_rule(self):
         """The 1-D design of a force row's B: f(mass_kg=, env_stiffness_N_per_m=,
         time_constant_s=, damping_ratio=, period_s=) (control.compliance_laws)."""

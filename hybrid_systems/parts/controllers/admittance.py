@@ -25,6 +25,11 @@ class AdmittanceControllerKind(CompliantControllerKind):
     def direction_lists(self, ctl):
         return [("selected_axes", ctl.selected_axes)]
 
+    def velocity_controller_class(self):
+        # lazy: control.compliance_systems loads pydrake, scipy; not at import of the kinds
+        from hybrid_systems.control.compliance_systems import AdmittanceVelocityController
+        return AdmittanceVelocityController
+
     def damping_rule(self):
         # lazy: control.compliance_laws loads scipy; only a gain design gets here
         from hybrid_systems.control.compliance_laws import design_admittance_damping

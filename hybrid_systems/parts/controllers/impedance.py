@@ -21,6 +21,11 @@ class ImpedanceControllerKind(CompliantControllerKind):
                 f"{T * damping * (1.0 - decay) / 2.0:.4g} (section 2.3), and the natural mass "
                 f"T_VR B = {T * damping:.4g} makes it the paper's force law")
 
+    def velocity_controller_class(self):
+        # lazy: control.compliance_systems loads pydrake, scipy; not at import of the kinds
+        from hybrid_systems.control.compliance_systems import ImpedanceVelocityController
+        return ImpedanceVelocityController
+
     def damping_rule(self):
         # lazy: control.compliance_laws loads scipy; only a gain design gets here
         from hybrid_systems.control.compliance_laws import design_impedance_damping

@@ -15,12 +15,14 @@ class NoNullSpaceKind(NullSpaceKind):
     """zeta = 0 (the paper's experiment)."""
 
     config = NoNullSpace
+    mode = "none"
 
 
 class PostureNullSpaceKind(NullSpaceKind):
     """zeta = gain (q_rest - q)."""
 
     config = PostureNullSpace
+    mode = "posture"
 
     def validate(self, ns, scenario, c, scenario_dir):
         n = kind_of(scenario.robot).num_joints(scenario.robot)
@@ -35,6 +37,7 @@ class JointLimitNullSpaceKind(NullSpaceKind):
     """zeta pushes joints away from their limits inside an activation margin."""
 
     config = JointLimitNullSpace
+    mode = "joint_limit"
 
     def validate(self, ns, scenario, c, scenario_dir):
         c.number("margin_rad", ns.margin_rad, low=0.0, low_open=True)
