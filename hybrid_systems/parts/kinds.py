@@ -108,6 +108,9 @@ class EnvironmentKind(PartKind):
     #: passivity check allows the log's quadrature error. An explicit coupling
     #: (an FMU, a Python force law) can inject energy: checked strictly.
     passive_by_construction: bool = True
+    #: A plate on a linear spring along the contact normal, behind a linear
+    #: contact (the guided spring): what ``analysis.reduced_model`` models.
+    reduced_model: bool = False
 
     def stiffness_problem(self, config, scenario_dir) -> Optional[str]:
         """None when the environment states its stiffness; else why a gain design

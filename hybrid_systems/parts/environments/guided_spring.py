@@ -31,6 +31,7 @@ def series_stiffness(values):
 class GuidedSpringKind(EnvironmentKind):
     config = GuidedSpring
     touches_tool_tip = True
+    reduced_model = True
 
     def validate(self, env, scenario, c, scenario_dir):
         c.number("stiffness_N_per_m", env.stiffness_N_per_m, low=0.0, low_open=True)
