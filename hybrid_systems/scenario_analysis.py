@@ -67,8 +67,12 @@ def _variant(controller):
     return kind_of(controller).free_motion_variant
 
 
-def scenario_gains(scenario):
-    """(J at q0 with the task rows, T_VR, K_P, D of the task rows, q0) of a scenario."""
+def scenario_gains(scenario, *, resolved=None):
+    """(J at q0 with the task rows, T_VR, K_P, D of the task rows, q0) of a scenario.
+
+    D is the resolved scenario's (``resolved.damping_per_direction``: the designed D
+    when a gain design is on, else the controller's as written) when ``resolved``
+    is given, else the controller's as written in ``scenario``."""
     q0 = np.asarray(scenario.initial_joint_positions_rad, float)
     ctl = scenario.controller
     T = np.asarray(scenario.velocity_loop.time_constants_s, float)
@@ -81,8 +85,9 @@ def scenario_gains(scenario):
         J = select_rows(planar_jacobian(q0, scenario.robot.link_lengths_m), task, ("x", "y"))
     else:
         J = select_rows(scenario_kinematics(scenario).tcp_jacobian(q0), task)
-    damping_all = dict(zip(cfg.DIRECTION_NAMES, list(ctl.damping_N_m_s_per_rad)
-                           + list(ctl.damping_N_s_per_m)))
+    damping_all = (resolved.damping_per_direction if resolved is not None else
+                   dict(zip(cfg.DIRECTION_NAMES, list(ctl.damping_N_m_s_per_rad)
+                            + list(ctl.damping_N_s_per_m))))
     D = np.array([damping_all[d] for d in task])
     return J, T, K, D, q0
 
@@ -232,7 +237,9 @@ def _analyze_hybrid(scenario, *, out_dir, samples, seed, points, scenario_dir, p
                     resolved):
     """The paper's analysis (eq. (8)/(13), the alpha bounds, the stability map) and the
     full contact loop, for the modified and the classical hybrid schemes."""
-    J, T, K, D, q0 = scenario_gains(scenario)
+    # D from the resolution, as the full loop below and the run read it (the
+    # designed D when a gain design is on; issue 18 item 3).
+    J, T, K, D, q0 = scenario_gains(scenario, resolved=resolved)
     ctl = scenario.controller
     task = [d for d in cfg.DIRECTION_NAMES if d in ctl.task_directions]
     force = force_directions(scenario)
@@ -280,10 +287,19 @@ def _analyze_hybrid(scenario, *, out_dir, samples, seed, points, scenario_dir, p
         report = analyze(**kwargs)
     report["plots"] = plots
     report["controller_kind"] = controller_variant(ctl)
-    text = [analysis_report(report), LINEAR_MODELS_NOTE]
+    report["damping_source"] = damping_source(resolved)
+    text = [analysis_report(report), f"D (alpha_2, full loop)       {report['damping_source']}",
+            LINEAR_MODELS_NOTE]
     report["reduced_model"], lines = reduced_model_prediction(resolved)
     text.extend(lines)
     return {"json": report, "text": "\n".join(text), "plots": plots}
+
+
+def damping_source(resolved) -> str:
+    """Where the D every part of ``analyze`` uses comes from (its label)."""
+    if resolved.design is not None:
+        return "designed (gain_design, at resolution)"
+    return "as written (controller.damping_N_s_per_m / damping_N_m_s_per_rad)"
 
 
 #: How the linear predictions of ``design`` and ``analyze`` are labelled.
