@@ -262,8 +262,31 @@ class VelocityLoopKind(PartKind):
     #: sampled-map cross-check model only this loop).
     exact_lag: bool = False
 
+    #: The loop's short name (``VelocityControlledArm.kind``, reports).
+    loop_name: str = ""
+
     def servo_gains(self, config, joint_inertia):
         """(K_s, B_s) per joint, chain order: the PD the plant's joint servo runs."""
+        raise NotImplementedError
+
+    def check_config(self, config, *, num_joints, field_prefix) -> None:
+        """The public builders' field check of the kind's own fields (beyond
+        ``time_constants_s``): raises ConfigError at ``field_prefix.<field>``."""
+
+    def servo_design(self, config, joint_inertia):
+        """(K_p, K_d, the closed-loop pole time constants or None) per joint:
+        what ``velocity_loop.ConfigureArmServos`` sets and reports."""
+        kp, kd = self.servo_gains(config, joint_inertia)
+        return kp, kd, None
+
+    def lifts_effort_limits(self, config) -> bool:
+        """The actuators' effort limits are lifted (+inf) (else kept from the model)."""
+        return False
+
+    def reference_discretization(self, config, time_constants_s, permutation, time_step_s):
+        """(A, B, C, D) of the loop's reference LinearSystem at the plant step, in
+        actuator order (``permutation`` P maps chain order to it): its output is
+        the desired state [q - q0; q'] of the plant's joint PD at the end of the step."""
         raise NotImplementedError
 
     def tracking_envelope(self, config, *, joint_inertia, plant_step_s):

@@ -11,7 +11,6 @@ import math
 
 import numpy as np
 
-from hybrid_systems.config import IdealVelocityLoop, PiVelocityLoop
 from hybrid_systems.errors import ConfigError, DimensionError
 
 __all__ = [
@@ -19,6 +18,8 @@ __all__ = [
     "SERVO_DAMPING_RATIO",
     "FIT_WINDOW_IN_TIME_CONSTANTS",
     "validate_velocity_loop_config",
+    "check_ideal_loop_fields",
+    "check_pi_loop_fields",
     "ideal_lag_discretization",
     "pi_reference_discretization",
     "design_ideal_servo_gains",
@@ -37,9 +38,6 @@ SERVO_BANDWIDTH_FACTOR = 100.0
 
 #: Damping ratio of the ideal kind's joint servo (critically damped).
 SERVO_DAMPING_RATIO = 1.0
-
-_KINDS = (IdealVelocityLoop, PiVelocityLoop)
-
 
 # --------------------------------------------------------------------------
 # Validation
@@ -70,11 +68,13 @@ def _check_joint_list(values, *, field_name, n, allow_none=False):
 
 
 def validate_velocity_loop_config(config, *, num_joints=7, field_prefix="velocity_loop"):
-    """Checks a velocity-loop config; raises ConfigError naming the bad field.
+    """Checks the field every velocity-loop kind has, ``time_constants_s``; raises
+    ConfigError naming the bad field. The kind's own fields are its kind's
+    ``check_config`` (``check_ideal_loop_fields``, ``check_pi_loop_fields``).
 
     Parameters
     ----------
-    config : IdealVelocityLoop or PiVelocityLoop
+    config : a velocity-loop config (IdealVelocityLoop, PiVelocityLoop, ...)
     num_joints : int
         Number of actuated joints of the arm (the lists' required length).
     field_prefix : str
@@ -85,31 +85,32 @@ def validate_velocity_loop_config(config, *, num_joints=7, field_prefix="velocit
     numpy.ndarray
         The time constants T_VR,i, s, shape (num_joints,).
     """
-    if not isinstance(config, _KINDS):
-        raise ConfigError("unknown velocity-loop kind", field=field_prefix,
-                          value=type(config).__name__,
-                          allowed=[kind.__name__ for kind in _KINDS])
-    time_constants = _check_joint_list(config.time_constants_s, n=num_joints,
-                                       field_name=f"{field_prefix}.time_constants_s")
-    if isinstance(config, IdealVelocityLoop):
-        for name in ("servo_stiffness_N_m_per_rad", "servo_damping_N_m_s_per_rad"):
-            _check_joint_list(getattr(config, name), n=num_joints, allow_none=True,
-                              field_name=f"{field_prefix}.{name}")
-    else:
-        ratio = config.integral_ratio
-        if (isinstance(ratio, bool) or not isinstance(ratio, (int, float))
-                or not math.isfinite(ratio) or not 0.0 < ratio <= 0.25):
-            raise ConfigError("expected a number in (0, 0.25] (real closed-loop poles)",
-                              field=f"{field_prefix}.integral_ratio", value=ratio)
-        weight = config.setpoint_weight
-        if (isinstance(weight, bool) or not isinstance(weight, (int, float))
-                or not math.isfinite(weight) or not 0.0 <= weight <= 1.0):
-            raise ConfigError("expected a number in [0, 1]",
-                              field=f"{field_prefix}.setpoint_weight", value=weight)
-        if not isinstance(config.torque_limits, bool):
-            raise ConfigError("expected true or false", field=f"{field_prefix}.torque_limits",
-                              value=config.torque_limits)
-    return time_constants
+    return _check_joint_list(config.time_constants_s, n=num_joints,
+                             field_name=f"{field_prefix}.time_constants_s")
+
+
+def check_ideal_loop_fields(config, *, num_joints, field_prefix="velocity_loop"):
+    """The IdealVelocityLoop's own fields: the servo gains, None or n values > 0."""
+    for name in ("servo_stiffness_N_m_per_rad", "servo_damping_N_m_s_per_rad"):
+        _check_joint_list(getattr(config, name), n=num_joints, allow_none=True,
+                          field_name=f"{field_prefix}.{name}")
+
+
+def check_pi_loop_fields(config, *, field_prefix="velocity_loop"):
+    """The PiVelocityLoop's own fields: r in (0, 0.25], beta in [0, 1], torque_limits."""
+    ratio = config.integral_ratio
+    if (isinstance(ratio, bool) or not isinstance(ratio, (int, float))
+            or not math.isfinite(ratio) or not 0.0 < ratio <= 0.25):
+        raise ConfigError("expected a number in (0, 0.25] (real closed-loop poles)",
+                          field=f"{field_prefix}.integral_ratio", value=ratio)
+    weight = config.setpoint_weight
+    if (isinstance(weight, bool) or not isinstance(weight, (int, float))
+            or not math.isfinite(weight) or not 0.0 <= weight <= 1.0):
+        raise ConfigError("expected a number in [0, 1]",
+                          field=f"{field_prefix}.setpoint_weight", value=weight)
+    if not isinstance(config.torque_limits, bool):
+        raise ConfigError("expected true or false", field=f"{field_prefix}.torque_limits",
+                          value=config.torque_limits)
 
 
 def _as_vector(values, *, name, n):

@@ -26,14 +26,10 @@ import math
 import numpy as np
 
 from hybrid_systems.arm import YUMI_HOME_Q, YUMI_JOINT_NAMES, add_yumi_right_arm
-from hybrid_systems.config import IdealVelocityLoop, default_plant_config
+from hybrid_systems.config import default_plant_config
 from hybrid_systems.errors import BuildOrderError, ConfigError, DimensionError
 from hybrid_systems.velocity_loop.design import (
     _as_vector,
-    design_ideal_servo_gains,
-    design_pi_gains,
-    ideal_lag_discretization,
-    pi_reference_discretization,
     validate_velocity_loop_config,
 )
 from pydrake.multibody.plant import MultibodyPlant, AddMultibodyPlant
@@ -52,6 +48,8 @@ __all__ = [
     "actuator_permutation",
     "set_consistent_arm_state",
     "arm_joint_inertia",
+    "set_servo_gains",
+    "velocity_loop_diagram",
     "ConfigureArmServos",
     "AddVelocityControlledArm",
     "ArmRig",
@@ -220,6 +218,40 @@ def arm_joint_inertia(q0=None, *, model_path=None, arm=None):
     return joint_inertia_diagonal(scratch, context, instance)
 
 
+def _velocity_loop_kind(config, field_prefix):
+    """The registered kind of a velocity-loop config (ConfigError at ``field_prefix`` else)."""
+    # lazy, not for weight: the velocity-loop kinds import this package at module
+    # level, and importing the registry module first imports its package, the kinds
+    from hybrid_systems.parts.registry import kind_of, registered_kinds
+    try:
+        kind = kind_of(config)
+    except ConfigError:
+        kind = None
+    if kind is None or kind.slot != "velocity_loop":
+        raise ConfigError("unknown velocity-loop kind", field=field_prefix,
+                          value=type(config).__name__,
+                          allowed=[k.name for k in registered_kinds("velocity_loop")])
+    return kind
+
+
+def _checked_loop(config, num_joints, field_prefix):
+    """(the config's kind, its time constants T_VR,i) after the field checks."""
+    kind = _velocity_loop_kind(config, field_prefix)
+    time_constants = validate_velocity_loop_config(config, num_joints=num_joints,
+                                                   field_prefix=field_prefix)
+    kind.check_config(config, num_joints=num_joints, field_prefix=field_prefix)
+    return kind, time_constants
+
+
+def set_servo_gains(actuators, kp, kd, *, lift_effort_limits):
+    """Sets the implicit PD gains (K_p, K_d per actuator, in the order given) and,
+    with ``lift_effort_limits``, lifts the effort limits to +inf (plant not finalized)."""
+    for actuator, p, d in zip(actuators, kp, kd):
+        actuator.set_controller_gains(PdControllerGains(p=float(p), d=float(d)))
+        if lift_effort_limits:
+            actuator.set_effort_limit(math.inf)
+
+
 def ConfigureArmServos(*, plant: "MultibodyPlant", model_instance: "ModelInstanceIndex",
                        config: "VelocityLoopConfig", q0: "Optional[ArrayLike]" = None,
                        model_path: "Optional[PathLike]" = None,
@@ -255,7 +287,7 @@ def ConfigureArmServos(*, plant: "MultibodyPlant", model_instance: "ModelInstanc
                           value=plant.time_step(), allowed="> 0")
     actuators = _arm_actuators(plant, model_instance)
     n = len(actuators)
-    time_constants = validate_velocity_loop_config(config, num_joints=n, field_prefix=field_prefix)
+    kind, time_constants = _checked_loop(config, n, field_prefix)
     if q0 is None:
         joints = [plant.get_joint(j) for j in plant.GetJointIndices(model_instance)]
         q0 = np.concatenate([j.default_positions() for j in joints if j.num_positions() > 0])
@@ -265,25 +297,8 @@ def ConfigureArmServos(*, plant: "MultibodyPlant", model_instance: "ModelInstanc
     if inertia.shape != (n,):
         raise DimensionError(f"model {model_path} has {inertia.size} joints; the plant's arm has {n}")
 
-    if isinstance(config, IdealVelocityLoop):
-        kp, kd = design_ideal_servo_gains(inertia, time_constants)
-        pole_time_constants = None
-        if config.servo_stiffness_N_m_per_rad is not None:
-            kp = np.asarray(config.servo_stiffness_N_m_per_rad, dtype=float)
-        if config.servo_damping_N_m_s_per_rad is not None:
-            kd = np.asarray(config.servo_damping_N_m_s_per_rad, dtype=float)
-        lift_limits = True
-    else:
-        kp, kd, pole_time_constants = design_pi_gains(inertia, time_constants,
-                                                      config.integral_ratio,
-                                                      config.setpoint_weight)
-        lift_limits = not config.torque_limits
-
-
-    for actuator, p, d in zip(actuators, kp, kd):
-        actuator.set_controller_gains(PdControllerGains(p=float(p), d=float(d)))
-        if lift_limits:
-            actuator.set_effort_limit(math.inf)
+    kp, kd, pole_time_constants = kind.servo_design(config, inertia)
+    set_servo_gains(actuators, kp, kd, lift_effort_limits=kind.lifts_effort_limits(config))
     return ServoDesign(kind=type(config).__name__, q0=q0.copy(), joint_inertia_kg_m2=inertia,
                        time_constants_s=time_constants, kp=np.array(kp), kd=np.array(kd),
                        pi_pole_time_constants_s=pole_time_constants,
@@ -322,13 +337,14 @@ def AddVelocityControlledArm(*, builder: "DiagramBuilder", plant: "MultibodyPlan
     -------
     VelocityControlledArm
     """
-    actuators, time_constants = _checked_arm(plant, model_instance, config, field_prefix)
+    actuators, kind, time_constants = _checked_arm(plant, model_instance, config, field_prefix)
     n = len(actuators)
     q0 = plant.GetDefaultPositions(model_instance) if q0 is None else q0
     q0 = _as_vector(q0, name="q0", n=n)
     h = plant.time_step()
     P = actuator_permutation(plant, model_instance)
-    diagram, kind = _velocity_loop_diagram(plant, actuators, config, time_constants, P, q0, h)
+    reference = kind.reference_discretization(config, time_constants, P, h)
+    diagram = velocity_loop_diagram(plant, actuators, reference, P, q0)
     # Unique name in the builder when several arms get a loop.
     name = "velocity_loop"
     if _has_system_named(builder, name):
@@ -342,7 +358,7 @@ def AddVelocityControlledArm(*, builder: "DiagramBuilder", plant: "MultibodyPlan
     builder.Connect(plant.get_state_output_port(), diagram.GetInputPort("plant_state"))
     return VelocityControlledArm(system=diagram, velocity_command=diagram.GetInputPort("velocity_command"),
                                  state=plant.get_state_output_port(model_instance), q0=q0.copy(),
-                                 kind=kind)
+                                 kind=kind.loop_name)
 
 
 
@@ -356,7 +372,7 @@ def _checked_arm(plant, model_instance, config, field_prefix):
                               required_first="plant.Finalize()")
     actuators = _arm_actuators(plant, model_instance)
     n = len(actuators)
-    time_constants = validate_velocity_loop_config(config, num_joints=n, field_prefix=field_prefix)
+    kind, time_constants = _checked_loop(config, n, field_prefix)
     missing = [a.name() for a in actuators if not a.has_controller()]
     if missing:
         raise BuildOrderError(f"actuators {missing} have no PD gains: call ConfigureArmServos "
@@ -366,19 +382,16 @@ def _checked_arm(plant, model_instance, config, field_prefix):
         raise DimensionError(
             f"the arm instance has {plant.num_positions(model_instance)} positions and "
             f"{n} actuators; every joint must be a 1-DoF actuated joint")
-    return actuators, time_constants
+    return actuators, kind, time_constants
 
 
-def _velocity_loop_diagram(plant, actuators, config, time_constants, P, q0, h):
-    """The loop's Diagram (reference, offset, gravity feed-forward) and its kind."""
+def velocity_loop_diagram(plant, actuators, reference, P, q0):
+    """The loop's Diagram (reference, offset, gravity feed-forward) of a finalized
+    plant: ``reference`` (A, B, C, D) the kind's ``reference_discretization`` at
+    the plant step, ``P`` the actuator permutation, ``q0`` the rest posture."""
     n = len(actuators)
-    if isinstance(config, IdealVelocityLoop):
-        A, B = ideal_lag_discretization(P @ time_constants, h)
-        C, D = A, B  # output the next state x[k+1] = A x[k] + B u[k]
-        kind = "ideal"
-    else:
-        A, B, C, D = pi_reference_discretization(n, h, config.setpoint_weight)
-        kind = "pi"
+    h = plant.time_step()
+    A, B, C, D = reference
     loop = DiagramBuilder()
     reference = loop.AddNamedSystem("reference", LinearSystem(A, B @ P, C, D @ P, h))
     offset = loop.AddNamedSystem("reference_offset",
@@ -400,7 +413,7 @@ def _velocity_loop_diagram(plant, actuators, config, time_constants, P, q0, h):
     loop.ExportInput(gravity.get_input_port_estimated_state(), "plant_state")
     loop.ExportOutput(rows.get_output_port(), "gravity_feedforward")
 
-    return loop.Build(), kind
+    return loop.Build()
 
 
 def _has_system_named(builder, name):

@@ -11,7 +11,8 @@ import numpy as np
 from hybrid_systems.config import IdealVelocityLoop
 from hybrid_systems.parts.kinds import VelocityLoopKind
 from hybrid_systems.parts.registry import kind_of, register
-from hybrid_systems.velocity_loop import design_ideal_servo_gains
+from hybrid_systems.velocity_loop import (check_ideal_loop_fields, design_ideal_servo_gains,
+                                          ideal_lag_discretization)
 
 __all__ = ["IdealVelocityLoopKind", "KIND", "mismatch_envelope_ideal"]
 
@@ -41,6 +42,7 @@ def mismatch_envelope_ideal(joint_inertia, servo_stiffness, servo_damping, time_
 class IdealVelocityLoopKind(VelocityLoopKind):
     config = IdealVelocityLoop
     exact_lag = True
+    loop_name = "ideal"
 
     def validate(self, loop, scenario, c, scenario_dir):
         n = kind_of(scenario.robot).num_joints(scenario.robot)
@@ -57,6 +59,19 @@ class IdealVelocityLoopKind(VelocityLoopKind):
         if loop.servo_damping_N_m_s_per_rad is not None:
             b = np.asarray(loop.servo_damping_N_m_s_per_rad, float)
         return np.asarray(k, float), np.asarray(b, float)
+
+    def check_config(self, loop, *, num_joints, field_prefix):
+        check_ideal_loop_fields(loop, num_joints=num_joints, field_prefix=field_prefix)
+
+    def lifts_effort_limits(self, loop):
+        """The paper's model has no torque saturation."""
+        return True
+
+    def reference_discretization(self, loop, time_constants_s, permutation, time_step_s):
+        """The lag integrated exactly (``ideal_lag_discretization``); the output is
+        the next state x[k+1] = A x[k] + B u[k]."""
+        A, B = ideal_lag_discretization(permutation @ time_constants_s, time_step_s)
+        return A, B, A, B
 
     def tracking_envelope(self, loop, *, joint_inertia, plant_step_s):
         k, b = self.servo_gains(loop, joint_inertia)

@@ -11,8 +11,9 @@ import numpy as np
 from hybrid_systems.config import PiVelocityLoop
 from hybrid_systems.parts.kinds import VelocityLoopKind
 from hybrid_systems.parts.registry import register
-from hybrid_systems.velocity_loop import (design_pi_gains, pi_pole_time_constant_factor,
-                                          pi_step_response)
+from hybrid_systems.velocity_loop import (check_pi_loop_fields, design_pi_gains,
+                                          pi_pole_time_constant_factor,
+                                          pi_reference_discretization, pi_step_response)
 
 __all__ = ["PiVelocityLoopKind", "KIND", "mismatch_envelope_pi"]
 
@@ -41,6 +42,7 @@ def mismatch_envelope_pi(time_constants_s, integral_ratio, setpoint_weight=0.0):
 
 class PiVelocityLoopKind(VelocityLoopKind):
     config = PiVelocityLoop
+    loop_name = "pi"
 
     def validate(self, loop, scenario, c, scenario_dir):
         c.number("integral_ratio", loop.integral_ratio, low=0.0, high=0.25, low_open=True)
@@ -51,6 +53,24 @@ class PiVelocityLoopKind(VelocityLoopKind):
         ki, kv, _ = design_pi_gains(joint_inertia, loop.time_constants_s, loop.integral_ratio,
                                     loop.setpoint_weight)
         return np.asarray(ki, float), np.asarray(kv, float)
+
+    def check_config(self, loop, *, num_joints, field_prefix):
+        check_pi_loop_fields(loop, field_prefix=field_prefix)
+
+    def servo_design(self, loop, joint_inertia):
+        """``design_pi_gains``: (K_i, K_v, the two real closed-loop pole time constants)."""
+        return design_pi_gains(joint_inertia, loop.time_constants_s, loop.integral_ratio,
+                               loop.setpoint_weight)
+
+    def lifts_effort_limits(self, loop):
+        """Kept from the model file unless ``torque_limits`` is false."""
+        return not loop.torque_limits
+
+    def reference_discretization(self, loop, time_constants_s, permutation, time_step_s):
+        """The integral of the command, output [z + h u; beta u]
+        (``pi_reference_discretization``)."""
+        return pi_reference_discretization(len(time_constants_s), time_step_s,
+                                           loop.setpoint_weight)
 
     def tracking_envelope(self, loop, *, joint_inertia, plant_step_s):
         return mismatch_envelope_pi(loop.time_constants_s, loop.integral_ratio,
