@@ -605,9 +605,10 @@ def _switch_may_change(mode, lost, force_abs, threshold, release):
 
 
 def _switch_step(states, changed, force_abs, t, points):
+    """``laws.contact_switch_transition`` at the points ``changed`` (indices)."""
     switched = np.zeros(6)
     switched[_Z] = 1.0
-    for i in np.flatnonzero(changed):
+    for i in changed:
         p = points[i]
         threshold = np.array([np.inf] * 5 + [p.threshold_N])
         release = np.array([0.0] * 5 + [p.release_N])
@@ -735,28 +736,53 @@ def _plate_interval(y, vp, s_start, v_tool_next, c, h):
     (``push = a_j + y + (h + tau) v_free``, a_j = -(s_j + gap) - (h + tau) v_tool_j);
     an interval in which every plate rests and no tool penetrates its plate
     is skipped (gamma = 0). Tested equal to repeated :func:`_plate_step`.
+
+    Why it is written with ``out=`` buffers: at the batch sizes of a sweep the
+    loop costs NumPy's call overhead, not arithmetic, so every step reuses
+    preallocated (N,) buffers and step-major (L, N) rows (no allocation, no
+    strided column); every operation and its order are those of
+    :func:`_plate_step` (bit for bit: tests/test_reduced_model_speed.py). The
+    contact test ``depth + y > 0`` is done as ``y > -depth`` (the same in IEEE
+    arithmetic: a rounded sum has the sign of the exact one and is 0 only for
+    a = -b).
     """
     depth = -(s_start + c["gap"][:, None])          # -phi_0 of a plate at rest, m
     a = depth - c["h_tau"][:, None] * v_tool_next
     if not (y.any() or vp.any()) and depth.max() <= 0.0:
         return y, vp, np.zeros_like(a)
-    gammas = np.zeros_like(a)
+    rows_a, rows_height = np.ascontiguousarray(a.T), np.ascontiguousarray(-depth.T)
+    gammas = np.zeros(rows_a.shape)                 # (L, N); only contact entries written
     mass_over, beta_Ke, h_tau = c["mass_over"], c["beta"] * c["Ke"], c["h_tau"]
     k_over, beta = c["k"] / c["denominator"], c["beta"]
-    for j in range(a.shape[1]):
-        v_free = mass_over * vp - beta_Ke * y
+    y, vp = y.copy(), vp.copy()
+    v_free, push, term = np.empty_like(y), np.empty_like(y), np.empty_like(y)
+    touching, above = np.empty(y.shape, dtype=bool), np.empty(y.shape, dtype=bool)
+    multiply, add, subtract, greater = np.multiply, np.add, np.subtract, np.greater
+    for j in range(rows_a.shape[0]):
+        # v_free = mass_over vp - beta K_e y
+        multiply(mass_over, vp, out=v_free)
+        multiply(beta_Ke, y, out=term)
+        subtract(v_free, term, out=v_free)
         # A contact only where the tool penetrates at the step's start (-phi_0 > 0).
-        gamma = np.where(depth[:, j] + y > 0.0,
-                         k_over * np.maximum(a[:, j] + y + h_tau * v_free, 0.0), 0.0)
-        vp = v_free - beta * gamma
-        y = y + h * vp
-        if (y > 0.0).any():
+        greater(y, rows_height[j], out=touching)
+        add(rows_a[j], y, out=push)
+        multiply(h_tau, v_free, out=term)
+        add(push, term, out=push)
+        np.maximum(push, 0.0, out=push)
+        multiply(k_over, push, out=push)
+        gamma = gammas[j]
+        np.copyto(gamma, push, where=touching)
+        # vp = v_free - beta gamma; y = y + h vp
+        multiply(beta, gamma, out=term)
+        subtract(v_free, term, out=vp)
+        multiply(h, vp, out=term)
+        add(y, term, out=y)
+        greater(y, 0.0, out=above)
+        if above.any():
             # The guide's upper end stop (SAP's joint limit): the plate stops there.
-            above = y > 0.0
-            y = np.where(above, 0.0, y)
-            vp = np.where(above, np.minimum(vp, 0.0), vp)
-        gammas[:, j] = gamma
-    return y, vp, gammas
+            y[above] = 0.0
+            np.minimum(vp, 0.0, out=vp, where=above)
+    return y, vp, gammas.T
 
 
 def _batch(points, ns):
@@ -891,17 +917,33 @@ def _tool_velocity(b, dq, v, Hdq=None):
     return (v @ b.Jz[:, :, None])[..., 0] + np.einsum("nsj,nsj->ns", v, Hdq)
 
 
-def _tool_over_interval(b, dq, v, u_prev, u):
-    """TCP z at the start of each plant step of the interval, at each step's end, and its
-    velocity at each step's end (the lag per plant step in closed form, _arm_interval_matrices)."""
-    dq_steps = (dq[:, None, :] + b.sv * v[:, None, :] + b.sp * u_prev[:, None, :]
-                + b.su * u[:, None, :])
-    v_steps = b.cv * v[:, None, :] + b.cp * u_prev[:, None, :] + b.cu * u[:, None, :]
-    Hdq = dq_steps @ b.Hz if b.curved else None
-    s_tool = _tool_height(b, dq_steps, Hdq)
-    v_tool = _tool_velocity(b, dq_steps, v_steps, Hdq)
-    s0 = _tool_height(b, dq[:, None, :])
-    return np.concatenate([s0, s_tool[:, :-1]], axis=1), s_tool, v_tool
+def _tool_over_interval(b, dq, v, u_prev, u, buffers):
+    """TCP z at the end of each plant step of the interval and its velocity there, and the
+    joint state (dq, v) at the end of the interval (the lag per plant step in closed form,
+    _arm_interval_matrices).
+
+    ``buffers``: four (N, ns, n) arrays it may overwrite (:func:`simulate` allocates
+    them once). The steps' joint displacement and velocity are formed in them with
+    the operations and order of ``dq + sv v + sp u_prev + su u`` (bit for bit the
+    same, without temporaries); the interval's last row is the next sample's state.
+    """
+    dq_steps, v_steps, term, Hdq = buffers
+    np.multiply(b.sv, v[:, None, :], out=dq_steps)
+    np.add(dq[:, None, :], dq_steps, out=dq_steps)
+    np.multiply(b.sp, u_prev[:, None, :], out=term)
+    np.add(dq_steps, term, out=dq_steps)
+    np.multiply(b.su, u[:, None, :], out=term)
+    np.add(dq_steps, term, out=dq_steps)
+    np.multiply(b.cv, v[:, None, :], out=v_steps)
+    np.multiply(b.cp, u_prev[:, None, :], out=term)
+    np.add(v_steps, term, out=v_steps)
+    np.multiply(b.cu, u[:, None, :], out=term)
+    np.add(v_steps, term, out=v_steps)
+    if b.curved:
+        np.matmul(dq_steps, b.Hz, out=Hdq)
+    s_tool = _tool_height(b, dq_steps, Hdq if b.curved else None)
+    v_tool = _tool_velocity(b, dq_steps, v_steps, Hdq if b.curved else None)
+    return s_tool, v_tool, dq_steps[:, -1].copy(), v_steps[:, -1].copy()
 
 
 def simulate(points, *, keep_signals=False):
@@ -923,6 +965,9 @@ def simulate(points, *, keep_signals=False):
     sensed, mode_k = np.zeros((N, K)), np.zeros((N, K))   # f_z and mode at the samples
     max_speed = np.zeros(N)
     states = [laws.SwitchState(np.zeros(6), np.full(6, np.nan), math.nan) for _ in points]
+    # The switch's z mode and loss timer per point, as arrays (kept equal to ``states``).
+    mode, lost = np.zeros(N), np.full(N, np.nan)
+    buffers = [np.empty((N, ns, n)) for _ in range(4)]
     virtual = None
     if b.virtual is not None:
         virtual = (np.zeros((b.virtual.index.size, 6)), np.zeros((b.virtual.index.size, 6)))
@@ -942,11 +987,11 @@ def simulate(points, *, keep_signals=False):
                                        _tool_velocity(b, dq1[:, None, :], v1[:, None, :]),
                                        b.plate, b.h)
         sample = first[:, 0]
-        mode_now = np.array([s.force_mode[_Z] for s in states])
-        lost_now = np.array([s.lost_since[_Z] for s in states])
-        changed = _switch_may_change(mode_now, lost_now, sample, b.threshold, b.release)
-        _switch_step(states, changed, sample, b.sample_times[k], points)
-        mode = np.array([s.force_mode[_Z] for s in states])
+        changed = np.flatnonzero(_switch_may_change(mode, lost, sample, b.threshold, b.release))
+        if changed.size:
+            _switch_step(states, changed, sample, b.sample_times[k], points)
+            mode[changed] = [states[i].force_mode[_Z] for i in changed]
+            lost[changed] = [states[i].lost_since[_Z] for i in changed]
         sensed[:, k], mode_k[:, k] = -sample, mode
         u, virtual = _command(b, k, dq1, v1, -sample, mode, virtual)
         if approaching.any():
@@ -956,41 +1001,52 @@ def simulate(points, *, keep_signals=False):
                 # what the law keeps without a force (no contact before k_h).
                 held = approaching[b.virtual.index]
                 virtual[0][held], virtual[1][held] = 0.0, 0.0
-        s_start, s_tool, v_tool = _tool_over_interval(b, dq, v, u_prev, u)
+        s_tool, v_tool, dq, v = _tool_over_interval(b, dq, v, u_prev, u, buffers)
         tool[:, k * ns + 1:(k + 1) * ns + 1] = s_tool
-        y, vp, block = _plate_interval(y, vp, s_start[:, 1:], v_tool[:, 1:], b.plate, b.h)
+        # The interval's other steps: each starts where the previous one ended.
+        y, vp, block = _plate_interval(y, vp, s_tool[:, :-1], v_tool[:, 1:], b.plate, b.h)
         gamma[:, k * ns + 1] = sample
         gamma[:, k * ns + 2:(k + 1) * ns + 1] = block
-        dq = dq + b.sv[:, -1] * v + b.sp[:, -1] * u_prev + b.su[:, -1] * u
-        v = b.cv[:, -1] * v + b.cp[:, -1] * u_prev + b.cu[:, -1] * u
         u_prev = u
         speed = np.linalg.norm(np.einsum("nij,nj->ni", b.J[:, 3:], v), axis=1)
         max_speed = np.maximum(max_speed, np.where(np.isfinite(speed), speed, np.inf))
-    return [_point_metrics(i, points[i], gamma[i], tool[i], sensed[i], mode_k[i], max_speed[i],
-                           ns, nl, keep_signals) for i in range(N)]
+    logged = _logged_signals(points[0], gamma, tool, sensed, mode_k, ns, nl)
+    diverged = ~(np.isfinite(gamma).all(axis=1) & np.isfinite(max_speed))
+    return [_point_metrics(points[i], {key: column[i] for key, column in logged.items()},
+                           mode_k[i], max_speed[i], diverged[i], keep_signals)
+            for i in range(N)]
 
 
-def _point_metrics(i, p, gamma, tool, sensed, mode_k, max_speed, ns, nl, keep_signals):
-    """The run's logged signals rebuilt on the log grid, then ``compute_metrics``.
+def _logged_signals(p, gamma, tool, sensed, mode_k, ns, nl):
+    """The run's logged signals rebuilt on the log grid, for the whole batch (N, L) at once.
 
     Logger publishes at t_j happen before the discrete updates at t_j, so a
     controller sample taken at t_k shows in ``force_z_N`` from the first log
     time after t_k; ``contact_force_z_N`` is the force of the plant step that
-    ended at t_j; ``mode`` is the switch's output, which turns to force
-    the switch's latched selection, which shows a switch at t_k from the
-    next log time on. ``switch_time_s`` is, as the runner reports it, the
-    sample time of the first switch (the switch's latched switch time).
+    ended at t_j; ``mode`` is the switch's output, the switch's latched
+    selection, which shows a switch at t_k from the next log time on. The
+    desired force is per point (``force_ref_z_N`` is formed in :func:`_point_metrics`).
     """
-    steps = np.arange(0, gamma.size, nl)
-    t_log = steps * p.plant_step_s
-    contact = -gamma[steps]
-    held = np.searchsorted(np.arange(sensed.size) * ns, steps, side="left") - 1
-    force = np.where(held >= 0, sensed[np.clip(held, 0, None)], 0.0)
-    mode = np.where(held >= 0, mode_k[np.clip(held, 0, None)], 0.0)
-    ref = p.desired_force_N * (mode > 0.5)
-    diverged = not (np.all(np.isfinite(gamma)) and np.isfinite(max_speed))
-    signals = _Columns(time_s=t_log, force_z_N=np.nan_to_num(force),
-                       contact_force_z_N=np.nan_to_num(contact), force_ref_z_N=ref, mode=mode)
+    steps = np.arange(0, gamma.shape[1], nl)
+    held = np.searchsorted(np.arange(sensed.shape[1]) * ns, steps, side="left") - 1
+    taken = np.clip(held, 0, None)
+    return dict(time_s=np.broadcast_to(steps * p.plant_step_s, (gamma.shape[0], steps.size)),
+                force_z_N=np.nan_to_num(np.where(held >= 0, sensed[:, taken], 0.0)),
+                contact_force_z_N=np.nan_to_num(-gamma[:, steps]),
+                mode=np.where(held >= 0, mode_k[:, taken], 0.0),
+                tcp_z_displacement_m=tool[:, steps])
+
+
+def _point_metrics(p, logged, mode_k, max_speed, diverged, keep_signals):
+    """``compute_metrics`` on one point's logged signals (:func:`_logged_signals`).
+
+    ``switch_time_s`` is, as the runner reports it, the sample time of the
+    first switch (the switch's latched switch time).
+    """
+    ref = p.desired_force_N * (logged["mode"] > 0.5)
+    signals = _Columns(time_s=logged["time_s"], force_z_N=logged["force_z_N"],
+                       contact_force_z_N=logged["contact_force_z_N"], force_ref_z_N=ref,
+                       mode=logged["mode"])
     out = compute_metrics(signals, failed=False, **p.metrics_kwargs)
     switched = np.flatnonzero(mode_k > 0.5)
     if switched.size:
@@ -998,8 +1054,8 @@ def _point_metrics(i, p, gamma, tool, sensed, mode_k, max_speed, ns, nl, keep_si
     out["predicted_max_tcp_speed_m_per_s"] = float(max_speed)
     out["predicted_health_failure"] = bool(diverged or max_speed > p.max_tcp_speed_m_per_s)
     if keep_signals:
-        out["signals"] = {k: c.to_numpy() for k, c in signals.items()}
-        out["signals"]["tcp_z_displacement_m"] = tool[steps]
+        out["signals"] = {k: np.array(c.to_numpy()) for k, c in signals.items()}
+        out["signals"]["tcp_z_displacement_m"] = logged["tcp_z_displacement_m"].copy()
     return out
 
 
