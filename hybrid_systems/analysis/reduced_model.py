@@ -778,7 +778,7 @@ def _plate_interval(y, vp, s_start, v_tool_next, c, h):
         multiply(h, vp, out=term)
         add(y, term, out=y)
         greater(y, 0.0, out=above)
-        if above.any():
+        if np.count_nonzero(above):     # (ndarray.any costs 4x more here)
             # The guide's upper end stop (SAP's joint limit): the plate stops there.
             y[above] = 0.0
             np.minimum(vp, 0.0, out=vp, where=above)
@@ -798,6 +798,8 @@ def _batch(points, ns):
     Jz = b.J[:, _Z, :]
     b.Jz = Jz
     b.cv, b.cp, b.cu, b.sv, b.sp, b.su = _arm_interval_matrices(points, ns)
+    for name in ("cv", "cp", "cu", "sv", "sp", "su"):     # step-major copies, (ns, N, n)
+        setattr(b, f"steps_{name}", np.ascontiguousarray(getattr(b, name).transpose(1, 0, 2)))
     # Tool z velocity / displacement coefficients over the interval, (N, ns, n).
     b.Hz = np.stack([p.tcp_z_hessian if p.tcp_z_hessian is not None
                      else np.zeros((n, n)) for p in points])      # (N, n, n)
@@ -922,23 +924,27 @@ def _tool_over_interval(b, dq, v, u_prev, u, buffers):
     joint state (dq, v) at the end of the interval (the lag per plant step in closed form,
     _arm_interval_matrices).
 
-    ``buffers``: four (N, ns, n) arrays it may overwrite (:func:`simulate` allocates
-    them once). The steps' joint displacement and velocity are formed in them with
+    ``buffers``: three (ns, N, n) arrays and one (N, ns, n) it may overwrite
+    (:func:`simulate` allocates them once). The steps' joint displacement and velocity are formed in them with
     the operations and order of ``dq + sv v + sp u_prev + su u`` (bit for bit the
     same, without temporaries); the interval's last row is the next sample's state.
     """
     dq_steps, v_steps, term, Hdq = buffers
-    np.multiply(b.sv, v[:, None, :], out=dq_steps)
-    np.add(dq[:, None, :], dq_steps, out=dq_steps)
-    np.multiply(b.sp, u_prev[:, None, :], out=term)
+    # Step-major (ns, N, n): broadcasting a joint vector over the steps is then a
+    # long contiguous loop, not one of n = 7 (2.5x faster at a sweep's N).
+    np.multiply(b.steps_sv, v, out=dq_steps)
+    np.add(dq, dq_steps, out=dq_steps)
+    np.multiply(b.steps_sp, u_prev, out=term)
     np.add(dq_steps, term, out=dq_steps)
-    np.multiply(b.su, u[:, None, :], out=term)
+    np.multiply(b.steps_su, u, out=term)
     np.add(dq_steps, term, out=dq_steps)
-    np.multiply(b.cv, v[:, None, :], out=v_steps)
-    np.multiply(b.cp, u_prev[:, None, :], out=term)
+    np.multiply(b.steps_cv, v, out=v_steps)
+    np.multiply(b.steps_cp, u_prev, out=term)
     np.add(v_steps, term, out=v_steps)
-    np.multiply(b.cu, u[:, None, :], out=term)
+    np.multiply(b.steps_cu, u, out=term)
     np.add(v_steps, term, out=v_steps)
+    # The per-point products read them as (N, ns, n) views (BLAS takes the row stride).
+    dq_steps, v_steps = dq_steps.transpose(1, 0, 2), v_steps.transpose(1, 0, 2)
     if b.curved:
         np.matmul(dq_steps, b.Hz, out=Hdq)
     s_tool = _tool_height(b, dq_steps, Hdq if b.curved else None)
@@ -967,7 +973,7 @@ def simulate(points, *, keep_signals=False):
     states = [laws.SwitchState(np.zeros(6), np.full(6, np.nan), math.nan) for _ in points]
     # The switch's z mode and loss timer per point, as arrays (kept equal to ``states``).
     mode, lost = np.zeros(N), np.full(N, np.nan)
-    buffers = [np.empty((N, ns, n)) for _ in range(4)]
+    buffers = [np.empty((ns, N, n)) for _ in range(3)] + [np.empty((N, ns, n))]
     virtual = None
     if b.virtual is not None:
         virtual = (np.zeros((b.virtual.index.size, 6)), np.zeros((b.virtual.index.size, 6)))
