@@ -768,10 +768,11 @@ def _plate_interval(y, vp, s_start, v_tool_next, c, h):
         add(rows_a[j], y, out=push)
         multiply(h_tau, v_free, out=term)
         add(push, term, out=push)
-        np.maximum(push, 0.0, out=push)
-        multiply(k_over, push, out=push)
+        # gamma = k' max(push, 0) where touching, else 0 (the row is 0 until written,
+        # and k' 0 = 0 for k' > 0)
         gamma = gammas[j]
-        np.copyto(gamma, push, where=touching)
+        np.maximum(push, 0.0, out=gamma, where=touching)
+        multiply(k_over, gamma, out=gamma)
         # vp = v_free - beta gamma; y = y + h vp
         multiply(beta, gamma, out=term)
         subtract(v_free, term, out=vp)
