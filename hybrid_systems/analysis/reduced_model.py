@@ -978,9 +978,11 @@ def simulate(points, *, keep_signals=False):
     virtual = None
     if b.virtual is not None:
         virtual = (np.zeros((b.virtual.index.size, 6)), np.zeros((b.virtual.index.size, 6)))
+    last_handover = int(b.handover.max())
     for k in range(K):
-        approaching = k < b.handover
-        if approaching.any():
+        # (An int compare: past every point's handover no mask is needed.)
+        approaching = k < b.handover if k < last_handover else None
+        if approaching is not None:
             # The approach as the full kinematics gave it (no contact before k_h).
             dq[approaching] = b.recorded[0][approaching, k]
             v[approaching] = b.recorded[1][approaching, k]
@@ -1001,7 +1003,7 @@ def simulate(points, *, keep_signals=False):
             lost[changed] = [states[i].lost_since[_Z] for i in changed]
         sensed[:, k], mode_k[:, k] = -sample, mode
         u, virtual = _command(b, k, dq1, v1, -sample, mode, virtual)
-        if approaching.any():
+        if approaching is not None:
             u[approaching] = b.recorded[2][approaching, k]
             if virtual is not None:
                 # The recorded approach ran with the virtual state at 0, exactly
