@@ -43,10 +43,6 @@ from hybrid_systems.force_rows import force_directions
 from hybrid_systems.parts import kind_of
 from hybrid_systems.validation import validate_scenario
 from hybrid_systems.robots import apply_robot_defaults, num_joints, robot_kinematics
-# Transitional, for the merge: analysis/reduced_model.py and tests/test_reduced_model.py
-# (another branch's files, being edited) still import robot_plant from here; its home
-# is hybrid_systems.robots. Remove once those two imports point there.
-from hybrid_systems.robots import robot_plant  # noqa: F401
 
 __all__ = [
     "ResolvedScenario",

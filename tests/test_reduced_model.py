@@ -282,7 +282,8 @@ def test_the_tcp_height_is_second_order_accurate():
     """z(q + dq) = z(q) + J_z dq + dq^T H dq / 2 + O(dq^3), H from rm._tcp_z_hessian."""
     from pydrake.multibody.tree import JacobianWrtVariable
 
-    from hybrid_systems.resolve import resolve_scenario, robot_plant
+    from hybrid_systems.resolve import resolve_scenario
+    from hybrid_systems.robots import robot_plant
 
     scenario, _, folder = _unequal_scenario(0.3, 0.004)
     q = np.asarray(resolve_scenario(scenario, folder).q0, dtype=float)

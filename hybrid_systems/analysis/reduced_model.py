@@ -55,6 +55,8 @@ from hybrid_systems.control.decoupled import decoupled_velocity_command
 from hybrid_systems.control.switch_reference import straight_approach
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.metrics import compute_metrics
+from hybrid_systems.parts import kind_of
+from hybrid_systems.robots import robot_plant
 
 __all__ = ["MODEL_NAME", "DEVELOPED_ON_SWEEPS", "ReducedPoint", "point_from_resolved", "law_matrices",
            "simulate", "predict", "PREDICTED_COLUMNS"]
@@ -161,10 +163,9 @@ class ReducedPoint:
         return int(self.jacobian.shape[1])
 
 
-#: The controller kinds the model holds (their laws read by :func:`law_matrices`).
-_CONTROLLERS = (cfg.ModifiedHybridController, cfg.ClassicalHybridController,
-                cfg.DecoupledHybridController, cfg.AdmittanceController,
-                cfg.ImpedanceController)
+#: The controller kinds (their variants) the model holds (their laws read by
+#: :func:`law_matrices`).
+_CONTROLLERS = ("modified", "classical", "decoupled", "admittance", "impedance")
 #: The kinds whose law carries a virtual state of its own, stepped at Ts.
 _STATEFUL = ("admittance",)
 
@@ -175,24 +176,26 @@ def _unsupported(field_name, value, allowed):
 
 
 def _check_supported(scenario):
-    if not isinstance(scenario.environment, cfg.GuidedSpring):
+    if not kind_of(scenario.environment).reduced_model:
         _unsupported("environment", type(scenario.environment).__name__, ["GuidedSpring"])
-    if not isinstance(scenario.velocity_loop, cfg.IdealVelocityLoop):
+    if not kind_of(scenario.velocity_loop).exact_lag:
         _unsupported("velocity_loop", type(scenario.velocity_loop).__name__,
                      ["IdealVelocityLoop"])
-    if not isinstance(scenario.controller, _CONTROLLERS):
+    if getattr(kind_of(scenario.controller), "variant", None) not in _CONTROLLERS:
         _unsupported("controller", type(scenario.controller).__name__,
-                     [c.__name__ for c in _CONTROLLERS])
+                     ["ModifiedHybridController", "ClassicalHybridController",
+                      "DecoupledHybridController", "AdmittanceController",
+                      "ImpedanceController"])
     if list(scenario.contact_switch.directions) != ["z"]:
         _unsupported("contact_switch.directions", list(scenario.contact_switch.directions),
                      [["z"]])
     if list(scenario.controller.task_directions) != list(cfg.DIRECTION_NAMES):
         _unsupported("controller.task_directions", list(scenario.controller.task_directions),
                      [list(cfg.DIRECTION_NAMES)])
-    if isinstance(scenario.controller.null_space, cfg.JointLimitNullSpace):
+    if kind_of(scenario.controller.null_space).mode == "joint_limit":
         _unsupported("controller.null_space", "JointLimitNullSpace",
                      ["NoNullSpace", "PostureNullSpace"])
-    if (not isinstance(scenario.controller.null_space, cfg.NoNullSpace)
+    if (kind_of(scenario.controller.null_space).mode != "none"
             and scenario.controller.clamp_null_space_to_joint_speed):
         # The clamp ||zeta|| <= ||q'|| makes the law nonlinear in its inputs.
         _unsupported("controller.clamp_null_space_to_joint_speed", True, [False])
@@ -308,8 +311,6 @@ def point_from_resolved(resolved, *, gains=None) -> ReducedPoint:
     1/s; needs a PostureNullSpace) (what ``hybrid-sim tune`` varies; the approach
     is recomputed for them).
     """
-    from hybrid_systems.resolve import robot_plant
-
     scenario = resolved.scenario
     _check_supported(scenario)
     ctl, env, ref, sw = (scenario.controller, scenario.environment, scenario.reference,
@@ -324,7 +325,7 @@ def point_from_resolved(resolved, *, gains=None) -> ReducedPoint:
     position_gain = np.asarray(resolved.position_gain_per_s, dtype=float)
     compliant = _compliant_fields(ctl, resolved)
     null_gain, q_rest = 0.0, q0
-    if isinstance(ctl.null_space, cfg.PostureNullSpace):
+    if kind_of(ctl.null_space).mode == "posture":
         rest = ctl.null_space.q_rest_rad if ctl.null_space.q_rest_rad is not None else q0
         null_gain, q_rest = float(ctl.null_space.gain_per_s), np.asarray(rest, dtype=float)
     position_gain, null_gain = _replace_gains(ctl, gains, damping, feedback, position_gain,
@@ -419,7 +420,7 @@ def _replace_gains(ctl, gains, damping, feedback, position_gain, compliant, null
                          ["AdmittanceController", "ImpedanceController"])
         compliant["mass"][_Z] = float(gains.pop("mass_z"))
     if "null_space_gain_per_s" in gains:
-        if not isinstance(ctl.null_space, cfg.PostureNullSpace):
+        if kind_of(ctl.null_space).mode != "posture":
             _unsupported("gains.null_space_gain_per_s", type(ctl.null_space).__name__,
                          ["PostureNullSpace"])
         null_gain = float(gains.pop("null_space_gain_per_s"))
@@ -436,13 +437,13 @@ def _compliant_fields(ctl, resolved):
     (control.compliance_systems: ``_spatial_values`` of the angular and linear fields;
     the impedance law's T_VR is the resolved ``time_constants_assumed_s`` the station
     hands it)."""
-    if not isinstance(ctl, (cfg.AdmittanceController, cfg.ImpedanceController)):
+    if not kind_of(ctl).compliant:
         return {}
     rows = lambda angular, linear: np.concatenate(  # noqa: E731
         [np.asarray(angular, dtype=float), np.asarray(linear, dtype=float)])
     out = dict(mass=rows(ctl.inertia_kg_m2, ctl.mass_kg),
                stiffness=rows(ctl.stiffness_N_m_per_rad, ctl.stiffness_N_per_m))
-    if isinstance(ctl, cfg.AdmittanceController):
+    if kind_of(ctl).variant == "admittance":
         selected = laws.direction_indices(ctl.selected_axes,
                                           parameter="controller.selected_axes")
         out["compliant_mask"] = np.isin(np.arange(6), selected)
@@ -455,7 +456,7 @@ def _compliant_fields(ctl, resolved):
 def _decoupled_options(ctl, position_gain):
     """The decoupled law's own settings as ReducedPoint fields (none for the others),
     read as control.decoupled.DecoupledForceMotionController reads them."""
-    if not isinstance(ctl, cfg.DecoupledHybridController):
+    if kind_of(ctl).variant != "decoupled":
         return {}
     k_bar = None
     if ctl.position_inverse == "gain_weighted":
