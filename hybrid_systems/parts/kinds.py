@@ -9,6 +9,7 @@ over the scenario's parts and ask each part's kind
 class. docs/architecture.md ("Adding a part kind") shows a whole kind.
 """
 
+import abc
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
@@ -23,8 +24,10 @@ __all__ = ["PartKind", "EnvironmentKind", "EnvironmentGeometry", "DiagramPart",
            "NullSpaceKind", "TaskKind"]
 
 
-class PartKind:
-    """A swappable part of a scenario: one config class in one slot."""
+class PartKind(abc.ABC):
+    """A swappable part of a scenario: one config class in one slot. The hooks a kind
+    must give are abstract (a kind without one cannot be made, so registering it fails
+    at once); the others have defaults."""
 
     #: The Scenario field the kind fills: "robot", "velocity_loop",
     #: "controller", "environment" or "task".
@@ -190,29 +193,30 @@ class RobotKind(PartKind):
     #: Carries the YuMi gripper body the PegInHole fixture welds its peg to.
     carries_yumi_gripper: bool = False
 
+    @abc.abstractmethod
     def num_joints(self, config) -> int:
-        raise NotImplementedError
+        ...
 
+    @abc.abstractmethod
     def default_posture(self, config) -> list:
         """The initial posture when the scenario gives none, rad."""
-        raise NotImplementedError
 
     def task_direction_names(self, config) -> tuple:
         """The task directions the robot can have."""
         return DIRECTION_NAMES
 
+    @abc.abstractmethod
     def add_to_plant(self, config, plant):
         """Adds the arm to an unfinalized plant: (model instance, serial_arm.ArmInfo or None)."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def kinematics_model(self, config):
         """(SerialArm config of the model, hashable cache key) for the plant kinematics;
         ConfigError for a robot without them."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def mass_matrices(self, config, q):
         """M(q) (reflected rotor inertia included), (..., n, n)."""
-        raise NotImplementedError
 
     def postures(self, config) -> list:
         """(field, posture) of the joint postures the config itself gives (checked
@@ -265,9 +269,9 @@ class VelocityLoopKind(PartKind):
     #: The loop's short name (``VelocityControlledArm.kind``, reports).
     loop_name: str = ""
 
+    @abc.abstractmethod
     def servo_gains(self, config, joint_inertia):
         """(K_s, B_s) per joint, chain order: the PD the plant's joint servo runs."""
-        raise NotImplementedError
 
     def check_config(self, config, *, num_joints, field_prefix) -> None:
         """The public builders' field check of the kind's own fields (beyond
@@ -283,16 +287,16 @@ class VelocityLoopKind(PartKind):
         """The actuators' effort limits are lifted (+inf) (else kept from the model)."""
         return False
 
+    @abc.abstractmethod
     def reference_discretization(self, config, time_constants_s, permutation, time_step_s):
         """(A, B, C, D) of the loop's reference LinearSystem at the plant step, in
         actuator order (``permutation`` P maps chain order to it): its output is
         the desired state [q - q0; q'] of the plant's joint PD at the end of the step."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def tracking_envelope(self, config, *, joint_inertia, plant_step_s):
         """The loop's own deviation from eq. (6) after a unit command step: a
         function of (tau (s)) -> (..., n) envelope (the velocity_tracking check)."""
-        raise NotImplementedError
 
 
 class ControllerKind(PartKind):
@@ -328,11 +332,11 @@ class ControllerKind(PartKind):
     def validate_gain_design(self, config, scenario, c) -> None:
         """Rules the kind's gain design adds (``c`` unprefixed)."""
 
+    @abc.abstractmethod
     def design(self, resolved, *, directions, stiffness):
         """Runs the gain design of ``directions`` against ``stiffness`` (one per
         direction), writes the designed damping into the resolved scenario's
         controller and returns the design's result."""
-        raise NotImplementedError
 
     def runs_fmu(self, config) -> bool:
         """The law runs in the controller FMU (the station closes it after the run)."""
@@ -342,10 +346,10 @@ class ControllerKind(PartKind):
         """``AddHybridController``'s ``controller_factory`` (None: its default)."""
         return None
 
+    @abc.abstractmethod
     def task_controller_factory(self, config):
         """The controller system's factory ``make(plant, config, model_instance=,
         time_constants_s=, q_rest=)`` beside an assembly task (no contact switch)."""
-        raise NotImplementedError
 
 
 class NullSpaceKind(PartKind):
@@ -370,9 +374,9 @@ class TaskKind(PartKind):
 
     slot = "task"
 
+    @abc.abstractmethod
     def force_directions(self, config) -> list:
         """The translational force rows the task drives (x, y, z order)."""
-        raise NotImplementedError
 
     def direction_lists(self, config) -> list:
         """(field, directions) of the config's lists of direction names."""

@@ -3,6 +3,7 @@ their virtual (target) dynamics' fields, the 1-D design of B per force row,
 the sampled free-space stability of every row before a run, and their system
 ``control.compliance_systems.MakeCompliantController``."""
 
+import abc
 import math
 from dataclasses import dataclass
 from typing import Optional
@@ -51,16 +52,16 @@ class CompliantControllerKind(ControllerKind):
     # Its reference starts from its own TCP kinematics (its tcp_frame).
     reference_from_station_pose = False
 
+    @abc.abstractmethod
     def velocity_controller_class(self):
         """The LeafSystem of the law (``control.compliance_systems``), built by
         ``MakeCompliantController`` as ``cls(plant, config, model_instance=,
         time_constants_s=, q_rest=)``."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def damping_rule(self):
         """The 1-D design of a force row's B: f(mass_kg=, env_stiffness_N_per_m=,
         time_constant_s=, damping_ratio=, period_s=) (control.compliance_laws)."""
-        raise NotImplementedError
 
     def validate(self, ctl, scenario, c, scenario_dir):
         c.vector("mass_kg", ctl.mass_kg, length=3, low=0.0, low_open=True)
