@@ -61,7 +61,7 @@ def main(argv=None):
                         help="times the model's batches are timed (median reported)")
     args = parser.parse_args(argv)
 
-    from hybrid_systems.analysis import reduced_model
+    from hybrid_systems.analysis import reduced_model, reduced_point
     from hybrid_systems.resolve import resolve_scenario
     from hybrid_systems.runner import run_scenario
 
@@ -79,7 +79,7 @@ def main(argv=None):
     drake_per_point = sum(drake) / len(drake)
 
     start = time.perf_counter()
-    points = [reduced_model.point_from_resolved(
+    points = [reduced_point.point_from_resolved(
         resolve_scenario(s, resolved_sweep.scenario_dir, validate=False)) for s in scenarios]
     build = time.perf_counter() - start
     n = len(points)

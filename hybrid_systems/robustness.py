@@ -69,9 +69,9 @@ def _resolved_points(resolved_sweep):
 
 def reduced_predictions(resolved_list):
     """``predicted_reduced_*`` columns of the reduced hybrid model for ResolvedScenarios."""
-    from hybrid_systems.analysis import reduced_model
+    from hybrid_systems.analysis import reduced_model, reduced_point
 
-    points = [reduced_model.point_from_resolved(r) for r in resolved_list]
+    points = [reduced_point.point_from_resolved(r) for r in resolved_list]
     rows = []
     for result in reduced_model.predict(points):
         row = {f"predicted_reduced_{k}": result[k] for k in reduced_model.PREDICTED_COLUMNS}

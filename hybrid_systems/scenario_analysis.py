@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from hybrid_systems import config as cfg
-from hybrid_systems.analysis import reduced_model
+from hybrid_systems.analysis import reduced_model, reduced_point
 from hybrid_systems.analysis.kinematics import planar_jacobian, select_rows
 from hybrid_systems.analysis.plots import plot_stability_maps
 from hybrid_systems.analysis.report import analysis_report, analyze
@@ -323,7 +323,7 @@ def reduced_model_prediction(resolved):
     A scenario the model does not cover gives its reason instead.
     """
     try:
-        point = reduced_model.point_from_resolved(resolved)
+        point = reduced_point.point_from_resolved(resolved)
     except ConfigError as exc:
         return ({"model": reduced_model.MODEL_NAME, "covered": False, "reason": str(exc)},
                 [f"{reduced_model.MODEL_NAME}: not covered ({exc})"])

@@ -263,7 +263,7 @@ class BoxModel:
         missing ones at the scenario's values); ``more``: ``mass_z``,
         ``null_space_gain_per_s``.
         """
-        from hybrid_systems.analysis import reduced_model
+        from hybrid_systems.analysis import reduced_model, reduced_point
 
         g = _as_gains(self, damping_z, position_gain_factor, velocity_feedback_z, **more)
         gains = {"damping_z": g["damping_z"]}
@@ -275,7 +275,7 @@ class BoxModel:
         for name in ("mass_z", "null_space_gain_per_s"):
             if g.get(name) is not None:
                 gains[name] = g[name]
-        points = [reduced_model.point_from_resolved(r, gains=gains) for r in self.resolved]
+        points = [reduced_point.point_from_resolved(r, gains=gains) for r in self.resolved]
         margin = self.box.timing_margin_s or 0.0
         shifted = [dataclasses.replace(p, gap_m=p.gap_m + sign * margin * speed)
                    for p, (_, _, speed) in zip(points, self.samples) for sign in (-1.0, 1.0)
@@ -565,14 +565,14 @@ def box_predictions_for_points(box_model, resolved_sweep, result):
     """Reduced-model predictions at the verification sweep's points (by point index)."""
     from pydrake.common.yaml import yaml_load_typed
 
-    from hybrid_systems.analysis import reduced_model
+    from hybrid_systems.analysis import reduced_model, reduced_point
     from hybrid_systems.resolve import resolve_scenario
 
     points = []
     for p in resolved_sweep.points:
         s = yaml_load_typed(schema=cfg.Scenario, data=p.resolved_text,
                             child_name=resolved_sweep.scenario_name)
-        points.append(reduced_model.point_from_resolved(
+        points.append(reduced_point.point_from_resolved(
             resolve_scenario(s, resolved_sweep.scenario_dir, validate=False)))
     return dict(zip([p.index for p in resolved_sweep.points], reduced_model.predict(points)))
 

@@ -31,12 +31,13 @@ def predictions(sweep):
     from pydrake.common.yaml import yaml_load_typed
 
     from hybrid_systems.analysis import reduced_model as rm
+    from hybrid_systems.analysis import reduced_point as rp
     from hybrid_systems.config import Scenario
     from hybrid_systems.resolve import resolve_scenario
     from hybrid_systems.sweep import load_sweep, resolve_sweep
 
     resolved = resolve_sweep(load_sweep(SWEEPS[sweep], sweep))
-    points = [rm.point_from_resolved(resolve_scenario(
+    points = [rp.point_from_resolved(resolve_scenario(
         yaml_load_typed(schema=Scenario, data=p.resolved_text,
                         child_name=resolved.scenario_name), resolved.scenario_dir,
         validate=False)) for p in resolved.points]

@@ -10,6 +10,7 @@ import pandas as pd
 import pytest
 
 from hybrid_systems.analysis import reduced_model as rm
+from hybrid_systems.analysis import reduced_point as rp
 from hybrid_systems.control import laws
 
 REPO = Path(__file__).resolve().parents[1]
@@ -32,7 +33,7 @@ def sweep_points():
         p = resolved.points[index]
         scenario = yaml_load_typed(schema=Scenario, data=p.resolved_text,
                                    child_name=resolved.scenario_name)
-        return rm.point_from_resolved(resolve_scenario(scenario, resolved.scenario_dir,
+        return rp.point_from_resolved(resolve_scenario(scenario, resolved.scenario_dir,
                                                        validate=False))
     return point, stored
 
@@ -52,15 +53,15 @@ def test_the_law_matrices_reproduce_the_real_law_on_random_inputs(sweep_points, 
     if variant == "decoupled":
         p = dataclasses.replace(p, force_pinv_damping=0.02, force_manipulability_threshold=0.02)
     for selection in (np.zeros(6), np.r_[np.zeros(5), 1.0]):
-        G = rm.law_matrices(p, selection)
+        G = rp.law_matrices(p, selection)
         for _ in range(5):
             x_e, f, f_d, ff = (rng.standard_normal(6) for _ in range(4))
             v, zeta = rng.standard_normal(7), rng.standard_normal(7)
-            direct = rm._law(p, selection, x_e, f, f_d, v, zeta, ff)
+            direct = rp._law(p, selection, x_e, f, f_d, v, zeta, ff)
             assert np.allclose(G @ np.concatenate([x_e, f, f_d, v, zeta, ff]), direct,
                                rtol=1e-10, atol=1e-12)
         # The law is linear, not just affine: zero in, zero out.
-        assert np.allclose(rm._law(p, selection, *[np.zeros(s) for s in (6, 6, 6, 7, 7, 6)]), 0)
+        assert np.allclose(rp._law(p, selection, *[np.zeros(s) for s in (6, 6, 6, 7, 7, 6)]), 0)
 
 
 def test_the_deadband_applied_before_the_law_is_the_laws_own(sweep_points):
@@ -200,7 +201,7 @@ def test_unsupported_scenarios_are_refused_by_field():
 
     scenario = Scenario(environment=Wall())
     with pytest.raises(ConfigError, match="environment"):
-        rm._check_supported(scenario)
+        rp._check_supported(scenario)
 
 
 @pytest.mark.parametrize("unequal", [False, True])
@@ -220,7 +221,7 @@ def test_it_predicts_the_decoupled_fig5_run_of_drake(tmp_path, unequal):
                  f"{list(UNEQUAL_T_VR_SPREAD_S)}}}")
     scenario, name, folder = load_scenario(REPO / "scenarios/fig5_designed.yaml",
                                            scenario_text=text + "}")
-    predicted = rm.predict([rm.point_from_resolved(resolve_scenario(scenario, folder))])[0]
+    predicted = rm.predict([rp.point_from_resolved(resolve_scenario(scenario, folder))])[0]
     run_scenario(scenario, name=name, out_dir=tmp_path, scenario_dir=folder,
                  progress=False, plot=False)
     run = json.loads((tmp_path / "metrics.json").read_text())
@@ -258,7 +259,7 @@ def test_the_controller_samples_the_plant_after_its_first_step():
 
     scenario, _, folder = _unequal_scenario(0.3, 0.004)
     resolved = resolve_scenario(scenario, folder)
-    p = rm.point_from_resolved(resolved)
+    p = rp.point_from_resolved(resolved)
     station = build_station(resolved)
     simulator = Simulator(station.diagram)
     controller = station.systems["controller"]
@@ -279,7 +280,7 @@ def test_the_controller_samples_the_plant_after_its_first_step():
 
 
 def test_the_tcp_height_is_second_order_accurate():
-    """z(q + dq) = z(q) + J_z dq + dq^T H dq / 2 + O(dq^3), H from rm._tcp_z_hessian."""
+    """z(q + dq) = z(q) + J_z dq + dq^T H dq / 2 + O(dq^3), H from rp._tcp_z_hessian."""
     from pydrake.multibody.tree import JacobianWrtVariable
 
     from hybrid_systems.resolve import resolve_scenario
@@ -289,7 +290,7 @@ def test_the_tcp_height_is_second_order_accurate():
     q = np.asarray(resolve_scenario(scenario, folder).q0, dtype=float)
     plant, instance, context = robot_plant(scenario)
     frame = plant.GetFrameByName(scenario.controller.tcp_frame, instance)
-    H = rm._tcp_z_hessian(plant, instance, context, frame, q)
+    H = rp._tcp_z_hessian(plant, instance, context, frame, q)
     world = plant.world_frame()
     plant.SetPositions(context, instance, q)
     Jz = plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kV, frame, np.zeros(3),
@@ -315,7 +316,7 @@ def test_the_impact_is_drakes_step_by_step(tmp_path):
     from hybrid_systems.runner import run_scenario
 
     scenario, name, folder = _unequal_scenario(0.42, 0.001)
-    model = rm.simulate([rm.point_from_resolved(resolve_scenario(scenario, folder))],
+    model = rm.simulate([rp.point_from_resolved(resolve_scenario(scenario, folder))],
                         keep_signals=True)[0]["signals"]
     run_scenario(scenario, name=name, out_dir=tmp_path, scenario_dir=folder, progress=False,
                  plot=False)

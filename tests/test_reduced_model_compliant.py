@@ -12,6 +12,7 @@ import pytest
 from scipy.linalg import expm
 
 from hybrid_systems.analysis import reduced_model as rm
+from hybrid_systems.analysis import reduced_point as rp
 from hybrid_systems.control import compliance_laws as cl
 
 REPO = Path(__file__).resolve().parents[1]
@@ -67,7 +68,7 @@ def test_one_model_sample_is_the_leafsystems_own_discrete_update(kind):
     system = MakeCompliantController(plant, scenario.controller, model_instance=instance,
                                      time_constants_s=resolved.time_constants_assumed_s,
                                      q_rest=resolved.q0)
-    base = rm.point_from_resolved(resolved)
+    base = rp.point_from_resolved(resolved)
     rng = np.random.default_rng(7)
     context = system.CreateDefaultContext()
     for trial in range(6):
@@ -140,13 +141,13 @@ def test_the_batched_virtual_update_is_the_per_point_one():
 def test_the_compliant_law_matrices_reproduce_the_laws_on_random_inputs():
     rng = np.random.default_rng(5)
     for kind in ("admittance", "impedance"):
-        p = rm.point_from_resolved(_resolved(kind))
+        p = rp.point_from_resolved(_resolved(kind))
         p = dataclasses.replace(p, jacobian=p.jacobian + 0.01 * rng.standard_normal((6, 7)))
         for selection in (np.zeros(6), np.r_[np.zeros(5), 1.0]):
-            G = rm.law_matrices(p, selection)
+            G = rp.law_matrices(p, selection)
             for _ in range(4):
                 blocks = [rng.standard_normal(s) for s in (6, 6, 6, 7, 7, 6)]
-                direct = rm._law(p, selection, *blocks)
+                direct = rp._law(p, selection, *blocks)
                 assert np.allclose(G @ np.concatenate(blocks), direct, rtol=1e-10, atol=1e-12)
 
 
@@ -154,7 +155,7 @@ def test_compliant_gains_and_refusals_name_their_field():
     from hybrid_systems.errors import ConfigError
 
     resolved = _resolved("admittance")
-    p = rm.point_from_resolved(resolved, gains={"damping_z": 300.0, "mass_z": 2.5,
+    p = rp.point_from_resolved(resolved, gains={"damping_z": 300.0, "mass_z": 2.5,
                                                 "null_space_gain_per_s": 1.3})
     assert p.damping[5] == 300.0 and p.mass[5] == 2.5 and p.null_space_gain_per_s == 1.3
     assert p.variant == "admittance" and p.compliant_mask.tolist() == [True, True, False,
@@ -162,7 +163,7 @@ def test_compliant_gains_and_refusals_name_their_field():
     clamp = dataclasses.replace(resolved.scenario.controller,
                                 clamp_null_space_to_joint_speed=True)
     with pytest.raises(ConfigError, match="clamp_null_space_to_joint_speed"):
-        rm._check_supported(dataclasses.replace(resolved.scenario, controller=clamp))
+        rp._check_supported(dataclasses.replace(resolved.scenario, controller=clamp))
 
 
 _DRAKE_CASES = ["guided_spring_admittance_designed", "guided_spring_impedance_designed",
@@ -180,7 +181,7 @@ def test_it_predicts_the_shipped_compliant_runs_of_drake(tmp_path, name):
     from hybrid_systems.scenario import load_scenario
 
     scenario, _, folder = load_scenario(COMPLIANT, name)
-    predicted = rm.predict([rm.point_from_resolved(resolve_scenario(scenario, folder))])[0]
+    predicted = rm.predict([rp.point_from_resolved(resolve_scenario(scenario, folder))])[0]
     run_scenario(scenario, name=name, out_dir=tmp_path, scenario_dir=folder, progress=False,
                  plot=False)
     run = json.loads((tmp_path / "metrics.json").read_text())
@@ -213,13 +214,13 @@ def test_the_null_space_input_leaks_into_the_task_space_only_through_unequal_lag
                  "0.03, 0.03, 0.03]}")
     scenario, _, folder = load_scenario(REPO / "scenarios" / "fig5_designed.yaml",
                                         scenario_text=text + "}")
-    p = rm.point_from_resolved(resolve_scenario(scenario, folder))
-    G = rm.law_matrices(p, np.zeros(6))
+    p = rp.point_from_resolved(resolve_scenario(scenario, folder))
+    G = rp.law_matrices(p, np.zeros(6))
     zeta = np.random.default_rng(11).standard_normal(7) * 0.1
     u = G[:, 18 + 7:18 + 14] @ zeta                 # the command of zeta alone (its block)
     assert np.linalg.norm(u) > 0.05
     ns = int(round(p.period_s / p.plant_step_s))
-    cv, cp, cu, sv, sp, su = (c[0] for c in rm._arm_interval_matrices([p], ns))
+    cv, cp, cu, sv, sp, su = (c[0] for c in rp.arm_interval_matrices([p], ns))
     dq = sp[-1] * u + su[-1] * u                    # held from the previous sample on
     tool = p.jacobian @ dq
     if unequal:

@@ -25,6 +25,7 @@ if __name__ == "__main__" and str(REPO) not in sys.path:
     sys.path.append(str(REPO))       # after PYTHONPATH: --write may run another tree's model
 
 from hybrid_systems.analysis import reduced_model as rm  # noqa: E402
+from hybrid_systems.analysis import reduced_point as rp  # noqa: E402
 
 STORED = REPO / "tests/data/reduced_model_predictions.json"
 SWEEP_FILES = REPO / "scenarios/sweeps"
@@ -64,7 +65,7 @@ def test_predictions_of_shipped_sweeps_are_those_stored_before_the_speed_work(sw
 def _plate_points(stiffnesses):
     """ReducedPoints that differ in their plate's spring (only the plate's fields matter)."""
     n = 7
-    return [rm.ReducedPoint(
+    return [rp.ReducedPoint(
         jacobian=np.zeros((6, n)), time_constants_s=np.full(n, 0.03), variant="modified",
         period_s=0.04, plant_step_s=1e-3, log_period_s=1e-3, duration_s=1.0,
         position_gain_per_s=np.ones(n), damping=np.ones(6), velocity_feedback=np.zeros(6),
@@ -126,7 +127,7 @@ def test_the_interval_arm_state_is_the_direct_formula_bit_for_bit():
     for p, T in zip(points, rng.uniform(0.01, 0.06, size=(5, 7))):
         p.time_constants_s = T
     ns, N, n = 40, 5, 7
-    cv, cp, cu, sv, sp, su = rm._arm_interval_matrices(points, ns)
+    cv, cp, cu, sv, sp, su = rp.arm_interval_matrices(points, ns)
     H = rng.normal(size=(N, n, n))
     H = 0.5 * (H + H.transpose(0, 2, 1))
     b = SimpleNamespace(cv=cv, cp=cp, cu=cu, sv=sv, sp=sp, su=su, Hz=H,
