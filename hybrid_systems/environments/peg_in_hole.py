@@ -450,6 +450,65 @@ def _hole_frames(config, X_WT0, tip_offset, offset, tilt, prefix):
     return X_WN, X_WH
 
 
+def _checked_peg_fields(config, prefix):
+    """The peg's own fields, checked: (side, length, mass, tip offset, friction,
+    lateral offset, tilt)."""
+    if config.contact_model not in CONTACT_MODELS:
+        raise ConfigError("unknown contact model", field=f"{prefix}.contact_model",
+                          value=config.contact_model, allowed=list(CONTACT_MODELS))
+    a = checked_positive(config.peg_side_m, f"{prefix}.peg_side_m")
+    length = checked_positive(config.peg_length_m, f"{prefix}.peg_length_m")
+    mass = checked_positive(config.peg_mass_kg, f"{prefix}.peg_mass_kg")
+    tip_offset = float(config.peg_tip_offset_m)
+    if not np.isfinite(tip_offset):
+        raise ConfigError("must be finite", field=f"{prefix}.peg_tip_offset_m", value=tip_offset)
+    mu = checked_positive(config.friction_coefficient, f"{prefix}.friction_coefficient", allow_zero=True)
+    offset = _vector(config.lateral_offset_m, 2, f"{prefix}.lateral_offset_m")
+    tilt = _vector(config.tilt_rad, 2, f"{prefix}.tilt_rad")
+    return a, length, mass, tip_offset, mu, offset, tilt
+
+
+def _add_peg(plant, tool, tcp, tcp_frame_name, *, a, length, mass, tip_offset, peg_props):
+    """The peg welded to the tool: (model instance, body, collision geometry, tip frame).
+
+    Body frame P at the centre of the tip face, z along the TCP's z (out of the
+    tip), the box behind it.
+    """
+    peg_instance = plant.AddModelInstance("peg")
+    M_PPo = SpatialInertia.SolidBoxWithMass(mass, a, a, length).Shift([0.0, 0.0, -0.5 * length])
+    peg = plant.AddRigidBody(PEG_BODY_NAME, peg_instance, M_PPo)
+    X_GT = tcp.GetFixedPoseInBodyFrame() if tcp.body().index() == tool.index() else None
+    if X_GT is None:
+        raise ConfigError("the TCP frame must be fixed on the tool body", field="tcp_frame_name",
+                          value=tcp_frame_name)
+    X_GP = X_GT.multiply(RigidTransform([0.0, 0.0, tip_offset]))
+    plant.AddJoint(WeldJoint("peg_weld", tool.body_frame(), peg.body_frame(), X_GP))
+    X_PG_box = RigidTransform([0.0, 0.0, -0.5 * length])
+    peg_id = plant.RegisterCollisionGeometry(peg, X_PG_box, Box(a, a, length), "peg_collision",
+                                             peg_props)
+    plant.RegisterVisualGeometry(peg, X_PG_box, Box(a, a, length), "peg_visual",
+                                 [0.8, 0.6, 0.2, 1.0])
+    tip_frame = plant.AddFrame(FixedOffsetFrame(PEG_TIP_FRAME_NAME, peg.body_frame(),
+                                                RigidTransform(), peg_instance))
+    return peg_instance, peg, peg_id, tip_frame
+
+
+def _add_fixture(plant, X_WH, boxes, fixture_props):
+    """The hole fixture welded to the world at the real hole frame H:
+    (model instance, body, {box name: collision geometry})."""
+    fixture_instance = plant.AddModelInstance("hole_fixture")
+    fixture = plant.AddRigidBody(FIXTURE_BODY_NAME, fixture_instance,
+                                 SpatialInertia.SolidBoxWithMass(_FIXTURE_MASS_KG, 0.05, 0.05, 0.05))
+    plant.AddJoint(WeldJoint("hole_fixture_weld", plant.world_frame(), fixture.body_frame(), X_WH))
+    ids = {}
+    for name, X_HB, size in boxes:
+        ids[name] = plant.RegisterCollisionGeometry(fixture, X_HB, Box(*size),
+                                                    f"fixture_{name}", fixture_props)
+        plant.RegisterVisualGeometry(fixture, X_HB, Box(*size), f"fixture_{name}_visual",
+                                     [0.5, 0.55, 0.6, 0.6])
+    return fixture_instance, fixture, ids
+
+
 def AddPegInHole(*, plant: "MultibodyPlant", scene_graph: "SceneGraph", config: "PegInHole",
                  X_WT0: "Optional[RigidTransform]" = None,
                  tool_body_name: "str" = GRIPPER_BODY_NAME,
@@ -479,18 +538,7 @@ def AddPegInHole(*, plant: "MultibodyPlant", scene_graph: "SceneGraph", config: 
         raise ConfigError("scene_graph is required (the tool tip's proximity role is removed)",
                           field="scene_graph")
     prefix = "environment"
-    if config.contact_model not in CONTACT_MODELS:
-        raise ConfigError("unknown contact model", field=f"{prefix}.contact_model",
-                          value=config.contact_model, allowed=list(CONTACT_MODELS))
-    a = checked_positive(config.peg_side_m, f"{prefix}.peg_side_m")
-    length = checked_positive(config.peg_length_m, f"{prefix}.peg_length_m")
-    mass = checked_positive(config.peg_mass_kg, f"{prefix}.peg_mass_kg")
-    tip_offset = float(config.peg_tip_offset_m)
-    if not np.isfinite(tip_offset):
-        raise ConfigError("must be finite", field=f"{prefix}.peg_tip_offset_m", value=tip_offset)
-    mu = checked_positive(config.friction_coefficient, f"{prefix}.friction_coefficient", allow_zero=True)
-    offset = _vector(config.lateral_offset_m, 2, f"{prefix}.lateral_offset_m")
-    tilt = _vector(config.tilt_rad, 2, f"{prefix}.tilt_rad")
+    a, length, mass, tip_offset, mu, offset, tilt = _checked_peg_fields(config, prefix)
     boxes = hole_box_layout(config)   # validates the fixture's sizes
     peg_props, fixture_props = _peg_contact_properties(plant, config, a, mu, prefix)
 
@@ -503,38 +551,13 @@ def AddPegInHole(*, plant: "MultibodyPlant", scene_graph: "SceneGraph", config: 
     if tip_id is not None:
         scene_graph.RemoveRole(plant.get_source_id(), tip_id, Role.kProximity)
 
-    # Peg: body frame P at the centre of the tip face, z along the TCP's z
-    # (out of the tip), the box behind it.
-    peg_instance = plant.AddModelInstance("peg")
-    M_PPo = SpatialInertia.SolidBoxWithMass(mass, a, a, length).Shift([0.0, 0.0, -0.5 * length])
-    peg = plant.AddRigidBody(PEG_BODY_NAME, peg_instance, M_PPo)
-    X_GT = tcp.GetFixedPoseInBodyFrame() if tcp.body().index() == tool.index() else None
-    if X_GT is None:
-        raise ConfigError("the TCP frame must be fixed on the tool body", field="tcp_frame_name",
-                          value=tcp_frame_name)
-    X_GP = X_GT.multiply(RigidTransform([0.0, 0.0, tip_offset]))
-    plant.AddJoint(WeldJoint("peg_weld", tool.body_frame(), peg.body_frame(), X_GP))
-    X_PG_box = RigidTransform([0.0, 0.0, -0.5 * length])
-    peg_id = plant.RegisterCollisionGeometry(peg, X_PG_box, Box(a, a, length), "peg_collision",
-                                             peg_props)
-    plant.RegisterVisualGeometry(peg, X_PG_box, Box(a, a, length), "peg_visual",
-                                 [0.8, 0.6, 0.2, 1.0])
-    tip_frame = plant.AddFrame(FixedOffsetFrame(PEG_TIP_FRAME_NAME, peg.body_frame(),
-                                                RigidTransform(), peg_instance))
+    peg_instance, peg, peg_id, tip_frame = _add_peg(
+        plant, tool, tcp, tcp_frame_name, a=a, length=length, mass=mass, tip_offset=tip_offset,
+        peg_props=peg_props)
 
     # Nominal hole frame N and the real one H.
     X_WN, X_WH = _hole_frames(config, X_WT0, tip_offset, offset, tilt, prefix)
-
-    fixture_instance = plant.AddModelInstance("hole_fixture")
-    fixture = plant.AddRigidBody(FIXTURE_BODY_NAME, fixture_instance,
-                                 SpatialInertia.SolidBoxWithMass(_FIXTURE_MASS_KG, 0.05, 0.05, 0.05))
-    plant.AddJoint(WeldJoint("hole_fixture_weld", plant.world_frame(), fixture.body_frame(), X_WH))
-    ids = {}
-    for name, X_HB, size in boxes:
-        ids[name] = plant.RegisterCollisionGeometry(fixture, X_HB, Box(*size),
-                                                    f"fixture_{name}", fixture_props)
-        plant.RegisterVisualGeometry(fixture, X_HB, Box(*size), f"fixture_{name}_visual",
-                                     [0.5, 0.55, 0.6, 0.6])
+    fixture_instance, fixture, ids = _add_fixture(plant, X_WH, boxes, fixture_props)
     return PegInHoleEnvironment(
         peg_body=peg, fixture_body=fixture, peg_instance=peg_instance,
         fixture_instance=fixture_instance, peg_geometry_id=peg_id, fixture_geometry_ids=ids,
