@@ -35,7 +35,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from pydrake.common.yaml import yaml_load_typed
+
+from hybrid_systems.analysis import reduced_model, reduced_point
+from hybrid_systems.analysis.reduced_model import DEVELOPED_ON_SWEEPS, MODEL_NAME
+from hybrid_systems.analysis.robustness import predict_force_loop
+from hybrid_systems.config import Scenario
 from hybrid_systems.errors import ConfigError
+from hybrid_systems.resolve import resolve_scenario
 
 __all__ = ["prediction_table", "robustness_table", "agreement", "reduced_model_validation",
            "plot_maps", "write_robustness_report", "REDUCED_BOUNCE", "A_PRIORI_BOUNCE"]
@@ -54,12 +61,6 @@ MAP_METRICS = (
 
 
 def _resolved_points(resolved_sweep):
-    from pydrake.common.yaml import yaml_load_typed
-
-    from hybrid_systems.config import Scenario
-    # lazy: resolve loads pydrake; keeps it out of importing robustness
-    from hybrid_systems.resolve import resolve_scenario
-
     for point in resolved_sweep.points:
         scenario = yaml_load_typed(schema=Scenario, data=point.resolved_text,
                                    child_name=resolved_sweep.scenario_name)
@@ -69,8 +70,6 @@ def _resolved_points(resolved_sweep):
 
 def reduced_predictions(resolved_list):
     """``predicted_reduced_*`` columns of the reduced hybrid model for ResolvedScenarios."""
-    from hybrid_systems.analysis import reduced_model, reduced_point
-
     points = [reduced_point.point_from_resolved(r) for r in resolved_list]
     rows = []
     for result in reduced_model.predict(points):
@@ -84,8 +83,6 @@ def reduced_predictions(resolved_list):
 
 def prediction_table(resolved_sweep) -> pd.DataFrame:
     """One row per point: its number (``point``) and both predictors' ``predicted_*`` columns."""
-    from hybrid_systems.analysis.robustness import predict_force_loop
-
     indices, resolved_list, rows = [], [], []
     for index, resolved in _resolved_points(resolved_sweep):
         p = predict_force_loop(resolved).to_dict()
@@ -173,8 +170,6 @@ def reduced_model_validation(table: pd.DataFrame) -> dict:
     these runs; ``in_sample`` is set by :func:`write_robustness_report` from the
     sweep's name (``reduced_model.DEVELOPED_ON_SWEEPS``).
     """
-    from hybrid_systems.analysis.reduced_model import MODEL_NAME
-
     ok = table[table["status"] == "ok"]
     failed = table[table["status"] != "ok"]
     summary = {"model": MODEL_NAME, "in_sample": False,
@@ -312,8 +307,6 @@ def write_robustness_report(resolved_sweep, results_dir, out_dir=None) -> dict:
     summary["a_priori_model"] = ("sampled linear loop at the contact posture "
                                  "(analysis.full_loop), unstable = bounce; no fitted parameter")
     summary["reduced_model"] = reduced_model_validation(table)
-    # lazy: as reduced_model_validation, the model's module only when a report is written
-    from hybrid_systems.analysis.reduced_model import DEVELOPED_ON_SWEEPS
     summary["reduced_model"]["in_sample"] = resolved_sweep.spec.name in DEVELOPED_ON_SWEEPS
     x, y = _axes_of(table, resolved_sweep)
     summary["axes"] = [x, y]

@@ -44,6 +44,7 @@ runner logs them and scored by ``metrics.compute_metrics`` itself.
 """
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -262,8 +263,6 @@ def _plate_interval(y, vp, s_start, v_tool_next, c, h):
 
 def _batch(points, ns):
     """The batch's constant arrays: references, Jacobians, interval and law matrices, ..."""
-    from types import SimpleNamespace
-
     p0, N, n = points[0], len(points), points[0].num_joints
     K = int(round(p0.duration_s / p0.period_s))
     b = SimpleNamespace(N=N, n=n, K=K, ns=ns, h=p0.plant_step_s,
@@ -310,8 +309,6 @@ def _virtual_dynamics(points):
     LeafSystem builds them), stacked (Na, 6, ...) for one batched
     ``admittance_update``.
     """
-    from types import SimpleNamespace
-
     index = np.array([i for i, p in enumerate(points) if p.variant in STATEFUL_VARIANTS], dtype=int)
     if index.size == 0:
         return None

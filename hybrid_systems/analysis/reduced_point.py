@@ -10,9 +10,11 @@ closed form over one sample interval. ``analysis.reduced_model`` simulates a
 batch of these points (docs/reduced_model.md).
 """
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
+from pydrake.multibody.tree import JacobianWrtVariable
 
 from hybrid_systems import config as cfg
 from hybrid_systems.control import compliance_laws as cl
@@ -170,8 +172,6 @@ def _approach(scenario, resolved, plant, instance, context, frame, law_point):
     the plate's rest surface, and per sample k < k_h (q_k, v_k, u_k).
     Depends on neither the plate nor the force gains: cached per approach.
     """
-    from pydrake.multibody.tree import JacobianWrtVariable
-
     ref, env = scenario.reference, scenario.environment
     q0 = np.asarray(resolved.q0, dtype=float)
     key = (repr(scenario.robot), tuple(q0), tuple(law_point.time_constants_s),
@@ -245,7 +245,6 @@ def _approach_law_key(point):
 
 
 def _replace_jacobian(point, J):
-    import dataclasses
     return dataclasses.replace(point, jacobian=J)
 
 
@@ -311,7 +310,6 @@ def point_from_resolved(resolved, *, gains=None) -> ReducedPoint:
         metrics_kwargs=metrics_kwargs, **_decoupled_options(ctl, position_gain), **compliant)
     q_h, v_h, records, X_h, J_h, R0, p0, surface = _approach(
         scenario, resolved, plant, instance, context, frame, point)
-    import dataclasses
     offset = np.concatenate([-laws.orientation_error(X_h.rotation().matrix(), R0),
                              X_h.translation() - p0])
     as_array = lambda i: np.array([r[i] for r in records]).reshape(len(records), n)  # noqa: E731
@@ -333,8 +331,6 @@ def _tcp_z_hessian(plant, instance, context, frame, q, step_rad=1e-5):
     difference of J's z row is exact to O(step^2) (tested against the forward
     kinematics).
     """
-    from pydrake.multibody.tree import JacobianWrtVariable
-
     world = plant.world_frame()
 
     def jz(qq):
