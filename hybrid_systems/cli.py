@@ -186,9 +186,15 @@ def _add_tune_command(sub):
                    help="approach speeds, m/s (default: the scenario's)")
     p.add_argument("--duration", type=float, default=6.0,
                    help="run length of every box sample, s (long enough to settle)")
-    p.add_argument("--timing-margin", type=float, default=1e-3,
+    p.add_argument("--timing-margin", type=float, default=None,
                    help="contact-timing margin of the model, s (each sample also evaluated "
-                        "with the contact this much earlier and later; 0: off)")
+                        "with the contact this much earlier and later; 0: off; default "
+                        "the model's measured timing error bound, 5e-5; docs/tune.md)")
+    p.add_argument("--force-margin", type=float, default=None,
+                   help="lift-off margin, N: one contact phase must also hold with the "
+                        "contact threshold raised by this and the separation one log "
+                        "period shorter (default the model's measured force error bound, "
+                        "0.008; negative: off; docs/tune.md)")
     p.add_argument("--maxiter", type=int, default=10, help="differential evolution generations")
     p.add_argument("--popsize", type=int, default=8)
     p.add_argument("--seed", type=int, default=0)
@@ -499,6 +505,19 @@ def _cmd_robustness(args):
     return EXIT_OK
 
 
+def _tune_margins(args):
+    """The TuneBox margin fields the command line sets (the others: TuneBox's defaults)."""
+    margins = {}
+    if args.timing_margin is not None:
+        if args.timing_margin < 0:
+            raise ConfigError("must be >= 0", field="--timing-margin", value=args.timing_margin,
+                              allowed=">= 0 s (0: off)")
+        margins["timing_margin_s"] = args.timing_margin
+    if args.force_margin is not None:
+        margins["force_margin_N"] = None if args.force_margin < 0 else args.force_margin
+    return margins
+
+
 def _cmd_tune(args):
     # lazy: tune loads pydrake; keeps it out of importing cli
     from hybrid_systems import tune as tuning
@@ -513,7 +532,7 @@ def _cmd_tune(args):
                          time_constant_ranges_s=_tvr_ranges(args.tvr_ranges),
                          time_constant_corners=args.tvr_corners,
                          speeds_m_per_s=tuple(args.speeds or [scenario.reference.speed_m_per_s]),
-                         duration_s=args.duration, timing_margin_s=args.timing_margin)
+                         duration_s=args.duration, **_tune_margins(args))
     model = tuning.BoxModel.build(scenario, name, scenario_dir, box)
     bounds = None
     if args.damping_range is not None:
@@ -620,14 +639,19 @@ def _tune_text(report, box):
     grid = (f"{box.stiffness_samples} stiffnesses {box.stiffness_N_per_m[0]:g}-"
             f"{box.stiffness_N_per_m[1]:g} N/m x {tvr} x speeds "
             f"{list(box.speeds_m_per_s)}, {box.duration_s:g} s runs, contact-timing margin "
-            f"+-{box.timing_margin_s * 1e3:g} ms")
+            f"+-{box.timing_margin_s * 1e3:g} ms, lift-off margin "
+            + ("off" if box.force_margin_N is None else
+               f"+{box.force_margin_N * 1e3:g} mN on the contact threshold, separation one log "
+               "period shorter"))
     lines = [f"box grid: {grid}",
              f"controller: {report['controller']}; tuned gains: {_gains_text(names, tuned)}"
              + (f" (K_P = {t['position_gain_per_s'][0]:.4g} 1/s)"
                if "position_gain_factor" in names else "")
              + f" ({'feasible' if t['feasible'] else _INFEASIBLE}; "
              f"{t['evaluations']} evaluations)",
-             f"predicted by the {report['model']} (nothing fitted; out of sample), same grid:",
+             f"predicted by the {report['model']} (nothing fitted to Drake runs) on the box "
+             "grid the optimizer saw (in-sample for the tuned gains; 'bounces' counts the "
+             "lift-off margin too; the Drake verification below is the out-of-sample test):",
              f"  {'design':28s} {'bounces':>8s} {'health':>7s} {'unsettled':>9s} "
              f"{'worst settling':>15s}  gains"]
     for label, row in report["predicted_comparison"].items():

@@ -70,6 +70,13 @@ def gain_space(variant, has_posture):
     return names
 
 
+#: The lift-off margin's force part, N: the contact threshold of the margin verdict
+#: is the metric's plus this. The bound of the reduced model's contact-force error
+#: after the impact, measured against Drake on the shipped robustness sweeps off the
+#: tune box (``studies/tune_margin_errors.py``; docs/tune.md, "The safety margin").
+LIFT_OFF_FORCE_MARGIN_N = 0.008
+
+
 @dataclass
 class TuneBox:
     """The uncertainty box (true plant values) and its sample grid."""
@@ -98,11 +105,15 @@ class TuneBox:
     duration_s: float = None
     # Contact-timing margin, s: every sample is also evaluated with the contact
     # this much earlier and later (the plate's rest surface moved by speed x
-    # margin). The reduced model's contact instant was off by about 0.7 ms
-    # against Drake before its sample-timing and contact-onset fixes
-    # (docs/reduced_model.md); at the boundary of the safe gains that decides
-    # which controller sample sees the impact.
-    timing_margin_s: float = 1e-3
+    # margin). The bound of the reduced model's contact-instant error measured
+    # against Drake's impact peaks on the shipped sweeps (docs/tune.md, "The
+    # safety margin"; it was 1 ms while the model's contact instant was off by
+    # about 0.7 ms, before its sample-timing and contact-onset fixes).
+    timing_margin_s: float = 5e-5
+    # Lift-off margin, N: one contact phase must hold also by
+    # :func:`margin_contact_onsets` (threshold + this, separation - one log
+    # period); None: the metric's own count only.
+    force_margin_N: float = LIFT_OFF_FORCE_MARGIN_N
 
     def time_constant_factors(self, base_time_constants_s=None):
         """The T_VR samples as per-joint factors on ``base_time_constants_s`` (tuples).
@@ -159,6 +170,41 @@ class TuneBox:
         ks = np.geomspace(*self.stiffness_N_per_m, max(int(self.stiffness_samples), 2))
         ts = self.time_constant_factors(base_time_constants_s)
         return [(float(k), t, float(v)) for v in self.speeds_m_per_s for t in ts for k in ks]
+
+
+def margin_contact_onsets(signals, *, log_period_s, force_margin_N=LIFT_OFF_FORCE_MARGIN_N,
+                          contact_threshold_N=0.05, contact_separation_s=0.02):
+    """Contact phases by the metric's count made stricter by the model's error bounds.
+
+    ``metrics.count_contact_onsets`` on the model's contact force, with the
+    threshold raised by ``force_margin_N`` (a trough within the model's force
+    error of the threshold counts as below it) and the separation shortened by
+    one log period (a gap is measured in log samples: a crossing that moves by
+    less than a millisecond can lengthen the logged gap by one sample). So a
+    sample counts as one contact phase only if it would still be one with its
+    force lower by the error bound and its gap one log sample longer.
+    """
+    from hybrid_systems.metrics import contact_force_magnitude, count_contact_onsets
+
+    time = np.asarray(signals["time_s"], dtype=float)
+    columns = {"time_s": _Column(time)}
+    for axis in "xyz":
+        name = f"contact_force_{axis}_N"
+        if name in signals:
+            columns[name] = _Column(np.asarray(signals[name], dtype=float))
+    magnitude = contact_force_magnitude(columns)
+    return count_contact_onsets(magnitude, contact_threshold_N + force_margin_N, time,
+                                max(contact_separation_s - log_period_s, 0.0))
+
+
+class _Column:
+    """A NumPy array with ``to_numpy`` (what ``metrics.contact_force_magnitude`` reads)."""
+
+    def __init__(self, values):
+        self.values = values
+
+    def to_numpy(self):
+        return self.values
 
 
 def _complete(box_model, gains):
@@ -280,10 +326,7 @@ class BoxModel:
         shifted = [dataclasses.replace(p, gap_m=p.gap_m + sign * margin * speed)
                    for p, (_, _, speed) in zip(points, self.samples) for sign in (-1.0, 1.0)
                    if margin > 0]
-        with np.errstate(over="ignore", invalid="ignore"):
-            # Gains that make the loop diverge overflow; the model marks them as
-            # predicted health failures (which is what the constraint needs).
-            results = reduced_model.predict(points + shifted)
+        results = simulate_with_margin(points + shifted, self.box.force_margin_N)
         if not shifted:
             return results
         # Per sample the worst of its three contact instants: a bounce or a
@@ -292,7 +335,8 @@ class BoxModel:
         for i, nominal in enumerate(results[:len(points)]):
             variants = [nominal] + results[len(points) + 2 * i:len(points) + 2 * i + 2]
             worst = dict(nominal)
-            worst["contact_onsets"] = max(v["contact_onsets"] for v in variants)
+            for name in ("contact_onsets", "margin_contact_onsets"):
+                worst[name] = max(v[name] for v in variants)
             worst["predicted_health_failure"] = any(v["predicted_health_failure"]
                                                     for v in variants)
             settling = [v["force_settling_time_s"] for v in variants]
@@ -302,8 +346,50 @@ class BoxModel:
         return out
 
 
+def simulate_with_margin(points, force_margin_N=LIFT_OFF_FORCE_MARGIN_N):
+    """``reduced_model.predict`` plus each point's ``margin_contact_onsets``.
+
+    The signals are kept only to count the margin's contact phases
+    (:func:`margin_contact_onsets`; with ``force_margin_N`` 0 the separation is
+    still one log period shorter; None: no margin, the metric's count) and
+    dropped from the results.
+    """
+    from hybrid_systems.analysis import reduced_model
+
+    groups = {}
+    for i, p in enumerate(points):
+        groups.setdefault((p.period_s, p.plant_step_s, p.log_period_s, p.duration_s,
+                           p.num_joints), []).append(i)
+    out = [None] * len(points)
+    for indices in groups.values():
+        for start in range(0, len(indices), 512):
+            chunk = indices[start:start + 512]
+            with np.errstate(over="ignore", invalid="ignore"):
+                # Gains that make the loop diverge overflow; the model marks them as
+                # predicted health failures (which is what the constraint needs).
+                batch = reduced_model.simulate([points[i] for i in chunk], keep_signals=True)
+            for i, result in zip(chunk, batch):
+                signals = result.pop("signals")
+                if force_margin_N is None:
+                    result["margin_contact_onsets"] = result["contact_onsets"]
+                    out[i] = result
+                    continue
+                result["margin_contact_onsets"] = margin_contact_onsets(
+                    signals, log_period_s=points[i].log_period_s, force_margin_N=force_margin_N,
+                    contact_threshold_N=result["contact_threshold_N"],
+                    contact_separation_s=result["contact_separation_s"])
+                out[i] = result
+    return out
+
+
+def _one_phase(result):
+    """One contact phase by the metric and, where computed, by the lift-off margin."""
+    return (result["contact_onsets"] == 1
+            and result.get("margin_contact_onsets", 1) == 1)
+
+
 def _summary(results, duration_s):
-    bounces = sum(r["contact_onsets"] != 1 for r in results)
+    bounces = sum(not _one_phase(r) for r in results)
     health = sum(bool(r["predicted_health_failure"]) for r in results)
     settling = [r["force_settling_time_s"] for r in results]
     unsettled = sum(s is None for s in settling)
@@ -445,8 +531,8 @@ def _covered_range(box_model, results):
         per_k[k].append(r)
     best, run = None, []
     for k in stiffness + [None]:
-        ok = k is not None and all(r["contact_onsets"] == 1
-                                   and not r["predicted_health_failure"] for r in per_k[k])
+        ok = k is not None and all(_one_phase(r) and not r["predicted_health_failure"]
+                                   for r in per_k[k])
         if ok:
             run.append(k)
             continue
@@ -503,7 +589,7 @@ def pareto_front(box_model, *, damping_values, stiffness_values=None):
         worst = 0.0
         for k in stiffness:
             at = [r for (kk, _, _), r in zip(box_model.samples, results) if kk == k]
-            if any(r["contact_onsets"] != 1 or r["predicted_health_failure"] for r in at):
+            if any(not _one_phase(r) or r["predicted_health_failure"] for r in at):
                 break
             held = k
             worst = max([worst] + [2.0 * box_model.scenario.duration_s

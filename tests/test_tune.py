@@ -253,3 +253,53 @@ def test_the_command_prints_the_pareto_front_when_no_gain_covers_the_box(tmp_pat
     assert "NO feasible gains found" in text and "Pareto front" in text
     assert report["pareto_front"]
     assert all(row["range_factor"] < 16.0 for row in report["pareto_front"])
+
+
+def _contact(times_s, force_N):
+    return {"time_s": np.asarray(times_s), "contact_force_z_N": np.asarray(force_N)}
+
+
+@pytest.mark.parametrize("trough_N, gap_samples, metric, margin", [
+    (0.0, 4, 1, 2),      # a 16 ms gap: one phase by the metric's 20 ms, two with the margin
+    (0.0, 5, 2, 2),      # a 20 ms gap: two phases either way
+    (0.052, 6, 1, 2),    # a trough 2 mN above the threshold: below it with the force margin
+    (0.07, 6, 1, 1),     # 20 mN above: one phase either way
+])
+def test_the_lift_off_margin_counts_what_the_models_errors_could_hide(trough_N, gap_samples,
+                                                                       metric, margin):
+    from hybrid_systems.metrics import count_contact_onsets
+
+    t = np.arange(60) * 0.004
+    f = np.full(t.size, 1.0)
+    f[:5] = 0.0                               # the approach
+    f[20:20 + gap_samples] = trough_N         # the dip after the impact
+    assert count_contact_onsets(f, 0.05, t, 0.02) == metric
+    assert tuning.margin_contact_onsets(_contact(t, f), log_period_s=0.004) == margin
+    assert tuning.margin_contact_onsets(_contact(t, f), log_period_s=0.004,
+                                        force_margin_N=0.0) == (2 if gap_samples >= 4
+                                                                and trough_N < 0.05 else 1)
+
+
+def test_the_margin_flags_the_corner_where_drake_lifted_off_and_the_metric_did_not():
+    # docs/figures/tune/fig5_model2: these gains lift off in Drake at 4000 N/m, T_VR
+    # 0.5x (rebound 0.454), where the model's own count is one phase (0.451).
+    scenario, name, folder = load_scenario(REPO / "scenarios" / "fig5_designed.yaml")
+    box = tuning.TuneBox(stiffness_N_per_m=(4000.0, 4000.0), stiffness_samples=2,
+                         time_constant_factor=(0.5, 0.5), time_constant_samples=2,
+                         duration_s=3.0)
+    model = tuning.BoxModel.build(scenario, name, folder, box)
+    gains = {"damping_z": 117.5, "position_gain_factor": 0.941, "velocity_feedback_z": 0.596}
+    [result] = model.predict(gains)[:1]
+    assert result["contact_onsets"] == 1
+    assert result["margin_contact_onsets"] == 2
+    # (the grid repeats the one point: 2 x 2 samples)
+    assert tuning.evaluate_design(model, gains)["not_one_contact_phase"] == len(model.samples)
+    model.box.force_margin_N = None                # the metric's count only
+    assert tuning.evaluate_design(model, gains)["not_one_contact_phase"] == 0
+
+
+def test_the_margins_default_to_the_measured_error_bounds():
+    # docs/tune.md, "The safety margin": studies/tune_margin_errors.py measured them.
+    box = tuning.TuneBox()
+    assert box.timing_margin_s == pytest.approx(5e-5)
+    assert box.force_margin_N == pytest.approx(0.008) == tuning.LIFT_OFF_FORCE_MARGIN_N
