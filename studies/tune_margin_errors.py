@@ -84,6 +84,11 @@ def sweep_table(name):
     rows = []
     for run, p, r in zip(runs.to_dict("records"), points, nominal):
         margin_onsets = tune.margin_contact_onsets(r["signals"], log_period_s=p.log_period_s)
+        # Each half of the margin alone: the force margin with the metric's separation,
+        # and the separation one log period shorter at the metric's threshold.
+        force_only = tune.margin_contact_onsets(r["signals"], log_period_s=0.0)
+        separation_only = tune.margin_contact_onsets(r["signals"], log_period_s=p.log_period_s,
+                                                     force_margin_N=0.0)
         rows.append({
             "sweep": name, "point": int(run["point"]),
             "out_of_sample": name in OUT_OF_SAMPLE,
@@ -91,6 +96,8 @@ def sweep_table(name):
             "drake_contact_phases": int(run["contact_onsets"]),
             "model_contact_phases": int(r["contact_onsets"]),
             "model_margin_contact_phases": int(margin_onsets),
+            "model_force_margin_only_phases": int(force_only),
+            "model_separation_margin_only_phases": int(separation_only),
             "drake_rebound_N": float(run["force_rebound_N"]),
             "model_rebound_N": float(r["force_rebound_N"]),
             "drake_peak_contact_N": float(run["peak_contact_force_N"]),
@@ -134,6 +141,10 @@ def summarize(table):
         missed_margin = mask & drake_bounce & (table["model_margin_contact_phases"] == 1)
         false_margin = mask & ~drake_bounce & (table["model_margin_contact_phases"] > 1)
         false_nominal = mask & ~drake_bounce & (table["model_contact_phases"] > 1)
+        false_force = mask & ~drake_bounce & (table["model_force_margin_only_phases"] > 1)
+        false_separation = mask & ~drake_bounce & (table["model_separation_margin_only_phases"] > 1)
+        missed_force = mask & drake_bounce & (table["model_force_margin_only_phases"] == 1)
+        missed_separation = mask & drake_bounce & (table["model_separation_margin_only_phases"] == 1)
         row = {"points": int(mask.sum()), "one_phase_in_both": int(m1.sum()),
                "rebound_N_error_median": float(err[m1].median()),
                "rebound_N_error_p95": float(err[m1].quantile(0.95)),
@@ -145,7 +156,11 @@ def summarize(table):
                "bounces_missed_nominal": int(missed.sum()),
                "bounces_missed_with_margin": int(missed_margin.sum()),
                "false_alarms_nominal": int(false_nominal.sum()),
-               "false_alarms_with_margin": int(false_margin.sum())}
+               "false_alarms_with_margin": int(false_margin.sum()),
+               "false_alarms_force_margin_only": int(false_force.sum()),
+               "false_alarms_separation_margin_only": int(false_separation.sum()),
+               "bounces_missed_force_margin_only": int(missed_force.sum()),
+               "bounces_missed_separation_margin_only": int(missed_separation.sum())}
         for shift in SHIFTS_MS:
             col = table[f"peak_error_shift_{shift}ms"]
             row[f"impact_peak_error_median_shift_{shift}ms"] = float(col[imp].median())
