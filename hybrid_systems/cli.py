@@ -195,8 +195,10 @@ def _add_tune_command(sub):
                         "contact threshold raised by this and the separation one log "
                         "period shorter (default the model's measured force error bound, "
                         "0.008; negative: off; docs/tune.md)")
-    p.add_argument("--maxiter", type=int, default=10, help="differential evolution generations")
-    p.add_argument("--popsize", type=int, default=8)
+    p.add_argument("--maxiter", type=int, default=40,
+                   help="differential evolution generations (40 x popsize 15: two seeds "
+                        "agree within 9 %% on the Fig. 5 box, 30 x 8 did not; docs/tune.md)")
+    p.add_argument("--popsize", type=int, default=15, help="population per tuned gain")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--verify", choices=["none", "tuned", "all"], default="tuned",
                    help="Drake sweeps over the box: none, the tuned gains, or also the "

@@ -476,7 +476,7 @@ def _gains_to_vector(box_model, gains):
             for name in box_model.gain_names]
 
 
-def tune(box_model, *, maxiter=12, popsize=8, seed=0, bounds=None):
+def tune(box_model, *, maxiter=40, popsize=15, seed=0, bounds=None):
     """Differential evolution over the kind's gains (module docstring); a TuneResult."""
     from scipy.optimize import NonlinearConstraint, differential_evolution
 

@@ -76,8 +76,13 @@ def test_the_command_writes_its_report(tmp_path, capsys):
                  "none", "--duration", "2.0", "--out", str(tmp_path)])
     assert code == 0
     text = capsys.readouterr().out
-    assert "reduced hybrid model" in text and "out of sample" in text and "tuned gains" in text
+    assert "reduced hybrid model" in text and "tuned gains" in text
+    # The predictions on the grid are the optimizer's own data; Drake is the test.
+    assert "in-sample for the tuned gains" in text and "out-of-sample test" in text
+    assert "+-0.05 ms" in text and "+8 mN" in text
     report = json.loads((tmp_path / "tune.json").read_text())
+    assert report["box"]["timing_margin_s"] == pytest.approx(5e-5)
+    assert report["box"]["force_margin_N"] == pytest.approx(0.008)
     assert set(report["predicted_comparison"]) == {"1-D sampled design",
                                                    "continuous design (paper)", "tuned"}
     assert report["box"]["stiffness_N_per_m"] == [250.0, 4000.0]
@@ -245,7 +250,9 @@ def test_the_command_prints_the_pareto_front_when_no_gain_covers_the_box(tmp_pat
     code = main(["tune", str(REPO / "scenarios" / "fig5_designed.yaml"), "--stiffness-samples",
                  "3", "--tvr-samples", "2", "--damping-range", "4", "6", "--maxiter", "1",
                  "--popsize", "3", "--verify", "none", "--duration", "2.0",
-                 "--out", str(tmp_path)])
+                 # Without the lift-off margin: with it no set in 4-6 N s/m holds even
+                 # the softest stiffness (its plate micro-bounce), and the front is empty.
+                 "--force-margin", "-1", "--out", str(tmp_path)])
     assert code == 0
     text = capsys.readouterr().out
     report = json.loads((tmp_path / "tune.json").read_text())
@@ -303,3 +310,16 @@ def test_the_margins_default_to_the_measured_error_bounds():
     box = tuning.TuneBox()
     assert box.timing_margin_s == pytest.approx(5e-5)
     assert box.force_margin_N == pytest.approx(0.008) == tuning.LIFT_OFF_FORCE_MARGIN_N
+
+
+def test_the_command_line_defaults_are_the_documented_budget_and_margins():
+    from hybrid_systems.cli import _parser, _tune_margins
+
+    args = _parser().parse_args(["tune", "x.yaml"])
+    assert (args.maxiter, args.popsize) == (40, 15)     # docs/tune.md: the seed check
+    assert _tune_margins(args) == {}                    # TuneBox's measured defaults
+    args = _parser().parse_args(["tune", "x.yaml", "--force-margin", "-1",
+                                 "--timing-margin", "0"])
+    assert _tune_margins(args) == {"force_margin_N": None, "timing_margin_s": 0.0}
+    with pytest.raises(ConfigError, match="--timing-margin"):
+        _tune_margins(_parser().parse_args(["tune", "x.yaml", "--timing-margin", "-1"]))
