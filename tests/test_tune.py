@@ -299,6 +299,15 @@ def test_the_margin_flags_the_corner_where_drake_lifted_off_and_the_metric_did_n
     [result] = model.predict(gains)[:1]
     assert result["contact_onsets"] == 1
     assert result["margin_contact_onsets"] == 2
+    # docs/tune.md: it is the shorter separation, not the force half, that flags it.
+    from hybrid_systems.analysis import reduced_model
+    point = reduced_model.point_from_resolved(model.resolved[0], gains={
+        "damping_z": 117.5, "position_gain_per_s": model.nominal_position_gain_per_s * 0.941,
+        "velocity_feedback_z": 0.596})
+    signals = reduced_model.simulate([point], keep_signals=True)[0]["signals"]
+    assert tuning.margin_contact_onsets(signals, log_period_s=0.0) == 1
+    assert tuning.margin_contact_onsets(signals, log_period_s=point.log_period_s,
+                                        force_margin_N=0.0) == 2
     # (the grid repeats the one point: 2 x 2 samples)
     assert tuning.evaluate_design(model, gains)["not_one_contact_phase"] == len(model.samples)
     model.box.force_margin_N = None                # the metric's count only
