@@ -91,8 +91,12 @@ def main(argv=None):
     parser.add_argument("--workers", type=int, default=1)
     args = parser.parse_args(argv)
     report = json.loads((Path(args.tune_dir) / "tune.json").read_text())
+    stored = dict(report["box"])
+    # A tune.json from before the lift-off margin has no force_margin_N: it was tuned
+    # without one, so it is re-evaluated without one.
+    stored.setdefault("force_margin_N", None)
     box = tuning.TuneBox(**{k: tuple(v) if isinstance(v, list) else v
-                            for k, v in report["box"].items()})
+                            for k, v in stored.items()})
     scenario, name, folder = load_scenario(ROOT / "scenarios" / "fig5_designed.yaml",
                                            scenario_text=SCENARIO_TEXT)
     model = tuning.BoxModel.build(scenario, name, folder, box)
