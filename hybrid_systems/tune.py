@@ -22,6 +22,7 @@ between the stiffness range covered and the worst settling within it, from
 every gain set the optimizer evaluated.
 """
 
+import ast
 import copy
 import dataclasses
 import math
@@ -30,9 +31,18 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
+from pydrake.common.yaml import yaml_load_typed
+from scipy.optimize import NonlinearConstraint, differential_evolution
 
 from hybrid_systems import config as cfg
+from hybrid_systems.analysis import reduced_model, reduced_point
 from hybrid_systems.errors import ConfigError
+from hybrid_systems.metrics import contact_force_magnitude, count_contact_onsets
+from hybrid_systems.parts import kind_of
+from hybrid_systems.resolve import resolve_scenario
+from hybrid_systems.scenario import dump_scenario
+from hybrid_systems.sweep import JOURNAL, load_sweep, resolve_sweep, run_sweep
 
 __all__ = ["TuneBox", "BoxModel", "TuneResult", "tune", "evaluate_design",
            "verification_sweep_text", "pareto_front", "pareto_from_evaluations", "gain_space"]
@@ -184,7 +194,6 @@ def margin_contact_onsets(signals, *, log_period_s, force_margin_N=LIFT_OFF_FORC
     sample counts as one contact phase only if it would still be one with its
     force lower by the error bound and its gap one log sample longer.
     """
-    from hybrid_systems.metrics import contact_force_magnitude, count_contact_onsets
 
     time = np.asarray(signals["time_s"], dtype=float)
     columns = {"time_s": _Column(time)}
@@ -265,7 +274,6 @@ class BoxModel:
         return _complete(self, {})
     @classmethod
     def build(cls, scenario, name, scenario_dir, box):
-        from hybrid_systems.resolve import resolve_scenario
 
         if not isinstance(scenario.controller, _TUNED_CONTROLLERS):
             raise ConfigError("tune covers the hybrid controllers", field="controller",
@@ -291,7 +299,7 @@ class BoxModel:
             s.reference.speed_m_per_s = speed
             resolved.append(resolve_scenario(s, scenario_dir, validate=False))
         ctl = nominal.scenario.controller
-        posture = isinstance(ctl.null_space, cfg.PostureNullSpace)
+        posture = kind_of(ctl.null_space).mode == "posture"
         return cls(scenario=nominal.scenario, name=name, scenario_dir=scenario_dir, box=box,
                    samples=samples, resolved=resolved,
                    nominal_position_gain_per_s=np.asarray(nominal.position_gain_per_s, float),
@@ -309,7 +317,6 @@ class BoxModel:
         missing ones at the scenario's values); ``more``: ``mass_z``,
         ``null_space_gain_per_s``.
         """
-        from hybrid_systems.analysis import reduced_model, reduced_point
 
         g = _as_gains(self, damping_z, position_gain_factor, velocity_feedback_z, **more)
         gains = {"damping_z": g["damping_z"]}
@@ -354,7 +361,6 @@ def simulate_with_margin(points, force_margin_N=LIFT_OFF_FORCE_MARGIN_N):
     still one log period shorter; None: no margin, the metric's count) and
     dropped from the results.
     """
-    from hybrid_systems.analysis import reduced_model
 
     groups = {}
     for i, p in enumerate(points):
@@ -478,7 +484,6 @@ def _gains_to_vector(box_model, gains):
 
 def tune(box_model, *, maxiter=40, popsize=15, seed=0, bounds=None):
     """Differential evolution over the kind's gains (module docstring); a TuneResult."""
-    from scipy.optimize import NonlinearConstraint, differential_evolution
 
     limits = _limits(box_model, bounds)
     memo = {}
@@ -649,10 +654,7 @@ def verification_sweep_text(box_model, scenario_file, scenario_name, sweep_name=
 
 def box_predictions_for_points(box_model, resolved_sweep, result):
     """Reduced-model predictions at the verification sweep's points (by point index)."""
-    from pydrake.common.yaml import yaml_load_typed
 
-    from hybrid_systems.analysis import reduced_model, reduced_point
-    from hybrid_systems.resolve import resolve_scenario
 
     points = []
     for p in resolved_sweep.points:
@@ -678,7 +680,6 @@ def reference_designs(box_model):
     sampled and continuous). All with the scenario's other gains (K_P, M_z, the posture
     gain; P = 0). Returns {label: gains mapping}.
     """
-    from hybrid_systems.resolve import resolve_scenario
 
     designs = {"scenario": box_model.nominal_gains()}
     base = box_model.scenario
@@ -715,10 +716,7 @@ def verify(box_model, gains, out_dir, *, label, workers=1, progress=False):
     runs the sweep (``sweep.run_sweep``), and returns one row per point: the
     box values, Drake's outcome and the reduced model's prediction.
     """
-    import pandas as pd
 
-    from hybrid_systems.scenario import dump_scenario
-    from hybrid_systems.sweep import JOURNAL, load_sweep, resolve_sweep, run_sweep
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -759,7 +757,6 @@ def verify(box_model, gains, out_dir, *, label, workers=1, progress=False):
 
 def _vector(value):
     """A sweep table's T_VR cell (a number, a list or its text) as an array."""
-    import ast
     if isinstance(value, str):
         value = ast.literal_eval(value)
     return np.atleast_1d(np.asarray(value, dtype=float))

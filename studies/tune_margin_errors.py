@@ -31,7 +31,7 @@ import numpy as np
 import pandas as pd
 
 from hybrid_systems import tune
-from hybrid_systems.analysis import reduced_model
+from hybrid_systems.analysis import reduced_model, reduced_point
 from hybrid_systems.robustness import _resolved_points
 from hybrid_systems.sweep.points import resolve_sweep
 from hybrid_systems.sweep.spec import load_sweep
@@ -79,7 +79,7 @@ def sweep_table(name):
     resolved = dict(_resolved_points(resolve_sweep(spec)))
     runs = pd.read_csv(STORED / name / "robustness.csv")
     runs = runs[runs["status"] == "ok"].reset_index(drop=True)
-    points = [reduced_model.point_from_resolved(resolved[int(i)]) for i in runs["point"]]
+    points = [reduced_point.point_from_resolved(resolved[int(i)]) for i in runs["point"]]
     nominal = _simulate(points)
     rows = []
     for run, p, r in zip(runs.to_dict("records"), points, nominal):

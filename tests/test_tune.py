@@ -300,8 +300,8 @@ def test_the_margin_flags_the_corner_where_drake_lifted_off_and_the_metric_did_n
     assert result["contact_onsets"] == 1
     assert result["margin_contact_onsets"] == 2
     # docs/tune.md: it is the shorter separation, not the force half, that flags it.
-    from hybrid_systems.analysis import reduced_model
-    point = reduced_model.point_from_resolved(model.resolved[0], gains={
+    from hybrid_systems.analysis import reduced_model, reduced_point
+    point = reduced_point.point_from_resolved(model.resolved[0], gains={
         "damping_z": 117.5, "position_gain_per_s": model.nominal_position_gain_per_s * 0.941,
         "velocity_feedback_z": 0.596})
     signals = reduced_model.simulate([point], keep_signals=True)[0]["signals"]
