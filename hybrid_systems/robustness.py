@@ -85,7 +85,19 @@ def prediction_table(resolved_sweep) -> pd.DataFrame:
     """One row per point: its number (``point``) and both predictors' ``predicted_*`` columns."""
     indices, resolved_list, rows = [], [], []
     for index, resolved in _resolved_points(resolved_sweep):
-        p = predict_force_loop(resolved).to_dict()
+        try:
+            p = predict_force_loop(resolved).to_dict()
+        except ConfigError as exc:
+            # The a-priori model is the hybrid laws' sampled loop: a compliant
+            # sweep has no such prediction to set the report's maps against.
+            raise ConfigError(
+                f"the robustness report sets the runs against the a-priori sampled loop of the "
+                f"hybrid laws, which does not cover this sweep ({exc}); for an admittance or "
+                f"impedance sweep compare the reduced model with the runs by "
+                f"studies/compliant_model_check.py", field="controller",
+                value=type(resolved.scenario.controller).__name__,
+                allowed=["ModifiedHybridController", "ClassicalHybridController",
+                         "DecoupledHybridController"]) from exc
         p.pop("one_d_poles_z")
         indices.append(index)
         resolved_list.append(resolved)

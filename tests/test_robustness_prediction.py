@@ -69,3 +69,17 @@ def test_a_misestimated_stiffness_is_evaluated_at_the_truth():
     assert p.true_stiffness_N_per_m == pytest.approx(4000.0 * 1e5 / 104000.0)
     assert p.damping_N_s_per_m == pytest.approx(predict_force_loop(
         _resolved("fig5_designed")).damping_N_s_per_m, rel=1e-4)
+
+
+def test_a_compliant_sweep_is_refused_by_name_and_pointed_to_its_study():
+    from hybrid_systems.errors import ConfigError
+    from hybrid_systems.robustness import prediction_table
+    from hybrid_systems.sweep import load_sweep, resolve_sweep
+
+    sweep = resolve_sweep(load_sweep(SCENARIOS / "sweeps" / "compliant_model_check.yaml",
+                                     "compliant_admittance"))
+    with pytest.raises(ConfigError) as info:
+        prediction_table(sweep)
+    assert info.value.field == "controller"
+    assert info.value.value == "AdmittanceController"
+    assert "studies/compliant_model_check.py" in str(info.value)

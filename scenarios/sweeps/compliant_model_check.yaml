@@ -4,9 +4,12 @@
 # K_e = 1000 N/m and T_VR = 0.03 s (the controller, and the impedance law's Lambda,
 # know only those), the plant at the TRUE values 0.25x / 1x / 4x and 0.5x / 1x / 2x.
 #
-#   hybrid-sim sweep scenarios/sweeps/compliant_model_check.yaml --sweep compliant_admittance
-#   hybrid-sim robustness scenarios/sweeps/compliant_model_check.yaml \
-#       --sweep compliant_admittance --results results/compliant_admittance
+#   hybrid-sim sweep scenarios/sweeps/compliant_model_check.yaml --sweep compliant_admittance \
+#       --out results/compliant_admittance
+#   PYTHONPATH=$PWD python3 studies/compliant_model_check.py compliant_admittance \
+#       --results results/compliant_admittance
+# (`hybrid-sim robustness` sets runs against the hybrid laws' a-priori sampled loop, which
+# does not cover the compliant laws: it refuses these sweeps and points here.)
 
 compliant_admittance:
   description: "Admittance, M = 1 kg, B designed (sampled, ratio 1): true K_e and T_VR varied"
