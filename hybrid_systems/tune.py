@@ -362,30 +362,20 @@ def simulate_with_margin(points, force_margin_N=LIFT_OFF_FORCE_MARGIN_N):
     dropped from the results.
     """
 
-    groups = {}
-    for i, p in enumerate(points):
-        groups.setdefault((p.period_s, p.plant_step_s, p.log_period_s, p.duration_s,
-                           p.num_joints), []).append(i)
-    out = [None] * len(points)
-    for indices in groups.values():
-        for start in range(0, len(indices), 512):
-            chunk = indices[start:start + 512]
-            with np.errstate(over="ignore", invalid="ignore"):
-                # Gains that make the loop diverge overflow; the model marks them as
-                # predicted health failures (which is what the constraint needs).
-                batch = reduced_model.simulate([points[i] for i in chunk], keep_signals=True)
-            for i, result in zip(chunk, batch):
-                signals = result.pop("signals")
-                if force_margin_N is None:
-                    result["margin_contact_onsets"] = result["contact_onsets"]
-                    out[i] = result
-                    continue
-                result["margin_contact_onsets"] = margin_contact_onsets(
-                    signals, log_period_s=points[i].log_period_s, force_margin_N=force_margin_N,
-                    contact_threshold_N=result["contact_threshold_N"],
-                    contact_separation_s=result["contact_separation_s"])
-                out[i] = result
-    return out
+    with np.errstate(over="ignore", invalid="ignore"):
+        # Gains that make the loop diverge overflow; the model marks them as
+        # predicted health failures (which is what the constraint needs).
+        results = reduced_model.predict(points, keep_signals=True)
+    for point, result in zip(points, results):
+        signals = result.pop("signals")
+        if force_margin_N is None:
+            result["margin_contact_onsets"] = result["contact_onsets"]
+            continue
+        result["margin_contact_onsets"] = margin_contact_onsets(
+            signals, log_period_s=point.log_period_s, force_margin_N=force_margin_N,
+            contact_threshold_N=result["contact_threshold_N"],
+            contact_separation_s=result["contact_separation_s"])
+    return results
 
 
 def _one_phase(result):

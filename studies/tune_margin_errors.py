@@ -60,18 +60,9 @@ def _on_box(row):
 
 
 def _simulate(points):
-    """reduced_model.simulate with signals, grouped into compatible batches as predict does."""
-    groups = {}
-    for i, p in enumerate(points):
-        groups.setdefault((p.period_s, p.plant_step_s, p.log_period_s, p.duration_s,
-                           p.num_joints), []).append(i)
-    out = [None] * len(points)
-    for indices in groups.values():
-        with np.errstate(over="ignore", invalid="ignore"):
-            for i, r in zip(indices, reduced_model.simulate([points[i] for i in indices],
-                                                            keep_signals=True)):
-                out[i] = r
-    return out
+    """reduced_model.predict with signals (overflow of diverging points marked, not raised)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return reduced_model.predict(points, keep_signals=True)
 
 
 def sweep_table(name):

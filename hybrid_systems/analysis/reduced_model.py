@@ -539,7 +539,7 @@ def _point_metrics(p, logged, mode_k, max_speed, diverged, keep_signals):
     return out
 
 
-def predict(points, *, batch_size=512):
+def predict(points, *, batch_size=512, keep_signals=False):
     """:func:`simulate` over any list of points (grouped into compatible batches), in order."""
     points = list(points)
     groups = {}
@@ -550,6 +550,7 @@ def predict(points, *, batch_size=512):
     for indices in groups.values():
         for start in range(0, len(indices), batch_size):
             chunk = indices[start:start + batch_size]
-            for i, result in zip(chunk, simulate([points[i] for i in chunk])):
+            for i, result in zip(chunk, simulate([points[i] for i in chunk],
+                                                 keep_signals=keep_signals)):
                 out[i] = result
     return out
