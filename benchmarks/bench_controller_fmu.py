@@ -35,6 +35,7 @@ from bench_per_call import (controller_timers, fixed_input_context,  # noqa: E40
                             mid_contact_context, time_interleaved)
 from common import RESULTS_DIR, BenchmarkError, machine_info, write_json  # noqa: E402
 
+import hybrid_systems.parts  # noqa: E402,F401 (registers the built-in kinds the systems look up)
 from hybrid_systems.control.fmu_controller import FmuController  # noqa: E402
 
 

@@ -11,6 +11,7 @@ import time
 
 import numpy as np
 
+import hybrid_systems.parts  # noqa: F401 (registers the built-in kinds make_arm_rig looks up)
 from hybrid_systems.errors import ConfigError, SimulationError
 from hybrid_systems.velocity_loop import make_arm_rig
 

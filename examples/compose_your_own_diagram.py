@@ -12,6 +12,10 @@ What an integrator does with the public entry points, in build order:
    (``design_force_damping_at``);
 5. simulate and read the contact force.
 
+The builders look each config's kind up in the part registry
+(``hybrid_systems.part_registry``); importing ``hybrid_systems.parts``
+registers the built-in kinds (the scenario loader and the station do it too).
+
 Run: ``python3 examples/compose_your_own_diagram.py [--duration 1.5]``. It
 prints one line ``final_force_z_N=... switch_time_s=... designed_D=...`` that
 tests/test_examples.py checks.
@@ -27,6 +31,7 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
+import hybrid_systems.parts  # noqa: F401 (registers the built-in kinds the builders look up)
 from hybrid_systems import config as cfg
 from hybrid_systems.analysis.design import design_force_damping_at
 from hybrid_systems.arm import YUMI_HOME_Q, add_yumi_right_arm, yumi_tcp_pose

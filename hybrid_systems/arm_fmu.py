@@ -24,7 +24,7 @@ from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.fmu_models import transform_values
 from hybrid_systems.parts.kinds import EnvironmentKind, RobotKind
-from hybrid_systems.parts.registry import kind_of, registered_kinds
+from hybrid_systems.parts import kind_of, registered_kinds
 from hybrid_systems.robots import apply_robot_defaults, robot_plant
 
 __all__ = ["chain_parameters", "arm_fmu_parameters", "environment_axis_offset",

@@ -14,7 +14,7 @@ from pathlib import Path
 from hybrid_systems.control.fmu_controller import (controller_parameters, desired_wrench_of_switch,
                                                    require_fmu_controller)
 from hybrid_systems.control.switch_reference import pose_vector_from_transform
-from hybrid_systems.parts.registry import kind_of
+from hybrid_systems.parts import kind_of
 from hybrid_systems.resolve import ResolvedScenario, resolve_scenario
 from hybrid_systems.robots import robot_plant
 from hybrid_systems.fmu_build import build_controller_fmu

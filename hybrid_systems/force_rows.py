@@ -6,7 +6,7 @@ with a task, the force rows its kind drives.
 """
 
 from hybrid_systems import config as cfg
-from hybrid_systems.parts.registry import kind_of
+from hybrid_systems.part_registry import kind_of
 
 __all__ = ["force_directions"]
 

@@ -31,7 +31,7 @@ from hybrid_systems.assembly_metrics import assembly_metrics, bore_geometry, hol
 from hybrid_systems.config import DIRECTION_NAMES, AssemblyMetricsConfig
 from hybrid_systems.health import HealthCheckFailed, HealthMonitor
 from hybrid_systems.metrics import compute_metrics
-from hybrid_systems.parts.registry import kind_of
+from hybrid_systems.parts import kind_of
 from hybrid_systems.control.assembly_task import JAM_REASONS, PHASE_NAMES
 from hybrid_systems.errors import ConfigError, HybridSystemsError
 from hybrid_systems.resolve import resolve_scenario

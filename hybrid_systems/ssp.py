@@ -58,7 +58,7 @@ from hybrid_systems.arm_fmu import arm_fmu_parameters
 from hybrid_systems.control.fmu_controller import (controller_parameters, desired_wrench_of_switch,
                                                    require_fmu_controller)
 from hybrid_systems.parts.kinds import EnvironmentKind
-from hybrid_systems.parts.registry import kind_of, registered_kinds
+from hybrid_systems.parts import kind_of, registered_kinds
 from hybrid_systems.control.switch_reference import pose_vector_from_transform
 from hybrid_systems.robots import num_joints
 from hybrid_systems.scenario import load_scenario

@@ -6,6 +6,11 @@ from pathlib import Path
 
 import pytest
 
+# The builders under test (ConfigureArmServos, AddHybridController, ...) look a config's
+# kind up in the part registry, which imports no kind; this registers the built-in ones,
+# as the scenario loader, the station and the CLI do (an integrator imports it once).
+import hybrid_systems.parts  # noqa: F401,E402
+
 # The test modules import their shared rigs as ``rigs``: this folder on the path, whatever
 # pytest's import mode.
 sys.path.insert(0, str(Path(__file__).resolve().parent))

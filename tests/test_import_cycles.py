@@ -13,6 +13,15 @@ modules, or a module that imports itself.
 after every module involved is fully imported, so they cannot fail on a half-initialised
 module, but they still tie the modules into one; the issue asks for none at either
 level, and the last test holds that.
+
+``package_inits=True`` adds what the statement graph leaves out: importing ``a.b.c`` runs
+the ``__init__`` of ``a`` and ``a.b`` first, so it is also an edge to each of those
+packages, except the importing module's own packages (Python starts them before the
+module itself, so a package that imports its own submodules closes no circle that way).
+The loop issue 18 left open ran there: ``velocity_loop.systems`` looked its kind up in
+``parts.registry`` (inside a function), which ran ``parts/__init__``, which imports the
+velocity-loop kinds, which import ``velocity_loop``. The last two tests hold that no
+circle remains with both, at module level and with the function bodies.
 """
 
 import ast
@@ -64,8 +73,19 @@ def _import_nodes(tree, function_level):
     return found
 
 
-def import_graph(package_dir=PACKAGE_DIR, *, function_level=False):
-    """{module: set of the package's modules it imports}."""
+def _package_inits(importer, target, modules):
+    """The packages above ``target`` whose ``__init__`` importing it runs, without the
+    importer's own packages (already started) and the importer itself."""
+    own = importer.split(".")
+    own = {".".join(own[:i]) for i in range(1, len(own) + 1)}
+    above = target.split(".")
+    return {p for p in (".".join(above[:i]) for i in range(1, len(above)))
+            if p in modules and p not in own}
+
+
+def import_graph(package_dir=PACKAGE_DIR, *, function_level=False, package_inits=False):
+    """{module: set of the package's modules it imports} (``package_inits``: with the
+    package ``__init__`` files those imports run on the way)."""
     package = package_dir.name
     modules = _module_names(package_dir)
     graph = {name: set() for name in modules}
@@ -91,6 +111,8 @@ def import_graph(package_dir=PACKAGE_DIR, *, function_level=False):
                     target = target.rsplit(".", 1)[0]
                 if target in modules and target.split(".")[0] == package:
                     graph[name].add(target)
+                    if package_inits:
+                        graph[name] |= _package_inits(name, target, modules)
     return graph
 
 
@@ -162,6 +184,62 @@ def test_the_graph_of_a_package_with_a_circle(tmp_path):
     assert with_functions["pkg.d"] == {"pkg.e", "pkg.sub"}
 
 
+def _write(root, files):
+    for relative, text in files.items():
+        path = root / relative
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+
+
+def test_the_graph_sees_a_circle_through_a_package_init_and_a_function(tmp_path):
+    """The shape of the loop issue 18 left open, on a package written here: a registry
+    table in a package whose ``__init__`` imports the kinds, a kind importing a low
+    module at module level, the low module reaching the table inside a function."""
+    _write(tmp_path, {
+        "pkg/__init__.py": "",
+        "pkg/low.py": "def kind_of(x):\n    from pkg.reg.table import TABLE\n"
+                      "    return TABLE[type(x)]\n",
+        "pkg/reg/__init__.py": "from pkg.reg.table import TABLE\nfrom pkg.reg import kind_a\n",
+        "pkg/reg/table.py": "TABLE = {}\n",
+        "pkg/reg/kind_a.py": "from pkg.reg.table import TABLE\nfrom pkg import low\n",
+    })
+    pkg = tmp_path / "pkg"
+    # The statement graph sees no circle, with or without the function bodies ...
+    assert import_circles(import_graph(pkg)) == []
+    assert import_circles(import_graph(pkg, function_level=True)) == []
+    assert import_graph(pkg, function_level=True)["pkg.low"] == {"pkg.reg.table"}
+    # ... the package inits add low -> pkg.reg (its __init__ runs the kinds) ...
+    with_inits = import_graph(pkg, function_level=True, package_inits=True)
+    assert with_inits["pkg.low"] == {"pkg.reg.table", "pkg.reg"}
+    # ... but not a kind's edge to its own package, nor the top package.
+    assert with_inits["pkg.reg.kind_a"] == {"pkg.reg.table", "pkg.low"}
+    assert import_circles(with_inits) == [["pkg.low", "pkg.reg", "pkg.reg.kind_a"]]
+    # At module level the function's import is not there: no circle.
+    assert import_circles(import_graph(pkg, package_inits=True)) == []
+    # The fix of this tree: the table outside the kinds' package.
+    _write(tmp_path, {"pkg/table.py": "TABLE = {}\n",
+                      "pkg/low.py": "def kind_of(x):\n    from pkg.table import TABLE\n"
+                                    "    return TABLE[type(x)]\n"})
+    assert import_circles(import_graph(pkg, function_level=True, package_inits=True)) == []
+
+
+def test_an_explicit_import_of_its_own_package_is_an_edge(tmp_path):
+    """A kind reading a name from its half-initialised package is a circle; a package
+    importing its own submodules, and they their siblings, is none."""
+    _write(tmp_path, {
+        "pkg/__init__.py": "",
+        "pkg/reg/__init__.py": "from pkg.reg import kind_a, kind_b\nX = 1\n",
+        "pkg/reg/kind_a.py": "from pkg.reg import kind_b\n",
+        "pkg/reg/kind_b.py": "import pkg.reg.kind_c\n",
+        "pkg/reg/kind_c.py": "",
+    })
+    pkg = tmp_path / "pkg"
+    assert import_circles(import_graph(pkg, function_level=True, package_inits=True)) == []
+    _write(tmp_path, {"pkg/reg/kind_c.py": "from pkg.reg import X\n"})
+    assert import_circles(import_graph(pkg, package_inits=True)) == [
+        ["pkg.reg", "pkg.reg.kind_a", "pkg.reg.kind_b", "pkg.reg.kind_c"]]
+
+
 def test_the_graph_reads_the_imports_that_run_at_import():
     graph = import_graph()
     # Module-level imports of known modules (cli.py, station.py at the time of writing).
@@ -178,3 +256,24 @@ def test_no_import_circle_at_module_level():
 
 def test_no_import_circle_through_function_level_imports():
     assert import_circles(import_graph(function_level=True)) == []
+
+
+def test_the_graph_with_package_inits_reads_the_registry_edges():
+    """The registry's table is no submodule of the kinds' package: the modules the kinds
+    build from reach it without running ``parts/__init__`` (which imports the kinds)."""
+    graph = import_graph(function_level=True, package_inits=True)
+    for low in ("hybrid_systems.velocity_loop.systems", "hybrid_systems.control.systems",
+                "hybrid_systems.force_rows"):
+        assert "hybrid_systems.part_registry" in graph[low]
+        assert "hybrid_systems.parts" not in graph[low]
+    # A module above the kinds imports the package, and with it every kind.
+    assert "hybrid_systems.parts" in graph["hybrid_systems.resolve"]
+
+
+def test_no_import_circle_through_package_inits_at_module_level():
+    assert import_circles(import_graph(package_inits=True)) == []
+
+
+def test_no_import_circle_at_all():
+    """Package ``__init__`` files and function-level imports included."""
+    assert import_circles(import_graph(function_level=True, package_inits=True)) == []

@@ -50,7 +50,7 @@ from hybrid_systems.analysis.simulated import (
 )
 from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError, DimensionError
-from hybrid_systems.parts.registry import kind_of, registered_kinds
+from hybrid_systems.parts import kind_of, registered_kinds
 from hybrid_systems.robots import add_robot
 from hybrid_systems.station import MakeHybridStation, set_station_arm_state
 from pydrake.multibody.tree import JacobianWrtVariable

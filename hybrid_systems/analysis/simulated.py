@@ -45,7 +45,7 @@ from hybrid_systems.resolve import controller_variant, position_gain_per_s
 from hybrid_systems.robots import robot_kinematics, robot_mass_matrices
 from hybrid_systems.runner import signals_frame
 from hybrid_systems.station import MakeHybridStation, set_station_arm_state
-from hybrid_systems.parts.registry import kind_of, registered_kinds
+from hybrid_systems.parts import kind_of, registered_kinds
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from hybrid_systems.control.laws import pose_error
 from hybrid_systems.analysis.bounds import alpha_2_bound

@@ -28,7 +28,7 @@ from hybrid_systems.control.systems import (
     TaskVelocityControllerBase, _spatial_values, AddHybridController,
 )
 from hybrid_systems.errors import ConfigError
-from hybrid_systems.parts.registry import kind_of, registered_kinds
+from hybrid_systems.part_registry import kind_of, registered_kinds
 from hybrid_systems.config import (
     AdmittanceController, CompliantControllerBase, ImpedanceController,
 )

@@ -32,7 +32,7 @@ from hybrid_systems.fmu_build import ensure_controller_fmu
 from hybrid_systems.fmu_models import CONTROLLER_SCHEMES
 from hybrid_systems.analysis.plant_kinematics import PlantKinematics
 from hybrid_systems.environments.fmi_instance import FmuInstance
-from hybrid_systems.parts.registry import kind_of, registered_kinds
+from hybrid_systems.part_registry import kind_of, registered_kinds
 
 __all__ = [
     "SPATIAL_SUFFIXES",

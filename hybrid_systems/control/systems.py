@@ -34,7 +34,7 @@ from hybrid_systems.control.switch_reference import (
     CartesianApproachReference, ContactSwitch, _check_positive,
 )
 from hybrid_systems.errors import ConfigError, DimensionError
-from hybrid_systems.parts.registry import kind_of, registered_kinds
+from hybrid_systems.part_registry import kind_of, registered_kinds
 from hybrid_systems.per_step_dispatch import no_python_witness_functions
 
 __all__ = [

@@ -28,6 +28,7 @@ import numpy as np
 from hybrid_systems.arm import YUMI_HOME_Q, YUMI_JOINT_NAMES, add_yumi_right_arm
 from hybrid_systems.config import default_plant_config
 from hybrid_systems.errors import BuildOrderError, ConfigError, DimensionError
+from hybrid_systems.part_registry import kind_of, registered_kinds
 from hybrid_systems.velocity_loop.design import (
     _as_vector,
     validate_velocity_loop_config,
@@ -220,9 +221,6 @@ def arm_joint_inertia(q0=None, *, model_path=None, arm=None):
 
 def _velocity_loop_kind(config, field_prefix):
     """The registered kind of a velocity-loop config (ConfigError at ``field_prefix`` else)."""
-    # lazy, not for weight: the velocity-loop kinds import this package at module
-    # level, and importing the registry module first imports its package, the kinds
-    from hybrid_systems.parts.registry import kind_of, registered_kinds
     try:
         kind = kind_of(config)
     except ConfigError:

@@ -6,11 +6,21 @@ the sampled free-space stability of every row before a run, and their system
 import abc
 import math
 from dataclasses import dataclass
+from types import SimpleNamespace
 from typing import Optional
 
+from hybrid_systems.force_rows import force_directions
 from hybrid_systems.parts.kinds import ControllerKind
 
-__all__ = ["CompliantControllerKind", "CompliantDesign"]
+__all__ = ["CompliantControllerKind", "CompliantDesign", "compliance"]
+
+
+def compliance():
+    """The compliant laws' modules: ``.laws`` (control.compliance_laws: the row
+    designs) and ``.systems`` (control.compliance_systems: the LeafSystems)."""
+    # lazy: both load scipy (~0.4 s), which validating a hybrid scenario does not need
+    from hybrid_systems.control import compliance_laws, compliance_systems
+    return SimpleNamespace(laws=compliance_laws, systems=compliance_systems)
 
 
 @dataclass
@@ -83,9 +93,7 @@ class CompliantControllerKind(ControllerKind):
         """The sampled virtual dynamics of every row in free space
         (analysis.compliant_rows): unstable at Ts, the law diverges whatever it touches."""
         # lazy: the row loops need scipy (expm); only compliant controllers get here
-        # (and force_rows imports the registry, which imports this module's package).
         from hybrid_systems.analysis.compliant_rows import scenario_rows
-        from hybrid_systems.force_rows import force_directions
         reported = set()
         for path, row in scenario_rows(scenario, variant=self.variant,
                                        force_directions=force_directions(scenario)):
@@ -132,9 +140,7 @@ class CompliantControllerKind(ControllerKind):
                                B_N_s_per_m=values)
 
     def _factory(self):
-        # lazy: control.compliance_systems loads pydrake, scipy; not at import of the kinds
-        from hybrid_systems.control.compliance_systems import MakeCompliantController
-        return MakeCompliantController
+        return compliance().systems.MakeCompliantController
 
     def controller_factory(self, ctl, switch_config):
         return self._factory()

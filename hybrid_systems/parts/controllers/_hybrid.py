@@ -4,8 +4,10 @@ design of D on the robot's plant (generalized eigenvalues, docs/gain_design.md)
 and the systems the station builds for them."""
 
 from hybrid_systems.config import DIRECTION_NAMES, FmuImplementation
+from hybrid_systems.control.fmu_controller import MakeFmuController
+from hybrid_systems.control.systems import HybridForceMotionController
 from hybrid_systems.parts.kinds import ControllerKind
-from hybrid_systems.parts.registry import kind_of
+from hybrid_systems.part_registry import kind_of
 
 __all__ = ["HybridControllerKind"]
 
@@ -41,16 +43,12 @@ class HybridControllerKind(ControllerKind):
     def python_task_factory(self):
         """The Python system of the law, ``make(plant, config, model_instance=,
         time_constants_s=, q_rest=)`` (beside a task, and what the FMU export reads)."""
-        # lazy: control.systems loads pydrake, scipy.linalg; not at import of the kinds
-        from hybrid_systems.control.systems import HybridForceMotionController
         return HybridForceMotionController
 
     def controller_factory(self, ctl, switch_config):
         if self.runs_fmu(ctl):
             # The controller FMU in place of the Python law, with its own contact
             # switch (the Python switch stays for the logs and checks it each sample).
-            # lazy: control.fmu_controller loads pydrake, scipy; not at import of the kinds
-            from hybrid_systems.control.fmu_controller import MakeFmuController
             return MakeFmuController(switch_config=switch_config,
                                      fmi_version=ctl.implementation.fmi_version)
         return self.python_factory()
@@ -58,14 +56,12 @@ class HybridControllerKind(ControllerKind):
     def task_controller_factory(self, ctl):
         if self.runs_fmu(ctl):
             # The controller FMU; the task sets its selection and f_d (no switch of its own).
-            # lazy: control.fmu_controller loads pydrake, scipy; not at import of the kinds
-            from hybrid_systems.control.fmu_controller import MakeFmuController
             return MakeFmuController(fmi_version=ctl.implementation.fmi_version)
         return self.python_task_factory()
 
     def design(self, resolved, *, directions, stiffness):
         """D of the force rows on the robot's plant at the initial posture."""
-        # lazy: the design pulls scipy.optimize (~1 s of import) that validate and list do not need
+        # lazy: the design pulls scipy.optimize (~0.4 s of import) that validate and list do not need
         from hybrid_systems.analysis.design import design_force_damping_at
 
         scenario = resolved.scenario

@@ -6,8 +6,8 @@ paper's Remark 3); law ``control.compliance_laws``, system
 """
 
 from hybrid_systems.config import AdmittanceController
-from hybrid_systems.parts.controllers._compliant import CompliantControllerKind
-from hybrid_systems.parts.registry import register
+from hybrid_systems.parts.controllers._compliant import CompliantControllerKind, compliance
+from hybrid_systems.part_registry import register
 
 __all__ = ["AdmittanceControllerKind", "KIND"]
 
@@ -26,14 +26,10 @@ class AdmittanceControllerKind(CompliantControllerKind):
         return [("selected_axes", ctl.selected_axes)]
 
     def velocity_controller_class(self):
-        # lazy: control.compliance_systems loads pydrake, scipy; not at import of the kinds
-        from hybrid_systems.control.compliance_systems import AdmittanceVelocityController
-        return AdmittanceVelocityController
+        return compliance().systems.AdmittanceVelocityController
 
     def damping_rule(self):
-        # lazy: control.compliance_laws loads scipy; only a gain design gets here
-        from hybrid_systems.control.compliance_laws import design_admittance_damping
-        return design_admittance_damping
+        return compliance().laws.design_admittance_damping
 
 
 KIND = register(AdmittanceControllerKind())

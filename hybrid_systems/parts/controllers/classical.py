@@ -7,7 +7,7 @@ motion is eq. (8)'s classical model; system
 
 from hybrid_systems.config import ClassicalHybridController
 from hybrid_systems.parts.controllers._hybrid import HybridControllerKind
-from hybrid_systems.parts.registry import register
+from hybrid_systems.part_registry import register
 
 __all__ = ["ClassicalHybridControllerKind", "KIND"]
 

@@ -6,8 +6,9 @@ scheme's (eq. 13), its contact loop and gain design its own force map.
 """
 
 from hybrid_systems.config import DecoupledHybridController
+from hybrid_systems.control.decoupled import DecoupledForceMotionController
 from hybrid_systems.parts.controllers._hybrid import HybridControllerKind, validate_velocity_feedback
-from hybrid_systems.parts.registry import register
+from hybrid_systems.part_registry import register
 
 __all__ = ["DecoupledHybridControllerKind", "KIND"]
 
@@ -31,8 +32,6 @@ class DecoupledHybridControllerKind(HybridControllerKind):
         return ctl.velocity_feedback_angular, ctl.velocity_feedback_linear
 
     def python_factory(self):
-        # lazy: control.decoupled loads pydrake, scipy.linalg; not at import of the kinds
-        from hybrid_systems.control.decoupled import DecoupledForceMotionController
         return DecoupledForceMotionController
 
     def python_task_factory(self):

@@ -5,8 +5,8 @@ law ``control.compliance_laws``, system ``control.compliance_systems``.
 """
 
 from hybrid_systems.config import ImpedanceController
-from hybrid_systems.parts.controllers._compliant import CompliantControllerKind
-from hybrid_systems.parts.registry import register
+from hybrid_systems.parts.controllers._compliant import CompliantControllerKind, compliance
+from hybrid_systems.part_registry import register
 
 __all__ = ["ImpedanceControllerKind", "KIND"]
 
@@ -22,14 +22,10 @@ class ImpedanceControllerKind(CompliantControllerKind):
                 f"T_VR B = {T * damping:.4g} makes it the paper's force law")
 
     def velocity_controller_class(self):
-        # lazy: control.compliance_systems loads pydrake, scipy; not at import of the kinds
-        from hybrid_systems.control.compliance_systems import ImpedanceVelocityController
-        return ImpedanceVelocityController
+        return compliance().systems.ImpedanceVelocityController
 
     def damping_rule(self):
-        # lazy: control.compliance_laws loads scipy; only a gain design gets here
-        from hybrid_systems.control.compliance_laws import design_impedance_damping
-        return design_impedance_damping
+        return compliance().laws.design_impedance_damping
 
 
 KIND = register(ImpedanceControllerKind())

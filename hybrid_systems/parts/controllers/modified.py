@@ -7,7 +7,7 @@ law ``control.laws.modified_velocity_command``, system
 
 from hybrid_systems.config import ModifiedHybridController
 from hybrid_systems.parts.controllers._hybrid import HybridControllerKind, validate_velocity_feedback
-from hybrid_systems.parts.registry import register
+from hybrid_systems.part_registry import register
 
 __all__ = ["ModifiedHybridControllerKind", "KIND"]
 

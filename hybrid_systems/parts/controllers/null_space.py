@@ -6,7 +6,7 @@ hold their field rules and the posture a PostureNullSpace names.
 
 from hybrid_systems.config import JointLimitNullSpace, NoNullSpace, PostureNullSpace
 from hybrid_systems.parts.kinds import NullSpaceKind
-from hybrid_systems.parts.registry import kind_of, register
+from hybrid_systems.part_registry import kind_of, register
 
 __all__ = ["NoNullSpaceKind", "PostureNullSpaceKind", "JointLimitNullSpaceKind"]
 

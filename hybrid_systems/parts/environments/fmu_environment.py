@@ -25,7 +25,7 @@ from hybrid_systems.environments.fmi_description import (FmuError, check_fmu_env
 from hybrid_systems.environments.fmu import AddResolvedFmuEnvironment
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.parts.kinds import DiagramPart, EnvironmentGeometry, EnvironmentKind
-from hybrid_systems.parts.registry import kind_of, register
+from hybrid_systems.part_registry import kind_of, register
 from hybrid_systems.paths import resolve_fmu_path
 from hybrid_systems.velocity_loop import joint_inertia_diagonal
 

@@ -15,7 +15,7 @@ from hybrid_systems.errors import ConfigError
 from hybrid_systems.fmu_build import ensure_fmu
 from hybrid_systems.parts.environments._native import check_contact_fields, tool_names
 from hybrid_systems.parts.kinds import ContactMonitor, EnvironmentGeometry, EnvironmentKind
-from hybrid_systems.parts.registry import register
+from hybrid_systems.part_registry import register
 
 __all__ = ["GuidedSpringKind", "KIND", "series_stiffness"]
 

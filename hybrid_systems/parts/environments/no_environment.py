@@ -2,7 +2,7 @@
 
 from hybrid_systems.config import NoEnvironment
 from hybrid_systems.parts.kinds import EnvironmentKind
-from hybrid_systems.parts.registry import register
+from hybrid_systems.part_registry import register
 
 __all__ = ["NoEnvironmentKind", "KIND"]
 

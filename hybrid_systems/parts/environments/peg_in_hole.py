@@ -13,7 +13,7 @@ from hybrid_systems.config import PEG_CONTACT_MODELS, PegInHole, chamfer_height_
 from hybrid_systems.environments.peg_in_hole import AddPegInHole, hole_box_layout
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.parts.kinds import ContactMonitor, EnvironmentKind
-from hybrid_systems.parts.registry import kind_of, register
+from hybrid_systems.part_registry import kind_of, register
 
 __all__ = ["PegInHoleKind", "KIND"]
 

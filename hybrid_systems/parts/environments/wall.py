@@ -9,7 +9,7 @@ from hybrid_systems.config import Wall
 from hybrid_systems.environments.native import AddWall
 from hybrid_systems.parts.environments._native import check_contact_fields, tool_names
 from hybrid_systems.parts.kinds import ContactMonitor, EnvironmentGeometry, EnvironmentKind
-from hybrid_systems.parts.registry import register
+from hybrid_systems.part_registry import register
 
 __all__ = ["WallKind", "KIND"]
 

@@ -8,7 +8,7 @@ wrist sensor, no environment) and its revolute joints have no limits.
 from hybrid_systems.config import PlanarArm
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.parts.kinds import RobotKind
-from hybrid_systems.parts.registry import register
+from hybrid_systems.part_registry import register
 from hybrid_systems.planar_arm import add_planar_arm
 
 __all__ = ["PlanarArmKind", "KIND"]

@@ -17,7 +17,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from hybrid_systems.arm import TOOL_TIP_GEOMETRY_NAME
 from hybrid_systems.config import SerialArm
 from hybrid_systems.parts.kinds import RobotKind
-from hybrid_systems.parts.registry import kind_of, register
+from hybrid_systems.part_registry import kind_of, register
 from hybrid_systems.serial_arm import MODELS_DIR, SerialArmError, add_serial_arm, mass_matrices
 
 __all__ = ["SerialArmKind", "KIND", "resolve_model_file"]

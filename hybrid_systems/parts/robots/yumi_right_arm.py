@@ -10,7 +10,7 @@ from hybrid_systems.arm import (FT_SENSOR_JOINT_NAME, TCP_FRAME_NAME, YUMI_HOME_
                                  add_yumi_right_arm)
 from hybrid_systems.config import YumiRightArm
 from hybrid_systems.parts.kinds import RobotKind
-from hybrid_systems.parts.registry import register
+from hybrid_systems.part_registry import register
 from hybrid_systems.serial_arm import yumi_right_arm_config
 
 __all__ = ["YumiRightArmKind", "KIND"]

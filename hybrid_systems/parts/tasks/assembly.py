@@ -9,7 +9,7 @@ metrics' field rules, the fixture it needs (an environment kind with
 
 from hybrid_systems.config import AssemblyTask
 from hybrid_systems.parts.kinds import TaskKind
-from hybrid_systems.parts.registry import kind_of, register
+from hybrid_systems.part_registry import kind_of, register
 
 __all__ = ["AssemblyTaskKind", "KIND"]
 

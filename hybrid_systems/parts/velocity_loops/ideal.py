@@ -10,7 +10,7 @@ import numpy as np
 
 from hybrid_systems.config import IdealVelocityLoop
 from hybrid_systems.parts.kinds import VelocityLoopKind
-from hybrid_systems.parts.registry import kind_of, register
+from hybrid_systems.part_registry import kind_of, register
 from hybrid_systems.velocity_loop import (check_ideal_loop_fields, design_ideal_servo_gains,
                                           ideal_lag_discretization)
 

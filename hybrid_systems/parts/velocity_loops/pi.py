@@ -10,7 +10,7 @@ import numpy as np
 
 from hybrid_systems.config import PiVelocityLoop
 from hybrid_systems.parts.kinds import VelocityLoopKind
-from hybrid_systems.parts.registry import register
+from hybrid_systems.part_registry import register
 from hybrid_systems.velocity_loop import (check_pi_loop_fields, design_pi_gains,
                                           pi_pole_time_constant_factor,
                                           pi_reference_discretization, pi_step_response)

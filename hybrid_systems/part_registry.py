@@ -7,6 +7,14 @@ schema does not know yet, adds it to the slot's ``Union`` on the
 the field's type) accept its YAML tag. ``kind_of(config)`` is the one place
 that maps a config object to what knows about it (by ``type(config)``: the
 one type switch of the package).
+
+This module imports no kind, and it is no submodule of the kinds' package:
+the kinds register into it (importing :mod:`hybrid_systems.parts` registers
+the built-in ones), and the systems the kinds build from (the velocity-loop
+builders, the controller systems, ``force_rows``) look a config's kind up here
+without importing the kinds, so no import runs in a circle
+(tests/test_import_cycles.py, package ``__init__`` files and function bodies
+included).
 """
 
 import dataclasses
@@ -108,7 +116,8 @@ def kind_of(config):
     """The registered kind of a part's config object."""
     kind = _KINDS.get(type(config))
     if kind is None:
-        raise ConfigError(f"no part kind is registered for {type(config).__name__}",
+        raise ConfigError(f"no part kind is registered for {type(config).__name__} (importing "
+                          "hybrid_systems.parts registers the built-in kinds)",
                           field="config", value=type(config).__name__,
                           allowed=sorted(k.name for k in _KINDS.values()))
     return kind
