@@ -224,16 +224,12 @@ def _grid(table, x, y, column):
 def plot_maps(table: pd.DataFrame, *, x: str, y: str, out_png, title: str,
               x_label=None, y_label=None):
     """Four maps over (x, y): the MAP_METRICS, with the predicted boundary and disagreements."""
-    # lazy: matplotlib is heavy; loaded only when this runs
-    import matplotlib
-    matplotlib.use("Agg")
-    # lazy: matplotlib.pyplot is heavy; loaded only when this runs
-    import matplotlib.pyplot as plt
+    # lazy: matplotlib takes ~0.3 s to import; only a map that is drawn needs it (no pyplot:
+    # a Figure of its own renders with Agg and holds no global state)
+    from matplotlib import figure, ticker
 
-    # lazy: matplotlib.ticker is heavy; loaded only when this runs
-    from matplotlib.ticker import NullFormatter
-
-    fig, axes = plt.subplots(2, 2, figsize=(11, 8.5), constrained_layout=True)
+    fig = figure.Figure(figsize=(11, 8.5), constrained_layout=True)
+    axes = fig.subplots(2, 2)
     xs, ys, rho = _grid(table, x, y, "predicted_full_loop_spectral_radius")
     _, _, reduced = _grid(table.assign(_b=table[REDUCED_BOUNCE].astype(float)), x, y, "_b")
     failed = table[table["status"] != "ok"]
@@ -259,8 +255,8 @@ def plot_maps(table: pd.DataFrame, *, x: str, y: str, out_png, title: str,
                        s=70, label="run failed (health)")
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.xaxis.set_minor_formatter(NullFormatter())
-        ax.yaxis.set_minor_formatter(NullFormatter())
+        ax.xaxis.set_minor_formatter(ticker.NullFormatter())
+        ax.yaxis.set_minor_formatter(ticker.NullFormatter())
         ax.set_xticks(xs[::2], [f"{v:.3g}" for v in xs[::2]])
         ax.set_yticks(ys[::2], [f"{v:.3g}" for v in ys[::2]])
         ax.set_facecolor("#cccccc")
@@ -270,7 +266,6 @@ def plot_maps(table: pd.DataFrame, *, x: str, y: str, out_png, title: str,
         ax.legend(loc="lower left", fontsize=7, facecolor="#999999")
     fig.suptitle(title)
     fig.savefig(out_png, dpi=110)
-    plt.close(fig)
     return Path(out_png)
 
 

@@ -40,6 +40,7 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
+from pydrake.multibody.tree import JacobianWrtVariable
 
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.environments.fmi_description import fmu_parameters, FmuDescription
@@ -263,9 +264,6 @@ def tcp_coupling_model(plant, context, *, tcp_frame, axis_W, model_instance,
     ``K_s`` proportional to M's diagonal, ``K / m`` is about the servo's
     bandwidth squared.
     """
-    # lazy: pydrake.multibody is heavy; loaded only when this runs
-    from pydrake.multibody.tree import JacobianWrtVariable
-
     n = np.asarray(axis_W, float)
     n = n / np.linalg.norm(n)
     M = plant.CalcMassMatrix(context)

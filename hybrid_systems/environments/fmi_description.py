@@ -101,9 +101,16 @@ class FmuStateError(FmuError):
 # checking without running
 
 
-def _binary_folder(fmi_major):
-    # lazy: fmpy is heavy; loaded only when this runs
+def import_fmpy():
+    """fmpy (with its ``fmi2`` and ``fmi3`` modules): the one import of it for this
+    package's FMU code (fmi_description, fmi_instance)."""
+    # lazy: fmpy takes ~0.13-0.25 s to import; validating or running a scenario without an FMU needs none of it
     import fmpy
+    return fmpy
+
+
+def _binary_folder(fmi_major):
+    fmpy = import_fmpy()
     return fmpy.platform if fmi_major == 2 else fmpy.platform_tuple
 
 
@@ -188,10 +195,8 @@ class FmuDescription:
         if not declared.startswith(("2.", "3.")):
             raise FmuLoadError(f"FMI version {declared!r} is not supported; expected 2.0 or 3.0",
                                fmu=self.name)
-        # lazy: fmpy is heavy; loaded only when this runs
-        from fmpy import read_model_description
         try:
-            md = read_model_description(str(self.path), validate=False)
+            md = import_fmpy().read_model_description(str(self.path), validate=False)
         except Exception as exc:  # fmpy raises plain Exceptions for malformed files
             raise FmuLoadError(f"cannot read modelDescription.xml: {exc}", fmu=self.name) from exc
         self.model_description = md
@@ -220,10 +225,9 @@ class FmuDescription:
                      if v is not None]
             raise FmuLoadError(f"has no CoSimulation interface (it provides {kinds or 'none'}); "
                                "only Co-Simulation FMUs can be used", fmu=self.name)
-        # lazy: fmpy is heavy; loaded only when this runs
-        import fmpy
         folder = _binary_folder(self.fmi_major)
-        binary = f"binaries/{folder}/{self.model_identifier}{fmpy.sharedLibraryExtension}"
+        binary = (f"binaries/{folder}/{self.model_identifier}"
+                  f"{import_fmpy().sharedLibraryExtension}")
         with zipfile.ZipFile(self.path) as archive:
             names = archive.namelist()
         if binary not in names:

@@ -23,7 +23,7 @@ from pathlib import Path
 
 from hybrid_systems.environments.fmi_description import (
     _INTEGER_TYPES, _REAL_TYPES, FmuDescription, FmuError, FmuLoadError, FmuStateError,
-    FmuStepError, FmuVariableError,
+    FmuStepError, FmuVariableError, import_fmpy,
 )
 from hybrid_systems.errors import DimensionError
 
@@ -139,10 +139,8 @@ class FmuInstance:
         self.log_messages.append(f"[{label}] {text}")
 
     def _instantiate(self, instance_name):
-        # lazy: fmpy is heavy; loaded only when this runs
-        import fmpy
-        # lazy: fmpy is heavy; loaded only when this runs
-        from fmpy import fmi2, fmi3
+        fmpy = import_fmpy()
+        fmi2, fmi3 = fmpy.fmi2, fmpy.fmi3
         self._tmpdir = Path(tempfile.mkdtemp(prefix="hs_fmu_"))
         try:
             fmpy.extract(str(self.path), self._tmpdir)

@@ -219,9 +219,6 @@ def pi_pole_time_constant_factor(integral_ratio, setpoint_weight=0.0, *,
     kappa(0.1, 0) = 0.0994 (I-P: the slow pole ~ r / T' dominates),
     kappa(0.1, 1) = 1.172 (P on the error: the zero makes the loop overshoot).
     """
-    # lazy: scipy.optimize is heavy; loaded only when this runs
-    from scipy.optimize import brentq
-
     u = np.linspace(window / 4000.0, window, 4000)
 
     def equivalent_minus_one(kappa):
@@ -232,7 +229,7 @@ def pi_pole_time_constant_factor(integral_ratio, setpoint_weight=0.0, *,
 
     # The equivalent time constant grows with T' from about T' (fast pole
     # only) to T' / p_s T' (slow pole only), so the root lies in this bracket.
-    return brentq(equivalent_minus_one, 0.3 * integral_ratio, 3.0, xtol=1e-12)
+    return _optimize().brentq(equivalent_minus_one, 0.3 * integral_ratio, 3.0, xtol=1e-12)
 
 
 def design_pi_gains(joint_inertia, time_constants_s, integral_ratio, setpoint_weight=0.0):
@@ -262,14 +259,18 @@ def pi_closed_loop_poles(pole_time_constants_s, integral_ratio):
     return np.stack([-(1.0 + root) / (2.0 * t), -(1.0 - root) / (2.0 * t)], axis=-1)
 
 
+def _optimize():
+    """scipy.optimize (the PI design's root finder, the step-response fit)."""
+    # lazy: scipy.optimize takes ~0.4 s to import; validate loads this module and needs none of it
+    from scipy import optimize
+    return optimize
+
+
 def fit_first_order_time_constant(t_s, velocity, step, *, initial_guess_s):
     """Least-squares fit of velocity(t) = step (1 - exp(-t / T)).
 
     Returns (T in s, RMS of the residual in the units of ``velocity``).
     """
-    # lazy: scipy.optimize is heavy; loaded only when this runs
-    from scipy.optimize import least_squares
-
     t = np.asarray(t_s, dtype=float)
     v = np.asarray(velocity, dtype=float)
 
@@ -277,7 +278,7 @@ def fit_first_order_time_constant(t_s, velocity, step, *, initial_guess_s):
         return step * (1.0 - np.exp(-t / x[0])) - v
 
     upper = 10.0 * max(float(t[-1]), initial_guess_s)
-    solution = least_squares(residual, x0=[initial_guess_s], bounds=([1e-6], [upper]),
+    solution = _optimize().least_squares(residual, x0=[initial_guess_s], bounds=([1e-6], [upper]),
                              x_scale=[initial_guess_s], xtol=1e-12, ftol=1e-12)
     rms = float(np.sqrt(np.mean(solution.fun ** 2)))
     return float(solution.x[0]), rms
