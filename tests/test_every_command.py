@@ -227,3 +227,67 @@ def test_design_checks_the_gain_design_it_adds_once(tmp_path, monkeypatch):
     assert code == EXIT_BAD_INPUT and FREE_MOTION in err, (code, err)
     assert "gain_design.stiffness_estimate_N_per_m" in err
     assert calls == {"scenario": 1, "gain_design": 1}
+
+
+# --------------------------------------------------------------------------
+# One hop for the FMU path (issue 18 item 3): a command finds the scenario's FMU once,
+# and validation's archive check, its coupling verdict and resolution read that.
+
+FMU_SCENARIO = ROOT / "scenarios" / "fig5_designed_fmu.yaml"
+
+
+def _count_fmu_path_resolutions(monkeypatch):
+    """The arguments of every ``paths.resolve_fmu_path`` call, through every module
+    that imported the function (and the ones that import it later, from ``paths``)."""
+    import sys
+    from hybrid_systems import paths
+    original = paths.resolve_fmu_path
+    calls = []
+
+    def counted(*args, **kwargs):
+        calls.append(args[0] if args else kwargs.get("fmu_path"))
+        return original(*args, **kwargs)
+
+    for name, module in list(sys.modules.items()):
+        if name.startswith("hybrid_systems") and \
+                getattr(module, "resolve_fmu_path", None) is original:
+            monkeypatch.setattr(module, "resolve_fmu_path", counted)
+    return calls
+
+
+@pytest.mark.parametrize("command", ["validate", "run", "design", "analyze"])
+def test_every_command_resolves_the_fmu_path_once(command, tmp_path, monkeypatch, built_fmus):
+    calls = _count_fmu_path_resolutions(monkeypatch)
+    extra = {"validate": [], "run": ["--out", tmp_path, "--scenario_text", "{duration_s: 0.1}"],
+             "design": ["--out", tmp_path], "analyze": ["--out", tmp_path]}[command]
+    code, _, err = _run(command, FMU_SCENARIO, "--scenario", "fig5_designed_fmu", *extra)
+    assert code == EXIT_OK, err
+    assert calls == ["fmus/GuidedSpring_fmi2.fmu"]
+
+
+def test_the_located_fmu_path_follows_the_config(monkeypatch, tmp_path, built_fmus):
+    """Kept per config object and per (fmu_path, folder): a changed path is found again,
+    a path that names nothing is an error every time, with its field path."""
+    from hybrid_systems.parts.environments.fmu_environment import located_fmu_path
+    from hybrid_systems.paths import FmuPathError
+    from hybrid_systems.scenario import load_scenario
+    from hybrid_systems.validation import validate_scenario
+
+    env = load_scenario(FMU_SCENARIO, "fig5_designed_fmu")[0].environment
+    calls = _count_fmu_path_resolutions(monkeypatch)
+    first = located_fmu_path(env, ROOT)
+    assert located_fmu_path(env, ROOT) == first and first.is_absolute() and first.is_file()
+    assert len(calls) == 1
+    env.fmu_path = "fmus/GuidedSpring_fmi3.fmu"
+    assert located_fmu_path(env, ROOT).name == "GuidedSpring_fmi3.fmu"
+    assert len(calls) == 2
+    env.fmu_path = str(tmp_path / "missing.fmu")
+    for _ in range(2):
+        with pytest.raises(FmuPathError):
+            located_fmu_path(env, ROOT)
+    assert len(calls) == 4
+    scenario = load_scenario(FMU_SCENARIO, "fig5_designed_fmu")[0]
+    scenario.environment.fmu_path = str(tmp_path / "missing.fmu")
+    problems = validate_scenario(scenario, scenario_dir=ROOT)
+    assert [p.path for p in problems] == ["environment.fmu_path"]
+    assert "missing.fmu" in problems[0].message

@@ -315,7 +315,7 @@ _OWN_FMU_FACING = {"GuidedSpring": ("contact_stiffness", "contact_damping", "lin
                    "SpringDamperWall": ("stiffness", "damping", "none")}
 
 
-def facing_stiffness_and_damping(env, scenario_dir=None):
+def facing_stiffness_and_damping(env, scenario_dir=None, *, fmu_path=None):
     """(k, c, extrapolation, source) of the FMU's contact facing the tool, or None.
 
     Our own FMUs by model name (we know which element faces the tool and
@@ -324,10 +324,11 @@ def facing_stiffness_and_damping(env, scenario_dir=None):
     tool sees the stiffest at the coupling's high frequencies, a safe upper
     bound) and ``damping_parameters`` (their sum; none declared counts as 0,
     which the criterion rejects for any k > 0), no extrapolation assumed.
-    Else None: the stiffness is never guessed from parameter names.
+    Else None: the stiffness is never guessed from parameter names. ``fmu_path``:
+    the FMU already resolved, else ``env.fmu_path`` is resolved from ``scenario_dir``.
     """
 
-    path = resolve_fmu_path(env.fmu_path, scenario_dir)
+    path = fmu_path if fmu_path is not None else resolve_fmu_path(env.fmu_path, scenario_dir)
     values = fmu_parameter_values(env, fmu_path=path)
     model = FmuDescription(path).model_name
     if model in _OWN_FMU_FACING:

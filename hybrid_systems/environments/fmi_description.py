@@ -41,6 +41,8 @@ __all__ = [
     "fmu_parameters",
     "fmu_stiffness",
     "check_fmu_environment",
+    "fmu_path_problem",
+    "import_fmpy",
 ]
 
 _REAL_TYPES = {2: ("Real",), 3: ("Float64",)}
@@ -482,7 +484,7 @@ def fmu_stiffness(path, parameter_names, overrides=None):
     return total
 
 
-def check_fmu_environment(config, scenario_dir=None):
+def check_fmu_environment(config, scenario_dir=None, *, fmu_path=None):
     """Problems of an ``FmuEnvironment`` config against the FMU it names, without
     running it.
 
@@ -503,6 +505,10 @@ def check_fmu_environment(config, scenario_dir=None):
     config : hybrid_systems.config.FmuEnvironment
     scenario_dir : str or Path, optional
         Folder of the scenario file (relative FMU paths start there).
+    fmu_path : Path, optional
+        The file ``config.fmu_path`` already resolved to (the FMU kind resolves it
+        once per command, for this check, the coupling verdict and resolution);
+        None: resolved here.
 
     Returns
     -------
@@ -512,12 +518,12 @@ def check_fmu_environment(config, scenario_dir=None):
         empty if the FMU fits the config.
     """
     prefix = "environment"
-    try:
-        path = resolve_fmu_path(config.fmu_path, scenario_dir)
-    except FmuPathError as exc:
-        text = str(exc)
-        head = f"{prefix}.fmu_path: "
-        return [(f"{prefix}.fmu_path", text[len(head):] if text.startswith(head) else text)]
+    path = fmu_path
+    if path is None:
+        try:
+            path = resolve_fmu_path(config.fmu_path, scenario_dir)
+        except FmuPathError as exc:
+            return [fmu_path_problem(exc, prefix)]
     try:
         description = FmuDescription(path)
         description.check_runnable()
@@ -535,6 +541,14 @@ def check_fmu_environment(config, scenario_dir=None):
         problems.extend(_stiffness_parameter_problems(
             description, path, stiffness, parameters, f"{prefix}.stiffness_parameters"))
     return problems
+
+
+def fmu_path_problem(exc, prefix="environment"):
+    """(dotted field path, message) of a :class:`~hybrid_systems.paths.FmuPathError`:
+    at ``<prefix>.fmu_path``, the message without its own field prefix."""
+    text = str(exc)
+    head = f"{prefix}.fmu_path: "
+    return (f"{prefix}.fmu_path", text[len(head):] if text.startswith(head) else text)
 
 
 def _variable_problems(description, config, prefix):

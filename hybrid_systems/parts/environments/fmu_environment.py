@@ -5,7 +5,8 @@ of the resolved path); checking the archive without running it is
 ``environments.fmi_description``; the explicit
 coupling's stability is ``environments.coupling``. This module holds what the
 rest of the package asks of the kind: the field rules (and the FMU's own),
-its path made absolute once on resolution, its declared stiffness, the
+its path found once per command (:func:`located_fmu_path`: the archive check,
+the coupling verdict and resolution read it), its declared stiffness, the
 coupling check before a run and its geometry for the health checks.
 """
 
@@ -21,16 +22,36 @@ from hybrid_systems.environments.coupling import (explicit_coupling_stability,
                                                   fmu_parameter_values, tcp_coupling_model)
 from hybrid_systems.environments.fmi_description import (FmuError, check_fmu_environment,
                                                          default_stiffness_parameters,
-                                                         fmu_stiffness)
+                                                         fmu_path_problem, fmu_stiffness)
 from hybrid_systems.environments.fmu import AddResolvedFmuEnvironment
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.parts.kinds import DiagramPart, EnvironmentGeometry, EnvironmentKind
 from hybrid_systems.part_registry import kind_of, register
-from hybrid_systems.paths import resolve_fmu_path
+from hybrid_systems.paths import FmuPathError, resolve_fmu_path
 from hybrid_systems.velocity_loop import joint_inertia_diagonal
 
 __all__ = ["FmuEnvironmentKind", "KIND", "CouplingWarning", "fmu_coupling_verdict",
-           "coupling_problem"]
+           "coupling_problem", "located_fmu_path"]
+
+
+def located_fmu_path(env, scenario_dir=None):
+    """The FMU file ``env.fmu_path`` names, found once per config object.
+
+    The one call of :func:`~hybrid_systems.paths.resolve_fmu_path` of a command:
+    validation's archive check, the stiffness check and the coupling verdict,
+    then resolution (which works on a copy of the validated scenario, and so of
+    this record) read what it found. It is kept on the config object with the
+    ``fmu_path`` text and folder it was found for, so a config whose path or
+    folder changed is resolved again; a path that resolves to nothing raises
+    :class:`~hybrid_systems.paths.FmuPathError` every time (nothing is kept).
+    """
+    folder = str(Path(scenario_dir).resolve()) if scenario_dir is not None else None
+    key = (env.fmu_path, folder)
+    found = env.__dict__.get("_located_fmu_path")
+    if found is None or found[0] != key:
+        found = (key, resolve_fmu_path(env.fmu_path, scenario_dir))
+        env.__dict__["_located_fmu_path"] = found
+    return found[1]
 
 
 def fmu_coupling_verdict(scenario, *, scenario_dir=None, servo=False):
@@ -46,7 +67,7 @@ def fmu_coupling_verdict(scenario, *, scenario_dir=None, servo=False):
     loop's servo at the TCP, which the runs show to be optimistic.
     """
     env = scenario.environment
-    facing = facing_stiffness_and_damping(env, scenario_dir)
+    facing = facing_stiffness_and_damping(env, fmu_path=located_fmu_path(env, scenario_dir))
     if facing is None:
         return None
     k, c, extrapolation, _ = facing
@@ -108,8 +129,13 @@ class FmuEnvironmentKind(EnvironmentKind):
         # platform binary, variables, parameters, units), nothing instantiated.
         # Their paths are the scenario's (environment.<field>).
         root = c.root()
-        for path, message in check_fmu_environment(env, scenario_dir):
-            root.add(path, message)
+        try:
+            fmu_path = located_fmu_path(env, scenario_dir)
+        except FmuPathError as exc:
+            root.add(*fmu_path_problem(exc))
+        else:
+            for path, message in check_fmu_environment(env, scenario_dir, fmu_path=fmu_path):
+                root.add(path, message)
         c.unit_vector("axis", env.axis)
         if env.sign not in (1.0, -1.0):
             c.add("sign", f"must be +1 or -1 (got {env.sign!r})")
@@ -141,8 +167,7 @@ class FmuEnvironmentKind(EnvironmentKind):
         if env.stiffness_parameters is not None:
             return False
         try:
-            return bool(default_stiffness_parameters(resolve_fmu_path(env.fmu_path,
-                                                                      scenario_dir)))
+            return bool(default_stiffness_parameters(located_fmu_path(env, scenario_dir)))
         except (ConfigError, FmuError):
             return True  # the file itself is reported at environment.fmu_path
 
@@ -168,9 +193,9 @@ class FmuEnvironmentKind(EnvironmentKind):
         env.coupling_check = "warn"
 
     def resolve(self, env, scenario_dir):
-        """The FMU path, absolute (the one resolution of it; every consumer reads
-        ``ResolvedScenario.fmu_path`` or the resolved config's ``fmu_path``)."""
-        fmu_path = resolve_fmu_path(env.fmu_path, scenario_dir)
+        """The FMU path, absolute (found once, :func:`located_fmu_path`; every consumer
+        reads ``ResolvedScenario.fmu_path`` or the resolved config's ``fmu_path``)."""
+        fmu_path = located_fmu_path(env, scenario_dir)
         env.fmu_path = str(fmu_path)
         return {"fmu_path": fmu_path}
 
