@@ -13,8 +13,9 @@ from hybrid_systems.config import GuidedSpring
 from hybrid_systems.environments.native import AddGuideAxisContactForce, AddGuidedSpring
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.fmu_build import ensure_fmu
-from hybrid_systems.parts.environments._native import check_contact_fields, tool_names
-from hybrid_systems.parts.kinds import ContactMonitor, EnvironmentGeometry, EnvironmentKind
+from hybrid_systems.parts.environments._native import (check_contact_fields, surface_geometry,
+                                                      tool_names)
+from hybrid_systems.parts.kinds import ContactMonitor, EnvironmentKind
 from hybrid_systems.part_registry import register
 
 __all__ = ["GuidedSpringKind", "KIND", "series_stiffness"]
@@ -73,13 +74,8 @@ class GuidedSpringKind(EnvironmentKind):
         return ContactMonitor(environment.AddContactForceMonitor(builder=builder, plant=plant))
 
     def health_geometry(self, env, station, *, scenario_dir=None, default_travel_m=0.03):
-        system = station.systems.get("environment")
-        return EnvironmentGeometry(
-            into_W=-np.asarray(system.surface_normal_W, float),
-            surface_W=np.asarray(system.surface_position_W, float),
-            contact_stiffness_N_per_m=env.contact_stiffness_N_per_m,
-            contact_damping_N_s_per_m=env.contact_damping_N_s_per_m,
-            spring_stiffness_N_per_m=env.stiffness_N_per_m, travel_m=env.travel_m)
+        return surface_geometry(env, station, travel_m=env.travel_m,
+                                spring_stiffness_N_per_m=env.stiffness_N_per_m)
 
     def tool_coordinate(self, env, p_WT0):
         """a = -z, the plate surface gap_m below the TCP (its default placement; a

@@ -7,8 +7,9 @@ import numpy as np
 
 from hybrid_systems.config import Wall
 from hybrid_systems.environments.native import AddWall
-from hybrid_systems.parts.environments._native import check_contact_fields, tool_names
-from hybrid_systems.parts.kinds import ContactMonitor, EnvironmentGeometry, EnvironmentKind
+from hybrid_systems.parts.environments._native import (check_contact_fields, surface_geometry,
+                                                      tool_names)
+from hybrid_systems.parts.kinds import ContactMonitor, EnvironmentKind
 from hybrid_systems.part_registry import register
 
 __all__ = ["WallKind", "KIND"]
@@ -42,13 +43,7 @@ class WallKind(EnvironmentKind):
         return ContactMonitor(environment.AddContactForceMonitor(builder=builder, plant=plant))
 
     def health_geometry(self, env, station, *, scenario_dir=None, default_travel_m=0.03):
-        system = station.systems.get("environment")
-        return EnvironmentGeometry(
-            into_W=-np.asarray(system.surface_normal_W, float),
-            surface_W=np.asarray(system.surface_position_W, float),
-            contact_stiffness_N_per_m=env.contact_stiffness_N_per_m,
-            contact_damping_N_s_per_m=env.contact_damping_N_s_per_m,
-            travel_m=float(env.size_m[2]))
+        return surface_geometry(env, station, travel_m=float(env.size_m[2]))
 
 
 KIND = register(WallKind())
