@@ -25,6 +25,9 @@ circle remains with both, at module level and with the function bodies.
 """
 
 import ast
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 PACKAGE_DIR = Path(__file__).resolve().parents[1] / "hybrid_systems"
@@ -277,3 +280,34 @@ def test_no_import_circle_through_package_inits_at_module_level():
 def test_no_import_circle_at_all():
     """Package ``__init__`` files and function-level imports included."""
     assert import_circles(import_graph(function_level=True, package_inits=True)) == []
+
+
+def test_the_modules_the_kinds_build_from_load_no_kind():
+    """What the graph says, in a fresh process: the velocity-loop builders, the controller
+    systems and force_rows import the registry's table and no kind; a builder handed a
+    built-in config before anything registered the kinds says what to import; importing
+    ``hybrid_systems.parts`` registers them."""
+    probe = "\n".join([
+        "import sys",
+        "import hybrid_systems.velocity_loop, hybrid_systems.control.systems",
+        "import hybrid_systems.control.compliance_systems, hybrid_systems.force_rows",
+        "from hybrid_systems.config import IdealVelocityLoop",
+        "from hybrid_systems.errors import ConfigError",
+        "from hybrid_systems.part_registry import kind_of, registered_kinds",
+        "assert not [m for m in sys.modules if m.startswith('hybrid_systems.parts')]",
+        "assert registered_kinds() == []",
+        "try:",
+        "    kind_of(IdealVelocityLoop())",
+        "except ConfigError as exc:",
+        "    assert 'importing hybrid_systems.parts registers the built-in kinds' in str(exc)",
+        "else:",
+        "    raise AssertionError('found a kind nothing registered')",
+        "import hybrid_systems.parts",
+        "assert kind_of(IdealVelocityLoop()).name == 'IdealVelocityLoop'",
+        "print(len(registered_kinds()))",
+    ])
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         timeout=300, cwd=PACKAGE_DIR.parent,
+                         env={**os.environ, "PYTHONPATH": str(PACKAGE_DIR.parent)})
+    assert out.returncode == 0, out.stderr
+    assert int(out.stdout.split()[-1]) == 19   # the built-in kinds of every slot
