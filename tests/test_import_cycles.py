@@ -304,10 +304,12 @@ def test_the_modules_the_kinds_build_from_load_no_kind():
         "    raise AssertionError('found a kind nothing registered')",
         "import hybrid_systems.parts",
         "assert kind_of(IdealVelocityLoop()).name == 'IdealVelocityLoop'",
-        "print(len(registered_kinds()))",
+        "from hybrid_systems.part_registry import SLOTS",
+        "assert {k.slot for k in registered_kinds()} == set(SLOTS)",
+        "print('ok')",
     ])
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
                          timeout=300, cwd=PACKAGE_DIR.parent,
                          env={**os.environ, "PYTHONPATH": str(PACKAGE_DIR.parent)})
     assert out.returncode == 0, out.stderr
-    assert int(out.stdout.split()[-1]) == 19   # the built-in kinds of every slot
+    assert out.stdout.split()[-1] == "ok"
