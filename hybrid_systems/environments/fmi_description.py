@@ -106,7 +106,7 @@ class FmuStateError(FmuError):
 def import_fmpy():
     """fmpy (with its ``fmi2`` and ``fmi3`` modules): the one import of it for this
     package's FMU code (fmi_description, fmi_instance)."""
-    # lazy: fmpy takes ~0.13-0.25 s to import; validating or running a scenario without an FMU needs none of it
+    # lazy: fmpy takes 0.13-0.25 s to import; a scenario without an FMU never needs it
     import fmpy
     return fmpy
 

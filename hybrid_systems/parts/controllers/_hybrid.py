@@ -61,7 +61,7 @@ class HybridControllerKind(ControllerKind):
 
     def design(self, resolved, *, directions, stiffness):
         """D of the force rows on the robot's plant at the initial posture."""
-        # lazy: the design pulls scipy.optimize (~0.4 s of import) that validate and list do not need
+        # lazy: the design pulls scipy.optimize (~0.4 s of import), which validate does not need
         from hybrid_systems.analysis.design import design_force_damping_at
 
         scenario = resolved.scenario
