@@ -41,6 +41,8 @@ __all__ = [
     "fmu_parameters",
     "fmu_stiffness",
     "check_fmu_environment",
+    "fmu_path_problem",
+    "import_fmpy",
 ]
 
 _REAL_TYPES = {2: ("Real",), 3: ("Float64",)}
@@ -101,9 +103,16 @@ class FmuStateError(FmuError):
 # checking without running
 
 
-def _binary_folder(fmi_major):
-    # lazy: fmpy is heavy; loaded only when this runs
+def import_fmpy():
+    """fmpy (with its ``fmi2`` and ``fmi3`` modules): the one import of it for this
+    package's FMU code (fmi_description, fmi_instance)."""
+    # lazy: fmpy takes 0.13-0.25 s to import; a scenario without an FMU never needs it
     import fmpy
+    return fmpy
+
+
+def _binary_folder(fmi_major):
+    fmpy = import_fmpy()
     return fmpy.platform if fmi_major == 2 else fmpy.platform_tuple
 
 
@@ -188,10 +197,8 @@ class FmuDescription:
         if not declared.startswith(("2.", "3.")):
             raise FmuLoadError(f"FMI version {declared!r} is not supported; expected 2.0 or 3.0",
                                fmu=self.name)
-        # lazy: fmpy is heavy; loaded only when this runs
-        from fmpy import read_model_description
         try:
-            md = read_model_description(str(self.path), validate=False)
+            md = import_fmpy().read_model_description(str(self.path), validate=False)
         except Exception as exc:  # fmpy raises plain Exceptions for malformed files
             raise FmuLoadError(f"cannot read modelDescription.xml: {exc}", fmu=self.name) from exc
         self.model_description = md
@@ -220,10 +227,9 @@ class FmuDescription:
                      if v is not None]
             raise FmuLoadError(f"has no CoSimulation interface (it provides {kinds or 'none'}); "
                                "only Co-Simulation FMUs can be used", fmu=self.name)
-        # lazy: fmpy is heavy; loaded only when this runs
-        import fmpy
         folder = _binary_folder(self.fmi_major)
-        binary = f"binaries/{folder}/{self.model_identifier}{fmpy.sharedLibraryExtension}"
+        binary = (f"binaries/{folder}/{self.model_identifier}"
+                  f"{import_fmpy().sharedLibraryExtension}")
         with zipfile.ZipFile(self.path) as archive:
             names = archive.namelist()
         if binary not in names:
@@ -478,7 +484,7 @@ def fmu_stiffness(path, parameter_names, overrides=None):
     return total
 
 
-def check_fmu_environment(config, scenario_dir=None):
+def check_fmu_environment(config, scenario_dir=None, *, fmu_path=None):
     """Problems of an ``FmuEnvironment`` config against the FMU it names, without
     running it.
 
@@ -499,6 +505,10 @@ def check_fmu_environment(config, scenario_dir=None):
     config : hybrid_systems.config.FmuEnvironment
     scenario_dir : str or Path, optional
         Folder of the scenario file (relative FMU paths start there).
+    fmu_path : Path, optional
+        The file ``config.fmu_path`` already resolved to (the FMU kind resolves it
+        once per command, for this check, the coupling verdict and resolution);
+        None: resolved here.
 
     Returns
     -------
@@ -508,12 +518,12 @@ def check_fmu_environment(config, scenario_dir=None):
         empty if the FMU fits the config.
     """
     prefix = "environment"
-    try:
-        path = resolve_fmu_path(config.fmu_path, scenario_dir)
-    except FmuPathError as exc:
-        text = str(exc)
-        head = f"{prefix}.fmu_path: "
-        return [(f"{prefix}.fmu_path", text[len(head):] if text.startswith(head) else text)]
+    path = fmu_path
+    if path is None:
+        try:
+            path = resolve_fmu_path(config.fmu_path, scenario_dir)
+        except FmuPathError as exc:
+            return [fmu_path_problem(exc, prefix)]
     try:
         description = FmuDescription(path)
         description.check_runnable()
@@ -531,6 +541,14 @@ def check_fmu_environment(config, scenario_dir=None):
         problems.extend(_stiffness_parameter_problems(
             description, path, stiffness, parameters, f"{prefix}.stiffness_parameters"))
     return problems
+
+
+def fmu_path_problem(exc, prefix="environment"):
+    """(dotted field path, message) of a :class:`~hybrid_systems.paths.FmuPathError`:
+    at ``<prefix>.fmu_path``, the message without its own field prefix."""
+    text = str(exc)
+    head = f"{prefix}.fmu_path: "
+    return (f"{prefix}.fmu_path", text[len(head):] if text.startswith(head) else text)
 
 
 def _variable_problems(description, config, prefix):
