@@ -12,6 +12,10 @@ from pathlib import Path
 import xml.etree.ElementTree as ET
 
 import numpy as np
+from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import RevoluteJoint
 
 from hybrid_systems.errors import ModelFileError, ModelFileNotFoundError, DimensionError
 
@@ -108,13 +112,6 @@ def add_yumi_right_arm(plant: "MultibodyPlant", *, model_path: "Optional[PathLik
     malformed file, or one that does not have the 7 revolute joints of the
     table in chain order.
     """
-    # lazy: pydrake.math is heavy; loaded only when this runs
-    from pydrake.math import RigidTransform
-    # lazy: pydrake.multibody is heavy; loaded only when this runs
-    from pydrake.multibody.parsing import Parser
-    # lazy: pydrake.multibody is heavy; loaded only when this runs
-    from pydrake.multibody.tree import RevoluteJoint
-
     path = Path(model_path) if model_path is not None else YUMI_MODEL_PATH
     _check_model_file(path)
     parser = Parser(plant)
@@ -159,11 +156,6 @@ def yumi_tcp_pose(q: "ArrayLike", *, X_WB: "Optional[RigidTransform]" = None,
     default), so the result equals the pose in your plant for the same base
     weld. ``frame_name``: any frame of the arm's model ("tcp" by default).
     """
-    # lazy: pydrake.math is heavy; loaded only when this runs
-    from pydrake.math import RigidTransform
-    # lazy: pydrake.multibody is heavy; loaded only when this runs
-    from pydrake.multibody.plant import MultibodyPlant
-
     q = np.asarray(q, dtype=float)
     if q.shape != (len(YUMI_JOINT_NAMES),):
         raise DimensionError(f"q must have shape ({len(YUMI_JOINT_NAMES)},); got {q.shape}")

@@ -21,6 +21,7 @@ import copy
 import numpy as np
 
 from hybrid_systems import config as cfg
+from hybrid_systems.control import fmu_controller
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.fmu_models import transform_values
 from hybrid_systems.parts.kinds import EnvironmentKind, RobotKind
@@ -35,9 +36,6 @@ def chain_parameters(plant, instance, *, sensor_weld_name: str,
                      tcp_frame_name: str) -> dict[str, float]:
     """The arm FMU's chain parameters (``chain_T<i>_*``, ``chain_axis<i>_*``,
     ``sensor_frame_*``) of a finalized plant's serial arm."""
-    # lazy: control loads pydrake, scipy.linalg; keeps it out of importing arm_fmu
-    from hybrid_systems.control import fmu_controller  # Drake: only where a plant is read
-
     tcp = plant.GetFrameByName(tcp_frame_name, instance)
     values = fmu_controller.chain_parameters(plant, instance, tcp)
     sensor = plant.GetJointByName(sensor_weld_name, instance).frame_on_child()

@@ -7,6 +7,10 @@ does no work in the plane of motion.
 """
 
 import numpy as np
+from pydrake.geometry import Cylinder
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.tree import (FixedOffsetFrame, RevoluteJoint, RotationalInertia,
+                                    SpatialInertia, UnitInertia)
 
 from hybrid_systems.errors import ConfigError
 
@@ -18,13 +22,6 @@ PLANAR_TCP_FRAME_NAME = "tcp"
 def add_planar_arm(plant, *, link_lengths_m, link_masses_kg, model_name="planar_arm",
                    effort_limit_N_m=200.0):
     """Adds a planar arm to an unfinalized plant; returns its ModelInstanceIndex."""
-    # lazy: pydrake.math is heavy; loaded only when this runs
-    from pydrake.math import RigidTransform, RotationMatrix
-    # lazy: pydrake.multibody is heavy; loaded only when this runs
-    from pydrake.multibody.tree import (FixedOffsetFrame, RevoluteJoint, RotationalInertia,
-                                        SpatialInertia, UnitInertia)
-    # lazy: pydrake.geometry is heavy; loaded only when this runs
-    from pydrake.geometry import Cylinder
     lengths = [float(v) for v in link_lengths_m]
     masses = [float(v) for v in link_masses_kg]
     if len(lengths) < 2 or len(masses) != len(lengths):

@@ -32,6 +32,9 @@ from pathlib import Path
 from typing import Optional, Sequence
 
 import numpy as np
+from pydrake.geometry import Box
+
+from hybrid_systems.environments.native import NativeEnvironment
 
 __all__ = ["ReplayBox", "arm_chain", "box_from_geometry", "decimation_indices",
            "plate_offset_from_tcp", "replay_data", "station_environment_boxes",
@@ -258,9 +261,6 @@ def box_from_geometry(plant, scene_graph, geometry_id, *, color: str = "#8f9bb3"
                       z_offset_column: Optional[str] = None, label: str = "") -> ReplayBox:
     """A ReplayBox for a registered Box geometry at the plant's default context
     (e.g. ``station.native_env.geometry_id``: the plate at rest, or the wall)."""
-    # lazy: pydrake.geometry is heavy; loaded only when this runs
-    from pydrake.geometry import Box
-
     inspector = scene_graph.model_inspector()
     shape = inspector.GetShape(geometry_id)
     if not isinstance(shape, Box):
@@ -282,9 +282,6 @@ def station_environment_boxes(station, signals, *, color: str = "#8f9bb3",
     ``plate_offset_from_tcp`` in a column ``offset_column`` added to a copy
     of ``signals``. FMU environments have no geometry in the plant: no box.
     """
-    # lazy: environments.native loads pydrake; keeps it out of importing replay_html
-    from hybrid_systems.environments.native import NativeEnvironment
-
     env = getattr(station, "systems", {}).get("environment")
     if not isinstance(env, NativeEnvironment):
         return [], signals

@@ -11,6 +11,7 @@ scenario fields whose defaults depend on the robot.
 import numpy as np
 
 from hybrid_systems import config as cfg
+from hybrid_systems.analysis.plant_kinematics import plant_kinematics
 from hybrid_systems.parts import kind_of
 from hybrid_systems.velocity_loop import joint_inertia_diagonal
 
@@ -87,9 +88,6 @@ def robot_kinematics(robot: cfg.RobotConfig):
     configuration (the kinematics are constant). A planar arm has its own
     closed form (``analysis.kinematics.planar_jacobian``): ConfigError.
     """
-    # lazy: analysis.plant_kinematics loads scipy.linalg; keeps it out of importing robots
-    from hybrid_systems.analysis.plant_kinematics import plant_kinematics
-
     config, key = kind_of(robot).kinematics_model(robot)
     if key not in _KINEMATICS_CACHE:
         _KINEMATICS_CACHE[key] = plant_kinematics(config)[0]

@@ -26,7 +26,12 @@ import numpy as np
 from hybrid_systems import config as cfg
 from hybrid_systems.analysis import reduced_model, reduced_point
 from hybrid_systems.analysis.kinematics import planar_jacobian, select_rows
-from hybrid_systems.analysis.plots import plot_stability_maps
+from hybrid_systems.analysis.compliant_rows import scenario_rows
+from hybrid_systems.analysis.full_loop import (
+    analyze_sampling, coupling_map, design_full_loop_damping, full_loop, one_d_promise,
+    slow_pole_bound,
+)
+from hybrid_systems.analysis.plots import plot_coupling_map, plot_stability_maps
 from hybrid_systems.analysis.report import analysis_report, analyze
 from hybrid_systems.errors import ConfigError, ScenarioError
 from hybrid_systems.parts import kind_of
@@ -167,8 +172,6 @@ def _contact_loop_report(scenario, postures, scenario_dir, *, samples=200, seed=
     analysis' postures; beside it, each other arm the package ships (YuMi,
     Panda) with the same gains, over the same sampling of its own limits
     around its home posture, so that both arms' maps are in one report."""
-    # lazy: analysis.full_loop loads scipy.optimize; keeps it out of importing scenario_analysis
-    from hybrid_systems.analysis.full_loop import coupling_map, full_loop, slow_pole_bound
     inputs, reason = contact_loop_inputs(scenario, scenario_dir, resolved=resolved)
     if inputs is None:
         return {"full_loop": None, "full_loop_reason": reason, "slow_pole_bound": None,
@@ -192,8 +195,6 @@ def _contact_loop_report(scenario, postures, scenario_dir, *, samples=200, seed=
     cm = coupling_map(scenario_kinematics(resolved.scenario).tcp_jacobian, sample,
                       arm=_robot_name(scenario), damping=inputs["damping"], **kw)
     maps, others = [cm], {}
-    # lazy: analysis.full_loop loads scipy.optimize; keeps it out of importing scenario_analysis
-    from hybrid_systems.analysis.full_loop import analyze_sampling
     for name, robot, home in _package_arms():
         kin = robot_kinematics(robot)
         if _same_arm(robot, scenario.robot) or kin.num_joints != len(inputs["q0"]):
@@ -247,8 +248,6 @@ def _analyze_hybrid(scenario, *, out_dir, samples, seed, points, scenario_dir, p
                   time_constants_s=T, variant=_variant(ctl), period_s=ctl.period_s)
     plots = []
     if kind_of(scenario.robot).spatial:
-        # lazy: analysis.full_loop loads scipy.optimize; keeps it out of importing scenario_analysis
-        from hybrid_systems.analysis.full_loop import analyze_sampling
         kin = scenario_kinematics(scenario)
         # q0, then uniform samples inside the limits less 0.3 rad (seed ``seed``).
         postures = analyze_sampling(kin, q0, samples=samples, seed=seed, margin_rad=0.3)
@@ -277,8 +276,6 @@ def _analyze_hybrid(scenario, *, out_dir, samples, seed, points, scenario_dir, p
             plot_stability_maps(grid, path, joint_names=list(kin.joint_names))
             plots.append(str(path))
             if coupling is not None:
-                # lazy: analysis.full_loop loads scipy.optimize; not at import of scenario_analysis
-                from hybrid_systems.analysis.full_loop import plot_coupling_map
                 path = Path(out_dir) / "coupling_map.png"
                 plot_coupling_map(coupling, path, title="coupling c and the slow pole over sampled "
                                   "postures (both arms, the scenario's gains)")
@@ -352,8 +349,6 @@ def _analyze_compliant(scenario, *, out_dir, samples, seed, points, scenario_dir
     the environment's stiffness estimate (analysis.compliant_rows). The paper's
     eq. (8)/(13) describe the hybrid schemes' kinematic coupling, which these laws do
     not have with equal joint time constants."""
-    # lazy: analysis.compliant_rows loads scipy.optimize; not at import of scenario_analysis
-    from hybrid_systems.analysis.compliant_rows import scenario_rows
     s = resolved.scenario
     stiffness = (resolved.stiffness_estimate_N_per_m[0]
                  if resolved.stiffness_estimate_N_per_m else None)
@@ -480,8 +475,6 @@ def _full_loop_designs(scenario, scenario_dir, resolved):
     same damping), and ``full_loop_design_target`` the ratio the 1-D rule
     was asked for (often out of reach on a coupled loop: it says so).
     """
-    # lazy: analysis.full_loop loads scipy.optimize; keeps it out of importing scenario_analysis
-    from hybrid_systems.analysis.full_loop import design_full_loop_damping, one_d_promise
     inputs, reason = contact_loop_inputs(scenario, scenario_dir, resolved=resolved)
     if inputs is None:
         return {"one_d_promise": None, "full_loop_design": None}, [

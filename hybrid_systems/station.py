@@ -35,6 +35,8 @@ from pydrake.systems.primitives import (ConstantVectorSource, LogVectorOutput, M
                                         ZeroOrderHold)
 
 from hybrid_systems import config as cfg
+from hybrid_systems.control.assembly_task import AssemblyTaskSequencer
+from hybrid_systems.control.systems import AddHybridController, ConnectHybridController
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.resolve import ResolvedScenario, resolve_scenario
 from hybrid_systems.robots import add_robot_arm, robot_plant
@@ -175,9 +177,6 @@ def _AddController(resolved, *, builder, plant, robot, X_WT0, arm, force_port,
     """The controller chosen by the config's tag; the reference and contact switch,
     or, with a task, the assembly sequencer in their place. Same ports either way.
     Returns (its systems by name, the ones to close after the run)."""
-    # lazy: control.systems loads pydrake, scipy.linalg; keeps it out of importing station
-    from hybrid_systems.control.systems import AddHybridController, ConnectHybridController
-
     s = resolved.scenario
     if s.task is not None:
         return _AddTaskController(resolved, builder=builder, plant=plant, robot=robot, arm=arm,
@@ -204,9 +203,6 @@ def _AddTaskController(resolved, *, builder, plant, robot, arm, force_port, nati
     feed the controller's ports of the same names (validation guarantees a
     PegInHole environment and task.period_s == controller.period_s).
     Returns (its systems by name, the ones to close after the run)."""
-    # lazy: control.assembly_task loads scipy.linalg; keeps it out of importing station
-    from hybrid_systems.control.assembly_task import AssemblyTaskSequencer
-
     s = resolved.scenario
     kind = kind_of(s.controller)
     make = kind.task_controller_factory(s.controller)

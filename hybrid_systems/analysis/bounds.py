@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import functools
 
 import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
 
 from hybrid_systems.analysis.linearization import _check_stack, _diag_vector, joint_space_selection
 from hybrid_systems.errors import DimensionError
@@ -149,9 +150,6 @@ def lyapunov_check(J, selection, position_gain_per_s, time_constants_s, alpha_1,
 
 @functools.lru_cache(maxsize=1)
 def _yumi_plant():
-    # lazy: pydrake.multibody is heavy; loaded only when this runs
-    from pydrake.multibody.plant import MultibodyPlant
-
     plant = MultibodyPlant(0.0)
     add_yumi_right_arm(plant)
     plant.Finalize()

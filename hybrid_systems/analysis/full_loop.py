@@ -63,7 +63,6 @@ __all__ = [
     "CouplingMap",
     "coupling_map",
     "analyze_sampling",
-    "plot_coupling_map",
     "tool_down_postures",
 ]
 
@@ -726,49 +725,3 @@ def tool_down_postures(kinematics, count, *, seed=0, margin_rad=0.3, iterations=
     ok &= np.all((q > kinematics.position_lower_rad + 0.05)
                  & (q < kinematics.position_upper_rad - 0.05), axis=1)
     return q[ok]
-
-
-def plot_coupling_map(maps, path, *, title=None):
-    """Histograms of c and scatter of the sampled slow rate against c, one colour per arm.
-
-    ``maps``: a CouplingMap or a list of them. Returns the path (Agg backend).
-    """
-    # lazy: matplotlib is heavy; loaded only when this runs
-    import matplotlib
-
-    matplotlib.use("Agg")
-    # lazy: matplotlib.pyplot is heavy; loaded only when this runs
-    import matplotlib.pyplot as plt
-
-    maps = [maps] if isinstance(maps, CouplingMap) else list(maps)
-    fig, (ax_c, ax_r) = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
-    for cm in maps:
-        ax_c.hist(cm.coupling, bins=30, range=(0, 1), alpha=0.55,
-                  label=f"{cm.arm} (median {np.median(cm.coupling):.2f}, N = {cm.coupling.size})")
-        if cm.slow_pole_z is not None:
-            rate = -np.log(np.abs(cm.slow_pole_z)) / cm.settings["period_s"]
-            label = "sampled"
-        else:
-            rate = -cm.slow_pole_per_s.real
-            label = "continuous"
-        ax_r.scatter(cm.coupling, rate, s=8, alpha=0.6, label=f"{cm.arm} ({label})")
-    st = maps[0].settings
-    k = st["position_gain_per_s"][0]
-    cc = np.linspace(0, 1, 101)
-    ax_r.plot(cc, k * (1 - cc), "k--", lw=1, label="K_P (1 - c): bound of the slow eigenvalue")
-    if len(set(st["time_constants_s"])) == 1 and len(set(st["position_gain_per_s"])) == 1:
-        key = "rate_bound_sampled_per_s" if st["period_s"] else "rate_bound_continuous_per_s"
-        bound = [slow_pole_bound(v, position_gain_per_s=k, time_constant_s=st["time_constants_s"][0],
-                                 period_s=st["period_s"])[key] for v in cc]
-        ax_r.plot(cc, bound, "k:", lw=1.2, label="bound of the slow pole's rate (no D exceeds it)")
-    ax_c.set_xlabel("coupling c = J_f J_p^+ J_p J_f^+")
-    ax_c.set_ylabel("postures")
-    ax_c.legend()
-    ax_r.set_xlabel("coupling c")
-    ax_r.set_ylabel("decay rate of the slow pole (1/s)")
-    ax_r.legend()
-    if title:
-        fig.suptitle(title)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
