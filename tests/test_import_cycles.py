@@ -164,12 +164,13 @@ def test_the_graph_of_a_package_with_a_circle(tmp_path):
 
 def test_the_graph_reads_the_imports_that_run_at_import():
     graph = import_graph()
-    # Module-level imports of known modules (cli.py, station.py at the time of writing).
+    # Module-level imports of known modules (cli.py, commands/run.py at the time of writing).
     assert "hybrid_systems.errors" in graph["hybrid_systems.cli"]
-    assert "hybrid_systems.schema.common" in graph["hybrid_systems.cli"]
-    # cli imports the runner inside a function only.
-    assert "hybrid_systems.runner" not in graph["hybrid_systems.cli"]
-    assert "hybrid_systems.runner" in import_graph(function_level=True)["hybrid_systems.cli"]
+    assert "hybrid_systems.commands.common" in graph["hybrid_systems.cli"]
+    assert "hybrid_systems.runner" in graph["hybrid_systems.commands.run"]
+    # The runner imports the plotting module inside a function only.
+    assert "hybrid_systems.plotting" not in graph["hybrid_systems.runner"]
+    assert "hybrid_systems.plotting" in import_graph(function_level=True)["hybrid_systems.runner"]
 
 
 def test_no_import_circle_at_module_level():

@@ -322,7 +322,8 @@ def test_the_margins_default_to_the_measured_error_bounds():
 
 
 def test_the_command_line_defaults_are_the_documented_budget_and_margins():
-    from hybrid_systems.cli import _parser, _tune_margins
+    from hybrid_systems.cli import _parser
+    from hybrid_systems.commands.tune import _tune_margins
 
     args = _parser().parse_args(["tune", "x.yaml"])
     assert (args.maxiter, args.popsize) == (40, 15)     # docs/tune.md: the seed check
