@@ -289,15 +289,11 @@ def run_ssp_libcosim(path, *, observe: dict, duration_s: float | None = None,
     nanoseconds (its time unit; libcosimpy 0.0.6 crashes on a float). Raises
     SspError when libcosim cannot load or finishes early.
     """
-    from libcosimpy.CosimEnums import CosimVariableType  # lazy: a test dependency only
-    # lazy: libcosimpy is heavy; loaded only when this runs
-    from libcosimpy.CosimExecution import CosimExecution
-    # lazy: libcosimpy is heavy; loaded only when this runs
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    # lazy: libcosimpy is heavy; loaded only when this runs
-    from libcosimpy.CosimObserver import CosimObserver
+    # lazy: libcosimpy is an optional test dependency (pyproject's [test] extra)
+    from libcosimpy import CosimEnums, CosimExecution, CosimLogging, CosimObserver
 
-    log_output_level(CosimLogLevel.WARNING)  # its debug log names every FMI call
+    # its debug log names every FMI call
+    CosimLogging.log_output_level(CosimLogging.CosimLogLevel.WARNING)
 
     path = Path(path).resolve()
     root = ET.fromstring(zipfile.ZipFile(path).read(SSD_NAME))
@@ -311,9 +307,9 @@ def run_ssp_libcosim(path, *, observe: dict, duration_s: float | None = None,
         shutil.copy(path, Path(tmp) / path.name)
         archive = str(Path(tmp) / path.name)
         # Without a step: the package's own algorithm (its base step, one worker thread).
-        execution = (CosimExecution.from_ssp_file(archive) if base_step_s is None
-                     else CosimExecution.from_ssp_file(archive, step_ns))
-        observer = CosimObserver.create_time_series(buffer_size=steps + 2)
+        execution = (CosimExecution.CosimExecution.from_ssp_file(archive) if base_step_s is None
+                     else CosimExecution.CosimExecution.from_ssp_file(archive, step_ns))
+        observer = CosimObserver.CosimObserver.create_time_series(buffer_size=steps + 2)
         execution.add_observer(observer)
         refs = {}
         for component, names in observe.items():
@@ -324,7 +320,7 @@ def run_ssp_libcosim(path, *, observe: dict, duration_s: float | None = None,
             for name in names:
                 if name not in vrs:
                     raise SspError(f"{path}: component {component!r} has no variable {name!r}")
-                observer.start_time_series(index, vrs[name], CosimVariableType.REAL)
+                observer.start_time_series(index, vrs[name], CosimEnums.CosimVariableType.REAL)
                 refs[(component, name)] = (index, vrs[name])
         if not execution.simulate_until(steps * step_ns):
             raise SspError(f"{path}: libcosim stopped before {stop:g} s "

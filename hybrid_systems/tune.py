@@ -157,7 +157,8 @@ class TuneBox:
         inside = []
         count = max(int(self.time_constant_samples), 0)
         if count:
-            from scipy.stats import qmc  # lazy: SciPy only for per-joint boxes
+            # lazy: scipy.stats (~0.4 s) only for the Sobol points of a per-joint T_VR box
+            from scipy.stats import qmc
             with warnings.catch_warnings():
                 # The first `count` points of the sequence: still low-discrepancy, only
                 # not the balanced set a power of 2 would give (SciPy warns about that).

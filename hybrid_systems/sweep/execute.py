@@ -128,7 +128,7 @@ def _run_folder(task):
 def _worker_id():
     if "distributed" in sys.modules:
         try:
-            # lazy: distributed is optional (a dask worker only); heavy
+            # lazy: runs in a Dask worker only, where distributed is loaded already
             from distributed import get_worker
             return str(get_worker().name)
         except (ImportError, ValueError):
@@ -280,7 +280,7 @@ class _DaskBackend:
     recoverable = False
 
     def __init__(self, address):
-        # lazy: distributed is heavy; loaded only when this runs
+        # lazy: distributed (~0.3 s) for --dask only; local sweeps and their workers skip it
         from distributed import Client, LocalCluster
         self.cluster = None
         if address.startswith("local:"):

@@ -163,35 +163,6 @@ def resolve_field(base, path):
 # Factors to point values
 
 
-def _unit_samples(design):
-    d = len(design.axes)
-    if design.method == "latin_hypercube":
-        # lazy: scipy.stats is heavy; loaded only when this runs
-        from scipy.stats import qmc
-        return qmc.LatinHypercube(d=d, rng=design.seed).random(design.samples)
-    u = np.random.default_rng(design.seed).random((design.samples, d))
-    # random() is in [0, 1); keep the inverse CDFs finite.
-    return np.clip(u, np.finfo(float).tiny, 1.0 - np.finfo(float).eps)
-
-
-def _random_rows(design):
-    # lazy: scipy.stats is heavy; loaded only when this runs
-    from scipy.stats import norm
-    u = _unit_samples(design)
-    columns = []
-    for j, axis in enumerate(design.axes):
-        a, b = axis.parameters
-        if axis.distribution == "uniform":
-            x = a + u[:, j] * (b - a)
-        elif axis.distribution == "log_uniform":
-            x = np.exp(math.log(a) + u[:, j] * (math.log(b) - math.log(a)))
-        else:
-            x = norm.ppf(u[:, j], loc=a, scale=b)
-        columns.append([float(v) for v in x])
-    return [{axis.path: columns[j][k] for j, axis in enumerate(design.axes)}
-            for k in range(design.samples)]
-
-
 def _factor_rows(factor):
     """Per factor: a list of (assignments path -> value, extra table columns)."""
     if isinstance(factor, Axis):
@@ -204,7 +175,9 @@ def _factor_rows(factor):
         return [({a: v, b: float(f"{v * r:.12g}")}, {factor.ratio_column: r})
                 for v in factor.values for r in factor.ratios]
     if isinstance(factor, RandomDesign):
-        return [(row, {}) for row in _random_rows(factor)]
+        # lazy: sweep.sampling loads scipy.stats (~0.4 s), for sampled designs only
+        from hybrid_systems.sweep.sampling import random_rows
+        return [(row, {}) for row in random_rows(factor)]
     raise TypeError(f"unknown factor {factor!r}")
 
 
