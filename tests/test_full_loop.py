@@ -13,9 +13,10 @@ import pytest
 
 from hybrid_systems.analysis.design import contact_closed_loop, sampled_force_poles_1d
 from hybrid_systems.analysis.full_loop import (analyze_sampling, coupling, coupling_map, design_full_loop_damping,
-                                               full_loop, one_d_promise, plot_coupling_map,
+                                               full_loop, one_d_promise,
                                                slow_pole_bound, slow_pole_closed_form,
                                                tool_down_postures)
+from hybrid_systems.analysis.plots import plot_coupling_map
 from hybrid_systems.analysis.plant_kinematics import plant_kinematics
 from hybrid_systems.analysis.redundancy import optimize_self_motion, trace_self_motion
 from hybrid_systems.errors import ConfigError, DimensionError
