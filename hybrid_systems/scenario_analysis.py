@@ -31,7 +31,6 @@ from hybrid_systems.analysis.full_loop import (
     analyze_sampling, coupling_map, design_full_loop_damping, full_loop, one_d_promise,
     slow_pole_bound,
 )
-from hybrid_systems.analysis.plots import plot_coupling_map, plot_stability_maps
 from hybrid_systems.analysis.report import analysis_report, analyze
 from hybrid_systems.errors import ConfigError, ScenarioError
 from hybrid_systems.parts import kind_of
@@ -267,6 +266,8 @@ def _analyze_hybrid(scenario, *, out_dir, samples, seed, points, scenario_dir, p
             loop_report["full_loop"]["posture_optimization"] = posture
         report.update(loop_report)
         if out_dir is not None:
+            # lazy: matplotlib (~0.3 s) only when analyze draws its maps (design draws none)
+            from hybrid_systems.analysis.plots import plot_coupling_map, plot_stability_maps
             Path(out_dir).mkdir(parents=True, exist_ok=True)
             ja, jb = map_joints(kin.num_joints)
             ranges = [(kin.position_lower_rad[j], kin.position_upper_rad[j]) for j in (ja, jb)]

@@ -6,6 +6,7 @@ time; this checks the property that makes it fast, in fresh processes).
   linear algebra, matplotlib or pandas;
 - the runner (what ``run`` and every sweep worker imports) loads neither matplotlib
   (only a run that draws its plot does) nor scipy.optimize (only the gain design);
+- ``design`` (the analysis modules) draws nothing and loads no matplotlib;
 - a command imports its own module of ``hybrid_systems.commands`` and no other
   command's (``cli._COMMANDS``, the one table).
 """
@@ -77,3 +78,8 @@ def test_a_command_imports_only_its_own_module():
         "hybrid_systems.commands.common", "hybrid_systems.commands.listing"]
     assert _command_modules_after("validate", scenarios) == [
         "hybrid_systems.commands.common", "hybrid_systems.commands.scenario"]
+
+
+def test_the_analysis_loads_matplotlib_only_to_draw():
+    loaded = _modules_after("import hybrid_systems.commands.analysis")
+    assert loaded["scipy.optimize"] and not loaded["matplotlib"], loaded
