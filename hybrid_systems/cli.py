@@ -260,8 +260,7 @@ _COMMANDS = {
 def _handler(command):
     """The handler of ``command``, its module imported now."""
     module, function = _COMMANDS[command]
-    # lazy: the one import of a command's module: `list` loads no Drake, `validate` no
-    # SciPy, matplotlib or pandas (tests/test_cli_imports.py).
+    # lazy: only this command's module, so `list` loads no Drake (tests/test_cli_imports.py)
     return getattr(importlib.import_module(f"hybrid_systems.commands.{module}"), function)
 
 

@@ -163,7 +163,7 @@ def fmu_path(model: str, fmi_version: int) -> Path:
 
 def fmi_include_dir() -> Path:
     """Folder with the standard FMI headers shipped in the fmpy wheel."""
-    # lazy: fmpy (~60 ms) only to find its headers for a build; `validate` imports this module
+    # lazy: fmpy (60-90 ms) only to find its headers for a build; `validate` imports this module
     import fmpy
 
     path = Path(fmpy.__file__).resolve().parent / "c-code"

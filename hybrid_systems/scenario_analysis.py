@@ -266,7 +266,7 @@ def _analyze_hybrid(scenario, *, out_dir, samples, seed, points, scenario_dir, p
             loop_report["full_loop"]["posture_optimization"] = posture
         report.update(loop_report)
         if out_dir is not None:
-            # lazy: matplotlib (~0.3 s) only when analyze draws its maps (design draws none)
+            # lazy: matplotlib (0.3-0.7 s) only when analyze draws its maps (design draws none)
             from hybrid_systems.analysis.plots import plot_coupling_map, plot_stability_maps
             Path(out_dir).mkdir(parents=True, exist_ok=True)
             ja, jb = map_joints(kin.num_joints)

@@ -157,7 +157,7 @@ class TuneBox:
         inside = []
         count = max(int(self.time_constant_samples), 0)
         if count:
-            # lazy: scipy.stats (~0.4 s) only for the Sobol points of a per-joint T_VR box
+            # lazy: scipy.stats (0.4-0.6 s) only for the Sobol points of a per-joint T_VR box
             from scipy.stats import qmc
             with warnings.catch_warnings():
                 # The first `count` points of the sequence: still low-discrepancy, only

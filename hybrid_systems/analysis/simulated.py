@@ -403,7 +403,7 @@ def energy_audit_of_run(signals, scenario, *, alpha_2=None, posture_stride=25,
     Returns (EnergyAudit, info dict with alpha_2, alpha_2_selected, the
     postures used and the force source).
     """
-    # lazy: analysis.energy loads scipy.integrate (~0.4 s), for the energy audit only
+    # lazy: analysis.energy loads scipy.integrate (0.4-0.6 s), for the energy audit only
     from hybrid_systems.analysis.energy import energy_audit, external_joint_torques
 
     if _is_planar(scenario):

@@ -280,7 +280,7 @@ class _DaskBackend:
     recoverable = False
 
     def __init__(self, address):
-        # lazy: distributed (~0.3 s) for --dask only; local sweeps and their workers skip it
+        # lazy: distributed (0.3-0.5 s) for --dask only; local sweeps and their workers skip it
         from distributed import Client, LocalCluster
         self.cluster = None
         if address.startswith("local:"):

@@ -175,7 +175,7 @@ def _factor_rows(factor):
         return [({a: v, b: float(f"{v * r:.12g}")}, {factor.ratio_column: r})
                 for v in factor.values for r in factor.ratios]
     if isinstance(factor, RandomDesign):
-        # lazy: sweep.sampling loads scipy.stats (~0.4 s), for sampled designs only
+        # lazy: sweep.sampling loads scipy.stats (0.7-1.2 s), for sampled designs only
         from hybrid_systems.sweep.sampling import random_rows
         return [(row, {}) for row in random_rows(factor)]
     raise TypeError(f"unknown factor {factor!r}")

@@ -1,7 +1,7 @@
 """The points of a sampled sweep design (``spec.RandomDesign``): Latin hypercube or
 plain random samples in the unit cube, mapped through each axis' distribution
 (uniform, log-uniform, normal). Its own module because it loads scipy.stats
-(~0.4 s), which grid sweeps and the sweep workers do not need."""
+(0.7-1.2 s), which grid sweeps and the sweep workers do not need."""
 
 import math
 
