@@ -25,7 +25,7 @@ from hybrid_systems import config as cfg
 from hybrid_systems.errors import ConfigError
 from hybrid_systems.tagged_yaml import type_name
 
-__all__ = ["SLOTS", "register", "unregister", "kind_of", "registered_kinds"]
+__all__ = ["SLOTS", "register", "unregister", "kind_of", "kind_in_slot", "registered_kinds"]
 
 #: The Scenario fields that hold swappable parts, and the nested one.
 SLOTS = ("robot", "velocity_loop", "controller", "environment", "task", "controller.null_space")
@@ -121,6 +121,24 @@ def kind_of(config):
                           field="config", value=type(config).__name__,
                           allowed=sorted(k.name for k in _KINDS.values()))
     return kind
+
+
+def kind_in_slot(config, slot, *, field, what, accepts=None):
+    """The registered kind of ``config`` if it belongs to ``slot`` (and ``accepts`` it).
+
+    Else a ConfigError at ``field``: "unknown <what>" with the slot's registered
+    kinds as the choices, and, when the slot has none at all (a diagram built
+    from the builders alone, before anything imported the kinds), the import
+    that registers the built-in ones.
+    """
+    kind = _KINDS.get(type(config))
+    if kind is not None and kind.slot == slot and (accepts is None or accepts(kind)):
+        return kind
+    allowed = [k.name for k in registered_kinds(slot) if accepts is None or accepts(k)]
+    hint = "" if allowed else (" (no kind is registered in this slot: importing "
+                               "hybrid_systems.parts registers the built-in kinds)")
+    raise ConfigError(f"unknown {what}{hint}", field=field, value=type(config).__name__,
+                      allowed=allowed)
 
 
 def registered_kinds(slot: Optional[str] = None) -> list:

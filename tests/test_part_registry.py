@@ -175,3 +175,40 @@ def test_the_checker_prefixes_paths_and_shares_its_problems():
                                             "environment.parameters[0].name",
                                             "environment", "controller.period_s"]
     assert c.problems[0].message == "must be > 0 (got -1.0)"
+
+
+def test_a_builder_lookup_names_the_slot_its_kinds_and_what_registers_them():
+    from hybrid_systems.part_registry import kind_in_slot
+
+    assert kind_in_slot(cfg.IdealVelocityLoop(), "velocity_loop", field="velocity_loop",
+                        what="velocity-loop kind").name == "IdealVelocityLoop"
+    with pytest.raises(ConfigError) as wrong_slot:
+        kind_in_slot(cfg.GuidedSpring(), "velocity_loop", field="a.b", what="velocity-loop kind")
+    text = str(wrong_slot.value)
+    assert "a.b" in text and "GuidedSpring" in text and "PiVelocityLoop" in text
+    assert "importing hybrid_systems.parts" not in text  # the slot has kinds: no hint
+
+
+def test_a_builder_used_before_the_kinds_are_imported_says_which_import_registers_them():
+    import subprocess
+    import sys
+    probe = (
+        "from pydrake.multibody.plant import MultibodyPlant\n"
+        "from hybrid_systems.arm import add_yumi_right_arm\n"
+        "from hybrid_systems.config import IdealVelocityLoop\n"
+        "from hybrid_systems.errors import ConfigError\n"
+        "from hybrid_systems.velocity_loop import ConfigureArmServos\n"
+        "plant = MultibodyPlant(0.001)\n"
+        "arm = add_yumi_right_arm(plant)\n"
+        "try:\n"
+        "    ConfigureArmServos(plant=plant, model_instance=arm, config=IdealVelocityLoop())\n"
+        "except ConfigError as exc:\n"
+        "    print('ERROR', exc)\n"
+        "import hybrid_systems.parts\n"
+        "ConfigureArmServos(plant=plant, model_instance=arm, config=IdealVelocityLoop())\n"
+        "print('BUILT')\n")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert "importing hybrid_systems.parts registers the built-in kinds" in out.stdout
+    assert "velocity_loop" in out.stdout and out.stdout.strip().endswith("BUILT")

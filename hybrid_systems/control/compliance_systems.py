@@ -28,7 +28,7 @@ from hybrid_systems.control.systems import (
     TaskVelocityControllerBase, _spatial_values, AddHybridController,
 )
 from hybrid_systems.errors import ConfigError
-from hybrid_systems.part_registry import kind_of, registered_kinds
+from hybrid_systems.part_registry import kind_in_slot
 from hybrid_systems.config import (
     AdmittanceController, CompliantControllerBase, ImpedanceController,
 )
@@ -259,14 +259,8 @@ def MakeCompliantController(plant: "MultibodyPlant", config: "ControllerConfig",
                             model_instance: "ModelInstanceIndex" = None,
                             time_constants_s: "ArrayLike" = None, q_rest=None):
     """The controller system for ``config`` (AdmittanceController or ImpedanceController)."""
-    try:
-        kind = kind_of(config)
-    except ConfigError:
-        kind = None
-    if kind is None or not kind.compliant:
-        raise ConfigError("not a compliant controller config", field="controller",
-                          value=type(config).__name__,
-                          allowed=[k.name for k in registered_kinds("controller") if k.compliant])
+    kind = kind_in_slot(config, "controller", field="controller",
+                        what="compliant controller config", accepts=lambda k: k.compliant)
     cls = kind.velocity_controller_class()
     return cls(plant, config, model_instance=model_instance, time_constants_s=time_constants_s,
                q_rest=q_rest)

@@ -34,7 +34,7 @@ from hybrid_systems.control.switch_reference import (
     CartesianApproachReference, ContactSwitch, _check_positive,
 )
 from hybrid_systems.errors import ConfigError, DimensionError
-from hybrid_systems.part_registry import kind_of, registered_kinds
+from hybrid_systems.part_registry import kind_in_slot, kind_of
 from hybrid_systems.per_step_dispatch import no_python_witness_functions
 
 __all__ = [
@@ -84,15 +84,8 @@ def _spatial_values(angular, linear, rows, field_angular, field_linear, *, stric
 
 def _null_space_mode(null_space):
     """The registered null-space kind's ``mode`` ("none", "posture", "joint_limit")."""
-    try:
-        kind = kind_of(null_space)
-    except ConfigError:
-        kind = None
-    if kind is None or kind.slot != "controller.null_space":
-        raise ConfigError("unknown null-space config", field="controller.null_space",
-                          value=type(null_space).__name__,
-                          allowed=[k.name for k in registered_kinds("controller.null_space")])
-    return kind.mode
+    return kind_in_slot(null_space, "controller.null_space", field="controller.null_space",
+                        what="null-space config").mode
 
 
 @no_python_witness_functions

@@ -28,7 +28,7 @@ import numpy as np
 from hybrid_systems.arm import YUMI_HOME_Q, YUMI_JOINT_NAMES, add_yumi_right_arm
 from hybrid_systems.config import default_plant_config
 from hybrid_systems.errors import BuildOrderError, ConfigError, DimensionError
-from hybrid_systems.part_registry import kind_of, registered_kinds
+from hybrid_systems.part_registry import kind_in_slot
 from hybrid_systems.velocity_loop.design import (
     _as_vector,
     validate_velocity_loop_config,
@@ -221,15 +221,7 @@ def arm_joint_inertia(q0=None, *, model_path=None, arm=None):
 
 def _velocity_loop_kind(config, field_prefix):
     """The registered kind of a velocity-loop config (ConfigError at ``field_prefix`` else)."""
-    try:
-        kind = kind_of(config)
-    except ConfigError:
-        kind = None
-    if kind is None or kind.slot != "velocity_loop":
-        raise ConfigError("unknown velocity-loop kind", field=field_prefix,
-                          value=type(config).__name__,
-                          allowed=[k.name for k in registered_kinds("velocity_loop")])
-    return kind
+    return kind_in_slot(config, "velocity_loop", field=field_prefix, what="velocity-loop kind")
 
 
 def _checked_loop(config, num_joints, field_prefix):
