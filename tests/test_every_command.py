@@ -291,3 +291,24 @@ def test_the_located_fmu_path_follows_the_config(monkeypatch, tmp_path, built_fm
     problems = validate_scenario(scenario, scenario_dir=ROOT)
     assert [p.path for p in problems] == ["environment.fmu_path"]
     assert "missing.fmu" in problems[0].message
+
+
+def test_a_sweep_finds_each_points_fmu_once(tmp_path, monkeypatch, built_fmus):
+    """A sweep point is validated on loading and hashed with its FMU's digest: the
+    digest reads the file validation found (one resolution per point, and the base's)."""
+    from hybrid_systems.sweep import load_sweep, resolve_sweep
+
+    spec = tmp_path / "count.yaml"
+    spec.write_text(
+        "count:\n"
+        "  description: FMU path resolutions per point\n"
+        f"  base: {{file: {FMU_SCENARIO}, scenario: fig5_designed_fmu}}\n"
+        "  factors:\n"
+        "  - path: duration_s\n"
+        "    values: [0.1, 0.2, 0.3]\n")
+    calls = _count_fmu_path_resolutions(monkeypatch)
+    resolved = resolve_sweep(load_sweep(spec, "count"))
+    assert len(resolved.points) == 3
+    assert calls == ["fmus/GuidedSpring_fmi2.fmu"] * 4
+    hashes = {resolved.points[i].content_hash for i in range(3)}
+    assert len(hashes) == 3

@@ -125,6 +125,12 @@ class EnvironmentKind(PartKind):
         (None, why there is none). Never a guess."""
         return None, f"a {type(config).__name__} environment has no stiffness"
 
+    def environment_file(self, config, scenario_dir) -> Optional[Path]:
+        """The file the environment runs (an FMU), found as validation found it, or
+        None (none, or not found: validation reports that). A sweep point's
+        content hash includes the file's digest."""
+        return None
+
     def contact_normal_W(self, config) -> Optional[np.ndarray]:
         """The outward unit normal of a fixed contact surface (for the check that
         f_d presses into it), or None."""

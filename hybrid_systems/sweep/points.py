@@ -46,7 +46,7 @@ from hybrid_systems.sweep.spec import (Axis, Pair, RandomDesign, SweepPointError
                                        SweepSpecError, Tagged, Zip, dump_tagged_yaml,
                                        factor_paths, parse_path, read_tagged_yaml)
 from hybrid_systems.tagged_yaml import schema_fields
-from hybrid_systems.paths import resolve_fmu_path
+from hybrid_systems.part_registry import kind_of
 
 __all__ = [
     "FieldRef",
@@ -332,14 +332,6 @@ def _fixed_tree(spec, extra_text):
 # Resolving
 
 
-def _fmu_file(fmu_path, scenario_dir):
-    """The FMU file a valid scenario runs (for its digest); None if not found."""
-    try:
-        return resolve_fmu_path(fmu_path, scenario_dir)
-    except (OSError, ValueError):  # the validation reports a missing FMU
-        return None
-
-
 _LENGTH_RE = re.compile(r"must have (\d+) entries")
 
 
@@ -398,13 +390,12 @@ class _Resolver:
                           for problem in error.problems]
         resolved = dump_scenario(scenario, self.name)
         extra = ""
-        fmu = getattr(scenario.environment, "fmu_path", None)
-        if fmu is not None:
-            found = _fmu_file(fmu, self.scenario_dir)
-            if found is not None:
-                if found not in self.digests:
-                    self.digests[found] = file_digest(found)
-                extra = self.digests[found]
+        found = kind_of(scenario.environment).environment_file(scenario.environment,
+                                                                self.scenario_dir)
+        if found is not None:
+            if found not in self.digests:
+                self.digests[found] = file_digest(found)
+            extra = self.digests[found]
         return SweepPoint(index=index, values=columns, scenario_text=text,
                           resolved_text=resolved,
                           content_hash=content_hash(resolved, self.name, self.version,

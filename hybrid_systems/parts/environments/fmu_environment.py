@@ -199,6 +199,13 @@ class FmuEnvironmentKind(EnvironmentKind):
         env.fmu_path = str(fmu_path)
         return {"fmu_path": fmu_path}
 
+    def environment_file(self, env, scenario_dir):
+        """The FMU file (:func:`located_fmu_path`: validation found it already)."""
+        try:
+            return located_fmu_path(env, scenario_dir)
+        except (OSError, ValueError):  # validation reports a missing FMU
+            return None
+
     def stiffness_estimate(self, env, fmu_path=None):
         """The declared ``stiffness_parameters`` in series, each from the mapping's
         ``parameters`` when set there, else the model description's start value."""
