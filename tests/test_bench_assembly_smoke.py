@@ -33,15 +33,14 @@ def test_assembly_breakdown_prices_each_python_system_once_per_sample():
     # Samples at 0, 4, ..., 36 ms: 10 in 0.04 s, i.e. 250 per simulated second.
     assert systems["controller"]["calls_per_simulated_s"] == pytest.approx(250)
     assert systems["wrist_ft_sensor"]["calls_per_simulated_s"] == pytest.approx(250)
-    # The task: its latch, one output evaluation (the five ports, split in
-    # C++) and one decoding of its state (a cache entry) per sample (the
-    # controller and the logger read the same cached values at a sample); the
-    # logger publishes at both ends (11 samples), the latch runs at 0..36 ms.
+    # The task: its latch and one output evaluation (the five ports, split in
+    # C++) per sample (the controller and the logger read the same cached
+    # values at a sample; its state is decoded in those calls, no cache entry);
+    # the logger publishes at both ends (11 samples), the latch runs at 0..36 ms.
     task = {name: row["calls_per_simulated_s"] * 0.04
             for name, row in systems["task/latch"]["callbacks"].items()}
     assert task == pytest.approx({"PeriodicDiscreteUpdateEvent:_latch": 10,
-                                  "VectorOutputPort:_calc_outputs": 11,
-                                  "CacheEntry:_calc_decoded": 11})
+                                  "VectorOutputPort:_calc_outputs": 11})
     # One Python call per logging sample gives the contact force and the
     # penetration (point contact), split in C++.
     monitor = {name: row["calls_per_simulated_s"] * 0.04 for name, row in

@@ -60,8 +60,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, ValueProducer
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import Demultiplexer
 
 from hybrid_systems.config import DIRECTION_NAMES
@@ -382,14 +381,14 @@ class AssemblyTaskLatch(LeafSystem):
         self._force_port = self.DeclareVectorInputPort("F_TCP_W_measured", 6)
         self._index = self.DeclareDiscreteState(initial_task_state().to_vector())
         # The latched state decoded once per state value: the latch and the
-        # outputs of one sample read this cache entry. (The reference has one
-        # reader, task_outputs; a cache entry would be one more call into Python.)
+        # outputs of one sample share one decoding through a one-entry memo of
+        # the pure TaskState.from_vector, keyed by the vector's bytes (a cache
+        # entry would be one more call into Python per sample; the state changes
+        # only at a transition, so most samples decode nothing).
+        self._decoded_key, self._decoded_state = None, None
+        # task_outputs of the last latched state whose reference is constant in time.
+        self._outputs_key, self._outputs = None, None
         latched = {self.discrete_state_ticket(self._index)}
-        self._decoded = self.DeclareCacheEntry(
-            description="latched TaskState",
-            value_producer=ValueProducer(allocate=lambda: AbstractValue.Make(None),
-                                         calc=self._calc_decoded),
-            prerequisites_of_calc=latched)
         xd = latched | {self.time_ticket()}
         self.DeclarePeriodicDiscreteUpdateEvent(config.period_s, 0.0, self._latch)
         self.DeclareVectorOutputPort("X_WT_desired", 7, self._calc_pose, prerequisites_of_calc=xd)
@@ -414,18 +413,23 @@ class AssemblyTaskLatch(LeafSystem):
         return self._tip.CalcPoseInWorld(self._ctx).translation()
 
     def _state(self, context):
-        return self._decoded.Eval(context)
-
-    def _calc_decoded(self, context, value):
-        value.set_value(TaskState.from_vector(context.get_discrete_state(self._index).get_value()))
+        x = context.get_discrete_state(self._index).get_value()
+        key = x.tobytes()
+        if key != self._decoded_key:
+            self._decoded_key, self._decoded_state = key, TaskState.from_vector(x)
+        return self._decoded_state
 
     def _latch(self, context, discrete_state):
         x = self._state_port.Eval(context)
-        new = assembly_transition(self._state(context), time_s=context.get_time(),
+        state = self._state(context)
+        new = assembly_transition(state, time_s=context.get_time(),
                                   tip_position_W=self.tip_position(x[:self._n]),
                                   force_W=self._force_port.Eval(context),
                                   entrance_W=self._entrance, config=self._config)
-        discrete_state.get_mutable_vector(self._index).SetFromVector(new.to_vector())
+        # assembly_transition returns the state itself when nothing changes, and
+        # Drake preloads the update with the current values: nothing to write then.
+        if new is not state:
+            discrete_state.get_mutable_vector(self._index).SetFromVector(new.to_vector())
 
     def _reference(self, context):
         return assembly_reference(self._state(context), context.get_time(), start_W=self._start,
@@ -451,10 +455,29 @@ class AssemblyTaskLatch(LeafSystem):
 
     def _calc_outputs(self, context, output):
         # The values of the five ports above, concatenated in TASK_OUTPUT_SIZES' order.
+        state = self._state(context)
+        key = self._decoded_key
+        if key == self._outputs_key:
+            # Latched state unchanged and its reference independent of time:
+            # the vector computed for it before.
+            output.SetFromVector(self._outputs)
+            return
         p_tip, v, selection, wrench = self._reference(context)
         p_tcp = p_tip - self._tip_to_tcp_W
-        output.SetFromVector(np.concatenate([self._quaternion, p_tcp, np.zeros(3), v, selection,
-                                             wrench, [float(self._state(context).phase)]]))
+        outputs = np.concatenate([self._quaternion, p_tcp, np.zeros(3), v, selection, wrench,
+                                  [float(state.phase)]])
+        output.SetFromVector(outputs)
+        if self._reference_is_constant(state):
+            self._outputs_key, self._outputs = key, outputs
+            outputs.flags.writeable = False
+
+    def _reference_is_constant(self, state):
+        """Whether assembly_reference depends on the latched state only, not on time:
+        every phase but APPROACH (the approach path) and a CONTACT that may search
+        (the spiral)."""
+        if state.phase == APPROACH:
+            return False
+        return state.phase != CONTACT or self._config.spiral_after_s is None
 
     def task_state(self, context):
         """The latched TaskState, from the root or this system's context."""
