@@ -359,3 +359,75 @@ def test_spiral_search_finds_a_hole_beyond_the_chamfer():
     m = assembly_metrics(frame, AssemblyMetricsConfig(target_depth_m=0.006, time_limit_s=8.0),
                          bore=bore_geometry(env_cfg))
     assert m["success"], m["reason"]
+
+
+def test_latch_decodes_each_state_once_and_reuses_outputs_only_while_they_cannot_change(
+        monkeypatch):
+    # The latch's state is decoded by a one-entry memo (no cache entry: one call
+    # into Python less per sample), and task_outputs is reused only for an
+    # unchanged state whose reference does not depend on time. Each evaluation
+    # must equal assembly_reference at that state and time.
+    from rigs import build_peg_in_hole_rig as build
+    from hybrid_systems.config import PegInHole
+    from hybrid_systems.environments.peg_in_hole import PEG_TIP_FRAME_NAME
+    rig = build(PegInHole(peg_tip_offset_m=0.012, gap_m=0.005))
+    plant, env = rig["plant"], rig["env"]
+    cfg = AssemblyTask(spiral_after_s=0.1)
+    seq = at.AssemblyTaskSequencer(plant, cfg, entrance_W=env.X_WN.translation(), q0=YUMI_HOME_Q,
+                                   model_instance=rig["instance"], tip_frame=PEG_TIP_FRAME_NAME)
+    latch = seq.latch
+    ctx = latch.CreateDefaultContext()
+    latch.GetInputPort("estimated_state").FixValue(ctx, np.concatenate([YUMI_HOME_Q, np.zeros(7)]))
+    latch.GetInputPort("F_TCP_W_measured").FixValue(ctx, np.zeros(6))
+    decoded = []
+    from_vector = at.TaskState.from_vector
+    monkeypatch.setattr(at.TaskState, "from_vector",
+                        staticmethod(lambda x: decoded.append(1) or from_vector(x)))
+    references = []
+    reference = at.assembly_reference
+    monkeypatch.setattr(at, "assembly_reference",
+                        lambda *a, **k: references.append(1) or reference(*a, **k))
+    port = latch.GetOutputPort("task_outputs")
+    tip_to_tcp = latch._tip_to_tcp_W
+
+    def expected(state, t):
+        p, v, selection, wrench = reference(
+            state, t, start_W=latch._start, entrance_W=latch._entrance, config=cfg,
+            compliant_rows=latch._compliant)
+        return np.concatenate([latch._quaternion, p - tip_to_tcp, np.zeros(3), v, selection,
+                               wrench, [state.phase]])
+
+    def outputs_at(state, times):
+        ctx.SetDiscreteState(0, state.to_vector())
+        values = []
+        for t in times:
+            ctx.SetTime(t)
+            values.append(port.Eval(ctx).copy())
+            np.testing.assert_array_equal(values[-1], expected(state, t))
+        return values
+
+    approach = at.initial_task_state()
+    values = outputs_at(approach, [0.01, 0.02, 0.03])
+    assert len(decoded) == 1                      # one state value, decoded once
+    assert not np.array_equal(values[0], values[1])  # the approach moves with time
+    assert len(references) == 3                   # so it is computed at each time
+    hold = tuple(env.X_WN.translation().tolist())
+    contact = at.TaskState(phase=at.CONTACT, phase_since_s=0.0, hold_position_W=hold,
+                           window_depth_m=0.0, window_since_s=0.0, contact_time_s=0.0)
+    values = outputs_at(contact, [0.05, 0.2, 0.3])   # the spiral starts at 0.1 s in contact
+    assert not np.array_equal(values[1], values[2])
+    assert len(references) == 6                   # searching: it depends on time
+    insert = at.replace(contact, phase=at.INSERT)
+    outputs_at(insert, [0.4, 0.5, 0.6])
+    assert len(decoded) == 3
+    assert len(references) == 7                   # inserting: constant, computed once
+    # The latch writes its state only when the transition changes it (Drake
+    # preloads the update with the current values).
+    ctx.SetDiscreteState(0, insert.to_vector())
+    ctx.SetTime(0.61)
+    update = latch.EvalUniquePeriodicDiscreteUpdate(ctx).get_vector(0).CopyToVector()
+    np.testing.assert_array_equal(update, insert.to_vector())
+    latch.GetInputPort("F_TCP_W_measured").FixValue(ctx, [0, 0, 0, 0, 0, -1e3])  # force limit
+    ctx.SetTime(0.62)
+    update = latch.EvalUniquePeriodicDiscreteUpdate(ctx).get_vector(0).CopyToVector()
+    assert at.TaskState.from_vector(update).phase == at.JAMMED
