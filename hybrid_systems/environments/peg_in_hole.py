@@ -292,9 +292,40 @@ class _PegForceAndPenetration(LeafSystem):
 
     def _calc(self, context, output):
         results = self.get_input_port(0).Eval(context)
-        output.SetFromVector(np.concatenate([
-            total_tool_contact_force(results, self._peg_body, self._peg_collision_ids),
-            _results_penetration_m(results, self._peg, self._walls)]))
+        if results.num_hydroelastic_contacts() > 0:
+            output.SetFromVector(np.concatenate([
+                total_tool_contact_force(results, self._peg_body, self._peg_collision_ids),
+                _results_penetration_m(results, self._peg, self._walls)]))
+            return
+        output.SetFromVector(_point_force_and_penetration(results, self._peg_body, self._peg,
+                                                          self._walls))
+
+
+def _point_force_and_penetration(results, peg_body, peg_geometry_id, wall_geometry_ids):
+    """[total_tool_contact_force (3), _results_penetration_m (2)] of ContactResults
+    with point contacts only, in one pass over the pairs: the same operations in
+    the same order on Python floats (NumPy's ``total -= f`` is ``total[k] - f[k]``
+    per entry, from +0.0), one ``point_pair_contact_info`` per pair instead of two."""
+    fx = fy = fz = 0.0
+    wall, anything = 0.0, 0.0
+    for i in range(results.num_point_pair_contacts()):
+        info = results.point_pair_contact_info(i)
+        if info.bodyB_index() == peg_body:
+            f0, f1, f2 = info.contact_force().tolist()
+            fx, fy, fz = fx - f0, fy - f1, fz - f2
+        elif info.bodyA_index() == peg_body:
+            f0, f1, f2 = info.contact_force().tolist()
+            fx, fy, fz = fx + f0, fy + f1, fz + f2
+        pair = info.point_pair()
+        id_A, id_B = pair.id_A, pair.id_B
+        if peg_geometry_id not in (id_A, id_B):
+            continue
+        other = id_B if id_A == peg_geometry_id else id_A
+        depth = float(pair.depth)
+        anything = max(anything, depth)
+        if other in wall_geometry_ids:
+            wall = max(wall, depth)
+    return [fx, fy, fz, wall, anything]
 
 
 def _vector(value, n, name):
