@@ -50,3 +50,17 @@ def test_assembly_breakdown_prices_each_python_system_once_per_sample():
     leaves = report["contact_models"]["point"]["python_leaf_systems"]
     assert len(leaves) == 4 and any("task/latch" in leaf for leaf in leaves)
     assert cost["floor_share"] + cost["python_share"] + cost["rest_share"] == pytest.approx(1.0)
+
+
+@pytest.mark.slow
+def test_assembly_ab_compares_a_tree_with_itself():
+    # Two workers of the same tree: the whole-run hashes agree (else run_ab
+    # raises), and each round gives both sides' ratios and their quotient.
+    import bench_assembly_ab
+    root = BENCHMARKS.parent
+    report = bench_assembly_ab.run_ab(root, root, rounds=2, duration_s=0.05,
+                                      contact_models=("point",))
+    assert set(report["whole_run_sha256"]) == {"point", "hydroelastic"}
+    row = report["contact_models"]["point"]
+    assert len(row["gains"]) == 2 and all(g > 0 and math.isfinite(g) for g in row["gains"])
+    assert row["gains"] == [a / b for a, b in zip(row["after_ratios"], row["before_ratios"])]
