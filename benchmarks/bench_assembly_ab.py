@@ -14,7 +14,8 @@ load reaches both alike within seconds. Per round and side the ratio to floor
 is the closed loop's rate over the mean of its two floor runs, as in
 bench_assembly.py; per contact model the figure is the median over the rounds
 of after / before of the two ratios of a round (``gain``), beside each side's
-median ratio. ``--duration`` is the simulated time per run (from t = 0: the
+median ratio; the same from the process's CPU time (``cpu_gain``: time spent
+waiting for a core on a busy machine is not in it). ``--duration`` is the simulated time per run (from t = 0: the
 approach, the chamfer contact and the start of the insertion at 2 s; the
 whole 6 s adds the hold at the end).
 
@@ -50,11 +51,12 @@ def _worker(contact_models, duration_s):
             break
         model = command[1]
         closed, floor = pairs[model]
-        before = time_advance_wall_cpu(floor)[0]
-        rate = time_advance_wall_cpu(closed)[0]
-        after = time_advance_wall_cpu(floor)[0]
-        print(json.dumps({"ratio": rate / (0.5 * (before + after)), "closed_rate": rate,
-                          "floor_rates": [before, after]}), flush=True)
+        before = time_advance_wall_cpu(floor)
+        rate, cpu, _ = time_advance_wall_cpu(closed)
+        after = time_advance_wall_cpu(floor)
+        print(json.dumps({"ratio": rate / (0.5 * (before[0] + after[0])),
+                          "cpu_ratio": cpu / (0.5 * (before[1] + after[1])), "closed_rate": rate,
+                          "floor_rates": [before[0], after[0]]}), flush=True)
     for closed, floor in pairs.values():
         closed.close()
         floor.close()
@@ -115,8 +117,13 @@ def run_ab(before, after, *, rounds=9, duration_s=2.0, contact_models=("point", 
               "contact_models": {}}
     for model, sides in samples.items():
         gains = [a["ratio"] / b["ratio"] for a, b in zip(sides["after"], sides["before"])]
+        cpu_gains = [a["cpu_ratio"] / b["cpu_ratio"]
+                     for a, b in zip(sides["after"], sides["before"])]
         report["contact_models"][model] = {
             "gain": _median(gains), "gains": gains,
+            "cpu_gain": _median(cpu_gains), "cpu_gains": cpu_gains,
+            "before_cpu_ratio": _median([b["cpu_ratio"] for b in sides["before"]]),
+            "after_cpu_ratio": _median([a["cpu_ratio"] for a in sides["after"]]),
             "before_ratio": _median([b["ratio"] for b in sides["before"]]),
             "after_ratio": _median([a["ratio"] for a in sides["after"]]),
             "before_ratios": [b["ratio"] for b in sides["before"]],
@@ -154,7 +161,8 @@ def main(argv=None):
         print(f"{model:13s} ratio to floor: before {row['before_ratio']:.3f}, after "
               f"{row['after_ratio']:.3f}; after / before per round: median {row['gain']:.3f} "
               f"(range {min(row['gains']):.3f}-{max(row['gains']):.3f}, {len(row['gains'])} "
-              f"rounds)")
+              f"rounds); CPU: before {row['before_cpu_ratio']:.3f}, after "
+              f"{row['after_cpu_ratio']:.3f}, after / before {row['cpu_gain']:.3f}")
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps(report, indent=2))
