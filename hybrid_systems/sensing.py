@@ -36,7 +36,8 @@ class WristForceTorqueSensor(LeafSystem):
         name: WristForceTorqueSensor
         input_ports:
         - reaction_forces
-        - plant_state
+        - body_poses
+        - body_spatial_velocities
         - body_spatial_accelerations
         output_ports:
         - F_TCP_W_measured
@@ -70,19 +71,10 @@ class WristForceTorqueSensor(LeafSystem):
     reaction forces of its last step; before the first step they are all zero
     and the reading is then 0 (not the uncompensated weight).
 
-    The bodies' poses and spatial velocities in W come from the plant's state
-    (``plant_state``: the whole plant's [q; v]) through the sensor's own plant
-    context (``EvalBodyPoseInWorld``, ``EvalBodySpatialVelocityInWorld``: the
-    computation behind the plant's ``body_poses`` and
-    ``body_spatial_velocities`` ports, for the few bodies read, without
-    converting every body's value to Python); the accelerations of the last
-    step (``body_spatial_accelerations``) are the plant's sampled port.
-
     Preconditions: ``plant`` finalized; the joint is a WeldJoint; the TCP
-    frame is fixed to a body welded to the tool (or the tool itself). Masses,
-    inertias and the kinematics' parameters are the plant's defaults (the
-    own context's); bodies attached to the tool by non-weld joints are not
-    compensated.
+    frame is fixed to a body welded to the tool (or the tool itself). Masses
+    and inertias are the plant's default parameters; bodies attached to the
+    tool by non-weld joints are not compensated.
     """
 
     def __init__(self, plant, config, *, model_instance=None, weld_joint_name="ft_sensor_weld",
@@ -140,12 +132,10 @@ class WristForceTorqueSensor(LeafSystem):
 
         self._reaction_port = self.DeclareAbstractInputPort(
             "reaction_forces", plant.get_reaction_forces_output_port().Allocate())
-        self._plant_state_port = self.DeclareVectorInputPort(
-            "plant_state", plant.num_positions() + plant.num_velocities())
-        # Kinematics cache: the sensor's own plant context (not state).
-        self._plant_context = plant.CreateDefaultContext()
-        self._bodies = {b: plant.get_body(_body_index(b)) for b in
-                        {self._tcp_body_index, self._child_index, *(t[0] for t in self._tool)}}
+        self._poses_port = self.DeclareAbstractInputPort(
+            "body_poses", plant.get_body_poses_output_port().Allocate())
+        self._velocities_port = self.DeclareAbstractInputPort(
+            "body_spatial_velocities", plant.get_body_spatial_velocities_output_port().Allocate())
         self._accelerations_port = self.DeclareAbstractInputPort(
             "body_spatial_accelerations",
             plant.get_body_spatial_accelerations_output_port().Allocate())
@@ -234,8 +224,7 @@ class WristForceTorqueSensor(LeafSystem):
             # (any() of the floats is ndarray.any(): only +-0.0 are false.)
             return np.zeros(6)
         t0, t1, t2, f0, f1, f2 = wrench
-        plant, plant_context, bodies = self._plant, self._plant_context, self._bodies
-        plant.SetPositionsAndVelocities(plant_context, self._plant_state_port.Eval(context))
+        poses = self._poses_port.Eval(context)
         # Each body's pose matrix converted once per reading (the TCP's body is
         # usually one of the tool's).
         matrices = {}
@@ -243,13 +232,11 @@ class WristForceTorqueSensor(LeafSystem):
         def pose_matrix(b):
             M = matrices.get(b)
             if M is None:
-                M = matrices[b] = plant.EvalBodyPoseInWorld(
-                    plant_context, bodies[b]).GetAsMatrix34().tolist()
+                M = matrices[b] = poses[b].GetAsMatrix34().tolist()
             return M
 
         p_WT = _transform_point(pose_matrix(self._tcp_body_index), self._p_BT)
-        M_WJc = plant.EvalBodyPoseInWorld(plant_context, bodies[self._child_index]).multiply(
-            self._X_CJc).GetAsMatrix34().tolist()
+        M_WJc = poses[self._child_index].multiply(self._X_CJc).GetAsMatrix34().tolist()
         force = _rotate(M_WJc, (f0, f1, f2))
         lever_J = (M_WJc[0][3] - p_WT[0], M_WJc[1][3] - p_WT[1], M_WJc[2][3] - p_WT[2])
         torque = _add(_rotate(M_WJc, (t0, t1, t2)), _cross(lever_J, force))
@@ -257,6 +244,7 @@ class WristForceTorqueSensor(LeafSystem):
         gravity, inertia = config.compensate_gravity, config.compensate_inertia
         if gravity or inertia:
             if inertia:
+                velocities = self._velocities_port.Eval(context)
                 accelerations = self._accelerations_port.Eval(context)
             for b, mass, com_B, I_cm_B, weight in self._tool_terms:
                 M_WB = pose_matrix(b)
@@ -267,8 +255,7 @@ class WristForceTorqueSensor(LeafSystem):
                     force = _add(force, weight)
                     torque = _add(torque, _cross(lever, weight))
                 if inertia:
-                    w0, w1, w2, _, _, _ = plant.EvalBodySpatialVelocityInWorld(
-                        plant_context, bodies[b]).get_coeffs().tolist()
+                    w0, w1, w2, _, _, _ = velocities[b].get_coeffs().tolist()
                     a0, a1, a2, c0, c1, c2 = accelerations[b].get_coeffs().tolist()
                     w, alpha = (w0, w1, w2), (a0, a1, a2)
                     a_cm = _add(_add((c0, c1, c2), _cross(alpha, r)), _cross(w, _cross(w, r)))
@@ -359,14 +346,16 @@ def AddWristForceTorqueSensor(*, builder: "DiagramBuilder", plant: "MultibodyPla
                               tcp_frame_name: "str" = "tcp",
                               name: "str" = "wrist_ft_sensor") -> "WristForceTorqueSensor":
     """Adds a :class:`WristForceTorqueSensor` and connects it to the plant's ports
-    reaction_forces, state (to ``plant_state``) and body_spatial_accelerations.
-    Returns the sensor; read its ``F_TCP_W_measured``."""
+    of the same names (reaction_forces, body_poses, body_spatial_velocities,
+    body_spatial_accelerations). Returns the sensor; read its ``F_TCP_W_measured``."""
     sensor = builder.AddSystem(WristForceTorqueSensor(
         plant, config, model_instance=model_instance, weld_joint_name=weld_joint_name,
         tcp_frame_name=tcp_frame_name))
     sensor.set_name(name)
     builder.Connect(plant.get_reaction_forces_output_port(), sensor.GetInputPort("reaction_forces"))
-    builder.Connect(plant.get_state_output_port(), sensor.GetInputPort("plant_state"))
+    builder.Connect(plant.get_body_poses_output_port(), sensor.GetInputPort("body_poses"))
+    builder.Connect(plant.get_body_spatial_velocities_output_port(),
+                    sensor.GetInputPort("body_spatial_velocities"))
     builder.Connect(plant.get_body_spatial_accelerations_output_port(),
                     sensor.GetInputPort("body_spatial_accelerations"))
     return sensor
