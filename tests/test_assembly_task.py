@@ -430,4 +430,14 @@ def test_latch_decodes_each_state_once_and_reuses_outputs_only_while_they_cannot
     latch.GetInputPort("F_TCP_W_measured").FixValue(ctx, [0, 0, 0, 0, 0, -1e3])  # force limit
     ctx.SetTime(0.62)
     update = latch.EvalUniquePeriodicDiscreteUpdate(ctx).get_vector(0).CopyToVector()
-    assert at.TaskState.from_vector(update).phase == at.JAMMED
+    jammed = at.TaskState.from_vector(update)
+    assert jammed.phase == at.JAMMED
+    # A final phase keeps its state whatever the inputs: the latch then reads
+    # neither them nor the tip's kinematics.
+    ctx.SetDiscreteState(0, update)
+    monkeypatch.setattr(latch, "tip_position", lambda q: pytest.fail("kinematics in a final phase"))
+    ctx.SetTime(0.63)
+    again = latch.EvalUniquePeriodicDiscreteUpdate(ctx).get_vector(0).CopyToVector()
+    np.testing.assert_array_equal(again, update)
+    assert at.assembly_transition(jammed, time_s=0.63, tip_position_W=np.zeros(3),
+                                  force_W=np.zeros(6), entrance_W=ENTRANCE, config=cfg) is jammed

@@ -420,8 +420,12 @@ class AssemblyTaskLatch(LeafSystem):
         return self._decoded_state
 
     def _latch(self, context, discrete_state):
-        x = self._state_port.Eval(context)
         state = self._state(context)
+        if state.phase in (DONE, JAMMED):
+            # Final: assembly_transition returns the state whatever it reads, so
+            # the inputs and the tip's kinematics are not needed (nothing to write).
+            return
+        x = self._state_port.Eval(context)
         new = assembly_transition(state, time_s=context.get_time(),
                                   tip_position_W=self.tip_position(x[:self._n]),
                                   force_W=self._force_port.Eval(context),
