@@ -33,15 +33,14 @@ def test_assembly_breakdown_prices_each_python_system_once_per_sample():
     # Samples at 0, 4, ..., 36 ms: 10 in 0.04 s, i.e. 250 per simulated second.
     assert systems["controller"]["calls_per_simulated_s"] == pytest.approx(250)
     assert systems["wrist_ft_sensor"]["calls_per_simulated_s"] == pytest.approx(250)
-    # The task: its latch, one output evaluation (the five ports, split in
-    # C++) and one decoding of its state (a cache entry) per sample (the
-    # controller and the logger read the same cached values at a sample); the
-    # logger publishes at both ends (11 samples), the latch runs at 0..36 ms.
+    # The task: its latch and one output evaluation (the five ports, split in
+    # C++) per sample (the controller and the logger read the same cached
+    # values at a sample; its state is decoded in those calls, no cache entry);
+    # the logger publishes at both ends (11 samples), the latch runs at 0..36 ms.
     task = {name: row["calls_per_simulated_s"] * 0.04
             for name, row in systems["task/latch"]["callbacks"].items()}
     assert task == pytest.approx({"PeriodicDiscreteUpdateEvent:_latch": 10,
-                                  "VectorOutputPort:_calc_outputs": 11,
-                                  "CacheEntry:_calc_decoded": 11})
+                                  "VectorOutputPort:_calc_outputs": 11})
     # One Python call per logging sample gives the contact force and the
     # penetration (point contact), split in C++.
     monitor = {name: row["calls_per_simulated_s"] * 0.04 for name, row in
@@ -51,3 +50,17 @@ def test_assembly_breakdown_prices_each_python_system_once_per_sample():
     leaves = report["contact_models"]["point"]["python_leaf_systems"]
     assert len(leaves) == 4 and any("task/latch" in leaf for leaf in leaves)
     assert cost["floor_share"] + cost["python_share"] + cost["rest_share"] == pytest.approx(1.0)
+
+
+@pytest.mark.slow
+def test_assembly_ab_compares_a_tree_with_itself():
+    # Two workers of the same tree: the whole-run hashes agree (else run_ab
+    # raises), and each round gives both sides' ratios and their quotient.
+    import bench_assembly_ab
+    root = BENCHMARKS.parent
+    report = bench_assembly_ab.run_ab(root, root, rounds=2, duration_s=0.05,
+                                      contact_models=("point",))
+    assert set(report["whole_run_sha256"]) == {"point", "hydroelastic"}
+    row = report["contact_models"]["point"]
+    assert len(row["gains"]) == 2 and all(g > 0 and math.isfinite(g) for g in row["gains"])
+    assert row["gains"] == [a / b for a, b in zip(row["after_ratios"], row["before_ratios"])]
