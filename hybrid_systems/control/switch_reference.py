@@ -264,9 +264,10 @@ class CartesianApproachReference(Diagram):
     that of X_WT0. A pure function of time (no state):
     ``X_WT_desired`` = [qw qx qy qz x y z], ``V_WT_desired`` = [0; v].
 
-    Built from Drake's C++ systems (a first-order-hold TrajectorySource of the
-    position with its derivative, constant sources, multiplexers), so it adds
-    no Python call to the simulation's steps; :meth:`position_at` evaluates
+    Built from Drake's C++ systems (one first-order-hold TrajectorySource of
+    [quaternion; position] with its derivative, split by a Demultiplexer; with a
+    -0.0 in the quaternion, the position's trajectory with constant sources and
+    multiplexers), so it adds no Python call to the simulation's steps; :meth:`position_at` evaluates
     the same reference in Python (``straight_approach``) for post-processing.
 
     Preconditions: direction non-zero (it is normalized), speed, distance and
@@ -301,19 +302,57 @@ class CartesianApproachReference(Diagram):
         self._build()
 
     def _build(self):
+        breaks, samples = self._path_samples()
+        builder = DiagramBuilder()
+        quaternion = np.asarray(self._quaternion, dtype=float)
+        if np.any((quaternion == 0.0) & np.signbit(quaternion)):
+            # A -0.0 entry would come out of a polynomial as +0.0: keep it in a
+            # constant source (the pose's sign bits are part of the reference).
+            self._build_with_constant_orientation(builder, breaks, samples)
+        else:
+            self._build_single_source(builder, breaks, samples)
+        builder.BuildInto(self)
+
+    def _path_samples(self):
+        """(breaks, positions) of the first-order-hold path: hold p_start until
+        the delay, move to the end in distance / speed, hold there."""
         p0 = self._p_start
         if self._speed > 0.0 and self._distance > 0.0:
             duration = self._distance / self._speed
             p1 = p0 + self._distance * self._direction
             breaks = ([0.0] if self._delay <= 0.0 else [0.0, self._delay]) + [
                 self._delay + duration]
-            samples = [p0] * (len(breaks) - 1) + [p1]
-        else:
-            breaks, samples = [0.0, 1.0], [p0, p0]
+            return breaks, [p0] * (len(breaks) - 1) + [p1]
+        return [0.0, 1.0], [p0, p0]
+
+    def _build_single_source(self, builder, breaks, samples):
+        """One first-order-hold TrajectorySource of [quaternion; p] (7 rows) and
+        its derivative, split by one Demultiplexer: 2 systems where the
+        general form has 6 (each subsystem costs the simulation a little at
+        every plant step, used or not: docs/benchmarks.md).
+
+        The quaternion rows are constant segments: their value is
+        ``c + 0.0 tau = c`` and their derivative 0.0, so X_WT_desired and
+        V_WT_desired = [0; v] are the same numbers as from constant sources;
+        each row of a PiecewisePolynomial is evaluated on its own, so the
+        position rows and their derivative are those of the 3-row trajectory
+        (:meth:`_build_with_constant_orientation`)."""
+        rows = [np.concatenate([self._quaternion, p]) for p in samples]
+        path = PiecewisePolynomial.FirstOrderHold(breaks, np.column_stack(rows))
+        source = builder.AddNamedSystem("path", TrajectorySource(
+            path, output_derivative_order=1, zero_derivatives_beyond_limits=True))
+        # [q (4), p (3) | dq/dt: w-row (1), x, y, z rows (3), v (3)].
+        split = builder.AddNamedSystem("split", Demultiplexer([7, 1, 6]))
+        builder.Connect(source.get_output_port(), split.get_input_port())
+        builder.ExportOutput(split.get_output_port(0), "X_WT_desired")
+        builder.ExportOutput(split.get_output_port(2), "V_WT_desired")
+
+    def _build_with_constant_orientation(self, builder, breaks, samples):
+        """The position's TrajectorySource with the orientation and the zero
+        angular velocity from constant sources, joined by multiplexers."""
         # First-order hold: linear between breaks, clamped beyond them; its
         # derivative (zero beyond the limits) is the reference velocity.
         path = PiecewisePolynomial.FirstOrderHold(breaks, np.column_stack(samples))
-        builder = DiagramBuilder()
         source = builder.AddNamedSystem("path", TrajectorySource(
             path, output_derivative_order=1, zero_derivatives_beyond_limits=True))
         split = builder.AddNamedSystem("split", Demultiplexer([3, 3]))
@@ -328,7 +367,6 @@ class CartesianApproachReference(Diagram):
         builder.Connect(split.get_output_port(1), twist.get_input_port(1))
         builder.ExportOutput(pose.get_output_port(), "X_WT_desired")
         builder.ExportOutput(twist.get_output_port(), "V_WT_desired")
-        builder.BuildInto(self)
 
     def position_at(self, t):
         """Reference TCP position and velocity at time t."""
