@@ -318,23 +318,6 @@ def log_period_s(scenario: cfg.Scenario) -> float:
     return max(1, round(scenario.logging.period_s / h)) * h
 
 
-def _sampled_force_port(builder, scenario, controller, force_port):
-    """The measured wrench as the controller sampled it, held between its samples
-    (``logging.measured_force: controller_samples``): the Python sensor is not
-    called again per logging sample.
-
-    The controller's own ``F_TCP_W_sampled`` state output where it has one (no
-    system added: every subsystem costs the simulation at every plant step,
-    docs/benchmarks.md); else a C++ zero-order hold at the controller's sample
-    times (the same context, so the same cached reading: the same values)."""
-    if controller.HasOutputPort("F_TCP_W_sampled"):
-        return controller.GetOutputPort("F_TCP_W_sampled")
-    hold = builder.AddNamedSystem("measured_force_hold",
-                                  ZeroOrderHold(scenario.controller.period_s, 6))
-    builder.Connect(force_port, hold.get_input_port())
-    return hold.get_output_port()
-
-
 def _AddLogging(resolved, *, builder, arm, systems, force_port, contact_port):
     """The one signals logger: {"signals": (VectorLogSink, column names)}."""
     s = resolved.scenario
@@ -349,7 +332,13 @@ def _AddLogging(resolved, *, builder, arm, systems, force_port, contact_port):
     # two Python systems at every logging sample.
     logged_force = force_port
     if s.logging.measured_force == "controller_samples":
-        logged_force = _sampled_force_port(builder, s, controller, force_port)
+        # What the controller sampled, held by a C++ zero-order hold at its
+        # sample times (the same context, so the same cached reading): the
+        # Python sensor is not called again per logging sample.
+        hold = builder.AddNamedSystem("measured_force_hold",
+                                      ZeroOrderHold(s.controller.period_s, 6))
+        builder.Connect(force_port, hold.get_input_port())
+        logged_force = hold.get_output_port()
     groups.append((logged_force, ["torque_x_N_m", "torque_y_N_m", "torque_z_N_m",
                                   "force_x_N", "force_y_N", "force_z_N"]))
     task = systems.get("task")

@@ -359,7 +359,6 @@ class HybridForceMotionController(TaskVelocityControllerBase):
         - F_TCP_W_desired
         output_ports:
         - velocity_command
-        - F_TCP_W_sampled
 
     Discrete hybrid force/motion controller of the paper's Fig. 1. Every
     ``period_s`` it samples its inputs and computes the joint velocity
@@ -384,12 +383,7 @@ class HybridForceMotionController(TaskVelocityControllerBase):
     [qw qx qy qz x y z]), ``V_WT_desired`` (6: [w; v], used with
     feed-forward only), ``F_TCP_W_measured`` and ``F_TCP_W_desired`` (6,
     [torque; force] in W), ``selection`` (6, 0/1 per spatial direction of the
-    world frame; only task rows are read). Outputs ``velocity_command`` (n) and
-    ``F_TCP_W_sampled`` (6: the ``F_TCP_W_measured`` of the latest sample, held
-    in discrete state; 0 before the first; a state output port, so the station
-    logs what the controller acted on with no call into Python and no
-    zero-order hold beside it). A subclass that replaces the update (the
-    controller FMU) has no ``F_TCP_W_sampled``: its update would not hold it.
+    world frame; only task rows are read). Output ``velocity_command`` (n).
 
     Preconditions: ``plant`` finalized; the arm's joints have one position per
     velocity (revolute/prismatic); other model instances do not move the arm's
@@ -410,10 +404,6 @@ class HybridForceMotionController(TaskVelocityControllerBase):
         if not np.any(self._deadband > 0):
             self._deadband = None
         self._declare_ports()
-        self._sampled_force_index = None
-        if type(self)._update is HybridForceMotionController._update:
-            self._sampled_force_index = self.DeclareDiscreteState(6)
-            self.DeclareStateOutputPort("F_TCP_W_sampled", self._sampled_force_index)
 
     # ---- the law
 
@@ -441,11 +431,8 @@ class HybridForceMotionController(TaskVelocityControllerBase):
             validate=False)
 
     def _update(self, context, discrete_state):
-        inputs = self._inputs(context)
-        command = self.compute_command(*inputs)
+        command = self.compute_command(*self._inputs(context))
         discrete_state.get_mutable_vector(self._command_index).SetFromVector(command)
-        # The wrench this sample acted on (inputs[4], F_TCP_W_measured), held.
-        discrete_state.get_mutable_vector(self._sampled_force_index).SetFromVector(inputs[4])
 
 
 @dataclass
