@@ -3,6 +3,8 @@ the controller that decide what it regulates (the selection S and f_d) and
 where it goes (X_WT_desired). Re-exported by ``hybrid_systems.control.systems``.
 """
 
+import math
+
 import numpy as np
 
 from pydrake.common.value import AbstractValue
@@ -149,7 +151,13 @@ class ContactSwitch(LeafSystem):
                                    self.input_port_ticket(self._force_port.get_index())})
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._latch)
         self.DeclareVectorOutputPort("selection", 6, self._calc_selection)
-        self.DeclareVectorOutputPort("F_TCP_W_desired", 6, self._calc_desired)
+        if self._desired_is_zero():
+            # f_d = +0.0 in every direction whatever the mode: computed once, never
+            # invalidated (no call into Python per sample for a constant).
+            self.DeclareVectorOutputPort("F_TCP_W_desired", 6, self._calc_desired,
+                                         prerequisites_of_calc={self.nothing_ticket()})
+        else:
+            self.DeclareVectorOutputPort("F_TCP_W_desired", 6, self._calc_desired)
         self.DeclareVectorOutputPort("mode", 1, self._calc_mode)
         self.DeclareVectorOutputPort(
             "latched_mode", 1, self._calc_latched_mode,
@@ -160,6 +168,11 @@ class ContactSwitch(LeafSystem):
     @property
     def period_s(self):
         return self._period
+
+    def _desired_is_zero(self):
+        """True when every desired force is +0.0: F_TCP_W_desired is then +0.0 in
+        each direction in either mode (a -0.0 would show the mode in its sign)."""
+        return all(d == 0.0 and math.copysign(1.0, d) > 0.0 for d in self._desired_list)
 
     def _next(self, context):
         """The transition at ``context`` (cached: computed once per context)."""
