@@ -1,6 +1,6 @@
-"""Smoke test of benchmarks/bench_subsystem_price.py: it runs, adds the idle systems it
-says, and reports the documented keys (the figures themselves are not checked: a
-timed test would be noise)."""
+"""Smoke tests of benchmarks/bench_subsystem_price.py and bench_fig5_structure_ab.py:
+they run, build what they say (the idle systems; the two structures), and report the
+documented keys (the figures themselves are not checked: a timed test would be noise)."""
 
 import sys
 from pathlib import Path
@@ -25,3 +25,14 @@ def test_idle_systems_are_added_and_priced():
     for row in report["cases"].values():
         assert row["ratio_to_floor"] > 0 and row["cpu_ratio_to_floor"] > 0
     assert isinstance(report["price_floor_times_per_system"], float)
+
+
+def test_structure_ab_builds_the_two_structures_and_reports_them():
+    import bench_fig5_structure_ab
+
+    report = bench_fig5_structure_ab.run(repeats=2, duration_s=0.02)
+    cases = report["cases"]
+    assert cases["before"]["systems"] == cases["after"]["systems"] + 4  # the reference's
+    for row in cases.values():
+        assert len(row["ratio_samples"]) == 2 and row["ratio_to_floor"] > 0
+    assert report["speed_up_after_over_before"] > 0
