@@ -280,8 +280,9 @@ class CartesianApproachReference(Diagram):
     Built from Drake's C++ systems (one first-order-hold TrajectorySource of
     [quaternion; position] with its derivative, split by a Demultiplexer; with a
     -0.0 in the quaternion, the position's trajectory with constant sources and
-    multiplexers), so it adds no Python call to the simulation's steps; :meth:`position_at` evaluates
-    the same reference in Python (``straight_approach``) for post-processing.
+    multiplexers), so it adds no Python call to the simulation's steps;
+    :meth:`position_at` evaluates the same reference in Python
+    (``straight_approach``) for post-processing.
 
     Preconditions: direction non-zero (it is normalized), speed, distance and
     delay >= 0.
