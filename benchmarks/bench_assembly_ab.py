@@ -32,6 +32,9 @@ import subprocess
 import sys
 from pathlib import Path
 
+# The two-tree driver's helpers (stdlib only, like this driver: it imports no tree).
+from bench_per_call_ab import median, read_reply
+
 HERE = Path(__file__).resolve().parent
 
 __all__ = ["run_ab"]
@@ -63,12 +66,6 @@ def _worker(contact_models, duration_s):
     return 0
 
 
-def _median(values):
-    ordered = sorted(values)
-    mid = len(ordered) // 2
-    return ordered[mid] if len(ordered) % 2 else 0.5 * (ordered[mid - 1] + ordered[mid])
-
-
 def _start(tree, contact_models, duration_s):
     env = dict(os.environ, PYTHONPATH=str(tree))
     return subprocess.Popen(
@@ -77,20 +74,13 @@ def _start(tree, contact_models, duration_s):
         stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env, cwd=str(tree))
 
 
-def _read(process, tree):
-    line = process.stdout.readline()
-    if not line:
-        raise RuntimeError(f"the worker of {tree} ended early (exit {process.wait()})")
-    return json.loads(line)
-
-
 def run_ab(before, after, *, rounds=9, duration_s=2.0, contact_models=("point", "hydroelastic"),
            progress=None):
     """{contact model: {gain, gains, before_ratio, after_ratio, ...}} and the hash check."""
     trees = {"before": Path(before).resolve(), "after": Path(after).resolve()}
     workers = {side: _start(tree, contact_models, duration_s) for side, tree in trees.items()}
     try:
-        digests = {side: _read(workers[side], trees[side])["whole_run_sha256"]
+        digests = {side: read_reply(workers[side], trees[side])["whole_run_sha256"]
                    for side in workers}
         if digests["before"] != digests["after"]:
             raise RuntimeError(f"whole peg-in-hole runs differ between the trees: {digests}")
@@ -101,7 +91,7 @@ def run_ab(before, after, *, rounds=9, duration_s=2.0, contact_models=("point", 
                 for side in order:
                     workers[side].stdin.write(f"round {model}\n")
                     workers[side].stdin.flush()
-                    samples[model][side].append(_read(workers[side], trees[side]))
+                    samples[model][side].append(read_reply(workers[side], trees[side]))
                 if progress is not None:
                     b, a = samples[model]["before"][-1], samples[model]["after"][-1]
                     progress(f"round {k + 1}/{rounds} {model}: before {b['ratio']:.3f}, after "
@@ -120,12 +110,12 @@ def run_ab(before, after, *, rounds=9, duration_s=2.0, contact_models=("point", 
         cpu_gains = [a["cpu_ratio"] / b["cpu_ratio"]
                      for a, b in zip(sides["after"], sides["before"])]
         report["contact_models"][model] = {
-            "gain": _median(gains), "gains": gains,
-            "cpu_gain": _median(cpu_gains), "cpu_gains": cpu_gains,
-            "before_cpu_ratio": _median([b["cpu_ratio"] for b in sides["before"]]),
-            "after_cpu_ratio": _median([a["cpu_ratio"] for a in sides["after"]]),
-            "before_ratio": _median([b["ratio"] for b in sides["before"]]),
-            "after_ratio": _median([a["ratio"] for a in sides["after"]]),
+            "gain": median(gains), "gains": gains,
+            "cpu_gain": median(cpu_gains), "cpu_gains": cpu_gains,
+            "before_cpu_ratio": median([b["cpu_ratio"] for b in sides["before"]]),
+            "after_cpu_ratio": median([a["cpu_ratio"] for a in sides["after"]]),
+            "before_ratio": median([b["ratio"] for b in sides["before"]]),
+            "after_ratio": median([a["ratio"] for a in sides["after"]]),
             "before_ratios": [b["ratio"] for b in sides["before"]],
             "after_ratios": [a["ratio"] for a in sides["after"]],
             "floor_rates": [r for side in sides.values() for s in side for r in s["floor_rates"]],

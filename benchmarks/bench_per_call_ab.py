@@ -37,7 +37,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 
-__all__ = ["run_ab"]
+__all__ = ["run_ab", "median", "read_reply"]
 
 PEG_TIME_S = 1.5
 
@@ -171,7 +171,8 @@ def _worker(peg_time_s, whole_runs):
 # Driver
 
 
-def _median(values):
+def median(values):
+    """The median of a non-empty list (stdlib only: the driver imports no tree)."""
     ordered = sorted(values)
     mid = len(ordered) // 2
     return ordered[mid] if len(ordered) % 2 else 0.5 * (ordered[mid - 1] + ordered[mid])
@@ -186,7 +187,8 @@ def _start(tree, peg_time_s, whole_runs):
     return process
 
 
-def _read(process, tree):
+def read_reply(process, tree):
+    """The worker's next JSON line; RuntimeError naming the tree if it ended."""
     line = process.stdout.readline()
     if not line:
         raise RuntimeError(f"the worker of {tree} ended early (exit {process.wait()})")
@@ -203,7 +205,7 @@ def run_ab(before, after, *, rounds=9, calls=300, peg_time_s=PEG_TIME_S, whole_r
     trees = {"before": Path(before).resolve(), "after": Path(after).resolve()}
     workers = {side: _start(tree, peg_time_s, whole_runs) for side, tree in trees.items()}
     try:
-        values = {side: _read(workers[side], trees[side])["values"] for side in workers}
+        values = {side: read_reply(workers[side], trees[side])["values"] for side in workers}
         differing = sorted(name for name in values["before"]
                            if json.dumps(values["before"][name]) != json.dumps(
                                values["after"].get(name)))
@@ -214,7 +216,7 @@ def run_ab(before, after, *, rounds=9, calls=300, peg_time_s=PEG_TIME_S, whole_r
             for side in ("before", "after"):
                 workers[side].stdin.write(f"batch {calls}\n")
                 workers[side].stdin.flush()
-                samples[side].append(_read(workers[side], trees[side]))
+                samples[side].append(read_reply(workers[side], trees[side]))
     finally:
         for process in workers.values():
             if process.poll() is None:
@@ -224,9 +226,9 @@ def run_ab(before, after, *, rounds=9, calls=300, peg_time_s=PEG_TIME_S, whole_r
     figures = {}
     for name in samples["before"][0]:
         ratios = [a[name] / b[name] for a, b in zip(samples["after"], samples["before"])]
-        ratio = _median(ratios)
-        figures[name] = {"before_us": _median([b[name] for b in samples["before"]]),
-                         "after_us": _median([a[name] for a in samples["after"]]),
+        ratio = median(ratios)
+        figures[name] = {"before_us": median([b[name] for b in samples["before"]]),
+                         "after_us": median([a[name] for a in samples["after"]]),
                          "ratio_after_to_before": ratio, "speedup": 1.0 / ratio,
                          "ratios": ratios}
     return {"trees": {k: str(v) for k, v in trees.items()}, "rounds": rounds, "calls": calls,
