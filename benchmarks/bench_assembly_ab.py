@@ -1,6 +1,6 @@
 """Benchmark: the peg-in-hole closed loop's ratio to its floor, A/B between two source trees, in one run.
 
-Run: ``python benchmarks/bench_assembly_ab.py --before /work/main [--after .]
+Run: ``python benchmarks/bench_assembly_ab.py --before OTHER_TREE [--after .]
 [--rounds 9] [--duration 2] [--contact-models point hydroelastic] [--out F]``.
 
 Two worker processes, one per tree (each imports ``hybrid_systems`` and

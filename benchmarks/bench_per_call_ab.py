@@ -1,6 +1,6 @@
 """Benchmark: per-call cost of the Python systems, A/B between two source trees, in one run.
 
-Run: ``python benchmarks/bench_per_call_ab.py --before /work/main [--after .]
+Run: ``python benchmarks/bench_per_call_ab.py --before OTHER_TREE [--after .]
 [--rounds 9] [--calls 300] [--out F]``.
 
 Two worker processes, one per tree (each imports ``hybrid_systems`` and the
