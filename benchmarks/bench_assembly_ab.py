@@ -27,13 +27,11 @@ trees must compute the same thing for the figures to compare).
 
 import argparse
 import json
-import os
-import subprocess
 import sys
 from pathlib import Path
 
 # The two-tree driver's helpers (stdlib only, like this driver: it imports no tree).
-from bench_per_call_ab import median, read_reply
+from bench_per_call_ab import median, read_reply, start_worker
 
 HERE = Path(__file__).resolve().parent
 
@@ -67,11 +65,8 @@ def _worker(contact_models, duration_s):
 
 
 def _start(tree, contact_models, duration_s):
-    env = dict(os.environ, PYTHONPATH=str(tree))
-    return subprocess.Popen(
-        [sys.executable, str(HERE / "bench_assembly_ab.py"), "--worker", "--tree", str(tree),
-         "--duration", str(duration_s), "--contact-models", *contact_models],
-        stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env, cwd=str(tree))
+    return start_worker("bench_assembly_ab.py", tree,
+                        ["--duration", str(duration_s), "--contact-models", *contact_models])
 
 
 def run_ab(before, after, *, rounds=9, duration_s=2.0, contact_models=("point", "hydroelastic"),

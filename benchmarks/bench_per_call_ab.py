@@ -37,7 +37,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 
-__all__ = ["run_ab", "median", "read_reply"]
+__all__ = ["run_ab", "median", "read_reply", "start_worker"]
 
 PEG_TIME_S = 1.5
 
@@ -178,13 +178,18 @@ def median(values):
     return ordered[mid] if len(ordered) % 2 else 0.5 * (ordered[mid - 1] + ordered[mid])
 
 
-def _start(tree, peg_time_s, whole_runs):
+def start_worker(script, tree, arguments):
+    """``script`` (a file next to this one) as a worker process of ``tree``: that tree's
+    ``hybrid_systems`` on the path and as the working folder, JSON lines on stdout."""
     env = dict(os.environ, PYTHONPATH=str(tree))
-    process = subprocess.Popen(
-        [sys.executable, str(HERE / "bench_per_call_ab.py"), "--worker", "--tree", str(tree),
-         "--peg-time", str(peg_time_s)] + (["--whole-runs"] if whole_runs else []),
+    return subprocess.Popen(
+        [sys.executable, str(HERE / script), "--worker", "--tree", str(tree), *arguments],
         stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env, cwd=str(tree))
-    return process
+
+
+def _start(tree, peg_time_s, whole_runs):
+    return start_worker("bench_per_call_ab.py", tree,
+                        ["--peg-time", str(peg_time_s)] + (["--whole-runs"] if whole_runs else []))
 
 
 def read_reply(process, tree):
